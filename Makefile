@@ -1,0 +1,63 @@
+# bikeid — one entry point for building, testing and benchmarking.
+#   make book   create .venv if missing, execute every notebook, write book/_build/html
+#   make test   create .venv if missing, unit tests + doctests + every notebook via nbmake,
+#               then render the executed notebooks into the book and check the HTML
+#   make env    install the pinned environment (environment.lock, hash-checked) into .venv
+#   make lock   regenerate environment.lock from pyproject.toml
+#   make data   download the measured runs (needs internet; never run in CI)
+#   make bench  print timings of the numerical kernels
+SHELL := /bin/bash
+.SHELLFLAGS := -eo pipefail -c
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+NOTEBOOKS := $(wildcard notebooks/*.md)
+
+.PHONY: all env lock notebooks test unit nbtest book book-render check-html data bench clean
+
+all: test
+
+$(STAMP): environment.lock pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --require-hashes -r environment.lock
+	$(PY) -m pip install --quiet --no-deps --no-build-isolation -e .
+	touch $(STAMP)
+
+env: $(STAMP)
+
+lock:
+	test -x .venv-lock/bin/uv || ($(PYTHON) -m venv .venv-lock && .venv-lock/bin/pip install --quiet uv)
+	.venv-lock/bin/uv pip compile pyproject.toml --extra book --extra test \
+		--generate-hashes --python-version 3.11 -o environment.lock
+
+# jupytext copies of the MyST notebooks, for nbmake (gitignored folder _nb/)
+notebooks: $(STAMP)
+	rm -rf _nb/notebooks && mkdir -p _nb/notebooks
+	for f in $(NOTEBOOKS); do $(VENV)/bin/jupytext --quiet --to ipynb -o _nb/notebooks/$$(basename $${f%.md}).ipynb $$f; done
+
+# unit tests, doctests, the notebooks (executed in place by nbmake), then the results tests
+nbtest: notebooks
+	BIKEID_REQUIRE_RESULTS=1 $(VENV)/bin/pytest -m "not book" \
+		--doctest-modules bikeid_core --nbmake --nbmake-timeout=900 --overwrite \
+		_nb/notebooks tests
+
+book-render: $(STAMP)
+	$(PY) scripts/build_book.py render
+
+check-html: $(STAMP)
+	$(VENV)/bin/pytest -m book tests/test_book_html.py
+
+test: nbtest book-render check-html
+
+book: $(STAMP)
+	$(PY) scripts/build_book.py execute
+
+data: $(STAMP)
+	$(PY) -m bikeid_core.data fetch
+
+bench: $(STAMP)
+	$(PY) scripts/bench.py
+
+clean:
+	rm -rf _nb book/_build results .pytest_cache

@@ -1,0 +1,84 @@
+"""Machine-checkable chapter results: ``results/<chapter>.json``.
+
+Each chapter notebook ends with :func:`write_results`; tests and readers load
+the numbers back with :func:`read_results`. Numpy arrays and scalars, complex
+numbers (as ``[re, im]``) and nested dicts/lists are converted to plain JSON.
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .config import results_dir
+
+__all__ = ["to_jsonable", "write_results", "read_results"]
+
+
+def to_jsonable(obj: Any) -> Any:
+    """Convert numpy / complex / nested containers to JSON-serialisable objects.
+
+    Complex numbers become ``[re, im]``; non-finite floats raise ``ValueError``
+    (JSON has no NaN and a NaN result is a bug to be fixed, not stored).
+
+    >>> to_jsonable({"a": np.array([1.0, 2.0]), "z": 1 + 2j})
+    {'a': [1.0, 2.0], 'z': [1.0, 2.0]}
+    """
+    if isinstance(obj, dict):
+        return {str(k): to_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [to_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return to_jsonable(obj.tolist())
+    if isinstance(obj, (complex, np.complexfloating)):
+        return [to_jsonable(float(obj.real)), to_jsonable(float(obj.imag))]
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        value = float(obj)
+        if not math.isfinite(value):
+            raise ValueError(f"non-finite value {value!r} cannot be written to results")
+        return value
+    if obj is None or isinstance(obj, str):
+        return obj
+    if isinstance(obj, Path):
+        return str(obj)
+    raise TypeError(f"cannot convert {type(obj).__name__} to JSON")
+
+
+def write_results(chapter: str, data: dict) -> Path:
+    """Write ``data`` to ``results/<chapter>.json`` and return the path.
+
+    Parameters
+    ----------
+    chapter : str
+        File stem, e.g. ``"system_description"``.
+    data : dict
+        Headline numbers of the chapter (see :func:`to_jsonable`).
+
+    >>> p = write_results("_doctest", {"x": 1.5})
+    >>> read_results("_doctest")["x"]
+    1.5
+    >>> p.unlink()
+    """
+    if not chapter or "/" in chapter:
+        raise ValueError(f"invalid chapter name {chapter!r}")
+    path = results_dir() / f"{chapter}.json"
+    path.write_text(json.dumps(to_jsonable(data), indent=2, sort_keys=True) + "\n")
+    return path
+
+
+def read_results(chapter: str) -> dict:
+    """Read ``results/<chapter>.json``; a missing file says which notebook writes it."""
+    path = results_dir() / f"{chapter}.json"
+    if not path.exists():
+        raise FileNotFoundError(
+            f"{path} does not exist: execute the '{chapter}' notebook first "
+            "(make test or make book writes it)"
+        )
+    return json.loads(path.read_text())

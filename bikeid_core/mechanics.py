@@ -50,6 +50,7 @@ __all__ = [
     "lateral_accelerator",
     "rope_perturbator",
     "DESIGNS",
+    "THESIS_MATRICES",
     "design",
 ]
 
@@ -82,10 +83,13 @@ class PerturbatorEOM:
         Diagonal inertia matrix of the ``x`` coordinates (eqs 6-7, 6-25, 6-38).
     f_i : sympy.ImmutableMatrix
         Applied forces along ``x`` (gravity, or the rope force).
-    M, C, K : sympy.ImmutableMatrix
-        Linearised mass, damping and stiffness matrices (eqs 6-11 -- 6-13,
-        6-27 -- 6-29, 6-40 -- 6-42); units follow ``q`` (kg m**2, kg m, kg for
-        ``[phi, u]``).
+    M : sympy.ImmutableMatrix
+        Linearised mass matrix (eqs 6-11, 6-27, 6-40); units follow ``q``
+        (kg m**2, kg m, kg for ``[phi, u]``).
+    C : sympy.ImmutableMatrix
+        Linearised damping matrix (eqs 6-12, 6-28, 6-41).
+    K : sympy.ImmutableMatrix
+        Linearised stiffness matrix (eqs 6-13, 6-29, 6-42).
     F : sympy.ImmutableMatrix
         Generalised applied force at the upright state that is not a function
         of ``q`` (zero for gravity; ``[-h f]`` for the rope).
@@ -112,9 +116,9 @@ class PerturbatorEOM:
     F: sp.ImmutableMatrix
     roll_sign: int
     parameters: tuple
-    x_name: str = ""
-    x_unit: str = ""
-    equations: str = ""
+    x_name: str
+    x_unit: str
+    equations: str
     _lambdas: dict = field(default_factory=dict, repr=False, compare=False)
 
     def numeric(self, values: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -134,7 +138,7 @@ class PerturbatorEOM:
         Examples
         --------
         >>> M, C, K = sliding_mass_perturbator().numeric({"m": 10.0, "h": 0.7})
-        >>> float(M[0, 0]), round(float(K[0, 0]), 2)
+        >>> round(float(M[0, 0]), 2), round(float(K[0, 0]), 2)
         (4.9, -68.67)
         """
         args = _parameter_values(self, values)
@@ -332,6 +336,31 @@ DESIGNS = {
     "slider": sliding_mass_perturbator,
     "lateral": lateral_accelerator,
     "rope": rope_perturbator,
+}
+
+
+_S2 = sp.sqrt(2)
+
+#: ``(M, C, K)`` as printed in the thesis (references for tests and the chapter):
+#: eqs 6-11 -- 6-13 (swing), 6-27 -- 6-29 (slider), 6-40 -- 6-42 (lateral).
+THESIS_MATRICES = {
+    "swing": (
+        sp.ImmutableMatrix([[m * (h**2 - _S2 * h * r + r**2), m * r * (2 * r - _S2 * h) / 2],
+                            [m * r * (2 * r - _S2 * h) / 2, m * r**2]]),
+        sp.ImmutableMatrix.zeros(2, 2),
+        sp.ImmutableMatrix([[-m * (2 * g * h - _S2 * r * g) / 2, _S2 * r * m * g / 2],
+                            [_S2 * r * m * g / 2, _S2 * r * m * g / 2]]),
+    ),
+    "slider": (
+        sp.ImmutableMatrix([[m * h**2, m * h], [m * h, m]]),
+        sp.ImmutableMatrix.zeros(2, 2),
+        sp.ImmutableMatrix([[-m * g * h, -m * g], [-m * g, 0]]),
+    ),
+    "lateral": (
+        sp.ImmutableMatrix([[m * h**2, m * h], [m * h, m]]),
+        sp.ImmutableMatrix.zeros(2, 2),
+        sp.ImmutableMatrix([[-m * g * h, 0], [0, 0]]),
+    ),
 }
 
 

@@ -41,6 +41,7 @@ __all__ = [
     "swept_sine",
     "band_multisine",
     "signal_properties",
+    "table_b_1",
 ]
 
 #: Seed of the book's multisine phases (any fixed value; chosen once, never tuned).
@@ -276,9 +277,9 @@ def multisine_from_phases(lines, amplitudes, phases, N: int) -> np.ndarray:
     Examples
     --------
     >>> x = multisine_from_phases([1], [2.0], [0.0], 8)
-    >>> np.round(x, 6)
+    >>> np.round(x, 6) + 0.0
     array([ 2.      ,  1.414214,  0.      , -1.414214, -2.      , -1.414214,
-           -0.      ,  1.414214])
+            0.      ,  1.414214])
     """
     X = np.zeros(N // 2 + 1, dtype=complex)
     X[np.asarray(lines, dtype=int)] = 0.5 * N * np.asarray(amplitudes) * np.exp(1j * np.asarray(phases))
@@ -335,7 +336,7 @@ def schroeder_phases(n: int) -> np.ndarray:
     array([ 0.    , -2.0944, -6.2832])
     """
     j = np.arange(1, int(n) + 1)
-    return -np.pi * j * (j - 1) / n
+    return -np.pi * j * (j - 1) / n + 0.0  # + 0.0 turns -0.0 into 0.0
 
 
 def minimize_crest_factor(
@@ -375,11 +376,12 @@ def minimize_crest_factor(
     Examples
     --------
     >>> k, a = np.arange(1, 11), np.ones(10)
-    >>> phi = minimize_crest_factor(k, a, np.zeros(10), 256)
-    >>> cf0 = crest_factor(multisine_from_phases(k, a, np.zeros(10), 256))
+    >>> phi0 = schroeder_phases(10)
+    >>> phi = minimize_crest_factor(k, a, phi0, 256)
+    >>> cf0 = crest_factor(multisine_from_phases(k, a, phi0, 256))
     >>> cf1 = crest_factor(multisine_from_phases(k, a, phi, 256))
-    >>> bool(cf1 < 0.5 * cf0)
-    True
+    >>> round(cf0, 2), bool(cf1 < 0.8 * cf0)
+    (1.92, True)
     """
     lines = np.asarray(lines, dtype=int)
     amp = np.asarray(amplitudes, dtype=float)
@@ -406,8 +408,10 @@ def minimize_crest_factor(
     phi = best_phi.copy()
     # stage 2: L_p refinement
     for p in p_sequence:
+        # BFGS for few phases (scipy's L-BFGS-B has a large per-iteration overhead), L-BFGS-B for many
+        method = "BFGS" if phi.size <= 200 else "L-BFGS-B"
         res = optimize.minimize(
-            _lp_objective, phi, args=(lines, amp, N, float(p)), jac=True, method="L-BFGS-B",
+            _lp_objective, phi, args=(lines, amp, N, float(p)), jac=True, method=method,
             options={"maxiter": 300},
         )
         phi = res.x
@@ -594,6 +598,60 @@ def signal_properties(x, fs: float, f_band: tuple[float, float]) -> dict:
         "band_power_fraction": float(np.sum(weight[band] * P[band]) / N),
         "crest_factor": crest_factor(xn),
     }
+
+
+def table_b_1(fs: float = 200.0, N: int = 2**15, f_band: tuple[float, float] = (0.2, 4.0),
+              seed: int = DEFAULT_SEED) -> dict:
+    """The four signals of Appendix B and their Table B-1 properties.
+
+    Signals (each scaled to unit rms): Gaussian white noise (not band-limited,
+    as Table B-1's spectral density of 1 implies); the swept sine of eq B-5 from
+    ``f_band[0]`` to ``f_band[1]`` over ``T = N / fs``; the random-phase
+    multisine on every DFT line in ``f_band`` (eqs B-6, B-7); the same
+    multisine crested (B-4).
+
+    Parameters
+    ----------
+    fs : float
+        Sampling frequency (Hz).
+    N : int
+        Number of samples.
+    f_band : (float, float)
+        Band (Hz).
+    seed : int
+        Seed for the noise and the random phases.
+
+    Returns
+    -------
+    dict
+        ``t`` (N,), ``signals`` (name -> ndarray (N,)), ``properties``
+        (name -> :func:`signal_properties` dict). Predictability (the last row of
+        Table B-1) is a judgement about what a human can anticipate, not a
+        property computed here.
+
+    References
+    ----------
+    Thesis Appendix B, Table B-1, Fig B-1.
+
+    Examples
+    --------
+    >>> tb = table_b_1(fs=20.0, N=2**11, f_band=(0.05, 4.0), seed=1)
+    >>> sorted(tb["properties"])
+    ['crested multisine', 'random-phase multisine', 'swept sine', 'white noise']
+    """
+    fs, N = _check_fs_N(fs, N)
+    t = np.arange(N) / fs
+    sw = swept_sine(t, f_band[0], f_band[1])
+    sigs = {
+        "white noise": white_noise(fs, N, seed=seed),
+        "swept sine": sw / np.sqrt(np.mean(sw**2)),
+        "random-phase multisine": band_multisine(fs, N, f_band, seed=seed),
+        "crested multisine": band_multisine(fs, N, f_band, seed=seed, crested=True),
+    }
+    props = {}
+    for name, x in sigs.items():
+        props[name] = signal_properties(x, fs, f_band)
+    return {"t": t, "signals": sigs, "properties": props}
 
 
 # --------------------------------------------------------------------------- private

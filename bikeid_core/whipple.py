@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -63,9 +62,13 @@ _POSITIVE = (
 def benchmark_parameters() -> dict[str, float]:
     """Return the Meijaard et al. (2007) benchmark bicycle parameters.
 
-    Read from the benchmark parameter file shipped with ``bicycleparameters``
-    (``app-data/bicycles/Benchmark/Parameters/BenchmarkBenchmark.txt``), with
-    the (zero) uncertainties removed.
+    Taken from ``dtk.bicycle.benchmark_parameters`` (DynamicistToolKit, a
+    dependency of ``bicycleparameters``), which holds the full-precision
+    values of Meijaard et al. (2007, Table 1). The text file
+    ``app-data/bicycles/Benchmark/Parameters/BenchmarkBenchmark.txt`` shipped
+    with ``bicycleparameters`` is *not* used: it rounds ``IHxx``, ``IHzz`` and
+    ``IHxz`` (0.0589, 0.0071, -0.0076 instead of 0.05892, 0.00708, -0.00756),
+    which moves the weave speed by 1e-4 m/s.
 
     Returns
     -------
@@ -84,15 +87,9 @@ def benchmark_parameters() -> dict[str, float]:
     >>> par["w"], par["mB"], round(par["lam"], 6)
     (1.02, 85.0, 0.314159)
     """
-    from bicycleparameters import io as bp_io
+    from dtk.bicycle import benchmark_parameters as _dtk_benchmark
 
-    import bicycleparameters
-
-    path = (Path(bicycleparameters.__file__).parent / "app-data" / "bicycles"
-            / "Benchmark" / "Parameters" / "BenchmarkBenchmark.txt")
-    if not path.exists():
-        raise FileNotFoundError(f"benchmark parameter file not found in bicycleparameters: {path}")
-    raw = bp_io.remove_uncertainties(bp_io.load_parameter_text_file(str(path)))
+    raw = _dtk_benchmark()
     return {name: float(raw[name]) for name in PARAMETER_NAMES}
 
 
@@ -188,8 +185,8 @@ def canonical_matrices(par: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, n
     --------
     >>> M, C1, K0, K2 = canonical_matrices(benchmark_parameters())
     >>> np.round(M, 6)
-    array([[80.812 ,  2.3234],
-           [ 2.3234,  0.3006]])
+    array([[80.81722 ,  2.319413],
+           [ 2.319413,  0.297842]])
     """
     from bicycleparameters.bicycle import benchmark_par_to_canonical
 
@@ -576,7 +573,7 @@ def heading_and_path(t, delta, v, w, c, lam, delta_dot=None):
     --------
     >>> t = np.linspace(0.0, 1.0, 101)
     >>> psi, x, y = heading_and_path(t, np.zeros(101), 5.0, 1.02, 0.08, np.pi / 10)
-    >>> float(x[-1]), float(y[-1])
+    >>> round(float(x[-1]), 9), float(y[-1])
     (5.0, 0.0)
     """
     t = _as_1d(t, "t")

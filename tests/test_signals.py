@@ -99,11 +99,12 @@ def test_swept_sine_instantaneous_frequency():
     t = np.arange(int(fs * T)) / fs
     u = signals.swept_sine(t, 0.5, 2.0, A=0.5)
     assert np.max(np.abs(u)) == pytest.approx(1.0, abs=1e-3)
-    # zero crossings: local frequency near the start ~0.5 Hz, near the end ~2 Hz
-    z = t[np.nonzero(np.diff(np.signbit(u)))[0]]
-    f_start = 0.5 / np.mean(np.diff(z[:4]))
-    f_end = 0.5 / np.mean(np.diff(z[-4:]))
-    assert f_start == pytest.approx(0.5, rel=0.1) and f_end == pytest.approx(2.0, rel=0.05)
+    # local frequency from successive zero crossings follows f_min + (f_max - f_min) t / T
+    i = np.nonzero(np.diff(np.signbit(u)))[0]
+    z = t[i] - u[i] * (t[i + 1] - t[i]) / (u[i + 1] - u[i])  # linear interpolation
+    f_local = 0.5 / np.diff(z)
+    t_mid = 0.5 * (z[1:] + z[:-1])
+    np.testing.assert_allclose(f_local, 0.5 + 1.5 * t_mid / T, rtol=0.01)
 
 
 def test_signal_properties_limits():

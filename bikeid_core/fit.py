@@ -1,0 +1,1559 @@
+"""Parametric identification of the rider's feedback gains (thesis section 4-2-2).
+
+The model structure is eq 4-38: the closed loop of the known bicycle
+(:class:`bikeid_core.whipple.WhippleModel`), the lateral-force map ``H_fw`` and
+the rider model of eq 2-19,
+
+.. math:: K(s) = G_{nm}(s)\\,G_\\tau(s)\\,[K_\\phi(s),\\ K_\\delta(s)],
+          \\quad K_x(s) = k_{xp} + k_{xi}/s + k_{xd}s + k_{xdd}s^2,
+
+with the eight gains ``theta`` of :data:`bikeid_core.rider.GAIN_NAMES` (sign
+convention ``u = +K y``: positive ``k_phi_p`` steers into the fall). The
+criterion is the output error of eq 4-40: the FIR model's steer response minus
+the parametric model's steer response, both driven by the pre-processed
+measured force.
+
+Speed comes from the structure: the closed-loop state matrix is affine in the
+gains and is built directly (7 states: ``phi_dot, delta_dot, phi, delta, xi,
+T, T_dot`` where ``xi`` integrates ``k_phi_i phi + k_delta_i delta`` and
+``T, T_dot`` are the neuromuscular-lag states). It is discretised once per
+evaluation (zero- or first-order hold, one matrix exponential) and filtered in
+compiled code: a complex Schur form turns the state recursion into a
+triangular cascade of first-order ``scipy.signal.lfilter`` calls, which is
+exact, stable for defective eigenvalues and has no Python time loop.
+
+The time delay ``G_tau`` is either absent (``"none"``), a Pade approximation
+(``"pade"``, eq 4-42) or an exact delay of ``round(tau_d*fs)`` samples in
+discrete time (``"exact"``).
+
+An unstable candidate closed loop is scored, by definition, as ten times the
+error of a model that gives *no* response, inflated by its growth rate:
+``e = 10 (1 + sigma) target`` with ``sigma = fs ln(max |z|) >= 0`` (1/s, taken
+per second). Its cost is at least 100 times that of a zero model, so a
+trust-region step from any sensible stable point into the unstable region is
+rejected; the reported VAF of an unstable model is 0 % (no usable response),
+which is how Table 4-1 reports its failing reductions.
+
+References
+----------
+de Lange (2011), thesis eq 2-15..2-19, 2-34, 4-20, 4-23, 4-38..4-43, Table 4-1.
+Ljung (1987), System Identification, chapter 7.
+"""
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import functools
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+import scipy.signal
+
+from .rider import GAIN_NAMES, OMEGA_C, ZETA
+
+__all__ = [
+    "DELAYS",
+    "PENALTY_FACTOR",
+    "TABLE_4_1",
+    "FitProblem",
+    "FitResult",
+    "problem_from_run",
+    "closed_loop_matrices",
+    "closed_loop_poles",
+    "simulate",
+    "simulate_steer",
+    "residual",
+    "vaf",
+    "fit_gains",
+    "jacobian",
+    "initial_gains",
+    "reduction_sequence",
+    "orthogonal_reduction",
+    "gain_contributions",
+    "impulse_response",
+    "delay_margin",
+    "single_thread_blas",
+]
+
+#: Delay models: none, Pade (eq 4-42), exact (integer sample delay, discrete time).
+DELAYS = ("none", "pade", "exact")
+#: An unstable loop's residual is ``PENALTY_FACTOR (1 + sigma) target``: its cost is at
+#: least 100x that of a model with no response (VAF 0 %).
+PENALTY_FACTOR = 10.0
+
+_IDX = {name: i for i, name in enumerate(GAIN_NAMES)}
+
+
+def _row(v):
+    return dict(zip(GAIN_NAMES, v))
+
+
+#: Thesis Table 4-1 (gains in N m/rad, N m/(rad s), N m s/rad, N m s^2/rad; VAF %).
+#: ``None`` marks a gain that was removed (fixed to zero). Reference values only:
+#: they are shown beside ours and used by the tests, never as starting points.
+TABLE_4_1 = {
+    105: {
+        "v": 3.2,
+        "tau0": [
+            (_row([81.41, -7.68, 57.99, -1.98, -8.10, 182.73, -6.98, -0.21]), 97.56),
+            (_row([79.48, None, 57.50, -2.00, -8.19, 177.40, -6.99, -0.20]), 97.56),
+            (_row([54.66, None, 50.20, -0.87, None, 147.99, -5.30, -0.13]), 97.33),
+            (_row([52.18, None, 43.51, None, None, 131.94, -3.97, -0.14]), 97.09),
+            (_row([36.81, None, 32.99, None, None, 89.45, -3.25, None]), 94.24),
+            (_row([None, None, 32.80, None, None, 90.91, -1.72, None]), 0.00),
+        ],
+        "pade": [
+            (_row([67.32, -11.18, 48.26, 0.13, -2.69, 151.70, -4.99, -0.27]), 97.73),
+            (_row([69.15, -9.87, 49.03, None, -3.41, 153.84, -5.18, -0.27]), 97.73),
+            (_row([66.53, None, 48.41, None, -3.38, 147.06, -5.17, -0.27]), 97.71),
+            (_row([57.92, None, 49.67, None, None, 146.22, -5.22, -0.24]), 97.52),
+            (_row([-18.19, None, 53.42, None, None, 350.97, -3.47, None]), 0.00),
+        ],
+        "selected": {"tau0": 4, "pade": 3},
+    },
+    282: {
+        "v": 4.3,
+        "tau0": [
+            (_row([44.93, -56.22, 39.65, 1.16, 16.25, 277.79, -3.10, -0.05]), 99.31),
+            (_row([29.98, -40.27, 33.78, 1.60, 21.72, 222.31, -2.05, None]), 99.26),
+            (_row([29.58, None, 33.79, 1.26, 17.08, 195.40, -2.74, None]), 98.75),
+            (_row([299.44, None, 0.87, None, -54.16, -446.57, -16.06, None]), 0.00),
+        ],
+        "selected": {"tau0": 2},
+    },
+    285: {
+        "v": 7.4,
+        "tau0": [
+            (_row([97.95, -128.03, 58.78, -0.63, -30.42, 1424.31, -14.10, -0.19]), 96.15),
+            (_row([77.81, -108.86, 51.84, None, -1.34, 1230.16, -11.43, -0.13]), 96.12),
+            (_row([76.54, -108.23, 51.83, None, None, 1226.80, -11.44, -0.12]), 96.11),
+            (_row([62.40, -42.25, 42.19, None, None, 886.86, -10.34, None]), 95.25),
+            (_row([59.20, None, 41.56, None, None, 816.11, -10.56, None]), 95.06),
+            (_row([None, None, 68.98, None, None, 1372.49, -19.47, None]), 0.00),
+        ],
+        "selected": {"tau0": 4},
+    },
+}
+
+
+@contextlib.contextmanager
+def single_thread_blas():
+    """Run the enclosed code with OpenBLAS limited to one thread (restored after).
+
+    The fits do many small matrix operations; on a shared 2-core machine
+    OpenBLAS worker threads spinning between calls make them 5-20x slower.
+    The thread count is set through the OpenBLAS libraries bundled with numpy
+    and scipy (found in ``/proc/self/maps``); where that is not possible this
+    is a no-op.
+
+    Examples
+    --------
+    >>> with single_thread_blas():
+    ...     _ = np.ones((3, 3)) @ np.ones(3)
+    """
+    libs = _openblas_handles()
+    old = []
+    for get, set_ in libs:
+        try:
+            old.append(int(get()))
+            set_(1)
+        except Exception:  # pragma: no cover - defensive
+            old.append(None)
+    try:
+        yield
+    finally:
+        for (get, set_), n in zip(libs, old):
+            if n is not None:
+                set_(n)
+
+
+def _single_threaded(func):
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        with single_thread_blas():
+            return func(*args, **kwargs)
+    return wrapper
+
+
+_BLAS_HANDLES = None
+
+
+def _openblas_handles():
+    global _BLAS_HANDLES
+    if _BLAS_HANDLES is None:
+        handles = []
+        try:
+            paths = {line.split()[-1] for line in open("/proc/self/maps") if "openblas" in line.lower()}
+        except OSError:
+            paths = set()
+        for path in sorted(paths):
+            try:
+                lib = ctypes.CDLL(path)
+            except OSError:
+                continue
+            for suffix in ("64_", "", "_"):
+                for stem in ("scipy_openblas", "openblas"):
+                    s_name, g_name = f"{stem}_set_num_threads{suffix}", f"{stem}_get_num_threads{suffix}"
+                    if hasattr(lib, s_name) and hasattr(lib, g_name):
+                        set_, get = getattr(lib, s_name), getattr(lib, g_name)
+                        set_.argtypes = [ctypes.c_int]
+                        get.restype = ctypes.c_int
+                        handles.append((get, set_))
+                        break
+                else:
+                    continue
+                break
+        _BLAS_HANDLES = handles
+    return _BLAS_HANDLES
+
+
+@dataclass(frozen=True, eq=False)
+class FitProblem:
+    """Everything the output-error criterion of eq 4-40 needs.
+
+    Parameters
+    ----------
+    bike : WhippleModel
+        Bicycle with passive rider (anything with ``A(v)`` (4x4) and ``B()``
+        (4x2) for ``x = [phi_dot, delta_dot, phi, delta]``, ``f = [T_phi, T_delta]``).
+    v : float
+        Forward speed (m/s).
+    H_fw : array_like, shape (2,)
+        Map from the lateral force w (N) to the generalised forces
+        ``[T_phi, T_delta]`` (m), eq 2-24 / 3-1.
+    w : array_like, shape (N,)
+        Pre-processed measured lateral force (N), sampled at ``fs``.
+    target : array_like, shape (N,)
+        Steer response of the FIR model to ``w`` (rad): the fit target.
+    fs : float
+        Sample rate (Hz).
+    measured : array_like, shape (N,), optional
+        Measured (pre-processed) steer angle (rad), for the second VAF.
+    omega_c : float, optional
+        Neuromuscular cut-off frequency (rad/s), default ``rider.OMEGA_C``.
+    zeta : float, optional
+        Neuromuscular damping ratio (-), default ``rider.ZETA``.
+    delay : {"none", "pade", "exact"}, optional
+        Time-delay model (see module docstring).
+    tau_d : float, optional
+        Time delay (s), used by ``"pade"`` and ``"exact"``; default 0.03.
+    pade_order : int, optional
+        Order of the Pade approximation, default 2 (eq 4-42).
+    hold : {"foh", "zoh"}, optional
+        Inter-sample assumption for ``w`` when discretising: first-order
+        (linear interpolation, MATLAB ``lsim``'s choice for smooth inputs) or
+        zero-order hold.
+
+    Examples
+    --------
+    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
+    >>> bike = WhippleModel.from_parameters(benchmark_parameters())
+    >>> w = np.zeros(200); w[10:20] = 50.0
+    >>> p = FitProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(200), 200.0)
+    >>> p.n_samples, p.delay
+    (200, 'none')
+    """
+
+    bike: object
+    v: float
+    H_fw: np.ndarray
+    w: np.ndarray
+    target: np.ndarray
+    fs: float
+    measured: np.ndarray | None = None
+    omega_c: float = OMEGA_C
+    zeta: float = ZETA
+    delay: str = "none"
+    tau_d: float = 0.03
+    pade_order: int = 2
+    hold: str = "foh"
+
+    def __post_init__(self):
+        H = np.asarray(self.H_fw, dtype=float).reshape(-1)
+        if H.shape != (2,) or not np.all(np.isfinite(H)):
+            raise ValueError(f"H_fw must be 2 finite numbers [T_phi/w, T_delta/w] (m), got {self.H_fw!r}")
+        w = np.asarray(self.w, dtype=float).reshape(-1)
+        target = np.asarray(self.target, dtype=float).reshape(-1)
+        if w.size < 2 or target.shape != w.shape:
+            raise ValueError(f"w and target must be 1-D of equal length >= 2, got {w.shape} and {target.shape}")
+        if not (np.all(np.isfinite(w)) and np.all(np.isfinite(target))):
+            raise ValueError("w and target must be finite (remove NaNs in pre-processing)")
+        measured = self.measured
+        if measured is not None:
+            measured = np.asarray(measured, dtype=float).reshape(-1)
+            if measured.shape != w.shape:
+                raise ValueError(f"measured must match w in length, got {measured.shape} vs {w.shape}")
+        if not (np.isfinite(self.fs) and self.fs > 0):
+            raise ValueError(f"fs must be a positive sample rate (Hz), got {self.fs!r}")
+        if not (np.isfinite(self.v) and self.v >= 0):
+            raise ValueError(f"v must be a forward speed >= 0 (m/s), got {self.v!r}")
+        if self.delay not in DELAYS:
+            raise ValueError(f"delay must be one of {DELAYS}, got {self.delay!r}")
+        if self.hold not in ("foh", "zoh"):
+            raise ValueError(f"hold must be 'foh' or 'zoh', got {self.hold!r}")
+        if not (np.isfinite(self.tau_d) and self.tau_d >= 0):
+            raise ValueError(f"tau_d must be >= 0 (s), got {self.tau_d!r}")
+        if not (self.omega_c > 0 and self.zeta > 0):
+            raise ValueError(f"omega_c and zeta must be > 0, got {self.omega_c!r}, {self.zeta!r}")
+        for name, val in (("H_fw", H), ("w", w), ("target", target), ("measured", measured)):
+            if val is not None:
+                val.setflags(write=False)
+            object.__setattr__(self, name, val)
+        object.__setattr__(self, "v", float(self.v))
+        object.__setattr__(self, "fs", float(self.fs))
+
+    @property
+    def n_samples(self) -> int:
+        """Number of samples N."""
+        return int(self.w.size)
+
+    @property
+    def delay_samples(self) -> int:
+        """Exact delay in samples, ``round(tau_d * fs)``."""
+        return int(round(self.tau_d * self.fs))
+
+    def with_(self, **changes) -> "FitProblem":
+        """Return a copy with some fields changed (e.g. ``delay="pade"``)."""
+        return replace(self, **changes)
+
+
+@dataclass(frozen=True, eq=False)
+class FitResult:
+    """Outcome of one least-squares fit.
+
+    Attributes
+    ----------
+    gains : ndarray, shape (8,)
+        All eight gains in :data:`GAIN_NAMES` order (0 when fixed).
+    free : tuple of str
+        Names of the fitted gains.
+    cost : float
+        ``0.5 * sum(e**2)`` (rad^2) at the optimum (eq D-2).
+    vaf_fir : float
+        VAF (%, eq 4-23) of the model's steer response against the FIR response.
+    vaf_measured : float
+        VAF (%) against the measured steer angle (NaN when not given).
+    stable : bool
+        True when the closed loop is asymptotically stable.
+    residual : ndarray, shape (N,)
+        ``target - model`` (rad).
+    jacobian : ndarray, shape (N, n_free)
+        ``d residual / d theta_free`` (central differences) at the optimum.
+    nfev : int
+        Residual evaluations used by the optimiser.
+    time_s : float
+        Wall time of the fit (s).
+    delay : str
+        Delay model of the problem.
+    basis : ndarray or None
+        For fits in a reduced linear parameterisation ``theta = theta_ref * (T @ beta)``
+        (orthogonal reduction), the matrix T (8, k); None for plain gain fits.
+    """
+
+    gains: np.ndarray
+    free: tuple
+    cost: float
+    vaf_fir: float
+    vaf_measured: float
+    stable: bool
+    residual: np.ndarray
+    jacobian: np.ndarray
+    nfev: int
+    time_s: float
+    delay: str
+    basis: np.ndarray | None = field(default=None)
+
+    @property
+    def theta(self) -> np.ndarray:
+        """Free gains, shape (n_free,)."""
+        return np.array([self.gains[_IDX[n]] for n in self.free])
+
+    def gains_dict(self) -> dict:
+        """The eight gains as ``{name: value}`` (0.0 for fixed gains)."""
+        return {n: float(g) for n, g in zip(GAIN_NAMES, self.gains)}
+
+    def as_step(self) -> dict:
+        """JSON-ready reduction step ``{free, gains, vaf_fir, vaf_measured, cost, stable}``."""
+        return {
+            "free": list(self.free),
+            "gains": self.gains_dict(),
+            "vaf_fir": float(self.vaf_fir),
+            "vaf_measured": float(self.vaf_measured) if np.isfinite(self.vaf_measured) else None,
+            "cost": float(self.cost),
+            "stable": bool(self.stable),
+        }
+
+
+def problem_from_run(run_id: int = 105, *, delay: str = "none", H_fw="thesis", hold: str = "foh",
+                     tau_d: float | None = None, data_dir=None, identified=None,
+                     bike=None) -> FitProblem:
+    """Build the criterion of eq 4-40 for a measured run.
+
+    Loads the run, pre-processes it (``data.preprocess``, RiderID's
+    ``prefilter.m``), identifies the FIR model (``fir.identify_run``) and
+    takes the run's own bicycle+rider parameters for the Whipple model.
+
+    Parameters
+    ----------
+    run_id : int, optional
+        UC Davis run number (default 105).
+    delay : {"none", "pade", "exact"}, optional
+        Time-delay model.
+    H_fw : {"thesis", "virtual_power"} or array_like, optional
+        ``"thesis"``: eq 3-1 ``loop.H_FW_THESIS`` (Autolev, what RiderID used);
+        ``"virtual_power"``: ``external.lateral_force_map(run.parameters)``
+        (eq 2-24 at the default rope point); or two numbers (m).
+    hold : {"foh", "zoh"}, optional
+        Inter-sample assumption for the force.
+    tau_d : float, optional
+        Delay (s); default ``rider.TAU_D_PRINTED`` (0.03 s, eq 2-18).
+    data_dir : path, optional
+        Folder of the measured runs (default ``config.data_dir()``).
+    identified : fir.RunFIR, optional
+        Re-use an FIR identification of this run.
+    bike : WhippleModel, optional
+        Override the run's own bicycle model.
+
+    Returns
+    -------
+    FitProblem
+
+    Raises
+    ------
+    FileNotFoundError
+        When the run is not available (see ``bikeid_core.data``).
+
+    Examples
+    --------
+    >>> p = problem_from_run(105)                       # doctest: +SKIP
+    >>> p.n_samples, round(p.v, 2)                      # doctest: +SKIP
+    (11747, 3.17)
+    """
+    from . import data, external, fir, loop, rider, whipple
+
+    run = data.load_run(run_id, data_dir)
+    if identified is None:
+        identified = fir.identify_run(data.preprocess(run))
+    pre_speed = float(identified.w.size and data.preprocess(run).mean_speed)
+    if bike is None:
+        bike = whipple.WhippleModel.from_parameters(run.parameters)
+    if isinstance(H_fw, str):
+        if H_fw == "thesis":
+            H = loop.H_FW_THESIS
+        elif H_fw == "virtual_power":
+            H = external.lateral_force_map(run.parameters)
+        else:
+            raise ValueError(f"H_fw must be 'thesis', 'virtual_power' or two numbers, got {H_fw!r}")
+    else:
+        H = H_fw
+    return FitProblem(bike=bike, v=pre_speed, H_fw=H, w=identified.w, target=identified.steer_fir,
+                      fs=identified.fs, measured=identified.steer, delay=delay,
+                      tau_d=rider.TAU_D_PRINTED if tau_d is None else float(tau_d), hold=hold)
+
+
+# ---------------------------------------------------------------------------
+# model
+# ---------------------------------------------------------------------------
+
+def closed_loop_matrices(problem: FitProblem, gains, *, _has_int=None) -> tuple:
+    """State-space matrices of the closed loop w -> [phi, delta, T_delta_u] (eq 2-34, 4-38).
+
+    Parameters
+    ----------
+    problem : FitProblem
+        Bicycle, speed, ``H_fw``, neuromuscular lag and delay model.
+    gains : array_like, shape (8,)
+        Rider gains in :data:`GAIN_NAMES` order (SI units, see ``rider.RiderGains``).
+
+    Returns
+    -------
+    A, B, C, D : ndarray
+        For ``delay in ("none", "pade")``: continuous time, ``A`` (n, n) with
+        n = 7 (6 when both integral gains are 0, the integrator then being
+        unobservable) plus the Pade order, ``B`` (n, 1), ``C`` (3, n), ``D`` (3, 1);
+        outputs phi (rad), delta (rad), applied steer torque (N m).
+        For ``delay == "exact"``: the discrete-time (dt = 1/fs) matrices of
+        the loop with ``round(tau_d fs)`` sample delays, plus a fifth item
+        ``B1`` so that ``x[k+1] = A x[k] + B w[k] + B1 w[k+1]`` (first-order
+        hold; zero for zero-order hold).
+
+    References
+    ----------
+    Thesis eq 2-14..2-19, 2-34, 4-38, 4-42.
+
+    Examples
+    --------
+    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
+    >>> bike = WhippleModel.from_parameters(benchmark_parameters())
+    >>> p = FitProblem(bike, 3.0, [0.9, 0.01], np.zeros(10), np.zeros(10), 200.0)
+    >>> A, B, C, D = closed_loop_matrices(p, [1, 0, 20, 0, 0, 2, -4, 0])
+    >>> A.shape, B.shape, C.shape
+    ((7, 7), (7, 1), (3, 7))
+    """
+    k = _check_gains(gains)
+    A_S, B_S = _rider_bicycle_plant(problem, k, _has_int)
+    n = A_S.shape[0]
+    iT = n - 2
+    e_T = np.zeros(n)
+    e_T[iT] = 1.0
+    C_S = np.zeros((3, n))
+    C_S[0, 2] = C_S[1, 3] = 1.0
+    if problem.delay == "none":
+        A = A_S + np.outer(B_S[:, 1], e_T)
+        B = B_S[:, :1].copy()
+        C = C_S.copy()
+        C[2, iT] = 1.0
+        return A, B, C, np.zeros((3, 1))
+    if problem.delay == "pade":
+        Ap, Bp, Cp, Dp = _pade_ss(problem.tau_d, problem.pade_order)
+        m = Ap.shape[0]
+        A = np.zeros((n + m, n + m))
+        A[:n, :n] = A_S + Dp * np.outer(B_S[:, 1], e_T)
+        A[:n, n:] = np.outer(B_S[:, 1], Cp)
+        A[n:, :n] = np.outer(Bp, e_T)
+        A[n:, n:] = Ap
+        B = np.zeros((n + m, 1))
+        B[:n, 0] = B_S[:, 0]
+        C = np.zeros((3, n + m))
+        C[:, :n] = C_S
+        C[2, iT] = Dp
+        C[2, n:] = Cp
+        return A, B, C, np.zeros((3, 1))
+    return _exact_delay_discrete(problem, A_S, B_S, iT)
+
+
+def closed_loop_poles(problem: FitProblem, gains) -> np.ndarray:
+    """Closed-loop poles: continuous eigenvalues (1/s), or for ``"exact"`` the
+    discrete eigenvalues mapped to ``fs * log(z)`` (1/s).
+
+    Parameters
+    ----------
+    problem : FitProblem
+        The model set-up.
+    gains : array_like, shape (8,)
+        Rider gains.
+
+    Returns
+    -------
+    ndarray, complex, shape (n,)
+        Sorted by decreasing real part.
+
+    Examples
+    --------
+    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
+    >>> bike = WhippleModel.from_parameters(benchmark_parameters())
+    >>> p = FitProblem(bike, 3.0, [0.9, 0.01], np.zeros(10), np.zeros(10), 200.0)
+    >>> bool(closed_loop_poles(p, np.zeros(8)).real.max() > 0)   # benchmark bike, 3 m/s: weave unstable
+    True
+    """
+    mats = closed_loop_matrices(problem, gains)
+    lam = np.linalg.eigvals(mats[0])
+    if problem.delay == "exact":
+        lam = problem.fs * np.log(lam.astype(complex) + 0j)
+    return lam[np.argsort(-lam.real, kind="stable")]
+
+
+def simulate(problem: FitProblem, gains, w=None) -> tuple[np.ndarray, bool, float]:
+    """Simulate the closed loop from rest: outputs [phi, delta, T_delta_u].
+
+    Parameters
+    ----------
+    problem : FitProblem
+        Model set-up; its ``w`` is used unless ``w`` is given.
+    gains : array_like, shape (8,)
+        Rider gains.
+    w : array_like, shape (N,), optional
+        Lateral force (N) sampled at ``problem.fs``.
+
+    Returns
+    -------
+    y : ndarray, shape (N, 3)
+        phi (rad), delta (rad), applied steer torque (N m); zeros if unstable.
+    stable : bool
+        Whether the closed loop is asymptotically stable.
+    sigma : float
+        Growth rate (1/s) of the most unstable mode, ``fs ln max|z|`` (< 0 when stable).
+
+    Examples
+    --------
+    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
+    >>> bike = WhippleModel.from_parameters(benchmark_parameters())
+    >>> w = np.zeros(400); w[10:20] = 50.0
+    >>> p = FitProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(400), 200.0)
+    >>> y, stable, sigma = simulate(p, [1, 0, 20, 0, 0, 2, -4, 0])
+    >>> y.shape, stable
+    ((400, 3), True)
+    """
+    w = problem.w if w is None else np.asarray(w, dtype=float).reshape(-1)
+    Phi, G0, G1, C, D = _discrete(problem, gains)
+    return _filter(Phi, G0, G1, C, D, w, problem.fs)
+
+
+def simulate_steer(problem: FitProblem, gains) -> np.ndarray:
+    """Steer-angle response (rad) of the closed loop to ``problem.w``; shape (N,).
+
+    Zeros when the closed loop is unstable (see module docstring).
+
+    Examples
+    --------
+    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
+    >>> bike = WhippleModel.from_parameters(benchmark_parameters())
+    >>> w = np.zeros(400); w[10:20] = 50.0
+    >>> p = FitProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(400), 200.0)
+    >>> simulate_steer(p, [1, 0, 20, 0, 0, 2, -4, 0]).shape
+    (400,)
+    """
+    y, _, _ = simulate(problem, gains)
+    return y[:, 1]
+
+
+def residual(problem: FitProblem, gains) -> np.ndarray:
+    """Output error ``e = target - delta_model`` (rad) of eq 4-40, with the
+    instability penalty ``e = PENALTY_FACTOR (1 + sigma) target`` for unstable
+    loops (sigma: growth rate in 1/s, taken per second); shape (N,).
+
+    Examples
+    --------
+    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
+    >>> bike = WhippleModel.from_parameters(benchmark_parameters())
+    >>> w = np.zeros(400); w[10:20] = 50.0
+    >>> p = FitProblem(bike, 2.0, [0.9, 0.01], w, np.ones(400), 200.0)
+    >>> bool(np.all(residual(p, np.zeros(8)) >= PENALTY_FACTOR))   # uncontrolled bike at 2 m/s: unstable
+    True
+    """
+    y, stable, sigma = simulate(problem, gains)
+    if not stable:
+        return problem.target * (PENALTY_FACTOR * (1.0 + max(sigma, 0.0)))
+    return problem.target - y[:, 1]
+
+
+def vaf(y, y_hat, *, remove_mean: bool = False) -> float:
+    """Variance accounted for (%), eq 4-23: ``100 (1 - sum (y - y_hat)^2 / sum y^2)``.
+
+    Parameters
+    ----------
+    y : array_like, shape (N,)
+        Reference signal.
+    y_hat : array_like, shape (N,)
+        Model signal.
+    remove_mean : bool, optional
+        Use variances instead of sums of squares (RiderID's ``vaf.m``:
+        ``1 - cov(y - y_hat)/cov(y)``).
+
+    Returns
+    -------
+    float
+        VAF in percent (100 is a perfect fit; may be negative).
+
+    Examples
+    --------
+    >>> vaf([1.0, -1.0, 2.0], [1.0, -1.0, 1.0])
+    83.33333333333334
+    """
+    y = np.asarray(y, dtype=float)
+    e = y - np.asarray(y_hat, dtype=float)
+    if remove_mean:
+        return float(100.0 * (1.0 - np.var(e, ddof=1) / np.var(y, ddof=1)))
+    return float(100.0 * (1.0 - np.sum(e**2) / np.sum(y**2)))
+
+
+# ---------------------------------------------------------------------------
+# fitting
+# ---------------------------------------------------------------------------
+
+@_single_threaded
+def fit_gains(problem: FitProblem, theta0, free=GAIN_NAMES, *, fixed=None, basis=None,
+              beta0=None, max_nfev: int = 400, xtol: float = 1e-12, ftol: float = 1e-14) -> FitResult:
+    """Least-squares fit of the rider gains (eq 4-40, 4-41) by trust-region reflective.
+
+    Parameters
+    ----------
+    problem : FitProblem
+        Criterion set-up.
+    theta0 : array_like
+        Starting values: shape (8,) (all gains; the free ones are used) or
+        (n_free,). With ``basis``: the reference gains ``theta_ref`` (8,).
+    free : sequence of str, optional
+        Names of the gains to fit; the others are fixed (to 0 unless ``fixed``).
+    fixed : dict, optional
+        Values for fixed gains (default 0), e.g. for continuation.
+    basis : ndarray, shape (8, k), optional
+        Fit ``theta = theta_ref * (basis @ beta)`` (element-wise scaling by the
+        reference, i.e. normalised coordinates of eq 4-43) instead of
+        individual gains; ``beta`` starts at ``beta0`` or else at the
+        least-squares projection of 1.
+    beta0 : array_like, shape (k,), optional
+        Start of ``beta`` for basis fits.
+    max_nfev, xtol, ftol : optional
+        Passed to :func:`scipy.optimize.least_squares`.
+
+    Returns
+    -------
+    FitResult
+
+    Raises
+    ------
+    ValueError
+        For unknown gain names or an unstable starting point (use
+        :func:`initial_gains`).
+
+    References
+    ----------
+    Thesis eq 4-40, 4-41 (``lsqnonlin``, trust region); Ljung (1987) ch. 7.
+
+    Examples
+    --------
+    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
+    >>> bike = WhippleModel.from_parameters(benchmark_parameters())
+    >>> w = np.zeros(600); w[10:30] = 50.0
+    >>> p0 = FitProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(600), 200.0)
+    >>> true = np.array([1, 0, 20, 0, 0, 2, -4, 0.0])
+    >>> p = p0.with_(target=simulate_steer(p0, true))
+    >>> r = fit_gains(p, true * 1.2, free=("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"))
+    >>> bool(np.allclose(r.gains, true, rtol=1e-4)), round(r.vaf_fir, 3)
+    (True, 100.0)
+    """
+    t0 = time.perf_counter()
+    free = _check_free(free)
+    base = np.zeros(8)
+    if fixed:
+        for name, val in fixed.items():
+            if name not in _IDX:
+                raise ValueError(f"unknown gain {name!r} in fixed; names are {GAIN_NAMES}")
+            base[_IDX[name]] = float(val)
+    theta0 = np.asarray(theta0, dtype=float).reshape(-1)
+    idx = np.array([_IDX[n] for n in free], dtype=int)
+    if basis is not None:
+        T = np.asarray(basis, dtype=float)
+        if T.ndim != 2 or T.shape[0] != 8 or theta0.shape != (8,):
+            raise ValueError("basis must have shape (8, k) and theta0 shape (8,) (the reference gains)")
+        L = theta0[:, None] * T                      # gains = base + L beta
+        x0 = np.linalg.lstsq(T, (theta0 != 0).astype(float), rcond=None)[0] if beta0 is None \
+            else np.asarray(beta0, dtype=float)
+        names = tuple(f"beta_{i}" for i in range(T.shape[1]))
+    else:
+        T = None
+        L = np.zeros((8, idx.size))
+        L[idx, np.arange(idx.size)] = 1.0
+        if theta0.shape == (8,):
+            x0 = theta0[idx].copy()
+        elif theta0.shape == (len(free),):
+            x0 = theta0.copy()
+        else:
+            raise ValueError(f"theta0 must have shape (8,) or ({len(free)},), got {theta0.shape}")
+        names = free
+    rows = np.flatnonzero(np.any(L != 0.0, axis=1))
+    has_int = bool(np.any(L[[1, 5]] != 0.0) or base[1] != 0.0 or base[5] != 0.0)
+
+    def to_gains(x):
+        return base + L @ x
+
+    def fun(x):
+        return residual(problem, to_gains(x))
+
+    def jac(x):
+        if problem.delay != "exact":
+            S = _steer_sensitivities(problem, to_gains(x), rows, has_int)
+            if S is not None:
+                return -S @ L[rows]
+        return _jacobian(problem, to_gains, x)
+
+    _, stable0, sigma0 = simulate(problem, to_gains(x0))
+    if not stable0:
+        raise ValueError(
+            f"starting gains give an unstable closed loop (growth rate {sigma0:.3g} 1/s); "
+            "start from a stabilising point, e.g. bikeid_core.fit.initial_gains(problem, seed)")
+    if problem.delay == "exact":
+        sol = scipy.optimize.least_squares(fun, x0, method="trf", jac="2-point", x_scale="jac",
+                                           max_nfev=max_nfev, xtol=xtol, ftol=ftol, gtol=1e-12)
+        # polish with central differences (the k_phi_i valley is flat)
+        sol2 = scipy.optimize.least_squares(fun, sol.x, method="trf", jac=jac, x_scale="jac",
+                                            max_nfev=50, xtol=1e-14, ftol=1e-15, gtol=1e-15)
+        if sol2.cost <= sol.cost:
+            sol2.nfev += sol.nfev
+            sol = sol2
+    else:
+        sol = scipy.optimize.least_squares(fun, x0, method="trf", jac=jac, x_scale="jac",
+                                           max_nfev=max_nfev, xtol=xtol, ftol=ftol, gtol=1e-15)
+    J = jac(sol.x)
+    return _result(problem, to_gains(sol.x), names, J, sol.nfev, time.perf_counter() - t0, basis=T)
+
+
+@_single_threaded
+def jacobian(problem: FitProblem, gains, free=GAIN_NAMES) -> np.ndarray:
+    """Jacobian ``d e / d theta_free`` of the residual (eq D-9), shape (N, n_free).
+
+    Exact derivative of the discretised model (Frechet derivative of the
+    hold-equivalent matrix exponential) for delays "none" and "pade";
+    central differences for "exact" or an unstable loop.
+
+    Parameters
+    ----------
+    problem : FitProblem
+        Criterion set-up.
+    gains : array_like, shape (8,)
+        All eight gains (the point of evaluation).
+    free : sequence of str, optional
+        Gains to differentiate with respect to.
+
+    Returns
+    -------
+    ndarray, shape (N, n_free)
+        rad per gain unit; equals ``-psi`` of eq 4-26.
+
+    Examples
+    --------
+    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
+    >>> bike = WhippleModel.from_parameters(benchmark_parameters())
+    >>> w = np.zeros(300); w[10:30] = 50.0
+    >>> p = FitProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(300), 200.0)
+    >>> g = np.array([1, 0, 20, 0, 0, 2, -4, 0.0])
+    >>> J = jacobian(p, g, ("k_phi_p", "k_delta_i"))
+    >>> J.shape
+    (300, 2)
+    """
+    k = _check_gains(gains)
+    free = _check_free(free)
+    idx = [_IDX[n] for n in free]
+    has_int = bool(k[1] != 0.0 or k[5] != 0.0 or "k_phi_i" in free or "k_delta_i" in free)
+    if problem.delay != "exact":
+        S = _steer_sensitivities(problem, k, idx, has_int)
+        if S is not None:
+            return -S
+
+    def to_gains(x):
+        g = k.copy()
+        g[idx] = x
+        return g
+    return _jacobian(problem, to_gains, k[idx])
+
+
+@_single_threaded
+def initial_gains(problem: FitProblem, seed: int, free=GAIN_NAMES, *, n_candidates: int = 4000,
+                  n_evaluate: int = 40, magnitude=(0.1, 300.0), signs=None) -> np.ndarray:
+    """Seeded, stability-filtered random search for a starting point (thesis: "random search").
+
+    Draws ``n_candidates`` gain vectors with log-uniform magnitudes in
+    ``magnitude`` (scaled per gain type: p x 1, i x 1, d x 0.3, dd x 0.01) and
+    signs from ``signs`` (default: ``k_phi_p, k_phi_d > 0`` -- steer into the
+    fall, the physical premise of the model -- all others random), keeps the
+    ones with a stable closed loop (one batched eigenvalue call), evaluates the
+    criterion for up to ``n_evaluate`` of them and returns the best. It never
+    looks at published gains.
+
+    Parameters
+    ----------
+    problem : FitProblem
+        Criterion set-up (the delay model is respected).
+    seed : int
+        Seed of ``numpy.random.default_rng``.
+    free : sequence of str, optional
+        Gains to draw; the others are 0.
+    n_candidates : int, optional
+        Number of random draws.
+    n_evaluate : int, optional
+        Number of stable candidates whose criterion is evaluated.
+    magnitude : (float, float), optional
+        Log-uniform range of the gain magnitudes before per-type scaling.
+    signs : dict, optional
+        ``{name: +1 | -1 | 0}`` (0: random sign).
+
+    Returns
+    -------
+    ndarray, shape (8,)
+
+    Raises
+    ------
+    ValueError
+        When no candidate stabilises the loop.
+
+    Examples
+    --------
+    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
+    >>> bike = WhippleModel.from_parameters(benchmark_parameters())
+    >>> w = np.zeros(400); w[10:20] = 50.0
+    >>> p = FitProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(400), 200.0)
+    >>> free = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
+    >>> g = initial_gains(p, seed=1, free=free, n_candidates=1000, n_evaluate=5)
+    >>> bool(closed_loop_poles(p, g).real.max() < 0)
+    True
+    """
+    free = _check_free(free)
+    rng = np.random.default_rng(seed)
+    sgn = {"k_phi_p": 1, "k_phi_d": 1}
+    if signs:
+        sgn.update(signs)
+    scale = {"p": 1.0, "i": 1.0, "d": 0.3, "dd": 0.01}
+    lo, hi = np.log(magnitude[0]), np.log(magnitude[1])
+    G = np.zeros((n_candidates, 8))
+    for name in free:
+        kind = name.rsplit("_", 1)[1]
+        mag = np.exp(rng.uniform(lo, hi, n_candidates)) * scale[kind]
+        s = sgn.get(name, 0)
+        sign = np.full(n_candidates, float(s)) if s else rng.choice([-1.0, 1.0], n_candidates)
+        G[:, _IDX[name]] = sign * mag
+    # batch stability screen on the continuous (delay-free or Pade) closed loop
+    screen = problem if problem.delay != "exact" else problem.with_(delay="pade")
+    A = np.stack([closed_loop_matrices(screen, g)[0] for g in G])
+    lam = np.linalg.eigvals(A)
+    ok = np.flatnonzero(lam.real.max(axis=1) < -1e-3)
+    if ok.size == 0:
+        raise ValueError(
+            f"none of {n_candidates} random gain vectors over {free} stabilises the closed loop; "
+            "increase n_candidates or widen magnitude")
+    best, best_cost = None, np.inf
+    for i in ok[:n_evaluate]:
+        r = residual(problem, G[i])
+        c = float(r @ r)
+        if c < best_cost:
+            best, best_cost = G[i], c
+    return best.copy()
+
+
+@_single_threaded
+def reduction_sequence(problem: FitProblem, first: FitResult, *, vaf_floor: float = 50.0,
+                       n_restarts: int = 3, seed: int = 0) -> list[FitResult]:
+    """Greedy parameter reduction of section 4-2-2 ("Parameter reduction").
+
+    Repeatedly drops the free gain with the largest normalised variance
+    (eq 4-43: ``P_ii / theta_i^2``, from the Jacobian covariance of eq 4-24 /
+    D-20), refits the others and stops after the first step whose VAF against
+    the FIR response falls below ``vaf_floor`` (that failing step is kept, as
+    in Table 4-1).
+
+    Each refit starts from the previous optimum with the dropped gain set to
+    zero; if that loop is unstable, a continuation shrinks the dropped gain to
+    zero in halves (refitting at each stage), and if that also fails, seeded
+    stability-filtered random starts (:func:`initial_gains`) are tried. A step
+    for which no stable model is found is reported with VAF 0 % and
+    ``stable=False``.
+
+    Parameters
+    ----------
+    problem : FitProblem
+        Criterion set-up.
+    first : FitResult
+        The fit with all gains of interest free (start of the sequence).
+    vaf_floor : float, optional
+        VAF (%) below which the sequence stops.
+    n_restarts : int, optional
+        Random restarts when continuation fails.
+    seed : int, optional
+        Seed for the random restarts.
+
+    Returns
+    -------
+    list of FitResult
+        ``first`` followed by one result per reduction step.
+
+    Examples
+    --------
+    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
+    >>> bike = WhippleModel.from_parameters(benchmark_parameters())
+    >>> w = np.zeros(600); w[10:30] = 50.0
+    >>> p0 = FitProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(600), 200.0)
+    >>> true = np.array([1, 0, 20, 0, 0, 2, -4, 0.0])
+    >>> p = p0.with_(target=simulate_steer(p0, true))
+    >>> r = fit_gains(p, true * 1.1, free=("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"))
+    >>> seq = reduction_sequence(p, r)
+    >>> [len(s.free) for s in seq][0], seq[-1].vaf_fir < 50 or len(seq[-1].free) == 1
+    (4, True)
+    """
+    from .uncertainty import covariance_jacobian, normalised_covariance
+
+    seq = [first]
+    current = first
+    while len(current.free) > 1 and current.vaf_fir >= vaf_floor and current.stable:
+        P = covariance_jacobian(current.residual, current.jacobian)
+        Pn = normalised_covariance(P, current.theta)
+        drop = current.free[int(np.argmax(np.diag(Pn)))]
+        free = tuple(n for n in current.free if n != drop)
+        nxt = _refit_without(problem, current, drop, free, n_restarts, seed)
+        seq.append(nxt)
+        current = nxt
+    return seq
+
+
+@_single_threaded
+def orthogonal_reduction(problem: FitProblem, first: FitResult, *, vaf_floor: float = 50.0,
+                         min_params: int = 1) -> list[dict]:
+    """Reduction in the eigenvector basis of the normalised covariance (thesis 4-3-2, 7-3, 8-2).
+
+    In normalised coordinates ``theta_n = theta / theta_hat`` (eq 4-43) the
+    model is parameterised as ``theta_n = T beta`` with orthonormal columns T
+    (initially the identity over the free gains). At each step the normalised
+    covariance of ``beta`` is diagonalised, the worst-determined eigen-direction
+    (largest eigenvalue) is removed from T, and the remaining coordinates are
+    refitted. Unlike the greedy sequence no gain is set to zero: the model
+    loses one *combination* of gains per step.
+
+    Parameters
+    ----------
+    problem : FitProblem
+        Criterion set-up.
+    first : FitResult
+        Full fit (all gains of interest free), the reference ``theta_hat``.
+    vaf_floor : float, optional
+        Stop after the first step below this VAF (%).
+    min_params : int, optional
+        Smallest number of coordinates to reach.
+
+    Returns
+    -------
+    list of dict
+        Per step: ``n_params``, ``gains`` (8,), ``vaf_fir``, ``vaf_measured``,
+        ``cost``, ``stable``, ``removed_direction`` (8,) (None for the first).
+
+    Examples
+    --------
+    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
+    >>> bike = WhippleModel.from_parameters(benchmark_parameters())
+    >>> w = np.zeros(600); w[10:30] = 50.0
+    >>> p0 = FitProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(600), 200.0)
+    >>> true = np.array([1, 0, 20, 0, 0, 2, -4, 0.0])
+    >>> p = p0.with_(target=simulate_steer(p0, true))
+    >>> r = fit_gains(p, true * 1.1, free=("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"))
+    >>> steps = orthogonal_reduction(p, r, min_params=3)
+    >>> [s["n_params"] for s in steps]
+    [4, 3]
+    """
+    from .uncertainty import covariance_jacobian
+
+    ref = first.gains.copy()
+    idx = [_IDX[n] for n in first.free]
+    T = np.zeros((8, len(idx)))
+    T[idx, np.arange(len(idx))] = 1.0
+    steps = [_ortho_step(first, None, len(idx))]
+    current = first
+    while T.shape[1] > min_params and current.stable and current.vaf_fir >= vaf_floor:
+        # Jacobian w.r.t. beta: J_beta = J_theta_free @ d theta_free / d beta
+        if current.basis is None:
+            J = current.jacobian * ref[idx][None, :]   # d e / d theta_n
+            Jb = J @ T[idx, :]
+        else:
+            Jb = current.jacobian
+        P = covariance_jacobian(current.residual, Jb)
+        lam, V = np.linalg.eigh(P)
+        u = V[:, -1]
+        T_new = T @ V[:, :-1]
+        removed = T @ u
+        start = ref
+        try:
+            nxt = fit_gains(problem, start, basis=T_new)
+            # refit starts from projection of theta_n = 1; continue from current optimum instead
+        except ValueError:
+            nxt = None
+        if nxt is None:
+            steps.append({"n_params": T_new.shape[1], "gains": np.zeros(8), "vaf_fir": 0.0,
+                          "vaf_measured": 0.0, "cost": float("nan"), "stable": False,
+                          "removed_direction": removed})
+            break
+        steps.append(_ortho_step(nxt, removed, T_new.shape[1]))
+        T = T_new
+        current = nxt
+    return steps
+
+
+# ---------------------------------------------------------------------------
+# analysis helpers
+# ---------------------------------------------------------------------------
+
+def impulse_response(problem: FitProblem, gains, n: int) -> np.ndarray:
+    """Closed-loop response to a unit impulse of w (1 N s): shape (n, 3).
+
+    The impulse is a single sample of height ``fs`` (area 1 N s) with a
+    zero-order hold, so the result is comparable with an FIR model in
+    rad/(N s) per sample convention of ``fir``.
+
+    Examples
+    --------
+    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
+    >>> bike = WhippleModel.from_parameters(benchmark_parameters())
+    >>> p = FitProblem(bike, 3.0, [0.9, 0.01], np.zeros(10), np.zeros(10), 200.0)
+    >>> impulse_response(p, [1, 0, 20, 0, 0, 2, -4, 0], 300).shape
+    (300, 3)
+    """
+    w = np.zeros(int(n))
+    w[0] = problem.fs
+    y, stable, _ = simulate(problem.with_(hold="zoh"), gains, w)
+    return y
+
+
+@_single_threaded
+def gain_contributions(problem: FitProblem, gains, w=None) -> dict:
+    """Split the applied steer torque into each gain's contribution (Fig 4-15).
+
+    ``T_delta_u = G_nm G_tau (sum_i k_i s_i)`` with ``s_i`` one of phi,
+    int phi, phi_dot, phi_ddot, delta, ...; by linearity each ``k_i s_i`` is
+    passed through the same lag (and delay), so the contributions add up to the
+    torque.
+
+    Parameters
+    ----------
+    problem : FitProblem
+        Model set-up (``delay`` "none" or "pade").
+    gains : array_like, shape (8,)
+        Rider gains.
+    w : array_like, shape (N,), optional
+        Force (N); default ``problem.w``.
+
+    Returns
+    -------
+    dict
+        ``{name: ndarray (N,)}`` for the non-zero gains (N m), plus ``"total"``.
+
+    Examples
+    --------
+    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
+    >>> bike = WhippleModel.from_parameters(benchmark_parameters())
+    >>> w = np.zeros(400); w[10:20] = 50.0
+    >>> p = FitProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(400), 200.0)
+    >>> c = gain_contributions(p, [1, 0, 20, 0, 0, 2, -4, 0])
+    >>> parts = sum(v for k, v in c.items() if k != "total")
+    >>> bool(np.allclose(parts, c["total"], atol=1e-9))
+    True
+    """
+    if problem.delay == "exact":
+        raise ValueError("gain_contributions supports delay 'none' or 'pade'")
+    k = _check_gains(gains)
+    w = problem.w if w is None else np.asarray(w, dtype=float).reshape(-1)
+    A, B, C, D = closed_loop_matrices(problem, k)
+    n = A.shape[0]
+    A_b = problem.bike.A(problem.v)
+    Bb = problem.bike.B()
+    bw = Bb @ problem.H_fw
+    bu = Bb[:, 1]
+    cT = C[2]                      # applied torque in closed-loop states
+    # rider signals s = Cs x + Ds w, in GAIN_NAMES order, with int phi / int delta
+    # as two extra integrator states (indices n, n + 1)
+    m = n + 2
+    Cs = np.zeros((8, m))
+    Ds = np.zeros(8)
+    Cs[0, 2] = 1.0                 # phi
+    Cs[1, n] = 1.0                 # int phi
+    Cs[2, 0] = 1.0                 # phi_dot
+    Cs[3, :4] = A_b[0]             # phi_ddot
+    Cs[3, :n] += bu[0] * cT
+    Ds[3] = bw[0]
+    Cs[4, 3] = 1.0                 # delta
+    Cs[5, n + 1] = 1.0             # int delta
+    Cs[6, 1] = 1.0                 # delta_dot
+    Cs[7, :4] = A_b[1]             # delta_ddot
+    Cs[7, :n] += bu[1] * cT
+    Ds[7] = bw[1]
+    Al, Bl, Cl, _ = _lag_ss(problem)
+    nl = Al.shape[0]
+    active = [i for i in range(8) if k[i] != 0.0]
+    M = m + nl * len(active)
+    Aa = np.zeros((M, M))
+    Ba = np.zeros((M, 1))
+    Aa[:n, :n] = A
+    Ba[:n] = B
+    Aa[n, 2] = 1.0
+    Aa[n + 1, 3] = 1.0
+    Ca = np.zeros((len(active) + 1, M))
+    for j, i in enumerate(active):
+        sl = slice(m + nl * j, m + nl * (j + 1))
+        Aa[sl, sl] = Al
+        Aa[sl, :m] += k[i] * np.outer(Bl[:, 0], Cs[i])
+        Ba[sl, 0] += k[i] * Bl[:, 0] * Ds[i]
+        Ca[j, sl] = Cl[0]
+    Ca[-1, :n] = cT
+    Phi, G0, G1 = _discretise(Aa, Ba, 1.0 / problem.fs, problem.hold)
+    y, stable, _ = _filter(Phi, G0[:, 0], G1[:, 0], Ca, np.zeros((Ca.shape[0], 1)), w, problem.fs,
+                           keep_unstable=True)
+    out = {GAIN_NAMES[i]: y[:, j] for j, i in enumerate(active)}
+    out["total"] = y[:, -1]
+    return out
+
+
+def delay_margin(problem: FitProblem, gains, omega=None) -> dict:
+    """Phase margin and delay margin of the rider loop at the steer-torque input.
+
+    The loop is broken at the applied steer torque (delay-free model):
+    ``L(s) = K(s) P_yu(s)``. For a stable closed loop, any pure delay smaller
+    than ``tau_max = PM / omega_gc`` keeps it stable (for the crossing with the
+    smallest such ratio).
+
+    Parameters
+    ----------
+    problem : FitProblem
+        Model set-up (delay ignored).
+    gains : array_like, shape (8,)
+        Rider gains.
+    omega : array_like, optional
+        Frequency grid (rad/s); default ``logspace(-2, 3, 20000)``.
+
+    Returns
+    -------
+    dict
+        ``{"omega_gc": [rad/s], "phase_margin_deg": [...], "delay_margin_s": float}``.
+
+    Examples
+    --------
+    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
+    >>> bike = WhippleModel.from_parameters(benchmark_parameters())
+    >>> p = FitProblem(bike, 3.0, [0.9, 0.01], np.zeros(10), np.zeros(10), 200.0)
+    >>> dm = delay_margin(p, [1, 0, 20, 0, 0, 2, -4, 0])
+    >>> dm["delay_margin_s"] > 0
+    True
+    """
+    k = _check_gains(gains)
+    prob = problem.with_(delay="none")
+    A_S, B_S = _rider_bicycle_plant(prob, k)
+    n = A_S.shape[0]
+    iT = n - 2
+    omega = np.logspace(-2, 3, 20000) if omega is None else np.asarray(omega, dtype=float)
+    # open loop from T_a (input 1) to T (state iT): L = e_T (sI - A_S)^-1 b_T ; u = +K y => positive feedback
+    I = np.eye(n)
+    L = np.array([np.linalg.solve(1j * wk * I - A_S, B_S[:, 1])[iT] for wk in omega])
+    mag = np.abs(L)
+    cross = np.flatnonzero(np.diff(np.sign(mag - 1.0)) != 0)
+    # positive feedback: return difference 1 - L; critical point L = +1, phase margin from angle(L)
+    pm, wgc, dms = [], [], []
+    for c in cross:
+        f = (1.0 - mag[c]) / (mag[c + 1] - mag[c])
+        wc = omega[c] + f * (omega[c + 1] - omega[c])
+        Lc = L[c] + f * (L[c + 1] - L[c])
+        phase = np.angle(Lc)                     # distance from the critical angle 0
+        margin = abs(phase)
+        # a delay adds phase lag -omega tau; the critical angle is reached when omega tau = margin
+        # in the direction of the lag: positive phase needs tau = phase/omega, negative: (2pi+phase)/omega
+        lag_needed = phase if phase > 0 else 2 * np.pi + phase
+        pm.append(np.degrees(margin))
+        wgc.append(wc)
+        dms.append(lag_needed / wc)
+    return {"omega_gc": wgc, "phase_margin_deg": pm,
+            "delay_margin_s": float(min(dms)) if dms else float("inf")}
+
+
+
+# ---------------------------------------------------------------------------
+# private helpers
+# ---------------------------------------------------------------------------
+
+def _check_gains(gains) -> np.ndarray:
+    k = np.asarray(gains, dtype=float).reshape(-1)
+    if k.shape != (8,):
+        raise ValueError(f"gains must be 8 numbers in order {GAIN_NAMES}, got shape {k.shape}")
+    if not np.all(np.isfinite(k)):
+        raise ValueError(f"gains must be finite, got {k.tolist()}")
+    return k
+
+
+def _check_free(free) -> tuple:
+    if isinstance(free, str):
+        free = (free,)
+    free = tuple(free)
+    bad = [n for n in free if n not in _IDX]
+    if bad or not free or len(set(free)) != len(free):
+        raise ValueError(f"free must be distinct names from {GAIN_NAMES}, got {free}")
+    return tuple(n for n in GAIN_NAMES if n in free)
+
+
+def _rider_bicycle_plant(problem: FitProblem, k: np.ndarray, has_int=None):
+    """Open system S: states [phi_dot, delta_dot, phi, delta, (xi), T, T_dot], inputs [w, T_a]."""
+    A_b = problem.bike.A(problem.v)
+    B_b = problem.bike.B()
+    b_w = B_b @ problem.H_fw
+    b_u = B_b[:, 1]                     # H_fu = [0, 1]
+    if has_int is None:
+        has_int = (k[1] != 0.0) or (k[5] != 0.0)
+    n = 7 if has_int else 6
+    iT = n - 2
+    A = np.zeros((n, n))
+    B = np.zeros((n, 2))
+    A[:4, :4] = A_b
+    B[:4, 0] = b_w
+    B[:4, 1] = b_u
+    r_x = np.zeros(n)
+    kdd = np.array([k[3], k[7]])
+    r_x[2] += k[0]
+    r_x[3] += k[4]
+    r_x[0] += k[2]
+    r_x[1] += k[6]
+    r_x[:4] += kdd @ A_b[:2]
+    r_u = np.array([kdd @ b_w[:2], kdd @ b_u[:2]])
+    if has_int:
+        A[4, 2] = k[1]
+        A[4, 3] = k[5]
+        r_x[4] = 1.0
+    w2 = problem.omega_c**2
+    A[iT, iT + 1] = 1.0
+    A[iT + 1] = w2 * r_x
+    A[iT + 1, iT] -= w2
+    A[iT + 1, iT + 1] -= 2.0 * problem.zeta * problem.omega_c
+    B[iT + 1] = w2 * r_u
+    return A, B
+
+
+def _pade_ss(tau, order):
+    """State space (A, B, C, D) of the Pade approximation of exp(-tau s) (eq 4-42)."""
+    import control
+
+    if tau == 0.0:
+        return np.zeros((0, 0)), np.zeros(0), np.zeros(0), 1.0
+    num, den = control.pade(tau, order)
+    A, B, C, D = scipy.signal.tf2ss(num, den)
+    return A, B[:, 0], C[0], float(D[0, 0])
+
+
+def _lag_ss(problem):
+    """G_nm (and Pade delay) as a state space (A, B, C, D) with D shape (1,1)."""
+    wc, z = problem.omega_c, problem.zeta
+    A = np.array([[0.0, 1.0], [-wc**2, -2 * z * wc]])
+    B = np.array([[0.0], [wc**2]])
+    C = np.array([[1.0, 0.0]])
+    if problem.delay == "pade" and problem.tau_d > 0:
+        Ap, Bp, Cp, Dp = _pade_ss(problem.tau_d, problem.pade_order)
+        m = Ap.shape[0]
+        A2 = np.zeros((2 + m, 2 + m))
+        A2[:2, :2] = A
+        A2[2:, :2] = np.outer(Bp, C[0])
+        A2[2:, 2:] = Ap
+        B2 = np.vstack([B, np.zeros((m, 1))])
+        C2 = np.concatenate([Dp * C[0], Cp])[None, :]
+        return A2, B2, C2, np.zeros((1, 1))
+    return A, B, C, np.zeros((1, 1))
+
+
+def _discretise(A, B, dt, hold):
+    """Phi, G0, G1 with x[k+1] = Phi x[k] + G0 u[k] + G1 u[k+1] (ZOH: G1 = 0)."""
+    n, m = B.shape
+    if hold == "zoh":
+        E = np.zeros((n + m, n + m))
+        E[:n, :n] = A
+        E[:n, n:] = B
+        F = scipy.linalg.expm(E * dt)
+        return F[:n, :n], F[:n, n:], np.zeros((n, m))
+    E = np.zeros((n + 2 * m, n + 2 * m))
+    E[:n, :n] = A
+    E[:n, n:n + m] = B
+    E[n:n + m, n + m:] = np.eye(m)
+    F = scipy.linalg.expm(E * dt)
+    G1 = F[:n, n + m:] / dt
+    return F[:n, :n], F[:n, n:n + m] - G1, G1
+
+
+def _exact_delay_discrete(problem, A_S, B_S, iT):
+    """Discrete closed loop with an exact delay of d samples on the applied torque."""
+    dt = 1.0 / problem.fs
+    d = problem.delay_samples
+    Phi, G0, G1 = _discretise(A_S, B_S, dt, problem.hold)
+    n = A_S.shape[0]
+    N = n + d
+    A = np.zeros((N, N))
+    Bw = np.zeros((N, 1))
+    B1 = np.zeros((N, 1))
+    A[:n, :n] = Phi
+    Bw[:n, 0] = G0[:, 0]
+    B1[:n, 0] = G1[:, 0]
+    C = np.zeros((3, N))
+    C[0, 2] = C[1, 3] = 1.0
+    if d == 0:
+        # T_a[k] = T[k] (implicit for FOH): (I - G1_T e_T^T) x[k+1] = (Phi + G0_T e_T^T) x[k] + ...
+        e_T = np.zeros(n)
+        e_T[iT] = 1.0
+        Lhs = np.eye(n) - np.outer(G1[:, 1], e_T)
+        A = np.linalg.solve(Lhs, Phi + np.outer(G0[:, 1], e_T))
+        Bw = np.linalg.solve(Lhs, G0[:, :1])
+        B1 = np.linalg.solve(Lhs, G1[:, :1])
+        C = C[:, :n]
+        C[2, iT] = 1.0
+        return A, Bw, C, np.zeros((3, 1)), B1
+    # delay line D_j[k] = T[k - j], j = 1..d, stored at n + j - 1
+    def col(j):          # state index of D_j (D_0 = T itself)
+        return iT if j == 0 else n + j - 1
+    A[:n, col(d)] += G0[:, 1]
+    A[:n, col(d - 1)] += G1[:, 1]
+    A[n, iT] = 1.0
+    for j in range(2, d + 1):
+        A[n + j - 1, n + j - 2] = 1.0
+    C[2, col(d)] = 1.0
+    return A, Bw, C, np.zeros((3, 1)), B1
+
+
+def _discrete(problem, gains, has_int=None):
+    mats = closed_loop_matrices(problem, gains, _has_int=has_int)
+    if problem.delay == "exact":
+        Phi, G0, C, D, G1 = mats
+        return Phi, G0[:, 0], G1[:, 0], C, D
+    A, B, C, D = mats
+    Phi, G0, G1 = _discretise(A, B, 1.0 / problem.fs, problem.hold)
+    return Phi, G0[:, 0], G1[:, 0], C, D
+
+
+def _shifted(w):
+    w_next = np.empty_like(w)
+    w_next[:-1] = w[1:]
+    w_next[-1] = w[-1]
+    return w_next
+
+
+def _tri_solve(T, H):
+    """Z with Z[:, ..., k+1] = T Z[:, ..., k] + H[:, ..., k], Z[..., 0] = 0, T upper triangular.
+
+    H has shape (n, N) or (n, m, N) (m right-hand sides filtered together).
+    """
+    n = H.shape[0]
+    Z = np.zeros(H.shape, dtype=complex)
+    lam = np.diag(T)
+    for i in range(n - 1, -1, -1):
+        f = H[i]
+        if i < n - 1:
+            f = f + np.tensordot(T[i, i + 1:], Z[i + 1:], axes=(0, 0))
+        Z[i] = scipy.signal.lfilter([0.0, 1.0], [1.0, -lam[i]], f, axis=-1)
+    return Z
+
+
+def _filter(Phi, g0, g1, C, D, w, fs, keep_unstable=False, _return_schur=False):
+    """Outputs of x[k+1] = Phi x[k] + g0 w[k] + g1 w[k+1], y = C x + D w, x[0] = 0.
+
+    Complex Schur form Phi = Q T Q^H; the triangular recursion is solved row by
+    row from the bottom with first-order lfilter calls (compiled code).
+    """
+    T, Q = scipy.linalg.schur(Phi, output="complex")
+    lam = np.diag(T)
+    rho = float(np.abs(lam).max()) if lam.size else 0.0
+    sigma = fs * np.log(rho) if rho > 0 else -np.inf
+    stable = rho < 1.0
+    N = w.size
+    p = C.shape[0]
+    if not stable and not keep_unstable:
+        return np.zeros((N, p)), False, float(sigma)
+    QH = Q.conj().T
+    H = np.outer(QH @ g0, w)
+    if np.any(g1):
+        H += np.outer(QH @ g1, _shifted(w))
+    Z = _tri_solve(T, H)
+    Y = ((C @ Q) @ Z).real.T + w[:, None] * D[:, 0][None, :]
+    if _return_schur:
+        return Y, bool(stable), float(sigma), (T, Q, Z)
+    return Y, bool(stable), float(sigma)
+
+
+def _steer_sensitivities(problem, gains, idx, has_int):
+    """d delta / d theta_j for j in idx (N, len(idx)), exact for the discretised model.
+
+    The closed-loop matrices are affine in the gains, so dA_j, dB_j are exact
+    differences; the derivative of the hold-equivalent discretisation is the
+    Frechet derivative of the block matrix exponential. Returns None when the
+    loop is unstable.
+    """
+    k = _check_gains(gains)
+    A, B, C, _ = closed_loop_matrices(problem, k, _has_int=has_int)
+    n = A.shape[0]
+    dt = 1.0 / problem.fs
+    foh = problem.hold == "foh"
+    m = 2 if foh else 1
+    E = np.zeros((n + m, n + m))
+    E[:n, :n] = A
+    E[:n, n] = B[:, 0]
+    if foh:
+        E[n, n + 1] = 1.0
+    F = scipy.linalg.expm(E * dt)
+    Phi = F[:n, :n]
+    if foh:
+        g1 = F[:n, n + 1] / dt
+        g0 = F[:n, n] - g1
+    else:
+        g0, g1 = F[:n, n], np.zeros(n)
+    w = problem.w
+    out = _filter(Phi, g0, g1, C, np.zeros((3, 1)), w, problem.fs, _return_schur=True)
+    if not out[1]:
+        return None
+    T, Q, Z = out[3]
+    X = (Q @ Z).real
+    QH = Q.conj().T
+    w_next = _shifted(w)
+    cQ = C[1] @ Q
+    Hs = np.empty((n, len(idx), w.size), dtype=complex)
+    for col, j in enumerate(idx):
+        kj = k.copy()
+        kj[j] += 1.0
+        Aj, Bj, _, _ = closed_loop_matrices(problem, kj, _has_int=has_int)
+        Ej = np.zeros_like(E)
+        Ej[:n, :n] = Aj - A
+        Ej[:n, n] = Bj[:, 0] - B[:, 0]
+        _, dF = scipy.linalg.expm_frechet(E * dt, Ej * dt)
+        dPhi = dF[:n, :n]
+        if foh:
+            dg1 = dF[:n, n + 1] / dt
+            dg0 = dF[:n, n] - dg1
+        else:
+            dg0, dg1 = dF[:n, n], np.zeros(n)
+        H = (QH @ dPhi) @ X + np.outer(QH @ dg0, w)
+        if foh:
+            H += np.outer(QH @ dg1, w_next)
+        Hs[:, col, :] = H
+    S = np.tensordot(cQ, _tri_solve(T, Hs), axes=(0, 0)).real.T
+    return S
+
+
+def _jacobian(problem, to_gains, x, rel_step=1e-6):
+    """Central-difference Jacobian of the residual w.r.t. x, shape (N, len(x))."""
+    x = np.asarray(x, dtype=float)
+    J = np.empty((problem.n_samples, x.size))
+    for j in range(x.size):
+        h = rel_step * max(abs(x[j]), 1e-3)
+        xp, xm = x.copy(), x.copy()
+        xp[j] += h
+        xm[j] -= h
+        J[:, j] = (residual(problem, to_gains(xp)) - residual(problem, to_gains(xm))) / (2 * h)
+    return J
+
+
+def _result(problem, gains, free, jac, nfev, elapsed, basis=None):
+    y, stable, _ = simulate(problem, gains)
+    if stable:
+        e = problem.target - y[:, 1]
+        v_fir = vaf(problem.target, y[:, 1])
+        v_meas = vaf(problem.measured, y[:, 1]) if problem.measured is not None else float("nan")
+    else:
+        e = problem.target.copy()
+        v_fir, v_meas = 0.0, 0.0
+    return FitResult(gains=np.asarray(gains, dtype=float), free=tuple(free), cost=0.5 * float(e @ e),
+                     vaf_fir=v_fir, vaf_measured=v_meas, stable=stable, residual=e, jacobian=jac,
+                     nfev=int(nfev), time_s=float(elapsed), delay=problem.delay, basis=basis)
+
+
+def _unstable_result(problem, free, gains):
+    return _result(problem, gains, free, np.zeros((problem.n_samples, len(free))), 0, 0.0)
+
+
+def _refit_without(problem, current, drop, free, n_restarts, seed):
+    g0 = current.gains.copy()
+    dropped = g0[_IDX[drop]]
+    g0[_IDX[drop]] = 0.0
+    _, stable, _ = simulate(problem, g0)
+    if stable:
+        return fit_gains(problem, g0, free)
+    # continuation: shrink the dropped gain in halves, refitting the others
+    g = current.gains.copy()
+    for frac in (0.5, 0.25, 0.125, 0.0625):
+        trial = g.copy()
+        trial[_IDX[drop]] = frac * dropped
+        _, ok, _ = simulate(problem, trial)
+        if not ok:
+            break
+        g = fit_gains(problem, trial, free, fixed={drop: frac * dropped}).gains
+    g[_IDX[drop]] = 0.0
+    _, stable, _ = simulate(problem, g)
+    if stable:
+        return fit_gains(problem, g, free)
+    for r in range(n_restarts):
+        try:
+            g = initial_gains(problem, seed + r, free)
+        except ValueError:
+            continue
+        return fit_gains(problem, g, free)
+    return _unstable_result(problem, free, np.where(np.isin(GAIN_NAMES, free), g0, 0.0))
+
+
+def _ortho_step(res, removed, n_params):
+    return {"n_params": int(n_params), "gains": res.gains.copy(), "vaf_fir": float(res.vaf_fir),
+            "vaf_measured": float(res.vaf_measured), "cost": float(res.cost),
+            "stable": bool(res.stable), "removed_direction": removed}

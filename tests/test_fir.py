@@ -1,0 +1,228 @@
+"""Tests of bikeid_core.fir: fast vs dense least squares, smoothing, window, simulation,
+VAF, known-truth recovery through the closed loop, scaling check, bad input."""
+import time
+
+import numpy as np
+import pytest
+from scipy import signal
+
+from bikeid_core import fir
+
+# Thesis section 3-1-2 matrices (printed) and the reduced Table 4-1 gains at 3.2 m/s.
+M_THESIS = np.array([[131.5085, 2.6812], [2.6812, 0.2495]])
+C1_THESIS = np.array([[0.0, 42.748], [-0.31806, 1.6022]])
+K0_THESIS = np.array([[-116.19, -2.7633], [-2.7633, -0.94874]])
+K2_THESIS = np.array([[0.0, 102.02], [0.0, 2.5001]])
+GAINS_32 = dict(k_phi_p=36.81, k_phi_d=32.99, k_delta_i=89.45, k_delta_d=-3.25)
+
+
+def _pulses(n, rng, spacing=1300, first=1500):
+    w = np.zeros(n)
+    for s in range(first, n - 1200, spacing):
+        s += int(rng.integers(-200, 200))
+        L = int(rng.integers(20, 40))
+        w[s:s + L] = -rng.uniform(150, 280) * np.hanning(L)
+    return w
+
+
+@pytest.mark.parametrize("lags", [(-20, 50), (0, 40), (3, 40), (-40, -5), (-10, 0)])
+def test_normal_matrix_and_rhs_equal_dense(lags):
+    rng = np.random.default_rng(0)
+    n = 300
+    w, y = rng.standard_normal(n), rng.standard_normal((n, 2))
+    F = fir._regression_matrix(w, *lags)
+    # F itself: column j holds w(t - lag_j), zero outside the record
+    j = 7
+    lag = lags[0] + j
+    expect = np.array([w[t - lag] if 0 <= t - lag < n else 0.0 for t in range(n)])
+    np.testing.assert_array_equal(F[:, j], expect)
+    np.testing.assert_allclose(fir.normal_matrix(w, lags), F.T @ F, rtol=0, atol=1e-11)
+    np.testing.assert_allclose(fir.cross_correlation(y, w, lags), F.T @ y, atol=1e-11)
+    # the pure autocorrelation matrix is Toeplitz and differs by the edge products
+    T = fir.normal_matrix(w, lags, exact=False)
+    assert np.allclose(T[1:, 1:], T[:-1, :-1])
+    assert not np.allclose(T, F.T @ F)
+
+
+def test_exact_equals_dense_least_squares_on_pulse_data():
+    """Fast (FFT correlations + edge terms + Cholesky) vs dense lstsq: rel. diff <= 1e-8."""
+    rng = np.random.default_rng(1)
+    n, lags = 4000, (-64, 192)
+    w = _pulses(n, rng, spacing=700, first=300) + rng.standard_normal(n)
+    y = np.column_stack([np.convolve(w, np.exp(-np.arange(150) / 30.0))[:n],
+                         np.convolve(w, np.sin(np.arange(150) / 9.0))[:n]]) * 1e-3
+    y += 1e-3 * rng.standard_normal(y.shape)
+    fast = fir.estimate_fir(w, y, 200.0, lags=lags, smooth=False)
+    dense = fir.estimate_fir(w, y, 200.0, lags=lags, method="dense", smooth=False)
+    rel = np.linalg.norm(fast.g_raw - dense.g_raw) / np.linalg.norm(dense.g_raw)
+    assert rel <= 1e-8
+
+
+def test_toeplitz_method_is_least_squares_with_zero_padded_output():
+    rng = np.random.default_rng(2)
+    n, (m1, m2) = 500, (-10, 30)
+    w, y = rng.standard_normal(n), rng.standard_normal(n)
+    model = fir.estimate_fir(w, y, 1.0, lags=(m1, m2), method="toeplitz", smooth=False)
+    # rows t = m1 .. n-1+m2, w and y zero outside the record
+    wz = np.concatenate([np.zeros(-m1 + m2), w, np.zeros(-m1 + m2)])
+    yz = np.concatenate([np.zeros(m2 - m1), y, np.zeros(m2 - m1)])
+    Fz = fir._regression_matrix(wz, m1, m2)
+    x, *_ = np.linalg.lstsq(Fz, yz, rcond=None)
+    np.testing.assert_allclose(model.g_raw, x, rtol=1e-8, atol=1e-12)
+
+
+def test_noise_free_fir_recovered_exactly():
+    rng = np.random.default_rng(3)
+    n, fs = 3000, 100.0
+    w = rng.standard_normal(n)
+    g_true = np.exp(-np.arange(60) / 12.0) * np.cos(np.arange(60) / 5.0)
+    y = np.convolve(w, g_true)[:n] / fs
+    m = fir.estimate_fir(w, y, fs, lags=(-10, 80), smooth=False)
+    np.testing.assert_allclose(m.g_raw[10:70], g_true, atol=1e-9)
+    assert np.max(np.abs(m.g_raw[:10])) < 1e-9 and np.max(np.abs(m.g_raw[70:])) < 1e-9
+    # causal simulation with g_raw reproduces y
+    np.testing.assert_allclose(fir.simulate_fir(m, w, smoothed=False), y, atol=1e-10)
+
+
+def test_window_shape():
+    lags = np.arange(-256, 769)
+    win = fir.fir_window(lags)
+    assert np.all(win[lags <= 0] == 0) and np.all(win[(lags > 0) & (lags <= 448)] == 1)
+    assert np.all(win[lags >= 704] == 0)
+    taper = win[(lags >= 448) & (lags <= 704)]
+    assert np.all(np.diff(taper) <= 0)
+    assert win[lags == 576][0] == pytest.approx(0.5)
+    with pytest.raises(ValueError, match="taper end"):
+        fir.fir_window(lags, (500, 400))
+
+
+def test_smoothing_is_zero_phase_with_minus_6db_at_cutoff():
+    fs, n = 200.0, 1025
+    lags = np.arange(n) - 256
+    k = np.arange(n)
+    for f, gain in [(1.0, 1.0), (10.0, 0.5), (40.0, 0.0)]:
+        x = np.cos(2 * np.pi * f * k / fs)
+        y = fir.smooth_and_window(x, lags, fs, taper=(760, 766))
+        mid = slice(400, 600)  # window = 1 here, away from the filter edges
+        # zero phase: the output is the input scaled by the gain, no shift
+        np.testing.assert_allclose(y[mid], gain * x[mid], atol=0.02)
+
+
+def test_smoothing_rejects_bad_cutoff():
+    with pytest.raises(ValueError, match="cutoff_hz"):
+        fir.smooth_and_window(np.ones(50), np.arange(50), 200.0, cutoff_hz=150.0)
+
+
+def test_simulate_uses_causal_part_only():
+    lags = np.arange(-3, 5)
+    g = np.array([7.0, 7.0, 7.0, 1.0, 2.0, 0.0, 0.0, 0.0])  # non-causal part ignored
+    m = fir.FIRModel(lags=lags, fs=10.0, g_raw=g)
+    w = np.zeros(6)
+    w[2] = 10.0
+    np.testing.assert_allclose(fir.simulate_fir(m, w, smoothed=False),
+                               [0, 0, 1.0, 2.0, 0, 0], atol=1e-12)
+
+
+def test_vaf_and_remnant():
+    y = np.array([[1.0, 2.0], [-1.0, 0.0], [2.0, -2.0]])
+    assert fir.vaf(y, y).tolist() == [100.0, 100.0]
+    assert fir.vaf(y, np.zeros_like(y)).tolist() == [0.0, 0.0]
+    assert fir.vaf(y[:, 0], y[:, 0] + 1.0) == pytest.approx(100 * (1 - 3 / 6))
+    assert fir.vaf(y[:, 0], y[:, 0] + 1.0, remove_mean=True) == pytest.approx(100.0)
+    with pytest.raises(ValueError, match="shape"):
+        fir.vaf(y, y[:, 0])
+    with pytest.raises(ValueError, match="all-zero"):
+        fir.vaf(np.zeros(3), np.ones(3))
+    m = fir.FIRModel(lags=np.arange(0, 2), fs=1.0, g_raw=np.array([2.0, 0.0]))
+    np.testing.assert_allclose(fir.remnant(m, np.array([1.0, 1.0]), np.array([3.0, 2.0])),
+                               [1.0, 0.0])
+
+
+def test_remnant_spectrum_integrates_to_variance():
+    rng = np.random.default_rng(4)
+    v = rng.standard_normal((8192, 2)) * [1.0, 3.0]
+    f, p = fir.remnant_spectrum(v, 200.0, nperseg=1024)
+    var = np.sum(p, axis=0) * (f[1] - f[0])
+    np.testing.assert_allclose(var, [1.0, 9.0], rtol=0.1)
+
+
+@pytest.mark.parametrize("bad, match", [
+    (dict(w=np.ones(100), y=np.ones(99)), "y must have shape"),
+    (dict(w=np.r_[np.ones(99), np.nan], y=np.ones(100)), "w contains non-finite"),
+    (dict(w=np.ones(100), y=np.r_[np.ones(99), np.inf]), "y contains non-finite"),
+    (dict(w=np.ones(100), y=np.ones(100), lags=(10, 5)), "first <= last"),
+    (dict(w=np.ones(100), y=np.ones(100), lags=(-50, 60)), "longer than 100"),
+    (dict(w=np.ones(100), y=np.ones(100), method="qr"), "unknown method"),
+    (dict(w=np.zeros(100), y=np.ones(100), lags=(0, 5)), "singular"),
+    (dict(w=np.zeros(100), y=np.ones(100), lags=(0, 5), method="toeplitz"), "identically zero"),
+    (dict(w=np.ones(100), y=np.ones(100), fs=0.0), "fs must be positive"),
+])
+def test_bad_input(bad, match):
+    kw = dict(fs=200.0, lags=(-5, 20))
+    kw.update(bad)
+    with pytest.raises(ValueError, match=match):
+        fir.estimate_fir(**kw)
+
+
+def test_known_truth_closed_loop_recovery():
+    """Simulated run (thesis matrices, Table 4-1 reduced gains at 3.2 m/s, pulses and
+    coloured noise, fixed seed): the smoothed FIR recovers the true impulse response."""
+    whipple = pytest.importorskip("bikeid_core.whipple")
+    loop = pytest.importorskip("bikeid_core.loop")
+    rider = pytest.importorskip("bikeid_core.rider")
+    bike = whipple.WhippleModel(M=M_THESIS, C1=C1_THESIS, K0=K0_THESIS, K2=K2_THESIS)
+    G = loop.closed_loop(bike, 3.2, rider.RiderModel(rider.RiderGains(**GAINS_32)),
+                         loop.H_FW_THESIS)
+    fs, n = 200.0, 12000
+    rng = np.random.default_rng(42)
+    w = _pulses(n, rng)
+    y = loop.simulate(G, w, fs)[:, :2]
+    b, a = signal.butter(2, 1.0 / (fs / 2))
+    v = signal.lfilter(b, a, rng.standard_normal((n, 2)), axis=0)
+    v *= np.array([0.01, 0.03]) / v.std(axis=0)
+    _, h = loop.impulse_response(G, fs, 3.84)
+    h = h[:, :2, 0]
+    sl = slice(1, 448)  # positive lags before the taper
+    for noise, tol, vaf_min in [(0.0, 0.03, 99.0), (1.0, 0.2, 55.0)]:
+        m = fir.estimate_fir(w, y + noise * v, fs)
+        g = m.g_causal
+        for i in (0, 1):
+            err = np.linalg.norm(g[sl, i] - h[sl, i]) / np.linalg.norm(h[sl, i])
+            assert err < tol, (noise, i, err)
+        assert np.all(fir.vaf(y + noise * v, fir.simulate_fir(m, w)) > vaf_min)
+
+
+def test_linear_scaling_detects_offset():
+    fs = 100.0
+    rng = np.random.default_rng(5)
+    w = np.zeros(8000)
+    amps = rng.uniform(50, 200, size=7)
+    for k, amp in enumerate(amps):
+        w[500 + 1000 * k: 510 + 1000 * k] = -amp
+    h = np.sin(np.arange(150) / 15.0) * np.exp(-np.arange(150) / 60.0)
+    y = np.convolve(w, h / fs)[:8000]
+    r = fir.linear_scaling(w, y, fs)
+    assert len(r["impulse"]) == 7 and abs(r["intercept"]) < 1e-9 and r["r2"] > 0.999999
+    np.testing.assert_allclose(r["impulse"], -amps * 0.1 * (1 - 0.1 / 1.0), rtol=1e-12)
+    # a saturating output does not scale linearly: positive intercept for negative J
+    r2 = fir.linear_scaling(w, np.tanh(5 * y) / 5, fs)
+    assert r2["intercept"] < -1e-3 or r2["intercept"] > 1e-3
+    with pytest.raises(ValueError, match="at least 3 pulses"):
+        fir.linear_scaling(w[:1600], y[:1600], fs)
+
+
+def test_detect_pulses():
+    w = np.zeros(3000)
+    w[100:110] = -80.0
+    w[98:100] = -20.0
+    w[1000:1010] = 60.0
+    w[1050:1060] = 70.0  # closer than min_gap: same pulse
+    np.testing.assert_array_equal(fir.detect_pulses(w, 100.0), [[98, 110], [1000, 1060]])
+    assert fir.detect_pulses(np.zeros(10), 100.0).shape == (0, 2)
+
+
+def test_fast_fir_is_fast():
+    """Two outputs, 11747 samples, 1025 lags: well under the 20 ms target on an idle
+    core; the bound here is loose for shared CI machines (the dense solve takes seconds)."""
+    out = fir.bench_fir(repeat=3, dense=False)
+    assert out["toeplitz"] < 0.1 and out["exact"] < 0.2

@@ -1,0 +1,204 @@
+"""Tests of bikeid_core.perturbators (thesis chapter 6 analysis)."""
+import numpy as np
+import pytest
+import sympy as sp
+
+from bikeid_core import mechanics, signals
+from bikeid_core import perturbators as pt
+from bikeid_core.mechanics import g, h, m, r
+
+S2 = sp.sqrt(2)
+om = pt.omega
+
+
+@pytest.fixture(scope="module")
+def ms():
+    return signals.design_multisine()  # the book's multisine, default seed
+
+
+# ---------------------------------------------------------------- active / passive (symbolic)
+
+
+def test_active_roll_torque_swing_eq_6_17():
+    expr = pt.active_roll_torque(mechanics.swing_perturbator())
+    printed = m * r * (2 * r - S2 * h) * om**2 / 2 - S2 * r * m * g / 2
+    assert sp.simplify(expr - printed) == 0
+
+
+def test_active_roll_torque_slider_eq_6_33():
+    expr = pt.active_roll_torque(mechanics.sliding_mass_perturbator())
+    assert sp.simplify(expr - (-m * (h * om**2 + g))) == 0
+
+
+def test_active_roll_torque_lateral_eq_6_46():
+    expr = pt.active_roll_torque(mechanics.lateral_accelerator())
+    assert sp.simplify(expr - m * h * om**2) == 0
+
+
+def test_passive_roll_torque_eq_6_22_and_6_35():
+    phi = mechanics.phi
+    phi_dd = sp.Symbol("phi_dd", real=True)
+    # eq 6-22 with phi for the printed theta: T = -m(h^2 - sqrt2 h r + r^2) phi_dd + m g (h - r/sqrt2) phi
+    swing = pt.passive_roll_torque(mechanics.swing_perturbator())
+    assert sp.simplify(swing - (-m * (h**2 - S2 * h * r + r**2) * phi_dd + m * g * (h - S2 * r / 2) * phi)) == 0
+    slider = pt.passive_roll_torque(mechanics.sliding_mass_perturbator())
+    assert sp.simplify(slider - (m * h**2 * phi_dd - m * g * h * phi)) == 0
+
+
+def test_zero_gain_omega_eq_6_20():
+    assert sp.simplify(pt.zero_gain_omega() ** 2 - S2 * g / (2 * r - S2 * h)) == 0
+
+
+def test_no_perturbator_coordinate_is_refused():
+    with pytest.raises(ValueError, match="no perturbator coordinate"):
+        pt.active_roll_torque(mechanics.rope_perturbator())
+    with pytest.raises(ValueError, match="no perturbator coordinate"):
+        pt.coefficients(mechanics.rope_perturbator(), {"h": 1.0})
+
+
+# ---------------------------------------------------------------- passive terms of the examples
+
+
+@pytest.mark.parametrize("name", ["swing", "slider"])
+def test_passive_terms_of_examples(name):
+    c = pt.coefficients(mechanics.design(name), pt.EXAMPLES[name])
+    ref = pt.THESIS_PASSIVE[name]
+    assert c["m11"] == pytest.approx(ref["m11"], abs=0.005)  # printed to 2 decimals
+    # swing k11: printed -91.45, derived -2mgh/3 = -91.56 (0.12 %): 0.2 % tolerance (erratum)
+    assert c["k11"] == pytest.approx(ref["k11"], rel=2e-3)
+
+
+def test_swing_k11_is_two_thirds_mgh():
+    c = pt.coefficients(mechanics.swing_perturbator(), pt.EXAMPLES["swing"])
+    assert c["k11"] == pytest.approx(-2 / 3 * 20 * 9.81 * 0.7, rel=1e-12)
+    assert c["k11"] != pytest.approx(-91.45, abs=0.05)  # the printed value is not reproduced exactly
+
+
+# ---------------------------------------------------------------- eqs 6-2 .. 6-4
+
+
+def test_response_single_sine_known_truth():
+    # slider, one cosine: x = A / (-omega^2 m h - m g) cos, f = -omega^2 m x
+    fs, N = 100.0, 2000
+    t = np.arange(N) / fs
+    A, f0 = 5.0, 0.5
+    w = A * np.cos(2 * np.pi * f0 * t)
+    vals = pt.EXAMPLES["slider"]
+    res = pt.perturbator_response(mechanics.sliding_mass_perturbator(), vals, w, fs)
+    wo = 2 * np.pi * f0
+    H = -(wo**2) * vals["m"] * vals["h"] - vals["m"] * vals["g"]
+    np.testing.assert_allclose(res.x, A / H * np.cos(wo * t), atol=1e-12)
+    np.testing.assert_allclose(res.xdot, -A / H * wo * np.sin(wo * t), atol=1e-12)
+    np.testing.assert_allclose(res.f_x, -(wo**2) * vals["m"] * res.x, atol=1e-10)
+    np.testing.assert_allclose(res.P_x, res.f_x * res.xdot)
+
+
+def test_response_satisfies_roll_equation(ms):
+    # time-domain check of eq 6-2: m12 x_dd + k12 x = w (C = 0), x_dd by FFT differentiation
+    for name in ["swing", "slider", "lateral"]:
+        eom = mechanics.design(name)
+        res = pt.perturbator_response(eom, pt.EXAMPLES[name], ms.w, ms.fs)
+        M, _, K = eom.numeric(pt.EXAMPLES[name])
+        om_ = 2 * np.pi * np.fft.rfftfreq(ms.N, 1 / ms.fs)
+        xdd = np.fft.irfft(-(om_**2) * np.fft.rfft(res.x), n=ms.N)
+        np.testing.assert_allclose(M[0, 1] * xdd + K[0, 1] * res.x, ms.w, atol=1e-9)
+
+
+def test_lateral_force_is_w_over_h(ms):
+    # phase independent: f_u = m u_dd = w / h, so max |f_u| = 40 / 1.2 = 33.33 N (Table 6-1)
+    res = pt.perturbator_response(mechanics.lateral_accelerator(), pt.EXAMPLES["lateral"], ms.w, ms.fs)
+    np.testing.assert_allclose(res.f_x, ms.w / 1.2, atol=1e-9)
+    assert res.max_force == pytest.approx(pt.THESIS_TABLE_6_1["lateral"]["max_force"], rel=1e-3)
+
+
+@pytest.mark.parametrize("name", ["swing", "slider", "lateral"])
+def test_table_6_1_within_phase_independent_bounds(ms, name):
+    """The thesis values depend on its multisine's phases; ours on ours.
+
+    Whatever the phases, rms <= max|.| <= sum of amplitudes; the thesis's values
+    must fall in that bracket for our spectrum, and ours agree with them in size
+    (factor 2).
+    """
+    res = pt.perturbator_response(mechanics.design(name), pt.EXAMPLES[name], ms.w, ms.fs)
+    ref = pt.THESIS_TABLE_6_1[name]
+    for key, (lo, hi) in res.bounds().items():
+        assert lo <= ref[key] <= hi, (key, lo, ref[key], hi)
+    for key, val in res.maxima().items():
+        assert 0.5 < val / ref[key] < 2.0, (key, val, ref[key])
+
+
+def test_response_validation():
+    eom = mechanics.sliding_mass_perturbator()
+    with pytest.raises(ValueError, match="1-D signal"):
+        pt.perturbator_response(eom, pt.EXAMPLES["slider"], np.zeros((3, 3)), 100.0)
+    with pytest.raises(ValueError, match="non-finite"):
+        pt.perturbator_response(eom, pt.EXAMPLES["slider"], np.array([0, np.nan, 0, 0.0]), 100.0)
+    with pytest.raises(ValueError, match="sampling frequency"):
+        pt.perturbator_response(eom, pt.EXAMPLES["slider"], np.zeros(8), -1.0)
+    with pytest.raises(ValueError, match="missing parameter 'r'"):
+        pt.perturbator_response(mechanics.swing_perturbator(), pt.EXAMPLES["slider"], np.zeros(8), 100.0)
+
+
+# ---------------------------------------------------------------- Fig 6-3
+
+
+def test_zero_gain_frequency_formula():
+    rr, hh = 1.5, 1.2
+    expected = np.sqrt(np.sqrt(2) * 9.81 / (2 * rr - np.sqrt(2) * hh)) / (2 * np.pi)
+    assert float(pt.zero_gain_frequency(rr, hh)) == pytest.approx(expected, rel=1e-12)
+    assert np.isnan(pt.zero_gain_frequency(0.3, 1.0))  # 2r < sqrt2 h: no zero gain
+    with pytest.raises(ValueError, match="positive"):
+        pt.zero_gain_frequency(-1.0, 1.0)
+
+
+def test_zero_gain_map_minimum_and_band():
+    zm = pt.zero_gain_map(n=201)
+    assert zm.min_hz == pytest.approx(pt.THESIS_ZERO_GAIN_MIN_HZ, abs=0.01)  # thesis 0.54 Hz
+    assert zm.min_hz > 0.2  # never below the band: this half of the thesis's claim holds
+    assert zm.min_hz <= zm.grid_min_hz < zm.min_hz + 0.01  # the corner r = h = 2 m is the infimum
+    # but f0 > 4 Hz in a strip of width sqrt2 g / (8 pi)^2 = 22 mm above 2r = sqrt2 h
+    assert zm.delta_above_band == pytest.approx(np.sqrt(2) * 9.81 / (8 * np.pi) ** 2)
+    assert zm.area_fraction_above_band > 0
+    f_edge = pt.zero_gain_frequency(0.7 / np.sqrt(2) + 0.005, 0.7)
+    assert f_edge > 4.0 and 0.7 / np.sqrt(2) + 0.005 < 0.7  # feasible and above the band
+    with pytest.raises(ValueError, match="grid"):
+        pt.zero_gain_map(n=1)
+
+
+# ---------------------------------------------------------------- Table 6-2
+
+
+def test_weighted_scores_table_6_2():
+    s = pt.weighted_scores(pt.CRITERIA_WEIGHTS, pt.CRITERIA_RATINGS)
+    for name, ref in pt.THESIS_SCORES.items():
+        assert s[name] == pytest.approx(ref, abs=1e-9)
+    assert max(s, key=s.get) == "slider"
+
+
+def test_weighted_scores_validation():
+    with pytest.raises(ValueError, match="sum to 1"):
+        pt.weighted_scores({"a": 0.5, "b": 0.6}, {"x": (1, 2)})
+    with pytest.raises(ValueError, match="criteria"):
+        pt.weighted_scores({"a": 0.5, "b": 0.5}, {"x": (1, 2, 3)})
+    with pytest.raises(ValueError, match="1..10"):
+        pt.weighted_scores({"a": 0.5, "b": 0.5}, {"x": (0, 11)})
+
+
+# ---------------------------------------------------------------- section 7-6
+
+
+def test_crest_on_displacement_keeps_spectrum_and_lowers_peak():
+    ms_small = signals.design_multisine(N=2**12, fs=25.0, n_starts=1)
+    eom = mechanics.sliding_mass_perturbator()
+    cr = pt.crest_on_displacement(ms_small, eom, pt.EXAMPLES["slider"], n_starts=2, seed=1)
+    lines = ms_small.lines
+    np.testing.assert_allclose(np.abs(np.fft.rfft(cr.w_x_crested)[lines]), np.abs(np.fft.rfft(ms_small.w)[lines]),
+                               rtol=1e-9)
+    assert np.sqrt(np.mean(cr.w_x_crested**2)) == pytest.approx(ms_small.rms, rel=1e-9)
+    assert cr.max_x_x_crested < cr.max_x_w_crested
+    assert cr.reduction == pytest.approx(1 - cr.max_x_x_crested / cr.max_x_w_crested)
+    # the displacement of the w-crested signal is the one perturbator_response gives
+    res = pt.perturbator_response(eom, pt.EXAMPLES["slider"], ms_small.w, ms_small.fs)
+    assert cr.max_x_w_crested == pytest.approx(res.max_x, rel=1e-9)
+    with pytest.raises(ValueError, match="n_starts"):
+        pt.crest_on_displacement(ms_small, eom, pt.EXAMPLES["slider"], n_starts=0)

@@ -52,6 +52,7 @@ __all__ = [
     "noise_model_from_signals",
     "white_noise_model",
     "line_sensitivities",
+    "check_sensitivities",
     "fisher_information",
     "sem",
     "band_fractions",
@@ -394,6 +395,56 @@ def line_sensitivities(bike, model: ReducedModel, f_hz, H_fw=H_FW_ROLL, output: 
     G, dG, _ = symbolic.closed_loop_sensitivities(
         bike, model.v, model.rider, f_hz, free=model.free, H_fw=H_fw, output=output, normalized=normalized)
     return G, dG
+
+
+def check_sensitivities(bike, model: ReducedModel, f_hz, H_fw=H_FW_ROLL, rel_step: float = 1e-6) -> dict:
+    """Compare the symbolic ``G_delta`` and ``dG_delta/dtheta`` with the numeric closed loop.
+
+    The reference is ``bikeid_core.loop.closed_loop_frequency_response`` (eq 2-34
+    evaluated numerically) and its central differences in each free gain.
+
+    Parameters
+    ----------
+    bike : WhippleModel
+        Bicycle.
+    model : ReducedModel
+        Rider model.
+    f_hz : array_like, shape (n,)
+        Frequencies (Hz), > 0.
+    H_fw : array_like, shape (2,)
+        Input map.
+    rel_step : float
+        Relative finite-difference step.
+
+    Returns
+    -------
+    dict
+        ``G`` (max relative difference of G over the grid) and, per free gain,
+        the max of ``|dG_sym - dG_fd| / max |dG_fd|``.
+
+    Examples
+    --------
+    >>> r = check_sensitivities(thesis_bicycle(), reduced_models()[3.2], [0.5, 2.0])
+    >>> bool(r["G"] < 1e-10 and max(r[k] for k in r if k != "G") < 1e-6)
+    True
+    """
+    from . import loop
+
+    f = np.asarray(f_hz, dtype=float)
+    omega = 2 * np.pi * f
+    G, dG = line_sensitivities(bike, model, f, H_fw=H_fw)
+
+    def G_num(gains):
+        return loop.closed_loop_frequency_response(bike, model.v, model.rider.replace(gains=gains), H_fw, omega)[:, 1]
+
+    out = {"G": float(np.max(np.abs(G / G_num(model.rider.gains) - 1)))}
+    for j, name in enumerate(model.free):
+        k0 = getattr(model.rider.gains, name)
+        h = rel_step * max(1.0, abs(k0))
+        fd = (G_num(model.rider.gains.replace(**{name: k0 + h}))
+              - G_num(model.rider.gains.replace(**{name: k0 - h}))) / (2 * h)
+        out[name] = float(np.max(np.abs(dG[j] - fd)) / np.max(np.abs(fd)))
+    return out
 
 
 def fisher_information(dG, W_lines, var_V) -> np.ndarray:

@@ -119,7 +119,8 @@ def derive_lateral_force_map() -> dict:
     dict
         ``"H_fw"``: sympy Matrix (2, 1) in the symbols ``x, z, c, w, lam`` (the result);
         ``"v_Py"``: the linearised lateral velocity of the force point in the
-        independent speeds; ``"symbols"``: dict of the sympy symbols used.
+        independent speeds (coordinates as plain symbols); ``"symbols"``: dict of the
+        sympy symbols used.
 
     References
     ----------
@@ -130,14 +131,15 @@ def derive_lateral_force_map() -> dict:
     >>> d = derive_lateral_force_map()
     >>> s = d["symbols"]
     >>> d["H_fw"].T
-    Matrix([[-z, c*x*cos(lam)/w]])
+    Matrix([[-z, c*x*cos(lambda)/w]])
     """
     import sympy as sp
 
     t = sp.symbols("t")
-    x, z, c, wb, lam, v = sp.symbols("x z c w lam v", real=True)
+    x, z, c, wb, lam, v = sp.symbols("x z c w lambda v", real=True)
     phi, delta, psi, yR = (sp.Function(n)(t) for n in ("phi", "delta", "psi", "y_R"))
-    phid, deltad = sp.symbols("phi_dot delta_dot", real=True)
+    phid, deltad = sp.symbols(r"\dot{\phi} \dot{\delta}", real=True)
+    phi_s, delta_s, psi_s = sp.symbols("phi delta psi", real=True)
 
     # Rear-frame point: yaw psi about z, then roll phi about the rotated x axis.
     Rz = sp.Matrix([[sp.cos(psi), -sp.sin(psi), 0], [sp.sin(psi), sp.cos(psi), 0], [0, 0, 1]])
@@ -156,8 +158,9 @@ def derive_lateral_force_map() -> dict:
     eps = sp.symbols("epsilon")
     lin = vy.subs({phi: eps * phi, delta: eps * delta, psi: eps * psi,
                    phid: eps * phid, deltad: eps * deltad})
-    v_lin = sp.simplify(sp.diff(lin, eps).subs(eps, 0))
+    v_lin = sp.diff(lin, eps).subs(eps, 0).subs({phi: phi_s, delta: delta_s, psi: psi_s})
+    v_lin = sp.expand(v_lin)
     return {"H_fw": H, "v_Py": v_lin,
             "symbols": {"x": x, "z": z, "c": c, "w": wb, "lam": lam, "v": v,
-                        "phi": phi, "delta": delta, "psi": psi,
+                        "phi": phi_s, "delta": delta_s, "psi": psi_s,
                         "phi_dot": phid, "delta_dot": deltad}}

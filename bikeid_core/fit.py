@@ -48,6 +48,7 @@ import time
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+import scipy.fft
 import scipy.linalg
 import scipy.optimize
 import scipy.signal
@@ -589,7 +590,10 @@ def simulate(problem: FitProblem, gains, w=None) -> tuple[np.ndarray, bool, floa
     """
     w = problem.w if w is None else np.asarray(w, dtype=float).reshape(-1)
     Phi, G0, G1, C, D = _discrete(problem, gains)
-    return _filter(Phi, G0, G1, C, D, w, problem.fs)
+    out = _fast_filter(Phi, G0, G1, C, D, w, problem.fs)
+    if out is None:
+        return _filter(Phi, G0, G1, C, D, w, problem.fs)
+    return out[:3]
 
 
 def simulate_steer(problem: FitProblem, gains) -> np.ndarray:
@@ -1433,6 +1437,62 @@ def _filter(Phi, g0, g1, C, D, w, fs, keep_unstable=False, _return_schur=False):
     if _return_schur:
         return Y, bool(stable), float(sigma), (T, Q, Z)
     return Y, bool(stable), float(sigma)
+
+
+_DECAY_TOL = 1e-13      # impulse-response tail left out of the FFT period (relative)
+
+
+def _fast_filter(Phi, g0, g1, C, D, w, fs, dPhi=None, dg0=None, dg1=None, c_sens=None):
+    """Exact response of x[k+1] = Phi x[k] + g0 w[k] + g1 w[k+1], y = C x + D w, x[0] = 0.
+
+    Evaluated as ``y = IFFT( C (zI - Phi)^{-1} (g0 + g1 z) W(z) )`` on an FFT
+    grid long enough (record + decay length of the slowest pole) that the
+    circular wrap-around is below 1e-13 of the response; ``(zI - Phi)^{-1}`` is
+    applied at all frequencies at once through the complex Schur form. With
+    ``dPhi`` (m, n, n), ``dg0``, ``dg1`` (m, n) and output row ``c_sens`` (n,)
+    it also returns the sensitivities ``d y / d theta_j`` (N, m) of that output.
+    Returns None when the decay is too slow for the FFT (caller falls back to
+    the time-domain recursion).
+    """
+    T, Q = scipy.linalg.schur(Phi, output="complex")
+    lam = np.diag(T)
+    rho = float(np.abs(lam).max()) if lam.size else 0.0
+    sigma = fs * np.log(rho) if rho > 0 else -np.inf
+    N = w.size
+    if rho >= 1.0:
+        return np.zeros((N, C.shape[0])), False, float(sigma), None
+    L = 1 if rho == 0 else int(np.ceil(np.log(_DECAY_TOL) / np.log(rho)))
+    if L > 4 * N:
+        return None
+    nfft = scipy.fft.next_fast_len(N + L, real=True)
+    W = scipy.fft.rfft(w, nfft)
+    z = np.exp(2j * np.pi * np.arange(W.size) / nfft)
+    QH = Q.conj().T
+    b = (QH @ g0)[:, None] + (QH @ g1)[:, None] * z[None, :]
+    Xs = _tri_solve_freq(T, b * W[None, :], z)
+    Y = scipy.fft.irfft((C @ Q) @ Xs, nfft, axis=-1)[:, :N].T + w[:, None] * D[:, 0][None, :]
+    if dPhi is None:
+        return Y, True, float(sigma), None
+    X = Q @ Xs                                                   # (n, F)
+    R = np.einsum("ab,mbF->maF", QH, np.einsum("mab,bF->maF", dPhi, X))
+    R += (np.einsum("ab,mb->ma", QH, dg0)[:, :, None]
+          + np.einsum("ab,mb->ma", QH, dg1)[:, :, None] * z[None, None, :]) * W[None, None, :]
+    Ss = _tri_solve_freq(T, np.moveaxis(R, 0, 1), z)             # (n, m, F)
+    S = scipy.fft.irfft(np.tensordot(c_sens @ Q, Ss, axes=(0, 0)), nfft, axis=-1)[:, :N].T
+    return Y, True, float(sigma), S
+
+
+def _tri_solve_freq(T, Bz, z):
+    """Solve (z I - T) X = Bz for every frequency; T upper triangular (n, n),
+    Bz (n, F) or (n, m, F), z (F,)."""
+    n = T.shape[0]
+    X = np.empty_like(Bz)
+    for i in range(n - 1, -1, -1):
+        acc = Bz[i]
+        if i < n - 1:
+            acc = acc - np.tensordot(T[i, i + 1:], X[i + 1:], axes=(0, 0))
+        X[i] = acc / (z - T[i, i])
+    return X
 
 
 def _steer_sensitivities(problem, gains, idx, has_int):

@@ -95,9 +95,12 @@ def test_periodic_steady_state_equals_time_stepping(bike, models):
     Gd = np.array([sys_d(zi)[1, 0] for zi in z])
     _, y_fft = design.simulate_periodic(Gd[None, :], ms)
     np.testing.assert_allclose(y_fft[0], y_ts, atol=1e-6 * np.abs(y_ts).max())
-    # the continuous-input response the book uses differs only by the ZOH effect (< 6 % at 4 Hz, 50 Hz)
+    # the continuous-input response the book uses differs from the ZOH one by the hold's
+    # half-sample delay (and its sinc gain): Gd ~ Gc exp(-j omega / (2 fs))
     Gc, _ = design.line_sensitivities(bike, m, ms.frequencies_hz)
-    assert np.max(np.abs(Gc / Gd - 1)) < 0.1
+    omega = 2 * np.pi * ms.frequencies_hz
+    hold = np.exp(-0.5j * omega / ms.fs) * np.sinc(ms.frequencies_hz / ms.fs)
+    assert np.max(np.abs(Gc * hold / Gd - 1)) < 0.01
 
 
 def test_estimate_and_noise_from_nonexcited_unbiased(small_ms, bike, models):

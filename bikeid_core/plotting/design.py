@@ -15,6 +15,7 @@ __all__ = [
     "plot_bode_lines",
     "plot_signal_gallery",
     "plot_monte_carlo",
+    "plot_noise_model",
 ]
 
 #: LaTeX labels of the eight gains.
@@ -263,3 +264,37 @@ def plot_monte_carlo(errors, predicted_sem, names, axes=None):
         ax.set_yticks([])
     axes[0].set_ylabel("density")
     return axes
+
+
+def plot_noise_model(f_hz, S, labels, band=(0.2, 4.0), lines_hz=None, ax=None):
+    """Noise (remnant) PSDs versus frequency.
+
+    Parameters
+    ----------
+    f_hz : ndarray, shape (n,)
+        Frequencies (Hz).
+    S : sequence of ndarray, each shape (n,)
+        One-sided PSDs (rad^2/Hz).
+    labels : sequence of str
+        Legend entries.
+    band : (float, float)
+        Band to shade (Hz).
+    lines_hz : ndarray, optional
+        Excited frequencies to mark.
+    ax : matplotlib.axes.Axes, optional
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+    """
+    ax = _ax(ax)
+    for Si, lab in zip(S, labels):
+        ax.loglog(f_hz, Si, label=lab)
+    ax.axvspan(*band, color="0.9", zorder=0)
+    if lines_hz is not None:
+        for f in lines_hz:
+            ax.axvline(f, color="0.5", lw=0.5, ls=":")
+    ax.set_xlabel("frequency (Hz)")
+    ax.set_ylabel(r"PSD (rad$^2$/Hz)")
+    ax.legend(fontsize=8)
+    return ax

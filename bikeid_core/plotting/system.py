@@ -54,7 +54,7 @@ def eigenvalues_vs_speed(v, ev, v_w=None, v_c=None, ax=None, title=None):
     return ax
 
 
-def closed_loop_responses(t, responses: dict, axes=None, ylabels=None):
+def closed_loop_responses(t, responses: dict, axes=None, ylabels=None, legend_loc="lower right"):
     """Stacked time responses, one row per output (phi, delta, T_delta_u).
 
     Parameters
@@ -67,6 +67,8 @@ def closed_loop_responses(t, responses: dict, axes=None, ylabels=None):
         One per output.
     ylabels : sequence of str, optional
         Axis labels with units.
+    legend_loc : str, optional
+        Legend location in the first panel.
 
     Returns
     -------
@@ -91,7 +93,7 @@ def closed_loop_responses(t, responses: dict, axes=None, ylabels=None):
         for ax, lab in zip(axes, ylabels):
             ax.set_ylabel(lab)
     axes[-1].set_xlabel("time (s)")
-    axes[0].legend(loc="upper right")
+    axes[0].legend(loc=legend_loc, fontsize="small")
     return axes
 
 

@@ -1,0 +1,82 @@
+"""Benchmark of the numerical kernels (``make bench``): prints timings and ratios.
+
+Each section times one kernel the book relies on, next to the slow method it replaces
+where there is one. Timings are minimum wall-clock seconds over a few repetitions on this
+machine; they vary with load, ratios less so.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+
+def _best(fun, repeat=5):
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fun()
+        times.append(time.perf_counter() - t0)
+    return min(times), out
+
+
+def bench_whipple():
+    from bikeid_core import whipple
+
+    bike = whipple.WhippleModel.from_parameters(whipple.benchmark_parameters())
+    v = np.linspace(0.0, 10.0, 1001)
+    t_eig, _ = _best(lambda: bike.eigenvalues(v))
+    t_speeds, _ = _best(lambda: (bike.weave_speed(), bike.capsize_speed()))
+    return {"eigenvalues, 1001 speeds (s)": t_eig, "weave + capsize speed root finding (s)": t_speeds}
+
+
+def bench_loop():
+    from bikeid_core import loop, rider, whipple
+
+    bike = whipple.WhippleModel.from_parameters(whipple.benchmark_parameters())
+    gains = rider.RiderGains(k_phi_p=36.81, k_phi_d=32.99, k_delta_i=89.45, k_delta_d=-3.25)
+    model = rider.RiderModel(gains)
+    fs, n = 200.0, 11747
+    w = np.zeros(n)
+    w[1000:1030] = 100.0
+    t_mat, mats = _best(lambda: loop.closed_loop_matrices(bike, 3.2, model, loop.H_FW_THESIS, fs=fs))
+    t_sim, _ = _best(lambda: loop.simulate_matrices(*mats, w))
+    sys_c = loop.closed_loop(bike, 3.2, model, loop.H_FW_THESIS)
+    t_ctrl, _ = _best(lambda: __import__("control").forced_response(
+        __import__("control").c2d(sys_c, 1 / fs), T=np.arange(n) / fs, U=w), repeat=2)
+    return {
+        "closed-loop matrices, discretised (s)": t_mat,
+        f"simulate {n} samples, FFT Markov (s)": t_sim,
+        f"simulate {n} samples, python-control forced_response (s)": t_ctrl,
+        "speed-up vs python-control": t_ctrl / t_sim,
+    }
+
+
+def bench_fir():
+    from bikeid_core import fir
+
+    out = fir.bench_fir()
+    return {
+        f"FIR, 2 outputs, {out['n_samples']} samples, exact Toeplitz (s)": out["exact"],
+        "FIR, near-Toeplitz (s)": out["toeplitz"],
+        "FIR, dense least squares (s)": out["dense"],
+        "speed-up vs dense": out["dense"] / out["exact"],
+        "relative difference exact vs dense": out["reldiff_exact"],
+    }
+
+
+SECTIONS = [("Whipple model", bench_whipple), ("Closed loop", bench_loop), ("FIR identification", bench_fir)]
+
+
+def main() -> int:
+    total = time.perf_counter()
+    for title, fun in SECTIONS:
+        print(f"\n== {title}")
+        for key, value in fun().items():
+            print(f"  {key:<62s} {value:12.4g}")
+    print(f"\nbenchmark finished in {time.perf_counter() - total:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

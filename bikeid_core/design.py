@@ -532,7 +532,7 @@ def sem(F, theta=None, N: int | None = None, convention: str = "correct") -> dic
     return out
 
 
-def band_fractions(f_hz, dG, band=(0.2, 4.0)) -> dict:
+def band_fractions(f_hz, dG, band=(0.2, 4.0), level: float = 0.01) -> dict:
     """Where the squared sensitivities live: share inside ``band`` and peak frequency.
 
     Parameters
@@ -543,12 +543,16 @@ def band_fractions(f_hz, dG, band=(0.2, 4.0)) -> dict:
         Sensitivities (normalised or not; shares are per gain).
     band : (float, float)
         Band (Hz), eq 5-9.
+    level : float
+        Relative level (of the peak of ``|dG|^2``) that defines ``f_low``, ``f_high``.
 
     Returns
     -------
     dict
         ``fraction`` (p,): ``int_band |dG|^2 df / int |dG|^2 df`` over the grid;
-        ``f_peak`` (p,): frequency of the maximum of ``|dG|^2`` (Hz).
+        ``f_peak`` (p,): frequency of the maximum of ``|dG|^2`` (Hz);
+        ``f_low``, ``f_high`` (p,): lowest and highest grid frequency where
+        ``|dG|^2 >= level * max |dG|^2`` (Hz).
 
     Examples
     --------
@@ -562,7 +566,10 @@ def band_fractions(f_hz, dG, band=(0.2, 4.0)) -> dict:
     inside = (f >= band[0]) & (f <= band[1])
     total = np.trapezoid(P, f, axis=1)
     part = np.trapezoid(np.where(inside, P, 0.0), f, axis=1)
-    return {"fraction": part / total, "f_peak": f[np.argmax(P, axis=1)]}
+    above = P >= level * P.max(axis=1, keepdims=True)
+    f_low = np.array([f[row].min() for row in above])
+    f_high = np.array([f[row].max() for row in above])
+    return {"fraction": part / total, "f_peak": f[np.argmax(P, axis=1)], "f_low": f_low, "f_high": f_high}
 
 
 def simulate_periodic(G_lines, ms: Multisine, noise: NoiseModel | None = None, rng=None,

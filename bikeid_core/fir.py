@@ -47,6 +47,9 @@ __all__ = [
     "remnant",
     "remnant_spectrum",
     "identify_run",
+    "noise_floor",
+    "lobes",
+    "hf_fraction",
     "detect_pulses",
     "linear_scaling",
     "bench_fir",
@@ -355,7 +358,7 @@ def fir_window(lags, taper=TAPER) -> np.ndarray:
 
 
 def smooth_and_window(g_raw, lags, fs: float, cutoff_hz: float = CUTOFF_HZ,
-                      order: int = 4, taper=TAPER) -> np.ndarray:
+                      order: int = 4, taper=TAPER, apply_window: bool = True) -> np.ndarray:
     """Zero-phase low-pass smoothing of FIR coefficients, then the window.
 
     A Butterworth filter of order ``order`` at ``cutoff_hz`` is applied forward and
@@ -377,6 +380,9 @@ def smooth_and_window(g_raw, lags, fs: float, cutoff_hz: float = CUTOFF_HZ,
         Order of one pass.
     taper : tuple of int, default (448, 704)
         Window taper lags (samples).
+    apply_window : bool, default True
+        Multiply by the window (``False``: smoothing only, e.g. to inspect the
+        non-causal part).
 
     Returns
     -------
@@ -402,6 +408,8 @@ def smooth_and_window(g_raw, lags, fs: float, cutoff_hz: float = CUTOFF_HZ,
     b, a = signal.butter(order, cutoff_hz / nyq)
     g = signal.filtfilt(b, a, g_raw, axis=0, padtype="odd",
                         padlen=3 * (max(len(a), len(b)) - 1))
+    if not apply_window:
+        return g
     win = fir_window(lags, taper)
     return g * (win[:, None] if g.ndim == 2 else win)
 
@@ -587,6 +595,107 @@ def identify_run(pre, lags=LAGS, method: str = "exact", cutoff_hz: float = CUTOF
                   w=np.asarray(pre.w), roll=np.asarray(pre.roll),
                   steer=np.asarray(pre.steer), model=model, roll_fir=y_hat[:, 0],
                   steer_fir=y_hat[:, 1], vaf_roll=float(v[0]), vaf_steer=float(v[1]))
+
+
+def noise_floor(model: FIRModel, lag_range=(-256, -20)) -> np.ndarray:
+    """Noise level of an FIR estimate from its non-causal part.
+
+    A causal system has ``g = 0`` at negative lags, so the smoothed (unwindowed)
+    coefficients there show the estimation noise. Returns their RMS.
+
+    Parameters
+    ----------
+    model : FIRModel
+        Estimate with ``cutoff_hz``/``order`` set (as from :func:`estimate_fir`).
+    lag_range : tuple of int, default (-256, -20)
+        Negative lags used (samples); keep clear of lag 0 where smoothing spreads the
+        causal response.
+
+    Returns
+    -------
+    ndarray, shape (n_out,) or float
+        RMS of the smoothed coefficients over ``lag_range`` (unit of ``g``).
+
+    >>> lags = np.arange(-100, 101); g = np.where(lags < 0, 0.01, 1.0)
+    >>> m = FIRModel(lags=lags, fs=200.0, g_raw=g, cutoff_hz=10.0, order=4)
+    >>> round(float(noise_floor(m, (-90, -30))), 3)
+    0.01
+    """
+    g = smooth_and_window(model.g_raw, model.lags, model.fs,
+                          cutoff_hz=model.cutoff_hz or CUTOFF_HZ, order=model.order or 4,
+                          apply_window=False)
+    sel = (model.lags >= lag_range[0]) & (model.lags <= lag_range[1])
+    if not sel.any():
+        raise ValueError(f"no lags in {lag_range}")
+    out = np.sqrt(np.mean(g[sel] ** 2, axis=0))
+    return float(out) if np.ndim(out) == 0 else out
+
+
+def lobes(g, lags, fs: float, min_fraction: float = 0.05) -> list:
+    """Lobes of an impulse response: its extrema between sign changes.
+
+    Parameters
+    ----------
+    g : array_like, shape (M,)
+        Coefficients (one output).
+    lags : array_like of int, shape (M,)
+        Lags (samples).
+    fs : float
+        Sample rate (Hz).
+    min_fraction : float, default 0.05
+        Lobes smaller than this fraction of the largest are dropped.
+
+    Returns
+    -------
+    list of (float, float)
+        ``(time (s), amplitude)`` of each lobe, in time order.
+
+    >>> t = np.arange(0, 400); g = np.sin(2 * np.pi * t / 100.0) * np.exp(-t / 150.0)
+    >>> [round(a, 2) for _, a in lobes(g, t, 100.0)]
+    [0.85, -0.61, 0.44, -0.31, 0.22, -0.16, 0.12, -0.08]
+    """
+    g = np.asarray(g, dtype=float)
+    lags = np.asarray(lags)
+    sign = np.sign(g)
+    nz = np.flatnonzero(sign != 0)
+    if nz.size == 0:
+        return []
+    edges = nz[np.flatnonzero(np.diff(sign[nz]) != 0) + 1]
+    bounds = np.r_[nz[0], edges, nz[-1] + 1]
+    out = []
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        k = a + int(np.argmax(np.abs(g[a:b])))
+        out.append((float(lags[k] / fs), float(g[k])))
+    big = max(abs(v) for _, v in out)
+    return [(t, v) for t, v in out if abs(v) >= min_fraction * big]
+
+
+def hf_fraction(g, fs: float, f_cut: float = CUTOFF_HZ) -> np.ndarray:
+    """Fraction of the energy of coefficients above ``f_cut`` (Parseval, zero-padded FFT).
+
+    Parameters
+    ----------
+    g : array_like, shape (M,) or (M, n_out)
+        Coefficients.
+    fs : float
+        Sample rate (Hz).
+    f_cut : float, default 10.0
+        Frequency (Hz).
+
+    Returns
+    -------
+    float or ndarray, shape (n_out,)
+
+    >>> round(float(hf_fraction(np.r_[1.0, np.zeros(99)], 200.0, 50.0)), 2)
+    0.5
+    """
+    g = np.asarray(g, dtype=float)
+    G = np.fft.rfft(g, n=4 * g.shape[0], axis=0)
+    f = np.fft.rfftfreq(4 * g.shape[0], 1.0 / fs)
+    e = np.abs(G) ** 2
+    e[1:-1] *= 2
+    out = e[f > f_cut].sum(axis=0) / e.sum(axis=0)
+    return float(out) if np.ndim(out) == 0 else out
 
 
 def detect_pulses(w, fs: float, threshold: float = 50.0, min_gap: float = 1.0,

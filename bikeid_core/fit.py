@@ -73,6 +73,10 @@ __all__ = [
     "initial_gains",
     "reduction_sequence",
     "orthogonal_reduction",
+    "SELECT_VAF_DROP",
+    "select_step",
+    "fit_chapter",
+    "bench_fit",
     "gain_contributions",
     "impulse_response",
     "delay_margin",
@@ -759,10 +763,9 @@ def fit_gains(problem: FitProblem, theta0, free=GAIN_NAMES, *, fixed=None, basis
         return residual(problem, to_gains(x))
 
     def jac(x):
-        if problem.delay != "exact":
-            S = _steer_sensitivities(problem, to_gains(x), rows, has_int)
-            if S is not None:
-                return -S @ L[rows]
+        S = _steer_sensitivities(problem, to_gains(x), rows, has_int)
+        if S is not None:
+            return -S @ L[rows]
         return _jacobian(problem, to_gains, x)
 
     _, stable0, sigma0 = simulate(problem, to_gains(x0))
@@ -770,18 +773,8 @@ def fit_gains(problem: FitProblem, theta0, free=GAIN_NAMES, *, fixed=None, basis
         raise ValueError(
             f"starting gains give an unstable closed loop (growth rate {sigma0:.3g} 1/s); "
             "start from a stabilising point, e.g. bikeid_core.fit.initial_gains(problem, seed)")
-    if problem.delay == "exact":
-        sol = scipy.optimize.least_squares(fun, x0, method="trf", jac="2-point", x_scale="jac",
-                                           max_nfev=max_nfev, xtol=xtol, ftol=ftol, gtol=1e-12)
-        # polish with central differences (the k_phi_i valley is flat)
-        sol2 = scipy.optimize.least_squares(fun, sol.x, method="trf", jac=jac, x_scale="jac",
-                                            max_nfev=50, xtol=1e-14, ftol=1e-15, gtol=1e-15)
-        if sol2.cost <= sol.cost:
-            sol2.nfev += sol.nfev
-            sol = sol2
-    else:
-        sol = scipy.optimize.least_squares(fun, x0, method="trf", jac=jac, x_scale="jac",
-                                           max_nfev=max_nfev, xtol=xtol, ftol=ftol, gtol=1e-15)
+    sol = scipy.optimize.least_squares(fun, x0, method="trf", jac=jac, x_scale="jac",
+                                       max_nfev=max_nfev, xtol=xtol, ftol=ftol, gtol=1e-15)
     J = jac(sol.x)
     return _result(problem, to_gains(sol.x), names, J, sol.nfev, time.perf_counter() - t0, basis=T)
 
@@ -823,10 +816,9 @@ def jacobian(problem: FitProblem, gains, free=GAIN_NAMES) -> np.ndarray:
     free = _check_free(free)
     idx = [_IDX[n] for n in free]
     has_int = bool(k[1] != 0.0 or k[5] != 0.0 or "k_phi_i" in free or "k_delta_i" in free)
-    if problem.delay != "exact":
-        S = _steer_sensitivities(problem, k, idx, has_int)
-        if S is not None:
-            return -S
+    S = _steer_sensitivities(problem, k, idx, has_int)
+    if S is not None:
+        return -S
 
     def to_gains(x):
         g = k.copy()
@@ -1044,10 +1036,9 @@ def orthogonal_reduction(problem: FitProblem, first: FitResult, *, vaf_floor: fl
         u = V[:, -1]
         T_new = T @ V[:, :-1]
         removed = T @ u
-        start = ref
+        theta_n = np.divide(current.gains, ref, out=np.zeros(8), where=ref != 0)
         try:
-            nxt = fit_gains(problem, start, basis=T_new)
-            # refit starts from projection of theta_n = 1; continue from current optimum instead
+            nxt = fit_gains(problem, ref, basis=T_new, beta0=T_new.T @ theta_n)
         except ValueError:
             nxt = None
         if nxt is None:
@@ -1059,6 +1050,158 @@ def orthogonal_reduction(problem: FitProblem, first: FitResult, *, vaf_floor: fl
         T = T_new
         current = nxt
     return steps
+
+
+#: Selection rule for the "selected" reduced model: the smallest model whose VAF
+#: (against the FIR response) is within this many points of the full model's.
+SELECT_VAF_DROP = 5.0
+
+
+def select_step(sequence, max_drop: float = SELECT_VAF_DROP) -> int:
+    """Index of the selected reduced model in a reduction sequence.
+
+    The last step (fewest gains) whose ``vaf_fir`` lies within ``max_drop``
+    points of the first step's and whose closed loop is stable -- written
+    down before looking at Table 4-1's marks.
+
+    Parameters
+    ----------
+    sequence : list of FitResult or list of dict
+        A reduction sequence (results or their ``as_step()`` dicts).
+    max_drop : float, optional
+        Allowed VAF drop (percentage points).
+
+    Returns
+    -------
+    int
+
+    Examples
+    --------
+    >>> select_step([{"vaf_fir": 97.5, "stable": True}, {"vaf_fir": 94.2, "stable": True},
+    ...              {"vaf_fir": 60.0, "stable": True}])
+    1
+    """
+    def get(s, key):
+        return s[key] if isinstance(s, dict) else getattr(s, key)
+    v0 = get(sequence[0], "vaf_fir")
+    best = 0
+    for i, s in enumerate(sequence):
+        if get(s, "stable") and get(s, "vaf_fir") >= v0 - max_drop:
+            best = i
+    return best
+
+
+@_single_threaded
+def fit_chapter(problem: FitProblem, *, seeds=(0, 1, 2), n_boot: int = 30,
+                block_length: int = 400, boot_seed: int = 2011) -> dict:
+    """Everything the parametric-fitting chapter shows for one run.
+
+    1. Delay-free full fits from the seeded random starts of
+       :func:`initial_gains` (one per seed); the best starts the sequence.
+    2. Greedy reduction sequences (:func:`reduction_sequence`) for the
+       delay-free model, the Pade model (eq 4-42) and the exact delay; the
+       delayed full fits start from the delay-free optimum.
+    3. The orthogonalised reduction (:func:`orthogonal_reduction`) of the
+       delay-free full model.
+    4. Remnant block bootstrap (:func:`bikeid_core.uncertainty.block_bootstrap`)
+       of the full and the selected delay-free models.
+
+    Parameters
+    ----------
+    problem : FitProblem
+        Delay-free criterion (``delay="none"``); the other delay models are
+        derived with ``problem.with_``.
+    seeds : sequence of int, optional
+        Seeds of the random initialisation.
+    n_boot : int, optional
+        Bootstrap replicates (0 to skip).
+    block_length : int, optional
+        Bootstrap block length (samples).
+    boot_seed : int, optional
+        Seed of the bootstrap.
+
+    Returns
+    -------
+    dict
+        ``seed_fits`` (list of FitResult), ``sequences`` (dict of lists of
+        FitResult: ``tau0``, ``pade``, ``exact_delay``), ``selected`` (dict of
+        indices), ``orthogonal`` (list of dict), ``bootstrap`` (dict or None),
+        ``timings`` (dict of seconds).
+
+    Examples
+    --------
+    >>> out = fit_chapter(problem_from_run(105))   # doctest: +SKIP
+    """
+    from .uncertainty import block_bootstrap
+
+    if problem.delay != "none":
+        raise ValueError("fit_chapter expects the delay-free problem (delay='none')")
+    timings = {}
+    t = time.perf_counter()
+    seed_fits = [fit_gains(problem, initial_gains(problem, seed)) for seed in seeds]
+    timings["seed_fits"] = time.perf_counter() - t
+    best = min(seed_fits, key=lambda r: r.cost)
+    seqs = {}
+    t = time.perf_counter()
+    seqs["tau0"] = reduction_sequence(problem, best)
+    timings["tau0"] = time.perf_counter() - t
+    prev = best
+    for key, delay in (("pade", "pade"), ("exact_delay", "exact")):
+        t = time.perf_counter()
+        pd = problem.with_(delay=delay)
+        try:
+            full = fit_gains(pd, prev.gains)
+        except ValueError:
+            full = fit_gains(pd, initial_gains(pd, seeds[0]))
+        seqs[key] = reduction_sequence(pd, full)
+        prev = full
+        timings[key] = time.perf_counter() - t
+    selected = {k: select_step(v) for k, v in seqs.items()}
+    t = time.perf_counter()
+    ortho = orthogonal_reduction(problem, best, min_params=max(1, len(seqs["tau0"][-1].free)))
+    timings["orthogonal"] = time.perf_counter() - t
+    boot = None
+    if n_boot:
+        t = time.perf_counter()
+        v = problem.measured - problem.target
+        boot = block_bootstrap(problem, {"full": best, "selected": seqs["tau0"][selected["tau0"]]},
+                               v, n_boot=n_boot, block_length=block_length, seed=boot_seed)
+        timings["bootstrap"] = time.perf_counter() - t
+    timings["total"] = float(sum(timings.values()))
+    return {"seed_fits": seed_fits, "sequences": seqs, "selected": selected,
+            "orthogonal": ortho, "bootstrap": boot, "timings": timings}
+
+
+def bench_fit(run_id: int = 105, n_boot: int = 30) -> dict:
+    """Time the whole chapter computation for a run and print the fit times.
+
+    Parameters
+    ----------
+    run_id : int, optional
+        Run to fit (needs the measured data).
+    n_boot : int, optional
+        Bootstrap replicates.
+
+    Returns
+    -------
+    dict
+        Seconds per stage and ``total``.
+
+    Examples
+    --------
+    >>> bench_fit()        # doctest: +SKIP
+    """
+    t = time.perf_counter()
+    problem = problem_from_run(run_id)
+    t_load = time.perf_counter() - t
+    out = fit_chapter(problem, n_boot=n_boot)
+    timings = dict(out["timings"], load=t_load)
+    n_fits = len(out["seed_fits"]) + sum(len(s) for s in out["sequences"].values())
+    for key, val in timings.items():
+        print(f"{key:>12s}: {val:6.2f} s")
+    print(f"{'fits':>12s}: {n_fits} (+ {n_boot} x 2 bootstrap refits)")
+    timings["n_fits"] = n_fits
+    return timings
 
 
 # ---------------------------------------------------------------------------
@@ -1344,10 +1487,17 @@ def _discretise(A, B, dt, hold):
 
 def _exact_delay_discrete(problem, A_S, B_S, iT):
     """Discrete closed loop with an exact delay of d samples on the applied torque."""
-    dt = 1.0 / problem.fs
-    d = problem.delay_samples
-    Phi, G0, G1 = _discretise(A_S, B_S, dt, problem.hold)
-    n = A_S.shape[0]
+    Phi, G0, G1 = _discretise(A_S, B_S, 1.0 / problem.fs, problem.hold)
+    return _assemble_exact(problem.delay_samples, Phi, G0, G1, iT)
+
+
+def _assemble_exact(d, Phi, G0, G1, iT, constants=True):
+    """Close the discretised S (Phi, G0, G1 with inputs [w, T_a]) through d sample delays.
+
+    Affine in (Phi, G0, G1) for d >= 1; ``constants=False`` drops the constant
+    (delay-line) entries, which gives the derivative assembly.
+    """
+    n = Phi.shape[0]
     N = n + d
     A = np.zeros((N, N))
     Bw = np.zeros((N, 1))
@@ -1368,14 +1518,15 @@ def _exact_delay_discrete(problem, A_S, B_S, iT):
         C = C[:, :n]
         C[2, iT] = 1.0
         return A, Bw, C, np.zeros((3, 1)), B1
-    # delay line D_j[k] = T[k - j], j = 1..d, stored at n + j - 1
-    def col(j):          # state index of D_j (D_0 = T itself)
+
+    def col(j):          # state index of D_j = T[k - j] (D_0 = T itself)
         return iT if j == 0 else n + j - 1
     A[:n, col(d)] += G0[:, 1]
     A[:n, col(d - 1)] += G1[:, 1]
-    A[n, iT] = 1.0
-    for j in range(2, d + 1):
-        A[n + j - 1, n + j - 2] = 1.0
+    if constants:
+        A[n, iT] = 1.0
+        for j in range(2, d + 1):
+            A[n + j - 1, n + j - 2] = 1.0
     C[2, col(d)] = 1.0
     return A, Bw, C, np.zeros((3, 1)), B1
 
@@ -1466,17 +1617,16 @@ def _fast_filter(Phi, g0, g1, C, D, w, fs, dPhi=None, dg0=None, dg1=None, c_sens
         return None
     nfft = scipy.fft.next_fast_len(N + L, real=True)
     W = scipy.fft.rfft(w, nfft)
+    W1 = scipy.fft.rfft(w[1:], nfft)          # w[k+1] (zero beyond the record)
     z = np.exp(2j * np.pi * np.arange(W.size) / nfft)
     QH = Q.conj().T
-    b = (QH @ g0)[:, None] + (QH @ g1)[:, None] * z[None, :]
-    Xs = _tri_solve_freq(T, b * W[None, :], z)
+    Xs = _tri_solve_freq(T, np.outer(QH @ g0, W) + np.outer(QH @ g1, W1), z)
     Y = scipy.fft.irfft((C @ Q) @ Xs, nfft, axis=-1)[:, :N].T + w[:, None] * D[:, 0][None, :]
     if dPhi is None:
         return Y, True, float(sigma), None
-    X = Q @ Xs                                                   # (n, F)
-    R = np.einsum("ab,mbF->maF", QH, np.einsum("mab,bF->maF", dPhi, X))
-    R += (np.einsum("ab,mb->ma", QH, dg0)[:, :, None]
-          + np.einsum("ab,mb->ma", QH, dg1)[:, :, None] * z[None, None, :]) * W[None, None, :]
+    M = QH[None, :, :] @ dPhi @ Q[None, :, :]                    # (m, n, n), Schur coordinates
+    R = M @ Xs                                                   # (m, n, F)
+    R += (dg0 @ QH.T)[:, :, None] * W[None, None, :] + (dg1 @ QH.T)[:, :, None] * W1[None, None, :]
     Ss = _tri_solve_freq(T, np.moveaxis(R, 0, 1), z)             # (n, m, F)
     S = scipy.fft.irfft(np.tensordot(c_sens @ Q, Ss, axes=(0, 0)), nfft, axis=-1)[:, :N].T
     return Y, True, float(sigma), S
@@ -1490,7 +1640,7 @@ def _tri_solve_freq(T, Bz, z):
     for i in range(n - 1, -1, -1):
         acc = Bz[i]
         if i < n - 1:
-            acc = acc - np.tensordot(T[i, i + 1:], X[i + 1:], axes=(0, 0))
+            acc = acc + np.tensordot(T[i, i + 1:], X[i + 1:], axes=(0, 0))
         X[i] = acc / (z - T[i, i])
     return X
 
@@ -1498,62 +1648,87 @@ def _tri_solve_freq(T, Bz, z):
 def _steer_sensitivities(problem, gains, idx, has_int):
     """d delta / d theta_j for j in idx (N, len(idx)), exact for the discretised model.
 
-    The closed-loop matrices are affine in the gains, so dA_j, dB_j are exact
+    The continuous matrices are affine in the gains, so dA_j, dB_j are exact
     differences; the derivative of the hold-equivalent discretisation is the
-    Frechet derivative of the block matrix exponential. Returns None when the
-    loop is unstable.
+    Frechet derivative of the block matrix exponential (for "exact" that of
+    the open system S, closed through the delay line afterwards). Returns None
+    when the loop is unstable or the derivative is not available in closed
+    form (exact delay of 0 samples).
     """
     k = _check_gains(gains)
-    A, B, C, _ = closed_loop_matrices(problem, k, _has_int=has_int)
-    n = A.shape[0]
     dt = 1.0 / problem.fs
     foh = problem.hold == "foh"
-    m = 2 if foh else 1
-    E = np.zeros((n + m, n + m))
-    E[:n, :n] = A
-    E[:n, n] = B[:, 0]
-    if foh:
-        E[n, n + 1] = 1.0
-    F = scipy.linalg.expm(E * dt)
-    Phi = F[:n, :n]
-    if foh:
-        g1 = F[:n, n + 1] / dt
-        g0 = F[:n, n] - g1
+    if problem.delay == "exact":
+        d = problem.delay_samples
+        if d == 0:
+            return None
+        A, B = _rider_bicycle_plant(problem, k, has_int)
+        n_in = 2
     else:
-        g0, g1 = F[:n, n], np.zeros(n)
-    w = problem.w
-    out = _filter(Phi, g0, g1, C, np.zeros((3, 1)), w, problem.fs, _return_schur=True)
-    if not out[1]:
-        return None
-    T, Q, Z = out[3]
-    X = (Q @ Z).real
-    QH = Q.conj().T
-    w_next = _shifted(w)
-    cQ = C[1] @ Q
-    Hs = np.empty((n, len(idx), w.size), dtype=complex)
-    for col, j in enumerate(idx):
+        A, B, C, _ = closed_loop_matrices(problem, k, _has_int=has_int)
+        n_in = 1
+    n = A.shape[0]
+    E, F = _hold_exponential(A, B, dt, foh)
+    Phi, G0, G1 = _hold_split(F, n, n_in, dt, foh)
+    dPhis, dG0s, dG1s = [], [], []
+    for j in idx:
         kj = k.copy()
         kj[j] += 1.0
-        Aj, Bj, _, _ = closed_loop_matrices(problem, kj, _has_int=has_int)
+        if problem.delay == "exact":
+            Aj, Bj = _rider_bicycle_plant(problem, kj, has_int)
+        else:
+            Aj, Bj, _, _ = closed_loop_matrices(problem, kj, _has_int=has_int)
         Ej = np.zeros_like(E)
         Ej[:n, :n] = Aj - A
-        Ej[:n, n] = Bj[:, 0] - B[:, 0]
+        Ej[:n, n:n + n_in] = Bj - B
         _, dF = scipy.linalg.expm_frechet(E * dt, Ej * dt)
-        dPhi = dF[:n, :n]
-        if foh:
-            dg1 = dF[:n, n + 1] / dt
-            dg0 = dF[:n, n] - dg1
-        else:
-            dg0, dg1 = dF[:n, n], np.zeros(n)
-        H = (QH @ dPhi) @ X + np.outer(QH @ dg0, w)
-        if foh:
-            H += np.outer(QH @ dg1, w_next)
-        Hs[:, col, :] = H
-    S = np.tensordot(cQ, _tri_solve(T, Hs), axes=(0, 0)).real.T
-    return S
+        dPhis.append(dF[:n, :n])
+        dG0, dG1 = _hold_split(dF, n, n_in, dt, foh)[1:]
+        dG0s.append(dG0)
+        dG1s.append(dG1)
+    if problem.delay == "exact":
+        iT = n - 2
+        Phi_c, g0_c, C, _, g1_c = _assemble_exact(d, Phi, G0, G1, iT)
+        dmats = [_assemble_exact(d, a, b, c, iT, constants=False)
+                 for a, b, c in zip(dPhis, dG0s, dG1s)]
+        dPhi = np.stack([m[0] for m in dmats])
+        dg0 = np.stack([m[1][:, 0] for m in dmats])
+        dg1 = np.stack([m[4][:, 0] for m in dmats])
+        Phi, g0, g1 = Phi_c, g0_c[:, 0], g1_c[:, 0]
+    else:
+        dPhi = np.stack(dPhis)
+        dg0 = np.stack([g[:, 0] for g in dG0s])
+        dg1 = np.stack([g[:, 0] for g in dG1s])
+        g0, g1 = G0[:, 0], G1[:, 0]
+    out = _fast_filter(Phi, g0, g1, C, np.zeros((3, 1)), problem.w, problem.fs,
+                       dPhi=dPhi, dg0=dg0, dg1=dg1, c_sens=C[1])
+    if out is None or not out[1]:
+        return None
+    return out[3]
 
 
-def _jacobian(problem, to_gains, x, rel_step=1e-6):
+def _hold_exponential(A, B, dt, foh):
+    n, m = B.shape
+    if foh:
+        E = np.zeros((n + 2 * m, n + 2 * m))
+        E[:n, :n] = A
+        E[:n, n:n + m] = B
+        E[n:n + m, n + m:] = np.eye(m)
+    else:
+        E = np.zeros((n + m, n + m))
+        E[:n, :n] = A
+        E[:n, n:] = B
+    return E, scipy.linalg.expm(E * dt)
+
+
+def _hold_split(F, n, m, dt, foh):
+    if foh:
+        G1 = F[:n, n + m:n + 2 * m] / dt
+        return F[:n, :n], F[:n, n:n + m] - G1, G1
+    return F[:n, :n], F[:n, n:n + m], np.zeros((n, m))
+
+
+def _jacobian(problem, to_gains, x, rel_step=1e-5):
     """Central-difference Jacobian of the residual w.r.t. x, shape (N, len(x))."""
     x = np.asarray(x, dtype=float)
     J = np.empty((problem.n_samples, x.size))

@@ -13,13 +13,15 @@ multiplying transfer-function polynomials). Its state is::
     x = [phi_dot, delta_dot, phi, delta,     # bicycle (eq 2-7)
          int phi, int delta,                 # rider integrators (only if k_phi_i / k_delta_i != 0)
          x_pade...,                          # Padé delay states (delay == "pade")
-         T_delta_u, T_delta_u_dot]           # neuromuscular lag G_nm (eq 2-17)
+         T_delta_u, T_delta_u_dot,           # neuromuscular lag G_nm (eq 2-17)
+         r[k-1], ..., r[k-d]]                # delay line (discrete, delay == "exact" only)
 
 The second-derivative feedback (``k_phi_dd``, ``k_delta_dd``) uses the bicycle
 state derivative ``A x + B f``; this is free of algebraic loops because G_nm is
 strictly proper. An integrator whose gain is zero would add an uncontrollable
 pole at 0 and is left out, so the state dimension is 6 + (number of non-zero
-integral gains) + (Padé order); Table 4-2 of the thesis has 7 states.
+integral gains) + (Padé order) (+ d delay samples); Table 4-2 of the thesis
+has 7 states.
 
 For fitting, :func:`closed_loop_matrices` returns plain numpy matrices and
 :func:`simulate_matrices` filters a force history with them (impulse response

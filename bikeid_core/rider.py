@@ -125,26 +125,57 @@ class RiderGains:
             object.__setattr__(self, name, value)
 
     def as_array(self) -> np.ndarray:
-        """Gains as an array in :data:`GAIN_NAMES` order; shape (8,)."""
+        """Gains as an array.
+
+        Returns
+        -------
+        ndarray, shape (8,)
+            In :data:`GAIN_NAMES` order (units :data:`GAIN_UNITS`).
+        """
         return np.array([getattr(self, n) for n in GAIN_NAMES], dtype=float)
 
     @classmethod
     def from_array(cls, a) -> "RiderGains":
-        """Gains from an array of shape (8,) in :data:`GAIN_NAMES` order."""
+        """Gains from an array.
+
+        Parameters
+        ----------
+        a : array_like, shape (8,)
+            Gains in :data:`GAIN_NAMES` order (units :data:`GAIN_UNITS`).
+
+        Returns
+        -------
+        RiderGains
+
+        Raises
+        ------
+        ValueError
+            If ``a`` does not have shape (8,) or holds non-finite values.
+        """
         a = np.asarray(a, dtype=float)
         if a.shape != (len(GAIN_NAMES),):
             raise ValueError(f"gain array must have shape (8,) in order {GAIN_NAMES}, got {a.shape}")
         return cls(*(float(x) for x in a))
 
     def replace(self, **kw) -> "RiderGains":
-        """Copy with some gains replaced (keyword names from :data:`GAIN_NAMES`)."""
+        """Copy with some gains replaced.
+
+        Parameters
+        ----------
+        **kw : float
+            New values, keyed by names from :data:`GAIN_NAMES`.
+
+        Returns
+        -------
+        RiderGains
+        """
         unknown = set(kw) - set(GAIN_NAMES)
         if unknown:
             raise ValueError(f"unknown gain name(s) {sorted(unknown)}; valid: {GAIN_NAMES}")
         return dataclasses.replace(self, **kw)
 
     def as_dict(self) -> dict[str, float]:
-        """Gains as a dict keyed by :data:`GAIN_NAMES`."""
+        """Gains as a dict keyed by :data:`GAIN_NAMES` (in that order)."""
         return {n: getattr(self, n) for n in GAIN_NAMES}
 
 
@@ -205,7 +236,17 @@ class RiderModel:
         object.__setattr__(self, "pade_order", int(self.pade_order))
 
     def replace(self, **kw) -> "RiderModel":
-        """Copy with fields replaced (e.g. ``gains=...``, ``zeta=...``)."""
+        """Copy with fields replaced and re-validated.
+
+        Parameters
+        ----------
+        **kw
+            Field values, e.g. ``gains=...``, ``zeta=...``, ``tau_d=..., delay="pade"``.
+
+        Returns
+        -------
+        RiderModel
+        """
         return dataclasses.replace(self, **kw)
 
     def frequency_response(self, omega) -> np.ndarray:

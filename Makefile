@@ -13,6 +13,10 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 NOTEBOOKS := $(wildcard notebooks/*.md)
+# small matrices: BLAS threads only add jitter on 2 cores (and keep numbers bit-reproducible)
+export OPENBLAS_NUM_THREADS ?= 1
+export OMP_NUM_THREADS ?= 1
+export MKL_NUM_THREADS ?= 1
 
 .PHONY: all env lock notebooks test unit nbtest book book-render check-html data bench clean
 

@@ -682,6 +682,11 @@ def fetch(data_dir: str | Path | None = None, url: str | None = None,
         If the download fails (the message says how to place the files by hand).
     ValueError
         If a placed file fails its registry checksum.
+
+    Examples
+    --------
+    >>> fetch("data/cache")  # doctest: +SKIP
+    [PosixPath('data/cache/00105.mat'), ...]
     """
     import os
 
@@ -727,6 +732,14 @@ def main(argv=None) -> int:
     -------
     int
         Exit status.
+
+    Examples
+    --------
+    >>> main(["status", "--dest", "/nonexistent-folder"])  # doctest: +ELLIPSIS
+    data folder: /nonexistent-folder
+        105  00105.mat  missing
+    ...
+    0
     """
     parser = argparse.ArgumentParser(prog="python -m bikeid_core.data",
                                      description="Measured runs of the bikeid book.")
@@ -735,7 +748,8 @@ def main(argv=None) -> int:
     p_fetch.add_argument("--url", default=None, help="archive URL (BIKEID_DATA_URL)")
     p_fetch.add_argument("--dest", default=None, help="folder (BIKEID_DATA_DIR)")
     p_fetch.add_argument("--sha256", default=None, help="'sha256:<hex>' of the archive")
-    sub.add_parser("status", help="list the registry runs found in the data folder")
+    p_status = sub.add_parser("status", help="list the registry runs found in the data folder")
+    p_status.add_argument("--dest", default=None, help="folder (BIKEID_DATA_DIR)")
     args = parser.parse_args(argv)
     if args.command == "fetch":
         try:
@@ -749,7 +763,7 @@ def main(argv=None) -> int:
         if missing:
             print("not in the archive: " + ", ".join(missing), file=sys.stderr)
         return 0
-    folder = Path(args.dest) if getattr(args, "dest", None) else config.data_dir()
+    folder = Path(args.dest) if args.dest else config.data_dir()
     found = set(available_runs(folder))
     print(f"data folder: {folder}")
     for info in REGISTRY:

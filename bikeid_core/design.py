@@ -92,6 +92,9 @@ THESIS_TABLE_4_1 = {
     7.4: {"k_phi_p": 59.20, "k_phi_d": 41.56, "k_delta_i": 816.11, "k_delta_d": -10.56},
 }
 
+#: First (eight-gain, tau_d = 0) row of thesis Table 4-1 at 3.2 m/s, the start of the reduction.
+_THESIS_TABLE_4_1_FIRST_ROW = (81.41, -7.68, 57.99, -1.98, -8.10, 182.73, -6.98, -0.21)
+
 #: Thesis Table 5-1: normalised SEM per gain of the three reduced models (as printed).
 THESIS_TABLE_5_1 = {
     3.2: {"k_phi_p": 58.10e-6, "k_phi_d": 6.64e-6, "k_delta_i": 35.59e-6, "k_delta_d": 9.55e-6},
@@ -236,16 +239,16 @@ def reduced_models(gains_32: dict | None = None, source_32: str | None = None, v
     """
     out = {}
     for v, row in THESIS_TABLE_4_1.items():
-        src = "thesis Table 4-1 (published gains)"
+        src, short = "thesis Table 4-1 (published gains)", "thesis Table 4-1"
         v_model = v
         if v == 3.2 and gains_32 is not None:
-            row, src, v_model = gains_32, source_32 or "our fit", float(v_32)
+            row, src, short, v_model = gains_32, source_32 or "our fit", "ours", float(v_32)
         bad = [k for k in row if k not in GAIN_NAMES]
         if bad:
             raise ValueError(f"unknown gain names {bad}; expected names from {GAIN_NAMES}")
         gains = RiderGains(**{k: float(x) for k, x in row.items()})
         free = tuple(k for k in GAIN_NAMES if getattr(gains, k) != 0.0)
-        label = f"v = {v_model:.2f} m/s, {len(free)} gains ({src})"
+        label = f"v = {v_model:.2f} m/s, {len(free)} gains ({short})"
         out[v] = ReducedModel(v=v_model, rider=RiderModel(gains), free=free, label=label, source=src)
     return out
 
@@ -1137,8 +1140,9 @@ def compare_designs(bike, model: ReducedModel, ms: Multisine, noise: NoiseModel,
     -------
     dict[str, dict]
         Per design: ``ms`` (Multisine), ``n_sines``, ``crest_factor``, ``logdet``,
-        ``det_ratio`` (det F / det F_equal), ``efficiency`` (det ratio ** (1/p)),
-        ``sem_normalized`` (p,).
+        ``det_ratio`` (det F / det F_equal), ``efficiency`` (det ratio ** (1/p), the
+        information gain per parameter), ``sem_factor`` (det ratio ** (1/(2p)), the
+        geometric-mean reduction of the standard errors), ``sem_normalized`` (p,).
     """
     from .signals import DEFAULT_SEED
 
@@ -1171,6 +1175,7 @@ def compare_designs(bike, model: ReducedModel, ms: Multisine, noise: NoiseModel,
                      "frequencies_hz": d.frequencies_hz, "logdet": info["logdet"],
                      "det_ratio": float(np.exp(info["logdet"] - ref)),
                      "efficiency": float(np.exp((info["logdet"] - ref) / p_dim)),
+                     "sem_factor": float(np.exp((info["logdet"] - ref) / (2 * p_dim))),
                      "sem_normalized": info["sem_normalized"]}
     return out
 
@@ -1228,23 +1233,33 @@ class ChapterInputs:
     message: str
 
 
-def chapter_inputs(run_id: int = 105, refit: bool = True) -> ChapterInputs:
+def chapter_inputs(run_id: int = 105, refit: str | None = "reduction", vaf_select: float = 90.0) -> ChapterInputs:
     """Collect the bicycle, reduced models and noise model of chapter 5.
 
     With run ``run_id`` available: the bicycle from its parameters, the noise
-    model from its FIR remnant (:func:`noise_model_from_run`) and, if ``refit``,
-    the 3.2 m/s model refitted to the run with ``bikeid_core.fit`` in the
-    structure of the thesis's selected four-gain row (started from that row).
+    model from its FIR remnant (:func:`noise_model_from_run`) and our own
+    3.2 m/s reduced model from ``bikeid_core.fit``:
+
+    * ``refit="reduction"``: fit all eight gains (started from the thesis's
+      Table 4-1 first row), run the reduction sequence of section 4-2-2
+      (``fit.reduction_sequence``) and select the smallest model whose VAF
+      stays at or above ``vaf_select`` percent (the thesis marks its selected
+      rows by hand; this rule picks the same four-gain row);
+    * ``refit="structure"``: refit only the thesis's selected four-gain structure;
+    * ``refit=None``: use the published gains.
+
     Without the data: the thesis's section 3-1-2 matrices, the published
-    Table 4-1 gains, and an illustrative white noise model, all labelled.
+    Table 4-1 gains and an illustrative white noise model, all labelled.
     ``BIKEID_REQUIRE_DATA=1`` turns the missing run into an error.
 
     Parameters
     ----------
     run_id : int
         Measured run (the thesis uses run 105).
-    refit : bool
-        Refit the 3.2 m/s gains with ``bikeid_core.fit``.
+    refit : {"reduction", "structure", None}
+        How the 3.2 m/s gains are obtained (see above).
+    vaf_select : float
+        VAF threshold (percent) of the selection rule.
 
     Returns
     -------
@@ -1252,6 +1267,8 @@ def chapter_inputs(run_id: int = 105, refit: bool = True) -> ChapterInputs:
     """
     from . import config, data
 
+    if refit not in ("reduction", "structure", None):
+        raise ValueError(f"refit must be 'reduction', 'structure' or None, got {refit!r}")
     try:
         run = data.load_run(run_id)
     except FileNotFoundError as exc:
@@ -1271,17 +1288,26 @@ def chapter_inputs(run_id: int = 105, refit: bool = True) -> ChapterInputs:
     noise = noise_model_from_run(pre, identified=identified)
     models = reduced_models()
     msg = ""
-    if refit:
+    if refit is not None:
         try:
             from . import fit
 
             problem = fit.problem_from_run(run_id, identified=identified)
             m = models[3.2]
-            res = fit.fit_gains(problem, m.theta, free=m.free)
-            gains = {k: float(res.gains[GAIN_NAMES.index(k)]) for k in m.free}
-            models = reduced_models(gains, source_32=f"our refit to run {run_id}", v_32=problem.v)
-        except (ImportError, AttributeError, TypeError, ValueError) as exc:  # fit module incomplete
-            msg = f"refit with bikeid_core.fit failed ({exc!r}); the 3.2 m/s model uses the thesis gains"
+            if refit == "reduction":
+                first = fit.fit_gains(problem, np.asarray(_THESIS_TABLE_4_1_FIRST_ROW), free=GAIN_NAMES)
+                seq = fit.reduction_sequence(problem, first)
+                ok = [r for r in seq if r.stable and r.vaf_fir >= vaf_select]
+                res = min(ok, key=lambda r: len(r.free))
+                source = (f"our reduction of run {run_id} (smallest model with VAF >= {vaf_select:g} %, "
+                          f"VAF {res.vaf_fir:.2f} %)")
+            else:
+                res = fit.fit_gains(problem, m.theta, free=m.free)
+                source = f"our refit to run {run_id} (thesis's selected structure, VAF {res.vaf_fir:.2f} %)"
+            gains = {k: float(res.gains[GAIN_NAMES.index(k)]) for k in GAIN_NAMES if res.gains[GAIN_NAMES.index(k)] != 0}
+            models = reduced_models(gains, source_32=source, v_32=problem.v)
+        except (ImportError, AttributeError, TypeError, ValueError, KeyError) as exc:  # fit module incomplete
+            msg = f"the refit with bikeid_core.fit failed ({exc!r}); the 3.2 m/s model uses the thesis gains"
     return ChapterInputs(bike=bike, bike_source=f"run {run_id} parameters", models=models, noise=noise,
                          data_available=True, message=msg)
 

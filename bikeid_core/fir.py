@@ -948,8 +948,8 @@ def _upper_normal(w, W, nfft, m1, m2, exact):
         if m2 >= 1:  # lag l >= 1 misses s in [n - l, n): subtract sum_s w(s) w(s - k)
             c0 = max(m1, 1) - 1
             Z = wrev[:m2, None] * sliding_window_view(wrev, M)[:m2]  # Z[c, k], s = n-1-c
-            S = np.cumsum(Z, axis=0)
-            V[M - (m2 - c0):, :] -= S[c0:]
+            np.cumsum(Z, axis=0, out=Z)
+            V[M - (m2 - c0):, :] -= Z[c0:]
         if m1 <= -1:  # lag l <= -1 misses s in [0, -l): subtract sum_s w(s) w(s - k)
             L = -m1
             K = min(L, M)  # w(s - k) = 0 for k > s, and s < L
@@ -983,7 +983,6 @@ def _fast_solve(w, y, m1, m2, exact):
 
 
 def _dense_solve(w, y, m1, m2):
-    n = w.size
     F = _regression_matrix(w, m1, m2)
     if not np.any(F):
         raise ValueError("w is identically zero: the FIR model is not identifiable")

@@ -674,7 +674,7 @@ def vaf(y, y_hat, *, remove_mean: bool = False) -> float:
 
 @_single_threaded
 def fit_gains(problem: FitProblem, theta0, free=GAIN_NAMES, *, fixed=None, basis=None,
-              beta0=None, max_nfev: int = 400, xtol: float = 1e-12, ftol: float = 1e-14) -> FitResult:
+              beta0=None, max_nfev: int = 400, xtol: float = 1e-10, ftol: float = 1e-12) -> FitResult:
     """Least-squares fit of the rider gains (eq 4-40, 4-41) by trust-region reflective.
 
     Parameters
@@ -911,7 +911,7 @@ def initial_gains(problem: FitProblem, seed: int, free=GAIN_NAMES, *, n_candidat
 
 @_single_threaded
 def reduction_sequence(problem: FitProblem, first: FitResult, *, vaf_floor: float = 50.0,
-                       n_restarts: int = 3, seed: int = 0) -> list[FitResult]:
+                       n_restarts: int = 3, seed: int = 0, warm=None) -> list[FitResult]:
     """Greedy parameter reduction of section 4-2-2 ("Parameter reduction").
 
     Repeatedly drops the free gain with the largest normalised variance
@@ -939,6 +939,11 @@ def reduction_sequence(problem: FitProblem, first: FitResult, *, vaf_floor: floa
         Random restarts when continuation fails.
     seed : int, optional
         Seed for the random restarts.
+    warm : list of FitResult, optional
+        Fits of a related problem (e.g. the Pade sequence when reducing the
+        exact-delay model); a step whose free set matches one of them starts
+        from its gains when that start is stable (the dropped gain is still
+        chosen from this problem's covariance).
 
     Returns
     -------
@@ -967,7 +972,13 @@ def reduction_sequence(problem: FitProblem, first: FitResult, *, vaf_floor: floa
         Pn = normalised_covariance(P, current.theta)
         drop = current.free[int(np.argmax(np.diag(Pn)))]
         free = tuple(n for n in current.free if n != drop)
-        nxt = _refit_without(problem, current, drop, free, n_restarts, seed)
+        nxt = None
+        for cand in (warm or []):
+            if cand.free == free and cand.stable and simulate(problem, cand.gains)[1]:
+                nxt = fit_gains(problem, cand.gains, free)
+                break
+        if nxt is None:
+            nxt = _refit_without(problem, current, drop, free, n_restarts, seed)
         seq.append(nxt)
         current = nxt
     return seq
@@ -1092,7 +1103,7 @@ def select_step(sequence, max_drop: float = SELECT_VAF_DROP) -> int:
 
 
 @_single_threaded
-def fit_chapter(problem: FitProblem, *, seeds=(0, 1, 2), n_boot: int = 30,
+def fit_chapter(problem: FitProblem, *, seeds=(0, 1, 2), n_boot: int = 20,
                 block_length: int = 400, boot_seed: int = 2011) -> dict:
     """Everything the parametric-fitting chapter shows for one run.
 
@@ -1100,7 +1111,8 @@ def fit_chapter(problem: FitProblem, *, seeds=(0, 1, 2), n_boot: int = 30,
        :func:`initial_gains` (one per seed); the best starts the sequence.
     2. Greedy reduction sequences (:func:`reduction_sequence`) for the
        delay-free model, the Pade model (eq 4-42) and the exact delay; the
-       delayed full fits start from the delay-free optimum.
+       Pade full fit starts from the delay-free optimum, the exact-delay fits
+       from the Pade fits with the same free gains.
     3. The orthogonalised reduction (:func:`orthogonal_reduction`) of the
        delay-free full model.
     4. Remnant block bootstrap (:func:`bikeid_core.uncertainty.block_bootstrap`)
@@ -1145,7 +1157,7 @@ def fit_chapter(problem: FitProblem, *, seeds=(0, 1, 2), n_boot: int = 30,
     t = time.perf_counter()
     seqs["tau0"] = reduction_sequence(problem, best)
     timings["tau0"] = time.perf_counter() - t
-    prev = best
+    prev, warm = best, None
     for key, delay in (("pade", "pade"), ("exact_delay", "exact")):
         t = time.perf_counter()
         pd = problem.with_(delay=delay)
@@ -1153,8 +1165,8 @@ def fit_chapter(problem: FitProblem, *, seeds=(0, 1, 2), n_boot: int = 30,
             full = fit_gains(pd, prev.gains)
         except ValueError:
             full = fit_gains(pd, initial_gains(pd, seeds[0]))
-        seqs[key] = reduction_sequence(pd, full)
-        prev = full
+        seqs[key] = reduction_sequence(pd, full, warm=warm)
+        prev, warm = full, seqs[key]
         timings[key] = time.perf_counter() - t
     selected = {k: select_step(v) for k, v in seqs.items()}
     t = time.perf_counter()
@@ -1172,7 +1184,7 @@ def fit_chapter(problem: FitProblem, *, seeds=(0, 1, 2), n_boot: int = 30,
             "orthogonal": ortho, "bootstrap": boot, "timings": timings}
 
 
-def bench_fit(run_id: int = 105, n_boot: int = 30) -> dict:
+def bench_fit(run_id: int = 105, n_boot: int = 20) -> dict:
     """Time the whole chapter computation for a run and print the fit times.
 
     Parameters
@@ -1624,23 +1636,26 @@ def _fast_filter(Phi, g0, g1, C, D, w, fs, dPhi=None, dg0=None, dg1=None, c_sens
     Y = scipy.fft.irfft((C @ Q) @ Xs, nfft, axis=-1)[:, :N].T + w[:, None] * D[:, 0][None, :]
     if dPhi is None:
         return Y, True, float(sigma), None
+    m, n = dPhi.shape[0], Q.shape[0]
+    F = W.size
     M = QH[None, :, :] @ dPhi @ Q[None, :, :]                    # (m, n, n), Schur coordinates
-    R = M @ Xs                                                   # (m, n, F)
-    R += (dg0 @ QH.T)[:, :, None] * W[None, None, :] + (dg1 @ QH.T)[:, :, None] * W1[None, None, :]
-    Ss = _tri_solve_freq(T, np.moveaxis(R, 0, 1), z)             # (n, m, F)
-    S = scipy.fft.irfft(np.tensordot(c_sens @ Q, Ss, axes=(0, 0)), nfft, axis=-1)[:, :N].T
+    Mt = np.ascontiguousarray(M.transpose(1, 0, 2)).reshape(n * m, n)
+    R = (Mt @ Xs).reshape(n, m, F)                               # (n, m, F), contiguous
+    R += (dg0 @ QH.T).T[:, :, None] * W[None, None, :] + (dg1 @ QH.T).T[:, :, None] * W1[None, None, :]
+    Ss = _tri_solve_freq(T, R.reshape(n, m * F), np.tile(z, m))  # (n, m F)
+    S = scipy.fft.irfft(((c_sens @ Q) @ Ss).reshape(m, F), nfft, axis=-1)[:, :N].T
     return Y, True, float(sigma), S
 
 
 def _tri_solve_freq(T, Bz, z):
     """Solve (z I - T) X = Bz for every frequency; T upper triangular (n, n),
-    Bz (n, F) or (n, m, F), z (F,)."""
+    Bz (n, F) and z (F,) (several right-hand sides: stack them along F)."""
     n = T.shape[0]
     X = np.empty_like(Bz)
     for i in range(n - 1, -1, -1):
         acc = Bz[i]
         if i < n - 1:
-            acc = acc + np.tensordot(T[i, i + 1:], X[i + 1:], axes=(0, 0))
+            acc = acc + T[i, i + 1:] @ X[i + 1:]
         X[i] = acc / (z - T[i, i])
     return X
 
@@ -1781,7 +1796,7 @@ def _refit_without(problem, current, drop, free, n_restarts, seed):
         return fit_gains(problem, g, free)
     for r in range(n_restarts):
         try:
-            g = initial_gains(problem, seed + r, free)
+            g = initial_gains(problem, seed + r, free, n_candidates=1000, n_evaluate=20)
         except ValueError:
             continue
         return fit_gains(problem, g, free)

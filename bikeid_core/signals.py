@@ -340,7 +340,7 @@ def schroeder_phases(n: int) -> np.ndarray:
 
 
 def minimize_crest_factor(
-    lines, amplitudes, phases0, N: int, n_clip: int = 200, p_sequence=(8, 32, 128, 512)
+    lines, amplitudes, phases0, N: int, n_clip: int = 200, p_sequence=(8, 32, 128, 512), maxiter: int = 300
 ) -> np.ndarray:
     """Minimise the crest factor of a multisine over its phases.
 
@@ -363,6 +363,8 @@ def minimize_crest_factor(
         Clipping iterations.
     p_sequence : sequence of int
         Exponents of the L_p refinement.
+    maxiter : int
+        Iterations per exponent of the refinement.
 
     Returns
     -------
@@ -412,7 +414,7 @@ def minimize_crest_factor(
         method = "BFGS" if phi.size <= 200 else "L-BFGS-B"
         res = optimize.minimize(
             _lp_objective, phi, args=(lines, amp, N, float(p)), jac=True, method=method,
-            options={"maxiter": 300},
+            options={"maxiter": int(maxiter)},
         )
         phi = res.x
         cf = cf_of(phi)
@@ -543,7 +545,7 @@ def band_multisine(
     amp = np.ones(k.size)
     phi = np.random.default_rng(seed).uniform(0, 2 * np.pi, k.size)
     if crested:
-        phi = minimize_crest_factor(k, amp, phi, N, n_clip=100, p_sequence=(8, 32, 128))
+        phi = minimize_crest_factor(k, amp, phi, N, n_clip=100, p_sequence=(16, 64), maxiter=60)
     x = multisine_from_phases(k, amp, phi, N)
     return x / np.sqrt(np.mean(x**2))
 

@@ -304,8 +304,12 @@ def block_bootstrap(problem: FitProblem, fits, remnant, *, n_boot: int = 40,
     -------
     dict
         ``{name: {"gains": ndarray (n_boot, 8), "std": ndarray (8,),
-        "vaf_fir": ndarray (n_boot,), "n_unstable": int}}``; ``std`` is the
-        bootstrap standard deviation (0 for fixed gains).
+        "robust_std": ndarray (8,), "vaf_fir": ndarray (n_boot,),
+        "n_unstable": int, "n_runaway": int, "n_boot": int}}``; ``std`` is the
+        bootstrap standard deviation, ``robust_std`` half the 15.9-84.1
+        percentile range (equal to the standard deviation for a normal
+        distribution, insensitive to run-away replicates), ``n_runaway`` the
+        replicates with a gain beyond 10x its optimum (0 for fixed gains).
 
     Examples
     --------
@@ -330,7 +334,8 @@ def block_bootstrap(problem: FitProblem, fits, remnant, *, n_boot: int = 40,
             for b in range(n_boot):
                 pb = problem.with_(target=targets[:, b], measured=Y[:, b])
                 try:
-                    rb = fit_gains(pb, res.gains, res.free, max_nfev=100)
+                    # warm start at the optimum; the tolerances are far below the spread
+                    rb = fit_gains(pb, res.gains, res.free, max_nfev=30, xtol=1e-7, ftol=1e-9)
                 except ValueError:
                     rb = None
                 if rb is None or not rb.stable:
@@ -340,8 +345,16 @@ def block_bootstrap(problem: FitProblem, fits, remnant, *, n_boot: int = 40,
                     continue
                 G[b] = rb.gains
                 vafs[b] = rb.vaf_fir
-            std = np.nanstd(G, axis=0, ddof=1) if n_boot - n_bad > 1 else np.full(8, np.nan)
-            out[name] = {"gains": G, "std": std, "vaf_fir": vafs, "n_unstable": int(n_bad)}
+            ok = np.all(np.isfinite(G), axis=1)
+            if ok.sum() > 1:
+                std = np.std(G[ok], axis=0, ddof=1)
+                q16, q84 = np.percentile(G[ok], [15.87, 84.13], axis=0)
+                runaway = np.any(np.abs(G[ok]) > 10.0 * np.abs(res.gains)[None, :] + 1e-12, axis=1)
+            else:
+                std = q16 = q84 = np.full(8, np.nan)
+                runaway = np.zeros(0, dtype=bool)
+            out[name] = {"gains": G, "std": std, "robust_std": 0.5 * (q84 - q16), "vaf_fir": vafs,
+                         "n_unstable": int(n_bad), "n_runaway": int(runaway.sum()), "n_boot": int(n_boot)}
     return out
 
 

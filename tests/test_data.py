@@ -262,3 +262,10 @@ def test_run105_preprocess(run105):
     pre = data.preprocess(run105)
     assert (pre.i_start, pre.i_stop, pre.n_samples) == (0, 11747, 11747)
     assert np.max(np.abs(pre.w)) > 200
+
+
+def test_status_command(tmp_path, capsys):
+    _export(tmp_path / "00282.mat", run_id=282)
+    assert data.main(["status", "--dest", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "282  00282.mat  found" in out and "105  00105.mat  missing" in out

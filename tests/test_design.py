@@ -191,3 +191,16 @@ def test_bench_under_ten_seconds():
 def test_rider_constants_used(models):
     assert models[3.2].rider.omega_c == rider.OMEGA_C
     assert models[3.2].rider.zeta == rider.ZETA
+
+
+def test_chapter_inputs_without_data(tmp_path, monkeypatch):
+    monkeypatch.setenv("BIKEID_DATA_DIR", str(tmp_path))
+    monkeypatch.delenv("BIKEID_REQUIRE_DATA", raising=False)
+    ci = design.chapter_inputs()
+    assert not ci.data_available and "ILLUSTRATIVE" in ci.message
+    assert ci.bike_source == "thesis section 3-1-2 matrices"
+    monkeypatch.setenv("BIKEID_REQUIRE_DATA", "1")
+    with pytest.raises(FileNotFoundError):
+        design.chapter_inputs()
+    with pytest.raises(ValueError, match="refit"):
+        design.chapter_inputs(refit="all")

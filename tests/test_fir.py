@@ -1,7 +1,5 @@
 """Tests of bikeid_core.fir: fast vs dense least squares, smoothing, window, simulation,
 VAF, known-truth recovery through the closed loop, scaling check, bad input."""
-import time
-
 import numpy as np
 import pytest
 from scipy import signal
@@ -226,3 +224,25 @@ def test_fast_fir_is_fast():
     core; the bound here is loose for shared CI machines (the dense solve takes seconds)."""
     out = fir.bench_fir(repeat=3, dense=False)
     assert out["toeplitz"] < 0.1 and out["exact"] < 0.2
+
+
+def test_identify_run_entry_point():
+    """identify_run: the signals other chapters use, consistent with each other."""
+    from bikeid_core import data
+
+    rng = np.random.default_rng(6)
+    n, fs = 6000, 200.0
+    w = _pulses(n, rng, spacing=1300, first=1200) + rng.standard_normal(n)
+    h = np.exp(-np.arange(300) / 60.0) * np.sin(np.arange(300) / 25.0)
+    roll = np.convolve(w, 0.3 * h)[:n] / fs + 1e-3 * rng.standard_normal(n)
+    steer = np.convolve(w, h)[:n] / fs + 1e-3 * rng.standard_normal(n)
+    pre = data.preprocess(data._synthetic_run(w, fs=fs, roll=roll, steer=steer))
+    res = fir.identify_run(pre)
+    assert res.w.shape == res.steer_fir.shape == res.roll_fir.shape == (pre.n_samples,)
+    np.testing.assert_allclose(res.remnant_steer, pre.steer - res.steer_fir)
+    np.testing.assert_allclose(np.column_stack([res.roll_fir, res.steer_fir]),
+                               fir.simulate_fir(res.model, pre.w))
+    assert res.vaf_steer == pytest.approx(fir.vaf(pre.steer, res.steer_fir))
+    assert res.vaf_steer > 95.0 and res.vaf_roll > 80.0
+    f, psd = res.remnant_spectrum(nperseg=1024)
+    assert psd.shape == (f.size, 2) and f[-1] == pytest.approx(fs / 2)

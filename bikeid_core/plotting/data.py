@@ -58,7 +58,7 @@ def impulse_responses(tau, g_raw, g, labels=(r"$g_\phi$", r"$g_\delta$"), truth=
     tau : ndarray, shape (M,)
         Lags (s).
     g_raw, g : ndarray, shape (M, 2)
-        Raw and smoothed/windowed coefficients (rad/(N s)).
+        Raw and smoothed/windowed coefficients (rad/(N s)); ``g_raw`` may be None.
     labels : tuple of str
         Output names.
     truth : tuple (tau_true, h_true), optional
@@ -82,7 +82,8 @@ def impulse_responses(tau, g_raw, g, labels=(r"$g_\phi$", r"$g_\delta$"), truth=
         _, axes = plt.subplots(2, 1, sharex=True, figsize=(7.0, 5.0))
     axes = np.asarray(axes)
     for i, ax in enumerate(axes):
-        ax.plot(tau, g_raw[:, i], color="0.7", lw=0.7, label="raw")
+        if g_raw is not None:
+            ax.plot(tau, g_raw[:, i], color="0.7", lw=0.7, label="raw")
         ax.plot(tau, g[:, i], color="k", lw=1.4, label="smoothed, windowed")
         if truth is not None:
             ax.plot(truth[0], truth[1][:, i], "--", color="C3", lw=1.2, label="true")

@@ -1,0 +1,187 @@
+"""Figures of the parametric-fitting chapter (no computation: arrays in, axes out)."""
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["plot_steer_fit", "plot_impulse", "plot_covariances", "plot_contributions",
+           "plot_reduction_vaf"]
+
+_LABELS = {
+    "k_phi_p": r"$k_{\phi p}$", "k_phi_i": r"$k_{\phi i}$", "k_phi_d": r"$k_{\phi d}$",
+    "k_phi_dd": r"$k_{\phi dd}$", "k_delta_p": r"$k_{\delta p}$", "k_delta_i": r"$k_{\delta i}$",
+    "k_delta_d": r"$k_{\delta d}$", "k_delta_dd": r"$k_{\delta dd}$",
+}
+
+
+def plot_steer_fit(t, measured, fir_response, model, ax=None, window=None):
+    """Measured, FIR and parametric steer angle against time (Fig 4-9).
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        Time (s).
+    measured, fir_response, model : array_like, shape (N,)
+        Steer angles (rad).
+    ax : matplotlib Axes, optional
+    window : (float, float), optional
+        Time window to show (s).
+
+    Returns
+    -------
+    matplotlib Axes
+
+    >>> ax = plot_steer_fit(np.arange(3.0), np.zeros(3), np.zeros(3), np.zeros(3))
+    """
+    import matplotlib.pyplot as plt
+
+    ax = ax or plt.subplots(figsize=(8, 3.2))[1]
+    t = np.asarray(t)
+    sel = slice(None) if window is None else (t >= window[0]) & (t <= window[1])
+    ax.plot(t[sel], np.degrees(np.asarray(measured)[sel]), color="0.75", lw=0.8, label="measured")
+    ax.plot(t[sel], np.degrees(np.asarray(fir_response)[sel]), "k", lw=1.2, label="FIR model")
+    ax.plot(t[sel], np.degrees(np.asarray(model)[sel]), "C3--", lw=1.2, label="parametric model")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel(r"steer angle $\delta$ (deg)")
+    ax.legend(loc="upper right", ncol=3)
+    return ax
+
+
+def plot_impulse(tau, g_fir, responses, axes=None, labels=("roll", "steer")):
+    """FIR and parametric impulse responses of roll and steer (Fig 4-10).
+
+    Parameters
+    ----------
+    tau : array_like, shape (M,)
+        Lag (s).
+    g_fir : array_like, shape (M, 2)
+        FIR impulse responses of roll and steer (rad/(N s)).
+    responses : dict of str -> ndarray (M, 2)
+        Parametric model impulse responses (rad/(N s)), by label.
+    axes : two matplotlib Axes, optional
+    labels : (str, str), optional
+
+    Returns
+    -------
+    ndarray of Axes
+
+    >>> axs = plot_impulse(np.arange(3.0), np.zeros((3, 2)), {"m": np.zeros((3, 2))})
+    """
+    import matplotlib.pyplot as plt
+
+    if axes is None:
+        _, axes = plt.subplots(2, 1, figsize=(7, 4.8), sharex=True)
+    g_fir = np.asarray(g_fir)
+    for i, ax in enumerate(axes):
+        ax.plot(tau, g_fir[:, i], "k", lw=1.2, label="FIR model")
+        for j, (name, y) in enumerate(responses.items()):
+            ax.plot(tau, np.asarray(y)[:, i], f"C{j + 3}--", lw=1.2, label=name)
+        ax.set_ylabel(f"{labels[i]} (rad/(N s))")
+    axes[-1].set_xlabel("time (s)")
+    axes[0].legend(loc="upper right")
+    return axes
+
+
+def plot_covariances(matrices, names_list, titles, axes=None, vmax=None):
+    """Normalised covariance matrices of a reduction sequence (Figs 4-11..4-14).
+
+    Parameters
+    ----------
+    matrices : list of ndarray (p_i, p_i)
+        Normalised covariances (eq 4-43).
+    names_list : list of sequence of str
+        Gain names per matrix.
+    titles : list of str
+    axes : sequence of Axes, optional
+    vmax : float, optional
+        Colour limit (symmetric); default the largest |entry|.
+
+    Returns
+    -------
+    list of Axes
+
+    >>> axs = plot_covariances([np.eye(2)], [("k_phi_p", "k_phi_d")], ["a"])
+    """
+    import matplotlib.pyplot as plt
+
+    n = len(matrices)
+    if axes is None:
+        ncol = min(n, 3)
+        nrow = -(-n // ncol)
+        fig, axes = plt.subplots(nrow, ncol, figsize=(3.3 * ncol, 3.0 * nrow), squeeze=False)
+        axes = list(axes.ravel())
+        for ax in axes[n:]:
+            ax.set_visible(False)
+    vmax = vmax or max(float(np.abs(m).max()) for m in matrices)
+    for ax, P, names, title in zip(axes, matrices, names_list, titles):
+        im = ax.imshow(P, cmap="RdBu_r", vmin=-vmax, vmax=vmax)
+        lab = [_LABELS.get(n, n) for n in names]
+        ax.set_xticks(range(len(names)), lab, rotation=90, fontsize=8)
+        ax.set_yticks(range(len(names)), lab, fontsize=8)
+        ax.set_title(title, fontsize=9)
+        ax.grid(False)
+    plt.colorbar(im, ax=axes[:n], shrink=0.8, label="normalised covariance (-)")
+    return axes[:n]
+
+
+def plot_contributions(t, roll, steer, contributions, axes=None):
+    """Impulse response of roll, steer and the steer torque split by gain (Fig 4-15).
+
+    Parameters
+    ----------
+    t : array_like, shape (M,)
+        Time (s).
+    roll, steer : array_like, shape (M,)
+        Roll and steer response (rad/(N s)).
+    contributions : dict of str -> ndarray (M,)
+        Torque contribution per gain and ``"total"`` (N m/(N s)).
+    axes : three Axes, optional
+
+    Returns
+    -------
+    ndarray of Axes
+
+    >>> axs = plot_contributions(np.arange(3.0), np.zeros(3), np.zeros(3), {"total": np.zeros(3)})
+    """
+    import matplotlib.pyplot as plt
+
+    if axes is None:
+        _, axes = plt.subplots(3, 1, figsize=(7, 6.5), sharex=True)
+    axes[0].plot(t, roll, "k")
+    axes[0].set_ylabel(r"$\phi$ (rad/(N s))")
+    axes[1].plot(t, steer, "k")
+    axes[1].set_ylabel(r"$\delta$ (rad/(N s))")
+    for name, y in contributions.items():
+        if name == "total":
+            axes[2].plot(t, y, "k", lw=2, label="total")
+        else:
+            axes[2].plot(t, y, lw=1.2, label=_LABELS.get(name, name))
+    axes[2].set_ylabel(r"$T_{\delta,u}$ (N m/(N s))")
+    axes[2].set_xlabel("time (s)")
+    axes[2].legend(ncol=3, fontsize=8)
+    return axes
+
+
+def plot_reduction_vaf(sequences, ax=None):
+    """VAF against number of parameters for several reduction sequences.
+
+    Parameters
+    ----------
+    sequences : dict of str -> (n_params list, vaf list)
+    ax : Axes, optional
+
+    Returns
+    -------
+    Axes
+
+    >>> ax = plot_reduction_vaf({"greedy": ([8, 7], [97.0, 96.0])})
+    """
+    import matplotlib.pyplot as plt
+
+    ax = ax or plt.subplots(figsize=(6, 3.2))[1]
+    for i, (name, (n, v)) in enumerate(sequences.items()):
+        ax.plot(n, v, "o-", color=f"C{i}", label=name)
+    ax.set_xlabel("number of free parameters")
+    ax.set_ylabel("VAF vs FIR response (%)")
+    ax.invert_xaxis()
+    ax.legend()
+    return ax

@@ -1,0 +1,187 @@
+"""Tests of bikeid_core.errata: every check runs and gives its expected status."""
+import json
+
+import pytest
+
+from bikeid_core import config, data, errata
+from bikeid_core.errata import ERRATA, Evidence, check, check_all, erratum
+
+#: Expected status of every registered check: True = confirmed erratum, False = dismissed candidate.
+EXPECTED = {
+    "eq-2-17-missing-s": True,
+    "eq-2-17-zeta": True,
+    "eq-2-17-critically-damped": True,
+    "fig-2-2-unit": True,
+    "eq-2-12-selector": True,
+    "davis-matrices-digits": True,
+    "tiny-delay-instability": True,
+    "sec-4-3-1-state-count": False,
+    "sec-4-2-speed-3-1": True,
+    "figs-4-2-to-4-5-roll-symbol": True,
+    "sec-4-2-1-noncausal-fir": True,
+    "sec-4-2-1-butterworth-order": True,
+    "eq-2-17-zeta-fit": True,
+    "table-4-1-failing-steps": True,
+    "delay-destabilises": True,
+    "eq-4-24-missing-1-over-N": True,
+    "eq-5-6-N-T-fs": True,
+    "sec-5-9-delta-t": True,
+    "eq-5-10-frequencies": True,
+    "sec-5-5-4-torque-unit": True,
+    "table-5-2-caption": True,
+    "sec-5-8-accuracy-range": True,
+    "table-5-1-caption": True,
+    "sec-5-8-angles": False,
+    "sec-5-7-sem-percent": False,
+    "eq-5-3-weight": True,
+    "eq-5-2-single-period": True,
+    "eq-5-5-normalisation": True,
+    "sec-5-7-offdiagonal": True,
+    "app-b-sampling-rate": True,
+    "app-b-6-predictable": True,
+    "eq-6-3-parentheses": True,
+    "eq-6-10-tmt-notation": True,
+    "eq-6-21-6-22-theta-for-phi": True,
+    "sec-6-1-2-com-height": True,
+    "sec-6-1-2-inertia-missing-m": True,
+    "sec-6-1-2-swing-k11": True,
+    "fig-6-3-zero-gain-band": True,
+    "sec-6-2-2-slider-force": True,
+    "sec-6-3-2-lateral-displacement": True,
+    "sec-6-5-2-swing-angle": True,
+    "sec-6-5-2-slider-deviation": True,
+    "sec-7-6-crest-displacement": True,
+    "eq-8-3-transposes": True,
+    "eq-a2-sign": True,
+    "table-a3-stratos-digits": True,
+    "eq-a14-digits": True,
+    "eq-a15-dc-gains": True,
+    "fig-a4-reference": True,
+    "table-a3-caption-year": True,
+    "dof-reduction": True,
+    "eq-a21-gain": True,
+    "lqr-gains-high": True,
+    "eq-c-coordinates": True,
+    "fig-c2-coupling-sign": True,
+    "c2-steer-torque": True,
+    "c-tu-force": True,
+    "eq-e1-tau-ac": True,
+    "e1-vision-mode": True,
+}
+
+#: Chapters that report errata in results/<chapter>.json (see the team brief).
+CHAPTERS = ["system_description", "experimental_data", "fir_identification", "parametric_fitting",
+            "experiment_design", "perturbators", "lunteren_stassen", "double_pendulum", "covariance",
+            "sensors", "input_signals"]
+
+
+def _have_105():
+    return 105 in data.available_runs()
+
+
+def test_expected_covers_registry():
+    assert set(EXPECTED) == set(ERRATA), (sorted(set(ERRATA) - set(EXPECTED)), sorted(set(EXPECTED) - set(ERRATA)))
+
+
+@pytest.mark.parametrize("eid", list(EXPECTED))
+def test_check_status(eid):
+    e = ERRATA[eid]
+    if e.needs_data and not _have_105() and not config.require_data():
+        ev = check(eid)
+        assert ev.status == "not checked" and "run 105" in ev.summary
+        pytest.skip("run 105 missing")
+    ev = check(eid)
+    assert isinstance(ev, Evidence)
+    assert ev.confirmed is EXPECTED[eid], ev.summary
+    assert ev.summary and isinstance(ev.numbers, dict)
+    json.dumps(ev.numbers)  # serialisable
+
+
+def test_registry_fields():
+    for eid, e in ERRATA.items():
+        assert e.id == eid
+        assert e.location and e.printed and e.used and e.chapter
+
+
+def test_unknown_id():
+    with pytest.raises(ValueError, match="unknown erratum id 'no-such'"):
+        check("no-such")
+
+
+def test_duplicate_id():
+    with pytest.raises(ValueError, match="already registered"):
+        @erratum(id="eq-5-6-N-T-fs", location="x", printed="x", used="x", chapter="x")
+        def _dup():
+            return Evidence(True, "x")
+
+
+def test_bad_return_type():
+    @erratum(id="_bad_return", location="x", printed="x", used="x", chapter="x")
+    def _bad():
+        return True
+
+    try:
+        with pytest.raises(TypeError, match="expected Evidence"):
+            check("_bad_return")
+    finally:
+        ERRATA.pop("_bad_return")
+
+
+def test_missing_data_is_not_checked(monkeypatch):
+    monkeypatch.delenv("BIKEID_REQUIRE_DATA", raising=False)
+
+    def _missing(run_id):
+        raise FileNotFoundError(f"run {run_id} not found in /nowhere")
+
+    monkeypatch.setattr(errata, "_run", _missing)
+    ev = check("sec-4-2-speed-3-1")
+    assert ev.confirmed is None and ev.status == "not checked"
+    assert "run 105 missing" in ev.summary
+    # a textual check that uses data only optionally still runs
+    assert check("figs-4-2-to-4-5-roll-symbol").confirmed is True
+    monkeypatch.setenv("BIKEID_REQUIRE_DATA", "1")
+    with pytest.raises(FileNotFoundError):
+        check("sec-4-2-speed-3-1")
+
+
+def test_check_all_without_data():
+    table = check_all(include_data=False)
+    assert list(table["id"]) == list(ERRATA)
+    assert {"id", "location", "printed", "used", "confirmed", "evidence"} <= set(table.columns)
+    needs = table["id"].map(lambda k: ERRATA[k].needs_data)
+    assert (table.loc[needs, "status"] == "not checked").all()
+    assert (table.loc[~needs, "status"] != "not checked").all()
+    records = errata.to_records(table)
+    json.dumps(records)
+    assert errata.status(table)["not checked"] == int(needs.sum())
+
+
+@pytest.mark.parametrize("chapter", CHAPTERS)
+def test_chapter_errata_registered(chapter, chapter_results):
+    r = chapter_results(chapter)
+    ids = [e["id"] for e in r.get("errata", [])]
+    missing = [i for i in ids if i not in ERRATA]
+    assert not missing, f"errata of results/{chapter}.json not in bikeid_core.errata: {missing}"
+
+
+def test_all_result_files_errata_registered():
+    missing = {}
+    for path in sorted(config.results_dir().glob("*.json")):
+        if path.stem in ("errata",) or path.stem.startswith("_"):
+            continue
+        try:
+            r = json.loads(path.read_text())
+        except json.JSONDecodeError:
+            continue
+        ids = [e.get("id") for e in r.get("errata", []) if isinstance(e, dict)] if isinstance(r, dict) else []
+        bad = [i for i in ids if i not in ERRATA]
+        if bad:
+            missing[path.stem] = bad
+    assert not missing, f"chapter errata not in the registry: {missing}"
+
+
+def test_errata_results(chapter_results):
+    r = chapter_results("errata")
+    assert [e["id"] for e in r["errata"]] == list(ERRATA)
+    for e in r["errata"]:
+        assert set(e) >= {"id", "location", "printed", "used", "confirmed", "evidence"}

@@ -477,6 +477,16 @@ def _state_count():
                     "states (4 bicycle + 1 steer integrator + 2 lag), as the text says", {"n_states": n})
 
 
+@erratum(id="sec-4-3-1-real-part", location="§4-3-1 (eigenvalue analysis)", chapter="system_description",
+         printed="The positive part of the resulting eigenvalues are all negative, which indicates stability",
+         used="the real parts of the eigenvalues are all negative")
+def _real_part():
+    res = _table_4_2_errors(1 / math.sqrt(2))
+    mx = max(r["max_real"] for r in res.values())
+    return Evidence(mx < 0, f"editorial: stability is about the real parts; the largest real part of the three "
+                            f"Table 4-2 loops is {mx:.3f} 1/s (Table 4-2: -0.99 1/s)", {"max_real": mx})
+
+
 # ---------------------------------------------------------------- chapter 4 (FIR identification)
 
 @erratum(id="sec-4-2-speed-3-1", location="§4-2 (first paragraph)", chapter="fir_identification",
@@ -563,6 +573,18 @@ def _butterworth_order():
                     f"{gain['10.0']:.3f} (-6 dB) at 10 Hz, {gain['8.97']:.3f} at 8.97 Hz and {gain['20.0']:.4f} at "
                     "20 Hz: a zero-phase 4th-order filter applied twice, not an 8th-order Butterworth "
                     "(which would be -3 dB at 10 Hz)", {"gain": gain})
+
+
+@erratum(id="sec-4-2-1-fir-length", location="§4-2-1 (after eq 4-36)", chapter="fir_identification",
+         printed="m = 768 samples, which corresponds to finite response length of 3.84 seconds", used="as printed")
+def _fir_length():
+    from . import fir
+
+    m = fir.LAGS[1]
+    T = m / 200.0
+    return Evidence(abs(T - 3.84) > 0.005,
+                    f"dismissed: the FIR models use {m} causal lags (fir.LAGS = {tuple(fir.LAGS)}), {m} / 200 Hz = "
+                    f"{T:.2f} s", {"m": m, "length_s": T})
 
 
 # ---------------------------------------------------------------- chapter 4 (parametric fitting)
@@ -908,6 +930,29 @@ def _app_b_6():
                     {"crest_swept_ours": cf_sweep, "lowest_printed": lowest})
 
 
+@erratum(id="sec-5-4-nyquist-rule", location="§5-4 (measurement settings)", chapter="experiment_design",
+         printed="the Nyquist frequency should be 10 times the fastest dynamics (about 3 Hz), so f_s >= 60 Hz; "
+                 "f_s = 200 Hz is chosen", used="as printed")
+def _nyquist():
+    ms = _multisine()
+    f_n = ms.fs / 2
+    return Evidence(not (2 * 10 * 3.0 == 60.0 and f_n >= 30.0),
+                    f"dismissed: 10 x 3 Hz = 30 Hz Nyquist needs f_s = 2 x 30 = {2 * 10 * 3.0:g} Hz; the book's "
+                    f"f_s = {ms.fs:g} Hz gives f_n = {f_n:g} Hz", {"fs_min": 60.0, "f_n": f_n})
+
+
+@erratum(id="fig-5-5-caption-u", location="Fig 5-5 caption", chapter="experiment_design",
+         printed="Auto spectral density of the input signal Phi_u ... the maximum output amplitude in the time "
+                 "domain of u(t) is minimized", used="Phi_w and w(t): the designed perturbation")
+def _fig_5_5():
+    from . import signals
+
+    ms = _multisine()
+    return Evidence(True, "editorial: in chapter 5 u is the rider's output (Fig 5-1); the crested signal is w, here "
+                          f"with crest factor {signals.crest_factor(ms.w):.3f} and max |w| = {np.abs(ms.w).max():.1f} "
+                          "N m (Fig 5-6 calls it w)", {"crest_factor_w": float(signals.crest_factor(ms.w))})
+
+
 # ---------------------------------------------------------------- chapter 6 (perturbators)
 
 
@@ -1131,6 +1176,36 @@ def _eq_8_3():
                     f"equals J cov J^T to {err_used:.1e} (relative) but differs from the printed J^T cov J by "
                     f"{err_printed:.2f}; the printed sum dG' W dG'^T of row sensitivities is a 1x1 per line, "
                     f"not a {p}x{p} matrix", {"rel_err_corrected": err_used, "rel_err_printed": err_printed})
+
+
+@erratum(id="sec-7-2-integral-sign", location="§7-2 (different riders and task instructions)", chapter="conclusions",
+         printed="heading control in terms of negative integrative steering feedback is observed for all cases",
+         used="positive k_delta_i in every selected model (as §8-1-3 says: 'the integral action is positive')")
+def _integral_sign():
+    from . import design
+
+    k = {str(v): row["k_delta_i"] for v, row in design.THESIS_TABLE_4_1.items()}
+    return Evidence(all(x > 0 for x in k.values()),
+                    "the steer-integral gains of the selected models of Table 4-1 are "
+                    + ", ".join(f"{x:+.2f} N m/(rad s) at {v} m/s" for v, x in k.items())
+                    + ": all positive (u = +K y), contradicting 'negative' in §7-2 and agreeing with §8-1-3",
+                    {"k_delta_i": k})
+
+
+@erratum(id="sec-7-3-reduction-counts", location="§7-3 (parameter reduction failed for 4.3 m/s)",
+         chapter="conclusions",
+         printed="3.2 and 7.4 m/s reduced by 4 parameters (k_phi_p, k_phi_d, k_delta_i, k_delta_d); 4.3 m/s only by 2, "
+                 "a 6-parameter model with k_phi_dd and k_delta_p", used="as printed")
+def _reduction_counts():
+    from . import design
+
+    free = {str(v): sorted(k for k, x in row.items() if x != 0) for v, row in design.THESIS_TABLE_4_1.items()}
+    n = {v: len(f) for v, f in free.items()}
+    ok = n == {"3.2": 4, "4.3": 6, "7.4": 4} and free["3.2"] == free["7.4"] == sorted(
+        ["k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"]) and {"k_phi_dd", "k_delta_p"} <= set(free["4.3"])
+    return Evidence(not ok, f"dismissed: the selected rows of Table 4-1 have {n} free gains (of 8), the 4.3 m/s "
+                            f"model adds {sorted(set(free['4.3']) - set(free['3.2']))}, as the text says",
+                    {"n_free": n})
 
 
 # ---------------------------------------------------------------- appendix A (Lunteren-Stassen)

@@ -53,12 +53,18 @@ def bench_loop():
 
 
 def bench_fir():
-    from bikeid_core import fir
+    """Run 105 when the data directory holds it, else a synthetic record of its size."""
+    from bikeid_core import data, fir
 
-    out = fir.bench_fir()
+    try:
+        pre = data.preprocess(data.load_run(105))
+    except FileNotFoundError:
+        pre = None
+    out = fir.bench_fir(pre, repeat=7)
+    source = "run 105" if pre is not None else "synthetic"
     return {
-        f"FIR, 2 outputs, {out['n_samples']} samples, exact Toeplitz (s)": out["exact"],
-        "FIR, near-Toeplitz (s)": out["toeplitz"],
+        f"FIR, 2 outputs, {out['n_samples']} samples ({source}), exact (s)": out["exact"],
+        "FIR, Toeplitz approximation (s)": out["toeplitz"],
         "FIR, dense least squares (s)": out["dense"],
         "speed-up vs dense": out["dense"] / out["exact"],
         "relative difference exact vs dense": out["reldiff_exact"],

@@ -41,12 +41,13 @@ def test_symbolic_derivative_equals_closed_form():
     cl = symbolic.derive_closed_loop()
     rng = np.random.default_rng(0)
     sy = cl.symbols
-    subs = {sym: complex(rng.normal(), rng.normal()) if name == "s" else float(rng.normal())
-            for name, sym in sy.items()}
+    args = list(sy.values())
+    vals = [complex(rng.normal(), rng.normal()) if name == "s" else float(rng.normal()) for name in sy]
     for name, d in zip(cl.free, cl.dG):
-        a = complex(sp.N(d.subs(subs)))
-        b = complex(sp.N(cl.analytic_dG(name).subs(subs)))
+        a = complex(sp.lambdify(args, d, "numpy")(*vals))
+        b = complex(sp.lambdify(args, cl.analytic_dG(name), "numpy")(*vals))
         assert a == pytest.approx(b, rel=1e-9), name
+        assert abs(a) > 0, name
 
 
 @pytest.mark.parametrize("output", ["delta", "phi"])

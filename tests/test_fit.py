@@ -1,0 +1,242 @@
+"""Tests of bikeid_core.fit and bikeid_core.uncertainty (synthetic problems, fast)."""
+import numpy as np
+import pytest
+from scipy import signal
+
+from bikeid_core import fit, loop, rider, uncertainty, whipple
+
+FS = 200.0
+TRUE = np.array([10.0, 0.0, 25.0, 0.0, 0.0, 10.0, -6.0, 0.0])
+FREE4 = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
+IDX4 = [rider.GAIN_NAMES.index(n) for n in FREE4]
+
+
+@pytest.fixture(scope="module")
+def bike():
+    return whipple.WhippleModel.from_parameters(whipple.benchmark_parameters())
+
+
+@pytest.fixture(scope="module")
+def pulses():
+    rng = np.random.default_rng(7)
+    w = np.zeros(4000)
+    for start in range(200, 3500, 450):
+        w[start:start + 30] = rng.uniform(-250, 250) * np.hanning(30)
+    return w
+
+
+@pytest.fixture(scope="module")
+def base(bike, pulses):
+    return fit.FitProblem(bike, 3.0, loop.H_FW_THESIS, pulses, np.zeros(pulses.size), FS)
+
+
+def _coloured_noise(n, scale, seed):
+    rng = np.random.default_rng(seed)
+    b, a = signal.butter(2, 2.0 / (FS / 2))
+    v = signal.lfilter(b, a, rng.standard_normal(n))
+    return scale * v / v.std()
+
+
+# --- model -----------------------------------------------------------------------
+
+def test_poles_match_loop_module(bike):
+    p = fit.FitProblem(bike, 3.0, loop.H_FW_THESIS, np.zeros(4), np.zeros(4), FS)
+    gains = np.array([81.41, -7.68, 57.99, -1.98, -8.10, 182.73, -6.98, -0.21])
+    ours = np.sort_complex(fit.closed_loop_poles(p, gains))
+    theirs = loop.closed_loop_poles(bike, 3.0, rider.RiderModel(rider.RiderGains.from_array(gains)),
+                                    loop.H_FW_THESIS)
+    theirs = np.sort_complex(theirs[np.abs(theirs) > 1e-9])   # loop keeps a second integrator (pole 0)
+    assert np.allclose(ours, theirs, atol=1e-8)
+
+
+def test_zoh_simulation_matches_loop_module(base):
+    p = base.with_(hold="zoh")
+    y = fit.simulate(p, TRUE)[0]
+    G = loop.closed_loop(p.bike, p.v, rider.RiderModel(rider.RiderGains.from_array(TRUE)), p.H_fw)
+    y_loop = loop.simulate(G, p.w, FS)
+    assert np.allclose(y[:, :2], y_loop[:, :2], atol=1e-10 * np.abs(y_loop[:, :2]).max())
+
+
+def test_fft_response_equals_time_recursion(base):
+    for delay in fit.DELAYS:
+        p = base.with_(delay=delay)
+        Phi, g0, g1, C, D = fit._discrete(p, TRUE)
+        y_fast = fit._fast_filter(Phi, g0, g1, C, D, p.w, FS)[0]
+        y_rec = fit._filter(Phi, g0, g1, C, D, p.w, FS)[0]
+        assert np.allclose(y_fast, y_rec, atol=1e-10 * np.abs(y_rec).max()), delay
+
+
+def test_exact_delay_consistent_with_pade_and_none(base):
+    # 1 sample (5 ms): exact delay ~ Pade of the same delay
+    y_ex = fit.simulate_steer(base.with_(delay="exact", tau_d=1 / FS), TRUE)
+    y_pa = fit.simulate_steer(base.with_(delay="pade", tau_d=1 / FS), TRUE)
+    assert np.max(np.abs(y_ex - y_pa)) < 0.02 * np.abs(y_pa).max()
+    # 0 samples with first-order hold: the delay-free loop to O(dt^2)
+    y0 = fit.simulate_steer(base.with_(delay="exact", tau_d=0.0), TRUE)
+    yn = fit.simulate_steer(base, TRUE)
+    assert np.max(np.abs(y0 - yn)) < 0.01 * np.abs(yn).max()
+
+
+def test_analytic_jacobian_matches_finite_differences(base):
+    g = TRUE.copy()
+    g[1], g[3], g[4], g[7] = -1.0, 0.5, -2.0, -0.1          # all eight gains active
+    for delay in fit.DELAYS:
+        p = base.with_(delay=delay, target=fit.simulate_steer(base, TRUE))
+        J = fit.jacobian(p, g)
+        J_fd = fit._jacobian(p, lambda x: x, g, rel_step=1e-5)
+        err = np.abs(J - J_fd).max(axis=0) / np.abs(J_fd).max(axis=0)
+        assert err.max() < 1e-4, (delay, err)
+
+
+def test_gain_contributions_add_up(base):
+    c = fit.gain_contributions(base, TRUE)
+    parts = sum(v for k, v in c.items() if k != "total")
+    assert set(c) == {"k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d", "total"}
+    assert np.allclose(parts, c["total"], atol=1e-9 * np.abs(c["total"]).max())
+    T_loop = fit.simulate(base, TRUE)[0][:, 2]
+    assert np.allclose(c["total"], T_loop, atol=1e-9 * np.abs(T_loop).max())
+
+
+# --- instability -----------------------------------------------------------------
+
+def test_unstable_candidate_is_penalised_not_crashing(base):
+    p = base.with_(target=fit.simulate_steer(base, TRUE))
+    bad = np.zeros(8)          # benchmark bicycle at 3 m/s: weave unstable without rider
+    y, stable, sigma = fit.simulate(p, bad)
+    assert not stable and sigma > 0 and np.all(y == 0)
+    e = fit.residual(p, bad)
+    assert np.all(np.isfinite(e))
+    zero_model_cost = p.target @ p.target
+    assert e @ e >= fit.PENALTY_FACTOR**2 * zero_model_cost
+    with pytest.raises(ValueError, match="unstable"):
+        fit.fit_gains(p, bad, FREE4)
+
+
+def test_fit_near_stability_boundary_stays_stable(base):
+    # start close to instability: the optimiser must not step into (or be poisoned by) it
+    p = base.with_(target=fit.simulate_steer(base, TRUE))
+    unstable = np.array([30.0, 0, 10.0, 0, 0, 20.0, -6.0, 0])
+    lo, hi = 0.0, 1.0                 # bisect along TRUE -> unstable for a growth rate ~ -0.05 1/s
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        sig = fit.closed_loop_poles(p, TRUE + mid * (unstable - TRUE)).real.max()
+        lo, hi = (mid, hi) if sig < -0.05 else (lo, mid)
+    start = TRUE + lo * (unstable - TRUE)
+    sig = fit.closed_loop_poles(p, start).real.max()
+    assert -0.1 < sig < 0            # stable, but only just
+    r = fit.fit_gains(p, start, FREE4)
+    assert r.stable and np.all(np.isfinite(r.gains))
+    assert np.allclose(r.gains[IDX4], TRUE[IDX4], rtol=1e-4)
+
+
+# --- known truth -----------------------------------------------------------------
+
+def test_known_truth_noise_free(base):
+    p = base.with_(target=fit.simulate_steer(base, TRUE))
+    g0 = fit.initial_gains(p, seed=0, free=FREE4, n_candidates=1000, n_evaluate=10)
+    r = fit.fit_gains(p, g0, FREE4)
+    assert np.allclose(r.gains, TRUE, rtol=1e-5, atol=1e-8)
+    assert r.vaf_fir == pytest.approx(100.0, abs=1e-6)
+
+
+def test_known_truth_with_remnant_noise(base):
+    """Coloured remnant at 10 % of the response RMS: gains back within 10 %."""
+    clean = fit.simulate_steer(base, TRUE)
+    y = clean + _coloured_noise(clean.size, 0.1 * clean.std(), seed=11)
+    p = base.with_(target=y, measured=y)
+    # multi-start as in the chapter: best of three seeded random starts (single starts can
+    # end in a local minimum with k_delta_i -> 0)
+    fits = [fit.fit_gains(p, fit.initial_gains(p, seed=s, free=FREE4, n_candidates=1000,
+                                               n_evaluate=10), FREE4) for s in (0, 1, 2)]
+    r = min(fits, key=lambda f: f.cost)
+    assert np.allclose(r.gains[IDX4], TRUE[IDX4], rtol=0.10)
+    assert r.vaf_fir > 95.0
+
+
+def test_initial_gains_deterministic_and_stable(base):
+    a = fit.initial_gains(base, seed=3, free=FREE4, n_candidates=1500, n_evaluate=5)
+    b = fit.initial_gains(base, seed=3, free=FREE4, n_candidates=1500, n_evaluate=5)
+    assert np.array_equal(a, b)
+    assert fit.closed_loop_poles(base, a).real.max() < 0
+    assert a[0] > 0 and a[2] > 0                 # steer-into-the-fall signs
+    assert np.all(a[[1, 3, 4, 7]] == 0)
+
+
+def test_reduction_sequence_on_known_truth(base):
+    p = base.with_(target=fit.simulate_steer(base, TRUE))
+    free6 = FREE4 + ("k_phi_dd", "k_delta_p")
+    r = fit.fit_gains(p, TRUE + np.where(np.isin(rider.GAIN_NAMES, free6), 0.1, 0.0), free6)
+    seq = fit.reduction_sequence(p, r)
+    sizes = [len(s.free) for s in seq]
+    assert sizes == list(range(6, 6 - len(seq), -1))
+    # the two spurious gains go first and the true model is recovered exactly
+    four = next(s for s in seq if len(s.free) == 4)
+    assert set(four.free) == set(FREE4)
+    assert np.allclose(four.gains, TRUE, rtol=1e-4, atol=1e-6)
+    assert seq[-1].vaf_fir < 50 or len(seq[-1].free) == 1
+    assert fit.select_step(seq) >= sizes.index(4)
+
+
+def test_delay_margin_brackets_instability(base):
+    dm = fit.delay_margin(base, TRUE)["delay_margin_s"]
+    assert 0 < dm < 1
+    d_ok = int(np.floor(0.8 * dm * FS))
+    d_bad = int(np.ceil(1.3 * dm * FS))
+    assert fit.closed_loop_poles(base.with_(delay="exact", tau_d=d_ok / FS), TRUE).real.max() < 0
+    assert fit.closed_loop_poles(base.with_(delay="exact", tau_d=d_bad / FS), TRUE).real.max() > 0
+
+
+# --- input validation ------------------------------------------------------------
+
+def test_bad_inputs_raise(bike, pulses):
+    z = np.zeros(pulses.size)
+    with pytest.raises(ValueError, match="H_fw"):
+        fit.FitProblem(bike, 3.0, [1.0, 2.0, 3.0], pulses, z, FS)
+    with pytest.raises(ValueError, match="equal length"):
+        fit.FitProblem(bike, 3.0, loop.H_FW_THESIS, pulses, z[:-1], FS)
+    with pytest.raises(ValueError, match="delay"):
+        fit.FitProblem(bike, 3.0, loop.H_FW_THESIS, pulses, z, FS, delay="smith")
+    with pytest.raises(ValueError, match="finite"):
+        fit.FitProblem(bike, 3.0, loop.H_FW_THESIS, np.full(pulses.size, np.nan), z, FS)
+    p = fit.FitProblem(bike, 3.0, loop.H_FW_THESIS, pulses, z, FS)
+    with pytest.raises(ValueError, match="free"):
+        fit.fit_gains(p, TRUE, ("k_phi_q",))
+    with pytest.raises(ValueError, match="8 numbers"):
+        fit.simulate(p, [1.0, 2.0])
+
+
+# --- uncertainty -----------------------------------------------------------------
+
+def test_covariance_jacobian_linear_regression():
+    rng = np.random.default_rng(0)
+    X = rng.standard_normal((2000, 3))
+    e = 0.2 * rng.standard_normal(2000)
+    P = uncertainty.covariance_jacobian(e, -X)
+    assert np.allclose(P, (e @ e / e.size) * np.linalg.inv(X.T @ X))
+    assert np.allclose(uncertainty.covariance_printed(e, -X), e.size * P)
+    with pytest.raises(ValueError, match="singular"):
+        uncertainty.covariance_jacobian(e, np.column_stack([X[:, 0], X[:, 0]]))
+
+
+def test_hessian_equals_gauss_newton_at_zero_residual(base):
+    p = base.with_(target=fit.simulate_steer(base, TRUE))
+    r = fit.fit_gains(p, TRUE * 1.02, FREE4)
+    H = uncertainty.hessian(p, r)
+    JTJ = r.jacobian.T @ r.jacobian
+    assert np.allclose(H, JTJ, rtol=1e-3, atol=1e-6 * np.abs(JTJ).max())
+
+
+def test_block_bootstrap_resampling():
+    v = np.arange(100.0)
+    b = uncertainty.circular_block_bootstrap(v, 3, 10, seed=5)
+    assert b.shape == (100, 3)
+    assert np.array_equal(b, uncertainty.circular_block_bootstrap(v, 3, 10, seed=5))
+    d = np.diff(b[:10, 0]) % 100
+    assert np.all(d == 1)
+    with pytest.raises(ValueError):
+        uncertainty.circular_block_bootstrap(v, 3, 0, seed=5)
+
+
+def test_normalised_covariance_rejects_zero_gain():
+    with pytest.raises(ValueError, match="non-zero"):
+        uncertainty.normalised_covariance(np.eye(2), [1.0, 0.0])

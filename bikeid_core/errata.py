@@ -665,24 +665,57 @@ def _delay_destabilises():
          used="cov theta = lambda [sum psi psi^T]^-1 = lambda (J^T J)^-1 (Ljung's asymptotic covariance divided by "
               "N; RiderID parametricmod.m)")
 def _eq_4_24():
-    from . import uncertainty
-
-    rng = np.random.default_rng(424)
-    N, p, n_rep, sigma = 2000, 3, 400, 0.1
-    J = rng.standard_normal((N, p))
-    theta = np.array([1.0, -2.0, 0.5])
-    E = sigma * rng.standard_normal((n_rep, N))
-    est = np.linalg.lstsq(J, (J @ theta)[:, None] + E.T, rcond=None)[0].T  # (n_rep, p)
-    std_mc = est.std(axis=0, ddof=1)
-    e0 = E[0] - J @ (est[0] - theta)  # residual of the first replication
-    sem = np.sqrt(np.diag(uncertainty.covariance_jacobian(e0, J)))
-    sem_printed = np.sqrt(np.diag(uncertainty.covariance_printed(e0, J)))
-    r_ok, r_pr = std_mc / sem, std_mc / sem_printed
+    mc = _least_squares_mc()
+    r_ok, r_pr, N = mc["std_over_sem"], mc["std_over_sem_printed"], mc["N"]
     return Evidence(bool(np.all(np.abs(r_ok - 1) < 0.15) and np.all(np.abs(r_pr * math.sqrt(N) - 1) < 0.15)),
-                    f"known-truth linear least squares (N = {N}, 3 parameters, {n_rep} seeded noise draws): "
+                    f"known-truth linear least squares (N = {N}, 3 parameters, {mc['n_rep']} seeded noise draws): "
                     f"empirical std / SEM = {r_ok.min():.2f}-{r_ok.max():.2f} with lambda (J^T J)^-1 and "
                     f"{r_pr.min():.4f}-{r_pr.max():.4f} (about 1/sqrt(N) = {1 / math.sqrt(N):.4f}) with the printed "
                     "form, which is N times too large", {"std_over_sem": r_ok, "std_over_sem_printed": r_pr, "N": N})
+
+
+def _least_squares_mc(N: int = 2000, n_rep: int = 400, sigma: float = 0.1, seed: int = 424) -> dict:
+    """Known-truth linear least squares: empirical spread against the Jacobian covariances of eq 4-24 / D-4."""
+    from . import uncertainty
+
+    rng = np.random.default_rng(seed)
+    J = rng.standard_normal((N, 3))
+    theta = np.array([1.0, -2.0, 0.5])
+    E = sigma * rng.standard_normal((n_rep, N))
+    est = np.linalg.lstsq(J, (J @ theta)[:, None] + E.T, rcond=None)[0].T  # (n_rep, 3)
+    std_mc = est.std(axis=0, ddof=1)
+    e0 = E[0] - J @ (est[0] - theta)  # residual of the first draw
+    P = uncertainty.covariance_jacobian(e0, J)
+    P_printed = uncertainty.covariance_printed(e0, J)
+    return {"std_over_sem": std_mc / np.sqrt(np.diag(P)), "std_over_sem_printed": std_mc / np.sqrt(np.diag(P_printed)),
+            "ratio_printed": float(P_printed[0, 0] / P[0, 0]), "N": N, "n_rep": n_rep, "J": J}
+
+
+# ---------------------------------------------------------------- appendix D (covariance)
+
+@erratum(id="eq-D-20-transpose", location="eq D-20", chapter="covariance",
+         printed="P = lambda [1/n jacobian . jacobian^T]^-1", used="P = lambda (J^T J)^-1")
+def _eq_d_20():
+    rng = np.random.default_rng(20)
+    n, p = 300, 4
+    J = rng.standard_normal((n, p))
+    r_JJT = int(np.linalg.matrix_rank(J @ J.T))
+    r_JTJ = int(np.linalg.matrix_rank(J.T @ J))
+    return Evidence(r_JJT < n and r_JTJ == p,
+                    f"for a Jacobian J of shape ({n}, {p}) (seeded), J J^T is {n}x{n} of rank {r_JJT}, not invertible; "
+                    f"J^T J is {p}x{p} of rank {r_JTJ}", {"rank_JJT": r_JJT, "rank_JTJ": r_JTJ, "n": n, "p": p})
+
+
+@erratum(id="eq-D-4-factor-n", location="eq D-4, D-18 (and eq 4-24)", chapter="covariance",
+         printed="P = lambda [1/n sum psi psi^T]^-1", used="P = lambda [sum psi psi^T]^-1")
+def _eq_d_4():
+    mc = _least_squares_mc()
+    r_ok = mc["std_over_sem"]
+    return Evidence(abs(mc["ratio_printed"] - mc["N"]) < 1e-6 * mc["N"] and bool(np.all(np.abs(r_ok - 1) < 0.15)),
+                    f"uncertainty.covariance_printed / covariance_jacobian = {mc['ratio_printed']:.1f} = n = {mc['N']}; "
+                    f"in a known-truth least-squares problem ({mc['n_rep']} seeded draws) the empirical std is "
+                    f"{r_ok.min():.2f}-{r_ok.max():.2f} times the SEM of lambda [sum psi psi^T]^-1",
+                    {"ratio_printed": mc["ratio_printed"], "N": mc["N"], "std_over_sem": r_ok})
 
 
 # ---------------------------------------------------------------- chapter 5 (experiment design)

@@ -440,9 +440,12 @@ def problem_from_run(run_id: int = 105, *, delay: str = "none", H_fw="thesis", h
     from . import data, external, fir, loop, rider, whipple
 
     run = data.load_run(run_id, data_dir)
+    pre = data.preprocess(run)
     if identified is None:
-        identified = fir.identify_run(data.preprocess(run))
-    pre_speed = float(identified.w.size and data.preprocess(run).mean_speed)
+        identified = fir.identify_run(pre)
+    if identified.w.size != pre.n_samples:
+        raise ValueError(f"identified has {identified.w.size} samples but run {run_id} pre-processes "
+                         f"to {pre.n_samples}: pass fir.identify_run(data.preprocess(run))")
     if bike is None:
         bike = whipple.WhippleModel.from_parameters(run.parameters)
     if isinstance(H_fw, str):
@@ -454,7 +457,7 @@ def problem_from_run(run_id: int = 105, *, delay: str = "none", H_fw="thesis", h
             raise ValueError(f"H_fw must be 'thesis', 'virtual_power' or two numbers, got {H_fw!r}")
     else:
         H = H_fw
-    return FitProblem(bike=bike, v=pre_speed, H_fw=H, w=identified.w, target=identified.steer_fir,
+    return FitProblem(bike=bike, v=pre.mean_speed, H_fw=H, w=identified.w, target=identified.steer_fir,
                       fs=identified.fs, measured=identified.steer, delay=delay,
                       tau_d=rider.TAU_D_PRINTED if tau_d is None else float(tau_d), hold=hold)
 
@@ -1223,9 +1226,23 @@ def bench_fit(run_id: int = 105, n_boot: int = 20) -> dict:
 def impulse_response(problem: FitProblem, gains, n: int) -> np.ndarray:
     """Closed-loop response to a unit impulse of w (1 N s): shape (n, 3).
 
-    The impulse is a single sample of height ``fs`` (area 1 N s) with a
-    zero-order hold, so the result is comparable with an FIR model in
-    rad/(N s) per sample convention of ``fir``.
+    The impulse is one sample of height ``fs`` (N, area 1 N s) held for one
+    sample (zero-order hold), so the result is in rad/(N s) (and N m/(N s)),
+    the units of the FIR coefficients of ``bikeid_core.fir``.
+
+    Parameters
+    ----------
+    problem : FitProblem
+        Model set-up (``fs``, delay model).
+    gains : array_like, shape (8,)
+        Rider gains.
+    n : int
+        Number of samples.
+
+    Returns
+    -------
+    ndarray, shape (n, 3)
+        phi, delta (rad/(N s)) and applied steer torque (N m/(N s)); zeros if unstable.
 
     Examples
     --------
@@ -1796,7 +1813,7 @@ def _refit_without(problem, current, drop, free, n_restarts, seed):
         return fit_gains(problem, g, free)
     for r in range(n_restarts):
         try:
-            g = initial_gains(problem, seed + r, free, n_candidates=1000, n_evaluate=20)
+            g = initial_gains(problem, seed + r, free, n_evaluate=20)
         except ValueError:
             continue
         return fit_gains(problem, g, free)

@@ -26,6 +26,8 @@ EXPECTED = {
     "table-4-1-failing-steps": True,
     "delay-destabilises": True,
     "eq-4-24-missing-1-over-N": True,
+    "eq-D-20-transpose": True,
+    "eq-D-4-factor-n": True,
     "eq-5-6-N-T-fs": True,
     "sec-5-9-delta-t": True,
     "eq-5-10-frequencies": True,
@@ -75,10 +77,9 @@ EXPECTED = {
     "e1-vision-mode": True,
 }
 
-#: Chapters that report errata in results/<chapter>.json (see the team brief).
+#: Chapters with a results file (team brief); other results files are covered by the glob test below.
 CHAPTERS = ["system_description", "experimental_data", "fir_identification", "parametric_fitting",
-            "experiment_design", "perturbators", "lunteren_stassen", "double_pendulum", "covariance",
-            "sensors", "input_signals"]
+            "experiment_design", "perturbators", "lunteren_stassen", "covariance"]
 
 
 def _have_105():

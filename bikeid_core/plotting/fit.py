@@ -81,19 +81,21 @@ def plot_impulse(tau, g_fir, responses, axes=None, labels=("roll", "steer")):
     return axes
 
 
-def plot_covariances(matrices, names_list, titles, axes=None, vmax=None):
+def plot_covariances(matrices, names_list, titles, axes=None):
     """Normalised covariance matrices of a reduction sequence (Figs 4-11..4-14).
+
+    Each panel has its own symmetric colour scale, ``[-m, m]`` with ``m`` the
+    largest |entry| of that matrix (printed in the panel title), so that the
+    structure of every step is visible.
 
     Parameters
     ----------
     matrices : list of ndarray (p_i, p_i)
-        Normalised covariances (eq 4-43).
+        Normalised covariances (eq 4-43, dimensionless).
     names_list : list of sequence of str
         Gain names per matrix.
     titles : list of str
     axes : sequence of Axes, optional
-    vmax : float, optional
-        Colour limit (symmetric); default the largest |entry|.
 
     Returns
     -------
@@ -105,21 +107,22 @@ def plot_covariances(matrices, names_list, titles, axes=None, vmax=None):
 
     n = len(matrices)
     if axes is None:
-        ncol = min(n, 3)
+        ncol = min(n, 4)
         nrow = -(-n // ncol)
-        fig, axes = plt.subplots(nrow, ncol, figsize=(3.3 * ncol, 3.0 * nrow), squeeze=False)
+        fig, axes = plt.subplots(nrow, ncol, figsize=(2.6 * ncol, 2.7 * nrow), squeeze=False,
+                                 layout="constrained")
         axes = list(axes.ravel())
         for ax in axes[n:]:
             ax.set_visible(False)
-    vmax = vmax or max(float(np.abs(m).max()) for m in matrices)
     for ax, P, names, title in zip(axes, matrices, names_list, titles):
-        im = ax.imshow(P, cmap="RdBu_r", vmin=-vmax, vmax=vmax)
-        lab = [_LABELS.get(n, n) for n in names]
+        m = float(np.abs(P).max()) or 1.0
+        im = ax.imshow(np.asarray(P) / m, cmap="RdBu_r", vmin=-1, vmax=1)
+        lab = [_LABELS.get(k, k) for k in names]
         ax.set_xticks(range(len(names)), lab, rotation=90, fontsize=8)
         ax.set_yticks(range(len(names)), lab, fontsize=8)
-        ax.set_title(title, fontsize=9)
+        ax.set_title(f"{title}\nmax |entry| {m:.1e}", fontsize=8)
         ax.grid(False)
-    plt.colorbar(im, ax=axes[:n], shrink=0.8, label="normalised covariance (-)")
+    plt.colorbar(im, ax=axes[:n], shrink=0.8, label="normalised covariance / panel max (-)")
     return axes[:n]
 
 

@@ -896,7 +896,11 @@ def initial_gains(problem: FitProblem, seed: int, free=GAIN_NAMES, *, n_candidat
         G[:, _IDX[name]] = sign * mag
     # batch stability screen on the continuous (delay-free or Pade) closed loop
     screen = problem if problem.delay != "exact" else problem.with_(delay="pade")
-    A = np.stack([closed_loop_matrices(screen, g)[0] for g in G])
+    has_int = ("k_phi_i" in free) or ("k_delta_i" in free)
+    idx = [_IDX[n] for n in free]
+    A0 = closed_loop_matrices(screen, np.zeros(8), _has_int=has_int)[0]
+    dA = np.stack([closed_loop_matrices(screen, np.eye(8)[i], _has_int=has_int)[0] - A0 for i in idx])
+    A = A0[None] + np.tensordot(G[:, idx], dA, axes=(1, 0))      # affine in the gains
     lam = np.linalg.eigvals(A)
     ok = np.flatnonzero(lam.real.max(axis=1) < -1e-3)
     if ok.size == 0:

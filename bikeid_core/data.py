@@ -237,7 +237,7 @@ class Preprocessed:
     mean_speed : float
         Mean forward speed over the kept samples (m/s).
     pulse_threshold : float
-        |w| threshold used to find the pulses (N).
+        ``|w|`` threshold used to find the pulses (N).
     """
 
     run_id: int
@@ -584,7 +584,7 @@ def preprocess(run: Run, threshold: float = 50.0, margin: int = 100,
     run : Run
         A loaded run.
     threshold : float, default 50.0
-        Pulse detection threshold on |w| (N).
+        Pulse detection threshold on ``|w|`` (N).
     margin : int, default 100
         Samples kept clear of the first/last pulse.
     n_drift : int, default 1024

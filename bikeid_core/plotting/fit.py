@@ -85,7 +85,7 @@ def plot_covariances(matrices, names_list, titles, axes=None):
     """Normalised covariance matrices of a reduction sequence (Figs 4-11..4-14).
 
     Each panel has its own symmetric colour scale, ``[-m, m]`` with ``m`` the
-    largest |entry| of that matrix (printed in the panel title), so that the
+    largest ``|entry|`` of that matrix (printed in the panel title), so that the
     structure of every step is visible.
 
     Parameters

@@ -92,9 +92,6 @@ THESIS_TABLE_4_1 = {
     7.4: {"k_phi_p": 59.20, "k_phi_d": 41.56, "k_delta_i": 816.11, "k_delta_d": -10.56},
 }
 
-#: First (eight-gain, tau_d = 0) row of thesis Table 4-1 at 3.2 m/s, the start of the reduction.
-_THESIS_TABLE_4_1_FIRST_ROW = (81.41, -7.68, 57.99, -1.98, -8.10, 182.73, -6.98, -0.21)
-
 #: Thesis Table 5-1: normalised SEM per gain of the three reduced models (as printed).
 THESIS_TABLE_5_1 = {
     3.2: {"k_phi_p": 58.10e-6, "k_phi_d": 6.64e-6, "k_delta_i": 35.59e-6, "k_delta_d": 9.55e-6},
@@ -1233,18 +1230,16 @@ class ChapterInputs:
     message: str
 
 
-def chapter_inputs(run_id: int = 105, refit: str | None = "reduction", vaf_select: float = 90.0) -> ChapterInputs:
+def chapter_inputs(run_id: int = 105, refit: str | None = "reduction") -> ChapterInputs:
     """Collect the bicycle, reduced models and noise model of chapter 5.
 
     With run ``run_id`` available: the bicycle from its parameters, the noise
     model from its FIR remnant (:func:`noise_model_from_run`) and our own
     3.2 m/s reduced model from ``bikeid_core.fit``:
 
-    * ``refit="reduction"``: fit all eight gains (started from the thesis's
-      Table 4-1 first row), run the reduction sequence of section 4-2-2
-      (``fit.reduction_sequence``) and select the smallest model whose VAF
-      stays at or above ``vaf_select`` percent (the thesis marks its selected
-      rows by hand; this rule picks the same four-gain row);
+    * ``refit="reduction"``: the parametric-fitting chapter's identification
+      (:func:`bikeid_core.fit.identify_reduced`: seeded random starts, greedy
+      reduction of section 4-2-2, the chapter's selection rule);
     * ``refit="structure"``: refit only the thesis's selected four-gain structure;
     * ``refit=None``: use the published gains.
 
@@ -1258,8 +1253,6 @@ def chapter_inputs(run_id: int = 105, refit: str | None = "reduction", vaf_selec
         Measured run (the thesis uses run 105).
     refit : {"reduction", "structure", None}
         How the 3.2 m/s gains are obtained (see above).
-    vaf_select : float
-        VAF threshold (percent) of the selection rule.
 
     Returns
     -------
@@ -1289,25 +1282,20 @@ def chapter_inputs(run_id: int = 105, refit: str | None = "reduction", vaf_selec
     models = reduced_models()
     msg = ""
     if refit is not None:
-        try:
-            from . import fit
+        from . import fit
 
-            problem = fit.problem_from_run(run_id, identified=identified)
-            m = models[3.2]
-            if refit == "reduction":
-                first = fit.fit_gains(problem, np.asarray(_THESIS_TABLE_4_1_FIRST_ROW), free=GAIN_NAMES)
-                seq = fit.reduction_sequence(problem, first)
-                ok = [r for r in seq if r.stable and r.vaf_fir >= vaf_select]
-                res = min(ok, key=lambda r: len(r.free))
-                source = (f"our reduction of run {run_id} (smallest model with VAF >= {vaf_select:g} %, "
-                          f"VAF {res.vaf_fir:.2f} %)")
-            else:
-                res = fit.fit_gains(problem, m.theta, free=m.free)
-                source = f"our refit to run {run_id} (thesis's selected structure, VAF {res.vaf_fir:.2f} %)"
-            gains = {k: float(res.gains[GAIN_NAMES.index(k)]) for k in GAIN_NAMES if res.gains[GAIN_NAMES.index(k)] != 0}
-            models = reduced_models(gains, source_32=source, v_32=problem.v)
-        except (ImportError, AttributeError, TypeError, ValueError, KeyError) as exc:  # fit module incomplete
-            msg = f"the refit with bikeid_core.fit failed ({exc!r}); the 3.2 m/s model uses the thesis gains"
+        problem = fit.problem_from_run(run_id, identified=identified)
+        m = models[3.2]
+        if refit == "reduction":
+            seq, selected = fit.identify_reduced(problem)
+            res = seq[selected]
+            source = (f"our identification of run {run_id} (seeded fits, greedy reduction, selected "
+                      f"step {selected}: VAF {res.vaf_fir:.2f} %)")
+        else:
+            res = fit.fit_gains(problem, m.theta, free=m.free)
+            source = f"our refit to run {run_id} (thesis's selected structure, VAF {res.vaf_fir:.2f} %)"
+        gains = {k: float(g) for k, g in zip(GAIN_NAMES, res.gains) if g != 0}
+        models = reduced_models(gains, source_32=source, v_32=problem.v)
     return ChapterInputs(bike=bike, bike_source=f"run {run_id} parameters", models=models, noise=noise,
                          data_available=True, message=msg)
 

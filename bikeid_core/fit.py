@@ -1110,6 +1110,50 @@ def select_step(sequence, max_drop: float = SELECT_VAF_DROP) -> int:
 
 
 @_single_threaded
+def seeded_full_fits(problem: FitProblem, seeds=(0, 1, 2)) -> list[FitResult]:
+    """Full eight-gain fits, one from each seeded random start of :func:`initial_gains`.
+
+    Parameters
+    ----------
+    problem : FitProblem
+        Criterion set-up.
+    seeds : sequence of int, optional
+        Seeds of the random initialisation (never the published gains).
+
+    Returns
+    -------
+    list of FitResult
+        One fit per seed, in the order of ``seeds``.
+    """
+    return [fit_gains(problem, initial_gains(problem, seed)) for seed in seeds]
+
+
+def identify_reduced(problem: FitProblem, *, seeds=(0, 1, 2)) -> tuple[list[FitResult], int]:
+    """The chapter's delay-free identification in one call: best seeded full fit, greedy
+    reduction (:func:`reduction_sequence`) and the selected step (:func:`select_step`).
+
+    Used by the experiment-design chapter, which needs the selected reduced model
+    without the delay variants and the bootstrap of :func:`fit_chapter`.
+
+    Parameters
+    ----------
+    problem : FitProblem
+        Delay-free criterion.
+    seeds : sequence of int, optional
+        Seeds of the random initialisation.
+
+    Returns
+    -------
+    sequence : list of FitResult
+        The reduction sequence (full model first).
+    selected : int
+        Index of the selected model in ``sequence``.
+    """
+    best = min(seeded_full_fits(problem, seeds), key=lambda r: r.cost)
+    sequence = reduction_sequence(problem, best)
+    return sequence, select_step(sequence)
+
+
 def fit_chapter(problem: FitProblem, *, seeds=(0, 1, 2), n_boot: int = 20,
                 block_length: int = 400, boot_seed: int = 2011) -> dict:
     """Everything the parametric-fitting chapter shows for one run.
@@ -1157,7 +1201,7 @@ def fit_chapter(problem: FitProblem, *, seeds=(0, 1, 2), n_boot: int = 20,
         raise ValueError("fit_chapter expects the delay-free problem (delay='none')")
     timings = {}
     t = time.perf_counter()
-    seed_fits = [fit_gains(problem, initial_gains(problem, seed)) for seed in seeds]
+    seed_fits = seeded_full_fits(problem, seeds)
     timings["seed_fits"] = time.perf_counter() - t
     best = min(seed_fits, key=lambda r: r.cost)
     seqs = {}

@@ -1235,7 +1235,7 @@ def fit_chapter(problem: FitProblem, *, seeds=(0, 1, 2), n_boot: int = 20,
             "orthogonal": ortho, "bootstrap": boot, "timings": timings}
 
 
-def bench_fit(run_id: int = 105, n_boot: int = 20) -> dict:
+def bench_fit(run_id: int = 105, n_boot: int = 20, print_result: bool = True) -> dict:
     """Time the whole chapter computation for a run and print the fit times.
 
     Parameters
@@ -1244,6 +1244,8 @@ def bench_fit(run_id: int = 105, n_boot: int = 20) -> dict:
         Run to fit (needs the measured data).
     n_boot : int, optional
         Bootstrap replicates.
+    print_result : bool, optional
+        Print the timings.
 
     Returns
     -------
@@ -1260,9 +1262,10 @@ def bench_fit(run_id: int = 105, n_boot: int = 20) -> dict:
     out = fit_chapter(problem, n_boot=n_boot)
     timings = dict(out["timings"], load=t_load)
     n_fits = len(out["seed_fits"]) + sum(len(s) for s in out["sequences"].values())
-    for key, val in timings.items():
-        print(f"{key:>12s}: {val:6.2f} s")
-    print(f"{'fits':>12s}: {n_fits} (+ {n_boot} x 2 bootstrap refits)")
+    if print_result:
+        for key, val in timings.items():
+            print(f"{key:>12s}: {val:6.2f} s")
+        print(f"{'fits':>12s}: {n_fits} (+ {n_boot} x 2 bootstrap refits)")
     timings["n_fits"] = n_fits
     return timings
 

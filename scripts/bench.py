@@ -71,7 +71,31 @@ def bench_fir():
     }
 
 
-SECTIONS = [("Whipple model", bench_whipple), ("Closed loop", bench_loop), ("FIR identification", bench_fir)]
+def bench_fit():
+    """The whole parametric-fitting chapter for run 105 (needs the data; limit 60 s)."""
+    from bikeid_core import data, fit
+
+    if 105 not in data.available_runs():
+        return {"skipped: run 105 not in the data directory": float("nan")}
+    out = fit.bench_fit(105, print_result=False)
+    return {(f"{key} (s)" if key != "n_fits" else "fits (+ 2 x 20 bootstrap refits)"): value
+            for key, value in out.items()}
+
+
+def bench_design():
+    """sympy derivation + evaluation of the three reduced models on 2**14 lines (limit 10 s)."""
+    from bikeid_core import design
+
+    return {"sensitivities, 3 models, 2**14 lines, incl. derivation (s)": design.bench(print_result=False)}
+
+
+SECTIONS = [
+    ("Whipple model", bench_whipple),
+    ("Closed loop", bench_loop),
+    ("FIR identification", bench_fir),
+    ("Parametric fitting (chapter, run 105)", bench_fit),
+    ("Experiment design", bench_design),
+]
 
 
 def main() -> int:

@@ -59,6 +59,10 @@ __all__ = [
     "preprocess",
     "fetch",
     "main",
+    "missing_runs_html",
+    "runs_table",
+    "run_metadata",
+    "preprocessing_table",
 ]
 
 
@@ -770,6 +774,145 @@ def main(argv=None) -> int:
         print(f"  {info.run_id:5d}  {info.filename}  "
               f"{'found' if info.run_id in found else 'missing'}")
     return 0
+
+
+def missing_runs_html(found, missing, consequence: str, data_dir: str | Path | None = None) -> str:
+    """HTML admonition for the runs that are not available, and how to add them.
+
+    Notebooks show it (``IPython.display.HTML``) in place of the sections that need
+    measured data.
+
+    Parameters
+    ----------
+    found : iterable of int
+        Run ids that were found.
+    missing : iterable of int
+        Run ids that were not found.
+    consequence : str
+        One sentence saying what the page does without them.
+    data_dir : str or Path, optional
+        Folder searched; default :func:`bikeid_core.config.data_dir`.
+
+    Returns
+    -------
+    str
+        A ``<div class="admonition warning">`` block.
+
+    Examples
+    --------
+    >>> html = missing_runs_html([], [105], "Skipped.", data_dir="/nowhere")
+    >>> "Not found: 105" in html and "BIKEID_DATA_DIR" in html
+    True
+    """
+    data_dir = config.data_dir() if data_dir is None else data_dir
+    found_txt = ", ".join(str(r) for r in found) or "none"
+    return ('<div class="admonition warning"><p class="admonition-title">Measured runs missing</p>'
+            f"<p>Runs found in <code>{data_dir}</code>: {found_txt}. Not found: "
+            f"{', '.join(str(r) for r in missing)}. {consequence} To add the runs, run "
+            "<code>make data</code> (<code>python -m bikeid_core.data fetch</code>) or download them "
+            f"from <a href='{FIGSHARE_LANDING}'>figshare</a> and point <code>BIKEID_DATA_DIR</code> at "
+            "their folder (see <code>data/README.md</code>).</p></div>")
+
+
+def runs_table(runs: dict):
+    """Thesis Table 3-2 next to the metadata of the run files found.
+
+    Parameters
+    ----------
+    runs : dict of int to Run
+        Loaded runs (:func:`load_runs`); runs of :data:`REGISTRY` not in it get empty cells.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``run``; thesis columns (rider, task, speed m/s, duration s, date/time) and,
+        from the file, mean speed (m/s, 3 decimals), duration (s, 2 decimals), date/time,
+        maneuver, environment and ``found``.
+
+    References
+    ----------
+    de Lange (2011), Table 3-2.
+
+    Examples
+    --------
+    >>> t = runs_table({})
+    >>> t.index.tolist(), bool(t["found"].any())
+    ([105, 280, 282, 285], False)
+    """
+    import pandas as pd
+
+    rows = []
+    for info in REGISTRY:
+        run = runs.get(info.run_id)
+        rows.append({
+            "run": info.run_id, "rider": info.rider, "task (Table 3-2)": info.task,
+            "v thesis (m/s)": info.speed,
+            "mean v (m/s)": round(run.mean_speed, 3) if run else None,
+            "T thesis (s)": info.duration,
+            "T (s)": round(run.duration, 2) if run else None,
+            "date/time (file)": run.datetime.strftime("%d-%b-%Y %H:%M:%S") if run else None,
+            "date/time (thesis)": info.datetime,
+            "maneuver (file)": run.maneuver if run else None,
+            "environment (file)": run.environment if run else None,
+            "found": run is not None,
+        })
+    return pd.DataFrame(rows).set_index("run")
+
+
+def run_metadata(run: Run) -> dict:
+    """Size, rate, speed and metadata of a run, JSON-ready.
+
+    Parameters
+    ----------
+    run : Run
+
+    Returns
+    -------
+    dict
+        ``n_samples``, ``fs`` (Hz), ``duration`` (s), ``mean_speed`` (m/s), ``rider``,
+        ``maneuver``, ``environment``, ``datetime`` (ISO 8601) and ``nan_repaired``
+        (number of interpolated NaN samples per signal).
+
+    Examples
+    --------
+    >>> run_metadata(_synthetic_run(np.zeros(400)))["n_samples"]
+    400
+    """
+    return {"n_samples": run.n_samples, "fs": run.fs, "duration": run.duration,
+            "mean_speed": run.mean_speed, "rider": run.rider, "maneuver": run.maneuver,
+            "environment": run.environment, "datetime": run.datetime.isoformat(),
+            "nan_repaired": {k: int(v.size) for k, v in run.repaired.items()}}
+
+
+def preprocessing_table(pre: dict, runs: dict):
+    """What the pre-processing kept and removed, per run.
+
+    Parameters
+    ----------
+    pre : dict of int to Preprocessed
+        Pre-processed runs (:func:`preprocess`).
+    runs : dict of int to Run
+        The raw runs (for the raw length).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``run``; columns ``v (m/s)``, ``raw samples``, ``kept from``, ``kept to``,
+        ``n after pre-processing``, removed means (rad) and force drift line ends (N);
+        an empty frame if ``pre`` is empty.
+
+    Examples
+    --------
+    >>> preprocessing_table({}, {}).empty
+    True
+    """
+    import pandas as pd
+
+    rows = [{"run": rid, "v (m/s)": p.mean_speed, "raw samples": runs[rid].n_samples,
+             "kept from": p.i_start, "kept to": p.i_stop, "n after pre-processing": p.n_samples,
+             "roll mean (rad)": p.roll_mean, "steer mean (rad)": p.steer_mean,
+             "w drift start (N)": p.drift[0], "w drift end (N)": p.drift[1]} for rid, p in pre.items()]
+    return pd.DataFrame(rows).set_index("run") if rows else pd.DataFrame()
 
 
 # --------------------------------------------------------------------------- private

@@ -70,6 +70,20 @@ __all__ = [
     "ChapterInputs",
     "chapter_inputs",
     "bench",
+    "EQ_5_10_PRINTED",
+    "by_gain",
+    "gains_table",
+    "sensitivity_curves",
+    "band_table",
+    "frequency_table",
+    "sem_table",
+    "line_noise_table",
+    "table_5_2",
+    "thesis_error_ratio",
+    "monte_carlo_table",
+    "offdiagonal_table",
+    "design_table",
+    "chapter_results",
 ]
 
 #: Pure roll torque perturbation, eq 5-8: f_e = [1, 0]^T w with w in N m.
@@ -1335,6 +1349,456 @@ def bench(n_lines: int = 2**14, print_result: bool = True) -> float:
     if print_result:
         print(f"bench_design: sympy derivation + evaluation of 3 models on {n_lines} lines: {dt:.3f} s")
     return dt
+
+
+# ---------------------------------------------------------------------------
+# chapter tables: ours beside the thesis's
+# ---------------------------------------------------------------------------
+
+#: Eq 5-10 as printed: the ten excited frequencies (Hz), a factor 10 too low.
+EQ_5_10_PRINTED = np.array([0.020, 0.061, 0.103, 0.145, 0.186, 0.228, 0.270, 0.311, 0.353, 0.395])
+
+
+def by_gain(names, values) -> dict:
+    """``{name: float(value)}`` for JSON results.
+
+    Examples
+    --------
+    >>> by_gain(("k_phi_p",), np.array([1.5]))
+    {'k_phi_p': 1.5}
+    """
+    return {k: float(x) for k, x in zip(names, values)}
+
+
+def gains_table(models: dict, thesis: dict | None = None) -> "pd.DataFrame":
+    """The gains of the reduced models used, beside their Table 4-1 rows.
+
+    Parameters
+    ----------
+    models : dict of float -> ReducedModel
+        Models by speed (m/s), e.g. :func:`reduced_models` or ``chapter_inputs().models``.
+    thesis : dict of float -> dict, optional
+        Reference gains by speed; default :data:`THESIS_TABLE_4_1`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index (``model``, ``gain``); columns ``used``, ``thesis Table 4-1``, ``difference``
+        (gain units), built with :func:`bikeid_core.tables.side_by_side`.
+
+    Examples
+    --------
+    >>> float(gains_table(reduced_models()).loc[("3.2 m/s", "k_phi_p"), "difference"])
+    0.0
+    """
+    import pandas as pd
+
+    from .tables import side_by_side
+
+    thesis = THESIS_TABLE_4_1 if thesis is None else thesis
+    parts = {f"{v} m/s": side_by_side(dict(zip(m.free, m.theta)), thesis[v],
+                                      labels=("used", "thesis Table 4-1"), relative=False)
+             for v, m in models.items()}
+    return pd.concat(parts, names=["model", "gain"])
+
+
+def sensitivity_curves(bike, models: dict, f_hz, band=(0.2, 4.0)) -> dict:
+    """Normalised sensitivities of every model on a frequency grid, with their band shares.
+
+    Parameters
+    ----------
+    bike : WhippleModel
+        Bicycle.
+    models : dict of float -> ReducedModel
+        Models by speed (m/s).
+    f_hz : array_like, shape (n,)
+        Frequency grid (Hz).
+    band : (float, float), optional
+        Band of :func:`band_fractions` (Hz).
+
+    Returns
+    -------
+    dict of float -> dict
+        ``{v: {"G": (n,), "dG": (p, n) normalised, "band": band_fractions(...)}}``.
+
+    Examples
+    --------
+    >>> s = sensitivity_curves(thesis_bicycle(), reduced_models(), np.linspace(0.1, 10, 50))
+    >>> s[3.2]["dG"].shape
+    (4, 50)
+    """
+    out = {}
+    for v, m in models.items():
+        G, dGn = line_sensitivities(bike, m, f_hz, normalized=True)
+        out[v] = {"G": G, "dG": dGn, "band": band_fractions(f_hz, dGn, band)}
+    return out
+
+
+def band_table(sens: dict, models: dict) -> "pd.DataFrame":
+    """Where the sensitivities lie (section 5-5-3, eq 5-9): one row per model and gain.
+
+    Parameters
+    ----------
+    sens : dict
+        Output of :func:`sensitivity_curves`.
+    models : dict of float -> ReducedModel
+        The same models.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index (``model``, ``gain``); columns ``peak (Hz)``, ``share in 0.2-4 Hz``,
+        ``above 1 % of peak from (Hz)``, ``to (Hz)``.
+
+    Examples
+    --------
+    >>> m = reduced_models()
+    >>> band_table(sensitivity_curves(thesis_bicycle(), m, np.linspace(0.1, 10, 50)), m).shape
+    (14, 4)
+    """
+    import pandas as pd
+
+    rows = []
+    for v, m in models.items():
+        b = sens[v]["band"]
+        for j, name in enumerate(m.free):
+            rows.append({"model": f"{v} m/s", "gain": name, "peak (Hz)": b["f_peak"][j],
+                         "share in 0.2-4 Hz": b["fraction"][j], "above 1 % of peak from (Hz)": b["f_low"][j],
+                         "to (Hz)": b["f_high"][j]})
+    return pd.DataFrame(rows).set_index(["model", "gain"])
+
+
+def frequency_table(ms: Multisine, printed=EQ_5_10_PRINTED) -> "pd.DataFrame":
+    """The excited frequencies beside eq 5-10 as printed and times ten.
+
+    Parameters
+    ----------
+    ms : Multisine
+        The design.
+    printed : array_like, shape (n_sines,), optional
+        Eq 5-10 as printed (Hz).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``line k``, ``ours f = k/T (Hz)``, ``eq 5-10 printed (Hz)``,
+        ``printed x 10 (Hz)``, ``ours - printed x 10 (Hz)``.
+
+    Examples
+    --------
+    >>> frequency_table(design_multisine(N=2**12, fs=25.0, n_starts=1)).shape
+    (10, 5)
+    """
+    import pandas as pd
+
+    printed = np.asarray(printed, dtype=float)
+    return pd.DataFrame({"line k": ms.lines, "ours f = k/T (Hz)": ms.frequencies_hz,
+                         "eq 5-10 printed (Hz)": printed, "printed x 10 (Hz)": 10 * printed,
+                         "ours - printed x 10 (Hz)": ms.frequencies_hz - 10 * printed})
+
+
+def sem_table(info: dict, models: dict, thesis: dict | None = None) -> "pd.DataFrame":
+    """Normalised SEM of every gain: ours, eq 5-5 as printed, and Table 5-1.
+
+    Parameters
+    ----------
+    info : dict of float -> dict
+        :func:`design_information` per speed.
+    models : dict of float -> ReducedModel
+        The models.
+    thesis : dict of float -> dict, optional
+        Default :data:`THESIS_TABLE_5_1`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index (``model``, ``gain``); columns ``ours``, ``eq 5-5 as printed``,
+        ``thesis Table 5-1`` (dimensionless) and ``printed formula / thesis``.
+
+    Examples
+    --------
+    >>> info = {3.2: {"sem_normalized": np.ones(4), "sem_normalized_thesis": np.ones(4) / 2}}
+    >>> sem_table(info, {3.2: reduced_models()[3.2]}).shape
+    (4, 4)
+    """
+    import pandas as pd
+
+    thesis = THESIS_TABLE_5_1 if thesis is None else thesis
+    rows = []
+    for v, m in models.items():
+        for j, name in enumerate(m.free):
+            rows.append({"model": f"{v} m/s", "gain": name, "ours": info[v]["sem_normalized"][j],
+                         "eq 5-5 as printed": info[v]["sem_normalized_thesis"][j],
+                         "thesis Table 5-1": thesis[v].get(name, np.nan),
+                         "printed formula / thesis": info[v]["sem_normalized_thesis"][j] / thesis[v].get(name, np.nan)})
+    return pd.DataFrame(rows).set_index(["model", "gain"])
+
+
+def line_noise_table(sim: "SimulationResult", noise: NoiseModel) -> tuple[float, "pd.DataFrame"]:
+    """Signal-to-noise per excited line and eq 5-2 evaluated at the excited lines.
+
+    With one period and ``G_hat = Y/W``, eq 5-2 at the excited lines,
+    ``(|Y_k|^2 - |G_hat_k|^2 |W_k|^2) / N``, is zero up to rounding; the noise must come
+    from the non-excited lines (:func:`noise_from_nonexcited`).
+
+    Parameters
+    ----------
+    sim : SimulationResult
+        A simulated experiment (:func:`simulation_study`).
+    noise : NoiseModel
+        Its noise model.
+
+    Returns
+    -------
+    eq52_rel : float
+        Largest |eq 5-2| at the excited lines relative to the largest ``|Y_k|^2 / N``.
+    table : pandas.DataFrame
+        Per excited line: ``f (Hz)``, ``SNR |G W|^2 / E|V|^2``, ``E|V|^2 model (rad^2)``,
+        ``estimate from neighbours (rad^2)``, ``eq 5-2 at the line (rad^2 per N)``.
+
+    Examples
+    --------
+    >>> rel, t = line_noise_table(sim, noise)   # doctest: +SKIP
+    """
+    import pandas as pd
+
+    ms = sim.ms
+    W = np.fft.rfft(ms.w)
+    Y = np.fft.rfft(sim.y, axis=1)
+    eq52 = (np.abs(Y[1, ms.lines]) ** 2 - np.abs(sim.G_hat[1]) ** 2 * np.abs(W[ms.lines]) ** 2) / ms.N
+    eq52_rel = float(np.max(np.abs(eq52)) / np.max(np.abs(Y[1, ms.lines]) ** 2 / ms.N))
+    var_true = noise.line_variance(ms.lines, ms.N, ms.fs)
+    table = pd.DataFrame({"f (Hz)": ms.frequencies_hz,
+                          "SNR |G W|^2 / E|V|^2": np.abs(sim.G_true[1] * W[ms.lines]) ** 2 / var_true,
+                          "E|V|^2 model (rad^2)": var_true, "estimate from neighbours (rad^2)": sim.var_V_hat[1],
+                          "eq 5-2 at the line (rad^2 per N)": eq52})
+    return eq52_rel, table
+
+
+def table_5_2(sim: "SimulationResult", thesis: dict | None = None) -> "pd.DataFrame":
+    """Table 5-2: true and estimated gains of the simulation study, ours and the thesis's.
+
+    Parameters
+    ----------
+    sim : SimulationResult
+        Output of :func:`simulation_study`.
+    thesis : dict, optional
+        Default :data:`THESIS_TABLE_5_2`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index: the free gains; columns ``theta_0``, ``theta_hat``,
+        ``(theta_0 - theta_hat)/theta_0`` and the thesis's three.
+
+    Examples
+    --------
+    >>> table_5_2(sim).shape   # doctest: +SKIP
+    (4, 6)
+    """
+    import pandas as pd
+
+    t52 = THESIS_TABLE_5_2 if thesis is None else thesis
+    return pd.DataFrame({
+        "theta_0": sim.theta_true, "theta_hat": sim.theta_hat, "(theta_0 - theta_hat)/theta_0": sim.relative_error,
+        "thesis theta_0": [t52["true"].get(k, np.nan) for k in sim.free],
+        "thesis theta_hat": [t52["estimated"].get(k, np.nan) for k in sim.free],
+        "thesis error": [t52["relative_error"].get(k, np.nan) for k in sim.free],
+    }, index=list(sim.free))
+
+
+def thesis_error_ratio(free, v: float = 3.2) -> list:
+    """The thesis's own |Table 5-2 error| / Table 5-1 SEM, per gain (NaN where missing).
+
+    Examples
+    --------
+    >>> [round(x) for x in thesis_error_ratio(("k_phi_p", "k_delta_d"))]
+    [21, 63]
+    """
+    return [abs(THESIS_TABLE_5_2["relative_error"].get(k, np.nan)) / THESIS_TABLE_5_1[v].get(k, np.nan)
+            for k in free]
+
+
+def monte_carlo_table(mc: dict, model: ReducedModel, thesis_ratio=None) -> "pd.DataFrame":
+    """Monte Carlo spread of the estimates beside the predicted SEMs (section 5-8).
+
+    Parameters
+    ----------
+    mc : dict
+        Output of :func:`monte_carlo`.
+    model : ReducedModel
+        The simulated model.
+    thesis_ratio : sequence of float, optional
+        The thesis's |error| / SEM ratios; default :func:`thesis_error_ratio`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index: the free gains; columns ``theta_0``, ``MC std``, ``predicted SEM (eq
+        fisher)``, ``MC std / SEM``, ``SEM, eq 5-5 as printed``, ``MC std / printed``,
+        ``thesis: |Table 5-2 error| / Table 5-1`` (gain units, ratios dimensionless).
+
+    Examples
+    --------
+    >>> monte_carlo_table(mc, m32)   # doctest: +SKIP
+    """
+    import pandas as pd
+
+    thesis_ratio = thesis_error_ratio(model.free) if thesis_ratio is None else thesis_ratio
+    return pd.DataFrame({
+        "theta_0": model.theta, "MC std": mc["std"], "predicted SEM (eq fisher)": mc["predicted_sem"],
+        "MC std / SEM": mc["std"] / mc["predicted_sem"], "SEM, eq 5-5 as printed": mc["predicted_sem_thesis"],
+        "MC std / printed": mc["std"] / mc["predicted_sem_thesis"],
+        "thesis: |Table 5-2 error| / Table 5-1": thesis_ratio,
+    }, index=list(model.free))
+
+
+def offdiagonal_table(info: dict, free) -> "pd.DataFrame":
+    """Marginal SEM versus the SEM with the off-diagonal information ignored (section 5-7).
+
+    Parameters
+    ----------
+    info : dict
+        :func:`design_information` of one model.
+    free : sequence of str
+        Its free gains.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``SEM (diag of F^-1)``, ``1/sqrt(F_ii) (off-diagonal ignored)``,
+        ``largest |correlation| with another gain`` (normalised SEMs, dimensionless).
+
+    Examples
+    --------
+    >>> info = {"sem_normalized": np.ones(2), "sem_normalized_conditional": np.ones(2) / 2, "corr": np.eye(2)}
+    >>> offdiagonal_table(info, ("a", "b")).shape
+    (2, 3)
+    """
+    import pandas as pd
+
+    p = len(free)
+    return pd.DataFrame({"SEM (diag of F^-1)": info["sem_normalized"],
+                         "1/sqrt(F_ii) (off-diagonal ignored)": info["sem_normalized_conditional"],
+                         "largest |correlation| with another gain": np.max(np.abs(info["corr"] - np.eye(p)), axis=1)},
+                        index=list(free))
+
+
+def design_table(designs: dict, free) -> "pd.DataFrame":
+    """The input designs of :func:`compare_designs`, one row each.
+
+    Parameters
+    ----------
+    designs : dict
+        Output of :func:`compare_designs`.
+    free : sequence of str
+        Free gains of the model the designs are for.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``sines``, ``crest factor``, ``det F / det F_equal``, ``efficiency
+        det^(1/p)``, ``SEM factor det^(1/2p)``, ``SEM <gain>`` per gain and
+        ``frequencies (Hz)``.
+
+    Examples
+    --------
+    >>> d = {"equal": {"n_sines": 10, "crest_factor": 1.6, "det_ratio": 1.0, "efficiency": 1.0,
+    ...      "sem_factor": 1.0, "sem_normalized": [0.01], "frequencies_hz": []}}
+    >>> design_table(d, ("k_phi_p",)).loc["equal", "frequencies (Hz)"]
+    'the ten lines'
+    """
+    import pandas as pd
+
+    return pd.DataFrame({
+        name: {"sines": d["n_sines"], "crest factor": d["crest_factor"], "det F / det F_equal": d["det_ratio"],
+               "efficiency det^(1/p)": d["efficiency"], "SEM factor det^(1/2p)": d["sem_factor"],
+               **{f"SEM {k}": s for k, s in zip(free, d["sem_normalized"])},
+               "frequencies (Hz)": ", ".join(f"{f:.2f}" for f in d["frequencies_hz"]) if d["n_sines"] < 10 else "the ten lines"}
+        for name, d in designs.items()}).T
+
+
+def chapter_results(*, ms: Multisine, tb: dict, tb20: dict, models: dict, info: dict, sim: "SimulationResult",
+                    sim_seed: int, mc: dict, mc_settings: dict, checks: dict, band_check: dict, designs: dict,
+                    bench_s: float, ci: "ChapterInputs", errata: list) -> dict:
+    """JSON-ready headline numbers of the experiment-design chapter.
+
+    Parameters
+    ----------
+    ms : Multisine
+        The designed input.
+    tb, tb20 : dict
+        :func:`bikeid_core.signals.table_b_1` at 200 Hz and in the 20 Hz setting.
+    models : dict of float -> ReducedModel
+        The reduced models by speed.
+    info : dict of float -> dict
+        :func:`design_information` per speed.
+    sim : SimulationResult
+        The 3.2 m/s simulation study; ``sim_seed`` its seed.
+    sim_seed : int
+        Seed of the simulation study.
+    mc : dict
+        :func:`monte_carlo` output.
+    mc_settings : dict
+        ``{"n_runs", "master_seed", "fraction_within_3_percent"}``.
+    checks : dict
+        :func:`check_sensitivities` per ``"<v> m/s"``.
+    band_check : dict
+        ``{"all_peaks_in_band", "min_share_in_band"}``.
+    designs : dict
+        :func:`compare_designs` output.
+    bench_s : float
+        :func:`bench` time (s).
+    ci : ChapterInputs
+        Sources of the bicycle and noise model.
+    errata : list of dict
+        The chapter's errata.
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> chapter_results(ms=ms, ...)   # doctest: +SKIP
+    """
+    from .signals import THESIS_TABLE_B_1
+
+    m32 = models[3.2]
+    return {
+        "fs": ms.fs, "N": ms.N, "T": ms.T, "frequencies_hz": ms.frequencies_hz, "lines": ms.lines,
+        "max_abs_w": float(np.abs(ms.w).max()), "crest_factor": ms.crest_factor, "rms_w": ms.rms,
+        "table_b_1": tb["properties"],
+        "table_b_1_20hz": tb20["properties"],
+        "thesis_table_b_1": {k: {"spectral_density": d["spectral_density"], "crest_factor": d["crest_factor"]}
+                             for k, d in THESIS_TABLE_B_1.items()},
+        "sem_normalized": {str(v): by_gain(m.free, info[v]["sem_normalized"]) for v, m in models.items()},
+        "sem_normalized_printed_eq_5_5": {str(v): by_gain(m.free, info[v]["sem_normalized_thesis"])
+                                          for v, m in models.items()},
+        "thesis_table_5_1": {str(v): d for v, d in THESIS_TABLE_5_1.items()},
+        "simulation": {"true": by_gain(m32.free, sim.theta_true), "estimated": by_gain(m32.free, sim.theta_hat),
+                       "relative_error": by_gain(m32.free, sim.relative_error), "seed": sim_seed},
+        "monte_carlo": {"n_runs": mc_settings["n_runs"], "master_seed": mc_settings["master_seed"],
+                        "std": by_gain(m32.free, mc["std"]),
+                        "predicted_sem": by_gain(m32.free, mc["predicted_sem"]),
+                        "predicted_sem_printed_eq_5_5": by_gain(m32.free, mc["predicted_sem_thesis"]),
+                        "bias": by_gain(m32.free, mc["bias"]),
+                        "fraction_within_3_percent": mc_settings["fraction_within_3_percent"],
+                        "all_converged": bool(mc["converged"].all()), "elapsed_s": mc["elapsed"]},
+        "sensitivity_check": {f"{v}": checks[f"{v} m/s"] for v in models},
+        "band_check": band_check,
+        "optimal_design": {name: {"n_sines": d["n_sines"], "crest_factor": d["crest_factor"],
+                                  "det_ratio": d["det_ratio"], "efficiency": d["efficiency"],
+                                  "sem_factor": d["sem_factor"],
+                                  "sem_normalized": by_gain(m32.free, d["sem_normalized"]),
+                                  "frequencies_hz": d["frequencies_hz"]} for name, d in designs.items()},
+        "bench_design_s": bench_s,
+        "models": {str(v): {"v": m.v, "source": m.source, "gains": by_gain(m.free, m.theta)}
+                   for v, m in models.items()},
+        "sources": {"bicycle": ci.bike_source, "noise": ci.noise.source, "data_available": ci.data_available},
+        "errata": errata,
+    }
+
 
 
 if __name__ == "__main__":  # python -m bikeid_core.design

@@ -32,6 +32,7 @@ __all__ = [
     "lateral_force_map",
     "derive_lateral_force_map",
     "rope_x_for_steer_entry",
+    "force_map_table",
 ]
 
 #: Approximate rope attachment point (x, z) in the benchmark frame (m), the point used by
@@ -164,3 +165,46 @@ def derive_lateral_force_map() -> dict:
             "symbols": {"x": x, "z": z, "c": c, "w": wb, "lam": lam, "v": v,
                         "phi": phi_s, "delta": delta_s, "psi": psi_s,
                         "phi_dot": phid, "delta_dot": deltad}}
+
+
+def force_map_table(parameters: dict, x: float = ROPE_POINT[0], z: float = ROPE_POINT[1],
+                    include_autolev: bool = True):
+    """H_fw from virtual power for several parameter sets, next to the thesis's eq 3-1.
+
+    Parameters
+    ----------
+    parameters : dict of str to dict
+        Meijaard parameter sets by row label (SI units).
+    x, z : float, optional
+        Force application point in the benchmark frame (m); default :data:`ROPE_POINT`.
+    include_autolev : bool, default True
+        Append the row ``thesis eq 3-1 (Autolev)`` with :data:`H_FW_AUTOLEV`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``source``; columns ``H_phi (m)``, ``H_delta (m)`` (:func:`lateral_force_map`)
+        and ``x for printed H_delta (m)`` (:func:`rope_x_for_steer_entry`; NaN for Autolev).
+
+    References
+    ----------
+    de Lange (2011), eq 2-22 to 2-24 and eq 3-1.
+
+    Examples
+    --------
+    >>> from bikeid_core.whipple import benchmark_parameters
+    >>> t = force_map_table({"benchmark": benchmark_parameters()})
+    >>> t.shape, float(t.loc["benchmark", "H_phi (m)"])
+    ((2, 3), 0.91)
+    """
+    import pandas as pd
+
+    rows = []
+    for label, par in parameters.items():
+        H = lateral_force_map(par, x, z)
+        rows.append({"source": label, "H_phi (m)": H[0], "H_delta (m)": H[1],
+                     "x for printed H_delta (m)": rope_x_for_steer_entry(par)})
+    if include_autolev:
+        rows.append({"source": "thesis eq 3-1 (Autolev)", "H_phi (m)": H_FW_AUTOLEV[0],
+                     "H_delta (m)": H_FW_AUTOLEV[1], "x for printed H_delta (m)": np.nan})
+    return pd.DataFrame(rows).set_index("source")

@@ -35,10 +35,11 @@ Skogestad & Postlethwaite (2005).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
-from .rider import RiderModel, neuromuscular_matrices, pade_matrices
+from .rider import TABLE_4_1_TAU0, RiderModel, neuromuscular_matrices, pade_matrices
 from .whipple import WhippleModel
 
 __all__ = [
@@ -57,6 +58,15 @@ __all__ = [
     "impulse_response",
     "zoh",
     "match_poles",
+    "TABLE_4_2",
+    "table_4_1_candidates",
+    "fit_zeta",
+    "zeta_comparison",
+    "table_4_2_comparison",
+    "table_4_2_error_sources",
+    "delay_stability",
+    "SimulatedPulseRun",
+    "simulated_pulse_run",
 ]
 
 #: Rider torque to generalized force map (eq 2-14): the rider only steers.
@@ -67,6 +77,14 @@ H_FW_THESIS = np.array([0.91, 0.014408])
 H_FW_THESIS.setflags(write=False)
 #: Outputs of the closed loop: roll (rad), steer (rad), rider steer torque (N m).
 OUTPUT_NAMES = ("phi", "delta", "T_delta_u")
+
+_T42 = {"3.2": [-22.76, -1.70 + 11.53j, -1.40 + 5.25j, -1.16 + 2.60j],
+        "4.3": [-25.08, -2.31 + 13.12j, -1.88 + 5.76j, -0.99 + 2.99j],
+        "7.4": [-36.57, -2.18 + 17.86j, -1.93 + 7.26j, -1.27 + 2.91j]}
+#: Thesis Table 4-2: closed-loop eigenvalues (1/s) of the selected reduced rider models
+#: (tau_d = 0) by speed (m/s, as str), shape (7,): the real pole, then each printed
+#: complex pole preceded by its conjugate.
+TABLE_4_2 = {k: np.array([p[0]] + [z for q in p[1:] for z in (q.conjugate(), q)]) for k, p in _T42.items()}
 
 
 def generalized_plant(bike: WhippleModel, v: float, H_fw):
@@ -616,6 +634,451 @@ def match_poles(computed, reference) -> tuple[np.ndarray, np.ndarray]:
     return matched, np.abs(matched - ref) / np.abs(ref)
 
 
+def table_4_1_candidates(bike: WhippleModel, zetas: dict, table: dict | None = None,
+                         reference: dict | None = None, H_fw=H_FW_THESIS):
+    """Closed-loop poles of every Table 4-1 row, scored against Table 4-2, per damping ratio.
+
+    Identifies which rows of thesis Table 4-1 (tau_d = 0) produced the eigenvalues of
+    Table 4-2, and with which damping ratio of the neuromuscular lag (eq 2-17).
+
+    Parameters
+    ----------
+    bike : WhippleModel
+        Bicycle (e.g. from run 105's parameters, or :func:`bikeid_core.whipple.thesis_model`).
+    zetas : dict of str to float
+        Damping ratios to try, by label (e.g. ``{"1/sqrt(2)": 0.7071}``).
+    table : dict, optional
+        Gains by speed (m/s, as str): list of ``(gains (8,), VAF %)``; default
+        :data:`bikeid_core.rider.TABLE_4_1_TAU0`.
+    reference : dict, optional
+        Reference poles by speed, shape (7,) complex (1/s); default :data:`TABLE_4_2`.
+    H_fw : array_like, shape (2,)
+        Force map (m), default :data:`H_FW_THESIS` (eq 3-1).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``(v (m/s), Table 4-1 row)`` (rows numbered from 1 within each speed);
+        columns ``VAF (%)`` and, per zeta label, ``n, zeta=<label>`` (number of poles),
+        ``max rel. error, zeta=<label>`` (largest ``|p - p_ref| / |p_ref|`` after
+        :func:`match_poles`; NaN with fewer than 7 poles) and ``stable, zeta=<label>``.
+
+    References
+    ----------
+    de Lange (2011), Tables 4-1 and 4-2, eq 2-17.
+
+    Examples
+    --------
+    >>> from bikeid_core.whipple import thesis_model
+    >>> t = table_4_1_candidates(thesis_model(), {"1/sqrt(2)": 2 ** -0.5},
+    ...                          table={"3.2": TABLE_4_1_TAU0["3.2"][4:5]})
+    >>> bool(t["max rel. error, zeta=1/sqrt(2)"].iloc[0] < 0.1)
+    True
+    """
+    import pandas as pd
+
+    table = TABLE_4_1_TAU0 if table is None else table
+    reference = TABLE_4_2 if reference is None else reference
+    rows = []
+    for speed, candidates in table.items():
+        for i, (gains, vaf) in enumerate(candidates):
+            row = {"v (m/s)": speed, "Table 4-1 row": i + 1, "VAF (%)": vaf}
+            for label, zeta in zetas.items():
+                p = _poles(bike, speed, gains, zeta, H_fw)
+                row[f"n, zeta={label}"] = p.size
+                row[f"max rel. error, zeta={label}"] = (match_poles(p, reference[speed])[1].max()
+                                                        if p.size >= 7 else np.nan)
+                row[f"stable, zeta={label}"] = bool(p.real.max() < 0)
+            rows.append(row)
+    return pd.DataFrame(rows).set_index(["v (m/s)", "Table 4-1 row"])
+
+
+def fit_zeta(bike: WhippleModel, gains: dict, reference: dict | None = None,
+             bounds=(0.3, 1.6), H_fw=H_FW_THESIS) -> float:
+    """Damping ratio of G_nm that best reproduces Table 4-2 (least squares).
+
+    Minimises the sum over the speeds of the squared relative pole errors
+    ``|p - p_ref| / |p_ref|`` (after :func:`match_poles`) with a bounded scalar search.
+
+    Parameters
+    ----------
+    bike : WhippleModel
+        Bicycle.
+    gains : dict of str to RiderGains
+        The selected rider gains by speed (m/s, as str).
+    reference : dict, optional
+        Reference poles by speed (1/s); default :data:`TABLE_4_2`.
+    bounds : tuple of float, default (0.3, 1.6)
+        Search interval of zeta (dimensionless).
+    H_fw : array_like, shape (2,)
+        Force map (m).
+
+    Returns
+    -------
+    float
+        Least-squares zeta (tolerance 1e-6).
+
+    References
+    ----------
+    de Lange (2011), eq 2-17 and Table 4-2.
+
+    Examples
+    --------
+    >>> from bikeid_core.rider import RiderGains
+    >>> from bikeid_core.whipple import thesis_model
+    >>> g = {"3.2": RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])}
+    >>> 0.5 < fit_zeta(thesis_model(), g, {"3.2": TABLE_4_2["3.2"]}) < 1.0
+    True
+    """
+    from scipy.optimize import minimize_scalar
+
+    reference = TABLE_4_2 if reference is None else reference
+
+    def total_error(zeta):
+        return sum(np.sum(match_poles(_poles(bike, s, g.as_array(), zeta, H_fw), reference[s])[1] ** 2)
+                   for s, g in gains.items())
+
+    return float(minimize_scalar(total_error, bounds=bounds, method="bounded",
+                                 options={"xatol": 1e-6}).x)
+
+
+def zeta_comparison(bike: WhippleModel, gains: dict, zetas: dict, reference: dict | None = None,
+                    H_fw=H_FW_THESIS):
+    """Largest relative Table 4-2 pole error per speed, for several damping ratios.
+
+    Parameters
+    ----------
+    bike : WhippleModel
+        Bicycle.
+    gains : dict of str to RiderGains
+        Selected gains by speed (m/s, as str).
+    zetas : dict of str to float
+        Damping ratios by label.
+    reference : dict, optional
+        Reference poles by speed (1/s); default :data:`TABLE_4_2`.
+    H_fw : array_like, shape (2,)
+        Force map (m).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index: the zeta labels; columns ``zeta``, ``max rel. error at <v> m/s`` per speed
+        and ``all three loops stable``.
+
+    References
+    ----------
+    de Lange (2011), eq 2-17 and Table 4-2.
+
+    Examples
+    --------
+    >>> from bikeid_core.rider import RiderGains
+    >>> from bikeid_core.whipple import thesis_model
+    >>> g = {"3.2": RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])}
+    >>> zeta_comparison(thesis_model(), g, {"1": 1.0}).shape
+    (1, 3)
+    """
+    import pandas as pd
+
+    reference = TABLE_4_2 if reference is None else reference
+    return pd.DataFrame({
+        "zeta": list(zetas.values()),
+        **{f"max rel. error at {s} m/s": [match_poles(_poles(bike, s, gains[s].as_array(), z, H_fw),
+                                                      reference[s])[1].max()
+                                          for z in zetas.values()] for s in gains},
+        "all three loops stable": [all(_poles(bike, s, g.as_array(), z, H_fw).real.max() < 0
+                                       for s, g in gains.items()) for z in zetas.values()],
+    }, index=list(zetas))
+
+
+def table_4_2_comparison(bike: WhippleModel, gains: dict, zeta: float, reference: dict | None = None,
+                         H_fw=H_FW_THESIS):
+    """Our closed-loop eigenvalues next to thesis Table 4-2.
+
+    Parameters
+    ----------
+    bike : WhippleModel
+        Bicycle.
+    gains : dict of str to RiderGains
+        Selected gains by speed (m/s, as str), tau_d = 0.
+    zeta : float
+        Damping ratio of G_nm (eq 2-17).
+    reference : dict, optional
+        Reference poles by speed (1/s); default :data:`TABLE_4_2`.
+    H_fw : array_like, shape (2,)
+        Force map (m).
+
+    Returns
+    -------
+    table : pandas.DataFrame
+        Index ``v (m/s)``; one row per reference pole: ``Table 4-2`` and ``ours`` (text,
+        2 decimals), ``|difference|`` (1/s) and ``relative``.
+    poles : dict of str to ndarray, complex
+        All closed-loop poles per speed (1/s), unmatched.
+
+    References
+    ----------
+    de Lange (2011), Table 4-2.
+
+    Examples
+    --------
+    >>> from bikeid_core.rider import RiderGains
+    >>> from bikeid_core.whipple import thesis_model
+    >>> g = {"3.2": RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])}
+    >>> t, p = table_4_2_comparison(thesis_model(), g, 2 ** -0.5)
+    >>> len(t), p["3.2"].size
+    (7, 7)
+    """
+    import pandas as pd
+
+    reference = TABLE_4_2 if reference is None else reference
+    poles = {s: _poles(bike, s, g.as_array(), zeta, H_fw) for s, g in gains.items()}
+    rows = []
+    for s, p in poles.items():
+        matched, rel = match_poles(p, reference[s])
+        for ref, ours, e in zip(reference[s], matched, rel):
+            rows.append({"v (m/s)": s, "Table 4-2": f"{ref.real:.2f} {ref.imag:+.2f}i",
+                         "ours": f"{ours.real:.2f} {ours.imag:+.2f}i", "|difference|": abs(ours - ref),
+                         "relative": e})
+    return pd.DataFrame(rows).set_index("v (m/s)"), poles
+
+
+def table_4_2_error_sources(bike: WhippleModel, gains: dict, poles: dict, bike_printed: WhippleModel,
+                            n_draws: int = 100, half_width: float = 0.005, seed: int = 20111,
+                            reference: dict | None = None, H_fw=H_FW_THESIS):
+    """How far gain rounding and the printed matrices move the Table 4-2 poles.
+
+    Every non-zero gain is perturbed uniformly by up to ``±half_width`` (the rounding of
+    the published gains to two decimals), ``n_draws`` times per speed from one
+    ``numpy.random.default_rng(seed)`` stream (speeds in the order of ``gains``).
+
+    Parameters
+    ----------
+    bike : WhippleModel
+        Bicycle used for ``poles``.
+    gains : dict of str to RiderGains
+        Selected gains by speed (m/s, as str).
+    poles : dict of str to ndarray
+        Our closed-loop poles per speed (as from :func:`table_4_2_comparison`).
+    bike_printed : WhippleModel
+        Bicycle from the printed matrices (:func:`bikeid_core.whipple.thesis_model`).
+    n_draws : int, default 100
+        Perturbed gain sets per speed.
+    half_width : float, default 0.005
+        Largest gain perturbation (gain units).
+    seed : int, default 20111
+        Seed of the random stream.
+    reference : dict, optional
+        Reference poles by speed (1/s); default :data:`TABLE_4_2`.
+    H_fw : array_like, shape (2,)
+        Force map (m).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``v (m/s)``; columns ``max |ours - Table 4-2| (1/s)``, ``max shift from gain
+        rounding (1/s)`` and ``max shift with printed matrices (1/s)``.
+
+    Examples
+    --------
+    >>> from bikeid_core.rider import RiderGains
+    >>> from bikeid_core.whipple import thesis_model
+    >>> g = {"3.2": RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])}
+    >>> _, p = table_4_2_comparison(thesis_model(), g, 2 ** -0.5)
+    >>> t = table_4_2_error_sources(thesis_model(), g, p, thesis_model(), n_draws=3)
+    >>> bool(t.iloc[0, 2] < 1e-9)  # same bicycle: no shift
+    True
+    """
+    import pandas as pd
+
+    from .rider import RiderGains
+
+    reference = TABLE_4_2 if reference is None else reference
+    if int(n_draws) < 1:
+        raise ValueError(f"n_draws must be >= 1, got {n_draws}")
+    rng = np.random.default_rng(seed)
+    rows = []
+    for s, g in gains.items():
+        ours = match_poles(poles[s], reference[s])[0]
+        shifts = []
+        for _ in range(n_draws):
+            a = g.as_array()
+            a = a + np.where(a != 0, rng.uniform(-half_width, half_width, a.size), 0.0)
+            p = closed_loop_poles(bike, float(s), RiderModel(RiderGains.from_array(a)), H_fw)
+            shifts.append(np.abs(match_poles(p, reference[s])[0] - ours).max())
+        p_printed = closed_loop_poles(bike_printed, float(s), RiderModel(g), H_fw)
+        rows.append({"v (m/s)": s,
+                     "max |ours - Table 4-2| (1/s)": np.abs(ours - reference[s]).max(),
+                     "max shift from gain rounding (1/s)": max(shifts),
+                     "max shift with printed matrices (1/s)":
+                         np.abs(match_poles(p_printed, reference[s])[0] - ours).max()})
+    return pd.DataFrame(rows).set_index("v (m/s)")
+
+
+def delay_stability(bike: WhippleModel, gains: dict, taus, fs_exact: float = 1000.0, H_fw=H_FW_THESIS):
+    """Largest real part of the closed-loop poles for three delay models.
+
+    For each speed and delay ``tau_d``: Padé order 2 and 6 (eq 4-42, continuous poles)
+    and an exact delay of ``round(tau_d * fs_exact)`` samples in the discrete loop,
+    converted to a continuous growth rate ``fs_exact * ln(max |z|)``.
+
+    Parameters
+    ----------
+    bike : WhippleModel
+        Bicycle.
+    gains : dict of str to RiderGains
+        Gains by speed (m/s, as str).
+    taus : sequence of float
+        Delays (s), > 0.
+    fs_exact : float, default 1000.0
+        Sample rate of the exact-delay loop (Hz).
+    H_fw : array_like, shape (2,)
+        Force map (m).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``(v (m/s), tau_d (s))``; columns ``max Re, Padé 2 (1/s)``,
+        ``max Re, Padé 6 (1/s)``, ``max Re, exact at <f> kHz (1/s)`` and ``delay samples
+        at <f> kHz`` (``<f>`` = ``fs_exact / 1000``, e.g. ``1``).
+
+    References
+    ----------
+    de Lange (2011), section 4-2-2, eq 4-42.
+
+    Examples
+    --------
+    >>> from bikeid_core.rider import RiderGains
+    >>> from bikeid_core.whipple import thesis_model
+    >>> g = {"3.2": RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])}
+    >>> t = delay_stability(thesis_model(), g, [1e-6])
+    >>> bool(t.iloc[0, 0] < 0)
+    True
+    """
+    import pandas as pd
+
+    fs_exact = _check_fs(fs_exact)
+    khz = f"{fs_exact / 1000.0:g} kHz"
+    rows = []
+    for s, g in gains.items():
+        for tau in taus:
+            p2 = closed_loop_poles(bike, float(s), RiderModel(g, tau_d=tau, delay="pade", pade_order=2), H_fw)
+            p6 = closed_loop_poles(bike, float(s), RiderModel(g, tau_d=tau, delay="pade", pade_order=6), H_fw)
+            Ad = closed_loop_matrices(bike, float(s), RiderModel(g, tau_d=tau, delay="exact"), H_fw,
+                                      fs=fs_exact)[0]
+            rho = np.abs(np.linalg.eigvals(Ad)).max()
+            rows.append({"v (m/s)": s, "tau_d (s)": tau, "max Re, Padé 2 (1/s)": p2.real.max(),
+                         "max Re, Padé 6 (1/s)": p6.real.max(),
+                         f"max Re, exact at {khz} (1/s)": fs_exact * np.log(rho),
+                         f"delay samples at {khz}": int(round(tau * fs_exact))})
+    return pd.DataFrame(rows).set_index(["v (m/s)", "tau_d (s)"])
+
+
+@dataclass(frozen=True)
+class SimulatedPulseRun:
+    """A simulated lateral-perturbation run with known impulse response.
+
+    Attributes
+    ----------
+    fs : float
+        Sample rate (Hz).
+    w : ndarray, shape (n,)
+        Force: Hann-shaped pulls (N, negative = to the left).
+    y_true : ndarray, shape (n, 2)
+        Noise-free closed-loop roll and steer angle (rad).
+    noise : ndarray, shape (n, 2)
+        Low-pass coloured output noise (rad).
+    t_h : ndarray, shape (m,)
+        Lags of the true impulse response (s).
+    h_true : ndarray, shape (m, 2)
+        True impulse response from ``w`` to ``[phi, delta]`` (rad/(N s)).
+    seed : int
+        Seed of the random stream.
+    """
+
+    fs: float
+    w: np.ndarray
+    y_true: np.ndarray
+    noise: np.ndarray
+    t_h: np.ndarray
+    h_true: np.ndarray
+    seed: int
+
+    @property
+    def y_noisy(self) -> np.ndarray:
+        """Measured outputs ``y_true + noise``, shape (n, 2) (rad)."""
+        return self.y_true + self.noise
+
+
+def simulated_pulse_run(G, fs: float = 200.0, n: int = 12000, seed: int = 20110224,
+                        snr: float = 1.5, noise_cutoff_hz: float = 1.0,
+                        h_duration: float = 3.84) -> SimulatedPulseRun:
+    """Known-truth run: rope-like pulses through a closed loop, plus coloured noise.
+
+    Pulses start every 1300 samples from sample 1500 (shifted by a uniform integer in
+    [-200, 200)), last 20-39 samples (Hann-shaped) and have amplitudes uniform in
+    [150, 280) N to the left. The noise is white Gaussian through a 2nd-order Butterworth
+    low-pass at ``noise_cutoff_hz``, scaled per output to ``std(y_true) / snr``. All
+    draws come from one ``numpy.random.default_rng(seed)`` in this order.
+
+    Parameters
+    ----------
+    G : control.StateSpace
+        Continuous closed loop with input ``w`` and outputs starting ``[phi, delta]``
+        (:func:`closed_loop`).
+    fs : float, default 200.0
+        Sample rate (Hz).
+    n : int, default 12000
+        Number of samples.
+    seed : int, default 20110224
+        Seed.
+    snr : float, default 1.5
+        Signal-to-noise ratio of the standard deviations.
+    noise_cutoff_hz : float, default 1.0
+        Cut-off of the noise colouring filter (Hz).
+    h_duration : float, default 3.84
+        Length of the true impulse response (s).
+
+    Returns
+    -------
+    SimulatedPulseRun
+
+    Raises
+    ------
+    ValueError
+        If ``snr`` is not positive, ``n`` < 2800 or ``fs`` is invalid.
+
+    Examples
+    --------
+    >>> from bikeid_core.rider import RiderGains
+    >>> from bikeid_core.whipple import thesis_model
+    >>> G = closed_loop(thesis_model(), 3.2,
+    ...                 RiderModel(RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])), H_FW_THESIS)
+    >>> sim = simulated_pulse_run(G, n=3000)
+    >>> sim.w.shape, sim.y_noisy.shape, sim.h_true.shape
+    ((3000,), (3000, 2), (769, 2))
+    """
+    from scipy import signal
+
+    if not (math.isfinite(snr) and snr > 0):
+        raise ValueError(f"snr must be finite and > 0, got {snr}")
+    if int(n) < 2800:
+        raise ValueError(f"n must be >= 2800 samples to hold at least one pulse, got {n}")
+    fs = _check_fs(fs)
+    rng = np.random.default_rng(seed)
+    w = np.zeros(n)
+    for start in range(1500, n - 1200, 1300):
+        start += int(rng.integers(-200, 200))
+        width = int(rng.integers(20, 40))
+        w[start:start + width] = -rng.uniform(150.0, 280.0) * np.hanning(width)
+    y_true = simulate(G, w, fs)[:, :2]
+    b_noise, a_noise = signal.butter(2, noise_cutoff_hz / (fs / 2))
+    v = signal.lfilter(b_noise, a_noise, rng.standard_normal((n, 2)), axis=0)
+    v *= y_true.std(axis=0) / snr / v.std(axis=0)
+    t_h, h = impulse_response(G, fs, h_duration)
+    return SimulatedPulseRun(fs=float(fs), w=w, y_true=y_true, noise=v, t_h=t_h, h_true=h[:, :2, 0],
+                             seed=int(seed))
+
+
 # --------------------------------------------------------------------- private
 def _assemble(bike, v, rider, H_fw, external_delay):
     """Continuous interconnection; returns A, B, C, D, Cr, Dr.
@@ -755,3 +1218,10 @@ def _check_fs(fs):
     if not math.isfinite(fs) or fs <= 0:
         raise ValueError(f"fs (sampling frequency, Hz) must be finite and > 0, got {fs}")
     return fs
+
+
+def _poles(bike, speed, gains, zeta, H_fw):
+    """Closed-loop poles for gains in GAIN_NAMES order, speed as str or float."""
+    from .rider import RiderGains
+
+    return closed_loop_poles(bike, float(speed), RiderModel(RiderGains.from_array(gains), zeta=zeta), H_fw)

@@ -37,7 +37,23 @@ __all__ = [
     "WhippleModel",
     "heading_and_path",
     "lateral_acceleration",
+    "MEIJAARD_2007_SPEEDS",
+    "THESIS_MATRICES",
+    "thesis_model",
+    "matrices_vs_reference",
 ]
+
+#: Weave and capsize speeds of the benchmark bicycle published by Meijaard et al. (2007), m/s.
+MEIJAARD_2007_SPEEDS = {"weave speed v_w": 4.292382, "capsize speed v_c": 6.024262}
+
+#: Bicycle+rider matrices of the Davis bicycle as printed in thesis section 3-1-2
+#: (M kg m^2, C1 kg m, K0 kg m, K2 kg).
+THESIS_MATRICES = {
+    "M": np.array([[131.5085, 2.6812], [2.6812, 0.2495]]),
+    "C1": np.array([[0.0, 42.748], [-0.31806, 1.6022]]),
+    "K0": np.array([[-116.19, -2.7633], [-2.7633, -0.94874]]),
+    "K2": np.array([[0.0, 102.02], [0.0, 2.5001]]),
+}
 
 #: Meijaard et al. (2007) benchmark parameter names (SI units: m, rad, kg, kg m^2, m/s^2).
 PARAMETER_NAMES = (
@@ -636,6 +652,78 @@ def lateral_acceleration(delta, delta_dot, v, w, c, lam):
     if not (np.all(np.isfinite(delta)) and np.all(np.isfinite(delta_dot))):
         raise ValueError("delta and delta_dot must be finite")
     return (v**2 * delta + v * c * delta_dot) * math.cos(lam) / w
+
+
+def thesis_model(g: float = 9.81) -> "WhippleModel":
+    """The Davis bicycle with rigid rider from the matrices printed in thesis section 3-1-2.
+
+    Parameters
+    ----------
+    g : float, optional
+        Gravitational acceleration (m/s^2), default 9.81.
+
+    Returns
+    -------
+    WhippleModel
+        Model with ``M, C1, K0, K2`` = :data:`THESIS_MATRICES` and ``params=None``.
+
+    References
+    ----------
+    de Lange (2011), section 3-1-2.
+
+    Examples
+    --------
+    >>> float(thesis_model().M[0, 0])
+    131.5085
+    """
+    return WhippleModel(*(np.array(THESIS_MATRICES[k]) for k in ("M", "C1", "K0", "K2")), g=g)
+
+
+def matrices_vs_reference(matrices: dict, reference: dict | None = None) -> "pd.DataFrame":
+    """Entries of several sets of ``M, C1, K0, K2`` next to the printed ones.
+
+    Parameters
+    ----------
+    matrices : dict of str to dict
+        ``{label: {"M": (2, 2), "C1": (2, 2), "K0": (2, 2), "K2": (2, 2)}}``, e.g. one
+        set per run (units as in :class:`WhippleModel`). A :class:`WhippleModel` may be
+        given instead of the inner dict.
+    reference : dict, optional
+        Reference matrices by name; default :data:`THESIS_MATRICES` (thesis section 3-1-2).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per entry (index ``"M[phi,delta]"`` etc.); column ``thesis`` and, per label,
+        ``<label>``, ``<label> − thesis`` and ``rel. diff <label>`` (relative difference
+        ``(ours - thesis) / |thesis|``, NaN where the printed entry is 0). Built with
+        :func:`bikeid_core.tables.matrix_side_by_side`.
+
+    Examples
+    --------
+    >>> t = matrices_vs_reference({"printed": thesis_model()})
+    >>> t.shape, float(t["rel. diff printed"].abs().max())
+    ((16, 4), 0.0)
+    """
+    import pandas as pd
+
+    from .tables import matrix_side_by_side
+
+    reference = THESIS_MATRICES if reference is None else reference
+    out = None
+    for label, mats in matrices.items():
+        if isinstance(mats, WhippleModel):
+            mats = {k: getattr(mats, k) for k in reference}
+        t = matrix_side_by_side({k: mats[k] for k in reference}, reference)
+        if out is None:
+            out = pd.DataFrame({"thesis": t["thesis"]})
+        out[label] = t["ours"]
+        out[f"{label} − thesis"] = t["difference"]
+        out[f"rel. diff {label}"] = t["relative"]
+    if out is None:
+        t = matrix_side_by_side(reference, reference)
+        out = pd.DataFrame({"thesis": t["thesis"]})
+    return out
 
 
 def _check_speed(v) -> float:

@@ -269,3 +269,37 @@ def test_status_command(tmp_path, capsys):
     assert data.main(["status", "--dest", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "282  00282.mat  found" in out and "105  00105.mat  missing" in out
+
+
+# ----------------------------------------------------------------- chapter tables
+def test_missing_runs_html_names_runs_and_remedy():
+    html = data.missing_runs_html([105], [280, 282], "Only run 105 is shown.", data_dir="/some/dir")
+    assert "<code>/some/dir</code>: 105. Not found: 280, 282." in html
+    assert "Only run 105 is shown." in html and "make data" in html and "BIKEID_DATA_DIR" in html
+    assert ": none." in data.missing_runs_html([], [105], "x", data_dir="/d")
+
+
+def test_runs_table_and_metadata_synthetic():
+    run = data._synthetic_run(np.zeros(400), run_id=105)
+    t = data.runs_table({105: run})
+    assert list(t.index) == [r.run_id for r in data.REGISTRY]
+    assert bool(t.loc[105, "found"]) and not bool(t.loc[280, "found"])
+    assert t.loc[105, "v thesis (m/s)"] == data.registry_entry(105).speed
+    md = data.run_metadata(run)
+    assert md["n_samples"] == 400 and md["datetime"] == run.datetime.isoformat()
+
+
+def test_preprocessing_table():
+    w = np.zeros(5000)
+    w[2000:2030] = -150.0
+    run = data._synthetic_run(w)
+    pre = data.preprocess(run)
+    t = data.preprocessing_table({0: pre}, {0: run})
+    assert t.loc[0, "raw samples"] == 5000 and t.loc[0, "n after pre-processing"] == pre.n_samples
+    assert data.preprocessing_table({}, {}).empty
+
+
+def test_run105_tables(run105):
+    t = data.runs_table({105: run105})
+    assert t.loc[105, "mean v (m/s)"] == pytest.approx(3.2, abs=0.05)
+    assert data.run_metadata(run105)["nan_repaired"] == {"SteerRate": 17}

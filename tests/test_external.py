@@ -56,3 +56,15 @@ def test_bad_parameters():
 def test_force_at_rear_contact_line_gives_no_steer_torque():
     H = external.lateral_force_map(PAR_105, x=0.0, z=-1.0)
     assert H[1] == 0.0 and H[0] == 1.0
+
+
+def test_force_map_table_rows():
+    t = external.force_map_table({"run 105": PAR_105})
+    assert list(t.index) == ["run 105", "thesis eq 3-1 (Autolev)"]
+    np.testing.assert_allclose(t.loc["run 105", ["H_phi (m)", "H_delta (m)"]].to_numpy(float),
+                               external.lateral_force_map(PAR_105))
+    assert t.loc["run 105", "x for printed H_delta (m)"] == pytest.approx(
+        external.rope_x_for_steer_entry(PAR_105))
+    assert t.loc["thesis eq 3-1 (Autolev)", "H_delta (m)"] == 0.014408
+    assert np.isnan(t.loc["thesis eq 3-1 (Autolev)", "x for printed H_delta (m)"])
+    assert len(external.force_map_table({"a": PAR_105}, include_autolev=False)) == 1

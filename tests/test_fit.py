@@ -240,3 +240,169 @@ def test_block_bootstrap_resampling():
 def test_normalised_covariance_rejects_zero_gain():
     with pytest.raises(ValueError, match="non-zero"):
         uncertainty.normalised_covariance(np.eye(2), [1.0, 0.0])
+
+
+# --- chapter analyses ---------------------------------------------------------------
+
+def test_pulse_train_is_the_known_truth_force(pulses):
+    # the force the chapter and the appendix use is the fixture's explicit construction
+    np.testing.assert_array_equal(fit.pulse_train(), pulses)
+    assert fit.pulse_train(600, starts=(10,)).nonzero()[0].tolist() == list(range(11, 39))
+
+
+def test_synthetic_problem_noise_models(base):
+    clean = fit.simulate_steer(base, TRUE)
+    for kind in ("lowpass", "white"):
+        p = fit.synthetic_problem(TRUE, noise=kind, noise_level=0.1, noise_seed=3)
+        v = p.target - clean
+        assert p.measured is p.target or np.array_equal(p.measured, p.target)
+        assert 0.05 * clean.std() < v.std() < 0.2 * clean.std(), kind
+    lp = fit.synthetic_problem(TRUE, noise="lowpass", noise_level=0.1, noise_seed=3).target - clean
+    assert lp.std() == pytest.approx(0.1 * clean.std(), rel=1e-12)   # normalised to the level
+    # low-pass noise is correlated from sample to sample, white noise is not
+    wh = fit.synthetic_problem(TRUE, noise="white", noise_level=0.1, noise_seed=3).target - clean
+    assert np.corrcoef(lp[1:], lp[:-1])[0, 1] > 0.9 > 0.1 > abs(np.corrcoef(wh[1:], wh[:-1])[0, 1])
+    with pytest.raises(ValueError, match="noise must be"):
+        fit.synthetic_problem(TRUE, noise="pink")
+
+
+def test_known_truth_table_and_best_of_seeds():
+    p = fit.synthetic_problem(TRUE, noise="lowpass", noise_level=0.1, noise_seed=11)
+    best, fits = fit.best_of_seeds(p, FREE4, seeds=(0, 1), n_candidates=1000, n_evaluate=10)
+    assert len(fits) == 2 and best.cost == min(f.cost for f in fits)
+    t = fit.known_truth_table(best, TRUE)
+    assert list(t.index) == list(FREE4)
+    np.testing.assert_allclose(t["true"], TRUE[IDX4])
+    assert np.all(np.abs(t["rel. error (%)"]) < 10.0)          # gains come back within a few %
+    np.testing.assert_allclose(t["rel. error (%)"], 100 * (best.gains[IDX4] / TRUE[IDX4] - 1))
+
+
+def _result(gains, vaf=97.0, free=rider.GAIN_NAMES, stable=True):
+    return fit.FitResult(np.asarray(gains, float), tuple(free), 0.0, vaf, vaf - 1, stable,
+                         np.zeros(1), np.zeros((1, len(free))), 0, 0.0, "none")
+
+
+def test_choice_table_and_gain_deviation():
+    row, vaf_t = fit.TABLE_4_1[105]["tau0"][0]
+    ref = np.array([row[n] for n in rider.GAIN_NAMES])
+    fits = {"exact": _result(ref, 97.56), "10 % off": _result(ref * 1.1, 90.0)}
+    t = fit.choice_table(fits)
+    assert list(t.index) == ["Table 4-1", "exact", "10 % off"]
+    assert t.loc["Table 4-1", "VAF (%)"] == vaf_t
+    dev = fit.gain_deviation(fits)
+    assert dev["exact"] == 0.0 and dev["10 % off"] == pytest.approx(10.0)
+
+
+def test_modelling_choices_variants(base):
+    v = fit.modelling_choices(base, [0.9, 0.02])
+    assert list(v) == list(fit.CHOICE_NAMES)
+    assert v[fit.CHOICE_NAMES[0]] is base
+    np.testing.assert_array_equal(v[fit.CHOICE_NAMES[1]].H_fw, [0.9, 0.02])
+    assert v[fit.CHOICE_NAMES[2]].zeta == rider.ZETA_PRINTED and v[fit.CHOICE_NAMES[3]].hold == "zoh"
+
+
+def test_sequence_table_against_table_4_1():
+    thesis = fit.TABLE_4_1[105]["tau0"]
+    g, vaf_t = thesis[4]
+    gains = np.array([0.0 if g[n] is None else 1.01 * g[n] for n in rider.GAIN_NAMES])
+    free = tuple(n for n in rider.GAIN_NAMES if g[n] is not None)
+    seq = [_result(gains, vaf_t, free) for _ in range(5)]
+    t = fit.sequence_table(seq, thesis)
+    diff = t.loc[(4, "difference (%)")]
+    np.testing.assert_allclose(diff[list(free)].astype(float), 1.0, rtol=1e-9)
+    assert diff[[n for n in rider.GAIN_NAMES if n not in free]].isna().all()
+    assert t.loc[(4, "Table 4-1"), "n"] == 4
+    assert not fit.same_reduction_order(seq, thesis, 5)           # step 0 of seq has only 4 gains
+    assert fit.same_reduction_order(seq[4:], thesis[4:], 1)
+
+
+def test_thesis_row_stable(base):
+    assert fit.thesis_row_stable(base, dict(zip(rider.GAIN_NAMES, TRUE)))
+    assert not fit.thesis_row_stable(base, {n: None for n in rider.GAIN_NAMES})   # uncontrolled weave at 3 m/s
+
+
+def test_eigenvalue_table_orders_and_checks(base):
+    lam, t = fit.eigenvalue_table(base, TRUE, fit.closed_loop_poles(base, TRUE)[::-1])
+    assert np.all(t["|difference|"] == 0.0)
+    assert np.all(np.diff(lam.real) >= 0)
+    with pytest.raises(ValueError, match="eigenvalues"):
+        fit.eigenvalue_table(base, TRUE, [-1.0])
+
+
+def test_contribution_analysis_adds_up(base):
+    c = fit.contribution_analysis(base, TRUE, duration=2.0)
+    parts = sum(v for k, v in c["contributions"].items() if k != "total")
+    np.testing.assert_allclose(parts, c["contributions"]["total"], atol=1e-9)
+    assert c["t"].shape == c["roll"].shape == (400,)
+    assert 0 < c["peak_roll_t"] < 2.0
+    assert set(c["early_max"]) == set(FREE4)
+
+
+def test_heading_integral_error_small_for_steer_integral(base):
+    par = whipple.benchmark_parameters()
+    e = fit.heading_integral_error(base, TRUE, par, duration=8.0)
+    assert 0.0 < e < 0.2
+
+
+def test_delay_analysis_consistent(base):
+    r = _result(TRUE, free=FREE4)
+    p = base.with_(tau_d=1 / FS)       # the known-truth gains tolerate one sample of delay
+    ex = fit.fit_gains(p.with_(delay="exact", target=fit.simulate_steer(base, TRUE)), TRUE, FREE4)
+    d = fit.delay_analysis(p, r, r, ex)
+    assert d["delay_margin_full"] == d["delay_margin_selected"]
+    assert d["table"]["value"].iloc[0] == pytest.approx(d["delay_margin_full"]["delay_margin_s"] * 1e3)
+    assert d["max_re_tiny"] < 0 and d["max_re_exact"] < 0
+    assert d["max_re_preview"] > 0          # the inverse of a delay (a preview) is unstable as a rational
+
+
+def test_reduction_vaf_curves_and_table():
+    seq = [_result(TRUE, 97.0), _result(TRUE, 96.0, FREE4)]
+    ortho = [{"n_params": 8, "vaf_fir": 97.0}, {"n_params": 7, "vaf_fir": 95.0}]
+    c = fit.reduction_vaf_curves(seq, ortho)
+    assert c["greedy (Table 4-1)"] == ([8, 4], [97.0, 96.0])
+    t = fit.reduction_vaf_table(c)
+    assert t["n"].tolist() == [8, 7]
+    assert t["VAF greedy (%)"].iloc[0] == 97.0 and np.isnan(t["VAF greedy (%)"].iloc[1])
+
+
+def test_vaf_is_fir_vaf():
+    from bikeid_core import fir
+    assert fit.vaf is fir.vaf
+    assert fit.vaf([1.0, -1.0, 2.0], [1.0, -1.0, 1.0]) == pytest.approx(100 * (1 - 1 / 6))
+
+
+def test_covariance_forms_agree_for_correct_model():
+    p = fit.synthetic_problem(TRUE, noise="white", noise_level=0.05, noise_seed=1)
+    r = fit.fit_gains(p, TRUE, FREE4)
+    f = uncertainty.covariance_forms(p, r)
+    np.testing.assert_allclose(f["P_J"], uncertainty.covariance_jacobian(r.residual, r.jacobian))
+    assert f["summary"]["‖H − JᵀJ‖₂ / ‖JᵀJ‖₂"] < 0.05
+    assert np.all(np.abs(f["se"]["difference (%)"]) < 5.0)
+    chk = uncertainty.printed_covariance_check(r.residual, r.jacobian)["value"].tolist()
+    assert chk == pytest.approx([p.n_samples, p.n_samples, 4.0, 4.0])
+
+
+def test_normalised_covariances_skip_unstable():
+    p = fit.synthetic_problem(TRUE, noise="white", noise_level=0.05, noise_seed=1)
+    r = fit.fit_gains(p, TRUE, FREE4)
+    bad = _result(TRUE, 0.0, FREE4, stable=False)
+    mats, names, titles = uncertainty.normalised_covariances([r, bad, r])
+    assert len(mats) == 2 and titles[1].startswith("step 2: 4 gains")
+    np.testing.assert_allclose(np.diag(mats[0]), (uncertainty.standard_errors(
+        uncertainty.covariance_jacobian(r.residual, r.jacobian)) / r.theta) ** 2)
+
+
+def test_standard_error_table_and_summary():
+    p = fit.synthetic_problem(TRUE, noise="white", noise_level=0.05, noise_seed=1)
+    r = fit.fit_gains(p, TRUE, FREE4)
+    std = np.arange(1.0, 9.0)
+    boot = {"sel": {"std": std, "robust_std": 2 * std, "n_runaway": 0, "n_boot": 7}}
+    t = uncertainty.standard_error_table(p, {"sel": r}, boot)
+    se_j = uncertainty.standard_errors(uncertainty.covariance_jacobian(r.residual, r.jacobian))
+    np.testing.assert_allclose(t["SE Jacobian (thesis)"].astype(float), se_j)
+    # measured == target here, so the remnant-lambda column equals the Jacobian one
+    np.testing.assert_allclose(t["SE Jacobian, remnant λ"].astype(float), se_j)
+    np.testing.assert_allclose(t["SE bootstrap (robust)"].astype(float), 2 * std[IDX4])
+    s = uncertainty.standard_error_summary({"sel": r}, boot)
+    assert s["n_boot"] == 7 and s["block_length"] == 400
+    np.testing.assert_allclose(s["sel"]["bootstrap_std"], std[IDX4])

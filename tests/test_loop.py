@@ -1,4 +1,5 @@
 """Tests of bikeid_core.loop: generalized plant, closed loop (eq 2-25 to 2-34), simulation."""
+import math
 import time
 
 import control
@@ -222,3 +223,105 @@ def test_match_poles():
     np.testing.assert_allclose(e, [0.5 / abs(ref[0]), 0.5 / 22.5])
     with pytest.raises(ValueError, match="len"):
         loop.match_poles(ref, comp)
+
+
+# ----------------------------------------------------------------- Table 4-1 / 4-2 analysis
+def test_table_4_2_constant_structure():
+    for s, p in loop.TABLE_4_2.items():
+        assert p.shape == (7,)
+        assert p.real.max() < 0  # published loops are stable
+        np.testing.assert_allclose(np.sort_complex(p), np.sort_complex(p.conj()))  # conjugate pairs
+
+
+def test_table_4_1_constant_selected_rows():
+    """The reduced rows used elsewhere in the tests are rows of rider.TABLE_4_1_TAU0."""
+    assert rider.TABLE_4_1_TAU0["3.2"][4][0] == [36.81, 0, 32.99, 0, 0, 89.45, -3.25, 0]
+    assert all(len(g) == 8 for rows in rider.TABLE_4_1_TAU0.values() for g, _ in rows)
+
+
+@pytest.fixture(scope="module")
+def selected():
+    bike = whipple.thesis_model()
+    sel = loop.table_4_1_candidates(bike, {"sqrt(2)": math.sqrt(2), "1/sqrt(2)": 1 / math.sqrt(2)})
+    rows = {s: int(sel.loc[s, "max rel. error, zeta=1/sqrt(2)"].idxmin()) for s in rider.TABLE_4_1_TAU0}
+    gains = {s: RiderGains.from_array(rider.TABLE_4_1_TAU0[s][r - 1][0]) for s, r in rows.items()}
+    return bike, sel, rows, gains
+
+
+def test_table_4_1_candidates_select_reduced_rows(selected):
+    bike, sel, rows, _ = selected
+    # with the printed matrices the 7-pole rows without roll integral are selected
+    assert rows == {"3.2": 5, "4.3": 3, "7.4": 5}
+    assert sel.shape == (16, 7)
+    best = sel.groupby(level=0)["max rel. error, zeta=1/sqrt(2)"].min()
+    assert (best < 0.05).all()
+    # the printed zeta = sqrt(2) reproduces no speed within 5 %
+    assert (sel.groupby(level=0)["max rel. error, zeta=sqrt(2)"].min() > 0.05).all()
+    assert sel.loc[("3.2", 1), "n, zeta=1/sqrt(2)"] == 8  # two integrators: not a Table 4-2 model
+    assert sel.loc[("3.2", 5), "n, zeta=1/sqrt(2)"] == 7
+
+
+
+def test_fit_zeta_near_butterworth(selected):
+    bike, _, _, gains = selected
+    z = loop.fit_zeta(bike, gains)
+    assert abs(z - 1 / math.sqrt(2)) < 0.05  # printed sqrt(2) is far away
+
+
+def test_zeta_comparison_and_table_4_2(selected):
+    bike, _, _, gains = selected
+    zt = loop.zeta_comparison(bike, gains, {"1/sqrt(2)": 1 / math.sqrt(2), "sqrt(2)": math.sqrt(2)})
+    assert bool(zt.loc["1/sqrt(2)", "all three loops stable"])
+    assert not bool(zt.loc["sqrt(2)", "all three loops stable"])
+    table, poles = loop.table_4_2_comparison(bike, gains, rider.ZETA)
+    assert len(table) == 21 and set(poles) == set(gains)
+    assert table["relative"].max() < 0.05
+    assert table["relative"].max() == pytest.approx(zt.loc["1/sqrt(2)"].iloc[1:4].max(), rel=1e-12)
+
+
+def test_table_4_2_error_sources_seeded(selected):
+    bike, _, _, gains = selected
+    _, poles = loop.table_4_2_comparison(bike, gains, rider.ZETA)
+    a = loop.table_4_2_error_sources(bike, gains, poles, whipple.thesis_model(), n_draws=5, seed=1)
+    b = loop.table_4_2_error_sources(bike, gains, poles, whipple.thesis_model(), n_draws=5, seed=1)
+    assert a.equals(b)
+    assert (a["max shift from gain rounding (1/s)"] > 0).all()
+    assert (a["max shift with printed matrices (1/s)"] < 1e-9).all()  # same bicycle
+    with pytest.raises(ValueError, match="n_draws"):
+        loop.table_4_2_error_sources(bike, gains, poles, bike, n_draws=0)
+
+
+def test_delay_stability_tiny_delay_is_harmless(selected):
+    bike, _, _, gains = selected
+    t = loop.delay_stability(bike, {"3.2": gains["3.2"]}, [1e-6, 0.01])
+    p0 = loop.closed_loop_poles(bike, 3.2, RiderModel(gains["3.2"]), loop.H_FW_THESIS)
+    for col in ("max Re, Padé 2 (1/s)", "max Re, Padé 6 (1/s)"):
+        assert t.loc[("3.2", 1e-6), col] == pytest.approx(p0.real.max(), abs=1e-4)
+    # exact delay of 10 samples at 1 kHz agrees with Padé 6 on the growth rate
+    assert t.loc[("3.2", 0.01), "delay samples at 1 kHz"] == 10
+    assert t.loc[("3.2", 0.01), "max Re, exact at 1 kHz (1/s)"] == pytest.approx(
+        t.loc[("3.2", 0.01), "max Re, Padé 6 (1/s)"], abs=0.05)
+
+
+# ----------------------------------------------------------------- simulated pulse run
+def test_simulated_pulse_run_known_truth_and_seed():
+    G = loop.closed_loop(whipple.thesis_model(), 3.2, RiderModel(GAINS_T41[3.2]), loop.H_FW_THESIS)
+    a = loop.simulated_pulse_run(G, n=4000, seed=5)
+    b = loop.simulated_pulse_run(G, n=4000, seed=5)
+    np.testing.assert_array_equal(a.w, b.w)
+    np.testing.assert_array_equal(a.noise, b.noise)
+    assert not np.array_equal(a.w, loop.simulated_pulse_run(G, n=4000, seed=6).w)
+    assert a.w.max() <= 0 and a.w.min() < -100  # pulls to the left
+    np.testing.assert_allclose(a.y_true.std(axis=0) / a.noise.std(axis=0), 1.5, rtol=1e-12)
+    t_h, h = loop.impulse_response(G, 200.0, 3.84)
+    np.testing.assert_array_equal(a.h_true, h[:, :2, 0])
+    np.testing.assert_allclose(a.y_noisy, a.y_true + a.noise)
+    np.testing.assert_allclose(a.y_true, loop.simulate(G, a.w, 200.0)[:, :2])
+
+
+def test_simulated_pulse_run_bad_input():
+    G = loop.closed_loop(whipple.thesis_model(), 3.2, RiderModel(GAINS_T41[3.2]), loop.H_FW_THESIS)
+    with pytest.raises(ValueError, match="snr"):
+        loop.simulated_pulse_run(G, snr=0.0)
+    with pytest.raises(ValueError, match="n must be"):
+        loop.simulated_pulse_run(G, n=1000)

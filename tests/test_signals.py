@@ -124,3 +124,26 @@ def test_band_multisine_cresting_reduces_crest():
     x1 = signals.band_multisine(fs, N, band, seed=4, crested=True)
     np.testing.assert_allclose(np.abs(np.fft.rfft(x0)), np.abs(np.fft.rfft(x1)), atol=1e-8 * N)
     assert signals.crest_factor(x1) < 0.6 * signals.crest_factor(x0)
+
+
+def test_table_b_1_frame_against_thesis():
+    tb = signals.table_b_1(fs=20.0, N=2**12, f_band=(0.01, 4.0), seed=1)
+    t = signals.table_b_1_frame(tb)
+    assert list(t.index) == list(signals.THESIS_TABLE_B_1)
+    for name, th in signals.THESIS_TABLE_B_1.items():
+        assert t.loc[name, "thesis C"] == th["crest_factor"]
+        assert t.loc[name, "C - thesis C"] == pytest.approx(tb["properties"][name]["crest_factor"] - th["crest_factor"])
+        assert t.loc[name, "R_uu(0)"] == pytest.approx(1.0)                 # unit rms
+    # the 20 Hz setting reproduces the printed spectral densities of the band-limited signals
+    for name in ("swept sine", "random-phase multisine", "crested multisine"):
+        assert t.loc[name, "spectral density S_uu"] == pytest.approx(t.loc[name, "thesis S_uu"], rel=0.02)
+    assert t.loc["swept sine", "predictable (thesis)"] == "yes"
+
+
+def test_crest_factor_comparison(ms):
+    t = signals.crest_factor_comparison(ms, n_random=20)
+    assert t.loc["ours (optimised)", "crest factor"] == ms.crest_factor
+    # the optimised phases beat Schroeder's and the median random draw
+    assert t["crest factor"].iloc[0] < t["crest factor"].iloc[1] < t["crest factor"].iloc[2]
+    np.testing.assert_allclose(t.iloc[:, 1], 40.0 / t.iloc[:, 0])
+    assert "random phases (median of 20)" in t.index

@@ -153,3 +153,42 @@ def test_lateral_acceleration_is_v_times_heading_rate():
     a = whipple.lateral_acceleration(0.02, 0.3, v, w, c, lam)
     psi_dot = (v * 0.02 + c * 0.3) * math.cos(lam) / w
     assert a == pytest.approx(v * psi_dot, rel=1e-14)
+
+
+# ----------------------------------------------------------------- thesis section 3-1-2 matrices
+def test_thesis_matrices_as_printed():
+    """Independent transcription of thesis section 3-1-2 (guards against typos in the constant)."""
+    printed = {"M": [[131.5085, 2.6812], [2.6812, 0.2495]], "C1": [[0.0, 42.748], [-0.31806, 1.6022]],
+               "K0": [[-116.19, -2.7633], [-2.7633, -0.94874]], "K2": [[0.0, 102.02], [0.0, 2.5001]]}
+    for name, X in printed.items():
+        np.testing.assert_array_equal(whipple.THESIS_MATRICES[name], X)
+    bike = whipple.thesis_model()
+    np.testing.assert_array_equal(bike.K0, printed["K0"])
+    assert bike.g == 9.81 and bike.params is None
+
+
+def test_meijaard_speeds_constant_matches_model():
+    bench = whipple.WhippleModel.from_parameters(whipple.benchmark_parameters())
+    ref = whipple.MEIJAARD_2007_SPEEDS
+    assert abs(bench.weave_speed() - ref["weave speed v_w"]) < 1e-6
+    assert abs(bench.capsize_speed() - ref["capsize speed v_c"]) < 1e-6
+
+
+def test_matrices_vs_reference_columns_and_values():
+    bench = whipple.WhippleModel.from_parameters(whipple.benchmark_parameters())
+    t = whipple.matrices_vs_reference({"bench": bench, "printed": whipple.THESIS_MATRICES})
+    assert list(t.columns) == ["thesis", "bench", "bench − thesis", "rel. diff bench",
+                               "printed", "printed − thesis", "rel. diff printed"]
+    assert t.loc["M[phi,phi]", "bench"] == pytest.approx(80.81722, abs=1e-5)
+    assert t.loc["M[phi,phi]", "bench − thesis"] == pytest.approx(80.81722 - 131.5085, abs=1e-5)
+    # relative difference is (ours - thesis) / |thesis|, NaN at the structural zeros
+    assert t.loc["K0[phi,phi]", "rel. diff bench"] == pytest.approx(
+        (bench.K0[0, 0] + 116.19) / 116.19, rel=1e-12)
+    assert np.isnan(t.loc["C1[phi,phi]", "rel. diff bench"])
+    assert (t["printed − thesis"] == 0).all()
+
+
+def test_matrices_vs_reference_bad_shape():
+    with pytest.raises(ValueError, match="shape"):
+        whipple.matrices_vs_reference({"bad": {"M": np.eye(3), "C1": np.eye(2), "K0": np.eye(2),
+                                               "K2": np.eye(2)}})

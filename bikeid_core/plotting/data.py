@@ -7,7 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["run_signals", "impulse_responses", "decomposition", "scaling"]
+__all__ = ["run_signals", "impulse_responses", "decomposition", "scaling", "impulse_responses_by_run",
+           "remnant_psd", "pulse_detail"]
 
 
 def run_signals(t, roll, steer, w, axes=None, title=None):
@@ -185,3 +186,133 @@ def scaling(impulse, peak, slope, intercept, ax=None, label="run", color="k"):
     ax.set_ylabel(r"first steer peak (rad)")
     ax.legend()
     return ax
+
+
+def impulse_responses_by_run(curves: dict, axes=None, empty_title="no run available"):
+    """Smoothed FIR models of several runs on one pair of axes (thesis Figs 4-2, 4-4, 4-5).
+
+    Parameters
+    ----------
+    curves : dict of str to (ndarray, ndarray)
+        ``{label: (tau, g)}`` with lags ``tau`` shape (M,) (s) and coefficients ``g``
+        shape (M, 2) (roll, steer; rad/(N s)).
+    axes : sequence of 2 matplotlib Axes, optional
+    empty_title : str
+        Title shown when ``curves`` is empty.
+
+    Returns
+    -------
+    ndarray of matplotlib Axes, shape (2,)
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> ax = impulse_responses_by_run({"run 1": (np.arange(3.0), np.zeros((3, 2)))})
+    """
+    import matplotlib.pyplot as plt
+
+    if axes is None:
+        _, axes = plt.subplots(2, 1, sharex=True, figsize=(7.0, 5.0))
+    axes = np.asarray(axes)
+    for label, (tau, g) in curves.items():
+        for i in (0, 1):
+            axes[i].plot(tau, g[:, i], label=label)
+    if not curves:
+        axes[0].set_title(empty_title)
+    else:
+        axes[0].legend()
+    axes[0].set_ylabel(r"$g_\phi$ (rad/(N s))")
+    axes[1].set_ylabel(r"$g_\delta$ (rad/(N s))")
+    axes[1].set_xlabel(r"lag $\tau$ (s)")
+    return axes
+
+
+def remnant_psd(f=None, psd=None, ax=None, empty_title="run 105 not available"):
+    """Power spectral densities of the roll and steer remnant (log-log).
+
+    Parameters
+    ----------
+    f : ndarray, shape (n_f,), optional
+        Frequencies (Hz); the first (0 Hz) is not drawn. None draws empty axes.
+    psd : ndarray, shape (n_f, 2), optional
+        PSD of ``[v_phi, v_delta]`` (rad^2/Hz).
+    ax : matplotlib Axes, optional
+    empty_title : str
+        Title when no data is given.
+
+    Returns
+    -------
+    matplotlib Axes
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> ax = remnant_psd(np.arange(4.0), np.ones((4, 2)))
+    """
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        _, ax = plt.subplots()
+    if f is not None:
+        ax.loglog(f[1:], psd[1:, 0], label=r"$v_\phi$")
+        ax.loglog(f[1:], psd[1:, 1], label=r"$v_\delta$")
+        ax.legend()
+    else:
+        ax.set_title(empty_title)
+    ax.set_xlabel("frequency (Hz)")
+    ax.set_ylabel(r"PSD (rad$^2$/Hz)")
+    return ax
+
+
+def pulse_detail(t=None, w=None, steer=None, pulse=None, peak_index=None, impulse=None, peak=None,
+                 before=100, after=300, axes=None, empty_title="run 105 not available"):
+    """One pulse: force with its integrated area and the steer angle with its first peak (Fig 4-16).
+
+    Parameters
+    ----------
+    t, w, steer : ndarray, shape (n,), optional
+        Time (s), force (N), steer angle (rad); None draws empty axes.
+    pulse : tuple of int
+        Sample range ``(start, stop)`` of the pulse (shaded).
+    peak_index : int
+        Sample of the first steer peak (marked).
+    impulse, peak : float
+        Net impulse (N s) and first peak (rad), for the title.
+    before, after : int
+        Samples drawn before and after the pulse onset.
+    axes : sequence of 2 matplotlib Axes, optional
+    empty_title : str
+        Title when no data is given.
+
+    Returns
+    -------
+    ndarray of matplotlib Axes, shape (2,)
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> t = np.arange(500) / 200.0; w = np.where((t > 1) & (t < 1.1), -200.0, 0.0)
+    >>> ax = pulse_detail(t, w, np.zeros(500), (200, 220), 250, -20.0, -0.1)
+    """
+    import matplotlib.pyplot as plt
+
+    if axes is None:
+        _, axes = plt.subplots(2, 1, sharex=True, figsize=(7.0, 4.5))
+    axes = np.asarray(axes)
+    if t is not None:
+        a, b = pulse
+        seg = slice(max(a - before, 0), a + after)
+        axes[0].plot(t[seg], w[seg], "k", lw=0.8)
+        axes[0].fill_between(t[a:b], w[a:b], color="0.7")
+        axes[1].plot(t[seg], steer[seg], "k", lw=0.8)
+        axes[1].plot(t[peak_index], steer[peak_index], "o", color="C3")
+        axes[0].set_title(f"J = {impulse:.1f} N s, first peak {peak:+.3f} rad")
+    else:
+        axes[0].set_title(empty_title)
+    axes[0].set_ylabel("$w$ (N)")
+    axes[1].set_ylabel(r"$\delta$ (rad)")
+    axes[1].set_xlabel("time (s)")
+    return axes

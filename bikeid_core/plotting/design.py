@@ -34,7 +34,8 @@ def _ax(ax):
     return ax
 
 
-def plot_sensitivities(f_hz, dG2, names, band=(0.2, 4.0), lines_hz=None, title="", ax=None):
+def plot_sensitivities(f_hz, dG2, names, band=(0.2, 4.0), lines_hz=None, title="", ax=None,
+                       dynamic_range=None):
     """Squared sensitivities ``|dG/dtheta|^2`` versus frequency (Figs 5-2 to 5-4).
 
     Parameters
@@ -52,10 +53,18 @@ def plot_sensitivities(f_hz, dG2, names, band=(0.2, 4.0), lines_hz=None, title="
     title : str
         Axes title.
     ax : matplotlib.axes.Axes, optional
+    dynamic_range : float, optional
+        If given, the lower y limit is ``dynamic_range * max(dG2)`` (e.g. 1e-6: six decades).
 
     Returns
     -------
     matplotlib.axes.Axes
+
+    Examples
+    --------
+    >>> ax = plot_sensitivities(np.array([1.0, 2.0]), np.array([[1.0, 4.0]]), ["k_phi_p"], dynamic_range=1e-2)
+    >>> float(ax.get_ylim()[0])
+    0.04
     """
     ax = _ax(ax)
     for row, name in zip(dG2, names):
@@ -68,6 +77,8 @@ def plot_sensitivities(f_hz, dG2, names, band=(0.2, 4.0), lines_hz=None, title="
     ax.set_ylabel(r"$|\theta\,\partial G_\delta/\partial\theta|^2$ (rad$^2$/(N m)$^2$)")
     ax.set_title(title)
     ax.legend(fontsize=8, ncol=2)
+    if dynamic_range is not None:
+        ax.set_ylim(np.max(dG2) * dynamic_range, None)
     return ax
 
 

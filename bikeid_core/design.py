@@ -34,7 +34,8 @@ import numpy as np
 from scipy import optimize, signal
 
 from . import symbolic
-from .rider import GAIN_NAMES, RiderGains, RiderModel
+from . import whipple as _whipple
+from .rider import GAIN_NAMES, TABLE_4_1, RiderGains, RiderModel
 from .signals import Multisine, design_multisine
 from .whipple import WhippleModel
 
@@ -90,20 +91,14 @@ __all__ = [
 H_FW_ROLL = np.array([1.0, 0.0])
 
 #: Bicycle + passive rider matrices printed in thesis section 3-1-2 (run 105's bicycle and rider).
-THESIS_MATRICES = {
-    "M": np.array([[131.5085, 2.6812], [2.6812, 0.2495]]),
-    "C1": np.array([[0.0, 42.748], [-0.31806, 1.6022]]),
-    "K0": np.array([[-116.19, -2.7633], [-2.7633, -0.94874]]),
-    "K2": np.array([[0.0, 102.02], [0.0, 2.5001]]),
-}
+THESIS_MATRICES = _whipple.THESIS_MATRICES
 
-#: Selected reduced models of thesis Table 4-1 (tau_d = 0), as printed. The rows are
-#: the ones whose free gains match Table 5-1's columns.
+#: Selected reduced models of thesis Table 4-1 (tau_d = 0), as printed, by speed (m/s):
+#: the rows Table 4-1 marks as selected (their free gains match Table 5-1's columns).
 THESIS_TABLE_4_1 = {
-    3.2: {"k_phi_p": 36.81, "k_phi_d": 32.99, "k_delta_i": 89.45, "k_delta_d": -3.25},
-    4.3: {"k_phi_p": 29.58, "k_phi_d": 33.79, "k_phi_dd": 1.26, "k_delta_p": 17.08,
-          "k_delta_i": 195.40, "k_delta_d": -2.74},
-    7.4: {"k_phi_p": 59.20, "k_phi_d": 41.56, "k_delta_i": 816.11, "k_delta_d": -10.56},
+    TABLE_4_1[run]["v"]: {k: g for k, g in TABLE_4_1[run]["tau0"][TABLE_4_1[run]["selected"]["tau0"]][0].items()
+                          if g is not None}
+    for run in (105, 282, 285)
 }
 
 #: Thesis Table 5-1: normalised SEM per gain of the three reduced models (as printed).

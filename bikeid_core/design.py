@@ -1546,7 +1546,7 @@ def line_noise_table(sim: "SimulationResult", noise: NoiseModel) -> tuple[float,
     Returns
     -------
     eq52_rel : float
-        Largest |eq 5-2| at the excited lines relative to the largest ``|Y_k|^2 / N``.
+        Largest ``|eq 5-2|`` at the excited lines relative to the largest ``|Y_k|^2 / N``.
     table : pandas.DataFrame
         Per excited line: ``f (Hz)``, ``SNR |G W|^2 / E|V|^2``, ``E|V|^2 model (rad^2)``,
         ``estimate from neighbours (rad^2)``, ``eq 5-2 at the line (rad^2 per N)``.
@@ -1603,7 +1603,7 @@ def table_5_2(sim: "SimulationResult", thesis: dict | None = None) -> "pd.DataFr
 
 
 def thesis_error_ratio(free, v: float = 3.2) -> list:
-    """The thesis's own |Table 5-2 error| / Table 5-1 SEM, per gain (NaN where missing).
+    """The thesis's own ``|Table 5-2 error|`` / Table 5-1 SEM, per gain (NaN where missing).
 
     Examples
     --------
@@ -1624,7 +1624,7 @@ def monte_carlo_table(mc: dict, model: ReducedModel, thesis_ratio=None) -> "pd.D
     model : ReducedModel
         The simulated model.
     thesis_ratio : sequence of float, optional
-        The thesis's |error| / SEM ratios; default :func:`thesis_error_ratio`.
+        The thesis's ``|error|`` / SEM ratios; default :func:`thesis_error_ratio`.
 
     Returns
     -------

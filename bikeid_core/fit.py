@@ -1973,7 +1973,7 @@ def contribution_analysis(problem: FitProblem, gains, duration: float = 3.0, ear
     duration : float, optional
         Length of the response (s).
     early : float, optional
-        Window (s) over which the largest |contribution| of each gain is taken.
+        Window (s) over which the largest ``|contribution|`` of each gain is taken.
 
     Returns
     -------
@@ -1981,7 +1981,7 @@ def contribution_analysis(problem: FitProblem, gains, duration: float = 3.0, ear
         ``t`` (s, shape (n,)), ``roll``, ``steer`` (rad/(N s), shape (n,)),
         ``contributions`` (dict of N m/(N s) arrays, :func:`gain_contributions` with a
         zero-order hold, plus ``"total"``), ``peak_roll_t`` (s, time of the first local
-        maximum of |roll|, NaN if none) and ``early_max`` (dict: largest |contribution| of
+        maximum of ``|roll|``, NaN if none) and ``early_max`` (dict: largest ``|contribution|`` of
         each gain within ``early`` s).
 
     Examples

@@ -28,7 +28,7 @@ def side_by_side(ours: Mapping[str, float], reference: Mapping[str, float], *,
     labels : pair of str, optional
         Column names of the two value columns.
     relative : bool, optional
-        Add ``relative`` = (ours - reference) / |reference| (NaN where the reference is 0).
+        Add ``relative`` = (ours - reference) / ``|reference|`` (NaN where the reference is 0).
     unit : str, optional
         Appended to the value column names, e.g. ``"m/s"``.
 

@@ -40,7 +40,6 @@ __all__ = [
     "Erratum",
     "Evidence",
     "ERRATA",
-    "THESIS_TABLE_4_2",
     "erratum",
     "check",
     "check_all",
@@ -49,13 +48,6 @@ __all__ = [
     "key_numbers",
 ]
 
-#: Thesis Table 4-2 as printed: closed-loop eigenvalues (1/s) of the selected reduced
-#: models (tau_d = 0), one of each conjugate pair (the other is its conjugate).
-THESIS_TABLE_4_2 = {
-    3.2: [-22.76, -1.70 + 11.53j, -1.40 + 5.25j, -1.16 + 2.60j],
-    4.3: [-25.08, -2.31 + 13.12j, -1.88 + 5.76j, -0.99 + 2.99j],
-    7.4: [-36.57, -2.18 + 17.86j, -1.93 + 7.26j, -1.27 + 2.91j],
-}
 
 
 @dataclass(frozen=True)
@@ -347,7 +339,7 @@ def _table_4_2_errors(zeta: float, bike=None) -> dict:
     out = {}
     for v, row in design.THESIS_TABLE_4_1.items():
         p = loop.closed_loop_poles(bike, v, RiderModel(RiderGains(**row), zeta=zeta), loop.H_FW_THESIS)
-        ref = [x for q in THESIS_TABLE_4_2[v] for x in ((q,) if np.imag(q) == 0 else (q, np.conj(q)))]
+        ref = loop.TABLE_4_2[f"{v:.1f}"]  # thesis Table 4-2, conjugates included
         out[v] = {"max_rel_error": float(loop.match_poles(p, ref)[1].max()), "n_poles": int(p.size),
                   "max_real": float(p.real.max())}
     return out
@@ -743,13 +735,12 @@ def _delta_t():
                                                                          "T_with_1_over_fs": ms.N * dt})
 
 
-_EQ_5_10_PRINTED = np.array([0.020, 0.061, 0.103, 0.145, 0.186, 0.228, 0.270, 0.311, 0.353, 0.395])  # Hz
-
-
 @erratum(id="eq-5-10-frequencies", location="eq 5-10", chapter="experiment_design",
          printed="f_w = [0.020, 0.061, ..., 0.395] Hz",
          used="ten lines between 0.2 and 4 Hz (printed values x 10); book: signals.design_multisine")
 def _eq_5_10():
+    from .design import EQ_5_10_PRINTED as _EQ_5_10_PRINTED  # Hz, as printed
+
     ms = _multisine()
     below = int(np.sum(_EQ_5_10_PRINTED < 0.2))
     scaled = 10 * _EQ_5_10_PRINTED

@@ -58,7 +58,7 @@ book: $(STAMP)
 	$(PY) scripts/build_book.py execute
 
 data: $(STAMP)
-	$(PY) -m bikeid_core.data fetch
+	$(PY) -m bikeid_core.data.runs fetch
 
 bench: $(STAMP)
 	$(PY) scripts/bench.py

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from .config import results_dir
+from bikeid_core.config import results_dir
 
 __all__ = ["to_jsonable", "write_results", "read_results"]
 

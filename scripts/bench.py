@@ -21,7 +21,7 @@ def _best(fun, repeat=5):
 
 
 def bench_whipple():
-    from bikeid_core import whipple
+    from bikeid_core.models import whipple
 
     bike = whipple.WhippleModel.from_parameters(whipple.benchmark_parameters())
     v = np.linspace(0.0, 10.0, 1001)
@@ -31,7 +31,9 @@ def bench_whipple():
 
 
 def bench_loop():
-    from bikeid_core import loop, rider, whipple
+    from bikeid_core.models import loop
+    from bikeid_core.models import rider
+    from bikeid_core.models import whipple
 
     bike = whipple.WhippleModel.from_parameters(whipple.benchmark_parameters())
     gains = rider.RiderGains(k_phi_p=36.81, k_phi_d=32.99, k_delta_i=89.45, k_delta_d=-3.25)
@@ -54,7 +56,8 @@ def bench_loop():
 
 def bench_fir():
     """Run 105 when the data directory holds it, else a synthetic record of its size."""
-    from bikeid_core import data, fir
+    from bikeid_core.data import runs as data
+    from bikeid_core.ident import fir
 
     try:
         pre = data.preprocess(data.load_run(105))
@@ -73,7 +76,8 @@ def bench_fir():
 
 def bench_fit():
     """The whole parametric-fitting chapter for run 105 (needs the data; limit 60 s)."""
-    from bikeid_core import data, fit
+    from bikeid_core.data import runs as data
+    from bikeid_core.ident import fit
 
     if 105 not in data.available_runs():
         return {"skipped: run 105 not in the data directory": float("nan")}
@@ -84,7 +88,7 @@ def bench_fit():
 
 def bench_design():
     """sympy derivation + evaluation of the three reduced models on 2**14 lines (limit 10 s)."""
-    from bikeid_core import design
+    from bikeid_core.design import experiment as design
 
     return {"sensitivities, 3 models, 2**14 lines, incl. derivation (s)": design.bench(print_result=False)}
 

@@ -1,4 +1,4 @@
-"""Tests of bikeid_core.data: registry, validation of bad input, pre-processing."""
+"""Tests of bikeid_core.data.runs: registry, validation of bad input, pre-processing."""
 import csv
 import hashlib
 
@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 import scipy.io
 
-from bikeid_core import config, data
+from bikeid_core import config
+from bikeid_core.data import runs as data
 
 SHA_105 = "5c8ec39659e72fe96297a16a00289db08b40d2fe4be3f1a45c759764815c205f"
 

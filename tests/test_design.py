@@ -1,8 +1,11 @@
-"""Tests of bikeid_core.design: Fisher information, SEM, simulation study, optimal design."""
+"""Tests of bikeid_core.design.experiment: Fisher information, SEM, simulation study, optimal design."""
 import numpy as np
 import pytest
 
-from bikeid_core import design, loop, rider, signals
+from bikeid_core.design import experiment as design
+from bikeid_core.models import loop
+from bikeid_core.models import rider
+from bikeid_core.design import signals
 
 
 @pytest.fixture(scope="module")
@@ -32,12 +35,12 @@ def test_reduced_models_are_table_4_1_rows_matching_table_5_1(models):
 
 
 def test_thesis_bicycle_matches_run_105_parameters():
-    data = pytest.importorskip("bikeid_core.data")
+    data = pytest.importorskip("bikeid_core.data.runs")
     try:
         run = data.load_run(105)
     except FileNotFoundError:
         pytest.skip("run 105 not available")
-    from bikeid_core.whipple import WhippleModel
+    from bikeid_core.models.whipple import WhippleModel
 
     ours = WhippleModel.from_parameters(run.parameters)
     th = design.thesis_bicycle()

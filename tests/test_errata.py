@@ -1,10 +1,12 @@
-"""Tests of bikeid_core.errata: every check runs and gives its expected status."""
+"""Tests of bikeid_core.thesis.errata: every check runs and gives its expected status."""
 import json
 
 import pytest
 
-from bikeid_core import config, data, errata
-from bikeid_core.errata import ERRATA, Evidence, check, check_all, erratum
+from bikeid_core import config
+from bikeid_core.data import runs as data
+from bikeid_core.thesis import errata
+from bikeid_core.thesis.errata import ERRATA, Evidence, check, check_all, erratum
 
 #: Expected status of every registered check: True = confirmed erratum, False = dismissed candidate.
 EXPECTED = {
@@ -168,7 +170,7 @@ def test_chapter_errata_registered(chapter, chapter_results):
     r = chapter_results(chapter)
     ids = [e["id"] for e in r.get("errata", [])]
     missing = [i for i in ids if i not in ERRATA]
-    assert not missing, f"errata of results/{chapter}.json not in bikeid_core.errata: {missing}"
+    assert not missing, f"errata of results/{chapter}.json not in bikeid_core.thesis.errata: {missing}"
 
 
 def test_all_result_files_errata_registered():

@@ -1,8 +1,8 @@
-"""Tests of bikeid_core.external: H_fw from virtual power vs the thesis Autolev value."""
+"""Tests of bikeid_core.models.external: H_fw from virtual power vs the thesis Autolev value."""
 import numpy as np
 import pytest
 
-from bikeid_core import external
+from bikeid_core.models import external
 
 # Run 105 parameters w, c, lam (as stored in 00105.mat).
 PAR_105 = {"w": 1.07592990113, "c": 0.0717614614396, "lam": 0.350468370354}

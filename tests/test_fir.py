@@ -1,10 +1,10 @@
-"""Tests of bikeid_core.fir: fast vs dense least squares, smoothing, window, simulation,
+"""Tests of bikeid_core.ident.fir: fast vs dense least squares, smoothing, window, simulation,
 VAF, known-truth recovery through the closed loop, scaling check, bad input."""
 import numpy as np
 import pytest
 from scipy import signal
 
-from bikeid_core import fir
+from bikeid_core.ident import fir
 
 # Thesis section 3-1-2 matrices (printed) and the reduced Table 4-1 gains at 3.2 m/s.
 M_THESIS = np.array([[131.5085, 2.6812], [2.6812, 0.2495]])
@@ -165,9 +165,9 @@ def test_bad_input(bad, match):
 def test_known_truth_closed_loop_recovery():
     """Simulated run (thesis matrices, Table 4-1 reduced gains at 3.2 m/s, pulses and
     coloured noise, fixed seed): the smoothed FIR recovers the true impulse response."""
-    whipple = pytest.importorskip("bikeid_core.whipple")
-    loop = pytest.importorskip("bikeid_core.loop")
-    rider = pytest.importorskip("bikeid_core.rider")
+    whipple = pytest.importorskip("bikeid_core.models.whipple")
+    loop = pytest.importorskip("bikeid_core.models.loop")
+    rider = pytest.importorskip("bikeid_core.models.rider")
     bike = whipple.WhippleModel(M=M_THESIS, C1=C1_THESIS, K0=K0_THESIS, K2=K2_THESIS)
     G = loop.closed_loop(bike, 3.2, rider.RiderModel(rider.RiderGains(**GAINS_32)),
                          loop.H_FW_THESIS)
@@ -228,7 +228,7 @@ def test_fast_fir_is_fast():
 
 def test_identify_run_entry_point():
     """identify_run: the signals other chapters use, consistent with each other."""
-    from bikeid_core import data
+    from bikeid_core.data import runs as data
 
     rng = np.random.default_rng(6)
     n, fs = 6000, 200.0
@@ -251,7 +251,9 @@ def test_identify_run_entry_point():
 # ----------------------------------------------------------------- chapter-level helpers
 def test_known_truth_table_on_simulated_pulse_run():
     """The study of the FIR chapter: thesis matrices, reduced Table 4-1 gains at 3.2 m/s."""
-    from bikeid_core import loop, rider, whipple
+    from bikeid_core.models import loop
+    from bikeid_core.models import rider
+    from bikeid_core.models import whipple
 
     gains = rider.RiderGains.from_array(rider.TABLE_4_1_TAU0["3.2"][4][0])
     G = loop.closed_loop(whipple.thesis_model(), 3.2, rider.RiderModel(gains), loop.H_FW_THESIS)
@@ -294,7 +296,7 @@ def test_compare_solvers_agrees_with_dense_and_rejects_bad_excerpt():
 
 
 def test_vaf_variants_and_run_summary():
-    from bikeid_core import data
+    from bikeid_core.data import runs as data
 
     rng = np.random.default_rng(6)
     n, fs = 6000, 200.0

@@ -1,9 +1,13 @@
-"""Tests of bikeid_core.fit and bikeid_core.uncertainty (synthetic problems, fast)."""
+"""Tests of bikeid_core.ident.fit and bikeid_core.ident.uncertainty (synthetic problems, fast)."""
 import numpy as np
 import pytest
 from scipy import signal
 
-from bikeid_core import fit, loop, rider, uncertainty, whipple
+from bikeid_core.ident import fit
+from bikeid_core.models import loop
+from bikeid_core.models import rider
+from bikeid_core.ident import uncertainty
+from bikeid_core.models import whipple
 
 FS = 200.0
 TRUE = np.array([10.0, 0.0, 25.0, 0.0, 0.0, 10.0, -6.0, 0.0])
@@ -366,7 +370,7 @@ def test_reduction_vaf_curves_and_table():
 
 
 def test_vaf_is_fir_vaf():
-    from bikeid_core import fir
+    from bikeid_core.ident import fir
     assert fit.vaf is fir.vaf
     assert fit.vaf([1.0, -1.0, 2.0], [1.0, -1.0, 1.0]) == pytest.approx(100 * (1 - 1 / 6))
 

@@ -1,10 +1,10 @@
-"""Tests of bikeid_core.literature against thesis Appendix A (Tables A-1..A-3, eq A-14, A-15, A-19..A-22)."""
+"""Tests of bikeid_core.mechanics.literature against thesis Appendix A (Tables A-1..A-3, eq A-14, A-15, A-19..A-22)."""
 from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from bikeid_core import literature as lit
+from bikeid_core.mechanics import literature as lit
 
 KEYS = [(b, c) for b in ("lunteren_stassen", "stratos") for c in ("1969", "1972")]
 

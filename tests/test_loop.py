@@ -1,4 +1,4 @@
-"""Tests of bikeid_core.loop: generalized plant, closed loop (eq 2-25 to 2-34), simulation."""
+"""Tests of bikeid_core.models.loop: generalized plant, closed loop (eq 2-25 to 2-34), simulation."""
 import math
 import time
 
@@ -7,8 +7,10 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from bikeid_core import loop, rider, whipple
-from bikeid_core.rider import RiderGains, RiderModel
+from bikeid_core.models import loop
+from bikeid_core.models import rider
+from bikeid_core.models import whipple
+from bikeid_core.models.rider import RiderGains, RiderModel
 
 # thesis section 3-1-2 matrices (printed) and Table 4-1/4-2 (tau_d = 0, selected reduced models)
 M_T = np.array([[131.5085, 2.6812], [2.6812, 0.2495]])

@@ -1,4 +1,4 @@
-"""Tests of bikeid_core.mechanics: TMT derivations against the thesis's printed matrices."""
+"""Tests of bikeid_core.mechanics.tmt: TMT derivations against the thesis's printed matrices."""
 import time
 
 import numpy as np
@@ -6,8 +6,8 @@ import pytest
 import sympy as sp
 from sympy.physics import mechanics as me
 
-from bikeid_core import mechanics
-from bikeid_core.mechanics import f, g, h, m, r
+from bikeid_core.mechanics import tmt as mechanics
+from bikeid_core.mechanics.tmt import f, g, h, m, r
 
 S2 = sp.sqrt(2)
 

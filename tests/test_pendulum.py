@@ -1,9 +1,9 @@
-"""Tests of bikeid_core.pendulum against thesis Appendix C (eq C-1..C-12)."""
+"""Tests of bikeid_core.mechanics.pendulum against thesis Appendix C (eq C-1..C-12)."""
 import numpy as np
 import pytest
 import sympy as sm
 
-from bikeid_core import pendulum as pen
+from bikeid_core.mechanics import pendulum as pen
 
 
 def test_derived_matrices_equal_printed():

@@ -1,11 +1,12 @@
-"""Tests of bikeid_core.perturbators (thesis chapter 6 analysis)."""
+"""Tests of bikeid_core.mechanics.perturbators (thesis chapter 6 analysis)."""
 import numpy as np
 import pytest
 import sympy as sp
 
-from bikeid_core import mechanics, signals
-from bikeid_core import perturbators as pt
-from bikeid_core.mechanics import g, h, m, r
+from bikeid_core.mechanics import tmt as mechanics
+from bikeid_core.design import signals
+from bikeid_core.mechanics import perturbators as pt
+from bikeid_core.mechanics.tmt import g, h, m, r
 
 S2 = sp.sqrt(2)
 om = pt.omega

@@ -2,7 +2,9 @@
 import numpy as np
 import pytest
 
-from bikeid_core import config, data, fir
+from bikeid_core import config
+from bikeid_core.data import runs as data
+from bikeid_core.ident import fir
 
 
 def test_known_truth_recovery(chapter_results):

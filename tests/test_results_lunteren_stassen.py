@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from bikeid_core.literature import TABLE_A3
+from bikeid_core.mechanics.literature import TABLE_A3
 
 KEYS = ["lunteren_stassen|1969", "lunteren_stassen|1972", "stratos|1969", "stratos|1972"]
 

@@ -1,7 +1,7 @@
 """Checks of results/perturbators.json written by notebooks/06_perturbators.md."""
 import pytest
 
-from bikeid_core import perturbators as pt
+from bikeid_core.mechanics import perturbators as pt
 
 DESIGNS = ("swing", "slider", "lateral")
 KEYS = ("m11", "k11", "max_x", "max_xdot", "max_force", "max_power")

@@ -1,11 +1,11 @@
-"""Tests of bikeid_core.rider (eq 2-15 to 2-20, 4-42)."""
+"""Tests of bikeid_core.models.rider (eq 2-15 to 2-20, 4-42)."""
 import math
 
 import numpy as np
 import pytest
 
-from bikeid_core import rider
-from bikeid_core.rider import RiderGains, RiderModel
+from bikeid_core.models import rider
+from bikeid_core.models.rider import RiderGains, RiderModel
 
 
 def test_constants():

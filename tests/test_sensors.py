@@ -1,9 +1,9 @@
-"""Tests of bikeid_core.sensors (thesis Appendix E)."""
+"""Tests of bikeid_core.mechanics.sensors (thesis Appendix E)."""
 import control
 import numpy as np
 import pytest
 
-from bikeid_core import sensors
+from bikeid_core.mechanics import sensors
 
 
 def test_models_as_printed():

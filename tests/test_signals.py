@@ -1,9 +1,9 @@
-"""Tests of bikeid_core.signals (multisine design, Appendix B signals)."""
+"""Tests of bikeid_core.design.signals (multisine design, Appendix B signals)."""
 import numpy as np
 import pytest
 from scipy.optimize import check_grad
 
-from bikeid_core import signals
+from bikeid_core.design import signals
 
 
 @pytest.fixture(scope="module")

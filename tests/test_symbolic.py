@@ -1,11 +1,13 @@
-"""Tests of bikeid_core.symbolic: sympy closed loop and sensitivities vs numerics."""
+"""Tests of bikeid_core.models.symbolic: sympy closed loop and sensitivities vs numerics."""
 import time
 
 import numpy as np
 import pytest
 import sympy as sp
 
-from bikeid_core import rider, symbolic, whipple
+from bikeid_core.models import rider
+from bikeid_core.models import symbolic
+from bikeid_core.models import whipple
 
 GAINS_32 = rider.RiderGains(k_phi_p=36.81, k_phi_d=32.99, k_delta_i=89.45, k_delta_d=-3.25)
 GAINS_FULL = rider.RiderGains.from_array([81.41, -7.68, 57.99, -1.98, -8.10, 182.73, -6.98, -0.21])
@@ -80,7 +82,7 @@ def test_every_sensitivity_against_central_differences(bike, delay):
 
 def test_sensitivities_against_loop_closed_loop(bike):
     """Finite differences of ``loop.closed_loop``'s frequency response (the book's numeric loop)."""
-    loop = pytest.importorskip("bikeid_core.loop")
+    loop = pytest.importorskip("bikeid_core.models.loop")
     H_fw = loop.H_FW_THESIS
     rm = rider.RiderModel(GAINS_32)
     free = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")

@@ -1,10 +1,10 @@
-"""Tests of bikeid_core.whipple against Meijaard et al. (2007)."""
+"""Tests of bikeid_core.models.whipple against Meijaard et al. (2007)."""
 import math
 
 import numpy as np
 import pytest
 
-from bikeid_core import whipple
+from bikeid_core.models import whipple
 
 # Meijaard et al. (2007), section 5 / Table 2: canonical matrices of the benchmark
 M_MEIJAARD = np.array([[80.81722, 2.31941332208709], [2.31941332208709, 0.29784188199686]])

@@ -1,7 +1,7 @@
 """Figure helpers for the experimental-data and FIR chapters (arrays in, axes out).
 
-No computation here: the callers pass signals computed by :mod:`bikeid_core.data` and
-:mod:`bikeid_core.fir`.
+No computation here: the callers pass signals computed by :mod:`bikeid_core.data.runs` and
+:mod:`bikeid_core.ident.fir`.
 """
 from __future__ import annotations
 

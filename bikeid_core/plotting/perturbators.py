@@ -1,7 +1,7 @@
 """Figure helpers for the perturbator chapter (no computation here).
 
 Every function takes precomputed arrays or result objects of
-:mod:`bikeid_core.perturbators` and returns the matplotlib axes it drew on.
+:mod:`bikeid_core.mechanics.perturbators` and returns the matplotlib axes it drew on.
 """
 from __future__ import annotations
 
@@ -111,7 +111,7 @@ def zero_gain_map(zm, ax=None, f_max: float = 6.0):
     Parameters
     ----------
     zm : ZeroGainMap
-        From :func:`bikeid_core.perturbators.zero_gain_map`.
+        From :func:`bikeid_core.mechanics.perturbators.zero_gain_map`.
     ax : Axes, optional
         Created when omitted.
     f_max : float
@@ -125,7 +125,7 @@ def zero_gain_map(zm, ax=None, f_max: float = 6.0):
     --------
     >>> import matplotlib
     >>> matplotlib.use("Agg")
-    >>> from bikeid_core.perturbators import zero_gain_map as zgm
+    >>> from bikeid_core.mechanics.perturbators import zero_gain_map as zgm
     >>> ax = zero_gain_map(zgm(n=21))
     """
     import matplotlib.pyplot as plt

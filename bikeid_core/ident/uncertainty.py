@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .fit import FitProblem, FitResult, fit_gains, jacobian, single_thread_blas
+from bikeid_core.ident.fit import FitProblem, FitResult, fit_gains, jacobian, single_thread_blas
 
 __all__ = [
     "noise_variance",
@@ -135,8 +135,8 @@ def hessian(problem: FitProblem, result: FitResult, rel_step: float = 1e-4) -> n
 
     Examples
     --------
-    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
-    >>> from bikeid_core import fit
+    >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
+    >>> from bikeid_core.ident import fit
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
     >>> w = np.zeros(300); w[10:30] = 50.0
     >>> p0 = fit.FitProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(300), 200.0)
@@ -149,7 +149,7 @@ def hessian(problem: FitProblem, result: FitResult, rel_step: float = 1e-4) -> n
     """
     if result.basis is not None:
         raise ValueError("hessian() needs a plain gain fit (result.basis is None)")
-    from .fit import residual
+    from bikeid_core.ident.fit import residual
 
     free = result.free
     theta = result.theta
@@ -321,10 +321,10 @@ def block_bootstrap(problem: FitProblem, fits, remnant, *, n_boot: int = 40,
 
     Examples
     --------
-    >>> import bikeid_core.uncertainty as u     # doctest: +SKIP
+    >>> import bikeid_core.ident.uncertainty as u     # doctest: +SKIP
     >>> out = u.block_bootstrap(problem, {"full": r8}, remnant, n_boot=5)  # doctest: +SKIP
     """
-    from . import fir
+    from bikeid_core.ident import fir
 
     v = np.asarray(remnant, dtype=float).reshape(-1)
     if v.size != problem.n_samples:
@@ -394,7 +394,7 @@ def covariance_forms(problem: FitProblem, result: FitResult, rel_step: float = 1
 
     Examples
     --------
-    >>> from bikeid_core import fit
+    >>> from bikeid_core.ident import fit
     >>> p = fit.synthetic_problem(noise="white", noise_level=0.05, noise_seed=1,
     ...                           w=fit.pulse_train(600, starts=(10,)))
     >>> r = fit.fit_gains(p, fit.KNOWN_TRUTH_GAINS, fit.REDUCED_FREE)
@@ -474,7 +474,7 @@ def normalised_covariances(sequence) -> tuple[list, list, list]:
 
     Examples
     --------
-    >>> from bikeid_core import fit
+    >>> from bikeid_core.ident import fit
     >>> p = fit.synthetic_problem(w=fit.pulse_train(600, starts=(10,)))
     >>> r = fit.fit_gains(p, fit.KNOWN_TRUTH_GAINS, fit.REDUCED_FREE)
     >>> mats, names, titles = normalised_covariances([r])
@@ -519,7 +519,7 @@ def standard_error_table(problem: FitProblem, fits: dict, bootstrap: dict) -> "p
     """
     import pandas as pd
 
-    from .fit import simulate_steer
+    from bikeid_core.ident.fit import simulate_steer
 
     rows = {}
     for label, res in fits.items():
@@ -574,5 +574,5 @@ def standard_error_summary(fits: dict, bootstrap: dict, block_length: int = 400)
 
 
 def _gain_index(name):
-    from .rider import GAIN_NAMES
+    from bikeid_core.models.rider import GAIN_NAMES
     return GAIN_NAMES.index(name)

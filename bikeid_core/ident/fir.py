@@ -578,8 +578,8 @@ def identify_run(pre, lags=LAGS, method: str = "exact", cutoff_hz: float = CUTOF
 
     Parameters
     ----------
-    pre : bikeid_core.data.Preprocessed
-        Output of :func:`bikeid_core.data.preprocess` (any object with ``run_id``,
+    pre : bikeid_core.data.runs.Preprocessed
+        Output of :func:`bikeid_core.data.runs.preprocess` (any object with ``run_id``,
         ``fs``, ``t``, ``w``, ``roll``, ``steer``).
     lags, method, cutoff_hz, order, taper
         See :func:`estimate_fir`.
@@ -590,7 +590,7 @@ def identify_run(pre, lags=LAGS, method: str = "exact", cutoff_hz: float = CUTOF
 
     Examples
     --------
-    >>> from bikeid_core import data, fir                 # doctest: +SKIP
+    >>> from bikeid_core.data import runs as data; from bikeid_core.ident import fir  # doctest: +SKIP
     >>> res = fir.identify_run(data.preprocess(data.load_run(105)))  # doctest: +SKIP
     >>> res.w.shape, res.steer_fir.shape                  # doctest: +SKIP
     ((11747,), (11747,))
@@ -1044,7 +1044,7 @@ def vaf_variants(pre, res: RunFIR):
 
     Parameters
     ----------
-    pre : bikeid_core.data.Preprocessed
+    pre : bikeid_core.data.runs.Preprocessed
         The pre-processed run (``w`` N, ``y`` (n, 2) rad, ``fs`` Hz).
     res : RunFIR
         Its identification (:func:`identify_run`).
@@ -1060,7 +1060,7 @@ def vaf_variants(pre, res: RunFIR):
 
     Examples
     --------
-    >>> from bikeid_core import data
+    >>> from bikeid_core.data import runs as data
     >>> rng = np.random.default_rng(3); w = np.zeros(3600)
     >>> for s in (1200, 2200): w[s:s + 30] = -200.0 * np.hanning(30)
     >>> y = np.column_stack([np.convolve(w, np.exp(-np.arange(300) / 60.0))[:3600] * k for k in (1e-4, -2e-4)])
@@ -1237,7 +1237,7 @@ def run_summary(res: RunFIR, pre, scaling: dict, vaf_table=None) -> dict:
     ----------
     res : RunFIR
         Identification (:func:`identify_run`).
-    pre : bikeid_core.data.Preprocessed
+    pre : bikeid_core.data.runs.Preprocessed
         The pre-processed run (``n_samples``, ``mean_speed`` m/s).
     scaling : dict
         :func:`linear_scaling` of the run's steer angle.

@@ -14,7 +14,7 @@ files and published on figshare (DOI 10.6084/m9.figshare.659465, CC-BY 3.0).
 * :func:`preprocess` applies the pre-processing of the companion code (RiderID,
   ``prefilter.m``): truncation at the pulses, output-mean removal and removal of a
   linear drift of the force.
-* ``python -m bikeid_core.data fetch`` downloads the published archive with pooch
+* ``python -m bikeid_core.data.runs fetch`` downloads the published archive with pooch
   (``make data``); nothing here downloads implicitly.
 
 Bad input gives a clear error: a missing file (:class:`FileNotFoundError` saying where it
@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import config
+from bikeid_core import config
 
 __all__ = [
     "RunInfo",
@@ -294,7 +294,7 @@ def registry_entry(run_id: int) -> RunInfo:
             return info
     known = ", ".join(str(i.run_id) for i in REGISTRY)
     raise ValueError(f"run {run_id} is not in the registry (known runs: {known}); "
-                     "add it to bikeid_core.data.REGISTRY and data/registry.csv")
+                     "add it to bikeid_core.data.runs.REGISTRY and data/registry.csv")
 
 
 def run_path(run_id: int, data_dir: str | Path | None = None) -> Path:
@@ -414,7 +414,7 @@ def load_file(path: str | Path, expected_sha256: str | None = None,
             raise ValueError(
                 f"checksum mismatch for {path}: sha256 is {actual}, the registry expects "
                 f"{expected_sha256}. The file is corrupt, truncated or a different "
-                "version: delete it and run `python -m bikeid_core.data fetch` "
+                "version: delete it and run `python -m bikeid_core.data.runs fetch` "
                 "(make data), or load it with verify=False if you trust it.")
     raw = _read_mat(path)
     missing = [k for k in (*_METADATA, *REQUIRED_SIGNALS) if k not in raw]
@@ -725,7 +725,7 @@ def fetch(data_dir: str | Path | None = None, url: str | None = None,
 
 
 def main(argv=None) -> int:
-    """Command line: ``python -m bikeid_core.data {fetch,status}``.
+    """Command line: ``python -m bikeid_core.data.runs {fetch,status}``.
 
     Parameters
     ----------
@@ -745,7 +745,7 @@ def main(argv=None) -> int:
     ...
     0
     """
-    parser = argparse.ArgumentParser(prog="python -m bikeid_core.data",
+    parser = argparse.ArgumentParser(prog="python -m bikeid_core.data.runs",
                                      description="Measured runs of the bikeid book.")
     sub = parser.add_subparsers(dest="command", required=True)
     p_fetch = sub.add_parser("fetch", help="download the published runs (pooch)")
@@ -809,7 +809,7 @@ def missing_runs_html(found, missing, consequence: str, data_dir: str | Path | N
     return ('<div class="admonition warning"><p class="admonition-title">Measured runs missing</p>'
             f"<p>Runs found in <code>{data_dir}</code>: {found_txt}. Not found: "
             f"{', '.join(str(r) for r in missing)}. {consequence} To add the runs, run "
-            "<code>make data</code> (<code>python -m bikeid_core.data fetch</code>) or download them "
+            "<code>make data</code> (<code>python -m bikeid_core.data.runs fetch</code>) or download them "
             f"from <a href='{FIGSHARE_LANDING}'>figshare</a> and point <code>BIKEID_DATA_DIR</code> at "
             "their folder (see <code>data/README.md</code>).</p></div>")
 
@@ -922,7 +922,7 @@ def _missing_message(path: Path, info: RunInfo | None = None) -> str:
     what = f"run {info.run_id} ({info.filename})" if info else str(path.name)
     return (f"{what} not found: looked for {path}. Set BIKEID_DATA_DIR to the folder "
             f"that holds the BicycleDataProcessor .mat exports, or run `make data` "
-            f"(python -m bikeid_core.data fetch) to download them from figshare "
+            f"(python -m bikeid_core.data.runs fetch) to download them from figshare "
             f"({FIGSHARE_LANDING}, CC-BY 3.0); see data/README.md.")
 
 
@@ -935,7 +935,7 @@ def _read_mat(path: Path) -> dict:
         raise ValueError(
             f"{path} is not a readable MATLAB file (truncated or corrupt?): "
             f"{type(exc).__name__}: {exc}. Delete it and download it again "
-            "(python -m bikeid_core.data fetch).") from exc
+            "(python -m bikeid_core.data.runs fetch).") from exc
     return {k: v for k, v in raw.items() if not k.startswith("__")}
 
 

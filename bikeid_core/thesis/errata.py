@@ -33,8 +33,8 @@ from typing import Callable
 
 import numpy as np
 
-from . import config
-from .results import to_jsonable
+from bikeid_core import config
+from bikeid_core.results import to_jsonable
 
 __all__ = [
     "Erratum",
@@ -311,7 +311,7 @@ def key_numbers(numbers: dict, max_items: int = 6) -> str:
          printed="G_nm = omega_c^2 / (s^2 + 2 zeta omega_c + omega_c^2)",
          used="G_nm = omega_c^2 / (s^2 + 2 zeta omega_c s + omega_c^2)")
 def _eq_2_17_missing_s():
-    from . import rider
+    from bikeid_core.models import rider
 
     wc, z = rider.OMEGA_C, rider.ZETA
     G = rider.neuromuscular_lag(wc, z)
@@ -332,8 +332,9 @@ def _eq_2_17_missing_s():
 
 def _table_4_2_errors(zeta: float, bike=None) -> dict:
     """Max relative eigenvalue error against Table 4-2 per speed for damping ratio ``zeta``."""
-    from . import design, loop
-    from .rider import RiderGains, RiderModel
+    from bikeid_core.design import experiment as design
+    from bikeid_core.models import loop
+    from bikeid_core.models.rider import RiderGains, RiderModel
 
     bike = design.thesis_bicycle() if bike is None else bike
     out = {}
@@ -348,7 +349,7 @@ def _table_4_2_errors(zeta: float, bike=None) -> dict:
 @erratum(id="eq-2-17-zeta", location="text below eq 2-17", chapter="system_description",
          printed="zeta = sqrt(2)", used="zeta = 1/sqrt(2) (rider.ZETA)")
 def _eq_2_17_zeta():
-    from . import rider
+    from bikeid_core.models import rider
 
     res = {name: _table_4_2_errors(z) for name, z in
            (("sqrt(2)", rider.ZETA_PRINTED), ("1/sqrt(2)", 1 / math.sqrt(2)), ("1", 1.0))}
@@ -368,7 +369,7 @@ def _eq_2_17_zeta():
          printed="a critically damped second order filter with a cutoff frequency equal to omega_0",
          used="second order filter with zeta = 1/sqrt(2) and natural frequency omega_c")
 def _eq_2_17_critically_damped():
-    from . import rider
+    from bikeid_core.models import rider
 
     p_printed = np.asarray(rider.neuromuscular_lag(rider.OMEGA_C, rider.ZETA_PRINTED).poles())
     p_used = np.asarray(rider.neuromuscular_lag(rider.OMEGA_C, rider.ZETA).poles())
@@ -386,7 +387,7 @@ def _eq_2_17_critically_damped():
 @erratum(id="fig-2-2-unit", location="Fig 2-2 caption", chapter="system_description",
          printed="0 < v < 10 m/s^2", used="0 < v < 10 m/s")
 def _fig_2_2_unit():
-    from . import whipple
+    from bikeid_core.models import whipple
 
     bench = whipple.WhippleModel.from_parameters(whipple.benchmark_parameters())
     v_w, v_c = bench.weave_speed(), bench.capsize_speed()
@@ -398,7 +399,8 @@ def _fig_2_2_unit():
 @erratum(id="eq-2-12-selector", location="eq 2-12", chapter="system_description",
          printed="H_zf = -[0, 0, 1, 0] H_yf", used="H_zf = -[1, 0] H_yf (z = -phi)")
 def _eq_2_12_selector():
-    from . import design, loop
+    from bikeid_core.design import experiment as design
+    from bikeid_core.models import loop
 
     bike = design.thesis_bicycle()
     shape = tuple(bike.frequency_response(3.2, [1.0])[0].shape)
@@ -413,7 +415,8 @@ def _eq_2_12_selector():
          printed="M0[1,1] = 131.5085, K0[1,1] = -116.19, C1[2,2] = 1.6022, ...",
          used="matrices computed from the benchmark parameters stored in run 105", needs_data=True)
 def _davis_matrices_digits():
-    from . import design, whipple
+    from bikeid_core.design import experiment as design
+    from bikeid_core.models import whipple
 
     run = _run(105)
     davis = whipple.WhippleModel.from_parameters(run.parameters)
@@ -436,8 +439,9 @@ def _davis_matrices_digits():
          printed="Even for tiny time delays tau_d = 1e-6 the system destabilized",
          used="delay as Padé (eq 4-42, order 2 or 6) or exact sample delay in a state-space loop")
 def _tiny_delay():
-    from . import design, loop
-    from .rider import RiderGains, RiderModel
+    from bikeid_core.design import experiment as design
+    from bikeid_core.models import loop
+    from bikeid_core.models.rider import RiderGains, RiderModel
 
     bike = design.thesis_bicycle()
     max_re = {}
@@ -458,8 +462,9 @@ def _tiny_delay():
          printed="the state has increased from 4 to 7 dimensions (1 integrator, 2 neuromuscular)",
          used="as printed")
 def _state_count():
-    from . import design, loop
-    from .rider import RiderGains, RiderModel
+    from bikeid_core.design import experiment as design
+    from bikeid_core.models import loop
+    from bikeid_core.models.rider import RiderGains, RiderModel
 
     bike = design.thesis_bicycle()
     n = {str(v): int(loop.closed_loop_poles(bike, v, RiderModel(RiderGains(**row)), loop.H_FW_THESIS).size)
@@ -497,7 +502,8 @@ def _v_3_1():
          printed="Impulse response model for the roll angle δ (top) and steering angle δ (bottom)",
          used="roll angle phi (top), steer angle delta (bottom)")
 def _roll_angle_delta():
-    from . import design, loop
+    from bikeid_core.design import experiment as design
+    from bikeid_core.models import loop
 
     m = design.reduced_models()[3.2]
     t, h = loop.impulse_response(loop.closed_loop(design.thesis_bicycle(), m.v, m.rider, loop.H_FW_THESIS),
@@ -508,7 +514,8 @@ def _roll_angle_delta():
             f"(3.2 m/s model impulse response peaks: phi {1e3 * pk['phi']:.2f}, delta {1e3 * pk['delta']:.2f} "
             "mrad/(N s))")
     try:
-        from . import data, fir
+        from bikeid_core.data import runs as data
+        from bikeid_core.ident import fir
 
         rf = fir.identify_run(data.preprocess(_run(105)))
         g = rf.model.g if rf.model.g is not None else rf.model.g_raw
@@ -528,7 +535,8 @@ def _roll_angle_delta():
               "448..704), causal part for simulation; truncation, output-mean and force-drift removal "
               "(RiderID prefilter.m, firestimation.m)", needs_data=True)
 def _noncausal_fir():
-    from . import data, fir
+    from bikeid_core.data import runs as data
+    from bikeid_core.ident import fir
 
     pre = data.preprocess(_run(105))
     res = fir.identify_run(pre)
@@ -550,7 +558,7 @@ def _noncausal_fir():
          used="4th-order Butterworth (10 Hz) applied forward and backward (filtfilt): zero phase, 8th-order "
               "roll-off, -6 dB at 10 Hz")
 def _butterworth_order():
-    from . import fir
+    from bikeid_core.ident import fir
 
     fs, lags = 200.0, np.arange(-2000, 2001)
     t = lags / fs
@@ -570,7 +578,7 @@ def _butterworth_order():
 @erratum(id="sec-4-2-1-fir-length", location="§4-2-1 (after eq 4-36)", chapter="fir_identification",
          printed="m = 768 samples, which corresponds to finite response length of 3.84 seconds", used="as printed")
 def _fir_length():
-    from . import fir
+    from bikeid_core.ident import fir
 
     m = fir.LAGS[1]
     T = m / 200.0
@@ -583,8 +591,8 @@ def _fir_length():
 
 def _table_4_1_gains(key: str, row: int) -> np.ndarray:
     """Gains (GAIN_NAMES order, blanks = 0) of a printed Table 4-1 row of run 105."""
-    from . import fit
-    from .rider import GAIN_NAMES
+    from bikeid_core.ident import fit
+    from bikeid_core.models.rider import GAIN_NAMES
 
     gains = fit.TABLE_4_1[105][key][row][0]
     return np.array([0.0 if gains[n] is None else float(gains[n]) for n in GAIN_NAMES])
@@ -593,7 +601,8 @@ def _table_4_1_gains(key: str, row: int) -> np.ndarray:
 @erratum(id="eq-2-17-zeta-fit", location="eq 2-17 (used in Table 4-1)", chapter="parametric_fitting",
          printed="zeta = sqrt(2)", used="zeta = 1/sqrt(2) (RiderID riderfunc.m)", needs_data=True)
 def _zeta_fit():
-    from . import fit, rider
+    from bikeid_core.ident import fit
+    from bikeid_core.models import rider
 
     problem = _problem105()
     g_41 = _table_4_1_gains("tau0", 0)
@@ -614,8 +623,8 @@ def _zeta_fit():
          printed="removing k_phi_p (tau=0, 4 -> 3 gains) or k_delta_dd (Pade, 5 -> 4) makes the loop unstable, VAF 0",
          used="stable reduced models exist for the same free sets", needs_data=True)
 def _failing_steps():
-    from . import fit
-    from .rider import GAIN_NAMES
+    from bikeid_core.ident import fit
+    from bikeid_core.models.rider import GAIN_NAMES
 
     problem = _problem105()
     g_fail = _table_4_1_gains("tau0", -1)
@@ -640,7 +649,7 @@ def _failing_steps():
          used="pure delays up to the delay margin keep the loop stable; the exact 6-sample delay fits as well as "
               "the Pade model", needs_data=True)
 def _delay_destabilises():
-    from . import fit
+    from bikeid_core.ident import fit
 
     problem = _problem105()
     g = _table_4_1_gains("tau0", 0)
@@ -668,7 +677,7 @@ def _eq_4_24():
 
 def _least_squares_mc(N: int = 2000, n_rep: int = 400, sigma: float = 0.1, seed: int = 424) -> dict:
     """Known-truth linear least squares: empirical spread against the Jacobian covariances of eq 4-24 / D-4."""
-    from . import uncertainty
+    from bikeid_core.ident import uncertainty
 
     rng = np.random.default_rng(seed)
     J = rng.standard_normal((N, 3))
@@ -739,7 +748,7 @@ def _delta_t():
          printed="f_w = [0.020, 0.061, ..., 0.395] Hz",
          used="ten lines between 0.2 and 4 Hz (printed values x 10); book: signals.design_multisine")
 def _eq_5_10():
-    from .design import EQ_5_10_PRINTED as _EQ_5_10_PRINTED  # Hz, as printed
+    from bikeid_core.design.experiment import EQ_5_10_PRINTED as _EQ_5_10_PRINTED  # Hz, as printed
 
     ms = _multisine()
     below = int(np.sum(_EQ_5_10_PRINTED < 0.2))
@@ -768,7 +777,7 @@ def _torque_unit():
 
 
 def _table_5_2_rel():
-    from . import design
+    from bikeid_core.design import experiment as design
 
     t = design.THESIS_TABLE_5_2
     rel = {k: (t["true"][k] - t["estimated"][k]) / t["true"][k] for k in t["true"]}
@@ -805,7 +814,7 @@ def _accuracy_range():
          printed="the actual SEM can be calculated according to sigma_k = sigma_bar_k",
          used="sigma_k = sigma_bar_k |k|")
 def _table_5_1_caption():
-    from . import design
+    from bikeid_core.design import experiment as design
 
     F = np.diag([4.0, 1.0])
     theta = np.array([36.81, 32.99])
@@ -832,7 +841,7 @@ def _angles():
          printed="normalized SEM values around 1e-5, which corresponds to an accuracy of 0.001%",
          used="as printed (but Table 5-1 spans 6.6e-6 to 1.8e-4)")
 def _sem_percent():
-    from . import design
+    from bikeid_core.design import experiment as design
 
     vals = [x for row in design.THESIS_TABLE_5_1.values() for x in row.values()]
     pct = 1e-5 * 100
@@ -855,7 +864,7 @@ def _eq_5_3():
 
 def _chapter5_model():
     """Thesis bicycle, the published 3.2 m/s reduced model and a white remnant (1 mrad rms)."""
-    from . import design
+    from bikeid_core.design import experiment as design
 
     return design.thesis_bicycle(), design.reduced_models()[3.2], design.white_noise_model(1e-3, 1e-3)
 
@@ -864,7 +873,7 @@ def _chapter5_model():
          printed="Phi_v = Phi_y - |G_hat|^2 Phi_w at the excited frequencies",
          used="noise power from the non-excited lines next to each excited line (Phi_v = Phi_y where W_k = 0)")
 def _eq_5_2():
-    from . import design
+    from bikeid_core.design import experiment as design
 
     bike, m, noise = _chapter5_model()
     ms = _multisine()
@@ -887,7 +896,7 @@ def _eq_5_2():
          used="cov theta = [sum_{k=1}^N G_theta^H (Phi_w/Phi_v) G_theta]^-1 with Phi^N = |X_k|^2/N "
               "(equivalently 2 sum_excited Re(G_theta^H G_theta) |W_k|^2/E|V_k|^2)")
 def _eq_5_5():
-    from . import design
+    from bikeid_core.design import experiment as design
 
     bike, m, noise = _chapter5_model()
     ms = _multisine()
@@ -906,7 +915,7 @@ def _eq_5_5():
          printed="the SEM omits the off-diagonal terms of the covariance and therefore underestimates",
          used="sqrt(diag(F^-1)) is the marginal standard error and includes the correlations")
 def _offdiagonal():
-    from . import design
+    from bikeid_core.design import experiment as design
 
     bike, m, noise = _chapter5_model()
     info = design.design_information(bike, m, _multisine(), noise)
@@ -926,7 +935,7 @@ _TABLE_B_1_PRINTED = {"white noise": (1.0145, 3.6129), "swept sine": (2.4912, 1.
          printed="spectral densities 1.0145, 2.4912, 2.5000, 2.5000 (no sampling rate given)",
          used="the signals of Appendix B were evidently generated at f_s = 20 Hz (Delta T = 0.05 s) with a 0-4 Hz band")
 def _app_b_fs():
-    from . import signals
+    from bikeid_core.design import signals
 
     tb20 = signals.table_b_1(fs=20.0, N=2**15, f_band=(0.01, 4.0))
     S20 = {k: tb20["properties"][k]["spectral_density"] for k in _TABLE_B_1_PRINTED}
@@ -942,7 +951,7 @@ def _app_b_fs():
          printed="The multisine offers the best results, but is predictable",
          used="the swept sine offers the lowest crest factor but is predictable (Table B-1's 'Predictable: yes' column)")
 def _app_b_6():
-    from . import signals
+    from bikeid_core.design import signals
 
     ms = _multisine()
     cf_sweep = signals.crest_factor(signals.swept_sine(ms.t, 0.2, 4.0))
@@ -969,7 +978,7 @@ def _nyquist():
          printed="Auto spectral density of the input signal Phi_u ... the maximum output amplitude in the time "
                  "domain of u(t) is minimized", used="Phi_w and w(t): the designed perturbation")
 def _fig_5_5():
-    from . import signals
+    from bikeid_core.design import signals
 
     ms = _multisine()
     return Evidence(True, "editorial: in chapter 5 u is the rider's output (Fig 5-1); the crested signal is w, here "
@@ -982,8 +991,8 @@ def _fig_5_5():
 
 
 def _responses(names=("swing", "slider", "lateral")):
-    from . import mechanics
-    from . import perturbators as pt
+    from bikeid_core.mechanics import tmt as mechanics
+    from bikeid_core.mechanics import perturbators as pt
 
     ms = _multisine()
     return {n: pt.perturbator_response(mechanics.design(n), pt.EXAMPLES[n], ms.w, ms.fs) for n in names}
@@ -992,8 +1001,8 @@ def _responses(names=("swing", "slider", "lateral")):
 @erratum(id="eq-6-3-parentheses", location="eq 6-3", chapter="perturbators",
          printed="f_x(w) = -w^2 m22 + i w c22 + k22 x(w)", used="f_x(w) = (-w^2 m22 + i w c22 + k22) x(w)")
 def _eq_6_3():
-    from . import mechanics
-    from . import perturbators as pt
+    from bikeid_core.mechanics import tmt as mechanics
+    from bikeid_core.mechanics import perturbators as pt
 
     lat = _responses(("lateral",))["lateral"]
     h = pt.EXAMPLES["lateral"]["h"]
@@ -1013,7 +1022,7 @@ def _eq_6_3():
 def _eq_6_10():
     import sympy as sp
 
-    from . import mechanics
+    from bikeid_core.mechanics import tmt as mechanics
 
     same = {}
     for name in ("swing", "slider", "lateral"):
@@ -1032,8 +1041,8 @@ def _eq_6_10():
 def _eq_6_21():
     import sympy as sp
 
-    from . import mechanics
-    from . import perturbators as pt
+    from bikeid_core.mechanics import tmt as mechanics
+    from bikeid_core.mechanics import perturbators as pt
 
     passive = pt.passive_roll_torque(mechanics.swing_perturbator())
     names = sorted(str(s) for s in passive.free_symbols)
@@ -1050,7 +1059,7 @@ def _eq_6_21():
 def _com_height():
     import sympy as sp
 
-    from . import mechanics
+    from bikeid_core.mechanics import tmt as mechanics
 
     r_opt = sp.solve(sp.diff(mechanics.swing_perturbator().M[0, 1], mechanics.r), mechanics.r)[0]
     height = sp.simplify(mechanics.h - r_opt / sp.sqrt(2))
@@ -1065,7 +1074,7 @@ def _com_height():
 def _inertia_missing_m():
     import sympy as sp
 
-    from . import mechanics
+    from bikeid_core.mechanics import tmt as mechanics
 
     m11 = sp.simplify(mechanics.swing_perturbator().M[0, 0].subs(mechanics.h, mechanics.r / sp.sqrt(2)))
     return Evidence(any(str(s) == "m" for s in m11.free_symbols),
@@ -1076,8 +1085,8 @@ def _inertia_missing_m():
 @erratum(id="sec-6-1-2-swing-k11", location="section 6-1-2, swing example", chapter="perturbators",
          printed="k11 = -91.45 Nm/rad", used="k11 = -m g (h - r/sqrt2) = -2 m g h / 3 = -91.56 Nm/rad")
 def _swing_k11():
-    from . import mechanics
-    from . import perturbators as pt
+    from bikeid_core.mechanics import tmt as mechanics
+    from bikeid_core.mechanics import perturbators as pt
 
     c = pt.coefficients(mechanics.swing_perturbator(), pt.EXAMPLES["swing"])
     ref = pt.THESIS_PASSIVE["swing"]
@@ -1094,7 +1103,7 @@ def _swing_k11():
          used="f0 never below 0.2 Hz (min 0.548 Hz), but above 4 Hz in a strip 0 < 2r - sqrt2 h < 22 mm; "
               "2r <= sqrt2 h is the region without a zero gain, not an unstable one")
 def _zero_gain_band():
-    from . import perturbators as pt
+    from bikeid_core.mechanics import perturbators as pt
 
     zm = pt.zero_gain_map(size=2.0, n=401)
     return Evidence(zm.min_hz > 0.2 and zm.area_fraction_above_band > 0,
@@ -1107,7 +1116,7 @@ def _zero_gain_band():
 @erratum(id="sec-6-2-2-slider-force", location="section 6-2-2 text vs Table 6-1", chapter="perturbators",
          printed="maximum absolute force 52.73 N (text); 52.78 N (Table 6-1)", used="Table 6-1 value as reference")
 def _slider_force():
-    from . import perturbators as pt
+    from bikeid_core.mechanics import perturbators as pt
 
     s = _responses(("slider",))["slider"]
     lo, hi = s.bounds()["max_force"]
@@ -1121,7 +1130,7 @@ def _slider_force():
 @erratum(id="sec-6-3-2-lateral-displacement", location="section 6-3-2 text vs Table 6-1", chapter="perturbators",
          printed="+-0.05 m (text, section 6-3-3 and 6-5-2); 0.06 m (Table 6-1)", used="Table 6-1 value as reference")
 def _lateral_displacement():
-    from . import perturbators as pt
+    from bikeid_core.mechanics import perturbators as pt
 
     s = _responses(("lateral",))["lateral"]
     printed = pt.THESIS_TABLE_6_1["lateral"]["max_x"]
@@ -1134,7 +1143,7 @@ def _lateral_displacement():
          printed="the swing example shows swinging angles of over 30 degrees",
          used="0.35 rad = 20 degrees (section 6-1-2, Table 6-1)")
 def _swing_angle():
-    from . import perturbators as pt
+    from bikeid_core.mechanics import perturbators as pt
 
     s = _responses(("swing",))["swing"]
     deg = math.degrees(pt.THESIS_TABLE_6_1["swing"]["max_x"])
@@ -1148,7 +1157,7 @@ def _swing_angle():
          printed="the deviation is only 0.23 m",
          used="0.12 m (Table 6-1); 0.23 m is close to twice that, probably the peak-to-peak range")
 def _slider_deviation():
-    from . import perturbators as pt
+    from bikeid_core.mechanics import perturbators as pt
 
     s = _responses(("slider",))["slider"]
     table = pt.THESIS_TABLE_6_1["slider"]["max_x"]
@@ -1163,8 +1172,8 @@ def _slider_deviation():
                  "this displacement to +-0.12 m",
          used="section 6-2-2; from +-0.12 m to +-0.10 m (a reduction of about 15 %)")
 def _crest_displacement():
-    from . import mechanics
-    from . import perturbators as pt
+    from bikeid_core.mechanics import tmt as mechanics
+    from bikeid_core.mechanics import perturbators as pt
 
     cr = pt.crest_on_displacement(_multisine(), mechanics.sliding_mass_perturbator(), pt.EXAMPLES["slider"],
                                   n_starts=4, seed=7)
@@ -1180,7 +1189,7 @@ def _crest_displacement():
          printed="cov theta' = J^T cov theta J = (1/N)[sum (dG/dtheta') W (dG/dtheta')^T]^-1, J = dtheta'/dtheta",
          used="cov theta' = J cov theta J^T = (1/N)[sum (dG/dtheta')^T W (dG/dtheta')]^-1")
 def _eq_8_3():
-    from . import design
+    from bikeid_core.design import experiment as design
 
     rng = np.random.default_rng(83)
     p, n = 4, 12
@@ -1206,7 +1215,7 @@ def _eq_8_3():
          printed="heading control in terms of negative integrative steering feedback is observed for all cases",
          used="positive k_delta_i in every selected model (as §8-1-3 says: 'the integral action is positive')")
 def _integral_sign():
-    from . import design
+    from bikeid_core.design import experiment as design
 
     k = {str(v): row["k_delta_i"] for v, row in design.THESIS_TABLE_4_1.items()}
     return Evidence(all(x > 0 for x in k.values()),
@@ -1221,7 +1230,7 @@ def _integral_sign():
          printed="3.2 and 7.4 m/s reduced by 4 parameters (k_phi_p, k_phi_d, k_delta_i, k_delta_d); 4.3 m/s only by 2, "
                  "a 6-parameter model with k_phi_dd and k_delta_p", used="as printed")
 def _reduction_counts():
-    from . import design
+    from bikeid_core.design import experiment as design
 
     free = {str(v): sorted(k for k, x in row.items() if x != 0) for v, row in design.THESIS_TABLE_4_1.items()}
     n = {v: len(f) for v, f in free.items()}
@@ -1237,7 +1246,7 @@ def _reduction_counts():
 @erratum(id="eq-a2-sign", location="eq A-2", chapter="lunteren_stassen",
          printed="H_phi = [1/D, +N12/D, +N13/D]", used="H_phi = [1/D, -N12/D, -N13/D] (consistent with eq A-1)")
 def _eq_a2():
-    from . import literature as lit
+    from bikeid_core.mechanics import literature as lit
 
     max_re_printed, max_re_used = {}, {}
     for b, bike in lit.TABLE_A2.items():
@@ -1256,7 +1265,7 @@ def _eq_a2():
 @erratum(id="table-a3-stratos-digits", location="Table A-2 / Table A-3 (Stratos)", chapter="lunteren_stassen",
          printed="Stratos poles, e.g. -29.3204, -54.7641", used="printed Table A-2 Stratos coefficients")
 def _table_a3():
-    from . import literature as lit
+    from bikeid_core.mechanics import literature as lit
 
     diff, bound, diff_ls = 0.0, 0.0, 0.0
     for c, rider in lit.TABLE_A1.items():
@@ -1277,7 +1286,7 @@ def _table_a3():
 @erratum(id="eq-a14-digits", location="eq A-14", chapter="lunteren_stassen",
          printed="[-0.0980, -0.0875, 0.5606] rad/s", used="M0 of §A-2 as printed")
 def _eq_a14():
-    from . import literature as lit
+    from bikeid_core.mechanics import literature as lit
 
     qdot = lit.lean_impulse()
     diff = np.abs(qdot - np.array([-0.0980, -0.0875, 0.5606]))
@@ -1291,7 +1300,7 @@ def _eq_a14():
          printed="T_delta/e = -30.5432 N/rad, T_phi/e = 267.5570 Nm/rad",
          used="T_delta/e and T_theta/e, both N m/rad, from eq A-15 with the §A-2 matrices at 15 km/h")
 def _eq_a15():
-    from . import literature as lit
+    from bikeid_core.mechanics import literature as lit
 
     dc = lit.rider_torque_response(lit.TABLE_A1["1972"], [0.0])[:, 0].real
     return Evidence(abs(dc[0]) < 1e-9 * abs(dc[2]),
@@ -1303,7 +1312,7 @@ def _eq_a15():
 @erratum(id="fig-a4-reference", location="§A-1-2", chapter="lunteren_stassen",
          printed="In figure A-3 a bode diagram of the rider action is shown", used="Figure A-4")
 def _fig_a4():
-    from . import literature as lit
+    from bikeid_core.mechanics import literature as lit
 
     T = lit.rider_torque_response(lit.TABLE_A1["1972"], np.logspace(-1, 2, 4))
     return Evidence(True, f"editorial: Fig A-3 is the block diagram, the rider-torque Bode plot (eq A-15, "
@@ -1313,7 +1322,7 @@ def _fig_a4():
 @erratum(id="table-a3-caption-year", location="Table A-3 caption", chapter="lunteren_stassen",
          printed="C2 (1973)", used="C2 (1972), as in Table A-1")
 def _table_a3_year():
-    from . import literature as lit
+    from bikeid_core.mechanics import literature as lit
 
     return Evidence("1973" not in lit.TABLE_A1 and "1972" in lit.TABLE_A1,
                     f"editorial: Table A-1 (literature.TABLE_A1) lists the riders {sorted(lit.TABLE_A1)}",
@@ -1324,7 +1333,7 @@ def _table_a3_year():
          printed="reducing the degrees of freedom by two / by one",
          used="by two (steer and lean prescribed, roll remains)")
 def _dof():
-    from . import literature as lit
+    from bikeid_core.mechanics import literature as lit
 
     n = lit.STRATOS_M0.shape[0]
     return Evidence(n - 2 == 1, f"the Stratos model has {n} degrees of freedom (phi, delta, theta); prescribing "
@@ -1336,7 +1345,7 @@ def _dof():
 def _eq_a21():
     import scipy.linalg
 
-    from . import literature as lit
+    from bikeid_core.mechanics import literature as lit
 
     A, B = lit.stratos_state_space(4.0)
     Q, R = np.diag([0, 0, 0, 0.1**-2, 0, 0]), np.diag([2.0**-2, 2.0**-2])
@@ -1355,7 +1364,7 @@ def _eq_a21():
          printed="the control gains show unrealistic high gains",
          used="LQR with eq A-19, A-20 weights vs Table 4-1 identified gains")
 def _lqr_high():
-    from . import literature as lit
+    from bikeid_core.mechanics import literature as lit
 
     # Table 4-1, full models, tau_d = 0 (printed); LQR steer-torque gains u = -K x
     ident = {3.2: {"k_phi_p": 81.41, "k_phi_d": 57.99, "k_delta_p": -8.10, "k_delta_d": -6.98},
@@ -1383,7 +1392,7 @@ def _lqr_high():
 def _eq_c_coordinates():
     import sympy as sp
 
-    from . import pendulum
+    from bikeid_core.mechanics import pendulum
 
     pr = pendulum.printed_matrices()
     d_p = sp.simplify(pendulum.derive_equations(printed_coordinates=True)["M"] - pr["M"])
@@ -1397,7 +1406,7 @@ def _eq_c_coordinates():
          printed="caption: theta is roughly positively proportional to phi; text: a proportional negative coupling",
          used="negative coupling (text)")
 def _fig_c2():
-    from . import pendulum
+    from bikeid_core.mechanics import pendulum
 
     rho, slope = pendulum.coupling(pendulum.simulate_lean_noise(pendulum.PendulumParameters()))
     return Evidence(rho < 0, f"simulated lean LQR with white-noise T_phi: corr(phi, theta) = {rho:.3f}, theta ~ "
@@ -1409,7 +1418,7 @@ def _fig_c2():
          printed="we only allow for a relative steer torque between the two pendula",
          used="relative (lean) torque T_theta")
 def _c2_steer():
-    from . import pendulum
+    from bikeid_core.mechanics import pendulum
 
     M, _, _ = pendulum.matrices()
     return Evidence(True, f"editorial: the model has {M.shape[0]} coordinates (u, phi, theta) and no steer; the "
@@ -1419,7 +1428,7 @@ def _c2_steer():
 @erratum(id="c-tu-force", location="eq C-5, §C-1", chapter="double_pendulum",
          printed="f = [T_u, T_phi, T_theta], lateral torque control T_u", used="F_u, a force [N]")
 def _c_tu():
-    from . import pendulum
+    from bikeid_core.mechanics import pendulum
 
     _, _, K = pendulum.matrices()
     return Evidence(True, "editorial: u is a displacement (m), so its generalised force is a force (N); "
@@ -1432,7 +1441,7 @@ def _c_tu():
          printed="activation time constant tau_ac (no value given)",
          used="tau_ac = 0.02, 0.04, 0.08 s for orientation only")
 def _eq_e1():
-    from . import sensors
+    from bikeid_core.mechanics import sensors
 
     corners = {str(t): float(np.abs(np.asarray(sensors.activation_dynamics(t).poles())).max())
                for t in (0.02, 0.04, 0.08)}
@@ -1445,7 +1454,7 @@ def _eq_e1():
 @erratum(id="e1-vision-mode", location="§E-1-1 sensor dynamics", chapter="sensors",
          printed="Vision mode", used="Vision model")
 def _vision_mode():
-    from . import sensors
+    from bikeid_core.mechanics import sensors
 
     return Evidence(True, f"editorial typo; the sensor models are {sorted(sensors.SENSOR_MODELS)}",
                     {"models": sorted(sensors.SENSOR_MODELS)})
@@ -1455,7 +1464,7 @@ def _vision_mode():
 @functools.lru_cache(maxsize=1)
 def _multisine():
     """The book's multisine (``signals.design_multisine()`` with its defaults), computed once."""
-    from . import signals
+    from bikeid_core.design import signals
 
     return signals.design_multisine()
 
@@ -1463,7 +1472,7 @@ def _multisine():
 @functools.lru_cache(maxsize=1)
 def _problem105():
     """``fit.problem_from_run(105)`` (FIR target of run 105), computed once."""
-    from . import fit
+    from bikeid_core.ident import fit
 
     _run(105)  # a missing run raises FileNotFoundError here
     return fit.problem_from_run(105)
@@ -1471,6 +1480,6 @@ def _problem105():
 
 def _run(run_id: int):
     """Load a measured run (raises FileNotFoundError when missing)."""
-    from . import data
+    from bikeid_core.data import runs as data
 
     return data.load_run(run_id)

@@ -44,7 +44,7 @@ __all__ = [
     "delay_response",
 ]
 
-#: The eight rider gains of eq 2-20 (same order as ``bikeid_core.rider.GAIN_NAMES``).
+#: The eight rider gains of eq 2-20 (same order as ``bikeid_core.models.rider.GAIN_NAMES``).
 GAIN_NAMES = (
     "k_phi_p", "k_phi_i", "k_phi_d", "k_phi_dd",
     "k_delta_p", "k_delta_i", "k_delta_d", "k_delta_dd",
@@ -166,12 +166,12 @@ def closed_loop_sensitivities(
     Parameters
     ----------
     bike : object with attributes ``M, C1, K0, K2`` (2x2) and ``g`` (m/s^2)
-        E.g. ``bikeid_core.whipple.WhippleModel``.
+        E.g. ``bikeid_core.models.whipple.WhippleModel``.
     v : float
         Forward speed (m/s).
     gains : RiderModel, RiderGains, dict or array_like (8,)
         Rider gains in the order of :data:`GAIN_NAMES` (units N m/rad, N m/(rad s),
-        N m s/rad, N m s^2/rad). A ``bikeid_core.rider.RiderModel`` also sets
+        N m s/rad, N m s^2/rad). A ``bikeid_core.models.rider.RiderModel`` also sets
         ``omega_c``, ``zeta``, ``tau_d``, ``delay`` and ``pade_order``.
     f_hz : array_like, shape (n,)
         Frequencies (Hz), > 0 (the integral gain has a pole at 0).
@@ -181,7 +181,7 @@ def closed_loop_sensitivities(
         Map from w (N) to ``[T_phi, T_delta]`` (m), eq 3-1 (thesis values by default).
     omega_c, zeta : float, optional
         Neuromuscular lag (eq 2-17): cut-off (rad/s) and damping; default
-        ``bikeid_core.rider.OMEGA_C`` and ``bikeid_core.rider.ZETA``.
+        ``bikeid_core.models.rider.OMEGA_C`` and ``bikeid_core.models.rider.ZETA``.
     tau_d : float
         Time delay (s), eq 2-18.
     delay : {"none", "pade", "exact"}
@@ -354,7 +354,7 @@ def _gain_array(gains) -> np.ndarray:
 
 
 def _rider_constants(omega_c, zeta):
-    from . import rider
+    from bikeid_core.models import rider
 
     omega_c = rider.OMEGA_C if omega_c is None else omega_c
     zeta = rider.ZETA if zeta is None else zeta

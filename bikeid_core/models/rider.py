@@ -16,7 +16,7 @@ equation lacks)
 
 and transport delay ``G_tau = exp(-tau_d s)`` (eq 2-18), either ignored, replaced
 by a Padé approximation (eq 4-42) or, in discrete time, an exact integer
-number of samples (see :mod:`bikeid_core.loop`).
+number of samples (see :mod:`bikeid_core.models.loop`).
 
 References
 ----------

@@ -697,7 +697,7 @@ def matrices_vs_reference(matrices: dict, reference: dict | None = None) -> "pd.
         One row per entry (index ``"M[phi,delta]"`` etc.); column ``thesis`` and, per label,
         ``<label>``, ``<label> − thesis`` and ``rel. diff <label>`` (relative difference
         ``(ours - thesis) / |thesis|``, NaN where the printed entry is 0). Built with
-        :func:`bikeid_core.tables.matrix_side_by_side`.
+        :func:`bikeid_core.report.tables.matrix_side_by_side`.
 
     Examples
     --------
@@ -707,7 +707,7 @@ def matrices_vs_reference(matrices: dict, reference: dict | None = None) -> "pd.
     """
     import pandas as pd
 
-    from .tables import matrix_side_by_side
+    from bikeid_core.report.tables import matrix_side_by_side
 
     reference = THESIS_MATRICES if reference is None else reference
     out = None

@@ -192,7 +192,7 @@ def force_map_table(parameters: dict, x: float = ROPE_POINT[0], z: float = ROPE_
 
     Examples
     --------
-    >>> from bikeid_core.whipple import benchmark_parameters
+    >>> from bikeid_core.models.whipple import benchmark_parameters
     >>> t = force_map_table({"benchmark": benchmark_parameters()})
     >>> t.shape, float(t.loc["benchmark", "H_phi (m)"])
     ((2, 3), 0.91)

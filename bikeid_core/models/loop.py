@@ -1,9 +1,9 @@
 """Generalized plant and closed loop of bicycle and rider (thesis chapter 2-4).
 
-The bicycle (:class:`bikeid_core.whipple.WhippleModel`) is driven by the
+The bicycle (:class:`bikeid_core.models.whipple.WhippleModel`) is driven by the
 generalized force ``f = H_fw w + H_fu u`` (eq 2-24, 2-14, 2-28): an external
 lateral force ``w`` (N) and the rider steer torque ``u = T_delta_u`` (N m).
-The rider (:class:`bikeid_core.rider.RiderModel`) closes the loop ``u = K y``
+The rider (:class:`bikeid_core.models.rider.RiderModel`) closes the loop ``u = K y``
 with ``y = [phi, delta]``. The closed loop ``G`` (eq 2-34) maps ``w`` to
 ``[phi, delta, T_delta_u]``.
 
@@ -39,8 +39,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .rider import TABLE_4_1_TAU0, RiderModel, neuromuscular_matrices, pade_matrices
-from .whipple import WhippleModel
+from bikeid_core.models.rider import TABLE_4_1_TAU0, RiderModel, neuromuscular_matrices, pade_matrices
+from bikeid_core.models.whipple import WhippleModel
 
 __all__ = [
     "H_FU",
@@ -107,7 +107,7 @@ def generalized_plant(bike: WhippleModel, v: float, H_fw):
 
     Examples
     --------
-    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
+    >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
     >>> P = generalized_plant(WhippleModel.from_parameters(benchmark_parameters()), 5.0, H_FW_THESIS)
     >>> P.ninputs, P.noutputs
     (2, 3)
@@ -166,8 +166,8 @@ def closed_loop_matrices(bike: WhippleModel, v: float, rider: RiderModel, H_fw, 
 
     Examples
     --------
-    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
-    >>> from bikeid_core.rider import RiderGains, RiderModel
+    >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
+    >>> from bikeid_core.models.rider import RiderGains, RiderModel
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
     >>> rider = RiderModel(RiderGains(k_phi_p=50.0, k_phi_d=40.0, k_delta_i=100.0))
     >>> A, B, C, D = closed_loop_matrices(bike, 3.0, rider, H_FW_THESIS)
@@ -235,7 +235,7 @@ def closed_loop_state_names(rider: RiderModel, fs: float | None = None) -> list[
 
     Examples
     --------
-    >>> from bikeid_core.rider import RiderGains, RiderModel
+    >>> from bikeid_core.models.rider import RiderGains, RiderModel
     >>> closed_loop_state_names(RiderModel(RiderGains(k_delta_i=1.0)))
     ['phi_dot', 'delta_dot', 'phi', 'delta', 'int_delta', 'T_delta_u', 'T_delta_u_dot']
     """
@@ -278,8 +278,8 @@ def closed_loop(bike: WhippleModel, v: float, rider: RiderModel, H_fw):
 
     Examples
     --------
-    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
-    >>> from bikeid_core.rider import RiderGains, RiderModel
+    >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
+    >>> from bikeid_core.models.rider import RiderGains, RiderModel
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
     >>> G = closed_loop(bike, 3.0, RiderModel(RiderGains(k_phi_p=50.0, k_phi_d=40.0)), H_FW_THESIS)
     >>> G.output_labels
@@ -316,8 +316,8 @@ def closed_loop_discrete(bike: WhippleModel, v: float, rider: RiderModel, H_fw, 
 
     Examples
     --------
-    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
-    >>> from bikeid_core.rider import RiderGains, RiderModel
+    >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
+    >>> from bikeid_core.models.rider import RiderGains, RiderModel
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
     >>> rider = RiderModel(RiderGains(k_phi_p=50.0, k_phi_d=40.0), tau_d=0.03, delay="exact")
     >>> Gd = closed_loop_discrete(bike, 3.0, rider, H_FW_THESIS, 200.0)
@@ -352,8 +352,8 @@ def closed_loop_poles(bike: WhippleModel, v: float, rider: RiderModel, H_fw) -> 
 
     Examples
     --------
-    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
-    >>> from bikeid_core.rider import RiderGains, RiderModel
+    >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
+    >>> from bikeid_core.models.rider import RiderGains, RiderModel
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
     >>> p = closed_loop_poles(bike, 3.0, RiderModel(RiderGains(k_phi_p=50.0, k_phi_d=40.0)), H_FW_THESIS)
     >>> p.shape
@@ -390,8 +390,8 @@ def closed_loop_frequency_response(bike: WhippleModel, v: float, rider: RiderMod
 
     Examples
     --------
-    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
-    >>> from bikeid_core.rider import RiderGains, RiderModel
+    >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
+    >>> from bikeid_core.models.rider import RiderGains, RiderModel
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
     >>> closed_loop_frequency_response(bike, 3.0, RiderModel(RiderGains(k_phi_p=50.0)), H_FW_THESIS, [1.0]).shape
     (1, 3)
@@ -463,8 +463,8 @@ def simulate(sys, w, fs: float) -> np.ndarray:
 
     Examples
     --------
-    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
-    >>> from bikeid_core.rider import RiderGains, RiderModel
+    >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
+    >>> from bikeid_core.models.rider import RiderGains, RiderModel
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
     >>> G = closed_loop(bike, 5.0, RiderModel(RiderGains(k_phi_p=50.0, k_phi_d=40.0)), H_FW_THESIS)
     >>> simulate(G, np.zeros(100), 200.0).shape
@@ -644,12 +644,12 @@ def table_4_1_candidates(bike: WhippleModel, zetas: dict, table: dict | None = N
     Parameters
     ----------
     bike : WhippleModel
-        Bicycle (e.g. from run 105's parameters, or :func:`bikeid_core.whipple.thesis_model`).
+        Bicycle (e.g. from run 105's parameters, or :func:`bikeid_core.models.whipple.thesis_model`).
     zetas : dict of str to float
         Damping ratios to try, by label (e.g. ``{"1/sqrt(2)": 0.7071}``).
     table : dict, optional
         Gains by speed (m/s, as str): list of ``(gains (8,), VAF %)``; default
-        :data:`bikeid_core.rider.TABLE_4_1_TAU0`.
+        :data:`bikeid_core.models.rider.TABLE_4_1_TAU0`.
     reference : dict, optional
         Reference poles by speed, shape (7,) complex (1/s); default :data:`TABLE_4_2`.
     H_fw : array_like, shape (2,)
@@ -669,7 +669,7 @@ def table_4_1_candidates(bike: WhippleModel, zetas: dict, table: dict | None = N
 
     Examples
     --------
-    >>> from bikeid_core.whipple import thesis_model
+    >>> from bikeid_core.models.whipple import thesis_model
     >>> t = table_4_1_candidates(thesis_model(), {"1/sqrt(2)": 2 ** -0.5},
     ...                          table={"3.2": TABLE_4_1_TAU0["3.2"][4:5]})
     >>> bool(t["max rel. error, zeta=1/sqrt(2)"].iloc[0] < 0.1)
@@ -724,8 +724,8 @@ def fit_zeta(bike: WhippleModel, gains: dict, reference: dict | None = None,
 
     Examples
     --------
-    >>> from bikeid_core.rider import RiderGains
-    >>> from bikeid_core.whipple import thesis_model
+    >>> from bikeid_core.models.rider import RiderGains
+    >>> from bikeid_core.models.whipple import thesis_model
     >>> g = {"3.2": RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])}
     >>> 0.5 < fit_zeta(thesis_model(), g, {"3.2": TABLE_4_2["3.2"]}) < 1.0
     True
@@ -771,8 +771,8 @@ def zeta_comparison(bike: WhippleModel, gains: dict, zetas: dict, reference: dic
 
     Examples
     --------
-    >>> from bikeid_core.rider import RiderGains
-    >>> from bikeid_core.whipple import thesis_model
+    >>> from bikeid_core.models.rider import RiderGains
+    >>> from bikeid_core.models.whipple import thesis_model
     >>> g = {"3.2": RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])}
     >>> zeta_comparison(thesis_model(), g, {"1": 1.0}).shape
     (1, 3)
@@ -821,8 +821,8 @@ def table_4_2_comparison(bike: WhippleModel, gains: dict, zeta: float, reference
 
     Examples
     --------
-    >>> from bikeid_core.rider import RiderGains
-    >>> from bikeid_core.whipple import thesis_model
+    >>> from bikeid_core.models.rider import RiderGains
+    >>> from bikeid_core.models.whipple import thesis_model
     >>> g = {"3.2": RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])}
     >>> t, p = table_4_2_comparison(thesis_model(), g, 2 ** -0.5)
     >>> len(t), p["3.2"].size
@@ -860,7 +860,7 @@ def table_4_2_error_sources(bike: WhippleModel, gains: dict, poles: dict, bike_p
     poles : dict of str to ndarray
         Our closed-loop poles per speed (as from :func:`table_4_2_comparison`).
     bike_printed : WhippleModel
-        Bicycle from the printed matrices (:func:`bikeid_core.whipple.thesis_model`).
+        Bicycle from the printed matrices (:func:`bikeid_core.models.whipple.thesis_model`).
     n_draws : int, default 100
         Perturbed gain sets per speed.
     half_width : float, default 0.005
@@ -880,8 +880,8 @@ def table_4_2_error_sources(bike: WhippleModel, gains: dict, poles: dict, bike_p
 
     Examples
     --------
-    >>> from bikeid_core.rider import RiderGains
-    >>> from bikeid_core.whipple import thesis_model
+    >>> from bikeid_core.models.rider import RiderGains
+    >>> from bikeid_core.models.whipple import thesis_model
     >>> g = {"3.2": RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])}
     >>> _, p = table_4_2_comparison(thesis_model(), g, 2 ** -0.5)
     >>> t = table_4_2_error_sources(thesis_model(), g, p, thesis_model(), n_draws=3)
@@ -890,7 +890,7 @@ def table_4_2_error_sources(bike: WhippleModel, gains: dict, poles: dict, bike_p
     """
     import pandas as pd
 
-    from .rider import RiderGains
+    from bikeid_core.models.rider import RiderGains
 
     reference = TABLE_4_2 if reference is None else reference
     if int(n_draws) < 1:
@@ -947,8 +947,8 @@ def delay_stability(bike: WhippleModel, gains: dict, taus, fs_exact: float = 100
 
     Examples
     --------
-    >>> from bikeid_core.rider import RiderGains
-    >>> from bikeid_core.whipple import thesis_model
+    >>> from bikeid_core.models.rider import RiderGains
+    >>> from bikeid_core.models.whipple import thesis_model
     >>> g = {"3.2": RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])}
     >>> t = delay_stability(thesis_model(), g, [1e-6])
     >>> bool(t.iloc[0, 0] < 0)
@@ -1049,8 +1049,8 @@ def simulated_pulse_run(G, fs: float = 200.0, n: int = 12000, seed: int = 201102
 
     Examples
     --------
-    >>> from bikeid_core.rider import RiderGains
-    >>> from bikeid_core.whipple import thesis_model
+    >>> from bikeid_core.models.rider import RiderGains
+    >>> from bikeid_core.models.whipple import thesis_model
     >>> G = closed_loop(thesis_model(), 3.2,
     ...                 RiderModel(RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])), H_FW_THESIS)
     >>> sim = simulated_pulse_run(G, n=3000)
@@ -1222,6 +1222,6 @@ def _check_fs(fs):
 
 def _poles(bike, speed, gains, zeta, H_fw):
     """Closed-loop poles for gains in GAIN_NAMES order, speed as str or float."""
-    from .rider import RiderGains
+    from bikeid_core.models.rider import RiderGains
 
     return closed_loop_poles(bike, float(speed), RiderModel(RiderGains.from_array(gains), zeta=zeta), H_fw)

@@ -1,13 +1,13 @@
 """Parametric identification of the rider's feedback gains (thesis section 4-2-2).
 
 The model structure is eq 4-38: the closed loop of the known bicycle
-(:class:`bikeid_core.whipple.WhippleModel`), the lateral-force map ``H_fw`` and
+(:class:`bikeid_core.models.whipple.WhippleModel`), the lateral-force map ``H_fw`` and
 the rider model of eq 2-19,
 
 .. math:: K(s) = G_{nm}(s)\\,G_\\tau(s)\\,[K_\\phi(s),\\ K_\\delta(s)],
           \\quad K_x(s) = k_{xp} + k_{xi}/s + k_{xd}s + k_{xdd}s^2,
 
-with the eight gains ``theta`` of :data:`bikeid_core.rider.GAIN_NAMES` (sign
+with the eight gains ``theta`` of :data:`bikeid_core.models.rider.GAIN_NAMES` (sign
 convention ``u = +K y``: positive ``k_phi_p`` steers into the fall). The
 criterion is the output error of eq 4-40: the FIR model's steer response minus
 the parametric model's steer response, both driven by the pre-processed
@@ -42,7 +42,7 @@ variants (:func:`fit_modelling_choices`, :func:`choice_table`), Table 4-1
 (:func:`eigenvalue_table`), the delay checks (:func:`delay_analysis`), Fig 4-15
 and the observations of section 4-3-2 (:func:`contribution_analysis`,
 :func:`observation_checks`) and the results record (:func:`chapter_results`).
-VAF is :func:`bikeid_core.fir.vaf` (eq 4-23), re-exported here as ``vaf``.
+VAF is :func:`bikeid_core.ident.fir.vaf` (eq 4-23), re-exported here as ``vaf``.
 
 References
 ----------
@@ -64,9 +64,9 @@ import scipy.optimize
 import scipy.signal
 import pandas as pd
 
-from .fir import vaf  # VAF, eq 4-23 (re-exported: fit.vaf is fir.vaf)
-from . import loop as _loop
-from .rider import GAIN_NAMES, OMEGA_C, TABLE_4_1, ZETA  # TABLE_4_1: thesis reference values only
+from bikeid_core.ident.fir import vaf  # VAF, eq 4-23 (re-exported: fit.vaf is fir.vaf)
+from bikeid_core.models import loop as _loop
+from bikeid_core.models.rider import GAIN_NAMES, OMEGA_C, TABLE_4_1, ZETA  # TABLE_4_1: thesis reference values only
 
 __all__ = [
     "DELAYS",
@@ -239,7 +239,7 @@ class FitProblem:
 
     Examples
     --------
-    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
+    >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
     >>> w = np.zeros(200); w[10:20] = 50.0
     >>> p = FitProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(200), 200.0)
@@ -414,7 +414,7 @@ def problem_from_run(run_id: int = 105, *, delay: str = "none", H_fw="thesis", h
     Raises
     ------
     FileNotFoundError
-        When the run is not available (see ``bikeid_core.data``).
+        When the run is not available (see ``bikeid_core.data.runs``).
 
     Examples
     --------
@@ -422,7 +422,12 @@ def problem_from_run(run_id: int = 105, *, delay: str = "none", H_fw="thesis", h
     >>> p.n_samples, round(p.v, 2)                      # doctest: +SKIP
     (11747, 3.17)
     """
-    from . import data, external, fir, loop, rider, whipple
+    from bikeid_core.data import runs as data
+    from bikeid_core.models import external
+    from bikeid_core.ident import fir
+    from bikeid_core.models import loop
+    from bikeid_core.models import rider
+    from bikeid_core.models import whipple
 
     run = data.load_run(run_id, data_dir)
     pre = data.preprocess(run)
@@ -479,7 +484,7 @@ def closed_loop_matrices(problem: FitProblem, gains, *, _has_int=None) -> tuple:
 
     Examples
     --------
-    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
+    >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
     >>> p = FitProblem(bike, 3.0, [0.9, 0.01], np.zeros(10), np.zeros(10), 200.0)
     >>> A, B, C, D = closed_loop_matrices(p, [1, 0, 20, 0, 0, 2, -4, 0])
@@ -536,7 +541,7 @@ def closed_loop_poles(problem: FitProblem, gains) -> np.ndarray:
 
     Examples
     --------
-    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
+    >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
     >>> p = FitProblem(bike, 3.0, [0.9, 0.01], np.zeros(10), np.zeros(10), 200.0)
     >>> bool(closed_loop_poles(p, np.zeros(8)).real.max() > 0)   # benchmark bike, 3 m/s: weave unstable
@@ -572,7 +577,7 @@ def simulate(problem: FitProblem, gains, w=None) -> tuple[np.ndarray, bool, floa
 
     Examples
     --------
-    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
+    >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
     >>> w = np.zeros(400); w[10:20] = 50.0
     >>> p = FitProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(400), 200.0)
@@ -595,7 +600,7 @@ def simulate_steer(problem: FitProblem, gains) -> np.ndarray:
 
     Examples
     --------
-    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
+    >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
     >>> w = np.zeros(400); w[10:20] = 50.0
     >>> p = FitProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(400), 200.0)
@@ -613,7 +618,7 @@ def residual(problem: FitProblem, gains) -> np.ndarray:
 
     Examples
     --------
-    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
+    >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
     >>> w = np.zeros(400); w[10:20] = 50.0
     >>> p = FitProblem(bike, 2.0, [0.9, 0.01], w, np.ones(400), 200.0)
@@ -672,7 +677,7 @@ def fit_gains(problem: FitProblem, theta0, free=GAIN_NAMES, *, fixed=None, basis
 
     Examples
     --------
-    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
+    >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
     >>> w = np.zeros(600); w[10:30] = 50.0
     >>> p0 = FitProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(600), 200.0)
@@ -730,7 +735,7 @@ def fit_gains(problem: FitProblem, theta0, free=GAIN_NAMES, *, fixed=None, basis
     if not stable0:
         raise ValueError(
             f"starting gains give an unstable closed loop (growth rate {sigma0:.3g} 1/s); "
-            "start from a stabilising point, e.g. bikeid_core.fit.initial_gains(problem, seed)")
+            "start from a stabilising point, e.g. bikeid_core.ident.fit.initial_gains(problem, seed)")
     sol = scipy.optimize.least_squares(fun, x0, method="trf", jac=jac, x_scale="jac",
                                        max_nfev=max_nfev, xtol=xtol, ftol=ftol, gtol=1e-15)
     J = jac(sol.x)
@@ -761,7 +766,7 @@ def jacobian(problem: FitProblem, gains, free=GAIN_NAMES) -> np.ndarray:
 
     Examples
     --------
-    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
+    >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
     >>> w = np.zeros(300); w[10:30] = 50.0
     >>> p = FitProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(300), 200.0)
@@ -826,7 +831,7 @@ def initial_gains(problem: FitProblem, seed: int, free=GAIN_NAMES, *, n_candidat
 
     Examples
     --------
-    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
+    >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
     >>> w = np.zeros(400); w[10:20] = 50.0
     >>> p = FitProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(400), 200.0)
@@ -914,7 +919,7 @@ def reduction_sequence(problem: FitProblem, first: FitResult, *, vaf_floor: floa
 
     Examples
     --------
-    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
+    >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
     >>> w = np.zeros(600); w[10:30] = 50.0
     >>> p0 = FitProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(600), 200.0)
@@ -925,7 +930,7 @@ def reduction_sequence(problem: FitProblem, first: FitResult, *, vaf_floor: floa
     >>> [len(s.free) for s in seq][0], seq[-1].vaf_fir < 50 or len(seq[-1].free) == 1
     (4, True)
     """
-    from .uncertainty import covariance_jacobian, normalised_covariance
+    from bikeid_core.ident.uncertainty import covariance_jacobian, normalised_covariance
 
     seq = [first]
     current = first
@@ -978,7 +983,7 @@ def orthogonal_reduction(problem: FitProblem, first: FitResult, *, vaf_floor: fl
 
     Examples
     --------
-    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
+    >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
     >>> w = np.zeros(600); w[10:30] = 50.0
     >>> p0 = FitProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(600), 200.0)
@@ -989,7 +994,7 @@ def orthogonal_reduction(problem: FitProblem, first: FitResult, *, vaf_floor: fl
     >>> [s["n_params"] for s in steps]
     [4, 3]
     """
-    from .uncertainty import covariance_jacobian
+    from bikeid_core.ident.uncertainty import covariance_jacobian
 
     ref = first.gains.copy()
     idx = [_IDX[n] for n in first.free]
@@ -1121,7 +1126,7 @@ def fit_chapter(problem: FitProblem, *, seeds=(0, 1, 2), n_boot: int = 20,
        from the Pade fits with the same free gains.
     3. The orthogonalised reduction (:func:`orthogonal_reduction`) of the
        delay-free full model.
-    4. Remnant block bootstrap (:func:`bikeid_core.uncertainty.block_bootstrap`)
+    4. Remnant block bootstrap (:func:`bikeid_core.ident.uncertainty.block_bootstrap`)
        of the full and the selected delay-free models.
 
     Parameters
@@ -1150,7 +1155,7 @@ def fit_chapter(problem: FitProblem, *, seeds=(0, 1, 2), n_boot: int = 20,
     --------
     >>> out = fit_chapter(problem_from_run(105))   # doctest: +SKIP
     """
-    from .uncertainty import block_bootstrap
+    from bikeid_core.ident.uncertainty import block_bootstrap
 
     if problem.delay != "none":
         raise ValueError("fit_chapter expects the delay-free problem (delay='none')")
@@ -1234,7 +1239,7 @@ def impulse_response(problem: FitProblem, gains, n: int) -> np.ndarray:
 
     The impulse is one sample of height ``fs`` (N, area 1 N s) held for one
     sample (zero-order hold), so the result is in rad/(N s) (and N m/(N s)),
-    the units of the FIR coefficients of ``bikeid_core.fir``.
+    the units of the FIR coefficients of ``bikeid_core.ident.fir``.
 
     Parameters
     ----------
@@ -1252,7 +1257,7 @@ def impulse_response(problem: FitProblem, gains, n: int) -> np.ndarray:
 
     Examples
     --------
-    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
+    >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
     >>> p = FitProblem(bike, 3.0, [0.9, 0.01], np.zeros(10), np.zeros(10), 200.0)
     >>> impulse_response(p, [1, 0, 20, 0, 0, 2, -4, 0], 300).shape
@@ -1289,7 +1294,7 @@ def gain_contributions(problem: FitProblem, gains, w=None) -> dict:
 
     Examples
     --------
-    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
+    >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
     >>> w = np.zeros(400); w[10:20] = 50.0
     >>> p = FitProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(400), 200.0)
@@ -1376,7 +1381,7 @@ def delay_margin(problem: FitProblem, gains, omega=None) -> dict:
 
     Examples
     --------
-    >>> from bikeid_core.whipple import WhippleModel, benchmark_parameters
+    >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
     >>> p = FitProblem(bike, 3.0, [0.9, 0.01], np.zeros(10), np.zeros(10), 200.0)
     >>> dm = delay_margin(p, [1, 0, 20, 0, 0, 2, -4, 0])
@@ -1481,7 +1486,7 @@ def synthetic_problem(true_gains=KNOWN_TRUTH_GAINS, *, noise_level: float = 0.1,
     Parameters
     ----------
     true_gains : array_like, shape (8,), optional
-        The known answer (GAIN_NAMES order; units of :class:`bikeid_core.rider.RiderGains`).
+        The known answer (GAIN_NAMES order; units of :class:`bikeid_core.models.rider.RiderGains`).
     noise_level : float, optional
         Noise scale as a fraction of the RMS (std) of the noise-free steer response.
     noise : {"lowpass", "white"}, optional
@@ -1514,7 +1519,8 @@ def synthetic_problem(true_gains=KNOWN_TRUTH_GAINS, *, noise_level: float = 0.1,
     >>> p.n_samples, bool(np.allclose(p.target, simulate_steer(p, KNOWN_TRUTH_GAINS)))
     (4000, True)
     """
-    from . import loop, whipple
+    from bikeid_core.models import loop
+    from bikeid_core.models import whipple
 
     if noise not in ("lowpass", "white"):
         raise ValueError(f"noise must be 'lowpass' or 'white', got {noise!r}")
@@ -1582,7 +1588,7 @@ def known_truth_table(result: FitResult, true_gains=KNOWN_TRUTH_GAINS) -> pd.Dat
     pandas.DataFrame
         Index: the free gains; columns ``true``, ``fitted``, ``rel. error (%)`` and
         ``error / Jacobian SE`` (error over the standard error of eq 4-24 / D-20, from
-        :func:`bikeid_core.uncertainty.covariance_jacobian`).
+        :func:`bikeid_core.ident.uncertainty.covariance_jacobian`).
 
     Examples
     --------
@@ -1591,7 +1597,7 @@ def known_truth_table(result: FitResult, true_gains=KNOWN_TRUTH_GAINS) -> pd.Dat
     >>> list(known_truth_table(r).columns)
     ['true', 'fitted', 'rel. error (%)', 'error / Jacobian SE']
     """
-    from . import uncertainty
+    from bikeid_core.ident import uncertainty
 
     true_gains = _check_gains(true_gains)
     idx = [_IDX[n] for n in result.free]
@@ -1628,7 +1634,7 @@ def modelling_choices(problem: FitProblem, H_fw_alternative) -> dict:
     >>> v[CHOICE_NAMES[0]] is p, v[CHOICE_NAMES[3]].hold
     (True, 'zoh')
     """
-    from . import rider
+    from bikeid_core.models import rider
 
     return {CHOICE_NAMES[0]: problem,
             CHOICE_NAMES[1]: problem.with_(H_fw=np.asarray(H_fw_alternative, dtype=float)),
@@ -1898,7 +1904,7 @@ def delay_analysis(problem: FitProblem, full: FitResult, selected: FitResult, ex
     --------
     >>> d = delay_analysis(problem, full, r_sel, seqs["exact_delay"][0])   # doctest: +SKIP
     """
-    from . import rider
+    from bikeid_core.models import rider
 
     dm_full = delay_margin(problem, full.gains)
     dm_sel = delay_margin(problem, selected.gains)
@@ -2029,12 +2035,12 @@ def heading_integral_error(problem: FitProblem, gains, par: dict, duration: floa
 
     Examples
     --------
-    >>> from bikeid_core.whipple import benchmark_parameters
+    >>> from bikeid_core.models.whipple import benchmark_parameters
     >>> p = synthetic_problem(noise_level=0.0, w=pulse_train(100, starts=(10,)))
     >>> bool(heading_integral_error(p, KNOWN_TRUTH_GAINS, benchmark_parameters(), 2.0) < 0.5)
     True
     """
-    from . import whipple
+    from bikeid_core.models import whipple
 
     imp = impulse_response(problem, gains, int(duration * problem.fs))
     t_i = np.arange(imp.shape[0]) / problem.fs
@@ -2165,7 +2171,7 @@ def chapter_results(problem: FitProblem, chapter: dict, *, variants: dict, H_fw_
         Keys ``sequences``, ``selected``, ``selected_pade``, ``selected_exact_delay``,
         ``eigenvalues`` ([re, im] pairs), ``seed_fits``, ``variants``, ``H_fw_used``,
         ``H_fw_virtual_power``, ``zeta``, ``hold``, ``std_errors``
-        (:func:`bikeid_core.uncertainty.standard_error_summary`), ``delay_margin_s``,
+        (:func:`bikeid_core.ident.uncertainty.standard_error_summary`), ``delay_margin_s``,
         ``orthogonal``, ``timings_s`` and ``known_truth``.
 
     Examples
@@ -2173,7 +2179,9 @@ def chapter_results(problem: FitProblem, chapter: dict, *, variants: dict, H_fw_
     >>> r = chapter_results(problem, chapter, variants=var_fits, H_fw_virtual_power=H_vp,
     ...                     eigenvalues=lam_sel, delays=delays)   # doctest: +SKIP
     """
-    from . import loop, rider, uncertainty
+    from bikeid_core.models import loop
+    from bikeid_core.models import rider
+    from bikeid_core.ident import uncertainty
 
     seqs, sel = chapter["sequences"], chapter["selected"]
     full, r_sel = seqs["tau0"][0], seqs["tau0"][sel["tau0"]]

@@ -1,6 +1,6 @@
 """Numerical analysis of the perturbator designs of thesis chapter 6.
 
-Built on the linearised equations of :mod:`bikeid_core.mechanics`
+Built on the linearised equations of :mod:`bikeid_core.mechanics.tmt`
 (``M q_ddot + C q_dot + K q = f_ext``, ``q = [phi, x]``):
 
 * *active* contribution: the roll torque produced by the perturbator
@@ -27,7 +27,8 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
-from . import mechanics, signals
+from bikeid_core.mechanics import tmt as mechanics
+from bikeid_core.design import signals
 
 __all__ = [
     "EXAMPLES",
@@ -104,7 +105,7 @@ def coefficients(eom: mechanics.PerturbatorEOM, values: dict) -> dict[str, float
     Parameters
     ----------
     eom : PerturbatorEOM
-        Design from :mod:`bikeid_core.mechanics` with two coordinates.
+        Design from :mod:`bikeid_core.mechanics.tmt` with two coordinates.
     values : dict
         Parameter values (kg, m, m/s**2), e.g. ``EXAMPLES["slider"]``.
 
@@ -217,7 +218,7 @@ def zero_gain_omega(eom: mechanics.PerturbatorEOM | None = None) -> sp.Expr:
 
     Examples
     --------
-    >>> from bikeid_core.mechanics import g, h, r
+    >>> from bikeid_core.mechanics.tmt import g, h, r
     >>> sp.simplify(zero_gain_omega()**2 - sp.sqrt(2) * g / (2 * r - sp.sqrt(2) * h))
     0
     """
@@ -576,7 +577,7 @@ def crest_on_displacement(ms: signals.Multisine, eom: mechanics.PerturbatorEOM, 
 
     The amplitude spectrum of ``w`` (and hence of ``x``) is kept; only the
     phases change. The displacement amplitudes ``|W_k / H_k|`` are crested with
-    :func:`bikeid_core.signals.minimize_crest_factor`, starting from the phases
+    :func:`bikeid_core.design.signals.minimize_crest_factor`, starting from the phases
     of the ``w``-crested signal (and ``n_starts - 1`` seeded random starts);
     because the rms of ``x`` is fixed by the spectrum, a lower crest factor is
     a lower peak.
@@ -584,7 +585,7 @@ def crest_on_displacement(ms: signals.Multisine, eom: mechanics.PerturbatorEOM, 
     Parameters
     ----------
     ms : Multisine
-        Signal from :func:`bikeid_core.signals.design_multisine`.
+        Signal from :func:`bikeid_core.design.signals.design_multisine`.
     eom : PerturbatorEOM
         Design (the thesis uses the slider).
     values : dict

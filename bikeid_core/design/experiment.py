@@ -1,9 +1,9 @@
 """Experiment design: Fisher information, expected accuracy and the simulation study.
 
 Thesis chapter 5 designs a frequency-domain identification experiment for the
-rider gains: a crested ten-sine roll-torque perturbation (``bikeid_core.signals``),
+rider gains: a crested ten-sine roll-torque perturbation (``bikeid_core.design.signals``),
 the parameter sensitivities of the closed-loop steer response
-(``bikeid_core.symbolic``), the covariance of the frequency-domain estimate
+(``bikeid_core.models.symbolic``), the covariance of the frequency-domain estimate
 (eq 5-5), and a simulation study (section 5-8) with the nonparametric estimate
 at the excited lines (eq 5-1), a noise estimate from the other lines (eq 5-2)
 and a weighted frequency-domain fit (eq 5-3).
@@ -33,11 +33,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import optimize, signal
 
-from . import symbolic
-from . import whipple as _whipple
-from .rider import GAIN_NAMES, TABLE_4_1, RiderGains, RiderModel
-from .signals import Multisine, design_multisine
-from .whipple import WhippleModel
+from bikeid_core.models import symbolic
+from bikeid_core.models import whipple as _whipple
+from bikeid_core.models.rider import GAIN_NAMES, TABLE_4_1, RiderGains, RiderModel
+from bikeid_core.design.signals import Multisine, design_multisine
+from bikeid_core.models.whipple import WhippleModel
 
 __all__ = [
     "H_FW_ROLL",
@@ -224,7 +224,7 @@ def reduced_models(gains_32: dict | None = None, source_32: str | None = None, v
     Parameters
     ----------
     gains_32 : dict, optional
-        Gains of our own reduced 3.2 m/s model (e.g. from ``bikeid_core.fit``);
+        Gains of our own reduced 3.2 m/s model (e.g. from ``bikeid_core.ident.fit``);
         default: the thesis's Table 4-1 four-gain row.
     source_32 : str, optional
         Label of ``gains_32``.
@@ -409,7 +409,7 @@ def line_sensitivities(bike, model: ReducedModel, f_hz, H_fw=H_FW_ROLL, output: 
 def check_sensitivities(bike, model: ReducedModel, f_hz, H_fw=H_FW_ROLL, rel_step: float = 1e-6) -> dict:
     """Compare the symbolic ``G_delta`` and ``dG_delta/dtheta`` with the numeric closed loop.
 
-    The reference is ``bikeid_core.loop.closed_loop_frequency_response`` (eq 2-34
+    The reference is ``bikeid_core.models.loop.closed_loop_frequency_response`` (eq 2-34
     evaluated numerically) and its central differences in each free gain.
 
     Parameters
@@ -437,7 +437,7 @@ def check_sensitivities(bike, model: ReducedModel, f_hz, H_fw=H_FW_ROLL, rel_ste
     >>> bool(r["G"] < 1e-10 and max(r[k] for k in r if k != "G") < 1e-6)
     True
     """
-    from . import loop
+    from bikeid_core.models import loop
 
     f = np.asarray(f_hz, dtype=float)
     omega = 2 * np.pi * f
@@ -616,7 +616,7 @@ def simulate_periodic(G_lines, ms: Multisine, noise: NoiseModel | None = None, r
 
     Examples
     --------
-    >>> from bikeid_core.signals import design_multisine
+    >>> from bikeid_core.design.signals import design_multisine
     >>> ms = design_multisine(N=2**10, fs=20.0, f_band=(0.2, 4.0), n_starts=1)
     >>> Y, y = simulate_periodic(np.ones((1, 10)), ms)
     >>> bool(np.allclose(y[0], ms.w))
@@ -722,7 +722,7 @@ def fit_frequency_domain(G_hat, weights, bike, model: ReducedModel, f_lines, the
 
     Minimises ``sum_k weights_k |G_hat_k - G(j 2 pi f_k, theta)|^2`` with
     ``scipy.optimize.least_squares`` (trust region), the analytic Jacobian from
-    :mod:`bikeid_core.symbolic`, and the gains scaled by ``theta0`` (eq 4-43).
+    :mod:`bikeid_core.models.symbolic`, and the gains scaled by ``theta0`` (eq 4-43).
 
     Parameters
     ----------
@@ -887,7 +887,7 @@ def simulation_study(bike, model: ReducedModel, ms: Multisine, noise: NoiseModel
 
     Examples
     --------
-    >>> from bikeid_core.signals import design_multisine
+    >>> from bikeid_core.design.signals import design_multisine
     >>> ms = design_multisine(N=2**12, fs=25.0, n_starts=1)
     >>> r = simulation_study(thesis_bicycle(), reduced_models()[3.2], ms, white_noise_model(1e-4, 1e-4, 25.0), 1)
     >>> bool(np.all(np.abs(r.relative_error) < 0.05))
@@ -950,7 +950,7 @@ def monte_carlo(bike, model: ReducedModel, ms: Multisine, noise: NoiseModel, n_r
 
     Examples
     --------
-    >>> from bikeid_core.signals import design_multisine
+    >>> from bikeid_core.design.signals import design_multisine
     >>> ms = design_multisine(N=2**12, fs=25.0, n_starts=1)
     >>> r = monte_carlo(thesis_bicycle(), reduced_models()[3.2], ms, white_noise_model(1e-3, 1e-3, 25.0), n_runs=5)
     >>> r["theta_hat"].shape
@@ -1086,7 +1086,7 @@ def design_information(bike, model: ReducedModel, ms: Multisine, noise: NoiseMod
 
     Examples
     --------
-    >>> from bikeid_core.signals import design_multisine
+    >>> from bikeid_core.design.signals import design_multisine
     >>> ms = design_multisine(N=2**12, fs=25.0, n_starts=1)
     >>> d = design_information(thesis_bicycle(), reduced_models()[3.2], ms, white_noise_model(1e-3, 1e-3, 25.0))
     >>> d["fisher"].shape
@@ -1150,7 +1150,7 @@ def compare_designs(bike, model: ReducedModel, ms: Multisine, noise: NoiseModel,
         information gain per parameter), ``sem_factor`` (det ratio ** (1/(2p)), the
         geometric-mean reduction of the standard errors), ``sem_normalized`` (p,).
     """
-    from .signals import DEFAULT_SEED
+    from bikeid_core.design.signals import DEFAULT_SEED
 
     seed = DEFAULT_SEED if seed is None else seed
     peak = float(np.max(np.abs(ms.w)))
@@ -1189,22 +1189,22 @@ def compare_designs(bike, model: ReducedModel, ms: Multisine, noise: NoiseModel,
 def noise_model_from_run(pre, nperseg: int = 2048, identified=None) -> NoiseModel:
     """Noise model of chapter 5: Welch PSD of the FIR remnant of a measured run (section 4-2-1).
 
-    Uses ``bikeid_core.fir.identify_run(pre).remnant_spectrum()`` (eq 4-37 remnant).
+    Uses ``bikeid_core.ident.fir.identify_run(pre).remnant_spectrum()`` (eq 4-37 remnant).
 
     Parameters
     ----------
-    pre : bikeid_core.data.Preprocessed
+    pre : bikeid_core.data.runs.Preprocessed
         Pre-processed run (run 105 in the thesis).
     nperseg : int
         Welch segment length (samples).
-    identified : bikeid_core.fir.RunFIR, optional
+    identified : bikeid_core.ident.fir.RunFIR, optional
         Re-use an FIR identification of ``pre``.
 
     Returns
     -------
     NoiseModel
     """
-    from . import fir
+    from bikeid_core.ident import fir
 
     res = fir.identify_run(pre) if identified is None else identified
     f, S = res.remnant_spectrum(nperseg=nperseg)
@@ -1244,10 +1244,10 @@ def chapter_inputs(run_id: int = 105, refit: str | None = "reduction") -> Chapte
 
     With run ``run_id`` available: the bicycle from its parameters, the noise
     model from its FIR remnant (:func:`noise_model_from_run`) and our own
-    3.2 m/s reduced model from ``bikeid_core.fit``:
+    3.2 m/s reduced model from ``bikeid_core.ident.fit``:
 
     * ``refit="reduction"``: the parametric-fitting chapter's identification
-      (:func:`bikeid_core.fit.identify_reduced`: seeded random starts, greedy
+      (:func:`bikeid_core.ident.fit.identify_reduced`: seeded random starts, greedy
       reduction of section 4-2-2, the chapter's selection rule);
     * ``refit="structure"``: refit only the thesis's selected four-gain structure;
     * ``refit=None``: use the published gains.
@@ -1267,7 +1267,8 @@ def chapter_inputs(run_id: int = 105, refit: str | None = "reduction") -> Chapte
     -------
     ChapterInputs
     """
-    from . import config, data
+    from bikeid_core import config
+    from bikeid_core.data import runs as data
 
     if refit not in ("reduction", "structure", None):
         raise ValueError(f"refit must be 'reduction', 'structure' or None, got {refit!r}")
@@ -1282,7 +1283,7 @@ def chapter_inputs(run_id: int = 105, refit: str | None = "reduction") -> Chapte
         return ChapterInputs(bike=thesis_bicycle(), bike_source="thesis section 3-1-2 matrices",
                              models=reduced_models(), noise=white_noise_model(0.01, 0.05),
                              data_available=False, message=msg)
-    from . import fir
+    from bikeid_core.ident import fir
 
     bike = WhippleModel.from_parameters(run.parameters)
     pre = data.preprocess(run)
@@ -1291,7 +1292,7 @@ def chapter_inputs(run_id: int = 105, refit: str | None = "reduction") -> Chapte
     models = reduced_models()
     msg = ""
     if refit is not None:
-        from . import fit
+        from bikeid_core.ident import fit
 
         problem = fit.problem_from_run(run_id, identified=identified)
         m = models[3.2]
@@ -1379,7 +1380,7 @@ def gains_table(models: dict, thesis: dict | None = None) -> "pd.DataFrame":
     -------
     pandas.DataFrame
         Index (``model``, ``gain``); columns ``used``, ``thesis Table 4-1``, ``difference``
-        (gain units), built with :func:`bikeid_core.tables.side_by_side`.
+        (gain units), built with :func:`bikeid_core.report.tables.side_by_side`.
 
     Examples
     --------
@@ -1388,7 +1389,7 @@ def gains_table(models: dict, thesis: dict | None = None) -> "pd.DataFrame":
     """
     import pandas as pd
 
-    from .tables import side_by_side
+    from bikeid_core.report.tables import side_by_side
 
     thesis = THESIS_TABLE_4_1 if thesis is None else thesis
     parts = {f"{v} m/s": side_by_side(dict(zip(m.free, m.theta)), thesis[v],
@@ -1723,7 +1724,7 @@ def chapter_results(*, ms: Multisine, tb: dict, tb20: dict, models: dict, info: 
     ms : Multisine
         The designed input.
     tb, tb20 : dict
-        :func:`bikeid_core.signals.table_b_1` at 200 Hz and in the 20 Hz setting.
+        :func:`bikeid_core.design.signals.table_b_1` at 200 Hz and in the 20 Hz setting.
     models : dict of float -> ReducedModel
         The reduced models by speed.
     info : dict of float -> dict
@@ -1757,7 +1758,7 @@ def chapter_results(*, ms: Multisine, tb: dict, tb20: dict, models: dict, info: 
     --------
     >>> chapter_results(ms=ms, ...)   # doctest: +SKIP
     """
-    from .signals import THESIS_TABLE_B_1
+    from bikeid_core.design.signals import THESIS_TABLE_B_1
 
     m32 = models[3.2]
     return {
@@ -1796,5 +1797,5 @@ def chapter_results(*, ms: Multisine, tb: dict, tb20: dict, models: dict, info: 
 
 
 
-if __name__ == "__main__":  # python -m bikeid_core.design
+if __name__ == "__main__":  # python -m bikeid_core.design.experiment
     bench()

@@ -142,7 +142,7 @@ def test_missing_data_is_not_checked(monkeypatch):
     def _missing(run_id):
         raise FileNotFoundError(f"run {run_id} not found in /nowhere")
 
-    monkeypatch.setattr(errata, "_run", _missing)
+    monkeypatch.setattr(errata._inputs, "_run", _missing)
     ev = check("sec-4-2-speed-3-1")
     assert ev.confirmed is None and ev.status == "not checked"
     assert "run 105 missing" in ev.summary

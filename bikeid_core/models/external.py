@@ -26,6 +26,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from bikeid_core.thesis import printed
+
 __all__ = [
     "ROPE_POINT",
     "H_FW_AUTOLEV",
@@ -39,7 +41,7 @@ __all__ = [
 #: the companion code (just below the seat).
 ROPE_POINT = (0.23, -0.91)
 #: Thesis eq 3-1 (computed by the thesis author with Autolev).
-H_FW_AUTOLEV = np.array([0.91, 0.014408])
+H_FW_AUTOLEV = printed.H_FW_EQ_3_1
 
 
 def lateral_force_map(par: dict, x: float = ROPE_POINT[0], z: float = ROPE_POINT[1]):

@@ -39,6 +39,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from bikeid_core.thesis import printed
+
 from bikeid_core.models.rider import TABLE_4_1_TAU0, RiderModel, neuromuscular_matrices, pade_matrices
 from bikeid_core.models.whipple import WhippleModel
 
@@ -73,18 +75,12 @@ __all__ = [
 H_FU = np.array([0.0, 1.0])
 H_FU.setflags(write=False)
 #: External (lateral pull) force map printed in thesis eq 3-1 (m): [T_phi, T_delta] per N.
-H_FW_THESIS = np.array([0.91, 0.014408])
-H_FW_THESIS.setflags(write=False)
+H_FW_THESIS = printed.H_FW_EQ_3_1
 #: Outputs of the closed loop: roll (rad), steer (rad), rider steer torque (N m).
 OUTPUT_NAMES = ("phi", "delta", "T_delta_u")
 
-_T42 = {"3.2": [-22.76, -1.70 + 11.53j, -1.40 + 5.25j, -1.16 + 2.60j],
-        "4.3": [-25.08, -2.31 + 13.12j, -1.88 + 5.76j, -0.99 + 2.99j],
-        "7.4": [-36.57, -2.18 + 17.86j, -1.93 + 7.26j, -1.27 + 2.91j]}
-#: Thesis Table 4-2: closed-loop eigenvalues (1/s) of the selected reduced rider models
-#: (tau_d = 0) by speed (m/s, as str), shape (7,): the real pole, then each printed
-#: complex pole preceded by its conjugate.
-TABLE_4_2 = {k: np.array([p[0]] + [z for q in p[1:] for z in (q.conjugate(), q)]) for k, p in _T42.items()}
+#: Thesis Table 4-2 by speed string (view of :data:`bikeid_core.thesis.printed.TABLE_4_2`).
+TABLE_4_2 = {f"{printed.SPEED[run]:.1f}": p for run, p in printed.TABLE_4_2.items()}
 
 
 def generalized_plant(bike: WhippleModel, v: float, H_fw):

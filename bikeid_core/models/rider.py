@@ -31,6 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from bikeid_core.thesis import printed
+
 __all__ = [
     "GAIN_NAMES",
     "GAIN_UNITS",
@@ -67,60 +69,9 @@ TAU_D_PRINTED = 0.03
 #: Allowed values of :attr:`RiderModel.delay`.
 DELAY_KINDS = ("none", "pade", "exact")
 
-def _row(v):
-    return dict(zip(GAIN_NAMES, v))
+#: Thesis Table 4-1, keyed by run id: see :data:`bikeid_core.thesis.printed.TABLE_4_1`.
+TABLE_4_1 = printed.TABLE_4_1
 
-
-#: Thesis Table 4-1 (gains in N m/rad, N m/(rad s), N m s/rad, N m s^2/rad; VAF %).
-#: ``None`` marks a gain that was removed (fixed to zero). Reference values only:
-#: they are shown beside ours and used by the tests, never as starting points.
-TABLE_4_1 = {
-    105: {
-        "v": 3.2,
-        "tau0": [
-            (_row([81.41, -7.68, 57.99, -1.98, -8.10, 182.73, -6.98, -0.21]), 97.56),
-            (_row([79.48, None, 57.50, -2.00, -8.19, 177.40, -6.99, -0.20]), 97.56),
-            (_row([54.66, None, 50.20, -0.87, None, 147.99, -5.30, -0.13]), 97.33),
-            (_row([52.18, None, 43.51, None, None, 131.94, -3.97, -0.14]), 97.09),
-            (_row([36.81, None, 32.99, None, None, 89.45, -3.25, None]), 94.24),
-            (_row([None, None, 32.80, None, None, 90.91, -1.72, None]), 0.00),
-        ],
-        "pade": [
-            (_row([67.32, -11.18, 48.26, 0.13, -2.69, 151.70, -4.99, -0.27]), 97.73),
-            (_row([69.15, -9.87, 49.03, None, -3.41, 153.84, -5.18, -0.27]), 97.73),
-            (_row([66.53, None, 48.41, None, -3.38, 147.06, -5.17, -0.27]), 97.71),
-            (_row([57.92, None, 49.67, None, None, 146.22, -5.22, -0.24]), 97.52),
-            (_row([-18.19, None, 53.42, None, None, 350.97, -3.47, None]), 0.00),
-        ],
-        "selected": {"tau0": 4, "pade": 3},
-    },
-    282: {
-        "v": 4.3,
-        "tau0": [
-            (_row([44.93, -56.22, 39.65, 1.16, 16.25, 277.79, -3.10, -0.05]), 99.31),
-            (_row([29.98, -40.27, 33.78, 1.60, 21.72, 222.31, -2.05, None]), 99.26),
-            (_row([29.58, None, 33.79, 1.26, 17.08, 195.40, -2.74, None]), 98.75),
-            (_row([299.44, None, 0.87, None, -54.16, -446.57, -16.06, None]), 0.00),
-        ],
-        "selected": {"tau0": 2},
-    },
-    285: {
-        "v": 7.4,
-        "tau0": [
-            (_row([97.95, -128.03, 58.78, -0.63, -30.42, 1424.31, -14.10, -0.19]), 96.15),
-            (_row([77.81, -108.86, 51.84, None, -1.34, 1230.16, -11.43, -0.13]), 96.12),
-            (_row([76.54, -108.23, 51.83, None, None, 1226.80, -11.44, -0.12]), 96.11),
-            (_row([62.40, -42.25, 42.19, None, None, 886.86, -10.34, None]), 95.25),
-            (_row([59.20, None, 41.56, None, None, 816.11, -10.56, None]), 95.06),
-            (_row([None, None, 68.98, None, None, 1372.49, -19.47, None]), 0.00),
-        ],
-        "selected": {"tau0": 4},
-    },
-}
-
-#: Thesis Table 4-1, the tau_d = 0 rows, by speed (m/s, as str): a list of
-#: ``(gains in GAIN_NAMES order, VAF in %)``; blank cells of the table are 0.
-#: Derived from :data:`TABLE_4_1`.
 TABLE_4_1_TAU0 = {
     f"{TABLE_4_1[run]['v']:.1f}": [([0.0 if row[k] is None else row[k] for k in GAIN_NAMES], vaf)
                                   for row, vaf in TABLE_4_1[run]["tau0"]]

@@ -26,6 +26,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from bikeid_core.thesis import printed
+
 __all__ = [
     "PARAMETER_NAMES",
     "STATE_NAMES",
@@ -48,12 +50,7 @@ MEIJAARD_2007_SPEEDS = {"weave speed v_w": 4.292382, "capsize speed v_c": 6.0242
 
 #: Bicycle+rider matrices of the Davis bicycle as printed in thesis section 3-1-2
 #: (M kg m^2, C1 kg m, K0 kg m, K2 kg).
-THESIS_MATRICES = {
-    "M": np.array([[131.5085, 2.6812], [2.6812, 0.2495]]),
-    "C1": np.array([[0.0, 42.748], [-0.31806, 1.6022]]),
-    "K0": np.array([[-116.19, -2.7633], [-2.7633, -0.94874]]),
-    "K2": np.array([[0.0, 102.02], [0.0, 2.5001]]),
-}
+THESIS_MATRICES = printed.MATRICES_3_1_2
 
 #: Meijaard et al. (2007) benchmark parameter names (SI units: m, rad, kg, kg m^2, m/s^2).
 PARAMETER_NAMES = (

@@ -1,0 +1,27 @@
+"""Shared, cached inputs of several errata checks (computed once per process)."""
+from __future__ import annotations
+
+import functools
+
+@functools.lru_cache(maxsize=1)
+def _multisine():
+    """The book's multisine (``signals.design_multisine()`` with its defaults), computed once."""
+    from bikeid_core.design import signals
+
+    return signals.design_multisine()
+
+
+@functools.lru_cache(maxsize=1)
+def _problem105():
+    """``fit.problem_from_run(105)`` (FIR target of run 105), computed once."""
+    from bikeid_core.ident import fit
+
+    _run(105)  # a missing run raises FileNotFoundError here
+    return fit.problem_from_run(105)
+
+
+def _run(run_id: int):
+    """Load a measured run (raises FileNotFoundError when missing)."""
+    from bikeid_core.data import runs as data
+
+    return data.load_run(run_id)

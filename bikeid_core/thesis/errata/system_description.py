@@ -1,0 +1,187 @@
+"""Errata of the thesis, chapter 2 (system description): one registered check per erratum."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from bikeid_core.thesis.errata.registry import Evidence, erratum
+import bikeid_core.thesis.errata._inputs as _inputs
+
+
+
+@erratum(id="eq-2-17-missing-s", location="eq 2-17", chapter="system_description",
+         printed="G_nm = omega_c^2 / (s^2 + 2 zeta omega_c + omega_c^2)",
+         used="G_nm = omega_c^2 / (s^2 + 2 zeta omega_c s + omega_c^2)")
+def _eq_2_17_missing_s():
+    from bikeid_core.models import rider
+
+    wc, z = rider.OMEGA_C, rider.ZETA
+    G = rider.neuromuscular_lag(wc, z)
+    poles = np.asarray(G.poles())
+    zeta_poles = float(-poles.real[0] / abs(poles[0]))
+    # printed form: s^2 + (2 zeta omega_c + omega_c^2), no s^1 term
+    printed_poles = np.roots([1.0, 0.0, 2 * z * wc + wc**2])
+    dc_printed = wc**2 / (2 * z * wc + wc**2)
+    dc_ours = float(abs(G(0)))
+    return Evidence(
+        bool(np.allclose(printed_poles.real, 0.0) and abs(dc_ours - 1) < 1e-12 and abs(zeta_poles - z) < 1e-9),
+        f"with the s, G_nm(0) = {dc_ours:.3f} and the poles have damping ratio {zeta_poles:.4f} = zeta; as "
+        f"printed the poles are undamped (+-{abs(printed_poles[0].imag):.2f}i rad/s, zeta plays no role as a "
+        f"damping) and G_nm(0) = {dc_printed:.3f}; 2 zeta omega_c (rad/s) cannot be added to omega_c^2 ((rad/s)^2)",
+        {"dc_gain_with_s": dc_ours, "dc_gain_printed": dc_printed, "pole_damping_with_s": zeta_poles,
+         "printed_poles": printed_poles})
+
+
+def _table_4_2_errors(zeta: float, bike=None) -> dict:
+    """Max relative eigenvalue error against Table 4-2 per speed for damping ratio ``zeta``."""
+    from bikeid_core.design import experiment as design
+    from bikeid_core.models import loop
+    from bikeid_core.models.rider import RiderGains, RiderModel
+
+    bike = design.thesis_bicycle() if bike is None else bike
+    out = {}
+    for v, row in design.THESIS_TABLE_4_1.items():
+        p = loop.closed_loop_poles(bike, v, RiderModel(RiderGains(**row), zeta=zeta), loop.H_FW_THESIS)
+        ref = loop.TABLE_4_2[f"{v:.1f}"]  # thesis Table 4-2, conjugates included
+        out[v] = {"max_rel_error": float(loop.match_poles(p, ref)[1].max()), "n_poles": int(p.size),
+                  "max_real": float(p.real.max())}
+    return out
+
+
+@erratum(id="eq-2-17-zeta", location="text below eq 2-17", chapter="system_description",
+         printed="zeta = sqrt(2)", used="zeta = 1/sqrt(2) (rider.ZETA)")
+def _eq_2_17_zeta():
+    from bikeid_core.models import rider
+
+    res = {name: _table_4_2_errors(z) for name, z in
+           (("sqrt(2)", rider.ZETA_PRINTED), ("1/sqrt(2)", 1 / math.sqrt(2)), ("1", 1.0))}
+    worst = {k: max(r["max_rel_error"] for r in v.values()) for k, v in res.items()}
+    unstable_printed = [v for v, r in res["sqrt(2)"].items() if r["max_real"] >= 0]
+    return Evidence(
+        worst["1/sqrt(2)"] < 0.05 and worst["sqrt(2)"] > 0.2 and abs(rider.ZETA - 1 / math.sqrt(2)) < 1e-15,
+        "largest relative error of the 21 eigenvalues of Table 4-2 (printed matrices of §3-1-2, Table 4-1 gains): "
+        + ", ".join(f"zeta = {k}: {100 * w:.1f} %" for k, w in worst.items())
+        + f"; with sqrt(2) the loop is unstable at {unstable_printed} m/s",
+        {"max_rel_error": worst, "per_speed": {k: {str(v): r["max_rel_error"] for v, r in d.items()}
+                                               for k, d in res.items()},
+         "unstable_with_printed_zeta": unstable_printed, "zeta_used": rider.ZETA})
+
+
+@erratum(id="eq-2-17-critically-damped", location="text below eq 2-17", chapter="system_description",
+         printed="a critically damped second order filter with a cutoff frequency equal to omega_0",
+         used="second order filter with zeta = 1/sqrt(2) and natural frequency omega_c")
+def _eq_2_17_critically_damped():
+    from bikeid_core.models import rider
+
+    p_printed = np.asarray(rider.neuromuscular_lag(rider.OMEGA_C, rider.ZETA_PRINTED).poles())
+    p_used = np.asarray(rider.neuromuscular_lag(rider.OMEGA_C, rider.ZETA).poles())
+    p_crit = np.asarray(rider.neuromuscular_lag(rider.OMEGA_C, 1.0).poles())
+    overdamped = bool(np.all(p_printed.imag == 0) and abs(p_printed[0] - p_printed[1]) > 1e-6)
+    return Evidence(
+        overdamped and bool(np.any(p_used.imag != 0)),
+        f"zeta = sqrt(2) gives two distinct real poles {np.sort(p_printed.real).round(2).tolist()} rad/s "
+        f"(overdamped); critical damping (zeta = 1) is a double pole at {p_crit.real[0]:.2f} rad/s, and the "
+        f"zeta = 1/sqrt(2) that reproduces Table 4-2 gives {p_used[0].real:.2f} +- {abs(p_used[0].imag):.2f}i "
+        "(underdamped); omega_0 is not defined (omega_c is meant)",
+        {"poles_zeta_printed": p_printed, "poles_zeta_used": p_used, "poles_critical": p_crit})
+
+
+@erratum(id="fig-2-2-unit", location="Fig 2-2 caption", chapter="system_description",
+         printed="0 < v < 10 m/s^2", used="0 < v < 10 m/s")
+def _fig_2_2_unit():
+    from bikeid_core.models import whipple
+
+    bench = whipple.WhippleModel.from_parameters(whipple.benchmark_parameters())
+    v_w, v_c = bench.weave_speed(), bench.capsize_speed()
+    return Evidence(True, f"editorial: v is a speed (m/s); the plotted benchmark eigenvalues change stability at "
+                          f"the weave speed {v_w:.4f} m/s and the capsize speed {v_c:.4f} m/s",
+                    {"weave_speed": v_w, "capsize_speed": v_c})
+
+
+@erratum(id="eq-2-12-selector", location="eq 2-12", chapter="system_description",
+         printed="H_zf = -[0, 0, 1, 0] H_yf", used="H_zf = -[1, 0] H_yf (z = -phi)")
+def _eq_2_12_selector():
+    from bikeid_core.design import experiment as design
+    from bikeid_core.models import loop
+
+    bike = design.thesis_bicycle()
+    shape = tuple(bike.frequency_response(3.2, [1.0])[0].shape)
+    P = loop.generalized_plant(bike, 3.2, loop.H_FW_THESIS)
+    return Evidence(shape[0] != 4,
+                    f"H_yf has shape {shape} (outputs phi, delta: C = [0 I] of eq 2-9), so a 1x4 selector cannot "
+                    f"multiply it; the generalized plant has outputs {list(P.output_labels)}",
+                    {"H_yf_shape": list(shape), "plant_outputs": list(P.output_labels)})
+
+
+@erratum(id="davis-matrices-digits", location="§3-1-2 (M0, C1, K0, K2)", chapter="system_description",
+         printed="M0[1,1] = 131.5085, K0[1,1] = -116.19, C1[2,2] = 1.6022, ...",
+         used="matrices computed from the benchmark parameters stored in run 105", needs_data=True)
+def _davis_matrices_digits():
+    from bikeid_core.design import experiment as design
+    from bikeid_core.models import whipple
+
+    run = _inputs._run(105)
+    davis = whipple.WhippleModel.from_parameters(run.parameters)
+    rel, beyond = {}, 0
+    for name, printed in design.THESIS_MATRICES.items():
+        ours = getattr(davis, name)
+        nz = printed != 0
+        rel[name] = float(np.max(np.abs((ours[nz] - printed[nz]) / printed[nz])))
+        # half a unit of the last printed digit (5 significant digits)
+        half_ulp = 0.5 * 10.0 ** (np.floor(np.log10(np.abs(printed[nz]))) - 4)
+        beyond += int(np.sum(np.abs(ours[nz] - printed[nz]) > half_ulp))
+    return Evidence(beyond > 0,
+                    f"{beyond} non-zero entries differ from the printed ones by more than their rounding, largest "
+                    f"relative difference {max(rel.values()):.1e} (M[1,1] = {davis.M[0, 0]:.4f} vs 131.5085); the "
+                    "digits cannot be reproduced from the parameters stored with run 105",
+                    {"max_rel_diff": rel, "entries_beyond_rounding": beyond, "M11": davis.M[0, 0]})
+
+
+@erratum(id="tiny-delay-instability", location="§4-2-2 (text before eq 4-42)", chapter="system_description",
+         printed="Even for tiny time delays tau_d = 1e-6 the system destabilized",
+         used="delay as Padé (eq 4-42, order 2 or 6) or exact sample delay in a state-space loop")
+def _tiny_delay():
+    from bikeid_core.design import experiment as design
+    from bikeid_core.models import loop
+    from bikeid_core.models.rider import RiderGains, RiderModel
+
+    bike = design.thesis_bicycle()
+    max_re = {}
+    for v, row in design.THESIS_TABLE_4_1.items():
+        g = RiderGains(**row)
+        max_re[str(v)] = {
+            "none": float(loop.closed_loop_poles(bike, v, RiderModel(g), loop.H_FW_THESIS).real.max()),
+            "pade2": float(loop.closed_loop_poles(bike, v, RiderModel(g, tau_d=1e-6, delay="pade", pade_order=2),
+                                                  loop.H_FW_THESIS).real.max())}
+    stable = all(d["pade2"] < 0 for d in max_re.values())
+    return Evidence(stable, "with tau_d = 1e-6 s (Padé 2) the largest real parts of the Table 4-2 loops are "
+                    + ", ".join(f"{d['pade2']:.3f} 1/s at {v} m/s" for v, d in max_re.items())
+                    + " (all stable, equal to the undelayed loop); the reported instability came from the "
+                      "transfer-function computation, not from the model", {"max_real": max_re})
+
+
+@erratum(id="sec-4-3-1-state-count", location="§4-3-1 (Table 4-2)", chapter="system_description",
+         printed="the state has increased from 4 to 7 dimensions (1 integrator, 2 neuromuscular)",
+         used="as printed")
+def _state_count():
+    from bikeid_core.design import experiment as design
+    from bikeid_core.models import loop
+    from bikeid_core.models.rider import RiderGains, RiderModel
+
+    bike = design.thesis_bicycle()
+    n = {str(v): int(loop.closed_loop_poles(bike, v, RiderModel(RiderGains(**row)), loop.H_FW_THESIS).size)
+         for v, row in design.THESIS_TABLE_4_1.items()}
+    return Evidence(any(k != 7 for k in n.values()),
+                    f"dismissed: the closed loops of the three selected models have {sorted(set(n.values()))} "
+                    "states (4 bicycle + 1 steer integrator + 2 lag), as the text says", {"n_states": n})
+
+
+@erratum(id="sec-4-3-1-real-part", location="§4-3-1 (eigenvalue analysis)", chapter="system_description",
+         printed="The positive part of the resulting eigenvalues are all negative, which indicates stability",
+         used="the real parts of the eigenvalues are all negative")
+def _real_part():
+    res = _table_4_2_errors(1 / math.sqrt(2))
+    mx = max(r["max_real"] for r in res.values())
+    return Evidence(mx < 0, f"editorial: stability is about the real parts; the largest real part of the three "
+                            f"Table 4-2 loops is {mx:.3f} 1/s (Table 4-2: -0.99 1/s)", {"max_real": mx})

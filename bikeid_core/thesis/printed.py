@@ -1,0 +1,135 @@
+"""Every value the thesis prints that the book compares with: one module, one key scheme.
+
+de Lange (2011), *Rider control identification in bicycling -- a preliminary analysis*, MSc
+thesis, TU Delft. Each constant names its location in the thesis (section, equation, table or
+figure). These are **reference values**: the science computes its own numbers and the report
+layer (:mod:`bikeid_core.report`) and the errata (:mod:`bikeid_core.thesis.errata`) set them
+side by side. Nothing in the package computes *from* these values except where the thesis's
+own printed input is the model input (for example the printed matrices of section 3-1-2 as an
+alternative bicycle, or the printed ``H_fw`` of eq 3-1); that use is stated where it happens.
+
+Key scheme: the thesis's measured experiments are keyed by their **run id** (``int``):
+:data:`SPEED` gives each run's speed (m/s). Nothing here imports from the package, so every
+layer may read it.
+
+Examples
+--------
+>>> SPEED[105]
+3.2
+>>> TABLE_4_1[105]["tau0"][0][0]["k_phi_p"]
+81.41
+"""
+from __future__ import annotations
+
+import numpy as np
+
+# ============================================================ experiments (key scheme)
+#: Run id -> speed (m/s) of the thesis's three identified runs (Table 4-1, Table 4-2).
+SPEED = {105: 3.2, 282: 4.3, 285: 7.4}
+
+# ============================================================ chapter 2/3: system description, data
+#: Section 3-1-2: the Davis bicycle+rider matrices as printed (M in kg m^2, C1 in kg m^2/s per
+#: m/s, K0 in kg m^2/s^2, K2 in kg m^2/s^2 per (m/s)^2), state order [phi, delta].
+MATRICES_3_1_2 = {
+    "M": np.array([[131.5085, 2.6812], [2.6812, 0.2495]]),
+    "C1": np.array([[0.0, 42.748], [-0.31806, 1.6022]]),
+    "K0": np.array([[-116.19, -2.7633], [-2.7633, -0.94874]]),
+    "K2": np.array([[0.0, 102.02], [0.0, 2.5001]]),
+}
+for _m in MATRICES_3_1_2.values():
+    _m.setflags(write=False)
+
+#: Eq 3-1: lateral pull force to generalized forces, [T_phi, T_delta] per N (m).
+H_FW_EQ_3_1 = np.array([0.91, 0.014408])
+H_FW_EQ_3_1.setflags(write=False)
+
+# (section kept apart for chapter 2 additions)
+
+
+# ============================================================ chapter 4: identification
+#: Column order of Table 4-1 (the eight gains of eq 2-20, as printed).
+TABLE_4_1_COLUMNS = ("k_phi_p", "k_phi_i", "k_phi_d", "k_phi_dd",
+                     "k_delta_p", "k_delta_i", "k_delta_d", "k_delta_dd")
+
+
+def _row(v):
+    return dict(zip(TABLE_4_1_COLUMNS, v))
+
+
+#: Thesis Table 4-1 (gains in N m/rad, N m/(rad s), N m s/rad, N m s^2/rad; VAF %).
+#: ``None`` marks a gain that was removed (fixed to zero). Reference values only:
+#: they are shown beside ours and used by the tests, never as starting points.
+TABLE_4_1 = {
+    105: {
+        "v": 3.2,
+        "tau0": [
+            (_row([81.41, -7.68, 57.99, -1.98, -8.10, 182.73, -6.98, -0.21]), 97.56),
+            (_row([79.48, None, 57.50, -2.00, -8.19, 177.40, -6.99, -0.20]), 97.56),
+            (_row([54.66, None, 50.20, -0.87, None, 147.99, -5.30, -0.13]), 97.33),
+            (_row([52.18, None, 43.51, None, None, 131.94, -3.97, -0.14]), 97.09),
+            (_row([36.81, None, 32.99, None, None, 89.45, -3.25, None]), 94.24),
+            (_row([None, None, 32.80, None, None, 90.91, -1.72, None]), 0.00),
+        ],
+        "pade": [
+            (_row([67.32, -11.18, 48.26, 0.13, -2.69, 151.70, -4.99, -0.27]), 97.73),
+            (_row([69.15, -9.87, 49.03, None, -3.41, 153.84, -5.18, -0.27]), 97.73),
+            (_row([66.53, None, 48.41, None, -3.38, 147.06, -5.17, -0.27]), 97.71),
+            (_row([57.92, None, 49.67, None, None, 146.22, -5.22, -0.24]), 97.52),
+            (_row([-18.19, None, 53.42, None, None, 350.97, -3.47, None]), 0.00),
+        ],
+        "selected": {"tau0": 4, "pade": 3},
+    },
+    282: {
+        "v": 4.3,
+        "tau0": [
+            (_row([44.93, -56.22, 39.65, 1.16, 16.25, 277.79, -3.10, -0.05]), 99.31),
+            (_row([29.98, -40.27, 33.78, 1.60, 21.72, 222.31, -2.05, None]), 99.26),
+            (_row([29.58, None, 33.79, 1.26, 17.08, 195.40, -2.74, None]), 98.75),
+            (_row([299.44, None, 0.87, None, -54.16, -446.57, -16.06, None]), 0.00),
+        ],
+        "selected": {"tau0": 2},
+    },
+    285: {
+        "v": 7.4,
+        "tau0": [
+            (_row([97.95, -128.03, 58.78, -0.63, -30.42, 1424.31, -14.10, -0.19]), 96.15),
+            (_row([77.81, -108.86, 51.84, None, -1.34, 1230.16, -11.43, -0.13]), 96.12),
+            (_row([76.54, -108.23, 51.83, None, None, 1226.80, -11.44, -0.12]), 96.11),
+            (_row([62.40, -42.25, 42.19, None, None, 886.86, -10.34, None]), 95.25),
+            (_row([59.20, None, 41.56, None, None, 816.11, -10.56, None]), 95.06),
+            (_row([None, None, 68.98, None, None, 1372.49, -19.47, None]), 0.00),
+        ],
+        "selected": {"tau0": 4},
+    },
+}
+
+#: Thesis Table 4-1, the tau_d = 0 rows, by speed (m/s, as str): a list of
+#: ``(gains in GAIN_NAMES order, VAF in %)``; blank cells of the table are 0.
+#: Derived from :data:`TABLE_4_1`.
+
+
+#: Thesis Table 4-2: closed-loop eigenvalues (1/s) of the selected reduced rider models
+#: (tau_d = 0) by run id, as printed: the real pole, then one of each complex pair.
+TABLE_4_2_PRINTED = {105: [-22.76, -1.70 + 11.53j, -1.40 + 5.25j, -1.16 + 2.60j],
+                     282: [-25.08, -2.31 + 13.12j, -1.88 + 5.76j, -0.99 + 2.99j],
+                     285: [-36.57, -2.18 + 17.86j, -1.93 + 7.26j, -1.27 + 2.91j]}
+#: Table 4-2 with each complex pole preceded by its conjugate, shape (7,) per run.
+TABLE_4_2 = {run: np.array([p[0]] + [z for q in p[1:] for z in (q.conjugate(), q)])
+             for run, p in TABLE_4_2_PRINTED.items()}
+
+# (section kept apart for chapter 4 additions)
+
+
+# ============================================================ chapter 5: experiment design and appendix B
+
+# (section kept apart for chapter 5 / appendix B additions)
+
+
+# ============================================================ chapter 6: perturbators
+
+# (section kept apart for chapter 6 additions)
+
+
+# ============================================================ appendices A, C, D, E
+
+# (section kept apart for appendix additions)

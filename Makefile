@@ -32,7 +32,7 @@ env: $(STAMP)
 
 lock:
 	test -x .venv-lock/bin/uv || ($(PYTHON) -m venv .venv-lock && .venv-lock/bin/pip install --quiet uv)
-	.venv-lock/bin/uv pip compile pyproject.toml --extra book --extra test --extra interactive \
+	.venv-lock/bin/uv pip compile pyproject.toml --extra book --extra test --extra interactive --extra dask \
 		--generate-hashes --python-version 3.11 -o environment.lock
 
 # jupytext copies of the MyST notebooks, for nbmake (gitignored folder _nb/)

@@ -27,6 +27,8 @@ def to_jsonable(obj: Any) -> Any:
     >>> to_jsonable({"a": np.array([1.0, 2.0]), "z": 1 + 2j})
     {'a': [1.0, 2.0], 'z': [1.0, 2.0]}
     """
+    if hasattr(type(obj), "__results__"):  # e.g. report.missing.Unavailable
+        return to_jsonable(obj.__results__())
     if isinstance(obj, dict):
         return {str(k): to_jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):

@@ -20,7 +20,7 @@ from pathlib import Path
 TIMING = re.compile(r"(elapsed|timing|bench|wall|runtime|^time_s$|cpu_s$)", re.I)
 
 
-def _walk(a, b, path, out, rtol):
+def _walk(a, b, path, out, rtol, numbers_only=False):
     if TIMING.search(path.rsplit("/", 1)[-1].split("[")[0]):
         return
     if isinstance(a, dict):
@@ -31,7 +31,7 @@ def _walk(a, b, path, out, rtol):
             if k not in b:
                 out.append(f"{path}/{k}: missing after")
             else:
-                _walk(a[k], b[k], f"{path}/{k}", out, rtol)
+                _walk(a[k], b[k], f"{path}/{k}", out, rtol, numbers_only)
         return
     if isinstance(a, list):
         if not isinstance(b, list) or len(a) != len(b):
@@ -39,7 +39,9 @@ def _walk(a, b, path, out, rtol):
                        f"{len(b) if isinstance(b, list) else ''}")
             return
         for i, (x, y) in enumerate(zip(a, b)):
-            _walk(x, y, f"{path}[{i}]", out, rtol)
+            _walk(x, y, f"{path}[{i}]", out, rtol, numbers_only)
+        return
+    if isinstance(a, str) and numbers_only:
         return
     if isinstance(a, bool) or isinstance(a, str) or a is None:
         if a != b:
@@ -52,7 +54,7 @@ def _walk(a, b, path, out, rtol):
         out.append(f"{path}: {a!r} -> {b!r} (rel {abs(a - b) / max(abs(a), 1e-300):.2e})")
 
 
-def compare(before: Path, after: Path, rtol: float = 1e-9) -> list[str]:
+def compare(before: Path, after: Path, rtol: float = 1e-9, numbers_only: bool = False) -> list[str]:
     """Return the differences between two results folders (empty list: identical)."""
     out = []
     for f in sorted(before.glob("*.json")):
@@ -60,7 +62,7 @@ def compare(before: Path, after: Path, rtol: float = 1e-9) -> list[str]:
         if not g.exists():
             out.append(f"{f.name}: missing after")
             continue
-        _walk(json.loads(f.read_text()), json.loads(g.read_text()), f.stem, out, rtol)
+        _walk(json.loads(f.read_text()), json.loads(g.read_text()), f.stem, out, rtol, numbers_only)
     return out
 
 
@@ -69,8 +71,9 @@ def main(argv=None) -> int:
     ap.add_argument("before", type=Path)
     ap.add_argument("after", type=Path)
     ap.add_argument("--rtol", type=float, default=1e-9)
+    ap.add_argument("--numbers-only", action="store_true", help="ignore changed strings (prose)")
     args = ap.parse_args(argv)
-    diffs = compare(args.before, args.after, args.rtol)
+    diffs = compare(args.before, args.after, args.rtol, args.numbers_only)
     for d in diffs:
         print(d)
     new = sorted(p.name for p in args.after.glob("*.json") if not (args.before / p.name).exists())

@@ -13,12 +13,12 @@ True
 >>> ERRATA["eq-5-6-N-T-fs"].location
 'eq 5-6'
 """
-from bikeid_core.thesis.errata.registry import (ERRATA, Erratum, Evidence, check, check_all, erratum,
+from bikeid_core.thesis.errata.registry import (ERRATA, Erratum, Evidence, check, check_all, erratum, for_chapter,
                                                 key_numbers, status, to_records)
 # registration order = order on the errata page
 from bikeid_core.thesis.errata import (system_description, fir_identification, parametric_fitting,  # noqa: F401
                                        covariance, experiment_design, perturbators, conclusions,
                                        lunteren_stassen, double_pendulum, sensors)
 
-__all__ = ["Erratum", "Evidence", "ERRATA", "erratum", "check", "check_all", "status", "to_records",
+__all__ = ["Erratum", "Evidence", "ERRATA", "erratum", "check", "check_all", "for_chapter", "status", "to_records",
            "key_numbers"]

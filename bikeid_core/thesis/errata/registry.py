@@ -44,6 +44,7 @@ __all__ = [
     "status",
     "to_records",
     "key_numbers",
+    "for_chapter",
 ]
 
 
@@ -300,3 +301,45 @@ def key_numbers(numbers: dict, max_items: int = 6) -> str:
             items.append((k, fmt(v)))
     kept = [(k, v) for k, v in items if v is not None][:max_items]
     return "; ".join(f"{k} = {v}" for k, v in kept)
+
+
+def for_chapter(chapter: str, include_data: bool = True) -> list[dict]:
+    """Check and return the errata of one chapter, as records for ``results/<chapter>.json``.
+
+    This is how a chapter shows its errata: the registry is the only place an erratum is
+    written, the notebook asks for its chapter's items.
+
+    Parameters
+    ----------
+    chapter : str
+        Results name of the chapter (``"parametric_fitting"``, the ``chapter`` of :class:`Erratum`).
+    include_data : bool
+        False: checks that need measured data are reported "not checked".
+
+    Returns
+    -------
+    list of dict
+        One record per erratum in registry order, keys ``id, location, printed, used,
+        confirmed, status, evidence, numbers, chapter``.
+
+    Raises
+    ------
+    ValueError
+        No erratum is registered for ``chapter``.
+
+    Examples
+    --------
+    >>> [r["id"] for r in for_chapter("input_signals")][:1]
+    ['app-b-sampling-rate']
+    """
+    ids = [eid for eid, e in ERRATA.items() if e.chapter == chapter]
+    if not ids:
+        known = sorted({e.chapter for e in ERRATA.values()})
+        raise ValueError(f"no errata registered for chapter {chapter!r}; chapters: {', '.join(known)}")
+    out = []
+    for eid in ids:
+        e, ev = ERRATA[eid], check(eid, include_data=include_data)
+        out.append({"id": eid, "location": e.location, "printed": e.printed, "used": e.used,
+                    "confirmed": ev.confirmed, "status": ev.status, "evidence": ev.summary,
+                    "numbers": ev.numbers, "chapter": e.chapter})
+    return out

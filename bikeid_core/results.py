@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from bikeid_core.config import results_dir
+from bikeid_core.files import write_text
 
 __all__ = ["to_jsonable", "write_results", "read_results"]
 
@@ -71,8 +72,8 @@ def write_results(chapter: str, data: dict) -> Path:
     if not chapter or "/" in chapter:
         raise ValueError(f"invalid chapter name {chapter!r}")
     path = results_dir() / f"{chapter}.json"
-    path.write_text(json.dumps(to_jsonable(data), indent=2, sort_keys=True) + "\n")
-    return path
+    # atomic: a killed process or a racing reader never sees a truncated file
+    return write_text(path, json.dumps(to_jsonable(data), indent=2, sort_keys=True) + "\n", overwrite=True)
 
 
 def read_results(chapter: str) -> dict:

@@ -27,7 +27,7 @@ import numpy as np
 #: Run id -> speed (m/s) of the thesis's three identified runs (Table 4-1, Table 4-2).
 SPEED = {105: 3.2, 282: 4.3, 285: 7.4}
 
-# ============================================================ chapter 2/3: system description, data
+# ============================================================ chapter 2: system description
 #: Section 3-1-2: the Davis bicycle+rider matrices as printed (M in kg m^2, C1 in kg m^2/s per
 #: m/s, K0 in kg m^2/s^2, K2 in kg m^2/s^2 per (m/s)^2), state order [phi, delta].
 MATRICES_3_1_2 = {
@@ -46,7 +46,17 @@ H_FW_EQ_3_1.setflags(write=False)
 # (section kept apart for chapter 2 additions)
 
 
-# ============================================================ chapter 4: identification
+# ============================================================ chapter 3: experimental data
+
+# (section kept apart for chapter 3 additions)
+
+
+# ============================================================ chapter 4: FIR identification
+
+# (section kept apart for chapter 4 FIR additions)
+
+
+# ============================================================ chapter 4: parametric identification
 #: Column order of Table 4-1 (the eight gains of eq 2-20, as printed).
 TABLE_4_1_COLUMNS = ("k_phi_p", "k_phi_i", "k_phi_d", "k_phi_dd",
                      "k_delta_p", "k_delta_i", "k_delta_d", "k_delta_dd")
@@ -130,6 +140,16 @@ TABLE_4_2 = {run: np.array([p[0]] + [z for q in p[1:] for z in (q.conjugate(), q
 # (section kept apart for chapter 6 additions)
 
 
-# ============================================================ appendices A, C, D, E
+# ============================================================ appendices A, C, E
 
-# (section kept apart for appendix additions)
+# (section kept apart for appendix A, C, E additions)
+
+
+# ============================================================ appendix D: covariance
+
+# (section kept apart for appendix D additions)
+
+
+# ============================================================ chapter 8: conclusions and recommendations
+
+# (section kept apart for chapter 8 additions)

@@ -1,0 +1,252 @@
+"""Rider gains against forward speed: power-law and constant models with stated uncertainty.
+
+The fifteen runs of Schwab et al. (2013) give each gain at five speeds (three runs each).
+For one gain ``k`` with a fixed sign the model is the power law
+
+.. math:: |k(v)| = a\\,v^{b}, \\qquad \\ln|k| = \\ln a + b \\ln v + \\varepsilon,
+
+fitted by ordinary least squares in log-log coordinates (a multiplicative error: the scatter
+of the gains grows with their size). The exponent's 95 % interval uses Student's t with
+``n - 2`` degrees of freedom; :func:`exponent_test` tests a given exponent (``b = 2`` for the
+heading-control argument for ``k_delta_i``, ``b = 0`` for "no speed dependence").
+Independently of any model, :func:`speed_anova` asks whether the five group means differ at
+all (one-way analysis of variance on ``ln|k|``), and :func:`gain_trends` puts the tests
+together and picks the model per gain: the power law when ``b = 0`` is rejected at level
+``alpha``, else a constant (the mean with its standard error).
+
+References
+----------
+Schwab, de Lange, Happee & Moore (2013), the table of identified gains.
+Montgomery & Runger, *Applied statistics and probability for engineers*, ch. 11 and 13
+(regression and one-way ANOVA).
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.stats
+
+from bikeid_core import validate
+
+__all__ = [
+    "power_law_fit",
+    "exponent_test",
+    "speed_anova",
+    "gain_trends",
+    "power_law",
+]
+
+
+def power_law_fit(v, k) -> dict:
+    """Fit ``|k| = a v^b`` by least squares on ``ln|k|`` against ``ln v``.
+
+    Parameters
+    ----------
+    v : array_like, shape (n,)
+        Forward speeds (m/s), > 0, at least three distinct values.
+    k : array_like, shape (n,)
+        Gains (any unit), all non-zero and of one sign.
+
+    Returns
+    -------
+    dict
+        ``a`` (unit of k at 1 m/s, with the sign of k), ``b`` (-), ``se_b``, ``ci95_b``
+        (lo, hi), ``se_ln_a``, ``ci95_a`` (lo, hi, with the sign of k), ``cov`` (2x2
+        covariance of ``[ln|a|, b]``), ``s_ln`` (residual standard deviation of ln|k|),
+        ``r2``, ``n``, ``dof``, ``sign`` (+1 or -1).
+
+    Raises
+    ------
+    ValueError
+        For non-positive speeds, zero gains or mixed signs, fewer than three distinct speeds.
+
+    References
+    ----------
+    Least squares in log-log coordinates (Montgomery & Runger, ch. 11).
+
+    Examples
+    --------
+    >>> v = np.array([1.0, 2.0, 4.0, 8.0])
+    >>> fit = power_law_fit(v, 3.0 * v**2)
+    >>> round(fit["a"], 6), round(fit["b"], 6)
+    (3.0, 2.0)
+    """
+    v = validate.finite_array("v", v, ndim=1)
+    k = validate.finite_array("k", k, ndim=1)
+    if v.shape != k.shape:
+        raise ValueError(f"v and k must have the same length, got {v.size} and {k.size}")
+    if np.any(v <= 0):
+        raise ValueError(f"v (m/s) must be > 0 for a power law, got min {v.min()}")
+    if np.any(k == 0) or not (np.all(k > 0) or np.all(k < 0)):
+        raise ValueError("k must be non-zero and of one sign for a power law, got "
+                         f"{int(np.sum(k > 0))} positive, {int(np.sum(k < 0))} negative, "
+                         f"{int(np.sum(k == 0))} zero")
+    if np.unique(v).size < 3:
+        raise ValueError(f"need at least three distinct speeds, got {np.unique(v).size}")
+    sign = 1.0 if k[0] > 0 else -1.0
+    x, y = np.log(v), np.log(np.abs(k))
+    X = np.column_stack([np.ones_like(x), x])
+    coef, *_ = np.linalg.lstsq(X, y, rcond=None)
+    r = y - X @ coef
+    n = v.size
+    dof = n - 2
+    s2 = float(r @ r) / dof
+    cov = s2 * np.linalg.inv(X.T @ X)
+    t = scipy.stats.t.ppf(0.975, dof)
+    se = np.sqrt(np.diag(cov))
+    ln_a, b = coef
+    ss_tot = float(np.sum((y - y.mean()) ** 2))
+    return {"a": sign * float(np.exp(ln_a)), "b": float(b), "se_b": float(se[1]),
+            "ci95_b": (float(b - t * se[1]), float(b + t * se[1])), "se_ln_a": float(se[0]),
+            "ci95_a": tuple(sorted((sign * float(np.exp(ln_a - t * se[0])), sign * float(np.exp(ln_a + t * se[0]))))),
+            "cov": cov, "s_ln": float(np.sqrt(s2)), "r2": 1.0 - float(r @ r) / ss_tot if ss_tot > 0 else 1.0,
+            "n": int(n), "dof": int(dof), "sign": int(sign)}
+
+
+def power_law(fit: dict, v) -> np.ndarray:
+    """Evaluate a fitted power law ``a v^b``.
+
+    Parameters
+    ----------
+    fit : dict
+        Output of :func:`power_law_fit` (keys ``a``, ``b``).
+    v : array_like
+        Speeds (m/s), > 0.
+
+    Returns
+    -------
+    ndarray
+        Gains, same shape as ``v`` (unit of the fitted gain).
+
+    Examples
+    --------
+    >>> power_law({"a": 2.0, "b": 2.0}, [1.0, 3.0]).tolist()
+    [2.0, 18.0]
+    """
+    v = np.asarray(v, dtype=float)
+    if np.any(~np.isfinite(v)) or np.any(v <= 0):
+        raise ValueError("v (m/s) must be finite and > 0")
+    return fit["a"] * v ** fit["b"]
+
+
+def exponent_test(fit: dict, b0: float) -> dict:
+    """Two-sided t test of ``b = b0`` for a fitted power law.
+
+    Parameters
+    ----------
+    fit : dict
+        Output of :func:`power_law_fit`.
+    b0 : float
+        Hypothesised exponent (-).
+
+    Returns
+    -------
+    dict
+        ``b0``, ``t`` (-), ``p`` (two-sided p-value), ``dof``.
+
+    Examples
+    --------
+    >>> exponent_test({"b": 2.5, "se_b": 0.25, "dof": 13}, 2.0)["t"]
+    2.0
+    """
+    b0 = validate.real("b0", b0)
+    t = (fit["b"] - b0) / fit["se_b"] if fit["se_b"] > 0 else (0.0 if fit["b"] == b0 else np.inf)
+    p = 2.0 * scipy.stats.t.sf(abs(t), fit["dof"])
+    return {"b0": b0, "t": float(t), "p": float(p), "dof": int(fit["dof"])}
+
+
+def speed_anova(v, k, groups=None) -> dict:
+    """One-way ANOVA of ``ln|k|`` across speed groups: do the group means differ at all?
+
+    Parameters
+    ----------
+    v : array_like, shape (n,)
+        Group label of each run (e.g. the nominal speed, m/s).
+    k : array_like, shape (n,)
+        Gains, non-zero, one sign.
+    groups : sequence, optional
+        Group labels to use (default: the distinct values of ``v``); each needs >= 2 runs.
+
+    Returns
+    -------
+    dict
+        ``F`` (-), ``p``, ``dof`` (between, within), ``group_mean`` (dict label -> mean of k),
+        ``group_sd`` (dict label -> sample standard deviation of k).
+
+    Examples
+    --------
+    >>> out = speed_anova([1, 1, 2, 2], [1.0, 1.1, 2.0, 2.1])
+    >>> bool(out["p"] < 0.05)
+    True
+    """
+    v = validate.finite_array("v", v, ndim=1)
+    k = validate.finite_array("k", k, ndim=1)
+    if v.shape != k.shape:
+        raise ValueError(f"v and k must have the same length, got {v.size} and {k.size}")
+    if np.any(k == 0) or not (np.all(k > 0) or np.all(k < 0)):
+        raise ValueError("k must be non-zero and of one sign")
+    labels = sorted(set(v.tolist())) if groups is None else list(groups)
+    y = np.log(np.abs(k))
+    samples = [y[v == g] for g in labels]
+    if any(s.size < 2 for s in samples):
+        raise ValueError(f"each group needs at least two runs, got sizes {[s.size for s in samples]}")
+    F, p = scipy.stats.f_oneway(*samples)
+    return {"F": float(F), "p": float(p), "dof": (len(samples) - 1, int(y.size - len(samples))),
+            "group_mean": {float(g): float(np.mean(k[v == g])) for g in labels},
+            "group_sd": {float(g): float(np.std(k[v == g], ddof=1)) for g in labels}}
+
+
+def gain_trends(table, gains=("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"), *, speed="speed_m_s",
+                group="speed_group", alpha: float = 0.05, b_heading: float = 2.0) -> dict:
+    """Speed models of each gain: power law, tests of ``b = 0`` and ``b = 2``, ANOVA, choice.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        One row per run, with the speed, group and gain columns
+        (:func:`bikeid_core.data.published.read_schwab2013`).
+    gains : sequence of str, optional
+        Gain columns to model.
+    speed, group : str, optional
+        Column names of the measured speed (m/s) and the speed group.
+    alpha : float, optional
+        Test level (default 0.05).
+    b_heading : float, optional
+        Exponent of the heading-control argument, tested for every gain (default 2).
+
+    Returns
+    -------
+    dict
+        Per gain: ``power_law`` (:func:`power_law_fit` without ``cov``), ``test_b0``,
+        ``test_heading`` (:func:`exponent_test`), ``anova`` (:func:`speed_anova`),
+        ``constant`` (``mean``, ``se``, ``ci95``), ``model`` (``"power law"`` or
+        ``"constant"``) and ``speed_dependent`` (bool: ``b = 0`` rejected at ``alpha``).
+
+    Examples
+    --------
+    >>> from bikeid_core.data.published import read_schwab2013
+    >>> tr = gain_trends(read_schwab2013())
+    >>> tr["k_delta_i"]["model"]
+    'power law'
+    """
+    alpha = validate.real("alpha", alpha, 0.0, 1.0, lo_open=True, hi_open=True)
+    out = {}
+    for name in gains:
+        if name not in table.columns:
+            raise ValueError(f"gain column {name!r} not in the table; columns: {list(table.columns)}")
+        v = table[speed].to_numpy(float)
+        k = table[name].to_numpy(float)
+        fit = power_law_fit(v, k)
+        t0 = exponent_test(fit, 0.0)
+        th = exponent_test(fit, b_heading)
+        an = speed_anova(table[group].to_numpy(float), k)
+        n = k.size
+        se = float(np.std(k, ddof=1) / np.sqrt(n))
+        tq = scipy.stats.t.ppf(0.975, n - 1)
+        dep = bool(t0["p"] < alpha)
+        out[name] = {"power_law": {key: val for key, val in fit.items() if key != "cov"},
+                     "cov_ln_a_b": fit["cov"].tolist(),
+                     "test_b0": t0, "test_heading": th, "anova": an,
+                     "constant": {"mean": float(np.mean(k)), "se": se,
+                                  "ci95": (float(np.mean(k) - tq * se), float(np.mean(k) + tq * se))},
+                     "model": "power law" if dep else "constant", "speed_dependent": dep}
+    return out

@@ -317,8 +317,8 @@ def _identify_standin(run, *, model=STUDY_GAINS, delay="none", seed=0, n_boot=10
     base, _ = _standin_base()
     prob = base.with_(v=run.speed, w=run.w, target=run.delta, measured=run.delta)
     free = tuple(model)
-    theta0 = fit.initial_gains(prob, seed, free, n_candidates=2000, n_evaluate=10, magnitude=(0.1, 1000.0))
-    res = fit.fit_gains(prob, theta0, free)
+    res, _ = fit.best_of_seeds(prob, free, seeds=(seed, seed + 1), n_candidates=1000, n_evaluate=10,
+                               magnitude=(0.1, 1000.0))
     if not res.stable:
         raise ValueError("stand-in identification ended unstable")
     P = uncertainty.covariance_jacobian(res.residual, res.jacobian)

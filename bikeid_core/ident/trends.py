@@ -33,6 +33,7 @@ __all__ = [
     "speed_anova",
     "gain_trends",
     "power_law",
+    "within_group_scatter",
 ]
 
 
@@ -249,4 +250,39 @@ def gain_trends(table, gains=("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"), *
                      "constant": {"mean": float(np.mean(k)), "se": se,
                                   "ci95": (float(np.mean(k) - tq * se), float(np.mean(k) + tq * se))},
                      "model": "power law" if dep else "constant", "speed_dependent": dep}
+    return out
+
+
+def within_group_scatter(table, gains=("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"), *,
+                         group="speed_group") -> dict:
+    """Pooled within-speed-group standard deviation of ``ln|k|``: the run-to-run relative scatter.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        One row per run with the group and gain columns.
+    gains : sequence of str, optional
+        Gain columns.
+    group : str, optional
+        Group column.
+
+    Returns
+    -------
+    dict
+        Gain -> pooled standard deviation of ``ln|k|`` (-, about the relative scatter),
+        ``sqrt(sum of within-group squared deviations / (n - n_groups))``.
+
+    Examples
+    --------
+    >>> from bikeid_core.data.published import read_schwab2013
+    >>> s = within_group_scatter(read_schwab2013())
+    >>> 0.0 < s["k_delta_i"] < s["k_phi_p"]
+    True
+    """
+    out = {}
+    for name in gains:
+        y = np.log(np.abs(table[name].to_numpy(float)))
+        g = table[group].to_numpy(float)
+        ss = sum(float(np.sum((y[g == u] - y[g == u].mean()) ** 2)) for u in np.unique(g))
+        out[name] = float(np.sqrt(ss / (y.size - np.unique(g).size)))
     return out

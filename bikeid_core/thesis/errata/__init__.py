@@ -19,6 +19,7 @@ from bikeid_core.thesis.errata.registry import (ERRATA, Erratum, Evidence, check
 from bikeid_core.thesis.errata import (system_description, fir_identification, parametric_fitting,  # noqa: F401
                                        covariance, experiment_design, perturbators, conclusions,
                                        lunteren_stassen, double_pendulum, sensors)
+from bikeid_core.thesis.errata import speed_dependence  # noqa: F401,E402
 
 __all__ = ["Erratum", "Evidence", "ERRATA", "erratum", "check", "check_all", "for_chapter", "status", "to_records",
            "key_numbers"]

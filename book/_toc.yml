@@ -11,6 +11,7 @@ parts:
       - file: notebooks/04_parametric_fitting
       - file: notebooks/05_experiment_design
       - file: notebooks/06_perturbators
+      - file: notebooks/07_speed_dependence
   - caption: Appendices
     chapters:
       - file: notebooks/a_lunteren_stassen

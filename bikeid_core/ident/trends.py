@@ -34,6 +34,7 @@ __all__ = [
     "gain_trends",
     "power_law",
     "within_group_scatter",
+    "power_law_bands",
 ]
 
 
@@ -285,4 +286,48 @@ def within_group_scatter(table, gains=("k_phi_p", "k_phi_d", "k_delta_i", "k_del
         g = table[group].to_numpy(float)
         ss = sum(float(np.sum((y[g == u] - y[g == u].mean()) ** 2)) for u in np.unique(g))
         out[name] = float(np.sqrt(ss / (y.size - np.unique(g).size)))
+    return out
+
+
+def power_law_bands(tr: dict, v) -> dict:
+    """Fitted curve and 95 % band of the mean curve for each power-law gain.
+
+    Parameters
+    ----------
+    tr : dict
+        :func:`gain_trends` output.
+    v : array_like, shape (m,)
+        Speeds (m/s), > 0.
+
+    Returns
+    -------
+    dict
+        Gain -> ``(curve, lower, upper)`` arrays of shape (m,); for a gain whose model is a
+        constant, the mean and its 95 % interval.
+
+    Examples
+    --------
+    >>> from bikeid_core.data.published import read_schwab2013
+    >>> b = power_law_bands(gain_trends(read_schwab2013()), [3.0])
+    >>> bool(b["k_delta_i"][1][0] < b["k_delta_i"][0][0] < b["k_delta_i"][2][0])
+    True
+    """
+    v = np.asarray(v, dtype=float)
+    if np.any(~np.isfinite(v)) or np.any(v <= 0):
+        raise ValueError("v (m/s) must be finite and > 0")
+    out = {}
+    for name, d in tr.items():
+        if d["model"] == "constant":
+            c = d["constant"]
+            out[name] = (np.full(v.shape, c["mean"]), np.full(v.shape, c["ci95"][0]), np.full(v.shape, c["ci95"][1]))
+            continue
+        pl = d["power_law"]
+        cov = np.asarray(d["cov_ln_a_b"])
+        X = np.column_stack([np.ones_like(v), np.log(v)])
+        ln_k = np.log(abs(pl["a"])) + pl["b"] * np.log(v)
+        se = np.sqrt(np.einsum("ij,jk,ik->i", X, cov, X))
+        t = scipy.stats.t.ppf(0.975, pl["dof"])
+        s = pl["sign"]
+        lo, hi = s * np.exp(ln_k - t * se), s * np.exp(ln_k + t * se)
+        out[name] = (s * np.exp(ln_k), np.minimum(lo, hi), np.maximum(lo, hi))
     return out

@@ -35,7 +35,16 @@ __all__ = [
     "lqr_table",
     "appendix_a_lqr",
     "validation_table",
+    "validation_results",
     "chapter_results",
+    "thesis_points",
+    "run105_point",
+    "count_stable",
+    "delay_margin_range",
+    "closed_loop_arrays",
+    "lqr_summary",
+    "lqr_arrays",
+    "pooled_coverage",
 ]
 
 #: Said on every table and figure that uses a bicycle.
@@ -100,8 +109,8 @@ def gains_table(table, run105=None) -> pd.DataFrame:
     pandas.DataFrame
         Index ``source`` / ``run``; columns speed (m/s), the four gains, VAF (%), group.
     """
-    rows = [{"source": "Schwab 2013", "run": int(r.run), "v (m/s)": r.speed_m_s, **{g: r[g] for g in _G4},
-             "VAF (%)": r.vaf_percent, "group (m/s)": r.speed_group} for r in table.itertuples()]
+    rows = [{"source": "Schwab 2013", "run": int(r["run"]), "v (m/s)": r["speed_m_s"], **{g: r[g] for g in _G4},
+             "VAF (%)": r["vaf_percent"], "group (m/s)": r["speed_group"]} for _, r in table.iterrows()]
     for run, t in selected_rows().items():
         rows.append({"source": f"thesis Table 4-1 ({t['n_gains']} gains)", "run": run, "v (m/s)": t["speed"],
                      **{g: t["gains"].get(g, np.nan) for g in _G4}, "VAF (%)": t["vaf"],
@@ -297,6 +306,7 @@ def appendix_a_lqr(speeds) -> pd.DataFrame:
     return pd.DataFrame(rows).T.rename_axis("v (m/s)")
 
 
+@needs_data
 def validation_table(summary: dict) -> pd.DataFrame:
     """Bias, spread and coverage per speed and gain (:func:`bikeid_core.design.validation.summarise`)."""
     rows = []
@@ -306,7 +316,7 @@ def validation_table(summary: dict) -> pd.DataFrame:
                          "spread (%)": e.get("spread_pct"), "coverage Jacobian": e["coverage_jacobian"],
                          "coverage bootstrap": e["coverage_bootstrap"], "runs": e["n_runs"],
                          "failed": e["n_failed"]})
-    return pd.DataFrame(rows).set_index(["v (m/s)", "gain"])
+    return pd.DataFrame(rows).set_index(["v (m/s)", "gain"]).round(2)
 
 
 def chapter_results(table, tr: dict, cl, dm_check, lqr, appendix_a, summary, study_settings: dict,
@@ -366,3 +376,105 @@ def chapter_results(table, tr: dict, cl, dm_check, lqr, appendix_a, summary, stu
         "settings": settings,
         "errata": errata.for_chapter("speed_dependence"),
     }
+
+
+@needs_data
+def validation_results(run, truth: dict, *, n_seeds: int = 3, n_boot: int = 10, remnant_scale: float = 1.0) -> dict:
+    """Run the synthetic validation study (needs run 105 for the remnant and the protocol).
+
+    Parameters
+    ----------
+    run : data.Run
+        Run 105 (only its presence is needed; an ``Unavailable`` is passed through).
+    truth : dict
+        :func:`bikeid_core.design.validation.truth_by_speed`.
+    n_seeds, n_boot : int, optional
+        Synthetic runs per speed; bootstrap replicates per identification.
+    remnant_scale : float, optional
+        Remnant relative to run 105's.
+
+    Returns
+    -------
+    dict
+        ``study`` (:func:`bikeid_core.design.validation.validation_study`), ``summary``
+        (:func:`bikeid_core.design.validation.summarise`) and ``settings`` (with ``time_s``).
+    """
+    study = validation.validation_study(truth, n_seeds=n_seeds, n_boot=n_boot, remnant_scale=remnant_scale)
+    return {"study": study, "summary": validation.summarise(study),
+            "settings": dict(study["settings"], time_s=study["time_s"])}
+
+
+def thesis_points() -> dict:
+    """Thesis Table 4-1 selected models as plot markers: ``{"v": [...], gain: [...]}`` (NaN if removed)."""
+    rows = selected_rows()
+    out = {"v": [r["speed"] for r in rows.values()]}
+    for g in _G4:
+        out[g] = [r["gains"].get(g, np.nan) for r in rows.values()]
+    return out
+
+
+@needs_data
+def run105_point(ours: dict) -> dict:
+    """Run 105 (this book) as a plot marker."""
+    return {"v": [ours["speed"]], **{g: [ours["gains"].get(g, np.nan)] for g in _G4}}
+
+
+@needs_data
+def count_stable(cl: list) -> int:
+    """Number of runs whose closed loop is stable."""
+    return int(sum(c["stable"] for c in cl))
+
+
+@needs_data
+def delay_margin_range(cl: list) -> str:
+    """Range of the delay margins of the stable runs, as text (ms)."""
+    dm = [1e3 * c["delay_margin_s"] for c in cl if c["stable"]]
+    return f"{min(dm):.0f} to {max(dm):.0f} ms" if dm else "none stable"
+
+
+@needs_data
+def closed_loop_arrays(cl: list) -> tuple:
+    """``(speeds, poles list, delay margins)`` for :func:`bikeid_core.plotting.speed.plot_closed_loop_vs_speed`."""
+    return (np.array([c["speed"] for c in cl]), [c["poles"] for c in cl],
+            np.array([c["delay_margin_s"] for c in cl]))
+
+
+@needs_data
+def lqr_summary(fits: list) -> dict:
+    """Headline numbers of the inverse optimal control.
+
+    Returns
+    -------
+    dict
+        ``median_abs_error_pct``, ``max_abs_error_pct`` (over gains and runs),
+        ``n_kalman_optimal``, ``kalman_speeds`` (text), ``kdp_range`` (text, N m/rad).
+    """
+    err = np.array([abs(e) for f in fits for e in f["rel_error"].values()]) * 100.0
+    opt = [f for f in fits if f["kalman"]["optimal"]]
+    kdp = [f["lqr_gains"]["k_delta_p"] for f in fits]
+    speeds = sorted({published.speed_group(f["speed"]) for f in opt})
+    return {"median_abs_error_pct": float(np.median(err)), "max_abs_error_pct": float(err.max()),
+            "n_kalman_optimal": len(opt),
+            "kalman_speeds": (", ".join(f"{v:.1f}" for v in speeds) + " m/s") if speeds else "no speed",
+            "kdp_range": f"{min(kdp):.0f} to {max(kdp):.0f}"}
+
+
+@needs_data
+def lqr_arrays(fits: list) -> tuple:
+    """``(speeds, log10 q per state, determined per state)`` for the weights figure."""
+    v = np.array([f["speed"] for f in fits])
+    q = {s: np.array([f["log10_q"][s] for f in fits]) for s in optimal.STATE_NAMES}
+    d = {s: np.array([f["determined"][s] for f in fits]) for s in optimal.STATE_NAMES}
+    return v, q, d
+
+
+@needs_data
+def pooled_coverage(summary: dict) -> dict:
+    """Pooled coverage over gains and speeds as text, e.g. ``"52 of 60 (87 %)"``."""
+    out = {}
+    for kind in ("jacobian", "bootstrap"):
+        n = sum(p[f"n_{kind}"] for p in summary["pooled"].values())
+        k = sum(round(p[f"coverage_{kind}"] * p[f"n_{kind}"]) for p in summary["pooled"].values()
+                if p[f"coverage_{kind}"] is not None)
+        out[kind] = f"{k} of {n} ({100.0 * k / n:.0f} %)" if n else "no intervals"
+    return out

@@ -112,5 +112,30 @@ def main() -> int:
     return 0
 
 
+def bench_speed_dependence():
+    """Speed-dependence chapter: inverse LQR of the 15 runs and one validation run (needs run 105)."""
+    from bikeid_core.data import published
+    from bikeid_core.data import runs as data
+    from bikeid_core.design import validation
+    from bikeid_core.ident import trends
+    from bikeid_core.report import speed_dependence as rep
+
+    if 105 not in data.available_runs():
+        return {"skipped: run 105 not in the data directory": float("nan")}
+    table = published.read_schwab2013()
+    si = rep.stand_in(data.load_run(105))
+    t0 = time.perf_counter()
+    rep.lqr_fits(table, si, trends.within_group_scatter(table))
+    t_lqr = time.perf_counter() - t0
+    truth = {3.2: validation.truth_by_speed(table)[3.2]}
+    study = validation.validation_study(truth, n_seeds=1, n_boot=8)
+    return {"inverse LQR, 15 runs (s)": t_lqr,
+            f"validation, 1 synthetic run, 8 bootstrap ({study['settings']['functions']}) (s)": study["time_s"],
+            "chapter estimate, 5 speeds x N_SEEDS=2 (s)": 10 * study["time_s"] + t_lqr}
+
+
+SECTIONS.append(("Speed dependence (chapter 7)", bench_speed_dependence))
+
+
 if __name__ == "__main__":
     raise SystemExit(main())

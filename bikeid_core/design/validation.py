@@ -202,7 +202,7 @@ def summarise(study: dict, gains=STUDY_GAINS) -> dict:
         ``coverage_jacobian``, ``coverage_bootstrap`` (fractions; None without intervals),
         ``n_runs``, ``n_failed``; ``pooled``: gain -> ``coverage_jacobian``,
         ``coverage_bootstrap`` with ``n`` and Clopper-Pearson 95 % intervals;
-        ``n_runs``, ``n_failed``.
+        ``n_runs``, ``n_failed``, ``failures`` (speed, seed, error of each failed run).
 
     Examples
     --------
@@ -242,8 +242,10 @@ def summarise(study: dict, gains=STUDY_GAINS) -> dict:
             pooled[g][f"coverage_{kind}"] = float(np.mean(hits)) if n else None
             pooled[g][f"coverage_{kind}_ci95"] = coverage_interval(int(sum(hits)), n) if n else None
             pooled[g][f"n_{kind}"] = n
-    n_failed = sum(r["status"] != "ok" for r in study["runs"])
-    return {"by_speed": by_speed, "pooled": pooled, "n_runs": len(study["runs"]) - n_failed, "n_failed": n_failed}
+    failures = [{"speed_group": r["speed_group"], "seed": r["seed"], "error": r["error"]}
+                for r in study["runs"] if r["status"] != "ok"]
+    return {"by_speed": by_speed, "pooled": pooled, "n_runs": len(study["runs"]) - len(failures),
+            "n_failed": len(failures), "failures": failures}
 
 
 # ---------------------------------------------------------------------------------------------

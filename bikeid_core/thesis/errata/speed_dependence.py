@@ -19,8 +19,8 @@ def selected_rows() -> dict:
 
     Examples
     --------
-    >>> selected_rows()[285]["gains"]["k_delta_i"]
-    816.11
+    >>> selected_rows()[285]["n_gains"]
+    4
     """
     out = {}
     for run, entry in printed.TABLE_4_1.items():
@@ -28,6 +28,11 @@ def selected_rows() -> dict:
         g = {k: v for k, v in row.items() if v is not None}
         out[run] = {"speed": printed.SPEED[run], "gains": g, "vaf": vaf, "n_gains": len(g)}
     return out
+
+
+def _printed(run_id: int) -> str:
+    row = selected_rows()[run_id]
+    return ", ".join(f"{g} {v:.2f}" for g, v in row["gains"].items()) + f" (run {run_id})"
 
 
 def _group_comparison(run_id: int):
@@ -48,7 +53,7 @@ def _group_comparison(run_id: int):
 
 
 @erratum(id="table-4-1-vs-paper-7.4", location="Table 4-1 (v = 7.4 m/s)", chapter="speed_dependence",
-         printed="k_phi_p 59.20, k_phi_d 41.56, k_delta_i 816.11, k_delta_d -10.56 (run 285)",
+         printed=_printed(285),
          used="the paper's four-gain fits of runs 255-257 at 7.3 m/s")
 def _t41_74():
     row, grp, cmp = _group_comparison(285)
@@ -63,7 +68,7 @@ def _t41_74():
 
 @erratum(id="table-4-1-vs-paper-4.3", location="Table 4-1 (v = 4.3 m/s) and §8 'parameter reduction failed'",
          chapter="speed_dependence",
-         printed="six-gain model at 4.3 m/s (k_phi_dd, k_delta_p kept; reduction 'failed')",
+         printed=_printed(282) + "; reduction 'failed'",
          used="the paper's four-gain fits of runs 251-253 at 4.25 m/s")
 def _t41_43():
     from bikeid_core.data import published
@@ -81,7 +86,7 @@ def _t41_43():
 
 
 @erratum(id="table-4-1-vs-paper-3.2", location="Table 4-1 (v = 3.2 m/s)", chapter="speed_dependence",
-         printed="k_phi_p 36.81, k_phi_d 32.99, k_delta_i 89.45, k_delta_d -3.25 (run 105)",
+         printed=_printed(105),
          used="as printed (compared with the paper's runs 184-186)")
 def _t41_32():
     row, grp, cmp = _group_comparison(105)

@@ -97,3 +97,11 @@ def test_validation_summary_bias_and_coverage():
 def test_truth_by_speed_is_group_mean():
     t = validation.truth_by_speed(published.read_schwab2013())
     assert t[2.2]["gains"]["k_phi_p"] == pytest.approx((5.17 + 28.97 + 24.25) / 3)
+
+
+def test_speed_errata_statuses():
+    from bikeid_core.thesis import errata
+
+    status = {r["id"]: r["confirmed"] for r in errata.for_chapter("speed_dependence")}
+    assert status == {"table-4-1-vs-paper-7.4": True, "table-4-1-vs-paper-4.3": True,
+                      "table-4-1-vs-paper-3.2": False}

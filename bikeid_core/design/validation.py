@@ -197,8 +197,8 @@ def summarise(study: dict, gains=STUDY_GAINS) -> dict:
     -------
     dict
         ``by_speed``: nominal speed (str) -> gain -> ``truth``, ``mean``, ``bias_pct``
-        (100 (mean - truth) / |truth|), ``spread_pct`` (100 std / |truth|, ddof 1; None
-        for one run), ``bias_within_se`` (|bias| <= 2 standard errors of the mean),
+        (``100 (mean - truth) / abs(truth)``), ``spread_pct`` (``100 std / abs(truth)``, ddof 1; None
+        for one run), ``bias_within_se`` (``abs(bias)`` <= 2 standard errors of the mean),
         ``coverage_jacobian``, ``coverage_bootstrap`` (fractions; None without intervals),
         ``n_runs``, ``n_failed``; ``pooled``: gain -> ``coverage_jacobian``,
         ``coverage_bootstrap`` with ``n`` and Clopper-Pearson 95 % intervals;

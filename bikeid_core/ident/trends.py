@@ -3,7 +3,7 @@
 The fifteen runs of Schwab et al. (2013) give each gain at five speeds (three runs each).
 For one gain ``k`` with a fixed sign the model is the power law
 
-.. math:: |k(v)| = a\\,v^{b}, \\qquad \\ln|k| = \\ln a + b \\ln v + \\varepsilon,
+.. math:: \\lvert k(v)\\rvert = a\\,v^{b}, \\qquad \\ln\\lvert k\\rvert = \\ln a + b \\ln v + \\varepsilon,
 
 fitted by ordinary least squares in log-log coordinates (a multiplicative error: the scatter
 of the gains grows with their size). The exponent's 95 % interval uses Student's t with

@@ -16,6 +16,7 @@ from bikeid_core.design import validation
 from bikeid_core.ident import fit, trends
 from bikeid_core.mechanics import literature as lit
 from bikeid_core.models import loop, optimal, whipple
+from bikeid_core.plotting import speed as splot
 from bikeid_core.models.rider import GAIN_NAMES
 from bikeid_core.report.missing import needs_data
 from bikeid_core.thesis import errata
@@ -45,6 +46,8 @@ __all__ = [
     "lqr_summary",
     "lqr_arrays",
     "pooled_coverage",
+    "closed_loop_figure",
+    "lqr_weights_figure",
 ]
 
 #: Said on every table and figure that uses a bicycle.
@@ -478,3 +481,20 @@ def pooled_coverage(summary: dict) -> dict:
                 if p[f"coverage_{kind}"] is not None)
         out[kind] = f"{k} of {n} ({100.0 * k / n:.0f} %)" if n else "no intervals"
     return out
+
+
+@needs_data
+def closed_loop_figure(cl: list, si: dict, v_open):
+    """Figure of the closed-loop real parts and delay margins against speed (open loop in grey).
+
+    Returns
+    -------
+    tuple of matplotlib Axes (or the ``Unavailable`` stand-in without run 105)
+    """
+    return splot.plot_closed_loop_vs_speed(*closed_loop_arrays(cl), v_open, open_loop_eigenvalues(si, v_open))
+
+
+@needs_data
+def lqr_weights_figure(fits: list):
+    """Figure of the fitted LQR weights against speed (open markers: not determined)."""
+    return splot.plot_lqr_weights(*lqr_arrays(fits))

@@ -105,3 +105,35 @@ def test_speed_errata_statuses():
     status = {r["id"]: r["confirmed"] for r in errata.for_chapter("speed_dependence")}
     assert status == {"table-4-1-vs-paper-7.4": True, "table-4-1-vs-paper-4.3": True,
                       "table-4-1-vs-paper-3.2": False}
+
+
+@pytest.fixture(scope="module")
+def stand_in():
+    from bikeid_core.data import runs as data
+    from bikeid_core.report import speed_dependence as rep
+
+    if 105 not in data.available_runs():
+        pytest.skip("run 105 not in the data directory")
+    return rep.stand_in(data.load_run(105))
+
+
+def test_kalman_optimality_only_at_highest_speed(stand_in):
+    table = published.read_schwab2013()
+    bike = stand_in["bike"]
+    optimal_groups = set()
+    for _, r in table.iterrows():
+        g = {n: r[n] for n in published.SCHWAB2013_GAINS}
+        K = optimal.pid_to_state_feedback(g, r["speed_m_s"], bike)
+        if optimal.return_difference(bike, r["speed_m_s"], K)["optimal"]:
+            optimal_groups.add(r["speed_group"])
+    assert optimal_groups == {7.4}
+
+
+def test_closed_loop_stable_and_delay_margin_agrees_with_pade(stand_in):
+    from bikeid_core.report import speed_dependence as rep
+
+    table = published.read_schwab2013()
+    cl = rep.closed_loop(table, stand_in)
+    assert all(c["stable"] for c in cl)
+    check = rep.delay_margin_check(cl, stand_in)
+    assert check["agree"] and check["n_checked"] == 15

@@ -137,3 +137,26 @@ def test_closed_loop_stable_and_delay_margin_agrees_with_pade(stand_in):
     assert all(c["stable"] for c in cl)
     check = rep.delay_margin_check(cl, stand_in)
     assert check["agree"] and check["n_checked"] == 15
+
+
+def test_validation_study_noise_free_recovers_truth(stand_in):
+    table = published.read_schwab2013()
+    truth = {3.2: validation.truth_by_speed(table)[3.2]}
+    study = validation.validation_study(truth, n_seeds=1, n_boot=0, remnant_scale=0.0)
+    s = validation.summarise(study)
+    assert s["n_failed"] == 0
+    for g, e in s["by_speed"]["3.2"].items():
+        assert abs(e["bias_pct"]) < 0.1, (g, e)
+
+
+def test_validation_study_with_remnant_recovers_and_jacobian_is_narrower(stand_in):
+    table = published.read_schwab2013()
+    truth = {3.2: validation.truth_by_speed(table)[3.2]}
+    study = validation.validation_study(truth, n_seeds=1, n_boot=8)
+    s = validation.summarise(study)
+    assert s["n_failed"] == 0
+    run = study["runs"][0]
+    for g in validation.STUDY_GAINS:
+        assert abs(s["by_speed"]["3.2"][g]["bias_pct"]) < 10.0
+        (jl, jh), (bl, bh) = run["ci95_jacobian"][g], run["ci95_bootstrap"][g]
+        assert jh - jl < bh - bl          # white-noise intervals are too narrow for the coloured remnant

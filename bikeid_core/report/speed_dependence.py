@@ -48,6 +48,7 @@ __all__ = [
     "pooled_coverage",
     "closed_loop_figure",
     "lqr_weights_figure",
+    "validation_findings",
 ]
 
 #: Said on every table and figure that uses a bicycle.
@@ -498,3 +499,26 @@ def closed_loop_figure(cl: list, si: dict, v_open):
 def lqr_weights_figure(fits: list):
     """Figure of the fitted LQR weights against speed (open markers: not determined)."""
     return splot.plot_lqr_weights(*lqr_arrays(fits))
+
+
+@needs_data
+def validation_findings(summary: dict) -> str:
+    """Where the synthetic study does not recover the truth within its own uncertainty, as text.
+
+    Lists the (speed, gain) cells whose mean is more than two standard errors from the truth,
+    the cells whose bootstrap intervals miss the truth in some run, and the failed runs.
+    """
+    biased, missed = [], []
+    for v, gains in summary["by_speed"].items():
+        for g, e in gains.items():
+            if e.get("bias_within_se") is False:
+                biased.append(f"{g} at {v} m/s ({e['bias_pct']:+.1f} %)")
+            if e.get("coverage_bootstrap") is not None and e["coverage_bootstrap"] < 1.0:
+                missed.append(f"{g} at {v} m/s")
+    parts = [("mean beyond two standard errors of the truth: " + ", ".join(biased)) if biased
+             else "no mean is beyond two standard errors of the truth",
+             ("bootstrap intervals missing the truth in some run: " + ", ".join(missed)) if missed
+             else "every bootstrap interval contains the truth"]
+    if summary["n_failed"]:
+        parts.append(f"{summary['n_failed']} run(s) failed to identify (errors in the results file)")
+    return "; ".join(parts)

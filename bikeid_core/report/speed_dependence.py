@@ -275,18 +275,36 @@ def lqr_fits(table, si: dict, sigma: dict, n_starts: int = 6) -> list:
 
 
 @needs_data
-def lqr_table(fits: list) -> pd.DataFrame:
-    """Display form of :func:`lqr_fits`: relative errors (%), implied k_delta_p, log10 weights."""
+def lqr_table(fits: list, part: str = "gains") -> pd.DataFrame:
+    """Display form of :func:`lqr_fits`, in two narrow parts.
+
+    Parameters
+    ----------
+    fits : list of dict
+        :func:`lqr_fits`.
+    part : {"gains", "weights"}, optional
+        ``"gains"``: relative errors (%) of the four gains, the LQR's implied ``k_delta_p``
+        (N m/rad) and Kalman's minimum return difference; ``"weights"``: log10 q per state
+        ("n.d." when not determined).
+
+    Returns
+    -------
+    pandas.DataFrame
+    """
+    if part not in ("gains", "weights"):
+        raise ValueError(f"part must be 'gains' or 'weights', got {part!r}")
     rows = []
     for f in fits:
         row = {"run": f["run"], "v (m/s)": f["speed"]}
-        row.update({f"err {g} (%)": 100 * f["rel_error"][g] for g in _G4})
-        row["LQR k_delta_p"] = f["lqr_gains"]["k_delta_p"]
-        row.update({f"log10 q_{s}": (f"{f['log10_q'][s]:.1f}" + ("" if f["determined"][s] else " (n.d.)"))
-                    for s in optimal.STATE_NAMES})
-        row["Kalman min|1+L|"] = f["kalman"]["min"]
+        if part == "gains":
+            row.update({f"err {g} (%)": 100 * f["rel_error"][g] for g in _G4})
+            row["LQR k_delta_p"] = f["lqr_gains"]["k_delta_p"]
+            row["Kalman min|1+L|"] = f["kalman"]["min"]
+        else:
+            row.update({f"log10 q_{s}": (f"{f['log10_q'][s]:.1f}" + ("" if f["determined"][s] else " (n.d.)"))
+                        for s in optimal.STATE_NAMES})
         rows.append(row)
-    return pd.DataFrame(rows).set_index("run")
+    return pd.DataFrame(rows).set_index("run").round(2)
 
 
 def appendix_a_lqr(speeds) -> pd.DataFrame:

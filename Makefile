@@ -4,7 +4,7 @@
 #               then render the executed notebooks into the book and check the HTML
 #   make env    install the pinned environment (environment.lock, hash-checked) into .venv
 #   make lock   regenerate environment.lock from pyproject.toml
-#   make data   download the measured runs (needs internet; never run in CI)
+#   make data   download the measured runs other than 105 (needs internet; never run in CI)
 #   make bench  print timings of the numerical kernels
 SHELL := /bin/bash
 .SHELLFLAGS := -eo pipefail -c
@@ -58,7 +58,7 @@ book: $(STAMP)
 	$(PY) scripts/build_book.py execute
 
 data: $(STAMP)
-	$(PY) -m bikeid_core.data.runs fetch
+	$(PY) -m bikeid_core.data.fetch
 
 bench: $(STAMP)
 	$(PY) scripts/bench.py

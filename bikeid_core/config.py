@@ -2,19 +2,25 @@
 
 One setting each, never paths relative to a notebook:
 
-* measured runs are looked up in :func:`data_dir`, which is the environment
-  variable ``BIKEID_DATA_DIR`` when set and ``<repo>/data/cache`` otherwise;
+* measured runs: when the environment variable ``BIKEID_DATA_DIR`` is set, it is *the* folder
+  in which every run is looked up (and where ``make data`` puts downloads); when it is not set,
+  run 105, which ships with the repository, is read from ``<repo>/data``
+  (:func:`shipped_data_dir`) and every other run from the gitignored ``<repo>/data/cache``
+  (:func:`data_dir`);
 * each chapter writes its headline numbers to :func:`results_dir`, which is
-  ``BIKEID_RESULTS_DIR`` when set and ``<repo>/results`` otherwise.
+  ``BIKEID_RESULTS_DIR`` when set and ``<repo>/results`` otherwise;
 * ``BIKEID_REQUIRE_DATA=1`` turns a missing measured run into an error
   (:func:`require_data`).
+
+A setting that names a file where a folder is expected is an error that names the setting.
 """
 from __future__ import annotations
 
 import os
 from pathlib import Path
 
-__all__ = ["repo_root", "data_dir", "results_dir", "require_data"]
+__all__ = ["repo_root", "data_dir", "data_dir_setting", "shipped_data_dir", "results_dir",
+           "require_data"]
 
 
 def repo_root() -> Path:
@@ -29,28 +35,72 @@ def repo_root() -> Path:
     return Path(__file__).resolve().parents[1]
 
 
-def data_dir() -> Path:
-    """Return the folder in which measured runs are looked up.
+def _folder_setting(var: str) -> Path | None:
+    env = os.environ.get(var, "").strip()
+    if not env:
+        return None
+    path = Path(env).expanduser().resolve()
+    if path.exists() and not path.is_dir():
+        raise NotADirectoryError(
+            f"{var}={env!r} names a file, not a folder: point {var} at a folder "
+            f"(or unset it to use the default)")
+    return path
 
-    ``BIKEID_DATA_DIR`` if set, else ``<repo>/data/cache`` (gitignored).
+
+def data_dir_setting() -> Path | None:
+    """The folder named by ``BIKEID_DATA_DIR``, or ``None`` when it is not set.
+
+    Returns
+    -------
+    pathlib.Path or None
+
+    Raises
+    ------
+    NotADirectoryError
+        If ``BIKEID_DATA_DIR`` names an existing file.
+
+    >>> data_dir_setting() is None or data_dir_setting().is_absolute()
+    True
+    """
+    return _folder_setting("BIKEID_DATA_DIR")
+
+
+def data_dir() -> Path:
+    """Return the folder for downloaded runs (and every run, when ``BIKEID_DATA_DIR`` is set).
+
+    ``BIKEID_DATA_DIR`` if set, else ``<repo>/data/cache`` (gitignored). Run 105 ships in
+    :func:`shipped_data_dir`; :func:`bikeid_core.data.registry.run_path` says where one run is
+    looked up.
 
     >>> isinstance(data_dir(), Path)
     True
     """
-    env = os.environ.get("BIKEID_DATA_DIR")
-    if env:
-        return Path(env).expanduser().resolve()
-    return repo_root() / "data" / "cache"
+    env = data_dir_setting()
+    return env if env is not None else repo_root() / "data" / "cache"
+
+
+def shipped_data_dir() -> Path:
+    """Return ``<repo>/data``, the folder of the run that ships with the repository (105).
+
+    >>> shipped_data_dir().name
+    'data'
+    """
+    return repo_root() / "data"
 
 
 def results_dir() -> Path:
     """Return (and create) the folder for ``results/<chapter>.json``.
 
+    Raises
+    ------
+    NotADirectoryError
+        If ``BIKEID_RESULTS_DIR`` names a file.
+
     >>> results_dir().is_dir()
     True
     """
-    env = os.environ.get("BIKEID_RESULTS_DIR")
-    path = Path(env).expanduser().resolve() if env else repo_root() / "results"
+    env = _folder_setting("BIKEID_RESULTS_DIR")
+    path = env if env is not None else repo_root() / "results"
     path.mkdir(parents=True, exist_ok=True)
     return path
 

@@ -23,15 +23,28 @@ def to_jsonable(obj: Any) -> Any:
     """Convert numpy / complex / nested containers to JSON-serialisable objects.
 
     Complex numbers become ``[re, im]``; non-finite floats raise ``ValueError``
-    (JSON has no NaN and a NaN result is a bug to be fixed, not stored).
+    (JSON has no NaN and a NaN result is a bug to be fixed, not stored). Dict keys become
+    strings; two keys that become the same string (``1`` and ``"1"``) raise ``ValueError``
+    instead of one silently replacing the other.
 
     >>> to_jsonable({"a": np.array([1.0, 2.0]), "z": 1 + 2j})
     {'a': [1.0, 2.0], 'z': [1.0, 2.0]}
+    >>> to_jsonable({1: "a", "1": "b"})
+    Traceback (most recent call last):
+    ...
+    ValueError: results keys '1' and '1' both become the JSON key '1'; one would be dropped silently: use one key type (e.g. str(run_id))
     """
     if hasattr(type(obj), "__results__"):  # e.g. report.missing.Unavailable
         return to_jsonable(obj.__results__())
     if isinstance(obj, dict):
-        return {str(k): to_jsonable(v) for k, v in obj.items()}
+        out = {}
+        for k, v in obj.items():
+            key = str(k)
+            if key in out:
+                raise ValueError(f"results keys {k!r} and {key!r} both become the JSON key {key!r}; "
+                                 "one would be dropped silently: use one key type (e.g. str(run_id))")
+            out[key] = to_jsonable(v)
+        return out
     if isinstance(obj, (list, tuple)):
         return [to_jsonable(v) for v in obj]
     if isinstance(obj, np.ndarray):

@@ -26,10 +26,15 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-__all__ = ["real", "positive", "integer", "choice", "finite_array", "vector", "band", "nonempty"]
+__all__ = ["real", "positive", "integer", "choice", "finite_array", "vector", "band", "nonempty", "describe"]
 
 
-def _describe(value) -> str:
+def describe(value) -> str:
+    """Type and (shortened) repr of ``value``, for error messages.
+
+    >>> describe("200")
+    "str '200'"
+    """
     text = repr(value)
     if len(text) > 60:
         text = text[:57] + "..."
@@ -68,7 +73,7 @@ def real(name: str, value, lo: float | None = None, hi: float | None = None, *,
     ValueError: v must be in [0.5, 12.0] m/s, got 0.1
     """
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name} must be a real number, got {_describe(value)}")
+        raise TypeError(f"{name} must be a real number, got {describe(value)}")
     x = float(value)
     u = f" {unit}" if unit else ""
     if not math.isfinite(x):
@@ -105,13 +110,13 @@ def integer(name: str, value, lo: int | None = None, hi: int | None = None) -> i
     TypeError: run_id must be an integer, got float 105.9
     """
     if isinstance(value, (bool, np.bool_)):
-        raise TypeError(f"{name} must be an integer, got {_describe(value)}")
+        raise TypeError(f"{name} must be an integer, got {describe(value)}")
     if isinstance(value, numbers.Integral):
         n = int(value)
     elif isinstance(value, numbers.Real) and math.isfinite(float(value)) and float(value).is_integer():
         n = int(value)
     else:
-        raise TypeError(f"{name} must be an integer, got {_describe(value)}")
+        raise TypeError(f"{name} must be an integer, got {describe(value)}")
     if (lo is not None and n < lo) or (hi is not None and n > hi):
         raise ValueError(f"{name} must be in [{lo}, {hi}], got {n}")
     return n
@@ -172,7 +177,7 @@ def finite_array(name: str, value, *, ndim: int | None = None, shape: Sequence[i
     try:
         arr = np.asarray(value)
     except Exception as exc:  # ragged lists and the like
-        raise TypeError(f"{name} must be an array of real numbers, got {_describe(value)} ({exc})") from None
+        raise TypeError(f"{name} must be an array of real numbers, got {describe(value)} ({exc})") from None
     if arr.dtype.kind == "c":
         raise TypeError(f"{name} must be real, got a complex array (dtype {arr.dtype})")
     if arr.dtype.kind not in "biuf":
@@ -218,7 +223,7 @@ def band(name: str, value, lo: float = 0.0, hi: float | None = None, unit: str =
     try:
         a, b = value
     except (TypeError, ValueError):
-        raise TypeError(f"{name} must be a pair (low, high) in {unit}, got {_describe(value)}") from None
+        raise TypeError(f"{name} must be a pair (low, high) in {unit}, got {describe(value)}") from None
     a = real(f"{name}[0]", a, lo, hi, unit=unit)
     b = real(f"{name}[1]", b, lo, hi, unit=unit)
     if not a < b:
@@ -239,7 +244,7 @@ def nonempty(name: str, value) -> tuple:
     try:
         t = tuple(value)
     except TypeError:
-        raise TypeError(f"{name} must be a sequence, got {_describe(value)}") from None
+        raise TypeError(f"{name} must be a sequence, got {describe(value)}") from None
     if not t:
         raise ValueError(f"{name} must not be empty")
     return t

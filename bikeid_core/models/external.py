@@ -26,22 +26,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from bikeid_core.thesis import printed
+from bikeid_core import validate
 
 __all__ = [
     "ROPE_POINT",
-    "H_FW_AUTOLEV",
     "lateral_force_map",
     "derive_lateral_force_map",
     "rope_x_for_steer_entry",
-    "force_map_table",
 ]
 
 #: Approximate rope attachment point (x, z) in the benchmark frame (m), the point used by
 #: the companion code (just below the seat).
 ROPE_POINT = (0.23, -0.91)
-#: Thesis eq 3-1 (computed by the thesis author with Autolev).
-H_FW_AUTOLEV = printed.H_FW_EQ_3_1
 
 
 def lateral_force_map(par: dict, x: float = ROPE_POINT[0], z: float = ROPE_POINT[1]):
@@ -67,7 +63,10 @@ def lateral_force_map(par: dict, x: float = ROPE_POINT[0], z: float = ROPE_POINT
     Raises
     ------
     ValueError
-        If a parameter is missing or the wheelbase is not positive.
+        If a parameter is missing, the wheelbase is not positive or the steer axis tilt is
+        outside [-pi/2, pi/2].
+    TypeError
+        If a parameter or ``x``, ``z`` is not a real number (text, a vector).
 
     References
     ----------
@@ -79,17 +78,19 @@ def lateral_force_map(par: dict, x: float = ROPE_POINT[0], z: float = ROPE_POINT
     >>> lateral_force_map(par, x=0.3, z=-1.0).round(6)
     array([1.      , 0.022378])
     """
-    try:
-        wb, c, lam = float(par["w"]), float(par["c"]), float(par["lam"])
-    except KeyError as exc:
+    missing = [k for k in ("w", "c", "lam") if k not in par]
+    if missing:
         raise ValueError(f"lateral_force_map needs the parameters w, c and lam; missing "
-                         f"{exc.args[0]!r}") from exc
-    if not wb > 0:
-        raise ValueError(f"wheelbase w must be positive, got {wb}")
-    return np.array([-float(z), float(x) * c * np.cos(lam) / wb])
+                         f"{missing[0]!r}")
+    wb = validate.positive("par['w'] (wheelbase)", par["w"], unit="m")
+    c = validate.real("par['c'] (trail)", par["c"], unit="m")
+    lam = validate.real("par['lam'] (steer axis tilt)", par["lam"], -np.pi / 2, np.pi / 2, unit="rad")
+    x = validate.real("x", x, unit="m")
+    z = validate.real("z", z, unit="m")
+    return np.array([-z, x * c * np.cos(lam) / wb])
 
 
-def rope_x_for_steer_entry(par: dict, H_delta: float = H_FW_AUTOLEV[1]) -> float:
+def rope_x_for_steer_entry(par: dict, H_delta: float) -> float:
     """Longitudinal force position x (m) that gives the steer entry ``H_delta``.
 
     Inverts ``H_delta = x c cos(lam) / w``.
@@ -98,8 +99,9 @@ def rope_x_for_steer_entry(par: dict, H_delta: float = H_FW_AUTOLEV[1]) -> float
     ----------
     par : dict
         Benchmark parameters ``w``, ``c``, ``lam``.
-    H_delta : float, default 0.014408
-        Steer entry of H_fw (m); default thesis eq 3-1.
+    H_delta : float
+        Steer entry of H_fw (m), e.g. the printed one of thesis eq 3-1
+        (:data:`bikeid_core.thesis.printed.H_FW_EQ_3_1`).
 
     Returns
     -------
@@ -110,8 +112,12 @@ def rope_x_for_steer_entry(par: dict, H_delta: float = H_FW_AUTOLEV[1]) -> float
     >>> round(rope_x_for_steer_entry(par, 0.022378), 4)
     0.3
     """
+    H_delta = validate.real("H_delta", H_delta, unit="m")
     unit = float(lateral_force_map(par, x=1.0, z=0.0)[1])
-    return float(H_delta) / unit
+    if unit == 0.0:
+        raise ValueError(f"the steer entry of H_fw is 0 for every x (trail c = {par['c']!r} m "
+                         f"or cos(lam) = 0): no x gives H_delta = {H_delta}")
+    return H_delta / unit
 
 
 def derive_lateral_force_map() -> dict:
@@ -167,46 +173,3 @@ def derive_lateral_force_map() -> dict:
             "symbols": {"x": x, "z": z, "c": c, "w": wb, "lam": lam, "v": v,
                         "phi": phi_s, "delta": delta_s, "psi": psi_s,
                         "phi_dot": phid, "delta_dot": deltad}}
-
-
-def force_map_table(parameters: dict, x: float = ROPE_POINT[0], z: float = ROPE_POINT[1],
-                    include_autolev: bool = True):
-    """H_fw from virtual power for several parameter sets, next to the thesis's eq 3-1.
-
-    Parameters
-    ----------
-    parameters : dict of str to dict
-        Meijaard parameter sets by row label (SI units).
-    x, z : float, optional
-        Force application point in the benchmark frame (m); default :data:`ROPE_POINT`.
-    include_autolev : bool, default True
-        Append the row ``thesis eq 3-1 (Autolev)`` with :data:`H_FW_AUTOLEV`.
-
-    Returns
-    -------
-    pandas.DataFrame
-        Index ``source``; columns ``H_phi (m)``, ``H_delta (m)`` (:func:`lateral_force_map`)
-        and ``x for printed H_delta (m)`` (:func:`rope_x_for_steer_entry`; NaN for Autolev).
-
-    References
-    ----------
-    de Lange (2011), eq 2-22 to 2-24 and eq 3-1.
-
-    Examples
-    --------
-    >>> from bikeid_core.models.whipple import benchmark_parameters
-    >>> t = force_map_table({"benchmark": benchmark_parameters()})
-    >>> t.shape, float(t.loc["benchmark", "H_phi (m)"])
-    ((2, 3), 0.91)
-    """
-    import pandas as pd
-
-    rows = []
-    for label, par in parameters.items():
-        H = lateral_force_map(par, x, z)
-        rows.append({"source": label, "H_phi (m)": H[0], "H_delta (m)": H[1],
-                     "x for printed H_delta (m)": rope_x_for_steer_entry(par)})
-    if include_autolev:
-        rows.append({"source": "thesis eq 3-1 (Autolev)", "H_phi (m)": H_FW_AUTOLEV[0],
-                     "H_delta (m)": H_FW_AUTOLEV[1], "x for printed H_delta (m)": np.nan})
-    return pd.DataFrame(rows).set_index("source")

@@ -47,6 +47,18 @@ H_FW_EQ_3_1.setflags(write=False)
 
 
 # ============================================================ chapter 3: experimental data
+#: Thesis Table 3-2, the four runs as printed, by run id: rider, task, environment, date/time,
+#: speed v (m/s) and duration T (s).
+TABLE_3_2 = {
+    105: {"rider": "Jason", "task": "Line tracking with disturbance", "environment": "Horse treadmill",
+          "datetime": "24-Feb-2011 18:28:23", "speed": 3.2, "duration": 60.0},
+    280: {"rider": "Luke", "task": "Balance with disturbance", "environment": "Horse treadmill",
+          "datetime": "30-Aug-2011 15:38:43", "speed": 2.1, "duration": 90.0},
+    282: {"rider": "Luke", "task": "Balance with disturbance", "environment": "Horse treadmill",
+          "datetime": "30-Aug-2011 16:07:59", "speed": 4.3, "duration": 90.0},
+    285: {"rider": "Luke", "task": "Balance with disturbance", "environment": "Horse treadmill",
+          "datetime": "30-Aug-2011 16:20:52", "speed": 7.4, "duration": 90.0},
+}
 
 # (section kept apart for chapter 3 additions)
 

@@ -1,0 +1,432 @@
+"""Report helpers of chapter 3 (experimental data): tables, prose values and results.
+
+Everything here exists to show the measured runs next to what the thesis prints
+(:data:`bikeid_core.thesis.printed.TABLE_3_2`, section 3-1-2, eq 3-1); the runs themselves are
+loaded and checked by :mod:`bikeid_core.data`, the matrices and the force map computed by
+:mod:`bikeid_core.models`.
+
+A missing run is handled once, at the top of the chapter (:func:`chapter_runs`): the helpers
+that need run 105 take the :class:`~bikeid_core.report.missing.Unavailable` stand-in and pass
+it through (or draw an empty figure), so the no-data book renders cleanly.
+
+Examples
+--------
+>>> t = runs_table({})
+>>> t.index.tolist(), bool(t["found"].any())
+([105, 280, 282, 285], False)
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from bikeid_core import config
+from bikeid_core.data import loader, registry
+from bikeid_core.ident import fir
+from bikeid_core.models import external, whipple
+from bikeid_core.plotting.data import run_signals
+from bikeid_core.report.missing import Unavailable, admonition, is_missing, needs_data
+from bikeid_core.thesis import printed
+
+__all__ = [
+    "how_to_get_runs",
+    "missing_admonition",
+    "chapter_runs",
+    "runs_table",
+    "run_metadata",
+    "preprocessing_table",
+    "force_map_table",
+    "signals_figure",
+    "run_prose",
+    "own_matrices",
+    "matrix_prose",
+    "force_map_prose",
+    "chapter_results",
+]
+
+_MATRIX_NAMES = ("M", "C1", "K0", "K2")
+
+
+def how_to_get_runs() -> str:
+    """HTML sentence saying how to obtain the measured runs.
+
+    >>> "make data" in how_to_get_runs()
+    True
+    """
+    return ("Run 105 ships with the repository (<code>data/00105.mat</code>; restore it with "
+            "<code>git checkout -- data/00105.mat</code> or unset <code>BIKEID_DATA_DIR</code>). "
+            "To add the other runs, run <code>make data</code> "
+            "(<code>python -m bikeid_core.data.fetch</code>) or download them from "
+            f"<a href='{registry.FIGSHARE_LANDING}'>figshare</a> and point "
+            "<code>BIKEID_DATA_DIR</code> at their folder (see <code>data/README.md</code>).")
+
+
+def missing_admonition(missing, consequence: str) -> str:
+    """The chapter's one missing-data admonition (HTML), or ``""`` when nothing is missing.
+
+    Parameters
+    ----------
+    missing : iterable of int
+        Run ids that were not found.
+    consequence : str
+        One sentence: what the page shows without them.
+
+    Returns
+    -------
+    str
+
+    >>> missing_admonition([], "x")
+    ''
+    >>> "Not found: 280." in missing_admonition([280], "Skipped.")
+    True
+    """
+    missing = list(missing)
+    if not missing:
+        return ""
+    where = config.data_dir_setting()
+    where = where if where is not None else (f"{config.shipped_data_dir()} (run 105) and "
+                                             f"{config.data_dir()}")
+    return admonition(missing, consequence, where, how_to_get_runs())
+
+
+def chapter_runs(run_ids=None, data_dir=None):
+    """Load the chapter's runs once: the runs found, the ids missing, and run 105 or a stand-in.
+
+    Parameters
+    ----------
+    run_ids : iterable of int, optional
+        Default: every registry run.
+    data_dir : str or Path, optional
+        Folder (default :func:`bikeid_core.data.registry.run_path`).
+
+    Returns
+    -------
+    runs : dict of int to Run
+    missing : list of int
+    run105 : Run or Unavailable
+
+    Raises
+    ------
+    FileNotFoundError
+        Run 105 is missing and ``BIKEID_REQUIRE_DATA=1``.
+
+    >>> runs, missing, run105 = chapter_runs([280], data_dir="/nonexistent")
+    >>> missing, bool(run105)
+    ([280], False)
+    """
+    runs, missing = loader.load_runs(run_ids, data_dir=data_dir)
+    return runs, missing, runs.get(105, Unavailable([105]))
+
+
+def runs_table(runs: dict) -> pd.DataFrame:
+    """Thesis Table 3-2 next to the metadata of the run files found.
+
+    Parameters
+    ----------
+    runs : dict of int to Run
+        Loaded runs (:func:`bikeid_core.data.loader.load_runs`); registry runs not in it get
+        empty cells.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``run``; thesis columns (rider, task, speed m/s, duration s, date/time) and,
+        from the file, mean speed (m/s, 3 decimals), duration (s, 2 decimals), date/time,
+        maneuver, environment and ``found``.
+
+    References
+    ----------
+    de Lange (2011), Table 3-2.
+    """
+    rows = []
+    for info in registry.REGISTRY:
+        run = runs.get(info.run_id)
+        thesis = printed.TABLE_3_2[info.run_id]
+        rows.append({
+            "run": info.run_id, "rider": thesis["rider"], "task (Table 3-2)": thesis["task"],
+            "v thesis (m/s)": thesis["speed"],
+            "mean v (m/s)": round(run.mean_speed, 3) if run else None,
+            "T thesis (s)": thesis["duration"],
+            "T (s)": round(run.duration, 2) if run else None,
+            "date/time (file)": run.datetime.strftime("%d-%b-%Y %H:%M:%S") if run else None,
+            "date/time (thesis)": thesis["datetime"],
+            "maneuver (file)": run.maneuver if run else None,
+            "environment (file)": run.environment if run else None,
+            "found": run is not None,
+        })
+    return pd.DataFrame(rows).set_index("run")
+
+
+def run_metadata(run) -> dict:
+    """Size, rate, speed and metadata of a run, JSON-ready.
+
+    Parameters
+    ----------
+    run : Run
+
+    Returns
+    -------
+    dict
+        ``n_samples``, ``fs`` (Hz), ``duration`` (s), ``mean_speed`` (m/s), ``rider``,
+        ``maneuver``, ``environment``, ``datetime`` (ISO 8601) and ``nan_repaired``
+        (number of interpolated NaN samples per signal).
+
+    Examples
+    --------
+    >>> run_metadata(loader.Run.from_arrays(np.zeros(400)))["n_samples"]
+    400
+    """
+    return {"n_samples": run.n_samples, "fs": run.fs, "duration": run.duration,
+            "mean_speed": run.mean_speed, "rider": run.rider, "maneuver": run.maneuver,
+            "environment": run.environment, "datetime": run.datetime.isoformat(),
+            "nan_repaired": {k: int(v.size) for k, v in run.repaired.items()}}
+
+
+def preprocessing_table(pre: dict, runs: dict) -> pd.DataFrame:
+    """What the pre-processing kept and removed, per run.
+
+    Parameters
+    ----------
+    pre : dict of int to Preprocessed
+        Pre-processed runs (:func:`bikeid_core.data.preprocess.preprocess`).
+    runs : dict of int to Run
+        The raw runs (for the raw length).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``run``; columns ``v (m/s)``, ``raw samples``, ``kept from``, ``kept to``,
+        ``n after pre-processing``, removed means (rad) and force drift line ends (N);
+        an empty frame if ``pre`` is empty.
+
+    Examples
+    --------
+    >>> preprocessing_table({}, {}).empty
+    True
+    """
+    rows = [{"run": rid, "v (m/s)": p.mean_speed, "raw samples": runs[rid].n_samples,
+             "kept from": p.i_start, "kept to": p.i_stop, "n after pre-processing": p.n_samples,
+             "roll mean (rad)": p.roll_mean, "steer mean (rad)": p.steer_mean,
+             "w drift start (N)": p.drift[0], "w drift end (N)": p.drift[1]} for rid, p in pre.items()]
+    return pd.DataFrame(rows).set_index("run") if rows else pd.DataFrame()
+
+
+def force_map_table(parameters: dict, x: float = external.ROPE_POINT[0],
+                    z: float = external.ROPE_POINT[1], include_autolev: bool = True) -> pd.DataFrame:
+    """H_fw from virtual power for several parameter sets, next to the thesis's eq 3-1.
+
+    Parameters
+    ----------
+    parameters : dict of str to dict
+        Meijaard parameter sets by row label (SI units).
+    x, z : float, optional
+        Force application point in the benchmark frame (m); default
+        :data:`bikeid_core.models.external.ROPE_POINT`.
+    include_autolev : bool, default True
+        Append the row ``thesis eq 3-1 (Autolev)`` with
+        :data:`bikeid_core.thesis.printed.H_FW_EQ_3_1`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``source``; columns ``H_phi (m)``, ``H_delta (m)``
+        (:func:`~bikeid_core.models.external.lateral_force_map`) and
+        ``x for printed H_delta (m)`` (:func:`~bikeid_core.models.external.rope_x_for_steer_entry`
+        of the printed steer entry; NaN for Autolev).
+
+    References
+    ----------
+    de Lange (2011), eq 2-22 to 2-24 and eq 3-1.
+
+    Examples
+    --------
+    >>> t = force_map_table({"benchmark": whipple.benchmark_parameters()})
+    >>> t.shape, float(t.loc["benchmark", "H_phi (m)"])
+    ((2, 3), 0.91)
+    """
+    H_printed = printed.H_FW_EQ_3_1
+    rows = []
+    for label, par in parameters.items():
+        H = external.lateral_force_map(par, x, z)
+        rows.append({"source": label, "H_phi (m)": H[0], "H_delta (m)": H[1],
+                     "x for printed H_delta (m)": external.rope_x_for_steer_entry(par, H_printed[1])})
+    if include_autolev:
+        rows.append({"source": "thesis eq 3-1 (Autolev)", "H_phi (m)": H_printed[0],
+                     "H_delta (m)": H_printed[1], "x for printed H_delta (m)": np.nan})
+    return pd.DataFrame(rows).set_index("source")
+
+
+def signals_figure(run):
+    """Roll, steer and pull force of a run (thesis Fig 3-3); empty panels for a missing run.
+
+    Parameters
+    ----------
+    run : Run or Unavailable
+
+    Returns
+    -------
+    ndarray of matplotlib Axes, shape (3,)
+
+    >>> import matplotlib; matplotlib.use("Agg")
+    >>> signals_figure(Unavailable([105]))[0].get_title()
+    'run 105 not available'
+    """
+    if is_missing(run):
+        axes = run_signals(np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1))
+        axes[0].set_title(f"run {', '.join(map(str, run.missing))} not available")
+        return axes
+    return run_signals(run.t, run.roll_angle, run.steer_angle, run.pull_force)
+
+
+def run_prose(run) -> dict:
+    """The numbers the chapter's prose quotes about one run, formatted for glue.
+
+    Parameters
+    ----------
+    run : Run or Unavailable
+
+    Returns
+    -------
+    dict of str to str
+        Keys ``n_samples, fs, duration, mean_speed, speed_std, nominal_speed,
+        n_nan_steer_rate, nan_steer_rate_first, n_pulses, width_min, width_max, peak_min,
+        peak_max, gap_min, gap_max, roll_max, steer_max, last_pulse_before_end``; every value
+        is ``"n/a"`` for a missing run.
+
+    Examples
+    --------
+    >>> run_prose(Unavailable([105]))["mean_speed"]
+    'n/a'
+    """
+    keys = ("n_samples", "fs", "duration", "mean_speed", "speed_std", "n_nan_steer_rate",
+            "nan_steer_rate_first", "n_pulses", "width_min", "width_max", "peak_min", "peak_max",
+            "gap_min", "gap_max", "roll_max", "steer_max", "last_pulse_before_end")
+    if is_missing(run):
+        return dict.fromkeys(keys, "n/a")
+    ps = fir.pulse_statistics(run.pull_force, run.fs, t=run.t)
+    nan_idx = run.repaired.get("SteerRate", np.array([], dtype=int))
+    width, peaks, gaps = ps["width"], ps["peak"], ps["spacing"]
+    return {
+        "n_samples": f"{run.n_samples}", "fs": f"{run.fs:.0f}", "duration": f"{run.duration:.2f}",
+        "mean_speed": f"{run.mean_speed:.3f}", "speed_std": f"{run.forward_speed.std():.3f}",
+        "n_nan_steer_rate": f"{nan_idx.size}",
+        "nan_steer_rate_first": ", ".join(str(int(i)) for i in nan_idx[:6]),
+        "n_pulses": f"{len(ps['pulses'])}",
+        "width_min": f"{width.min():.2f}", "width_max": f"{width.max():.2f}",
+        "peak_min": f"{peaks.min():.0f}", "peak_max": f"{peaks.max():.0f}",
+        "gap_min": f"{gaps.min():.1f}", "gap_max": f"{gaps.max():.1f}",
+        "roll_max": f"{np.abs(run.roll_angle).max():.2f}",
+        "steer_max": f"{np.abs(run.steer_angle).max():.2f}",
+        "last_pulse_before_end": f"{run.duration - ps['onset'][-1]:.2f}",
+    }
+
+
+def own_matrices(runs: dict) -> dict:
+    """The matrices ``M, C1, K0, K2`` of eq 3-2 from each run's own parameters.
+
+    Parameters
+    ----------
+    runs : dict of int to Run
+
+    Returns
+    -------
+    dict of int to dict of str to ndarray, shape (2, 2)
+
+    >>> own_matrices({})
+    {}
+    """
+    return {rid: dict(zip(_MATRIX_NAMES, whipple.canonical_matrices(run.parameters)))
+            for rid, run in runs.items()}
+
+
+@needs_data
+def matrix_prose(matrix_table: pd.DataFrame, matrices: dict) -> dict:
+    """Prose numbers of the matrix comparison for run 105, formatted for glue.
+
+    Parameters
+    ----------
+    matrix_table : pandas.DataFrame
+        :func:`bikeid_core.models.whipple.matrices_vs_reference` of the runs' matrices.
+    matrices : dict
+        ``{"M": ..., ...}`` of run 105 (or an Unavailable).
+
+    Returns
+    -------
+    dict of str to str
+        ``rel_max`` (%), ``rel_argmax`` (entry), ``M00`` (kg m^2).
+    """
+    rel = 100 * matrix_table["rel. diff run 105"].abs()  # %
+    return {"rel_max": f"{rel.max():.4f}", "rel_argmax": str(rel.idxmax()),
+            "M00": f"{matrices['M'][0, 0]:.4f}"}
+
+
+def force_map_prose(run, x: float = external.ROPE_POINT[0], z: float = external.ROPE_POINT[1]) -> dict:
+    """Prose numbers of the H_fw comparison for one run, formatted for glue.
+
+    Parameters
+    ----------
+    run : Run or Unavailable
+    x, z : float, optional
+        Force point (m).
+
+    Returns
+    -------
+    dict of str to str
+        ``w, c, lam`` (m, m, rad), ``H_phi, H_delta`` (m), ``H_delta_diff`` (% from eq 3-1),
+        ``x_printed`` (m); ``"n/a"`` for a missing run.
+    """
+    keys = ("w", "c", "lam", "H_phi", "H_delta", "H_delta_diff", "x_printed")
+    if is_missing(run):
+        return dict.fromkeys(keys, "n/a")
+    par = run.parameters
+    H = external.lateral_force_map(par, x, z)
+    H_delta_printed = printed.H_FW_EQ_3_1[1]
+    return {"w": f"{par['w']:.4f}", "c": f"{par['c']:.4f}", "lam": f"{par['lam']:.4f}",
+            "H_phi": f"{H[0]:.4f}", "H_delta": f"{H[1]:.6f}",
+            "H_delta_diff": f"{100 * (H[1] - H_delta_printed) / H_delta_printed:+.3f}",
+            "x_printed": f"{external.rope_x_for_steer_entry(par, H_delta_printed):.4f}"}
+
+
+def chapter_results(runs: dict, missing, matrices: dict, matrix_table: pd.DataFrame,
+                    x: float = external.ROPE_POINT[0], z: float = external.ROPE_POINT[1]) -> dict:
+    """The headline numbers of the chapter, for ``results/experimental_data.json``.
+
+    Parameters
+    ----------
+    runs : dict of int to Run
+    missing : list of int
+    matrices : dict
+        :func:`own_matrices` of ``runs``.
+    matrix_table : pandas.DataFrame
+        :func:`bikeid_core.models.whipple.matrices_vs_reference` of ``matrices``.
+    x, z : float, optional
+        Force point (m).
+
+    Returns
+    -------
+    dict
+        ``runs_found``, ``runs_missing``, ``thesis_matrices``, ``H_fw_autolev``,
+        ``rope_point``, ``errata`` (none registered for this chapter) and, per run found,
+        :func:`run_metadata` with its matrices, their largest relative difference from
+        section 3-1-2 (%), ``H_fw`` and ``x_for_autolev_H_delta``.
+
+    >>> r = chapter_results({}, [105], {}, pd.DataFrame())
+    >>> r["runs_missing"], r["rope_point"]
+    ([105], {'x': 0.23, 'z': -0.91})
+    """
+    results = {
+        "runs_found": sorted(runs),
+        "runs_missing": list(missing),
+        "thesis_matrices": printed.MATRICES_3_1_2,
+        "H_fw_autolev": printed.H_FW_EQ_3_1,
+        "rope_point": {"x": x, "z": z},
+        "errata": [],
+    }
+    for rid, run in runs.items():
+        results[str(rid)] = run_metadata(run) | {
+            "matrices": matrices[rid],
+            "matrices_max_rel_diff_percent": float(100 * np.nanmax(matrix_table[f"rel. diff run {rid}"].abs())),
+            "H_fw": external.lateral_force_map(run.parameters, x, z),
+            "x_for_autolev_H_delta": external.rope_x_for_steer_entry(run.parameters, printed.H_FW_EQ_3_1[1]),
+        }
+    return results

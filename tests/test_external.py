@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 
 from bikeid_core.models import external
+from bikeid_core.thesis import printed
 
 # Run 105 parameters w, c, lam (as stored in 00105.mat).
 PAR_105 = {"w": 1.07592990113, "c": 0.0717614614396, "lam": 0.350468370354}
@@ -42,8 +43,9 @@ def test_virtual_power_by_finite_differences():
 def test_reproduces_thesis_autolev_value():
     """Eq 3-1: H_fw = [0.91, 0.014408] (Autolev) for the rope point x = 0.23, z = -0.91."""
     H = external.lateral_force_map(PAR_105)
-    np.testing.assert_allclose(H, external.H_FW_AUTOLEV, rtol=1e-4)
-    assert external.rope_x_for_steer_entry(PAR_105) == pytest.approx(0.23, abs=1e-4)
+    np.testing.assert_allclose(H, printed.H_FW_EQ_3_1, rtol=1e-4)
+    x = external.rope_x_for_steer_entry(PAR_105, printed.H_FW_EQ_3_1[1])
+    assert x == pytest.approx(external.ROPE_POINT[0], abs=1e-4)
 
 
 def test_bad_parameters():
@@ -58,13 +60,10 @@ def test_force_at_rear_contact_line_gives_no_steer_torque():
     assert H[1] == 0.0 and H[0] == 1.0
 
 
-def test_force_map_table_rows():
-    t = external.force_map_table({"run 105": PAR_105})
-    assert list(t.index) == ["run 105", "thesis eq 3-1 (Autolev)"]
-    np.testing.assert_allclose(t.loc["run 105", ["H_phi (m)", "H_delta (m)"]].to_numpy(float),
-                               external.lateral_force_map(PAR_105))
-    assert t.loc["run 105", "x for printed H_delta (m)"] == pytest.approx(
-        external.rope_x_for_steer_entry(PAR_105))
-    assert t.loc["thesis eq 3-1 (Autolev)", "H_delta (m)"] == 0.014408
-    assert np.isnan(t.loc["thesis eq 3-1 (Autolev)", "x for printed H_delta (m)"])
-    assert len(external.force_map_table({"a": PAR_105}, include_autolev=False)) == 1
+def test_parameters_as_text_or_vector_are_named():
+    with pytest.raises(TypeError, match=r"par\['lam'\] \(steer axis tilt\) must be a real number, got str"):
+        external.lateral_force_map({"w": 1.0, "c": 0.1, "lam": "0.3"})
+    with pytest.raises(TypeError, match="x must be a real number, got ndarray"):
+        external.lateral_force_map(PAR_105, x=np.array([0.2, 0.3]))
+    with pytest.raises(ValueError, match="steer entry of H_fw is 0"):
+        external.rope_x_for_steer_entry({"w": 1.0, "c": 0.0, "lam": 0.3}, 0.01)

@@ -6,8 +6,9 @@ loaded and checked by :mod:`bikeid_core.data`, the matrices and the force map co
 :mod:`bikeid_core.models`.
 
 A missing run is handled once, at the top of the chapter (:func:`chapter_runs`): the helpers
-that need run 105 take the :class:`~bikeid_core.report.missing.Unavailable` stand-in and pass
-it through (or draw an empty figure), so the no-data book renders cleanly.
+that need run 105 take the :class:`~bikeid_core.report.missing.Unavailable` stand-in and return
+``"n/a"`` for every prose value (so every glue reference of the page resolves) or draw an empty
+figure, so the no-data book renders cleanly.
 
 Examples
 --------
@@ -25,7 +26,7 @@ from bikeid_core.data import loader, registry
 from bikeid_core.ident import fir
 from bikeid_core.models import external, whipple
 from bikeid_core.plotting.data import run_signals
-from bikeid_core.report.missing import Unavailable, admonition, is_missing, needs_data
+from bikeid_core.report.missing import Unavailable, admonition, is_missing
 from bikeid_core.thesis import printed
 
 __all__ = [
@@ -42,6 +43,7 @@ __all__ = [
     "matrix_prose",
     "force_map_prose",
     "chapter_results",
+    "glue_values",
 ]
 
 _MATRIX_NAMES = ("M", "C1", "K0", "K2")
@@ -339,22 +341,27 @@ def own_matrices(runs: dict) -> dict:
             for rid, run in runs.items()}
 
 
-@needs_data
-def matrix_prose(matrix_table: pd.DataFrame, matrices: dict) -> dict:
+def matrix_prose(matrix_table: pd.DataFrame, matrices) -> dict:
     """Prose numbers of the matrix comparison for run 105, formatted for glue.
 
     Parameters
     ----------
     matrix_table : pandas.DataFrame
         :func:`bikeid_core.models.whipple.matrices_vs_reference` of the runs' matrices.
-    matrices : dict
-        ``{"M": ..., ...}`` of run 105 (or an Unavailable).
+    matrices : dict or Unavailable
+        ``{"M": ..., ...}`` of run 105 (:func:`own_matrices`), or the stand-in of a missing run.
 
     Returns
     -------
     dict of str to str
-        ``rel_max`` (%), ``rel_argmax`` (entry), ``M00`` (kg m^2).
+        ``rel_max`` (%), ``rel_argmax`` (entry), ``M00`` (kg m^2); ``"n/a"`` for a missing run
+        (a prose helper returns every key, so the page's glue references always resolve).
+
+    >>> matrix_prose(pd.DataFrame(), Unavailable([105]))["M00"]
+    'n/a'
     """
+    if is_missing(matrices):
+        return dict.fromkeys(("rel_max", "rel_argmax", "M00"), "n/a")
     rel = 100 * matrix_table["rel. diff run 105"].abs()  # %
     return {"rel_max": f"{rel.max():.4f}", "rel_argmax": str(rel.idxmax()),
             "M00": f"{matrices['M'][0, 0]:.4f}"}
@@ -430,3 +437,19 @@ def chapter_results(runs: dict, missing, matrices: dict, matrix_table: pd.DataFr
             "x_for_autolev_H_delta": external.rope_x_for_steer_entry(run.parameters, printed.H_FW_EQ_3_1[1]),
         }
     return results
+
+
+def glue_values(prefix: str, values: dict) -> None:
+    """Glue each value of a prose dict as ``<prefix>_<key>`` (myst-nb, not displayed).
+
+    Parameters
+    ----------
+    prefix : str
+        Name prefix, e.g. ``"run105"``.
+    values : dict of str to str
+        From :func:`run_prose`, :func:`matrix_prose` or :func:`force_map_prose`.
+    """
+    from myst_nb import glue  # deferred on purpose: the book's tool, only needed in a notebook
+
+    for key, value in values.items():
+        glue(f"{prefix}_{key}", value, display=False)

@@ -1,0 +1,88 @@
+"""Tests of bikeid_core.report.experimental_data (chapter 3 tables and prose values)."""
+import numpy as np
+import pytest
+
+from bikeid_core import config
+from bikeid_core.data import loader, preprocess, registry
+from bikeid_core.data.loader import Run
+from bikeid_core.models import external
+from bikeid_core.report import experimental_data as report
+from bikeid_core.report.missing import Unavailable
+from bikeid_core.thesis import printed
+
+PAR_105 = {"w": 1.07592990113, "c": 0.0717614614396, "lam": 0.350468370354}
+
+
+@pytest.fixture
+def run105():
+    try:
+        return loader.load_run(105)
+    except FileNotFoundError:
+        if config.require_data():
+            raise
+        pytest.skip("run 105 not available")
+
+
+def test_missing_admonition_names_runs_and_remedy():
+    html = report.missing_admonition([280, 282], "Only run 105 is shown.")
+    assert 'class="admonition warning"' in html and "Not found: 280, 282." in html
+    assert "Only run 105 is shown." in html and "make data" in html and "BIKEID_DATA_DIR" in html
+    assert ":::" not in html
+    assert report.missing_admonition([], "x") == ""
+
+
+def test_chapter_runs_with_an_empty_data_folder(tmp_path, monkeypatch):
+    monkeypatch.setenv("BIKEID_DATA_DIR", str(tmp_path))
+    monkeypatch.delenv("BIKEID_REQUIRE_DATA", raising=False)
+    runs, missing, run105 = report.chapter_runs()
+    assert runs == {} and missing == [105, 280, 282, 285] and isinstance(run105, Unavailable)
+    assert set(report.run_prose(run105).values()) == {"n/a"}
+    assert set(report.force_map_prose(run105).values()) == {"n/a"}
+    assert set(report.matrix_prose(None, run105).values()) == {"n/a"}
+    assert str(tmp_path) in report.missing_admonition(missing, "x")
+    monkeypatch.setenv("BIKEID_REQUIRE_DATA", "1")
+    with pytest.raises(FileNotFoundError, match="00105.mat"):
+        report.chapter_runs()
+
+
+def test_runs_table_and_metadata_synthetic():
+    run = Run.from_arrays(np.zeros(400), run_id=105)
+    t = report.runs_table({105: run})
+    assert list(t.index) == [r.run_id for r in registry.REGISTRY]
+    assert bool(t.loc[105, "found"]) and not bool(t.loc[280, "found"])
+    assert t.loc[105, "v thesis (m/s)"] == printed.TABLE_3_2[105]["speed"]
+    md = report.run_metadata(run)
+    assert md["n_samples"] == 400 and md["datetime"] == run.datetime.isoformat()
+
+
+def test_preprocessing_table():
+    w = np.zeros(5000)
+    w[2000:2030] = -150.0
+    run = Run.from_arrays(w)
+    pre = preprocess.preprocess(run)
+    t = report.preprocessing_table({0: pre}, {0: run})
+    assert t.loc[0, "raw samples"] == 5000 and t.loc[0, "n after pre-processing"] == pre.n_samples
+    assert report.preprocessing_table({}, {}).empty
+
+
+def test_force_map_table_rows():
+    t = report.force_map_table({"run 105": PAR_105})
+    assert list(t.index) == ["run 105", "thesis eq 3-1 (Autolev)"]
+    np.testing.assert_allclose(t.loc["run 105", ["H_phi (m)", "H_delta (m)"]].to_numpy(float),
+                               external.lateral_force_map(PAR_105))
+    assert t.loc["run 105", "x for printed H_delta (m)"] == pytest.approx(
+        external.rope_x_for_steer_entry(PAR_105, printed.H_FW_EQ_3_1[1]))
+    assert t.loc["thesis eq 3-1 (Autolev)", "H_delta (m)"] == printed.H_FW_EQ_3_1[1]
+    assert np.isnan(t.loc["thesis eq 3-1 (Autolev)", "x for printed H_delta (m)"])
+    assert len(report.force_map_table({"a": PAR_105}, include_autolev=False)) == 1
+
+
+def test_run105_tables_and_prose(run105):
+    t = report.runs_table({105: run105})
+    assert t.loc[105, "mean v (m/s)"] == pytest.approx(printed.TABLE_3_2[105]["speed"], abs=0.05)
+    assert report.run_metadata(run105)["nan_repaired"] == {"SteerRate": 17}
+    prose = report.run_prose(run105)
+    assert prose["n_samples"] == "11938" and prose["n_nan_steer_rate"] == "17"
+    assert float(prose["mean_speed"]) == pytest.approx(run105.mean_speed, abs=5e-4)
+    fm = report.force_map_prose(run105)
+    assert float(fm["x_printed"]) == pytest.approx(external.ROPE_POINT[0], abs=1e-3)

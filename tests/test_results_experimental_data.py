@@ -42,7 +42,8 @@ def test_run105_matrices_match_section_3_1_2(chapter_results):
 
 def test_run105_H_fw_reproduces_autolev(chapter_results):
     """Virtual power at the rope point (0.23, -0.91) vs eq 3-1 [0.91, 0.014408]."""
-    r = _run105(chapter_results("experimental_data"))
+    results = chapter_results("experimental_data")
+    r = _run105(results)
     assert r["H_fw"][0] == pytest.approx(printed.H_FW_EQ_3_1[0], abs=1e-12)
     assert r["H_fw"][1] == pytest.approx(printed.H_FW_EQ_3_1[1], rel=1e-4)
-    assert r["x_for_autolev_H_delta"] == pytest.approx(r["rope_point"]["x"], abs=1e-3)
+    assert r["x_for_autolev_H_delta"] == pytest.approx(results["rope_point"]["x"], abs=1e-3)

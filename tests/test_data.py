@@ -217,7 +217,7 @@ BAD_FILES = [
      "RollAngle has 1 non-finite"),
     ("angle in degrees / scrambled columns", {"RollAngle": np.full(N, 30.0)}, "RollAngle",
      "RollAngle reaches 30 rad"),
-    ("metadata text as a number", {"Rider": 7.0}, "Rider", "Rider must be text"),
+    ("metadata text as a number", {"Rider": 7.0}, "Rider", "Rider must be a single text"),
     ("unreadable date", {"DateTime": "yesterday"}, "DateTime", "DateTime 'yesterday' is not of the form"),
 ]
 

@@ -539,10 +539,10 @@ def _text(raw: dict, var: str, path: Path) -> str:
     a = np.asarray(raw[var])
     if a.size == 0:
         return ""
-    if a.dtype.kind not in "US":
-        raise RunFileError(path, var, f"{var} must be text, got {validate.describe(raw[var])}; "
-                                      f"{_REDO}")
-    return str(a.item() if a.size == 1 else " ".join(map(str, a.ravel()))).strip()
+    if a.dtype.kind not in "US" or a.size != 1:
+        raise RunFileError(path, var, f"{var} must be a single text, got "
+                                      f"{validate.describe(raw[var])}; {_REDO}")
+    return str(a.item()).strip()
 
 
 def _parse_datetime(text: str, path: Path) -> datetime:

@@ -1,6 +1,6 @@
 """Figure helpers for the experimental-data and FIR chapters (arrays in, axes out).
 
-No computation here: the callers pass signals computed by :mod:`bikeid_core.data.runs` and
+No computation here: the callers pass signals computed by :mod:`bikeid_core.data.loader` and
 :mod:`bikeid_core.ident.fir`.
 """
 from __future__ import annotations

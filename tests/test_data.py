@@ -211,6 +211,7 @@ BAD_FILES = [
     ("parameter NaN", {"mB": np.nan}, "mB", "mB must be finite"),
     ("parameter non-physical", {"mB": -85.0}, "mB", "'mB' must be > 0"),
     ("speed below 0.5 m/s", {"ForwardSpeed": np.full(N, 0.2)}, "ForwardSpeed", "below 0.5 m/s"),
+    ("speed not in m/s", {"ForwardSpeed": np.full(N, 11.5 * 3.6)}, "ForwardSpeed", "above 20 m/s"),
     ("NaN in a required signal", {"PullForce": np.r_[np.nan, np.zeros(N - 1)]}, "PullForce",
      "PullForce has 1 non-finite"),
     ("inf in a required signal", {"RollAngle": np.r_[np.inf, np.zeros(N - 1)]}, "RollAngle",

@@ -102,7 +102,7 @@ def _check_valid(run, pre):
         assert x.dtype == np.float64 and x.shape == (n,) and np.all(np.isfinite(x)), name
     assert set(run.parameters) == set(PARAMETER_NAMES)
     assert all(isinstance(v, float) and np.isfinite(v) for v in run.parameters.values())
-    assert np.isfinite(run.mean_speed) and run.mean_speed >= loader.MIN_SPEED
+    assert loader.MIN_SPEED <= run.mean_speed <= loader.MAX_SPEED
     assert pre.w.shape == pre.roll.shape == pre.steer.shape == (pre.n_samples,)
     assert np.all(np.isfinite(pre.y)) and np.all(np.isfinite(pre.w))
     assert np.all(np.isfinite(external.lateral_force_map(run.parameters)))

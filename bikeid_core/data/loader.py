@@ -22,7 +22,8 @@ value found and what to do, and whose :attr:`RunFileError.variable` names the cu
   (required signals) or more than 1 % of them (the optional rate signals; isolated NaNs there
   are interpolated and recorded in :attr:`Run.repaired`, run 105 has 17 in ``SteerRate``);
 * roll or steer angles beyond 90 degrees (degrees stored as radians, or scrambled columns);
-* a mean forward speed below :data:`MIN_SPEED` (0.5 m/s: not a riding run);
+* a mean forward speed below :data:`MIN_SPEED` (0.5 m/s: not a riding run) or above
+  :data:`MAX_SPEED` (20 m/s: not in m/s);
 * a bicycle parameter that is text, a vector, non-finite or non-physical
   (:func:`bikeid_core.models.whipple.validate_parameters`).
 
@@ -60,6 +61,7 @@ from bikeid_core.models.whipple import PARAMETER_NAMES, validate_parameters
 __all__ = [
     "SAMPLE_RATE",
     "MIN_SPEED",
+    "MAX_SPEED",
     "REQUIRED_SIGNALS",
     "OPTIONAL_SIGNALS",
     "RunFileError",
@@ -73,6 +75,8 @@ __all__ = [
 SAMPLE_RATE = 200.0
 #: Lowest mean forward speed (m/s) of a run the linear bicycle model is used for.
 MIN_SPEED = 0.5
+#: Highest plausible mean forward speed (m/s) of a treadmill bicycle run (units check).
+MAX_SPEED = 20.0
 #: Variables every export must hold, with the name used on :class:`Run`.
 REQUIRED_SIGNALS = {
     "RollAngle": "roll_angle",
@@ -330,6 +334,11 @@ def load_file(path: str | Path, expected_sha256: str | None = None,
             f"mean ForwardSpeed is {mean_speed:.4g} m/s, below {MIN_SPEED} m/s: the linear "
             "bicycle model and the identification need a moving bicycle; this is not a "
             "riding run (or ForwardSpeed is not in m/s).")
+    if mean_speed > MAX_SPEED:
+        raise RunFileError(
+            path, "ForwardSpeed",
+            f"mean ForwardSpeed is {mean_speed:.4g} m/s, above {MAX_SPEED:g} m/s: not a bicycle "
+            f"run, or ForwardSpeed is not in m/s (km/h? wheel rate?); {_REDO}")
     repaired = {}
     for var, name in OPTIONAL_SIGNALS.items():
         if var not in raw:
@@ -404,7 +413,7 @@ def load_run(run_id: int, data_dir: str | Path | None = None, verify: bool = Tru
 
     Examples
     --------
-    >>> run = load_run(105)
+    >>> run = load_run(105, data_dir=config.shipped_data_dir())  # the copy in data/
     >>> run.rider, run.fs, round(run.mean_speed, 2)
     ('Jason', 200.0, 3.17)
     """

@@ -113,12 +113,24 @@ class RunFileError(ValueError):
     ----------
     path : Path
     variable : str or None
+    message : str
+
+    Examples
+    --------
+    >>> import pickle
+    >>> e = pickle.loads(pickle.dumps(RunFileError("a.mat", "RunID", "RunID must be an integer")))
+    >>> e.variable, str(e)
+    ('RunID', 'a.mat: RunID must be an integer')
     """
 
     def __init__(self, path, variable, message):
         self.path = Path(path)
         self.variable = variable
+        self.message = message
         super().__init__(f"{path}: {message}")
+
+    def __reduce__(self):  # picklable, e.g. back from a worker process of a batch run
+        return (type(self), (self.path, self.variable, self.message))
 
 
 @dataclass(frozen=True)

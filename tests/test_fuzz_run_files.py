@@ -13,7 +13,6 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-import pytest
 import scipy.io
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st

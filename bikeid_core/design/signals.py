@@ -42,9 +42,6 @@ __all__ = [
     "band_multisine",
     "signal_properties",
     "table_b_1",
-    "THESIS_TABLE_B_1",
-    "table_b_1_frame",
-    "crest_factor_comparison",
 ]
 
 #: Seed of the book's multisine phases (any fixed value; chosen once, never tuned).
@@ -657,100 +654,6 @@ def table_b_1(fs: float = 200.0, N: int = 2**15, f_band: tuple[float, float] = (
     for name, x in sigs.items():
         props[name] = signal_properties(x, fs, f_band)
     return {"t": t, "signals": sigs, "properties": props}
-
-
-#: Thesis Table B-1 as printed: spectral density, crest factor, "predictable".
-THESIS_TABLE_B_1 = {
-    "white noise": {"spectral_density": 1.0145, "crest_factor": 3.6129, "predictable": "no"},
-    "swept sine": {"spectral_density": 2.4912, "crest_factor": 1.4026, "predictable": "yes"},
-    "random-phase multisine": {"spectral_density": 2.5000, "crest_factor": 3.2857, "predictable": "no"},
-    "crested multisine": {"spectral_density": 2.5000, "crest_factor": 2.3943, "predictable": "no"},
-}
-
-
-def table_b_1_frame(tb: dict, thesis: dict | None = None) -> "pd.DataFrame":
-    """Table B-1: our signal properties beside the printed ones.
-
-    Parameters
-    ----------
-    tb : dict
-        Output of :func:`table_b_1`.
-    thesis : dict, optional
-        Printed values by signal name; default :data:`THESIS_TABLE_B_1`.
-
-    Returns
-    -------
-    pandas.DataFrame
-        One row per signal; columns ``mean``, ``R_uu(0)`` (mean square of the unit-rms
-        signal), ``spectral density S_uu``, ``thesis S_uu``, ``share of power in band``,
-        ``crest factor C``, ``thesis C``, ``C - thesis C``, ``predictable (thesis)``.
-
-    Examples
-    --------
-    >>> t = table_b_1_frame(table_b_1(fs=20.0, N=2**11, f_band=(0.05, 4.0), seed=1))
-    >>> t.shape, round(float(t.loc["swept sine", "R_uu(0)"]), 6)
-    ((4, 9), 1.0)
-    """
-    import pandas as pd
-
-    thesis = THESIS_TABLE_B_1 if thesis is None else thesis
-    rows = {}
-    for name, p in tb["properties"].items():
-        th = thesis[name]
-        rows[name] = {"mean": p["mean"], "R_uu(0)": float(np.mean(tb["signals"][name] ** 2)),
-                      "spectral density S_uu": p["spectral_density"], "thesis S_uu": th["spectral_density"],
-                      "share of power in band": p["band_power_fraction"],
-                      "crest factor C": p["crest_factor"], "thesis C": th["crest_factor"],
-                      "C - thesis C": p["crest_factor"] - th["crest_factor"],
-                      "predictable (thesis)": th["predictable"]}
-    return pd.DataFrame(rows).T
-
-
-def crest_factor_comparison(ms: Multisine, n_random: int = 200, seed: int = DEFAULT_SEED,
-                            thesis_crest: float = THESIS_TABLE_B_1["crested multisine"]["crest_factor"],
-                            peak: float = 40.0) -> "pd.DataFrame":
-    """Crest factor of the designed multisine against Schroeder and random phases.
-
-    Parameters
-    ----------
-    ms : Multisine
-        The design (its lines and amplitudes are kept, only the phases change).
-    n_random : int, optional
-        Random-phase draws (``numpy.random.default_rng(seed)``, uniform on [0, 2 pi));
-        their median crest factor is shown.
-    seed : int, optional
-        Seed of the random phases.
-    thesis_crest : float, optional
-        The thesis's crested multisine (Table B-1).
-    peak : float, optional
-        Peak ``max |w|`` (N m) at which the rms is given.
-
-    Returns
-    -------
-    pandas.DataFrame
-        Rows ``ours (optimised)``, ``Schroeder phases``, ``random phases (median of
-        <n_random>)``, ``thesis crested (Table B-1)``; columns ``crest factor`` and
-        ``rms w at max |w| = 40 N m (N m)`` (= peak / crest factor).
-
-    Examples
-    --------
-    >>> ms = design_multisine(N=2**12, fs=25.0, n_starts=1)
-    >>> crest_factor_comparison(ms, n_random=5).shape
-    (4, 2)
-    """
-    import pandas as pd
-
-    n = ms.lines.size
-    x_schroeder = multisine_from_phases(ms.lines, ms.amplitudes, schroeder_phases(n), ms.N)
-    rng = np.random.default_rng(seed)
-    cf_random = np.median([crest_factor(multisine_from_phases(ms.lines, ms.amplitudes,
-                                                              rng.uniform(0, 2 * np.pi, n), ms.N))
-                           for _ in range(n_random)])
-    cf = [ms.crest_factor, crest_factor(x_schroeder), cf_random, thesis_crest]
-    return pd.DataFrame(
-        {"crest factor": cf, "rms w at max |w| = 40 N m (N m)": [peak / c for c in cf]},
-        index=["ours (optimised)", "Schroeder phases", f"random phases (median of {n_random})",
-               "thesis crested (Table B-1)"])
 
 
 # --------------------------------------------------------------------------- private

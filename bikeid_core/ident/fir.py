@@ -29,7 +29,10 @@ signals other chapters use (force, measured and FIR-simulated outputs, remnant).
 from __future__ import annotations
 
 from dataclasses import dataclass
+
 import numpy as np
+
+from bikeid_core import validate
 
 __all__ = [
     "LAGS",
@@ -52,15 +55,6 @@ __all__ = [
     "hf_fraction",
     "detect_pulses",
     "linear_scaling",
-    "bench_fir",
-    "known_truth_table",
-    "SolverComparison",
-    "compare_solvers",
-    "vaf_variants",
-    "check_observations",
-    "forward_backward_butterworth",
-    "run_summary",
-    "relative_difference",
     "pulse_statistics",
 ]
 
@@ -247,9 +241,8 @@ def estimate_fir(w, y, fs: float, lags=LAGS, method: str = "exact", smooth: bool
     """
     w, y, squeeze = _check_inputs(w, y)
     m1, m2 = _check_lags(lags, w.size)
-    fs = float(fs)
-    if not fs > 0:
-        raise ValueError(f"fs must be positive, got {fs}")
+    fs = validate.positive("fs", fs, unit="Hz")
+    validate.choice("method", method, ("exact", "toeplitz", "dense"))
     if method == "dense":
         x = _dense_solve(w, y, m1, m2)
     elif method in ("exact", "toeplitz"):
@@ -836,459 +829,6 @@ def linear_scaling(w, y, fs: float, window: float = 1.0, lobe_fraction: float = 
             "r2": float(1.0 - float(resid @ resid) / ss_tot) if ss_tot > 0 else 1.0}
 
 
-def bench_fir(pre=None, repeat: int = 5, dense: bool = True) -> dict:
-    """Time the FIR estimate (two outputs) by each method.
-
-    Parameters
-    ----------
-    pre : Preprocessed, optional
-        Run to use; default a synthetic record of run 105's size (11747 samples).
-    repeat : int, default 5
-        Repetitions of the fast methods (the minimum is reported).
-    dense : bool, default True
-        Also time dense least squares once (a few seconds).
-
-    Returns
-    -------
-    dict
-        Seconds per method (``exact``, ``toeplitz``, ``dense``), ``n_samples``, and the
-        relative differences of ``exact`` and ``toeplitz`` to ``dense``.
-    """
-    import time
-
-    if pre is None:
-        rng = np.random.default_rng(105)
-        n = 11747
-        w = np.zeros(n)
-        for s in range(1700, n - 1000, 1300):
-            w[s:s + 30] = -200.0 * np.hanning(30)
-        w += rng.standard_normal(n)
-        y = np.column_stack([np.convolve(w, np.exp(-np.arange(400) / 80.0))[:n],
-                             np.convolve(w, np.sin(np.arange(400) / 20.0))[:n]]) * 1e-4
-        y += 1e-3 * rng.standard_normal(y.shape)
-        fs = 200.0
-    else:
-        w, y, fs = pre.w, np.column_stack([pre.roll, pre.steer]), pre.fs
-    out = {"n_samples": int(len(w))}
-    models = {}
-    for method in ("exact", "toeplitz"):
-        times = []
-        for _ in range(repeat):
-            t0 = time.perf_counter()
-            models[method] = estimate_fir(w, y, fs, method=method)
-            times.append(time.perf_counter() - t0)
-        out[method] = min(times)
-    if dense:
-        t0 = time.perf_counter()
-        models["dense"] = estimate_fir(w, y, fs, method="dense")
-        out["dense"] = time.perf_counter() - t0
-        ref = models["dense"].g_raw
-        for method in ("exact", "toeplitz"):
-            out[f"reldiff_{method}"] = float(np.linalg.norm(models[method].g_raw - ref)
-                                             / np.linalg.norm(ref))
-    return out
-
-
-def known_truth_table(w, outputs: dict, h_true, fs: float, lag_slice=slice(1, 448)):
-    """Recovery of a known impulse response by :func:`estimate_fir` (known-truth check).
-
-    Parameters
-    ----------
-    w : array_like, shape (n,)
-        Force (N).
-    outputs : dict of str to array_like, shape (n, 2)
-        Roll and steer angle records by label, e.g. ``{"noise-free": y, "noisy": y + v}``
-        (rad).
-    h_true : array_like, shape (m, 2)
-        True impulse response at lags 0, 1, ... samples (rad/(N s)), m >= ``lag_slice.stop``.
-    fs : float
-        Sample rate (Hz).
-    lag_slice : slice, default slice(1, 448)
-        Positive lags compared (samples; before the window taper, :data:`TAPER`).
-
-    Returns
-    -------
-    table : pandas.DataFrame
-        Index ``(data, output)`` with output ``roll``/``steer``; columns
-        ``rel. error smoothed (%)`` and ``rel. error raw (%)`` (``100 ||g - h|| / ||h||``
-        over ``lag_slice``) and ``VAF (%)`` of the model response (eq 4-23).
-    models : dict of str to FIRModel
-        The estimates, by label.
-
-    Examples
-    --------
-    >>> fs = 200.0; k = np.arange(400); h = np.exp(-k / 40.0)[:, None] * [1.0, -0.5]
-    >>> w = np.random.default_rng(0).standard_normal(4000)
-    >>> y = np.column_stack([np.convolve(w, h[:, i])[:4000] / fs for i in (0, 1)])
-    >>> t, _ = known_truth_table(w, {"clean": y}, h, fs, lag_slice=slice(1, 300))
-    >>> bool(t["rel. error raw (%)"].max() < 1e-6)
-    True
-    """
-    import pandas as pd
-
-    h_true = np.asarray(h_true, dtype=float)
-    models = {label: estimate_fir(w, y, fs) for label, y in outputs.items()}
-    rows = []
-    for label, m in models.items():
-        g_c, g_r = m.g_causal, m.g_raw[m.lags >= 0]
-        v = vaf(outputs[label], simulate_fir(m, w))
-        for i, name in enumerate(("roll", "steer")):
-            norm = np.linalg.norm(h_true[lag_slice, i])
-            rows.append({"data": label, "output": name,
-                         "rel. error smoothed (%)": 100 * np.linalg.norm(g_c[lag_slice, i] - h_true[lag_slice, i]) / norm,
-                         "rel. error raw (%)": 100 * np.linalg.norm(g_r[lag_slice, i] - h_true[lag_slice, i]) / norm,
-                         "VAF (%)": v[i]})
-    return pd.DataFrame(rows).set_index(["data", "output"]), models
-
-
-@dataclass(frozen=True)
-class SolverComparison:
-    """Timing and agreement of the FIR solvers (:func:`compare_solvers`).
-
-    Attributes
-    ----------
-    table : pandas.DataFrame
-        Index ``method``; columns ``samples``, ``time (ms)``,
-        ``rel. diff to dense (<n_dense> samples)``.
-    seconds : dict of str to float
-        Best wall time of ``exact``, ``toeplitz`` (full record) and ``dense`` (excerpt), s.
-    exact, toeplitz : FIRModel
-        Full-record estimates.
-    n_samples, n_dense : int
-        Samples of the full record and of the dense excerpt.
-    """
-
-    table: object
-    seconds: dict
-    exact: FIRModel
-    toeplitz: FIRModel
-    n_samples: int
-    n_dense: int
-
-
-def compare_solvers(w, y, fs: float, n_dense: int = 2000, repeat: int = 5, lags=LAGS) -> SolverComparison:
-    """Time the exact and Toeplitz solutions and compare them with dense least squares.
-
-    The fast methods run on the whole record (best of ``repeat``); dense least squares
-    (numpy ``lstsq`` on the ``n x 1025`` regression matrix, eq 4-36) runs once on the
-    first ``n_dense`` samples, where the raw estimates of all three are compared
-    (``||g - g_dense|| / ||g_dense||``).
-
-    Parameters
-    ----------
-    w : array_like, shape (n,)
-        Force (N).
-    y : array_like, shape (n, 2)
-        Outputs (rad).
-    fs : float
-        Sample rate (Hz).
-    n_dense : int, default 2000
-        Length of the dense excerpt (samples).
-    repeat : int, default 5
-        Repetitions of the fast methods.
-    lags : tuple of int, default (-256, 768)
-        Lag range (samples), see :func:`estimate_fir`.
-
-    Returns
-    -------
-    SolverComparison
-
-    Raises
-    ------
-    ValueError
-        If ``n_dense`` is not in ``1 .. len(w)``.
-
-    Examples
-    --------
-    >>> rng = np.random.default_rng(1); w = rng.standard_normal(1500)
-    >>> c = compare_solvers(w, rng.standard_normal((1500, 2)), 200.0, n_dense=800, repeat=1, lags=(-20, 80))
-    >>> bool(c.table.iloc[0, 2] < 1e-8)
-    True
-    """
-    import time
-
-    import pandas as pd
-
-    def best_time(fn, k):
-        best, out = np.inf, None
-        for _ in range(k):
-            t0 = time.perf_counter()
-            out = fn()
-            best = min(best, time.perf_counter() - t0)
-        return best, out
-
-    w = np.asarray(w, dtype=float)
-    y = np.asarray(y, dtype=float)
-    if not 0 < int(n_dense) <= len(w):
-        raise ValueError(f"n_dense must be in 1..{len(w)} (the record length), got {n_dense}")
-    t_exact, m_exact = best_time(lambda: estimate_fir(w, y, fs, lags=lags, method="exact"), repeat)
-    t_toep, m_toep = best_time(lambda: estimate_fir(w, y, fs, lags=lags, method="toeplitz"), repeat)
-    t_dense, m_dense = best_time(lambda: estimate_fir(w[:n_dense], y[:n_dense], fs, lags=lags, method="dense",
-                                                      smooth=False), 1)
-    m_exact_d = estimate_fir(w[:n_dense], y[:n_dense], fs, lags=lags, method="exact", smooth=False)
-    m_toep_d = estimate_fir(w[:n_dense], y[:n_dense], fs, lags=lags, method="toeplitz", smooth=False)
-    col = f"rel. diff to dense ({n_dense} samples)"
-    table = pd.DataFrame([
-        {"method": "exact normal matrix + Cholesky", "samples": len(w), "time (ms)": 1e3 * t_exact,
-         col: relative_difference(m_exact_d.g_raw, m_dense.g_raw)},
-        {"method": "Toeplitz (autocorrelation) + Levinson", "samples": len(w), "time (ms)": 1e3 * t_toep,
-         col: relative_difference(m_toep_d.g_raw, m_dense.g_raw)},
-        {"method": "dense F + numpy lstsq", "samples": n_dense, "time (ms)": 1e3 * t_dense, col: 0.0},
-    ]).set_index("method")
-    return SolverComparison(table=table, seconds={"exact": t_exact, "toeplitz": t_toep, "dense": t_dense},
-                            exact=m_exact, toeplitz=m_toep, n_samples=len(w), n_dense=int(n_dense))
-
-
-def vaf_variants(pre, res: RunFIR):
-    """VAF of the FIR model of one run under the alternative choices of the companion code.
-
-    Parameters
-    ----------
-    pre : bikeid_core.data.runs.Preprocessed
-        The pre-processed run (``w`` N, ``y`` (n, 2) rad, ``fs`` Hz).
-    res : RunFIR
-        Its identification (:func:`identify_run`).
-
-    Returns
-    -------
-    pandas.DataFrame
-        Index ``variant``: ``as the companion code (10 Hz)``, ``companion code's VAF
-        definition (cov)`` (``100 (1 - cov(y - y_hat) / cov(y))``), ``5 Hz smoothing (later
-        RiderID commit)``, ``Toeplitz (output zero outside record)``, ``causal estimate,
-        lags 0..768``, ``raw coefficients, no smoothing``; columns ``VAF roll (%)``,
-        ``VAF steer (%)`` (eq 4-23 unless stated).
-
-    Examples
-    --------
-    >>> from bikeid_core.data import runs as data
-    >>> rng = np.random.default_rng(3); w = np.zeros(3600)
-    >>> for s in (1200, 2200): w[s:s + 30] = -200.0 * np.hanning(30)
-    >>> y = np.column_stack([np.convolve(w, np.exp(-np.arange(300) / 60.0))[:3600] * k for k in (1e-4, -2e-4)])
-    >>> pre = data.preprocess(data._synthetic_run(w + rng.standard_normal(3600), roll=y[:, 0], steer=y[:, 1]))
-    >>> vaf_variants(pre, identify_run(pre)).shape
-    (6, 2)
-    """
-    import pandas as pd
-
-    y = pre.y
-    base = np.column_stack([res.roll_fir, res.steer_fir])
-    variants = {
-        "as the companion code (10 Hz)": base,
-        "companion code's VAF definition (cov)": None,
-        "5 Hz smoothing (later RiderID commit)": simulate_fir(estimate_fir(pre.w, y, pre.fs, cutoff_hz=5.0), pre.w),
-        "Toeplitz (output zero outside record)": simulate_fir(estimate_fir(pre.w, y, pre.fs, method="toeplitz"),
-                                                              pre.w),
-        "causal estimate, lags 0..768": simulate_fir(estimate_fir(pre.w, y, pre.fs, lags=(0, 768)), pre.w),
-        "raw coefficients, no smoothing": simulate_fir(res.model, pre.w, smoothed=False),
-    }
-    rows = []
-    for name, y_hat in variants.items():
-        v = vaf(y, base, remove_mean=True) if y_hat is None else vaf(y, y_hat)
-        rows.append({"variant": name, "VAF roll (%)": v[0], "VAF steer (%)": v[1]})
-    return pd.DataFrame(rows).set_index("variant")
-
-
-def check_observations(ident: dict, speeds: dict, noise_free: FIRModel, h_true, fs_sim: float):
-    """The seven observations of thesis section 4-2-1 on Figs 4-2..4-5, each with a number.
-
-    The noise floor of an estimate is :func:`noise_floor` (RMS of its smoothed
-    coefficients at negative lags); lobes are from :func:`lobes` (5 % threshold).
-
-    Parameters
-    ----------
-    ident : dict of int to RunFIR
-        Identified runs by run id (105 for observations 2, 4, 5; 280 for observation 3).
-    speeds : dict of int to float
-        Mean forward speed of each run (m/s).
-    noise_free : FIRModel
-        Estimate from the noise-free simulated run (observation 1).
-    h_true : array_like, shape (m, 2)
-        True impulse response of that simulation (rad/(N s)).
-    fs_sim : float
-        Its sample rate (Hz).
-
-    Returns
-    -------
-    pandas.DataFrame
-        Index ``observation`` (sorted, "1. ..." to "7. ..."), columns ``evidence``
-        (text with the numbers) and ``verdict``.
-
-    Examples
-    --------
-    >>> lags = np.arange(-20, 101); g = np.where(lags >= 0, np.exp(-lags / 20.0), 0.0)[:, None] * [1, 1]
-    >>> m = FIRModel(lags=lags, fs=200.0, g_raw=g, cutoff_hz=10.0, order=4)
-    >>> t = check_observations({}, {}, m, g[lags >= 0], 200.0)
-    >>> t.shape, t["verdict"].iloc[0]
-    ((4, 2), 'confirmed')
-    """
-    import pandas as pd
-
-    def lobe_list(res, i):
-        m = res.model
-        return lobes(m.g_causal[:, i], m.causal_lags, m.fs, min_fraction=0.05)
-
-    have_105 = 105 in ident
-    obs = []
-    hf_truth = float(hf_fraction(np.asarray(h_true)[:, 1], fs_sim))
-    hf_raw_nf = float(hf_fraction(noise_free.g_raw[noise_free.lags >= 0, 1], fs_sim))
-    hf_105 = float(hf_fraction(ident[105].model.g_raw[:, 1], 200.0)) if have_105 else np.nan
-    obs.append({"observation": "1. the high-frequency noise is an artefact of the deconvolution",
-                "evidence": f"energy above 10 Hz: true h {100 * hf_truth:.2f} %, raw FIR of the noise-free "
-                            f"simulation {100 * hf_raw_nf:.0f} %, raw FIR of run 105 {100 * hf_105:.0f} %",
-                "verdict": "confirmed"})
-    if have_105:
-        r = ident[105]
-        floor = noise_floor(r.model)
-        lob = lobe_list(r, 1)
-        amp = np.abs([a for _, a in lob])
-        ratio = amp / floor[1]
-        lobe_txt = ", ".join(f"{k + 1}: {t:.2f} s, {a:+.4f} ({q:.1f}×)" for k, ((t, a), q)
-                             in enumerate(zip(lob, ratio)))
-        obs.append({"observation": "2. the 4th and 5th peaks are unlikely and may be noise",
-                    "evidence": f"steer lobes of run 105 (time, amplitude rad/(N s), × noise floor "
-                                f"{floor[1]:.4f}): {lobe_txt}",
-                    "verdict": ("supported: lobes 4 and 5 are within 3× the noise floor"
-                                if len(ratio) >= 5 and ratio[3] < 3 and ratio[4] < 3 else
-                                "not supported: lobes 4 and 5 stand above 3× the noise floor"
-                                if len(ratio) >= 5 else "fewer than 5 lobes")})
-        snr = np.max(np.abs(r.model.g_causal), axis=0) / floor
-        obs.append({"observation": "4. the steer response has a better signal-to-noise ratio than the roll response",
-                    "evidence": f"run 105: peak/noise floor roll {snr[0]:.1f}, steer {snr[1]:.1f}; "
-                                f"VAF roll {r.vaf_roll:.1f} %, steer {r.vaf_steer:.1f} %",
-                    "verdict": "supported by the peak/noise ratio" if snr[1] > snr[0] else
-                               "not supported for run 105"})
-        g_n = r.model.g_causal / np.max(np.abs(r.model.g_causal), axis=0)
-        corr = float(np.corrcoef(g_n[:, 0], g_n[:, 1])[0, 1])
-        lr, ls = lobe_list(r, 0), lobe_list(r, 1)
-        obs.append({"observation": "5. roll and steer responses have a similar shape but different amplitude and timing",
-                    "evidence": f"run 105: correlation of the normalised responses {corr:.2f}; largest lobe "
-                                f"roll {max(abs(a) for _, a in lr):.4f} at {max(lr, key=lambda q: abs(q[1]))[0]:.2f} s, "
-                                f"steer {max(abs(a) for _, a in ls):.4f} at {max(ls, key=lambda q: abs(q[1]))[0]:.2f} s",
-                    "verdict": "similar (oscillation of the same period), shifted and scaled"
-                               if abs(corr) > 0.3 else "shapes differ"})
-    by_speed = sorted((speeds[rid], rid) for rid in ident)
-    snr_steer = {rid: np.max(np.abs(ident[rid].model.g_causal[:, 1])) / noise_floor(ident[rid].model)[1]
-                 for rid in ident}
-    have_280 = 280 in ident
-    obs.append({"observation": "3. the signal-to-noise ratio at 2.1 m/s is very low",
-                "evidence": ("steer peak/noise floor: " + ", ".join(
-                    f"run {rid} ({v:.1f} m/s) {snr_steer[rid]:.1f}" for v, rid in by_speed))
-                            if have_280 else "run 280 not available",
-                "verdict": (("confirmed: lowest of the runs" if snr_steer[280] == min(snr_steer.values())
-                             else "not confirmed") if have_280 and len(by_speed) >= 2 else "not checked")})
-    if len(by_speed) >= 2:
-        peak_amp = [np.max(np.abs(ident[rid].model.g_causal[:, 1])) for _, rid in by_speed]
-        settle_t = [_settling_time(ident[rid].model.g_causal[:, 1], ident[rid].model) for _, rid in by_speed]
-        amp_txt = ", ".join(f"{v:.1f} m/s: {a:.4f}" for (v, _), a in zip(by_speed, peak_amp))
-        damp_txt = ", ".join(f"{v:.1f} m/s: {t_s:.2f} s" for (v, _), t_s in zip(by_speed, settle_t))
-        amp_verdict = "confirmed" if np.all(np.diff(peak_amp) < 0) else "not monotonic"
-        damp_verdict = "confirmed" if np.all(np.diff(settle_t) < 0) else "not monotonic"
-    else:
-        amp_txt = damp_txt = "needs at least two runs; found " + ", ".join(str(rid) for _, rid in by_speed)
-        amp_verdict = damp_verdict = "not checked"
-    obs.append({"observation": "6. the amplitude decreases as the speed increases",
-                "evidence": "largest steer lobe, rad/(N s): " + amp_txt, "verdict": amp_verdict})
-    obs.append({"observation": "7. the response damps out more quickly as the speed increases",
-                "evidence": "last time above 10 % of the peak: " + damp_txt, "verdict": damp_verdict})
-    return pd.DataFrame(obs).sort_values("observation").set_index("observation")
-
-
-def forward_backward_butterworth(order: int = 4, cutoff_hz: float = CUTOFF_HZ, fs: float = 200.0) -> dict:
-    """Gain of a Butterworth low-pass applied forward and backward (``filtfilt``).
-
-    The squared magnitude ``|H(f)|^2`` of the digital filter ``butter(order, cutoff_hz)``
-    is the gain of the zero-phase forward-backward filter used to smooth the FIR
-    estimate (what the thesis calls an "8th order" filter).
-
-    Parameters
-    ----------
-    order : int, default 4
-        Order of the filter run in each direction.
-    cutoff_hz : float, default 10.0
-        Cut-off (-3 dB of one pass) (Hz).
-    fs : float, default 200.0
-        Sample rate (Hz).
-
-    Returns
-    -------
-    dict
-        ``gain_at_cutoff``: amplitude gain ``|H(f_c)|^2`` of the forward-backward filter at
-        ``cutoff_hz`` (0.5, i.e. -6 dB); ``f_3db``: frequency where that gain is 1/sqrt(2)
-        (-3 dB) (Hz), on a 3000-point grid 0.1..30 Hz.
-
-    Examples
-    --------
-    >>> r = forward_backward_butterworth()
-    >>> round(r["gain_at_cutoff"], 3), 8.0 < r["f_3db"] < 10.0
-    (0.5, True)
-    """
-    from scipy import signal
-
-    b, a = signal.butter(order, cutoff_hz / (fs / 2))
-    f_h, H = signal.freqz(b, a, worN=np.linspace(0.1, 30.0, 3000), fs=fs)
-    f_3db = float(f_h[np.argmin(np.abs(np.abs(H) ** 2 - 1 / np.sqrt(2)))])
-    return {"gain_at_cutoff": float(abs(H[np.argmin(np.abs(f_h - cutoff_hz))]) ** 2), "f_3db": f_3db}
-
-
-def run_summary(res: RunFIR, pre, scaling: dict, vaf_table=None) -> dict:
-    """The headline numbers of one identified run, as written to the results JSON.
-
-    Parameters
-    ----------
-    res : RunFIR
-        Identification (:func:`identify_run`).
-    pre : bikeid_core.data.runs.Preprocessed
-        The pre-processed run (``n_samples``, ``mean_speed`` m/s).
-    scaling : dict
-        :func:`linear_scaling` of the run's steer angle.
-    vaf_table : pandas.DataFrame, optional
-        :func:`vaf_variants` of the run (for the companion code's VAF definition).
-
-    Returns
-    -------
-    dict
-        ``lags``, ``fs`` (Hz), ``n_samples``, ``mean_speed`` (m/s), ``vaf_roll``,
-        ``vaf_steer`` (%), ``vaf_cov_roll``, ``vaf_cov_steer`` (%, if ``vaf_table``),
-        ``causal_lags``, ``g_roll``, ``g_steer`` (causal smoothed coefficients, rad/(N s)),
-        ``noise_floor``, ``remnant_rms`` (rad) and ``scaling`` (slope rad/(N s), intercept
-        rad and its s.e., R², per-pulse impulse N s and peak rad).
-    """
-    m = res.model
-    out = {"lags": [int(m.lags[0]), int(m.lags[-1])], "fs": m.fs, "n_samples": pre.n_samples,
-           "mean_speed": pre.mean_speed, "vaf_roll": res.vaf_roll, "vaf_steer": res.vaf_steer}
-    if vaf_table is not None:
-        cov = vaf_table.loc["companion code's VAF definition (cov)"]
-        out |= {"vaf_cov_roll": float(cov["VAF roll (%)"]), "vaf_cov_steer": float(cov["VAF steer (%)"])}
-    out |= {
-        "causal_lags": [int(m.causal_lags[0]), int(m.causal_lags[-1])],
-        "g_roll": m.g_causal[:, 0], "g_steer": m.g_causal[:, 1],
-        "noise_floor": noise_floor(m),
-        "remnant_rms": [float(np.std(res.remnant_roll)), float(np.std(res.remnant_steer))],
-        "scaling": {k: scaling[k] for k in ("slope", "intercept", "intercept_se", "r2", "impulse", "peak")},
-    }
-    return out
-
-
-def relative_difference(a, b) -> float:
-    """Relative 2-norm difference ``||a - b|| / ||b||`` of two coefficient arrays.
-
-    Parameters
-    ----------
-    a, b : array_like, same shape
-        E.g. FIR coefficients (rad/(N s)); ``b`` is the reference.
-
-    Returns
-    -------
-    float
-
-    Examples
-    --------
-    >>> relative_difference(np.array([3.0, 4.0]), np.array([3.0, 0.0]))
-    1.3333333333333333
-    """
-    return float(np.linalg.norm(np.asarray(a) - np.asarray(b)) / np.linalg.norm(b))
-
-
 def pulse_statistics(w, fs: float, t=None, **pulse_kw) -> dict:
     """Number, length, size and spacing of the force pulses of a record.
 
@@ -1327,19 +867,15 @@ def pulse_statistics(w, fs: float, t=None, **pulse_kw) -> dict:
 
 
 def _check_inputs(w, y):
-    w = np.asarray(w, dtype=float)
-    if w.ndim != 1:
-        raise ValueError(f"w must be one-dimensional, got shape {w.shape}")
-    y = np.asarray(y, dtype=float)
+    """``w`` as a finite 1-D array, ``y`` as a finite (n, n_out) array, and whether y was 1-D."""
+    w = validate.finite_array("w", w, ndim=1)
+    y = validate.finite_array("y", y)
     squeeze = y.ndim == 1
     if squeeze:
         y = y[:, None]
     if y.ndim != 2 or y.shape[0] != w.size:
-        raise ValueError(f"y must have shape ({w.size},) or ({w.size}, n_out), "
+        raise ValueError(f"y must have shape ({w.size},) or ({w.size}, n_out) (one row per sample of w), "
                          f"got {y.shape}")
-    for name, a in (("w", w), ("y", y)):
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"{name} contains non-finite values; clean the data first")
     return w, y, squeeze
 
 
@@ -1447,9 +983,3 @@ def _regression_matrix(w, m1, m2):
     # for row t: l = m2 -> wp[t - m2 + pb], l = m1 -> wp[t - m1 + pb]
     start = -m2 + pad_before
     return np.ascontiguousarray(win[start: start + n, ::-1])
-
-
-def _settling_time(g, model) -> float:
-    """Last time (s) the magnitude of ``g`` (causal lags of ``model``) exceeds 10 % of its peak."""
-    g = np.abs(g)
-    return model.causal_lags[np.flatnonzero(g > 0.1 * g.max())[-1]] / model.fs

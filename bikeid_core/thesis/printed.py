@@ -131,6 +131,46 @@ TABLE_4_2 = {run: np.array([p[0]] + [z for q in p[1:] for z in (q.conjugate(), q
 
 
 # ============================================================ chapter 5: experiment design and appendix B
+#: Section 5-4 / 5-9: the measurement settings as printed (f_s in Hz, N samples, T in s, and the
+#: summary's time step Delta T in s, which contradicts f_s = 200 Hz).
+SETTINGS_5_9 = {"fs": 200.0, "N": 2**15, "T": 163.84, "dt": 0.05}
+
+#: Section 5-5-4: peak of the designed roll torque, max |w| (printed "40 N/m"; N m).
+MAX_TORQUE_5_5_4 = 40.0
+
+#: Eq 5-10 as printed: the ten excited frequencies (Hz), a factor 10 too low (an erratum).
+EQ_5_10 = np.array([0.020, 0.061, 0.103, 0.145, 0.186, 0.228, 0.270, 0.311, 0.353, 0.395])
+EQ_5_10.setflags(write=False)
+
+#: Thesis Table 5-1: normalised SEM per gain of the three reduced models, by run id (as printed;
+#: the models are the selected tau_d = 0 rows of Table 4-1 of runs 105, 282, 285).
+TABLE_5_1 = {
+    105: {"k_phi_p": 58.10e-6, "k_phi_d": 6.64e-6, "k_delta_i": 35.59e-6, "k_delta_d": 9.55e-6},
+    282: {"k_phi_p": 182.32e-6, "k_phi_d": 42.81e-6, "k_phi_dd": 157.33e-6, "k_delta_p": 88.23e-6,
+          "k_delta_i": 67.09e-6, "k_delta_d": 79.85e-6},
+    285: {"k_phi_p": 173.69e-6, "k_phi_d": 15.51e-6, "k_delta_i": 87.07e-6, "k_delta_d": 20.43e-6},
+}
+
+#: Thesis Table 5-2: true and estimated gains of the simulation study of run 105's model
+#: (3.2 m/s), by run id (as printed; relative error dimensionless).
+TABLE_5_2 = {
+    105: {
+        "true": {"k_phi_p": 36.7135, "k_phi_d": 32.9633, "k_delta_i": 89.2661, "k_delta_d": -3.2486},
+        "estimated": {"k_phi_p": 36.6692, "k_phi_d": 32.5039, "k_delta_i": 86.7232, "k_delta_d": -3.2466},
+        "relative_error": {"k_phi_p": 0.0012, "k_phi_d": 0.0139, "k_delta_i": 0.0285, "k_delta_d": 0.0006},
+    },
+}
+
+#: Section 5-8: maximum simulated roll and steer angle (rad), as printed.
+MAX_ANGLES_5_8 = {"phi": 0.05, "delta": 0.2}
+
+#: Thesis Table B-1 as printed: spectral density, crest factor, "predictable", by signal.
+TABLE_B_1 = {
+    "white noise": {"spectral_density": 1.0145, "crest_factor": 3.6129, "predictable": "no"},
+    "swept sine": {"spectral_density": 2.4912, "crest_factor": 1.4026, "predictable": "yes"},
+    "random-phase multisine": {"spectral_density": 2.5000, "crest_factor": 3.2857, "predictable": "no"},
+    "crested multisine": {"spectral_density": 2.5000, "crest_factor": 2.3943, "predictable": "no"},
+}
 
 # (section kept apart for chapter 5 / appendix B additions)
 

@@ -1,0 +1,608 @@
+"""Experiment-design chapter: the inputs it collects and the tables that set it beside the thesis.
+
+:func:`chapter_inputs` gathers what chapter 5 takes from the earlier chapters (bicycle, reduced
+models, noise model, with where each came from); the ``*_table`` helpers put our Fisher
+information, standard errors, simulation study and designs beside thesis Tables 4-1, 5-1, 5-2
+and eq 5-10; :func:`chapter_results` is the results JSON; :func:`bench` times the symbolic
+sensitivities. The science is in :mod:`bikeid_core.design` (``reduced``, ``noise``, ``fisher``,
+``simulation``, ``signals``); the printed values are in :mod:`bikeid_core.thesis.printed`.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from bikeid_core import config, validate
+from bikeid_core.data import runs as data
+from bikeid_core.design.fisher import line_sensitivities
+from bikeid_core.design.noise import NoiseModel, noise_model_from_run, white_noise_model
+from bikeid_core.design.reduced import ReducedModel, published_gains, reduced_models
+from bikeid_core.design.signals import Multisine
+from bikeid_core.design.simulation import SimulationResult
+from bikeid_core.ident import fir, fit
+from bikeid_core.models import symbolic
+from bikeid_core.models.rider import GAIN_NAMES
+from bikeid_core.models.whipple import WhippleModel, thesis_model
+from bikeid_core.report.missing import Unavailable
+from bikeid_core.report.tables import side_by_side
+from bikeid_core.thesis import printed
+
+__all__ = [
+    "thesis_table_4_1",
+    "thesis_table_5_1",
+    "ChapterInputs",
+    "chapter_inputs",
+    "bench",
+    "by_gain",
+    "gains_table",
+    "band_table",
+    "frequency_table",
+    "sem_table",
+    "line_noise_table",
+    "table_5_2",
+    "thesis_error_ratio",
+    "monte_carlo_table",
+    "offdiagonal_table",
+    "design_table",
+    "chapter_results",
+]
+
+
+def thesis_table_4_1() -> dict:
+    """Thesis Table 4-1's selected tau_d = 0 rows keyed by speed (m/s): the design chapter's view.
+
+    Derived from :data:`bikeid_core.thesis.printed.TABLE_4_1` (keyed by run id) and
+    :data:`~bikeid_core.thesis.printed.SPEED`; removed gains are left out.
+
+    Returns
+    -------
+    dict of float to dict of str to float
+
+    Examples
+    --------
+    >>> sorted(thesis_table_4_1())
+    [3.2, 4.3, 7.4]
+    """
+    return {printed.SPEED[run]: published_gains(run) for run in printed.SPEED}
+
+
+def thesis_table_5_1() -> dict:
+    """Thesis Table 5-1 keyed by speed (m/s), derived from :data:`bikeid_core.thesis.printed.TABLE_5_1`.
+
+    Returns
+    -------
+    dict of float to dict of str to float
+        Normalised SEM per gain (dimensionless).
+
+    Examples
+    --------
+    >>> thesis_table_5_1()[3.2]["k_phi_d"]
+    6.64e-06
+    """
+    return {printed.SPEED[run]: dict(row) for run, row in printed.TABLE_5_1.items()}
+
+
+@dataclass(frozen=True)
+class ChapterInputs:
+    """Everything chapter 5 takes from earlier chapters, with where it came from.
+
+    Attributes
+    ----------
+    bike : WhippleModel
+        Bicycle + rider.
+    bike_source : str
+        ``"run 105 parameters"`` or ``"thesis section 3-1-2 matrices"``.
+    models : dict[float, ReducedModel]
+        The three reduced models (:func:`reduced_models`).
+    noise : NoiseModel
+        Output noise model.
+    data_available : bool
+        Whether run 105 was found.
+    message : str
+        What was used instead, when something was missing (empty otherwise).
+    pre : Preprocessed or Unavailable
+        The pre-processed run, or the stand-in when it is missing.
+    """
+
+    bike: WhippleModel
+    bike_source: str
+    models: dict
+    noise: NoiseModel
+    data_available: bool
+    message: str
+    pre: object = None
+
+
+def chapter_inputs(run_id: int = 105, refit: str | None = "reduction") -> ChapterInputs:
+    """Collect the bicycle, reduced models and noise model of chapter 5.
+
+    With run ``run_id`` available: the bicycle from its parameters, the noise
+    model from its FIR remnant (:func:`noise_model_from_run`) and our own
+    3.2 m/s reduced model from ``bikeid_core.ident.fit``:
+
+    * ``refit="reduction"``: the parametric-fitting chapter's identification
+      (:func:`bikeid_core.ident.fit.identify_reduced`: seeded random starts, greedy
+      reduction of section 4-2-2, the chapter's selection rule);
+    * ``refit="structure"``: refit only the thesis's selected four-gain structure;
+    * ``refit=None``: use the published gains.
+
+    Without the data: the thesis's section 3-1-2 matrices, the published
+    Table 4-1 gains and an illustrative white noise model, all labelled.
+    ``BIKEID_REQUIRE_DATA=1`` turns the missing run into an error.
+
+    Parameters
+    ----------
+    run_id : int
+        Measured run (the thesis uses run 105).
+    refit : {"reduction", "structure", None}
+        How the 3.2 m/s gains are obtained (see above).
+
+    Returns
+    -------
+    ChapterInputs
+    """
+    validate.choice("refit", refit, ("reduction", "structure", None))
+    if refit not in ("reduction", "structure", None):
+        raise ValueError(f"refit must be 'reduction', 'structure' or None, got {refit!r}")
+    try:
+        run = data.load_run(run_id)
+    except FileNotFoundError as exc:
+        if config.require_data():
+            raise
+        msg = (f"run {run_id} not found ({exc}); using the thesis section 3-1-2 matrices, the published "
+               "Table 4-1 gains and an ILLUSTRATIVE white noise model (sigma = 0.01 rad roll, 0.05 rad "
+               "steer), not a measured one")
+        return ChapterInputs(bike=thesis_model(), bike_source="thesis section 3-1-2 matrices",
+                             models=reduced_models(), noise=white_noise_model(0.01, 0.05),
+                             data_available=False, message=msg, pre=Unavailable([run_id]))
+    bike = WhippleModel.from_parameters(run.parameters)
+    pre = data.preprocess(run)
+    identified = fir.identify_run(pre)
+    noise = noise_model_from_run(pre, identified=identified)
+    models = reduced_models()
+    msg = ""
+    if refit is not None:
+        problem = fit.problem_from_run(run_id, identified=identified)
+        m = models[3.2]
+        if refit == "reduction":
+            seq, selected = fit.identify_reduced(problem)
+            res = seq[selected]
+            source = (f"our identification of run {run_id} (seeded fits, greedy reduction, selected "
+                      f"step {selected}: VAF {res.vaf_fir:.2f} %)")
+        else:
+            res = fit.fit_gains(problem, m.theta, free=m.free)
+            source = f"our refit to run {run_id} (thesis's selected structure, VAF {res.vaf_fir:.2f} %)"
+        gains = {k: float(g) for k, g in zip(GAIN_NAMES, res.gains) if g != 0}
+        models = reduced_models(gains, source_32=source, v_32=problem.v)
+    return ChapterInputs(bike=bike, bike_source=f"run {run_id} parameters", models=models, noise=noise,
+                         data_available=True, message=msg, pre=pre)
+
+
+def bench(n_lines: int = 2**14, print_result: bool = True) -> float:
+    """Time the symbolic derivation plus evaluation of the three reduced models.
+
+    Clears the sympy caches, derives ``G_delta`` and ``dG_delta/dtheta`` for the
+    free gains of each reduced model and evaluates them on ``n_lines``
+    frequencies (0.01--20 Hz).
+
+    Parameters
+    ----------
+    n_lines : int
+        Frequency lines.
+    print_result : bool
+        Print a one-line summary.
+
+    Returns
+    -------
+    float
+        Wall time (s).
+
+    Examples
+    --------
+    >>> bench(n_lines=64, print_result=False) < 10.0
+    True
+    """
+    symbolic.derive_closed_loop.cache_clear()
+    symbolic._closed_loop_parts.cache_clear()
+    t0 = time.perf_counter()
+    bike = thesis_model()
+    f = np.linspace(0.01, 20.0, int(n_lines))
+    for m in reduced_models().values():
+        line_sensitivities(bike, m, f)
+    dt = time.perf_counter() - t0
+    if print_result:
+        print(f"bench_design: sympy derivation + evaluation of 3 models on {n_lines} lines: {dt:.3f} s")
+    return dt
+
+
+def by_gain(names, values) -> dict:
+    """``{name: float(value)}`` for JSON results.
+
+    Examples
+    --------
+    >>> by_gain(("k_phi_p",), np.array([1.5]))
+    {'k_phi_p': 1.5}
+    """
+    return {k: float(x) for k, x in zip(names, values)}
+
+
+def gains_table(models: dict, thesis: dict | None = None) -> "pd.DataFrame":
+    """The gains of the reduced models used, beside their Table 4-1 rows.
+
+    Parameters
+    ----------
+    models : dict of float -> ReducedModel
+        Models by speed (m/s), e.g. :func:`reduced_models` or ``chapter_inputs().models``.
+    thesis : dict of float -> dict, optional
+        Reference gains by speed; default :func:`thesis_table_4_1`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index (``model``, ``gain``); columns ``used``, ``thesis Table 4-1``, ``difference``
+        (gain units), built with :func:`bikeid_core.report.tables.side_by_side`.
+
+    Examples
+    --------
+    >>> float(gains_table(reduced_models()).loc[("3.2 m/s", "k_phi_p"), "difference"])
+    0.0
+    """
+    thesis = thesis_table_4_1() if thesis is None else thesis
+    parts = {f"{v} m/s": side_by_side(dict(zip(m.free, m.theta)), thesis[v],
+                                      labels=("used", "thesis Table 4-1"), relative=False)
+             for v, m in models.items()}
+    return pd.concat(parts, names=["model", "gain"])
+
+
+def band_table(sens: dict, models: dict) -> "pd.DataFrame":
+    """Where the sensitivities lie (section 5-5-3, eq 5-9): one row per model and gain.
+
+    Parameters
+    ----------
+    sens : dict
+        Output of :func:`sensitivity_curves`.
+    models : dict of float -> ReducedModel
+        The same models.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index (``model``, ``gain``); columns ``peak (Hz)``, ``share in 0.2-4 Hz``,
+        ``above 1 % of peak from (Hz)``, ``to (Hz)``.
+
+    Examples
+    --------
+    >>> from bikeid_core.design.fisher import sensitivity_curves
+    >>> m = reduced_models()
+    >>> band_table(sensitivity_curves(thesis_model(), m, np.linspace(0.1, 10, 50)), m).shape
+    (14, 4)
+    """
+    rows = []
+    for v, m in models.items():
+        b = sens[v]["band"]
+        for j, name in enumerate(m.free):
+            rows.append({"model": f"{v} m/s", "gain": name, "peak (Hz)": b["f_peak"][j],
+                         "share in 0.2-4 Hz": b["fraction"][j], "above 1 % of peak from (Hz)": b["f_low"][j],
+                         "to (Hz)": b["f_high"][j]})
+    return pd.DataFrame(rows).set_index(["model", "gain"])
+
+
+def frequency_table(ms: Multisine, eq_5_10=None) -> "pd.DataFrame":
+    """The excited frequencies beside eq 5-10 as printed and times ten.
+
+    Parameters
+    ----------
+    ms : Multisine
+        The design.
+    eq_5_10 : array_like, shape (n_sines,), optional
+        Eq 5-10 as printed (Hz); default :data:`bikeid_core.thesis.printed.EQ_5_10`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``line k``, ``ours f = k/T (Hz)``, ``eq 5-10 printed (Hz)``,
+        ``printed x 10 (Hz)``, ``ours - printed x 10 (Hz)``.
+
+    Examples
+    --------
+    >>> from bikeid_core.design.signals import design_multisine
+    >>> frequency_table(design_multisine(N=2**12, fs=25.0, n_starts=1)).shape
+    (10, 5)
+    """
+    printed_hz = np.asarray(printed.EQ_5_10 if eq_5_10 is None else eq_5_10, dtype=float)
+    return pd.DataFrame({"line k": ms.lines, "ours f = k/T (Hz)": ms.frequencies_hz,
+                         "eq 5-10 printed (Hz)": printed_hz, "printed x 10 (Hz)": 10 * printed_hz,
+                         "ours - printed x 10 (Hz)": ms.frequencies_hz - 10 * printed_hz})
+
+
+def sem_table(info: dict, models: dict, thesis: dict | None = None) -> "pd.DataFrame":
+    """Normalised SEM of every gain: ours, eq 5-5 as printed, and Table 5-1.
+
+    Parameters
+    ----------
+    info : dict of float -> dict
+        :func:`bikeid_core.design.fisher.design_information` per speed.
+    models : dict of float -> ReducedModel
+        The models.
+    thesis : dict of float -> dict, optional
+        Default :func:`thesis_table_5_1`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index (``model``, ``gain``); columns ``ours``, ``eq 5-5 as printed``,
+        ``thesis Table 5-1`` (dimensionless) and ``printed formula / thesis``.
+
+    Examples
+    --------
+    >>> info = {3.2: {"sem_normalized": np.ones(4), "sem_normalized_thesis": np.ones(4) / 2}}
+    >>> sem_table(info, {3.2: reduced_models()[3.2]}).shape
+    (4, 4)
+    """
+    thesis = thesis_table_5_1() if thesis is None else thesis
+    rows = []
+    for v, m in models.items():
+        for j, name in enumerate(m.free):
+            rows.append({"model": f"{v} m/s", "gain": name, "ours": info[v]["sem_normalized"][j],
+                         "eq 5-5 as printed": info[v]["sem_normalized_thesis"][j],
+                         "thesis Table 5-1": thesis[v].get(name, np.nan),
+                         "printed formula / thesis": info[v]["sem_normalized_thesis"][j] / thesis[v].get(name, np.nan)})
+    return pd.DataFrame(rows).set_index(["model", "gain"])
+
+
+def line_noise_table(sim: "SimulationResult", noise: NoiseModel) -> tuple[float, "pd.DataFrame"]:
+    """Signal-to-noise per excited line and eq 5-2 evaluated at the excited lines.
+
+    With one period and ``G_hat = Y/W``, eq 5-2 at the excited lines,
+    ``(|Y_k|^2 - |G_hat_k|^2 |W_k|^2) / N``, is zero up to rounding; the noise must come
+    from the non-excited lines (:func:`bikeid_core.design.simulation.noise_from_nonexcited`).
+
+    Parameters
+    ----------
+    sim : SimulationResult
+        A simulated experiment (:func:`simulation_study`).
+    noise : NoiseModel
+        Its noise model.
+
+    Returns
+    -------
+    eq52_rel : float
+        Largest ``|eq 5-2|`` at the excited lines relative to the largest ``|Y_k|^2 / N``.
+    table : pandas.DataFrame
+        Per excited line: ``f (Hz)``, ``SNR |G W|^2 / E|V|^2``, ``E|V|^2 model (rad^2)``,
+        ``estimate from neighbours (rad^2)``, ``eq 5-2 at the line (rad^2 per N)``.
+
+    Examples
+    --------
+    >>> rel, t = line_noise_table(sim, noise)   # doctest: +SKIP
+    """
+    ms = sim.ms
+    W = np.fft.rfft(ms.w)
+    Y = np.fft.rfft(sim.y, axis=1)
+    eq52 = (np.abs(Y[1, ms.lines]) ** 2 - np.abs(sim.G_hat[1]) ** 2 * np.abs(W[ms.lines]) ** 2) / ms.N
+    eq52_rel = float(np.max(np.abs(eq52)) / np.max(np.abs(Y[1, ms.lines]) ** 2 / ms.N))
+    var_true = noise.line_variance(ms.lines, ms.N, ms.fs)
+    table = pd.DataFrame({"f (Hz)": ms.frequencies_hz,
+                          "SNR |G W|^2 / E|V|^2": np.abs(sim.G_true[1] * W[ms.lines]) ** 2 / var_true,
+                          "E|V|^2 model (rad^2)": var_true, "estimate from neighbours (rad^2)": sim.var_V_hat[1],
+                          "eq 5-2 at the line (rad^2 per N)": eq52})
+    return eq52_rel, table
+
+
+def table_5_2(sim: "SimulationResult", thesis: dict | None = None) -> "pd.DataFrame":
+    """Table 5-2: true and estimated gains of the simulation study, ours and the thesis's.
+
+    Parameters
+    ----------
+    sim : SimulationResult
+        Output of :func:`simulation_study`.
+    thesis : dict, optional
+        Default ``bikeid_core.thesis.printed.TABLE_5_2[105]``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index: the free gains; columns ``theta_0``, ``theta_hat``,
+        ``(theta_0 - theta_hat)/theta_0`` and the thesis's three.
+
+    Examples
+    --------
+    >>> table_5_2(sim).shape   # doctest: +SKIP
+    (4, 6)
+    """
+    t52 = printed.TABLE_5_2[105] if thesis is None else thesis
+    return pd.DataFrame({
+        "theta_0": sim.theta_true, "theta_hat": sim.theta_hat, "(theta_0 - theta_hat)/theta_0": sim.relative_error,
+        "thesis theta_0": [t52["true"].get(k, np.nan) for k in sim.free],
+        "thesis theta_hat": [t52["estimated"].get(k, np.nan) for k in sim.free],
+        "thesis error": [t52["relative_error"].get(k, np.nan) for k in sim.free],
+    }, index=list(sim.free))
+
+
+def thesis_error_ratio(free, v: float = 3.2) -> list:
+    """The thesis's own ``|Table 5-2 error|`` / Table 5-1 SEM, per gain (NaN where missing).
+
+    Examples
+    --------
+    >>> [round(x) for x in thesis_error_ratio(("k_phi_p", "k_delta_d"))]
+    [21, 63]
+    """
+    t51 = thesis_table_5_1()
+    return [abs(printed.TABLE_5_2[105]["relative_error"].get(k, np.nan)) / t51[v].get(k, np.nan)
+            for k in free]
+
+
+def monte_carlo_table(mc: dict, model: ReducedModel, thesis_ratio=None) -> "pd.DataFrame":
+    """Monte Carlo spread of the estimates beside the predicted SEMs (section 5-8).
+
+    Parameters
+    ----------
+    mc : dict
+        Output of :func:`monte_carlo`.
+    model : ReducedModel
+        The simulated model.
+    thesis_ratio : sequence of float, optional
+        The thesis's ``|error|`` / SEM ratios; default :func:`thesis_error_ratio`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index: the free gains; columns ``theta_0``, ``MC std``, ``predicted SEM (eq
+        fisher)``, ``MC std / SEM``, ``SEM, eq 5-5 as printed``, ``MC std / printed``,
+        ``thesis: |Table 5-2 error| / Table 5-1`` (gain units, ratios dimensionless).
+
+    Examples
+    --------
+    >>> monte_carlo_table(mc, m32)   # doctest: +SKIP
+    """
+    thesis_ratio = thesis_error_ratio(model.free) if thesis_ratio is None else thesis_ratio
+    return pd.DataFrame({
+        "theta_0": model.theta, "MC std": mc["std"], "predicted SEM (eq fisher)": mc["predicted_sem"],
+        "MC std / SEM": mc["std"] / mc["predicted_sem"], "SEM, eq 5-5 as printed": mc["predicted_sem_thesis"],
+        "MC std / printed": mc["std"] / mc["predicted_sem_thesis"],
+        "thesis: |Table 5-2 error| / Table 5-1": thesis_ratio,
+    }, index=list(model.free))
+
+
+def offdiagonal_table(info: dict, free) -> "pd.DataFrame":
+    """Marginal SEM versus the SEM with the off-diagonal information ignored (section 5-7).
+
+    Parameters
+    ----------
+    info : dict
+        :func:`bikeid_core.design.fisher.design_information` of one model.
+    free : sequence of str
+        Its free gains.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``SEM (diag of F^-1)``, ``1/sqrt(F_ii) (off-diagonal ignored)``,
+        ``largest |correlation| with another gain`` (normalised SEMs, dimensionless).
+
+    Examples
+    --------
+    >>> info = {"sem_normalized": np.ones(2), "sem_normalized_conditional": np.ones(2) / 2, "corr": np.eye(2)}
+    >>> offdiagonal_table(info, ("a", "b")).shape
+    (2, 3)
+    """
+    p = len(free)
+    return pd.DataFrame({"SEM (diag of F^-1)": info["sem_normalized"],
+                         "1/sqrt(F_ii) (off-diagonal ignored)": info["sem_normalized_conditional"],
+                         "largest |correlation| with another gain": np.max(np.abs(info["corr"] - np.eye(p)), axis=1)},
+                        index=list(free))
+
+
+def design_table(designs: dict, free) -> "pd.DataFrame":
+    """The input designs of :func:`compare_designs`, one row each.
+
+    Parameters
+    ----------
+    designs : dict
+        Output of :func:`compare_designs`.
+    free : sequence of str
+        Free gains of the model the designs are for.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``sines``, ``crest factor``, ``det F / det F_equal``, ``efficiency
+        det^(1/p)``, ``SEM factor det^(1/2p)``, ``SEM <gain>`` per gain and
+        ``frequencies (Hz)``.
+
+    Examples
+    --------
+    >>> d = {"equal": {"n_sines": 10, "crest_factor": 1.6, "det_ratio": 1.0, "efficiency": 1.0,
+    ...      "sem_factor": 1.0, "sem_normalized": [0.01], "frequencies_hz": []}}
+    >>> design_table(d, ("k_phi_p",)).loc["equal", "frequencies (Hz)"]
+    'the ten lines'
+    """
+    return pd.DataFrame({
+        name: {"sines": d["n_sines"], "crest factor": d["crest_factor"], "det F / det F_equal": d["det_ratio"],
+               "efficiency det^(1/p)": d["efficiency"], "SEM factor det^(1/2p)": d["sem_factor"],
+               **{f"SEM {k}": s for k, s in zip(free, d["sem_normalized"])},
+               "frequencies (Hz)": ", ".join(f"{f:.2f}" for f in d["frequencies_hz"]) if d["n_sines"] < 10 else "the ten lines"}
+        for name, d in designs.items()}).T
+
+
+def chapter_results(*, ms: Multisine, tb: dict, tb20: dict, models: dict, info: dict, sim: "SimulationResult",
+                    sim_seed: int, mc: dict, mc_settings: dict, checks: dict, band_check: dict, designs: dict,
+                    bench_s: float, ci: "ChapterInputs", errata: list) -> dict:
+    """JSON-ready headline numbers of the experiment-design chapter.
+
+    Parameters
+    ----------
+    ms : Multisine
+        The designed input.
+    tb, tb20 : dict
+        :func:`bikeid_core.design.signals.table_b_1` at 200 Hz and in the 20 Hz setting.
+    models : dict of float -> ReducedModel
+        The reduced models by speed.
+    info : dict of float -> dict
+        :func:`bikeid_core.design.fisher.design_information` per speed.
+    sim : SimulationResult
+        The 3.2 m/s simulation study; ``sim_seed`` its seed.
+    sim_seed : int
+        Seed of the simulation study.
+    mc : dict
+        :func:`monte_carlo` output.
+    mc_settings : dict
+        ``{"n_runs", "master_seed", "fraction_within_3_percent"}``.
+    checks : dict
+        :func:`check_sensitivities` per ``"<v> m/s"``.
+    band_check : dict
+        ``{"all_peaks_in_band", "min_share_in_band"}``.
+    designs : dict
+        :func:`compare_designs` output.
+    bench_s : float
+        :func:`bench` time (s).
+    ci : ChapterInputs
+        Sources of the bicycle and noise model.
+    errata : list of dict
+        The chapter's errata.
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> chapter_results(ms=ms, ...)   # doctest: +SKIP
+    """
+    m32 = models[3.2]
+    return {
+        "fs": ms.fs, "N": ms.N, "T": ms.T, "frequencies_hz": ms.frequencies_hz, "lines": ms.lines,
+        "max_abs_w": float(np.abs(ms.w).max()), "crest_factor": ms.crest_factor, "rms_w": ms.rms,
+        "table_b_1": tb["properties"],
+        "table_b_1_20hz": tb20["properties"],
+        "thesis_table_b_1": {k: {"spectral_density": d["spectral_density"], "crest_factor": d["crest_factor"]}
+                             for k, d in printed.TABLE_B_1.items()},
+        "sem_normalized": {str(v): by_gain(m.free, info[v]["sem_normalized"]) for v, m in models.items()},
+        "sem_normalized_printed_eq_5_5": {str(v): by_gain(m.free, info[v]["sem_normalized_thesis"])
+                                          for v, m in models.items()},
+        "thesis_table_5_1": {str(v): d for v, d in thesis_table_5_1().items()},
+        "simulation": {"true": by_gain(m32.free, sim.theta_true), "estimated": by_gain(m32.free, sim.theta_hat),
+                       "relative_error": by_gain(m32.free, sim.relative_error), "seed": sim_seed},
+        "monte_carlo": {"n_runs": mc_settings["n_runs"], "master_seed": mc_settings["master_seed"],
+                        "std": by_gain(m32.free, mc["std"]),
+                        "predicted_sem": by_gain(m32.free, mc["predicted_sem"]),
+                        "predicted_sem_printed_eq_5_5": by_gain(m32.free, mc["predicted_sem_thesis"]),
+                        "bias": by_gain(m32.free, mc["bias"]),
+                        "fraction_within_3_percent": mc_settings["fraction_within_3_percent"],
+                        "all_converged": bool(mc["converged"].all()), "elapsed_s": mc["elapsed"]},
+        "sensitivity_check": {f"{v}": checks[f"{v} m/s"] for v in models},
+        "band_check": band_check,
+        "optimal_design": {name: {"n_sines": d["n_sines"], "crest_factor": d["crest_factor"],
+                                  "det_ratio": d["det_ratio"], "efficiency": d["efficiency"],
+                                  "sem_factor": d["sem_factor"],
+                                  "sem_normalized": by_gain(m32.free, d["sem_normalized"]),
+                                  "frequencies_hz": d["frequencies_hz"]} for name, d in designs.items()},
+        "bench_design_s": bench_s,
+        "models": {str(v): {"v": m.v, "source": m.source, "gains": by_gain(m.free, m.theta)}
+                   for v, m in models.items()},
+        "sources": {"bicycle": ci.bike_source, "noise": ci.noise.source, "data_available": ci.data_available},
+        "errata": errata,
+    }

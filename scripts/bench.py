@@ -57,13 +57,13 @@ def bench_loop():
 def bench_fir():
     """Run 105 when the data directory holds it, else a synthetic record of its size."""
     from bikeid_core.data import runs as data
-    from bikeid_core.ident import fir
+    from bikeid_core.report import fir_identification
 
     try:
         pre = data.preprocess(data.load_run(105))
     except FileNotFoundError:
         pre = None
-    out = fir.bench_fir(pre, repeat=7)
+    out = fir_identification.bench_fir(pre, repeat=7)
     source = "run 105" if pre is not None else "synthetic"
     return {
         f"FIR, 2 outputs, {out['n_samples']} samples ({source}), exact (s)": out["exact"],
@@ -88,9 +88,9 @@ def bench_fit():
 
 def bench_design():
     """sympy derivation + evaluation of the three reduced models on 2**14 lines (limit 10 s)."""
-    from bikeid_core.design import experiment as design
+    from bikeid_core.report import experiment_design
 
-    return {"sensitivities, 3 models, 2**14 lines, incl. derivation (s)": design.bench(print_result=False)}
+    return {"sensitivities, 3 models, 2**14 lines, incl. derivation (s)": experiment_design.bench(print_result=False)}
 
 
 SECTIONS = [

@@ -1,8 +1,13 @@
-"""Tests of bikeid_core.design.experiment: Fisher information, SEM, simulation study, optimal design."""
+"""Tests of bikeid_core.design (reduced, noise, fisher, simulation): Fisher information, SEM, simulation study,
+optimal design."""
 import numpy as np
 import pytest
 
-from bikeid_core.design import experiment as design
+from bikeid_core.design import fisher, reduced, simulation
+from bikeid_core.design import noise as noisemod
+from bikeid_core.models import whipple
+from bikeid_core.report import experiment_design as rep
+from bikeid_core.thesis import printed
 from bikeid_core.models import loop
 from bikeid_core.models import rider
 from bikeid_core.design import signals
@@ -10,12 +15,12 @@ from bikeid_core.design import signals
 
 @pytest.fixture(scope="module")
 def bike():
-    return design.thesis_bicycle()
+    return whipple.thesis_model()
 
 
 @pytest.fixture(scope="module")
 def models():
-    return design.reduced_models()
+    return reduced.reduced_models()
 
 
 @pytest.fixture(scope="module")
@@ -26,11 +31,11 @@ def small_ms():
 
 def test_reduced_models_are_table_4_1_rows_matching_table_5_1(models):
     for v, m in models.items():
-        assert set(m.free) == set(design.THESIS_TABLE_5_1[v]), v
+        assert set(m.free) == set(rep.thesis_table_5_1()[v]), v
         assert m.rider.delay == "none" and m.rider.tau_d == 0.0
-        np.testing.assert_allclose(m.theta, [design.THESIS_TABLE_4_1[v][k] for k in m.free])
+        np.testing.assert_allclose(m.theta, [rep.thesis_table_4_1()[v][k] for k in m.free])
     # Table 5-2's "true" gains are the 3.2 m/s row to within the printed rounding (0.5 %)
-    t52 = design.THESIS_TABLE_5_2["true"]
+    t52 = printed.TABLE_5_2[105]["true"]
     np.testing.assert_allclose([t52[k] for k in models[3.2].free], models[3.2].theta, rtol=5e-3)
 
 
@@ -43,7 +48,7 @@ def test_thesis_bicycle_matches_run_105_parameters():
     from bikeid_core.models.whipple import WhippleModel
 
     ours = WhippleModel.from_parameters(run.parameters)
-    th = design.thesis_bicycle()
+    th = whipple.thesis_model()
     for name in ("M", "C1", "K0", "K2"):
         np.testing.assert_allclose(getattr(ours, name), getattr(th, name), rtol=2e-3, atol=1e-3)
 
@@ -51,89 +56,89 @@ def test_thesis_bicycle_matches_run_105_parameters():
 def test_fisher_information_scalar_known_truth():
     # G = theta * b: Fisher = 2 |b|^2 |W|^2 / E|V|^2 summed over lines
     b = np.array([1.0 + 1.0j, 2.0])
-    F = design.fisher_information(b[None, :], np.array([3.0, 1.0j]), np.array([2.0, 4.0]))
+    F = fisher.fisher_information(b[None, :], np.array([3.0, 1.0j]), np.array([2.0, 4.0]))
     assert F[0, 0] == pytest.approx(2 * (2 * 9 / 2 + 4 * 1 / 4))
     with pytest.raises(ValueError, match="one per line"):
-        design.fisher_information(b[None, :], np.ones(3), np.ones(3))
+        fisher.fisher_information(b[None, :], np.ones(3), np.ones(3))
 
 
 def test_sem_conventions_and_offdiagonal():
     F = np.array([[4.0, 3.0], [3.0, 4.0]])
-    r = design.sem(F, theta=[2.0, -4.0])
-    t = design.sem(F, N=100, convention="thesis")
+    r = fisher.sem(F, theta=[2.0, -4.0])
+    t = fisher.sem(F, N=100, convention="thesis")
     np.testing.assert_allclose(t["sem"], r["sem"] / 10.0)
     # the marginal SEM (diag of the inverse) already includes the off-diagonal coupling
     assert np.all(r["sem"] >= r["sem_conditional"])
     np.testing.assert_allclose(r["sem_normalized"], r["sem"] / [2.0, 4.0])
     with pytest.raises(ValueError, match="convention"):
-        design.sem(F, convention="ljung")
+        fisher.sem(F, convention="ljung")
     with pytest.raises(ValueError, match="needs N"):
-        design.sem(F, convention="thesis")
+        fisher.sem(F, convention="thesis")
 
 
 def test_noise_model_line_variance_white():
-    nm = design.white_noise_model(0.01, 0.02, fs=200.0)
+    nm = noisemod.white_noise_model(0.01, 0.02, fs=200.0)
     # a white noise of variance sigma^2: E|V_k|^2 = N sigma^2
     np.testing.assert_allclose(nm.line_variance([1, 100], 4096, 200.0, output=1), 4096 * 0.02**2)
     np.testing.assert_allclose(nm.line_variance([7], 4096, 200.0, output=0), 4096 * 0.01**2)
 
 
 def test_simulated_noise_has_the_model_variance(small_ms):
-    nm = design.white_noise_model(0.01, 0.03, fs=small_ms.fs)
-    _, y = design.simulate_periodic(np.zeros((2, 10)), small_ms, nm, np.random.default_rng(3))
+    nm = noisemod.white_noise_model(0.01, 0.03, fs=small_ms.fs)
+    _, y = simulation.simulate_periodic(np.zeros((2, 10)), small_ms, nm, np.random.default_rng(3))
     assert y[0].std() == pytest.approx(0.01, rel=0.05)
     assert y[1].std() == pytest.approx(0.03, rel=0.05)
     with pytest.raises(ValueError, match="rng"):
-        design.simulate_periodic(np.zeros((2, 10)), small_ms, nm)
+        simulation.simulate_periodic(np.zeros((2, 10)), small_ms, nm)
 
 
 def test_periodic_steady_state_equals_time_stepping(bike, models):
     """FFT steady state == ZOH time stepping (loop.simulate) once the transient has died out."""
     ms = signals.design_multisine(fs=50.0, N=2**12, n_starts=1)  # T = 81.92 s
     m = models[3.2]
-    sys_d = loop.closed_loop_discrete(bike, m.v, m.rider, design.H_FW_ROLL, ms.fs)
+    sys_d = loop.closed_loop_discrete(bike, m.v, m.rider, reduced.H_FW_ROLL, ms.fs)
     y_ts = loop.simulate(sys_d, np.tile(ms.w, 3), ms.fs)[2 * ms.N:, 1]
     # the same discrete system's frequency response at the lines, through the FFT route
     z = np.exp(2j * np.pi * ms.lines / ms.N)
     Gd = np.array([sys_d(zi)[1, 0] for zi in z])
-    _, y_fft = design.simulate_periodic(Gd[None, :], ms)
+    _, y_fft = simulation.simulate_periodic(Gd[None, :], ms)
     np.testing.assert_allclose(y_fft[0], y_ts, atol=1e-6 * np.abs(y_ts).max())
     # the continuous-input response the book uses differs from the ZOH one by the hold's
     # half-sample delay (and its sinc gain): Gd ~ Gc exp(-j omega / (2 fs))
-    Gc, _ = design.line_sensitivities(bike, m, ms.frequencies_hz)
+    Gc, _ = fisher.line_sensitivities(bike, m, ms.frequencies_hz)
     omega = 2 * np.pi * ms.frequencies_hz
     hold = np.exp(-0.5j * omega / ms.fs) * np.sinc(ms.frequencies_hz / ms.fs)
     assert np.max(np.abs(Gc * hold / Gd - 1)) < 0.01
 
 
 def test_estimate_and_noise_from_nonexcited_unbiased(small_ms, bike, models):
-    nm = design.white_noise_model(0.01, 0.03, fs=small_ms.fs)
-    G, _ = design.line_sensitivities(bike, models[3.2], small_ms.frequencies_hz)
+    nm = noisemod.white_noise_model(0.01, 0.03, fs=small_ms.fs)
+    G, _ = fisher.line_sensitivities(bike, models[3.2], small_ms.frequencies_hz)
     rng = np.random.default_rng(11)
     W = np.fft.rfft(small_ms.w)
     est = []
     for _ in range(200):
-        Y, _ = design.simulate_periodic(G[None, :], small_ms, nm, rng, time_domain=False)
-        est.append(design.noise_from_nonexcited(Y, small_ms.lines)[0])
+        Y, _ = simulation.simulate_periodic(G[None, :], small_ms, nm, rng, time_domain=False)
+        est.append(simulation.noise_from_nonexcited(Y, small_ms.lines)[0])
     truth = nm.line_variance(small_ms.lines, small_ms.N, small_ms.fs)
     np.testing.assert_allclose(np.mean(est, axis=0), truth, rtol=0.06)
-    Y0, _ = design.simulate_periodic(G[None, :], small_ms)
-    np.testing.assert_allclose(design.estimate_frf(Y0, W, small_ms.lines)[0], G, rtol=1e-10)
+    Y0, _ = simulation.simulate_periodic(G[None, :], small_ms)
+    np.testing.assert_allclose(simulation.estimate_frf(Y0, W, small_ms.lines)[0], G, rtol=1e-10)
 
 
 @pytest.mark.parametrize("v", [3.2, 4.3, 7.4])
 def test_noise_free_fit_recovers_gains(bike, models, v, small_ms):
     m = models[v]
     f = small_ms.frequencies_hz
-    G, _ = design.line_sensitivities(bike, m, f)
-    r = design.fit_frequency_domain(G, np.ones(f.size), bike, m, f, theta0=0.9 * m.theta)
+    G, _ = fisher.line_sensitivities(bike, m, f)
+    r = simulation.fit_frequency_domain(G, np.ones(f.size), bike, m, f, theta0=0.9 * m.theta)
     np.testing.assert_allclose(r["theta"], m.theta, rtol=1e-6)
 
 
 def test_monte_carlo_spread_matches_predicted_sem(bike, models, small_ms):
     """Known truth: with the correct normalisation the SEM predicts the spread; eq 5-5 as printed does not."""
-    nm = design.white_noise_model(0.002, 0.01, fs=small_ms.fs)
-    mc = design.monte_carlo(bike, models[3.2], small_ms, nm, n_runs=150, master_seed=2)
+    nm = noisemod.white_noise_model(0.002, 0.01, fs=small_ms.fs)
+    mc = simulation.monte_carlo(bike, models[3.2], small_ms, nm, n_runs=150, master_seed=2)
     assert mc["converged"].all()
     ratio = mc["std"] / mc["predicted_sem"]
     assert np.all((ratio > 0.8) & (ratio < 1.25)), ratio
@@ -141,12 +146,12 @@ def test_monte_carlo_spread_matches_predicted_sem(bike, models, small_ms):
     # no bias beyond what 150 runs can resolve
     assert np.all(np.abs(mc["bias"]) < 4 * mc["predicted_sem"] / np.sqrt(150))
     with pytest.raises(ValueError, match="n_runs"):
-        design.monte_carlo(bike, models[3.2], small_ms, nm, n_runs=1)
+        simulation.monte_carlo(bike, models[3.2], small_ms, nm, n_runs=1)
 
 
 def test_simulation_study_runs(bike, models, small_ms):
-    nm = design.white_noise_model(0.002, 0.01, fs=small_ms.fs)
-    r = design.simulation_study(bike, models[3.2], small_ms, nm, seed=4)
+    nm = noisemod.white_noise_model(0.002, 0.01, fs=small_ms.fs)
+    r = simulation.simulation_study(bike, models[3.2], small_ms, nm, seed=4)
     assert r.y.shape == (2, small_ms.N)
     np.testing.assert_allclose(r.y, r.y_det + r.v_noise)
     assert np.all(np.abs(r.relative_error) < 0.1)
@@ -156,7 +161,7 @@ def test_d_optimal_power_is_optimal():
     rng = np.random.default_rng(0)
     dG = rng.normal(size=(3, 12)) + 1j * rng.normal(size=(3, 12))
     var = rng.uniform(0.5, 2.0, 12)
-    p = design.d_optimal_power(dG, var, n_iter=20000, tol=1e-7)
+    p = fisher.d_optimal_power(dG, var, n_iter=20000, tol=1e-7)
     assert p.sum() == pytest.approx(1.0) and np.all(p >= 0)
     Mk = [2 * np.real(np.outer(np.conj(dG[:, k]), dG[:, k])) / var[k] for k in range(12)]
     F = sum(pk * M for pk, M in zip(p, Mk))
@@ -169,102 +174,19 @@ def test_d_optimal_power_is_optimal():
 
 def test_band_fractions():
     f = np.linspace(0.01, 20, 4000)
-    r = design.band_fractions(f, [np.where((f > 1) & (f < 2), 1.0, 0.0), np.ones_like(f)])
+    r = fisher.band_fractions(f, [np.where((f > 1) & (f < 2), 1.0, 0.0), np.ones_like(f)])
     assert r["fraction"][0] == pytest.approx(1.0)
     assert r["fraction"][1] == pytest.approx(3.8 / 19.99, rel=1e-3)
 
 
 def test_bad_inputs(bike, models):
     with pytest.raises(ValueError, match="unknown gain"):
-        design.reduced_models({"k_roll": 1.0})
+        reduced.reduced_models({"k_roll": 1.0})
     with pytest.raises(ValueError, match="same shape"):
-        design.fit_frequency_domain(np.ones(3), np.ones(2), bike, models[3.2], np.ones(3))
+        simulation.fit_frequency_domain(np.ones(3), np.ones(2), bike, models[3.2], np.ones(3))
     with pytest.raises(ValueError, match="shape"):
-        design.noise_model_from_signals(np.ones(100), np.ones((100, 3)), 200.0)
+        noisemod.noise_model_from_signals(np.ones(100), np.ones((100, 3)), 200.0)
     with pytest.raises(ValueError, match="positive"):
-        design.noise_model_from_spectra([1.0, 2.0], -np.ones((2, 2)), "x")
+        noisemod.noise_model_from_spectra([1.0, 2.0], -np.ones((2, 2)), "x")
     with pytest.raises(ValueError, match="columns"):
-        design.simulate_periodic(np.ones((2, 3)), signals.design_multisine(fs=25.0, N=2**12, n_starts=1))
-
-
-def test_bench_under_ten_seconds():
-    assert design.bench(n_lines=2**14, print_result=False) < 10.0
-
-
-def test_rider_constants_used(models):
-    assert models[3.2].rider.omega_c == rider.OMEGA_C
-    assert models[3.2].rider.zeta == rider.ZETA
-
-
-def test_chapter_inputs_without_data(tmp_path, monkeypatch):
-    monkeypatch.setenv("BIKEID_DATA_DIR", str(tmp_path))
-    monkeypatch.delenv("BIKEID_REQUIRE_DATA", raising=False)
-    ci = design.chapter_inputs()
-    assert not ci.data_available and "ILLUSTRATIVE" in ci.message
-    assert ci.bike_source == "thesis section 3-1-2 matrices"
-    monkeypatch.setenv("BIKEID_REQUIRE_DATA", "1")
-    with pytest.raises(FileNotFoundError):
-        design.chapter_inputs()
-    with pytest.raises(ValueError, match="refit"):
-        design.chapter_inputs(refit="all")
-
-
-def test_gains_table_is_side_by_side(models):
-    t = design.gains_table(models)
-    assert list(t.columns) == ["used", "thesis Table 4-1", "difference"]
-    assert t.index.names == ["model", "gain"]
-    # 4.3 and 7.4 m/s are the thesis's rows: zero difference
-    assert np.all(t.loc["4.3 m/s", "difference"] == 0.0) and np.all(t.loc["7.4 m/s", "difference"] == 0.0)
-    shifted = design.gains_table({3.2: models[3.2]}, {3.2: {k: 0.0 for k in models[3.2].free}})
-    np.testing.assert_allclose(shifted["difference"], models[3.2].theta)
-
-
-def test_sensitivity_curves_and_band_table(bike, models):
-    f = np.linspace(0.01, 20.0, 400)
-    sens = design.sensitivity_curves(bike, models, f)
-    t = design.band_table(sens, models)
-    assert len(t) == sum(len(m.free) for m in models.values())
-    assert np.all((t["share in 0.2-4 Hz"] > 0.5) & (t["share in 0.2-4 Hz"] <= 1.0))
-    assert np.all(t["above 1 % of peak from (Hz)"] <= t["peak (Hz)"])
-
-
-def test_frequency_table_ratio(small_ms):
-    t = design.frequency_table(small_ms)
-    np.testing.assert_allclose(t["printed x 10 (Hz)"], 10 * design.EQ_5_10_PRINTED)
-    np.testing.assert_allclose(t["ours - printed x 10 (Hz)"], small_ms.frequencies_hz - 10 * design.EQ_5_10_PRINTED)
-
-
-def test_sem_and_offdiagonal_tables(bike, models, small_ms):
-    noise = design.white_noise_model(1e-3, 1e-3, small_ms.fs)
-    info = {v: design.design_information(bike, m, small_ms, noise) for v, m in models.items()}
-    t = design.sem_table(info, models)
-    # eq 5-5 as printed is the correct SEM divided by sqrt(N)
-    np.testing.assert_allclose(t["eq 5-5 as printed"] * np.sqrt(small_ms.N), t["ours"], rtol=1e-9)
-    o = design.offdiagonal_table(info[3.2], models[3.2].free)
-    assert np.all(o["1/sqrt(F_ii) (off-diagonal ignored)"] <= o["SEM (diag of F^-1)"] * (1 + 1e-12))
-    assert np.all((o["largest |correlation| with another gain"] >= 0) & (o["largest |correlation| with another gain"] < 1))
-
-
-def test_simulation_tables(bike, models, small_ms):
-    noise = design.white_noise_model(1e-4, 1e-4, small_ms.fs)
-    sim = design.simulation_study(bike, models[3.2], small_ms, noise, seed=1)
-    t = design.table_5_2(sim)
-    np.testing.assert_allclose(t["(theta_0 - theta_hat)/theta_0"], sim.relative_error)
-    assert t.loc["k_phi_p", "thesis error"] == design.THESIS_TABLE_5_2["relative_error"]["k_phi_p"]
-    rel, lines = design.line_noise_table(sim, noise)
-    assert rel < 1e-8                                    # eq 5-2 at the excited lines vanishes
-    assert len(lines) == 10 and np.all(lines["SNR |G W|^2 / E|V|^2"] > 0)
-
-
-def test_thesis_error_ratio_and_design_tables(models):
-    r = design.thesis_error_ratio(models[3.2].free)
-    assert r[0] == pytest.approx(0.0012 / 58.10e-6)
-    mc = {"std": np.ones(4), "predicted_sem": 2 * np.ones(4), "predicted_sem_thesis": np.ones(4) / 100}
-    t = design.monte_carlo_table(mc, models[3.2])
-    assert np.all(t["MC std / SEM"] == 0.5) and np.all(t["MC std / printed"] == 100.0)
-    d = {"3 sines": {"n_sines": 3, "crest_factor": 1.5, "det_ratio": 2.0, "efficiency": 1.2, "sem_factor": 0.9,
-                     "sem_normalized": [0.1, 0.2, 0.3, 0.4], "frequencies_hz": [0.5, 1.0, 2.0]}}
-    dt = design.design_table(d, models[3.2].free)
-    assert dt.loc["3 sines", "frequencies (Hz)"] == "0.50, 1.00, 2.00"
-    assert dt.loc["3 sines", "SEM k_delta_d"] == 0.4
-    assert design.by_gain(("a",), np.array([2.0])) == {"a": 2.0}
+        simulation.simulate_periodic(np.ones((2, 3)), signals.design_multisine(fs=25.0, N=2**12, n_starts=1))

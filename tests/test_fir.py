@@ -5,13 +5,12 @@ import pytest
 from scipy import signal
 
 from bikeid_core.ident import fir
+from bikeid_core.thesis import printed
 
-# Thesis section 3-1-2 matrices (printed) and the reduced Table 4-1 gains at 3.2 m/s.
-M_THESIS = np.array([[131.5085, 2.6812], [2.6812, 0.2495]])
-C1_THESIS = np.array([[0.0, 42.748], [-0.31806, 1.6022]])
-K0_THESIS = np.array([[-116.19, -2.7633], [-2.7633, -0.94874]])
-K2_THESIS = np.array([[0.0, 102.02], [0.0, 2.5001]])
-GAINS_32 = dict(k_phi_p=36.81, k_phi_d=32.99, k_delta_i=89.45, k_delta_d=-3.25)
+# Thesis section 3-1-2 matrices (printed) and the reduced Table 4-1 gains at 3.2 m/s (run 105).
+MATRICES = printed.MATRICES_3_1_2
+_T41 = printed.TABLE_4_1[105]
+GAINS_32 = {k: g for k, g in _T41["tau0"][_T41["selected"]["tau0"]][0].items() if g is not None}
 
 
 def _pulses(n, rng, spacing=1300, first=1500):
@@ -146,14 +145,19 @@ def test_remnant_spectrum_integrates_to_variance():
 
 @pytest.mark.parametrize("bad, match", [
     (dict(w=np.ones(100), y=np.ones(99)), "y must have shape"),
-    (dict(w=np.r_[np.ones(99), np.nan], y=np.ones(100)), "w contains non-finite"),
-    (dict(w=np.ones(100), y=np.r_[np.ones(99), np.inf]), "y contains non-finite"),
+    (dict(w=np.r_[np.ones(99), np.nan], y=np.ones(100)), "w must be finite; it has 1 NaN/inf"),
+    (dict(w=np.ones(100), y=np.r_[np.ones(99), np.inf]), "y must be finite; it has 1 NaN/inf"),
+    (dict(w=np.ones((100, 2)), y=np.ones(100)), "w must be 1-D, got shape"),
+    (dict(w=np.ones(100), y=np.ones((2, 100))), r"y must have shape \(100,\) or \(100, n_out\)"),
+    (dict(w=np.ones(100), y=np.ones((100, 2, 1))), "y must have shape"),
     (dict(w=np.ones(100), y=np.ones(100), lags=(10, 5)), "first <= last"),
     (dict(w=np.ones(100), y=np.ones(100), lags=(-50, 60)), "longer than 100"),
-    (dict(w=np.ones(100), y=np.ones(100), method="qr"), "unknown method"),
+    (dict(w=np.ones(100), y=np.ones(100), method="qr"), "method must be one of"),
     (dict(w=np.zeros(100), y=np.ones(100), lags=(0, 5)), "singular"),
     (dict(w=np.zeros(100), y=np.ones(100), lags=(0, 5), method="toeplitz"), "identically zero"),
-    (dict(w=np.ones(100), y=np.ones(100), fs=0.0), "fs must be positive"),
+    (dict(w=np.ones(100), y=np.ones(100), fs=0.0), r"fs must be in \(0, inf\) Hz, got 0.0"),
+    (dict(w=np.ones(100), y=np.ones(100), fs=-200.0), "fs must be in"),
+    (dict(w=np.ones(100), y=np.ones(100), fs=float("nan")), "fs must be finite"),
 ])
 def test_bad_input(bad, match):
     kw = dict(fs=200.0, lags=(-5, 20))
@@ -168,7 +172,7 @@ def test_known_truth_closed_loop_recovery():
     whipple = pytest.importorskip("bikeid_core.models.whipple")
     loop = pytest.importorskip("bikeid_core.models.loop")
     rider = pytest.importorskip("bikeid_core.models.rider")
-    bike = whipple.WhippleModel(M=M_THESIS, C1=C1_THESIS, K0=K0_THESIS, K2=K2_THESIS)
+    bike = whipple.WhippleModel(M=MATRICES["M"], C1=MATRICES["C1"], K0=MATRICES["K0"], K2=MATRICES["K2"])
     G = loop.closed_loop(bike, 3.2, rider.RiderModel(rider.RiderGains(**GAINS_32)),
                          loop.H_FW_THESIS)
     fs, n = 200.0, 12000
@@ -219,13 +223,6 @@ def test_detect_pulses():
     assert fir.detect_pulses(np.zeros(10), 100.0).shape == (0, 2)
 
 
-def test_fast_fir_is_fast():
-    """Two outputs, 11747 samples, 1025 lags: well under the 20 ms target on an idle
-    core; the bound here is loose for shared CI machines (the dense solve takes seconds)."""
-    out = fir.bench_fir(repeat=3, dense=False)
-    assert out["toeplitz"] < 0.1 and out["exact"] < 0.2
-
-
 def test_identify_run_entry_point():
     """identify_run: the signals other chapters use, consistent with each other."""
     from bikeid_core.data import runs as data
@@ -248,93 +245,7 @@ def test_identify_run_entry_point():
     assert psd.shape == (f.size, 2) and f[-1] == pytest.approx(fs / 2)
 
 
-# ----------------------------------------------------------------- chapter-level helpers
-def test_known_truth_table_on_simulated_pulse_run():
-    """The study of the FIR chapter: thesis matrices, reduced Table 4-1 gains at 3.2 m/s."""
-    from bikeid_core.models import loop
-    from bikeid_core.models import rider
-    from bikeid_core.models import whipple
-
-    gains = rider.RiderGains.from_array(rider.TABLE_4_1_TAU0["3.2"][4][0])
-    G = loop.closed_loop(whipple.thesis_model(), 3.2, rider.RiderModel(gains), loop.H_FW_THESIS)
-    sim = loop.simulated_pulse_run(G, seed=20110224)
-    t, models = fir.known_truth_table(sim.w, {"noise-free": sim.y_true, "noisy": sim.y_noisy},
-                                      sim.h_true, sim.fs)
-    assert list(t.index) == [("noise-free", "roll"), ("noise-free", "steer"), ("noisy", "roll"),
-                             ("noisy", "steer")]
-    assert (t.loc["noise-free", "rel. error smoothed (%)"] < 3.0).all()
-    assert (t.loc["noisy", "rel. error smoothed (%)"] < 20.0).all()
-    assert (t.loc["noise-free", "rel. error raw (%)"] > 100.0).all()  # ill-conditioned deconvolution
-    assert (t.loc["noise-free", "VAF (%)"] > 99.0).all()
-    np.testing.assert_allclose(t.loc[("noisy", "steer"), "VAF (%)"],
-                               fir.vaf(sim.y_noisy, fir.simulate_fir(models["noisy"], sim.w))[1])
-
-
-def test_known_truth_table_exact_recovery_without_smoothing_error():
-    fs, n = 200.0, 3000
-    k = np.arange(300)
-    h = np.exp(-k / 30.0)[:, None] * np.array([1.0, -0.5])
-    w = np.random.default_rng(0).standard_normal(n)
-    y = np.column_stack([np.convolve(w, h[:, i])[:n] / fs for i in (0, 1)])
-    t, _ = fir.known_truth_table(w, {"clean": y}, h, fs, lag_slice=slice(1, 250))
-    assert (t["rel. error raw (%)"] < 1e-6).all()
-
-
-def test_compare_solvers_agrees_with_dense_and_rejects_bad_excerpt():
-    rng = np.random.default_rng(4)
-    n = 1500
-    w = _pulses(n + 1300, rng, spacing=400, first=200)[:n] + rng.standard_normal(n)
-    y = np.column_stack([np.convolve(w, np.exp(-np.arange(100) / 20.0))[:n],
-                         np.convolve(w, np.sin(np.arange(100) / 9.0))[:n]]) * 1e-3
-    c = fir.compare_solvers(w, y, 200.0, n_dense=1200, repeat=1, lags=(-64, 192))
-    assert c.table.shape == (3, 3) and c.n_dense == 1200 and c.n_samples == n
-    assert c.table.iloc[0, 2] < 1e-8  # exact == dense
-    assert set(c.seconds) == {"exact", "toeplitz", "dense"}
-    np.testing.assert_allclose(c.exact.g_raw, fir.estimate_fir(w, y, 200.0, lags=(-64, 192)).g_raw)
-    with pytest.raises(ValueError, match="n_dense"):
-        fir.compare_solvers(w, y, 200.0, n_dense=n + 1)
-
-
-def test_vaf_variants_and_run_summary():
-    from bikeid_core.data import runs as data
-
-    rng = np.random.default_rng(6)
-    n, fs = 6000, 200.0
-    w = _pulses(n, rng, spacing=1300, first=1200) + rng.standard_normal(n)
-    h = np.exp(-np.arange(300) / 60.0) * np.sin(np.arange(300) / 25.0)
-    roll = np.convolve(w, 0.3 * h)[:n] / fs + 1e-3 * rng.standard_normal(n)
-    steer = np.convolve(w, h)[:n] / fs + 1e-3 * rng.standard_normal(n)
-    pre = data.preprocess(data._synthetic_run(w, fs=fs, roll=roll, steer=steer))
-    res = fir.identify_run(pre)
-    vt = fir.vaf_variants(pre, res)
-    assert vt.shape == (6, 2)
-    assert vt.loc["as the companion code (10 Hz)", "VAF steer (%)"] == pytest.approx(res.vaf_steer)
-    assert (vt["VAF steer (%)"] > 90).all()
-    sc = fir.linear_scaling(pre.w, pre.steer, pre.fs)
-    s = fir.run_summary(res, pre, sc, vt)
-    assert s["vaf_cov_steer"] == vt.loc["companion code's VAF definition (cov)", "VAF steer (%)"]
-    assert s["n_samples"] == pre.n_samples and s["lags"] == [-256, 768]
-    np.testing.assert_array_equal(s["g_steer"], res.model.g_causal[:, 1])
-    assert "vaf_cov_roll" not in fir.run_summary(res, pre, sc)
-
-
-def test_check_observations_without_runs():
-    lags = np.arange(-50, 301)
-    g = np.where(lags >= 0, np.exp(-np.clip(lags, 0, None) / 30.0), 0.0)[:, None] * np.array([1.0, 1.0])
-    m = fir.FIRModel(lags=lags, fs=200.0, g_raw=g, cutoff_hz=10.0, order=4)
-    t = fir.check_observations({}, {}, m, g[lags >= 0], 200.0)
-    assert list(t.index.str[:2]) == ["1.", "3.", "6.", "7."]
-    assert t.loc[t.index[1], "evidence"] == "run 280 not available"
-    assert (t["verdict"].iloc[1:] == "not checked").all()
-
-
-def test_forward_backward_butterworth_is_minus_6db_at_cutoff():
-    r = fir.forward_backward_butterworth(order=4, cutoff_hz=10.0, fs=200.0)
-    assert r["gain_at_cutoff"] == pytest.approx(0.5, abs=2e-3)  # -3 dB per pass
-    assert 8.0 < r["f_3db"] < 10.0
-
-
-def test_pulse_statistics_and_relative_difference():
+def test_pulse_statistics():
     w = np.zeros(2000)
     w[100:120] = -80.0
     w[900:930] = -120.0
@@ -344,4 +255,35 @@ def test_pulse_statistics_and_relative_difference():
     np.testing.assert_allclose(s["spacing"], [8.0])
     np.testing.assert_allclose(fir.pulse_statistics(w, 100.0, t=np.arange(2000) / 100.0 + 1.0)["onset"],
                                [2.0, 10.0])
-    assert fir.relative_difference([1.0, 1.0], [1.0, 0.0]) == pytest.approx(1.0)
+
+
+def test_identify_run_refuses_a_nan_force():
+    """A NaN in the pre-processed force (e.g. from a bad drift window) is refused, not passed on."""
+    from types import SimpleNamespace
+
+    n = 3000
+    pre = SimpleNamespace(run_id=1, fs=200.0, t=np.arange(n) / 200.0, w=np.full(n, np.nan),
+                          roll=np.zeros(n), steer=np.zeros(n))
+    with pytest.raises(ValueError, match="w must be finite; it has 3000 NaN/inf"):
+        fir.identify_run(pre)
+
+
+@pytest.mark.parametrize("call", [
+    lambda: fir.smooth_and_window(np.ones(11), np.arange(11), 0.0),
+    lambda: fir.remnant_spectrum(np.ones(64), -1.0),
+    lambda: fir.detect_pulses(np.ones(64), 0.0),
+    lambda: fir.hf_fraction(np.ones(8), 0.0),
+    lambda: fir.lobes(np.ones(8), np.arange(8), 0.0),
+])
+def test_non_positive_fs_refused(call):
+    with pytest.raises(ValueError, match="fs must be in"):
+        call()
+
+
+def test_nan_coefficients_and_signals_refused():
+    with pytest.raises(ValueError, match="g_raw must be finite"):
+        fir.smooth_and_window(np.r_[np.ones(10), np.nan], np.arange(11), 200.0)
+    with pytest.raises(ValueError, match="v must be finite"):
+        fir.remnant_spectrum(np.r_[np.ones(63), np.inf], 200.0)
+    with pytest.raises(ValueError, match="y must have shape"):
+        fir.linear_scaling(np.ones(64), np.ones(63), 200.0)

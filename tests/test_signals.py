@@ -126,24 +126,40 @@ def test_band_multisine_cresting_reduces_crest():
     assert signals.crest_factor(x1) < 0.6 * signals.crest_factor(x0)
 
 
-def test_table_b_1_frame_against_thesis():
-    tb = signals.table_b_1(fs=20.0, N=2**12, f_band=(0.01, 4.0), seed=1)
-    t = signals.table_b_1_frame(tb)
-    assert list(t.index) == list(signals.THESIS_TABLE_B_1)
-    for name, th in signals.THESIS_TABLE_B_1.items():
-        assert t.loc[name, "thesis C"] == th["crest_factor"]
-        assert t.loc[name, "C - thesis C"] == pytest.approx(tb["properties"][name]["crest_factor"] - th["crest_factor"])
-        assert t.loc[name, "R_uu(0)"] == pytest.approx(1.0)                 # unit rms
-    # the 20 Hz setting reproduces the printed spectral densities of the band-limited signals
-    for name in ("swept sine", "random-phase multisine", "crested multisine"):
-        assert t.loc[name, "spectral density S_uu"] == pytest.approx(t.loc[name, "thesis S_uu"], rel=0.02)
-    assert t.loc["swept sine", "predictable (thesis)"] == "yes"
+def test_white_noise_refuses_a_reversed_or_empty_band():
+    with pytest.raises(ValueError, match=r"f_band must be \(low, high\) with low < high"):
+        signals.white_noise(200.0, 1024, seed=0, f_band=(4.0, 0.2))
+    with pytest.raises(ValueError, match="holds no DFT line"):
+        signals.white_noise(200.0, 1024, seed=0, f_band=(0.01, 0.02))
+    with pytest.raises(ValueError, match="f_band"):
+        signals.white_noise(200.0, 1024, seed=0, f_band=(0.2, 150.0))
+    x = signals.white_noise(200.0, 1024, seed=0, f_band=(0.2, 4.0))
+    assert np.all(np.isfinite(x)) and x.std() == pytest.approx(1.0)
 
 
-def test_crest_factor_comparison(ms):
-    t = signals.crest_factor_comparison(ms, n_random=20)
-    assert t.loc["ours (optimised)", "crest factor"] == ms.crest_factor
-    # the optimised phases beat Schroeder's and the median random draw
-    assert t["crest factor"].iloc[0] < t["crest factor"].iloc[1] < t["crest factor"].iloc[2]
-    np.testing.assert_allclose(t.iloc[:, 1], 40.0 / t.iloc[:, 0])
-    assert "random phases (median of 20)" in t.index
+def test_huge_signals_are_refused_with_the_size():
+    with pytest.raises(ValueError, match=r"N = 8589934592 samples \(64.0 GiB.*MAX_SAMPLES = 134217728"):
+        signals.design_multisine(N=2**33)
+    with pytest.raises(ValueError, match="MAX_SAMPLES"):
+        signals.multisine_from_phases([1], [1.0], [0.0], 2**33)
+    with pytest.raises(ValueError, match="MAX_SAMPLES"):
+        signals.white_noise(200.0, 2**33, seed=0)
+
+
+@pytest.mark.parametrize("fs", [0.0, -200.0, float("nan"), float("inf")])
+def test_non_positive_fs_refused(fs):
+    with pytest.raises(ValueError, match="fs must be"):
+        signals.white_noise(fs, 1024, seed=0)
+    with pytest.raises(ValueError, match="fs must be"):
+        signals.band_multisine(fs, 1024, (0.2, 4.0), seed=0)
+    with pytest.raises(ValueError, match="fs must be"):
+        signals.signal_properties(np.ones(64), fs, (0.2, 4.0))
+
+
+def test_signal_properties_refuses_bad_signals():
+    with pytest.raises(ValueError, match="x must be finite"):
+        signals.signal_properties(np.r_[np.ones(63), np.nan], 20.0, (0.2, 4.0))
+    with pytest.raises(ValueError, match="all zero"):
+        signals.signal_properties(np.zeros(64), 20.0, (0.2, 4.0))
+    with pytest.raises(ValueError, match="x must be finite"):
+        signals.crest_factor([1.0, np.inf])

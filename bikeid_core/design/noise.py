@@ -119,8 +119,9 @@ def noise_model_from_signals(w, y, fs: float, nperseg: int = 2048, source: str =
     >>> np.round(np.median(nm.S, axis=0) * 50, 2)   # white: S = 2 sigma^2 / fs
     array([0.01, 0.04])
     """
-    w = np.asarray(w, dtype=float)
-    y = np.asarray(y, dtype=float)
+    w = validate.finite_array("w", w, ndim=1)
+    y = validate.finite_array("y", y)
+    fs = validate.positive("fs", fs, unit="Hz")
     if y.ndim != 2 or y.shape[1] != 2 or y.shape[0] != w.size:
         raise ValueError(f"y must have shape (len(w), 2) = ({w.size}, 2), got {y.shape}")
     if w.size < nperseg:
@@ -157,8 +158,8 @@ def noise_model_from_spectra(f, S, source: str) -> NoiseModel:
     >>> noise_model_from_spectra([0.0, 1.0, 2.0], np.ones((3, 2)), "x").f.tolist()
     [1.0, 2.0]
     """
-    f = np.asarray(f, dtype=float)
-    S = np.asarray(S, dtype=float)
+    f = validate.finite_array("f", f, ndim=1)
+    S = validate.finite_array("S", S)
     if S.shape != (f.size, 2):
         raise ValueError(f"S must have shape (len(f), 2) = ({f.size}, 2), got {S.shape}")
     keep = f > 0
@@ -186,6 +187,9 @@ def white_noise_model(sigma_phi: float, sigma_delta: float, fs: float = 200.0) -
     >>> white_noise_model(0.01, 0.02).line_variance([5], 1000, 200.0, output=1).round(6)
     array([0.4])
     """
+    sigma_phi = validate.positive("sigma_phi", sigma_phi, unit="rad")
+    sigma_delta = validate.positive("sigma_delta", sigma_delta, unit="rad")
+    fs = validate.positive("fs", fs, unit="Hz")
     f = np.array([1e-3, fs / 2])
     S = np.tile([2 * sigma_phi**2 / fs, 2 * sigma_delta**2 / fs], (2, 1))
     return NoiseModel(f=f, S=S, source=f"white noise, sigma = ({sigma_phi}, {sigma_delta}) rad")

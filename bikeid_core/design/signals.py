@@ -28,8 +28,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import optimize
 
+from bikeid_core import validate
+
 __all__ = [
     "DEFAULT_SEED",
+    "MAX_SAMPLES",
     "Multisine",
     "design_multisine",
     "multisine_lines",
@@ -46,6 +49,10 @@ __all__ = [
 
 #: Seed of the book's multisine phases (any fixed value; chosen once, never tuned).
 DEFAULT_SEED = 20110905
+
+#: Largest signal length accepted (samples): 2**27 float64 samples are 1 GiB per signal, and the
+#: FFTs need several such arrays. Longer requests are refused with a message, not a MemoryError.
+MAX_SAMPLES = 2**27
 
 
 @dataclass(frozen=True)
@@ -281,6 +288,7 @@ def multisine_from_phases(lines, amplitudes, phases, N: int) -> np.ndarray:
     array([ 2.      ,  1.414214,  0.      , -1.414214, -2.      , -1.414214,
             0.      ,  1.414214])
     """
+    _check_fs_N(1.0, N)
     X = np.zeros(N // 2 + 1, dtype=complex)
     X[np.asarray(lines, dtype=int)] = 0.5 * N * np.asarray(amplitudes) * np.exp(1j * np.asarray(phases))
     return np.fft.irfft(X, n=N)
@@ -308,7 +316,7 @@ def crest_factor(x) -> float:
     >>> round(crest_factor(np.sin(2 * np.pi * np.arange(1000) / 100)), 4)
     1.4142
     """
-    x = np.asarray(x, dtype=float)
+    x = validate.finite_array("x", x)
     if x.size == 0:
         raise ValueError("crest_factor needs a non-empty signal")
     rms = np.sqrt(np.mean(x**2))
@@ -453,11 +461,17 @@ def white_noise(fs: float, N: int, seed: int, f_band: tuple[float, float] | None
     (True, 1.0)
     """
     fs, N = _check_fs_N(fs, N)
+    if f_band is not None:
+        f_band = validate.band("f_band", f_band, 0.0, fs / 2)
     x = np.random.default_rng(seed).standard_normal(N)
     if f_band is not None:
         X = np.fft.rfft(x)
         f = np.fft.rfftfreq(N, 1 / fs)
-        X[(f < f_band[0]) | (f > f_band[1])] = 0.0
+        outside = (f < f_band[0]) | (f > f_band[1])
+        if np.all(outside | (f == 0)):
+            raise ValueError(f"f_band = {f_band} Hz holds no DFT line of the grid 1/T = {fs / N:.4g} Hz "
+                             "(other than DC): the band-limited noise would be zero; widen the band or lengthen N")
+        X[outside] = 0.0
         x = np.fft.irfft(X, n=N)
     x = x - x.mean()
     return x / x.std()
@@ -537,6 +551,7 @@ def band_multisine(
     1.0
     """
     fs, N = _check_fs_N(fs, N)
+    f_band = validate.band("f_band", f_band, 0.0, fs / 2)
     T = N / fs
     k = np.arange(max(1, int(np.ceil(f_band[0] * T))), int(np.floor(f_band[1] * T)) + 1)
     k = k[k < N // 2]
@@ -584,8 +599,12 @@ def signal_properties(x, fs: float, f_band: tuple[float, float]) -> dict:
     >>> round(p["spectral_density"], 1)
     1.0
     """
-    x = np.asarray(x, dtype=float)
+    x = validate.finite_array("x", x, ndim=1, min_len=2)
+    fs = validate.positive("fs", fs, unit="Hz")
+    f_band = validate.band("f_band", f_band, 0.0, fs / 2)
     N = x.size
+    if not np.any(x):
+        raise ValueError("x is all zero: its properties (unit-rms scaling, crest factor) are undefined")
     xn = x / np.sqrt(np.mean(x**2))
     X = np.fft.rfft(xn)
     f = np.fft.rfftfreq(N, 1 / fs)
@@ -660,15 +679,13 @@ def table_b_1(fs: float = 200.0, N: int = 2**15, f_band: tuple[float, float] = (
 
 
 def _check_fs_N(fs, N):
-    try:
-        fs = float(fs)
-    except (TypeError, ValueError):
-        raise ValueError(f"fs must be a sampling frequency in Hz, got {fs!r}") from None
-    if not (fs > 0 and np.isfinite(fs)):
-        raise ValueError(f"fs must be a positive sampling frequency in Hz, got {fs!r}")
-    if int(N) != N or int(N) < 4:
-        raise ValueError(f"N must be an integer number of samples >= 4, got {N!r}")
-    return fs, int(N)
+    """``fs`` as a positive float (Hz), ``N`` as an int in ``[4, MAX_SAMPLES]``."""
+    fs = validate.positive("fs", fs, unit="Hz")
+    N = validate.integer("N", N, lo=4)
+    if N > MAX_SAMPLES:
+        raise ValueError(f"N = {N} samples ({N * 8 / 2**30:.1f} GiB per float64 signal) exceeds the limit "
+                         f"MAX_SAMPLES = {MAX_SAMPLES} ({MAX_SAMPLES * 8 / 2**30:.1f} GiB); use a shorter period")
+    return fs, N
 
 
 def _lp_objective(phi, lines, amp, N, p):

@@ -400,8 +400,9 @@ def smooth_and_window(g_raw, lags, fs: float, cutoff_hz: float = CUTOFF_HZ,
     """
     from scipy import signal
 
-    g_raw = np.asarray(g_raw, dtype=float)
+    g_raw = validate.finite_array("g_raw", g_raw)
     lags = np.asarray(lags)
+    fs = validate.positive("fs", fs, unit="Hz")
     if g_raw.shape[0] != lags.size:
         raise ValueError(f"g_raw has {g_raw.shape[0]} rows but there are {lags.size} lags")
     nyq = fs / 2.0
@@ -443,7 +444,7 @@ def simulate_fir(model: FIRModel, w, smoothed: bool = True) -> np.ndarray:
     """
     from scipy import signal
 
-    w = np.asarray(w, dtype=float).ravel()
+    w = validate.finite_array("w", w, ndim=1)
     g = model.g if (smoothed and model.g is not None) else model.g_raw
     gc = g[model.lags >= 0]
     k0 = int(model.causal_lags[0]) if model.causal_lags.size else 0
@@ -554,7 +555,8 @@ def remnant_spectrum(v, fs: float, nperseg: int = 2048):
     """
     from scipy import signal
 
-    v = np.asarray(v, dtype=float)
+    v = validate.finite_array("v", v)
+    fs = validate.positive("fs", fs, unit="Hz")
     f, p = signal.welch(v, fs=fs, nperseg=min(nperseg, v.shape[0]), axis=0,
                         detrend="constant")
     return f, p
@@ -656,8 +658,9 @@ def lobes(g, lags, fs: float, min_fraction: float = 0.05) -> list:
     >>> [round(a, 2) for _, a in lobes(g, t, 100.0)]
     [0.85, -0.61, 0.44, -0.31, 0.22, -0.16, 0.12, -0.08]
     """
-    g = np.asarray(g, dtype=float)
+    g = validate.finite_array("g", g, ndim=1)
     lags = np.asarray(lags)
+    fs = validate.positive("fs", fs, unit="Hz")
     sign = np.sign(g)
     nz = np.flatnonzero(sign != 0)
     if nz.size == 0:
@@ -691,7 +694,8 @@ def hf_fraction(g, fs: float, f_cut: float = CUTOFF_HZ) -> np.ndarray:
     >>> round(float(hf_fraction(np.r_[1.0, np.zeros(99)], 200.0, 50.0)), 2)
     0.5
     """
-    g = np.asarray(g, dtype=float)
+    g = validate.finite_array("g", g)
+    fs = validate.positive("fs", fs, unit="Hz")
     G = np.fft.rfft(g, n=4 * g.shape[0], axis=0)
     f = np.fft.rfftfreq(4 * g.shape[0], 1.0 / fs)
     e = np.abs(G) ** 2
@@ -730,7 +734,8 @@ def detect_pulses(w, fs: float, threshold: float = 50.0, min_gap: float = 1.0,
     >>> detect_pulses(w, fs=100.0).tolist()
     [[100, 110], [600, 620]]
     """
-    w = np.asarray(w, dtype=float).ravel()
+    w = validate.finite_array("w", w, ndim=1)
+    fs = validate.positive("fs", fs, unit="Hz")
     above = np.flatnonzero(np.abs(w) > threshold)
     if above.size == 0:
         return np.zeros((0, 2), dtype=int)
@@ -794,8 +799,9 @@ def linear_scaling(w, y, fs: float, window: float = 1.0, lobe_fraction: float = 
     >>> abs(r["intercept"]) < 1e-9, r["lobe_sign"]
     (True, 1.0)
     """
-    w = np.asarray(w, dtype=float).ravel()
-    y = np.asarray(y, dtype=float).ravel()
+    w = validate.finite_array("w", w, ndim=1)
+    y = validate.finite_array("y", y, shape=(w.size,))
+    fs = validate.positive("fs", fs, unit="Hz")
     pulses = detect_pulses(w, fs, **pulse_kw)
     if len(pulses) < 3:
         raise ValueError(f"need at least 3 pulses for the scaling check, found {len(pulses)}")
@@ -856,7 +862,7 @@ def pulse_statistics(w, fs: float, t=None, **pulse_kw) -> dict:
     >>> s["width"].tolist(), s["peak"].tolist(), s["spacing"].tolist()
     ([0.1, 0.2], [80.0, 70.0], [5.0])
     """
-    w = np.asarray(w, dtype=float).ravel()
+    w = validate.finite_array("w", w, ndim=1)
     pulses = detect_pulses(w, fs, **pulse_kw)
     onset = pulses[:, 0] / fs if t is None else np.asarray(t)[pulses[:, 0]]
     return {"pulses": pulses, "onset": onset, "width": (pulses[:, 1] - pulses[:, 0]) / fs,

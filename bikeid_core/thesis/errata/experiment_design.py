@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 
+from bikeid_core.thesis import printed
 from bikeid_core.thesis.errata.registry import Evidence, erratum
 import bikeid_core.thesis.errata._inputs as _inputs
 
@@ -26,18 +27,19 @@ def _eq_5_6():
 def _delta_t():
     ms = _inputs._multisine()
     dt = 1.0 / ms.fs
-    return Evidence(abs(dt - 0.05) > 1e-9 and abs(ms.N * dt - 163.84) < 1e-9,
-                    f"1/f_s = {dt:g} s; N Delta T = {ms.N * dt:.2f} s with 0.005 s (the printed 163.84 s), "
-                    f"but {ms.N * 0.05:.1f} s with the printed 0.05 s", {"dt_from_fs_s": dt,
-                                                                         "T_with_printed_dt": ms.N * 0.05,
-                                                                         "T_with_1_over_fs": ms.N * dt})
+    dt_pr, T_pr = printed.SETTINGS_5_9["dt"], printed.SETTINGS_5_9["T"]
+    return Evidence(abs(dt - dt_pr) > 1e-9 and abs(ms.N * dt - T_pr) < 1e-9,
+                    f"1/f_s = {dt:g} s; N Delta T = {ms.N * dt:.2f} s with {dt:g} s (the printed {T_pr} s), "
+                    f"but {ms.N * dt_pr:.1f} s with the printed {dt_pr} s", {"dt_from_fs_s": dt,
+                                                                             "T_with_printed_dt": ms.N * dt_pr,
+                                                                             "T_with_1_over_fs": ms.N * dt})
 
 
 @erratum(id="eq-5-10-frequencies", location="eq 5-10", chapter="experiment_design",
          printed="f_w = [0.020, 0.061, ..., 0.395] Hz",
          used="ten lines between 0.2 and 4 Hz (printed values x 10); book: signals.design_multisine")
 def _eq_5_10():
-    from bikeid_core.design.experiment import EQ_5_10_PRINTED as _EQ_5_10_PRINTED  # Hz, as printed
+    _EQ_5_10_PRINTED = printed.EQ_5_10  # Hz, as printed
 
     ms = _inputs._multisine()
     below = int(np.sum(_EQ_5_10_PRINTED < 0.2))
@@ -66,9 +68,7 @@ def _torque_unit():
 
 
 def _table_5_2_rel():
-    from bikeid_core.design import experiment as design
-
-    t = design.THESIS_TABLE_5_2
+    t = printed.TABLE_5_2[105]
     rel = {k: (t["true"][k] - t["estimated"][k]) / t["true"][k] for k in t["true"]}
     return t, rel
 
@@ -103,13 +103,14 @@ def _accuracy_range():
          printed="the actual SEM can be calculated according to sigma_k = sigma_bar_k",
          used="sigma_k = sigma_bar_k |k|")
 def _table_5_1_caption():
-    from bikeid_core.design import experiment as design
+    from bikeid_core.design.fisher import sem
+    from bikeid_core.design.reduced import published_gains
 
     F = np.diag([4.0, 1.0])
     theta = np.array([36.81, 32.99])
-    r = design.sem(F, theta=theta)
-    k = design.THESIS_TABLE_4_1[3.2]["k_phi_p"]
-    s_bar = design.THESIS_TABLE_5_1[3.2]["k_phi_p"]
+    r = sem(F, theta=theta)
+    k = published_gains(105)["k_phi_p"]
+    s_bar = printed.TABLE_5_1[105]["k_phi_p"]
     ok = bool(np.allclose(r["sem"], r["sem_normalized"] * np.abs(theta)))
     return Evidence(ok, f"design.sem normalises as sigma_bar = sigma/|theta| (check: {ok}), so sigma_k = "
                         f"sigma_bar_k |k|; for k_phi_p at 3.2 m/s: {s_bar:.2e} x {k} = {s_bar * k:.2e} N m/rad, "
@@ -120,9 +121,10 @@ def _table_5_1_caption():
          printed="maximum roll angle around 0.05 rad, which corresponds to 3 degrees; steering angle 0.2 rad, "
                  "roughly 10 degrees", used="as printed")
 def _angles():
-    d_phi, d_delta = math.degrees(0.05), math.degrees(0.2)
+    phi, delta = printed.MAX_ANGLES_5_8["phi"], printed.MAX_ANGLES_5_8["delta"]
+    d_phi, d_delta = math.degrees(phi), math.degrees(delta)
     return Evidence(abs(d_phi - 3) > 0.5 or abs(d_delta - 10) > 2,
-                    f"dismissed: 0.05 rad = {d_phi:.2f} deg and 0.2 rad = {d_delta:.2f} deg, consistent with "
+                    f"dismissed: {phi} rad = {d_phi:.2f} deg and {delta} rad = {d_delta:.2f} deg, consistent with "
                     "'3 degrees' and 'roughly 10 degrees'", {"phi_deg": d_phi, "delta_deg": d_delta})
 
 
@@ -130,9 +132,7 @@ def _angles():
          printed="normalized SEM values around 1e-5, which corresponds to an accuracy of 0.001%",
          used="as printed (but Table 5-1 spans 6.6e-6 to 1.8e-4)")
 def _sem_percent():
-    from bikeid_core.design import experiment as design
-
-    vals = [x for row in design.THESIS_TABLE_5_1.values() for x in row.values()]
+    vals = [x for row in printed.TABLE_5_1.values() for x in row.values()]
     pct = 1e-5 * 100
     return Evidence(abs(pct - 0.001) > 1e-12,
                     f"dismissed: 1e-5 = {pct:.3g} %; the printed values span {min(vals):.2e} to {max(vals):.2e} "
@@ -153,24 +153,26 @@ def _eq_5_3():
 
 def _chapter5_model():
     """Thesis bicycle, the published 3.2 m/s reduced model and a white remnant (1 mrad rms)."""
-    from bikeid_core.design import experiment as design
+    from bikeid_core.design.noise import white_noise_model
+    from bikeid_core.design.reduced import reduced_models
+    from bikeid_core.models.whipple import thesis_model
 
-    return design.thesis_bicycle(), design.reduced_models()[3.2], design.white_noise_model(1e-3, 1e-3)
+    return thesis_model(), reduced_models()[3.2], white_noise_model(1e-3, 1e-3)
 
 
 @erratum(id="eq-5-2-single-period", location="eq 5-2 (with section 5-8)", chapter="experiment_design",
          printed="Phi_v = Phi_y - |G_hat|^2 Phi_w at the excited frequencies",
          used="noise power from the non-excited lines next to each excited line (Phi_v = Phi_y where W_k = 0)")
 def _eq_5_2():
-    from bikeid_core.design import experiment as design
+    from bikeid_core.design import fisher, simulation
 
     bike, m, noise = _chapter5_model()
     ms = _inputs._multisine()
-    G_lines, _ = design.line_sensitivities(bike, m, ms.frequencies_hz, output="delta")
-    Y, _ = design.simulate_periodic(np.atleast_2d(G_lines), ms, noise, rng=np.random.default_rng(52),
+    G_lines, _ = fisher.line_sensitivities(bike, m, ms.frequencies_hz, output="delta")
+    Y, _ = simulation.simulate_periodic(np.atleast_2d(G_lines), ms, noise, rng=np.random.default_rng(52),
                                     time_domain=False)
     W = np.fft.rfft(ms.w)
-    G_hat = design.estimate_frf(Y[0], W, ms.lines)
+    G_hat = simulation.estimate_frf(Y[0], W, ms.lines)
     Phi_y = np.abs(Y[0, ms.lines]) ** 2 / ms.N
     eq52 = Phi_y - np.abs(G_hat) ** 2 * np.abs(W[ms.lines]) ** 2 / ms.N
     rel = float(np.max(np.abs(eq52)) / np.max(Phi_y))
@@ -185,11 +187,11 @@ def _eq_5_2():
          used="cov theta = [sum_{k=1}^N G_theta^H (Phi_w/Phi_v) G_theta]^-1 with Phi^N = |X_k|^2/N "
               "(equivalently 2 sum_excited Re(G_theta^H G_theta) |W_k|^2/E|V_k|^2)")
 def _eq_5_5():
-    from bikeid_core.design import experiment as design
+    from bikeid_core.design.simulation import monte_carlo
 
     bike, m, noise = _chapter5_model()
     ms = _inputs._multisine()
-    mc = design.monte_carlo(bike, m, ms, noise, n_runs=200, master_seed=5)
+    mc = monte_carlo(bike, m, ms, noise, n_runs=200, master_seed=5)
     r_ok = mc["std"] / mc["predicted_sem"]
     r_pr = mc["std"] / mc["predicted_sem_thesis"]
     sq = math.sqrt(ms.N)
@@ -204,10 +206,10 @@ def _eq_5_5():
          printed="the SEM omits the off-diagonal terms of the covariance and therefore underestimates",
          used="sqrt(diag(F^-1)) is the marginal standard error and includes the correlations")
 def _offdiagonal():
-    from bikeid_core.design import experiment as design
+    from bikeid_core.design.fisher import design_information
 
     bike, m, noise = _chapter5_model()
-    info = design.design_information(bike, m, _inputs._multisine(), noise)
+    info = design_information(bike, m, _inputs._multisine(), noise)
     a, b = info["sem_normalized_conditional"], info["sem_normalized"]
     return Evidence(bool(np.all(a <= b)),
                     "1/sqrt(F_ii) (correlations ignored) is smaller than sqrt((F^-1)_ii) for every gain of the "
@@ -216,8 +218,7 @@ def _offdiagonal():
                     {"conditional": a, "marginal": b})
 
 
-_TABLE_B_1_PRINTED = {"white noise": (1.0145, 3.6129), "swept sine": (2.4912, 1.4026),
-                      "random-phase multisine": (2.5000, 3.2857), "crested multisine": (2.5000, 2.3943)}
+_TABLE_B_1_PRINTED = {k: (d["spectral_density"], d["crest_factor"]) for k, d in printed.TABLE_B_1.items()}
 
 
 @erratum(id="app-b-sampling-rate", location="Appendix B, Table B-1", chapter="input_signals",

@@ -26,11 +26,11 @@ def _v_3_1():
          printed="Impulse response model for the roll angle δ (top) and steering angle δ (bottom)",
          used="roll angle phi (top), steer angle delta (bottom)")
 def _roll_angle_delta():
-    from bikeid_core.design import experiment as design
-    from bikeid_core.models import loop
+    from bikeid_core.design.reduced import reduced_models
+    from bikeid_core.models import loop, whipple
 
-    m = design.reduced_models()[3.2]
-    t, h = loop.impulse_response(loop.closed_loop(design.thesis_bicycle(), m.v, m.rider, loop.H_FW_THESIS),
+    m = reduced_models()[3.2]
+    t, h = loop.impulse_response(loop.closed_loop(whipple.thesis_model(), m.v, m.rider, loop.H_FW_THESIS),
                                  200.0, 4.0)
     pk = {name: float(h[np.abs(h[:, i, 0]).argmax(), i, 0]) for i, name in enumerate(("phi", "delta"))}
     nums = {"peak_model_rad_per_Ns": pk}

@@ -25,7 +25,9 @@ def test_errata_structure(chapter_results):
     ids = {e["id"] for e in r["errata"]}
     assert {"sec-4-2-1-butterworth-order", "figs-4-2-to-4-5-roll-symbol"} <= ids
     for e in r["errata"]:
-        assert set(e) == {"id", "location", "printed", "used", "evidence"}
+        assert set(e) == {"id", "location", "printed", "used", "confirmed", "status", "evidence", "numbers",
+                          "chapter"}
+        assert e["chapter"] == "fir_identification"
 
 
 def _run105(r):

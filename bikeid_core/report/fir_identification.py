@@ -45,6 +45,11 @@ __all__ = [
     "plot_pulse_105",
     "plot_scaling",
     "chapter_results",
+    "missing_admonition",
+    "known_truth_numbers",
+    "solver_numbers",
+    "run105_numbers",
+    "glue_numbers",
 ]
 
 
@@ -795,3 +800,129 @@ def chapter_results(*, ident: dict, pre: dict, missing, known_table: pd.DataFram
     for rid, res in ident.items():
         out[str(rid)] = run_summary(res, pre[rid], scal[rid], vaf.loc[rid])
     return out
+
+
+def missing_admonition(missing, consequence: str = "Figures and tables below cover the runs found."):
+    """The chapter's one missing-data note: an HTML admonition naming the runs not found, or None.
+
+    Parameters
+    ----------
+    missing : list of int
+        Runs not found (``data.load_runs()[1]``).
+    consequence : str
+        What the page shows without them.
+
+    Returns
+    -------
+    IPython.display.HTML or None
+        None when nothing is missing (displays as nothing).
+    """
+    if not missing:
+        return None
+    from IPython.display import HTML  # deferred: only notebooks display it
+
+    from bikeid_core import config
+    from bikeid_core.report.missing import admonition
+
+    how = ("Put the BicycleDataProcessor exports (<code>00280.mat</code> ...) in that folder or point "
+           "<code>BIKEID_DATA_DIR</code> at them; see <code>data/README.md</code>.")
+    return HTML(admonition(missing, consequence, config.data_dir(), how))
+
+
+def known_truth_numbers(known_table: pd.DataFrame) -> dict:
+    """Numbers quoted in the known-truth paragraph, formatted for glue.
+
+    Parameters
+    ----------
+    known_table : pandas.DataFrame
+        :func:`known_truth_table`.
+
+    Returns
+    -------
+    dict of str to str
+        ``kt_err_nf_max`` (%), ``kt_err_noisy_min``, ``kt_err_noisy_max`` (%), ``kt_raw_min``,
+        ``kt_raw_max`` (raw error as a multiple of the response).
+    """
+    err, raw = known_table["rel. error smoothed (%)"], known_table["rel. error raw (%)"]
+    return {"kt_err_nf_max": f"{err['noise-free'].max():.1f}", "kt_err_noisy_min": f"{err['noisy'].min():.0f}",
+            "kt_err_noisy_max": f"{err['noisy'].max():.0f}", "kt_raw_min": f"{raw['noise-free'].min() / 100:.0f}",
+            "kt_raw_max": f"{raw['noise-free'].max() / 100:.0f}"}
+
+
+def solver_numbers(solvers: SolverComparison, source: str) -> dict:
+    """Numbers quoted in the solver paragraph, formatted for glue.
+
+    Parameters
+    ----------
+    solvers : SolverComparison
+        :func:`compare_solvers`.
+    source : str
+        Which record was used (:func:`benchmark_record`).
+
+    Returns
+    -------
+    dict of str to str
+    """
+    sec = solvers.seconds
+    return {"bench_source": source, "solver_rel_dense": f"{solvers.table.iloc[0, 2]:.1e}",
+            "solver_exact_ms": f"{1e3 * sec['exact']:.0f}", "solver_dense_s": f"{sec['dense']:.1f}",
+            "solver_n_dense": str(solvers.n_dense), "solver_n_samples": str(solvers.n_samples),
+            "solver_toeplitz_ms": f"{1e3 * sec['toeplitz']:.0f}",
+            "toeplitz_raw_pct": f"{100 * relative_difference(solvers.toeplitz.g_raw, solvers.exact.g_raw):.2f}",
+            "toeplitz_smooth_pct": f"{100 * relative_difference(solvers.toeplitz.g, solvers.exact.g):.3f}"}
+
+
+def run105_numbers(runs: dict, pre: dict, ident: dict, vaf: pd.DataFrame, scal: dict) -> dict:
+    """Numbers of run 105 quoted in the prose, formatted for glue (``n/a`` when run 105 is missing).
+
+    Parameters
+    ----------
+    runs, pre, ident : dict
+        Loaded, pre-processed and identified runs by run id.
+    vaf : pandas.DataFrame
+        :func:`vaf_table`.
+    scal : dict
+        :func:`scaling_by_run`.
+
+    Returns
+    -------
+    dict of str to str
+        Pre-processing (``p105_*``), VAF (``vaf105_*``), remnant (``rem105_*``) and scaling
+        (``sc105_*``) numbers.
+    """
+    keys = ("p105_i_start", "p105_n", "p105_n_raw", "p105_drift0", "p105_drift1", "vaf105_roll", "vaf105_steer",
+            "vaf105_spread", "rem105_share", "rem105_steer_rms", "rem105_roll_rms", "sc105_n", "sc105_imin",
+            "sc105_imax", "sc105_b", "sc105_b_se", "sc105_b_ratio", "sc105_r2")
+    if 105 not in ident:
+        return dict.fromkeys(keys, "n/a")
+    p, r, s, vt = pre[105], ident[105], scal[105], vaf.loc[105]
+    return {"p105_i_start": str(p.i_start), "p105_n": str(p.n_samples), "p105_n_raw": str(runs[105].n_samples),
+            "p105_drift0": f"{p.drift[0]:.2f}", "p105_drift1": f"{p.drift[1]:.2f}",
+            "vaf105_roll": f"{r.vaf_roll:.1f}", "vaf105_steer": f"{r.vaf_steer:.1f}",
+            "vaf105_spread": f"{(vt.max() - vt.min()).max():.1f}",
+            "rem105_share": f"{100 * np.var(r.remnant_steer) / np.var(r.steer):.0f}",
+            "rem105_steer_rms": f"{np.std(r.remnant_steer):.3f}", "rem105_roll_rms": f"{np.std(r.remnant_roll):.4f}",
+            "sc105_n": str(len(s["impulse"])), "sc105_imin": f"{s['impulse'].min():.1f}",
+            "sc105_imax": f"{s['impulse'].max():.1f}", "sc105_b": f"{s['intercept']:+.3f}",
+            "sc105_b_se": f"{s['intercept_se']:.3f}", "sc105_b_ratio": f"{abs(s['intercept']) / s['intercept_se']:.1f}",
+            "sc105_r2": f"{s['r2']:.2f}"}
+
+
+def glue_numbers(numbers: dict) -> dict:
+    """Glue every entry of ``numbers`` (myst-nb, ``display=False``) for ``{glue:text}`` in the prose.
+
+    Parameters
+    ----------
+    numbers : dict of str to str
+        Name -> formatted value.
+
+    Returns
+    -------
+    dict
+        ``numbers``, unchanged.
+    """
+    from myst_nb import glue  # deferred: only an executing notebook glues
+
+    for key, value in numbers.items():
+        glue(key, value, display=False)
+    return numbers

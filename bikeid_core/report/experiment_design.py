@@ -17,8 +17,8 @@ import pandas as pd
 
 from bikeid_core import config, validate
 from bikeid_core.data import runs as data
-from bikeid_core.design.fisher import line_sensitivities
-from bikeid_core.design.noise import NoiseModel, noise_model_from_run, white_noise_model
+from bikeid_core.design.fisher import check_sensitivities, design_information, line_sensitivities
+from bikeid_core.design.noise import NoiseModel, noise_model_from_run, noise_model_from_signals, white_noise_model
 from bikeid_core.design.reduced import ReducedModel, published_gains, reduced_models
 from bikeid_core.design.signals import Multisine
 from bikeid_core.design.simulation import SimulationResult
@@ -48,6 +48,19 @@ __all__ = [
     "offdiagonal_table",
     "design_table",
     "chapter_results",
+    "missing_note",
+    "sources_table",
+    "settings_table",
+    "sensitivity_checks",
+    "check_table",
+    "squared_sensitivities",
+    "band_check",
+    "noise_curves",
+    "information_by_speed",
+    "simulation_summary",
+    "fraction_within",
+    "best_design",
+    "prose_numbers",
 ]
 
 
@@ -605,4 +618,284 @@ def chapter_results(*, ms: Multisine, tb: dict, tb20: dict, models: dict, info: 
                    for v, m in models.items()},
         "sources": {"bicycle": ci.bike_source, "noise": ci.noise.source, "data_available": ci.data_available},
         "errata": errata,
+    }
+
+
+def missing_note(ci: ChapterInputs):
+    """The chapter's one missing-data note: an HTML admonition when run 105 was not found, else None.
+
+    Parameters
+    ----------
+    ci : ChapterInputs
+        :func:`chapter_inputs`.
+
+    Returns
+    -------
+    IPython.display.HTML or None
+    """
+    if ci.data_available and not ci.message:
+        return None
+    from IPython.display import HTML  # deferred: only notebooks display it
+
+    from bikeid_core.report.missing import admonition
+
+    return HTML(admonition(getattr(ci.pre, "missing", (105,)), ci.message, config.data_dir()))
+
+
+def sources_table(ci: ChapterInputs) -> pd.DataFrame:
+    """Where the bicycle, the three riders and the noise model of the chapter come from.
+
+    Parameters
+    ----------
+    ci : ChapterInputs
+
+    Returns
+    -------
+    pandas.DataFrame
+        Column ``source``; one row per input.
+    """
+    m = ci.models
+    return pd.DataFrame({"source": [ci.bike_source, m[3.2].source, m[4.3].source, m[7.4].source, ci.noise.source]},
+                        index=["bicycle + rider matrices", "rider, 3.2 m/s", "rider, 4.3 m/s", "rider, 7.4 m/s",
+                               "noise model"])
+
+
+def settings_table(ms: Multisine) -> pd.DataFrame:
+    """Measurement settings of the designed experiment beside those printed in sections 5-4 and 5-9.
+
+    Parameters
+    ----------
+    ms : Multisine
+        The design.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``ours``, ``thesis`` (NaN where the thesis prints none).
+
+    Examples
+    --------
+    >>> from bikeid_core.design.signals import design_multisine
+    >>> settings_table(design_multisine(N=2**12, fs=25.0, n_starts=1)).shape
+    (6, 2)
+    """
+    p = printed.SETTINGS_5_9
+    return pd.DataFrame(
+        {"ours": [ms.fs, ms.N, ms.T, 1 / ms.fs, 1 / ms.T, ms.fs / 2],
+         "thesis": [p["fs"], p["N"], p["T"], p["dt"], np.nan, np.nan]},
+        index=["f_s (Hz)", "N", "T = N / f_s (s)", "Delta t = 1 / f_s (s)", "Delta f = 1 / T (Hz)",
+               "f_n = f_s / 2 (Hz)"])
+
+
+def sensitivity_checks(bike, models: dict, f_hz) -> dict:
+    """:func:`bikeid_core.design.fisher.check_sensitivities` of every model, keyed ``"<v> m/s"``.
+
+    Parameters
+    ----------
+    bike : WhippleModel
+    models : dict of float -> ReducedModel
+    f_hz : array_like
+        Check frequencies (Hz).
+
+    Returns
+    -------
+    dict of str to dict
+    """
+    return {f"{v} m/s": check_sensitivities(bike, m, f_hz) for v, m in models.items()}
+
+
+def check_table(checks: dict) -> pd.DataFrame:
+    """The sensitivity checks as a table of formatted relative differences.
+
+    Parameters
+    ----------
+    checks : dict
+        :func:`sensitivity_checks`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per model; ``G (rel.)`` and ``dG/d<gain> (rel.)`` (blank where a gain is not free).
+    """
+    t = pd.DataFrame(checks).T
+    t.columns = ["G (rel.)"] + [f"dG/d{c} (rel.)" for c in t.columns[1:]]
+    return t.map(lambda x: f"{x:.1e}" if np.isfinite(x) else "")
+
+
+def squared_sensitivities(sens: dict) -> dict:
+    """``|theta dG/dtheta|^2`` per model from :func:`bikeid_core.design.fisher.sensitivity_curves`.
+
+    Parameters
+    ----------
+    sens : dict of float -> dict
+
+    Returns
+    -------
+    dict of float -> ndarray, shape (p, n)
+        rad^2/(N m)^2.
+    """
+    return {v: np.abs(s["dG"]) ** 2 for v, s in sens.items()}
+
+
+def band_check(table: pd.DataFrame) -> dict:
+    """Are all sensitivity peaks inside 0.2--4 Hz (eq 5-9), and the smallest in-band share.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        :func:`band_table`.
+
+    Returns
+    -------
+    dict
+        ``all_peaks_in_band`` (bool), ``min_share_in_band`` (float).
+    """
+    ok = bool(((table["peak (Hz)"] >= 0.2) & (table["peak (Hz)"] <= 4.0)).all())
+    return {"all_peaks_in_band": ok, "min_share_in_band": float(table["share in 0.2-4 Hz"].min())}
+
+
+def noise_curves(ci: ChapterInputs, nperseg: int = 2048):
+    """The noise-model curves of the chapter's figure: roll and steer remnant PSD, and eq 5-2 (Welch).
+
+    The cross-check (eq 5-2 with Welch averaging on the measured run) is added when the run is
+    available.
+
+    Parameters
+    ----------
+    ci : ChapterInputs
+    nperseg : int, default 2048
+        Welch segment length (samples).
+
+    Returns
+    -------
+    curves : list of ndarray, shape (n_f,)
+        PSDs on ``ci.noise.f`` (rad^2/Hz).
+    labels : list of str
+    """
+    noise = ci.noise
+    curves, labels = [noise.psd(noise.f, 0), noise.psd(noise.f, 1)], ["roll remnant", "steer remnant"]
+    if not isinstance(ci.pre, Unavailable) and ci.pre is not None:
+        cross = noise_model_from_signals(ci.pre.w, ci.pre.y, ci.pre.fs, nperseg=nperseg)
+        curves.append(cross.psd(noise.f, 1))
+        labels.append("steer, eq 5-2 (Welch)")
+    return curves, labels
+
+
+def information_by_speed(bike, models: dict, ms: Multisine, noise: NoiseModel) -> dict:
+    """:func:`bikeid_core.design.fisher.design_information` of every model.
+
+    Parameters
+    ----------
+    bike : WhippleModel
+    models : dict of float -> ReducedModel
+    ms : Multisine
+    noise : NoiseModel
+
+    Returns
+    -------
+    dict of float -> dict
+    """
+    return {v: design_information(bike, m, ms, noise) for v, m in models.items()}
+
+
+def simulation_summary(sim: SimulationResult) -> pd.DataFrame:
+    """Size of the simulated angles beside section 5-8's printed maxima.
+
+    Parameters
+    ----------
+    sim : SimulationResult
+
+    Returns
+    -------
+    pandas.DataFrame
+        Rows roll, steer; columns max with noise, max noise-free, rms noise, thesis max (rad).
+    """
+    th = printed.MAX_ANGLES_5_8
+    return pd.DataFrame({"max |y| with noise (rad)": np.abs(sim.y).max(axis=1),
+                         "max |y| noise-free (rad)": np.abs(sim.y_det).max(axis=1),
+                         "rms noise (rad)": sim.v_noise.std(axis=1),
+                         "thesis (max, rad)": [th["phi"], th["delta"]]}, index=["roll phi", "steer delta"])
+
+
+def fraction_within(mc: dict, model: ReducedModel, tol: float = 0.03) -> float:
+    """Share of the Monte Carlo runs in which every gain is within ``tol`` (relative) of the truth.
+
+    Parameters
+    ----------
+    mc : dict
+        :func:`bikeid_core.design.simulation.monte_carlo`.
+    model : ReducedModel
+    tol : float, default 0.03
+
+    Returns
+    -------
+    float
+    """
+    return float(np.mean(np.all(np.abs((mc["theta_hat"] - model.theta) / model.theta) < tol, axis=1)))
+
+
+def best_design(designs: dict) -> str:
+    """Name of the design of :func:`bikeid_core.design.fisher.compare_designs` with the largest det F.
+
+    Parameters
+    ----------
+    designs : dict
+
+    Returns
+    -------
+    str
+    """
+    return max(designs, key=lambda k: designs[k]["det_ratio"])
+
+
+def prose_numbers(*, ms: Multisine, bench_s: float, bands: pd.DataFrame, band_ok: dict, sems: pd.DataFrame,
+                  sim: SimulationResult, mc: dict, within: float, n_mc: int, thesis_ratio, designs: dict) -> dict:
+    """Numbers the chapter's prose quotes, formatted for glue.
+
+    Parameters
+    ----------
+    ms : Multisine
+    bench_s : float
+        :func:`bench` (s).
+    bands : pandas.DataFrame
+        :func:`band_table`.
+    band_ok : dict
+        :func:`band_check`.
+    sems : pandas.DataFrame
+        :func:`sem_table`.
+    sim : SimulationResult
+    mc : dict
+        :func:`bikeid_core.design.simulation.monte_carlo`.
+    within : float
+        :func:`fraction_within`.
+    n_mc : int
+        Monte Carlo runs.
+    thesis_ratio : sequence of float
+        :func:`thesis_error_ratio`.
+    designs : dict
+        :func:`bikeid_core.design.fisher.compare_designs`.
+
+    Returns
+    -------
+    dict of str to str
+    """
+    cf_thesis = printed.TABLE_B_1["crested multisine"]["crest_factor"]
+    r = sems["printed formula / thesis"]
+    best = best_design(designs)
+    d = designs[best]
+    return {
+        "bench_s": f"{bench_s:.2f}",
+        "band_ok": str(band_ok["all_peaks_in_band"]), "band_min_share": f"{band_ok['min_share_in_band']:.4f}",
+        "band_f_low": f"{bands['above 1 % of peak from (Hz)'].min():.2f}", "band_f_high": f"{bands['to (Hz)'].max():.2f}",
+        "power_gain": f"{(cf_thesis / ms.crest_factor) ** 2:.2f}", "crest_ours": f"{ms.crest_factor:.3f}",
+        "crest_thesis": f"{cf_thesis:.3f}",
+        "sem_ratio_min": f"{r.min():.2f}", "sem_ratio_max": f"{r.max():.2f}", "sqrt_N": f"{np.sqrt(ms.N):.1f}",
+        "sim_ok": str(bool(np.all(np.abs(sim.relative_error) < 0.03))),
+        "sim_max_err": f"{np.abs(sim.relative_error).max():.2%}",
+        "mc_n": str(n_mc), "mc_elapsed": f"{mc['elapsed']:.2f}", "mc_converged": str(bool(mc["converged"].all())),
+        "mc_within": f"{within:.0%}",
+        "thesis_ratio_gm": f"{float(np.exp(np.mean(np.log(thesis_ratio)))):.0f}",
+        "best_design": best, "best_n_sines": str(d["n_sines"]), "best_crest": f"{d['crest_factor']:.2f}",
+        "best_det_ratio": f"{d['det_ratio']:.1f}", "best_efficiency": f"{d['efficiency']:.2f}",
+        "best_sem_factor": f"{d['sem_factor']:.2f}",
     }

@@ -12,7 +12,7 @@ from bikeid_core.design.signals import (DEFAULT_SEED, Multisine, crest_factor, m
                                         schroeder_phases)
 from bikeid_core.thesis import printed
 
-__all__ = ["table_b_1_frame", "crest_factor_comparison", "ten_sine_crest_factors"]
+__all__ = ["table_b_1_frame", "crest_factor_comparison", "ten_sine_crest_factors", "crested_numbers"]
 
 
 def table_b_1_frame(tb: dict, thesis: dict | None = None) -> "pd.DataFrame":
@@ -122,3 +122,23 @@ def ten_sine_crest_factors(ms: Multisine) -> pd.DataFrame:
     x = multisine_from_phases(ms.lines, ms.amplitudes, schroeder_phases(ms.lines.size), ms.N)
     return pd.DataFrame({"crest factor": [ms.crest_factor, crest_factor(x)]},
                         index=["ten-sine design (optimised phases)", "ten-sine design, Schroeder phases"])
+
+
+def crested_numbers(table: pd.DataFrame) -> dict:
+    """Crest factors of the crested multisine quoted in Appendix B's prose, formatted for glue.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        :func:`table_b_1_frame`.
+
+    Returns
+    -------
+    dict of str to str
+        ``crest_crested_20`` (ours), ``crest_crested_thesis`` (Table B-1) and
+        ``crest_crested_over_sweep`` (ours / the swept sine's).
+    """
+    c = table["crest factor C"]
+    return {"crest_crested_20": f"{c['crested multisine']:.3f}",
+            "crest_crested_thesis": f"{printed.TABLE_B_1['crested multisine']['crest_factor']:.3f}",
+            "crest_crested_over_sweep": f"{c['crested multisine'] / c['swept sine']:.2f}"}

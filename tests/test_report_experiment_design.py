@@ -98,7 +98,7 @@ def test_simulation_tables(bike, models, small_ms):
 
 def test_thesis_error_ratio_and_design_tables(models):
     r = rep.thesis_error_ratio(models[3.2].free)
-    assert r[0] == pytest.approx(0.0012 / 58.10e-6)
+    assert r[0] == pytest.approx(printed.TABLE_5_2[105]["relative_error"]["k_phi_p"] / printed.TABLE_5_1[105]["k_phi_p"])
     mc = {"std": np.ones(4), "predicted_sem": 2 * np.ones(4), "predicted_sem_thesis": np.ones(4) / 100}
     t = rep.monte_carlo_table(mc, models[3.2])
     assert np.all(t["MC std / SEM"] == 0.5) and np.all(t["MC std / printed"] == 100.0)

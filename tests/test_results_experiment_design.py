@@ -2,6 +2,8 @@
 import numpy as np
 import pytest
 
+from bikeid_core.thesis import printed
+
 CHAPTER = "experiment_design"
 
 
@@ -11,8 +13,8 @@ def r(chapter_results):
 
 
 def test_measurement_settings(r):
-    assert r["fs"] == 200.0 and r["N"] == 2**15
-    assert r["T"] == pytest.approx(163.84)
+    assert r["fs"] == printed.SETTINGS_5_9["fs"] and r["N"] == printed.SETTINGS_5_9["N"]
+    assert r["T"] == pytest.approx(printed.SETTINGS_5_9["T"])
     f = np.array(r["frequencies_hz"])
     assert f.size == 10 and f.min() >= 0.2 and f.max() <= 4.0
     assert np.allclose(np.diff(f), f[1] - f[0])

@@ -4,6 +4,7 @@ import pytest
 from scipy.optimize import check_grad
 
 from bikeid_core.design import signals
+from bikeid_core.thesis import printed
 
 
 @pytest.fixture(scope="module")
@@ -12,8 +13,8 @@ def ms():
 
 
 def test_settings_of_section_5_4(ms):
-    assert ms.fs == 200.0 and ms.N == 2**15
-    assert ms.T == pytest.approx(163.84, abs=1e-12)
+    assert ms.fs == printed.SETTINGS_5_9["fs"] and ms.N == printed.SETTINGS_5_9["N"]
+    assert ms.T == pytest.approx(printed.SETTINGS_5_9["T"], abs=1e-12)
     assert ms.t.shape == ms.w.shape == (2**15,)
     assert ms.t[1] - ms.t[0] == pytest.approx(0.005)
 

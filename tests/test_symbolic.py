@@ -8,9 +8,12 @@ import sympy as sp
 from bikeid_core.models import rider
 from bikeid_core.models import symbolic
 from bikeid_core.models import whipple
+from bikeid_core.thesis import printed
 
-GAINS_32 = rider.RiderGains(k_phi_p=36.81, k_phi_d=32.99, k_delta_i=89.45, k_delta_d=-3.25)
-GAINS_FULL = rider.RiderGains.from_array([81.41, -7.68, 57.99, -1.98, -8.10, 182.73, -6.98, -0.21])
+_T41 = printed.TABLE_4_1[105]
+# Table 4-1, run 105 (3.2 m/s): the selected reduced row and the full first row (tau_d = 0)
+GAINS_32 = rider.RiderGains(**{k: g for k, g in _T41["tau0"][_T41["selected"]["tau0"]][0].items() if g is not None})
+GAINS_FULL = rider.RiderGains(**_T41["tau0"][0][0])
 F = np.array([0.05, 0.2, 0.7, 1.3, 2.9, 4.0, 9.5])
 
 

@@ -106,10 +106,11 @@ def _table_5_1_caption():
     from bikeid_core.design.fisher import sem
     from bikeid_core.design.reduced import published_gains
 
+    gains = published_gains(105)
     F = np.diag([4.0, 1.0])
-    theta = np.array([36.81, 32.99])
+    theta = np.array([gains["k_phi_p"], gains["k_phi_d"]])
     r = sem(F, theta=theta)
-    k = published_gains(105)["k_phi_p"]
+    k = gains["k_phi_p"]
     s_bar = printed.TABLE_5_1[105]["k_phi_p"]
     ok = bool(np.allclose(r["sem"], r["sem_normalized"] * np.abs(theta)))
     return Evidence(ok, f"design.sem normalises as sigma_bar = sigma/|theta| (check: {ok}), so sigma_k = "

@@ -37,8 +37,8 @@ def _numeric_G(bike, v, rm, H_fw, f, output=1):
     return np.array(out)[:, output]
 
 
-def test_gain_names_match_rider():
-    assert symbolic.GAIN_NAMES == rider.GAIN_NAMES
+def test_gain_basis_and_channel_cover_the_rider_gains():
+    assert set(symbolic.GAIN_BASIS) == set(symbolic.GAIN_CHANNEL) == set(rider.GAIN_NAMES)
 
 
 def test_symbolic_derivative_equals_closed_form():

@@ -34,8 +34,12 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
+from bikeid_core.models import rider
+from bikeid_core.models.rider import GAIN_NAMES
+# The printed eq 3-1 H_fw is the default input map (a model input, thesis section 3-1).
+from bikeid_core.thesis import printed
+
 __all__ = [
-    "GAIN_NAMES",
     "GAIN_BASIS",
     "GAIN_CHANNEL",
     "SymbolicClosedLoop",
@@ -44,11 +48,6 @@ __all__ = [
     "delay_response",
 ]
 
-#: The eight rider gains of eq 2-20 (same order as ``bikeid_core.models.rider.GAIN_NAMES``).
-GAIN_NAMES = (
-    "k_phi_p", "k_phi_i", "k_phi_d", "k_phi_dd",
-    "k_delta_p", "k_delta_i", "k_delta_d", "k_delta_dd",
-)
 #: Power of s each gain multiplies (eqs 2-15, 2-16): p -> 0, i -> -1, d -> 1, dd -> 2.
 GAIN_BASIS = {name: {"p": 0, "i": -1, "d": 1, "dd": 2}[name.split("_")[-1]] for name in GAIN_NAMES}
 #: Rider input channel of each gain: 0 = roll angle phi, 1 = steer angle delta.
@@ -157,7 +156,7 @@ def derive_closed_loop(free: tuple = GAIN_NAMES, output: str = "delta") -> Symbo
 
 
 def closed_loop_sensitivities(
-    bike, v: float, gains, f_hz, free=None, H_fw=(0.91, 0.014408), omega_c: float | None = None,
+    bike, v: float, gains, f_hz, free=None, H_fw=None, omega_c: float | None = None,
     zeta: float | None = None, tau_d: float = 0.0, delay: str = "none", pade_order: int = 2,
     output: str = "delta", normalized: bool = False,
 ):
@@ -177,8 +176,9 @@ def closed_loop_sensitivities(
         Frequencies (Hz), > 0 (the integral gain has a pole at 0).
     free : sequence of str, optional
         Gains to differentiate; default: the non-zero gains.
-    H_fw : array_like, shape (2,)
-        Map from w (N) to ``[T_phi, T_delta]`` (m), eq 3-1 (thesis values by default).
+    H_fw : array_like, shape (2,), optional
+        Map from w (N) to ``[T_phi, T_delta]`` (m); default the printed eq 3-1
+        (:data:`bikeid_core.thesis.printed.H_FW_EQ_3_1`).
     omega_c, zeta : float, optional
         Neuromuscular lag (eq 2-17): cut-off (rad/s) and damping; default
         ``bikeid_core.models.rider.OMEGA_C`` and ``bikeid_core.models.rider.ZETA``.
@@ -232,7 +232,7 @@ def closed_loop_sensitivities(
     if f.ndim != 1 or np.any(f <= 0) or not np.all(np.isfinite(f)):
         raise ValueError("f_hz must be a 1-D array of positive, finite frequencies (Hz)")
     omega_c, zeta = _rider_constants(omega_c, zeta)
-    H_fw = np.asarray(H_fw, dtype=float)
+    H_fw = np.asarray(printed.H_FW_EQ_3_1 if H_fw is None else H_fw, dtype=float)
     if H_fw.shape != (2,):
         raise ValueError(f"H_fw must have shape (2,), got {H_fw.shape}")
     s = 2j * np.pi * f
@@ -354,8 +354,6 @@ def _gain_array(gains) -> np.ndarray:
 
 
 def _rider_constants(omega_c, zeta):
-    from bikeid_core.models import rider
-
     omega_c = rider.OMEGA_C if omega_c is None else omega_c
     zeta = rider.ZETA if zeta is None else zeta
     if not (omega_c > 0 and zeta > 0):

@@ -1,1 +1,8 @@
-"""design"""
+"""Experiment design (thesis chapter 5 and appendix B), one module per method.
+
+``signals``     multisines, crest-factor minimisation and the appendix B signals;
+``reduced``     the reduced rider models the design is made for;
+``noise``       output-noise (remnant) models;
+``fisher``      sensitivities, Fisher information, standard errors, D-optimal design;
+``simulation``  the simulated frequency-domain experiment and its Monte Carlo repetition.
+"""

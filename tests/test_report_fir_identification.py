@@ -103,13 +103,6 @@ def test_check_observations_without_runs():
     assert (t["verdict"].iloc[1:] == "not checked").all()
 
 
-def test_forward_backward_butterworth_is_minus_6db_at_cutoff():
-    r = rep.forward_backward_butterworth(order=4, cutoff_hz=10.0, fs=200.0)
-    assert r["gain_at_cutoff"] == pytest.approx(0.5, abs=2e-3)  # -3 dB per pass
-    assert 8.0 < r["f_3db"] < 10.0
-
-
-
 def test_relative_difference():
     assert rep.relative_difference([1.0, 1.0], [1.0, 0.0]) == pytest.approx(1.0)
 

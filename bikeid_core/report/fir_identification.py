@@ -18,7 +18,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from scipy import signal
 
 from bikeid_core.ident import fir
 from bikeid_core.report.missing import Unavailable, needs_data
@@ -34,7 +33,6 @@ __all__ = [
     "vaf_variants",
     "vaf_table",
     "check_observations",
-    "forward_backward_butterworth",
     "scaling_by_run",
     "scaling_table",
     "run_summary",
@@ -480,41 +478,6 @@ def check_observations(ident: dict, speeds: dict, noise_free: fir.FIRModel, h_tr
     obs.append({"observation": "7. the response damps out more quickly as the speed increases",
                 "evidence": "last time above 10 % of the peak: " + damp_txt, "verdict": damp_verdict})
     return pd.DataFrame(obs).sort_values("observation").set_index("observation")
-
-
-def forward_backward_butterworth(order: int = 4, cutoff_hz: float = fir.CUTOFF_HZ, fs: float = 200.0) -> dict:
-    """Gain of a Butterworth low-pass applied forward and backward (``filtfilt``).
-
-    The squared magnitude ``|H(f)|^2`` of the digital filter ``butter(order, cutoff_hz)``
-    is the gain of the zero-phase forward-backward filter used to smooth the FIR
-    estimate (what the thesis calls an "8th order" filter).
-
-    Parameters
-    ----------
-    order : int, default 4
-        Order of the filter run in each direction.
-    cutoff_hz : float, default 10.0
-        Cut-off (-3 dB of one pass) (Hz).
-    fs : float, default 200.0
-        Sample rate (Hz).
-
-    Returns
-    -------
-    dict
-        ``gain_at_cutoff``: amplitude gain ``|H(f_c)|^2`` of the forward-backward filter at
-        ``cutoff_hz`` (0.5, i.e. -6 dB); ``f_3db``: frequency where that gain is 1/sqrt(2)
-        (-3 dB) (Hz), on a 3000-point grid 0.1..30 Hz.
-
-    Examples
-    --------
-    >>> r = forward_backward_butterworth()
-    >>> round(r["gain_at_cutoff"], 3), 8.0 < r["f_3db"] < 10.0
-    (0.5, True)
-    """
-    b, a = signal.butter(order, cutoff_hz / (fs / 2))
-    f_h, H = signal.freqz(b, a, worN=np.linspace(0.1, 30.0, 3000), fs=fs)
-    f_3db = float(f_h[np.argmin(np.abs(np.abs(H) ** 2 - 1 / np.sqrt(2)))])
-    return {"gain_at_cutoff": float(abs(H[np.argmin(np.abs(f_h - cutoff_hz))]) ** 2), "f_3db": f_3db}
 
 
 def run_summary(res: fir.RunFIR, pre, scaling: dict, vaf_table=None) -> dict:

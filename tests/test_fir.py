@@ -1,5 +1,7 @@
 """Tests of bikeid_core.ident.fir: fast vs dense least squares, smoothing, window, simulation,
 VAF, known-truth recovery through the closed loop, scaling check, bad input."""
+import warnings
+
 import numpy as np
 import pytest
 from scipy import signal
@@ -287,3 +289,24 @@ def test_nan_coefficients_and_signals_refused():
         fir.remnant_spectrum(np.r_[np.ones(63), np.inf], 200.0)
     with pytest.raises(ValueError, match="y must have shape"):
         fir.linear_scaling(np.ones(64), np.ones(63), 200.0)
+
+
+def test_nan_force_from_preprocessing_is_refused_by_the_estimator():
+    """``preprocess(..., n_drift=0)`` yields an all-NaN force (data layer); the FIR estimate
+    refuses it with a message instead of passing NaN on."""
+    from bikeid_core.data import runs as data
+
+    rng = np.random.default_rng(0)
+    n = 6000
+    w = _pulses(n, rng, spacing=1300, first=1500) + rng.standard_normal(n)
+    run = data._synthetic_run(w, fs=200.0, roll=1e-3 * rng.standard_normal(n), steer=1e-3 * rng.standard_normal(n))
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            pre = data.preprocess(run, n_drift=0)
+    except ValueError:
+        pytest.skip("preprocess refuses n_drift=0 itself")
+    if np.all(np.isfinite(pre.w)):
+        pytest.skip("preprocess handles n_drift=0 itself")
+    with pytest.raises(ValueError, match="w must be finite"):
+        fir.identify_run(pre)

@@ -10,9 +10,9 @@
   rebuilt as FIR response plus a circular block bootstrap of the remnant, the
   FIR model is re-estimated and the gains refitted, so the noise the thesis
   removed at the FIR stage is put back;
-* :func:`covariance_forms`, :func:`printed_covariance_check`,
-  :func:`normalised_covariances`, :func:`standard_error_table` and
-  :func:`standard_error_summary` -- the tables of chapter 4 and Appendix D.
+
+The tables of chapter 4 and Appendix D built from these are in
+:mod:`bikeid_core.report.parametric_fitting` and :mod:`bikeid_core.report.covariance`.
 
 Notes
 -----
@@ -31,7 +31,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from bikeid_core.ident.fit import FitProblem, FitResult, fit_gains, jacobian, single_thread_blas
+from bikeid_core import validate
+from bikeid_core.ident import fir
+from bikeid_core.ident.output_error import fit_gains, jacobian, residual
+from bikeid_core.ident.problem import GAIN_INDEX, FitProblem, FitResult
+from bikeid_core.ident.threads import single_thread_blas
 
 __all__ = [
     "noise_variance",
@@ -44,11 +48,6 @@ __all__ = [
     "correlation",
     "circular_block_bootstrap",
     "block_bootstrap",
-    "covariance_forms",
-    "printed_covariance_check",
-    "normalised_covariances",
-    "standard_error_table",
-    "standard_error_summary",
 ]
 
 
@@ -136,21 +135,19 @@ def hessian(problem: FitProblem, result: FitResult, rel_step: float = 1e-4) -> n
     Examples
     --------
     >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
-    >>> from bikeid_core.ident import fit
+    >>> from bikeid_core.ident.output_error import fit_gains, simulate_steer
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
     >>> w = np.zeros(300); w[10:30] = 50.0
-    >>> p0 = fit.FitProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(300), 200.0)
+    >>> p0 = FitProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(300), 200.0)
     >>> g = np.array([1, 0, 20, 0, 0, 2, -4, 0.0])
-    >>> p = p0.with_(target=fit.simulate_steer(p0, g))
-    >>> r = fit.fit_gains(p, g * 1.05, free=("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"))
+    >>> p = p0.with_(target=simulate_steer(p0, g))
+    >>> r = fit_gains(p, g * 1.05, free=("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"))
     >>> H = hessian(p, r)
     >>> bool(np.allclose(H, r.jacobian.T @ r.jacobian, rtol=1e-3))   # zero residual: H = J^T J
     True
     """
     if result.basis is not None:
         raise ValueError("hessian() needs a plain gain fit (result.basis is None)")
-    from bikeid_core.ident.fit import residual
-
     free = result.free
     theta = result.theta
     H = np.empty((theta.size, theta.size))
@@ -160,7 +157,7 @@ def hessian(problem: FitProblem, result: FitResult, rel_step: float = 1e-4) -> n
             grads = []
             for sgn in (1.0, -1.0):
                 g = result.gains.copy()
-                g[_gain_index(free[j])] += sgn * h
+                g[GAIN_INDEX[free[j]]] += sgn * h
                 e = residual(problem, g)
                 grads.append(jacobian(problem, g, free).T @ e)
             H[:, j] = (grads[0] - grads[1]) / (2 * h)
@@ -324,11 +321,9 @@ def block_bootstrap(problem: FitProblem, fits, remnant, *, n_boot: int = 40,
     >>> import bikeid_core.ident.uncertainty as u     # doctest: +SKIP
     >>> out = u.block_bootstrap(problem, {"full": r8}, remnant, n_boot=5)  # doctest: +SKIP
     """
-    from bikeid_core.ident import fir
-
-    v = np.asarray(remnant, dtype=float).reshape(-1)
-    if v.size != problem.n_samples:
-        raise ValueError(f"remnant has {v.size} samples, problem has {problem.n_samples}")
+    v = validate.finite_array("remnant", remnant, shape=(problem.n_samples,))
+    n_boot = validate.integer("n_boot", n_boot, 1)
+    block_length = validate.integer("block_length", block_length, 1, problem.n_samples)
     vb = circular_block_bootstrap(v, n_boot, block_length, seed)
     Y = problem.target[:, None] + vb
     model = fir.estimate_fir(problem.w, Y, problem.fs, **(fir_kwargs or {}))
@@ -364,215 +359,3 @@ def block_bootstrap(problem: FitProblem, fits, remnant, *, n_boot: int = 40,
             out[name] = {"gains": G, "std": std, "robust_std": 0.5 * (q84 - q16), "vaf_fir": vafs,
                          "n_unstable": int(n_bad), "n_runaway": int(runaway.sum()), "n_boot": int(n_boot)}
     return out
-
-
-def covariance_forms(problem: FitProblem, result: FitResult, rel_step: float = 1e-4) -> dict:
-    """Jacobian and Hessian covariance of one fit side by side (Appendix D).
-
-    Parameters
-    ----------
-    problem : FitProblem
-        The criterion the fit minimised.
-    result : FitResult
-        A plain gain fit.
-    rel_step : float, optional
-        Relative step of :func:`hessian`.
-
-    Returns
-    -------
-    dict
-        ``P_J`` (eq D-20 corrected, :func:`covariance_jacobian`) and ``P_H`` (eq D-18,
-        :func:`covariance_hessian`), shape (p, p); ``se`` (pandas.DataFrame, index the free
-        gains, columns ``SE Jacobian, eq D-20``, ``SE Hessian, eq D-18``,
-        ``difference (%)``); ``summary`` (dict: the relative residual ``‖e‖/‖y‖``, the size
-        of the second-order term ``‖H − JᵀJ‖₂ / ‖JᵀJ‖₂`` and the largest change of a
-        correlation, ``max |Δ correlation|``).
-
-    References
-    ----------
-    Thesis eq D-2, D-18, D-20; Ljung (1987) eq 9.17.
-
-    Examples
-    --------
-    >>> from bikeid_core.ident import fit
-    >>> p = fit.synthetic_problem(noise="white", noise_level=0.05, noise_seed=1,
-    ...                           w=fit.pulse_train(600, starts=(10,)))
-    >>> r = fit.fit_gains(p, fit.KNOWN_TRUTH_GAINS, fit.REDUCED_FREE)
-    >>> f = covariance_forms(p, r)
-    >>> f["se"].shape, bool(f["summary"]["‖H − JᵀJ‖₂ / ‖JᵀJ‖₂"] < 0.1)
-    ((4, 3), True)
-    """
-    import pandas as pd
-
-    J, e = result.jacobian, result.residual
-    H = hessian(problem, result, rel_step)
-    JTJ = J.T @ J
-    P_J = covariance_jacobian(e, J)
-    P_H = covariance_hessian(e, H)
-    rows = {}
-    for g, sj, sh in zip(result.free, standard_errors(P_J), standard_errors(P_H)):
-        rows[g] = {"SE Jacobian, eq D-20": sj, "SE Hessian, eq D-18": sh,
-                   "difference (%)": 100 * (sh / sj - 1)}
-    summary = {
-        "relative residual ‖e‖/‖y‖": float(np.sqrt(e @ e / (problem.target @ problem.target))),
-        "‖H − JᵀJ‖₂ / ‖JᵀJ‖₂": float(np.linalg.norm(H - JTJ, 2) / np.linalg.norm(JTJ, 2)),
-        "max |Δ correlation|": float(np.abs(correlation(P_J) - correlation(P_H)).max()),
-    }
-    return {"P_J": P_J, "P_H": P_H, "se": pd.DataFrame(rows).T, "summary": summary}
-
-
-def printed_covariance_check(e, J) -> "pd.DataFrame":
-    """The two printing slips of eq D-4 / 4-24 and eq D-20, computed.
-
-    Parameters
-    ----------
-    e : array_like, shape (n,)
-        Residual at the optimum (rad).
-    J : array_like, shape (n, p)
-        Jacobian of the residual.
-
-    Returns
-    -------
-    pandas.DataFrame
-        One column ``value``: the ratio of the (1,1) entries of the printed eq D-4
-        covariance and the corrected one (= n), n, the rank of ``J Jᵀ`` (eq D-20 as
-        printed; n x n of rank p) and p.
-
-    Examples
-    --------
-    >>> printed_covariance_check(np.ones(4), np.eye(4)[:, :2])["value"].tolist()
-    [4.0, 4.0, 2.0, 2.0]
-    """
-    import pandas as pd
-
-    J = np.asarray(J, dtype=float)
-    n, p = J.shape
-    P_J = covariance_jacobian(e, J)
-    P_printed = covariance_printed(e, J)
-    return pd.DataFrame({
-        "value": [float(P_printed[0, 0] / P_J[0, 0]), float(n), float(np.linalg.matrix_rank(J)), float(p)],
-    }, index=["P(printed eq D-4) / P(eq D-20 with JᵀJ), entry (1,1)", "number of samples n",
-              "rank of J Jᵀ (eq D-20 as printed)", "number of parameters p"])
-
-
-def normalised_covariances(sequence) -> tuple[list, list, list]:
-    """Normalised Jacobian covariances (eq 4-43, 4-24) of the stable steps of a sequence.
-
-    Parameters
-    ----------
-    sequence : list of FitResult
-        A reduction sequence.
-
-    Returns
-    -------
-    matrices : list of ndarray, shape (p_i, p_i)
-        Dimensionless normalised covariances.
-    names : list of tuple of str
-        Free gains of each step.
-    titles : list of str
-        ``"step i: p gains, VAF x %"`` (for ``plotting.fit.plot_covariances``).
-
-    Examples
-    --------
-    >>> from bikeid_core.ident import fit
-    >>> p = fit.synthetic_problem(w=fit.pulse_train(600, starts=(10,)))
-    >>> r = fit.fit_gains(p, fit.KNOWN_TRUTH_GAINS, fit.REDUCED_FREE)
-    >>> mats, names, titles = normalised_covariances([r])
-    >>> mats[0].shape, titles[0][:15]
-    ((4, 4), 'step 0: 4 gains')
-    """
-    mats, names, titles = [], [], []
-    for i, s in enumerate(sequence):
-        if not s.stable:
-            continue
-        P = covariance_jacobian(s.residual, s.jacobian)
-        mats.append(normalised_covariance(P, s.theta))
-        names.append(s.free)
-        titles.append(f"step {i}: {len(s.free)} gains, VAF {s.vaf_fir:.2f} %")
-    return mats, names, titles
-
-
-def standard_error_table(problem: FitProblem, fits: dict, bootstrap: dict) -> "pd.DataFrame":
-    """Standard errors of the gains three ways: Jacobian (thesis), Jacobian with the
-    remnant's noise level, and the remnant block bootstrap.
-
-    Parameters
-    ----------
-    problem : FitProblem
-        The criterion (its ``measured`` steer angle gives the remnant noise level).
-    fits : dict of str -> FitResult
-        E.g. ``{"full": r8, "selected": r4}``.
-    bootstrap : dict
-        Output of :func:`block_bootstrap` with the same keys.
-
-    Returns
-    -------
-    pandas.DataFrame
-        Index (fit, gain); columns ``gain``, ``SE Jacobian (thesis)`` (eq 4-24 / D-20 with
-        the factor 1/N restored), ``SE Jacobian, remnant λ`` (the same, scaled to the noise
-        variance of ``measured - model``), ``SE bootstrap (std)``, ``SE bootstrap
-        (robust)`` and ``robust / thesis``; gain units.
-
-    Examples
-    --------
-    >>> se = standard_error_table(problem, {"full": full}, chapter["bootstrap"])   # doctest: +SKIP
-    """
-    import pandas as pd
-
-    from bikeid_core.ident.fit import simulate_steer
-
-    rows = {}
-    for label, res in fits.items():
-        P = covariance_jacobian(res.residual, res.jacobian)
-        lam_meas = noise_variance(problem.measured - simulate_steer(problem, res.gains))
-        se_j = dict(zip(res.free, standard_errors(P)))
-        se_m = dict(zip(res.free, standard_errors(P) * np.sqrt(lam_meas / noise_variance(res.residual))))
-        b = bootstrap[label]
-        for n in res.free:
-            i = _gain_index(n)
-            rows[(label, n)] = {"gain": res.gains[i], "SE Jacobian (thesis)": se_j[n],
-                                "SE Jacobian, remnant λ": se_m[n],
-                                "SE bootstrap (std)": b["std"][i], "SE bootstrap (robust)": b["robust_std"][i]}
-    table = pd.DataFrame(rows).T
-    table["robust / thesis"] = table["SE bootstrap (robust)"] / table["SE Jacobian (thesis)"]
-    return table
-
-
-def standard_error_summary(fits: dict, bootstrap: dict, block_length: int = 400) -> dict:
-    """JSON-ready standard errors: Jacobian and bootstrap, per fit, for the free gains.
-
-    Parameters
-    ----------
-    fits : dict of str -> FitResult
-        E.g. ``{"full": r8, "selected": r4}``.
-    bootstrap : dict
-        Output of :func:`block_bootstrap` with the same keys.
-    block_length : int, optional
-        The bootstrap's block length (samples), recorded.
-
-    Returns
-    -------
-    dict
-        ``{name: {"free", "jacobian", "bootstrap_std", "bootstrap_robust", "n_runaway"}}``
-        plus ``n_boot`` (of the first fit) and ``block_length``.
-
-    Examples
-    --------
-    >>> std = standard_error_summary({"full": full}, chapter["bootstrap"])   # doctest: +SKIP
-    """
-    out = {}
-    for name, res in fits.items():
-        idx = [_gain_index(n) for n in res.free]
-        b = bootstrap[name]
-        out[name] = {"free": list(res.free),
-                     "jacobian": standard_errors(covariance_jacobian(res.residual, res.jacobian)),
-                     "bootstrap_std": b["std"][idx], "bootstrap_robust": b["robust_std"][idx],
-                     "n_runaway": b["n_runaway"]}
-    out["n_boot"] = bootstrap[next(iter(fits))]["n_boot"]
-    out["block_length"] = block_length
-    return out
-
-
-def _gain_index(name):
-    from bikeid_core.models.rider import GAIN_NAMES
-    return GAIN_NAMES.index(name)

@@ -8,24 +8,25 @@ with ``y = [phi, delta]``. The closed loop ``G`` (eq 2-34) maps ``w`` to
 ``[phi, delta, T_delta_u]``.
 
 The closed loop is built as a *state-space interconnection* (never by
-multiplying transfer-function polynomials). Its state is::
+multiplying transfer-function polynomials), by :mod:`bikeid_core.models.statespace`
+(the one implementation, shared with the output-error fit). Its state is::
 
     x = [phi_dot, delta_dot, phi, delta,     # bicycle (eq 2-7)
-         int phi, int delta,                 # rider integrators (only if k_phi_i / k_delta_i != 0)
-         x_pade...,                          # Padé delay states (delay == "pade")
+         xi,                                 # int (k_phi_i phi + k_delta_i delta) dt (if an
+                                             # integral gain is non-zero)
          T_delta_u, T_delta_u_dot,           # neuromuscular lag G_nm (eq 2-17)
+         x_pade...,                          # Padé delay states (delay == "pade")
          r[k-1], ..., r[k-d]]                # delay line (discrete, delay == "exact" only)
 
 The second-derivative feedback (``k_phi_dd``, ``k_delta_dd``) uses the bicycle
 state derivative ``A x + B f``; this is free of algebraic loops because G_nm is
-strictly proper. An integrator whose gain is zero would add an uncontrollable
-pole at 0 and is left out, so the state dimension is 6 + (number of non-zero
-integral gains) + (Padé order) (+ d delay samples); Table 4-2 of the thesis
-has 7 states.
+strictly proper. An integrator whose gains are zero would add an uncontrollable
+pole at 0 and is left out, so the state dimension is 6 + (1 with integral action)
++ (Padé order) (+ d delay samples); Table 4-2 of the thesis has 7 states.
 
-For fitting, :func:`closed_loop_matrices` returns plain numpy matrices and
-:func:`simulate_matrices` filters a force history with them (impulse response
-by repeated squaring, then FFT convolution; no Python loop over samples).
+:func:`simulate_matrices` filters a force history through discrete matrices
+(impulse response by repeated squaring, then FFT convolution; no Python loop over
+samples); an unstable system raises :class:`UnstableLoopError` with its growth rate.
 
 References
 ----------
@@ -35,13 +36,16 @@ Skogestad & Postlethwaite (2005).
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
 from bikeid_core.thesis import printed
 
-from bikeid_core.models.rider import TABLE_4_1_TAU0, RiderModel, neuromuscular_matrices, pade_matrices
+from bikeid_core.models import statespace
+from bikeid_core.models.rider import TABLE_4_1_TAU0, RiderModel, pade_matrices
+from bikeid_core.models.statespace import UnstableLoopError
 from bikeid_core.models.whipple import WhippleModel
 
 __all__ = [
@@ -58,7 +62,8 @@ __all__ = [
     "simulate",
     "simulate_matrices",
     "impulse_response",
-    "zoh",
+    "UnstableLoopError",
+    "UnstableSimulationWarning",
     "match_poles",
     "TABLE_4_2",
     "table_4_1_candidates",
@@ -70,6 +75,14 @@ __all__ = [
     "SimulatedPulseRun",
     "simulated_pulse_run",
 ]
+
+class UnstableSimulationWarning(RuntimeWarning):
+    """A simulated system is not asymptotically stable; ``growth_rate`` per sample (ln|z|max)."""
+
+    def __init__(self, message: str, growth_rate: float):
+        super().__init__(message)
+        self.growth_rate = float(growth_rate)
+
 
 #: Rider torque to generalized force map (eq 2-14): the rider only steers.
 H_FU = np.array([0.0, 1.0])
@@ -121,7 +134,7 @@ def generalized_plant(bike: WhippleModel, v: float, H_fw):
 def closed_loop_matrices(bike: WhippleModel, v: float, rider: RiderModel, H_fw, fs: float | None = None):
     """Plain numpy (A, B, C, D) of the closed loop G (eq 2-34).
 
-    The low-overhead path for fitting: no ``control`` objects are created.
+    Plain numpy, no ``control`` objects (see :mod:`bikeid_core.models.statespace`).
 
     Parameters
     ----------
@@ -172,47 +185,21 @@ def closed_loop_matrices(bike: WhippleModel, v: float, rider: RiderModel, H_fw, 
     """
     bike, v, H_fw = _check_common(bike, v, H_fw)
     rider = _check_rider(rider)
+    ol = statespace.open_loop(bike.A(v), bike.B(), H_fw, rider.gains.as_array(), rider.omega_c, rider.zeta)
     if fs is None:
         if rider.delay == "exact":
             raise ValueError(
                 "rider.delay='exact' has no finite continuous-time state space: pass fs (Hz) "
                 "for a discrete model, or use delay='pade'")
-        A, B, C, D, _, _ = _assemble(bike, v, rider, H_fw, external_delay=False)
-        return A, B, C, D
+        return statespace.closed_loop_continuous(ol, rider.delay, rider.tau_d, rider.pade_order)
     fs = _check_fs(fs)
-    T = 1.0 / fs
-    if rider.delay != "exact":
-        A, B, C, D, _, _ = _assemble(bike, v, rider, H_fw, external_delay=False)
-        Ad, Bd = zoh(A, B, T)
+    d = int(round(rider.tau_d * fs)) if rider.delay == "exact" else 0
+    if d == 0:  # no whole-sample delay: the continuous loop, exactly discretised
+        A, B, C, D = statespace.closed_loop_continuous(ol, "none" if rider.delay == "exact" else rider.delay,
+                                                       rider.tau_d, rider.pade_order)
+        Ad, Bd, _ = statespace.discretise(A, B, 1.0 / fs, "zoh")
         return Ad, Bd, C, D
-    d = int(round(rider.tau_d * fs))
-    if d == 0:  # no whole-sample delay: the undelayed loop, exactly discretised
-        A, B, C, D, _, _ = _assemble(bike, v, rider, H_fw, external_delay=False)
-        Ad, Bd = zoh(A, B, T)
-        return Ad, Bd, C, D
-    A, B, C, D, Cr, Dr = _assemble(bike, v, rider, H_fw, external_delay=True)
-    n = A.shape[0]
-    Ad, Bw = zoh(A, B[:, :1], T)
-    _, G0, G1 = _foh(A, B[:, 1:], T)
-    # delay line z_j[k] = r[k - j], j = 1..d; G_nm input r_d interpolated linearly
-    # from r[k - d] = z_d[k] to r[k + 1 - d] (= z_{d-1}[k], or r[k] for d = 1)
-    N = n + d
-    Aa = np.zeros((N, N))
-    Ba = np.zeros((N, 1))
-    Aa[:n, :n] = Ad
-    Ba[:n] = Bw
-    Aa[:n, N - 1:N] += G0 - G1  # u_k = z_d
-    if d == 1:
-        Aa[:n, :n] += G1 @ Cr  # u_{k+1} = r[k] = Cr x + Dr w
-        Ba[:n] += G1 @ Dr
-    else:
-        Aa[:n, N - 2:N - 1] += G1  # u_{k+1} = z_{d-1}
-    Aa[n:n + 1, :n] = Cr
-    Ba[n] = Dr[0, 0]
-    for j in range(1, d):
-        Aa[n + j, n + j - 1] = 1.0
-    Ca = np.hstack([C, np.zeros((C.shape[0], d))])
-    return Aa, Ba, Ca, D
+    return statespace.exact_delay_rider_signal(ol, fs, d)
 
 
 def closed_loop_state_names(rider: RiderModel, fs: float | None = None) -> list[str]:
@@ -233,17 +220,17 @@ def closed_loop_state_names(rider: RiderModel, fs: float | None = None) -> list[
     --------
     >>> from bikeid_core.models.rider import RiderGains, RiderModel
     >>> closed_loop_state_names(RiderModel(RiderGains(k_delta_i=1.0)))
-    ['phi_dot', 'delta_dot', 'phi', 'delta', 'int_delta', 'T_delta_u', 'T_delta_u_dot']
+    ['phi_dot', 'delta_dot', 'phi', 'delta', 'xi', 'T_delta_u', 'T_delta_u_dot']
+
+    ``xi`` is the rider's integral state ``int (k_phi_i phi + k_delta_i delta) dt`` (N m).
     """
     rider = _check_rider(rider)
     names = ["phi_dot", "delta_dot", "phi", "delta"]
-    if rider.gains.k_phi_i != 0.0:
-        names.append("int_phi")
-    if rider.gains.k_delta_i != 0.0:
-        names.append("int_delta")
+    if rider.gains.k_phi_i != 0.0 or rider.gains.k_delta_i != 0.0:
+        names.append("xi")
+    names += ["T_delta_u", "T_delta_u_dot"]
     if rider.delay == "pade":
         names += [f"pade_{j}" for j in range(pade_matrices(rider.tau_d, rider.pade_order)[0].shape[0])]
-    names += ["T_delta_u", "T_delta_u_dot"]
     if rider.delay == "exact" and fs is not None:
         names += [f"r_delay_{j + 1}" for j in range(int(round(rider.tau_d * _check_fs(fs))))]
     return names
@@ -404,39 +391,6 @@ def closed_loop_frequency_response(bike: WhippleModel, v: float, rider: RiderMod
     return np.column_stack([y, u])
 
 
-def zoh(A, B, T: float):
-    """Zero-order-hold discretisation: (Ad, Bd) = (e^{AT}, int_0^T e^{At} dt B).
-
-    Parameters
-    ----------
-    A : ndarray, shape (n, n)
-    B : ndarray, shape (n, m)
-    T : float
-        Sample time (s), > 0.
-
-    Returns
-    -------
-    Ad : ndarray, shape (n, n)
-    Bd : ndarray, shape (n, m)
-
-    Examples
-    --------
-    >>> Ad, Bd = zoh(np.array([[-1.0]]), np.array([[1.0]]), 0.1)
-    >>> round(float(Ad[0, 0]), 6), round(float(Bd[0, 0]), 6)
-    (0.904837, 0.095163)
-    """
-    from scipy.linalg import expm
-
-    A = np.asarray(A, dtype=float)
-    B = np.asarray(B, dtype=float)
-    n, m = A.shape[0], B.shape[1]
-    Maug = np.zeros((n + m, n + m))
-    Maug[:n, :n] = A * T
-    Maug[:n, n:] = B * T
-    E = expm(Maug)
-    return E[:n, :n], E[:n, n:]
-
-
 def simulate(sys, w, fs: float) -> np.ndarray:
     """Response of a closed loop to a force history, zero initial state.
 
@@ -477,7 +431,7 @@ def simulate(sys, w, fs: float) -> np.ndarray:
         if dt is None or dt is True:
             raise ValueError("sys.dt must be 0 (continuous) or 1/fs (discrete)")
         if dt == 0:
-            Ad, Bd = zoh(A, B, 1.0 / fs)
+            Ad, Bd, _ = statespace.discretise(A, B, 1.0 / fs, "zoh")
             Cd, Dd = C, D
         else:
             if not math.isclose(float(dt), 1.0 / fs, rel_tol=1e-9):
@@ -507,6 +461,20 @@ def simulate_matrices(Ad, Bd, Cd, Dd, w) -> np.ndarray:
     ndarray, shape (n, p)
         ``y[k] = Cd x[k] + Dd w[k]`` with ``x[k+1] = Ad x[k] + Bd w[k]``, ``x[0] = 0``.
 
+    Warns
+    -----
+    UnstableSimulationWarning
+        When ``Ad`` has an eigenvalue on or outside the unit circle (growth rate per
+        sample in ``.growth_rate``); the growing response is returned as computed.
+
+    Raises
+    ------
+    UnstableLoopError
+        When the response overflows (a strongly unstable system or absurd gains): it is
+        never reported as zeros.
+    ValueError
+        For inconsistent shapes or a non-finite ``w``.
+
     Examples
     --------
     >>> y = simulate_matrices(np.array([[0.5]]), np.array([[1.0]]), np.array([[1.0]]),
@@ -534,7 +502,20 @@ def simulate_matrices(Ad, Bd, Cd, Dd, w) -> np.ndarray:
     n = w.shape[0]
     if n == 0:
         return np.zeros((0, p))
-    h = _markov(Ad, Bd, Cd, n)  # (p, m, n), h[..., k] = C A^(k-1) B for k >= 1, h[..., 0] = 0
+    if not (np.all(np.isfinite(Ad)) and np.all(np.isfinite(Bd)) and np.all(np.isfinite(Cd))):
+        raise UnstableLoopError("the system matrices are not finite (the discretisation overflowed): "
+                                "no response to report", float("inf"))
+    rho = float(np.abs(np.linalg.eigvals(Ad)).max()) if N else 0.0
+    growth = float(np.log(rho)) if rho > 0 else float("-inf")
+    with np.errstate(over="ignore", invalid="ignore"):
+        h = _markov(Ad, Bd, Cd, n)  # (p, m, n), h[..., k] = C A^(k-1) B for k >= 1, h[..., 0] = 0
+    if not np.all(np.isfinite(h)):
+        raise UnstableLoopError(f"the response overflowed: the system grows by {growth:.3g} per sample "
+                                f"(spectral radius {rho:.6g}) over {n} samples", growth)
+    if rho >= 1.0:
+        warnings.warn(UnstableSimulationWarning(
+            f"simulating a system that is not asymptotically stable (spectral radius {rho:.6g}, "
+            f"growth {growth:.3g} per sample): the response grows with time", growth), stacklevel=2)
     # drop the decayed tail of the impulse response (below 1e-15 of its peak)
     mag = np.abs(h).max(axis=(0, 1))
     peak = mag.max() if n else 0.0
@@ -546,8 +527,10 @@ def simulate_matrices(Ad, Bd, Cd, Dd, w) -> np.ndarray:
     nfft = next_fast_len(n + L - 1, real=True)
     W = rfft(w.T, nfft, axis=-1)  # (m, F)
     Hf = rfft(h, nfft, axis=-1)  # (p, m, F)
-    y = irfft(np.einsum("pmf,mf->pf", Hf, W), nfft, axis=-1)[:, :n].T
-    return y + w @ Dd.T
+    y = irfft(np.einsum("pmf,mf->pf", Hf, W), nfft, axis=-1)[:, :n].T + w @ Dd.T
+    if not np.all(np.isfinite(y)):
+        raise UnstableLoopError(f"the response overflowed (growth {growth:.3g} per sample)", growth)
+    return y
 
 
 def impulse_response(sys, fs: float, duration: float) -> tuple[np.ndarray, np.ndarray]:
@@ -1076,87 +1059,6 @@ def simulated_pulse_run(G, fs: float = 200.0, n: int = 12000, seed: int = 201102
 
 
 # --------------------------------------------------------------------- private
-def _assemble(bike, v, rider, H_fw, external_delay):
-    """Continuous interconnection; returns A, B, C, D, Cr, Dr.
-
-    external_delay=False: input w; Padé states inside (if delay == "pade").
-    external_delay=True: inputs [w, r_d]; G_nm driven by r_d; (Cr, Dr) give the
-    undelayed rider signal r = Cr x + Dr w.
-    """
-    Ab, Bf = bike.A(v), bike.B()
-    bw = Bf @ H_fw
-    bu = Bf @ H_FU
-    k = rider.gains.as_array()
-    kp_phi, ki_phi, kd_phi, kdd_phi, kp_del, ki_del, kd_del, kdd_del = k
-    An, Bn, Cn, _ = neuromuscular_matrices(rider.omega_c, rider.zeta)
-    integ = [j for j, ki in ((2, ki_phi), (3, ki_del)) if ki != 0.0]  # bike-state index integrated
-    ki_list = [ki for ki in (ki_phi, ki_del) if ki != 0.0]
-    ni = len(integ)
-    if rider.delay == "pade" and not external_delay:
-        Ap, Bp, Cp, Dp = pade_matrices(rider.tau_d, rider.pade_order)
-    else:
-        Ap, Bp, Cp, Dp = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.ones((1, 1))
-    npd = Ap.shape[0]
-    ib, ii, ip, inn = 0, 4, 4 + ni, 4 + ni + npd
-    N = inn + 2
-    A = np.zeros((N, N))
-    # bicycle: x_b' = Ab x_b + bu (Cn x_n) + bw w
-    A[ib:4, ib:4] = Ab
-    A[ib:4, inn:inn + 2] = np.outer(bu, Cn[0])
-    Bw = np.zeros(N)
-    Bw[ib:4] = bw
-    # integrators
-    for row, j in enumerate(integ):
-        A[ii + row, j] = 1.0
-    # rider signal r = Rx x + Rw w
-    Rx = np.zeros(N)
-    Rx[2] += kp_phi
-    Rx[0] += kd_phi
-    Rx[3] += kp_del
-    Rx[1] += kd_del
-    for row, ki in enumerate(ki_list):
-        Rx[ii + row] += ki
-    # second derivatives from the bicycle state derivative (rows 0, 1 of A, Bw)
-    Rx += kdd_phi * A[0] + kdd_del * A[1]
-    Rw = kdd_phi * Bw[0] + kdd_del * Bw[1]
-    C = np.zeros((3, N))
-    C[0, 2] = C[1, 3] = 1.0
-    C[2, inn:inn + 2] = Cn[0]
-    D = np.zeros((3, 1))
-    if external_delay:
-        Br = np.zeros(N)
-        Br[inn:inn + 2] = Bn[:, 0]
-        A[inn:inn + 2, inn:inn + 2] = An
-        B = np.column_stack([Bw, Br])
-        return A, B, C, D, Rx[None, :], np.array([[Rw]])
-    # delay (Padé or identity): r_d = Cp x_p + Dp r
-    d0 = Dp[0, 0]
-    if npd:
-        A[ip:ip + npd, :] += np.outer(Bp[:, 0], Rx)
-        A[ip:ip + npd, ip:ip + npd] += Ap
-        Bw[ip:ip + npd] += Bp[:, 0] * Rw
-    rd_x = d0 * Rx
-    rd_x[ip:ip + npd] += Cp[0]
-    rd_w = d0 * Rw
-    A[inn:inn + 2, :] += np.outer(Bn[:, 0], rd_x)
-    A[inn:inn + 2, inn:inn + 2] += An
-    Bw[inn:inn + 2] += Bn[:, 0] * rd_w
-    return A, Bw[:, None], C, D, None, None
-
-
-def _foh(A, B, T):
-    """Exact discretisation for a linearly interpolated input: x+ = Ad x + G0 u_k + G1 (u_k+1 - u_k)."""
-    from scipy.linalg import expm
-
-    n, m = A.shape[0], B.shape[1]
-    Mx = np.zeros((n + 2 * m, n + 2 * m))
-    Mx[:n, :n] = A * T
-    Mx[:n, n:n + m] = B * T
-    Mx[n:n + m, n + m:] = np.eye(m)
-    E = expm(Mx)
-    return E[:n, :n], E[:n, n:n + m], E[:n, n + m:]
-
-
 def _markov(Ad, B, C, n):
     """h[..., k] = C Ad^(k-1) B for k = 1..n-1, h[..., 0] = 0; shape (p, m, n)."""
     N, m = B.shape

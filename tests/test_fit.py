@@ -3,7 +3,16 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from bikeid_core.ident import fit
+from bikeid_core.ident import fir
+from bikeid_core.ident import known_truth as kt
+from bikeid_core.ident import output_error as oe
+from bikeid_core.ident import problem as pr
+from bikeid_core.ident import reduction as red
+from bikeid_core.ident import threads
+from bikeid_core.models import statespace as ss
+from bikeid_core.report import covariance as rcov
+from bikeid_core.report import parametric_fitting as rpf
+from bikeid_core.thesis import printed
 from bikeid_core.models import loop
 from bikeid_core.models import rider
 from bikeid_core.ident import uncertainty
@@ -31,7 +40,7 @@ def pulses():
 
 @pytest.fixture(scope="module")
 def base(bike, pulses):
-    return fit.FitProblem(bike, 3.0, loop.H_FW_THESIS, pulses, np.zeros(pulses.size), FS)
+    return pr.FitProblem(bike, 3.0, loop.H_FW_THESIS, pulses, np.zeros(pulses.size), FS)
 
 
 def _coloured_noise(n, scale, seed):
@@ -44,91 +53,92 @@ def _coloured_noise(n, scale, seed):
 # --- model -----------------------------------------------------------------------
 
 def test_poles_match_loop_module(bike):
-    p = fit.FitProblem(bike, 3.0, loop.H_FW_THESIS, np.zeros(4), np.zeros(4), FS)
-    gains = np.array([81.41, -7.68, 57.99, -1.98, -8.10, 182.73, -6.98, -0.21])
-    ours = np.sort_complex(fit.closed_loop_poles(p, gains))
-    theirs = loop.closed_loop_poles(bike, 3.0, rider.RiderModel(rider.RiderGains.from_array(gains)),
-                                    loop.H_FW_THESIS)
-    theirs = np.sort_complex(theirs[np.abs(theirs) > 1e-9])   # loop keeps a second integrator (pole 0)
+    p = pr.FitProblem(bike, 3.0, loop.H_FW_THESIS, np.zeros(4), np.zeros(4), FS)
+    gains = np.array([printed.TABLE_4_1[105]["tau0"][0][0][n] for n in rider.GAIN_NAMES])   # full model
+    ours = np.sort_complex(oe.closed_loop_poles(p, gains))
+    theirs = np.sort_complex(loop.closed_loop_poles(bike, 3.0, rider.RiderModel(rider.RiderGains.from_array(gains)),
+                                                    loop.H_FW_THESIS))
+    assert ours.size == theirs.size == 7       # one integrator state for both integral gains
     assert np.allclose(ours, theirs, atol=1e-8)
 
 
 def test_zoh_simulation_matches_loop_module(base):
     p = base.with_(hold="zoh")
-    y = fit.simulate(p, TRUE)[0]
+    y = oe.simulate(p, TRUE)[0]
     G = loop.closed_loop(p.bike, p.v, rider.RiderModel(rider.RiderGains.from_array(TRUE)), p.H_fw)
     y_loop = loop.simulate(G, p.w, FS)
     assert np.allclose(y[:, :2], y_loop[:, :2], atol=1e-10 * np.abs(y_loop[:, :2]).max())
 
 
 def test_fft_response_equals_time_recursion(base):
-    for delay in fit.DELAYS:
-        p = base.with_(delay=delay)
-        Phi, g0, g1, C, D = fit._discrete(p, TRUE)
-        y_fast = fit._fast_filter(Phi, g0, g1, C, D, p.w, FS)[0]
-        y_rec = fit._filter(Phi, g0, g1, C, D, p.w, FS)[0]
+    w = np.tile(base.w, 3)              # long enough for the slow decay of the delayed loops
+    for delay in pr.DELAYS:
+        p = base.with_(delay=delay, tau_d=0.005, w=w, target=np.zeros(w.size))   # 5 ms: stable
+        Phi, g0, g1, C, D = oe._discrete(p, TRUE)
+        y_fast = ss.filter_response(Phi, g0, g1, C, D, p.w, FS)[0]
+        y_rec = ss.filter_recursive(Phi, g0, g1, C, D, p.w, FS)[0]
         assert np.allclose(y_fast, y_rec, atol=1e-10 * np.abs(y_rec).max()), delay
 
 
 def test_exact_delay_consistent_with_pade_and_none(base):
     # 1 sample (5 ms): exact delay ~ Pade of the same delay
-    y_ex = fit.simulate_steer(base.with_(delay="exact", tau_d=1 / FS), TRUE)
-    y_pa = fit.simulate_steer(base.with_(delay="pade", tau_d=1 / FS), TRUE)
+    y_ex = oe.simulate_steer(base.with_(delay="exact", tau_d=1 / FS), TRUE)
+    y_pa = oe.simulate_steer(base.with_(delay="pade", tau_d=1 / FS), TRUE)
     assert np.max(np.abs(y_ex - y_pa)) < 0.02 * np.abs(y_pa).max()
     # 0 samples with first-order hold: the delay-free loop to O(dt^2)
-    y0 = fit.simulate_steer(base.with_(delay="exact", tau_d=0.0), TRUE)
-    yn = fit.simulate_steer(base, TRUE)
+    y0 = oe.simulate_steer(base.with_(delay="exact", tau_d=0.0), TRUE)
+    yn = oe.simulate_steer(base, TRUE)
     assert np.max(np.abs(y0 - yn)) < 0.01 * np.abs(yn).max()
 
 
 def test_analytic_jacobian_matches_finite_differences(base):
     g = TRUE.copy()
     g[1], g[3], g[4], g[7] = -1.0, 0.5, -2.0, -0.1          # all eight gains active
-    for delay in fit.DELAYS:
-        p = base.with_(delay=delay, target=fit.simulate_steer(base, TRUE))
-        J = fit.jacobian(p, g)
-        J_fd = fit._jacobian(p, lambda x: x, g, rel_step=1e-5)
+    for delay in pr.DELAYS:
+        p = base.with_(delay=delay, target=oe.simulate_steer(base, TRUE))
+        J = oe.jacobian(p, g)
+        J_fd = oe._central_differences(p, lambda x: x, g, rel_step=1e-5)
         err = np.abs(J - J_fd).max(axis=0) / np.abs(J_fd).max(axis=0)
         assert err.max() < 1e-4, (delay, err)
 
 
 def test_gain_contributions_add_up(base):
-    c = fit.gain_contributions(base, TRUE)
+    c = oe.gain_contributions(base, TRUE)
     parts = sum(v for k, v in c.items() if k != "total")
     assert set(c) == {"k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d", "total"}
     assert np.allclose(parts, c["total"], atol=1e-9 * np.abs(c["total"]).max())
-    T_loop = fit.simulate(base, TRUE)[0][:, 2]
+    T_loop = oe.simulate(base, TRUE)[0][:, 2]
     assert np.allclose(c["total"], T_loop, atol=1e-9 * np.abs(T_loop).max())
 
 
 # --- instability -----------------------------------------------------------------
 
 def test_unstable_candidate_is_penalised_not_crashing(base):
-    p = base.with_(target=fit.simulate_steer(base, TRUE))
+    p = base.with_(target=oe.simulate_steer(base, TRUE))
     bad = np.zeros(8)          # benchmark bicycle at 3 m/s: weave unstable without rider
-    y, stable, sigma = fit.simulate(p, bad)
-    assert not stable and sigma > 0 and np.all(y == 0)
-    e = fit.residual(p, bad)
+    y, stable, sigma = oe.simulate(p, bad)
+    assert not stable and sigma > 0 and np.all(np.isnan(y))     # no bounded response: NaN, never zeros
+    e = oe.residual(p, bad)
     assert np.all(np.isfinite(e))
     zero_model_cost = p.target @ p.target
-    assert e @ e >= fit.PENALTY_FACTOR**2 * zero_model_cost
+    assert e @ e >= oe.PENALTY_FACTOR**2 * zero_model_cost
     with pytest.raises(ValueError, match="unstable"):
-        fit.fit_gains(p, bad, FREE4)
+        oe.fit_gains(p, bad, FREE4)
 
 
 def test_fit_near_stability_boundary_stays_stable(base):
     # start close to instability: the optimiser must not step into (or be poisoned by) it
-    p = base.with_(target=fit.simulate_steer(base, TRUE))
+    p = base.with_(target=oe.simulate_steer(base, TRUE))
     unstable = np.array([30.0, 0, 10.0, 0, 0, 20.0, -6.0, 0])
     lo, hi = 0.0, 1.0                 # bisect along TRUE -> unstable for a growth rate ~ -0.05 1/s
     for _ in range(40):
         mid = 0.5 * (lo + hi)
-        sig = fit.closed_loop_poles(p, TRUE + mid * (unstable - TRUE)).real.max()
+        sig = oe.closed_loop_poles(p, TRUE + mid * (unstable - TRUE)).real.max()
         lo, hi = (mid, hi) if sig < -0.05 else (lo, mid)
     start = TRUE + lo * (unstable - TRUE)
-    sig = fit.closed_loop_poles(p, start).real.max()
+    sig = oe.closed_loop_poles(p, start).real.max()
     assert -0.1 < sig < 0            # stable, but only just
-    r = fit.fit_gains(p, start, FREE4)
+    r = oe.fit_gains(p, start, FREE4)
     assert r.stable and np.all(np.isfinite(r.gains))
     assert np.allclose(r.gains[IDX4], TRUE[IDX4], rtol=1e-4)
 
@@ -136,21 +146,21 @@ def test_fit_near_stability_boundary_stays_stable(base):
 # --- known truth -----------------------------------------------------------------
 
 def test_known_truth_noise_free(base):
-    p = base.with_(target=fit.simulate_steer(base, TRUE))
-    g0 = fit.initial_gains(p, seed=0, free=FREE4, n_candidates=1000, n_evaluate=10)
-    r = fit.fit_gains(p, g0, FREE4)
+    p = base.with_(target=oe.simulate_steer(base, TRUE))
+    g0 = oe.initial_gains(p, seed=0, free=FREE4, n_candidates=1000, n_evaluate=10)
+    r = oe.fit_gains(p, g0, FREE4)
     assert np.allclose(r.gains, TRUE, rtol=1e-5, atol=1e-8)
     assert r.vaf_fir == pytest.approx(100.0, abs=1e-6)
 
 
 def test_known_truth_with_remnant_noise(base):
     """Coloured remnant at 10 % of the response RMS: gains back within 10 %."""
-    clean = fit.simulate_steer(base, TRUE)
+    clean = oe.simulate_steer(base, TRUE)
     y = clean + _coloured_noise(clean.size, 0.1 * clean.std(), seed=11)
     p = base.with_(target=y, measured=y)
     # multi-start as in the chapter: best of three seeded random starts (single starts can
     # end in a local minimum with k_delta_i -> 0)
-    fits = [fit.fit_gains(p, fit.initial_gains(p, seed=s, free=FREE4, n_candidates=1000,
+    fits = [oe.fit_gains(p, oe.initial_gains(p, seed=s, free=FREE4, n_candidates=1000,
                                                n_evaluate=10), FREE4) for s in (0, 1, 2)]
     r = min(fits, key=lambda f: f.cost)
     assert np.allclose(r.gains[IDX4], TRUE[IDX4], rtol=0.10)
@@ -158,19 +168,19 @@ def test_known_truth_with_remnant_noise(base):
 
 
 def test_initial_gains_deterministic_and_stable(base):
-    a = fit.initial_gains(base, seed=3, free=FREE4, n_candidates=1500, n_evaluate=5)
-    b = fit.initial_gains(base, seed=3, free=FREE4, n_candidates=1500, n_evaluate=5)
+    a = oe.initial_gains(base, seed=3, free=FREE4, n_candidates=1500, n_evaluate=5)
+    b = oe.initial_gains(base, seed=3, free=FREE4, n_candidates=1500, n_evaluate=5)
     assert np.array_equal(a, b)
-    assert fit.closed_loop_poles(base, a).real.max() < 0
+    assert oe.closed_loop_poles(base, a).real.max() < 0
     assert a[0] > 0 and a[2] > 0                 # steer-into-the-fall signs
     assert np.all(a[[1, 3, 4, 7]] == 0)
 
 
 def test_reduction_sequence_on_known_truth(base):
-    p = base.with_(target=fit.simulate_steer(base, TRUE))
+    p = base.with_(target=oe.simulate_steer(base, TRUE))
     free6 = FREE4 + ("k_phi_dd", "k_delta_p")
-    r = fit.fit_gains(p, TRUE + np.where(np.isin(rider.GAIN_NAMES, free6), 0.1, 0.0), free6)
-    seq = fit.reduction_sequence(p, r)
+    r = oe.fit_gains(p, TRUE + np.where(np.isin(rider.GAIN_NAMES, free6), 0.1, 0.0), free6)
+    seq = red.reduction_sequence(p, r)
     sizes = [len(s.free) for s in seq]
     assert sizes == list(range(6, 6 - len(seq), -1))
     # the two spurious gains go first and the true model is recovered exactly
@@ -178,16 +188,16 @@ def test_reduction_sequence_on_known_truth(base):
     assert set(four.free) == set(FREE4)
     assert np.allclose(four.gains, TRUE, rtol=1e-4, atol=1e-6)
     assert seq[-1].vaf_fir < 50 or len(seq[-1].free) == 1
-    assert fit.select_step(seq) >= sizes.index(4)
+    assert red.select_step(seq) >= sizes.index(4)
 
 
 def test_delay_margin_brackets_instability(base):
-    dm = fit.delay_margin(base, TRUE)["delay_margin_s"]
+    dm = oe.delay_margin(base, TRUE)["delay_margin_s"]
     assert 0 < dm < 1
     d_ok = int(np.floor(0.8 * dm * FS))
     d_bad = int(np.ceil(1.3 * dm * FS))
-    assert fit.closed_loop_poles(base.with_(delay="exact", tau_d=d_ok / FS), TRUE).real.max() < 0
-    assert fit.closed_loop_poles(base.with_(delay="exact", tau_d=d_bad / FS), TRUE).real.max() > 0
+    assert oe.closed_loop_poles(base.with_(delay="exact", tau_d=d_ok / FS), TRUE).real.max() < 0
+    assert oe.closed_loop_poles(base.with_(delay="exact", tau_d=d_bad / FS), TRUE).real.max() > 0
 
 
 # --- input validation ------------------------------------------------------------
@@ -195,18 +205,18 @@ def test_delay_margin_brackets_instability(base):
 def test_bad_inputs_raise(bike, pulses):
     z = np.zeros(pulses.size)
     with pytest.raises(ValueError, match="H_fw"):
-        fit.FitProblem(bike, 3.0, [1.0, 2.0, 3.0], pulses, z, FS)
-    with pytest.raises(ValueError, match="equal length"):
-        fit.FitProblem(bike, 3.0, loop.H_FW_THESIS, pulses, z[:-1], FS)
+        pr.FitProblem(bike, 3.0, [1.0, 2.0, 3.0], pulses, z, FS)
+    with pytest.raises(ValueError, match="target must have shape"):
+        pr.FitProblem(bike, 3.0, loop.H_FW_THESIS, pulses, z[:-1], FS)
     with pytest.raises(ValueError, match="delay"):
-        fit.FitProblem(bike, 3.0, loop.H_FW_THESIS, pulses, z, FS, delay="smith")
+        pr.FitProblem(bike, 3.0, loop.H_FW_THESIS, pulses, z, FS, delay="smith")
     with pytest.raises(ValueError, match="finite"):
-        fit.FitProblem(bike, 3.0, loop.H_FW_THESIS, np.full(pulses.size, np.nan), z, FS)
-    p = fit.FitProblem(bike, 3.0, loop.H_FW_THESIS, pulses, z, FS)
+        pr.FitProblem(bike, 3.0, loop.H_FW_THESIS, np.full(pulses.size, np.nan), z, FS)
+    p = pr.FitProblem(bike, 3.0, loop.H_FW_THESIS, pulses, z + 1e-3, FS)
     with pytest.raises(ValueError, match="free"):
-        fit.fit_gains(p, TRUE, ("k_phi_q",))
+        oe.fit_gains(p, TRUE, ("k_phi_q",))
     with pytest.raises(ValueError, match="8 numbers"):
-        fit.simulate(p, [1.0, 2.0])
+        oe.simulate(p, [1.0, 2.0])
 
 
 # --- uncertainty -----------------------------------------------------------------
@@ -223,8 +233,8 @@ def test_covariance_jacobian_linear_regression():
 
 
 def test_hessian_equals_gauss_newton_at_zero_residual(base):
-    p = base.with_(target=fit.simulate_steer(base, TRUE))
-    r = fit.fit_gains(p, TRUE * 1.02, FREE4)
+    p = base.with_(target=oe.simulate_steer(base, TRUE))
+    r = oe.fit_gains(p, TRUE * 1.02, FREE4)
     H = uncertainty.hessian(p, r)
     JTJ = r.jacobian.T @ r.jacobian
     assert np.allclose(H, JTJ, rtol=1e-3, atol=1e-6 * np.abs(JTJ).max())
@@ -250,31 +260,31 @@ def test_normalised_covariance_rejects_zero_gain():
 
 def test_pulse_train_is_the_known_truth_force(pulses):
     # the force the chapter and the appendix use is the fixture's explicit construction
-    np.testing.assert_array_equal(fit.pulse_train(), pulses)
-    assert fit.pulse_train(600, starts=(10,)).nonzero()[0].tolist() == list(range(11, 39))
+    np.testing.assert_array_equal(kt.pulse_train(), pulses)
+    assert kt.pulse_train(600, starts=(10,)).nonzero()[0].tolist() == list(range(11, 39))
 
 
 def test_synthetic_problem_noise_models(base):
-    clean = fit.simulate_steer(base, TRUE)
+    clean = oe.simulate_steer(base, TRUE)
     for kind in ("lowpass", "white"):
-        p = fit.synthetic_problem(TRUE, noise=kind, noise_level=0.1, noise_seed=3)
+        p = kt.synthetic_problem(TRUE, noise=kind, noise_level=0.1, noise_seed=3)
         v = p.target - clean
         assert p.measured is p.target or np.array_equal(p.measured, p.target)
         assert 0.05 * clean.std() < v.std() < 0.2 * clean.std(), kind
-    lp = fit.synthetic_problem(TRUE, noise="lowpass", noise_level=0.1, noise_seed=3).target - clean
+    lp = kt.synthetic_problem(TRUE, noise="lowpass", noise_level=0.1, noise_seed=3).target - clean
     assert lp.std() == pytest.approx(0.1 * clean.std(), rel=1e-12)   # normalised to the level
     # low-pass noise is correlated from sample to sample, white noise is not
-    wh = fit.synthetic_problem(TRUE, noise="white", noise_level=0.1, noise_seed=3).target - clean
+    wh = kt.synthetic_problem(TRUE, noise="white", noise_level=0.1, noise_seed=3).target - clean
     assert np.corrcoef(lp[1:], lp[:-1])[0, 1] > 0.9 > 0.1 > abs(np.corrcoef(wh[1:], wh[:-1])[0, 1])
     with pytest.raises(ValueError, match="noise must be"):
-        fit.synthetic_problem(TRUE, noise="pink")
+        kt.synthetic_problem(TRUE, noise="pink")
 
 
 def test_known_truth_table_and_best_of_seeds():
-    p = fit.synthetic_problem(TRUE, noise="lowpass", noise_level=0.1, noise_seed=11)
-    best, fits = fit.best_of_seeds(p, FREE4, seeds=(0, 1), n_candidates=1000, n_evaluate=10)
+    p = kt.synthetic_problem(TRUE, noise="lowpass", noise_level=0.1, noise_seed=11)
+    best, fits = kt.best_of_seeds(p, FREE4, seeds=(0, 1), n_candidates=1000, n_evaluate=10)
     assert len(fits) == 2 and best.cost == min(f.cost for f in fits)
-    t = fit.known_truth_table(best, TRUE)
+    t = rpf.known_truth_table(best, TRUE)
     assert list(t.index) == list(FREE4)
     np.testing.assert_allclose(t["true"], TRUE[IDX4])
     assert np.all(np.abs(t["rel. error (%)"]) < 10.0)          # gains come back within a few %
@@ -282,59 +292,59 @@ def test_known_truth_table_and_best_of_seeds():
 
 
 def _result(gains, vaf=97.0, free=rider.GAIN_NAMES, stable=True):
-    return fit.FitResult(np.asarray(gains, float), tuple(free), 0.0, vaf, vaf - 1, stable,
+    return pr.FitResult(np.asarray(gains, float), tuple(free), 0.0, vaf, vaf - 1, stable,
                          np.zeros(1), np.zeros((1, len(free))), 0, 0.0, "none")
 
 
 def test_choice_table_and_gain_deviation():
-    row, vaf_t = fit.TABLE_4_1[105]["tau0"][0]
+    row, vaf_t = printed.TABLE_4_1[105]["tau0"][0]
     ref = np.array([row[n] for n in rider.GAIN_NAMES])
     fits = {"exact": _result(ref, 97.56), "10 % off": _result(ref * 1.1, 90.0)}
-    t = fit.choice_table(fits)
+    t = rpf.choice_table(fits)
     assert list(t.index) == ["Table 4-1", "exact", "10 % off"]
     assert t.loc["Table 4-1", "VAF (%)"] == vaf_t
-    dev = fit.gain_deviation(fits)
+    dev = rpf.gain_deviation(fits)
     assert dev["exact"] == 0.0 and dev["10 % off"] == pytest.approx(10.0)
 
 
 def test_modelling_choices_variants(base):
-    v = fit.modelling_choices(base, [0.9, 0.02])
-    assert list(v) == list(fit.CHOICE_NAMES)
-    assert v[fit.CHOICE_NAMES[0]] is base
-    np.testing.assert_array_equal(v[fit.CHOICE_NAMES[1]].H_fw, [0.9, 0.02])
-    assert v[fit.CHOICE_NAMES[2]].zeta == rider.ZETA_PRINTED and v[fit.CHOICE_NAMES[3]].hold == "zoh"
+    v = rpf.modelling_choices(base, [0.9, 0.02])
+    assert list(v) == list(rpf.CHOICE_NAMES)
+    assert v[rpf.CHOICE_NAMES[0]] is base
+    np.testing.assert_array_equal(v[rpf.CHOICE_NAMES[1]].H_fw, [0.9, 0.02])
+    assert v[rpf.CHOICE_NAMES[2]].zeta == rider.ZETA_PRINTED and v[rpf.CHOICE_NAMES[3]].hold == "zoh"
 
 
 def test_sequence_table_against_table_4_1():
-    thesis = fit.TABLE_4_1[105]["tau0"]
+    thesis = printed.TABLE_4_1[105]["tau0"]
     g, vaf_t = thesis[4]
     gains = np.array([0.0 if g[n] is None else 1.01 * g[n] for n in rider.GAIN_NAMES])
     free = tuple(n for n in rider.GAIN_NAMES if g[n] is not None)
     seq = [_result(gains, vaf_t, free) for _ in range(5)]
-    t = fit.sequence_table(seq, thesis)
+    t = rpf.sequence_table(seq, thesis)
     diff = t.loc[(4, "difference (%)")]
     np.testing.assert_allclose(diff[list(free)].astype(float), 1.0, rtol=1e-9)
     assert diff[[n for n in rider.GAIN_NAMES if n not in free]].isna().all()
     assert t.loc[(4, "Table 4-1"), "n"] == 4
-    assert not fit.same_reduction_order(seq, thesis, 5)           # step 0 of seq has only 4 gains
-    assert fit.same_reduction_order(seq[4:], thesis[4:], 1)
+    assert not rpf.same_reduction_order(seq, thesis, 5)           # step 0 of seq has only 4 gains
+    assert rpf.same_reduction_order(seq[4:], thesis[4:], 1)
 
 
 def test_thesis_row_stable(base):
-    assert fit.thesis_row_stable(base, dict(zip(rider.GAIN_NAMES, TRUE)))
-    assert not fit.thesis_row_stable(base, {n: None for n in rider.GAIN_NAMES})   # uncontrolled weave at 3 m/s
+    assert rpf.thesis_row_stable(base, dict(zip(rider.GAIN_NAMES, TRUE)))
+    assert not rpf.thesis_row_stable(base, {n: None for n in rider.GAIN_NAMES})   # uncontrolled weave at 3 m/s
 
 
 def test_eigenvalue_table_orders_and_checks(base):
-    lam, t = fit.eigenvalue_table(base, TRUE, fit.closed_loop_poles(base, TRUE)[::-1])
+    lam, t = rpf.eigenvalue_table(base, TRUE, oe.closed_loop_poles(base, TRUE)[::-1])
     assert np.all(t["|difference|"] == 0.0)
     assert np.all(np.diff(lam.real) >= 0)
     with pytest.raises(ValueError, match="eigenvalues"):
-        fit.eigenvalue_table(base, TRUE, [-1.0])
+        rpf.eigenvalue_table(base, TRUE, [-1.0])
 
 
 def test_contribution_analysis_adds_up(base):
-    c = fit.contribution_analysis(base, TRUE, duration=2.0)
+    c = rpf.contribution_analysis(base, TRUE, duration=2.0)
     parts = sum(v for k, v in c["contributions"].items() if k != "total")
     np.testing.assert_allclose(parts, c["contributions"]["total"], atol=1e-9)
     assert c["t"].shape == c["roll"].shape == (400,)
@@ -344,15 +354,15 @@ def test_contribution_analysis_adds_up(base):
 
 def test_heading_integral_error_small_for_steer_integral(base):
     par = whipple.benchmark_parameters()
-    e = fit.heading_integral_error(base, TRUE, par, duration=8.0)
+    e = rpf.heading_integral_error(base, TRUE, par, duration=8.0)
     assert 0.0 < e < 0.2
 
 
 def test_delay_analysis_consistent(base):
     r = _result(TRUE, free=FREE4)
     p = base.with_(tau_d=1 / FS)       # the known-truth gains tolerate one sample of delay
-    ex = fit.fit_gains(p.with_(delay="exact", target=fit.simulate_steer(base, TRUE)), TRUE, FREE4)
-    d = fit.delay_analysis(p, r, r, ex)
+    ex = oe.fit_gains(p.with_(delay="exact", target=oe.simulate_steer(base, TRUE)), TRUE, FREE4)
+    d = rpf.delay_analysis(p, r, r, ex)
     assert d["delay_margin_full"] == d["delay_margin_selected"]
     assert d["table"]["value"].iloc[0] == pytest.approx(d["delay_margin_full"]["delay_margin_s"] * 1e3)
     assert d["max_re_tiny"] < 0 and d["max_re_exact"] < 0
@@ -362,51 +372,124 @@ def test_delay_analysis_consistent(base):
 def test_reduction_vaf_curves_and_table():
     seq = [_result(TRUE, 97.0), _result(TRUE, 96.0, FREE4)]
     ortho = [{"n_params": 8, "vaf_fir": 97.0}, {"n_params": 7, "vaf_fir": 95.0}]
-    c = fit.reduction_vaf_curves(seq, ortho)
+    c = rpf.reduction_vaf_curves(seq, ortho)
     assert c["greedy (Table 4-1)"] == ([8, 4], [97.0, 96.0])
-    t = fit.reduction_vaf_table(c)
+    t = rpf.reduction_vaf_table(c)
     assert t["n"].tolist() == [8, 7]
     assert t["VAF greedy (%)"].iloc[0] == 97.0 and np.isnan(t["VAF greedy (%)"].iloc[1])
 
 
 def test_vaf_is_fir_vaf():
     from bikeid_core.ident import fir
-    assert fit.vaf is fir.vaf
-    assert fit.vaf([1.0, -1.0, 2.0], [1.0, -1.0, 1.0]) == pytest.approx(100 * (1 - 1 / 6))
+    assert fir.vaf is fir.vaf
+    assert fir.vaf([1.0, -1.0, 2.0], [1.0, -1.0, 1.0]) == pytest.approx(100 * (1 - 1 / 6))
 
 
 def test_covariance_forms_agree_for_correct_model():
-    p = fit.synthetic_problem(TRUE, noise="white", noise_level=0.05, noise_seed=1)
-    r = fit.fit_gains(p, TRUE, FREE4)
-    f = uncertainty.covariance_forms(p, r)
+    p = kt.synthetic_problem(TRUE, noise="white", noise_level=0.05, noise_seed=1)
+    r = oe.fit_gains(p, TRUE, FREE4)
+    f = rcov.covariance_forms(p, r)
     np.testing.assert_allclose(f["P_J"], uncertainty.covariance_jacobian(r.residual, r.jacobian))
     assert f["summary"]["‖H − JᵀJ‖₂ / ‖JᵀJ‖₂"] < 0.05
     assert np.all(np.abs(f["se"]["difference (%)"]) < 5.0)
-    chk = uncertainty.printed_covariance_check(r.residual, r.jacobian)["value"].tolist()
+    chk = rcov.printed_covariance_check(r.residual, r.jacobian)["value"].tolist()
     assert chk == pytest.approx([p.n_samples, p.n_samples, 4.0, 4.0])
 
 
 def test_normalised_covariances_skip_unstable():
-    p = fit.synthetic_problem(TRUE, noise="white", noise_level=0.05, noise_seed=1)
-    r = fit.fit_gains(p, TRUE, FREE4)
+    p = kt.synthetic_problem(TRUE, noise="white", noise_level=0.05, noise_seed=1)
+    r = oe.fit_gains(p, TRUE, FREE4)
     bad = _result(TRUE, 0.0, FREE4, stable=False)
-    mats, names, titles = uncertainty.normalised_covariances([r, bad, r])
+    mats, names, titles = rpf.normalised_covariances([r, bad, r])
     assert len(mats) == 2 and titles[1].startswith("step 2: 4 gains")
     np.testing.assert_allclose(np.diag(mats[0]), (uncertainty.standard_errors(
         uncertainty.covariance_jacobian(r.residual, r.jacobian)) / r.theta) ** 2)
 
 
 def test_standard_error_table_and_summary():
-    p = fit.synthetic_problem(TRUE, noise="white", noise_level=0.05, noise_seed=1)
-    r = fit.fit_gains(p, TRUE, FREE4)
+    p = kt.synthetic_problem(TRUE, noise="white", noise_level=0.05, noise_seed=1)
+    r = oe.fit_gains(p, TRUE, FREE4)
     std = np.arange(1.0, 9.0)
     boot = {"sel": {"std": std, "robust_std": 2 * std, "n_runaway": 0, "n_boot": 7}}
-    t = uncertainty.standard_error_table(p, {"sel": r}, boot)
+    t = rpf.standard_error_table(p, {"sel": r}, boot)
     se_j = uncertainty.standard_errors(uncertainty.covariance_jacobian(r.residual, r.jacobian))
     np.testing.assert_allclose(t["SE Jacobian (thesis)"].astype(float), se_j)
     # measured == target here, so the remnant-lambda column equals the Jacobian one
     np.testing.assert_allclose(t["SE Jacobian, remnant λ"].astype(float), se_j)
     np.testing.assert_allclose(t["SE bootstrap (robust)"].astype(float), 2 * std[IDX4])
-    s = uncertainty.standard_error_summary({"sel": r}, boot)
+    s = rpf.standard_error_summary({"sel": r}, boot)
     assert s["n_boot"] == 7 and s["block_length"] == 400
     np.testing.assert_allclose(s["sel"]["bootstrap_std"], std[IDX4])
+
+
+# --- bad input: nothing lost, nothing silently wrong -------------------------------
+
+def test_strongly_unstable_loop_is_reported_not_zeros(base):
+    """Gains that destabilise the loop: flagged with the growth rate, outputs NaN, never zeros."""
+    for gains in (-50.0 * np.abs(TRUE), np.full(8, 1e9)):
+        y, stable, sigma = oe.simulate(base, gains)
+        assert not stable and sigma > 0
+        assert np.all(np.isnan(y))
+        with pytest.raises(oe.UnstableLoopError, match="unstable") as info:
+            oe.simulate_steer(base, gains)
+        assert info.value.growth_rate > 0
+        with pytest.raises(oe.UnstableLoopError):
+            oe.impulse_response(base, gains, 100)
+
+
+def test_loop_simulate_overflow_raises_not_zeros(bike):
+    """models.loop.simulate_matrices: an overflowing response raises; a growing one warns."""
+    rm = rider.RiderModel(rider.RiderGains.from_array(-50.0 * np.abs(TRUE)))
+    mats = loop.closed_loop_matrices(bike, 3.0, rm, loop.H_FW_THESIS, fs=FS)
+    w = np.zeros(20000)
+    w[0] = 1.0
+    with pytest.raises(loop.UnstableLoopError, match="overflow"):
+        loop.simulate_matrices(*mats, w)
+    mild = loop.closed_loop_matrices(bike, 3.0, rider.RiderModel(rider.RiderGains()), loop.H_FW_THESIS, fs=FS)
+    with pytest.warns(loop.UnstableSimulationWarning):
+        y = loop.simulate_matrices(*mild, w[:400])
+    assert np.all(np.isfinite(y)) and np.abs(y).max() > 0
+
+
+def test_nan_force_is_an_error(base):
+    w = base.w.copy()
+    w[10] = np.nan
+    with pytest.raises(ValueError, match="w must be finite"):
+        oe.simulate(base, TRUE, w)
+
+
+def test_all_zero_target_cannot_be_fitted(base):
+    with pytest.raises(ValueError, match="all zero"):
+        oe.fit_gains(base, TRUE, FREE4)
+
+
+def test_fit_problem_type_errors_name_the_argument(bike, pulses):
+    z = np.zeros(pulses.size)
+    with pytest.raises(TypeError, match="fs"):
+        pr.FitProblem(bike, 3.0, loop.H_FW_THESIS, pulses, z, "200")
+    with pytest.raises(TypeError, match="v"):
+        pr.FitProblem(bike, "3", loop.H_FW_THESIS, pulses, z, FS)
+    with pytest.raises(ValueError, match="v must be in"):
+        pr.FitProblem(bike, 0.0, loop.H_FW_THESIS, pulses, z, FS)     # standstill: say so
+    with pytest.raises(ValueError, match="w must be 1-D"):
+        pr.FitProblem(bike, 3.0, loop.H_FW_THESIS, pulses[:, None], z, FS)
+
+
+def test_empty_sequences_and_seeds_are_named_errors(base):
+    with pytest.raises(ValueError, match="sequence"):
+        red.select_step([])
+    with pytest.raises(ValueError, match="seeds"):
+        red.identify_reduced(base, seeds=())
+    with pytest.raises(ValueError, match="seeds"):
+        red.seeded_full_fits(base, seeds=())
+
+
+def test_no_stabilising_gains_says_what_is_wrong(pulses):
+    """An absurd bicycle (mass x 1e6) is diagnosed, not blamed on the random search."""
+    par = dict(whipple.benchmark_parameters())
+    for key in [k for k in par if k.startswith("m") or k.startswith("I")]:
+        par[key] = par[key] * 1e6
+    heavy = whipple.WhippleModel.from_parameters(par)
+    p = pr.FitProblem(heavy, 3.0, loop.H_FW_THESIS, pulses, np.ones(pulses.size), FS)
+    with pytest.raises(ValueError, match="mass and inertia"):
+        oe.initial_gains(p, seed=0, free=FREE4, n_candidates=200)

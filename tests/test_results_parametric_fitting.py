@@ -19,7 +19,7 @@ Tolerances, stated once:
 import numpy as np
 import pytest
 
-from bikeid_core.ident.fit import TABLE_4_1
+from bikeid_core.thesis.printed import TABLE_4_1
 from bikeid_core.models.rider import GAIN_NAMES
 
 SELECTED = ["k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"]

@@ -411,7 +411,7 @@ def initial_gains(problem: FitProblem, seed: int, free=GAIN_NAMES, *, n_candidat
     Parameters
     ----------
     problem : FitProblem
-        Criterion set-up (the delay model is respected); its target must not be all zero.
+        Criterion set-up (the delay model is respected).
     seed : int
         Seed of ``numpy.random.default_rng``.
     free : sequence of str, optional
@@ -447,7 +447,6 @@ def initial_gains(problem: FitProblem, seed: int, free=GAIN_NAMES, *, n_candidat
     >>> bool(closed_loop_poles(p, g).real.max() < 0)
     True
     """
-    _check_target(problem)
     free = check_free(free)
     n_candidates = validate.integer("n_candidates", n_candidates, 1)
     n_evaluate = validate.integer("n_evaluate", n_evaluate, 1)

@@ -77,11 +77,11 @@ def bench_fir():
 def bench_fit():
     """The whole parametric-fitting chapter for run 105 (needs the data; limit 60 s)."""
     from bikeid_core.data import runs as data
-    from bikeid_core.ident import fit
+    from bikeid_core.report import parametric_fitting
 
     if 105 not in data.available_runs():
         return {"skipped: run 105 not in the data directory": float("nan")}
-    out = fit.bench_fit(105, print_result=False)
+    out = parametric_fitting.bench_fit(105, print_result=False)
     return {(f"{key} (s)" if key != "n_fits" else "fits (+ 2 x 20 bootstrap refits)"): value
             for key, value in out.items()}
 

@@ -224,7 +224,7 @@ def reduced_models(gains_32: dict | None = None, source_32: str | None = None, v
     Parameters
     ----------
     gains_32 : dict, optional
-        Gains of our own reduced 3.2 m/s model (e.g. from ``bikeid_core.ident.fit``);
+        Gains of our own reduced 3.2 m/s model (e.g. from ``bikeid_core.ident.reduction``);
         default: the thesis's Table 4-1 four-gain row.
     source_32 : str, optional
         Label of ``gains_32``.
@@ -1244,10 +1244,10 @@ def chapter_inputs(run_id: int = 105, refit: str | None = "reduction") -> Chapte
 
     With run ``run_id`` available: the bicycle from its parameters, the noise
     model from its FIR remnant (:func:`noise_model_from_run`) and our own
-    3.2 m/s reduced model from ``bikeid_core.ident.fit``:
+    3.2 m/s reduced model from ``bikeid_core.ident``:
 
     * ``refit="reduction"``: the parametric-fitting chapter's identification
-      (:func:`bikeid_core.ident.fit.identify_reduced`: seeded random starts, greedy
+      (:func:`bikeid_core.ident.reduction.identify_reduced`: seeded random starts, greedy
       reduction of section 4-2-2, the chapter's selection rule);
     * ``refit="structure"``: refit only the thesis's selected four-gain structure;
     * ``refit=None``: use the published gains.
@@ -1292,17 +1292,19 @@ def chapter_inputs(run_id: int = 105, refit: str | None = "reduction") -> Chapte
     models = reduced_models()
     msg = ""
     if refit is not None:
-        from bikeid_core.ident import fit
+        from bikeid_core.ident.output_error import fit_gains
+        from bikeid_core.ident.problem import problem_from_fir
+        from bikeid_core.ident.reduction import identify_reduced
 
-        problem = fit.problem_from_run(run_id, identified=identified)
+        problem = problem_from_fir(identified, run.parameters, speed=pre.mean_speed)
         m = models[3.2]
         if refit == "reduction":
-            seq, selected = fit.identify_reduced(problem)
+            seq, selected = identify_reduced(problem)
             res = seq[selected]
             source = (f"our identification of run {run_id} (seeded fits, greedy reduction, selected "
                       f"step {selected}: VAF {res.vaf_fir:.2f} %)")
         else:
-            res = fit.fit_gains(problem, m.theta, free=m.free)
+            res = fit_gains(problem, m.theta, free=m.free)
             source = f"our refit to run {run_id} (thesis's selected structure, VAF {res.vaf_fir:.2f} %)"
         gains = {k: float(g) for k, g in zip(GAIN_NAMES, res.gains) if g != 0}
         models = reduced_models(gains, source_32=source, v_32=problem.v)

@@ -13,7 +13,8 @@ from bikeid_core.ident.problem import FitProblem, FitResult
 from bikeid_core.ident.uncertainty import (correlation, covariance_hessian, covariance_jacobian,
                                            covariance_printed, hessian, standard_errors)
 
-__all__ = ["covariance_forms", "printed_covariance_check"]
+__all__ = ["SIMULATED", "RUN_105", "covariance_forms", "printed_covariance_check", "appendix_fits",
+           "compare_forms", "appendix_numbers", "results_record"]
 
 
 def covariance_forms(problem: FitProblem, result: FitResult, rel_step: float = 1e-4) -> dict:
@@ -102,3 +103,96 @@ def printed_covariance_check(e, J) -> "pd.DataFrame":
         "value": [float(P_printed[0, 0] / P_J[0, 0]), float(n), float(np.linalg.matrix_rank(J)), float(p)],
     }, index=["P(printed eq D-4) / P(eq D-20 with JᵀJ), entry (1,1)", "number of samples n",
               "rank of J Jᵀ (eq D-20 as printed)", "number of parameters p"])
+
+
+SIMULATED = "simulated, correct model"
+RUN_105 = "run 105, selected model"
+
+
+def appendix_fits(run105, seeds=(0, 1, 2)) -> dict:
+    """The appendix's two four-gain fits from seeded random starts.
+
+    A simulated run in which the model structure is correct and the noise white (5 % of
+    the response RMS) and, when the run is available, the selected delay-free model of
+    run 105.
+
+    Parameters
+    ----------
+    run105 : Run or Unavailable
+        Run 105 (``data.load_runs()``) or the stand-in for a missing run.
+    seeds : sequence of int, optional
+        Seeds of the random starts.
+
+    Returns
+    -------
+    dict
+        ``problems`` and ``fits`` (dicts keyed :data:`SIMULATED`, :data:`RUN_105`),
+        ``table`` (pandas.DataFrame: the free gains and VAF per fit).
+    """
+    from bikeid_core.ident import fir
+    from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, best_of_seeds, synthetic_problem
+    from bikeid_core.ident.problem import problem_from_fir
+    from bikeid_core.report.missing import is_missing
+    from bikeid_core.report.parametric_fitting import REDUCED_FREE
+
+    problems = {SIMULATED: synthetic_problem(KNOWN_TRUTH_GAINS, noise="white", noise_level=0.05, noise_seed=1)}
+    if not is_missing(run105):
+        from bikeid_core.data import runs as data  # deferred: measured data only
+
+        pre = data.preprocess(run105)
+        problems[RUN_105] = problem_from_fir(fir.identify_run(pre), run105.parameters, speed=pre.mean_speed)
+    fits = {name: best_of_seeds(prob, REDUCED_FREE, seeds=seeds, n_candidates=1500)[0]
+            for name, prob in problems.items()}
+    table = pd.DataFrame({name: list(r.theta) + [r.vaf_fir] for name, r in fits.items()},
+                         index=list(REDUCED_FREE) + ["VAF (%)"])
+    return {"problems": problems, "fits": fits, "table": table}
+
+
+def compare_forms(fitted: dict) -> dict:
+    """:func:`covariance_forms` of every fit of :func:`appendix_fits`.
+
+    Returns
+    -------
+    dict
+        ``forms`` (per fit), ``se`` (standard errors of all fits, stacked) and ``summary``
+        (pandas.DataFrame, one column per fit).
+    """
+    forms = {name: covariance_forms(fitted["problems"][name], res) for name, res in fitted["fits"].items()}
+    return {"forms": forms, "se": pd.concat({name: f["se"] for name, f in forms.items()}),
+            "summary": pd.DataFrame({name: f["summary"] for name, f in forms.items()})}
+
+
+def appendix_numbers(compared: dict) -> dict:
+    """The numbers the appendix's prose quotes, formatted (``"n/a"`` for a missing run 105).
+
+    Returns
+    -------
+    dict of str -> str
+    """
+    s, se = compared["summary"], compared["se"]
+    out = {"sim_second_order": f"{s.loc['‖H − JᵀJ‖₂ / ‖JᵀJ‖₂', SIMULATED]:.1e}",
+           "sim_se_diff_pct": f"{se.loc[SIMULATED]['difference (%)'].abs().max():.2f}"}
+    if RUN_105 in s:
+        out.update({"r105_residual_pct": f"{100 * s.loc['relative residual ‖e‖/‖y‖', RUN_105]:.0f}",
+                    "r105_second_order_pct": f"{100 * s.loc['‖H − JᵀJ‖₂ / ‖JᵀJ‖₂', RUN_105]:.0f}",
+                    "r105_se_diff_pct": f"{se.loc[RUN_105]['difference (%)'].abs().max():.0f}"})
+    else:
+        out.update({"r105_residual_pct": "n/a", "r105_second_order_pct": "n/a", "r105_se_diff_pct": "n/a"})
+    return out
+
+
+def results_record(fitted: dict, compared: dict, errata: list) -> dict:
+    """``results/covariance.json``: per fit the free gains, both standard errors and the
+    size of the second-order term, and the appendix's errata records.
+
+    Returns
+    -------
+    dict
+    """
+    forms = compared["forms"]
+    return {"fits": {name: {"free": list(r.free), "gains": r.theta,
+                            "se_jacobian": standard_errors(forms[name]["P_J"]),
+                            "se_hessian": standard_errors(forms[name]["P_H"]),
+                            "second_order_ratio": forms[name]["summary"]["‖H − JᵀJ‖₂ / ‖JᵀJ‖₂"]}
+                     for name, r in fitted["fits"].items()},
+            "errata": errata}

@@ -25,6 +25,7 @@ they return it.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -39,11 +40,30 @@ from bikeid_core.ident.uncertainty import (block_bootstrap, covariance_jacobian,
                                            normalised_covariance, standard_errors)
 from bikeid_core.models import rider, whipple
 from bikeid_core.models.rider import GAIN_NAMES
-from bikeid_core.report.missing import needs_data
+from bikeid_core.ident import fir
+from bikeid_core.ident.problem import problem_from_fir
+from bikeid_core.models import external
+from bikeid_core.report.missing import Unavailable, needs_data
 from bikeid_core.thesis import printed
 
 __all__ = [
     "REDUCED_FREE",
+    "step_with",
+    "Chapter",
+    "analyse_run",
+    "known_truth_check",
+    "seed_table",
+    "fit_other_runs",
+    "chapter_numbers",
+    "glue_numbers",
+    "missing_admonition",
+    "figure_steer_fit",
+    "figure_impulse",
+    "figure_covariances",
+    "figure_contributions",
+    "figure_reduction_vaf",
+    "results_record",
+    "errata_table",
     "CHOICE_NAMES",
     "fit_chapter",
     "bench_fit",
@@ -298,6 +318,7 @@ def fit_modelling_choices(problem: FitProblem, full: FitResult, H_fw_alternative
 
 
 
+@needs_data
 def choice_table(fits: dict, thesis=None) -> pd.DataFrame:
     """Table 4-1's full model beside the full fits of the modelling-choice variants.
 
@@ -327,6 +348,7 @@ def choice_table(fits: dict, thesis=None) -> pd.DataFrame:
 
 
 
+@needs_data
 def gain_deviation(fits: dict, reference=None) -> pd.Series:
     """Largest relative gain deviation (%) of each fit from a reference gain vector.
 
@@ -359,6 +381,7 @@ def gain_deviation(fits: dict, reference=None) -> pd.Series:
 
 
 
+@needs_data
 def sequence_table(seq, thesis=None) -> pd.DataFrame:
     """A reduction sequence as in Table 4-1, optionally beside the thesis's rows.
 
@@ -461,6 +484,7 @@ def thesis_row_stable(problem: FitProblem, row_gains: dict, delay: str = "none")
 
 
 
+@needs_data
 def failing_step_check(problem: FitProblem, sequences: dict, run_id: int = 105) -> pd.DataFrame:
     """The two reduction steps Table 4-1 reports as unstable (VAF 0.00), checked.
 
@@ -488,7 +512,7 @@ def failing_step_check(problem: FitProblem, sequences: dict, run_id: int = 105) 
     >>> failing_step_check(problem, chapter["sequences"])   # doctest: +SKIP
     """
     t41 = printed.TABLE_4_1[run_id]
-    ours = [sequences["tau0"][5], sequences["pade"][4]]
+    ours = [step_with(sequences["tau0"], 3), step_with(sequences["pade"], 4)]
     return pd.DataFrame({
         "Table 4-1 gains stable?": [thesis_row_stable(problem, t41["tau0"][-1][0], "none"),
                                     thesis_row_stable(problem, t41["pade"][-1][0], "pade")],
@@ -498,6 +522,7 @@ def failing_step_check(problem: FitProblem, sequences: dict, run_id: int = 105) 
 
 
 
+@needs_data
 def delay_analysis(problem: FitProblem, full: FitResult, selected: FitResult, exact_full: FitResult,
                    tau_tiny: float = 1e-6, tau_preview: float = 0.03) -> dict:
     """Was the time delay destabilising? The three computations of section 4-2-2, checked.
@@ -553,6 +578,7 @@ def delay_analysis(problem: FitProblem, full: FitResult, selected: FitResult, ex
 
 
 
+@needs_data
 def eigenvalue_table(problem: FitProblem, gains, thesis=printed.TABLE_4_2[105]) -> tuple[np.ndarray, pd.DataFrame]:
     """Closed-loop eigenvalues beside Table 4-2.
 
@@ -595,6 +621,7 @@ def eigenvalue_table(problem: FitProblem, gains, thesis=printed.TABLE_4_2[105]) 
 
 
 
+@needs_data
 def contribution_analysis(problem: FitProblem, gains, duration: float = 3.0, early: float = 0.1) -> dict:
     """Impulse response and per-gain steer-torque contributions (Fig 4-15).
 
@@ -677,6 +704,7 @@ def heading_integral_error(problem: FitProblem, gains, par: dict, duration: floa
 
 
 
+@needs_data
 def observation_checks(problem: FitProblem, selected: FitResult, full: FitResult, sequence,
                        par: dict, contributions: dict) -> pd.DataFrame:
     """The observations of thesis section 4-3-2, each stated with our numbers.
@@ -718,6 +746,7 @@ def observation_checks(problem: FitProblem, selected: FitResult, full: FitResult
 
 
 
+@needs_data
 def reduction_vaf_curves(sequence, orthogonal) -> dict:
     """VAF versus number of free parameters for the greedy and the orthogonal reduction.
 
@@ -746,6 +775,7 @@ def reduction_vaf_curves(sequence, orthogonal) -> dict:
 
 
 
+@needs_data
 def reduction_vaf_table(curves: dict) -> pd.DataFrame:
     """The two curves of :func:`reduction_vaf_curves` side by side, one row per model size.
 
@@ -773,6 +803,7 @@ def reduction_vaf_table(curves: dict) -> pd.DataFrame:
 
 
 
+@needs_data
 def normalised_covariances(sequence) -> tuple[list, list, list]:
     """Normalised Jacobian covariances (eq 4-43, 4-24) of the stable steps of a sequence.
 
@@ -810,6 +841,7 @@ def normalised_covariances(sequence) -> tuple[list, list, list]:
 
 
 
+@needs_data
 def standard_error_table(problem: FitProblem, fits: dict, bootstrap: dict) -> "pd.DataFrame":
     """Standard errors of the gains three ways: Jacobian (thesis), Jacobian with the
     remnant's noise level, and the remnant block bootstrap.
@@ -949,3 +981,427 @@ def chapter_results(problem: FitProblem, chapter: dict, *, variants: dict, H_fw_
         "timings_s": dict(chapter["timings"], **(timings or {})),
         "known_truth": known_truth,
     }
+
+
+# ---------------------------------------------------------------------------- the chapter
+def step_with(sequence, n_free: int):
+    """The step of a reduction sequence with ``n_free`` free gains (named access, no magic index).
+
+    Parameters
+    ----------
+    sequence : list of FitResult
+        A reduction sequence.
+    n_free : int
+        Number of free gains.
+
+    Returns
+    -------
+    FitResult
+
+    Raises
+    ------
+    ValueError
+        When no step has that many free gains.
+
+    Examples
+    --------
+    >>> r = FitResult(np.ones(8), GAIN_NAMES, 0.0, 97.0, 90.0, True, np.zeros(1), np.zeros((1, 8)), 0, 0.0, "none")
+    >>> step_with([r], 8) is r
+    True
+    """
+    for s in sequence:
+        if len(s.free) == n_free:
+            return s
+    raise ValueError(f"no step with {n_free} free gains; the sequence has {[len(s.free) for s in sequence]}")
+
+
+@dataclass(frozen=True, eq=False)
+class Chapter:
+    """Everything the parametric-fitting chapter shows for one measured run.
+
+    Attributes
+    ----------
+    run_id : int
+    problem : FitProblem
+        The delay-free criterion.
+    identified : fir.RunFIR
+        The FIR identification it was built from.
+    fits : dict
+        Output of :func:`fit_chapter`.
+    variants : dict of str -> FitResult
+        :func:`fit_modelling_choices`.
+    H_fw_virtual_power : ndarray, shape (2,)
+        Eq 2-24 for the run's geometry (m).
+    delays : dict
+        :func:`delay_analysis`.
+    eigenvalues : ndarray, complex
+        Of the selected model (1/s).
+    eigenvalue_table : pandas.DataFrame
+    contributions : dict
+        :func:`contribution_analysis` of the selected model.
+    observations : pandas.DataFrame
+    se_table : pandas.DataFrame
+        :func:`standard_error_table`.
+    fit_wall_s : float
+        Wall time of :func:`fit_chapter` (s).
+    """
+
+    run_id: int
+    problem: FitProblem
+    identified: object
+    fits: dict
+    variants: dict
+    H_fw_virtual_power: np.ndarray
+    delays: dict
+    eigenvalues: np.ndarray
+    eigenvalue_table: pd.DataFrame
+    contributions: dict
+    observations: pd.DataFrame
+    se_table: pd.DataFrame
+    fit_wall_s: float
+
+    def sequence(self, name: str) -> list:
+        """Reduction sequence ``"tau0"``, ``"pade"`` or ``"exact_delay"``."""
+        return self.fits["sequences"][name]
+
+    def selected_step(self, name: str = "tau0") -> FitResult:
+        """The selected model of a sequence (:func:`bikeid_core.ident.reduction.select_step`)."""
+        return self.sequence(name)[self.fits["selected"][name]]
+
+    @property
+    def full(self) -> FitResult:
+        """The delay-free full (eight-gain) fit."""
+        return self.sequence("tau0")[0]
+
+    @property
+    def selected(self) -> FitResult:
+        """The selected delay-free reduced fit."""
+        return self.selected_step("tau0")
+
+    @property
+    def bootstrap(self) -> dict:
+        """The block bootstrap of the full and selected fits."""
+        return self.fits["bootstrap"]
+
+
+@needs_data
+def analyse_run(run, *, seeds=(0, 1, 2), n_boot: int = 20) -> Chapter:
+    """Pre-process, FIR-identify and fit one run once, and compute every table of the chapter.
+
+    Parameters
+    ----------
+    run : Run
+        A loaded run (``data.load_runs()``), or the stand-in for a missing run.
+    seeds : sequence of int, optional
+        Seeds of the random initialisation.
+    n_boot : int, optional
+        Bootstrap replicates.
+
+    Returns
+    -------
+    Chapter
+    """
+    from bikeid_core.data import runs as data  # deferred: measured data only
+
+    pre = data.preprocess(run)
+    identified = fir.identify_run(pre)
+    problem = problem_from_fir(identified, run.parameters, speed=pre.mean_speed)
+    t = time.perf_counter()
+    fits = fit_chapter(problem, seeds=seeds, n_boot=n_boot)
+    wall = time.perf_counter() - t
+    seqs = fits["sequences"]
+    full, sel = seqs["tau0"][0], seqs["tau0"][fits["selected"]["tau0"]]
+    H_vp = external.lateral_force_map(run.parameters)
+    variants = fit_modelling_choices(problem, full, H_vp)
+    delays = delay_analysis(problem, full, sel, seqs["exact_delay"][0], tau_tiny=1e-6, tau_preview=0.03)
+    lam, eig = eigenvalue_table(problem, sel.gains, printed.TABLE_4_2[105])
+    contrib = contribution_analysis(problem, sel.gains, duration=3.0, early=0.1)
+    obs = observation_checks(problem, sel, full, seqs["tau0"], run.parameters, contrib)
+    se = standard_error_table(problem, {"full": full, "selected": sel}, fits["bootstrap"])
+    return Chapter(run_id=int(run.run_id), problem=problem, identified=identified, fits=fits, variants=variants,
+                   H_fw_virtual_power=H_vp, delays=delays, eigenvalues=lam, eigenvalue_table=eig,
+                   contributions=contrib, observations=obs, se_table=se, fit_wall_s=wall)
+
+
+def known_truth_check(seeds=(0, 1, 2)) -> dict:
+    """The chapter's known-truth check: low-pass noise at 10 %, best of seeded fits.
+
+    Returns
+    -------
+    dict
+        ``problem``, ``best`` (FitResult), ``fits`` (one per seed), ``table``
+        (:func:`known_truth_table`) and ``vafs`` (str, the seeds' VAFs).
+    """
+    from bikeid_core.ident.known_truth import best_of_seeds
+
+    p = synthetic_problem(KNOWN_TRUTH_GAINS, noise="lowpass", noise_level=0.1, noise_seed=11)
+    best, fits = best_of_seeds(p, REDUCED_FREE, seeds=seeds, n_candidates=1000, n_evaluate=10)
+    return {"problem": p, "best": best, "fits": fits, "table": known_truth_table(best, KNOWN_TRUTH_GAINS),
+            "vafs": ", ".join(f"{f.vaf_fir:.2f} %" for f in fits)}
+
+
+@needs_data
+def seed_table(ch: Chapter) -> pd.DataFrame:
+    """The seeded full fits, one column per seed (transposed to fit the page).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index the eight gains, ``VAF (%)``, ``cost (rad²)``, ``nfev``, ``time (s)``; one column per seed.
+    """
+    rows = {f"seed {i}": list(r.gains) + [r.vaf_fir, r.cost, r.nfev, r.time_s]
+            for i, r in enumerate(ch.fits["seed_fits"])}
+    return pd.DataFrame(rows, index=list(GAIN_NAMES) + ["VAF (%)", "cost (rad²)", "nfev", "time (s)"])
+
+
+def fit_other_runs(runs: dict) -> dict:
+    """Delay-free identification of the other Table 4-1 runs found in the data folder.
+
+    Parameters
+    ----------
+    runs : dict of int -> Run
+        The loaded runs.
+
+    Returns
+    -------
+    dict
+        ``tables`` ({run id: :func:`sequence_table` beside Table 4-1}), ``table`` (all of
+        them, transposed, stacked by run), ``results``
+        ({str(run id): JSON-ready sequences and selected step}) and ``found`` (list of ids).
+    """
+    from bikeid_core.data import runs as data  # deferred: measured data only
+    from bikeid_core.ident.reduction import identify_reduced
+
+    found = [rid for rid in sorted(runs) if rid != 105 and rid in printed.TABLE_4_1]
+    tables, results = {}, {}
+    for rid in found:
+        pre = data.preprocess(runs[rid])
+        p = problem_from_fir(fir.identify_run(pre), runs[rid].parameters, speed=pre.mean_speed)
+        seq, selected = identify_reduced(p, seeds=(0, 1, 2))
+        tables[rid] = sequence_table(seq, printed.TABLE_4_1[rid]["tau0"])
+        results[str(rid)] = {"sequences": {"tau0": [s.as_step() for s in seq]}, "selected": selected}
+    table = (pd.concat({rid: t.T for rid, t in tables.items()}, names=["run"]) if tables
+             else pd.DataFrame({"note": ["only run 105 is in the data folder"]}))
+    return {"tables": tables, "table": table, "results": results, "found": found}
+
+
+_NUMBER_KEYS = ("H_fw_eq_3_1", "H_fw_vp", "vaf_full_eq_4_23", "vaf_full_vafm", "H_fw_vp_diff_pct",
+                "vp_gain_dev_pct", "zeta_printed_dev_pct", "zeta_printed_vaf", "zoh_dev_pct",
+                "seed_spread_pct", "selected_tau0", "selected_tau0_free", "selected_pade",
+                "selected_pade_free", "selected_exact", "same_order", "tau0_3_vaf", "pade_4_text",
+                "n_boot", "n_runaway_full", "n_unstable_full", "n_runaway_selected", "se_boot_min",
+                "se_boot_max", "se_jac_min", "se_jac_max", "ratio_sel_min", "ratio_sel_max",
+                "ratio_full_min", "ratio_full_max", "ortho_better", "ortho_worse", "fit_wall_s")
+
+
+def chapter_numbers(ch) -> dict:
+    """The numbers the chapter's prose quotes, formatted, keyed for ``{glue:text}``.
+
+    For the stand-in of a missing run every key is present with the value ``"n/a"``.
+
+    Parameters
+    ----------
+    ch : Chapter or Unavailable
+
+    Returns
+    -------
+    dict of str -> str
+    """
+    if isinstance(ch, Unavailable):
+        return {k: "n/a" for k in _NUMBER_KEYS}
+    p, full = ch.problem, ch.full
+    y_full = simulate_steer(p, full.gains)
+    dev = gain_deviation(ch.variants, printed.TABLE_4_1[105]["tau0"][0][0])
+    vp = ch.variants[CHOICE_NAMES[1]]
+    seeds = seed_table(ch).loc[list(GAIN_NAMES)]
+    spread = ((seeds.max(axis=1) - seeds.min(axis=1)).abs() / seeds.abs().mean(axis=1)).max()
+    sel = ch.fits["selected"]
+    pade4 = step_with(ch.sequence("pade"), 4)
+    boot = ch.bootstrap
+    se_sel = ch.se_table.loc["selected"]
+    rel_boot = se_sel["SE bootstrap (robust)"] / se_sel["gain"].abs() * 100
+    rel_jac = se_sel["SE Jacobian (thesis)"] / se_sel["gain"].abs() * 100
+    ratio = ch.se_table["robust / thesis"]
+    ortho = reduction_vaf_table(reduction_vaf_curves(ch.sequence("tau0"), ch.fits["orthogonal"])).dropna()
+    better = ortho[ortho["VAF orthogonal (%)"] > ortho["VAF greedy (%)"]]["n"].tolist()
+    worse = ortho[ortho["VAF orthogonal (%)"] < ortho["VAF greedy (%)"]]["n"].tolist()
+    out = {
+        "H_fw_eq_3_1": str([float(h) for h in printed.H_FW_EQ_3_1]),
+        "H_fw_vp": str(np.round(ch.H_fw_virtual_power, 5).tolist()),
+        "vaf_full_eq_4_23": f"{fir.vaf(p.target, y_full):.3f}",
+        "vaf_full_vafm": f"{fir.vaf(p.target, y_full, remove_mean=True):.3f}",
+        "H_fw_vp_diff_pct": f"{100 * np.max(np.abs(ch.H_fw_virtual_power / printed.H_FW_EQ_3_1 - 1)):.3f}",
+        "vp_gain_dev_pct": f"{np.max(np.abs(vp.gains / full.gains - 1)) * 100:.3f}",
+        "zeta_printed_dev_pct": f"{dev[CHOICE_NAMES[2]]:.0f}",
+        "zeta_printed_vaf": f"{ch.variants[CHOICE_NAMES[2]].vaf_fir:.2f}",
+        "zoh_dev_pct": f"{dev[CHOICE_NAMES[3]]:.1f}",
+        "seed_spread_pct": f"{100 * spread:.2e}",
+        "selected_tau0": str(sel["tau0"]),
+        "selected_tau0_free": ", ".join(ch.selected.free),
+        "selected_pade": str(sel["pade"]),
+        "selected_pade_free": ", ".join(ch.selected_step("pade").free),
+        "selected_exact": str(sel["exact_delay"]),
+        "same_order": str(same_reduction_order(ch.sequence("tau0"), printed.TABLE_4_1[105]["tau0"], n_steps=5)),
+        "tau0_3_vaf": f"{step_with(ch.sequence('tau0'), 3).vaf_fir:.1f}",
+        "pade_4_text": (f"a stable model with VAF {pade4.vaf_fir:.1f} %" if pade4.stable else
+                        "neither continuation nor the seeded restarts found a stable model (reported as VAF 0)"),
+        "n_boot": str(boot["full"]["n_boot"]),
+        "n_runaway_full": str(boot["full"]["n_runaway"]),
+        "n_unstable_full": str(boot["full"]["n_unstable"]),
+        "n_runaway_selected": str(boot["selected"]["n_runaway"]),
+        "se_boot_min": f"{rel_boot.min():.1f}", "se_boot_max": f"{rel_boot.max():.1f}",
+        "se_jac_min": f"{rel_jac.min():.2f}", "se_jac_max": f"{rel_jac.max():.2f}",
+        "ratio_sel_min": f"{ratio.loc['selected'].min():.0f}", "ratio_sel_max": f"{ratio.loc['selected'].max():.0f}",
+        "ratio_full_min": f"{ratio.loc['full'].min():.0f}", "ratio_full_max": f"{ratio.loc['full'].max():.0f}",
+        "ortho_better": str(better or "none"), "ortho_worse": str(worse or "none"),
+        "fit_wall_s": f"{ch.fit_wall_s:.1f}",
+    }
+    assert set(out) == set(_NUMBER_KEYS)
+    return out
+
+
+def glue_numbers(numbers: dict) -> dict:
+    """Glue every entry of ``numbers`` (myst-nb, ``display=False``) for ``{glue:text}`` in the prose.
+
+    Parameters
+    ----------
+    numbers : dict of str -> str
+        Name -> formatted value.
+
+    Returns
+    -------
+    dict
+        ``numbers``, unchanged.
+    """
+    from myst_nb import glue  # deferred: only an executing notebook glues
+
+    for key, value in numbers.items():
+        glue(key, value, display=False)
+    return numbers
+
+
+def missing_admonition(missing, consequence: str = "The measured-data sections below show a short "
+                                                     "'needs run' note instead of their tables and figures."):
+    """The chapter's one missing-data note (HTML admonition), or None when nothing is missing.
+
+    Parameters
+    ----------
+    missing : list of int
+        Runs not found.
+    consequence : str
+        What the page shows without them.
+
+    Returns
+    -------
+    IPython.display.HTML or None
+    """
+    if not missing:
+        return None
+    from IPython.display import HTML  # deferred: only notebooks display it
+
+    from bikeid_core import config
+    from bikeid_core.report.missing import admonition
+
+    return HTML(admonition(missing, consequence, config.data_dir(),
+                           "Run <code>make data</code> or set <code>BIKEID_DATA_DIR</code>."))
+
+
+@needs_data
+def figure_steer_fit(ch: Chapter):
+    """Fig 4-9: measured, FIR and selected-model steer angle, a 20 s window (axes)."""
+    from bikeid_core.plotting import fit as fplot
+
+    y_sel = simulate_steer(ch.problem, ch.selected.gains)
+    return fplot.plot_steer_fit(ch.identified.t, ch.identified.steer, ch.identified.steer_fir, y_sel,
+                                window=(10, 30))
+
+
+@needs_data
+def figure_impulse(ch: Chapter):
+    """Fig 4-10: FIR impulse response beside the full and selected models (axes)."""
+    from bikeid_core.plotting import fit as fplot
+
+    model = ch.identified.model
+    causal = model.lags >= 0
+    n_imp = int(causal.sum())
+    resp = {"8 gains": impulse_response(ch.problem, ch.full.gains, n_imp)[:, :2],
+            "4 gains (selected)": impulse_response(ch.problem, ch.selected.gains, n_imp)[:, :2]}
+    return fplot.plot_impulse(model.lags[causal] / model.fs, model.g[causal], resp)
+
+
+@needs_data
+def figure_covariances(ch: Chapter, name: str = "tau0"):
+    """Figs 4-11, 4-12: normalised covariances along a reduction sequence (axes)."""
+    from bikeid_core.plotting import fit as fplot
+
+    return fplot.plot_covariances(*normalised_covariances(ch.sequence(name)))
+
+
+@needs_data
+def figure_contributions(ch: Chapter):
+    """Fig 4-15: impulse response and per-gain torque contributions of the selected model (axes)."""
+    from bikeid_core.plotting import fit as fplot
+
+    c = ch.contributions
+    return fplot.plot_contributions(c["t"], c["roll"], c["steer"], c["contributions"])
+
+
+@needs_data
+def figure_reduction_vaf(ch: Chapter):
+    """VAF versus number of parameters, greedy and orthogonal reduction (axes)."""
+    from bikeid_core.plotting import fit as fplot
+
+    return fplot.plot_reduction_vaf(reduction_vaf_curves(ch.sequence("tau0"), ch.fits["orthogonal"]))
+
+
+def results_record(ch, known: dict, errata: list, runs, other: dict) -> dict:
+    """``results/parametric_fitting.json``: the run's headline numbers, errata, runs found, other runs.
+
+    Parameters
+    ----------
+    ch : Chapter or Unavailable
+    known : dict
+        :func:`known_truth_check`.
+    errata : list of dict
+        ``errata.for_chapter("parametric_fitting")``.
+    runs : iterable of int
+        Runs found.
+    other : dict
+        :func:`fit_other_runs`.
+
+    Returns
+    -------
+    dict
+    """
+    out = {"errata": errata, "runs": sorted(runs)}
+    if not isinstance(ch, Unavailable):
+        out["105"] = chapter_results(ch.problem, ch.fits, variants=ch.variants,
+                                     H_fw_virtual_power=ch.H_fw_virtual_power, eigenvalues=ch.eigenvalues,
+                                     delays=ch.delays, known_truth={"true": KNOWN_TRUTH_GAINS,
+                                                                    "fitted": known["best"].gains},
+                                     timings={"chapter_fit_wall": ch.fit_wall_s})
+    out.update(other["results"])
+    return out
+
+
+def errata_table(records: list) -> pd.DataFrame:
+    """The chapter's errata records (``errata.for_chapter``) as a table.
+
+    Parameters
+    ----------
+    records : list of dict
+        Records with ``id, location, printed, used, status, evidence``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``id``; columns ``location``, ``printed``, ``used``, ``status``, ``evidence``.
+
+    Examples
+    --------
+    >>> errata_table([{"id": "x", "location": "eq 1", "printed": "a", "used": "b", "status": "confirmed",
+    ...                "evidence": "e"}]).shape
+    (1, 5)
+    """
+    cols = ["location", "printed", "used", "status", "evidence"]
+    return pd.DataFrame([{k: r.get(k) for k in ["id"] + cols} for r in records]).set_index("id")

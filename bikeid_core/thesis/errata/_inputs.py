@@ -13,11 +13,11 @@ def _multisine():
 
 @functools.lru_cache(maxsize=1)
 def _problem105():
-    """``fit.problem_from_run(105)`` (FIR target of run 105), computed once."""
-    from bikeid_core.ident import fit
+    """``ident.problem.problem_from_run(105)`` (FIR target of run 105), computed once."""
+    from bikeid_core.ident.problem import problem_from_run
 
     _run(105)  # a missing run raises FileNotFoundError here
-    return fit.problem_from_run(105)
+    return problem_from_run(105)
 
 
 def _run(run_id: int):

@@ -5,24 +5,25 @@ import math
 
 import numpy as np
 
-from bikeid_core.thesis.errata.registry import Evidence, erratum
 import bikeid_core.thesis.errata._inputs as _inputs
+from bikeid_core.thesis import printed
+from bikeid_core.thesis.errata.registry import Evidence, erratum
 
 
 
 def _table_4_1_gains(key: str, row: int) -> np.ndarray:
     """Gains (GAIN_NAMES order, blanks = 0) of a printed Table 4-1 row of run 105."""
-    from bikeid_core.ident import fit
     from bikeid_core.models.rider import GAIN_NAMES
+    from bikeid_core.thesis import printed
 
-    gains = fit.TABLE_4_1[105][key][row][0]
+    gains = printed.TABLE_4_1[105][key][row][0]
     return np.array([0.0 if gains[n] is None else float(gains[n]) for n in GAIN_NAMES])
 
 
 @erratum(id="eq-2-17-zeta-fit", location="eq 2-17 (used in Table 4-1)", chapter="parametric_fitting",
          printed="zeta = sqrt(2)", used="zeta = 1/sqrt(2) (RiderID riderfunc.m)", needs_data=True)
 def _zeta_fit():
-    from bikeid_core.ident import fit
+    from bikeid_core.ident import output_error as fit
     from bikeid_core.models import rider
 
     problem = _inputs._problem105()
@@ -44,7 +45,7 @@ def _zeta_fit():
          printed="removing k_phi_p (tau=0, 4 -> 3 gains) or k_delta_dd (Pade, 5 -> 4) makes the loop unstable, VAF 0",
          used="stable reduced models exist for the same free sets", needs_data=True)
 def _failing_steps():
-    from bikeid_core.ident import fit
+    from bikeid_core.ident import output_error as fit
     from bikeid_core.models.rider import GAIN_NAMES
 
     problem = _inputs._problem105()
@@ -70,7 +71,7 @@ def _failing_steps():
          used="pure delays up to the delay margin keep the loop stable; the exact 6-sample delay fits as well as "
               "the Pade model", needs_data=True)
 def _delay_destabilises():
-    from bikeid_core.ident import fit
+    from bikeid_core.ident import output_error as fit
 
     problem = _inputs._problem105()
     g = _table_4_1_gains("tau0", 0)

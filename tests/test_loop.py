@@ -98,6 +98,7 @@ def test_table_4_2_not_reproduced_with_printed_zeta(davis):
     assert p.real.max() > 0  # zeta = sqrt(2) makes the 3.2 m/s loop unstable
 
 
+@pytest.mark.filterwarnings("ignore::bikeid_core.models.loop.UnstableSimulationWarning")  # FULL grows slowly
 def test_simulate_matches_dlsim_and_forced_response(davis):
     rm = RiderModel(FULL)
     fs = 200.0

@@ -20,6 +20,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from bikeid_core import validate
+from bikeid_core.data import runs as data
+from bikeid_core.ident import fir
 from bikeid_core.models import external, loop, whipple
 from bikeid_core.models.rider import GAIN_NAMES, OMEGA_C, TAU_D_PRINTED, ZETA
 from bikeid_core.models.statespace import HOLDS
@@ -309,10 +311,6 @@ def problem_from_run(run_id: int = 105, *, delay: str = "none", H_fw="thesis", h
     >>> p.n_samples, round(p.v, 2)                      # doctest: +SKIP
     (11747, 3.17)
     """
-    # deferred: the data layer (file loading, pre-processing) is only needed for measured runs
-    from bikeid_core.data import runs as data
-    from bikeid_core.ident import fir
-
     run = data.load_run(run_id, data_dir)
     pre = data.preprocess(run)
     return problem_from_fir(fir.identify_run(pre), run.parameters, speed=pre.mean_speed, delay=delay,

@@ -416,7 +416,7 @@ def simulate(sys, w, fs: float) -> np.ndarray:
     >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
     >>> from bikeid_core.models.rider import RiderGains, RiderModel
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
-    >>> G = closed_loop(bike, 5.0, RiderModel(RiderGains(k_phi_p=50.0, k_phi_d=40.0)), H_FW_THESIS)
+    >>> G = closed_loop(bike, 5.0, RiderModel(RiderGains()), H_FW_THESIS)   # self-stable at 5 m/s
     >>> simulate(G, np.zeros(100), 200.0).shape
     (100, 3)
     """

@@ -9,7 +9,12 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from bikeid_core.ident.problem import FitProblem, FitResult
+from bikeid_core.data import runs as data
+from bikeid_core.ident import fir
+from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, best_of_seeds, synthetic_problem
+from bikeid_core.ident.problem import FitProblem, FitResult, problem_from_fir
+from bikeid_core.report.missing import is_missing
+from bikeid_core.report.parametric_fitting import REDUCED_FREE
 from bikeid_core.ident.uncertainty import (correlation, covariance_hessian, covariance_jacobian,
                                            covariance_printed, hessian, standard_errors)
 
@@ -129,16 +134,8 @@ def appendix_fits(run105, seeds=(0, 1, 2)) -> dict:
         ``problems`` and ``fits`` (dicts keyed :data:`SIMULATED`, :data:`RUN_105`),
         ``table`` (pandas.DataFrame: the free gains and VAF per fit).
     """
-    from bikeid_core.ident import fir
-    from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, best_of_seeds, synthetic_problem
-    from bikeid_core.ident.problem import problem_from_fir
-    from bikeid_core.report.missing import is_missing
-    from bikeid_core.report.parametric_fitting import REDUCED_FREE
-
     problems = {SIMULATED: synthetic_problem(KNOWN_TRUTH_GAINS, noise="white", noise_level=0.05, noise_seed=1)}
     if not is_missing(run105):
-        from bikeid_core.data import runs as data  # deferred: measured data only
-
         pre = data.preprocess(run105)
         problems[RUN_105] = problem_from_fir(fir.identify_run(pre), run105.parameters, speed=pre.mean_speed)
     fits = {name: best_of_seeds(prob, REDUCED_FREE, seeds=seeds, n_candidates=1500)[0]

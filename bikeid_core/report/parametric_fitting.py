@@ -40,10 +40,15 @@ from bikeid_core.ident.uncertainty import (block_bootstrap, covariance_jacobian,
                                            normalised_covariance, standard_errors)
 from bikeid_core.models import rider, whipple
 from bikeid_core.models.rider import GAIN_NAMES
+from bikeid_core.data import runs as data
 from bikeid_core.ident import fir
+from bikeid_core.ident.known_truth import best_of_seeds
 from bikeid_core.ident.problem import problem_from_fir
+from bikeid_core.ident.reduction import identify_reduced
 from bikeid_core.models import external
-from bikeid_core.report.missing import Unavailable, needs_data
+from bikeid_core.plotting import fit as fplot
+from bikeid_core import config
+from bikeid_core.report.missing import Unavailable, admonition, needs_data
 from bikeid_core.thesis import printed
 
 __all__ = [
@@ -950,7 +955,7 @@ def chapter_results(problem: FitProblem, chapter: dict, *, variants: dict, H_fw_
         Keys ``sequences``, ``selected``, ``selected_pade``, ``selected_exact_delay``,
         ``eigenvalues`` ([re, im] pairs), ``seed_fits``, ``variants``, ``H_fw_used``,
         ``H_fw_virtual_power``, ``zeta``, ``hold``, ``std_errors``
-        (:func:`bikeid_core.ident.standard_error_summary`), ``delay_margin_s``,
+        (:func:`standard_error_summary`), ``settings`` (the fitted problem's H_fw, zeta, delay, hold...), ``delay_margin_s``,
         ``orthogonal``, ``timings_s`` and ``known_truth``.
 
     Examples
@@ -958,8 +963,6 @@ def chapter_results(problem: FitProblem, chapter: dict, *, variants: dict, H_fw_
     >>> r = chapter_results(problem, chapter, variants=var_fits, H_fw_virtual_power=H_vp,
     ...                     eigenvalues=lam_sel, delays=delays)   # doctest: +SKIP
     """
-    from bikeid_core.models import loop
-    from bikeid_core.models import rider
     seqs, sel = chapter["sequences"], chapter["selected"]
     full, r_sel = seqs["tau0"][0], seqs["tau0"][sel["tau0"]]
     return {
@@ -1101,8 +1104,6 @@ def analyse_run(run, *, seeds=(0, 1, 2), n_boot: int = 20) -> Chapter:
     -------
     Chapter
     """
-    from bikeid_core.data import runs as data  # deferred: measured data only
-
     pre = data.preprocess(run)
     identified = fir.identify_run(pre)
     problem = problem_from_fir(identified, run.parameters, speed=pre.mean_speed)
@@ -1132,8 +1133,6 @@ def known_truth_check(seeds=(0, 1, 2)) -> dict:
         ``problem``, ``best`` (FitResult), ``fits`` (one per seed), ``table``
         (:func:`known_truth_table`) and ``vafs`` (str, the seeds' VAFs).
     """
-    from bikeid_core.ident.known_truth import best_of_seeds
-
     p = synthetic_problem(KNOWN_TRUTH_GAINS, noise="lowpass", noise_level=0.1, noise_seed=11)
     best, fits = best_of_seeds(p, REDUCED_FREE, seeds=seeds, n_candidates=1000, n_evaluate=10)
     return {"problem": p, "best": best, "fits": fits, "table": known_truth_table(best, KNOWN_TRUTH_GAINS),
@@ -1169,9 +1168,6 @@ def fit_other_runs(runs: dict) -> dict:
         them, transposed, stacked by run), ``results``
         ({str(run id): JSON-ready sequences and selected step}) and ``found`` (list of ids).
     """
-    from bikeid_core.data import runs as data  # deferred: measured data only
-    from bikeid_core.ident.reduction import identify_reduced
-
     found = [rid for rid in sorted(runs) if rid != 105 and rid in printed.TABLE_4_1]
     tables, results = {}, {}
     for rid in found:
@@ -1299,9 +1295,6 @@ def missing_admonition(missing, consequence: str = "The measured-data sections b
         return None
     from IPython.display import HTML  # deferred: only notebooks display it
 
-    from bikeid_core import config
-    from bikeid_core.report.missing import admonition
-
     return HTML(admonition(missing, consequence, config.data_dir(),
                            "Run <code>make data</code> or set <code>BIKEID_DATA_DIR</code>."))
 
@@ -1309,8 +1302,6 @@ def missing_admonition(missing, consequence: str = "The measured-data sections b
 @needs_data
 def figure_steer_fit(ch: Chapter):
     """Fig 4-9: measured, FIR and selected-model steer angle, a 20 s window (axes)."""
-    from bikeid_core.plotting import fit as fplot
-
     y_sel = simulate_steer(ch.problem, ch.selected.gains)
     return fplot.plot_steer_fit(ch.identified.t, ch.identified.steer, ch.identified.steer_fir, y_sel,
                                 window=(10, 30))
@@ -1319,8 +1310,6 @@ def figure_steer_fit(ch: Chapter):
 @needs_data
 def figure_impulse(ch: Chapter):
     """Fig 4-10: FIR impulse response beside the full and selected models (axes)."""
-    from bikeid_core.plotting import fit as fplot
-
     model = ch.identified.model
     causal = model.lags >= 0
     n_imp = int(causal.sum())
@@ -1332,16 +1321,12 @@ def figure_impulse(ch: Chapter):
 @needs_data
 def figure_covariances(ch: Chapter, name: str = "tau0"):
     """Figs 4-11, 4-12: normalised covariances along a reduction sequence (axes)."""
-    from bikeid_core.plotting import fit as fplot
-
     return fplot.plot_covariances(*normalised_covariances(ch.sequence(name)))
 
 
 @needs_data
 def figure_contributions(ch: Chapter):
     """Fig 4-15: impulse response and per-gain torque contributions of the selected model (axes)."""
-    from bikeid_core.plotting import fit as fplot
-
     c = ch.contributions
     return fplot.plot_contributions(c["t"], c["roll"], c["steer"], c["contributions"])
 
@@ -1349,8 +1334,6 @@ def figure_contributions(ch: Chapter):
 @needs_data
 def figure_reduction_vaf(ch: Chapter):
     """VAF versus number of parameters, greedy and orthogonal reduction (axes)."""
-    from bikeid_core.plotting import fit as fplot
-
     return fplot.plot_reduction_vaf(reduction_vaf_curves(ch.sequence("tau0"), ch.fits["orthogonal"]))
 
 

@@ -74,7 +74,7 @@ class FitProblem:
         Time-delay model: none, Pade approximation (eq 4-42) or an exact delay of
         ``round(tau_d fs)`` samples on the applied torque in discrete time.
     tau_d : float, optional
-        Time delay (s), used by ``"pade"`` and ``"exact"``; default 0.03.
+        Time delay (s), used by ``"pade"`` and ``"exact"``; default ``rider.TAU_D_PRINTED`` (eq 2-18).
     pade_order : int, optional
         Order of the Pade approximation, default 2 (eq 4-42).
     hold : {"foh", "zoh"}, optional
@@ -109,7 +109,7 @@ class FitProblem:
     omega_c: float = OMEGA_C
     zeta: float = ZETA
     delay: str = "none"
-    tau_d: float = 0.03
+    tau_d: float = TAU_D_PRINTED
     pade_order: int = 2
     hold: str = "foh"
 

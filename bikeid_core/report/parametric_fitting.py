@@ -24,9 +24,11 @@ they return it.
 """
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import dataclass
 
+import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 import scipy.signal
@@ -987,6 +989,20 @@ def chapter_results(problem: FitProblem, chapter: dict, *, variants: dict, H_fw_
 
 
 # ---------------------------------------------------------------------------- the chapter
+def _placeholder_figure(func):
+    """Like ``needs_data``, but draw an empty panel saying which run is missing (a captioned
+    figure cell must show a figure in the no-data build too)."""
+    @functools.wraps(func)
+    def wrapper(ch, *args, **kwargs):
+        if isinstance(ch, Unavailable):
+            _, ax = plt.subplots(figsize=(6, 1.5))
+            ax.text(0.5, 0.5, f"needs run {', '.join(str(r) for r in ch.missing)}", ha="center", va="center")
+            ax.set_axis_off()
+            return ax
+        return func(ch, *args, **kwargs)
+    return wrapper
+
+
 def step_with(sequence, n_free: int):
     """The step of a reduction sequence with ``n_free`` free gains (named access, no magic index).
 
@@ -1177,7 +1193,7 @@ def fit_other_runs(runs: dict) -> dict:
         tables[rid] = sequence_table(seq, printed.TABLE_4_1[rid]["tau0"])
         results[str(rid)] = {"sequences": {"tau0": [s.as_step() for s in seq]}, "selected": selected}
     table = (pd.concat({rid: t.T for rid, t in tables.items()}, names=["run"]) if tables
-             else pd.DataFrame({"note": ["only run 105 is in the data folder"]}))
+             else pd.DataFrame({"note": ["no other run of Table 4-1 is in the data folder"]}))
     return {"tables": tables, "table": table, "results": results, "found": found}
 
 
@@ -1299,7 +1315,7 @@ def missing_admonition(missing, consequence: str = "The measured-data sections b
                            "Run <code>make data</code> or set <code>BIKEID_DATA_DIR</code>."))
 
 
-@needs_data
+@_placeholder_figure
 def figure_steer_fit(ch: Chapter):
     """Fig 4-9: measured, FIR and selected-model steer angle, a 20 s window (axes)."""
     y_sel = simulate_steer(ch.problem, ch.selected.gains)
@@ -1307,7 +1323,7 @@ def figure_steer_fit(ch: Chapter):
                                 window=(10, 30))
 
 
-@needs_data
+@_placeholder_figure
 def figure_impulse(ch: Chapter):
     """Fig 4-10: FIR impulse response beside the full and selected models (axes)."""
     model = ch.identified.model
@@ -1318,20 +1334,20 @@ def figure_impulse(ch: Chapter):
     return fplot.plot_impulse(model.lags[causal] / model.fs, model.g[causal], resp)
 
 
-@needs_data
+@_placeholder_figure
 def figure_covariances(ch: Chapter, name: str = "tau0"):
     """Figs 4-11, 4-12: normalised covariances along a reduction sequence (axes)."""
     return fplot.plot_covariances(*normalised_covariances(ch.sequence(name)))
 
 
-@needs_data
+@_placeholder_figure
 def figure_contributions(ch: Chapter):
     """Fig 4-15: impulse response and per-gain torque contributions of the selected model (axes)."""
     c = ch.contributions
     return fplot.plot_contributions(c["t"], c["roll"], c["steer"], c["contributions"])
 
 
-@needs_data
+@_placeholder_figure
 def figure_reduction_vaf(ch: Chapter):
     """VAF versus number of parameters, greedy and orthogonal reduction (axes)."""
     return fplot.plot_reduction_vaf(reduction_vaf_curves(ch.sequence("tau0"), ch.fits["orthogonal"]))

@@ -113,11 +113,6 @@ TABLE_4_1 = {
     },
 }
 
-#: Thesis Table 4-1, the tau_d = 0 rows, by speed (m/s, as str): a list of
-#: ``(gains in GAIN_NAMES order, VAF in %)``; blank cells of the table are 0.
-#: Derived from :data:`TABLE_4_1`.
-
-
 #: Thesis Table 4-2: closed-loop eigenvalues (1/s) of the selected reduced rider models
 #: (tau_d = 0) by run id, as printed: the real pole, then one of each complex pair.
 TABLE_4_2_PRINTED = {105: [-22.76, -1.70 + 11.53j, -1.40 + 5.25j, -1.16 + 2.60j],

@@ -115,7 +115,10 @@ class FitProblem:
 
     def __post_init__(self):
         fs = validate.positive("fs", self.fs, "Hz")
-        v = validate.real("v", self.v, 0.0, None, lo_open=True, unit="m/s")
+        v = validate.real("v", self.v, unit="m/s")
+        if not v > 0:
+            raise ValueError(f"v must be in (0, inf) m/s, got {v}: a bicycle at standstill (or reversing) cannot "
+                             "be balanced by steering, so no rider gains stabilise it; pass the run's forward speed")
         H = validate.finite_array("H_fw", self.H_fw)
         if H.shape in ((2, 1), (1, 2)):
             H = H.reshape(2)

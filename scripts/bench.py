@@ -56,11 +56,12 @@ def bench_loop():
 
 def bench_fir():
     """Run 105 when the data directory holds it, else a synthetic record of its size."""
-    from bikeid_core.data import runs as data
+    from bikeid_core.data.loader import load_run
+    from bikeid_core.data.preprocess import preprocess
     from bikeid_core.report import fir_identification
 
     try:
-        pre = data.preprocess(data.load_run(105))
+        pre = preprocess(load_run(105))
     except FileNotFoundError:
         pre = None
     out = fir_identification.bench_fir(pre, repeat=7)
@@ -76,12 +77,12 @@ def bench_fir():
 
 def bench_fit():
     """The whole parametric-fitting chapter for run 105 (needs the data; limit 60 s)."""
-    from bikeid_core.data import runs as data
-    from bikeid_core.ident import fit
+    from bikeid_core.data.registry import available_runs
+    from bikeid_core.report import parametric_fitting
 
-    if 105 not in data.available_runs():
+    if 105 not in available_runs():
         return {"skipped: run 105 not in the data directory": float("nan")}
-    out = fit.bench_fit(105, print_result=False)
+    out = parametric_fitting.bench_fit(105, print_result=False)
     return {(f"{key} (s)" if key != "n_fits" else "fits (+ 2 x 20 bootstrap refits)"): value
             for key, value in out.items()}
 

@@ -227,7 +227,8 @@ def test_detect_pulses():
 
 def test_identify_run_entry_point():
     """identify_run: the signals other chapters use, consistent with each other."""
-    from bikeid_core.data import runs as data
+    from bikeid_core.data.loader import Run
+    from bikeid_core.data.preprocess import preprocess
 
     rng = np.random.default_rng(6)
     n, fs = 6000, 200.0
@@ -235,7 +236,7 @@ def test_identify_run_entry_point():
     h = np.exp(-np.arange(300) / 60.0) * np.sin(np.arange(300) / 25.0)
     roll = np.convolve(w, 0.3 * h)[:n] / fs + 1e-3 * rng.standard_normal(n)
     steer = np.convolve(w, h)[:n] / fs + 1e-3 * rng.standard_normal(n)
-    pre = data.preprocess(data._synthetic_run(w, fs=fs, roll=roll, steer=steer))
+    pre = preprocess(Run.from_arrays(w, fs=fs, roll=roll, steer=steer))
     res = fir.identify_run(pre)
     assert res.w.shape == res.steer_fir.shape == res.roll_fir.shape == (pre.n_samples,)
     np.testing.assert_allclose(res.remnant_steer, pre.steer - res.steer_fir)
@@ -294,16 +295,17 @@ def test_nan_coefficients_and_signals_refused():
 def test_nan_force_from_preprocessing_is_refused_by_the_estimator():
     """``preprocess(..., n_drift=0)`` yields an all-NaN force (data layer); the FIR estimate
     refuses it with a message instead of passing NaN on."""
-    from bikeid_core.data import runs as data
+    from bikeid_core.data.loader import Run
+    from bikeid_core.data.preprocess import preprocess
 
     rng = np.random.default_rng(0)
     n = 6000
     w = _pulses(n, rng, spacing=1300, first=1500) + rng.standard_normal(n)
-    run = data._synthetic_run(w, fs=200.0, roll=1e-3 * rng.standard_normal(n), steer=1e-3 * rng.standard_normal(n))
+    run = Run.from_arrays(w, fs=200.0, roll=1e-3 * rng.standard_normal(n), steer=1e-3 * rng.standard_normal(n))
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
-            pre = data.preprocess(run, n_drift=0)
+            pre = preprocess(run, n_drift=0)
     except ValueError:
         pytest.skip("preprocess refuses n_drift=0 itself")
     if np.all(np.isfinite(pre.w)):

@@ -71,7 +71,8 @@ def test_compare_solvers_agrees_with_dense_and_rejects_bad_excerpt():
 
 
 def test_vaf_variants_and_run_summary():
-    from bikeid_core.data import runs as data
+    from bikeid_core.data.loader import Run
+    from bikeid_core.data.preprocess import preprocess
 
     rng = np.random.default_rng(6)
     n, fs = 6000, 200.0
@@ -79,7 +80,7 @@ def test_vaf_variants_and_run_summary():
     h = np.exp(-np.arange(300) / 60.0) * np.sin(np.arange(300) / 25.0)
     roll = np.convolve(w, 0.3 * h)[:n] / fs + 1e-3 * rng.standard_normal(n)
     steer = np.convolve(w, h)[:n] / fs + 1e-3 * rng.standard_normal(n)
-    pre = data.preprocess(data._synthetic_run(w, fs=fs, roll=roll, steer=steer))
+    pre = preprocess(Run.from_arrays(w, fs=fs, roll=roll, steer=steer))
     res = fir.identify_run(pre)
     vt = rep.vaf_variants(pre, res)
     assert vt.shape == (6, 2)

@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 
 from bikeid_core import config
-from bikeid_core.data import runs as data
+from bikeid_core.data.loader import load_run
+from bikeid_core.data.preprocess import preprocess
 from bikeid_core.ident import fir
 
 
@@ -57,7 +58,7 @@ def test_run105_vaf_recomputed_from_stored_coefficients(chapter_results):
     """The stored g and VAF agree with a fresh simulation on the measured data."""
     r = _run105(chapter_results("fir_identification"))
     try:
-        pre = data.preprocess(data.load_run(105))
+        pre = preprocess(load_run(105))
     except FileNotFoundError:
         if config.require_data():
             raise

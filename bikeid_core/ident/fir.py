@@ -585,8 +585,9 @@ def identify_run(pre, lags=LAGS, method: str = "exact", cutoff_hz: float = CUTOF
 
     Examples
     --------
-    >>> from bikeid_core.data import runs as data; from bikeid_core.ident import fir  # doctest: +SKIP
-    >>> res = fir.identify_run(data.preprocess(data.load_run(105)))  # doctest: +SKIP
+    >>> from bikeid_core.data.loader import load_run
+    >>> from bikeid_core.data.preprocess import preprocess
+    >>> res = fir.identify_run(preprocess(load_run(105)))  # doctest: +SKIP
     >>> res.w.shape, res.steer_fir.shape                  # doctest: +SKIP
     ((11747,), (11747,))
     """

@@ -16,13 +16,17 @@ import numpy as np
 import pandas as pd
 
 from bikeid_core import config, validate
-from bikeid_core.data import runs as data
+from bikeid_core.data.loader import load_run
+from bikeid_core.data.preprocess import preprocess
 from bikeid_core.design.fisher import check_sensitivities, design_information, line_sensitivities
 from bikeid_core.design.noise import NoiseModel, noise_model_from_run, noise_model_from_signals, white_noise_model
 from bikeid_core.design.reduced import ReducedModel, published_gains, reduced_models
 from bikeid_core.design.signals import Multisine
 from bikeid_core.design.simulation import SimulationResult
-from bikeid_core.ident import fir, fit
+from bikeid_core.ident import fir
+from bikeid_core.ident.output_error import fit_gains
+from bikeid_core.ident.problem import problem_from_run
+from bikeid_core.ident.reduction import identify_reduced
 from bikeid_core.models import symbolic
 from bikeid_core.models.rider import GAIN_NAMES
 from bikeid_core.models.whipple import WhippleModel, thesis_model
@@ -161,7 +165,7 @@ def chapter_inputs(run_id: int = 105, refit: str | None = "reduction") -> Chapte
     if refit not in ("reduction", "structure", None):
         raise ValueError(f"refit must be 'reduction', 'structure' or None, got {refit!r}")
     try:
-        run = data.load_run(run_id)
+        run = load_run(run_id)
     except FileNotFoundError as exc:
         if config.require_data():
             raise
@@ -172,21 +176,21 @@ def chapter_inputs(run_id: int = 105, refit: str | None = "reduction") -> Chapte
                              models=reduced_models(), noise=white_noise_model(0.01, 0.05),
                              data_available=False, message=msg, pre=Unavailable([run_id]))
     bike = WhippleModel.from_parameters(run.parameters)
-    pre = data.preprocess(run)
+    pre = preprocess(run)
     identified = fir.identify_run(pre)
     noise = noise_model_from_run(pre, identified=identified)
     models = reduced_models()
     msg = ""
     if refit is not None:
-        problem = fit.problem_from_run(run_id, identified=identified)
+        problem = problem_from_run(run_id, identified=identified)
         m = models[3.2]
         if refit == "reduction":
-            seq, selected = fit.identify_reduced(problem)
+            seq, selected = identify_reduced(problem)
             res = seq[selected]
             source = (f"our identification of run {run_id} (seeded fits, greedy reduction, selected "
                       f"step {selected}: VAF {res.vaf_fir:.2f} %)")
         else:
-            res = fit.fit_gains(problem, m.theta, free=m.free)
+            res = fit_gains(problem, m.theta, free=m.free)
             source = f"our refit to run {run_id} (thesis's selected structure, VAF {res.vaf_fir:.2f} %)"
         gains = {k: float(g) for k, g in zip(GAIN_NAMES, res.gains) if g != 0}
         models = reduced_models(gains, source_32=source, v_32=problem.v)

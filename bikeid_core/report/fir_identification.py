@@ -351,11 +351,12 @@ def vaf_variants(pre, res: fir.RunFIR):
 
     Examples
     --------
-    >>> from bikeid_core.data import runs as data
+    >>> from bikeid_core.data.loader import Run
+    >>> from bikeid_core.data.preprocess import preprocess
     >>> rng = np.random.default_rng(3); w = np.zeros(3600)
     >>> for s in (1200, 2200): w[s:s + 30] = -200.0 * np.hanning(30)
     >>> y = np.column_stack([np.convolve(w, np.exp(-np.arange(300) / 60.0))[:3600] * k for k in (1e-4, -2e-4)])
-    >>> pre = data.preprocess(data._synthetic_run(w + rng.standard_normal(3600), roll=y[:, 0], steer=y[:, 1]))
+    >>> pre = preprocess(Run.from_arrays(w + rng.standard_normal(3600), roll=y[:, 0], steer=y[:, 1]))
     >>> vaf_variants(pre, fir.identify_run(pre)).shape
     (6, 2)
     """
@@ -771,7 +772,7 @@ def missing_admonition(missing, consequence: str = "Figures and tables below cov
     Parameters
     ----------
     missing : list of int
-        Runs not found (``data.load_runs()[1]``).
+        Runs not found (``load_runs()[1]``).
     consequence : str
         What the page shows without them.
 

@@ -5,32 +5,32 @@ import math
 
 import numpy as np
 
-from bikeid_core.thesis.errata.registry import Evidence, erratum
 import bikeid_core.thesis.errata._inputs as _inputs
+from bikeid_core.thesis.errata.registry import Evidence, erratum
 
 
 
 def _table_4_1_gains(key: str, row: int) -> np.ndarray:
     """Gains (GAIN_NAMES order, blanks = 0) of a printed Table 4-1 row of run 105."""
-    from bikeid_core.ident import fit
     from bikeid_core.models.rider import GAIN_NAMES
+    from bikeid_core.thesis import printed
 
-    gains = fit.TABLE_4_1[105][key][row][0]
+    gains = printed.TABLE_4_1[105][key][row][0]
     return np.array([0.0 if gains[n] is None else float(gains[n]) for n in GAIN_NAMES])
 
 
 @erratum(id="eq-2-17-zeta-fit", location="eq 2-17 (used in Table 4-1)", chapter="parametric_fitting",
          printed="zeta = sqrt(2)", used="zeta = 1/sqrt(2) (RiderID riderfunc.m)", needs_data=True)
 def _zeta_fit():
-    from bikeid_core.ident import fit
+    from bikeid_core.ident.output_error import closed_loop_poles, fit_gains
     from bikeid_core.models import rider
 
     problem = _inputs._problem105()
     g_41 = _table_4_1_gains("tau0", 0)
-    r = fit.fit_gains(problem, g_41)
+    r = fit_gains(problem, g_41)
     nz = g_41 != 0
     dev = float(np.max(np.abs(r.gains[nz] / g_41[nz] - 1)))
-    growth_printed = float(fit.closed_loop_poles(problem.with_(zeta=rider.ZETA_PRINTED), g_41).real.max())
+    growth_printed = float(closed_loop_poles(problem.with_(zeta=rider.ZETA_PRINTED), g_41).real.max())
     return Evidence(dev < 0.02 and growth_printed > 0,
                     f"refitting the 8 gains to run 105 from Table 4-1 with zeta = 1/sqrt2 moves them by at most "
                     f"{100 * dev:.2f} % (VAF {r.vaf_fir:.2f} %, Table 4-1: 97.56 %): Table 4-1 is the optimum for "
@@ -44,17 +44,17 @@ def _zeta_fit():
          printed="removing k_phi_p (tau=0, 4 -> 3 gains) or k_delta_dd (Pade, 5 -> 4) makes the loop unstable, VAF 0",
          used="stable reduced models exist for the same free sets", needs_data=True)
 def _failing_steps():
-    from bikeid_core.ident import fit
+    from bikeid_core.ident.output_error import closed_loop_poles, fit_gains, initial_gains
     from bikeid_core.models.rider import GAIN_NAMES
 
     problem = _inputs._problem105()
     g_fail = _table_4_1_gains("tau0", -1)
     g_fail_pade = _table_4_1_gains("pade", -1)
-    growth = float(fit.closed_loop_poles(problem, g_fail).real.max())
-    growth_pade = float(fit.closed_loop_poles(problem.with_(delay="pade"), g_fail_pade).real.max())
+    growth = float(closed_loop_poles(problem, g_fail).real.max())
+    growth_pade = float(closed_loop_poles(problem.with_(delay="pade"), g_fail_pade).real.max())
     free = tuple(n for n, g in zip(GAIN_NAMES, g_fail) if g != 0)
-    r = fit.fit_gains(problem, fit.initial_gains(problem, seed=0, free=free), free)
-    growth_refit = float(fit.closed_loop_poles(problem, r.gains).real.max())
+    r = fit_gains(problem, initial_gains(problem, seed=0, free=free), free)
+    growth_refit = float(closed_loop_poles(problem, r.gains).real.max())
     return Evidence(growth > 0 and growth_refit < 0 and r.vaf_fir > 50,
                     f"the printed gains of the failing rows are unstable (growth {growth:.3f} 1/s at tau = 0, "
                     f"{growth_pade:.3f} 1/s with Padé), but a fit of the same three free gains {list(free)} from a "
@@ -70,12 +70,12 @@ def _failing_steps():
          used="pure delays up to the delay margin keep the loop stable; the exact 6-sample delay fits as well as "
               "the Pade model", needs_data=True)
 def _delay_destabilises():
-    from bikeid_core.ident import fit
+    from bikeid_core.ident.output_error import closed_loop_poles, delay_margin
 
     problem = _inputs._problem105()
     g = _table_4_1_gains("tau0", 0)
-    dm = float(fit.delay_margin(problem, g)["delay_margin_s"])
-    tiny = float(fit.closed_loop_poles(problem.with_(delay="pade", tau_d=1e-6), g).real.max())
+    dm = float(delay_margin(problem, g)["delay_margin_s"])
+    tiny = float(closed_loop_poles(problem.with_(delay="pade", tau_d=1e-6), g).real.max())
     return Evidence(dm > 1e-3 and tiny < 0,
                     f"run 105 loop with the 8 Table 4-1 gains (tau_d = 0): delay margin {1e3 * dm:.1f} ms; with "
                     f"tau_d = 1e-6 s (Padé) max Re = {tiny:.3f} 1/s (stable)",

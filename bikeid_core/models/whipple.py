@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from bikeid_core import validate
 from bikeid_core.thesis import printed
 
 __all__ = [
@@ -39,17 +40,13 @@ __all__ = [
     "WhippleModel",
     "heading_and_path",
     "lateral_acceleration",
-    "MEIJAARD_2007_SPEEDS",
     "THESIS_MATRICES",
     "thesis_model",
-    "matrices_vs_reference",
 ]
 
-#: Weave and capsize speeds of the benchmark bicycle published by Meijaard et al. (2007), m/s.
-MEIJAARD_2007_SPEEDS = {"weave speed v_w": 4.292382, "capsize speed v_c": 6.024262}
-
 #: Bicycle+rider matrices of the Davis bicycle as printed in thesis section 3-1-2
-#: (M kg m^2, C1 kg m, K0 kg m, K2 kg).
+#: (M kg m^2, C1 kg m, K0 kg m, K2 kg): the printed values are the *model input* of
+#: :func:`thesis_model` (the alternative bicycle when run 105 is not available).
 THESIS_MATRICES = printed.MATRICES_3_1_2
 
 #: Meijaard et al. (2007) benchmark parameter names (SI units: m, rad, kg, kg m^2, m/s^2).
@@ -65,11 +62,17 @@ INPUT_NAMES = ("T_phi", "T_delta")
 #: Output names of :meth:`WhippleModel.state_space` (rad).
 OUTPUT_NAMES = ("phi", "delta")
 
-# parameters that must be strictly positive (lengths, masses, principal inertias, gravity)
-_POSITIVE = (
-    "w", "g", "rR", "rF", "mR", "mB", "mH", "mF",
-    "IRxx", "IRyy", "IBxx", "IByy", "IBzz", "IFxx", "IFyy", "IHxx", "IHyy", "IHzz",
-)
+# physically plausible ranges (open below) of the parameters that must be positive: a value
+# outside is a unit or typing mistake (a mass in grams, a length in mm), not a bicycle
+_RANGES = {
+    "w": (0.0, 10.0, "wheelbase, m"), "g": (0.0, 100.0, "gravity, m/s^2"),
+    "rR": (0.0, 5.0, "rear wheel radius, m"), "rF": (0.0, 5.0, "front wheel radius, m"),
+    **{m: (0.0, 1000.0, "mass, kg") for m in ("mR", "mB", "mH", "mF")},
+    **{i: (0.0, 1000.0, "inertia, kg m^2") for i in ("IRxx", "IRyy", "IBxx", "IByy", "IBzz",
+                                                    "IFxx", "IFyy", "IHxx", "IHyy", "IHzz")},
+    "c": (None, None, "trail, m"), "lam": (None, None, "steer axis tilt, rad"),
+    "IBxz": (None, None, "product of inertia, kg m^2"), "IHxz": (None, None, "product of inertia, kg m^2"),
+}
 
 
 def benchmark_parameters() -> dict[str, float]:
@@ -123,20 +126,27 @@ def validate_parameters(par: dict) -> dict[str, float]:
 
     Raises
     ------
+    TypeError
+        Naming the parameter when its value is not a real scalar (text such as
+        ``"85"``, a vector, a bool).
     ValueError
         Naming the culprit when a parameter is missing, non-finite or
-        non-physical (non-positive mass, inertia, radius, wheelbase or gravity;
-        steer axis tilt outside (-pi/2, pi/2); a body inertia tensor that is
-        not positive definite).
+        non-physical (mass, inertia, radius, wheelbase or gravity not positive or
+        absurdly large -- masses and inertias above 1000, radii above 5 m, a wheelbase
+        above 10 m, g above 100 m/s^2; steer axis tilt outside (-pi/2, pi/2); a body
+        inertia tensor that is not positive definite).
 
     Examples
     --------
     >>> p = validate_parameters(benchmark_parameters())
-    >>> bad = dict(p, mB=-1.0)
-    >>> validate_parameters(bad)
+    >>> validate_parameters(dict(p, mB=-1.0))
     Traceback (most recent call last):
     ...
-    ValueError: parameter 'mB' must be > 0 (mass, inertia, length or gravity), got -1.0
+    ValueError: parameter 'mB' (mass, kg) must be in (0.0, 1000.0], got -1.0
+    >>> validate_parameters(dict(p, w="1.02"))
+    Traceback (most recent call last):
+    ...
+    TypeError: parameter 'w' (wheelbase, m) must be a real number, got str '1.02'
     """
     if not isinstance(par, dict):
         raise ValueError(f"par must be a dict of Meijaard parameters, got {type(par).__name__}")
@@ -145,19 +155,9 @@ def validate_parameters(par: dict) -> dict[str, float]:
         raise ValueError(f"parameter dict lacks {missing}; Meijaard names needed: {PARAMETER_NAMES}")
     out = {}
     for name in PARAMETER_NAMES:
-        value = par[name]
-        value = getattr(value, "nominal_value", value)
-        try:
-            value = float(value)
-        except (TypeError, ValueError):
-            raise ValueError(f"parameter {name!r} must be a real number, got {par[name]!r}") from None
-        if not math.isfinite(value):
-            raise ValueError(f"parameter {name!r} must be finite, got {value}")
-        out[name] = value
-    for name in _POSITIVE:
-        if out[name] <= 0.0:
-            raise ValueError(
-                f"parameter {name!r} must be > 0 (mass, inertia, length or gravity), got {out[name]}")
+        value = getattr(par[name], "nominal_value", par[name])
+        lo, hi, what = _RANGES.get(name, (None, None, "m"))
+        out[name] = validate.real(f"parameter {name!r} ({what})", value, lo, hi, lo_open=lo is not None)
     if not -math.pi / 2 < out["lam"] < math.pi / 2:
         raise ValueError(f"parameter 'lam' (steer axis tilt, rad) must lie in (-pi/2, pi/2), got {out['lam']}")
     for body in ("B", "H"):
@@ -674,53 +674,6 @@ def thesis_model(g: float = 9.81) -> "WhippleModel":
     131.5085
     """
     return WhippleModel(*(np.array(THESIS_MATRICES[k]) for k in ("M", "C1", "K0", "K2")), g=g)
-
-
-def matrices_vs_reference(matrices: dict, reference: dict | None = None) -> "pd.DataFrame":
-    """Entries of several sets of ``M, C1, K0, K2`` next to the printed ones.
-
-    Parameters
-    ----------
-    matrices : dict of str to dict
-        ``{label: {"M": (2, 2), "C1": (2, 2), "K0": (2, 2), "K2": (2, 2)}}``, e.g. one
-        set per run (units as in :class:`WhippleModel`). A :class:`WhippleModel` may be
-        given instead of the inner dict.
-    reference : dict, optional
-        Reference matrices by name; default :data:`THESIS_MATRICES` (thesis section 3-1-2).
-
-    Returns
-    -------
-    pandas.DataFrame
-        One row per entry (index ``"M[phi,delta]"`` etc.); column ``thesis`` and, per label,
-        ``<label>``, ``<label> − thesis`` and ``rel. diff <label>`` (relative difference
-        ``(ours - thesis) / |thesis|``, NaN where the printed entry is 0). Built with
-        :func:`bikeid_core.report.tables.matrix_side_by_side`.
-
-    Examples
-    --------
-    >>> t = matrices_vs_reference({"printed": thesis_model()})
-    >>> t.shape, float(t["rel. diff printed"].abs().max())
-    ((16, 4), 0.0)
-    """
-    import pandas as pd
-
-    from bikeid_core.report.tables import matrix_side_by_side
-
-    reference = THESIS_MATRICES if reference is None else reference
-    out = None
-    for label, mats in matrices.items():
-        if isinstance(mats, WhippleModel):
-            mats = {k: getattr(mats, k) for k in reference}
-        t = matrix_side_by_side({k: mats[k] for k in reference}, reference)
-        if out is None:
-            out = pd.DataFrame({"thesis": t["thesis"]})
-        out[label] = t["ours"]
-        out[f"{label} − thesis"] = t["difference"]
-        out[f"rel. diff {label}"] = t["relative"]
-    if out is None:
-        t = matrix_side_by_side(reference, reference)
-        out = pd.DataFrame({"thesis": t["thesis"]})
-    return out
 
 
 def _check_speed(v) -> float:

@@ -142,7 +142,92 @@ TABLE_4_2 = {run: np.array([p[0]] + [z for q in p[1:] for z in (q.conjugate(), q
 
 # ============================================================ appendices A, C, E
 
-# (section kept apart for appendix A, C, E additions)
+# --- Appendix A: the van Lunteren-Stassen rider and the LQR rider
+#: §A-1: forward speed of all van Lunteren-Stassen experiments (km/h). Model input.
+V_LUNTEREN_STASSEN_KMH = 15.0
+
+#: Table A-1 (signs as corrected by the thesis): rider ``H(s) = K (1 + T s) exp(-tau s)``,
+#: gains K (rad/rad), lead times T (s), delays tau (s). Model input of the literature riders.
+TABLE_A1 = {
+    "1969": {"K_delta": 1.07, "T_delta": 0.15, "tau_delta": 0.16, "K_theta": 0.13, "T_theta": 1.6, "tau_theta": 0.09},
+    "1972": {"K_delta": 3.6, "T_delta": 0.0, "tau_delta": 0.074, "K_theta": 3.0, "T_theta": 0.052, "tau_theta": 0.026},
+}
+
+#: Table A-2 (signs as corrected by the thesis): roll-equation coefficients of eq A-1,
+#: m (kg m^2), c (N m s/rad), k (N m/rad). Model input of the literature bicycles.
+TABLE_A2 = {
+    "lunteren_stassen": {"m11": 109.0, "c11": 0.0, "k11": -940.0, "m12": 0.0, "c12": 104.2, "k12": 998.3,
+                         "m13": 23.9, "c13": 0.0, "k13": -162.0},
+    "stratos": {"m11": 87.92, "c11": 0.0, "k11": -806.9, "m12": 2.4, "c12": 164.6, "k12": 1306.0,
+                "m13": 15.74, "c13": 0.0, "k13": -117.5},
+}
+
+#: Table A-3: closed-loop poles (1/s, delays omitted), keyed ``"<bicycle>|<rider>"``.
+TABLE_A3 = {
+    "lunteren_stassen|1969": np.array([-23.9534, -1.2298, -0.7312], dtype=complex),
+    "lunteren_stassen|1972": np.array([-46.7246, -0.8706 + 3.4184j, -0.8706 - 3.4184j]),
+    "stratos|1969": np.array([-29.3204, -1.5918 + 1.6804j, -1.5918 - 1.6804j]),
+    "stratos|1972": np.array([-54.7641, -1.8941 + 4.7689j, -1.8941 - 4.7689j]),
+}
+
+#: §A-2: Batavus Stratos with leaning rider, q = [phi, delta, theta]: M0 (kg m^2), C1 (kg m,
+#: times v), K0 (kg m, times g), K2 (kg, times v^2). Model input of the Stratos/LQR rider.
+STRATOS_MATRICES_A2 = {
+    "M0": np.array([[87.92, 2.40, 15.74], [2.40, 0.72, 0.53], [15.74, 0.53, 4.62]]),
+    "C1": np.array([[-0.00, 39.50, 0.00], [-0.49, 2.41, 0.00], [-0.00, 6.18, 0.00]]),
+    "K0": np.array([[-82.25, -2.72, -11.98], [-2.72, -0.99, 1.52], [-11.98, 1.52, -12.87]]),
+    "K2": np.array([[-0.00, 76.74, 0.00], [-0.00, 2.63, 0.00], [-0.00, 11.06, 0.00]]),
+}
+
+#: Fig A-2 caption: crossover frequency (rad/s) and slope of |L| at crossover (-).
+FIG_A2_OMEGA_C = 5.8
+FIG_A2_SLOPE = -2.0
+
+#: Eq A-14: velocity jump [phi_dot, delta_dot, theta_dot] (rad/s) after a unit lean-torque impulse.
+EQ_A14_QDOT = np.array([-0.0980, -0.0875, 0.5606])
+
+#: Text after eq A-15: rider torques per unit error at omega = 0, printed as "T_delta/e" (N/rad)
+#: and "T_phi/e" (N m/rad; the lean torque T_theta is meant).
+EQ_A15_DC = {"T_delta": -30.5432, "T_theta": 267.5570}
+
+#: Eq A-19, A-20: LQR scales phi_max (rad), T_delta_max and T_theta_max (N m). Model input.
+EQ_A19_A20 = {"phi_max": 0.1, "T_delta_max": 2.0, "T_theta_max": 2.0}
+
+# --- Appendix C: double inverted pendulum on a cart
+#: Eq C-3, C-4: the printed mass and stiffness matrices for q = [u, phi, theta], as sympy
+#: expressions in m1, l1, m2, l2, g (text, parsed by :func:`bikeid_core.report.double_pendulum.printed_matrices`).
+EQ_C3_C4 = {
+    "M": [["m1 + m2", "l1*m1/2 + l1*m2 + l2*m2/2", "l2*m2/2"],
+          ["l1*m1/2 + l1*m2 + l2*m2/2", "l1**2*m1/3 + l1**2*m2 + l2**2*m2/3 + l1*l2*m2", "l2*m2*(3*l1 + 2*l2)/6"],
+          ["l2*m2/2", "l2*m2*(3*l1 + 2*l2)/6", "l2**2*m2/3"]],
+    "K": [["0", "0", "0"],
+          ["0", "-l1*g*m1/2 - g*m2*(2*l1 + l2)/2", "-l2*g*m2/2"],
+          ["0", "-l2*g*m2/2", "-l2*g*m2/2"]],
+}
+
+#: Eq C-12: the lean-LQR gains [phi_dot, theta_dot, phi, theta] (N m s/rad, N m/rad), for
+#: masses and lengths the thesis does not give.
+EQ_C12_K = np.array([-723.16, -328.71, -1680.4, -720.17])
+
+# --- Appendix E: human sensors and muscles
+#: §E-1-1 sensor models (van der Kooij et al. 1999): afferent firing rate per unit stimulus,
+#: numerator and denominator coefficients in s (highest power first), from the printed factored
+#: forms 5(s+4)/(s+20), 0.574 s(s+100)/((s+0.1)(s+0.033)), 90(s+0.1)/(s+0.2), 1, (s+0.01)/(s+0.1).
+#: Model input of the sensor models.
+SENSORS_E_1_1 = {
+    "muscle_spindle": ("muscle spindle", "position", (5.0, 20.0), (1.0, 20.0)),
+    "semicircular_canal": ("semicircular canal", "angular acceleration",
+                           tuple(0.574 * np.array([1.0, 100.0, 0.0])), tuple(np.polymul([1.0, 0.1], [1.0, 0.033]))),
+    "otolith": ("otolith", "specific force", (90.0, 9.0), (1.0, 0.2)),
+    "vision": ("vision", "distance head - visual scene", (1.0,), (1.0,)),
+    "tactile": ("tactile", "force", (1.0, 0.01), (1.0, 0.1)),
+}
+
+#: §E-1-1: total neural time delay (s).
+TAU_NEURAL_E = 0.100
+
+for _m in (*TABLE_A3.values(), *STRATOS_MATRICES_A2.values(), EQ_A14_QDOT, EQ_C12_K):
+    _m.setflags(write=False)
 
 
 # ============================================================ appendix D: covariance

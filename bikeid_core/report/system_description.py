@@ -1,0 +1,901 @@
+"""Chapter 2 (system description) side by side with the thesis: tables, checks and results.
+
+Everything here exists to *compare* the models of :mod:`bikeid_core.models` with what the
+thesis prints: the Davis bicycle matrices of §3-1-2, the rows of Table 4-1 that produced
+Table 4-2, the damping ratio of the neuromuscular lag (eq 2-17), the delay remark of
+§4-2-2. The printed values come from :mod:`bikeid_core.thesis.printed` (keyed by run id);
+the tables here are keyed by the speed as a string (``"3.2"``), derived from
+:data:`bikeid_core.thesis.printed.SPEED`, as in ``results/system_description.json``.
+
+Examples
+--------
+>>> sorted(TABLE_4_2)
+['3.2', '4.3', '7.4']
+>>> TABLE_4_2["3.2"].shape
+(7,)
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from bikeid_core import config
+from bikeid_core import validate
+from bikeid_core.data import runs as data
+from bikeid_core.models import loop, rider, whipple
+from bikeid_core.models.rider import TABLE_4_1_TAU0, RiderGains, RiderModel
+from bikeid_core.models.whipple import WhippleModel
+from bikeid_core.plotting.system import eigenvalues_vs_speed
+from bikeid_core.report.missing import Unavailable, admonition, needs_data
+from bikeid_core.report.tables import matrix_side_by_side
+from bikeid_core.thesis import printed
+
+__all__ = [
+    "MEIJAARD_2007_SPEEDS",
+    "TABLE_4_2",
+    "H_FW",
+    "matrices_vs_reference",
+    "davis_run",
+    "missing_admonition",
+    "davis_model",
+    "davis_matrix_table",
+    "davis_speeds",
+    "davis_eigenvalue_figure",
+    "closed_loop_bicycle",
+    "table_4_1_candidates",
+    "selected_rows",
+    "selected_gains",
+    "fit_zeta",
+    "zeta_comparison",
+    "table_4_2_comparison",
+    "table_4_2_error_sources",
+    "delay_stability",
+    "delay_summary",
+    "impulse_responses",
+    "impulse_peaks",
+    "steer_into_fall_demo",
+    "chapter_results",
+]
+
+#: Weave and capsize speeds of the benchmark bicycle published by Meijaard et al. (2007), m/s
+#: (a published reference value, not a thesis value; the thesis's Fig 2-2 is taken from that paper).
+MEIJAARD_2007_SPEEDS = {"weave speed v_w": 4.292382, "capsize speed v_c": 6.024262}
+
+#: Thesis Table 4-2 (1/s, conjugates included, shape (7,)) keyed by speed string
+#: (derived from :data:`bikeid_core.thesis.printed.TABLE_4_2` and ``SPEED``).
+TABLE_4_2 = {f"{printed.SPEED[run]:.1f}": p for run, p in printed.TABLE_4_2.items()}
+
+#: The external force map the thesis used for Table 4-2: printed eq 3-1 (m); a model input.
+H_FW = printed.H_FW_EQ_3_1
+
+
+def matrices_vs_reference(matrices: dict, reference: dict | None = None) -> pd.DataFrame:
+    """Entries of several sets of ``M, C1, K0, K2`` next to the printed ones.
+
+    Parameters
+    ----------
+    matrices : dict of str to dict
+        ``{label: {"M": (2, 2), "C1": (2, 2), "K0": (2, 2), "K2": (2, 2)}}``, e.g. one
+        set per run (units as in :class:`~bikeid_core.models.whipple.WhippleModel`). A
+        ``WhippleModel`` may be given instead of the inner dict.
+    reference : dict, optional
+        Reference matrices by name; default the printed matrices of thesis §3-1-2
+        (:data:`bikeid_core.thesis.printed.MATRICES_3_1_2`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per entry (index ``"M[phi,delta]"`` etc.); column ``thesis`` and, per label,
+        ``<label>``, ``<label> − thesis`` and ``rel. diff <label>`` (relative difference
+        ``(ours - thesis) / |thesis|``, NaN where the printed entry is 0). Built with
+        :func:`bikeid_core.report.tables.matrix_side_by_side`.
+
+    Raises
+    ------
+    ValueError
+        A matrix of the wrong shape.
+
+    Examples
+    --------
+    >>> t = matrices_vs_reference({"printed": whipple.thesis_model()})
+    >>> t.shape, float(t["rel. diff printed"].abs().max())
+    ((16, 4), 0.0)
+    """
+    reference = printed.MATRICES_3_1_2 if reference is None else reference
+    out = None
+    for label, mats in matrices.items():
+        if isinstance(mats, WhippleModel):
+            mats = {k: getattr(mats, k) for k in reference}
+        t = matrix_side_by_side({k: mats[k] for k in reference}, reference)
+        if out is None:
+            out = pd.DataFrame({"thesis": t["thesis"]})
+        out[label] = t["ours"]
+        out[f"{label} − thesis"] = t["difference"]
+        out[f"rel. diff {label}"] = t["relative"]
+    if out is None:
+        t = matrix_side_by_side(reference, reference)
+        out = pd.DataFrame({"thesis": t["thesis"]})
+    return out
+
+
+# ------------------------------------------------------------------ the Davis bicycle (run 105)
+def davis_run(run_id: int = 105):
+    """The measured run whose stored parameters give the Davis bicycle, or a stand-in.
+
+    Parameters
+    ----------
+    run_id : int, default 105
+        Run id (the thesis's §3-1-2 matrices are those of run 105).
+
+    Returns
+    -------
+    bikeid_core.data.runs.Run or bikeid_core.report.missing.Unavailable
+        The stand-in when the file is missing and ``BIKEID_REQUIRE_DATA`` is not set.
+
+    Raises
+    ------
+    FileNotFoundError
+        The run is missing and ``BIKEID_REQUIRE_DATA`` is set.
+
+    """
+    run_id = validate.integer("run_id", run_id, 0)
+    try:
+        return data.load_run(run_id)
+    except FileNotFoundError:
+        if config.require_data():
+            raise
+        return Unavailable([run_id])
+
+
+def missing_admonition(run) -> str:
+    """HTML admonition for the chapter when the Davis run is missing, else ``""``.
+
+    Parameters
+    ----------
+    run : Run or Unavailable
+        From :func:`davis_run`.
+
+    Returns
+    -------
+    str
+        A real admonition (``<div class="admonition warning">``) or an empty string.
+
+    Examples
+    --------
+    >>> "Not found: 105" in missing_admonition(Unavailable([105]))
+    True
+    """
+    if not isinstance(run, Unavailable):
+        return ""
+    return admonition(run.missing, "The Davis bicycle section is skipped and the closed loop below uses "
+                                   "the matrices printed in thesis §3-1-2.", config.data_dir())
+
+
+@needs_data
+def davis_model(run) -> WhippleModel:
+    """The Davis bicycle with rigid rider from the benchmark parameters stored in ``run``.
+
+    Parameters
+    ----------
+    run : Run or Unavailable
+        A loaded run (its ``parameters``), or the stand-in (returned unchanged).
+
+    Returns
+    -------
+    WhippleModel or Unavailable
+    """
+    return WhippleModel.from_parameters(run.parameters)
+
+
+@needs_data
+def davis_matrix_table(davis: WhippleModel, label: str = "run 105") -> pd.DataFrame:
+    """§3-1-2 matrices: ours (from the run's parameters) next to the printed ones.
+
+    Parameters
+    ----------
+    davis : WhippleModel or Unavailable
+        From :func:`davis_model`.
+    label : str
+        Column label.
+
+    Returns
+    -------
+    pandas.DataFrame or Unavailable
+        See :func:`matrices_vs_reference`.
+    """
+    return matrices_vs_reference({label: davis})
+
+
+@needs_data
+def davis_speeds(davis: WhippleModel) -> tuple[float, float]:
+    """Weave speed (0..10 m/s) and capsize speed (searched up to 20 m/s) of the Davis bicycle.
+
+    Parameters
+    ----------
+    davis : WhippleModel or Unavailable
+
+    Returns
+    -------
+    tuple of float (m/s), or Unavailable
+    """
+    return davis.weave_speed(), davis.capsize_speed(v_range=(0.0, 20.0))
+
+
+@needs_data
+def davis_eigenvalue_figure(davis: WhippleModel, speeds, v_w: float):
+    """Eigenvalues of the Davis bicycle against speed (figure), or the stand-in.
+
+    Parameters
+    ----------
+    davis : WhippleModel or Unavailable
+    speeds : array_like, shape (n,)
+        Forward speeds (m/s).
+    v_w : float
+        Weave speed (m/s), marked on the plot.
+
+    Returns
+    -------
+    matplotlib.axes.Axes or Unavailable
+    """
+    ax = eigenvalues_vs_speed(speeds, davis.eigenvalues(speeds), v_w, None, title="Davis bicycle, run 105")
+    ax.set_ylim(-15, 15)
+    return ax
+
+
+def closed_loop_bicycle(davis) -> tuple[WhippleModel, str]:
+    """The bicycle of the Table 4-2 analysis: the Davis model, or the printed matrices without it.
+
+    Parameters
+    ----------
+    davis : WhippleModel or Unavailable
+        From :func:`davis_model`.
+
+    Returns
+    -------
+    bike : WhippleModel
+    source : str
+        Where its matrices come from (stored in the results).
+
+    Examples
+    --------
+    >>> closed_loop_bicycle(Unavailable([105]))[1]
+    'matrices printed in thesis §3-1-2 (run 105 not available)'
+    """
+    if isinstance(davis, Unavailable):
+        return whipple.thesis_model(), "matrices printed in thesis §3-1-2 (run 105 not available)"
+    return davis, "matrices computed from the run 105 parameters"
+
+
+# ------------------------------------------------------------------ Table 4-1 / 4-2, damping ratio
+def table_4_1_candidates(bike: WhippleModel, zetas: dict, table: dict | None = None,
+                         reference: dict | None = None, H_fw=H_FW) -> pd.DataFrame:
+    """Closed-loop poles of every Table 4-1 row, scored against Table 4-2, per damping ratio.
+
+    Identifies which rows of thesis Table 4-1 (tau_d = 0) produced the eigenvalues of
+    Table 4-2, and with which damping ratio of the neuromuscular lag (eq 2-17).
+
+    Parameters
+    ----------
+    bike : WhippleModel
+        Bicycle (e.g. from run 105's parameters, or :func:`bikeid_core.models.whipple.thesis_model`).
+    zetas : dict of str to float
+        Damping ratios to try, by label (e.g. ``{"1/sqrt(2)": 0.7071}``).
+    table : dict, optional
+        Gains by speed (m/s, as str): list of ``(gains (8,), VAF %)``; default
+        :data:`bikeid_core.models.rider.TABLE_4_1_TAU0`.
+    reference : dict, optional
+        Reference poles by speed, shape (7,) complex (1/s); default :data:`TABLE_4_2`.
+    H_fw : array_like, shape (2,)
+        Force map (m), default :data:`H_FW` (eq 3-1).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``(v (m/s), Table 4-1 row)`` (rows numbered from 1 within each speed);
+        columns ``VAF (%)`` and, per zeta label, ``n, zeta=<label>`` (number of poles),
+        ``max rel. error, zeta=<label>`` (largest ``|p - p_ref| / |p_ref|`` after
+        :func:`bikeid_core.models.loop.match_poles`; NaN with fewer than 7 poles) and
+        ``stable, zeta=<label>``.
+
+    References
+    ----------
+    de Lange (2011), Tables 4-1 and 4-2, eq 2-17.
+
+    Examples
+    --------
+    >>> t = table_4_1_candidates(whipple.thesis_model(), {"1/sqrt(2)": 2 ** -0.5},
+    ...                          table={"3.2": TABLE_4_1_TAU0["3.2"][4:5]})
+    >>> bool(t["max rel. error, zeta=1/sqrt(2)"].iloc[0] < 0.1)
+    True
+    """
+    zetas = _check_zetas(zetas)
+    table = TABLE_4_1_TAU0 if table is None else table
+    reference = TABLE_4_2 if reference is None else reference
+    rows = []
+    for speed, candidates in table.items():
+        for i, (gains, vaf) in enumerate(candidates):
+            row = {"v (m/s)": speed, "Table 4-1 row": i + 1, "VAF (%)": vaf}
+            for label, zeta in zetas.items():
+                p = _poles(bike, speed, gains, zeta, H_fw)
+                row[f"n, zeta={label}"] = p.size
+                row[f"max rel. error, zeta={label}"] = (loop.match_poles(p, reference[speed])[1].max()
+                                                        if p.size >= 7 else np.nan)
+                row[f"stable, zeta={label}"] = bool(p.real.max() < 0)
+            rows.append(row)
+    return pd.DataFrame(rows).set_index(["v (m/s)", "Table 4-1 row"])
+
+
+def selected_rows(candidates: pd.DataFrame, zeta_label: str = "1/sqrt(2)") -> dict:
+    """Row of Table 4-1 (numbered from 1 per speed) that best reproduces Table 4-2, per speed.
+
+    Parameters
+    ----------
+    candidates : pandas.DataFrame
+        Output of :func:`table_4_1_candidates`.
+    zeta_label : str
+        Which damping ratio's error column decides.
+
+    Returns
+    -------
+    dict of str to int
+        Speed (m/s, as str) -> row number.
+
+    Raises
+    ------
+    ValueError
+        ``zeta_label`` is not one of the table's damping ratios.
+
+    Examples
+    --------
+    >>> t = table_4_1_candidates(whipple.thesis_model(), {"a": 2 ** -0.5},
+    ...                          table={"3.2": TABLE_4_1_TAU0["3.2"][3:5]})
+    >>> selected_rows(t, "a")
+    {'3.2': 2}
+    """
+    col = f"max rel. error, zeta={zeta_label}"
+    if col not in candidates:
+        labels = [c.split("zeta=", 1)[1] for c in candidates if c.startswith("max rel. error, zeta=")]
+        raise ValueError(f"zeta_label must be one of {labels}, got {zeta_label!r}")
+    speeds = list(dict.fromkeys(candidates.index.get_level_values(0)))
+    return {s: int(candidates.loc[s, col].idxmin()) for s in speeds}
+
+
+def selected_gains(rows: dict, table: dict | None = None) -> dict:
+    """The gains of the selected Table 4-1 rows.
+
+    Parameters
+    ----------
+    rows : dict of str to int
+        From :func:`selected_rows`.
+    table : dict, optional
+        Default :data:`bikeid_core.models.rider.TABLE_4_1_TAU0`.
+
+    Returns
+    -------
+    dict of str to RiderGains
+
+    Examples
+    --------
+    >>> selected_gains({"3.2": 5})["3.2"].k_phi_p
+    36.81
+    """
+    table = TABLE_4_1_TAU0 if table is None else table
+    return {s: RiderGains.from_array(table[s][validate.integer("row", r, 1, len(table[s])) - 1][0])
+            for s, r in rows.items()}
+
+
+def fit_zeta(bike: WhippleModel, gains: dict, reference: dict | None = None,
+             bounds=(0.3, 1.6), H_fw=H_FW) -> float:
+    """Damping ratio of G_nm that best reproduces Table 4-2 (least squares).
+
+    Minimises the sum over the speeds of the squared relative pole errors
+    ``|p - p_ref| / |p_ref|`` (after :func:`bikeid_core.models.loop.match_poles`) with a
+    bounded scalar search.
+
+    Parameters
+    ----------
+    bike : WhippleModel
+        Bicycle.
+    gains : dict of str to RiderGains
+        The selected rider gains by speed (m/s, as str).
+    reference : dict, optional
+        Reference poles by speed (1/s); default :data:`TABLE_4_2`.
+    bounds : tuple of float, default (0.3, 1.6)
+        Search interval of zeta (dimensionless).
+    H_fw : array_like, shape (2,)
+        Force map (m).
+
+    Returns
+    -------
+    float
+        Least-squares zeta (tolerance 1e-6).
+
+    References
+    ----------
+    de Lange (2011), eq 2-17 and Table 4-2.
+
+    Examples
+    --------
+    >>> g = {"3.2": RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])}
+    >>> 0.5 < fit_zeta(whipple.thesis_model(), g, {"3.2": TABLE_4_2["3.2"]}) < 1.0
+    True
+    """
+    from scipy.optimize import minimize_scalar
+
+    lo, hi = validate.band("bounds", bounds, 0.0, None, unit="")
+    reference = TABLE_4_2 if reference is None else reference
+
+    def total_error(zeta):
+        return sum(np.sum(loop.match_poles(_poles(bike, s, g.as_array(), zeta, H_fw), reference[s])[1] ** 2)
+                   for s, g in gains.items())
+
+    return float(minimize_scalar(total_error, bounds=(lo, hi), method="bounded",
+                                 options={"xatol": 1e-6}).x)
+
+
+def zeta_comparison(bike: WhippleModel, gains: dict, zetas: dict, reference: dict | None = None,
+                    H_fw=H_FW) -> pd.DataFrame:
+    """Largest relative Table 4-2 pole error per speed, for several damping ratios.
+
+    Parameters
+    ----------
+    bike : WhippleModel
+        Bicycle.
+    gains : dict of str to RiderGains
+        Selected gains by speed (m/s, as str).
+    zetas : dict of str to float
+        Damping ratios by label.
+    reference : dict, optional
+        Reference poles by speed (1/s); default :data:`TABLE_4_2`.
+    H_fw : array_like, shape (2,)
+        Force map (m).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index: the zeta labels; columns ``zeta``, ``max rel. error at <v> m/s`` per speed
+        and ``all three loops stable``.
+
+    References
+    ----------
+    de Lange (2011), eq 2-17 and Table 4-2.
+
+    Examples
+    --------
+    >>> g = {"3.2": RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])}
+    >>> zeta_comparison(whipple.thesis_model(), g, {"1": 1.0}).shape
+    (1, 3)
+    """
+    zetas = _check_zetas(zetas)
+    reference = TABLE_4_2 if reference is None else reference
+    return pd.DataFrame({
+        "zeta": list(zetas.values()),
+        **{f"max rel. error at {s} m/s": [loop.match_poles(_poles(bike, s, gains[s].as_array(), z, H_fw),
+                                                           reference[s])[1].max()
+                                          for z in zetas.values()] for s in gains},
+        "all three loops stable": [all(_poles(bike, s, g.as_array(), z, H_fw).real.max() < 0
+                                       for s, g in gains.items()) for z in zetas.values()],
+    }, index=list(zetas))
+
+
+def table_4_2_comparison(bike: WhippleModel, gains: dict, zeta: float, reference: dict | None = None,
+                         H_fw=H_FW):
+    """Our closed-loop eigenvalues next to thesis Table 4-2.
+
+    Parameters
+    ----------
+    bike : WhippleModel
+        Bicycle.
+    gains : dict of str to RiderGains
+        Selected gains by speed (m/s, as str), tau_d = 0.
+    zeta : float
+        Damping ratio of G_nm (eq 2-17), > 0.
+    reference : dict, optional
+        Reference poles by speed (1/s); default :data:`TABLE_4_2`.
+    H_fw : array_like, shape (2,)
+        Force map (m).
+
+    Returns
+    -------
+    table : pandas.DataFrame
+        Index ``v (m/s)``; one row per reference pole: ``Table 4-2`` and ``ours`` (text,
+        2 decimals), ``|difference|`` (1/s) and ``relative``.
+    poles : dict of str to ndarray, complex
+        All closed-loop poles per speed (1/s), unmatched.
+
+    References
+    ----------
+    de Lange (2011), Table 4-2.
+
+    Examples
+    --------
+    >>> g = {"3.2": RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])}
+    >>> t, p = table_4_2_comparison(whipple.thesis_model(), g, 2 ** -0.5)
+    >>> len(t), p["3.2"].size
+    (7, 7)
+    """
+    zeta = validate.positive("zeta", zeta)
+    reference = TABLE_4_2 if reference is None else reference
+    poles = {s: _poles(bike, s, g.as_array(), zeta, H_fw) for s, g in gains.items()}
+    rows = []
+    for s, p in poles.items():
+        matched, rel = loop.match_poles(p, reference[s])
+        for ref, ours, e in zip(reference[s], matched, rel):
+            rows.append({"v (m/s)": s, "Table 4-2": f"{ref.real:.2f} {ref.imag:+.2f}i",
+                         "ours": f"{ours.real:.2f} {ours.imag:+.2f}i", "|difference|": abs(ours - ref),
+                         "relative": e})
+    return pd.DataFrame(rows).set_index("v (m/s)"), poles
+
+
+def table_4_2_error_sources(bike: WhippleModel, gains: dict, poles: dict, bike_printed: WhippleModel,
+                            n_draws: int = 100, half_width: float = 0.005, seed: int = 20111,
+                            reference: dict | None = None, H_fw=H_FW) -> pd.DataFrame:
+    """How far gain rounding and the printed matrices move the Table 4-2 poles.
+
+    Every non-zero gain is perturbed uniformly by up to ``±half_width`` (the rounding of
+    the published gains to two decimals), ``n_draws`` times per speed from one
+    ``numpy.random.default_rng(seed)`` stream (speeds in the order of ``gains``).
+
+    Parameters
+    ----------
+    bike : WhippleModel
+        Bicycle used for ``poles``.
+    gains : dict of str to RiderGains
+        Selected gains by speed (m/s, as str).
+    poles : dict of str to ndarray
+        Our closed-loop poles per speed (as from :func:`table_4_2_comparison`).
+    bike_printed : WhippleModel
+        Bicycle from the printed matrices (:func:`bikeid_core.models.whipple.thesis_model`).
+    n_draws : int, default 100
+        Perturbed gain sets per speed, >= 1.
+    half_width : float, default 0.005
+        Largest gain perturbation (gain units), >= 0.
+    seed : int, default 20111
+        Seed of the random stream.
+    reference : dict, optional
+        Reference poles by speed (1/s); default :data:`TABLE_4_2`.
+    H_fw : array_like, shape (2,)
+        Force map (m).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``v (m/s)``; columns ``max |ours - Table 4-2| (1/s)``, ``max shift from gain
+        rounding (1/s)`` and ``max shift with printed matrices (1/s)``.
+
+    Examples
+    --------
+    >>> g = {"3.2": RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])}
+    >>> _, p = table_4_2_comparison(whipple.thesis_model(), g, 2 ** -0.5)
+    >>> t = table_4_2_error_sources(whipple.thesis_model(), g, p, whipple.thesis_model(), n_draws=3)
+    >>> bool(t.iloc[0, 2] < 1e-9)  # same bicycle: no shift
+    True
+    """
+    try:
+        n_draws = validate.integer("n_draws", n_draws, 1)
+    except TypeError as exc:
+        raise ValueError(str(exc)) from None
+    half_width = validate.real("half_width", half_width, 0.0)
+    reference = TABLE_4_2 if reference is None else reference
+    rng = np.random.default_rng(seed)
+    rows = []
+    for s, g in gains.items():
+        ours = loop.match_poles(poles[s], reference[s])[0]
+        shifts = []
+        for _ in range(n_draws):
+            a = g.as_array()
+            a = a + np.where(a != 0, rng.uniform(-half_width, half_width, a.size), 0.0)
+            p = loop.closed_loop_poles(bike, float(s), RiderModel(RiderGains.from_array(a)), H_fw)
+            shifts.append(np.abs(loop.match_poles(p, reference[s])[0] - ours).max())
+        p_printed = loop.closed_loop_poles(bike_printed, float(s), RiderModel(g), H_fw)
+        rows.append({"v (m/s)": s,
+                     "max |ours - Table 4-2| (1/s)": np.abs(ours - reference[s]).max(),
+                     "max shift from gain rounding (1/s)": max(shifts),
+                     "max shift with printed matrices (1/s)":
+                         np.abs(loop.match_poles(p_printed, reference[s])[0] - ours).max()})
+    return pd.DataFrame(rows).set_index("v (m/s)")
+
+
+# ------------------------------------------------------------------ delay (§4-2-2)
+def delay_stability(bike: WhippleModel, gains: dict, taus, fs_exact: float = 1000.0, H_fw=H_FW) -> pd.DataFrame:
+    """Largest real part of the closed-loop poles for three delay models.
+
+    For each speed and delay ``tau_d``: Padé order 2 and 6 (eq 4-42, continuous poles)
+    and an exact delay of ``round(tau_d * fs_exact)`` samples in the discrete loop,
+    converted to a continuous growth rate ``fs_exact * ln(max |z|)``.
+
+    Parameters
+    ----------
+    bike : WhippleModel
+        Bicycle.
+    gains : dict of str to RiderGains
+        Gains by speed (m/s, as str).
+    taus : sequence of float
+        Delays (s), > 0.
+    fs_exact : float, default 1000.0
+        Sample rate of the exact-delay loop (Hz), > 0.
+    H_fw : array_like, shape (2,)
+        Force map (m).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``(v (m/s), tau_d (s))``; columns ``max Re, Padé 2 (1/s)``,
+        ``max Re, Padé 6 (1/s)``, ``max Re, exact at <f> kHz (1/s)`` and ``delay samples
+        at <f> kHz`` (``<f>`` = ``fs_exact / 1000``, e.g. ``1``).
+
+    References
+    ----------
+    de Lange (2011), section 4-2-2, eq 4-42.
+
+    Examples
+    --------
+    >>> g = {"3.2": RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])}
+    >>> t = delay_stability(whipple.thesis_model(), g, [1e-6])
+    >>> bool(t.iloc[0, 0] < 0)
+    True
+    """
+    fs_exact = validate.positive("fs_exact", fs_exact, unit="Hz")
+    taus = validate.nonempty("taus", taus)
+    for i, tau in enumerate(taus):
+        validate.positive(f"taus[{i}]", tau, unit="s")
+    khz = f"{fs_exact / 1000.0:g} kHz"
+    rows = []
+    for s, g in gains.items():
+        for tau in taus:
+            p2 = loop.closed_loop_poles(bike, float(s), RiderModel(g, tau_d=tau, delay="pade", pade_order=2), H_fw)
+            p6 = loop.closed_loop_poles(bike, float(s), RiderModel(g, tau_d=tau, delay="pade", pade_order=6), H_fw)
+            Ad = loop.closed_loop_matrices(bike, float(s), RiderModel(g, tau_d=tau, delay="exact"), H_fw,
+                                           fs=fs_exact)[0]
+            rho = np.abs(np.linalg.eigvals(Ad)).max()
+            rows.append({"v (m/s)": s, "tau_d (s)": tau, "max Re, Padé 2 (1/s)": p2.real.max(),
+                         "max Re, Padé 6 (1/s)": p6.real.max(),
+                         f"max Re, exact at {khz} (1/s)": fs_exact * np.log(rho),
+                         f"delay samples at {khz}": int(round(tau * fs_exact))})
+    return pd.DataFrame(rows).set_index(["v (m/s)", "tau_d (s)"])
+
+
+def delay_summary(table: pd.DataFrame, tiny: float = 1e-6) -> dict:
+    """Whether the tiniest delay leaves every loop stable, and the first destabilising delay.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Output of :func:`delay_stability`.
+    tiny : float, default 1e-6
+        The delay (s) of the thesis's remark (must be one of the table's delays).
+
+    Returns
+    -------
+    dict
+        ``tiny_stable`` (bool: both Padé models stable at ``tiny`` for every speed) and
+        ``unstable_at`` (speed -> smallest delay with an unstable Padé 6 loop, or None).
+
+    Examples
+    --------
+    >>> g = {"3.2": RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])}
+    >>> delay_summary(delay_stability(whipple.thesis_model(), g, [1e-6]))
+    {'tiny_stable': True, 'unstable_at': {'3.2': None}}
+    """
+    taus = list(dict.fromkeys(table.index.get_level_values("tau_d (s)")))
+    if tiny not in taus:
+        raise ValueError(f"tiny must be one of the table's delays {taus}, got {tiny!r}")
+    pade = ["max Re, Padé 2 (1/s)", "max Re, Padé 6 (1/s)"]
+    tiny_stable = bool((table.xs(tiny, level="tau_d (s)")[pade] < 0).all().all())
+    speeds = list(dict.fromkeys(table.index.get_level_values("v (m/s)")))
+    unstable_at = {s: min([t for t in taus if table.loc[(s, t), "max Re, Padé 6 (1/s)"] > 0], default=None)
+                   for s in speeds}
+    return {"tiny_stable": tiny_stable, "unstable_at": unstable_at}
+
+
+# ------------------------------------------------------------------ responses
+#: Scale of the impulse-response outputs for the figures: rad -> mrad, rad -> mrad, N m.
+_IMPULSE_SCALE = np.array([1e3, 1e3, 1.0])
+
+
+def impulse_responses(bike: WhippleModel, gains: dict, fs: float = 200.0, duration: float = 4.0,
+                      H_fw=H_FW) -> tuple[np.ndarray, dict]:
+    """Closed-loop impulse responses from the lateral force for the selected models.
+
+    Parameters
+    ----------
+    bike : WhippleModel
+        Bicycle.
+    gains : dict of str to RiderGains
+        Gains by speed (m/s, as str), tau_d = 0, zeta of :class:`RiderModel`'s default.
+    fs : float, default 200.0
+        Sample rate (Hz).
+    duration : float, default 4.0
+        Length (s).
+    H_fw : array_like, shape (2,)
+        Force map (m).
+
+    Returns
+    -------
+    t : ndarray, shape (n,)
+        Time (s).
+    h : dict of str to ndarray, shape (n, 3)
+        Per speed: roll and steer (mrad/(N s)) and rider torque (N m/(N s)).
+
+    Examples
+    --------
+    >>> g = {"3.2": RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])}
+    >>> t, h = impulse_responses(whipple.thesis_model(), g)
+    >>> t.shape, h["3.2"].shape
+    ((801,), (801, 3))
+    """
+    fs = validate.positive("fs", fs, unit="Hz")
+    duration = validate.positive("duration", duration, unit="s")
+    out, t = {}, None
+    for s, g in gains.items():
+        G = loop.closed_loop(bike, float(s), RiderModel(g), H_fw)
+        t, h = loop.impulse_response(G, fs, duration)
+        out[s] = h[:, :, 0] * _IMPULSE_SCALE
+    return t, out
+
+
+def impulse_peaks(t, impulse: dict) -> pd.DataFrame:
+    """Peaks of the impulse responses of :func:`impulse_responses`.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Time (s).
+    impulse : dict of str to ndarray, shape (n, 3)
+        Scaled responses.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``v (m/s)``; peak roll (mrad/(N s)) and its time (s), largest steer (mrad/(N s))
+        and largest rider torque (N m/(N s)), signed.
+
+    Examples
+    --------
+    >>> impulse_peaks([0.0, 1.0], {"3.2": np.array([[0.0, 1, -2], [3.0, -4, 1]])}).iloc[0].tolist()
+    [3.0, 1.0, -4.0, -2.0]
+    """
+    t = np.asarray(t, dtype=float)
+    return pd.DataFrame({
+        "peak phi (mrad/(N s))": [h[:, 0].max() for h in impulse.values()],
+        "t of peak phi (s)": [t[h[:, 0].argmax()] for h in impulse.values()],
+        "peak delta (mrad/(N s))": [h[np.abs(h[:, 1]).argmax(), 1] for h in impulse.values()],
+        "peak T_delta_u (N m/(N s))": [h[np.abs(h[:, 2]).argmax(), 2] for h in impulse.values()],
+    }, index=pd.Index(list(impulse), name="v (m/s)"))
+
+
+def steer_into_fall_demo(bike: WhippleModel, gains: RiderGains, v: float = 3.2, fs: float = 200.0,
+                         duration: float = 4.0, pull: float = 50.0, pull_duration: float = 0.1,
+                         H_fw=H_FW) -> dict:
+    """Response to a short lateral pull: eq 2-6 terms, heading and rear-contact path.
+
+    Parameters
+    ----------
+    bike : WhippleModel
+        Bicycle; its geometry (``w, c, lam``) is used, the benchmark's when it has no parameters.
+    gains : RiderGains
+        Rider gains at speed ``v`` (tau_d = 0).
+    v : float, default 3.2
+        Forward speed (m/s), > 0.
+    fs : float, default 200.0
+        Sample rate (Hz).
+    duration : float, default 4.0
+        Simulated time (s).
+    pull : float, default 50.0
+        Lateral force (N) during the first ``pull_duration`` seconds.
+    pull_duration : float, default 0.1
+        Length of the pull (s).
+    H_fw : array_like, shape (2,)
+        Force map (m).
+
+    Returns
+    -------
+    dict
+        ``t`` (s), ``phi``, ``delta`` (rad), ``a_steer``, ``a_rate`` (m/s^2, the two terms of
+        eq 2-6), ``psi`` (rad), ``x``, ``y`` (m, eq 2-3 to 2-5), all shape (n,); ``geometry``
+        (``w, c, lam``), ``geometry_source``, ``i_peak`` (index of the roll peak),
+        ``steer_energy`` (share of the steer-angle term in the energy of the sum).
+
+    Examples
+    --------
+    >>> g = RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])
+    >>> d = steer_into_fall_demo(whipple.thesis_model(), g, duration=1.0)
+    >>> d["t"].shape, d["geometry_source"]
+    ((200,), 'benchmark (run 105 not available)')
+    """
+    v = validate.positive("v", v, unit="m/s")
+    fs = validate.positive("fs", fs, unit="Hz")
+    duration = validate.positive("duration", duration, unit="s")
+    pull = validate.real("pull", pull, unit="N")
+    pull_duration = validate.positive("pull_duration", pull_duration, unit="s")
+    geom = bike.params if bike.params is not None else whipple.benchmark_parameters()
+    source = "run 105" if bike.params is not None else "benchmark (run 105 not available)"
+    w_base, c_trail, lam = geom["w"], geom["c"], geom["lam"]
+    t = np.arange(0.0, duration, 1 / fs)
+    w = np.where(t < pull_duration, pull, 0.0)
+    y = loop.simulate(loop.closed_loop(bike, v, RiderModel(gains), H_fw), w, fs)
+    phi, delta = y[:, 0], y[:, 1]
+    delta_dot = np.gradient(delta, t)
+    a_steer = whipple.lateral_acceleration(delta, 0.0, v, w_base, c_trail, lam)
+    a_rate = whipple.lateral_acceleration(0.0, delta_dot, v, w_base, c_trail, lam)
+    psi, x_p, y_p = whipple.heading_and_path(t, delta, v, w_base, c_trail, lam, delta_dot)
+    return {"t": t, "phi": phi, "delta": delta, "a_steer": a_steer, "a_rate": a_rate, "psi": psi,
+            "x": x_p, "y": y_p, "geometry": {"w": w_base, "c": c_trail, "lam": lam},
+            "geometry_source": source, "i_peak": int(np.argmax(phi)),
+            "steer_energy": float(np.sum(a_steer**2) / np.sum((a_steer + a_rate) ** 2))}
+
+
+# ------------------------------------------------------------------ results
+def chapter_results(*, v_w, v_c, davis, davis_speeds, max_rel, bike_source, rows, gains, poles,
+                    max_rel_4_2, zeta_fit, zeta_table, tiny_stable, errata) -> dict:
+    """The ``results/system_description.json`` content (keys as before the restructuring).
+
+    Parameters
+    ----------
+    v_w, v_c : float
+        Benchmark weave and capsize speeds (m/s).
+    davis : WhippleModel or Unavailable
+        The Davis bicycle (stored as ``None`` when missing).
+    davis_speeds : tuple of float or Unavailable
+        Its weave and capsize speeds (m/s).
+    max_rel : float or Unavailable
+        Largest relative difference of its matrices from §3-1-2.
+    bike_source : str
+        See :func:`closed_loop_bicycle`.
+    rows : dict of str to int
+        :func:`selected_rows`.
+    gains : dict of str to RiderGains
+        :func:`selected_gains`.
+    poles : dict of str to ndarray
+        Closed-loop poles per speed (from :func:`table_4_2_comparison`).
+    max_rel_4_2 : float
+        Largest relative error against Table 4-2.
+    zeta_fit : float
+        :func:`fit_zeta`.
+    zeta_table : pandas.DataFrame
+        :func:`zeta_comparison`.
+    tiny_stable : bool
+        From :func:`delay_summary`.
+    errata : list of dict
+        ``errata.for_chapter("system_description")``.
+
+    Returns
+    -------
+    dict
+    """
+    missing = isinstance(davis, Unavailable)
+    max_cols = [c for c in zeta_table if c.startswith("max")]
+    return {
+        "benchmark": {"weave_speed": v_w, "capsize_speed": v_c, "meijaard2007": MEIJAARD_2007_SPEEDS},
+        "davis": None if missing else {
+            "M": davis.M, "C1": davis.C1, "K0": davis.K0, "K2": davis.K2,
+            "weave_speed": davis_speeds[0], "capsize_speed": davis_speeds[1], "max_rel_diff_thesis": max_rel,
+        },
+        "matrices_thesis": printed.MATRICES_3_1_2,
+        "closed_loop_bicycle": bike_source,
+        "table_4_1_selected_rows": rows,
+        "table_4_1_selected_gains": {s: g.as_dict() for s, g in gains.items()},
+        "table_4_2": {s: [complex(z) for z in loop.match_poles(p, TABLE_4_2[s])[0]] for s, p in poles.items()},
+        "table_4_2_thesis": {s: [complex(z) for z in p] for s, p in TABLE_4_2.items()},
+        "table_4_2_max_rel_error": max_rel_4_2,
+        "zeta": rider.ZETA, "zeta_printed": rider.ZETA_PRINTED, "zeta_fit": zeta_fit,
+        "zeta_max_rel_error": zeta_table[max_cols].max(axis=1).to_dict(),
+        "omega_c": rider.OMEGA_C,
+        "H_fw": H_FW,
+        "tiny_delay_stable": tiny_stable,
+        "errata": errata,
+    }
+
+
+# ------------------------------------------------------------------ private
+def _check_zetas(zetas: dict) -> dict:
+    if not isinstance(zetas, dict) or not zetas:
+        raise ValueError(f"zetas must be a non-empty dict label -> damping ratio, got {zetas!r}")
+    return {label: validate.positive(f"zetas[{label!r}]", z) for label, z in zetas.items()}
+
+
+def _poles(bike, speed, gains, zeta, H_fw):
+    """Closed-loop poles for gains in GAIN_NAMES order, speed as str or float."""
+    return loop.closed_loop_poles(bike, float(speed), RiderModel(RiderGains.from_array(gains), zeta=zeta), H_fw)

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from bikeid_core.models import whipple
+from bikeid_core.thesis import printed
 
 # Meijaard et al. (2007), section 5 / Table 2: canonical matrices of the benchmark
 M_MEIJAARD = np.array([[80.81722, 2.31941332208709], [2.31941332208709, 0.29784188199686]])
@@ -156,39 +157,41 @@ def test_lateral_acceleration_is_v_times_heading_rate():
 
 
 # ----------------------------------------------------------------- thesis section 3-1-2 matrices
-def test_thesis_matrices_as_printed():
-    """Independent transcription of thesis section 3-1-2 (guards against typos in the constant)."""
-    printed = {"M": [[131.5085, 2.6812], [2.6812, 0.2495]], "C1": [[0.0, 42.748], [-0.31806, 1.6022]],
-               "K0": [[-116.19, -2.7633], [-2.7633, -0.94874]], "K2": [[0.0, 102.02], [0.0, 2.5001]]}
-    for name, X in printed.items():
+def test_thesis_model_is_the_printed_matrices():
+    for name, X in printed.MATRICES_3_1_2.items():
         np.testing.assert_array_equal(whipple.THESIS_MATRICES[name], X)
     bike = whipple.thesis_model()
-    np.testing.assert_array_equal(bike.K0, printed["K0"])
+    for name in ("M", "C1", "K0", "K2"):
+        np.testing.assert_array_equal(getattr(bike, name), printed.MATRICES_3_1_2[name])
     assert bike.g == 9.81 and bike.params is None
 
 
-def test_meijaard_speeds_constant_matches_model():
-    bench = whipple.WhippleModel.from_parameters(whipple.benchmark_parameters())
-    ref = whipple.MEIJAARD_2007_SPEEDS
-    assert abs(bench.weave_speed() - ref["weave speed v_w"]) < 1e-6
-    assert abs(bench.capsize_speed() - ref["capsize speed v_c"]) < 1e-6
+# ----------------------------------------------------------------- bad input at the public boundary
+@pytest.mark.parametrize("name, value, exc, match", [
+    ("mB", "85", TypeError, r"parameter 'mB' \(mass, kg\) must be a real number, got str '85'"),
+    ("w", np.array([1.02]), TypeError, r"parameter 'w' \(wheelbase, m\) must be a real number"),
+    ("c", [0.08, 0.08], TypeError, r"parameter 'c' \(trail, m\)"),
+    ("lam", True, TypeError, "parameter 'lam'"),
+    ("mB", 85000.0, ValueError, r"parameter 'mB' \(mass, kg\) must be in \(0.0, 1000.0\], got 85000.0"),
+    ("rR", 300.0, ValueError, "rear wheel radius"),
+    ("IBxx", 1e6, ValueError, "inertia"),
+    ("g", 981.0, ValueError, "gravity"),
+])
+def test_from_parameters_bad_values_name_the_parameter(name, value, exc, match):
+    par = dict(whipple.benchmark_parameters(), **{name: value})
+    with pytest.raises(exc, match=match):
+        whipple.WhippleModel.from_parameters(par)
 
 
-def test_matrices_vs_reference_columns_and_values():
-    bench = whipple.WhippleModel.from_parameters(whipple.benchmark_parameters())
-    t = whipple.matrices_vs_reference({"bench": bench, "printed": whipple.THESIS_MATRICES})
-    assert list(t.columns) == ["thesis", "bench", "bench − thesis", "rel. diff bench",
-                               "printed", "printed − thesis", "rel. diff printed"]
-    assert t.loc["M[phi,phi]", "bench"] == pytest.approx(80.81722, abs=1e-5)
-    assert t.loc["M[phi,phi]", "bench − thesis"] == pytest.approx(80.81722 - 131.5085, abs=1e-5)
-    # relative difference is (ours - thesis) / |thesis|, NaN at the structural zeros
-    assert t.loc["K0[phi,phi]", "rel. diff bench"] == pytest.approx(
-        (bench.K0[0, 0] + 116.19) / 116.19, rel=1e-12)
-    assert np.isnan(t.loc["C1[phi,phi]", "rel. diff bench"])
-    assert (t["printed − thesis"] == 0).all()
+def test_from_parameters_accepts_nominal_values_and_numpy_scalars():
+    class U:  # an uncertainties-like number
+        nominal_value = 85.0
+
+    par = dict(whipple.benchmark_parameters(), mB=U(), w=np.float64(1.02))
+    np.testing.assert_array_equal(whipple.WhippleModel.from_parameters(par).M,
+                                  whipple.WhippleModel.from_parameters(whipple.benchmark_parameters()).M)
 
 
-def test_matrices_vs_reference_bad_shape():
-    with pytest.raises(ValueError, match="shape"):
-        whipple.matrices_vs_reference({"bad": {"M": np.eye(3), "C1": np.eye(2), "K0": np.eye(2),
-                                               "K2": np.eye(2)}})
+def test_from_parameters_not_a_dict():
+    with pytest.raises(ValueError, match="par must be a dict"):
+        whipple.WhippleModel.from_parameters([1.0] * 26)

@@ -19,8 +19,11 @@ rider is ``delta = H_delta(s) phi``, ``theta = H_theta(s) phi`` (eq A-4, A-5 wit
 with ``D = m11 s^2 + c11 s + k11`` and ``N1j = m1j s^2 + c1j s + k1j``.  Delays
 ``exp(-tau s)`` multiply ``H_delta`` and ``H_theta``.
 
-Only numpy, scipy and python-control are used; the module is independent of the
-rest of the package.
+The printed coefficients of Tables A-1, A-2 and the §A-2 matrices are the *model
+input* of these literature models: they are read from :mod:`bikeid_core.thesis.printed`
+(the thesis's printed results, such as Table A-3, are compared in
+:mod:`bikeid_core.report.lunteren_stassen`). Apart from that only numpy, scipy and
+python-control are used.
 """
 from __future__ import annotations
 
@@ -29,6 +32,9 @@ from dataclasses import dataclass, replace
 import control
 import numpy as np
 import scipy.linalg
+
+from bikeid_core import validate
+from bikeid_core.thesis import printed
 
 __all__ = [
     "V_LUNTEREN_STASSEN",
@@ -41,7 +47,6 @@ __all__ = [
     "LSController",
     "TABLE_A1",
     "TABLE_A2",
-    "TABLE_A3",
     "lunteren_stassen_speed_coefficients",
     "stratos_roll_equation",
     "characteristic_polynomial",
@@ -58,47 +63,22 @@ __all__ = [
     "lqr_gains",
     "rounding_bound",
     "pole_rounding_bound",
-    "HALF_ULP_A2",
 ]
 
-#: Forward speed of all van Lunteren–Stassen experiments, 15 km/h [m/s].
-V_LUNTEREN_STASSEN = 15.0 / 3.6
+#: Forward speed of all van Lunteren–Stassen experiments, 15 km/h (§A-1, printed; model input) [m/s].
+V_LUNTEREN_STASSEN = printed.V_LUNTEREN_STASSEN_KMH / 3.6
 #: Gravitational acceleration used for the Stratos coefficients [m/s^2].
 G = 9.81
 
-#: Batavus Stratos with leaning rider, q = [phi, delta, theta] (§A-2).
+# Batavus Stratos with leaning rider, q = [phi, delta, theta] (§A-2 as printed; model input).
 #: Mass matrix [kg m^2].
-STRATOS_M0 = np.array(
-    [
-        [87.92, 2.40, 15.74],
-        [2.40, 0.72, 0.53],
-        [15.74, 0.53, 4.62],
-    ]
-)
+STRATOS_M0 = printed.STRATOS_MATRICES_A2["M0"]
 #: Velocity-damping matrix C1 (multiplied by v) [kg m].
-STRATOS_C1 = np.array(
-    [
-        [-0.00, 39.50, 0.00],
-        [-0.49, 2.41, 0.00],
-        [-0.00, 6.18, 0.00],
-    ]
-)
+STRATOS_C1 = printed.STRATOS_MATRICES_A2["C1"]
 #: Gravity stiffness matrix K0 (multiplied by g) [kg m].
-STRATOS_K0 = np.array(
-    [
-        [-82.25, -2.72, -11.98],
-        [-2.72, -0.99, 1.52],
-        [-11.98, 1.52, -12.87],
-    ]
-)
+STRATOS_K0 = printed.STRATOS_MATRICES_A2["K0"]
 #: Velocity stiffness matrix K2 (multiplied by v^2) [kg].
-STRATOS_K2 = np.array(
-    [
-        [-0.00, 76.74, 0.00],
-        [-0.00, 2.63, 0.00],
-        [-0.00, 11.06, 0.00],
-    ]
-)
+STRATOS_K2 = printed.STRATOS_MATRICES_A2["K2"]
 
 
 @dataclass(frozen=True)
@@ -212,25 +192,11 @@ class LSController:
         return replace(self, name=self.name + "_published", K_theta=-self.K_theta)
 
 
-#: Table A-1 (corrected signs, as printed in the thesis).
-TABLE_A1 = {
-    "1969": LSController("1969", 1.07, 0.15, 0.16, 0.13, 1.6, 0.09),
-    "1972": LSController("1972", 3.6, 0.0, 0.074, 3.0, 0.052, 0.026),
-}
+#: Table A-1 (corrected signs, as printed in the thesis; model input): the two riders.
+TABLE_A1 = {name: LSController(name, **row) for name, row in printed.TABLE_A1.items()}
 
-#: Table A-2 (corrected signs, as printed in the thesis).
-TABLE_A2 = {
-    "lunteren_stassen": RollEquation("lunteren_stassen", 109.0, 0.0, -940.0, 0.0, 104.2, 998.3, 23.9, 0.0, -162.0),
-    "stratos": RollEquation("stratos", 87.92, 0.0, -806.9, 2.4, 164.6, 1306.0, 15.74, 0.0, -117.5),
-}
-
-#: Table A-3 as printed: closed-loop poles (delays omitted), keyed "<bicycle>|<controller>".
-TABLE_A3 = {
-    "lunteren_stassen|1969": np.array([-23.9534, -1.2298, -0.7312], dtype=complex),
-    "lunteren_stassen|1972": np.array([-46.7246, -0.8706 + 3.4184j, -0.8706 - 3.4184j]),
-    "stratos|1969": np.array([-29.3204, -1.5918 + 1.6804j, -1.5918 - 1.6804j]),
-    "stratos|1972": np.array([-54.7641, -1.8941 + 4.7689j, -1.8941 - 4.7689j]),
-}
+#: Table A-2 (corrected signs, as printed in the thesis; model input): the two bicycles.
+TABLE_A2 = {name: RollEquation(name, **row) for name, row in printed.TABLE_A2.items()}
 
 
 def lunteren_stassen_speed_coefficients(v: float = V_LUNTEREN_STASSEN, c12_per_v: float = 25.0,
@@ -265,8 +231,7 @@ def lunteren_stassen_speed_coefficients(v: float = V_LUNTEREN_STASSEN, c12_per_v
     >>> round(lunteren_stassen_speed_coefficients().c12, 3)
     104.167
     """
-    if not v > 0:
-        raise ValueError(f"forward speed v={v!r} must be positive (m/s)")
+    v = validate.positive("v", v, unit="m/s")
     base = TABLE_A2["lunteren_stassen"]
     return replace(base, name="lunteren_stassen_unrounded", c12=c12_per_v * v, k12=k12_per_v2 * v**2)
 
@@ -296,45 +261,65 @@ def stratos_roll_equation(v: float = V_LUNTEREN_STASSEN, g: float = G) -> RollEq
     >>> round(float(stratos_roll_equation().k12), 1)
     1305.6
     """
-    if not v >= 0:
-        raise ValueError(f"forward speed v={v!r} must be >= 0 (m/s)")
+    v = validate.real("v", v, 0.0, unit="m/s")
+    g = validate.positive("g", g, unit="m/s^2")
     C = v * STRATOS_C1[0]
     K = g * STRATOS_K0[0] + v**2 * STRATOS_K2[0]
     M = STRATOS_M0[0]
     return RollEquation("stratos_matrices", M[0], C[0], K[0], M[1], C[1], K[1], M[2], C[2], K[2])
 
 
-def characteristic_polynomial(bike: RollEquation, rider: LSController) -> np.ndarray:
+def characteristic_polynomial(bike: RollEquation, rider: LSController, signs: str = "eq A-1") -> np.ndarray:
     """Closed-loop characteristic polynomial with the delays omitted.
 
-    ``D + N12 H_delta + N13 H_theta`` (eq A-1, A-4, A-5, A-9).
+    ``D + N12 H_delta + N13 H_theta`` with the minus signs of eq A-1 (``signs="eq A-1"``,
+    eq A-4, A-5, A-9), or ``D - N12 H_delta - N13 H_theta`` with the plus signs printed in
+    the entries of ``H_phi`` in eq A-2 (``signs="eq A-2"``).
 
     Parameters
     ----------
     bike : RollEquation
+        Roll equation (Table A-2).
     rider : LSController
+        Rider (Table A-1).
+    signs : {"eq A-1", "eq A-2"}
+        Which sign convention of the coupling terms.
 
     Returns
     -------
     ndarray, shape (n + 1,)
-        Coefficients, highest power first.
+        Coefficients, highest power first (leading zeros trimmed with ``"eq A-1"``).
+
+    References
+    ----------
+    Thesis eq A-1, A-2, A-9.
 
     Examples
     --------
     >>> characteristic_polynomial(TABLE_A2["stratos"], TABLE_A1["1972"]).round(3).tolist()
     [2.455, 143.78, 574.23, 3542.2]
+    >>> characteristic_polynomial(TABLE_A2["stratos"], TABLE_A1["1972"], "eq A-2").round(3).tolist()
+    [-2.455, 32.06, -574.23, -5156.0]
     """
+    validate.choice("signs", signs, ("eq A-1", "eq A-2"))
+    if signs == "eq A-2":
+        return np.polyadd(bike.D, -np.polyadd(np.polymul(bike.N12, rider.H_delta),
+                                              np.polymul(bike.N13, rider.H_theta)))
     p = np.polyadd(bike.D, np.polymul(bike.N12, rider.H_delta))
     return np.trim_zeros(np.polyadd(p, np.polymul(bike.N13, rider.H_theta)), "f")
 
 
-def closed_loop_poles(bike: RollEquation, rider: LSController) -> np.ndarray:
+def closed_loop_poles(bike: RollEquation, rider: LSController, signs: str = "eq A-1") -> np.ndarray:
     """Closed-loop poles with the delays omitted (Table A-3).
 
     Parameters
     ----------
     bike : RollEquation
+        Roll equation (Table A-2).
     rider : LSController
+        Rider (Table A-1).
+    signs : {"eq A-1", "eq A-2"}
+        Sign convention of the coupling terms, see :func:`characteristic_polynomial`.
 
     Returns
     -------
@@ -350,7 +335,7 @@ def closed_loop_poles(bike: RollEquation, rider: LSController) -> np.ndarray:
     >>> closed_loop_poles(TABLE_A2["lunteren_stassen"], TABLE_A1["1969"]).real.round(3)
     array([-23.954,  -1.23 ,  -0.731])
     """
-    return _sort_poles(np.roots(characteristic_polynomial(bike, rider)))
+    return _sort_poles(np.roots(characteristic_polynomial(bike, rider, signs)))
 
 
 def closed_loop_poles_pade(bike: RollEquation, rider: LSController, order: int = 2) -> np.ndarray:
@@ -687,8 +672,8 @@ def stratos_state_space(v: float, g: float = G) -> tuple[np.ndarray, np.ndarray]
     >>> A.shape, B.shape
     ((6, 6), (6, 2))
     """
-    if not np.isfinite(v):
-        raise ValueError(f"forward speed v={v!r} must be finite (m/s)")
+    v = validate.real("v", v, unit="m/s")
+    g = validate.positive("g", g, unit="m/s^2")
     Minv = np.linalg.inv(STRATOS_M0)
     K = g * STRATOS_K0 + v**2 * STRATOS_K2
     A = np.block([[-Minv @ (v * STRATOS_C1), -Minv @ K], [np.eye(3), np.zeros((3, 3))]])
@@ -696,23 +681,30 @@ def stratos_state_space(v: float, g: float = G) -> tuple[np.ndarray, np.ndarray]
     return A, B
 
 
-def lqr_gains(v: float, phi_max: float = 0.1, T_delta_max: float = 2.0,
-              T_theta_max: float = 2.0, g: float = G) -> tuple[np.ndarray, np.ndarray]:
+def lqr_gains(v: float, phi_max: float = printed.EQ_A19_A20["phi_max"],
+              T_delta_max: float = printed.EQ_A19_A20["T_delta_max"],
+              T_theta_max: float = printed.EQ_A19_A20["T_theta_max"], g: float = G,
+              gain: str = "lqr") -> tuple[np.ndarray, np.ndarray]:
     """Infinite-horizon LQR for the Stratos with rider lean (eq A-18..A-22).
 
-    ``Q = diag(0, 0, 0, phi_max^-2, 0, 0)``, ``R = diag(T_delta_max^-2, T_theta_max^-2)``,
-    ``u = -K x`` with ``K = R^-1 B^T P`` (the thesis prints ``R B^T P``).
+    ``Q = diag(0, 0, 0, phi_max^-2, 0, 0)``, ``R = diag(T_delta_max^-2, T_theta_max^-2)``
+    (eq A-19, A-20; the default scales are the printed ones, a model input),
+    ``u = -K x`` with the LQR gain ``K = R^-1 B^T P`` (``gain="lqr"``) or the formula
+    printed in eq A-21, ``K = R B^T P`` (``gain="eq A-21"``); ``P`` solves the algebraic
+    Riccati equation.
 
     Parameters
     ----------
     v : float
-        Forward speed [m/s].
+        Forward speed [m/s], finite.
     phi_max : float
-        Roll angle scale [rad].
+        Roll angle scale [rad], > 0.
     T_delta_max, T_theta_max : float
-        Torque scales [N m].
+        Torque scales [N m], > 0.
     g : float
         Gravitational acceleration [m/s^2].
+    gain : {"lqr", "eq A-21"}
+        Gain formula.
 
     Returns
     -------
@@ -722,21 +714,29 @@ def lqr_gains(v: float, phi_max: float = 0.1, T_delta_max: float = 2.0,
     poles : ndarray of complex, shape (6,)
         Closed-loop poles ``eig(A - B K)`` [1/s].
 
+    References
+    ----------
+    Thesis eq A-18 to A-22.
+
     Examples
     --------
     >>> K, p = lqr_gains(4.0)
     >>> bool(p.real.max() < 0)
     True
+    >>> K21, _ = lqr_gains(4.0, gain="eq A-21")
+    >>> round(float(K[0, 3] / K21[0, 3]), 6)   # 1 / R^2 with R = I/4
+    16.0
     """
-    for name, val in (("phi_max", phi_max), ("T_delta_max", T_delta_max), ("T_theta_max", T_theta_max)):
-        if not val > 0:
-            raise ValueError(f"{name}={val!r} must be positive")
+    validate.choice("gain", gain, ("lqr", "eq A-21"))
+    phi_max = validate.positive("phi_max", phi_max, unit="rad")
+    T_delta_max = validate.positive("T_delta_max", T_delta_max, unit="N m")
+    T_theta_max = validate.positive("T_theta_max", T_theta_max, unit="N m")
     A, B = stratos_state_space(v, g)
     Q = np.zeros((6, 6))
     Q[3, 3] = phi_max**-2
     R = np.diag([T_delta_max**-2, T_theta_max**-2])
     P = scipy.linalg.solve_continuous_are(A, B, Q, R)
-    K = np.linalg.solve(R, B.T @ P)
+    K = np.linalg.solve(R, B.T @ P) if gain == "lqr" else R @ B.T @ P
     return K, _sort_poles(np.linalg.eigvals(A - B @ K))
 
 
@@ -785,14 +785,6 @@ def rounding_bound(func, x, half_ulp, rel_step: float = 1e-6) -> np.ndarray:
     return bre + 1j * bim
 
 
-#: Half a unit of the last printed digit of each Table A-2 coefficient (``m12`` of the
-#: Stratos from the §A-2 mass matrix, printed 2.40).
-HALF_ULP_A2 = {
-    "lunteren_stassen": {"m11": 0.5, "k11": 0.5, "c12": 0.05, "k12": 0.05, "m13": 0.05, "k13": 0.5},
-    "stratos": {"m11": 0.005, "k11": 0.05, "m12": 0.005, "c12": 0.05, "k12": 0.5, "m13": 0.005, "k13": 0.05},
-}
-
-
 def pole_rounding_bound(bike: RollEquation, rider: LSController, half_ulp: dict) -> np.ndarray:
     """Linearised bound on the Table A-3 poles from rounding of the printed coefficients.
 
@@ -802,7 +794,8 @@ def pole_rounding_bound(bike: RollEquation, rider: LSController, half_ulp: dict)
     rider : LSController
     half_ulp : dict[str, float]
         Coefficient name (``"m11"``, ``"c12"``, ...) -> half unit of its last
-        printed digit (same unit as the coefficient), e.g. ``HALF_ULP_A2["stratos"]``.
+        printed digit (same unit as the coefficient), e.g.
+        :data:`bikeid_core.report.lunteren_stassen.HALF_ULP_A2` ``["stratos"]``.
 
     Returns
     -------
@@ -811,7 +804,7 @@ def pole_rounding_bound(bike: RollEquation, rider: LSController, half_ulp: dict)
 
     Examples
     --------
-    >>> b = pole_rounding_bound(TABLE_A2["stratos"], TABLE_A1["1972"], HALF_ULP_A2["stratos"])
+    >>> b = pole_rounding_bound(TABLE_A2["stratos"], TABLE_A1["1972"], {"m11": 0.005, "k11": 0.05})
     >>> bool(b.real[0] > 0)
     True
     """

@@ -22,17 +22,17 @@ import scipy.linalg
 import scipy.signal
 import sympy as sm
 
+from bikeid_core import validate
+
 __all__ = [
     "PendulumParameters",
     "derive_equations",
-    "printed_matrices",
     "matrices",
     "reduce",
     "cart_lqr",
     "lean_lqr",
     "simulate_lean_noise",
     "coupling",
-    "find_errata",
 ]
 
 
@@ -70,10 +70,9 @@ class PendulumParameters:
     g: float = 9.81
 
     def __post_init__(self):
-        for name in ("m1", "l1", "m2", "l2", "g"):
-            val = getattr(self, name)
-            if not (np.isfinite(val) and val > 0):
-                raise ValueError(f"PendulumParameters.{name}={val!r} must be positive and finite")
+        units = {"m1": "kg", "l1": "m", "m2": "kg", "l2": "m", "g": "m/s^2"}
+        for name, unit in units.items():
+            object.__setattr__(self, name, validate.positive(f"PendulumParameters.{name}", getattr(self, name), unit))
 
 
 @lru_cache(maxsize=2)
@@ -140,37 +139,6 @@ def derive_equations(printed_coordinates: bool = False) -> dict:
     return {"M": simp(M), "C": simp(C), "K": simp(K), "T": T, "V": V, "symbols": (m1, l1, m2, l2, g)}
 
 
-def printed_matrices() -> dict:
-    """The mass and stiffness matrices as printed in the thesis (eq C-3, C-4).
-
-    Returns
-    -------
-    dict
-        ``"M"``, ``"C"``, ``"K"``: sympy 3x3 matrices in the symbols of
-        :func:`derive_equations`.
-
-    Examples
-    --------
-    >>> printed_matrices()["K"][0, 0]
-    0
-    """
-    m1, l1, m2, l2, g = derive_equations()["symbols"]
-    R = sm.Rational
-    M = sm.Matrix([
-        [m1 + m2, R(1, 2) * l1 * m1 + l1 * m2 + R(1, 2) * l2 * m2, R(1, 2) * l2 * m2],
-        [R(1, 2) * l1 * m1 + l1 * m2 + R(1, 2) * l2 * m2,
-         R(1, 3) * l1**2 * m1 + l1**2 * m2 + R(1, 3) * l2**2 * m2 + l1 * l2 * m2,
-         R(1, 6) * l2 * m2 * (3 * l1 + 2 * l2)],
-        [R(1, 2) * l2 * m2, R(1, 6) * l2 * m2 * (3 * l1 + 2 * l2), R(1, 3) * l2**2 * m2],
-    ])
-    K = sm.Matrix([
-        [0, 0, 0],
-        [0, -R(1, 2) * l1 * g * m1 - R(1, 2) * g * m2 * (2 * l1 + l2), -R(1, 2) * l2 * g * m2],
-        [0, -R(1, 2) * l2 * g * m2, -R(1, 2) * l2 * g * m2],
-    ])
-    return {"M": M, "C": sm.zeros(3, 3), "K": K}
-
-
 def matrices(par: PendulumParameters = PendulumParameters()) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Numeric ``M, C, K`` (3x3) for ``q = [u, phi, theta]``.
 
@@ -193,6 +161,7 @@ def matrices(par: PendulumParameters = PendulumParameters()) -> tuple[np.ndarray
     >>> float(M[0, 0])
     90.0
     """
+    _check_par(par)
     eq = derive_equations()
     vals = dict(zip(eq["symbols"], (par.m1, par.l1, par.m2, par.l2, par.g)))
     return tuple(np.array(eq[k].subs(vals), dtype=float) for k in ("M", "C", "K"))
@@ -256,8 +225,10 @@ def cart_lqr(par: PendulumParameters = PendulumParameters(), q_u: float = 0.01, 
     >>> bool(p.real.max() < 0 and K[0, 3] < 0)
     True
     """
-    if not (q_u > 0 and q_phi >= 0 and r > 0):
-        raise ValueError(f"weights q_u={q_u!r} (>0), q_phi={q_phi!r} (>=0), r={r!r} (>0) invalid")
+    _check_par(par)
+    q_u = validate.positive("q_u", q_u, unit="1/m^2")
+    q_phi = validate.real("q_phi", q_phi, 0.0, unit="1/rad^2")
+    r = validate.positive("r", r, unit="1/N^2")
     T = np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]])
     A, B = _state_space(*reduce(*matrices(par), T), np.array([[1.0], [0.0]]))
     return (*_lqr(A, B, np.diag([0.0, 0.0, q_u, q_phi]), np.array([[r]])), A, B)
@@ -293,8 +264,9 @@ def lean_lqr(par: PendulumParameters = PendulumParameters(), Q=None, R=None):
     >>> bool(p.real.max() < 0)
     True
     """
-    Q = np.diag([0.0, 0.0, 1.0, 0.0]) if Q is None else np.asarray(Q, dtype=float)
-    R = np.array([[1.0]]) if R is None else np.atleast_2d(np.asarray(R, dtype=float))
+    _check_par(par)
+    Q = np.diag([0.0, 0.0, 1.0, 0.0]) if Q is None else validate.finite_array("Q", Q)
+    R = np.array([[1.0]]) if R is None else np.atleast_2d(validate.finite_array("R", R))
     if Q.shape != (4, 4) or R.shape != (1, 1):
         raise ValueError(f"Q must be (4, 4) and R (1, 1); got {Q.shape} and {R.shape}")
     T = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
@@ -332,8 +304,11 @@ def simulate_lean_noise(par: PendulumParameters = PendulumParameters(), duration
     >>> out["phi"].shape
     (100,)
     """
-    if not (duration > 0 and fs > 0 and sigma >= 0):
-        raise ValueError(f"duration={duration!r}, fs={fs!r} must be > 0 and sigma={sigma!r} >= 0")
+    _check_par(par)
+    duration = validate.positive("duration", duration, unit="s")
+    fs = validate.positive("fs", fs, unit="Hz")
+    sigma = validate.real("sigma", sigma, 0.0, unit="N m")
+    seed = validate.integer("seed", seed, 0)
     K, _, A, B = lean_lqr(par)
     Mr = reduce(*matrices(par), np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]))[0]
     Bw = np.vstack([np.linalg.solve(Mr, [[1.0], [0.0]]), np.zeros((2, 1))])
@@ -375,49 +350,10 @@ def coupling(out: dict) -> tuple[float, float]:
     return rho, slope
 
 
-def find_errata(par: PendulumParameters = PendulumParameters()) -> list[dict]:
-    """Inconsistencies in thesis Appendix C, each with the evidence computed here.
-
-    Parameters
-    ----------
-    par : PendulumParameters
-        Parameters of the Fig C-2 simulation.
-
-    Returns
-    -------
-    list of dict
-        Entries with keys ``id, location, printed, used, evidence``.
-
-    Examples
-    --------
-    >>> [e["id"] for e in find_errata()][:1]
-    ['eq-c-coordinates']
-    """
-    eq_p, pr = derive_equations(printed_coordinates=True), printed_matrices()
-    eq_c = derive_equations()
-    dM_printed = sm.simplify(eq_p["M"] - pr["M"])
-    dM_ours = sm.simplify(eq_c["M"] - pr["M"])
-    rho, slope = coupling(simulate_lean_noise(par))
-    return [
-        {"id": "eq-c-coordinates", "location": "App C, mass-centre coordinates before eq C-1",
-         "printed": "x2 = l1/2 sin(theta) + l1 sin(phi) + u, y2 = l1/2 cos(theta) + l1 cos(phi)",
-         "used": "x2 = l2/2 sin(phi + theta) + l1 sin(phi) + u, y2 = l2/2 cos(phi + theta) + l1 cos(phi)",
-         "evidence": f"sympy: printed coordinates give M - M_printed = {sm.sstr(dM_printed[1, 1])} in entry (2,2) "
-                     "(non-zero); the corrected ones reproduce eq C-3 and C-4 exactly: "
-                     f"M - M_printed zero: {dM_ours == sm.zeros(3, 3)}, K - K_printed zero: "
-                     f"{sm.simplify(eq_c['K'] - pr['K']) == sm.zeros(3, 3)}"},
-        {"id": "fig-c2-coupling-sign", "location": "Fig C-2 caption vs §C-2 text",
-         "printed": "caption: theta is roughly positively proportional to phi; text: a proportional negative coupling",
-         "used": "negative coupling (text)",
-         "evidence": f"simulated lean LQR with white-noise T_phi (m1={par.m1} kg, l1={par.l1} m, m2={par.m2} kg, "
-                     f"l2={par.l2} m): corr(phi, theta) = {rho:.3f}, theta ~ {slope:.2f} phi"},
-        {"id": "c2-steer-torque", "location": "§C-2",
-         "printed": "we only allow for a relative steer torque between the two pendula",
-         "used": "relative (lean) torque T_theta", "evidence": "f~ = [0, T_theta]; there is no steer in the model"},
-        {"id": "c-tu-force", "location": "eq C-5, §C-1",
-         "printed": "f = [T_u, T_phi, T_theta], lateral torque control T_u",
-         "used": "F_u, a force [N]", "evidence": "u is a displacement, so its generalised force is a force"},
-    ]
+def _check_par(par):
+    if not isinstance(par, PendulumParameters):
+        raise TypeError(f"par must be a PendulumParameters, got {type(par).__name__}")
+    return par
 
 
 def _state_space(M, C, K, F):

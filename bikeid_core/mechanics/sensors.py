@@ -4,7 +4,8 @@ The sensor models of §E-1-1 are those of van der Kooij et al. (1999), based on
 Borah et al. (1988), as printed in the thesis: afferent firing rate per unit of the
 sensed quantity, as rational transfer functions in ``s`` [rad/s]. The activation
 dynamics of eq E-1 is a first-order lag ``1 / (1 + tau_ac s)``; the thesis gives no
-value of ``tau_ac``. The total neural delay is 100 ms.
+value of ``tau_ac``. The total neural delay is 100 ms. The printed models and delay are
+the model input here, read from :mod:`bikeid_core.thesis.printed`.
 """
 from __future__ import annotations
 
@@ -13,11 +14,14 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-__all__ = ["TAU_NEURAL", "SensorModel", "SENSOR_MODELS", "activation_dynamics",
-           "frequency_response", "characteristics", "find_errata"]
+from bikeid_core import validate
+from bikeid_core.thesis import printed
 
-#: Total neural time delay of §E-1-1 [s].
-TAU_NEURAL = 0.100
+__all__ = ["TAU_NEURAL", "SensorModel", "SENSOR_MODELS", "activation_dynamics",
+           "frequency_response", "characteristics"]
+
+#: Total neural time delay of §E-1-1 [s] (printed; model input).
+TAU_NEURAL = printed.TAU_NEURAL_E
 
 
 @dataclass(frozen=True)
@@ -50,15 +54,8 @@ class SensorModel:
         return control.tf(list(self.num), list(self.den))
 
 
-SENSOR_MODELS = {
-    "muscle_spindle": SensorModel("muscle spindle", "position", (5.0, 20.0), (1.0, 20.0)),
-    "semicircular_canal": SensorModel("semicircular canal", "angular acceleration",
-                                      tuple(0.574 * np.array([1.0, 100.0, 0.0])),
-                                      tuple(np.polymul([1.0, 0.1], [1.0, 0.033]))),
-    "otolith": SensorModel("otolith", "specific force", (90.0, 9.0), (1.0, 0.2)),
-    "vision": SensorModel("vision", "distance head - visual scene", (1.0,), (1.0,)),
-    "tactile": SensorModel("tactile", "force", (1.0, 0.01), (1.0, 0.1)),
-}
+#: The sensor models of §E-1-1 as printed (model input), by key.
+SENSOR_MODELS = {key: SensorModel(*spec) for key, spec in printed.SENSORS_E_1_1.items()}
 
 
 def activation_dynamics(tau_ac: float) -> control.TransferFunction:
@@ -78,8 +75,7 @@ def activation_dynamics(tau_ac: float) -> control.TransferFunction:
     >>> activation_dynamics(0.04).poles()
     array([-25.+0.j])
     """
-    if not (np.isfinite(tau_ac) and tau_ac > 0):
-        raise ValueError(f"activation time constant tau_ac={tau_ac!r} must be positive (s)")
+    tau_ac = validate.positive("tau_ac", tau_ac, unit="s")
     return control.tf([1.0], [tau_ac, 1.0])
 
 
@@ -105,9 +101,8 @@ def frequency_response(sys: control.TransferFunction, omega, tau_d: float = 0.0)
     >>> round(float(np.angle(H[0], deg=True)), 6)
     -90.0
     """
-    if not tau_d >= 0:
-        raise ValueError(f"delay tau_d={tau_d!r} must be >= 0 (s)")
-    w = np.asarray(omega, dtype=float)
+    tau_d = validate.real("tau_d", tau_d, 0.0, unit="s")
+    w = validate.finite_array("omega", omega)
     return np.asarray(sys(1j * w)).reshape(w.shape) * np.exp(-1j * w * tau_d)
 
 
@@ -134,26 +129,3 @@ def characteristics(model: SensorModel) -> dict:
     return {"dc_gain": float(np.polyval(num, 0.0) / np.polyval(den, 0.0)),
             "hf_gain": float(num[0] / den[0]) if rel == 0 else float("inf") if rel > 0 else 0.0,
             "hf_slope": rel, "zeros": np.roots(num), "poles": np.roots(den)}
-
-
-def find_errata() -> list[dict]:
-    """Inconsistencies and gaps in thesis Appendix E, with the evidence computed here.
-
-    Returns
-    -------
-    list of dict
-        Entries with keys ``id, location, printed, used, evidence``.
-
-    Examples
-    --------
-    >>> len(find_errata()) >= 1
-    True
-    """
-    return [
-        {"id": "eq-e1-tau-ac", "location": "eq E-1",
-         "printed": "activation time constant tau_ac (no value given)",
-         "used": "tau_ac = 0.02, 0.04, 0.08 s for orientation only",
-         "evidence": "Appendix E gives no number for tau_ac; eq E-1 cannot be evaluated as printed"},
-        {"id": "e1-vision-mode", "location": "§E-1-1 sensor dynamics",
-         "printed": "Vision mode", "used": "Vision model", "evidence": "typo; listed among the sensor models"},
-    ]

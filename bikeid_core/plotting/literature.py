@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["bode", "time_histories"]
+__all__ = ["bode", "add_phase", "time_histories"]
 
 
 def bode(omega, responses: dict, axes=None, deg_wrap: bool = False, mag_ylabel="magnitude [dB]"):
@@ -56,6 +56,46 @@ def bode(omega, responses: dict, axes=None, deg_wrap: bool = False, mag_ylabel="
     ax_p.set_xlabel("angular frequency $\\omega$ [rad/s]")
     ax_m.legend(fontsize=8)
     return ax_m, ax_p
+
+
+def add_phase(ax, omega, responses: dict, ylim=None, **style):
+    """Add phase curves (deg, unwrapped) to an existing phase axis, restarting its colour cycle.
+
+    Used to overlay the same responses with a delay (dashed) on a :func:`bode` plot.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The phase axis (second axis returned by :func:`bode`).
+    omega : array_like, shape (n,)
+        Angular frequency [rad/s].
+    responses : dict[str, array_like]
+        Label -> complex frequency response, shape (n,) (labels are not shown).
+    ylim : tuple of float, optional
+        Phase limits [deg].
+    **style
+        Line keywords; default dashed, width 0.8.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> w = np.logspace(-1, 1, 5)
+    >>> ax = bode(w, {"1/s": 1 / (1j * w)})
+    >>> add_phase(ax[1], w, {"1/s": np.exp(-1j * w) / (1j * w)}, ylim=(-720, 0)) is ax[1]
+    True
+    """
+    style = {"ls": "--", "lw": 0.8, **style}
+    ax.set_prop_cycle(None)
+    for H in responses.values():
+        ax.semilogx(omega, np.rad2deg(np.unwrap(np.angle(np.asarray(H, dtype=complex)))), **style)
+    if ylim is not None:
+        ax.set_ylim(*ylim)
+    return ax
 
 
 def time_histories(t, top: dict, bottom: dict, top_ylabel: str, bottom_ylabel: str, axes=None):

@@ -14,8 +14,9 @@ def _eq_c_coordinates():
     import sympy as sp
 
     from bikeid_core.mechanics import pendulum
+    from bikeid_core.report.double_pendulum import printed_matrices
 
-    pr = pendulum.printed_matrices()
+    pr = printed_matrices()
     d_p = sp.simplify(pendulum.derive_equations(printed_coordinates=True)["M"] - pr["M"])
     d_c = sp.simplify(pendulum.derive_equations()["M"] - pr["M"])
     return Evidence(d_p != sp.zeros(3, 3) and d_c == sp.zeros(3, 3),

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from bikeid_core.thesis import printed
 from bikeid_core.thesis.errata.registry import Evidence, erratum
 
 
@@ -16,8 +17,7 @@ def _eq_a2():
     max_re_printed, max_re_used = {}, {}
     for b, bike in lit.TABLE_A2.items():
         for c, rider in lit.TABLE_A1.items():
-            q = np.polyadd(bike.D, -np.polyadd(np.polymul(bike.N12, rider.H_delta), np.polymul(bike.N13, rider.H_theta)))
-            max_re_printed[f"{b}|{c}"] = float(np.roots(q).real.max())
+            max_re_printed[f"{b}|{c}"] = float(lit.closed_loop_poles(bike, rider, signs="eq A-2").real.max())
             max_re_used[f"{b}|{c}"] = float(lit.closed_loop_poles(bike, rider).real.max())
     return Evidence(all(x > 0 for x in max_re_printed.values()) and all(x < 0 for x in max_re_used.values()),
                     "with the printed plus signs the four closed loops have max Re = "
@@ -28,19 +28,21 @@ def _eq_a2():
 
 
 @erratum(id="table-a3-stratos-digits", location="Table A-2 / Table A-3 (Stratos)", chapter="lunteren_stassen",
-         printed="Stratos poles, e.g. -29.3204, -54.7641", used="printed Table A-2 Stratos coefficients")
+         printed=f"Stratos poles, e.g. {printed.TABLE_A3['stratos|1969'][0].real}, "
+                 f"{printed.TABLE_A3['stratos|1972'][0].real}", used="printed Table A-2 Stratos coefficients")
 def _table_a3():
     from bikeid_core.mechanics import literature as lit
+    from bikeid_core.report.lunteren_stassen import HALF_ULP_A2
 
     diff, bound, diff_ls = 0.0, 0.0, 0.0
     for c, rider in lit.TABLE_A1.items():
         p = lit.closed_loop_poles(lit.TABLE_A2["stratos"], rider)
-        ref = lit.TABLE_A3[f"stratos|{c}"]
+        ref = printed.TABLE_A3[f"stratos|{c}"]
         diff = max(diff, float(np.abs(p - ref).max()))
         bound = max(bound, float(np.abs(lit.pole_rounding_bound(lit.TABLE_A2["stratos"], rider,
-                                                                lit.HALF_ULP_A2["stratos"])).max()))
+                                                                HALF_ULP_A2["stratos"])).max()))
         p_ls = lit.closed_loop_poles(lit.lunteren_stassen_speed_coefficients(), rider)
-        diff_ls = max(diff_ls, float(np.abs(p_ls - lit.TABLE_A3[f"lunteren_stassen|{c}"]).max()))
+        diff_ls = max(diff_ls, float(np.abs(p_ls - printed.TABLE_A3[f"lunteren_stassen|{c}"]).max()))
     return Evidence(diff > 0.5e-4 and diff <= bound,
                     f"Stratos poles from the printed coefficients differ from Table A-3 by up to {diff:.4f} 1/s "
                     f"(beyond the 4 printed decimals, within the coefficient rounding bound {bound:.4f}); the "
@@ -49,29 +51,37 @@ def _table_a3():
 
 
 @erratum(id="eq-a14-digits", location="eq A-14", chapter="lunteren_stassen",
-         printed="[-0.0980, -0.0875, 0.5606] rad/s", used="M0 of §A-2 as printed")
+         printed="[" + ", ".join(f"{x:.4f}" for x in printed.EQ_A14_QDOT) + "] rad/s", used="M0 of §A-2 as printed")
 def _eq_a14():
     from bikeid_core.mechanics import literature as lit
+    from bikeid_core.report.lunteren_stassen import lean_impulse_bound
 
     qdot = lit.lean_impulse()
-    diff = np.abs(qdot - np.array([-0.0980, -0.0875, 0.5606]))
+    diff = np.abs(qdot - printed.EQ_A14_QDOT)
+    bound = lean_impulse_bound()
     return Evidence(bool(diff.max() > 0.5e-4),
                     f"M0^-1 [0, 0, 1] = [{', '.join(f'{x:.4f}' for x in qdot)}] rad/s from the printed 2-decimal M0; "
-                    f"differences up to {diff.max():.4f} rad/s, so the printed digits come from unprinted matrices",
-                    {"qdot": qdot, "abs_diff": diff})
+                    f"differences up to {diff.max():.4f} rad/s, within the rounding bound "
+                    f"[{', '.join(f'{x:.4f}' for x in bound)}] of M0, so the printed digits come from unprinted "
+                    "matrices", {"qdot": qdot, "abs_diff": diff, "rounding_bound": bound})
 
 
 @erratum(id="eq-a15-dc-gains", location="§A-1-2 text after eq A-15", chapter="lunteren_stassen",
-         printed="T_delta/e = -30.5432 N/rad, T_phi/e = 267.5570 Nm/rad",
+         printed=f"T_delta/e = {printed.EQ_A15_DC['T_delta']:.4f} N/rad, "
+                 f"T_phi/e = {printed.EQ_A15_DC['T_theta']:.4f} Nm/rad",
          used="T_delta/e and T_theta/e, both N m/rad, from eq A-15 with the §A-2 matrices at 15 km/h")
 def _eq_a15():
     from bikeid_core.mechanics import literature as lit
+    from bikeid_core.report.lunteren_stassen import dc_gain_bound
 
     dc = lit.rider_torque_response(lit.TABLE_A1["1972"], [0.0])[:, 0].real
+    bound = dc_gain_bound(lit.TABLE_A1["1972"])
     return Evidence(abs(dc[0]) < 1e-9 * abs(dc[2]),
                     f"eq A-15 at s = 0: T_phi/e = {dc[0]:.1e}, T_delta/e = {dc[1]:.4f}, T_theta/e = {dc[2]:.4f} "
-                    "N m/rad: the 267.56 value is the lean torque T_theta (T_phi is zero), and both are torques "
-                    "per radian", {"T_phi": dc[0], "T_delta": dc[1], "T_theta": dc[2]})
+                    f"N m/rad (rounding bounds of K0, K2: {bound[0]:.2f}, {bound[1]:.2f}): the "
+                    f"{printed.EQ_A15_DC['T_theta']:.2f} value is the lean torque T_theta (T_phi is zero), and both "
+                    "are torques per radian",
+                    {"T_phi": dc[0], "T_delta": dc[1], "T_theta": dc[2], "rounding_bound": bound})
 
 
 @erratum(id="fig-a4-reference", location="§A-1-2", chapter="lunteren_stassen",
@@ -101,23 +111,17 @@ def _dof():
     from bikeid_core.mechanics import literature as lit
 
     n = lit.STRATOS_M0.shape[0]
-    return Evidence(n - 2 == 1, f"the Stratos model has {n} degrees of freedom (phi, delta, theta); prescribing "
+    return Evidence(n - 2 == 1, f"editorial: the Stratos model has {n} degrees of freedom (phi, delta, theta); prescribing "
                                 f"delta and theta leaves {n - 2}: a reduction by two", {"n_dof": n})
 
 
 @erratum(id="eq-a21-gain", location="eq A-21", chapter="lunteren_stassen",
          printed="K = R B^T P", used="K = R^-1 B^T P")
 def _eq_a21():
-    import scipy.linalg
-
     from bikeid_core.mechanics import literature as lit
 
-    A, B = lit.stratos_state_space(4.0)
-    Q, R = np.diag([0, 0, 0, 0.1**-2, 0, 0]), np.diag([2.0**-2, 2.0**-2])
-    P = scipy.linalg.solve_continuous_are(A, B, Q, R)
-    K_printed = R @ B.T @ P
+    K_printed, p_printed = lit.lqr_gains(4.0, gain="eq A-21")
     K_used, _ = lit.lqr_gains(4.0)
-    p_printed = np.linalg.eigvals(A - B @ K_printed)
     ratio = float(K_used[0, 3] / K_printed[0, 3])
     return Evidence(abs(ratio - 16) < 1e-6,
                     f"at 4 m/s K[T_delta, phi] = {K_printed[0, 3]:.2f} with R B^T P vs {K_used[0, 3]:.2f} N m/rad with "
@@ -129,17 +133,14 @@ def _eq_a21():
          printed="the control gains show unrealistic high gains",
          used="LQR with eq A-19, A-20 weights vs Table 4-1 identified gains")
 def _lqr_high():
-    from bikeid_core.mechanics import literature as lit
+    from bikeid_core.report.lunteren_stassen import lqr_vs_identified
 
-    # Table 4-1, full models, tau_d = 0 (printed); LQR steer-torque gains u = -K x
-    ident = {3.2: {"k_phi_p": 81.41, "k_phi_d": 57.99, "k_delta_p": -8.10, "k_delta_d": -6.98},
-             4.3: {"k_phi_p": 44.93, "k_phi_d": 39.65, "k_delta_p": 16.25, "k_delta_d": -3.10},
-             7.4: {"k_phi_p": 97.95, "k_phi_d": 58.78, "k_delta_p": -30.42, "k_delta_d": -14.10}}
-    column = {"k_phi_p": 3, "k_phi_d": 0, "k_delta_p": 4, "k_delta_d": 1}
+    # Table 4-1, full models, tau_d = 0 (printed) against the LQR steer-torque gains u = -K x
+    t = lqr_vs_identified()
     ratios = {}
-    for v, g in ident.items():
-        K, _ = lit.lqr_gains(v)
-        ratios[str(v)] = {k: abs(K[0, column[k]]) / abs(x) for k, x in g.items()}
+    for r in t.to_dict(orient="records"):
+        ratios.setdefault(str(r["v [m/s]"]), {})[r["gain"]] = (abs(r["LQR (Stratos)"])
+                                                               / abs(r["identified (Table 4-1, published)"]))
     allr = np.array([x for d in ratios.values() for x in d.values()])
     roll = np.array([d[k] for d in ratios.values() for k in ("k_phi_p", "k_phi_d")])
     return Evidence(bool(np.median(allr) < 1 and roll.max() < 1.5),

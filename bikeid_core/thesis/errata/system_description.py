@@ -5,8 +5,15 @@ import math
 
 import numpy as np
 
+from bikeid_core.thesis import printed
 from bikeid_core.thesis.errata.registry import Evidence, erratum
 import bikeid_core.thesis.errata._inputs as _inputs
+
+
+def _selected_gains() -> dict:
+    """Speed (m/s) -> the selected reduced Table 4-1 gains (tau_d = 0) as printed, removed gains left out."""
+    return {printed.SPEED[run]: {k: g for k, g in t["tau0"][t["selected"]["tau0"]][0].items() if g is not None}
+            for run, t in printed.TABLE_4_1.items()}
 
 
 
@@ -35,15 +42,15 @@ def _eq_2_17_missing_s():
 
 def _table_4_2_errors(zeta: float, bike=None) -> dict:
     """Max relative eigenvalue error against Table 4-2 per speed for damping ratio ``zeta``."""
-    from bikeid_core.design import experiment as design
-    from bikeid_core.models import loop
+    from bikeid_core.models import loop, whipple
     from bikeid_core.models.rider import RiderGains, RiderModel
+    from bikeid_core.report import system_description as report
 
-    bike = design.thesis_bicycle() if bike is None else bike
+    bike = whipple.thesis_model() if bike is None else bike
     out = {}
-    for v, row in design.THESIS_TABLE_4_1.items():
-        p = loop.closed_loop_poles(bike, v, RiderModel(RiderGains(**row), zeta=zeta), loop.H_FW_THESIS)
-        ref = loop.TABLE_4_2[f"{v:.1f}"]  # thesis Table 4-2, conjugates included
+    for v, row in _selected_gains().items():
+        p = loop.closed_loop_poles(bike, v, RiderModel(RiderGains(**row), zeta=zeta), report.H_FW)
+        ref = report.TABLE_4_2[f"{v:.1f}"]  # thesis Table 4-2, conjugates included
         out[v] = {"max_rel_error": float(loop.match_poles(p, ref)[1].max()), "n_poles": int(p.size),
                   "max_real": float(p.real.max())}
     return out
@@ -52,20 +59,25 @@ def _table_4_2_errors(zeta: float, bike=None) -> dict:
 @erratum(id="eq-2-17-zeta", location="text below eq 2-17", chapter="system_description",
          printed="zeta = sqrt(2)", used="zeta = 1/sqrt(2) (rider.ZETA)")
 def _eq_2_17_zeta():
-    from bikeid_core.models import rider
+    from bikeid_core.models import rider, whipple
+    from bikeid_core.models.rider import RiderGains
+    from bikeid_core.report import system_description as report
 
     res = {name: _table_4_2_errors(z) for name, z in
            (("sqrt(2)", rider.ZETA_PRINTED), ("1/sqrt(2)", 1 / math.sqrt(2)), ("1", 1.0))}
     worst = {k: max(r["max_rel_error"] for r in v.values()) for k, v in res.items()}
     unstable_printed = [v for v, r in res["sqrt(2)"].items() if r["max_real"] >= 0]
+    zeta_fit = report.fit_zeta(whipple.thesis_model(),
+                               {f"{v:.1f}": RiderGains(**row) for v, row in _selected_gains().items()})
     return Evidence(
-        worst["1/sqrt(2)"] < 0.05 and worst["sqrt(2)"] > 0.2 and abs(rider.ZETA - 1 / math.sqrt(2)) < 1e-15,
+        worst["1/sqrt(2)"] < 0.05 and worst["sqrt(2)"] > 0.2 and abs(rider.ZETA - 1 / math.sqrt(2)) < 1e-15
+        and abs(zeta_fit - 1 / math.sqrt(2)) < 0.05,
         "largest relative error of the 21 eigenvalues of Table 4-2 (printed matrices of §3-1-2, Table 4-1 gains): "
         + ", ".join(f"zeta = {k}: {100 * w:.1f} %" for k, w in worst.items())
-        + f"; with sqrt(2) the loop is unstable at {unstable_printed} m/s",
+        + f"; the least-squares zeta is {zeta_fit:.3f}; with sqrt(2) the loop is unstable at {unstable_printed} m/s",
         {"max_rel_error": worst, "per_speed": {k: {str(v): r["max_rel_error"] for v, r in d.items()}
                                                for k, d in res.items()},
-         "unstable_with_printed_zeta": unstable_printed, "zeta_used": rider.ZETA})
+         "unstable_with_printed_zeta": unstable_printed, "zeta_used": rider.ZETA, "zeta_fit": zeta_fit})
 
 
 @erratum(id="eq-2-17-critically-damped", location="text below eq 2-17", chapter="system_description",
@@ -102,12 +114,13 @@ def _fig_2_2_unit():
 @erratum(id="eq-2-12-selector", location="eq 2-12", chapter="system_description",
          printed="H_zf = -[0, 0, 1, 0] H_yf", used="H_zf = -[1, 0] H_yf (z = -phi)")
 def _eq_2_12_selector():
-    from bikeid_core.design import experiment as design
-    from bikeid_core.models import loop
+    from bikeid_core.models import loop, whipple
+    from bikeid_core.report import system_description as report
 
-    bike = design.thesis_bicycle()
-    shape = tuple(bike.frequency_response(3.2, [1.0])[0].shape)
-    P = loop.generalized_plant(bike, 3.2, loop.H_FW_THESIS)
+    bike = whipple.thesis_model()
+    v = printed.SPEED[105]
+    shape = tuple(bike.frequency_response(v, [1.0])[0].shape)
+    P = loop.generalized_plant(bike, v, report.H_FW)
     return Evidence(shape[0] != 4,
                     f"H_yf has shape {shape} (outputs phi, delta: C = [0 I] of eq 2-9), so a 1x4 selector cannot "
                     f"multiply it; the generalized plant has outputs {list(P.output_labels)}",
@@ -115,25 +128,26 @@ def _eq_2_12_selector():
 
 
 @erratum(id="davis-matrices-digits", location="§3-1-2 (M0, C1, K0, K2)", chapter="system_description",
-         printed="M0[1,1] = 131.5085, K0[1,1] = -116.19, C1[2,2] = 1.6022, ...",
+         printed=f"M0[1,1] = {printed.MATRICES_3_1_2['M'][0, 0]}, K0[1,1] = {printed.MATRICES_3_1_2['K0'][0, 0]}, "
+                 f"C1[2,2] = {printed.MATRICES_3_1_2['C1'][1, 1]}, ...",
          used="matrices computed from the benchmark parameters stored in run 105", needs_data=True)
 def _davis_matrices_digits():
-    from bikeid_core.design import experiment as design
     from bikeid_core.models import whipple
 
     run = _inputs._run(105)
     davis = whipple.WhippleModel.from_parameters(run.parameters)
     rel, beyond = {}, 0
-    for name, printed in design.THESIS_MATRICES.items():
+    for name, ref in printed.MATRICES_3_1_2.items():
         ours = getattr(davis, name)
-        nz = printed != 0
-        rel[name] = float(np.max(np.abs((ours[nz] - printed[nz]) / printed[nz])))
+        nz = ref != 0
+        rel[name] = float(np.max(np.abs((ours[nz] - ref[nz]) / ref[nz])))
         # half a unit of the last printed digit (5 significant digits)
-        half_ulp = 0.5 * 10.0 ** (np.floor(np.log10(np.abs(printed[nz]))) - 4)
-        beyond += int(np.sum(np.abs(ours[nz] - printed[nz]) > half_ulp))
+        half_ulp = 0.5 * 10.0 ** (np.floor(np.log10(np.abs(ref[nz]))) - 4)
+        beyond += int(np.sum(np.abs(ours[nz] - ref[nz]) > half_ulp))
     return Evidence(beyond > 0,
                     f"{beyond} non-zero entries differ from the printed ones by more than their rounding, largest "
-                    f"relative difference {max(rel.values()):.1e} (M[1,1] = {davis.M[0, 0]:.4f} vs 131.5085); the "
+                    f"relative difference {max(rel.values()):.1e} (M[1,1] = {davis.M[0, 0]:.4f} vs "
+                    f"{printed.MATRICES_3_1_2['M'][0, 0]}); the "
                     "digits cannot be reproduced from the parameters stored with run 105",
                     {"max_rel_diff": rel, "entries_beyond_rounding": beyond, "M11": davis.M[0, 0]})
 
@@ -142,18 +156,18 @@ def _davis_matrices_digits():
          printed="Even for tiny time delays tau_d = 1e-6 the system destabilized",
          used="delay as Padé (eq 4-42, order 2 or 6) or exact sample delay in a state-space loop")
 def _tiny_delay():
-    from bikeid_core.design import experiment as design
-    from bikeid_core.models import loop
+    from bikeid_core.models import loop, whipple
     from bikeid_core.models.rider import RiderGains, RiderModel
+    from bikeid_core.report import system_description as report
 
-    bike = design.thesis_bicycle()
+    bike = whipple.thesis_model()
     max_re = {}
-    for v, row in design.THESIS_TABLE_4_1.items():
+    for v, row in _selected_gains().items():
         g = RiderGains(**row)
         max_re[str(v)] = {
-            "none": float(loop.closed_loop_poles(bike, v, RiderModel(g), loop.H_FW_THESIS).real.max()),
+            "none": float(loop.closed_loop_poles(bike, v, RiderModel(g), report.H_FW).real.max()),
             "pade2": float(loop.closed_loop_poles(bike, v, RiderModel(g, tau_d=1e-6, delay="pade", pade_order=2),
-                                                  loop.H_FW_THESIS).real.max())}
+                                                  report.H_FW).real.max())}
     stable = all(d["pade2"] < 0 for d in max_re.values())
     return Evidence(stable, "with tau_d = 1e-6 s (Padé 2) the largest real parts of the Table 4-2 loops are "
                     + ", ".join(f"{d['pade2']:.3f} 1/s at {v} m/s" for v, d in max_re.items())
@@ -165,13 +179,13 @@ def _tiny_delay():
          printed="the state has increased from 4 to 7 dimensions (1 integrator, 2 neuromuscular)",
          used="as printed")
 def _state_count():
-    from bikeid_core.design import experiment as design
-    from bikeid_core.models import loop
+    from bikeid_core.models import loop, whipple
     from bikeid_core.models.rider import RiderGains, RiderModel
+    from bikeid_core.report import system_description as report
 
-    bike = design.thesis_bicycle()
-    n = {str(v): int(loop.closed_loop_poles(bike, v, RiderModel(RiderGains(**row)), loop.H_FW_THESIS).size)
-         for v, row in design.THESIS_TABLE_4_1.items()}
+    bike = whipple.thesis_model()
+    n = {str(v): int(loop.closed_loop_poles(bike, v, RiderModel(RiderGains(**row)), report.H_FW).size)
+         for v, row in _selected_gains().items()}
     return Evidence(any(k != 7 for k in n.values()),
                     f"dismissed: the closed loops of the three selected models have {sorted(set(n.values()))} "
                     "states (4 bicycle + 1 steer integrator + 2 lag), as the text says", {"n_states": n})
@@ -184,4 +198,5 @@ def _real_part():
     res = _table_4_2_errors(1 / math.sqrt(2))
     mx = max(r["max_real"] for r in res.values())
     return Evidence(mx < 0, f"editorial: stability is about the real parts; the largest real part of the three "
-                            f"Table 4-2 loops is {mx:.3f} 1/s (Table 4-2: -0.99 1/s)", {"max_real": mx})
+                            f"Table 4-2 loops is {mx:.3f} 1/s (Table 4-2: "
+                            f"{max(p.real.max() for p in printed.TABLE_4_2.values()):.2f} 1/s)", {"max_real": mx})

@@ -3,18 +3,21 @@ import numpy as np
 import pytest
 import sympy as sm
 
+from bikeid_core.thesis import printed as thesis
+
 from bikeid_core.mechanics import pendulum as pen
+from bikeid_core.report import double_pendulum as report
 
 
 def test_derived_matrices_equal_printed():
-    eq, pr = pen.derive_equations(), pen.printed_matrices()
+    eq, pr = pen.derive_equations(), report.printed_matrices()
     for k in ("M", "C", "K"):
         assert sm.simplify(eq[k] - pr[k]) == sm.zeros(3, 3), k
 
 
 def test_printed_coordinates_do_not_give_printed_matrices():
     """The printed x2, y2 (l1 and theta instead of l2 and phi + theta) contradict eq C-3/C-4."""
-    eq, pr = pen.derive_equations(printed_coordinates=True), pen.printed_matrices()
+    eq, pr = pen.derive_equations(printed_coordinates=True), report.printed_matrices()
     assert sm.simplify(eq["M"] - pr["M"]) != sm.zeros(3, 3)
 
 
@@ -80,3 +83,32 @@ def test_bad_input():
         pen.reduce(*pen.matrices(), np.eye(2))
     with pytest.raises(ValueError, match="duration"):
         pen.simulate_lean_noise(duration=0.0)
+
+
+@pytest.mark.parametrize("kw, exc, match", [
+    ({"m1": "50"}, TypeError, "PendulumParameters.m1"), ({"l2": 0.0}, ValueError, "PendulumParameters.l2"),
+    ({"g": [9.81]}, TypeError, "PendulumParameters.g"), ({"m2": float("nan")}, ValueError, "m2"),
+])
+def test_parameters_validated(kw, exc, match):
+    with pytest.raises(exc, match=match):
+        pen.PendulumParameters(**kw)
+
+
+def test_public_functions_validate():
+    with pytest.raises(TypeError, match="par must be a PendulumParameters"):
+        pen.matrices({"m1": 50.0})
+    with pytest.raises(ValueError, match="q_u"):
+        pen.cart_lqr(q_u=0.0)
+    with pytest.raises(TypeError, match="seed"):
+        pen.simulate_lean_noise(seed=1.5)
+    with pytest.raises(ValueError, match="fs"):
+        pen.simulate_lean_noise(fs=-100.0)
+
+
+def test_report_tables():
+    K, p, _, _ = pen.lean_lqr()
+    t = report.lean_gain_table(K)
+    assert t["same sign"].all()
+    assert (t["thesis eq C-12 (unknown m, l)"].to_numpy() == thesis.EQ_C12_K).all()
+    assert report.derived_vs_printed(printed_coordinates=True).loc[:, "M"].item() == "False"
+    assert report.printed_coordinates_difference() != sm.zeros(3, 3)

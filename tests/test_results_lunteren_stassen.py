@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 
-from bikeid_core.mechanics.literature import TABLE_A3
+from bikeid_core.thesis import printed
+from bikeid_core.thesis.printed import TABLE_A3
 
 KEYS = ["lunteren_stassen|1969", "lunteren_stassen|1972", "stratos|1969", "stratos|1972"]
 
@@ -38,19 +39,22 @@ def test_delays_unstable(chapter_results):
 
 def test_impulse_dc_and_lqr(chapter_results):
     r = chapter_results("lunteren_stassen")
-    np.testing.assert_allclose(r["lean_impulse_qdot"], [-0.0980, -0.0875, 0.5606], atol=0.006)
-    assert r["dc_gains"]["T_delta"] == pytest.approx(-30.5432, abs=1.7)
-    assert r["dc_gains"]["T_theta"] == pytest.approx(267.5570, abs=1.9)
+    np.testing.assert_allclose(r["lean_impulse_qdot"], printed.EQ_A14_QDOT, atol=0.006)
+    assert r["dc_gains"]["T_delta"] == pytest.approx(printed.EQ_A15_DC["T_delta"], abs=1.7)
+    assert r["dc_gains"]["T_theta"] == pytest.approx(printed.EQ_A15_DC["T_theta"], abs=1.9)
     assert set(r["lqr"]) == {"2", "3", "4", "5", "6", "7"}
     for v, d in r["lqr"].items():
         assert np.asarray(d["gains"]).shape == (2, 6)
         assert np.asarray(d["poles"])[:, 0].max() < 0
-    assert r["omega_c"]["delays_omitted"] == pytest.approx(5.8, abs=0.05)
+    assert r["omega_c"]["delays_omitted"] == pytest.approx(printed.FIG_A2_OMEGA_C, abs=0.05)
 
 
 def test_errata_format(chapter_results):
     r = chapter_results("lunteren_stassen")
     ids = [e["id"] for e in r["errata"]]
     assert len(ids) == len(set(ids)) and "eq-a2-sign" in ids and "eq-a21-gain" in ids
+    # appendix A collects the errata of appendices C and E too
+    assert {e["chapter"] for e in r["errata"]} == {"lunteren_stassen", "double_pendulum", "sensors"}
     for e in r["errata"]:
-        assert set(e) == {"id", "location", "printed", "used", "evidence"}
+        assert set(e) == {"id", "location", "printed", "used", "confirmed", "status", "evidence", "numbers",
+                          "chapter"}

@@ -5,21 +5,8 @@ import math
 import numpy as np
 import pytest
 
-# Meijaard et al. (2007): weave and capsize speeds of the benchmark bicycle (m/s)
-WEAVE_MEIJAARD, CAPSIZE_MEIJAARD = 4.292382, 6.024262
-# thesis section 3-1-2 as printed
-MATRICES_THESIS = {
-    "M": [[131.5085, 2.6812], [2.6812, 0.2495]],
-    "C1": [[0.0, 42.748], [-0.31806, 1.6022]],
-    "K0": [[-116.19, -2.7633], [-2.7633, -0.94874]],
-    "K2": [[0.0, 102.02], [0.0, 2.5001]],
-}
-# thesis Table 4-2 (one of each conjugate pair)
-TABLE_4_2 = {
-    "3.2": [-22.76, -1.70 + 11.53j, -1.40 + 5.25j, -1.16 + 2.60j],
-    "4.3": [-25.08, -2.31 + 13.12j, -1.88 + 5.76j, -0.99 + 2.99j],
-    "7.4": [-36.57, -2.18 + 17.86j, -1.93 + 7.26j, -1.27 + 2.91j],
-}
+from bikeid_core.report.system_description import MEIJAARD_2007_SPEEDS
+from bikeid_core.thesis import printed
 
 
 @pytest.fixture
@@ -28,26 +15,26 @@ def res(chapter_results):
 
 
 def test_benchmark_speeds(res):
-    assert abs(res["benchmark"]["weave_speed"] - WEAVE_MEIJAARD) < 1e-5
-    assert abs(res["benchmark"]["capsize_speed"] - CAPSIZE_MEIJAARD) < 1e-5
+    assert abs(res["benchmark"]["weave_speed"] - MEIJAARD_2007_SPEEDS["weave speed v_w"]) < 1e-5
+    assert abs(res["benchmark"]["capsize_speed"] - MEIJAARD_2007_SPEEDS["capsize speed v_c"]) < 1e-5
 
 
 def test_davis_matrices(res):
     if res["davis"] is None:
         pytest.skip("run 105 was not available when the notebook ran")
-    for name, printed in MATRICES_THESIS.items():
+    for name, ref in printed.MATRICES_3_1_2.items():
         ours = np.array(res["davis"][name])
-        printed = np.array(printed)
         # zeros are structural and exact
-        assert np.all(ours[printed == 0] == 0.0)
+        assert np.all(ours[ref == 0] == 0.0)
         # the printed 4-5 significant digits are not all reproduced: the recomputed matrices agree
         # to 1.2e-4 relative (see erratum davis-matrices-digits); tolerance 2e-4
-        nz = printed != 0
-        np.testing.assert_allclose(ours[nz], printed[nz], rtol=2e-4)
+        nz = ref != 0
+        np.testing.assert_allclose(ours[nz], ref[nz], rtol=2e-4)
 
 
 def test_table_4_2(res):
-    for speed, ref in TABLE_4_2.items():
+    for run, ref in printed.TABLE_4_2_PRINTED.items():
+        speed = f"{printed.SPEED[run]:.1f}"
         ours = np.array([complex(*z) for z in res["table_4_2"][speed]])
         assert ours.size == 7  # 4 bicycle + 2 neuromuscular + 1 steer integrator
         assert np.all(ours.real < 0)
@@ -76,4 +63,5 @@ def test_errata_listed(res):
     ids = {e["id"] for e in res["errata"]}
     assert {"eq-2-17-missing-s", "eq-2-17-zeta", "eq-2-12-selector"} <= ids
     for e in res["errata"]:
-        assert set(e) >= {"id", "location", "printed", "used", "evidence"}
+        assert set(e) >= {"id", "location", "printed", "used", "evidence", "status", "numbers"}
+        assert e["chapter"] == "system_description"

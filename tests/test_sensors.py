@@ -4,22 +4,27 @@ import numpy as np
 import pytest
 
 from bikeid_core.mechanics import sensors
+from bikeid_core.report import sensors as report
+from bikeid_core.thesis import printed as thesis
 
 
 def test_models_as_printed():
-    m = sensors.SENSOR_MODELS
     s = 2.0j
-    assert m["muscle_spindle"].tf(s) == pytest.approx(5 * (s + 4) / (s + 20))
-    assert m["semicircular_canal"].tf(s) == pytest.approx(0.574 * s * (s + 100) / ((s + 0.1) * (s + 0.033)))
-    assert m["otolith"].tf(s) == pytest.approx(90 * (s + 0.1) / (s + 0.2))
-    assert m["vision"].tf(s) == pytest.approx(1.0)
-    assert m["tactile"].tf(s) == pytest.approx((s + 0.01) / (s + 0.1))
+    assert set(sensors.SENSOR_MODELS) == set(thesis.SENSORS_E_1_1)
+    for key, (name, stimulus, num, den) in thesis.SENSORS_E_1_1.items():
+        m = sensors.SENSOR_MODELS[key]
+        assert (m.name, m.stimulus) == (name, stimulus)
+        assert m.tf(s) == pytest.approx(np.polyval(num, s) / np.polyval(den, s), rel=1e-12)
+    assert sensors.TAU_NEURAL == thesis.TAU_NEURAL_E
+    # the factored forms of §E-1-1: zeros and poles of the semicircular canal
+    c = sensors.characteristics(sensors.SENSOR_MODELS["semicircular_canal"])
+    np.testing.assert_allclose(np.sort(c["zeros"].real), [-100.0, 0.0], atol=1e-12)
 
 
 def test_characteristics():
     c = sensors.characteristics(sensors.SENSOR_MODELS["semicircular_canal"])
-    assert c["dc_gain"] == 0.0 and c["hf_gain"] == pytest.approx(0.574)
-    np.testing.assert_allclose(np.sort(c["poles"].real), [-0.1, -0.033])
+    assert c["dc_gain"] == 0.0 and c["hf_gain"] == pytest.approx(thesis.SENSORS_E_1_1["semicircular_canal"][2][0])
+    np.testing.assert_allclose(np.sort(c["poles"].real), np.sort(np.roots(thesis.SENSORS_E_1_1["semicircular_canal"][3])))
 
 
 def test_delay_and_activation():
@@ -35,3 +40,17 @@ def test_bad_input():
         sensors.activation_dynamics(0.0)
     with pytest.raises(ValueError, match="tau_d"):
         sensors.frequency_response(control.tf([1], [1]), [1.0], -0.1)
+    with pytest.raises(TypeError, match="tau_ac"):
+        sensors.activation_dynamics("0.04")
+    with pytest.raises(ValueError, match="omega"):
+        sensors.frequency_response(control.tf([1], [1]), [1.0, float("nan")])
+
+
+def test_report_tables():
+    t = report.sensor_table()
+    assert t.loc["semicircular canal", "DC gain"] == 0.0
+    assert report.delay_phase_table().iloc[2, 2] == pytest.approx(-90.0)
+    c = report.activation_corner_table()
+    np.testing.assert_allclose(c["corner 1/tau_ac [rad/s]"], [50.0, 25.0, 12.5])
+    with pytest.raises(ValueError, match="taus"):
+        report.activation_corner_table([])

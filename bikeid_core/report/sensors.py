@@ -4,7 +4,7 @@ The models are :mod:`bikeid_core.mechanics.sensors` (printed §E-1-1 models and 
 
 Examples
 --------
->>> sensor_table().loc["otolith", "DC gain"]
+>>> float(sensor_table().loc["otolith", "DC gain"])
 45.0
 """
 from __future__ import annotations
@@ -95,7 +95,7 @@ def delay_phase_table(tau: float = sensors.TAU_NEURAL) -> pd.DataFrame:
 
     Examples
     --------
-    >>> delay_phase_table(0.1).iloc[2, 2]
+    >>> float(delay_phase_table(0.1).iloc[2, 2])
     -90.0
     """
     tau = validate.positive("tau", tau, unit="s")

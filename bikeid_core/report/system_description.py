@@ -41,6 +41,8 @@ __all__ = [
     "missing_admonition",
     "davis_model",
     "davis_matrix_table",
+    "matrix_max_rel",
+    "styled_matrix_table",
     "davis_speeds",
     "davis_eigenvalue_figure",
     "closed_loop_bicycle",
@@ -206,6 +208,46 @@ def davis_matrix_table(davis: WhippleModel, label: str = "run 105") -> pd.DataFr
         See :func:`matrices_vs_reference`.
     """
     return matrices_vs_reference({label: davis})
+
+
+@needs_data
+def matrix_max_rel(table: pd.DataFrame, label: str = "run 105") -> float:
+    """Largest relative difference of the non-zero entries in a :func:`davis_matrix_table`.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame or Unavailable
+    label : str
+        Column label used for the table.
+
+    Returns
+    -------
+    float or Unavailable
+
+    Examples
+    --------
+    >>> matrix_max_rel(matrices_vs_reference({"p": whipple.thesis_model()}), "p")
+    0.0
+    """
+    return float(np.nanmax(np.abs(table[f"rel. diff {label}"])))
+
+
+@needs_data
+def styled_matrix_table(table: pd.DataFrame, label: str = "run 105"):
+    """A :func:`davis_matrix_table` formatted for the page (pandas Styler), or the stand-in.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame or Unavailable
+    label : str
+        Column label used for the table.
+
+    Returns
+    -------
+    pandas.io.formats.style.Styler or Unavailable
+    """
+    return table.style.format({"thesis": "{:.6g}", label: "{:.6g}", f"{label} − thesis": "{:+.2e}",
+                               f"rel. diff {label}": "{:+.1e}"}, na_rep="—")
 
 
 @needs_data

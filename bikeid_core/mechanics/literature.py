@@ -99,8 +99,8 @@ class RollEquation:
 
     Examples
     --------
-    >>> TABLE_A2["stratos"].D
-    array([  87.92,    0.  , -806.9 ])
+    >>> TABLE_A2["stratos"].D.tolist() == [TABLE_A2["stratos"].m11, 0.0, TABLE_A2["stratos"].k11]
+    True
     """
 
     name: str

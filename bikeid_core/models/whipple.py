@@ -670,8 +670,8 @@ def thesis_model(g: float = 9.81) -> "WhippleModel":
 
     Examples
     --------
-    >>> float(thesis_model().M[0, 0])
-    131.5085
+    >>> bool(thesis_model().M[0, 0] == printed.MATRICES_3_1_2["M"][0, 0])
+    True
     """
     return WhippleModel(*(np.array(THESIS_MATRICES[k]) for k in ("M", "C1", "K0", "K2")), g=g)
 

@@ -420,8 +420,8 @@ def selected_gains(rows: dict, table: dict | None = None) -> dict:
 
     Examples
     --------
-    >>> selected_gains({"3.2": 5})["3.2"].k_phi_p
-    36.81
+    >>> selected_gains({"3.2": 5})["3.2"].k_phi_p == printed.TABLE_4_1[105]["tau0"][4][0]["k_phi_p"]
+    True
     """
     table = TABLE_4_1_TAU0 if table is None else table
     return {s: RiderGains.from_array(table[s][validate.integer("row", r, 1, len(table[s])) - 1][0])

@@ -31,7 +31,7 @@ def test_table_a3_from_printed_table_a2_within_rounding(b, c):
     bike, rider = lit.TABLE_A2[b], lit.TABLE_A1[c]
     p = lit.closed_loop_poles(bike, rider)
     printed = thesis.TABLE_A3[f"{b}|{c}"]
-    bound = lit.pole_rounding_bound(bike, rider, report.HALF_ULP_A2[b])
+    bound = report.pole_rounding_bound(bike, rider, report.HALF_ULP_A2[b])
     assert np.all(np.abs(p.real - printed.real) <= bound.real + 0.5e-4)
     assert np.all(np.abs(p.imag - printed.imag) <= bound.imag + 0.5e-4)
     # and to three significant digits in any case
@@ -142,7 +142,7 @@ def test_state_space_matches_second_order_form():
 
 
 def test_rounding_bound_linear():
-    b = lit.rounding_bound(lambda x: np.array([3 * x[0] - 2j * x[1]]), [1.0, 1.0], [0.1, 0.2])
+    b = report.rounding_bound(lambda x: np.array([3 * x[0] - 2j * x[1]]), [1.0, 1.0], [0.1, 0.2])
     assert b[0] == pytest.approx(0.3 + 0.4j)
 
 
@@ -166,9 +166,9 @@ def test_bad_input():
     with pytest.raises(ValueError, match="gain"):
         lit.lqr_gains(4.0, gain="R B P")
     with pytest.raises(ValueError, match="unknown coefficient"):
-        lit.pole_rounding_bound(lit.TABLE_A2["stratos"], lit.TABLE_A1["1972"], {"mass": 1.0})
+        report.pole_rounding_bound(lit.TABLE_A2["stratos"], lit.TABLE_A1["1972"], {"mass": 1.0})
     with pytest.raises(ValueError, match="same shape"):
-        lit.rounding_bound(lambda x: x, [1.0, 2.0], [0.1])
+        report.rounding_bound(lambda x: x, [1.0, 2.0], [0.1])
 
 
 def test_tables_a1_a2_are_the_printed_ones():

@@ -195,3 +195,16 @@ def test_from_parameters_accepts_nominal_values_and_numpy_scalars():
 def test_from_parameters_not_a_dict():
     with pytest.raises(ValueError, match="par must be a dict"):
         whipple.WhippleModel.from_parameters([1.0] * 26)
+
+
+def test_speed_and_geometry_must_be_real_numbers(bike):
+    with pytest.raises(TypeError, match=r"v \(forward speed\) must be a real number, got str"):
+        bike.A("3.2")
+    with pytest.raises(TypeError, match="v"):
+        bike.A(np.array([3.2, 4.0]))
+    with pytest.raises(TypeError, match="wheelbase"):
+        whipple.lateral_acceleration(0.01, 0.0, 5.0, "1.02", 0.08, 0.3)
+    with pytest.raises(ValueError, match="steer axis tilt"):
+        whipple.lateral_acceleration(0.01, 0.0, 5.0, 1.02, 0.08, 2.0)
+    with pytest.raises(TypeError, match="delta"):
+        whipple.heading_and_path([0.0, 1.0], ["a", "b"], 5.0, 1.02, 0.08, 0.3)

@@ -61,8 +61,6 @@ __all__ = [
     "rider_torque_response",
     "stratos_state_space",
     "lqr_gains",
-    "rounding_bound",
-    "pole_rounding_bound",
 ]
 
 #: Forward speed of all van Lunteren–Stassen experiments, 15 km/h (§A-1, printed; model input) [m/s].
@@ -738,86 +736,6 @@ def lqr_gains(v: float, phi_max: float = printed.EQ_A19_A20["phi_max"],
     P = scipy.linalg.solve_continuous_are(A, B, Q, R)
     K = np.linalg.solve(R, B.T @ P) if gain == "lqr" else R @ B.T @ P
     return K, _sort_poles(np.linalg.eigvals(A - B @ K))
-
-
-def rounding_bound(func, x, half_ulp, rel_step: float = 1e-6) -> np.ndarray:
-    """Linearised worst-case change of ``func(x)`` when each input moves by its rounding half-unit.
-
-    ``sum_i |d func / d x_i| * half_ulp_i`` (central differences), applied
-    separately to real and imaginary parts.
-
-    Parameters
-    ----------
-    func : callable
-        ``func(x) -> ndarray`` (real or complex), smooth near ``x``.
-    x : array_like, shape (n,)
-        Printed input values.
-    half_ulp : array_like, shape (n,)
-        Half a unit of the last printed digit of each input.
-    rel_step : float
-        Relative finite-difference step.
-
-    Returns
-    -------
-    ndarray of complex, shape of ``func(x)``
-        Bound on ``|Delta Re|`` + 1j * bound on ``|Delta Im|``.
-
-    Examples
-    --------
-    >>> rounding_bound(lambda x: np.array([x[0] * x[1]]), [2.0, 3.0], [0.05, 0.05]).real.round(3)
-    array([0.25])
-    """
-    x = np.asarray(x, dtype=float)
-    half_ulp = np.asarray(half_ulp, dtype=float)
-    if x.shape != half_ulp.shape:
-        raise ValueError(f"x {x.shape} and half_ulp {half_ulp.shape} must have the same shape")
-    f0 = np.asarray(func(x), dtype=complex)
-    bre = np.zeros(f0.shape)
-    bim = np.zeros(f0.shape)
-    for i in range(x.size):
-        h = rel_step * max(abs(x[i]), 1.0)
-        xp, xm = x.copy(), x.copy()
-        xp[i] += h
-        xm[i] -= h
-        d = (np.asarray(func(xp), dtype=complex) - np.asarray(func(xm), dtype=complex)) / (2 * h)
-        bre += np.abs(d.real) * half_ulp[i]
-        bim += np.abs(d.imag) * half_ulp[i]
-    return bre + 1j * bim
-
-
-def pole_rounding_bound(bike: RollEquation, rider: LSController, half_ulp: dict) -> np.ndarray:
-    """Linearised bound on the Table A-3 poles from rounding of the printed coefficients.
-
-    Parameters
-    ----------
-    bike : RollEquation
-    rider : LSController
-    half_ulp : dict[str, float]
-        Coefficient name (``"m11"``, ``"c12"``, ...) -> half unit of its last
-        printed digit (same unit as the coefficient), e.g.
-        :data:`bikeid_core.report.lunteren_stassen.HALF_ULP_A2` ``["stratos"]``.
-
-    Returns
-    -------
-    ndarray of complex, shape (n_poles,)
-        ``|Delta Re| + 1j |Delta Im|`` bounds, in the order of :func:`closed_loop_poles`.
-
-    Examples
-    --------
-    >>> b = pole_rounding_bound(TABLE_A2["stratos"], TABLE_A1["1972"], {"m11": 0.005, "k11": 0.05})
-    >>> bool(b.real[0] > 0)
-    True
-    """
-    names = list(half_ulp)
-    for n in names:
-        if n not in ("m11", "c11", "k11", "m12", "c12", "k12", "m13", "c13", "k13"):
-            raise ValueError(f"unknown coefficient {n!r} in half_ulp; use m11, c11, ..., k13")
-    x0 = [getattr(bike, n) for n in names]
-
-    def poles(x):
-        return closed_loop_poles(replace(bike, **dict(zip(names, x))), rider)
-
-    return rounding_bound(poles, x0, [half_ulp[n] for n in names])
 
 
 def _sort_poles(p: np.ndarray) -> np.ndarray:

@@ -677,32 +677,19 @@ def thesis_model(g: float = 9.81) -> "WhippleModel":
 
 
 def _check_speed(v) -> float:
-    try:
-        v = float(v)
-    except (TypeError, ValueError):
-        raise ValueError(f"v (forward speed, m/s) must be a real scalar, got {v!r}") from None
-    if not math.isfinite(v) or v < 0:
-        raise ValueError(f"v (forward speed, m/s) must be finite and >= 0, got {v}")
-    return v
+    return validate.real("v (forward speed)", v, 0.0, unit="m/s")
 
 
 def _check_geometry(w, c, lam):
-    w, c, lam = float(w), float(c), float(lam)
-    if not math.isfinite(w) or w <= 0:
-        raise ValueError(f"w (wheelbase, m) must be finite and > 0, got {w}")
-    if not math.isfinite(c):
-        raise ValueError(f"c (trail, m) must be finite, got {c}")
-    if not math.isfinite(lam) or not -math.pi / 2 < lam < math.pi / 2:
-        raise ValueError(f"lam (steer axis tilt, rad) must lie in (-pi/2, pi/2), got {lam}")
+    w = validate.positive("w (wheelbase)", w, unit="m")
+    c = validate.real("c (trail)", c, unit="m")
+    lam = validate.real("lam (steer axis tilt)", lam, -math.pi / 2, math.pi / 2, lo_open=True, hi_open=True,
+                        unit="rad")
     return w, c, lam
 
 
 def _as_1d(x, name, n=None):
-    a = np.asarray(x, dtype=float)
-    if a.ndim != 1:
-        raise ValueError(f"{name} must be 1-D, got shape {a.shape}")
+    a = validate.finite_array(name, x, ndim=1)
     if n is not None and a.size != n:
         raise ValueError(f"{name} must have the same length as t ({n}), got {a.size}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} must be finite")
     return a

@@ -32,14 +32,14 @@ def _eq_a2():
                  f"{printed.TABLE_A3['stratos|1972'][0].real}", used="printed Table A-2 Stratos coefficients")
 def _table_a3():
     from bikeid_core.mechanics import literature as lit
-    from bikeid_core.report.lunteren_stassen import HALF_ULP_A2
+    from bikeid_core.report.lunteren_stassen import HALF_ULP_A2, pole_rounding_bound
 
     diff, bound, diff_ls = 0.0, 0.0, 0.0
     for c, rider in lit.TABLE_A1.items():
         p = lit.closed_loop_poles(lit.TABLE_A2["stratos"], rider)
         ref = printed.TABLE_A3[f"stratos|{c}"]
         diff = max(diff, float(np.abs(p - ref).max()))
-        bound = max(bound, float(np.abs(lit.pole_rounding_bound(lit.TABLE_A2["stratos"], rider,
+        bound = max(bound, float(np.abs(pole_rounding_bound(lit.TABLE_A2["stratos"], rider,
                                                                 HALF_ULP_A2["stratos"])).max()))
         p_ls = lit.closed_loop_poles(lit.lunteren_stassen_speed_coefficients(), rider)
         diff_ls = max(diff_ls, float(np.abs(p_ls - printed.TABLE_A3[f"lunteren_stassen|{c}"]).max()))

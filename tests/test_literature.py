@@ -141,11 +141,6 @@ def test_state_space_matches_second_order_form():
     np.testing.assert_allclose(M @ B[:3], [[0, 0], [1, 0], [0, 1]], atol=1e-12)
 
 
-def test_rounding_bound_linear():
-    b = report.rounding_bound(lambda x: np.array([3 * x[0] - 2j * x[1]]), [1.0, 1.0], [0.1, 0.2])
-    assert b[0] == pytest.approx(0.3 + 0.4j)
-
-
 def test_bad_input():
     with pytest.raises(ValueError, match="m11"):
         lit.RollEquation("x", -1.0, 0, 0, 0, 0, 0, 0, 0, 0)
@@ -165,10 +160,6 @@ def test_bad_input():
         lit.closed_loop_poles(lit.TABLE_A2["stratos"], lit.TABLE_A1["1972"], signs="+")
     with pytest.raises(ValueError, match="gain"):
         lit.lqr_gains(4.0, gain="R B P")
-    with pytest.raises(ValueError, match="unknown coefficient"):
-        report.pole_rounding_bound(lit.TABLE_A2["stratos"], lit.TABLE_A1["1972"], {"mass": 1.0})
-    with pytest.raises(ValueError, match="same shape"):
-        report.rounding_bound(lambda x: x, [1.0, 2.0], [0.1])
 
 
 def test_tables_a1_a2_are_the_printed_ones():

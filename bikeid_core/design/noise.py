@@ -202,7 +202,7 @@ def noise_model_from_run(pre, nperseg: int = 2048, identified=None) -> NoiseMode
 
     Parameters
     ----------
-    pre : bikeid_core.data.runs.Preprocessed
+    pre : bikeid_core.data.preprocess.Preprocessed
         Pre-processed run (run 105 in the thesis).
     nperseg : int
         Welch segment length (samples).

@@ -93,7 +93,7 @@ def reduced_models(gains_32: dict | None = None, source_32: str | None = None, v
     Parameters
     ----------
     gains_32 : dict, optional
-        Gains of our own reduced 3.2 m/s model (e.g. from ``bikeid_core.ident.fit``);
+        Gains of our own reduced 3.2 m/s model (e.g. from ``bikeid_core.ident.reduction``);
         default: the thesis's Table 4-1 four-gain row.
     source_32 : str, optional
         Label of ``gains_32``.

@@ -573,8 +573,8 @@ def identify_run(pre, lags=LAGS, method: str = "exact", cutoff_hz: float = CUTOF
 
     Parameters
     ----------
-    pre : bikeid_core.data.runs.Preprocessed
-        Output of :func:`bikeid_core.data.runs.preprocess` (any object with ``run_id``,
+    pre : bikeid_core.data.preprocess.Preprocessed
+        Output of :func:`bikeid_core.data.preprocess.preprocess` (any object with ``run_id``,
         ``fs``, ``t``, ``w``, ``roll``, ``steer``).
     lags, method, cutoff_hz, order, taper
         See :func:`estimate_fir`.

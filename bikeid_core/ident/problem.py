@@ -308,7 +308,7 @@ def problem_from_run(run_id: int = 105, *, delay: str = "none", H_fw="thesis", h
     Raises
     ------
     FileNotFoundError
-        When the run is not available (see ``bikeid_core.data.runs``).
+        When the run is not available (see :mod:`bikeid_core.data.loader`).
 
     Examples
     --------

@@ -138,10 +138,10 @@ def chapter_inputs(run_id: int = 105, refit: str | None = "reduction") -> Chapte
 
     With run ``run_id`` available: the bicycle from its parameters, the noise
     model from its FIR remnant (:func:`noise_model_from_run`) and our own
-    3.2 m/s reduced model from ``bikeid_core.ident.fit``:
+    3.2 m/s reduced model from ``bikeid_core.ident.reduction``:
 
     * ``refit="reduction"``: the parametric-fitting chapter's identification
-      (:func:`bikeid_core.ident.fit.identify_reduced`: seeded random starts, greedy
+      (:func:`bikeid_core.ident.reduction.identify_reduced`: seeded random starts, greedy
       reduction of section 4-2-2, the chapter's selection rule);
     * ``refit="structure"``: refit only the thesis's selected four-gain structure;
     * ``refit=None``: use the published gains.

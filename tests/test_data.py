@@ -209,7 +209,7 @@ BAD_FILES = [
     ("parameter as text", {"lam": "0.35"}, "lam", "lam must be a number, got str '0.35'"),
     ("parameter as a vector", {"mB": np.array([80.0, 85.0])}, "mB", "mB must be a single number"),
     ("parameter NaN", {"mB": np.nan}, "mB", "mB must be finite"),
-    ("parameter non-physical", {"mB": -85.0}, "mB", "'mB' must be > 0"),
+    ("parameter non-physical", {"mB": -85.0}, "mB", r"'mB' \(mass, kg\) must be in \(0"),
     ("speed below 0.5 m/s", {"ForwardSpeed": np.full(N, 0.2)}, "ForwardSpeed", "below 0.5 m/s"),
     ("speed not in m/s", {"ForwardSpeed": np.full(N, 11.5 * 3.6)}, "ForwardSpeed", "above 20 m/s"),
     ("NaN in a required signal", {"PullForce": np.r_[np.nan, np.zeros(N - 1)]}, "PullForce",

@@ -40,12 +40,10 @@ def test_reduced_models_are_table_4_1_rows_matching_table_5_1(models):
 
 
 def test_thesis_bicycle_matches_run_105_parameters():
-    data = pytest.importorskip("bikeid_core.data.runs")
-    try:
-        run = data.load_run(105)
-    except FileNotFoundError:
-        pytest.skip("run 105 not available")
+    from bikeid_core.data.loader import load_run
     from bikeid_core.models.whipple import WhippleModel
+
+    run = load_run(105)  # ships with the repository (data/00105.mat)
 
     ours = WhippleModel.from_parameters(run.parameters)
     th = whipple.thesis_model()

@@ -302,13 +302,10 @@ def test_nan_force_from_preprocessing_is_refused_by_the_estimator():
     n = 6000
     w = _pulses(n, rng, spacing=1300, first=1500) + rng.standard_normal(n)
     run = Run.from_arrays(w, fs=200.0, roll=1e-3 * rng.standard_normal(n), steer=1e-3 * rng.standard_normal(n))
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            pre = preprocess(run, n_drift=0)
-    except ValueError:
-        pytest.skip("preprocess refuses n_drift=0 itself")
-    if np.all(np.isfinite(pre.w)):
-        pytest.skip("preprocess handles n_drift=0 itself")
+    with pytest.raises(ValueError, match="n_drift"):
+        preprocess(run, n_drift=0)  # refused at the data boundary
+    pre = preprocess(run)
+    bad = np.array(pre.w, dtype=float)
+    bad[100] = np.nan
     with pytest.raises(ValueError, match="w must be finite"):
-        fir.identify_run(pre)
+        fir.estimate_fir(bad, pre.y, pre.fs)  # and a NaN force never reaches the estimate

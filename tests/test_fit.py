@@ -1,4 +1,4 @@
-"""Tests of bikeid_core.ident.fit and bikeid_core.ident.uncertainty (synthetic problems, fast)."""
+"""Tests of the output-error fit, the reduction and the uncertainty (bikeid_core.ident; synthetic problems, fast)."""
 import numpy as np
 import pytest
 from scipy import signal
@@ -489,7 +489,11 @@ def test_no_stabilising_gains_says_what_is_wrong(pulses):
     par = dict(whipple.benchmark_parameters())
     for key in [k for k in par if k.startswith("m") or k.startswith("I")]:
         par[key] = par[key] * 1e6
-    heavy = whipple.WhippleModel.from_parameters(par)
+    with pytest.raises(ValueError, match="parameter 'm.*mass, kg"):
+        whipple.WhippleModel.from_parameters(par)  # refused at the boundary, naming the parameter
+    # built from matrices instead (no parameter check), the fit still says what is wrong
+    bench = whipple.WhippleModel.from_parameters(whipple.benchmark_parameters())
+    heavy = whipple.WhippleModel(bench.M * 1e6, bench.C1 * 1e6, bench.K0 * 1e6, bench.K2 * 1e6, g=bench.g)
     p = pr.FitProblem(heavy, 3.0, loop.H_FW_THESIS, pulses, np.ones(pulses.size), FS)
     with pytest.raises(ValueError, match="mass and inertia"):
         oe.initial_gains(p, seed=0, free=FREE4, n_candidates=200)

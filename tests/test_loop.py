@@ -1,5 +1,4 @@
 """Tests of bikeid_core.models.loop: generalized plant, closed loop (eq 2-25 to 2-34), simulation."""
-import math
 import time
 
 import control
@@ -11,23 +10,16 @@ from bikeid_core.models import loop
 from bikeid_core.models import rider
 from bikeid_core.models import whipple
 from bikeid_core.models.rider import RiderGains, RiderModel
+from bikeid_core.thesis import printed
 
 # thesis section 3-1-2 matrices (printed) and Table 4-1/4-2 (tau_d = 0, selected reduced models)
-M_T = np.array([[131.5085, 2.6812], [2.6812, 0.2495]])
-C1_T = np.array([[0.0, 42.748], [-0.31806, 1.6022]])
-K0_T = np.array([[-116.19, -2.7633], [-2.7633, -0.94874]])
-K2_T = np.array([[0.0, 102.02], [0.0, 2.5001]])
+M_T, C1_T, K0_T, K2_T = (printed.MATRICES_3_1_2[k] for k in ("M", "C1", "K0", "K2"))
 GAINS_T41 = {
-    3.2: RiderGains(k_phi_p=36.81, k_phi_d=32.99, k_delta_i=89.45, k_delta_d=-3.25),
-    4.3: RiderGains(k_phi_p=29.58, k_phi_d=33.79, k_phi_dd=1.26, k_delta_p=17.08,
-                    k_delta_i=195.40, k_delta_d=-2.74),
-    7.4: RiderGains(k_phi_p=59.20, k_phi_d=41.56, k_delta_i=816.11, k_delta_d=-10.56),
+    printed.SPEED[run]: RiderGains(**{k: (0.0 if g is None else g) for k, g in
+                                      printed.TABLE_4_1[run]["tau0"][printed.TABLE_4_1[run]["selected"]["tau0"]][0].items()})
+    for run in (105, 282, 285)
 }
-POLES_T42 = {
-    3.2: [-22.76, -1.70 + 11.53j, -1.40 + 5.25j, -1.16 + 2.60j],
-    4.3: [-25.08, -2.31 + 13.12j, -1.88 + 5.76j, -0.99 + 2.99j],
-    7.4: [-36.57, -2.18 + 17.86j, -1.93 + 7.26j, -1.27 + 2.91j],
-}
+POLES_T42 = {printed.SPEED[run]: p for run, p in printed.TABLE_4_2_PRINTED.items()}
 FULL = RiderGains(12.0, -3.0, 40.0, 0.8, -5.0, 90.0, -3.0, -0.12)
 
 
@@ -62,11 +54,13 @@ def test_state_space_equals_eq_2_34(davis, rm):
 
 def test_state_dimension_and_names(davis):
     G = loop.closed_loop(davis, 3.2, RiderModel(FULL), loop.H_FW_THESIS)
-    assert G.nstates == 8 and G.output_labels == ["phi", "delta", "T_delta_u"]
+    # one integrator state xi = int (k_phi_i phi + k_delta_i delta) dt for both integral gains
+    assert G.nstates == 7 and G.output_labels == ["phi", "delta", "T_delta_u"]
+    assert G.state_labels[4] == "xi"
     G = loop.closed_loop(davis, 3.2, RiderModel(GAINS_T41[3.2]), loop.H_FW_THESIS)
     assert G.nstates == 7  # Table 4-2 lists 7 eigenvalues
     G = loop.closed_loop(davis, 3.2, RiderModel(FULL, tau_d=0.03, delay="pade"), loop.H_FW_THESIS)
-    assert G.nstates == 10
+    assert G.nstates == 9
 
 
 def test_zero_gains_poles_are_bicycle_and_lag(bench):
@@ -103,6 +97,7 @@ def test_table_4_2_not_reproduced_with_printed_zeta(davis):
     assert p.real.max() > 0  # zeta = sqrt(2) makes the 3.2 m/s loop unstable
 
 
+@pytest.mark.filterwarnings("ignore::bikeid_core.models.loop.UnstableSimulationWarning")  # FULL grows slowly
 def test_simulate_matches_dlsim_and_forced_response(davis):
     rm = RiderModel(FULL)
     fs = 200.0
@@ -237,7 +232,7 @@ def test_table_4_2_constant_structure():
 
 def test_table_4_1_constant_selected_rows():
     """The reduced rows used elsewhere in the tests are rows of rider.TABLE_4_1_TAU0."""
-    assert rider.TABLE_4_1_TAU0["3.2"][4][0] == [36.81, 0, 32.99, 0, 0, 89.45, -3.25, 0]
+    assert rider.TABLE_4_1_TAU0["3.2"][4][0] == list(GAINS_T41[3.2].as_array())
     assert all(len(g) == 8 for rows in rider.TABLE_4_1_TAU0.values() for g, _ in rows)
 
 

@@ -79,7 +79,7 @@ def test_table_4_1_candidates_select_reduced_rows(selected):
     assert (best < 0.05).all()
     # the printed zeta = sqrt(2) reproduces no speed within 5 %
     assert (sel.groupby(level=0)["max rel. error, zeta=sqrt(2)"].min() > 0.05).all()
-    assert sel.loc[("3.2", 1), "n, zeta=1/sqrt(2)"] == 8  # two integrators: not a Table 4-2 model
+    assert sel.loc[("3.2", 1), "n, zeta=1/sqrt(2)"] == 7  # one integrator state for both integral gains
     assert sel.loc[("3.2", 5), "n, zeta=1/sqrt(2)"] == 7
 
 

@@ -335,7 +335,7 @@ def vaf_variants(pre, res: fir.RunFIR):
 
     Parameters
     ----------
-    pre : bikeid_core.data.runs.Preprocessed
+    pre : bikeid_core.data.preprocess.Preprocessed
         The pre-processed run (``w`` N, ``y`` (n, 2) rad, ``fs`` Hz).
     res : RunFIR
         Its identification (:func:`identify_run`).
@@ -488,7 +488,7 @@ def run_summary(res: fir.RunFIR, pre, scaling: dict, vaf_table=None) -> dict:
     ----------
     res : RunFIR
         Identification (:func:`identify_run`).
-    pre : bikeid_core.data.runs.Preprocessed
+    pre : bikeid_core.data.preprocess.Preprocessed
         The pre-processed run (``n_samples``, ``mean_speed`` m/s).
     scaling : dict
         :func:`linear_scaling` of the run's steer angle.

@@ -56,14 +56,15 @@ def bench_loop():
 
 def bench_fir():
     """Run 105 when the data directory holds it, else a synthetic record of its size."""
-    from bikeid_core.data import runs as data
-    from bikeid_core.ident import fir
+    from bikeid_core.data.loader import load_run
+    from bikeid_core.data.preprocess import preprocess
+    from bikeid_core.report import fir_identification
 
     try:
-        pre = data.preprocess(data.load_run(105))
+        pre = preprocess(load_run(105))
     except FileNotFoundError:
         pre = None
-    out = fir.bench_fir(pre, repeat=7)
+    out = fir_identification.bench_fir(pre, repeat=7)
     source = "run 105" if pre is not None else "synthetic"
     return {
         f"FIR, 2 outputs, {out['n_samples']} samples ({source}), exact (s)": out["exact"],
@@ -76,21 +77,21 @@ def bench_fir():
 
 def bench_fit():
     """The whole parametric-fitting chapter for run 105 (needs the data; limit 60 s)."""
-    from bikeid_core.data import runs as data
-    from bikeid_core.ident import fit
+    from bikeid_core.data.registry import available_runs
+    from bikeid_core.report import parametric_fitting
 
-    if 105 not in data.available_runs():
+    if 105 not in available_runs():
         return {"skipped: run 105 not in the data directory": float("nan")}
-    out = fit.bench_fit(105, print_result=False)
+    out = parametric_fitting.bench_fit(105, print_result=False)
     return {(f"{key} (s)" if key != "n_fits" else "fits (+ 2 x 20 bootstrap refits)"): value
             for key, value in out.items()}
 
 
 def bench_design():
     """sympy derivation + evaluation of the three reduced models on 2**14 lines (limit 10 s)."""
-    from bikeid_core.design import experiment as design
+    from bikeid_core.report import experiment_design
 
-    return {"sensitivities, 3 models, 2**14 lines, incl. derivation (s)": design.bench(print_result=False)}
+    return {"sensitivities, 3 models, 2**14 lines, incl. derivation (s)": experiment_design.bench(print_result=False)}
 
 
 SECTIONS = [
@@ -115,15 +116,15 @@ def main() -> int:
 def bench_speed_dependence():
     """Speed-dependence chapter: inverse LQR of the 15 runs and one validation run (needs run 105)."""
     from bikeid_core.data import published
-    from bikeid_core.data import runs as data
+    from bikeid_core.data import loader, registry
     from bikeid_core.design import validation
     from bikeid_core.ident import trends
     from bikeid_core.report import speed_dependence as rep
 
-    if 105 not in data.available_runs():
+    if 105 not in registry.available_runs():
         return {"skipped: run 105 not in the data directory": float("nan")}
     table = published.read_schwab2013()
-    si = rep.stand_in(data.load_run(105))
+    si = rep.stand_in(loader.load_run(105))
     t0 = time.perf_counter()
     rep.lqr_fits(table, si, trends.within_group_scatter(table))
     t_lqr = time.perf_counter() - t0

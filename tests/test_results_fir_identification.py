@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 
 from bikeid_core import config
-from bikeid_core.data import runs as data
+from bikeid_core.data.loader import load_run
+from bikeid_core.data.preprocess import preprocess
 from bikeid_core.ident import fir
 
 
@@ -25,7 +26,9 @@ def test_errata_structure(chapter_results):
     ids = {e["id"] for e in r["errata"]}
     assert {"sec-4-2-1-butterworth-order", "figs-4-2-to-4-5-roll-symbol"} <= ids
     for e in r["errata"]:
-        assert set(e) == {"id", "location", "printed", "used", "evidence"}
+        assert set(e) == {"id", "location", "printed", "used", "confirmed", "status", "evidence", "numbers",
+                          "chapter"}
+        assert e["chapter"] == "fir_identification"
 
 
 def _run105(r):
@@ -55,7 +58,7 @@ def test_run105_vaf_recomputed_from_stored_coefficients(chapter_results):
     """The stored g and VAF agree with a fresh simulation on the measured data."""
     r = _run105(chapter_results("fir_identification"))
     try:
-        pre = data.preprocess(data.load_run(105))
+        pre = preprocess(load_run(105))
     except FileNotFoundError:
         if config.require_data():
             raise

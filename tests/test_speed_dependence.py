@@ -109,12 +109,12 @@ def test_speed_errata_statuses():
 
 @pytest.fixture(scope="module")
 def stand_in():
-    from bikeid_core.data import runs as data
+    from bikeid_core.data import loader, registry
     from bikeid_core.report import speed_dependence as rep
 
-    if 105 not in data.available_runs():
+    if 105 not in registry.available_runs():
         pytest.skip("run 105 not in the data directory")
-    return rep.stand_in(data.load_run(105))
+    return rep.stand_in(loader.load_run(105))
 
 
 def test_kalman_optimality_only_at_highest_speed(stand_in):

@@ -12,7 +12,7 @@ The simulation and identification functions are the package's one pipeline,
 ``bikeid_core.data.synthetic.simulate_run`` and ``bikeid_core.ident.pipeline.identify``
 (:func:`pipeline_functions`). **Until those modules are in the package** the study runs on
 the private stand-ins :func:`_simulate_standin` and :func:`_identify_standin` below (clearly
-marked; they use ``fit.FitProblem`` directly, fit the measured steer angle without the FIR
+marked; they use ``ident.problem.FitProblem`` directly, fit the measured steer angle without the FIR
 stage from a seeded +-30 % perturbation of the truth, and bootstrap the fit residual), and the results record which pair was used.
 
 References
@@ -280,10 +280,10 @@ class _StandinIdentification:
 
 def _standin_base():
     """Run 105's bicycle, pre-processed pull force and steer remnant (FIR residual)."""
-    from bikeid_core.ident import fit   # deferred: the stand-in is only built when used
+    from bikeid_core.ident import problem   # deferred: the stand-in is only built when used
 
     if _standin_base.cache is None:
-        p = fit.problem_from_run(105)
+        p = problem.problem_from_run(105)
         _standin_base.cache = (p, p.measured - p.target)
     return _standin_base.cache
 
@@ -293,7 +293,7 @@ _standin_base.cache = None
 
 def _simulate_standin(speed, gains, *, bicycle="run105", remnant_scale=1.0, seed=0, duration=60.0, fs=200.0):
     """STAND-IN for ``data.synthetic.simulate_run``: run 105's pull force, block-bootstrapped remnant."""
-    from bikeid_core.ident import fit, uncertainty
+    from bikeid_core.ident import output_error, uncertainty
     from bikeid_core.models.rider import GAIN_NAMES
 
     if bicycle != "run105" or fs != 200.0:
@@ -302,7 +302,7 @@ def _simulate_standin(speed, gains, *, bicycle="run105", remnant_scale=1.0, seed
     n = min(base.n_samples, int(round(duration * fs)))
     prob = base.with_(v=float(speed), w=base.w[:n], target=np.zeros(n), measured=None)
     theta = np.array([float(gains.get(g, 0.0)) for g in GAIN_NAMES])
-    y, stable, _ = fit.simulate(prob, theta)
+    y, stable, _ = output_error.simulate(prob, theta)
     if not stable:
         raise ValueError(f"closed loop unstable at v={speed} m/s for gains {gains}")
     v = uncertainty.circular_block_bootstrap(remnant[:n], 1, 400, seed)[:, 0]
@@ -314,7 +314,7 @@ def _identify_standin(run, *, model=STUDY_GAINS, delay="none", seed=0, n_boot=10
     """STAND-IN for ``ident.pipeline.identify`` with a fixed structure: output-error fit of the
     measured steer angle (no FIR stage) from a perturbed truth, Jacobian and residual
     block-bootstrap intervals."""
-    from bikeid_core.ident import fit, uncertainty
+    from bikeid_core.ident import output_error, uncertainty
     from bikeid_core.models.rider import GAIN_NAMES
 
     base, _ = _standin_base()
@@ -326,9 +326,9 @@ def _identify_standin(run, *, model=STUDY_GAINS, delay="none", seed=0, n_boot=10
     truth = np.array([float(run.metadata["true_gains"].get(g, 0.0)) for g in GAIN_NAMES])
     theta0 = truth * np.exp(0.3 * rng.standard_normal(truth.size))
     try:
-        res = fit.fit_gains(prob, theta0, free)
+        res = output_error.fit_gains(prob, theta0, free)
     except ValueError:                     # perturbed start unstable: start at the truth
-        res = fit.fit_gains(prob, truth, free)
+        res = output_error.fit_gains(prob, truth, free)
     if not res.stable:
         raise ValueError("stand-in identification ended unstable")
     P = uncertainty.covariance_jacobian(res.residual, res.jacobian)
@@ -343,7 +343,7 @@ def _identify_standin(run, *, model=STUDY_GAINS, delay="none", seed=0, n_boot=10
         G = []
         for b in range(n_boot):
             try:
-                rb = fit.fit_gains(prob.with_(target=model_y + vb[:, b]), res.gains, free, max_nfev=30)
+                rb = output_error.fit_gains(prob.with_(target=model_y + vb[:, b]), res.gains, free, max_nfev=30)
             except ValueError:
                 continue
             if rb.stable:

@@ -13,7 +13,8 @@ import pandas as pd
 
 from bikeid_core.data import published
 from bikeid_core.design import validation
-from bikeid_core.ident import fit, trends
+from bikeid_core.ident import output_error, reduction, trends
+from bikeid_core.ident.problem import FitProblem
 from bikeid_core.mechanics import literature as lit
 from bikeid_core.models import loop, optimal, whipple
 from bikeid_core.plotting import speed as splot
@@ -69,12 +70,12 @@ def stand_in(run) -> dict:
     -------
     dict
         ``bike`` (WhippleModel from the run's parameters), ``H_fw`` (eq 3-1, m),
-        ``template`` (a ``fit.FitProblem`` at the run's mean speed with a dummy record; use
+        ``template`` (an ``ident.problem.FitProblem`` at the run's mean speed with a dummy record; use
         ``template.with_(v=...)``).
     """
     bike = whipple.WhippleModel.from_parameters(run.parameters)
     w = np.zeros(16)
-    template = fit.FitProblem(bike, run.mean_speed, loop.H_FW_THESIS, w, w, run.fs)
+    template = FitProblem(bike, run.mean_speed, loop.H_FW_THESIS, w, w, run.fs)
     return {"bike": bike, "H_fw": loop.H_FW_THESIS, "template": template}
 
 
@@ -84,15 +85,15 @@ def run105_gains(problem) -> dict:
 
     Parameters
     ----------
-    problem : fit.FitProblem
-        ``fit.problem_from_run(105)``.
+    problem : ident.problem.FitProblem
+        ``ident.problem.problem_from_run(105)``.
 
     Returns
     -------
     dict
         ``gains`` (the four free gains), ``free``, ``vaf`` (%), ``speed`` (m/s).
     """
-    seq, sel = fit.identify_reduced(problem)
+    seq, sel = reduction.identify_reduced(problem)
     r = seq[sel]
     return {"gains": {n: float(r.gains[GAIN_NAMES.index(n)]) for n in r.free}, "free": list(r.free),
             "vaf": float(r.vaf_fir), "speed": float(problem.v)}
@@ -163,7 +164,7 @@ def closed_loop(table, si: dict) -> list:
     list of dict
         Per run: ``run``, ``speed``, ``poles`` (complex, 1/s), ``stable``, ``dominant``
         (pole with the largest real part), ``omega_n`` (rad/s), ``zeta`` (-),
-        ``delay_margin_s`` (``fit.delay_margin``), ``phase_margin_deg`` (list).
+        ``delay_margin_s`` (``ident.output_error.delay_margin``), ``phase_margin_deg`` (list).
     """
     out = []
     for r in table.itertuples():
@@ -171,10 +172,10 @@ def closed_loop(table, si: dict) -> list:
         k = np.zeros(8)
         for g in _G4:
             k[GAIN_NAMES.index(g)] = getattr(r, g)
-        poles = fit.closed_loop_poles(p, k)
+        poles = output_error.closed_loop_poles(p, k)
         dom = poles[0]
         stable = bool(poles.real.max() < 0)
-        dm = fit.delay_margin(p, k) if stable else {"delay_margin_s": 0.0, "phase_margin_deg": []}
+        dm = output_error.delay_margin(p, k) if stable else {"delay_margin_s": 0.0, "phase_margin_deg": []}
         out.append({"run": int(r.run), "speed": float(r.speed_m_s), "gains": {g: float(getattr(r, g)) for g in _G4},
                     "poles": poles, "stable": stable,
                     "dominant": complex(dom), "omega_n": float(abs(dom)),
@@ -201,7 +202,7 @@ def open_loop_eigenvalues(si: dict, speeds) -> np.ndarray:
 
 @needs_data
 def delay_margin_check(cl: list, si: dict, order: int = 6, factor: float = 0.03) -> dict:
-    """Check ``fit.delay_margin`` against the poles of the loop with a Padé delay.
+    """Check ``ident.output_error.delay_margin`` against the poles of the loop with a Padé delay.
 
     For each stable run the closed loop with a Padé delay (``order``) of ``(1 - factor)``
     times the reported margin must be stable and with ``(1 + factor)`` times unstable.
@@ -232,8 +233,8 @@ def delay_margin_check(cl: list, si: dict, order: int = 6, factor: float = 0.03)
             k[GAIN_NAMES.index(g)] = val
         p = si["template"].with_(v=c["speed"], delay="pade", pade_order=order)
         tau = c["delay_margin_s"]
-        lo = fit.closed_loop_poles(p.with_(tau_d=(1 - factor) * tau), k).real.max() < 0
-        hi = fit.closed_loop_poles(p.with_(tau_d=(1 + factor) * tau), k).real.max() < 0
+        lo = output_error.closed_loop_poles(p.with_(tau_d=(1 - factor) * tau), k).real.max() < 0
+        hi = output_error.closed_loop_poles(p.with_(tau_d=(1 + factor) * tau), k).real.max() < 0
         if not (lo and not hi):
             fails.append(c["run"])
     return {"agree": not fails, "n_checked": n, "failures": fails, "pade_order": order, "bracket": factor}

@@ -26,11 +26,11 @@ def _v_3_1():
          printed="Impulse response model for the roll angle δ (top) and steering angle δ (bottom)",
          used="roll angle phi (top), steer angle delta (bottom)")
 def _roll_angle_delta():
-    from bikeid_core.design import experiment as design
-    from bikeid_core.models import loop
+    from bikeid_core.design.reduced import reduced_models
+    from bikeid_core.models import loop, whipple
 
-    m = design.reduced_models()[3.2]
-    t, h = loop.impulse_response(loop.closed_loop(design.thesis_bicycle(), m.v, m.rider, loop.H_FW_THESIS),
+    m = reduced_models()[3.2]
+    t, h = loop.impulse_response(loop.closed_loop(whipple.thesis_model(), m.v, m.rider, loop.H_FW_THESIS),
                                  200.0, 4.0)
     pk = {name: float(h[np.abs(h[:, i, 0]).argmax(), i, 0]) for i, name in enumerate(("phi", "delta"))}
     nums = {"peak_model_rad_per_Ns": pk}
@@ -38,10 +38,10 @@ def _roll_angle_delta():
             f"(3.2 m/s model impulse response peaks: phi {1e3 * pk['phi']:.2f}, delta {1e3 * pk['delta']:.2f} "
             "mrad/(N s))")
     try:
-        from bikeid_core.data import runs as data
+        from bikeid_core.data.preprocess import preprocess
         from bikeid_core.ident import fir
 
-        rf = fir.identify_run(data.preprocess(_inputs._run(105)))
+        rf = fir.identify_run(preprocess(_inputs._run(105)))
         g = rf.model.g if rf.model.g is not None else rf.model.g_raw
         nums["peak_fir_105"] = {"phi": float(np.abs(g[:, 0]).max()), "delta": float(np.abs(g[:, 1]).max())}
         text += (f"; run 105 FIR (output 0 = roll): |g_phi| peak {1e3 * nums['peak_fir_105']['phi']:.2f}, "
@@ -59,10 +59,10 @@ def _roll_angle_delta():
               "448..704), causal part for simulation; truncation, output-mean and force-drift removal "
               "(RiderID prefilter.m, firestimation.m)", needs_data=True)
 def _noncausal_fir():
-    from bikeid_core.data import runs as data
+    from bikeid_core.data.preprocess import preprocess
     from bikeid_core.ident import fir
 
-    pre = data.preprocess(_inputs._run(105))
+    pre = preprocess(_inputs._run(105))
     res = fir.identify_run(pre)
     causal = fir.simulate_fir(fir.estimate_fir(pre.w, pre.y, pre.fs, lags=(0, 768)), pre.w)
     v_nc = np.array([res.vaf_roll, res.vaf_steer])

@@ -50,6 +50,7 @@ __all__ = [
     "closed_loop_figure",
     "lqr_weights_figure",
     "validation_findings",
+    "lqr_weight_trend",
 ]
 
 #: Said on every table and figure that uses a bicycle.
@@ -541,3 +542,17 @@ def validation_findings(summary: dict) -> str:
     if summary["n_failed"]:
         parts.append(f"{summary['n_failed']} run(s) failed to identify (errors in the results file)")
     return "; ".join(parts)
+
+
+@needs_data
+def lqr_weight_trend(fits: list, state: str) -> str:
+    """Median determined ``log10 q`` of one state per speed group, as text."""
+    if state not in optimal.STATE_NAMES:
+        raise ValueError(f"state must be one of {optimal.STATE_NAMES}, got {state!r}")
+    groups = {}
+    for f in fits:
+        if f["determined"][state]:
+            groups.setdefault(published.speed_group(f["speed"]), []).append(f["log10_q"][state])
+    if not groups:
+        return "not determined at any speed"
+    return ", ".join(f"{np.median(q):.1f} at {v:.1f} m/s" for v, q in sorted(groups.items()))

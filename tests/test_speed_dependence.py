@@ -137,6 +137,8 @@ def test_closed_loop_stable_and_delay_margin_agrees_with_pade(stand_in):
     assert all(c["stable"] for c in cl)
     check = rep.delay_margin_check(cl, stand_in)
     assert check["agree"] and check["n_checked"] == 15
+    # the chapter's prose: the smallest margin is run 248, the published fit with the lowest VAF
+    assert min(cl, key=lambda c: c["delay_margin_s"])["run"] == 248 == int(table.loc[table["vaf_percent"].idxmin(), "run"])
 
 
 def test_validation_study_noise_free_recovers_truth(stand_in):

@@ -25,7 +25,7 @@ from bikeid_core.design.signals import Multisine
 from bikeid_core.design.simulation import SimulationResult
 from bikeid_core.ident import fir
 from bikeid_core.ident.output_error import fit_gains
-from bikeid_core.ident.problem import problem_from_run
+from bikeid_core.ident.problem import problem_from_fir
 from bikeid_core.ident.reduction import identify_reduced
 from bikeid_core.models import symbolic
 from bikeid_core.models.rider import GAIN_NAMES
@@ -182,7 +182,7 @@ def chapter_inputs(run_id: int = 105, refit: str | None = "reduction") -> Chapte
     models = reduced_models()
     msg = ""
     if refit is not None:
-        problem = problem_from_run(run_id, identified=identified)
+        problem = problem_from_fir(identified, run.parameters, speed=pre.mean_speed)
         m = models[3.2]
         if refit == "reduction":
             seq, selected = identify_reduced(problem)

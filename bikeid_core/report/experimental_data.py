@@ -347,7 +347,7 @@ def matrix_prose(matrix_table: pd.DataFrame, matrices) -> dict:
     Parameters
     ----------
     matrix_table : pandas.DataFrame
-        :func:`bikeid_core.models.whipple.matrices_vs_reference` of the runs' matrices.
+        :func:`bikeid_core.report.system_description.matrices_vs_reference` of the runs' matrices.
     matrices : dict or Unavailable
         ``{"M": ..., ...}`` of run 105 (:func:`own_matrices`), or the stand-in of a missing run.
 
@@ -405,7 +405,7 @@ def chapter_results(runs: dict, missing, matrices: dict, matrix_table: pd.DataFr
     matrices : dict
         :func:`own_matrices` of ``runs``.
     matrix_table : pandas.DataFrame
-        :func:`bikeid_core.models.whipple.matrices_vs_reference` of ``matrices``.
+        :func:`bikeid_core.report.system_description.matrices_vs_reference` of ``matrices``.
     x, z : float, optional
         Force point (m).
 

@@ -142,7 +142,7 @@ TABLE_4_2 = {run: np.array([p[0]] + [z for q in p[1:] for z in (q.conjugate(), q
 #: summary's time step Delta T in s, which contradicts f_s = 200 Hz).
 SETTINGS_5_9 = {"fs": 200.0, "N": 2**15, "T": 163.84, "dt": 0.05}
 
-#: Section 5-5-4: peak of the designed roll torque, max |w| (printed "40 N/m"; N m).
+#: Section 5-5-4: peak of the designed roll torque, max ``|w|`` (printed "40 N/m"; N m).
 MAX_TORQUE_5_5_4 = 40.0
 
 #: Eq 5-10 as printed: the ten excited frequencies (Hz), a factor 10 too low (an erratum).
@@ -226,7 +226,7 @@ STRATOS_MATRICES_A2 = {
     "K2": np.array([[-0.00, 76.74, 0.00], [-0.00, 2.63, 0.00], [-0.00, 11.06, 0.00]]),
 }
 
-#: Fig A-2 caption: crossover frequency (rad/s) and slope of |L| at crossover (-).
+#: Fig A-2 caption: crossover frequency (rad/s) and slope of ``|L|`` at crossover (-).
 FIG_A2_OMEGA_C = 5.8
 FIG_A2_SLOPE = -2.0
 

@@ -1,0 +1,362 @@
+"""The ``bikeid`` command: identify a run, simulate a run, identify a batch.
+
+::
+
+    bikeid identify RUN.mat [--out DIR] [--model reduced|full] [--delay none|pade|exact] [--seed N]
+    bikeid simulate --speed V --gains k_phi_p=..,k_phi_d=.. [--bicycle run105|benchmark]
+                    [--remnant SCALE] [--seed N] [--duration S] -o FILE.mat
+    bikeid batch FOLDER_OR_FILES... [--jobs N] [--out DIR]
+
+``python -m bikeid_core`` is the same command. Each subcommand's ``--help`` explains its
+options. The computation is the package's (:func:`bikeid_core.ident.pipeline.identify`,
+:func:`bikeid_core.data.synthetic.simulate_run`, :func:`bikeid_core.ident.batch.identify_many`);
+this module parses arguments, prints and writes.
+
+Files: every output is written atomically (``bikeid_core.files``) and only after the whole
+computation succeeded; an existing file is never replaced unless ``--force`` is given (the
+command checks before it starts, so a refusal costs nothing). On an error the command prints one
+line ``bikeid <command>: error: <message>`` on stderr and exits with status 1 (2 for a usage
+error), leaving no output behind. ``bikeid batch`` records a failing run in its table and goes
+on; its exit status is 1 when any run failed.
+
+Examples
+--------
+>>> main(["--version"])                           # doctest: +ELLIPSIS
+bikeid ...
+0
+"""
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from bikeid_core import __version__
+from bikeid_core.data import synthetic
+from bikeid_core.files import write_bytes, write_text
+from bikeid_core.ident import batch, pipeline
+from bikeid_core.models.rider import GAIN_NAMES, GAIN_UNITS
+from bikeid_core.plotting.identify import figure_png, identification_figure
+
+__all__ = ["main", "build_parser", "parse_gains", "summary"]
+
+_EPILOG = ("Outputs are written only when the whole run succeeded, atomically, and an existing "
+           "file is replaced only with --force. Errors: one line on stderr, exit status 1.")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``bikeid`` (subcommands ``identify``, ``simulate``, ``batch``).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+
+    Examples
+    --------
+    >>> build_parser().parse_args(["identify", "run.mat"]).model
+    'reduced'
+    """
+    parser = argparse.ArgumentParser(
+        prog="bikeid",
+        description="Identify the rider's feedback gains from runs of the instrumented bicycle "
+                    "(de Lange 2011; Schwab, de Lange, Happee & Moore 2013), simulate runs with "
+                    "known gains, and identify batches of runs.",
+        epilog=_EPILOG)
+    parser.add_argument("--version", action="store_true", help="print the package version and exit")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--model", default="reduced", choices=pipeline.MODELS,
+                        help="'reduced': greedy reduction of the eight-gain fit and the selected "
+                             "model (the smallest stable model within 5 VAF points of the full one, "
+                             "as in the book); 'full': all eight gains (default: %(default)s)")
+    common.add_argument("--free", default=None, metavar="GAINS",
+                        help="fit exactly these gains instead (comma-separated names of "
+                             f"{', '.join(GAIN_NAMES)}); overrides --model")
+    common.add_argument("--delay", default="none", choices=pipeline.DELAYS,
+                        help="rider time delay: none, Pade approximation (eq 4-42) or exact "
+                             "(whole samples); default %(default)s")
+    common.add_argument("--tau-d", type=float, default=None, metavar="S",
+                        help="time delay in seconds for --delay pade/exact (default 0.03, eq 2-18)")
+    common.add_argument("--seed", type=int, default=0, metavar="N",
+                        help="seed of the random starts (N, N+1, N+2) and of the bootstrap (N+2011); "
+                             "0 reproduces the book (default %(default)s)")
+    common.add_argument("--n-boot", type=int, default=20, metavar="N",
+                        help="block-bootstrap replicates for the standard errors; 0 skips the "
+                             "bootstrap (default %(default)s)")
+    common.add_argument("--force", action="store_true",
+                        help="replace existing output files (never done without it)")
+
+    p_id = sub.add_parser(
+        "identify", parents=[common], epilog=_EPILOG,
+        help="identify the rider gains of one run",
+        description="Identify the rider gains of one BicycleDataProcessor export (any file name, "
+                    "any run id): validation, pre-processing, FIR estimate, parametric fit from "
+                    "seeded starts, reduction, standard errors (Jacobian and remnant block "
+                    "bootstrap). Prints a summary and writes DIR/<file stem>.json (all numbers, "
+                    "the settings and the package version) and DIR/<file stem>.png (steer fit "
+                    "and impulse responses).")
+    p_id.add_argument("run", metavar="RUN.mat", help="the run: a BicycleDataProcessor .mat export")
+    p_id.add_argument("--out", default=".", metavar="DIR",
+                      help="folder for the .json and .png (created if missing; default: current folder)")
+    p_id.add_argument("--json", action="store_true", help="print the JSON record instead of the summary")
+
+    p_sim = sub.add_parser(
+        "simulate", epilog=_EPILOG,
+        help="write a synthetic run with known gains",
+        description="Simulate the book's closed loop (bicycle, H_fw of eq 3-1, rider with "
+                    "neuromuscular lag, no delay; the model the fit uses) with known gains, driven "
+                    "by lateral pull-force pulses like run 105's, add a remnant with run 105's "
+                    "spectrum (scaled), and write it as a .mat export in the format of a measured "
+                    "run (200 Hz, same variable names and units, true gains and settings in the "
+                    "variable BikeidSynthetic).")
+    p_sim.add_argument("--speed", type=float, required=True, metavar="V",
+                       help="forward speed in m/s (0.5 to 12)")
+    p_sim.add_argument("--gains", type=parse_gains, required=True, metavar="NAME=VALUE,...",
+                       help="rider gains, e.g. k_phi_p=36.8,k_phi_d=33,k_delta_i=89.5,k_delta_d=-3.25 "
+                            "(names: " + ", ".join(f"{n} [{u}]" for n, u in zip(GAIN_NAMES, GAIN_UNITS))
+                            + "; missing gains are 0)")
+    p_sim.add_argument("--bicycle", default="run105", choices=synthetic.BICYCLES,
+                       help="bicycle+rider parameters: those of run 105's file (needs it) or the "
+                            "Meijaard (2007) benchmark (default %(default)s)")
+    p_sim.add_argument("--remnant", type=float, default=1.0, metavar="SCALE",
+                       help="remnant amplitude relative to run 105's (0: noise-free; a positive value "
+                            "needs run 105; default %(default)s)")
+    p_sim.add_argument("--seed", type=int, default=0, metavar="N",
+                       help="seed of the pulse train and the remnant (default %(default)s)")
+    p_sim.add_argument("--duration", type=float, default=60.0, metavar="S",
+                       help="record length in seconds, 13 to 600 (default %(default)s)")
+    p_sim.add_argument("--run-id", type=int, default=0, metavar="N",
+                       help="RunID stored in the file (default %(default)s)")
+    p_sim.add_argument("-o", "--output", required=True, metavar="FILE.mat", help="file to write")
+    p_sim.add_argument("--force", action="store_true", help="replace an existing FILE.mat")
+
+    p_b = sub.add_parser(
+        "batch", parents=[common], epilog=_EPILOG,
+        help="identify many runs into one table",
+        description="Identify every run given (a folder stands for its .mat files) with the "
+                    "settings of 'identify', in parallel, and write one row per file to "
+                    "DIR/gains.csv: file, run id, rider, speed, the eight gains (0 when fixed), "
+                    "their bootstrap (se_<gain>) and Jacobian (se_jac_<gain>) standard errors, "
+                    "VAF, status and error message. A failing run is recorded and the others go "
+                    "on; the exit status is 1 when any run failed.")
+    p_b.add_argument("items", nargs="+", metavar="FOLDER_OR_FILE", help="runs (.mat files) or folders of runs")
+    p_b.add_argument("--jobs", type=int, default=1, metavar="N",
+                     help="worker processes (default %(default)s)")
+    p_b.add_argument("--out", default=".", metavar="DIR",
+                     help="folder for gains.csv (created if missing; default: current folder)")
+    p_b.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return parser
+
+
+def parse_gains(text: str) -> dict:
+    """``"k_phi_p=36.8,k_phi_d=33"`` -> ``{"k_phi_p": 36.8, "k_phi_d": 33.0}``.
+
+    Raises :class:`argparse.ArgumentTypeError` (shown by argparse as a usage error) for an
+    unknown name, a repeated name or a value that is not a finite number.
+
+    >>> parse_gains("k_phi_p=36.8, k_delta_d=-3.25")
+    {'k_phi_p': 36.8, 'k_delta_d': -3.25}
+    """
+    out = {}
+    for part in filter(None, (p.strip() for p in text.split(","))):
+        name, eq, value = part.partition("=")
+        name = name.strip()
+        if not eq or name not in GAIN_NAMES:
+            raise argparse.ArgumentTypeError(
+                f"{part!r} is not NAME=VALUE with NAME one of {', '.join(GAIN_NAMES)}")
+        if name in out:
+            raise argparse.ArgumentTypeError(f"gain {name} given twice")
+        try:
+            x = float(value)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name}: {value.strip()!r} is not a number") from None
+        if not np.isfinite(x):
+            raise argparse.ArgumentTypeError(f"{name}: {x} is not finite")
+        out[name] = x
+    if not out:
+        raise argparse.ArgumentTypeError("no gains given")
+    return out
+
+
+def summary(res: pipeline.Identification) -> str:
+    """The printed summary of an identification: run, gains with standard errors, VAF, poles.
+
+    Parameters
+    ----------
+    res : bikeid_core.ident.pipeline.Identification
+
+    Returns
+    -------
+    str
+        Several lines.
+    """
+    md = res.metadata
+    lines = [f"run {res.run_id} ({res.name}): rider {res.rider}, {res.speed:.3f} m/s, "
+             f"{md.get('duration', float('nan')):.1f} s at {md.get('fs', float('nan')):g} Hz, "
+             f"{md.get('datetime', '')}, {md.get('maneuver', '')}, {md.get('environment', '')}",
+             f"model: {_model_text(res)}, delay {res.settings['delay']}"
+             + (f" (tau_d = {res.settings['tau_d']:g} s)" if res.settings["delay"] != "none" else "")
+             + f"; FIR VAF roll {res.vaf_fir['roll']:.1f} %, steer {res.vaf_fir['steer']:.1f} %",
+             f"  {'gain':<11s} {'value':>10s} {'se boot':>9s} {'se Jac':>9s}  unit"]
+    true = md.get("true_gains")
+    if true:
+        lines[-1] += "            true"
+    for n in res.free:
+        se_b = res.stderr_bootstrap.get(n)
+        line = (f"  {n:<11s} {res.gains[n]:10.3f} {_fmt(se_b, 9)} {res.stderr_jacobian[n]:9.3f}  "
+                f"{GAIN_UNITS[GAIN_NAMES.index(n)]:<14s}")
+        if true:
+            line += f"  {true.get(n, 0.0):10.3f}"
+        lines.append(line)
+    if res.bootstrap["n_boot"]:
+        b = res.bootstrap
+        lines.append(f"  (bootstrap: {b['n_boot']} replicates, {b['n_unstable']} unstable, "
+                     f"{b['n_runaway']} ran away)")
+    vm = "n/a" if res.vaf_measured is None else f"{res.vaf_measured:.2f} %"
+    lines.append(f"VAF {res.vaf:.2f} % against the FIR response, {vm} against the measured steer angle")
+    poles = [p for p in res.poles if p.imag >= 0]
+    txt = ", ".join(f"{p.real:.2f}" if p.imag == 0 else f"{p.real:.2f} ± {p.imag:.2f}j" for p in poles)
+    lines.append(f"closed-loop poles (1/s): {txt} -> {'stable' if res.stable else 'UNSTABLE'}")
+    lines.append(f"time {res.timings['total']:.1f} s")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    """Entry point of ``bikeid`` (and ``python -m bikeid_core``).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        Exit status: 0 success, 1 error (or a failed run in a batch), 2 usage error.
+    """
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.version:
+        print(f"bikeid {__version__}")
+        return 0
+    if args.command is None:
+        parser.print_help()
+        return 2
+    command = {"identify": _identify, "simulate": _simulate, "batch": _batch}[args.command]
+    try:
+        return command(args)
+    except (ValueError, OSError) as exc:
+        # bad input (not a run, NaNs, no pulses...), refused overwrite, unreadable file
+        print(f"bikeid {args.command}: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 1
+    except Exception as exc:  # anything else is a bug: still one line, with its type
+        print(f"bikeid {args.command}: error: unexpected {batch.one_line(exc)} (please report)",
+              file=sys.stderr)
+        return 1
+
+
+# --------------------------------------------------------------------------- private
+
+
+def _identify_kw(args) -> dict:
+    model = args.model if args.free is None else tuple(p.strip() for p in args.free.split(",") if p.strip())
+    return {"model": model, "delay": args.delay, "seed": args.seed, "n_boot": args.n_boot,
+            "tau_d": args.tau_d}
+
+
+def _identify(args) -> int:
+    src = Path(args.run)
+    out_dir = Path(args.out)
+    targets = [out_dir / f"{src.stem}.json", out_dir / f"{src.stem}.png"]
+    _refuse_existing(targets, args.force)
+    res = pipeline.identify(src, **_identify_kw(args))
+    record = json.dumps(res.to_dict(), indent=2, sort_keys=True) + "\n"
+    tr = res.traces
+    fig = identification_figure(tr["t"], tr["steer"], tr["steer_fir"], tr["steer_model"], tr["tau"],
+                                tr["g_fir"], tr["g_model"],
+                                title=f"{res.name}: run {res.run_id}, {res.rider}, {res.speed:.2f} m/s, "
+                                      f"{_model_text(res)}, VAF {res.vaf:.1f} %",
+                                model_label=f"{len(res.free)}-gain model")
+    png = figure_png(fig)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    _write_all([(targets[0], record.encode()), (targets[1], png)], args.force)
+    print(record if args.json else summary(res), end="" if args.json else "\n")
+    if not args.json:
+        print(f"wrote {targets[0]} and {targets[1]}")
+    return 0
+
+
+def _simulate(args) -> int:
+    out = Path(args.output)
+    _refuse_existing([out], args.force)
+    if out.suffix.lower() != ".mat":
+        raise ValueError(f"-o must name a .mat file, got {str(out)!r}")
+    if not out.parent.is_dir():
+        raise FileNotFoundError(f"folder {out.parent} does not exist")
+    run = synthetic.simulate_run(args.speed, args.gains, bicycle=args.bicycle, remnant_scale=args.remnant,
+                                 seed=args.seed, duration=args.duration, run_id=args.run_id)
+    synthetic.write_run(run, out, overwrite=args.force)
+    md = run.metadata
+    gains = ", ".join(f"{n}={v:g}" for n, v in md["true_gains"].items() if v != 0)
+    print(f"wrote {out}: {run.duration:.1f} s at {run.fs:g} Hz, {len(md['pulses'])} pull-force pulses, "
+          f"{md['speed']:g} m/s, bicycle {md['bicycle']}, remnant x{md['remnant_scale']:g}, seed {md['seed']}; "
+          f"true gains {gains}")
+    return 0
+
+
+def _batch(args) -> int:
+    out_dir = Path(args.out)
+    target = out_dir / "gains.csv"
+    _refuse_existing([target], args.force)
+    items = batch.expand_items(args.items)
+    kw = _identify_kw(args)
+    jobs = args.jobs if args.jobs >= 1 else _bad_jobs(args.jobs)
+    table = batch.identify_many(items, jobs=jobs, progress=not args.no_progress, **kw)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_text(target, table.to_csv(index=False), overwrite=args.force)
+    failed = table[table["status"] != "ok"]
+    for _, row in failed.iterrows():
+        print(f"bikeid batch: {row['file']}: {row['error']}", file=sys.stderr)
+    print(f"{len(table)} run(s): {len(table) - len(failed)} identified, {len(failed)} failed; wrote {target}")
+    return 1 if len(failed) else 0
+
+
+def _bad_jobs(jobs):
+    raise ValueError(f"--jobs must be >= 1, got {jobs}")
+
+
+def _refuse_existing(paths, force: bool) -> None:
+    for p in paths:
+        if p.exists() and not force:
+            raise FileExistsError(f"{p} exists; pass --force to replace it")
+
+
+def _write_all(items, overwrite: bool) -> None:
+    """Write every (path, bytes); if one fails, remove the ones this call created."""
+    created = []
+    try:
+        for path, content in items:
+            existed = path.exists()
+            write_bytes(path, content, overwrite=overwrite)
+            if not existed:
+                created.append(path)
+    except BaseException:
+        for p in created:
+            with contextlib.suppress(OSError):
+                p.unlink()
+        raise
+
+
+def _model_text(res) -> str:
+    kind = res.settings["model"]
+    kind = kind if isinstance(kind, str) else "fixed structure"
+    return f"{kind} ({len(res.free)} of 8 gains)"
+
+
+def _fmt(x, width: int) -> str:
+    return f"{'n/a':>{width}s}" if x is None else f"{x:{width}.3f}"

@@ -1,0 +1,209 @@
+"""Identify many runs: one row of gains per file, failures recorded, any executor.
+
+:func:`identify_many` runs :func:`bikeid_core.ident.pipeline.identify` on each item (a
+``.mat`` path or a loaded run) and returns one table row per item, in the order given.
+A run that fails (not a run, no pulses, NaNs, too slow...) gets ``status = "failed"`` and
+its error message; the others go on. The work is spread over any
+:class:`concurrent.futures.Executor`: none (in this process), a process pool (``jobs``), or
+a dask.distributed cluster through ``Client.get_executor()`` -- the same call.
+
+:func:`expand_items` turns folders into their ``.mat`` files (sorted) for ``bikeid batch``.
+
+Examples
+--------
+>>> table = identify_many(["/nonexistent/run.mat"], progress=False)
+>>> table.loc[0, "status"], table.loc[0, "error"].startswith("FileNotFoundError")
+('failed', True)
+"""
+from __future__ import annotations
+
+import concurrent.futures as cf
+import multiprocessing
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from bikeid_core import validate
+from bikeid_core.ident import pipeline
+from bikeid_core.models.rider import GAIN_NAMES
+
+__all__ = ["COLUMNS", "expand_items", "identify_one", "identify_many", "one_line"]
+
+#: Columns of the table, in order: the item, the run, the gains (``GAIN_NAMES``; 0 for a gain the
+#: selected model fixes), their bootstrap standard errors ``se_<gain>`` and Jacobian standard errors
+#: ``se_jac_<gain>`` (empty for fixed gains), the fit quality and the outcome.
+COLUMNS = (("file", "run_id", "rider", "speed") + GAIN_NAMES
+           + tuple(f"se_{n}" for n in GAIN_NAMES) + tuple(f"se_jac_{n}" for n in GAIN_NAMES)
+           + ("free", "vaf", "vaf_measured", "stable", "max_pole_real", "model", "delay", "n_boot",
+              "time_s", "status", "error"))
+
+
+def expand_items(items) -> list[Path]:
+    """Files to identify: each folder replaced by its ``*.mat`` files (sorted), files kept.
+
+    Parameters
+    ----------
+    items : iterable of str or Path
+        Files and folders.
+
+    Returns
+    -------
+    list of Path
+        In the order given; a folder's files sorted by name.
+
+    Raises
+    ------
+    ValueError
+        No item, or a folder holding no ``.mat`` file.
+    FileNotFoundError
+        An item that does not exist.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> expand_items([tempfile.mkdtemp()])
+    Traceback (most recent call last):
+    ...
+    ValueError: folder ... holds no .mat file (no runs to identify)
+    """
+    items = validate.nonempty("items", items)
+    out = []
+    for item in items:
+        p = Path(item)
+        if p.is_dir():
+            found = sorted(q for q in p.iterdir() if q.suffix.lower() == ".mat" and q.is_file())
+            if not found:
+                raise ValueError(f"folder {p} holds no .mat file (no runs to identify)")
+            out.extend(found)
+        elif p.exists():
+            out.append(p)
+        else:
+            raise FileNotFoundError(f"{p} does not exist")
+    return out
+
+
+def identify_one(item, identify_kw=None) -> dict:
+    """One table row for one item; never raises (a failure is a row with its error).
+
+    Parameters
+    ----------
+    item : str, Path or Run
+        A ``.mat`` export or a loaded run.
+    identify_kw : dict, optional
+        Keyword arguments of :func:`bikeid_core.ident.pipeline.identify`.
+
+    Returns
+    -------
+    dict
+        Keys :data:`COLUMNS`.
+
+    Examples
+    --------
+    >>> identify_one("/nonexistent/run.mat")["status"]
+    'failed'
+    """
+    kw = dict(identify_kw or {})
+    kw["keep_traces"] = False
+    row = dict.fromkeys(COLUMNS)
+    row["file"] = str(item) if isinstance(item, (str, Path)) else f"<run {getattr(item, 'run_id', '?')}>"
+    row.update(model=_label(kw.get("model", "reduced")), delay=kw.get("delay", "none"),
+               n_boot=kw.get("n_boot", 20))
+    t = time.perf_counter()
+    try:
+        res = pipeline.identify(item, **kw)
+    except Exception as exc:  # a batch records every failure and goes on
+        row.update(status="failed", error=one_line(exc), time_s=time.perf_counter() - t)
+        return row
+    row.update(run_id=res.run_id, rider=res.rider, speed=res.speed, free=",".join(res.free),
+               vaf=res.vaf, vaf_measured=res.vaf_measured, stable=res.stable,
+               max_pole_real=float(np.max(res.poles.real)), status="ok", error="",
+               time_s=time.perf_counter() - t)
+    row.update(res.all_gains)
+    for n in GAIN_NAMES:
+        row[f"se_{n}"] = res.stderr_bootstrap.get(n)
+        row[f"se_jac_{n}"] = res.stderr_jacobian.get(n)
+    return row
+
+
+def identify_many(items, *, executor: cf.Executor | None = None, jobs: int = 1, progress: bool = True,
+                  **identify_kw) -> pd.DataFrame:
+    """Identify each item; one row per item, failures recorded (never raised).
+
+    Parameters
+    ----------
+    items : iterable of str, Path or Run
+        ``.mat`` exports (see :func:`expand_items` for folders) or loaded runs.
+    executor : concurrent.futures.Executor, optional
+        Where to run the items, e.g. ``dask.distributed.Client(...).get_executor()``.
+        Default: in this process when ``jobs == 1``, else a process pool of ``jobs``
+        workers (spawned; shut down at the end).
+    jobs : int, optional
+        Number of worker processes when no executor is given.
+    progress : bool, optional
+        Show a progress bar (tqdm, on stderr).
+    **identify_kw
+        Passed to :func:`bikeid_core.ident.pipeline.identify` (``model``, ``delay``,
+        ``seed``, ``n_boot``, ...).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns :data:`COLUMNS`, one row per item in the order of ``items``; ``status`` is
+        ``"ok"`` or ``"failed"`` (then ``error`` holds the one-line message).
+
+    Examples
+    --------
+    >>> from concurrent.futures import ThreadPoolExecutor
+    >>> with ThreadPoolExecutor(2) as ex:
+    ...     t = identify_many(["/no/a.mat", "/no/b.mat"], executor=ex, progress=False)
+    >>> t["status"].tolist()
+    ['failed', 'failed']
+    """
+    from tqdm.auto import tqdm
+
+    items = list(items)
+    jobs = validate.integer("jobs", jobs, lo=1)
+    bar = tqdm(total=len(items), disable=not progress, unit="run", desc="bikeid batch")
+    rows: list = [None] * len(items)
+    own = None
+    try:
+        if executor is None and jobs == 1:
+            for i, item in enumerate(items):
+                rows[i] = identify_one(item, identify_kw)
+                bar.update()
+        else:
+            if executor is None:
+                own = executor = cf.ProcessPoolExecutor(max_workers=jobs,
+                                                        mp_context=multiprocessing.get_context("spawn"))
+            futures = {executor.submit(identify_one, item, identify_kw): i for i, item in enumerate(items)}
+            for fut in cf.as_completed(futures):
+                i = futures[fut]
+                try:
+                    rows[i] = fut.result()
+                except Exception as exc:  # the worker itself died (e.g. killed): record it
+                    row = dict.fromkeys(COLUMNS)
+                    row.update(file=str(items[i]), status="failed", error=one_line(exc))
+                    rows[i] = row
+                bar.update()
+    finally:
+        bar.close()
+        if own is not None:
+            own.shutdown()
+    table = pd.DataFrame(rows, columns=list(COLUMNS))
+    table["run_id"] = table["run_id"].astype("Int64")   # an integer column with gaps for failures
+    return table
+
+
+def one_line(exc: BaseException) -> str:
+    """``"<ExceptionType>: <message>"`` on one line (whitespace runs collapsed).
+
+    >>> one_line(ValueError("bad\\n  file"))
+    'ValueError: bad file'
+    """
+    return f"{type(exc).__name__}: {' '.join(str(exc).split())}"
+
+
+def _label(model) -> str:
+    return model if isinstance(model, str) else ",".join(model)

@@ -1,0 +1,197 @@
+"""The ``bikeid`` command, run as a command: outputs, Table 4-1, bad input, batches."""
+import dataclasses
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import scipy.io
+
+from bikeid_core import __version__, cli
+from bikeid_core.config import repo_root
+from bikeid_core.data import runs as data
+from bikeid_core.data import synthetic
+from bikeid_core.ident import batch
+from bikeid_core.thesis import printed
+
+BENCH = {"k_phi_p": 10.0, "k_phi_d": 25.0, "k_delta_i": 10.0, "k_delta_d": -6.0}
+
+
+def _command(*args, cwd=None):
+    env = dict(os.environ, PYTHONPATH=str(repo_root()))
+    t = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "bikeid_core", *map(str, args)], capture_output=True,
+                          text=True, env=env, cwd=cwd, timeout=300)
+    return proc, time.perf_counter() - t
+
+
+@pytest.fixture(scope="module")
+def run105_identified(tmp_path_factory):
+    """``bikeid identify`` on a copy of run 105 under another name (few bootstrap replicates)."""
+    if 105 not in data.available_runs():
+        pytest.skip("run 105 not available (set BIKEID_DATA_DIR)")
+    d = tmp_path_factory.mktemp("run105")
+    src = d / "jason treadmill.mat"
+    shutil.copyfile(data.run_path(105), src)
+    proc, seconds = _command("identify", src, "--out", d / "out", "--n-boot", 4)
+    return d, src, proc, seconds
+
+
+def test_identify_run_105_reproduces_table_4_1(run105_identified):
+    d, src, proc, seconds = run105_identified
+    assert proc.returncode == 0, proc.stderr
+    rec = json.loads((d / "out" / "jason treadmill.json").read_text())
+    row, _ = printed.TABLE_4_1[105]["tau0"][printed.TABLE_4_1[105]["selected"]["tau0"]]
+    thesis = {n: g for n, g in row.items() if g is not None}
+    assert rec["free"] == list(thesis)
+    for name, value in thesis.items():
+        assert rec["gains"][name] == pytest.approx(value, rel=0.005), name
+    assert rec["run_id"] == 105 and rec["rider"] == "Jason" and rec["name"] == "jason treadmill"
+    assert rec["settings"]["package_version"] == __version__ and rec["settings"]["n_boot"] == 4
+    assert rec["bootstrap"]["n_boot"] == 4 and all(v is not None for v in rec["stderr_bootstrap"].values())
+    assert rec["stable"] and len(rec["poles"]) == 7
+    png = (d / "out" / "jason treadmill.png").read_bytes()
+    assert png[:4] == b"\x89PNG"
+    # the summary names the gains, the VAF, the poles and the run
+    for text in ("k_phi_p", "k_delta_d", "VAF", "closed-loop poles", "Jason", "stable"):
+        assert text in proc.stdout
+    assert proc.stderr == ""
+
+
+def test_identify_never_overwrites_without_force(run105_identified):
+    d, src, _, _ = run105_identified
+    out = d / "out" / "jason treadmill.json"
+    before = out.read_bytes()
+    proc, seconds = _command("identify", src, "--out", d / "out")
+    assert proc.returncode == 1 and seconds < 15          # refused before any computation
+    assert proc.stderr.count("\n") == 1 and "exists; pass --force" in proc.stderr
+    assert out.read_bytes() == before
+
+
+def test_simulate_then_identify_recovers_the_gains(tmp_path, capsys):
+    sim = tmp_path / "sim.mat"
+    gains = ",".join(f"{k}={v}" for k, v in BENCH.items())
+    assert cli.main(["simulate", "--speed", "3", "--gains", gains, "--bicycle", "benchmark",
+                     "--remnant", "0", "--duration", "20", "-o", str(sim)]) == 0
+    assert "wrote" in capsys.readouterr().out
+    assert cli.main(["simulate", "--speed", "3", "--gains", gains, "--bicycle", "benchmark",
+                     "--remnant", "0", "-o", str(sim)]) == 1           # exists
+    assert "exists; pass --force" in capsys.readouterr().err
+    assert cli.main(["identify", str(sim), "--out", str(tmp_path), "--free", ",".join(BENCH),
+                     "--n-boot", "0", "--json"]) == 0
+    rec = json.loads(capsys.readouterr().out)
+    assert rec["metadata"]["true_gains"]["k_phi_d"] == 25.0
+    assert rec["settings"]["model"] == list(BENCH)
+    for name, value in BENCH.items():
+        assert rec["gains"][name] == pytest.approx(value, rel=0.05)   # benchmark bicycle: FIR bias a few %
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["sim.json", "sim.mat", "sim.png"]
+
+
+@pytest.fixture(scope="module")
+def bad_files(tmp_path_factory):
+    d = tmp_path_factory.mktemp("bad")
+    run = synthetic.simulate_run(3.0, BENCH, bicycle="benchmark", remnant_scale=0.0, duration=20.0)
+    n = run.n_samples
+    (d / "text.mat").write_text("this is not a run\n")
+    scipy.io.savemat(d / "other.mat", {"x": np.arange(3.0)})
+    variants = {
+        "no_pulses": {"pull_force": np.zeros(n)},
+        "nan_steer": {"steer_angle": np.r_[run.steer_angle[:50], np.nan, run.steer_angle[51:]]},
+        "slow": {"forward_speed": np.full(n, 0.3), "mean_speed": 0.3},
+    }
+    for name, changes in variants.items():
+        synthetic.write_run(dataclasses.replace(run, **changes), d / f"{name}.mat")
+    slow_rate = synthetic.simulate_run(3.0, BENCH, bicycle="benchmark", remnant_scale=0.0, duration=20.0, fs=100.0)
+    synthetic.write_run(slow_rate, d / "rate_100hz.mat")
+    return d
+
+
+@pytest.mark.parametrize("name, message", [
+    ("text.mat", "not a readable MATLAB file"),
+    ("other.mat", "lacks required variable"),
+    ("no_pulses.mat", "no pull-force pulse"),
+    ("nan_steer.mat", "SteerAngle has 1 non-finite"),
+    ("slow.mat", "below 0.5 m/s"),
+    ("rate_100hz.mat", "sample rate is 100.0 Hz"),
+    ("missing.mat", "not found"),
+])
+def test_bad_input_one_line_nonzero_nothing_written(bad_files, tmp_path, capsys, name, message):
+    out = tmp_path / "out"
+    assert cli.main(["identify", str(bad_files / name), "--out", str(out), "--n-boot", "0"]) == 1
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    assert captured.err.count("\n") == 1 and captured.err.startswith("bikeid identify: error: ")
+    assert message in captured.err
+    assert not out.exists()
+
+
+def test_bad_input_as_a_process(bad_files, tmp_path):
+    """``python -m bikeid_core`` is the command (``bikeid`` is its console script)."""
+    proc, _ = _command("identify", bad_files / "text.mat", "--out", tmp_path / "out")
+    assert proc.returncode == 1 and proc.stdout == ""
+    assert proc.stderr.count("\n") == 1 and "not a readable MATLAB file" in proc.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_batch_folder_with_good_and_corrupt_files(bad_files, tmp_path, capsys):
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    for seed in (1, 2):
+        synthetic.write_run(synthetic.simulate_run(3.0, BENCH, bicycle="benchmark", remnant_scale=0.0,
+                                                   duration=14.0, seed=seed), runs / f"good_{seed}.mat")
+    for name in ("text.mat", "no_pulses.mat", "nan_steer.mat"):
+        shutil.copyfile(bad_files / name, runs / name)
+    out = tmp_path / "out"
+    args = ["batch", str(runs), "--out", str(out), "--free", ",".join(BENCH), "--n-boot", "0", "--no-progress"]
+    assert cli.main(args) == 1                                      # some runs failed
+    captured = capsys.readouterr()
+    assert "5 run(s): 2 identified, 3 failed" in captured.out
+    assert captured.err.count("\n") == 3                           # one line per failed run
+    import pandas as pd
+
+    table = pd.read_csv(out / "gains.csv")
+    assert len(table) == 5 and list(table.columns) == list(batch.COLUMNS)
+    assert table.set_index(table["file"].map(lambda f: f.rsplit("/", 1)[-1]))["status"].to_dict() == {
+        "good_1.mat": "ok", "good_2.mat": "ok", "nan_steer.mat": "failed", "no_pulses.mat": "failed",
+        "text.mat": "failed"}
+    before = (out / "gains.csv").read_bytes()
+    assert cli.main(args) == 1 and "exists; pass --force" in capsys.readouterr().err
+    assert (out / "gains.csv").read_bytes() == before
+
+
+def test_batch_folder_without_runs(tmp_path, capsys):
+    (tmp_path / "readme.txt").write_text("no runs here\n")
+    assert cli.main(["batch", str(tmp_path), "--out", str(tmp_path / "out")]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "holds no .mat file" in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_help_explains_every_option(capsys):
+    parser = cli.build_parser()
+    for command in ("identify", "simulate", "batch"):
+        with pytest.raises(SystemExit) as exc:
+            cli.main([command, "--help"])
+        assert exc.value.code == 0
+        text = capsys.readouterr().out
+        sub = parser._subparsers._group_actions[0].choices[command]
+        for action in sub._actions:
+            assert action.help, (command, action.dest)
+            for opt in action.option_strings:
+                assert opt in text
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["--help"])
+    assert exc.value.code == 0
+    assert all(c in capsys.readouterr().out for c in ("identify", "simulate", "batch"))
+
+
+def test_usage_errors(capsys):
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["simulate", "--speed", "3", "--gains", "k_phi_q=1", "-o", "x.mat"])
+    assert exc.value.code == 2 and "k_phi_q=1" in capsys.readouterr().err
+    assert cli.parse_gains("k_phi_p=1.5,k_delta_d=-2") == {"k_phi_p": 1.5, "k_delta_d": -2.0}
+    assert cli.main([]) == 2

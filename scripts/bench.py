@@ -112,5 +112,78 @@ def main() -> int:
     return 0
 
 
+
+# ---------------------------------------------------------------- bikeid identify / batch
+def bench_identify():
+    """``bikeid identify`` on a copy of run 105 (reduced model, tau = 0, 20 bootstrap replicates;
+    limit 20 s on 2 cores): the command as a process (start-up included) and the pipeline alone.
+    CPU seconds are printed too: on a shared machine the wall time also counts the others' work."""
+    import os
+    import resource
+    import shutil
+    import subprocess
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    from bikeid_core.config import repo_root
+    from bikeid_core.data import runs as data
+    from bikeid_core.ident import pipeline
+
+    if 105 not in data.available_runs():
+        return {"skipped: run 105 not in the data directory": float("nan")}
+    with tempfile.TemporaryDirectory() as d:
+        src = Path(d) / "copy_of_105.mat"
+        shutil.copyfile(data.run_path(105), src)
+        env = dict(os.environ, PYTHONPATH=str(repo_root()))
+        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "bikeid_core", "identify", str(src), "--out", d],
+                       check=True, capture_output=True, env=env)
+        t_cmd = time.perf_counter() - t0
+        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu_cmd = (r1.ru_utime + r1.ru_stime) - (r0.ru_utime + r0.ru_stime)
+        c0 = time.process_time()
+        res = pipeline.identify(src)
+        cpu = time.process_time() - c0
+    out = {"bikeid identify run 105, whole command, wall (s)": t_cmd,
+           "bikeid identify run 105, whole command, CPU (s)": cpu_cmd,
+           "pipeline.identify run 105, wall (s)": res.timings["total"],
+           "pipeline.identify run 105, CPU (s)": cpu}
+    out.update({f"  of which {k} (s)": v for k, v in res.timings.items() if k != "total"})
+    return out
+
+
+def bench_batch(n_files: int = 4):
+    """Batch throughput on ``n_files`` copies of run 105 (default settings), 1 and 2 jobs."""
+    import shutil
+    import tempfile
+    from pathlib import Path
+
+    from bikeid_core.data import runs as data
+    from bikeid_core.ident import batch
+
+    if 105 not in data.available_runs():
+        return {"skipped: run 105 not in the data directory": float("nan")}
+    out = {}
+    with tempfile.TemporaryDirectory() as d:
+        files = []
+        for i in range(n_files):
+            files.append(Path(d) / f"copy_{i}.mat")
+            shutil.copyfile(data.run_path(105), files[-1])
+        for jobs in (1, 2):
+            t0 = time.perf_counter()
+            table = batch.identify_many(files, jobs=jobs, progress=False)
+            elapsed = time.perf_counter() - t0
+            if not (table["status"] == "ok").all():
+                raise RuntimeError(f"batch bench: a run failed: {table['error'].tolist()}")
+            out[f"batch, {n_files} runs, {jobs} job(s): runs per minute"] = 60.0 * n_files / elapsed
+    return out
+
+
+SECTIONS.append(("bikeid identify (run 105)", bench_identify))
+SECTIONS.append(("bikeid batch (copies of run 105)", bench_batch))
+
+
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -11,6 +11,9 @@ parts:
       - file: notebooks/04_parametric_fitting
       - file: notebooks/05_experiment_design
       - file: notebooks/06_perturbators
+  - caption: Using the method
+    chapters:
+      - file: notebooks/identify_your_runs
   - caption: Appendices
     chapters:
       - file: notebooks/a_lunteren_stassen

@@ -161,7 +161,7 @@ def identify_many(items, *, executor: cf.Executor | None = None, jobs: int = 1, 
     >>> t["status"].tolist()
     ['failed', 'failed']
     """
-    from tqdm.auto import tqdm
+    from tqdm import tqdm   # plain text bar (stderr), also inside a notebook
 
     items = list(items)
     jobs = validate.integer("jobs", jobs, lo=1)

@@ -1,0 +1,202 @@
+"""What the page "Identify your own runs" shows: the ``bikeid`` command's output and its records.
+
+Each helper runs or reads the command (:mod:`bikeid_core.cli`) and returns something to
+display; those that need run 105 are decorated with
+:func:`bikeid_core.report.missing.needs_data`, so without the data they hand the
+:class:`~bikeid_core.report.missing.Unavailable` stand-in through.
+
+Examples
+--------
+>>> import tempfile
+>>> out = command("--version", cwd=tempfile.mkdtemp())
+>>> out.status, out.text.startswith("bikeid ")
+(0, True)
+"""
+from __future__ import annotations
+
+import contextlib
+import html
+import io
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from bikeid_core import cli
+from bikeid_core.files import write_bytes
+from bikeid_core.models.rider import GAIN_NAMES
+from bikeid_core.report.missing import needs_data
+from bikeid_core.thesis import printed
+
+__all__ = ["CommandOutput", "command", "copy_run", "output_file", "read_record", "figure", "gains_option",
+           "table_4_1_comparison", "recovery_table", "corrupt_copy", "batch_table"]
+
+
+@dataclass(frozen=True)
+class CommandOutput:
+    """What a ``bikeid`` command printed, its exit status and where it ran.
+
+    Attributes
+    ----------
+    args : tuple of str
+        The arguments after ``bikeid``.
+    text : str
+        stdout followed by stderr.
+    status : int
+        Exit status.
+    cwd : Path
+        Folder the command ran in (relative paths are relative to it).
+    """
+
+    args: tuple
+    text: str
+    status: int
+    cwd: Path
+
+    def option(self, name: str, default: str | None = None) -> str | None:
+        """Value given to option ``name`` (e.g. ``"--out"``), or ``default``."""
+        args = list(self.args)
+        return args[args.index(name) + 1] if name in args else default
+
+    def _repr_html_(self):
+        return (f"<pre><b>$ bikeid {html.escape(' '.join(self.args))}</b>\n{html.escape(self.text)}"
+                f"<i>(exit status {self.status})</i></pre>")
+
+    def __repr__(self):
+        return f"$ bikeid {' '.join(self.args)}\n{self.text}(exit status {self.status})"
+
+
+@needs_data
+def command(*args, cwd) -> CommandOutput:
+    """Run ``bikeid ARGS`` (:func:`bikeid_core.cli.main`) in folder ``cwd``, capturing its output.
+
+    Parameters
+    ----------
+    *args : str, Path or number
+        Command-line arguments (converted with ``str``).
+    cwd : str or Path
+        Working folder (relative paths are relative to it).
+
+    Returns
+    -------
+    CommandOutput
+    """
+    args = tuple(str(a) for a in args)
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.chdir(cwd), contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            status = cli.main(list(args))
+        except SystemExit as exc:  # --help, usage errors
+            status = int(exc.code or 0)
+    return CommandOutput(args, out.getvalue() + err.getvalue(), status, Path(cwd))
+
+
+@needs_data
+def copy_run(src, dest) -> Path:
+    """Copy a run file to ``dest`` (a new name; an existing file is not replaced); return ``dest``."""
+    return write_bytes(dest, Path(src).read_bytes())
+
+
+@needs_data
+def output_file(output: CommandOutput) -> Path:
+    """The file a ``bikeid simulate`` wrote (its ``-o``), as a path relative to its folder."""
+    return Path(output.option("-o") or output.option("--output"))
+
+
+@needs_data
+def read_record(output: CommandOutput) -> dict:
+    """The JSON record written by a ``bikeid identify`` command."""
+    return json.loads(_identify_output(output, ".json").read_text())
+
+
+@needs_data
+def figure(output: CommandOutput):
+    """The PNG written by a ``bikeid identify`` command, for display (``IPython.display.Image``)."""
+    from IPython.display import Image
+
+    return Image(filename=str(_identify_output(output, ".png")))
+
+
+@needs_data
+def gains_option(gains: dict) -> str:
+    """``{"k_phi_p": 36.8, ...}`` as the ``--gains`` argument of ``bikeid simulate``.
+
+    Values are written with six significant digits (those become the run's true gains).
+
+    >>> gains_option({"k_phi_p": 36.814750325, "k_delta_d": -3.25})
+    'k_phi_p=36.8148,k_delta_d=-3.25'
+    """
+    return ",".join(f"{n}={v:.6g}" for n, v in gains.items())
+
+
+@needs_data
+def table_4_1_comparison(record: dict, run_id: int = 105) -> pd.DataFrame:
+    """Identified gains of a record next to the thesis's selected model (Table 4-1, tau_d = 0).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index: the free gains; columns ``identified``, ``se bootstrap``, ``se Jacobian``,
+        ``Table 4-1`` and ``difference (%)``.
+    """
+    t41 = printed.TABLE_4_1[run_id]
+    row, _ = t41["tau0"][t41["selected"]["tau0"]]
+    rows = {n: {"identified": record["gains"][n], "se bootstrap": record["stderr_bootstrap"][n],
+                "se Jacobian": record["stderr_jacobian"][n], "Table 4-1": row[n],
+                "difference (%)": 100.0 * (record["gains"][n] / row[n] - 1.0) if row[n] else float("nan")}
+            for n in record["free"]}
+    return pd.DataFrame.from_dict(rows, orient="index")
+
+
+@needs_data
+def recovery_table(record: dict) -> pd.DataFrame:
+    """Identified against true gains of a synthetic run's record.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index: the nonzero true gains and the free gains; columns ``true``, ``identified``
+        (0 when not in the model), ``error (%)``, ``se bootstrap`` and ``error / se``.
+    """
+    true = record["metadata"]["true_gains"]
+    names = [n for n in GAIN_NAMES if true.get(n, 0.0) != 0.0 or n in record["free"]]
+    rows = {}
+    for n in names:
+        got = record["all_gains"][n]
+        se = record["stderr_bootstrap"].get(n)
+        rows[n] = {"true": true.get(n, 0.0), "identified": got,
+                   "error (%)": 100.0 * (got / true[n] - 1.0) if true.get(n) else float("nan"),
+                   "se bootstrap": se, "error / se": (got - true.get(n, 0.0)) / se if se else float("nan")}
+    return pd.DataFrame.from_dict(rows, orient="index")
+
+
+@needs_data
+def corrupt_copy(src, dest, *, cwd, n_bytes: int = 3000) -> Path:
+    """Write the first ``n_bytes`` of ``src`` to ``dest`` (both relative to ``cwd``): a truncated,
+    unreadable run; return ``dest``."""
+    write_bytes(Path(cwd) / dest, (Path(cwd) / src).read_bytes()[:n_bytes])
+    return Path(dest)
+
+
+@needs_data
+def batch_table(output: CommandOutput) -> pd.DataFrame:
+    """The ``gains.csv`` of a ``bikeid batch`` command: the columns a reader looks at, one column per file.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Rows: status, run id, speed, the nonzero gains, VAF, error; columns: file names.
+    """
+    t = pd.read_csv(output.cwd / output.option("--out", ".") / "gains.csv")
+    t.index = t["file"].map(lambda f: Path(f).name)
+    gains = [n for n in GAIN_NAMES if (t[n].fillna(0) != 0).any()]
+    return t[["status", "run_id", "speed", *gains, "vaf", "error"]].round(3).T
+
+
+# --------------------------------------------------------------------------- private
+
+
+def _identify_output(output: CommandOutput, suffix: str) -> Path:
+    run = Path(output.args[1])
+    return output.cwd / output.option("--out", ".") / (run.stem + suffix)

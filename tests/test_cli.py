@@ -186,7 +186,8 @@ def test_help_explains_every_option(capsys):
     with pytest.raises(SystemExit) as exc:
         cli.main(["--help"])
     assert exc.value.code == 0
-    assert all(c in capsys.readouterr().out for c in ("identify", "simulate", "batch"))
+    text = capsys.readouterr().out
+    assert all(c in text for c in ("identify", "simulate", "batch"))
 
 
 def test_usage_errors(capsys):

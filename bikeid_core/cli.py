@@ -331,6 +331,9 @@ def _bad_jobs(jobs):
 
 
 def _refuse_existing(paths, force: bool) -> None:
+    for folder in {p.parent for p in paths}:
+        if folder.exists() and not folder.is_dir():
+            raise NotADirectoryError(f"{folder} is not a folder")
     for p in paths:
         if p.exists() and not force:
             raise FileExistsError(f"{p} exists; pass --force to replace it")

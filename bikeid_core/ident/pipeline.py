@@ -185,12 +185,14 @@ class Identification:
         return to_jsonable(out)
 
 
-def check_run(run) -> None:
+def check_run(run, label: str | None = None) -> None:
     """Check that a loaded run can go through the identification chain.
 
     Parameters
     ----------
     run : bikeid_core.data.runs.Run
+    label : str, optional
+        How messages name the run (default ``"run <RunID>"``; :func:`identify` gives the file).
 
     Raises
     ------
@@ -209,7 +211,7 @@ def check_run(run) -> None:
     ...
     ValueError: run 0: sample rate is 100.0 Hz; the identification needs 200.0 Hz (FIR lags, pre-processing windows and bootstrap blocks are set in samples at 200 Hz): resample the run first
     """
-    label = f"run {run.run_id}"
+    label = f"run {run.run_id}" if label is None else label
     if not math.isclose(float(run.fs), FS_REQUIRED, rel_tol=1e-9):
         raise ValueError(f"{label}: sample rate is {float(run.fs)} Hz; the identification needs "
                          f"{FS_REQUIRED} Hz (FIR lags, pre-processing windows and bootstrap blocks "
@@ -300,16 +302,20 @@ def identify(run, *, model="reduced", delay: str = "none", seed: int = 0, n_boot
     else:
         true_meta = getattr(run, "metadata", None) or None
         name = f"run{int(run.run_id):05d}"
-    check_run(run)
-    pre = data.preprocess(run)
+    label = str(source) if source is not None else f"run {run.run_id}"
+    check_run(run, label)
+    try:
+        pre = data.preprocess(run)
+    except ValueError as exc:
+        raise ValueError(f"{label}: {exc}") from None
+    if not pre.mean_speed >= MIN_SPEED:
+        raise ValueError(f"{label}: mean forward speed {pre.mean_speed:.3g} m/s over the kept "
+                         f"samples is below {MIN_SPEED} m/s")
     res_fir = fir.identify_run(pre)
     problem = fit.FitProblem(
         bike=whipple.WhippleModel.from_parameters(run.parameters), v=pre.mean_speed,
         H_fw=loop.H_FW_THESIS, w=res_fir.w, target=res_fir.steer_fir, fs=res_fir.fs,
         measured=res_fir.steer, tau_d=tau_d)
-    if not pre.mean_speed >= MIN_SPEED:
-        raise ValueError(f"run {run.run_id}: mean forward speed {pre.mean_speed:.3g} m/s over the kept "
-                         f"samples is below {MIN_SPEED} m/s")
     timings["load_fir"] = time.perf_counter() - t0
 
     seeds = tuple(range(seed, seed + n_starts))
@@ -329,7 +335,7 @@ def identify(run, *, model="reduced", delay: str = "none", seed: int = 0, n_boot
     chosen = sequence[selected]
     timings["reduction"] = time.perf_counter() - t
     if not chosen.stable:
-        raise ValueError(f"run {run.run_id}: no stable rider model found (seeds {seeds})")
+        raise ValueError(f"{label}: no stable rider model found (seeds {seeds})")
 
     free = tuple(chosen.free)
     theta = chosen.theta
@@ -407,7 +413,12 @@ def _check_model(model):
 
 def _best_of_starts(problem, seeds, free):
     """Best fit over seeded stability-filtered random starts (``fit.initial_gains``)."""
-    fits = [fit.fit_gains(problem, fit.initial_gains(problem, s, free=free), free) for s in seeds]
+    try:
+        starts = [fit.initial_gains(problem, s, free=free) for s in seeds]
+    except ValueError as exc:  # no random candidate stabilises this structure with this delay
+        raise ValueError(f"no stable start found for the gains {', '.join(free)} with delay model "
+                         f"'{problem.delay}' ({exc})") from None
+    fits = [fit.fit_gains(problem, g0, free) for g0 in starts]
     stable = [r for r in fits if r.stable] or fits
     return min(stable, key=lambda r: r.cost)
 

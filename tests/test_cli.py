@@ -62,13 +62,15 @@ def test_identify_run_105_reproduces_table_4_1(run105_identified):
     assert proc.stderr == ""
 
 
-def test_identify_never_overwrites_without_force(run105_identified):
+def test_identify_never_overwrites_without_force(run105_identified, capsys):
     d, src, _, _ = run105_identified
     out = d / "out" / "jason treadmill.json"
     before = out.read_bytes()
-    proc, seconds = _command("identify", src, "--out", d / "out")
-    assert proc.returncode == 1 and seconds < 15          # refused before any computation
-    assert proc.stderr.count("\n") == 1 and "exists; pass --force" in proc.stderr
+    t = time.perf_counter()
+    assert cli.main(["identify", str(src), "--out", str(d / "out")]) == 1
+    assert time.perf_counter() - t < 1.0                  # refused before any computation
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "exists; pass --force" in err
     assert out.read_bytes() == before
 
 

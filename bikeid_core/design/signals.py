@@ -28,8 +28,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import optimize
 
+from bikeid_core import validate
+
 __all__ = [
     "DEFAULT_SEED",
+    "MAX_SAMPLES",
     "Multisine",
     "design_multisine",
     "multisine_lines",
@@ -42,13 +45,14 @@ __all__ = [
     "band_multisine",
     "signal_properties",
     "table_b_1",
-    "THESIS_TABLE_B_1",
-    "table_b_1_frame",
-    "crest_factor_comparison",
 ]
 
 #: Seed of the book's multisine phases (any fixed value; chosen once, never tuned).
 DEFAULT_SEED = 20110905
+
+#: Largest signal length accepted (samples): 2**27 float64 samples are 1 GiB per signal, and the
+#: FFTs need several such arrays. Longer requests are refused with a message, not a MemoryError.
+MAX_SAMPLES = 2**27
 
 
 @dataclass(frozen=True)
@@ -284,6 +288,7 @@ def multisine_from_phases(lines, amplitudes, phases, N: int) -> np.ndarray:
     array([ 2.      ,  1.414214,  0.      , -1.414214, -2.      , -1.414214,
             0.      ,  1.414214])
     """
+    _check_fs_N(1.0, N)
     X = np.zeros(N // 2 + 1, dtype=complex)
     X[np.asarray(lines, dtype=int)] = 0.5 * N * np.asarray(amplitudes) * np.exp(1j * np.asarray(phases))
     return np.fft.irfft(X, n=N)
@@ -311,7 +316,7 @@ def crest_factor(x) -> float:
     >>> round(crest_factor(np.sin(2 * np.pi * np.arange(1000) / 100)), 4)
     1.4142
     """
-    x = np.asarray(x, dtype=float)
+    x = validate.finite_array("x", x)
     if x.size == 0:
         raise ValueError("crest_factor needs a non-empty signal")
     rms = np.sqrt(np.mean(x**2))
@@ -456,11 +461,17 @@ def white_noise(fs: float, N: int, seed: int, f_band: tuple[float, float] | None
     (True, 1.0)
     """
     fs, N = _check_fs_N(fs, N)
+    if f_band is not None:
+        f_band = validate.band("f_band", f_band, 0.0, fs / 2)
     x = np.random.default_rng(seed).standard_normal(N)
     if f_band is not None:
         X = np.fft.rfft(x)
         f = np.fft.rfftfreq(N, 1 / fs)
-        X[(f < f_band[0]) | (f > f_band[1])] = 0.0
+        outside = (f < f_band[0]) | (f > f_band[1])
+        if np.all(outside | (f == 0)):
+            raise ValueError(f"f_band = {f_band} Hz holds no DFT line of the grid 1/T = {fs / N:.4g} Hz "
+                             "(other than DC): the band-limited noise would be zero; widen the band or lengthen N")
+        X[outside] = 0.0
         x = np.fft.irfft(X, n=N)
     x = x - x.mean()
     return x / x.std()
@@ -540,6 +551,7 @@ def band_multisine(
     1.0
     """
     fs, N = _check_fs_N(fs, N)
+    f_band = validate.band("f_band", f_band, 0.0, fs / 2)
     T = N / fs
     k = np.arange(max(1, int(np.ceil(f_band[0] * T))), int(np.floor(f_band[1] * T)) + 1)
     k = k[k < N // 2]
@@ -587,8 +599,12 @@ def signal_properties(x, fs: float, f_band: tuple[float, float]) -> dict:
     >>> round(p["spectral_density"], 1)
     1.0
     """
-    x = np.asarray(x, dtype=float)
+    x = validate.finite_array("x", x, ndim=1, min_len=2)
+    fs = validate.positive("fs", fs, unit="Hz")
+    f_band = validate.band("f_band", f_band, 0.0, fs / 2)
     N = x.size
+    if not np.any(x):
+        raise ValueError("x is all zero: its properties (unit-rms scaling, crest factor) are undefined")
     xn = x / np.sqrt(np.mean(x**2))
     X = np.fft.rfft(xn)
     f = np.fft.rfftfreq(N, 1 / fs)
@@ -659,113 +675,17 @@ def table_b_1(fs: float = 200.0, N: int = 2**15, f_band: tuple[float, float] = (
     return {"t": t, "signals": sigs, "properties": props}
 
 
-#: Thesis Table B-1 as printed: spectral density, crest factor, "predictable".
-THESIS_TABLE_B_1 = {
-    "white noise": {"spectral_density": 1.0145, "crest_factor": 3.6129, "predictable": "no"},
-    "swept sine": {"spectral_density": 2.4912, "crest_factor": 1.4026, "predictable": "yes"},
-    "random-phase multisine": {"spectral_density": 2.5000, "crest_factor": 3.2857, "predictable": "no"},
-    "crested multisine": {"spectral_density": 2.5000, "crest_factor": 2.3943, "predictable": "no"},
-}
-
-
-def table_b_1_frame(tb: dict, thesis: dict | None = None) -> "pd.DataFrame":
-    """Table B-1: our signal properties beside the printed ones.
-
-    Parameters
-    ----------
-    tb : dict
-        Output of :func:`table_b_1`.
-    thesis : dict, optional
-        Printed values by signal name; default :data:`THESIS_TABLE_B_1`.
-
-    Returns
-    -------
-    pandas.DataFrame
-        One row per signal; columns ``mean``, ``R_uu(0)`` (mean square of the unit-rms
-        signal), ``spectral density S_uu``, ``thesis S_uu``, ``share of power in band``,
-        ``crest factor C``, ``thesis C``, ``C - thesis C``, ``predictable (thesis)``.
-
-    Examples
-    --------
-    >>> t = table_b_1_frame(table_b_1(fs=20.0, N=2**11, f_band=(0.05, 4.0), seed=1))
-    >>> t.shape, round(float(t.loc["swept sine", "R_uu(0)"]), 6)
-    ((4, 9), 1.0)
-    """
-    import pandas as pd
-
-    thesis = THESIS_TABLE_B_1 if thesis is None else thesis
-    rows = {}
-    for name, p in tb["properties"].items():
-        th = thesis[name]
-        rows[name] = {"mean": p["mean"], "R_uu(0)": float(np.mean(tb["signals"][name] ** 2)),
-                      "spectral density S_uu": p["spectral_density"], "thesis S_uu": th["spectral_density"],
-                      "share of power in band": p["band_power_fraction"],
-                      "crest factor C": p["crest_factor"], "thesis C": th["crest_factor"],
-                      "C - thesis C": p["crest_factor"] - th["crest_factor"],
-                      "predictable (thesis)": th["predictable"]}
-    return pd.DataFrame(rows).T
-
-
-def crest_factor_comparison(ms: Multisine, n_random: int = 200, seed: int = DEFAULT_SEED,
-                            thesis_crest: float = THESIS_TABLE_B_1["crested multisine"]["crest_factor"],
-                            peak: float = 40.0) -> "pd.DataFrame":
-    """Crest factor of the designed multisine against Schroeder and random phases.
-
-    Parameters
-    ----------
-    ms : Multisine
-        The design (its lines and amplitudes are kept, only the phases change).
-    n_random : int, optional
-        Random-phase draws (``numpy.random.default_rng(seed)``, uniform on [0, 2 pi));
-        their median crest factor is shown.
-    seed : int, optional
-        Seed of the random phases.
-    thesis_crest : float, optional
-        The thesis's crested multisine (Table B-1).
-    peak : float, optional
-        Peak ``max |w|`` (N m) at which the rms is given.
-
-    Returns
-    -------
-    pandas.DataFrame
-        Rows ``ours (optimised)``, ``Schroeder phases``, ``random phases (median of
-        <n_random>)``, ``thesis crested (Table B-1)``; columns ``crest factor`` and
-        ``rms w at max |w| = 40 N m (N m)`` (= peak / crest factor).
-
-    Examples
-    --------
-    >>> ms = design_multisine(N=2**12, fs=25.0, n_starts=1)
-    >>> crest_factor_comparison(ms, n_random=5).shape
-    (4, 2)
-    """
-    import pandas as pd
-
-    n = ms.lines.size
-    x_schroeder = multisine_from_phases(ms.lines, ms.amplitudes, schroeder_phases(n), ms.N)
-    rng = np.random.default_rng(seed)
-    cf_random = np.median([crest_factor(multisine_from_phases(ms.lines, ms.amplitudes,
-                                                              rng.uniform(0, 2 * np.pi, n), ms.N))
-                           for _ in range(n_random)])
-    cf = [ms.crest_factor, crest_factor(x_schroeder), cf_random, thesis_crest]
-    return pd.DataFrame(
-        {"crest factor": cf, "rms w at max |w| = 40 N m (N m)": [peak / c for c in cf]},
-        index=["ours (optimised)", "Schroeder phases", f"random phases (median of {n_random})",
-               "thesis crested (Table B-1)"])
-
-
 # --------------------------------------------------------------------------- private
 
 
 def _check_fs_N(fs, N):
-    try:
-        fs = float(fs)
-    except (TypeError, ValueError):
-        raise ValueError(f"fs must be a sampling frequency in Hz, got {fs!r}") from None
-    if not (fs > 0 and np.isfinite(fs)):
-        raise ValueError(f"fs must be a positive sampling frequency in Hz, got {fs!r}")
-    if int(N) != N or int(N) < 4:
-        raise ValueError(f"N must be an integer number of samples >= 4, got {N!r}")
-    return fs, int(N)
+    """``fs`` as a positive float (Hz), ``N`` as an int in ``[4, MAX_SAMPLES]``."""
+    fs = validate.positive("fs", fs, unit="Hz")
+    N = validate.integer("N", N, lo=4)
+    if N > MAX_SAMPLES:
+        raise ValueError(f"N = {N} samples ({N * 8 / 2**30:.1f} GiB per float64 signal) exceeds the limit "
+                         f"MAX_SAMPLES = {MAX_SAMPLES} ({MAX_SAMPLES * 8 / 2**30:.1f} GiB); use a shorter period")
+    return fs, N
 
 
 def _lp_objective(phi, lines, amp, N, p):

@@ -44,7 +44,9 @@ class Unavailable:
         object.__setattr__(self, "missing", tuple(int(r) for r in missing))
 
     def __getattr__(self, name):
-        if name.startswith("__") and name.endswith("__"):
+        # private and special names are not results: IPython's display hooks
+        # (_repr_mimebundle_, _ipython_display_ ...) must see that they are absent
+        if name.startswith("_"):
             raise AttributeError(name)
         return self
 

@@ -128,14 +128,14 @@ def bench_identify():
     from pathlib import Path
 
     from bikeid_core.config import repo_root
-    from bikeid_core.data import runs as data
+    from bikeid_core.data import registry
     from bikeid_core.ident import pipeline
 
-    if 105 not in data.available_runs():
+    if 105 not in registry.available_runs():
         return {"skipped: run 105 not in the data directory": float("nan")}
     with tempfile.TemporaryDirectory() as d:
         src = Path(d) / "copy_of_105.mat"
-        shutil.copyfile(data.run_path(105), src)
+        shutil.copyfile(registry.run_path(105), src)
         env = dict(os.environ, PYTHONPATH=str(repo_root()))
         r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
@@ -161,17 +161,17 @@ def bench_batch(n_files: int = 4):
     import tempfile
     from pathlib import Path
 
-    from bikeid_core.data import runs as data
+    from bikeid_core.data import registry
     from bikeid_core.ident import batch
 
-    if 105 not in data.available_runs():
+    if 105 not in registry.available_runs():
         return {"skipped: run 105 not in the data directory": float("nan")}
     out = {}
     with tempfile.TemporaryDirectory() as d:
         files = []
         for i in range(n_files):
             files.append(Path(d) / f"copy_{i}.mat")
-            shutil.copyfile(data.run_path(105), files[-1])
+            shutil.copyfile(registry.run_path(105), files[-1])
         for jobs in (1, 2):
             t0 = time.perf_counter()
             table = batch.identify_many(files, jobs=jobs, progress=False)

@@ -44,7 +44,7 @@ def test_serial_batch_records_failures_and_goes_on(folder):
     for name, value in TRUE.items():
         np.testing.assert_allclose(ok[name], value, rtol=0.05)      # benchmark bicycle: FIR bias < 5 %
     assert (ok["k_phi_i"] == 0.0).all() and ok["se_jac_k_phi_i"].isna().all()
-    assert table.loc[2, "error"].startswith("ValueError") and "text.mat" in table.loc[2, "error"]
+    assert "Error: " in table.loc[2, "error"] and "text.mat" in table.loc[2, "error"]   # "<type>: <message>"
     assert table["run_id"].tolist()[:2] == [0, 0] and table["run_id"].isna().tolist()[2:] == [True, True]
 
 

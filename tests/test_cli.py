@@ -13,7 +13,7 @@ import scipy.io
 
 from bikeid_core import __version__, cli
 from bikeid_core.config import repo_root
-from bikeid_core.data import runs as data
+from bikeid_core.data import registry
 from bikeid_core.data import synthetic
 from bikeid_core.ident import batch
 from bikeid_core.thesis import printed
@@ -32,11 +32,11 @@ def _command(*args, cwd=None):
 @pytest.fixture(scope="module")
 def run105_identified(tmp_path_factory):
     """``bikeid identify`` on a copy of run 105 under another name (few bootstrap replicates)."""
-    if 105 not in data.available_runs():
+    if 105 not in registry.available_runs():
         pytest.skip("run 105 not available (set BIKEID_DATA_DIR)")
     d = tmp_path_factory.mktemp("run105")
     src = d / "jason treadmill.mat"
-    shutil.copyfile(data.run_path(105), src)
+    shutil.copyfile(registry.run_path(105), src)
     proc, seconds = _command("identify", src, "--out", d / "out", "--n-boot", 4)
     return d, src, proc, seconds
 
@@ -113,12 +113,12 @@ def bad_files(tmp_path_factory):
 
 
 @pytest.mark.parametrize("name, message", [
-    ("text.mat", None),                 # the loader's message (data.runs): not a readable file
+    ("text.mat", None),                 # the loader's message (data.loader): not a readable file
     ("other.mat", None),                # the loader's: required variables missing
     ("no_pulses.mat", "no pull-force pulse"),
     ("nan_steer.mat", None),            # the loader's: non-finite values in SteerAngle
     ("slow.mat", "below 0.5 m/s"),
-    ("rate_100hz.mat", "sample rate is 100.0 Hz"),
+    ("rate_100hz.mat", "100"),          # the loader refuses it (and check_run for a run in memory)
     ("missing.mat", None),
 ])
 def test_bad_input_one_line_nonzero_nothing_written(bad_files, tmp_path, capsys, name, message):

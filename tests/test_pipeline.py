@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from bikeid_core import __version__
-from bikeid_core.data import runs as data
+from bikeid_core.data import registry
 from bikeid_core.data import synthetic
 from bikeid_core.ident import pipeline
 from bikeid_core.models.rider import GAIN_NAMES
@@ -22,7 +22,7 @@ BENCH = {"k_phi_p": 10.0, "k_phi_d": 25.0, "k_delta_i": 10.0, "k_delta_d": -6.0}
 @pytest.fixture(scope="module")
 def recovered():
     """Noise-free synthetic run (run 105's bicycle, 30 s), identified with the default chain."""
-    if 105 not in data.available_runs():
+    if 105 not in registry.available_runs():
         pytest.skip("run 105 not available (set BIKEID_DATA_DIR)")
     run = synthetic.simulate_run(3.2, TRUE, remnant_scale=0.0, duration=30.0, seed=0)
     return run, pipeline.identify(run, n_boot=2)

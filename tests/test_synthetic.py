@@ -5,17 +5,21 @@ import numpy as np
 import pytest
 import scipy.io
 
-from bikeid_core.data import runs as data
+from bikeid_core.data import loader
+from bikeid_core.data.preprocess import preprocess
 from bikeid_core.data import synthetic
-from bikeid_core.ident import fir, fit
+from bikeid_core.ident import fir
+from bikeid_core.ident.output_error import simulate_steer
+from bikeid_core.ident.problem import FitProblem
 from bikeid_core.models.rider import GAIN_NAMES
+from bikeid_core.models.whipple import PARAMETER_NAMES
 
 TRUE = {"k_phi_p": 10.0, "k_phi_d": 25.0, "k_delta_i": 10.0, "k_delta_d": -6.0}
 
 
 def _run_105():
     try:
-        return data.load_run(105)
+        return loader.load_run(105)
     except FileNotFoundError:
         pytest.skip("run 105 not available (set BIKEID_DATA_DIR)")
 
@@ -30,7 +34,7 @@ def test_pulse_train_like_run_105_and_preprocessing_keeps_it_whole():
     quiet = int(synthetic.QUIET_S * 200)
     assert not w[:quiet].any() and not w[-quiet:].any()
     run = synthetic.simulate_run(3.0, TRUE, bicycle="benchmark", remnant_scale=0.0, duration=60.0, seed=4)
-    pre = data.preprocess(run)
+    pre = preprocess(run)
     # nothing truncated, the drift line is zero: the fit sees exactly the simulated force
     assert (pre.i_start, pre.i_stop) == (0, run.n_samples)
     assert pre.drift == (0.0, 0.0)
@@ -51,9 +55,9 @@ def test_noise_free_run_is_the_fit_model():
     assert run.metadata["true_gains"] == {n: TRUE.get(n, 0.0) for n in GAIN_NAMES}
     from bikeid_core.models import loop, whipple
 
-    p = fit.FitProblem(whipple.WhippleModel.from_parameters(run.parameters), 3.0, loop.H_FW_THESIS,
+    p = FitProblem(whipple.WhippleModel.from_parameters(run.parameters), 3.0, loop.H_FW_THESIS,
                        run.pull_force, np.zeros(run.n_samples), 200.0)
-    np.testing.assert_allclose(run.steer_angle, fit.simulate_steer(p, [TRUE.get(n, 0.0) for n in GAIN_NAMES]),
+    np.testing.assert_allclose(run.steer_angle, simulate_steer(p, [TRUE.get(n, 0.0) for n in GAIN_NAMES]),
                                rtol=0, atol=1e-15)
 
 
@@ -71,7 +75,7 @@ def test_remnant_has_the_requested_spectrum():
 
 def test_remnant_of_run_105_scaled():
     run105 = _run_105()
-    res = fir.identify_run(data.preprocess(run105))
+    res = fir.identify_run(preprocess(run105))
     clean = synthetic.simulate_run(3.2, TRUE, remnant_scale=0.0, duration=60.0, seed=5)
     noisy = synthetic.simulate_run(3.2, TRUE, remnant_scale=1.0, duration=60.0, seed=5)
     half = synthetic.simulate_run(3.2, TRUE, remnant_scale=0.5, duration=60.0, seed=5)
@@ -85,11 +89,11 @@ def test_written_file_has_the_export_format(tmp_path):
     run = synthetic.simulate_run(3.0, TRUE, bicycle="benchmark", remnant_scale=0.0, duration=20.0, run_id=7)
     path = synthetic.write_run(run, tmp_path / "any name.mat")
     raw = scipy.io.loadmat(path, squeeze_me=True)
-    expected = {*data.REQUIRED_SIGNALS, *data.OPTIONAL_SIGNALS, *data.PARAMETER_NAMES,
+    expected = {*loader.REQUIRED_SIGNALS, *loader.OPTIONAL_SIGNALS, *PARAMETER_NAMES,
                 "RunID", "Rider", "Bicycle", "Maneuver", "Environment", "DateTime", "NISampleRate"}
     assert expected <= set(raw)
     assert int(raw["NISampleRate"]) == 200
-    back = data.load_file(path)
+    back = loader.load_file(path)
     assert back.run_id == 7 and back.fs == 200.0 and back.n_samples == 4000
     np.testing.assert_array_equal(back.steer_angle, run.steer_angle)
     np.testing.assert_array_equal(back.pull_force, run.pull_force)
@@ -101,7 +105,7 @@ def test_written_file_has_the_export_format(tmp_path):
         synthetic.write_run(dataclasses.replace(run, run_id=8), path)
     assert path.read_bytes() == before
     synthetic.write_run(dataclasses.replace(run, run_id=8), path, overwrite=True)
-    assert data.load_file(path).run_id == 8
+    assert loader.load_file(path).run_id == 8
     assert sorted(p.name for p in tmp_path.iterdir()) == ["any name.mat"]
 
 

@@ -3,7 +3,7 @@
 A synthetic run is what the UC Davis instrumented bicycle would have recorded if the rider
 were exactly the book's model: the closed loop of the bicycle, the force map ``H_fw`` and the
 rider with given gains (the same discrete-time model the parametric fit uses,
-:func:`bikeid_core.ident.fit.simulate`: neuromuscular lag, no delay, first-order hold), driven
+:func:`bikeid_core.ident.output_error.simulate`: neuromuscular lag, no delay, first-order hold), driven
 by a train of lateral pull-force pulses like those of run 105, with, optionally, a remnant
 added to the measured roll and steer angles (the output noise ``v`` of thesis eq 4-37).
 
@@ -35,10 +35,12 @@ import numpy as np
 import scipy.io
 
 from bikeid_core import __version__, validate
-from bikeid_core.data import runs as data
+from bikeid_core.data.loader import Run, load_run
+from bikeid_core.data.preprocess import preprocess
 from bikeid_core.files import atomic_path
 from bikeid_core.ident import fir
-from bikeid_core.ident import fit
+from bikeid_core.ident.output_error import simulate
+from bikeid_core.ident.problem import FitProblem
 from bikeid_core.models import loop, whipple
 from bikeid_core.models.rider import GAIN_NAMES
 
@@ -78,8 +80,8 @@ _RUN_105 = 105
 
 
 @dataclass(frozen=True)
-class SyntheticRun(data.Run):
-    """A :class:`bikeid_core.data.runs.Run` made by :func:`simulate_run`.
+class SyntheticRun(Run):
+    """A :class:`bikeid_core.data.loader.Run` made by :func:`simulate_run`.
 
     Attributes
     ----------
@@ -152,7 +154,7 @@ def remnant_model(run=None, nperseg: int = 2048) -> tuple[np.ndarray, np.ndarray
     Parameters
     ----------
     run : Run, optional
-        A loaded run; default run 105 (``data.load_run(105)``, needs the file).
+        A loaded run; default run 105 (``data.loader.load_run(105)``, needs the file).
     nperseg : int, optional
         Welch segment length (samples).
 
@@ -174,8 +176,8 @@ def remnant_model(run=None, nperseg: int = 2048) -> tuple[np.ndarray, np.ndarray
     >>> psd.shape[1]                              # doctest: +SKIP
     2
     """
-    run = data.load_run(_RUN_105) if run is None else run
-    res = fir.identify_run(data.preprocess(run))
+    run = load_run(_RUN_105) if run is None else run
+    res = fir.identify_run(preprocess(run))
     return res.remnant_spectrum(nperseg=nperseg)
 
 
@@ -238,7 +240,7 @@ def bicycle_parameters(bicycle: str = "run105") -> dict:
     Returns
     -------
     dict
-        Parameter name -> value (SI units), the names of ``data.runs.PARAMETER_NAMES``.
+        Parameter name -> value (SI units), the names of ``whipple.PARAMETER_NAMES``.
 
     Examples
     --------
@@ -249,7 +251,7 @@ def bicycle_parameters(bicycle: str = "run105") -> dict:
     if bicycle == "benchmark":
         return dict(whipple.benchmark_parameters())
     try:
-        run = data.load_run(_RUN_105)
+        run = load_run(_RUN_105)
     except FileNotFoundError as exc:
         raise FileNotFoundError(f"bicycle='run105' needs run 105's parameters: {exc} "
                                 "(or use bicycle='benchmark')") from None
@@ -260,9 +262,9 @@ def simulate_run(speed, gains, *, bicycle: str = "run105", remnant_scale: float 
                  duration: float = 60.0, fs: float = 200.0, run_id: int = 0) -> SyntheticRun:
     """A synthetic run: the book's closed loop with known gains, driven by run-105-like pulses.
 
-    The closed loop of eq 2-34 / 4-38 as the parametric fit models it (``fit.FitProblem``
+    The closed loop of eq 2-34 / 4-38 as the parametric fit models it (``ident.problem.FitProblem``
     with the bicycle's own Whipple matrices, ``H_fw`` of eq 3-1, ``rider.ZETA``,
-    ``rider.OMEGA_C``, no delay, first-order hold; ``fit.simulate``) is driven from rest by
+    ``rider.OMEGA_C``, no delay, first-order hold; ``ident.output_error.simulate``) is driven from rest by
     :func:`pulse_train`. The remnant of :func:`remnant` with run 105's spectra, times
     ``remnant_scale``, is added to the roll and steer angles (0: noise-free). The forward
     speed is constant; the rates are the numerical derivatives of the angles (noise
@@ -325,8 +327,8 @@ def simulate_run(speed, gains, *, bicycle: str = "run105", remnant_scale: float 
     seed_pulses, seed_remnant = np.random.SeedSequence(seed).spawn(2)
     w, pulses = pulse_train(duration, fs, seed=np.random.default_rng(seed_pulses).integers(2**63))
     n = w.size
-    problem = fit.FitProblem(bike=bike, v=speed, H_fw=loop.H_FW_THESIS, w=w, target=np.zeros(n), fs=fs)
-    y, stable, sigma = fit.simulate(problem, theta)
+    problem = FitProblem(bike=bike, v=speed, H_fw=loop.H_FW_THESIS, w=w, target=np.zeros(n), fs=fs)
+    y, stable, sigma = simulate(problem, theta)
     if not stable:
         raise ValueError(f"gains {_nonzero(theta)} do not stabilise the closed loop at {speed} m/s "
                          f"(growth rate {sigma:.3g} 1/s): a synthetic run needs a stable rider")
@@ -356,7 +358,7 @@ def simulate_run(speed, gains, *, bicycle: str = "run105", remnant_scale: float 
 def write_run(run, path, overwrite: bool = False) -> Path:
     """Write a run as a BicycleDataProcessor-style ``.mat`` export (atomically).
 
-    The variables are those :func:`bikeid_core.data.runs.load_file` reads (``RollAngle``,
+    The variables are those :func:`bikeid_core.data.loader.load_file` reads (``RollAngle``,
     ``SteerAngle``, ``PullForce``, ``ForwardSpeed``, ``SteerTorque``, ``RollRate``,
     ``SteerRate`` in rad, N, m/s, N m, rad/s; ``RunID``, ``Rider``, ``Bicycle``,
     ``Maneuver``, ``Environment``, ``DateTime``, ``NISampleRate``, ``Duration`` and the
@@ -383,7 +385,8 @@ def write_run(run, path, overwrite: bool = False) -> Path:
     ...                          "k_delta_d": -6.0}, bicycle="benchmark", remnant_scale=0.0,
     ...                    duration=20.0)
     >>> p = write_run(run, pathlib.Path(tempfile.mkdtemp()) / "sim.mat")
-    >>> back = data.load_file(p)
+    >>> from bikeid_core.data.loader import load_file
+    >>> back = load_file(p)
     >>> back.n_samples, read_metadata(p)["true_gains"]["k_delta_d"]
     (4000, -6.0)
     """

@@ -4,17 +4,19 @@
 run id, or a loaded :class:`bikeid_core.data.runs.Run`) and runs, with the package's own
 functions and the settings of the parametric-fitting chapter:
 
-1. validation of what the chain needs (:func:`check_run`): 200 Hz, finite required signals,
-   pull-force pulses, a mean speed of at least 0.5 m/s;
-2. pre-processing (``data.preprocess``, RiderID's ``prefilter.m``) and the FIR estimate
-   (``fir.identify_run``);
-3. the output-error criterion of eq 4-40 (``fit.FitProblem``: the run's own bicycle
-   parameters, ``H_fw`` of eq 3-1, ``rider.ZETA``, first-order hold) and full eight-gain fits
-   from seeded, stability-filtered random starts (``fit.initial_gains``, ``fit.fit_gains``);
+1. validation of what the chain needs (:func:`check_run`, also for a run built in memory):
+   200 Hz (``data.loader.SAMPLE_RATE``), finite required signals, pull-force pulses, a mean
+   speed of at least ``data.loader.MIN_SPEED`` (0.5 m/s);
+2. pre-processing (``data.preprocess.preprocess``, RiderID's ``prefilter.m``) and the FIR
+   estimate (``fir.identify_run``);
+3. the output-error criterion of eq 4-40 (``ident.problem.problem_from_fir``: the run's own
+   bicycle parameters, ``H_fw`` of eq 3-1, ``rider.ZETA``, first-order hold) and full
+   eight-gain fits from seeded, stability-filtered random starts
+   (``output_error.initial_gains``, ``output_error.fit_gains``);
 4. for ``delay="pade"``/``"exact"`` the delayed model started from the delay-free optimum
    (as the chapter does);
-5. for ``model="reduced"`` the greedy reduction (``fit.reduction_sequence``) and the
-   selected step (``fit.select_step``); ``model="full"`` keeps the eight gains; a tuple of
+5. for ``model="reduced"`` the greedy reduction (``reduction.reduction_sequence``) and the
+   selected step (``reduction.select_step``); ``model="full"`` keeps the eight gains; a tuple of
    gain names fits exactly that structure from seeded starts;
 6. standard errors from the Jacobian (``uncertainty.covariance_jacobian``) and from the remnant
    block bootstrap (``uncertainty.block_bootstrap``), the VAF (eq 4-23) and the closed-loop
@@ -37,20 +39,17 @@ from pathlib import Path
 import numpy as np
 
 from bikeid_core import __version__, validate
-from bikeid_core.data import runs as data
 from bikeid_core.data import synthetic
-from bikeid_core.ident import fir
-from bikeid_core.ident import fit
-from bikeid_core.ident import uncertainty
-from bikeid_core.models import loop, rider, whipple
+from bikeid_core.data.loader import MIN_SPEED, SAMPLE_RATE, load_file
+from bikeid_core.data.preprocess import preprocess
+from bikeid_core.ident import fir, output_error, reduction, uncertainty
+from bikeid_core.ident.problem import DELAYS, problem_from_fir
+from bikeid_core.models import rider
 from bikeid_core.models.rider import GAIN_NAMES
 from bikeid_core.results import to_jsonable
 
 __all__ = [
     "MODELS",
-    "DELAYS",
-    "FS_REQUIRED",
-    "MIN_SPEED",
     "N_STARTS",
     "BOOT_SEED_OFFSET",
     "IMPULSE_SECONDS",
@@ -61,14 +60,6 @@ __all__ = [
 
 #: Model choices: the selected reduced model, all eight gains (or a tuple of gain names).
 MODELS = ("reduced", "full")
-#: Delay models of the rider (``fit.DELAYS``): none, Pade (eq 4-42), exact (in samples).
-DELAYS = fit.DELAYS
-#: Sample rate the chain is set up for (Hz): the FIR lags (-256..768 samples), the
-#: pre-processing windows (1024 samples) and the bootstrap block (400 samples) are in samples.
-FS_REQUIRED = 200.0
-#: Lowest mean forward speed accepted (m/s): below it the bicycle model of eq 2-34 (and a
-#: rider balancing by steering) does not describe the run.
-MIN_SPEED = 0.5
 #: Number of seeded random starts of the full fit (seeds ``seed, seed + 1, ...``).
 N_STARTS = 3
 #: The bootstrap seed is ``seed + BOOT_SEED_OFFSET`` (seed 0 gives the chapter's 2011).
@@ -119,7 +110,8 @@ class Identification:
         ``hold``, ``seeds``, ``n_boot``, ``block_length``, ``boot_seed``, ``fs`` (Hz),
         ``package_version``.
     metadata : dict
-        The run's metadata (``data.runs.run_metadata``) plus pre-processing extent and
+        The run's metadata (size, rate, speed, rider, bicycle, maneuver, environment, date,
+        repaired NaN samples per signal) plus the pre-processing extent and
         ``true_gains`` for a synthetic run.
     sequence : list of dict
         The reduction steps (``FitResult.as_step``); one entry for a fixed model.
@@ -190,16 +182,16 @@ def check_run(run, label: str | None = None) -> None:
 
     Parameters
     ----------
-    run : bikeid_core.data.runs.Run
+    run : bikeid_core.data.loader.Run
     label : str, optional
         How messages name the run (default ``"run <RunID>"``; :func:`identify` gives the file).
 
     Raises
     ------
     ValueError
-        A sample rate other than :data:`FS_REQUIRED`, a non-finite value in the roll or
+        A sample rate other than ``data.loader.SAMPLE_RATE``, a non-finite value in the roll or
         steer angle, pull force or forward speed, no pull-force pulse (``|w| > 50 N``,
-        the threshold of ``data.preprocess``), or a mean speed below :data:`MIN_SPEED`.
+        the threshold of the pre-processing), or a mean speed below ``data.loader.MIN_SPEED``.
 
     Examples
     --------
@@ -212,9 +204,9 @@ def check_run(run, label: str | None = None) -> None:
     ValueError: run 0: sample rate is 100.0 Hz; the identification needs 200.0 Hz (FIR lags, pre-processing windows and bootstrap blocks are set in samples at 200 Hz): resample the run first
     """
     label = f"run {run.run_id}" if label is None else label
-    if not math.isclose(float(run.fs), FS_REQUIRED, rel_tol=1e-9):
+    if not math.isclose(float(run.fs), SAMPLE_RATE, rel_tol=1e-9):
         raise ValueError(f"{label}: sample rate is {float(run.fs)} Hz; the identification needs "
-                         f"{FS_REQUIRED} Hz (FIR lags, pre-processing windows and bootstrap blocks "
+                         f"{SAMPLE_RATE} Hz (FIR lags, pre-processing windows and bootstrap blocks "
                          "are set in samples at 200 Hz): resample the run first")
     for name in ("roll_angle", "steer_angle", "pull_force", "forward_speed"):
         validate.finite_array(f"{label}: {name}", getattr(run, name), ndim=1)
@@ -238,7 +230,7 @@ def identify(run, *, model="reduced", delay: str = "none", seed: int = 0, n_boot
     run : Run or str or Path
         A loaded run, or a BicycleDataProcessor ``.mat`` export (any name, any run id).
     model : {"reduced", "full"} or sequence of str, optional
-        ``"reduced"``: greedy reduction and the selected step (``fit.select_step``: the
+        ``"reduced"``: greedy reduction and the selected step (``reduction.select_step``: the
         smallest stable model within 5 VAF points of the full one); ``"full"``: all eight
         gains; a sequence of gain names: that structure.
     delay : {"none", "pade", "exact"}, optional
@@ -267,7 +259,7 @@ def identify(run, *, model="reduced", delay: str = "none", seed: int = 0, n_boot
         The file does not exist.
     ValueError
         Not a run, or a run the chain cannot use (see :func:`check_run` and
-        ``data.runs.load_file``), or bad arguments; no stable model found.
+        ``data.loader.load_file``), or bad arguments; no stable model found.
 
     References
     ----------
@@ -297,7 +289,7 @@ def identify(run, *, model="reduced", delay: str = "none", seed: int = 0, n_boot
     if isinstance(run, (str, Path)):
         source = Path(run)
         name = source.stem
-        run = data.load_file(source)
+        run = load_file(source)
         true_meta = synthetic.read_metadata(source)
     else:
         true_meta = getattr(run, "metadata", None) or None
@@ -305,17 +297,14 @@ def identify(run, *, model="reduced", delay: str = "none", seed: int = 0, n_boot
     label = str(source) if source is not None else f"run {run.run_id}"
     check_run(run, label)
     try:
-        pre = data.preprocess(run)
+        pre = preprocess(run)
     except ValueError as exc:
         raise ValueError(f"{label}: {exc}") from None
     if not pre.mean_speed >= MIN_SPEED:
         raise ValueError(f"{label}: mean forward speed {pre.mean_speed:.3g} m/s over the kept "
                          f"samples is below {MIN_SPEED} m/s")
     res_fir = fir.identify_run(pre)
-    problem = fit.FitProblem(
-        bike=whipple.WhippleModel.from_parameters(run.parameters), v=pre.mean_speed,
-        H_fw=loop.H_FW_THESIS, w=res_fir.w, target=res_fir.steer_fir, fs=res_fir.fs,
-        measured=res_fir.steer, tau_d=tau_d)
+    problem = problem_from_fir(res_fir, run.parameters, speed=pre.mean_speed, tau_d=tau_d)
     timings["load_fir"] = time.perf_counter() - t0
 
     seeds = tuple(range(seed, seed + n_starts))
@@ -328,8 +317,8 @@ def identify(run, *, model="reduced", delay: str = "none", seed: int = 0, n_boot
     timings["fit"] = time.perf_counter() - t
     t = time.perf_counter()
     if model == "reduced":
-        sequence = fit.reduction_sequence(problem, best, seed=seed)
-        selected = fit.select_step(sequence)
+        sequence = reduction.reduction_sequence(problem, best, seed=seed)
+        selected = reduction.select_step(sequence)
     else:
         sequence, selected = [best], 0
     chosen = sequence[selected]
@@ -359,18 +348,23 @@ def identify(run, *, model="reduced", delay: str = "none", seed: int = 0, n_boot
         boot_info = {"n_boot": 0, "n_unstable": 0, "n_runaway": 0, "robust_std": {}}
     timings["bootstrap"] = time.perf_counter() - t
 
-    poles = fit.closed_loop_poles(problem, chosen.gains)
+    poles = output_error.closed_loop_poles(problem, chosen.gains)
     traces = {}
     if keep_traces:
         n_imp = int(round(IMPULSE_SECONDS * problem.fs))
         lags = res_fir.model.lags
         keep = (lags >= 0) & (lags < n_imp)
         traces = {"t": res_fir.t, "steer": res_fir.steer, "steer_fir": res_fir.steer_fir,
-                  "steer_model": fit.simulate_steer(problem, chosen.gains),
+                  "steer_model": output_error.simulate_steer(problem, chosen.gains),
                   "tau": lags[keep] / problem.fs, "g_fir": res_fir.model.g[keep],
-                  "g_model": fit.impulse_response(problem, chosen.gains, int(keep.sum()))[:, :2]}
-    metadata = dict(data.run_metadata(run), bicycle=run.bicycle, kept_samples=[pre.i_start, pre.i_stop],
-                    n_pulses=int(len(fir.detect_pulses(run.pull_force, run.fs))))
+                  "g_model": output_error.impulse_response(problem, chosen.gains, int(keep.sum()))[:, :2]}
+    metadata = {"n_samples": run.n_samples, "fs": run.fs, "duration": run.duration,
+                "mean_speed": run.mean_speed, "rider": run.rider, "bicycle": run.bicycle,
+                "maneuver": run.maneuver, "environment": run.environment,
+                "datetime": run.datetime.isoformat(),
+                "nan_repaired": {k: int(np.size(v)) for k, v in run.repaired.items()},
+                "kept_samples": [pre.i_start, pre.i_stop],
+                "n_pulses": int(len(fir.detect_pulses(run.pull_force, run.fs)))}
     if true_meta and "true_gains" in true_meta:
         metadata["true_gains"] = dict(true_meta["true_gains"])
         metadata["synthetic"] = {k: v for k, v in true_meta.items() if k not in ("true_gains", "pulses")}
@@ -378,7 +372,7 @@ def identify(run, *, model="reduced", delay: str = "none", seed: int = 0, n_boot
                 "tau_d": tau_d if delay != "none" else 0.0, "H_fw": [float(h) for h in problem.H_fw],
                 "zeta": problem.zeta, "omega_c": problem.omega_c, "hold": problem.hold,
                 "seeds": list(seeds), "n_boot": n_boot, "block_length": block_length,
-                "boot_seed": boot_seed, "fs": problem.fs, "select_vaf_drop": fit.SELECT_VAF_DROP,
+                "boot_seed": boot_seed, "fs": problem.fs, "select_vaf_drop": reduction.SELECT_VAF_DROP,
                 "package_version": __version__}
     timings["total"] = time.perf_counter() - t0
     return Identification(
@@ -412,25 +406,25 @@ def _check_model(model):
 
 
 def _best_of_starts(problem, seeds, free):
-    """Best fit over seeded stability-filtered random starts (``fit.initial_gains``)."""
+    """Best fit over seeded stability-filtered random starts (``output_error.initial_gains``)."""
     try:
-        starts = [fit.initial_gains(problem, s, free=free) for s in seeds]
+        starts = [output_error.initial_gains(problem, s, free=free) for s in seeds]
     except ValueError as exc:  # no random candidate stabilises this structure with this delay
         raise ValueError(f"no stable start found for the gains {', '.join(free)} with delay model "
                          f"'{problem.delay}' ({exc})") from None
-    fits = [fit.fit_gains(problem, g0, free) for g0 in starts]
+    fits = [output_error.fit_gains(problem, g0, free) for g0 in starts]
     stable = [r for r in fits if r.stable] or fits
     return min(stable, key=lambda r: r.cost)
 
 
 def _delayed(problem, best, delay, seeds):
-    """The delayed model's fit started from the delay-free optimum (as ``fit.fit_chapter``)."""
+    """The delayed model's fit started from the delay-free optimum (as the parametric-fitting chapter)."""
     steps = ("pade",) if delay == "pade" else ("pade", "exact")
     prev = best
     for d in steps:
         p_d = problem.with_(delay=d)
         try:
-            nxt = fit.fit_gains(p_d, prev.gains, prev.free)
+            nxt = output_error.fit_gains(p_d, prev.gains, prev.free)
         except ValueError:
             nxt = None
         if nxt is None or not nxt.stable:

@@ -78,6 +78,10 @@ def atomic_path(path, overwrite: bool = False, suffix: str | None = None):
     fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=(path.suffix if suffix is None else suffix) + ".tmp")
     os.close(fd)
     tmp = Path(tmp)
+    # mkstemp creates the file readable by its owner only; give it the permissions a plain
+    # open() would (0666 minus the umask), or those of the file it replaces
+    mode = path.stat().st_mode & 0o777 if path.exists() else 0o666 & ~_umask()
+    os.chmod(tmp, mode)
     try:
         yield tmp
         with open(tmp, "rb") as fh:  # flush the data to disk before the rename
@@ -89,6 +93,23 @@ def atomic_path(path, overwrite: bool = False, suffix: str | None = None):
         with contextlib.suppress(FileNotFoundError):
             tmp.unlink()
         raise
+
+
+def _umask() -> int:
+    """The process's file-creation mask.
+
+    Read from ``/proc/self/status`` where the system has it (setting the mask to read it back
+    would race with threads creating files); elsewhere by setting and restoring it.
+    """
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
+    except OSError:
+        pass
+    mask = os.umask(0o077)
+    os.umask(mask)
+    return mask
 
 
 def write_text(path, text: str, overwrite: bool = False, encoding: str = "utf-8") -> Path:

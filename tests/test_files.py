@@ -113,3 +113,21 @@ def test_atomic_path_refuses_to_overwrite_and_cleans_up(tmp_path):
     assert [q.name for q in tmp_path.iterdir()] == ["a.txt"]
     with pytest.raises(NotADirectoryError, match="is not a folder"):
         files.write_text(p / "b.txt", "x")
+
+
+def test_written_files_get_the_usual_permissions(tmp_path):
+    """mkstemp's owner-only mode is not left on the user's outputs."""
+    import os
+    import stat
+
+    from bikeid_core.files import write_text
+
+    mask = os.umask(0o022)
+    try:
+        p = write_text(tmp_path / "gains.csv", "a,b\n")
+        assert stat.S_IMODE(p.stat().st_mode) == 0o644
+        os.chmod(p, 0o600)  # a file the user restricted keeps its mode when replaced
+        write_text(p, "c,d\n", overwrite=True)
+        assert stat.S_IMODE(p.stat().st_mode) == 0o600
+    finally:
+        os.umask(mask)

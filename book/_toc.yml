@@ -12,6 +12,9 @@ parts:
       - file: notebooks/05_experiment_design
       - file: notebooks/06_perturbators
       - file: notebooks/07_speed_dependence
+  - caption: Using the method
+    chapters:
+      - file: notebooks/identify_your_runs
   - caption: Appendices
     chapters:
       - file: notebooks/a_lunteren_stassen

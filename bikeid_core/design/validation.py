@@ -9,11 +9,8 @@ gains (percent of the truth) and how often the pipeline's 95 % intervals (Jacobi
 bootstrap) contain the truth, with the Clopper-Pearson interval of that coverage.
 
 The simulation and identification functions are the package's one pipeline,
-``bikeid_core.data.synthetic.simulate_run`` and ``bikeid_core.ident.pipeline.identify``
-(:func:`pipeline_functions`). **Until those modules are in the package** the study runs on
-the private stand-ins :func:`_simulate_standin` and :func:`_identify_standin` below (clearly
-marked; they use ``ident.problem.FitProblem`` directly, fit the measured steer angle without the FIR
-stage from a seeded +-30 % perturbation of the truth, and bootstrap the fit residual), and the results record which pair was used.
+``bikeid_core.data.synthetic.simulate_run`` and ``bikeid_core.ident.pipeline.identify``; the
+study can be given other functions with the same signatures (e.g. for a test).
 
 References
 ----------
@@ -22,14 +19,14 @@ Clopper & Pearson (1934), Biometrika 26:404-413 (binomial interval).
 """
 from __future__ import annotations
 
-import importlib.util
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.stats
 
 from bikeid_core import validate
+from bikeid_core.data import synthetic
+from bikeid_core.ident import pipeline
 
 __all__ = [
     "STUDY_GAINS",
@@ -74,23 +71,20 @@ def truth_by_speed(table, gains=STUDY_GAINS) -> dict:
 
 
 def pipeline_functions() -> dict:
-    """The simulate / identify pair the study uses.
+    """The simulate / identify pair the study uses by default.
 
     Returns
     -------
     dict
-        ``simulate``, ``identify`` (callables with the signatures of
-        ``data.synthetic.simulate_run`` and ``ident.pipeline.identify``) and ``source``
-        (``"package"`` or ``"stand-in"``).
-    """
-    # STAND-IN SWITCH: the contract's modules are used as soon as they exist in the package.
-    if (importlib.util.find_spec("bikeid_core.data.synthetic") is not None
-            and importlib.util.find_spec("bikeid_core.ident.pipeline") is not None):
-        from bikeid_core.data import synthetic      # deferred: optional until the pipeline lands
-        from bikeid_core.ident import pipeline
+        ``simulate`` (``data.synthetic.simulate_run``), ``identify``
+        (``ident.pipeline.identify``) and ``source`` (``"package"``).
 
-        return {"simulate": synthetic.simulate_run, "identify": pipeline.identify, "source": "package"}
-    return {"simulate": _simulate_standin, "identify": _identify_standin, "source": "stand-in"}
+    Examples
+    --------
+    >>> pipeline_functions()["source"]
+    'package'
+    """
+    return {"simulate": synthetic.simulate_run, "identify": pipeline.identify, "source": "package"}
 
 
 def validation_study(truth: dict, *, n_seeds: int = 3, n_boot: int = 10, remnant_scale: float = 1.0,
@@ -228,8 +222,9 @@ def summarise(study: dict, gains=STUDY_GAINS) -> dict:
                              spread_pct=None if sd is None else 100.0 * sd / abs(truth),
                              bias_within_se=None if sd is None else bool(abs(mean - truth) <= 2.0 * sd / np.sqrt(est.size)))
             for kind in ("jacobian", "bootstrap"):
-                hits = [lo <= truth <= hi for lo, hi in
-                        (r[f"ci95_{kind}"][g] for r in ok if r[f"ci95_{kind}"] and r[f"ci95_{kind}"].get(g) is not None)]
+                intervals = [r[f"ci95_{kind}"].get(g) for r in ok if r[f"ci95_{kind}"]]
+                hits = [iv[0] <= truth <= iv[1] for iv in intervals
+                        if iv is not None and iv[0] is not None and iv[1] is not None]
                 entry[f"coverage_{kind}"] = float(np.mean(hits)) if hits else None
                 pooled_hits[g][kind] += hits
             out[g] = entry
@@ -246,111 +241,3 @@ def summarise(study: dict, gains=STUDY_GAINS) -> dict:
                 for r in study["runs"] if r["status"] != "ok"]
     return {"by_speed": by_speed, "pooled": pooled, "n_runs": len(study["runs"]) - len(failures),
             "n_failed": len(failures), "failures": failures}
-
-
-# ---------------------------------------------------------------------------------------------
-# STAND-INS for data.synthetic.simulate_run and ident.pipeline.identify (contract signatures).
-# Used only while those modules are not in the package; replace by the real functions.
-# ---------------------------------------------------------------------------------------------
-
-@dataclass(frozen=True, eq=False)
-class _StandinRun:
-    """STAND-IN synthetic run: what the stand-in identification needs (not a ``data.Run``)."""
-
-    speed: float
-    w: np.ndarray
-    delta: np.ndarray
-    fs: float
-    metadata: dict = field(default_factory=dict)
-
-
-@dataclass(frozen=True, eq=False)
-class _StandinIdentification:
-    """STAND-IN of ``ident.pipeline.Identification`` (only the fields the study reads)."""
-
-    speed: float
-    gains: dict
-    free: tuple
-    stderr_jacobian: dict
-    ci95_jacobian: dict
-    ci95_bootstrap: dict
-    vaf: float
-    stable: bool
-
-
-def _standin_base():
-    """Run 105's bicycle, pre-processed pull force and steer remnant (FIR residual)."""
-    from bikeid_core.ident import problem   # deferred: the stand-in is only built when used
-
-    if _standin_base.cache is None:
-        p = problem.problem_from_run(105)
-        _standin_base.cache = (p, p.measured - p.target)
-    return _standin_base.cache
-
-
-_standin_base.cache = None
-
-
-def _simulate_standin(speed, gains, *, bicycle="run105", remnant_scale=1.0, seed=0, duration=60.0, fs=200.0):
-    """STAND-IN for ``data.synthetic.simulate_run``: run 105's pull force, block-bootstrapped remnant."""
-    from bikeid_core.ident import output_error, uncertainty
-    from bikeid_core.models.rider import GAIN_NAMES
-
-    if bicycle != "run105" or fs != 200.0:
-        raise ValueError("the stand-in simulates only bicycle='run105' at fs=200 Hz")
-    base, remnant = _standin_base()
-    n = min(base.n_samples, int(round(duration * fs)))
-    prob = base.with_(v=float(speed), w=base.w[:n], target=np.zeros(n), measured=None)
-    theta = np.array([float(gains.get(g, 0.0)) for g in GAIN_NAMES])
-    y, stable, _ = output_error.simulate(prob, theta)
-    if not stable:
-        raise ValueError(f"closed loop unstable at v={speed} m/s for gains {gains}")
-    v = uncertainty.circular_block_bootstrap(remnant[:n], 1, 400, seed)[:, 0]
-    return _StandinRun(speed=float(speed), w=prob.w, delta=y[:, 1] + remnant_scale * v, fs=fs,
-                       metadata={"true_gains": dict(gains), "stand_in": True})
-
-
-def _identify_standin(run, *, model=STUDY_GAINS, delay="none", seed=0, n_boot=10):
-    """STAND-IN for ``ident.pipeline.identify`` with a fixed structure: output-error fit of the
-    measured steer angle (no FIR stage) from a perturbed truth, Jacobian and residual
-    block-bootstrap intervals."""
-    from bikeid_core.ident import output_error, uncertainty
-    from bikeid_core.models.rider import GAIN_NAMES
-
-    base, _ = _standin_base()
-    prob = base.with_(v=run.speed, w=run.w, target=run.delta, measured=run.delta)
-    free = tuple(model)
-    # STAND-IN shortcut: start from a seeded +-30 % perturbation of the truth (the real pipeline
-    # starts from its own random search); this tests local bias and coverage, not the search.
-    rng = np.random.default_rng(seed + 7)
-    truth = np.array([float(run.metadata["true_gains"].get(g, 0.0)) for g in GAIN_NAMES])
-    theta0 = truth * np.exp(0.3 * rng.standard_normal(truth.size))
-    try:
-        res = output_error.fit_gains(prob, theta0, free)
-    except ValueError:                     # perturbed start unstable: start at the truth
-        res = output_error.fit_gains(prob, truth, free)
-    if not res.stable:
-        raise ValueError("stand-in identification ended unstable")
-    P = uncertainty.covariance_jacobian(res.residual, res.jacobian)
-    se = np.sqrt(np.diag(P))
-    idx = [GAIN_NAMES.index(g) for g in free]
-    gains = {g: float(res.gains[i]) for g, i in zip(free, idx)}
-    ci_j = {g: (gains[g] - 1.96 * s, gains[g] + 1.96 * s) for g, s in zip(free, se)}
-    ci_b = {}
-    if n_boot >= 2:
-        model_y = prob.target - res.residual
-        vb = uncertainty.circular_block_bootstrap(res.residual, n_boot, 400, seed + 2011)
-        G = []
-        for b in range(n_boot):
-            try:
-                rb = output_error.fit_gains(prob.with_(target=model_y + vb[:, b]), res.gains, free, max_nfev=30)
-            except ValueError:
-                continue
-            if rb.stable:
-                G.append(rb.gains[idx])
-        if len(G) >= 2:
-            lo, hi = np.percentile(np.array(G), [2.5, 97.5], axis=0)
-            ci_b = {g: (float(a), float(b)) for g, a, b in zip(free, lo, hi)}
-    return _StandinIdentification(speed=run.speed, gains=gains, free=free,
-                                  stderr_jacobian=dict(zip(free, se.tolist())), ci95_jacobian=ci_j,
-                                  ci95_bootstrap=ci_b, vaf=float(res.vaf_fir), stable=bool(res.stable))

@@ -51,6 +51,8 @@ __all__ = [
     "lqr_weights_figure",
     "validation_findings",
     "lqr_weight_trend",
+    "noise_free_bias_table",
+    "max_noise_free_bias",
 ]
 
 #: Said on every table and figure that uses a bicycle.
@@ -421,11 +423,16 @@ def validation_results(run, truth: dict, *, n_seeds: int = 3, n_boot: int = 10, 
     -------
     dict
         ``study`` (:func:`bikeid_core.design.validation.validation_study`), ``summary``
-        (:func:`bikeid_core.design.validation.summarise`) and ``settings`` (with ``time_s``).
+        (:func:`bikeid_core.design.validation.summarise`, plus ``noise_free_bias_pct``: the bias
+        of one noise-free run per speed, speed -> gain -> %) and ``settings`` (with ``time_s``).
     """
     study = validation.validation_study(truth, n_seeds=n_seeds, n_boot=n_boot, remnant_scale=remnant_scale)
-    return {"study": study, "summary": validation.summarise(study),
-            "settings": dict(study["settings"], time_s=study["time_s"])}
+    clean = validation.validation_study(truth, n_seeds=1, n_boot=0, remnant_scale=0.0)
+    summary = validation.summarise(study)
+    summary["noise_free_bias_pct"] = {v: {g: e.get("bias_pct") for g, e in gains.items()}
+                                      for v, gains in validation.summarise(clean)["by_speed"].items()}
+    return {"study": study, "summary": summary,
+            "settings": dict(study["settings"], time_s=study["time_s"] + clean["time_s"])}
 
 
 def thesis_points() -> dict:
@@ -519,6 +526,19 @@ def closed_loop_figure(cl: list, si: dict, v_open):
 def lqr_weights_figure(fits: list):
     """Figure of the fitted LQR weights against speed (open markers: not determined)."""
     return splot.plot_lqr_weights(*lqr_arrays(fits))
+
+
+@needs_data
+def noise_free_bias_table(summary: dict) -> pd.DataFrame:
+    """Bias (%) of the noise-free synthetic run at each speed (rows: speed, columns: gain)."""
+    return pd.DataFrame(summary["noise_free_bias_pct"]).T.rename_axis("v (m/s)").round(1)
+
+
+@needs_data
+def max_noise_free_bias(summary: dict) -> float:
+    """Largest absolute bias (%) of the noise-free runs."""
+    return float(max(abs(b) for gains in summary["noise_free_bias_pct"].values() for b in gains.values()
+                     if b is not None))
 
 
 @needs_data

@@ -535,10 +535,12 @@ def noise_free_bias_table(summary: dict) -> pd.DataFrame:
 
 
 @needs_data
-def max_noise_free_bias(summary: dict) -> float:
-    """Largest absolute bias (%) of the noise-free runs."""
-    return float(max(abs(b) for gains in summary["noise_free_bias_pct"].values() for b in gains.values()
-                     if b is not None))
+def max_noise_free_bias(summary: dict, speed: str | None = None) -> float:
+    """Largest absolute bias (%) of the noise-free runs (at one speed, e.g. ``"7.4"``, or all)."""
+    items = summary["noise_free_bias_pct"]
+    if speed is not None:
+        items = {speed: items[speed]}
+    return float(max(abs(b) for gains in items.values() for b in gains.values() if b is not None))
 
 
 @needs_data

@@ -2,6 +2,8 @@
 import numpy as np
 import pytest
 
+from bikeid_core.report.missing import note, run_or_missing
+
 from bikeid_core import config
 from bikeid_core.data import loader, preprocess, registry
 from bikeid_core.data.loader import Run
@@ -23,12 +25,12 @@ def run105():
         pytest.skip("run 105 not available")
 
 
-def test_missing_admonition_names_runs_and_remedy():
-    html = report.missing_admonition([280, 282], "Only run 105 is shown.")
+def test_missing_note_names_runs_and_remedy():
+    html = note([280, 282], "Only run 105 is shown.").data
     assert 'class="admonition warning"' in html and "Not found: 280, 282." in html
     assert "Only run 105 is shown." in html and "make data" in html and "BIKEID_DATA_DIR" in html
     assert ":::" not in html
-    assert report.missing_admonition([], "x") == ""
+    assert note([], "x") is None
 
 
 def test_chapter_runs_with_an_empty_data_folder(tmp_path, monkeypatch):
@@ -39,10 +41,14 @@ def test_chapter_runs_with_an_empty_data_folder(tmp_path, monkeypatch):
     assert set(report.run_prose(run105).values()) == {"n/a"}
     assert set(report.force_map_prose(run105).values()) == {"n/a"}
     assert set(report.matrix_prose(None, run105).values()) == {"n/a"}
-    assert str(tmp_path) in report.missing_admonition(missing, "x")
+    assert str(tmp_path) in note(missing, "x").data
     monkeypatch.setenv("BIKEID_REQUIRE_DATA", "1")
     with pytest.raises(FileNotFoundError, match="00105.mat"):
         report.chapter_runs()
+    with pytest.raises(FileNotFoundError, match="00105.mat"):
+        run_or_missing(105)
+    monkeypatch.delenv("BIKEID_REQUIRE_DATA")
+    assert isinstance(run_or_missing(105), Unavailable)
 
 
 def test_runs_table_and_metadata_synthetic():

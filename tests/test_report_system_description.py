@@ -4,6 +4,8 @@ import math
 import numpy as np
 import pytest
 
+from bikeid_core.report.missing import note
+
 from bikeid_core.models import loop
 from bikeid_core.models import rider
 from bikeid_core.models import whipple
@@ -53,9 +55,9 @@ def test_missing_davis_run_passes_through():
     bike, source = sd.closed_loop_bicycle(u)
     np.testing.assert_array_equal(bike.M, printed.MATRICES_3_1_2["M"])
     assert "not available" in source
-    html = sd.missing_admonition(u)
+    html = note(u, "Skipped.").data
     assert 'class="admonition warning"' in html and ":::" not in html
-    assert sd.missing_admonition(object()) == ""
+    assert note(object(), "Skipped.") is None  # a loaded run: nothing missing
 
 
 @pytest.fixture(scope="module")

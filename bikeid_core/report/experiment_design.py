@@ -30,7 +30,7 @@ from bikeid_core.ident.reduction import identify_reduced
 from bikeid_core.models import symbolic
 from bikeid_core.models.rider import GAIN_NAMES
 from bikeid_core.models.whipple import WhippleModel, thesis_model
-from bikeid_core.report.missing import Unavailable
+from bikeid_core.report.missing import Unavailable, note
 from bikeid_core.report.tables import side_by_side
 from bikeid_core.thesis import printed
 
@@ -639,11 +639,7 @@ def missing_note(ci: ChapterInputs):
     """
     if ci.data_available and not ci.message:
         return None
-    from IPython.display import HTML  # deferred: only notebooks display it
-
-    from bikeid_core.report.missing import admonition
-
-    return HTML(admonition(getattr(ci.pre, "missing", (105,)), ci.message, config.data_dir()))
+    return note(getattr(ci.pre, "missing", [105]), ci.message)
 
 
 def sources_table(ci: ChapterInputs) -> pd.DataFrame:

@@ -21,17 +21,14 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from bikeid_core import config
 from bikeid_core.data import loader, registry
 from bikeid_core.ident import fir
 from bikeid_core.models import external, whipple
 from bikeid_core.plotting.data import run_signals
-from bikeid_core.report.missing import Unavailable, admonition, is_missing
+from bikeid_core.report.missing import Unavailable, is_missing
 from bikeid_core.thesis import printed
 
 __all__ = [
-    "how_to_get_runs",
-    "missing_admonition",
     "chapter_runs",
     "runs_table",
     "run_metadata",
@@ -43,52 +40,9 @@ __all__ = [
     "matrix_prose",
     "force_map_prose",
     "chapter_results",
-    "glue_values",
 ]
 
 _MATRIX_NAMES = ("M", "C1", "K0", "K2")
-
-
-def how_to_get_runs() -> str:
-    """HTML sentence saying how to obtain the measured runs.
-
-    >>> "make data" in how_to_get_runs()
-    True
-    """
-    return ("Run 105 ships with the repository (<code>data/00105.mat</code>; restore it with "
-            "<code>git checkout -- data/00105.mat</code> or unset <code>BIKEID_DATA_DIR</code>). "
-            "To add the other runs, run <code>make data</code> "
-            "(<code>python -m bikeid_core.data.fetch</code>) or download them from "
-            f"<a href='{registry.FIGSHARE_LANDING}'>figshare</a> and point "
-            "<code>BIKEID_DATA_DIR</code> at their folder (see <code>data/README.md</code>).")
-
-
-def missing_admonition(missing, consequence: str) -> str:
-    """The chapter's one missing-data admonition (HTML), or ``""`` when nothing is missing.
-
-    Parameters
-    ----------
-    missing : iterable of int
-        Run ids that were not found.
-    consequence : str
-        One sentence: what the page shows without them.
-
-    Returns
-    -------
-    str
-
-    >>> missing_admonition([], "x")
-    ''
-    >>> "Not found: 280." in missing_admonition([280], "Skipped.")
-    True
-    """
-    missing = list(missing)
-    if not missing:
-        return ""
-    where = config.data_dir_setting()
-    where = where if where is not None else (f"{config.shipped_data_dir()} (run 105) and "
-                                             f"{config.data_dir()}")
-    return admonition(missing, consequence, where, how_to_get_runs())
 
 
 def chapter_runs(run_ids=None, data_dir=None):
@@ -438,18 +392,3 @@ def chapter_results(runs: dict, missing, matrices: dict, matrix_table: pd.DataFr
         }
     return results
 
-
-def glue_values(prefix: str, values: dict) -> None:
-    """Glue each value of a prose dict as ``<prefix>_<key>`` (myst-nb, not displayed).
-
-    Parameters
-    ----------
-    prefix : str
-        Name prefix, e.g. ``"run105"``.
-    values : dict of str to str
-        From :func:`run_prose`, :func:`matrix_prose` or :func:`force_map_prose`.
-    """
-    from myst_nb import glue  # deferred on purpose: the book's tool, only needed in a notebook
-
-    for key, value in values.items():
-        glue(f"{prefix}_{key}", value, display=False)

@@ -43,11 +43,9 @@ __all__ = [
     "plot_pulse_105",
     "plot_scaling",
     "chapter_results",
-    "missing_admonition",
     "known_truth_numbers",
     "solver_numbers",
     "run105_numbers",
-    "glue_numbers",
 ]
 
 
@@ -766,33 +764,6 @@ def chapter_results(*, ident: dict, pre: dict, missing, known_table: pd.DataFram
     return out
 
 
-def missing_admonition(missing, consequence: str = "Figures and tables below cover the runs found."):
-    """The chapter's one missing-data note: an HTML admonition naming the runs not found, or None.
-
-    Parameters
-    ----------
-    missing : list of int
-        Runs not found (``load_runs()[1]``).
-    consequence : str
-        What the page shows without them.
-
-    Returns
-    -------
-    IPython.display.HTML or None
-        None when nothing is missing (displays as nothing).
-    """
-    if not missing:
-        return None
-    from IPython.display import HTML  # deferred: only notebooks display it
-
-    from bikeid_core import config
-    from bikeid_core.report.missing import admonition
-
-    how = ("Put the BicycleDataProcessor exports (<code>00280.mat</code> ...) in that folder or point "
-           "<code>BIKEID_DATA_DIR</code> at them; see <code>data/README.md</code>.")
-    return HTML(admonition(missing, consequence, config.data_dir(), how))
-
-
 def known_truth_numbers(known_table: pd.DataFrame) -> dict:
     """Numbers quoted in the known-truth paragraph, formatted for glue.
 
@@ -871,22 +842,3 @@ def run105_numbers(runs: dict, pre: dict, ident: dict, vaf: pd.DataFrame, scal: 
             "sc105_b_se": f"{s['intercept_se']:.3f}", "sc105_b_ratio": f"{abs(s['intercept']) / s['intercept_se']:.1f}",
             "sc105_r2": f"{s['r2']:.2f}"}
 
-
-def glue_numbers(numbers: dict) -> dict:
-    """Glue every entry of ``numbers`` (myst-nb, ``display=False``) for ``{glue:text}`` in the prose.
-
-    Parameters
-    ----------
-    numbers : dict of str to str
-        Name -> formatted value.
-
-    Returns
-    -------
-    dict
-        ``numbers``, unchanged.
-    """
-    from myst_nb import glue  # deferred: only an executing notebook glues
-
-    for key, value in numbers.items():
-        glue(key, value, display=False)
-    return numbers

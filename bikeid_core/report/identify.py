@@ -23,39 +23,14 @@ from pathlib import Path
 
 import pandas as pd
 
-from bikeid_core import cli, config
+from bikeid_core import cli
 from bikeid_core.files import write_bytes
 from bikeid_core.models.rider import GAIN_NAMES
-from bikeid_core.report.missing import Unavailable, admonition, needs_data
+from bikeid_core.report.missing import Unavailable, needs_data
 from bikeid_core.thesis import printed
 
-__all__ = ["Unavailable", "missing_admonition", "CommandOutput", "command", "copy_run", "output_file", "read_record", "figure", "gains_option",
+__all__ = ["Unavailable", "CommandOutput", "command", "copy_run", "output_file", "read_record", "figure", "gains_option",
            "table_4_1_comparison", "recovery_table", "corrupt_copy", "batch_table"]
-
-
-def missing_admonition(missing, consequence: str = "The commands below are shown without their output."):
-    """The page's one missing-data note (HTML admonition), or None when nothing is missing.
-
-    Parameters
-    ----------
-    missing : list of int
-        Runs not found.
-    consequence : str
-        What the page shows without them.
-
-    Returns
-    -------
-    IPython.display.HTML or None
-
-    >>> missing_admonition([]) is None
-    True
-    """
-    if not missing:
-        return None
-    from IPython.display import HTML  # deferred: only notebooks display it
-
-    return HTML(admonition(missing, consequence, config.data_dir(),
-                           "Run <code>make data</code> or set <code>BIKEID_DATA_DIR</code>."))
 
 
 @dataclass(frozen=True)

@@ -23,7 +23,12 @@ from __future__ import annotations
 
 import functools
 
-__all__ = ["Unavailable", "needs_data", "is_missing", "admonition"]
+from bikeid_core import config
+from bikeid_core.data import registry
+from bikeid_core.data.loader import load_run
+
+__all__ = ["Unavailable", "needs_data", "is_missing", "admonition", "how_to_get_runs", "where_runs_are_looked_up",
+           "note", "run_or_missing", "glue_all"]
 
 
 class Unavailable:
@@ -144,3 +149,111 @@ def admonition(missing, consequence: str, data_dir=None, how_to_get: str = "") -
     runs = ", ".join(str(r) for r in missing)
     return ('<div class="admonition warning"><p class="admonition-title">Measured runs missing</p>'
             f"<p>Looked{where}. Not found: {runs}. {consequence} {how_to_get}</p></div>")
+
+
+def how_to_get_runs() -> str:
+    """HTML sentence saying how to obtain the measured runs.
+
+    >>> "make data" in how_to_get_runs()
+    True
+    """
+    return ("Run 105 ships with the repository (<code>data/00105.mat</code>; restore it with "
+            "<code>git checkout -- data/00105.mat</code> or unset <code>BIKEID_DATA_DIR</code>). "
+            "To add the other runs, run <code>make data</code> "
+            "(<code>python -m bikeid_core.data.fetch</code>) or download them from "
+            f"<a href='{registry.FIGSHARE_LANDING}'>figshare</a> and point "
+            "<code>BIKEID_DATA_DIR</code> at their folder (see <code>data/README.md</code>).")
+
+
+def where_runs_are_looked_up() -> str:
+    """The folder(s) searched for runs, as the settings make them (for messages).
+
+    >>> isinstance(where_runs_are_looked_up(), str)
+    True
+    """
+    setting = config.data_dir_setting()
+    if setting is not None:
+        return str(setting)
+    return f"{config.shipped_data_dir()} (run 105) and {config.data_dir()}"
+
+
+def note(missing, consequence: str):
+    """A chapter's one missing-data note, for the notebook to display.
+
+    Parameters
+    ----------
+    missing : iterable of int, or Unavailable, or any other object
+        The run ids not found, or a stand-in (its ``missing`` runs); anything else (a loaded
+        run) means nothing is missing.
+    consequence : str
+        One sentence: what the page shows without them.
+
+    Returns
+    -------
+    IPython.display.HTML or None
+        A real admonition (never raw directive text), or None (displays as nothing).
+
+    Examples
+    --------
+    >>> note([], "Skipped.") is None
+    True
+    >>> "Not found: 105." in note(Unavailable([105]), "Skipped.").data
+    True
+    """
+    if isinstance(missing, Unavailable):
+        missing = missing.missing
+    elif not isinstance(missing, (list, tuple, set, frozenset)):
+        missing = ()
+    missing = sorted(int(r) for r in missing)
+    if not missing:
+        return None
+    from IPython.display import HTML  # deferred on purpose: only a notebook displays the note
+
+    return HTML(admonition(missing, consequence, where_runs_are_looked_up(), how_to_get_runs()))
+
+
+def run_or_missing(run_id: int = 105):
+    """Load a measured run for a chapter, or return its :class:`Unavailable` stand-in.
+
+    Parameters
+    ----------
+    run_id : int
+        Registry run id.
+
+    Returns
+    -------
+    bikeid_core.data.loader.Run or Unavailable
+
+    Raises
+    ------
+    FileNotFoundError
+        The run is missing and ``BIKEID_REQUIRE_DATA`` is set (as in CI).
+    """
+    try:
+        return load_run(run_id)
+    except FileNotFoundError:
+        if config.require_data():
+            raise
+        return Unavailable([run_id])
+
+
+def glue_all(values: dict, prefix: str | None = None) -> dict:
+    """Glue each entry of ``values`` (myst-nb, not displayed) for ``{glue:text}`` in the prose.
+
+    Parameters
+    ----------
+    values : dict of str to str
+        Name -> formatted value (format in the report helper, so a missing run glues ``n/a``).
+    prefix : str, optional
+        Glue names become ``<prefix>_<key>``.
+
+    Returns
+    -------
+    dict
+        ``values``, unchanged.
+    """
+    from myst_nb import glue  # deferred on purpose: the book's tool, only needed in a notebook
+
+    for key, value in values.items():
+        glue(f"{prefix}_{key}" if prefix else key, value, display=False)
+    return values

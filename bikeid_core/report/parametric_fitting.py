@@ -49,8 +49,7 @@ from bikeid_core.ident.problem import problem_from_fir
 from bikeid_core.ident.reduction import identify_reduced
 from bikeid_core.models import external
 from bikeid_core.plotting import fit as fplot
-from bikeid_core import config
-from bikeid_core.report.missing import Unavailable, admonition, needs_data
+from bikeid_core.report.missing import Unavailable, needs_data
 from bikeid_core.thesis import printed
 
 __all__ = [
@@ -62,8 +61,6 @@ __all__ = [
     "seed_table",
     "fit_other_runs",
     "chapter_numbers",
-    "glue_numbers",
-    "missing_admonition",
     "figure_steer_fit",
     "figure_impulse",
     "figure_covariances",
@@ -1270,49 +1267,6 @@ def chapter_numbers(ch) -> dict:
     }
     assert set(out) == set(_NUMBER_KEYS)
     return out
-
-
-def glue_numbers(numbers: dict) -> dict:
-    """Glue every entry of ``numbers`` (myst-nb, ``display=False``) for ``{glue:text}`` in the prose.
-
-    Parameters
-    ----------
-    numbers : dict of str -> str
-        Name -> formatted value.
-
-    Returns
-    -------
-    dict
-        ``numbers``, unchanged.
-    """
-    from myst_nb import glue  # deferred: only an executing notebook glues
-
-    for key, value in numbers.items():
-        glue(key, value, display=False)
-    return numbers
-
-
-def missing_admonition(missing, consequence: str = "The measured-data sections below show a short "
-                                                     "'needs run' note instead of their tables and figures."):
-    """The chapter's one missing-data note (HTML admonition), or None when nothing is missing.
-
-    Parameters
-    ----------
-    missing : list of int
-        Runs not found.
-    consequence : str
-        What the page shows without them.
-
-    Returns
-    -------
-    IPython.display.HTML or None
-    """
-    if not missing:
-        return None
-    from IPython.display import HTML  # deferred: only notebooks display it
-
-    return HTML(admonition(missing, consequence, config.data_dir(),
-                           "Run <code>make data</code> or set <code>BIKEID_DATA_DIR</code>."))
 
 
 @_placeholder_figure

@@ -16,19 +16,16 @@ Examples
 """
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pandas as pd
 
-from bikeid_core import config
 from bikeid_core import validate
-from bikeid_core.data.loader import load_run
 from bikeid_core.models import loop, rider, whipple
 from bikeid_core.models.rider import TABLE_4_1_TAU0, RiderGains, RiderModel
 from bikeid_core.models.whipple import WhippleModel
 from bikeid_core.plotting.system import eigenvalues_vs_speed
-from bikeid_core.report.missing import Unavailable, admonition, needs_data
+from bikeid_core.report.missing import Unavailable, needs_data
 from bikeid_core.report.tables import matrix_side_by_side
 from bikeid_core.thesis import printed
 
@@ -37,8 +34,6 @@ __all__ = [
     "TABLE_4_2",
     "H_FW",
     "matrices_vs_reference",
-    "davis_run",
-    "missing_admonition",
     "davis_model",
     "davis_matrix_table",
     "matrix_max_rel",
@@ -123,58 +118,6 @@ def matrices_vs_reference(matrices: dict, reference: dict | None = None) -> pd.D
 
 
 # ------------------------------------------------------------------ the Davis bicycle (run 105)
-def davis_run(run_id: int = 105):
-    """The measured run whose stored parameters give the Davis bicycle, or a stand-in.
-
-    Parameters
-    ----------
-    run_id : int, default 105
-        Run id (the thesis's §3-1-2 matrices are those of run 105).
-
-    Returns
-    -------
-    bikeid_core.data.loader.Run or bikeid_core.report.missing.Unavailable
-        The stand-in when the file is missing and ``BIKEID_REQUIRE_DATA`` is not set.
-
-    Raises
-    ------
-    FileNotFoundError
-        The run is missing and ``BIKEID_REQUIRE_DATA`` is set.
-
-    """
-    run_id = validate.integer("run_id", run_id, 0)
-    try:
-        return load_run(run_id)
-    except FileNotFoundError:
-        if config.require_data():
-            raise
-        return Unavailable([run_id])
-
-
-def missing_admonition(run) -> str:
-    """HTML admonition for the chapter when the Davis run is missing, else ``""``.
-
-    Parameters
-    ----------
-    run : Run or Unavailable
-        From :func:`davis_run`.
-
-    Returns
-    -------
-    str
-        A real admonition (``<div class="admonition warning">``) or an empty string.
-
-    Examples
-    --------
-    >>> "Not found: 105" in missing_admonition(Unavailable([105]))
-    True
-    """
-    if not isinstance(run, Unavailable):
-        return ""
-    return admonition(run.missing, "The Davis bicycle section is skipped and the closed loop below uses "
-                                   "the matrices printed in thesis §3-1-2.", config.data_dir())
-
-
 @needs_data
 def davis_model(run) -> WhippleModel:
     """The Davis bicycle with rigid rider from the benchmark parameters stored in ``run``.

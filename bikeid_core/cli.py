@@ -9,7 +9,7 @@
 
 ``python -m bikeid_core`` is the same command. Each subcommand's ``--help`` explains its
 options. The computation is the package's (:func:`bikeid_core.ident.pipeline.identify`,
-:func:`bikeid_core.data.synthetic.simulate_run`, :func:`bikeid_core.ident.batch.identify_many`);
+:func:`bikeid_core.ident.synthetic.simulate_run`, :func:`bikeid_core.ident.batch.identify_many`);
 this module parses arguments, prints and writes.
 
 Files: every output is written atomically (``bikeid_core.files``) and only after the whole
@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from bikeid_core import __version__
-from bikeid_core.data import synthetic
+from bikeid_core.ident import synthetic
 from bikeid_core.files import write_bytes, write_text
 from bikeid_core.ident import batch, pipeline
 from bikeid_core.models.rider import GAIN_NAMES, GAIN_UNITS

@@ -35,8 +35,12 @@ def bench_loop():
     from bikeid_core.models import rider
     from bikeid_core.models import whipple
 
+    from bikeid_core.thesis import printed
+
     bike = whipple.WhippleModel.from_parameters(whipple.benchmark_parameters())
-    gains = rider.RiderGains(k_phi_p=36.81, k_phi_d=32.99, k_delta_i=89.45, k_delta_d=-3.25)
+    table = printed.TABLE_4_1[105]  # the thesis's selected tau = 0 model of run 105
+    row, _vaf = table["tau0"][table["selected"]["tau0"]]
+    gains = rider.RiderGains(**{k: g for k, g in row.items() if g is not None})
     model = rider.RiderModel(gains)
     fs, n = 200.0, 11747
     w = np.zeros(n)

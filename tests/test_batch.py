@@ -4,7 +4,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pytest
 
-from bikeid_core.data import synthetic
+from bikeid_core.ident import synthetic
 from bikeid_core.ident import batch
 from bikeid_core.models.rider import GAIN_NAMES
 

@@ -14,7 +14,7 @@ import scipy.io
 from bikeid_core import __version__, cli
 from bikeid_core.config import repo_root
 from bikeid_core.data import registry
-from bikeid_core.data import synthetic
+from bikeid_core.ident import synthetic
 from bikeid_core.ident import batch
 from bikeid_core.thesis import printed
 

@@ -8,7 +8,7 @@ import pytest
 
 from bikeid_core import __version__
 from bikeid_core.data import registry
-from bikeid_core.data import synthetic
+from bikeid_core.ident import synthetic
 from bikeid_core.ident import pipeline
 from bikeid_core.models.rider import GAIN_NAMES
 from bikeid_core.thesis import printed

@@ -7,7 +7,7 @@ import scipy.io
 
 from bikeid_core.data import loader
 from bikeid_core.data.preprocess import preprocess
-from bikeid_core.data import synthetic
+from bikeid_core.ident import synthetic
 from bikeid_core.ident import fir
 from bikeid_core.ident.output_error import simulate_steer
 from bikeid_core.ident.problem import FitProblem

@@ -9,7 +9,7 @@ gains (percent of the truth) and how often the pipeline's 95 % intervals (Jacobi
 bootstrap) contain the truth, with the Clopper-Pearson interval of that coverage.
 
 The simulation and identification functions are the package's one pipeline,
-``bikeid_core.data.synthetic.simulate_run`` and ``bikeid_core.ident.pipeline.identify``; the
+``bikeid_core.ident.synthetic.simulate_run`` and ``bikeid_core.ident.pipeline.identify``; the
 study can be given other functions with the same signatures (e.g. for a test).
 
 References
@@ -25,7 +25,7 @@ import numpy as np
 import scipy.stats
 
 from bikeid_core import validate
-from bikeid_core.data import synthetic
+from bikeid_core.ident import synthetic
 from bikeid_core.ident import pipeline
 
 __all__ = [

@@ -39,7 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from bikeid_core import __version__, validate
-from bikeid_core.data import synthetic
+from bikeid_core.ident import synthetic
 from bikeid_core.data.loader import MIN_SPEED, SAMPLE_RATE, load_file
 from bikeid_core.data.preprocess import preprocess
 from bikeid_core.ident import fir, output_error, reduction, uncertainty
@@ -195,7 +195,7 @@ def check_run(run, label: str | None = None) -> None:
 
     Examples
     --------
-    >>> from bikeid_core.data import synthetic
+    >>> from bikeid_core.ident import synthetic
     >>> run = synthetic.simulate_run(3.0, {"k_phi_p": 10.0, "k_phi_d": 25.0, "k_delta_i": 10.0,
     ...     "k_delta_d": -6.0}, bicycle="benchmark", remnant_scale=0.0, duration=20.0, fs=100.0)
     >>> check_run(run)
@@ -267,7 +267,7 @@ def identify(run, *, model="reduced", delay: str = "none", seed: int = 0, n_boot
 
     Examples
     --------
-    >>> from bikeid_core.data import synthetic
+    >>> from bikeid_core.ident import synthetic
     >>> true = {"k_phi_p": 10.0, "k_phi_d": 25.0, "k_delta_i": 10.0, "k_delta_d": -6.0}
     >>> run = synthetic.simulate_run(3.0, true, bicycle="benchmark", remnant_scale=0.0,
     ...                              duration=30.0)

@@ -8,10 +8,12 @@ from sympy.physics import mechanics as me
 
 from bikeid_core.mechanics import tmt as mechanics
 from bikeid_core.mechanics.tmt import f, g, h, m, r
+from bikeid_core.report.perturbators import printed_matrices
+from bikeid_core.thesis import printed
 
 S2 = sp.sqrt(2)
 
-PRINTED = mechanics.THESIS_MATRICES  # eqs 6-11..6-13, 6-27..6-29, 6-40..6-42
+PRINTED = {name: printed_matrices(name) for name in printed.MATRICES_6}  # eqs 6-11..6-13, 6-27..6-29, 6-40..6-42
 
 
 @pytest.mark.parametrize("name", sorted(PRINTED))
@@ -30,7 +32,7 @@ def test_matrices_are_symmetric():
 
 
 def test_printed_swing_stiffness_independent_transcription():
-    # eq 6-13 typed again here, independently of the module's copy
+    # eq 6-13 typed again here as sympy, independently of the printed text in thesis.printed
     K = sp.Matrix([[-m * (2 * g * h - S2 * r * g) / 2, S2 * r * m * g / 2],
                    [S2 * r * m * g / 2, S2 * r * m * g / 2]])
     assert sp.simplify(sp.Matrix(mechanics.swing_perturbator().K) - K) == sp.zeros(2, 2)
@@ -87,14 +89,21 @@ def test_swing_against_sympy_mechanics_lagrange():
 
 def test_numeric_examples_passive_terms():
     # thesis section 6-1-2 and 6-2-2 examples
-    Ms, _, Ks = mechanics.swing_perturbator().numeric({"m": 20.0, "h": 0.7, "r": np.sqrt(2) * 0.7 / 3})
-    assert Ms[0, 0] == pytest.approx(5.44, abs=0.005)
-    # printed -91.45; derived -2 m g h / 3 = -91.56 (0.12 % off, see errata): 0.2 % tolerance
-    assert Ks[0, 0] == pytest.approx(-2 * 20 * 9.81 * 0.7 / 3, rel=1e-12)
-    assert Ks[0, 0] == pytest.approx(-91.45, rel=2e-3)
-    Mu, _, Ku = mechanics.sliding_mass_perturbator().numeric({"m": 10.0, "h": 0.7})
-    assert Mu[0, 0] == pytest.approx(4.9, abs=1e-12)
-    assert Ku[0, 0] == pytest.approx(-68.67, abs=1e-9)
+    ex, ref = printed.PERTURBATOR_EXAMPLES, printed.PASSIVE_6
+    Ms, _, Ks = mechanics.swing_perturbator().numeric(ex["swing"])
+    assert Ms[0, 0] == pytest.approx(ref["swing"]["m11"], abs=0.005)
+    # derived -2 m g h / 3 is 0.12 % off the printed value (see errata): 0.2 % tolerance
+    assert Ks[0, 0] == pytest.approx(-2 * ex["swing"]["m"] * ex["swing"]["g"] * ex["swing"]["h"] / 3, rel=1e-12)
+    assert Ks[0, 0] == pytest.approx(ref["swing"]["k11"], rel=2e-3)
+    Mu, _, Ku = mechanics.sliding_mass_perturbator().numeric(ex["slider"])
+    assert Mu[0, 0] == pytest.approx(ref["slider"]["m11"], abs=1e-12)
+    assert Ku[0, 0] == pytest.approx(ref["slider"]["k11"], abs=1e-9)
+
+
+def test_printed_swing_example_arm():
+    # section 6-1-2: r = sqrt(2) h / 3
+    ex = printed.PERTURBATOR_EXAMPLES["swing"]
+    assert ex["r"] == pytest.approx(np.sqrt(2) * ex["h"] / 3, rel=1e-15)
 
 
 def test_numeric_validation():

@@ -7,6 +7,9 @@ from bikeid_core.mechanics import tmt as mechanics
 from bikeid_core.design import signals
 from bikeid_core.mechanics import perturbators as pt
 from bikeid_core.mechanics.tmt import g, h, m, r
+from bikeid_core.thesis import printed
+
+EX = printed.PERTURBATOR_EXAMPLES  # the thesis's example parameters (sections 6-1-2, 6-2-2, 6-3-2)
 
 S2 = sp.sqrt(2)
 om = pt.omega
@@ -62,17 +65,19 @@ def test_no_perturbator_coordinate_is_refused():
 
 @pytest.mark.parametrize("name", ["swing", "slider"])
 def test_passive_terms_of_examples(name):
-    c = pt.coefficients(mechanics.design(name), pt.EXAMPLES[name])
-    ref = pt.THESIS_PASSIVE[name]
+    c = pt.coefficients(mechanics.design(name), EX[name])
+    ref = printed.PASSIVE_6[name]
     assert c["m11"] == pytest.approx(ref["m11"], abs=0.005)  # printed to 2 decimals
-    # swing k11: printed -91.45, derived -2mgh/3 = -91.56 (0.12 %): 0.2 % tolerance (erratum)
+    # swing k11: derived -2mgh/3 is 0.12 % larger in size than the printed value: 0.2 % tolerance (erratum)
     assert c["k11"] == pytest.approx(ref["k11"], rel=2e-3)
 
 
 def test_swing_k11_is_two_thirds_mgh():
-    c = pt.coefficients(mechanics.swing_perturbator(), pt.EXAMPLES["swing"])
-    assert c["k11"] == pytest.approx(-2 / 3 * 20 * 9.81 * 0.7, rel=1e-12)
-    assert c["k11"] != pytest.approx(-91.45, abs=0.05)  # the printed value is not reproduced exactly
+    ex = EX["swing"]
+    c = pt.coefficients(mechanics.swing_perturbator(), ex)
+    assert c["k11"] == pytest.approx(-2 / 3 * ex["m"] * ex["g"] * ex["h"], rel=1e-12)
+    # the printed value is not reproduced exactly (erratum sec-6-1-2-swing-k11)
+    assert c["k11"] != pytest.approx(printed.PASSIVE_6["swing"]["k11"], abs=0.05)
 
 
 # ---------------------------------------------------------------- eqs 6-2 .. 6-4
@@ -84,7 +89,7 @@ def test_response_single_sine_known_truth():
     t = np.arange(N) / fs
     A, f0 = 5.0, 0.5
     w = A * np.cos(2 * np.pi * f0 * t)
-    vals = pt.EXAMPLES["slider"]
+    vals = EX["slider"]
     res = pt.perturbator_response(mechanics.sliding_mass_perturbator(), vals, w, fs)
     wo = 2 * np.pi * f0
     H = -(wo**2) * vals["m"] * vals["h"] - vals["m"] * vals["g"]
@@ -98,18 +103,18 @@ def test_response_satisfies_roll_equation(ms):
     # time-domain check of eq 6-2: m12 x_dd + k12 x = w (C = 0), x_dd by FFT differentiation
     for name in ["swing", "slider", "lateral"]:
         eom = mechanics.design(name)
-        res = pt.perturbator_response(eom, pt.EXAMPLES[name], ms.w, ms.fs)
-        M, _, K = eom.numeric(pt.EXAMPLES[name])
+        res = pt.perturbator_response(eom, EX[name], ms.w, ms.fs)
+        M, _, K = eom.numeric(EX[name])
         om_ = 2 * np.pi * np.fft.rfftfreq(ms.N, 1 / ms.fs)
         xdd = np.fft.irfft(-(om_**2) * np.fft.rfft(res.x), n=ms.N)
         np.testing.assert_allclose(M[0, 1] * xdd + K[0, 1] * res.x, ms.w, atol=1e-9)
 
 
 def test_lateral_force_is_w_over_h(ms):
-    # phase independent: f_u = m u_dd = w / h, so max |f_u| = 40 / 1.2 = 33.33 N (Table 6-1)
-    res = pt.perturbator_response(mechanics.lateral_accelerator(), pt.EXAMPLES["lateral"], ms.w, ms.fs)
-    np.testing.assert_allclose(res.f_x, ms.w / 1.2, atol=1e-9)
-    assert res.max_force == pytest.approx(pt.THESIS_TABLE_6_1["lateral"]["max_force"], rel=1e-3)
+    # phase independent: f_u = m u_dd = w / h, so max |f_u| = max |w| / h (Table 6-1)
+    res = pt.perturbator_response(mechanics.lateral_accelerator(), EX["lateral"], ms.w, ms.fs)
+    np.testing.assert_allclose(res.f_x, ms.w / EX["lateral"]["h"], atol=1e-9)
+    assert res.max_force == pytest.approx(printed.TABLE_6_1["lateral"]["max_force"], rel=1e-3)
 
 
 @pytest.mark.parametrize("name", ["swing", "slider", "lateral"])
@@ -120,8 +125,8 @@ def test_table_6_1_within_phase_independent_bounds(ms, name):
     must fall in that bracket for our spectrum, and ours agree with them in size
     (factor 2).
     """
-    res = pt.perturbator_response(mechanics.design(name), pt.EXAMPLES[name], ms.w, ms.fs)
-    ref = pt.THESIS_TABLE_6_1[name]
+    res = pt.perturbator_response(mechanics.design(name), EX[name], ms.w, ms.fs)
+    ref = printed.TABLE_6_1[name]
     for key, (lo, hi) in res.bounds().items():
         assert lo <= ref[key] <= hi, (key, lo, ref[key], hi)
     for key, val in res.maxima().items():
@@ -131,13 +136,13 @@ def test_table_6_1_within_phase_independent_bounds(ms, name):
 def test_response_validation():
     eom = mechanics.sliding_mass_perturbator()
     with pytest.raises(ValueError, match="1-D signal"):
-        pt.perturbator_response(eom, pt.EXAMPLES["slider"], np.zeros((3, 3)), 100.0)
+        pt.perturbator_response(eom, EX["slider"], np.zeros((3, 3)), 100.0)
     with pytest.raises(ValueError, match="non-finite"):
-        pt.perturbator_response(eom, pt.EXAMPLES["slider"], np.array([0, np.nan, 0, 0.0]), 100.0)
+        pt.perturbator_response(eom, EX["slider"], np.array([0, np.nan, 0, 0.0]), 100.0)
     with pytest.raises(ValueError, match="sampling frequency"):
-        pt.perturbator_response(eom, pt.EXAMPLES["slider"], np.zeros(8), -1.0)
+        pt.perturbator_response(eom, EX["slider"], np.zeros(8), -1.0)
     with pytest.raises(ValueError, match="missing parameter 'r'"):
-        pt.perturbator_response(mechanics.swing_perturbator(), pt.EXAMPLES["slider"], np.zeros(8), 100.0)
+        pt.perturbator_response(mechanics.swing_perturbator(), EX["slider"], np.zeros(8), 100.0)
 
 
 # ---------------------------------------------------------------- Fig 6-3
@@ -154,7 +159,7 @@ def test_zero_gain_frequency_formula():
 
 def test_zero_gain_map_minimum_and_band():
     zm = pt.zero_gain_map(n=201)
-    assert zm.min_hz == pytest.approx(pt.THESIS_ZERO_GAIN_MIN_HZ, abs=0.01)  # thesis 0.54 Hz
+    assert zm.min_hz == pytest.approx(printed.ZERO_GAIN_MIN_HZ, abs=0.01)  # printed truncated
     assert zm.min_hz > 0.2  # never below the band: this half of the thesis's claim holds
     assert zm.min_hz <= zm.grid_min_hz < zm.min_hz + 0.01  # the corner r = h = 2 m is the infimum
     # but f0 > 4 Hz in a strip of width sqrt2 g / (8 pi)^2 = 22 mm above 2r = sqrt2 h
@@ -170,8 +175,8 @@ def test_zero_gain_map_minimum_and_band():
 
 
 def test_weighted_scores_table_6_2():
-    s = pt.weighted_scores(pt.CRITERIA_WEIGHTS, pt.CRITERIA_RATINGS)
-    for name, ref in pt.THESIS_SCORES.items():
+    s = pt.weighted_scores(printed.TABLE_6_2_WEIGHTS, printed.TABLE_6_2_RATINGS)
+    for name, ref in printed.TABLE_6_2_SCORES.items():
         assert s[name] == pytest.approx(ref, abs=1e-9)
     assert max(s, key=s.get) == "slider"
 
@@ -191,7 +196,7 @@ def test_weighted_scores_validation():
 def test_crest_on_displacement_keeps_spectrum_and_lowers_peak():
     ms_small = signals.design_multisine(N=2**12, fs=25.0, n_starts=1)
     eom = mechanics.sliding_mass_perturbator()
-    cr = pt.crest_on_displacement(ms_small, eom, pt.EXAMPLES["slider"], n_starts=2, seed=1)
+    cr = pt.crest_on_displacement(ms_small, eom, EX["slider"], n_starts=2, seed=1)
     lines = ms_small.lines
     np.testing.assert_allclose(np.abs(np.fft.rfft(cr.w_x_crested)[lines]), np.abs(np.fft.rfft(ms_small.w)[lines]),
                                rtol=1e-9)
@@ -199,7 +204,50 @@ def test_crest_on_displacement_keeps_spectrum_and_lowers_peak():
     assert cr.max_x_x_crested < cr.max_x_w_crested
     assert cr.reduction == pytest.approx(1 - cr.max_x_x_crested / cr.max_x_w_crested)
     # the displacement of the w-crested signal is the one perturbator_response gives
-    res = pt.perturbator_response(eom, pt.EXAMPLES["slider"], ms_small.w, ms_small.fs)
+    res = pt.perturbator_response(eom, EX["slider"], ms_small.w, ms_small.fs)
     assert cr.max_x_w_crested == pytest.approx(res.max_x, rel=1e-9)
     with pytest.raises(ValueError, match="n_starts"):
-        pt.crest_on_displacement(ms_small, eom, pt.EXAMPLES["slider"], n_starts=0)
+        pt.crest_on_displacement(ms_small, eom, EX["slider"], n_starts=0)
+
+
+# ---------------------------------------------------------------- section 6-1-2, eq 6-18
+
+
+def test_swing_optimum():
+    so = pt.swing_optimum()
+    assert sp.simplify(so.r_opt - S2 * h / 4) == 0
+    assert sp.simplify(so.com_height - 3 * h / 4) == 0 and so.com_height_over_h == sp.Rational(3, 4)
+    assert sp.simplify(so.m11_at_contact - m * r**2 / 2) == 0
+    with pytest.raises(ValueError, match="swing design"):
+        pt.swing_optimum(mechanics.sliding_mass_perturbator())
+
+
+# ---------------------------------------------------------------- printed values live in one file
+
+
+def _distinctive_printed_values():
+    """Printed values of chapters 6 and 8 with at least three significant digits (as typed)."""
+    values = [v for d in printed.TABLE_6_1.values() for v in d.values()]
+    values += [v for d in printed.PASSIVE_6.values() for v in d.values()]
+    values += list(printed.TABLE_6_2_SCORES.values()) + list(printed.TEXT_6.values())
+    return sorted({repr(float(v)) for v in values if len(repr(float(v)).replace("-", "").replace(".", "").strip("0")) >= 3})
+
+
+def test_printed_values_only_in_printed_py():
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    files = [p for d in ("bikeid_core", "tests", "scripts") for p in (root / d).rglob("*.py")]
+    files += list((root / "notebooks").glob("*.md"))
+    offenders = {}
+    literals = _distinctive_printed_values()
+    assert len(literals) >= 10  # the scan is not vacuous
+    pattern = re.compile(r"(?<![\w.])(" + "|".join(re.escape(v.lstrip("-")) for v in literals) + r")(?![\d])")
+    for p in files:
+        if p.name == "printed.py" and p.parent.name == "thesis":
+            continue
+        hits = pattern.findall(p.read_text())
+        if hits:
+            offenders[str(p.relative_to(root))] = sorted(set(hits))
+    assert not offenders, f"printed values of chapter 6 typed outside thesis/printed.py: {offenders}"

@@ -18,7 +18,8 @@ Built on the linearised equations of :mod:`bikeid_core.mechanics.tmt`
   ``w`` (section 7-6) -- :func:`crest_on_displacement`.
 
 The thesis's example parameters, Table 6-1 and the criteria of Table 6-2 are
-module constants (inputs and references, never results).
+printed values (:mod:`bikeid_core.thesis.printed`: ``PERTURBATOR_EXAMPLES``,
+``TABLE_6_1``, ``TABLE_6_2_*``); the functions here take them as arguments.
 """
 from __future__ import annotations
 
@@ -31,17 +32,12 @@ from bikeid_core.mechanics import tmt as mechanics
 from bikeid_core.design import signals
 
 __all__ = [
-    "EXAMPLES",
-    "THESIS_TABLE_6_1",
-    "THESIS_PASSIVE",
-    "THESIS_ZERO_GAIN_MIN_HZ",
-    "CRITERIA_WEIGHTS",
-    "CRITERIA_RATINGS",
-    "THESIS_SCORES",
     "omega",
     "coefficients",
     "active_roll_torque",
     "passive_roll_torque",
+    "SwingOptimum",
+    "swing_optimum",
     "zero_gain_omega",
     "zero_gain_frequency",
     "ZeroGainMap",
@@ -52,48 +48,6 @@ __all__ = [
     "CrestResult",
     "crest_on_displacement",
 ]
-
-#: Example parameters of thesis sections 6-1-2, 6-2-2 and 6-3-2 (kg, m, m/s**2).
-EXAMPLES = {
-    "swing": {"m": 20.0, "h": 0.7, "r": np.sqrt(2.0) * 0.7 / 3.0, "g": 9.81},
-    "slider": {"m": 10.0, "h": 0.7, "g": 9.81},
-    "lateral": {"m": 80.0, "h": 1.2, "g": 9.81},
-}
-
-#: Thesis Table 6-1 (reference values): ``max |x|``, ``max |x_dot|``, ``max |f_x|``, ``max |P_x|``
-#: in the units of x (rad for the swing, m otherwise), x/s, N m or N, W.
-THESIS_TABLE_6_1 = {
-    "swing": {"max_x": 0.35, "max_xdot": 2.23, "max_force": 65.27, "max_power": 67.22},
-    "slider": {"max_x": 0.12, "max_xdot": 0.44, "max_force": 52.78, "max_power": 12.25},
-    "lateral": {"max_x": 0.06, "max_xdot": 0.10, "max_force": 33.33, "max_power": 2.04},
-}
-
-#: Thesis passive contributions of the examples (sections 6-1-2, 6-2-2): kg m**2, N m/rad.
-THESIS_PASSIVE = {"swing": {"m11": 5.44, "k11": -91.45}, "slider": {"m11": 4.9, "k11": -68.67}}
-
-#: Thesis section 6-1-2: lowest zero-gain frequency of the feasible swing designs (Hz),
-#: reached at r = h = 2 m.
-THESIS_ZERO_GAIN_MIN_HZ = 0.54
-
-#: Table 6-2 criteria and their weights (inputs).
-CRITERIA_WEIGHTS = {
-    "active system contribution": 0.40,
-    "passive system contribution": 0.20,
-    "rider interaction": 0.15,
-    "implementability": 0.15,
-    "cost": 0.10,
-}
-
-#: Table 6-2 ratings (1--10) per design, in the order of :data:`CRITERIA_WEIGHTS` (inputs).
-CRITERIA_RATINGS = {
-    "swing": (8, 4, 8, 7, 6),
-    "slider": (9, 4, 8, 8, 7),
-    "lateral": (8, 10, 4, 2, 2),
-    "rope": (2, 9, 6, 10, 10),
-}
-
-#: Table 6-2 printed total scores (reference values).
-THESIS_SCORES = {"swing": 6.85, "slider": 7.50, "lateral": 6.30, "rope": 6.00}
 
 #: Angular frequency (rad/s) of the frequency-domain expressions.
 omega = sp.Symbol("omega", positive=True)
@@ -107,7 +61,7 @@ def coefficients(eom: mechanics.PerturbatorEOM, values: dict) -> dict[str, float
     eom : PerturbatorEOM
         Design from :mod:`bikeid_core.mechanics.tmt` with two coordinates.
     values : dict
-        Parameter values (kg, m, m/s**2), e.g. ``EXAMPLES["slider"]``.
+        Parameter values (kg, m, m/s**2), e.g. ``printed.PERTURBATOR_EXAMPLES["slider"]``.
 
     Returns
     -------
@@ -122,9 +76,9 @@ def coefficients(eom: mechanics.PerturbatorEOM, values: dict) -> dict[str, float
 
     Examples
     --------
-    >>> c = coefficients(mechanics.sliding_mass_perturbator(), EXAMPLES["slider"])
-    >>> round(c["m11"], 3), round(c["k11"], 2), round(c["k12"], 2)
-    (4.9, -68.67, -98.1)
+    >>> c = coefficients(mechanics.sliding_mass_perturbator(), {"m": 1.0, "h": 2.0, "g": 9.81})
+    >>> round(c["m11"], 3), round(c["k11"], 2), round(c["k12"], 2)   # m h^2, -m g h, -m g
+    (4.0, -19.62, -9.81)
     """
     if eom.M.shape != (2, 2):
         raise ValueError(f"the {eom.name} design has no perturbator coordinate (q = {eom.q})")
@@ -194,6 +148,61 @@ def passive_roll_torque(eom: mechanics.PerturbatorEOM) -> sp.Expr:
     """
     phi_d, phi_dd = sp.symbols("phi_d phi_dd", real=True)
     return sp.expand(eom.roll_sign * (eom.M[0, 0] * phi_dd + eom.C[0, 0] * phi_d + eom.K[0, 0] * mechanics.phi))
+
+
+@dataclass(frozen=True)
+class SwingOptimum:
+    """The swing arm with the largest inertial coupling (section 6-1-2, after eq 6-18).
+
+    Attributes
+    ----------
+    r_opt : sympy.Expr
+        Swing arm where ``m12 = m r (2 r - sqrt(2) h) / 2`` is most negative (m): ``sqrt(2) h / 4``.
+    com_height : sympy.Expr
+        Height of the combined mass centre above the contact point there, ``h - r_opt / sqrt(2)`` (m).
+    com_height_over_h : sympy.Expr
+        ``com_height / h`` (a number).
+    m11_at_contact : sympy.Expr
+        Passive inertia ``m11`` (kg m**2) for ``h = r / sqrt(2)`` (the mass centre at the contact point).
+    """
+
+    r_opt: sp.Expr
+    com_height: sp.Expr
+    com_height_over_h: sp.Expr
+    m11_at_contact: sp.Expr
+
+
+def swing_optimum(eom: mechanics.PerturbatorEOM | None = None) -> SwingOptimum:
+    """Swing arm of the largest inertial coupling, and the mass-centre height and inertia it implies.
+
+    ``d m12 / d r = 0`` gives ``r_opt``; the mass centre hangs ``r_opt / sqrt(2)`` below the hinge.
+
+    Parameters
+    ----------
+    eom : PerturbatorEOM, optional
+        Swing design (default :func:`bikeid_core.mechanics.tmt.swing_perturbator`).
+
+    Returns
+    -------
+    SwingOptimum
+
+    References
+    ----------
+    Thesis section 6-1-2, eq 6-18.
+
+    Examples
+    --------
+    >>> so = swing_optimum()
+    >>> so.r_opt, so.com_height, so.m11_at_contact
+    (sqrt(2)*h/4, 3*h/4, m*r**2/2)
+    """
+    eom = mechanics.swing_perturbator() if eom is None else eom
+    if eom.name != "swing":
+        raise ValueError(f"swing_optimum needs the swing design, got {eom.name!r}")
+    (r_opt,) = sp.solve(sp.diff(eom.M[0, 1], mechanics.r), mechanics.r)
+    height = sp.simplify(mechanics.h - r_opt / sp.sqrt(2))
+    m11 = sp.simplify(eom.M[0, 0].subs(mechanics.h, mechanics.r / sp.sqrt(2)))
+    return SwingOptimum(r_opt, height, sp.simplify(height / mechanics.h), m11)
 
 
 def zero_gain_omega(eom: mechanics.PerturbatorEOM | None = None) -> sp.Expr:
@@ -458,7 +467,7 @@ def perturbator_response(eom: mechanics.PerturbatorEOM, values: dict, w, fs: flo
     >>> fs, N = 100.0, 1000
     >>> t = np.arange(N) / fs
     >>> w = 10.0 * np.cos(2 * np.pi * 1.0 * t)        # 10 N m at 1 Hz
-    >>> res = perturbator_response(mechanics.lateral_accelerator(), EXAMPLES["lateral"], w, fs)
+    >>> res = perturbator_response(mechanics.lateral_accelerator(), {"m": 80.0, "h": 1.2}, w, fs)
     >>> round(res.max_x, 5), round(res.max_force, 4)   # 10 / (m h omega**2), 10 / h
     (0.00264, 8.3333)
     """
@@ -606,7 +615,7 @@ def crest_on_displacement(ms: signals.Multisine, eom: mechanics.PerturbatorEOM, 
     Examples
     --------
     >>> ms = signals.design_multisine(N=2**12, fs=25.0, n_starts=1)
-    >>> cr = crest_on_displacement(ms, mechanics.sliding_mass_perturbator(), EXAMPLES["slider"])
+    >>> cr = crest_on_displacement(ms, mechanics.sliding_mass_perturbator(), {"m": 10.0, "h": 0.7})
     >>> bool(cr.max_x_x_crested <= cr.max_x_w_crested)
     True
     """

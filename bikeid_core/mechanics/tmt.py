@@ -50,7 +50,6 @@ __all__ = [
     "lateral_accelerator",
     "rope_perturbator",
     "DESIGNS",
-    "THESIS_MATRICES",
     "design",
 ]
 
@@ -137,9 +136,9 @@ class PerturbatorEOM:
 
         Examples
         --------
-        >>> M, C, K = sliding_mass_perturbator().numeric({"m": 10.0, "h": 0.7})
-        >>> round(float(M[0, 0]), 2), round(float(K[0, 0]), 2)
-        (4.9, -68.67)
+        >>> M, C, K = sliding_mass_perturbator().numeric({"m": 1.0, "h": 2.0})
+        >>> round(float(M[0, 0]), 2), round(float(K[0, 0]), 2)   # m h^2, -m g h
+        (4.0, -19.62)
         """
         args = _parameter_values(self, values)
         if "MCK" not in self._lambdas:
@@ -336,31 +335,6 @@ DESIGNS = {
     "slider": sliding_mass_perturbator,
     "lateral": lateral_accelerator,
     "rope": rope_perturbator,
-}
-
-
-_S2 = sp.sqrt(2)
-
-#: ``(M, C, K)`` as printed in the thesis (references for tests and the chapter):
-#: eqs 6-11 -- 6-13 (swing), 6-27 -- 6-29 (slider), 6-40 -- 6-42 (lateral).
-THESIS_MATRICES = {
-    "swing": (
-        sp.ImmutableMatrix([[m * (h**2 - _S2 * h * r + r**2), m * r * (2 * r - _S2 * h) / 2],
-                            [m * r * (2 * r - _S2 * h) / 2, m * r**2]]),
-        sp.ImmutableMatrix.zeros(2, 2),
-        sp.ImmutableMatrix([[-m * (2 * g * h - _S2 * r * g) / 2, _S2 * r * m * g / 2],
-                            [_S2 * r * m * g / 2, _S2 * r * m * g / 2]]),
-    ),
-    "slider": (
-        sp.ImmutableMatrix([[m * h**2, m * h], [m * h, m]]),
-        sp.ImmutableMatrix.zeros(2, 2),
-        sp.ImmutableMatrix([[-m * g * h, -m * g], [-m * g, 0]]),
-    ),
-    "lateral": (
-        sp.ImmutableMatrix([[m * h**2, m * h], [m * h, m]]),
-        sp.ImmutableMatrix.zeros(2, 2),
-        sp.ImmutableMatrix([[-m * g * h, 0], [0, 0]]),
-    ),
 }
 
 

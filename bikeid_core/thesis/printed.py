@@ -136,6 +136,87 @@ TABLE_4_2 = {run: np.array([p[0]] + [z for q in p[1:] for z in (q.conjugate(), q
 
 
 # ============================================================ chapter 6: perturbators
+#: Example parameters of sections 6-1-2 (swing: r = sqrt(2) h / 3), 6-2-2 (slider) and 6-3-2
+#: (lateral accelerator: the rider and bicycle's own mass and mass-centre height), in kg, m, m/s^2.
+#: Model inputs of the chapter's examples.
+PERTURBATOR_EXAMPLES = {
+    "swing": {"m": 20.0, "h": 0.7, "r": np.sqrt(2.0) * 0.7 / 3.0, "g": 9.81},
+    "slider": {"m": 10.0, "h": 0.7, "g": 9.81},
+    "lateral": {"m": 80.0, "h": 1.2, "g": 9.81},
+}
+
+#: Linearised M, C, K as printed: eqs 6-11 -- 6-13 (swing, q = [phi, theta]), 6-27 -- 6-29
+#: (slider, q = [phi, u]), 6-40 -- 6-42 (lateral accelerator, q = [phi, u]); entries are sympy
+#: expressions in the symbols m, h, r, g (kept as text: this module imports numpy only).
+MATRICES_6 = {
+    "swing": {
+        "M": [["m*(h**2 - sqrt(2)*h*r + r**2)", "m*r*(2*r - sqrt(2)*h)/2"],
+              ["m*r*(2*r - sqrt(2)*h)/2", "m*r**2"]],
+        "C": [["0", "0"], ["0", "0"]],
+        "K": [["-m*(2*g*h - sqrt(2)*r*g)/2", "sqrt(2)*r*m*g/2"],
+              ["sqrt(2)*r*m*g/2", "sqrt(2)*r*m*g/2"]],
+    },
+    "slider": {
+        "M": [["m*h**2", "m*h"], ["m*h", "m"]],
+        "C": [["0", "0"], ["0", "0"]],
+        "K": [["-m*g*h", "-m*g"], ["-m*g", "0"]],
+    },
+    "lateral": {
+        "M": [["m*h**2", "m*h"], ["m*h", "m"]],
+        "C": [["0", "0"], ["0", "0"]],
+        "K": [["-m*g*h", "0"], ["0", "0"]],
+    },
+}
+
+#: Thesis equation numbers of the printed M, C, K of each design.
+MATRICES_6_EQUATIONS = {"swing": ("6-11", "6-12", "6-13"), "slider": ("6-27", "6-28", "6-29"),
+                        "lateral": ("6-40", "6-41", "6-42")}
+
+#: Sections 6-1-2 and 6-2-2: passive contributions of the swing and slider examples,
+#: m11 in kg m^2, k11 in N m/rad.
+PASSIVE_6 = {"swing": {"m11": 5.44, "k11": -91.45}, "slider": {"m11": 4.9, "k11": -68.67}}
+
+#: Section 6-1-2: lowest zero-gain frequency of the feasible swing designs (Hz), at r = h = 2 m.
+ZERO_GAIN_MIN_HZ = 0.54
+
+#: Table 6-1: max |x|, max |x_dot|, max |f_x|, max |P_x| in the units of x (rad for the swing,
+#: m otherwise), x/s, N m (swing) or N, W.
+TABLE_6_1 = {
+    "swing": {"max_x": 0.35, "max_xdot": 2.23, "max_force": 65.27, "max_power": 67.22},
+    "slider": {"max_x": 0.12, "max_xdot": 0.44, "max_force": 52.78, "max_power": 12.25},
+    "lateral": {"max_x": 0.06, "max_xdot": 0.10, "max_force": 33.33, "max_power": 2.04},
+}
+
+#: Values the text of chapter 6 prints that differ from Table 6-1 (errata): the slider's peak
+#: force in section 6-2-2 (N), the lateral accelerator's displacement in sections 6-3-2, 6-3-3,
+#: 6-5-2 (m), the swing angle "of over 30 degrees" and the slider "deviation" of section 6-5-2.
+TEXT_6 = {"slider_max_force_6_2_2": 52.73, "lateral_max_x_6_3_2": 0.05, "swing_angle_6_5_2_deg": 30.0,
+          "slider_deviation_6_5_2": 0.23}
+
+#: Table 6-2: criteria and their weights (inputs of the scores).
+TABLE_6_2_WEIGHTS = {
+    "active system contribution": 0.40,
+    "passive system contribution": 0.20,
+    "rider interaction": 0.15,
+    "implementability": 0.15,
+    "cost": 0.10,
+}
+
+#: Table 6-2: ratings (1--10) per design, in the order of :data:`TABLE_6_2_WEIGHTS` (inputs).
+TABLE_6_2_RATINGS = {
+    "swing": (8, 4, 8, 7, 6),
+    "slider": (9, 4, 8, 8, 7),
+    "lateral": (8, 10, 4, 2, 2),
+    "rope": (2, 9, 6, 10, 10),
+}
+
+#: Table 6-2: printed total scores.
+TABLE_6_2_SCORES = {"swing": 6.85, "slider": 7.50, "lateral": 6.30, "rope": 6.00}
+
+#: Section 7-6 ("Cresting of the sliding displacement"), as printed: the displacement of the
+#: slider example before and after cresting (m; printed in the wrong order, see errata) and the
+#: reduction "around 15 %" (fraction).
+CREST_7_6 = {"printed_before": 0.10, "printed_after": 0.12, "reduction": 0.15}
 
 # (section kept apart for chapter 6 additions)
 
@@ -151,5 +232,8 @@ TABLE_4_2 = {run: np.array([p[0]] + [z for q in p[1:] for z in (q.conjugate(), q
 
 
 # ============================================================ chapter 8: conclusions and recommendations
+#: Section 7-3: the number of free gains of the selected reduced models, by run id (3.2 and
+#: 7.4 m/s "reduced by 4 parameters", 4.3 m/s "only by 2", a 6-parameter model).
+REDUCED_FREE_GAINS_7_3 = {105: 4, 282: 6, 285: 4}
 
 # (section kept apart for chapter 8 additions)

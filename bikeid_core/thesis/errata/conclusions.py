@@ -1,19 +1,30 @@
-"""Errata of the thesis, chapter 8 (recommendations): one registered check per erratum."""
-from __future__ import annotations
+"""Errata of the thesis, chapters 7 and 8 (discussion, recommendations): one registered check per erratum.
 
+The printed values compared with come from :mod:`bikeid_core.thesis.printed` (Table 4-1 and the
+chapter 8 section).
+"""
+from __future__ import annotations
 
 import numpy as np
 
+from bikeid_core.design import experiment as design
+from bikeid_core.thesis import printed
 from bikeid_core.thesis.errata.registry import Evidence, erratum
 
+
+def _selected_table_4_1() -> dict[str, dict[str, float]]:
+    """Free gains of the selected tau_d = 0 rows of Table 4-1, keyed by speed (m/s, as str)."""
+    out = {}
+    for run, table in printed.TABLE_4_1.items():
+        gains, _vaf = table["tau0"][table["selected"]["tau0"]]
+        out[str(printed.SPEED[run])] = {k: x for k, x in gains.items() if x is not None}
+    return out
 
 
 @erratum(id="eq-8-3-transposes", location="eq 8-3", chapter="conclusions",
          printed="cov theta' = J^T cov theta J = (1/N)[sum (dG/dtheta') W (dG/dtheta')^T]^-1, J = dtheta'/dtheta",
          used="cov theta' = J cov theta J^T = (1/N)[sum (dG/dtheta')^T W (dG/dtheta')]^-1")
 def _eq_8_3():
-    from bikeid_core.design import experiment as design
-
     rng = np.random.default_rng(83)
     p, n = 4, 12
     dG = rng.standard_normal((p, n)) + 1j * rng.standard_normal((p, n))  # rows: d G / d theta_i
@@ -38,9 +49,7 @@ def _eq_8_3():
          printed="heading control in terms of negative integrative steering feedback is observed for all cases",
          used="positive k_delta_i in every selected model (as §8-1-3 says: 'the integral action is positive')")
 def _integral_sign():
-    from bikeid_core.design import experiment as design
-
-    k = {str(v): row["k_delta_i"] for v, row in design.THESIS_TABLE_4_1.items()}
+    k = {v: row["k_delta_i"] for v, row in _selected_table_4_1().items()}
     return Evidence(all(x > 0 for x in k.values()),
                     "the steer-integral gains of the selected models of Table 4-1 are "
                     + ", ".join(f"{x:+.2f} N m/(rad s) at {v} m/s" for v, x in k.items())
@@ -53,11 +62,10 @@ def _integral_sign():
          printed="3.2 and 7.4 m/s reduced by 4 parameters (k_phi_p, k_phi_d, k_delta_i, k_delta_d); 4.3 m/s only by 2, "
                  "a 6-parameter model with k_phi_dd and k_delta_p", used="as printed")
 def _reduction_counts():
-    from bikeid_core.design import experiment as design
-
-    free = {str(v): sorted(k for k, x in row.items() if x != 0) for v, row in design.THESIS_TABLE_4_1.items()}
+    free = {v: sorted(k for k, x in row.items() if x != 0) for v, row in _selected_table_4_1().items()}
     n = {v: len(f) for v, f in free.items()}
-    ok = n == {"3.2": 4, "4.3": 6, "7.4": 4} and free["3.2"] == free["7.4"] == sorted(
+    counts_7_3 = {str(printed.SPEED[run]): c for run, c in printed.REDUCED_FREE_GAINS_7_3.items()}
+    ok = n == counts_7_3 and free["3.2"] == free["7.4"] == sorted(
         ["k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"]) and {"k_phi_dd", "k_delta_p"} <= set(free["4.3"])
     return Evidence(not ok, f"dismissed: the selected rows of Table 4-1 have {n} free gains (of 8), the 4.3 m/s "
                             f"model adds {sorted(set(free['4.3']) - set(free['3.2']))}, as the text says",

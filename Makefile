@@ -1,7 +1,8 @@
 # bikeid — one entry point for building, testing and benchmarking.
 #   make book   create .venv if missing, execute every notebook, write book/_build/html
 #   make test   create .venv if missing, unit tests + doctests + every notebook via nbmake,
-#               then render the executed notebooks into the book and check the HTML
+#               then render the executed notebooks into the book, build the book again without
+#               measured data (only the pages that need data are executed), and check the HTML
 #   make env    install the pinned environment (environment.lock, hash-checked) into .venv
 #   make lock   regenerate environment.lock from pyproject.toml
 #   make data   download the measured runs (needs internet; never run in CI)
@@ -18,7 +19,7 @@ export OPENBLAS_NUM_THREADS ?= 1
 export OMP_NUM_THREADS ?= 1
 export MKL_NUM_THREADS ?= 1
 
-.PHONY: all env lock notebooks test unit nbtest book book-render check-html data bench clean
+.PHONY: all env lock notebooks test unit nbtest book book-render book-nodata check-html data bench clean
 
 all: test
 
@@ -40,19 +41,30 @@ notebooks: $(STAMP)
 	rm -rf _nb/notebooks && mkdir -p _nb/notebooks
 	for f in $(NOTEBOOKS); do $(VENV)/bin/jupytext --quiet --to ipynb -o _nb/notebooks/$$(basename $${f%.md}).ipynb $$f; done
 
-# unit tests, doctests, the notebooks (executed in place by nbmake), then the results tests
+# unit tests, doctests, the notebooks (executed in place by nbmake), then the results tests;
+# meanwhile, on the second core, the pages that need measured data are executed without it
+# (_nb/nodata, for book-nodata; its log in _nb/nodata-execute.log)
 nbtest: notebooks
+	$(PY) scripts/build_book.py nodata-execute > _nb/nodata-execute.log 2>&1 & nodata=$$!; \
+	trap 'kill $$nodata 2>/dev/null || true' EXIT; \
 	BIKEID_REQUIRE_RESULTS=1 $(VENV)/bin/pytest -m "not book" \
 		--doctest-modules bikeid_core --nbmake --nbmake-timeout=900 --overwrite \
-		_nb/notebooks tests
+		_nb/notebooks tests; \
+	wait $$nodata || { cat _nb/nodata-execute.log; exit 1; }
 
 book-render: $(STAMP)
 	$(PY) scripts/build_book.py render
 
+# the book as a reader without the measured runs sees it (_nb/nodata/build/html): the render
+# build again, incrementally, with the data pages swapped for their no-data executions
+book-nodata: $(STAMP)
+	$(PY) scripts/build_book.py nodata
+
 check-html: $(STAMP)
 	$(VENV)/bin/pytest -m book tests/test_book_html.py
 
-test: nbtest book-render check-html
+test: export BIKEID_REQUIRE_NODATA = 1
+test: nbtest book-render book-nodata check-html
 
 book: $(STAMP)
 	$(PY) scripts/build_book.py execute

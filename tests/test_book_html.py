@@ -5,9 +5,15 @@
 * Every local asset a page references exists (figures included).
 * Every entry of the table of contents produced a page, and the pages that show math
   load the offline MathJax.
+* No page shows MyST markup as text (a directive or role left unrendered).
+* The errata page has one readable block per registered erratum, and no table wider than the page.
+* The no-data build (``scripts/build_book.py nodata``, ``_nb/nodata/build/html``) renders cleanly and each
+  page that needs measured data shows one real admonition saying so.
 """
 from __future__ import annotations
 
+import json
+import os
 import re
 from html.parser import HTMLParser
 from pathlib import Path
@@ -151,3 +157,164 @@ def test_notebook_pages_have_their_figures():
         assert imgs, f"{page.name} declares figures but shows no image"
         checked += 1
     assert checked, "no notebook declares a figure: the check would be vacuous"
+
+
+# ---------------------------------------------------------------- MyST left unrendered
+
+#: MyST markup that must never reach a reader as text (a directive or role that was not parsed).
+RAW_MYST = re.compile(r":::\{|```\{|\{glue(:\w+)?\}`|\{cite(:\w+)?\}`|\{(eq|ref|numref|doc|math|term|download)\}`"
+                      r"|^:class:\s|:::\s*$", re.M)
+
+#: Elements whose text is code, shown as such on purpose.
+_CODE_TAGS = {"pre", "code", "script", "style", "kbd", "samp", "textarea"}
+
+
+class _ProseText(HTMLParser):
+    """Text of a page outside code, scripts and styles (where raw MyST would be a rendering bug)."""
+
+    def __init__(self):
+        super().__init__()
+        self.depth = 0
+        self.chunks: list[str] = []
+
+    def handle_starttag(self, tag, attrs):
+        if tag in _CODE_TAGS:
+            self.depth += 1
+
+    def handle_endtag(self, tag):
+        if tag in _CODE_TAGS and self.depth:
+            self.depth -= 1
+
+    def handle_data(self, data):
+        if not self.depth:
+            self.chunks.append(data)
+
+
+def _raw_myst(page: Path) -> list[str]:
+    parser = _ProseText()
+    parser.feed(page.read_text(errors="replace"))
+    text = "".join(parser.chunks)
+    return [text[max(0, m.start() - 40): m.end() + 40].replace("\n", " ") for m in RAW_MYST.finditer(text)]
+
+
+def test_no_raw_myst_text_in_pages():
+    bad = {str(p.relative_to(HTML)): hits[:3] for p in _pages() if (hits := _raw_myst(p))}
+    assert not bad, f"unrendered MyST markup in the book: {bad}"
+
+
+# ---------------------------------------------------------------- the errata page
+
+
+def _blocks(text: str) -> dict[str, str]:
+    """Erratum id -> HTML of its block (``bikeid_core.report.errata``)."""
+    starts = [(m.start(), m.group(1)) for m in re.finditer(r'<div class="bikeid-erratum [^"]*" id="erratum-([^"]+)"', text)]
+    out = {}
+    for (i, eid), nxt in zip(starts, [s for s, _ in starts[1:]] + [len(text)]):
+        assert eid not in out, f"erratum {eid} has two blocks"
+        out[eid] = text[i:nxt]
+    return out
+
+
+def _max_table_columns(text: str) -> int:
+    widest = 0
+    for table in re.findall(r"<table.*?</table>", text, flags=re.S):
+        for row in re.findall(r"<tr.*?</tr>", table, flags=re.S):
+            widest = max(widest, len(re.findall(r"<t[hd][\s>]", row)))
+    return widest
+
+
+def test_errata_page_one_readable_block_per_erratum():
+    from bikeid_core.thesis.errata import ERRATA
+
+    text = (HTML / "notebooks" / "errata.html").read_text(errors="replace")
+    blocks = _blocks(text)
+    assert sorted(blocks) == sorted(ERRATA), (sorted(set(ERRATA) - set(blocks)), sorted(set(blocks) - set(ERRATA)))
+    for eid, block in blocks.items():
+        status = re.search(r'<span class="bikeid-status">([^<]+)</span>', block)
+        assert status and status.group(1) in ("confirmed", "dismissed", "not checked"), eid
+        evidence = re.search(r'<p class="bikeid-evidence">(.*?)</p>', block, flags=re.S)
+        assert evidence and len(re.sub(r"<[^>]+>", "", evidence.group(1)).strip()) > len("Evidence:") + 5, eid
+        for line in ("Where:", "Printed:", "Used:"):
+            assert line in block, (eid, line)
+
+
+def test_errata_page_tables_fit_the_page():
+    text = (HTML / "notebooks" / "errata.html").read_text(errors="replace")
+    assert "<table" in text
+    assert _max_table_columns(text) <= 4, "a table on the errata page is wider than 4 columns"
+
+
+def test_perturbator_page_shows_its_errata():
+    from bikeid_core.thesis.errata import ERRATA
+
+    text = (HTML / "notebooks" / "06_perturbators.html").read_text(errors="replace")
+    ids = sorted(e.id for e in ERRATA.values() if e.chapter == "perturbators")
+    assert sorted(_blocks(text)) == ids
+
+
+# ---------------------------------------------------------------- the book without measured data
+
+NODATA = ROOT / "_nb" / "nodata"
+NODATA_HTML = NODATA / "build" / "html"
+_MISSING_TITLE = '<p class="admonition-title">Measured runs missing</p>'
+
+
+def _nodata_manifest() -> dict:
+    manifest = NODATA / "nodata_pages.json"
+    if not manifest.exists() or not NODATA_HTML.is_dir():
+        if os.environ.get("BIKEID_REQUIRE_NODATA", "") == "1":
+            pytest.fail(f"no no-data build in {NODATA}: run `scripts/build_book.py nodata-execute`, then `nodata`")
+        pytest.skip(f"no no-data build in {NODATA} (scripts/build_book.py nodata)")
+    return json.loads(manifest.read_text())
+
+
+def _nodata_pages():
+    html = NODATA_HTML
+    return sorted(p for p in html.rglob("*.html") if "_static" not in p.relative_to(html).parts) if html.is_dir() else []
+
+
+def test_nodata_build_has_every_toc_page():
+    _nodata_manifest()
+    missing = [f for f in _toc_files() if not (NODATA_HTML / f"{f}.html").exists()]
+    assert not missing, f"toc entries without a page in the no-data build: {missing}"
+
+
+def test_nodata_pages_without_raw_myst():
+    manifest = _nodata_manifest()
+    data_pages = set(manifest["executed_without_data"])
+    bad, unconverted = {}, []
+    for page in _nodata_pages():
+        doc = str(page.relative_to(NODATA_HTML).with_suffix(""))
+        hits = _raw_myst(page)
+        if hits and doc in data_pages and not _uses_missing_mechanism(doc):
+            unconverted.append(doc)  # checked by test_nodata_data_pages_show_one_admonition
+        elif hits:
+            bad[doc] = hits[:3]
+    assert not bad, f"unrendered MyST markup in the no-data build: {bad}"
+
+
+def _uses_missing_mechanism(doc: str) -> bool:
+    src = (ROOT / f"{doc}.md").read_text()
+    return "report.missing" in src or "report import missing" in src
+
+
+def _data_page_ids():
+    path = NODATA / "nodata_pages.json"
+    return json.loads(path.read_text())["executed_without_data"] if path.exists() else ["(no no-data build)"]
+
+
+@pytest.mark.parametrize("doc", _data_page_ids())
+def test_nodata_data_pages_show_one_admonition(doc):
+    """Each page that needs measured data says so once, as a real (HTML) admonition."""
+    _nodata_manifest()
+    page = NODATA_HTML / f"{doc}.html"
+    assert page.exists(), f"no page {doc} in the no-data build"
+    text = page.read_text(errors="replace")
+    problems = []
+    if text.count(_MISSING_TITLE) != 1:
+        problems.append(f"{text.count(_MISSING_TITLE)} 'Measured runs missing' admonitions (want 1)")
+    if hits := _raw_myst(page):
+        problems.append(f"raw MyST: {hits[:2]}")
+    if problems and not _uses_missing_mechanism(doc):
+        pytest.xfail(f"{doc} does not use bikeid_core.report.missing yet: {problems}")
+    assert not problems, f"{doc}: {problems}"

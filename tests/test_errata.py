@@ -1,5 +1,6 @@
 """Tests of bikeid_core.thesis.errata: every check runs and gives its expected status."""
 import json
+import re
 
 import pytest
 
@@ -194,3 +195,59 @@ def test_errata_results(chapter_results):
     assert [e["id"] for e in r["errata"]] == list(ERRATA)
     for e in r["errata"]:
         assert set(e) >= {"id", "location", "printed", "used", "confirmed", "evidence"}
+
+
+# ---------------------------------------------------------------- the errata page (bikeid_core.report.errata)
+
+
+def test_every_chapter_with_errata_has_a_place_on_the_page():
+    from bikeid_core.report import errata as page
+
+    chapters = {e.chapter for e in ERRATA.values()}
+    assert chapters <= set(page.grouped_chapters()), sorted(chapters - set(page.grouped_chapters()))
+    assert len(page.grouped_chapters()) == len(set(page.grouped_chapters()))
+
+
+def test_blocks_one_per_record_escaped_and_filtered():
+    from bikeid_core.report import errata as page
+
+    records = errata.for_chapter("perturbators") + errata.for_chapter("conclusions")
+    html = page.blocks(records, "conclusions")
+    ids = re.findall(r'id="erratum-([^"]+)"', html)
+    assert ids == [r["id"] for r in records if r["chapter"] == "conclusions"]
+    assert html.count('class="bikeid-evidence"') == len(ids)
+    assert "<=" not in page.blocks(records)  # printed text such as "2r <= sqrt2 h" is escaped
+    assert "&lt;=" in page.blocks(records)
+    with pytest.raises(ValueError, match="no errata for chapter"):
+        page.blocks(records, "no_such_chapter")
+
+
+def test_number_tables_have_two_columns():
+    from bikeid_core.report import errata as page
+
+    html = page.blocks(errata.for_chapter("perturbators"))
+    for row in re.findall(r"<tr>.*?</tr>", html):
+        assert len(re.findall(r"<t[hd]>", row)) == 2
+
+
+def test_overview_and_missing_note(monkeypatch):
+    from bikeid_core.report import errata as page
+
+    table = check_all(include_data=False)
+    ov = page.overview(table)
+    assert list(ov.columns) == ["confirmed", "dismissed", "not checked"]
+    assert int(ov.to_numpy().sum()) == len(table)
+    assert list(ov.index)[:2] == ["system_description", "fir_identification"]
+    note = page.missing_data_note(table)
+    if (table["status"] == "not checked").any():
+        assert note.count('class="admonition warning"') == 1 and ":::" not in note
+    table.loc[:, "status"] = "confirmed"
+    assert page.missing_data_note(table) == ""
+
+
+def test_perturbator_notebook_builds_no_erratum_dicts():
+    """The registry is the only place an erratum is written: the chapters ask for_chapter()."""
+    for name in ("06_perturbators.md", "errata.md"):
+        src = (config.repo_root() / "notebooks" / name).read_text()
+        assert '"evidence"' not in src and "errata.append" not in src and "errata +=" not in src, name
+    assert 'errata.for_chapter("perturbators")' in (config.repo_root() / "notebooks" / "06_perturbators.md").read_text()

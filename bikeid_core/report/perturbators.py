@@ -357,7 +357,7 @@ def table_6_1_numbers(table: pd.DataFrame, resp: dict, ms: signals.Multisine) ->
         displacement), ``slider_printed_over_rms`` (Table 6-1's slider peak over our rms),
         ``lateral_a1_m`` (amplitude of the lowest line of the lateral displacement, m),
         ``lateral_printed_max_x``, ``swing_max_x`` (rad), ``swing_max_x_deg``,
-        ``slider_max_power`` (W), ``lateral_force_phase_free`` (max |w| / h, N).
+        ``slider_max_power`` (W), ``lateral_force_phase_free`` (``max |w| / h``, N).
     """
     inside = (table["thesis"] >= table["rms (lower bound)"]) & (table["thesis"] <= table["sum |a_k| (upper bound)"])
     rms_u = resp["slider"].bounds()["max_x"][0]
@@ -430,7 +430,7 @@ def crest_table(cr: pt.CrestResult, ms: signals.Multisine) -> pd.DataFrame:
     Returns
     -------
     pandas.DataFrame
-        Rows: max |u|, crest factor of u, max |w|, rms w, reduction; columns ``crested on w``,
+        Rows: ``max |u|``, crest factor of u, ``max |w|``, rms w, reduction; columns ``crested on w``,
         ``crested on u``, ``thesis (section 7-6)``.
     """
     c = printed.CREST_7_6

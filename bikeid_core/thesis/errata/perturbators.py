@@ -16,7 +16,7 @@ from bikeid_core.mechanics import perturbators as pt
 from bikeid_core.mechanics import tmt
 from bikeid_core.report import perturbators as report
 from bikeid_core.thesis import printed
-from bikeid_core.thesis.errata import _inputs
+from bikeid_core.thesis.errata._inputs import _multisine
 from bikeid_core.thesis.errata.registry import Evidence, erratum
 
 _T61 = printed.TABLE_6_1
@@ -26,7 +26,7 @@ _CREST = printed.CREST_7_6
 
 def _response(name: str) -> pt.PerturbatorResponse:
     """Response of one of the thesis's examples to the book's multisine."""
-    ms = _inputs._multisine()
+    ms = _multisine()
     return pt.perturbator_response(tmt.design(name), printed.PERTURBATOR_EXAMPLES[name], ms.w, ms.fs)
 
 
@@ -35,7 +35,7 @@ def _response(name: str) -> pt.PerturbatorResponse:
 def _eq_6_3():
     lat = _response("lateral")
     h = printed.PERTURBATOR_EXAMPLES["lateral"]["h"]
-    w_max = float(np.abs(_inputs._multisine().w).max())
+    w_max = float(np.abs(_multisine().w).max())
     k22 = tmt.design("lateral").K[1, 1]
     exact = abs(lat.max_force - w_max / h) < 1e-6 * w_max / h
     return Evidence(exact and k22 == 0,
@@ -179,7 +179,7 @@ def _slider_deviation():
          used=f"section 6-2-2; from +-{_CREST['printed_after']:.2f} m to +-{_CREST['printed_before']:.2f} m "
               f"(a reduction of about {100 * _CREST['reduction']:.0f} %)")
 def _crest_displacement():
-    cr = pt.crest_on_displacement(_inputs._multisine(), tmt.sliding_mass_perturbator(),
+    cr = pt.crest_on_displacement(_multisine(), tmt.sliding_mass_perturbator(),
                                   printed.PERTURBATOR_EXAMPLES["slider"], n_starts=4, seed=7)
     return Evidence(cr.max_x_x_crested < cr.max_x_w_crested,
                     f"cresting on u lowers the peak: {cr.max_x_w_crested:.3f} m -> {cr.max_x_x_crested:.3f} m "

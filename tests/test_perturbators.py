@@ -251,3 +251,32 @@ def test_printed_values_only_in_printed_py():
         if hits:
             offenders[str(p.relative_to(root))] = sorted(set(hits))
     assert not offenders, f"printed values of chapter 6 typed outside thesis/printed.py: {offenders}"
+
+
+# ---------------------------------------------------------------- report layer (bikeid_core.report.perturbators)
+
+
+def test_report_tables_and_results(ms):
+    from bikeid_core.report import perturbators as report
+
+    assert report.matrices_vs_printed()["derived == printed"].all()
+    with pytest.raises(ValueError, match="no printed matrices"):
+        report.printed_matrices("rope")
+    coef = report.example_coefficients()
+    assert report.passive_table(coef).loc[("slider", "m11 [kg m^2]"), "difference"] == pytest.approx(0, abs=1e-12)
+    k = report.swing_k11_numbers(coef)
+    assert k["k11_swing_excess_pct"] == pytest.approx(100 * (abs(k["k11_swing"]) / abs(k["k11_swing_printed"]) - 1))
+    resp = report.example_responses(ms)
+    t61 = report.table_6_1(resp)
+    assert t61.shape == (12, 5)  # 3 designs x 4 quantities; five columns beside the (design, quantity) index
+    nums = report.table_6_1_numbers(t61, resp, ms)
+    assert nums["t61_inside"] == nums["t61_brackets"] == 9
+    assert nums["lateral_force_phase_free"] == pytest.approx(resp["lateral"].max_force, rel=1e-9)
+    scores = pt.weighted_scores(printed.TABLE_6_2_WEIGHTS, printed.TABLE_6_2_RATINGS)
+    assert report.table_6_2_numbers(scores, report.table_6_2(scores))["t62_best"] == "slider"
+    zm = pt.zero_gain_map(n=51)
+    cr = pt.crest_on_displacement(ms, mechanics.sliding_mass_perturbator(), EX["slider"], n_starts=1)
+    out = report.chapter_results(coef, resp, zm, scores, cr, ms, [])
+    assert set(out) >= {"swing", "slider", "lateral", "rope", "zero_gain_min_hz", "scores", "crest_on_u", "errata"}
+    assert out["lateral"]["m11"] == 0.0 and out["thesis_scores"] == printed.TABLE_6_2_SCORES
+    assert report.crest_table(cr, ms).loc["max |u| reduction [%]", "crested on u"] == pytest.approx(100 * cr.reduction)

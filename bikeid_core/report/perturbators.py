@@ -323,8 +323,8 @@ def table_6_1(resp: dict) -> pd.DataFrame:
     Returns
     -------
     pandas.DataFrame
-        Index ``(design, quantity)``; columns ``ours, thesis, ours / thesis, rms (lower bound),
-        sum |a_k| (upper bound)`` (the bracket is NaN for the power).
+        Index ``(design, quantity)``; columns ``ours, thesis, ours / thesis, lower: rms,
+        upper: sum |a_k|`` (the phase-independent bracket; NaN for the power).
     """
     rows = []
     for name, res in resp.items():
@@ -333,7 +333,7 @@ def table_6_1(resp: dict) -> pd.DataFrame:
             ref = printed.TABLE_6_1[name][key]
             lo, hi = bounds.get(key, (np.nan, np.nan))
             rows.append({"design": name, "quantity": f"{key} [{unit}]", "ours": val, "thesis": ref,
-                         "ours / thesis": val / ref, "rms (lower bound)": lo, "sum |a_k| (upper bound)": hi})
+                         "ours / thesis": val / ref, "lower: rms": lo, "upper: sum |a_k|": hi})
     return pd.DataFrame(rows).set_index(["design", "quantity"])
 
 
@@ -359,11 +359,11 @@ def table_6_1_numbers(table: pd.DataFrame, resp: dict, ms: signals.Multisine) ->
         ``lateral_printed_max_x``, ``swing_max_x`` (rad), ``swing_max_x_deg``,
         ``slider_max_power`` (W), ``lateral_force_phase_free`` (``max |w| / h``, N).
     """
-    inside = (table["thesis"] >= table["rms (lower bound)"]) & (table["thesis"] <= table["sum |a_k| (upper bound)"])
+    inside = (table["thesis"] >= table["lower: rms"]) & (table["thesis"] <= table["upper: sum |a_k|"])
     rms_u = resp["slider"].bounds()["max_x"][0]
     x_lat = resp["lateral"].x
     a1 = 2 * np.abs(np.fft.rfft(x_lat)[ms.lines[0]]) / ms.N
-    return {"t61_inside": int(inside.sum()), "t61_brackets": int(table["rms (lower bound)"].notna().sum()),
+    return {"t61_inside": int(inside.sum()), "t61_brackets": int(table["lower: rms"].notna().sum()),
             "t61_ratio_min": float(table["ours / thesis"].min()), "t61_ratio_max": float(table["ours / thesis"].max()),
             "slider_crest_u": resp["slider"].max_x / rms_u,
             "slider_printed_over_rms": printed.TABLE_6_1["slider"]["max_x"] / rms_u,

@@ -5,7 +5,7 @@ import re
 import pytest
 
 from bikeid_core import config
-from bikeid_core.data import runs as data
+from bikeid_core.data.registry import available_runs
 from bikeid_core.thesis import errata
 from bikeid_core.thesis.errata import ERRATA, Evidence, check, check_all, erratum
 
@@ -86,7 +86,7 @@ CHAPTERS = ["system_description", "experimental_data", "fir_identification", "pa
 
 
 def _have_105():
-    return 105 in data.available_runs()
+    return 105 in available_runs()
 
 
 def test_expected_covers_registry():

@@ -8,24 +8,25 @@ with ``y = [phi, delta]``. The closed loop ``G`` (eq 2-34) maps ``w`` to
 ``[phi, delta, T_delta_u]``.
 
 The closed loop is built as a *state-space interconnection* (never by
-multiplying transfer-function polynomials). Its state is::
+multiplying transfer-function polynomials), by :mod:`bikeid_core.models.statespace`
+(the one implementation, shared with the output-error fit). Its state is::
 
     x = [phi_dot, delta_dot, phi, delta,     # bicycle (eq 2-7)
-         int phi, int delta,                 # rider integrators (only if k_phi_i / k_delta_i != 0)
-         x_pade...,                          # Padé delay states (delay == "pade")
+         xi,                                 # int (k_phi_i phi + k_delta_i delta) dt (if an
+                                             # integral gain is non-zero)
          T_delta_u, T_delta_u_dot,           # neuromuscular lag G_nm (eq 2-17)
+         x_pade...,                          # Padé delay states (delay == "pade")
          r[k-1], ..., r[k-d]]                # delay line (discrete, delay == "exact" only)
 
 The second-derivative feedback (``k_phi_dd``, ``k_delta_dd``) uses the bicycle
 state derivative ``A x + B f``; this is free of algebraic loops because G_nm is
-strictly proper. An integrator whose gain is zero would add an uncontrollable
-pole at 0 and is left out, so the state dimension is 6 + (number of non-zero
-integral gains) + (Padé order) (+ d delay samples); Table 4-2 of the thesis
-has 7 states.
+strictly proper. An integrator whose gains are zero would add an uncontrollable
+pole at 0 and is left out, so the state dimension is 6 + (1 with integral action)
++ (Padé order) (+ d delay samples); Table 4-2 of the thesis has 7 states.
 
-For fitting, :func:`closed_loop_matrices` returns plain numpy matrices and
-:func:`simulate_matrices` filters a force history with them (impulse response
-by repeated squaring, then FFT convolution; no Python loop over samples).
+:func:`simulate_matrices` filters a force history through discrete matrices
+(impulse response by repeated squaring, then FFT convolution; no Python loop over
+samples); an unstable system raises :class:`UnstableLoopError` with its growth rate.
 
 References
 ----------
@@ -35,13 +36,16 @@ Skogestad & Postlethwaite (2005).
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
 from bikeid_core.thesis import printed
 
-from bikeid_core.models.rider import TABLE_4_1_TAU0, RiderModel, neuromuscular_matrices, pade_matrices
+from bikeid_core.models import statespace
+from bikeid_core.models.rider import TABLE_4_1_TAU0, RiderModel, pade_matrices
+from bikeid_core.models.statespace import UnstableLoopError
 from bikeid_core.models.whipple import WhippleModel
 
 __all__ = [
@@ -58,18 +62,21 @@ __all__ = [
     "simulate",
     "simulate_matrices",
     "impulse_response",
-    "zoh",
+    "UnstableLoopError",
+    "UnstableSimulationWarning",
     "match_poles",
     "TABLE_4_2",
-    "table_4_1_candidates",
-    "fit_zeta",
-    "zeta_comparison",
-    "table_4_2_comparison",
-    "table_4_2_error_sources",
-    "delay_stability",
     "SimulatedPulseRun",
     "simulated_pulse_run",
 ]
+
+class UnstableSimulationWarning(RuntimeWarning):
+    """A simulated system is not asymptotically stable; ``growth_rate`` per sample (ln|z|max)."""
+
+    def __init__(self, message: str, growth_rate: float):
+        super().__init__(message)
+        self.growth_rate = float(growth_rate)
+
 
 #: Rider torque to generalized force map (eq 2-14): the rider only steers.
 H_FU = np.array([0.0, 1.0])
@@ -121,7 +128,7 @@ def generalized_plant(bike: WhippleModel, v: float, H_fw):
 def closed_loop_matrices(bike: WhippleModel, v: float, rider: RiderModel, H_fw, fs: float | None = None):
     """Plain numpy (A, B, C, D) of the closed loop G (eq 2-34).
 
-    The low-overhead path for fitting: no ``control`` objects are created.
+    Plain numpy, no ``control`` objects (see :mod:`bikeid_core.models.statespace`).
 
     Parameters
     ----------
@@ -172,47 +179,21 @@ def closed_loop_matrices(bike: WhippleModel, v: float, rider: RiderModel, H_fw, 
     """
     bike, v, H_fw = _check_common(bike, v, H_fw)
     rider = _check_rider(rider)
+    ol = statespace.open_loop(bike.A(v), bike.B(), H_fw, rider.gains.as_array(), rider.omega_c, rider.zeta)
     if fs is None:
         if rider.delay == "exact":
             raise ValueError(
                 "rider.delay='exact' has no finite continuous-time state space: pass fs (Hz) "
                 "for a discrete model, or use delay='pade'")
-        A, B, C, D, _, _ = _assemble(bike, v, rider, H_fw, external_delay=False)
-        return A, B, C, D
+        return statespace.closed_loop_continuous(ol, rider.delay, rider.tau_d, rider.pade_order)
     fs = _check_fs(fs)
-    T = 1.0 / fs
-    if rider.delay != "exact":
-        A, B, C, D, _, _ = _assemble(bike, v, rider, H_fw, external_delay=False)
-        Ad, Bd = zoh(A, B, T)
+    d = int(round(rider.tau_d * fs)) if rider.delay == "exact" else 0
+    if d == 0:  # no whole-sample delay: the continuous loop, exactly discretised
+        A, B, C, D = statespace.closed_loop_continuous(ol, "none" if rider.delay == "exact" else rider.delay,
+                                                       rider.tau_d, rider.pade_order)
+        Ad, Bd, _ = statespace.discretise(A, B, 1.0 / fs, "zoh")
         return Ad, Bd, C, D
-    d = int(round(rider.tau_d * fs))
-    if d == 0:  # no whole-sample delay: the undelayed loop, exactly discretised
-        A, B, C, D, _, _ = _assemble(bike, v, rider, H_fw, external_delay=False)
-        Ad, Bd = zoh(A, B, T)
-        return Ad, Bd, C, D
-    A, B, C, D, Cr, Dr = _assemble(bike, v, rider, H_fw, external_delay=True)
-    n = A.shape[0]
-    Ad, Bw = zoh(A, B[:, :1], T)
-    _, G0, G1 = _foh(A, B[:, 1:], T)
-    # delay line z_j[k] = r[k - j], j = 1..d; G_nm input r_d interpolated linearly
-    # from r[k - d] = z_d[k] to r[k + 1 - d] (= z_{d-1}[k], or r[k] for d = 1)
-    N = n + d
-    Aa = np.zeros((N, N))
-    Ba = np.zeros((N, 1))
-    Aa[:n, :n] = Ad
-    Ba[:n] = Bw
-    Aa[:n, N - 1:N] += G0 - G1  # u_k = z_d
-    if d == 1:
-        Aa[:n, :n] += G1 @ Cr  # u_{k+1} = r[k] = Cr x + Dr w
-        Ba[:n] += G1 @ Dr
-    else:
-        Aa[:n, N - 2:N - 1] += G1  # u_{k+1} = z_{d-1}
-    Aa[n:n + 1, :n] = Cr
-    Ba[n] = Dr[0, 0]
-    for j in range(1, d):
-        Aa[n + j, n + j - 1] = 1.0
-    Ca = np.hstack([C, np.zeros((C.shape[0], d))])
-    return Aa, Ba, Ca, D
+    return statespace.exact_delay_rider_signal(ol, fs, d)
 
 
 def closed_loop_state_names(rider: RiderModel, fs: float | None = None) -> list[str]:
@@ -233,17 +214,17 @@ def closed_loop_state_names(rider: RiderModel, fs: float | None = None) -> list[
     --------
     >>> from bikeid_core.models.rider import RiderGains, RiderModel
     >>> closed_loop_state_names(RiderModel(RiderGains(k_delta_i=1.0)))
-    ['phi_dot', 'delta_dot', 'phi', 'delta', 'int_delta', 'T_delta_u', 'T_delta_u_dot']
+    ['phi_dot', 'delta_dot', 'phi', 'delta', 'xi', 'T_delta_u', 'T_delta_u_dot']
+
+    ``xi`` is the rider's integral state ``int (k_phi_i phi + k_delta_i delta) dt`` (N m).
     """
     rider = _check_rider(rider)
     names = ["phi_dot", "delta_dot", "phi", "delta"]
-    if rider.gains.k_phi_i != 0.0:
-        names.append("int_phi")
-    if rider.gains.k_delta_i != 0.0:
-        names.append("int_delta")
+    if rider.gains.k_phi_i != 0.0 or rider.gains.k_delta_i != 0.0:
+        names.append("xi")
+    names += ["T_delta_u", "T_delta_u_dot"]
     if rider.delay == "pade":
         names += [f"pade_{j}" for j in range(pade_matrices(rider.tau_d, rider.pade_order)[0].shape[0])]
-    names += ["T_delta_u", "T_delta_u_dot"]
     if rider.delay == "exact" and fs is not None:
         names += [f"r_delay_{j + 1}" for j in range(int(round(rider.tau_d * _check_fs(fs))))]
     return names
@@ -404,39 +385,6 @@ def closed_loop_frequency_response(bike: WhippleModel, v: float, rider: RiderMod
     return np.column_stack([y, u])
 
 
-def zoh(A, B, T: float):
-    """Zero-order-hold discretisation: (Ad, Bd) = (e^{AT}, int_0^T e^{At} dt B).
-
-    Parameters
-    ----------
-    A : ndarray, shape (n, n)
-    B : ndarray, shape (n, m)
-    T : float
-        Sample time (s), > 0.
-
-    Returns
-    -------
-    Ad : ndarray, shape (n, n)
-    Bd : ndarray, shape (n, m)
-
-    Examples
-    --------
-    >>> Ad, Bd = zoh(np.array([[-1.0]]), np.array([[1.0]]), 0.1)
-    >>> round(float(Ad[0, 0]), 6), round(float(Bd[0, 0]), 6)
-    (0.904837, 0.095163)
-    """
-    from scipy.linalg import expm
-
-    A = np.asarray(A, dtype=float)
-    B = np.asarray(B, dtype=float)
-    n, m = A.shape[0], B.shape[1]
-    Maug = np.zeros((n + m, n + m))
-    Maug[:n, :n] = A * T
-    Maug[:n, n:] = B * T
-    E = expm(Maug)
-    return E[:n, :n], E[:n, n:]
-
-
 def simulate(sys, w, fs: float) -> np.ndarray:
     """Response of a closed loop to a force history, zero initial state.
 
@@ -462,7 +410,7 @@ def simulate(sys, w, fs: float) -> np.ndarray:
     >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
     >>> from bikeid_core.models.rider import RiderGains, RiderModel
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
-    >>> G = closed_loop(bike, 5.0, RiderModel(RiderGains(k_phi_p=50.0, k_phi_d=40.0)), H_FW_THESIS)
+    >>> G = closed_loop(bike, 5.0, RiderModel(RiderGains()), H_FW_THESIS)   # self-stable at 5 m/s
     >>> simulate(G, np.zeros(100), 200.0).shape
     (100, 3)
     """
@@ -477,7 +425,7 @@ def simulate(sys, w, fs: float) -> np.ndarray:
         if dt is None or dt is True:
             raise ValueError("sys.dt must be 0 (continuous) or 1/fs (discrete)")
         if dt == 0:
-            Ad, Bd = zoh(A, B, 1.0 / fs)
+            Ad, Bd, _ = statespace.discretise(A, B, 1.0 / fs, "zoh")
             Cd, Dd = C, D
         else:
             if not math.isclose(float(dt), 1.0 / fs, rel_tol=1e-9):
@@ -507,6 +455,20 @@ def simulate_matrices(Ad, Bd, Cd, Dd, w) -> np.ndarray:
     ndarray, shape (n, p)
         ``y[k] = Cd x[k] + Dd w[k]`` with ``x[k+1] = Ad x[k] + Bd w[k]``, ``x[0] = 0``.
 
+    Warns
+    -----
+    UnstableSimulationWarning
+        When ``Ad`` has an eigenvalue on or outside the unit circle (growth rate per
+        sample in ``.growth_rate``); the growing response is returned as computed.
+
+    Raises
+    ------
+    UnstableLoopError
+        When the response overflows (a strongly unstable system or absurd gains): it is
+        never reported as zeros.
+    ValueError
+        For inconsistent shapes or a non-finite ``w``.
+
     Examples
     --------
     >>> y = simulate_matrices(np.array([[0.5]]), np.array([[1.0]]), np.array([[1.0]]),
@@ -534,7 +496,20 @@ def simulate_matrices(Ad, Bd, Cd, Dd, w) -> np.ndarray:
     n = w.shape[0]
     if n == 0:
         return np.zeros((0, p))
-    h = _markov(Ad, Bd, Cd, n)  # (p, m, n), h[..., k] = C A^(k-1) B for k >= 1, h[..., 0] = 0
+    if not (np.all(np.isfinite(Ad)) and np.all(np.isfinite(Bd)) and np.all(np.isfinite(Cd))):
+        raise UnstableLoopError("the system matrices are not finite (the discretisation overflowed): "
+                                "no response to report", float("inf"))
+    rho = float(np.abs(np.linalg.eigvals(Ad)).max()) if N else 0.0
+    growth = float(np.log(rho)) if rho > 0 else float("-inf")
+    with np.errstate(over="ignore", invalid="ignore"):
+        h = _markov(Ad, Bd, Cd, n)  # (p, m, n), h[..., k] = C A^(k-1) B for k >= 1, h[..., 0] = 0
+    if not np.all(np.isfinite(h)):
+        raise UnstableLoopError(f"the response overflowed: the system grows by {growth:.3g} per sample "
+                                f"(spectral radius {rho:.6g}) over {n} samples", growth)
+    if rho >= 1.0:
+        warnings.warn(UnstableSimulationWarning(
+            f"simulating a system that is not asymptotically stable (spectral radius {rho:.6g}, "
+            f"growth {growth:.3g} per sample): the response grows with time", growth), stacklevel=2)
     # drop the decayed tail of the impulse response (below 1e-15 of its peak)
     mag = np.abs(h).max(axis=(0, 1))
     peak = mag.max() if n else 0.0
@@ -546,8 +521,10 @@ def simulate_matrices(Ad, Bd, Cd, Dd, w) -> np.ndarray:
     nfft = next_fast_len(n + L - 1, real=True)
     W = rfft(w.T, nfft, axis=-1)  # (m, F)
     Hf = rfft(h, nfft, axis=-1)  # (p, m, F)
-    y = irfft(np.einsum("pmf,mf->pf", Hf, W), nfft, axis=-1)[:, :n].T
-    return y + w @ Dd.T
+    y = irfft(np.einsum("pmf,mf->pf", Hf, W), nfft, axis=-1)[:, :n].T + w @ Dd.T
+    if not np.all(np.isfinite(y)):
+        raise UnstableLoopError(f"the response overflowed (growth {growth:.3g} per sample)", growth)
+    return y
 
 
 def impulse_response(sys, fs: float, duration: float) -> tuple[np.ndarray, np.ndarray]:
@@ -628,345 +605,6 @@ def match_poles(computed, reference) -> tuple[np.ndarray, np.ndarray]:
     matched = np.empty(ref.size, dtype=complex)
     matched[rows] = comp[cols]
     return matched, np.abs(matched - ref) / np.abs(ref)
-
-
-def table_4_1_candidates(bike: WhippleModel, zetas: dict, table: dict | None = None,
-                         reference: dict | None = None, H_fw=H_FW_THESIS):
-    """Closed-loop poles of every Table 4-1 row, scored against Table 4-2, per damping ratio.
-
-    Identifies which rows of thesis Table 4-1 (tau_d = 0) produced the eigenvalues of
-    Table 4-2, and with which damping ratio of the neuromuscular lag (eq 2-17).
-
-    Parameters
-    ----------
-    bike : WhippleModel
-        Bicycle (e.g. from run 105's parameters, or :func:`bikeid_core.models.whipple.thesis_model`).
-    zetas : dict of str to float
-        Damping ratios to try, by label (e.g. ``{"1/sqrt(2)": 0.7071}``).
-    table : dict, optional
-        Gains by speed (m/s, as str): list of ``(gains (8,), VAF %)``; default
-        :data:`bikeid_core.models.rider.TABLE_4_1_TAU0`.
-    reference : dict, optional
-        Reference poles by speed, shape (7,) complex (1/s); default :data:`TABLE_4_2`.
-    H_fw : array_like, shape (2,)
-        Force map (m), default :data:`H_FW_THESIS` (eq 3-1).
-
-    Returns
-    -------
-    pandas.DataFrame
-        Index ``(v (m/s), Table 4-1 row)`` (rows numbered from 1 within each speed);
-        columns ``VAF (%)`` and, per zeta label, ``n, zeta=<label>`` (number of poles),
-        ``max rel. error, zeta=<label>`` (largest ``|p - p_ref| / |p_ref|`` after
-        :func:`match_poles`; NaN with fewer than 7 poles) and ``stable, zeta=<label>``.
-
-    References
-    ----------
-    de Lange (2011), Tables 4-1 and 4-2, eq 2-17.
-
-    Examples
-    --------
-    >>> from bikeid_core.models.whipple import thesis_model
-    >>> t = table_4_1_candidates(thesis_model(), {"1/sqrt(2)": 2 ** -0.5},
-    ...                          table={"3.2": TABLE_4_1_TAU0["3.2"][4:5]})
-    >>> bool(t["max rel. error, zeta=1/sqrt(2)"].iloc[0] < 0.1)
-    True
-    """
-    import pandas as pd
-
-    table = TABLE_4_1_TAU0 if table is None else table
-    reference = TABLE_4_2 if reference is None else reference
-    rows = []
-    for speed, candidates in table.items():
-        for i, (gains, vaf) in enumerate(candidates):
-            row = {"v (m/s)": speed, "Table 4-1 row": i + 1, "VAF (%)": vaf}
-            for label, zeta in zetas.items():
-                p = _poles(bike, speed, gains, zeta, H_fw)
-                row[f"n, zeta={label}"] = p.size
-                row[f"max rel. error, zeta={label}"] = (match_poles(p, reference[speed])[1].max()
-                                                        if p.size >= 7 else np.nan)
-                row[f"stable, zeta={label}"] = bool(p.real.max() < 0)
-            rows.append(row)
-    return pd.DataFrame(rows).set_index(["v (m/s)", "Table 4-1 row"])
-
-
-def fit_zeta(bike: WhippleModel, gains: dict, reference: dict | None = None,
-             bounds=(0.3, 1.6), H_fw=H_FW_THESIS) -> float:
-    """Damping ratio of G_nm that best reproduces Table 4-2 (least squares).
-
-    Minimises the sum over the speeds of the squared relative pole errors
-    ``|p - p_ref| / |p_ref|`` (after :func:`match_poles`) with a bounded scalar search.
-
-    Parameters
-    ----------
-    bike : WhippleModel
-        Bicycle.
-    gains : dict of str to RiderGains
-        The selected rider gains by speed (m/s, as str).
-    reference : dict, optional
-        Reference poles by speed (1/s); default :data:`TABLE_4_2`.
-    bounds : tuple of float, default (0.3, 1.6)
-        Search interval of zeta (dimensionless).
-    H_fw : array_like, shape (2,)
-        Force map (m).
-
-    Returns
-    -------
-    float
-        Least-squares zeta (tolerance 1e-6).
-
-    References
-    ----------
-    de Lange (2011), eq 2-17 and Table 4-2.
-
-    Examples
-    --------
-    >>> from bikeid_core.models.rider import RiderGains
-    >>> from bikeid_core.models.whipple import thesis_model
-    >>> g = {"3.2": RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])}
-    >>> 0.5 < fit_zeta(thesis_model(), g, {"3.2": TABLE_4_2["3.2"]}) < 1.0
-    True
-    """
-    from scipy.optimize import minimize_scalar
-
-    reference = TABLE_4_2 if reference is None else reference
-
-    def total_error(zeta):
-        return sum(np.sum(match_poles(_poles(bike, s, g.as_array(), zeta, H_fw), reference[s])[1] ** 2)
-                   for s, g in gains.items())
-
-    return float(minimize_scalar(total_error, bounds=bounds, method="bounded",
-                                 options={"xatol": 1e-6}).x)
-
-
-def zeta_comparison(bike: WhippleModel, gains: dict, zetas: dict, reference: dict | None = None,
-                    H_fw=H_FW_THESIS):
-    """Largest relative Table 4-2 pole error per speed, for several damping ratios.
-
-    Parameters
-    ----------
-    bike : WhippleModel
-        Bicycle.
-    gains : dict of str to RiderGains
-        Selected gains by speed (m/s, as str).
-    zetas : dict of str to float
-        Damping ratios by label.
-    reference : dict, optional
-        Reference poles by speed (1/s); default :data:`TABLE_4_2`.
-    H_fw : array_like, shape (2,)
-        Force map (m).
-
-    Returns
-    -------
-    pandas.DataFrame
-        Index: the zeta labels; columns ``zeta``, ``max rel. error at <v> m/s`` per speed
-        and ``all three loops stable``.
-
-    References
-    ----------
-    de Lange (2011), eq 2-17 and Table 4-2.
-
-    Examples
-    --------
-    >>> from bikeid_core.models.rider import RiderGains
-    >>> from bikeid_core.models.whipple import thesis_model
-    >>> g = {"3.2": RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])}
-    >>> zeta_comparison(thesis_model(), g, {"1": 1.0}).shape
-    (1, 3)
-    """
-    import pandas as pd
-
-    reference = TABLE_4_2 if reference is None else reference
-    return pd.DataFrame({
-        "zeta": list(zetas.values()),
-        **{f"max rel. error at {s} m/s": [match_poles(_poles(bike, s, gains[s].as_array(), z, H_fw),
-                                                      reference[s])[1].max()
-                                          for z in zetas.values()] for s in gains},
-        "all three loops stable": [all(_poles(bike, s, g.as_array(), z, H_fw).real.max() < 0
-                                       for s, g in gains.items()) for z in zetas.values()],
-    }, index=list(zetas))
-
-
-def table_4_2_comparison(bike: WhippleModel, gains: dict, zeta: float, reference: dict | None = None,
-                         H_fw=H_FW_THESIS):
-    """Our closed-loop eigenvalues next to thesis Table 4-2.
-
-    Parameters
-    ----------
-    bike : WhippleModel
-        Bicycle.
-    gains : dict of str to RiderGains
-        Selected gains by speed (m/s, as str), tau_d = 0.
-    zeta : float
-        Damping ratio of G_nm (eq 2-17).
-    reference : dict, optional
-        Reference poles by speed (1/s); default :data:`TABLE_4_2`.
-    H_fw : array_like, shape (2,)
-        Force map (m).
-
-    Returns
-    -------
-    table : pandas.DataFrame
-        Index ``v (m/s)``; one row per reference pole: ``Table 4-2`` and ``ours`` (text,
-        2 decimals), ``|difference|`` (1/s) and ``relative``.
-    poles : dict of str to ndarray, complex
-        All closed-loop poles per speed (1/s), unmatched.
-
-    References
-    ----------
-    de Lange (2011), Table 4-2.
-
-    Examples
-    --------
-    >>> from bikeid_core.models.rider import RiderGains
-    >>> from bikeid_core.models.whipple import thesis_model
-    >>> g = {"3.2": RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])}
-    >>> t, p = table_4_2_comparison(thesis_model(), g, 2 ** -0.5)
-    >>> len(t), p["3.2"].size
-    (7, 7)
-    """
-    import pandas as pd
-
-    reference = TABLE_4_2 if reference is None else reference
-    poles = {s: _poles(bike, s, g.as_array(), zeta, H_fw) for s, g in gains.items()}
-    rows = []
-    for s, p in poles.items():
-        matched, rel = match_poles(p, reference[s])
-        for ref, ours, e in zip(reference[s], matched, rel):
-            rows.append({"v (m/s)": s, "Table 4-2": f"{ref.real:.2f} {ref.imag:+.2f}i",
-                         "ours": f"{ours.real:.2f} {ours.imag:+.2f}i", "|difference|": abs(ours - ref),
-                         "relative": e})
-    return pd.DataFrame(rows).set_index("v (m/s)"), poles
-
-
-def table_4_2_error_sources(bike: WhippleModel, gains: dict, poles: dict, bike_printed: WhippleModel,
-                            n_draws: int = 100, half_width: float = 0.005, seed: int = 20111,
-                            reference: dict | None = None, H_fw=H_FW_THESIS):
-    """How far gain rounding and the printed matrices move the Table 4-2 poles.
-
-    Every non-zero gain is perturbed uniformly by up to ``±half_width`` (the rounding of
-    the published gains to two decimals), ``n_draws`` times per speed from one
-    ``numpy.random.default_rng(seed)`` stream (speeds in the order of ``gains``).
-
-    Parameters
-    ----------
-    bike : WhippleModel
-        Bicycle used for ``poles``.
-    gains : dict of str to RiderGains
-        Selected gains by speed (m/s, as str).
-    poles : dict of str to ndarray
-        Our closed-loop poles per speed (as from :func:`table_4_2_comparison`).
-    bike_printed : WhippleModel
-        Bicycle from the printed matrices (:func:`bikeid_core.models.whipple.thesis_model`).
-    n_draws : int, default 100
-        Perturbed gain sets per speed.
-    half_width : float, default 0.005
-        Largest gain perturbation (gain units).
-    seed : int, default 20111
-        Seed of the random stream.
-    reference : dict, optional
-        Reference poles by speed (1/s); default :data:`TABLE_4_2`.
-    H_fw : array_like, shape (2,)
-        Force map (m).
-
-    Returns
-    -------
-    pandas.DataFrame
-        Index ``v (m/s)``; columns ``max |ours - Table 4-2| (1/s)``, ``max shift from gain
-        rounding (1/s)`` and ``max shift with printed matrices (1/s)``.
-
-    Examples
-    --------
-    >>> from bikeid_core.models.rider import RiderGains
-    >>> from bikeid_core.models.whipple import thesis_model
-    >>> g = {"3.2": RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])}
-    >>> _, p = table_4_2_comparison(thesis_model(), g, 2 ** -0.5)
-    >>> t = table_4_2_error_sources(thesis_model(), g, p, thesis_model(), n_draws=3)
-    >>> bool(t.iloc[0, 2] < 1e-9)  # same bicycle: no shift
-    True
-    """
-    import pandas as pd
-
-    from bikeid_core.models.rider import RiderGains
-
-    reference = TABLE_4_2 if reference is None else reference
-    if int(n_draws) < 1:
-        raise ValueError(f"n_draws must be >= 1, got {n_draws}")
-    rng = np.random.default_rng(seed)
-    rows = []
-    for s, g in gains.items():
-        ours = match_poles(poles[s], reference[s])[0]
-        shifts = []
-        for _ in range(n_draws):
-            a = g.as_array()
-            a = a + np.where(a != 0, rng.uniform(-half_width, half_width, a.size), 0.0)
-            p = closed_loop_poles(bike, float(s), RiderModel(RiderGains.from_array(a)), H_fw)
-            shifts.append(np.abs(match_poles(p, reference[s])[0] - ours).max())
-        p_printed = closed_loop_poles(bike_printed, float(s), RiderModel(g), H_fw)
-        rows.append({"v (m/s)": s,
-                     "max |ours - Table 4-2| (1/s)": np.abs(ours - reference[s]).max(),
-                     "max shift from gain rounding (1/s)": max(shifts),
-                     "max shift with printed matrices (1/s)":
-                         np.abs(match_poles(p_printed, reference[s])[0] - ours).max()})
-    return pd.DataFrame(rows).set_index("v (m/s)")
-
-
-def delay_stability(bike: WhippleModel, gains: dict, taus, fs_exact: float = 1000.0, H_fw=H_FW_THESIS):
-    """Largest real part of the closed-loop poles for three delay models.
-
-    For each speed and delay ``tau_d``: Padé order 2 and 6 (eq 4-42, continuous poles)
-    and an exact delay of ``round(tau_d * fs_exact)`` samples in the discrete loop,
-    converted to a continuous growth rate ``fs_exact * ln(max |z|)``.
-
-    Parameters
-    ----------
-    bike : WhippleModel
-        Bicycle.
-    gains : dict of str to RiderGains
-        Gains by speed (m/s, as str).
-    taus : sequence of float
-        Delays (s), > 0.
-    fs_exact : float, default 1000.0
-        Sample rate of the exact-delay loop (Hz).
-    H_fw : array_like, shape (2,)
-        Force map (m).
-
-    Returns
-    -------
-    pandas.DataFrame
-        Index ``(v (m/s), tau_d (s))``; columns ``max Re, Padé 2 (1/s)``,
-        ``max Re, Padé 6 (1/s)``, ``max Re, exact at <f> kHz (1/s)`` and ``delay samples
-        at <f> kHz`` (``<f>`` = ``fs_exact / 1000``, e.g. ``1``).
-
-    References
-    ----------
-    de Lange (2011), section 4-2-2, eq 4-42.
-
-    Examples
-    --------
-    >>> from bikeid_core.models.rider import RiderGains
-    >>> from bikeid_core.models.whipple import thesis_model
-    >>> g = {"3.2": RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])}
-    >>> t = delay_stability(thesis_model(), g, [1e-6])
-    >>> bool(t.iloc[0, 0] < 0)
-    True
-    """
-    import pandas as pd
-
-    fs_exact = _check_fs(fs_exact)
-    khz = f"{fs_exact / 1000.0:g} kHz"
-    rows = []
-    for s, g in gains.items():
-        for tau in taus:
-            p2 = closed_loop_poles(bike, float(s), RiderModel(g, tau_d=tau, delay="pade", pade_order=2), H_fw)
-            p6 = closed_loop_poles(bike, float(s), RiderModel(g, tau_d=tau, delay="pade", pade_order=6), H_fw)
-            Ad = closed_loop_matrices(bike, float(s), RiderModel(g, tau_d=tau, delay="exact"), H_fw,
-                                      fs=fs_exact)[0]
-            rho = np.abs(np.linalg.eigvals(Ad)).max()
-            rows.append({"v (m/s)": s, "tau_d (s)": tau, "max Re, Padé 2 (1/s)": p2.real.max(),
-                         "max Re, Padé 6 (1/s)": p6.real.max(),
-                         f"max Re, exact at {khz} (1/s)": fs_exact * np.log(rho),
-                         f"delay samples at {khz}": int(round(tau * fs_exact))})
-    return pd.DataFrame(rows).set_index(["v (m/s)", "tau_d (s)"])
 
 
 @dataclass(frozen=True)
@@ -1076,87 +714,6 @@ def simulated_pulse_run(G, fs: float = 200.0, n: int = 12000, seed: int = 201102
 
 
 # --------------------------------------------------------------------- private
-def _assemble(bike, v, rider, H_fw, external_delay):
-    """Continuous interconnection; returns A, B, C, D, Cr, Dr.
-
-    external_delay=False: input w; Padé states inside (if delay == "pade").
-    external_delay=True: inputs [w, r_d]; G_nm driven by r_d; (Cr, Dr) give the
-    undelayed rider signal r = Cr x + Dr w.
-    """
-    Ab, Bf = bike.A(v), bike.B()
-    bw = Bf @ H_fw
-    bu = Bf @ H_FU
-    k = rider.gains.as_array()
-    kp_phi, ki_phi, kd_phi, kdd_phi, kp_del, ki_del, kd_del, kdd_del = k
-    An, Bn, Cn, _ = neuromuscular_matrices(rider.omega_c, rider.zeta)
-    integ = [j for j, ki in ((2, ki_phi), (3, ki_del)) if ki != 0.0]  # bike-state index integrated
-    ki_list = [ki for ki in (ki_phi, ki_del) if ki != 0.0]
-    ni = len(integ)
-    if rider.delay == "pade" and not external_delay:
-        Ap, Bp, Cp, Dp = pade_matrices(rider.tau_d, rider.pade_order)
-    else:
-        Ap, Bp, Cp, Dp = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.ones((1, 1))
-    npd = Ap.shape[0]
-    ib, ii, ip, inn = 0, 4, 4 + ni, 4 + ni + npd
-    N = inn + 2
-    A = np.zeros((N, N))
-    # bicycle: x_b' = Ab x_b + bu (Cn x_n) + bw w
-    A[ib:4, ib:4] = Ab
-    A[ib:4, inn:inn + 2] = np.outer(bu, Cn[0])
-    Bw = np.zeros(N)
-    Bw[ib:4] = bw
-    # integrators
-    for row, j in enumerate(integ):
-        A[ii + row, j] = 1.0
-    # rider signal r = Rx x + Rw w
-    Rx = np.zeros(N)
-    Rx[2] += kp_phi
-    Rx[0] += kd_phi
-    Rx[3] += kp_del
-    Rx[1] += kd_del
-    for row, ki in enumerate(ki_list):
-        Rx[ii + row] += ki
-    # second derivatives from the bicycle state derivative (rows 0, 1 of A, Bw)
-    Rx += kdd_phi * A[0] + kdd_del * A[1]
-    Rw = kdd_phi * Bw[0] + kdd_del * Bw[1]
-    C = np.zeros((3, N))
-    C[0, 2] = C[1, 3] = 1.0
-    C[2, inn:inn + 2] = Cn[0]
-    D = np.zeros((3, 1))
-    if external_delay:
-        Br = np.zeros(N)
-        Br[inn:inn + 2] = Bn[:, 0]
-        A[inn:inn + 2, inn:inn + 2] = An
-        B = np.column_stack([Bw, Br])
-        return A, B, C, D, Rx[None, :], np.array([[Rw]])
-    # delay (Padé or identity): r_d = Cp x_p + Dp r
-    d0 = Dp[0, 0]
-    if npd:
-        A[ip:ip + npd, :] += np.outer(Bp[:, 0], Rx)
-        A[ip:ip + npd, ip:ip + npd] += Ap
-        Bw[ip:ip + npd] += Bp[:, 0] * Rw
-    rd_x = d0 * Rx
-    rd_x[ip:ip + npd] += Cp[0]
-    rd_w = d0 * Rw
-    A[inn:inn + 2, :] += np.outer(Bn[:, 0], rd_x)
-    A[inn:inn + 2, inn:inn + 2] += An
-    Bw[inn:inn + 2] += Bn[:, 0] * rd_w
-    return A, Bw[:, None], C, D, None, None
-
-
-def _foh(A, B, T):
-    """Exact discretisation for a linearly interpolated input: x+ = Ad x + G0 u_k + G1 (u_k+1 - u_k)."""
-    from scipy.linalg import expm
-
-    n, m = A.shape[0], B.shape[1]
-    Mx = np.zeros((n + 2 * m, n + 2 * m))
-    Mx[:n, :n] = A * T
-    Mx[:n, n:n + m] = B * T
-    Mx[n:n + m, n + m:] = np.eye(m)
-    E = expm(Mx)
-    return E[:n, :n], E[:n, n:n + m], E[:n, n + m:]
-
-
 def _markov(Ad, B, C, n):
     """h[..., k] = C Ad^(k-1) B for k = 1..n-1, h[..., 0] = 0; shape (p, m, n)."""
     N, m = B.shape
@@ -1214,10 +771,3 @@ def _check_fs(fs):
     if not math.isfinite(fs) or fs <= 0:
         raise ValueError(f"fs (sampling frequency, Hz) must be finite and > 0, got {fs}")
     return fs
-
-
-def _poles(bike, speed, gains, zeta, H_fw):
-    """Closed-loop poles for gains in GAIN_NAMES order, speed as str or float."""
-    from bikeid_core.models.rider import RiderGains
-
-    return closed_loop_poles(bike, float(speed), RiderModel(RiderGains.from_array(gains), zeta=zeta), H_fw)

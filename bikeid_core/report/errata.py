@@ -23,7 +23,7 @@ import numpy as np
 import pandas as pd
 
 from bikeid_core import config
-from bikeid_core.data import runs as data
+from bikeid_core.data.registry import available_runs
 from bikeid_core.report import missing
 
 __all__ = ["PAGE_GROUPS", "STATUS_CLASS", "blocks", "number_rows", "overview", "missing_data_note",
@@ -163,7 +163,7 @@ def missing_data_note(table: pd.DataFrame) -> str:
     skipped = table.loc[table["status"] == "not checked", "id"].tolist()
     if not skipped:
         return ""
-    found = set(data.available_runs())
+    found = set(available_runs())
     runs = [r for r in _RUNS_NEEDED if r not in found] or list(_RUNS_NEEDED)
     return missing.admonition(
         runs, f"{len(skipped)} checks that refit the measured run are shown as not checked: "

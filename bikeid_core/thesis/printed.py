@@ -47,6 +47,18 @@ H_FW_EQ_3_1.setflags(write=False)
 
 
 # ============================================================ chapter 3: experimental data
+#: Thesis Table 3-2, the four runs as printed, by run id: rider, task, environment, date/time,
+#: speed v (m/s) and duration T (s).
+TABLE_3_2 = {
+    105: {"rider": "Jason", "task": "Line tracking with disturbance", "environment": "Horse treadmill",
+          "datetime": "24-Feb-2011 18:28:23", "speed": 3.2, "duration": 60.0},
+    280: {"rider": "Luke", "task": "Balance with disturbance", "environment": "Horse treadmill",
+          "datetime": "30-Aug-2011 15:38:43", "speed": 2.1, "duration": 90.0},
+    282: {"rider": "Luke", "task": "Balance with disturbance", "environment": "Horse treadmill",
+          "datetime": "30-Aug-2011 16:07:59", "speed": 4.3, "duration": 90.0},
+    285: {"rider": "Luke", "task": "Balance with disturbance", "environment": "Horse treadmill",
+          "datetime": "30-Aug-2011 16:20:52", "speed": 7.4, "duration": 90.0},
+}
 
 # (section kept apart for chapter 3 additions)
 
@@ -113,11 +125,6 @@ TABLE_4_1 = {
     },
 }
 
-#: Thesis Table 4-1, the tau_d = 0 rows, by speed (m/s, as str): a list of
-#: ``(gains in GAIN_NAMES order, VAF in %)``; blank cells of the table are 0.
-#: Derived from :data:`TABLE_4_1`.
-
-
 #: Thesis Table 4-2: closed-loop eigenvalues (1/s) of the selected reduced rider models
 #: (tau_d = 0) by run id, as printed: the real pole, then one of each complex pair.
 TABLE_4_2_PRINTED = {105: [-22.76, -1.70 + 11.53j, -1.40 + 5.25j, -1.16 + 2.60j],
@@ -131,6 +138,46 @@ TABLE_4_2 = {run: np.array([p[0]] + [z for q in p[1:] for z in (q.conjugate(), q
 
 
 # ============================================================ chapter 5: experiment design and appendix B
+#: Section 5-4 / 5-9: the measurement settings as printed (f_s in Hz, N samples, T in s, and the
+#: summary's time step Delta T in s, which contradicts f_s = 200 Hz).
+SETTINGS_5_9 = {"fs": 200.0, "N": 2**15, "T": 163.84, "dt": 0.05}
+
+#: Section 5-5-4: peak of the designed roll torque, max ``|w|`` (printed "40 N/m"; N m).
+MAX_TORQUE_5_5_4 = 40.0
+
+#: Eq 5-10 as printed: the ten excited frequencies (Hz), a factor 10 too low (an erratum).
+EQ_5_10 = np.array([0.020, 0.061, 0.103, 0.145, 0.186, 0.228, 0.270, 0.311, 0.353, 0.395])
+EQ_5_10.setflags(write=False)
+
+#: Thesis Table 5-1: normalised SEM per gain of the three reduced models, by run id (as printed;
+#: the models are the selected tau_d = 0 rows of Table 4-1 of runs 105, 282, 285).
+TABLE_5_1 = {
+    105: {"k_phi_p": 58.10e-6, "k_phi_d": 6.64e-6, "k_delta_i": 35.59e-6, "k_delta_d": 9.55e-6},
+    282: {"k_phi_p": 182.32e-6, "k_phi_d": 42.81e-6, "k_phi_dd": 157.33e-6, "k_delta_p": 88.23e-6,
+          "k_delta_i": 67.09e-6, "k_delta_d": 79.85e-6},
+    285: {"k_phi_p": 173.69e-6, "k_phi_d": 15.51e-6, "k_delta_i": 87.07e-6, "k_delta_d": 20.43e-6},
+}
+
+#: Thesis Table 5-2: true and estimated gains of the simulation study of run 105's model
+#: (3.2 m/s), by run id (as printed; relative error dimensionless).
+TABLE_5_2 = {
+    105: {
+        "true": {"k_phi_p": 36.7135, "k_phi_d": 32.9633, "k_delta_i": 89.2661, "k_delta_d": -3.2486},
+        "estimated": {"k_phi_p": 36.6692, "k_phi_d": 32.5039, "k_delta_i": 86.7232, "k_delta_d": -3.2466},
+        "relative_error": {"k_phi_p": 0.0012, "k_phi_d": 0.0139, "k_delta_i": 0.0285, "k_delta_d": 0.0006},
+    },
+}
+
+#: Section 5-8: maximum simulated roll and steer angle (rad), as printed.
+MAX_ANGLES_5_8 = {"phi": 0.05, "delta": 0.2}
+
+#: Thesis Table B-1 as printed: spectral density, crest factor, "predictable", by signal.
+TABLE_B_1 = {
+    "white noise": {"spectral_density": 1.0145, "crest_factor": 3.6129, "predictable": "no"},
+    "swept sine": {"spectral_density": 2.4912, "crest_factor": 1.4026, "predictable": "yes"},
+    "random-phase multisine": {"spectral_density": 2.5000, "crest_factor": 3.2857, "predictable": "no"},
+    "crested multisine": {"spectral_density": 2.5000, "crest_factor": 2.3943, "predictable": "no"},
+}
 
 # (section kept apart for chapter 5 / appendix B additions)
 
@@ -223,7 +270,92 @@ CREST_7_6 = {"printed_before": 0.10, "printed_after": 0.12, "reduction": 0.15}
 
 # ============================================================ appendices A, C, E
 
-# (section kept apart for appendix A, C, E additions)
+# --- Appendix A: the van Lunteren-Stassen rider and the LQR rider
+#: §A-1: forward speed of all van Lunteren-Stassen experiments (km/h). Model input.
+V_LUNTEREN_STASSEN_KMH = 15.0
+
+#: Table A-1 (signs as corrected by the thesis): rider ``H(s) = K (1 + T s) exp(-tau s)``,
+#: gains K (rad/rad), lead times T (s), delays tau (s). Model input of the literature riders.
+TABLE_A1 = {
+    "1969": {"K_delta": 1.07, "T_delta": 0.15, "tau_delta": 0.16, "K_theta": 0.13, "T_theta": 1.6, "tau_theta": 0.09},
+    "1972": {"K_delta": 3.6, "T_delta": 0.0, "tau_delta": 0.074, "K_theta": 3.0, "T_theta": 0.052, "tau_theta": 0.026},
+}
+
+#: Table A-2 (signs as corrected by the thesis): roll-equation coefficients of eq A-1,
+#: m (kg m^2), c (N m s/rad), k (N m/rad). Model input of the literature bicycles.
+TABLE_A2 = {
+    "lunteren_stassen": {"m11": 109.0, "c11": 0.0, "k11": -940.0, "m12": 0.0, "c12": 104.2, "k12": 998.3,
+                         "m13": 23.9, "c13": 0.0, "k13": -162.0},
+    "stratos": {"m11": 87.92, "c11": 0.0, "k11": -806.9, "m12": 2.4, "c12": 164.6, "k12": 1306.0,
+                "m13": 15.74, "c13": 0.0, "k13": -117.5},
+}
+
+#: Table A-3: closed-loop poles (1/s, delays omitted), keyed ``"<bicycle>|<rider>"``.
+TABLE_A3 = {
+    "lunteren_stassen|1969": np.array([-23.9534, -1.2298, -0.7312], dtype=complex),
+    "lunteren_stassen|1972": np.array([-46.7246, -0.8706 + 3.4184j, -0.8706 - 3.4184j]),
+    "stratos|1969": np.array([-29.3204, -1.5918 + 1.6804j, -1.5918 - 1.6804j]),
+    "stratos|1972": np.array([-54.7641, -1.8941 + 4.7689j, -1.8941 - 4.7689j]),
+}
+
+#: §A-2: Batavus Stratos with leaning rider, q = [phi, delta, theta]: M0 (kg m^2), C1 (kg m,
+#: times v), K0 (kg m, times g), K2 (kg, times v^2). Model input of the Stratos/LQR rider.
+STRATOS_MATRICES_A2 = {
+    "M0": np.array([[87.92, 2.40, 15.74], [2.40, 0.72, 0.53], [15.74, 0.53, 4.62]]),
+    "C1": np.array([[-0.00, 39.50, 0.00], [-0.49, 2.41, 0.00], [-0.00, 6.18, 0.00]]),
+    "K0": np.array([[-82.25, -2.72, -11.98], [-2.72, -0.99, 1.52], [-11.98, 1.52, -12.87]]),
+    "K2": np.array([[-0.00, 76.74, 0.00], [-0.00, 2.63, 0.00], [-0.00, 11.06, 0.00]]),
+}
+
+#: Fig A-2 caption: crossover frequency (rad/s) and slope of ``|L|`` at crossover (-).
+FIG_A2_OMEGA_C = 5.8
+FIG_A2_SLOPE = -2.0
+
+#: Eq A-14: velocity jump [phi_dot, delta_dot, theta_dot] (rad/s) after a unit lean-torque impulse.
+EQ_A14_QDOT = np.array([-0.0980, -0.0875, 0.5606])
+
+#: Text after eq A-15: rider torques per unit error at omega = 0, printed as "T_delta/e" (N/rad)
+#: and "T_phi/e" (N m/rad; the lean torque T_theta is meant).
+EQ_A15_DC = {"T_delta": -30.5432, "T_theta": 267.5570}
+
+#: Eq A-19, A-20: LQR scales phi_max (rad), T_delta_max and T_theta_max (N m). Model input.
+EQ_A19_A20 = {"phi_max": 0.1, "T_delta_max": 2.0, "T_theta_max": 2.0}
+
+# --- Appendix C: double inverted pendulum on a cart
+#: Eq C-3, C-4: the printed mass and stiffness matrices for q = [u, phi, theta], as sympy
+#: expressions in m1, l1, m2, l2, g (text, parsed by :func:`bikeid_core.report.double_pendulum.printed_matrices`).
+EQ_C3_C4 = {
+    "M": [["m1 + m2", "l1*m1/2 + l1*m2 + l2*m2/2", "l2*m2/2"],
+          ["l1*m1/2 + l1*m2 + l2*m2/2", "l1**2*m1/3 + l1**2*m2 + l2**2*m2/3 + l1*l2*m2", "l2*m2*(3*l1 + 2*l2)/6"],
+          ["l2*m2/2", "l2*m2*(3*l1 + 2*l2)/6", "l2**2*m2/3"]],
+    "K": [["0", "0", "0"],
+          ["0", "-l1*g*m1/2 - g*m2*(2*l1 + l2)/2", "-l2*g*m2/2"],
+          ["0", "-l2*g*m2/2", "-l2*g*m2/2"]],
+}
+
+#: Eq C-12: the lean-LQR gains [phi_dot, theta_dot, phi, theta] (N m s/rad, N m/rad), for
+#: masses and lengths the thesis does not give.
+EQ_C12_K = np.array([-723.16, -328.71, -1680.4, -720.17])
+
+# --- Appendix E: human sensors and muscles
+#: §E-1-1 sensor models (van der Kooij et al. 1999): afferent firing rate per unit stimulus,
+#: numerator and denominator coefficients in s (highest power first), from the printed factored
+#: forms 5(s+4)/(s+20), 0.574 s(s+100)/((s+0.1)(s+0.033)), 90(s+0.1)/(s+0.2), 1, (s+0.01)/(s+0.1).
+#: Model input of the sensor models.
+SENSORS_E_1_1 = {
+    "muscle_spindle": ("muscle spindle", "position", (5.0, 20.0), (1.0, 20.0)),
+    "semicircular_canal": ("semicircular canal", "angular acceleration",
+                           tuple(0.574 * np.array([1.0, 100.0, 0.0])), tuple(np.polymul([1.0, 0.1], [1.0, 0.033]))),
+    "otolith": ("otolith", "specific force", (90.0, 9.0), (1.0, 0.2)),
+    "vision": ("vision", "distance head - visual scene", (1.0,), (1.0,)),
+    "tactile": ("tactile", "force", (1.0, 0.01), (1.0, 0.1)),
+}
+
+#: §E-1-1: total neural time delay (s).
+TAU_NEURAL_E = 0.100
+
+for _m in (*TABLE_A3.values(), *STRATOS_MATRICES_A2.values(), EQ_A14_QDOT, EQ_C12_K):
+    _m.setflags(write=False)
 
 
 # ============================================================ appendix D: covariance

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from bikeid_core.design import experiment as design
+from bikeid_core.design import fisher
 from bikeid_core.thesis import printed
 from bikeid_core.thesis.errata.registry import Evidence, erratum
 
@@ -31,11 +31,11 @@ def _eq_8_3():
     W = rng.uniform(0.5, 2.0, n)
     var = rng.uniform(0.5, 2.0, n)
     J = rng.standard_normal((p, p)) + 2 * np.eye(p)
-    F = design.fisher_information(dG, W, var)  # (dG/dtheta)^T W (dG/dtheta) form
+    F = fisher.fisher_information(dG, W, var)  # (dG/dtheta)^T W (dG/dtheta) form
     cov = np.linalg.inv(F)
     # theta' = J theta  =>  dG/dtheta = dG/dtheta' J  =>  dG/dtheta' = dG/dtheta J^-1 (row vectors)
     dG_prime = np.linalg.solve(J.T, dG)
-    cov_prime = np.linalg.inv(design.fisher_information(dG_prime, W, var))
+    cov_prime = np.linalg.inv(fisher.fisher_information(dG_prime, W, var))
     err_used = float(np.abs(cov_prime - J @ cov @ J.T).max() / np.abs(cov_prime).max())
     err_printed = float(np.abs(cov_prime - J.T @ cov @ J).max() / np.abs(cov_prime).max())
     return Evidence(err_used < 1e-10 and err_printed > 1e-3,

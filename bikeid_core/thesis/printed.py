@@ -226,8 +226,8 @@ PASSIVE_6 = {"swing": {"m11": 5.44, "k11": -91.45}, "slider": {"m11": 4.9, "k11"
 #: Section 6-1-2: lowest zero-gain frequency of the feasible swing designs (Hz), at r = h = 2 m.
 ZERO_GAIN_MIN_HZ = 0.54
 
-#: Table 6-1: max |x|, max |x_dot|, max |f_x|, max |P_x| in the units of x (rad for the swing,
-#: m otherwise), x/s, N m (swing) or N, W.
+#: Table 6-1: ``max |x|``, ``max |x_dot|``, ``max |f_x|``, ``max |P_x|`` in the units of x (rad for
+#: the swing, m otherwise), x/s, N m (swing) or N, W.
 TABLE_6_1 = {
     "swing": {"max_x": 0.35, "max_xdot": 2.23, "max_force": 65.27, "max_power": 67.22},
     "slider": {"max_x": 0.12, "max_xdot": 0.44, "max_force": 52.78, "max_power": 12.25},

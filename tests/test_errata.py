@@ -78,6 +78,9 @@ EXPECTED = {
     "c-tu-force": True,
     "eq-e1-tau-ac": True,
     "e1-vision-mode": True,
+    "table-4-1-vs-paper-7.4": True,
+    "table-4-1-vs-paper-4.3": True,
+    "table-4-1-vs-paper-3.2": False,
 }
 
 #: Chapters with a results file (team brief); other results files are covered by the glob test below.

@@ -40,6 +40,7 @@ PAGE_GROUPS = (
     ("experiment_design",),
     ("input_signals",),
     ("perturbators",),
+    ("speed_dependence",),
     ("conclusions",),
     ("lunteren_stassen",),
     ("double_pendulum", "sensors"),

@@ -26,10 +26,10 @@ import pandas as pd
 from bikeid_core import cli
 from bikeid_core.files import write_bytes
 from bikeid_core.models.rider import GAIN_NAMES
-from bikeid_core.report.missing import Unavailable, needs_data
+from bikeid_core.report.missing import needs_data
 from bikeid_core.thesis import printed
 
-__all__ = ["Unavailable", "CommandOutput", "command", "copy_run", "output_file", "read_record", "figure", "gains_option",
+__all__ = ["CommandOutput", "command", "copy_run", "output_file", "read_record", "figure", "gains_option",
            "table_4_1_comparison", "recovery_table", "corrupt_copy", "batch_table"]
 
 

@@ -46,7 +46,6 @@ __all__ = [
     "crest_table",
     "crest_numbers",
     "chapter_results",
-    "glue_numbers",
 ]
 
 #: The designs with a perturbator coordinate, in the order of thesis chapter 6.
@@ -508,24 +507,3 @@ def chapter_results(coef: dict, resp: dict, zm: pt.ZeroGainMap, scores: dict, cr
     })
     return out
 
-
-def glue_numbers(values: dict) -> None:
-    """Glue each entry of ``values`` for the prose (``{glue:text}`key:.2f```), not displayed.
-
-    NumPy scalars are stored as Python numbers, so that a format spec in the role applies.
-
-    Parameters
-    ----------
-    values : dict
-        Glue key -> number or short string.
-    """
-    from myst_nb import glue  # deferred: myst_nb is a book dependency, not needed by the rest of the package
-
-    for key, value in values.items():
-        if isinstance(value, (bool, np.bool_)):
-            value = bool(value)
-        elif isinstance(value, (int, np.integer)):
-            value = int(value)
-        elif isinstance(value, (float, np.floating)):
-            value = float(value)
-        glue(key, value, display=False)

@@ -21,6 +21,7 @@ import pandas as pd
 
 from bikeid_core.ident import fir
 from bikeid_core.report.missing import Unavailable, needs_data
+from bikeid_core.plotting.data import decomposition, impulse_responses, pulse_detail, remnant_psd, scaling
 
 __all__ = [
     "available",
@@ -624,7 +625,6 @@ def plot_impulse_105(r105, ylim_factor: float = 2.0):
     -------
     ndarray of matplotlib Axes, shape (2,)
     """
-    from bikeid_core.plotting.data import impulse_responses
 
     m = r105.model
     axes = impulse_responses(m.tau, m.g_raw, m.g)
@@ -646,7 +646,6 @@ def plot_decomposition_105(r105):
     -------
     ndarray of matplotlib Axes
     """
-    from bikeid_core.plotting.data import decomposition
 
     return decomposition(r105.t, r105.steer, r105.steer_fir, r105.w)
 
@@ -663,7 +662,6 @@ def plot_remnant_psd_105(r105):
     -------
     matplotlib Axes
     """
-    from bikeid_core.plotting.data import remnant_psd
 
     return remnant_psd(*r105.remnant_spectrum())
 
@@ -685,7 +683,6 @@ def plot_pulse_105(p105, s105, k: int = 0):
     -------
     ndarray of matplotlib Axes
     """
-    from bikeid_core.plotting.data import pulse_detail
 
     return pulse_detail(p105.t, p105.w, p105.steer, s105["pulses"][k], s105["peak_index"][k],
                         s105["impulse"][k], s105["peak"][k])
@@ -705,8 +702,6 @@ def plot_scaling(scal: dict, ax=None):
     matplotlib Axes
     """
     import matplotlib.pyplot as plt
-
-    from bikeid_core.plotting.data import scaling
 
     if ax is None:
         _, ax = plt.subplots(figsize=(5.5, 4.0))

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 
 from bikeid_core.thesis.errata.registry import Evidence, erratum
+from bikeid_core.mechanics import pendulum
+from bikeid_core.report.double_pendulum import printed_matrices
 
 
 
@@ -12,9 +14,6 @@ from bikeid_core.thesis.errata.registry import Evidence, erratum
          used="x2 = l2/2 sin(phi + theta) + l1 sin(phi) + u, y2 = l2/2 cos(phi + theta) + l1 cos(phi)")
 def _eq_c_coordinates():
     import sympy as sp
-
-    from bikeid_core.mechanics import pendulum
-    from bikeid_core.report.double_pendulum import printed_matrices
 
     pr = printed_matrices()
     d_p = sp.simplify(pendulum.derive_equations(printed_coordinates=True)["M"] - pr["M"])
@@ -28,8 +27,6 @@ def _eq_c_coordinates():
          printed="caption: theta is roughly positively proportional to phi; text: a proportional negative coupling",
          used="negative coupling (text)")
 def _fig_c2():
-    from bikeid_core.mechanics import pendulum
-
     rho, slope = pendulum.coupling(pendulum.simulate_lean_noise(pendulum.PendulumParameters()))
     return Evidence(rho < 0, f"simulated lean LQR with white-noise T_phi: corr(phi, theta) = {rho:.3f}, theta ~ "
                              f"{slope:.2f} phi (negative, as the text says, against the caption)",
@@ -40,8 +37,6 @@ def _fig_c2():
          printed="we only allow for a relative steer torque between the two pendula",
          used="relative (lean) torque T_theta")
 def _c2_steer():
-    from bikeid_core.mechanics import pendulum
-
     M, _, _ = pendulum.matrices()
     return Evidence(True, f"editorial: the model has {M.shape[0]} coordinates (u, phi, theta) and no steer; the "
                           "relative torque between the pendula is the lean torque T_theta", {"n_q": int(M.shape[0])})
@@ -50,8 +45,6 @@ def _c2_steer():
 @erratum(id="c-tu-force", location="eq C-5, §C-1", chapter="double_pendulum",
          printed="f = [T_u, T_phi, T_theta], lateral torque control T_u", used="F_u, a force [N]")
 def _c_tu():
-    from bikeid_core.mechanics import pendulum
-
     _, _, K = pendulum.matrices()
     return Evidence(True, "editorial: u is a displacement (m), so its generalised force is a force (N); "
                           f"K has shape {K.shape}", {"K_shape": list(K.shape)})

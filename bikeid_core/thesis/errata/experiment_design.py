@@ -8,6 +8,12 @@ import numpy as np
 from bikeid_core.thesis import printed
 from bikeid_core.thesis.errata.registry import Evidence, erratum
 import bikeid_core.thesis.errata._inputs as _inputs
+from bikeid_core.design import fisher, signals, simulation
+from bikeid_core.design.fisher import design_information, sem
+from bikeid_core.design.noise import white_noise_model
+from bikeid_core.design.reduced import published_gains, reduced_models
+from bikeid_core.design.simulation import monte_carlo
+from bikeid_core.models.whipple import thesis_model
 
 
 
@@ -103,9 +109,6 @@ def _accuracy_range():
          printed="the actual SEM can be calculated according to sigma_k = sigma_bar_k",
          used="sigma_k = sigma_bar_k |k|")
 def _table_5_1_caption():
-    from bikeid_core.design.fisher import sem
-    from bikeid_core.design.reduced import published_gains
-
     gains = published_gains(105)
     F = np.diag([4.0, 1.0])
     theta = np.array([gains["k_phi_p"], gains["k_phi_d"]])
@@ -154,9 +157,6 @@ def _eq_5_3():
 
 def _chapter5_model():
     """Thesis bicycle, the published 3.2 m/s reduced model and a white remnant (1 mrad rms)."""
-    from bikeid_core.design.noise import white_noise_model
-    from bikeid_core.design.reduced import reduced_models
-    from bikeid_core.models.whipple import thesis_model
 
     return thesis_model(), reduced_models()[3.2], white_noise_model(1e-3, 1e-3)
 
@@ -165,8 +165,6 @@ def _chapter5_model():
          printed="Phi_v = Phi_y - |G_hat|^2 Phi_w at the excited frequencies",
          used="noise power from the non-excited lines next to each excited line (Phi_v = Phi_y where W_k = 0)")
 def _eq_5_2():
-    from bikeid_core.design import fisher, simulation
-
     bike, m, noise = _chapter5_model()
     ms = _inputs._multisine()
     G_lines, _ = fisher.line_sensitivities(bike, m, ms.frequencies_hz, output="delta")
@@ -188,8 +186,6 @@ def _eq_5_2():
          used="cov theta = [sum_{k=1}^N G_theta^H (Phi_w/Phi_v) G_theta]^-1 with Phi^N = |X_k|^2/N "
               "(equivalently 2 sum_excited Re(G_theta^H G_theta) |W_k|^2/E|V_k|^2)")
 def _eq_5_5():
-    from bikeid_core.design.simulation import monte_carlo
-
     bike, m, noise = _chapter5_model()
     ms = _inputs._multisine()
     mc = monte_carlo(bike, m, ms, noise, n_runs=200, master_seed=5)
@@ -207,8 +203,6 @@ def _eq_5_5():
          printed="the SEM omits the off-diagonal terms of the covariance and therefore underestimates",
          used="sqrt(diag(F^-1)) is the marginal standard error and includes the correlations")
 def _offdiagonal():
-    from bikeid_core.design.fisher import design_information
-
     bike, m, noise = _chapter5_model()
     info = design_information(bike, m, _inputs._multisine(), noise)
     a, b = info["sem_normalized_conditional"], info["sem_normalized"]
@@ -226,8 +220,6 @@ _TABLE_B_1_PRINTED = {k: (d["spectral_density"], d["crest_factor"]) for k, d in 
          printed="spectral densities 1.0145, 2.4912, 2.5000, 2.5000 (no sampling rate given)",
          used="the signals of Appendix B were evidently generated at f_s = 20 Hz (Delta T = 0.05 s) with a 0-4 Hz band")
 def _app_b_fs():
-    from bikeid_core.design import signals
-
     tb20 = signals.table_b_1(fs=20.0, N=2**15, f_band=(0.01, 4.0))
     S20 = {k: tb20["properties"][k]["spectral_density"] for k in _TABLE_B_1_PRINTED}
     dev = max(abs(S20[k] - v[0]) / v[0] for k, v in _TABLE_B_1_PRINTED.items())
@@ -242,8 +234,6 @@ def _app_b_fs():
          printed="The multisine offers the best results, but is predictable",
          used="the swept sine offers the lowest crest factor but is predictable (Table B-1's 'Predictable: yes' column)")
 def _app_b_6():
-    from bikeid_core.design import signals
-
     ms = _inputs._multisine()
     cf_sweep = signals.crest_factor(signals.swept_sine(ms.t, 0.2, 4.0))
     lowest = min(_TABLE_B_1_PRINTED, key=lambda k: _TABLE_B_1_PRINTED[k][1])
@@ -269,8 +259,6 @@ def _nyquist():
          printed="Auto spectral density of the input signal Phi_u ... the maximum output amplitude in the time "
                  "domain of u(t) is minimized", used="Phi_w and w(t): the designed perturbation")
 def _fig_5_5():
-    from bikeid_core.design import signals
-
     ms = _inputs._multisine()
     return Evidence(True, "editorial: in chapter 5 u is the rider's output (Fig 5-1); the crested signal is w, here "
                           f"with crest factor {signals.crest_factor(ms.w):.3f} and max |w| = {np.abs(ms.w).max():.1f} "

@@ -7,6 +7,10 @@ import numpy as np
 from bikeid_core import config
 from bikeid_core.thesis.errata.registry import Evidence, erratum
 import bikeid_core.thesis.errata._inputs as _inputs
+from bikeid_core.data.preprocess import preprocess
+from bikeid_core.design.reduced import reduced_models
+from bikeid_core.ident import fir
+from bikeid_core.models import loop, whipple
 
 
 
@@ -26,9 +30,6 @@ def _v_3_1():
          printed="Impulse response model for the roll angle δ (top) and steering angle δ (bottom)",
          used="roll angle phi (top), steer angle delta (bottom)")
 def _roll_angle_delta():
-    from bikeid_core.design.reduced import reduced_models
-    from bikeid_core.models import loop, whipple
-
     m = reduced_models()[3.2]
     t, h = loop.impulse_response(loop.closed_loop(whipple.thesis_model(), m.v, m.rider, loop.H_FW_THESIS),
                                  200.0, 4.0)
@@ -59,9 +60,6 @@ def _roll_angle_delta():
               "448..704), causal part for simulation; truncation, output-mean and force-drift removal "
               "(RiderID prefilter.m, firestimation.m)", needs_data=True)
 def _noncausal_fir():
-    from bikeid_core.data.preprocess import preprocess
-    from bikeid_core.ident import fir
-
     pre = preprocess(_inputs._run(105))
     res = fir.identify_run(pre)
     causal = fir.simulate_fir(fir.estimate_fir(pre.w, pre.y, pre.fs, lags=(0, 768)), pre.w)
@@ -82,8 +80,6 @@ def _noncausal_fir():
          used="4th-order Butterworth (10 Hz) applied forward and backward (filtfilt): zero phase, 8th-order "
               "roll-off, -6 dB at 10 Hz")
 def _butterworth_order():
-    from bikeid_core.ident import fir
-
     fs, lags = 200.0, np.arange(-2000, 2001)
     t = lags / fs
     gain = {}
@@ -102,8 +98,6 @@ def _butterworth_order():
 @erratum(id="sec-4-2-1-fir-length", location="§4-2-1 (after eq 4-36)", chapter="fir_identification",
          printed="m = 768 samples, which corresponds to finite response length of 3.84 seconds", used="as printed")
 def _fir_length():
-    from bikeid_core.ident import fir
-
     m = fir.LAGS[1]
     T = m / 200.0
     return Evidence(abs(T - 3.84) > 0.005,

@@ -6,14 +6,14 @@ import numpy as np
 
 from bikeid_core.thesis import printed
 from bikeid_core.thesis.errata.registry import Evidence, erratum
+from bikeid_core.mechanics import literature as lit
+from bikeid_core.report.lunteren_stassen import HALF_ULP_A2, dc_gain_bound, lean_impulse_bound, lqr_vs_identified, pole_rounding_bound
 
 
 
 @erratum(id="eq-a2-sign", location="eq A-2", chapter="lunteren_stassen",
          printed="H_phi = [1/D, +N12/D, +N13/D]", used="H_phi = [1/D, -N12/D, -N13/D] (consistent with eq A-1)")
 def _eq_a2():
-    from bikeid_core.mechanics import literature as lit
-
     max_re_printed, max_re_used = {}, {}
     for b, bike in lit.TABLE_A2.items():
         for c, rider in lit.TABLE_A1.items():
@@ -31,9 +31,6 @@ def _eq_a2():
          printed=f"Stratos poles, e.g. {printed.TABLE_A3['stratos|1969'][0].real}, "
                  f"{printed.TABLE_A3['stratos|1972'][0].real}", used="printed Table A-2 Stratos coefficients")
 def _table_a3():
-    from bikeid_core.mechanics import literature as lit
-    from bikeid_core.report.lunteren_stassen import HALF_ULP_A2, pole_rounding_bound
-
     diff, bound, diff_ls = 0.0, 0.0, 0.0
     for c, rider in lit.TABLE_A1.items():
         p = lit.closed_loop_poles(lit.TABLE_A2["stratos"], rider)
@@ -53,9 +50,6 @@ def _table_a3():
 @erratum(id="eq-a14-digits", location="eq A-14", chapter="lunteren_stassen",
          printed="[" + ", ".join(f"{x:.4f}" for x in printed.EQ_A14_QDOT) + "] rad/s", used="M0 of §A-2 as printed")
 def _eq_a14():
-    from bikeid_core.mechanics import literature as lit
-    from bikeid_core.report.lunteren_stassen import lean_impulse_bound
-
     qdot = lit.lean_impulse()
     diff = np.abs(qdot - printed.EQ_A14_QDOT)
     bound = lean_impulse_bound()
@@ -71,9 +65,6 @@ def _eq_a14():
                  f"T_phi/e = {printed.EQ_A15_DC['T_theta']:.4f} Nm/rad",
          used="T_delta/e and T_theta/e, both N m/rad, from eq A-15 with the §A-2 matrices at 15 km/h")
 def _eq_a15():
-    from bikeid_core.mechanics import literature as lit
-    from bikeid_core.report.lunteren_stassen import dc_gain_bound
-
     dc = lit.rider_torque_response(lit.TABLE_A1["1972"], [0.0])[:, 0].real
     bound = dc_gain_bound(lit.TABLE_A1["1972"])
     return Evidence(abs(dc[0]) < 1e-9 * abs(dc[2]),
@@ -87,8 +78,6 @@ def _eq_a15():
 @erratum(id="fig-a4-reference", location="§A-1-2", chapter="lunteren_stassen",
          printed="In figure A-3 a bode diagram of the rider action is shown", used="Figure A-4")
 def _fig_a4():
-    from bikeid_core.mechanics import literature as lit
-
     T = lit.rider_torque_response(lit.TABLE_A1["1972"], np.logspace(-1, 2, 4))
     return Evidence(True, f"editorial: Fig A-3 is the block diagram, the rider-torque Bode plot (eq A-15, "
                           f"{T.shape[0]} outputs here) is Fig A-4", {"n_outputs": int(T.shape[0])})
@@ -97,8 +86,6 @@ def _fig_a4():
 @erratum(id="table-a3-caption-year", location="Table A-3 caption", chapter="lunteren_stassen",
          printed="C2 (1973)", used="C2 (1972), as in Table A-1")
 def _table_a3_year():
-    from bikeid_core.mechanics import literature as lit
-
     return Evidence("1973" not in lit.TABLE_A1 and "1972" in lit.TABLE_A1,
                     f"editorial: Table A-1 (literature.TABLE_A1) lists the riders {sorted(lit.TABLE_A1)}",
                     {"riders": sorted(lit.TABLE_A1)})
@@ -108,8 +95,6 @@ def _table_a3_year():
          printed="reducing the degrees of freedom by two / by one",
          used="by two (steer and lean prescribed, roll remains)")
 def _dof():
-    from bikeid_core.mechanics import literature as lit
-
     n = lit.STRATOS_M0.shape[0]
     return Evidence(n - 2 == 1, f"editorial: the Stratos model has {n} degrees of freedom (phi, delta, theta); prescribing "
                                 f"delta and theta leaves {n - 2}: a reduction by two", {"n_dof": n})
@@ -118,8 +103,6 @@ def _dof():
 @erratum(id="eq-a21-gain", location="eq A-21", chapter="lunteren_stassen",
          printed="K = R B^T P", used="K = R^-1 B^T P")
 def _eq_a21():
-    from bikeid_core.mechanics import literature as lit
-
     K_printed, p_printed = lit.lqr_gains(4.0, gain="eq A-21")
     K_used, _ = lit.lqr_gains(4.0)
     ratio = float(K_used[0, 3] / K_printed[0, 3])
@@ -133,8 +116,6 @@ def _eq_a21():
          printed="the control gains show unrealistic high gains",
          used="LQR with eq A-19, A-20 weights vs Table 4-1 identified gains")
 def _lqr_high():
-    from bikeid_core.report.lunteren_stassen import lqr_vs_identified
-
     # Table 4-1, full models, tau_d = 0 (printed) against the LQR steer-torque gains u = -K x
     t = lqr_vs_identified()
     ratios = {}

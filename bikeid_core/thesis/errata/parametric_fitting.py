@@ -7,13 +7,16 @@ import numpy as np
 
 import bikeid_core.thesis.errata._inputs as _inputs
 from bikeid_core.thesis.errata.registry import Evidence, erratum
+from bikeid_core.ident import uncertainty
+from bikeid_core.ident.output_error import closed_loop_poles, delay_margin, fit_gains, initial_gains
+from bikeid_core.models import rider
+from bikeid_core.models.rider import GAIN_NAMES
+from bikeid_core.thesis import printed
 
 
 
 def _table_4_1_gains(key: str, row: int) -> np.ndarray:
     """Gains (GAIN_NAMES order, blanks = 0) of a printed Table 4-1 row of run 105."""
-    from bikeid_core.models.rider import GAIN_NAMES
-    from bikeid_core.thesis import printed
 
     gains = printed.TABLE_4_1[105][key][row][0]
     return np.array([0.0 if gains[n] is None else float(gains[n]) for n in GAIN_NAMES])
@@ -22,9 +25,6 @@ def _table_4_1_gains(key: str, row: int) -> np.ndarray:
 @erratum(id="eq-2-17-zeta-fit", location="eq 2-17 (used in Table 4-1)", chapter="parametric_fitting",
          printed="zeta = sqrt(2)", used="zeta = 1/sqrt(2) (RiderID riderfunc.m)", needs_data=True)
 def _zeta_fit():
-    from bikeid_core.ident.output_error import closed_loop_poles, fit_gains
-    from bikeid_core.models import rider
-
     problem = _inputs._problem105()
     g_41 = _table_4_1_gains("tau0", 0)
     r = fit_gains(problem, g_41)
@@ -44,9 +44,6 @@ def _zeta_fit():
          printed="removing k_phi_p (tau=0, 4 -> 3 gains) or k_delta_dd (Pade, 5 -> 4) makes the loop unstable, VAF 0",
          used="stable reduced models exist for the same free sets", needs_data=True)
 def _failing_steps():
-    from bikeid_core.ident.output_error import closed_loop_poles, fit_gains, initial_gains
-    from bikeid_core.models.rider import GAIN_NAMES
-
     problem = _inputs._problem105()
     g_fail = _table_4_1_gains("tau0", -1)
     g_fail_pade = _table_4_1_gains("pade", -1)
@@ -70,8 +67,6 @@ def _failing_steps():
          used="pure delays up to the delay margin keep the loop stable; the exact 6-sample delay fits as well as "
               "the Pade model", needs_data=True)
 def _delay_destabilises():
-    from bikeid_core.ident.output_error import closed_loop_poles, delay_margin
-
     problem = _inputs._problem105()
     g = _table_4_1_gains("tau0", 0)
     dm = float(delay_margin(problem, g)["delay_margin_s"])
@@ -98,7 +93,6 @@ def _eq_4_24():
 
 def _least_squares_mc(N: int = 2000, n_rep: int = 400, sigma: float = 0.1, seed: int = 424) -> dict:
     """Known-truth linear least squares: empirical spread against the Jacobian covariances of eq 4-24 / D-4."""
-    from bikeid_core.ident import uncertainty
 
     rng = np.random.default_rng(seed)
     J = rng.standard_normal((N, 3))

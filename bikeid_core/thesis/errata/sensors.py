@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from bikeid_core.thesis.errata.registry import Evidence, erratum
+from bikeid_core.mechanics import sensors
 
 
 
@@ -12,8 +13,6 @@ from bikeid_core.thesis.errata.registry import Evidence, erratum
          printed="activation time constant tau_ac (no value given)",
          used="tau_ac = 0.02, 0.04, 0.08 s for orientation only")
 def _eq_e1():
-    from bikeid_core.mechanics import sensors
-
     corners = {str(t): float(np.abs(np.asarray(sensors.activation_dynamics(t).poles())).max())
                for t in (0.02, 0.04, 0.08)}
     return Evidence(len(set(round(c, 6) for c in corners.values())) == 3,
@@ -25,7 +24,5 @@ def _eq_e1():
 @erratum(id="e1-vision-mode", location="§E-1-1 sensor dynamics", chapter="sensors",
          printed="Vision mode", used="Vision model")
 def _vision_mode():
-    from bikeid_core.mechanics import sensors
-
     return Evidence(True, f"editorial typo; the sensor models are {sorted(sensors.SENSOR_MODELS)}",
                     {"models": sorted(sensors.SENSOR_MODELS)})

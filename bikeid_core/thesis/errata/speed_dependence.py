@@ -1,10 +1,10 @@
 """Errata of the speed-dependence chapter: the thesis's Table 4-1 beside the 2013 paper's runs."""
 from __future__ import annotations
 
-import numpy as np
 
 from bikeid_core.thesis import printed
 from bikeid_core.thesis.errata.registry import Evidence, erratum
+from bikeid_core.data import published
 
 __all__ = ["selected_rows"]
 
@@ -37,7 +37,6 @@ def _printed(run_id: int) -> str:
 
 def _group_comparison(run_id: int):
     """z-scores of the thesis's selected Table 4-1 gains against the paper's runs at that speed."""
-    from bikeid_core.data import published
 
     table = published.read_schwab2013()
     row = selected_rows()[run_id]
@@ -71,8 +70,6 @@ def _t41_74():
          printed=_printed(282) + "; reduction 'failed'",
          used="the paper's four-gain fits of runs 251-253 at 4.25 m/s")
 def _t41_43():
-    from bikeid_core.data import published
-
     row, grp, cmp = _group_comparison(282)
     outside = [g for g, d in cmp.items() if not d["paper_min"] <= d["thesis"] <= d["paper_max"]]
     vaf = grp["vaf_percent"].to_numpy(float)

@@ -8,6 +8,9 @@ import numpy as np
 from bikeid_core.thesis import printed
 from bikeid_core.thesis.errata.registry import Evidence, erratum
 import bikeid_core.thesis.errata._inputs as _inputs
+from bikeid_core.models import loop, rider, whipple
+from bikeid_core.models.rider import RiderGains, RiderModel
+from bikeid_core.report import system_description as report
 
 
 def _selected_gains() -> dict:
@@ -21,8 +24,6 @@ def _selected_gains() -> dict:
          printed="G_nm = omega_c^2 / (s^2 + 2 zeta omega_c + omega_c^2)",
          used="G_nm = omega_c^2 / (s^2 + 2 zeta omega_c s + omega_c^2)")
 def _eq_2_17_missing_s():
-    from bikeid_core.models import rider
-
     wc, z = rider.OMEGA_C, rider.ZETA
     G = rider.neuromuscular_lag(wc, z)
     poles = np.asarray(G.poles())
@@ -42,9 +43,6 @@ def _eq_2_17_missing_s():
 
 def _table_4_2_errors(zeta: float, bike=None) -> dict:
     """Max relative eigenvalue error against Table 4-2 per speed for damping ratio ``zeta``."""
-    from bikeid_core.models import loop, whipple
-    from bikeid_core.models.rider import RiderGains, RiderModel
-    from bikeid_core.report import system_description as report
 
     bike = whipple.thesis_model() if bike is None else bike
     out = {}
@@ -59,10 +57,6 @@ def _table_4_2_errors(zeta: float, bike=None) -> dict:
 @erratum(id="eq-2-17-zeta", location="text below eq 2-17", chapter="system_description",
          printed="zeta = sqrt(2)", used="zeta = 1/sqrt(2) (rider.ZETA)")
 def _eq_2_17_zeta():
-    from bikeid_core.models import rider, whipple
-    from bikeid_core.models.rider import RiderGains
-    from bikeid_core.report import system_description as report
-
     res = {name: _table_4_2_errors(z) for name, z in
            (("sqrt(2)", rider.ZETA_PRINTED), ("1/sqrt(2)", 1 / math.sqrt(2)), ("1", 1.0))}
     worst = {k: max(r["max_rel_error"] for r in v.values()) for k, v in res.items()}
@@ -84,8 +78,6 @@ def _eq_2_17_zeta():
          printed="a critically damped second order filter with a cutoff frequency equal to omega_0",
          used="second order filter with zeta = 1/sqrt(2) and natural frequency omega_c")
 def _eq_2_17_critically_damped():
-    from bikeid_core.models import rider
-
     p_printed = np.asarray(rider.neuromuscular_lag(rider.OMEGA_C, rider.ZETA_PRINTED).poles())
     p_used = np.asarray(rider.neuromuscular_lag(rider.OMEGA_C, rider.ZETA).poles())
     p_crit = np.asarray(rider.neuromuscular_lag(rider.OMEGA_C, 1.0).poles())
@@ -102,8 +94,6 @@ def _eq_2_17_critically_damped():
 @erratum(id="fig-2-2-unit", location="Fig 2-2 caption", chapter="system_description",
          printed="0 < v < 10 m/s^2", used="0 < v < 10 m/s")
 def _fig_2_2_unit():
-    from bikeid_core.models import whipple
-
     bench = whipple.WhippleModel.from_parameters(whipple.benchmark_parameters())
     v_w, v_c = bench.weave_speed(), bench.capsize_speed()
     return Evidence(True, f"editorial: v is a speed (m/s); the plotted benchmark eigenvalues change stability at "
@@ -114,9 +104,6 @@ def _fig_2_2_unit():
 @erratum(id="eq-2-12-selector", location="eq 2-12", chapter="system_description",
          printed="H_zf = -[0, 0, 1, 0] H_yf", used="H_zf = -[1, 0] H_yf (z = -phi)")
 def _eq_2_12_selector():
-    from bikeid_core.models import loop, whipple
-    from bikeid_core.report import system_description as report
-
     bike = whipple.thesis_model()
     v = printed.SPEED[105]
     shape = tuple(bike.frequency_response(v, [1.0])[0].shape)
@@ -132,8 +119,6 @@ def _eq_2_12_selector():
                  f"C1[2,2] = {printed.MATRICES_3_1_2['C1'][1, 1]}, ...",
          used="matrices computed from the benchmark parameters stored in run 105", needs_data=True)
 def _davis_matrices_digits():
-    from bikeid_core.models import whipple
-
     run = _inputs._run(105)
     davis = whipple.WhippleModel.from_parameters(run.parameters)
     rel, beyond = {}, 0
@@ -156,10 +141,6 @@ def _davis_matrices_digits():
          printed="Even for tiny time delays tau_d = 1e-6 the system destabilized",
          used="delay as Padé (eq 4-42, order 2 or 6) or exact sample delay in a state-space loop")
 def _tiny_delay():
-    from bikeid_core.models import loop, whipple
-    from bikeid_core.models.rider import RiderGains, RiderModel
-    from bikeid_core.report import system_description as report
-
     bike = whipple.thesis_model()
     max_re = {}
     for v, row in _selected_gains().items():
@@ -179,10 +160,6 @@ def _tiny_delay():
          printed="the state has increased from 4 to 7 dimensions (1 integrator, 2 neuromuscular)",
          used="as printed")
 def _state_count():
-    from bikeid_core.models import loop, whipple
-    from bikeid_core.models.rider import RiderGains, RiderModel
-    from bikeid_core.report import system_description as report
-
     bike = whipple.thesis_model()
     n = {str(v): int(loop.closed_loop_poles(bike, v, RiderModel(RiderGains(**row)), report.H_FW).size)
          for v, row in _selected_gains().items()}

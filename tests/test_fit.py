@@ -299,7 +299,7 @@ def _result(gains, vaf=97.0, free=rider.GAIN_NAMES, stable=True):
 def test_choice_table_and_gain_deviation():
     row, vaf_t = printed.TABLE_4_1[105]["tau0"][0]
     ref = np.array([row[n] for n in rider.GAIN_NAMES])
-    fits = {"exact": _result(ref, 97.56), "10 % off": _result(ref * 1.1, 90.0)}
+    fits = {"exact": _result(ref, vaf_t), "10 % off": _result(ref * 1.1, 90.0)}
     t = rpf.choice_table(fits)
     assert list(t.index) == ["Table 4-1", "exact", "10 % off"]
     assert t.loc["Table 4-1", "VAF (%)"] == vaf_t

@@ -6,9 +6,9 @@ Tolerances, stated once:
 * Table 4-1 prints two decimals, so a gain can only be checked to half a unit of the last
   digit (0.005); every gain test allows ``max(rel * |thesis|, 0.005)``.
 * Run 105, tau = 0, full model: rel = 0.5 %, except k_phi_i (flat cost valley) 2 %;
-  VAF within 0.1 points of 97.56 %.
+  VAF within 0.1 points of the printed one.
 * Selected four-gain model {k_phi_p, k_phi_d, k_delta_i, k_delta_d}: rel = 0.5 %, VAF within
-  0.1 points of 94.24 %.
+  0.1 points of the printed one.
 * Intermediate tau = 0 steps and the Pade sequence (all steps with a printed VAF > 0): 1 %,
   VAF within 0.1 points. (Our 7-gain tau = 0 step has k_delta_p 0.6 % off Table 4-1.)
   Exception, what we reach: in the 6-gain Pade step k_delta_dd = -0.2650 against the printed

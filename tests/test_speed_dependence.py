@@ -144,7 +144,8 @@ def test_closed_loop_stable_and_delay_margin_agrees_with_pade(stand_in):
 def test_noise_free_bias_is_the_fir_stage(stand_in):
     """A noise-free synthetic run: the fit to the steer angle is exact, the fit to the FIR
     response (what the pipeline does) is biased by several percent (the chapter says so)."""
-    from bikeid_core.data import preprocess, synthetic
+    from bikeid_core.data import preprocess
+    from bikeid_core.ident import synthetic
     from bikeid_core.ident import fir, output_error
     from bikeid_core.ident.problem import FitProblem
     from bikeid_core.models import loop

@@ -15,6 +15,7 @@ import sys
 import zipfile
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -116,9 +117,26 @@ def test_plotting_computes_no_science():
     assert not bad, f"plotting imports science: {bad}"
 
 
-# distinctive values printed in the thesis: §3-1-2 (M[0,0], K2[0,1]), Table 4-1 (k_phi_p, k_delta_i
-# of the full and the selected model), the swing's k11 (eq 6-21)
-DISTINCTIVE = ["131.5085", "102.02", "81.41", "182.73", "36.81", "89.45", "91.45"]
+def _distinctive() -> list[str]:
+    """Distinctive printed values, read from thesis.printed (so this file types none of them):
+    the §3-1-2 matrices, every gain and VAF of Table 4-1, the passive perturbator coefficients of
+    chapter 6."""
+    from bikeid_core.thesis import printed
+
+    values = {float(x) for m in printed.MATRICES_3_1_2.values() for x in np.ravel(m)}
+    for table in printed.TABLE_4_1.values():
+        for key in ("tau0", "pade"):
+            for row, vaf in table.get(key, ()):
+                values |= {float(x) for x in row.values() if x is not None}
+                values.add(float(vaf))
+    values |= {float(abs(x)) for d in printed.PASSIVE_6.values() for x in d.values()}
+    # short numbers (0.0, 4.9 ...) also occur as ordinary constants; keep the ones with
+    # at least four significant digits, which cannot be typed by chance
+    text = {repr(abs(v)) for v in values}
+    return sorted(s for s in text if len(s.replace(".", "").lstrip("0")) >= 4)
+
+
+DISTINCTIVE = _distinctive()
 
 
 def _python_files():
@@ -129,9 +147,9 @@ def _python_files():
 
 @pytest.mark.parametrize("value", DISTINCTIVE)
 def test_printed_value_typed_once(value):
-    pattern = re.compile(r"(?<![\d.])" + re.escape(value) + r"(?!\d)")
+    pattern = re.compile(r"(?<![\d.])" + re.escape(value) + r"0*(?!\d)")
     files = sorted(str(p.relative_to(ROOT)) for p in _python_files()
-                   if p.exists() and p.name != "test_structure.py" and pattern.search(p.read_text()))
+                   if p.exists() and pattern.search(p.read_text()))
     assert files == ["bikeid_core/thesis/printed.py"], f"{value} typed in {files}"
 
 

@@ -76,7 +76,7 @@ def pipeline_functions() -> dict:
     Returns
     -------
     dict
-        ``simulate`` (``data.synthetic.simulate_run``), ``identify``
+        ``simulate`` (``ident.synthetic.simulate_run``), ``identify``
         (``ident.pipeline.identify``) and ``source`` (``"package"``).
 
     Examples

@@ -110,9 +110,9 @@ class RiderGains:
 
     Examples
     --------
-    >>> g = RiderGains(k_phi_p=52.18, k_phi_d=43.51)
+    >>> g = RiderGains(k_phi_p=50.0, k_phi_d=40.0)
     >>> g.as_array()[:3].tolist()
-    [52.18, 0.0, 43.51]
+    [50.0, 0.0, 40.0]
     >>> RiderGains.from_array(g.as_array()) == g
     True
     >>> g.replace(k_phi_p=0.0).k_phi_p

@@ -27,13 +27,14 @@ def _table_4_1_gains(key: str, row: int) -> np.ndarray:
 def _zeta_fit():
     problem = _inputs._problem105()
     g_41 = _table_4_1_gains("tau0", 0)
+    vaf_41 = printed.TABLE_4_1[105]["tau0"][0][1]
     r = fit_gains(problem, g_41)
     nz = g_41 != 0
     dev = float(np.max(np.abs(r.gains[nz] / g_41[nz] - 1)))
     growth_printed = float(closed_loop_poles(problem.with_(zeta=rider.ZETA_PRINTED), g_41).real.max())
     return Evidence(dev < 0.02 and growth_printed > 0,
                     f"refitting the 8 gains to run 105 from Table 4-1 with zeta = 1/sqrt2 moves them by at most "
-                    f"{100 * dev:.2f} % (VAF {r.vaf_fir:.2f} %, Table 4-1: 97.56 %): Table 4-1 is the optimum for "
+                    f"{100 * dev:.2f} % (VAF {r.vaf_fir:.2f} %, Table 4-1: {vaf_41} %): Table 4-1 is the optimum for "
                     f"zeta = 1/sqrt2; with the printed zeta = sqrt2 the Table 4-1 gains give an unstable loop "
                     f"(growth rate {growth_printed:.3f} 1/s)",
                     {"max_rel_dev": dev, "vaf": r.vaf_fir, "growth_rate_printed_zeta": growth_printed})

@@ -28,7 +28,7 @@ from bikeid_core.data import registry
 from bikeid_core.data.loader import load_run
 
 __all__ = ["Unavailable", "needs_data", "is_missing", "admonition", "how_to_get_runs", "where_runs_are_looked_up",
-           "note", "run_or_missing", "glue_all", "fmt"]
+           "note", "run_or_missing"]
 
 
 class Unavailable:
@@ -236,40 +236,3 @@ def run_or_missing(run_id: int = 105):
             raise
         return Unavailable([run_id])
 
-
-def glue_all(values: dict, prefix: str | None = None) -> dict:
-    """Glue each entry of ``values`` (myst-nb, not displayed) for ``{glue:text}`` in the prose.
-
-    Parameters
-    ----------
-    values : dict of str to str
-        Name -> formatted value (format in the report helper, so a missing run glues ``n/a``).
-    prefix : str, optional
-        Glue names become ``<prefix>_<key>``.
-
-    Returns
-    -------
-    dict
-        ``values``, unchanged.
-    """
-    from myst_nb import glue  # deferred on purpose: the book's tool, only needed in a notebook
-
-    for key, value in values.items():
-        glue(f"{prefix}_{key}" if prefix else key, value, display=False)
-    return values
-
-
-def fmt(value, spec: str = "") -> str:
-    """Format a number for the prose, ``n/a`` for an :class:`Unavailable` stand-in.
-
-    Glue the result (a string) and reference it without a format spec: myst-nb cannot apply a
-    spec such as ``:.2f`` to a stand-in.
-
-    >>> fmt(3.14159, ".2f"), fmt(Unavailable([105]), ".2f")
-    ('3.14', 'n/a')
-    """
-    if isinstance(value, Unavailable):
-        return "n/a"
-    if hasattr(value, "item"):  # numpy scalar or 0-d array
-        value = value.item()
-    return format(value, spec)

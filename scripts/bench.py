@@ -34,10 +34,11 @@ def bench_loop():
     from bikeid_core.models import loop
     from bikeid_core.models import rider
     from bikeid_core.models import whipple
-
     from bikeid_core.thesis import printed
 
-    bike = whipple.WhippleModel.from_parameters(whipple.benchmark_parameters())
+    # the gains were identified on the Davis bicycle: with them the loop on the benchmark
+    # bicycle is unstable, so time the simulation on the section 3-1-2 bicycle
+    bike = whipple.thesis_model()
     table = printed.TABLE_4_1[105]  # the thesis's selected tau = 0 model of run 105
     row, _vaf = table["tau0"][table["selected"]["tau0"]]
     gains = rider.RiderGains(**{k: g for k, g in row.items() if g is not None})

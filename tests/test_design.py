@@ -9,24 +9,7 @@ from bikeid_core.models import whipple
 from bikeid_core.report import experiment_design as rep
 from bikeid_core.thesis import printed
 from bikeid_core.models import loop
-from bikeid_core.models import rider
 from bikeid_core.design import signals
-
-
-@pytest.fixture(scope="module")
-def bike():
-    return whipple.thesis_model()
-
-
-@pytest.fixture(scope="module")
-def models():
-    return reduced.reduced_models()
-
-
-@pytest.fixture(scope="module")
-def small_ms():
-    # 10 sines 0.2-4 Hz at 25 Hz, 2**12 samples (T = 163.84 s like the book's design)
-    return signals.design_multisine(fs=25.0, N=2**12, n_starts=2)
 
 
 def test_reduced_models_are_table_4_1_rows_matching_table_5_1(models):

@@ -1,6 +1,5 @@
 """Tests of bikeid_core.ident.fir: fast vs dense least squares, smoothing, window, simulation,
 VAF, known-truth recovery through the closed loop, scaling check, bad input."""
-import warnings
 
 import numpy as np
 import pytest
@@ -13,15 +12,6 @@ from bikeid_core.thesis import printed
 MATRICES = printed.MATRICES_3_1_2
 _T41 = printed.TABLE_4_1[105]
 GAINS_32 = {k: g for k, g in _T41["tau0"][_T41["selected"]["tau0"]][0].items() if g is not None}
-
-
-def _pulses(n, rng, spacing=1300, first=1500):
-    w = np.zeros(n)
-    for s in range(first, n - 1200, spacing):
-        s += int(rng.integers(-200, 200))
-        L = int(rng.integers(20, 40))
-        w[s:s + L] = -rng.uniform(150, 280) * np.hanning(L)
-    return w
 
 
 @pytest.mark.parametrize("lags", [(-20, 50), (0, 40), (3, 40), (-40, -5), (-10, 0)])
@@ -43,11 +33,11 @@ def test_normal_matrix_and_rhs_equal_dense(lags):
     assert not np.allclose(T, F.T @ F)
 
 
-def test_exact_equals_dense_least_squares_on_pulse_data():
+def test_exact_equals_dense_least_squares_on_pulse_data(pulses):
     """Fast (FFT correlations + edge terms + Cholesky) vs dense lstsq: rel. diff <= 1e-8."""
     rng = np.random.default_rng(1)
     n, lags = 4000, (-64, 192)
-    w = _pulses(n, rng, spacing=700, first=300) + rng.standard_normal(n)
+    w = pulses(n, rng, spacing=700, first=300) + rng.standard_normal(n)
     y = np.column_stack([np.convolve(w, np.exp(-np.arange(150) / 30.0))[:n],
                          np.convolve(w, np.sin(np.arange(150) / 9.0))[:n]]) * 1e-3
     y += 1e-3 * rng.standard_normal(y.shape)
@@ -168,7 +158,7 @@ def test_bad_input(bad, match):
         fir.estimate_fir(**kw)
 
 
-def test_known_truth_closed_loop_recovery():
+def test_known_truth_closed_loop_recovery(pulses):
     """Simulated run (thesis matrices, Table 4-1 reduced gains at 3.2 m/s, pulses and
     coloured noise, fixed seed): the smoothed FIR recovers the true impulse response."""
     whipple = pytest.importorskip("bikeid_core.models.whipple")
@@ -179,7 +169,7 @@ def test_known_truth_closed_loop_recovery():
                          loop.H_FW_THESIS)
     fs, n = 200.0, 12000
     rng = np.random.default_rng(42)
-    w = _pulses(n, rng)
+    w = pulses(n, rng)
     y = loop.simulate(G, w, fs)[:, :2]
     b, a = signal.butter(2, 1.0 / (fs / 2))
     v = signal.lfilter(b, a, rng.standard_normal((n, 2)), axis=0)
@@ -225,19 +215,10 @@ def test_detect_pulses():
     assert fir.detect_pulses(np.zeros(10), 100.0).shape == (0, 2)
 
 
-def test_identify_run_entry_point():
+def test_identify_run_entry_point(synthetic_fir_run):
     """identify_run: the signals other chapters use, consistent with each other."""
-    from bikeid_core.data.loader import Run
-    from bikeid_core.data.preprocess import preprocess
-
-    rng = np.random.default_rng(6)
-    n, fs = 6000, 200.0
-    w = _pulses(n, rng, spacing=1300, first=1200) + rng.standard_normal(n)
-    h = np.exp(-np.arange(300) / 60.0) * np.sin(np.arange(300) / 25.0)
-    roll = np.convolve(w, 0.3 * h)[:n] / fs + 1e-3 * rng.standard_normal(n)
-    steer = np.convolve(w, h)[:n] / fs + 1e-3 * rng.standard_normal(n)
-    pre = preprocess(Run.from_arrays(w, fs=fs, roll=roll, steer=steer))
-    res = fir.identify_run(pre)
+    pre, res = synthetic_fir_run
+    fs = pre.fs
     assert res.w.shape == res.steer_fir.shape == res.roll_fir.shape == (pre.n_samples,)
     np.testing.assert_allclose(res.remnant_steer, pre.steer - res.steer_fir)
     np.testing.assert_allclose(np.column_stack([res.roll_fir, res.steer_fir]),
@@ -292,7 +273,7 @@ def test_nan_coefficients_and_signals_refused():
         fir.linear_scaling(np.ones(64), np.ones(63), 200.0)
 
 
-def test_nan_force_from_preprocessing_is_refused_by_the_estimator():
+def test_nan_force_from_preprocessing_is_refused_by_the_estimator(pulses):
     """``preprocess(..., n_drift=0)`` yields an all-NaN force (data layer); the FIR estimate
     refuses it with a message instead of passing NaN on."""
     from bikeid_core.data.loader import Run
@@ -300,7 +281,7 @@ def test_nan_force_from_preprocessing_is_refused_by_the_estimator():
 
     rng = np.random.default_rng(0)
     n = 6000
-    w = _pulses(n, rng, spacing=1300, first=1500) + rng.standard_normal(n)
+    w = pulses(n, rng, spacing=1300, first=1500) + rng.standard_normal(n)
     run = Run.from_arrays(w, fs=200.0, roll=1e-3 * rng.standard_normal(n), steer=1e-3 * rng.standard_normal(n))
     with pytest.raises(ValueError, match="n_drift"):
         preprocess(run, n_drift=0)  # refused at the data boundary

@@ -8,15 +8,6 @@ from bikeid_core.report import fir_identification as rep
 from bikeid_core.report.missing import Unavailable
 
 
-def _pulses(n, rng, spacing=1300, first=1500):
-    w = np.zeros(n)
-    for s in range(first, n - 1200, spacing):
-        s += int(rng.integers(-200, 200))
-        L = int(rng.integers(20, 40))
-        w[s:s + L] = -rng.uniform(150, 280) * np.hanning(L)
-    return w
-
-
 def test_fast_fir_is_fast():
     """Two outputs, 11747 samples, 1025 lags: well under the 20 ms target on an idle
     core; the bound here is loose for shared CI machines (the dense solve takes seconds)."""
@@ -55,10 +46,10 @@ def test_known_truth_table_exact_recovery_without_smoothing_error():
     assert (t["rel. error raw (%)"] < 1e-6).all()
 
 
-def test_compare_solvers_agrees_with_dense_and_rejects_bad_excerpt():
+def test_compare_solvers_agrees_with_dense_and_rejects_bad_excerpt(pulses):
     rng = np.random.default_rng(4)
     n = 1500
-    w = _pulses(n + 1300, rng, spacing=400, first=200)[:n] + rng.standard_normal(n)
+    w = pulses(n + 1300, rng, spacing=400, first=200)[:n] + rng.standard_normal(n)
     y = np.column_stack([np.convolve(w, np.exp(-np.arange(100) / 20.0))[:n],
                          np.convolve(w, np.sin(np.arange(100) / 9.0))[:n]]) * 1e-3
     c = rep.compare_solvers(w, y, 200.0, n_dense=1200, repeat=1, lags=(-64, 192))
@@ -70,18 +61,8 @@ def test_compare_solvers_agrees_with_dense_and_rejects_bad_excerpt():
         rep.compare_solvers(w, y, 200.0, n_dense=n + 1)
 
 
-def test_vaf_variants_and_run_summary():
-    from bikeid_core.data.loader import Run
-    from bikeid_core.data.preprocess import preprocess
-
-    rng = np.random.default_rng(6)
-    n, fs = 6000, 200.0
-    w = _pulses(n, rng, spacing=1300, first=1200) + rng.standard_normal(n)
-    h = np.exp(-np.arange(300) / 60.0) * np.sin(np.arange(300) / 25.0)
-    roll = np.convolve(w, 0.3 * h)[:n] / fs + 1e-3 * rng.standard_normal(n)
-    steer = np.convolve(w, h)[:n] / fs + 1e-3 * rng.standard_normal(n)
-    pre = preprocess(Run.from_arrays(w, fs=fs, roll=roll, steer=steer))
-    res = fir.identify_run(pre)
+def test_vaf_variants_and_run_summary(synthetic_fir_run):
+    pre, res = synthetic_fir_run
     vt = rep.vaf_variants(pre, res)
     assert vt.shape == (6, 2)
     assert vt.loc["as the companion code (10 Hz)", "VAF steer (%)"] == pytest.approx(res.vaf_steer)

@@ -2,7 +2,8 @@
 
 ::
 
-    bikeid identify RUN.mat [--out DIR] [--model reduced|full] [--delay none|pade|exact] [--seed N]
+    bikeid identify RUN.mat [--out DIR] [--method direct|two-stage] [--model reduced|full]
+                    [--delay none|pade|exact] [--fir-window thesis|auto] [--seed N]
     bikeid simulate --speed V --gains k_phi_p=..,k_phi_d=.. [--bicycle run105|benchmark]
                     [--remnant SCALE] [--seed N] [--duration S] -o FILE.mat
     bikeid batch FOLDER_OR_FILES... [--jobs N] [--out DIR]
@@ -70,6 +71,14 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
     common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--method", default=pipeline.DEFAULT_METHOD, choices=pipeline.METHODS,
+                        help="'two-stage': the thesis's method (FIR estimate of the closed loop, then the "
+                             "parametric fit of its steer response); 'direct': the closed loop fitted "
+                             "directly to the measured roll and steer angles (default: %(default)s)")
+    common.add_argument("--fir-window", default="thesis", choices=pipeline.FIR_WINDOWS,
+                        help="FIR window of the two-stage method: the thesis's (lags to 3.84 s, tapered "
+                             "from 2.24 s) or 'auto', a window that follows the identified loop's decay "
+                             "(default %(default)s)")
     common.add_argument("--model", default="reduced", choices=pipeline.MODELS,
                         help="'reduced': greedy reduction of the eight-gain fit and the selected "
                              "model (the smallest stable model within 5 VAF points of the full one, "
@@ -142,8 +151,9 @@ def build_parser() -> argparse.ArgumentParser:
                     "settings of 'identify', in parallel, and write one row per file to "
                     "DIR/gains.csv: file, run id, rider, speed, the eight gains (0 when fixed), "
                     "their bootstrap (se_<gain>) and Jacobian (se_jac_<gain>) standard errors, "
-                    "VAF, status and error message. A failing run is recorded and the others go "
-                    "on; the exit status is 1 when any run failed.")
+                    "VAF, the quality verdict (ok or the flag codes), status and error message. A "
+                    "failing run is recorded and the others go on; the exit status is 1 when any "
+                    "run failed.")
     p_b.add_argument("items", nargs="+", metavar="FOLDER_OR_FILE", help="runs (.mat files) or folders of runs")
     p_b.add_argument("--jobs", type=int, default=1, metavar="N",
                      help="worker processes (default %(default)s)")
@@ -199,20 +209,23 @@ def summary(res: pipeline.Identification) -> str:
     lines = [f"run {res.run_id} ({res.name}): rider {res.rider}, {res.speed:.3f} m/s, "
              f"{md.get('duration', float('nan')):.1f} s at {md.get('fs', float('nan')):g} Hz, "
              f"{md.get('datetime', '')}, {md.get('maneuver', '')}, {md.get('environment', '')}",
-             f"model: {_model_text(res)}, delay {res.settings['delay']}"
+             f"method {res.method}, model: {_model_text(res)}, delay {res.settings['delay']}"
              + (f" (tau_d = {res.settings['tau_d']:g} s)" if res.settings["delay"] != "none" else "")
              + f"; FIR VAF roll {res.vaf_fir['roll']:.1f} %, steer {res.vaf_fir['steer']:.1f} %",
-             f"  {'gain':<11s} {'value':>10s} {'se boot':>9s} {'se Jac':>9s}  unit"]
+             f"  {'gain':<11s} {'value':>10s} {'ci95 low':>10s} {'ci95 high':>10s} {'se boot':>9s} "
+             f"{'se Jac':>9s}  unit"]
     true = md.get("true_gains")
     if true:
         lines[-1] += "            true"
     for n in res.free:
         se_b = res.stderr_bootstrap.get(n)
-        line = (f"  {n:<11s} {res.gains[n]:10.3f} {_fmt(se_b, 9)} {res.stderr_jacobian[n]:9.3f}  "
-                f"{GAIN_UNITS[GAIN_NAMES.index(n)]:<14s}")
+        lo, hi = res.ci95.get(n, (None, None))
+        line = (f"  {n:<11s} {res.gains[n]:10.3f} {_fmt(lo, 10)} {_fmt(hi, 10)} {_fmt(se_b, 9)} "
+                f"{res.stderr_jacobian[n]:9.3f}  {GAIN_UNITS[GAIN_NAMES.index(n)]:<14s}")
         if true:
             line += f"  {true.get(n, 0.0):10.3f}"
         lines.append(line)
+    lines.append(f"  (ci95: {res.ci95_kind})")
     if res.bootstrap["n_boot"]:
         b = res.bootstrap
         lines.append(f"  (bootstrap: {b['n_boot']} replicates, {b['n_unstable']} unstable, "
@@ -222,6 +235,8 @@ def summary(res: pipeline.Identification) -> str:
     poles = [p for p in res.poles if p.imag >= 0]
     txt = ", ".join(f"{p.real:.2f}" if p.imag == 0 else f"{p.real:.2f} ± {p.imag:.2f}j" for p in poles)
     lines.append(f"closed-loop poles (1/s): {txt} -> {'stable' if res.stable else 'UNSTABLE'}")
+    for f in res.quality["flags"]:
+        lines.append(f"warning: {f['message']}")
     lines.append(f"time {res.timings['total']:.1f} s")
     return "\n".join(lines)
 
@@ -265,8 +280,8 @@ def main(argv=None) -> int:
 
 def _identify_kw(args) -> dict:
     model = args.model if args.free is None else tuple(p.strip() for p in args.free.split(",") if p.strip())
-    return {"model": model, "delay": args.delay, "seed": args.seed, "n_boot": args.n_boot,
-            "tau_d": args.tau_d}
+    return {"method": args.method, "model": model, "delay": args.delay, "seed": args.seed,
+            "n_boot": args.n_boot, "tau_d": args.tau_d, "fir_window": args.fir_window}
 
 
 def _identify(args) -> int:

@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from bikeid_core.ident import fir
+from bikeid_core.ident import analysis as an
+from bikeid_core.ident import chain, fir
 from bikeid_core.ident import known_truth as kt
 from bikeid_core.ident import output_error as oe
 from bikeid_core.ident import problem as pr
@@ -280,9 +281,9 @@ def test_synthetic_problem_noise_models(base):
         kt.synthetic_problem(TRUE, noise="pink")
 
 
-def test_known_truth_table_and_best_of_seeds():
+def test_known_truth_table_and_best_of_starts():
     p = kt.synthetic_problem(TRUE, noise="lowpass", noise_level=0.1, noise_seed=11)
-    best, fits = kt.best_of_seeds(p, FREE4, seeds=(0, 1), n_candidates=1000, n_evaluate=10)
+    best, fits = chain.best_of_starts(p, (0, 1), FREE4, n_candidates=1000, n_evaluate=10)
     assert len(fits) == 2 and best.cost == min(f.cost for f in fits)
     t = rpf.known_truth_table(best, TRUE)
     assert list(t.index) == list(FREE4)
@@ -308,11 +309,11 @@ def test_choice_table_and_gain_deviation():
 
 
 def test_modelling_choices_variants(base):
-    v = rpf.modelling_choices(base, [0.9, 0.02])
-    assert list(v) == list(rpf.CHOICE_NAMES)
-    assert v[rpf.CHOICE_NAMES[0]] is base
-    np.testing.assert_array_equal(v[rpf.CHOICE_NAMES[1]].H_fw, [0.9, 0.02])
-    assert v[rpf.CHOICE_NAMES[2]].zeta == rider.ZETA_PRINTED and v[rpf.CHOICE_NAMES[3]].hold == "zoh"
+    v = an.modelling_choices(base, [0.9, 0.02])
+    assert list(v) == list(an.CHOICE_NAMES)
+    assert v[an.CHOICE_NAMES[0]] is base
+    np.testing.assert_array_equal(v[an.CHOICE_NAMES[1]].H_fw, [0.9, 0.02])
+    assert v[an.CHOICE_NAMES[2]].zeta == rider.ZETA_PRINTED and v[an.CHOICE_NAMES[3]].hold == "zoh"
 
 
 def test_sequence_table_against_table_4_1():
@@ -330,9 +331,9 @@ def test_sequence_table_against_table_4_1():
     assert rpf.same_reduction_order(seq[4:], thesis[4:], 1)
 
 
-def test_thesis_row_stable(base):
-    assert rpf.thesis_row_stable(base, dict(zip(rider.GAIN_NAMES, TRUE)))
-    assert not rpf.thesis_row_stable(base, {n: None for n in rider.GAIN_NAMES})   # uncontrolled weave at 3 m/s
+def test_row_stable(base):
+    assert an.row_stable(base, dict(zip(rider.GAIN_NAMES, TRUE)))
+    assert not an.row_stable(base, {n: None for n in rider.GAIN_NAMES})   # uncontrolled weave at 3 m/s
 
 
 def test_eigenvalue_table_orders_and_checks(base):
@@ -344,7 +345,7 @@ def test_eigenvalue_table_orders_and_checks(base):
 
 
 def test_contribution_analysis_adds_up(base):
-    c = rpf.contribution_analysis(base, TRUE, duration=2.0)
+    c = an.contribution_analysis(base, TRUE, duration=2.0)
     parts = sum(v for k, v in c["contributions"].items() if k != "total")
     np.testing.assert_allclose(parts, c["contributions"]["total"], atol=1e-9)
     assert c["t"].shape == c["roll"].shape == (400,)
@@ -354,7 +355,7 @@ def test_contribution_analysis_adds_up(base):
 
 def test_heading_integral_error_small_for_steer_integral(base):
     par = whipple.benchmark_parameters()
-    e = rpf.heading_integral_error(base, TRUE, par, duration=8.0)
+    e = an.heading_integral_error(base, TRUE, par, duration=8.0)
     assert 0.0 < e < 0.2
 
 
@@ -362,7 +363,7 @@ def test_delay_analysis_consistent(base):
     r = _result(TRUE, free=FREE4)
     p = base.with_(tau_d=1 / FS)       # the known-truth gains tolerate one sample of delay
     ex = oe.fit_gains(p.with_(delay="exact", target=oe.simulate_steer(base, TRUE)), TRUE, FREE4)
-    d = rpf.delay_analysis(p, r, r, ex)
+    d = an.delay_analysis(p, r, r, ex)
     assert d["delay_margin_full"] == d["delay_margin_selected"]
     assert d["table"]["value"].iloc[0] == pytest.approx(d["delay_margin_full"]["delay_margin_s"] * 1e3)
     assert d["max_re_tiny"] < 0 and d["max_re_exact"] < 0
@@ -400,7 +401,7 @@ def test_normalised_covariances_skip_unstable():
     p = kt.synthetic_problem(TRUE, noise="white", noise_level=0.05, noise_seed=1)
     r = oe.fit_gains(p, TRUE, FREE4)
     bad = _result(TRUE, 0.0, FREE4, stable=False)
-    mats, names, titles = rpf.normalised_covariances([r, bad, r])
+    mats, names, titles = an.normalised_covariances([r, bad, r])
     assert len(mats) == 2 and titles[1].startswith("step 2: 4 gains")
     np.testing.assert_allclose(np.diag(mats[0]), (uncertainty.standard_errors(
         uncertainty.covariance_jacobian(r.residual, r.jacobian)) / r.theta) ** 2)
@@ -411,13 +412,13 @@ def test_standard_error_table_and_summary():
     r = oe.fit_gains(p, TRUE, FREE4)
     std = np.arange(1.0, 9.0)
     boot = {"sel": {"std": std, "robust_std": 2 * std, "n_runaway": 0, "n_boot": 7}}
-    t = rpf.standard_error_table(p, {"sel": r}, boot)
+    t = an.standard_error_table(p, {"sel": r}, boot)
     se_j = uncertainty.standard_errors(uncertainty.covariance_jacobian(r.residual, r.jacobian))
     np.testing.assert_allclose(t["SE Jacobian (thesis)"].astype(float), se_j)
     # measured == target here, so the remnant-lambda column equals the Jacobian one
     np.testing.assert_allclose(t["SE Jacobian, remnant λ"].astype(float), se_j)
     np.testing.assert_allclose(t["SE bootstrap (robust)"].astype(float), 2 * std[IDX4])
-    s = rpf.standard_error_summary({"sel": r}, boot)
+    s = an.standard_error_summary({"sel": r}, boot)
     assert s["n_boot"] == 7 and s["block_length"] == 400
     np.testing.assert_allclose(s["sel"]["bootstrap_std"], std[IDX4])
 
@@ -479,9 +480,9 @@ def test_empty_sequences_and_seeds_are_named_errors(base):
     with pytest.raises(ValueError, match="sequence"):
         red.select_step([])
     with pytest.raises(ValueError, match="seeds"):
-        red.identify_reduced(base, seeds=())
+        chain.identify_reduced(base, seeds=())
     with pytest.raises(ValueError, match="seeds"):
-        red.seeded_full_fits(base, seeds=())
+        chain.best_of_starts(base, seeds=())
 
 
 def test_no_stabilising_gains_says_what_is_wrong(pulses):

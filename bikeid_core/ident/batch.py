@@ -26,17 +26,18 @@ import numpy as np
 import pandas as pd
 
 from bikeid_core import validate
-from bikeid_core.ident import pipeline
+from bikeid_core.ident import pipeline, quality
 from bikeid_core.models.rider import GAIN_NAMES
 
 __all__ = ["COLUMNS", "expand_items", "identify_one", "identify_many", "one_line"]
 
 #: Columns of the table, in order: the item, the run, the gains (``GAIN_NAMES``; 0 for a gain the
 #: selected model fixes), their bootstrap standard errors ``se_<gain>`` and Jacobian standard errors
-#: ``se_jac_<gain>`` (empty for fixed gains), the fit quality and the outcome.
-COLUMNS = (("file", "run_id", "rider", "speed") + GAIN_NAMES
+#: ``se_jac_<gain>`` (empty for fixed gains), the fit quality, the quality verdict (``"ok"`` or the
+#: flag codes of :mod:`bikeid_core.ident.quality`, ``;``-separated) and the outcome.
+COLUMNS = (("file", "run_id", "rider", "speed", "method") + GAIN_NAMES
            + tuple(f"se_{n}" for n in GAIN_NAMES) + tuple(f"se_jac_{n}" for n in GAIN_NAMES)
-           + ("free", "vaf", "vaf_measured", "stable", "max_pole_real", "model", "delay", "n_boot",
+           + ("free", "vaf", "vaf_measured", "stable", "max_pole_real", "quality", "model", "delay", "n_boot",
               "time_s", "status", "error"))
 
 
@@ -108,8 +109,8 @@ def identify_one(item, identify_kw=None) -> dict:
     kw["keep_traces"] = False
     row = dict.fromkeys(COLUMNS)
     row["file"] = str(item) if isinstance(item, (str, Path)) else f"<run {getattr(item, 'run_id', '?')}>"
-    row.update(model=_label(kw.get("model", "reduced")), delay=kw.get("delay", "none"),
-               n_boot=kw.get("n_boot", 20))
+    row.update(method=kw.get("method", pipeline.DEFAULT_METHOD), model=_label(kw.get("model", "reduced")),
+               delay=kw.get("delay", "none"), n_boot=kw.get("n_boot", 20))
     t = time.perf_counter()
     try:
         res = pipeline.identify(item, **kw)
@@ -118,7 +119,8 @@ def identify_one(item, identify_kw=None) -> dict:
         return row
     row.update(run_id=res.run_id, rider=res.rider, speed=res.speed, free=",".join(res.free),
                vaf=res.vaf, vaf_measured=res.vaf_measured, stable=res.stable,
-               max_pole_real=float(np.max(res.poles.real)), status="ok", error="",
+               max_pole_real=float(np.max(res.poles.real)), quality=quality.summary(res.quality),
+               status="ok", error="",
                time_s=time.perf_counter() - t)
     row.update(res.all_gains)
     for n in GAIN_NAMES:

@@ -1,20 +1,19 @@
 """Known-truth output-error problems: simulated runs whose gains are known (chapter 4, Appendix D).
 
 :func:`synthetic_problem` drives the delay-free closed loop with known gains by a
-seeded pulse train (:func:`pulse_train`) and adds seeded noise; :func:`best_of_seeds`
-fits it from several seeded random starts.
+seeded pulse train (:func:`pulse_train`) and adds seeded noise; the chain's
+``ident.chain.best_of_starts`` fits it from several seeded random starts.
 """
 from __future__ import annotations
 
 import numpy as np
 import scipy.signal
 
-from bikeid_core.ident.output_error import fit_gains, initial_gains, simulate_steer
-from bikeid_core.ident.problem import FitProblem, FitResult
+from bikeid_core.ident.output_error import simulate_steer
+from bikeid_core.ident.problem import FitProblem
 from bikeid_core.models import loop, whipple
-from bikeid_core.models.rider import GAIN_NAMES
 
-__all__ = ["KNOWN_TRUTH_GAINS", "pulse_train", "synthetic_problem", "best_of_seeds"]
+__all__ = ["KNOWN_TRUTH_GAINS", "pulse_train", "synthetic_problem"]
 
 
 #: Gains of the known-truth problem of chapter 4 and Appendix D (a stabilising
@@ -123,39 +122,3 @@ def synthetic_problem(true_gains=KNOWN_TRUTH_GAINS, *, noise_level: float = 0.1,
         v_n = scipy.signal.lfilter(b_n, a_n, rng.standard_normal(clean.size))
         noisy = clean + noise_level * clean.std() * v_n / v_n.std()
     return p.with_(target=noisy, measured=noisy)
-
-
-
-def best_of_seeds(problem: FitProblem, free=GAIN_NAMES, seeds=(0, 1, 2),
-                  **initial_kwargs) -> tuple[FitResult, list[FitResult]]:
-    """Fit from several seeded random starts (:func:`initial_gains`) and keep the best.
-
-    Parameters
-    ----------
-    problem : FitProblem
-        Criterion set-up.
-    free : sequence of str, optional
-        Gains to fit (the others are 0).
-    seeds : sequence of int, optional
-        Seeds of the random starts.
-    **initial_kwargs
-        Passed to :func:`initial_gains` (e.g. ``n_candidates``, ``n_evaluate``).
-
-    Returns
-    -------
-    best : FitResult
-        The fit with the lowest cost.
-    fits : list of FitResult
-        One fit per seed, in the order of ``seeds``.
-
-    Examples
-    --------
-    >>> p = synthetic_problem(noise_level=0.0, w=pulse_train(600, starts=(10,)))
-    >>> free = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
-    >>> best, fits = best_of_seeds(p, free, seeds=(1,), n_candidates=1000, n_evaluate=3)
-    >>> len(fits), bool(best.vaf_fir > 99.9)
-    (1, True)
-    """
-    fits = [fit_gains(problem, initial_gains(problem, seed=s, free=free, **initial_kwargs), free)
-            for s in seeds]
-    return min(fits, key=lambda r: r.cost), fits

@@ -42,13 +42,17 @@ from bikeid_core import __version__, validate
 from bikeid_core.ident import synthetic
 from bikeid_core.data.loader import MIN_SPEED, SAMPLE_RATE, load_file
 from bikeid_core.data.preprocess import preprocess
-from bikeid_core.ident import fir, output_error, reduction, uncertainty
-from bikeid_core.ident.problem import DELAYS, problem_from_fir
+from bikeid_core.ident import chain, fir, output_error, quality, reduction, uncertainty
+from bikeid_core.ident.methods import METHODS
+from bikeid_core.ident.problem import DELAYS, FitProblem, problem_from_fir
 from bikeid_core.models import rider
 from bikeid_core.models.rider import GAIN_NAMES
 from bikeid_core.results import to_jsonable
 
 __all__ = [
+    "METHODS",
+    "DEFAULT_METHOD",
+    "FIR_WINDOWS",
     "MODELS",
     "N_STARTS",
     "BOOT_SEED_OFFSET",
@@ -58,6 +62,14 @@ __all__ = [
     "identify",
 ]
 
+#: The method used when none is asked for.
+DEFAULT_METHOD = "two-stage"
+#: FIR windows of the two-stage method: the thesis's, or one that follows the loop's decay.
+FIR_WINDOWS = ("thesis", "auto")
+#: Rounds of the automatic FIR window (window from the poles, FIR estimate, refit).
+AUTO_WINDOW_ROUNDS = 1
+#: The automatic window ends where the slowest mode has decayed to this fraction (-).
+AUTO_WINDOW_DECAY = 0.01
 #: Model choices: the selected reduced model, all eight gains (or a tuple of gain names).
 MODELS = ("reduced", "full")
 #: Number of seeded random starts of the full fit (seeds ``seed, seed + 1, ...``).
@@ -83,7 +95,10 @@ class Identification:
     rider : str
         Rider stored in the run.
     speed : float
-        Mean forward speed over the kept samples (m/s).
+        Mean forward speed over the kept samples (m/s): the speed of the model. The mean over
+        the whole record is ``metadata["record_mean_speed"]``.
+    method : str
+        ``"two-stage"`` or ``"direct"`` (:data:`METHODS`).
     gains : dict
         The selected model's free gains, name -> value (units of ``rider.RiderGains``).
     free : tuple of str
@@ -92,6 +107,12 @@ class Identification:
         Standard error per free gain: Gauss-Newton (eq 4-24 corrected, Appendix D) and
         remnant block bootstrap (None when ``n_boot`` is 0 or fewer than two replicates
         were stable).
+    ci95 : dict
+        The 95 % interval the method recommends, gain -> ``(low, high)``; ``ci95_kind`` says
+        how it was computed.
+    ci95_kind : str
+        E.g. ``"bootstrap percentile"`` or ``"jacobian"`` (two-stage), or the direct method's
+        recommended kind.
     ci95_jacobian, ci95_bootstrap : dict
         95 % intervals per free gain: ``gain -/+ 1.96 se`` and the 2.5 / 97.5 percentiles
         of the bootstrap replicates.
@@ -105,12 +126,15 @@ class Identification:
         Closed-loop poles (1/s), by decreasing real part.
     stable : bool
         Whether the closed loop is asymptotically stable.
+    quality : dict
+        The verdict of :func:`bikeid_core.ident.quality.assess`: ``{"ok": bool, "flags":
+        [{"code", "message"}, ...]}``.
     settings : dict
-        ``model``, ``delay``, ``tau_d`` (s), ``H_fw`` (m), ``zeta``, ``omega_c`` (rad/s),
+        ``method``, ``model``, ``delay``, ``tau_d`` (s), ``H_fw`` (m), ``zeta``, ``omega_c`` (rad/s),
         ``hold``, ``seeds``, ``n_boot``, ``block_length``, ``boot_seed``, ``fs`` (Hz),
-        ``package_version``.
+        ``fir_window``, ``fir_lags``, ``fir_taper`` (samples), ``package_version``.
     metadata : dict
-        The run's metadata (size, rate, speed, rider, bicycle, maneuver, environment, date,
+        The run's metadata (size, rate, ``record_mean_speed`` (m/s, the whole record), rider, bicycle, maneuver, environment, date,
         repaired NaN samples per signal) plus the pre-processing extent and
         ``true_gains`` for a synthetic run.
     sequence : list of dict
@@ -132,10 +156,13 @@ class Identification:
     run_id: int
     rider: str
     speed: float
+    method: str
     gains: dict
     free: tuple
     stderr_jacobian: dict
     stderr_bootstrap: dict
+    ci95: dict
+    ci95_kind: str
     ci95_jacobian: dict
     ci95_bootstrap: dict
     vaf: float
@@ -143,6 +170,7 @@ class Identification:
     vaf_fir: dict
     poles: np.ndarray
     stable: bool
+    quality: dict
     settings: dict
     metadata: dict
     sequence: list
@@ -165,12 +193,14 @@ class Identification:
         """
         out = {
             "name": self.name, "source": self.source, "run_id": self.run_id, "rider": self.rider,
-            "speed": self.speed, "gains": self.gains, "all_gains": self.all_gains,
+            "speed": self.speed, "method": self.method, "gains": self.gains, "all_gains": self.all_gains,
             "free": list(self.free),
             "stderr_jacobian": self.stderr_jacobian, "stderr_bootstrap": self.stderr_bootstrap,
+            "ci95": self.ci95, "ci95_kind": self.ci95_kind,
             "ci95_jacobian": self.ci95_jacobian, "ci95_bootstrap": self.ci95_bootstrap,
             "vaf": self.vaf, "vaf_measured": self.vaf_measured, "vaf_fir": self.vaf_fir,
             "poles": [[float(p.real), float(p.imag)] for p in self.poles], "stable": self.stable,
+            "quality": self.quality,
             "settings": self.settings, "metadata": self.metadata, "sequence": self.sequence,
             "selected": self.selected, "bootstrap": self.bootstrap, "timings": self.timings,
         }
@@ -220,15 +250,20 @@ def check_run(run, label: str | None = None) -> None:
                          f"{MIN_SPEED} m/s: the bicycle model does not describe such a run")
 
 
-def identify(run, *, model="reduced", delay: str = "none", seed: int = 0, n_boot: int = 20,
-             block_length: int = 400, tau_d: float | None = None, n_starts: int = N_STARTS,
-             keep_traces: bool = True) -> Identification:
+def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str = "none", seed: int = 0,
+             n_boot: int = 20, block_length: int = 400, tau_d: float | None = None, n_starts: int = N_STARTS,
+             fir_window: str = "thesis", keep_traces: bool = True) -> Identification:
     """Identify the rider gains of one run (the whole chain; see the module docstring).
 
     Parameters
     ----------
     run : Run or str or Path
         A loaded run, or a BicycleDataProcessor ``.mat`` export (any name, any run id).
+    method : {"direct", "two-stage"}, optional
+        ``"two-stage"``: the thesis's method (FIR estimate, then the output-error fit of its
+        steer response, eq 4-40); ``"direct"``: the closed loop fitted to the measured roll
+        and steer angles with the pull force as input (``ident.direct``), when available
+        (:data:`METHODS`).
     model : {"reduced", "full"} or sequence of str, optional
         ``"reduced"``: greedy reduction and the selected step (``reduction.select_step``: the
         smallest stable model within 5 VAF points of the full one); ``"full"``: all eight
@@ -246,6 +281,11 @@ def identify(run, *, model="reduced", delay: str = "none", seed: int = 0, n_boot
         Time delay (s) for ``"pade"`` and ``"exact"``; default ``rider.TAU_D_PRINTED``.
     n_starts : int, optional
         Number of seeded starts of the full (or fixed-structure) fit.
+    fir_window : {"thesis", "auto"}, optional
+        FIR window of the two-stage method: the thesis's lags (to 3.84 s, tapered from
+        2.24 s; ``fir.LAGS``, ``fir.TAPER``) or ``"auto"``: a window that follows the
+        identified loop's decay (the slowest closed-loop pole decays to 1 % before the taper
+        ends; the FIR estimate and the fit are repeated once with it).
     keep_traces : bool, optional
         Keep the arrays for the figure (``Identification.traces``).
 
@@ -271,12 +311,14 @@ def identify(run, *, model="reduced", delay: str = "none", seed: int = 0, n_boot
     >>> true = {"k_phi_p": 10.0, "k_phi_d": 25.0, "k_delta_i": 10.0, "k_delta_d": -6.0}
     >>> run = synthetic.simulate_run(3.0, true, bicycle="benchmark", remnant_scale=0.0,
     ...                              duration=30.0)
-    >>> res = identify(run, model=tuple(true), n_boot=0, n_starts=1)
+    >>> res = identify(run, method="two-stage", model=tuple(true), n_boot=0, n_starts=1)
     >>> {k: round(v, 1) for k, v in res.gains.items()}        # doctest: +SKIP
     {'k_phi_p': 10.0, 'k_phi_d': 25.0, 'k_delta_i': 10.0, 'k_delta_d': -6.0}
     """
     free_fixed = _check_model(model)
+    validate.choice("method", method, METHODS)
     validate.choice("delay", delay, DELAYS)
+    validate.choice("fir_window", fir_window, FIR_WINDOWS)
     seed = validate.integer("seed", seed, lo=0)
     n_boot = validate.integer("n_boot", n_boot, lo=0)
     block_length = validate.integer("block_length", block_length, lo=1)
@@ -303,26 +345,33 @@ def identify(run, *, model="reduced", delay: str = "none", seed: int = 0, n_boot
     if not pre.mean_speed >= MIN_SPEED:
         raise ValueError(f"{label}: mean forward speed {pre.mean_speed:.3g} m/s over the kept "
                          f"samples is below {MIN_SPEED} m/s")
+    lags, taper = fir.LAGS, fir.TAPER
     res_fir = fir.identify_run(pre)
-    problem = problem_from_fir(res_fir, run.parameters, speed=pre.mean_speed, tau_d=tau_d)
+    problem = _problem(method, pre, res_fir, run.parameters, tau_d)
     timings["load_fir"] = time.perf_counter() - t0
 
     seeds = tuple(range(seed, seed + n_starts))
-    t = time.perf_counter()
     first_free = GAIN_NAMES if free_fixed is None else free_fixed
-    best = _best_of_starts(problem, seeds, first_free)
-    if delay != "none":
-        best = _delayed(problem, best, delay, seeds)
-        problem = problem.with_(delay=delay)
-    timings["fit"] = time.perf_counter() - t
+    reduce = "final" if model == "reduced" else None
     t = time.perf_counter()
-    if model == "reduced":
-        sequence = reduction.reduction_sequence(problem, best, seed=seed)
-        selected = reduction.select_step(sequence)
-    else:
-        sequence, selected = [best], 0
-    chosen = sequence[selected]
-    timings["reduction"] = time.perf_counter() - t
+    fitted = chain.fit_chain(problem, method=method, seeds=seeds, free=first_free, delay=delay, reduce=reduce,
+                             reduction_seed=seed)
+    window_rounds = []
+    if fir_window == "auto" and method == "two-stage":
+        for _ in range(AUTO_WINDOW_ROUNDS):
+            poles = chain.get_method(method).closed_loop_poles(fitted.problem, fitted.chosen.gains)
+            lags, taper = _fir_window_from_poles(poles, problem.fs)
+            window_rounds.append({"slowest_pole_real": float(np.max(poles.real)), "lags": list(lags),
+                                  "taper": list(taper)})
+            res_fir = fir.identify_run(pre, lags=lags, taper=taper)
+            problem = _problem(method, pre, res_fir, run.parameters, tau_d)
+            fitted = chain.fit_chain(problem, method=method, seeds=seeds, free=first_free, delay=delay,
+                                     reduce=reduce, reduction_seed=seed)
+    timings["fit"] = time.perf_counter() - t
+    problem = fitted.problem
+    sequence = fitted.sequences.get(delay, [fitted.fits[delay]])
+    selected = fitted.selected.get(delay, 0)
+    chosen = fitted.chosen
     if not chosen.stable:
         raise ValueError(f"{label}: no stable rider model found (seeds {seeds})")
 
@@ -332,10 +381,10 @@ def identify(run, *, model="reduced", delay: str = "none", seed: int = 0, n_boot
     se_j = uncertainty.standard_errors(P)
     t = time.perf_counter()
     boot_seed = seed + BOOT_SEED_OFFSET
+    idx = [GAIN_NAMES.index(n) for n in free]
     if n_boot > 0:
-        boot = uncertainty.block_bootstrap(problem, {"selected": chosen}, problem.measured - problem.target,
-                                           n_boot=n_boot, block_length=block_length, seed=boot_seed)["selected"]
-        idx = [GAIN_NAMES.index(n) for n in free]
+        boot = chain.bootstrap(problem, {"selected": chosen}, method=method, n_boot=n_boot,
+                               block_length=block_length, seed=boot_seed)["selected"]
         G = boot["gains"][:, idx]
         ok = np.all(np.isfinite(G), axis=1)
         se_b = boot["std"][idx]
@@ -347,47 +396,61 @@ def identify(run, *, model="reduced", delay: str = "none", seed: int = 0, n_boot
         se_b = lo = hi = np.full(len(free), np.nan)
         boot_info = {"n_boot": 0, "n_unstable": 0, "n_runaway": 0, "robust_std": {}}
     timings["bootstrap"] = time.perf_counter() - t
+    ci95_jacobian = {n: (float(g - 1.96 * s), float(g + 1.96 * s)) for n, g, s in zip(free, theta, se_j)}
+    ci95_bootstrap = {n: (_num(a), _num(b)) for n, a, b in zip(free, lo, hi)}
+    intervals = _recommended_interval(method, problem, chosen, ci95_jacobian, ci95_bootstrap, n_boot)
 
-    poles = output_error.closed_loop_poles(problem, chosen.gains)
+    poles = chain.get_method(method).closed_loop_poles(problem, chosen.gains)
     traces = {}
     if keep_traces:
         n_imp = int(round(IMPULSE_SECONDS * problem.fs))
-        lags = res_fir.model.lags
-        keep = (lags >= 0) & (lags < n_imp)
+        m_lags = res_fir.model.lags
+        keep = (m_lags >= 0) & (m_lags < n_imp)
         traces = {"t": res_fir.t, "steer": res_fir.steer, "steer_fir": res_fir.steer_fir,
-                  "steer_model": output_error.simulate_steer(problem, chosen.gains),
-                  "tau": lags[keep] / problem.fs, "g_fir": res_fir.model.g[keep],
-                  "g_model": output_error.impulse_response(problem, chosen.gains, int(keep.sum()))[:, :2]}
+                  "steer_model": output_error.simulate_steer(_figure_problem(problem, res_fir, run.parameters), chosen.gains),
+                  "tau": m_lags[keep] / problem.fs, "g_fir": res_fir.model.g[keep],
+                  "g_model": output_error.impulse_response(_figure_problem(problem, res_fir, run.parameters), chosen.gains,
+                                                           int(keep.sum()))[:, :2]}
+    n_pulses = int(len(fir.detect_pulses(run.pull_force, run.fs)))
     metadata = {"n_samples": run.n_samples, "fs": run.fs, "duration": run.duration,
-                "mean_speed": run.mean_speed, "rider": run.rider, "bicycle": run.bicycle,
+                "record_mean_speed": run.mean_speed, "rider": run.rider, "bicycle": run.bicycle,
                 "maneuver": run.maneuver, "environment": run.environment,
                 "datetime": run.datetime.isoformat(),
                 "nan_repaired": {k: int(np.size(v)) for k, v in run.repaired.items()},
                 "kept_samples": [pre.i_start, pre.i_stop],
-                "n_pulses": int(len(fir.detect_pulses(run.pull_force, run.fs)))}
+                "n_pulses": n_pulses}
     if true_meta and "true_gains" in true_meta:
         metadata["true_gains"] = dict(true_meta["true_gains"])
         metadata["synthetic"] = {k: v for k, v in true_meta.items() if k not in ("true_gains", "pulses")}
-    settings = {"model": model if free_fixed is None else list(free_fixed), "delay": delay,
+    settings = {"method": method, "model": model if free_fixed is None else list(free_fixed), "delay": delay,
                 "tau_d": tau_d if delay != "none" else 0.0, "H_fw": [float(h) for h in problem.H_fw],
                 "zeta": problem.zeta, "omega_c": problem.omega_c, "hold": problem.hold,
                 "seeds": list(seeds), "n_boot": n_boot, "block_length": block_length,
                 "boot_seed": boot_seed, "fs": problem.fs, "select_vaf_drop": reduction.SELECT_VAF_DROP,
+                "fir_window": fir_window, "fir_lags": list(lags), "fir_taper": list(taper),
                 "package_version": __version__}
+    if window_rounds:
+        settings["fir_window_rounds"] = window_rounds
+    verdict = quality.assess(
+        n_pulses=n_pulses, vaf=float(chosen.vaf_fir), vaf_measured=_num(chosen.vaf_measured),
+        gains=dict(zip(free, map(float, theta))), stderr=dict(zip(free, map(float, se_j))),
+        jacobian=chosen.jacobian, bootstrap=boot_info, poles=poles,
+        speed=run.forward_speed[pre.i_start:pre.i_stop],
+        fs=problem.fs, fir_window_s=(taper[1] / problem.fs) if method == "two-stage" else None)
     timings["total"] = time.perf_counter() - t0
     return Identification(
         name=name, source=str(source) if source is not None else None, run_id=int(run.run_id),
-        rider=str(run.rider), speed=float(pre.mean_speed),
+        rider=str(run.rider), speed=float(pre.mean_speed), method=method,
         gains={n: float(g) for n, g in zip(free, theta)}, free=free,
         stderr_jacobian=dict(zip(free, map(float, se_j))),
         stderr_bootstrap=dict(zip(free, map(_num, se_b))),
-        ci95_jacobian={n: (float(g - 1.96 * s), float(g + 1.96 * s)) for n, g, s in zip(free, theta, se_j)},
-        ci95_bootstrap={n: (_num(a), _num(b)) for n, a, b in zip(free, lo, hi)},
+        ci95=intervals["ci95"], ci95_kind=intervals["kind"],
+        ci95_jacobian=ci95_jacobian, ci95_bootstrap=ci95_bootstrap,
         vaf=float(chosen.vaf_fir), vaf_measured=_num(chosen.vaf_measured),
         vaf_fir={"roll": float(res_fir.vaf_roll), "steer": float(res_fir.vaf_steer)},
-        poles=np.asarray(poles), stable=bool(chosen.stable), settings=settings, metadata=metadata,
-        sequence=[s.as_step() for s in sequence], selected=int(selected), bootstrap=boot_info,
-        timings=timings, traces=traces)
+        poles=np.asarray(poles), stable=bool(chosen.stable), quality=verdict, settings=settings,
+        metadata=metadata, sequence=[s.as_step() for s in sequence], selected=int(selected),
+        bootstrap=boot_info, timings=timings, traces=traces)
 
 
 # --------------------------------------------------------------------------- private
@@ -405,32 +468,42 @@ def _check_model(model):
     return tuple(n for n in GAIN_NAMES if n in names)
 
 
-def _best_of_starts(problem, seeds, free):
-    """Best fit over seeded stability-filtered random starts (``output_error.initial_gains``)."""
-    try:
-        starts = [output_error.initial_gains(problem, s, free=free) for s in seeds]
-    except ValueError as exc:  # no random candidate stabilises this structure with this delay
-        raise ValueError(f"no stable start found for the gains {', '.join(free)} with delay model "
-                         f"'{problem.delay}' ({exc})") from None
-    fits = [output_error.fit_gains(problem, g0, free) for g0 in starts]
-    stable = [r for r in fits if r.stable] or fits
-    return min(stable, key=lambda r: r.cost)
+def _problem(method, pre, res_fir, parameters, tau_d):
+    """The delay-free criterion of ``method`` for a pre-processed, FIR-identified run."""
+    if method == "two-stage":
+        return problem_from_fir(res_fir, parameters, speed=pre.mean_speed, tau_d=tau_d)
+    raise ValueError(f"method {method!r} is not available")
 
 
-def _delayed(problem, best, delay, seeds):
-    """The delayed model's fit started from the delay-free optimum (as the parametric-fitting chapter)."""
-    steps = ("pade",) if delay == "pade" else ("pade", "exact")
-    prev = best
-    for d in steps:
-        p_d = problem.with_(delay=d)
-        try:
-            nxt = output_error.fit_gains(p_d, prev.gains, prev.free)
-        except ValueError:
-            nxt = None
-        if nxt is None or not nxt.stable:
-            nxt = _best_of_starts(p_d, seeds, prev.free)
-        prev = nxt
-    return prev
+def _figure_problem(problem, res_fir, parameters):
+    """A two-stage criterion with ``problem``'s model set-up (for the figure's steer response)."""
+    if isinstance(problem, FitProblem):
+        return problem
+    return problem_from_fir(res_fir, parameters, speed=problem.v, delay=problem.delay, tau_d=problem.tau_d,
+                            H_fw=problem.H_fw, hold=problem.hold)
+
+
+def _recommended_interval(method, problem, fit, ci95_jacobian, ci95_bootstrap, n_boot) -> dict:
+    """``{"ci95", "kind"}``: the 95 % interval the method recommends.
+
+    Two-stage: the bootstrap percentile interval (the Jacobian one ignores the coloured
+    remnant, see the parametric-fitting chapter) when a bootstrap ran, else the Jacobian one.
+    """
+    if n_boot > 0 and all(a is not None and b is not None for a, b in ci95_bootstrap.values()):
+        return {"ci95": dict(ci95_bootstrap), "kind": f"bootstrap percentile ({n_boot} remnant block replicates)"}
+    return {"ci95": dict(ci95_jacobian), "kind": "jacobian (gain -/+ 1.96 Gauss-Newton standard errors)"}
+
+
+def _fir_window_from_poles(poles, fs: float) -> tuple[tuple, tuple]:
+    """FIR ``lags`` and ``taper`` (samples) whose taper ends where the slowest closed-loop mode has
+    decayed to :data:`AUTO_WINDOW_DECAY`, in the proportions of the thesis's window
+    (taper from 448/704 of its end, lags to 768/704 of it); at least 1 s."""
+    sigma = float(np.max(np.real(poles)))
+    t_end = math.log(1.0 / AUTO_WINDOW_DECAY) / -sigma if sigma < 0 else 60.0
+    b = int(math.ceil(max(1.0, min(t_end, 60.0)) * fs))
+    a = int(round(b * fir.TAPER[0] / fir.TAPER[1]))
+    n = int(math.ceil(b * fir.LAGS[1] / fir.TAPER[1]))
+    return (fir.LAGS[0], n), (a, b)
 
 
 def _num(x):

@@ -1,12 +1,13 @@
 """Parameter reduction of the rider model (thesis section 4-2-2 "Parameter reduction", 4-3-2, 7-3).
 
-* :func:`seeded_full_fits` -- full eight-gain fits from seeded random starts;
 * :func:`reduction_sequence` -- the greedy reduction: drop the gain with the largest
   normalised variance (eq 4-43), refit, until the VAF falls below a floor (Table 4-1);
 * :func:`select_step` -- the selection rule for the reduced model;
-* :func:`identify_reduced` -- the three in one call;
 * :func:`orthogonal_reduction` -- reduction in the eigenvector basis of the normalised
   covariance (no gain set to zero; one combination of gains removed per step).
+
+Both reductions refit with a *method* (``ident.methods``; default the two-stage one); the
+seeded starts that begin a sequence are :func:`bikeid_core.ident.chain.best_of_starts`.
 
 References
 ----------
@@ -17,7 +18,8 @@ from __future__ import annotations
 import numpy as np
 
 from bikeid_core import validate
-from bikeid_core.ident.output_error import fit_gains, fit_result, initial_gains, simulate, simulate_steer  # noqa: F401
+from bikeid_core.ident.methods import TWO_STAGE, get_method
+from bikeid_core.ident.output_error import fit_gains, simulate_steer  # noqa: F401 (examples)
 from bikeid_core.ident.problem import GAIN_INDEX, FitProblem, FitResult
 from bikeid_core.ident.threads import single_threaded
 from bikeid_core.ident.uncertainty import covariance_jacobian, normalised_covariance
@@ -28,14 +30,12 @@ __all__ = [
     "reduction_sequence",
     "orthogonal_reduction",
     "select_step",
-    "seeded_full_fits",
-    "identify_reduced",
 ]
 
 
 @single_threaded
 def reduction_sequence(problem: FitProblem, first: FitResult, *, vaf_floor: float = 50.0,
-                       n_restarts: int = 3, seed: int = 0, warm=None) -> list[FitResult]:
+                       n_restarts: int = 3, seed: int = 0, warm=None, method=TWO_STAGE) -> list[FitResult]:
     """Greedy parameter reduction of section 4-2-2 ("Parameter reduction").
 
     Repeatedly drops the free gain with the largest normalised variance
@@ -68,6 +68,8 @@ def reduction_sequence(problem: FitProblem, first: FitResult, *, vaf_floor: floa
         exact-delay model); a step whose free set matches one of them starts
         from its gains when that start is stable (the dropped gain is still
         chosen from this problem's covariance).
+    method : ident.methods.Method or str, optional
+        The method whose ``fit_gains`` refits (default the two-stage one).
 
     Returns
     -------
@@ -87,6 +89,7 @@ def reduction_sequence(problem: FitProblem, first: FitResult, *, vaf_floor: floa
     >>> [len(s.free) for s in seq][0], seq[-1].vaf_fir < 50 or len(seq[-1].free) == 1
     (4, True)
     """
+    method = get_method(method)
     seq = [first]
     current = first
     while len(current.free) > 1 and current.vaf_fir >= vaf_floor and current.stable:
@@ -96,11 +99,11 @@ def reduction_sequence(problem: FitProblem, first: FitResult, *, vaf_floor: floa
         free = tuple(n for n in current.free if n != drop)
         nxt = None
         for cand in (warm or []):
-            if cand.free == free and cand.stable and simulate(problem, cand.gains)[1]:
-                nxt = fit_gains(problem, cand.gains, free)
+            if cand.free == free and cand.stable and method.is_stable(problem, cand.gains):
+                nxt = method.fit_gains(problem, cand.gains, free)
                 break
         if nxt is None:
-            nxt = _refit_without(problem, current, drop, free, n_restarts, seed)
+            nxt = _refit_without(method, problem, current, drop, free, n_restarts, seed)
         seq.append(nxt)
         current = nxt
     return seq
@@ -109,7 +112,7 @@ def reduction_sequence(problem: FitProblem, first: FitResult, *, vaf_floor: floa
 
 @single_threaded
 def orthogonal_reduction(problem: FitProblem, first: FitResult, *, vaf_floor: float = 50.0,
-                         min_params: int = 1) -> list[dict]:
+                         min_params: int = 1, method=TWO_STAGE) -> list[dict]:
     """Reduction in the eigenvector basis of the normalised covariance (thesis 4-3-2, 7-3, 8-2).
 
     In normalised coordinates ``theta_n = theta / theta_hat`` (eq 4-43) the
@@ -130,6 +133,9 @@ def orthogonal_reduction(problem: FitProblem, first: FitResult, *, vaf_floor: fl
         Stop after the first step below this VAF (%).
     min_params : int, optional
         Smallest number of coordinates to reach.
+    method : ident.methods.Method or str, optional
+        The method; its module's ``fit_gains`` must accept ``basis=`` and ``beta0=``
+        (the two-stage one does).
 
     Returns
     -------
@@ -150,6 +156,7 @@ def orthogonal_reduction(problem: FitProblem, first: FitResult, *, vaf_floor: fl
     >>> [s["n_params"] for s in steps]
     [4, 3]
     """
+    method = get_method(method)
     ref = first.gains.copy()
     idx = [GAIN_INDEX[n] for n in first.free]
     T = np.zeros((8, len(idx)))
@@ -170,7 +177,7 @@ def orthogonal_reduction(problem: FitProblem, first: FitResult, *, vaf_floor: fl
         removed = T @ u
         theta_n = np.divide(current.gains, ref, out=np.zeros(8), where=ref != 0)
         try:
-            nxt = fit_gains(problem, ref, basis=T_new, beta0=T_new.T @ theta_n)
+            nxt = method.module.fit_gains(problem, ref, basis=T_new, beta0=T_new.T @ theta_n)
         except ValueError:
             nxt = None
         if nxt is None:
@@ -230,94 +237,32 @@ def select_step(sequence, max_drop: float = SELECT_VAF_DROP) -> int:
 
 
 
-@single_threaded
-def seeded_full_fits(problem: FitProblem, seeds=(0, 1, 2)) -> list[FitResult]:
-    """Full eight-gain fits, one from each seeded random start of :func:`initial_gains`.
-
-    Parameters
-    ----------
-    problem : FitProblem
-        Criterion set-up.
-    seeds : sequence of int, optional
-        Seeds of the random initialisation (never the published gains).
-
-    Returns
-    -------
-    list of FitResult
-        One fit per seed, in the order of ``seeds``.
-
-    Raises
-    ------
-    ValueError
-        When ``seeds`` is empty.
-    """
-    seeds = validate.nonempty("seeds", seeds)
-    return [fit_gains(problem, initial_gains(problem, seed)) for seed in seeds]
-
-
-
-def identify_reduced(problem: FitProblem, *, seeds=(0, 1, 2)) -> tuple[list[FitResult], int]:
-    """The chapter's delay-free identification in one call: best seeded full fit, greedy
-    reduction (:func:`reduction_sequence`) and the selected step (:func:`select_step`).
-
-    Used by the experiment-design chapter, which needs the selected reduced model
-    without the delay variants and the bootstrap of :func:`fit_chapter`.
-
-    Parameters
-    ----------
-    problem : FitProblem
-        Delay-free criterion.
-    seeds : sequence of int, optional
-        Seeds of the random initialisation.
-
-    Returns
-    -------
-    sequence : list of FitResult
-        The reduction sequence (full model first).
-    selected : int
-        Index of the selected model in ``sequence``.
-
-    Raises
-    ------
-    ValueError
-        When ``seeds`` is empty.
-    """
-    seeds = validate.nonempty("seeds", seeds)
-    best = min(seeded_full_fits(problem, seeds), key=lambda r: r.cost)
-    sequence = reduction_sequence(problem, best)
-    return sequence, select_step(sequence)
-
-
-
 # --------------------------------------------------------------------- private
-def _refit_without(problem, current, drop, free, n_restarts, seed):
+def _refit_without(method, problem, current, drop, free, n_restarts, seed):
     g0 = current.gains.copy()
     dropped = g0[GAIN_INDEX[drop]]
     g0[GAIN_INDEX[drop]] = 0.0
-    _, stable, _ = simulate(problem, g0)
-    if stable:
-        return fit_gains(problem, g0, free)
+    if method.is_stable(problem, g0):
+        return method.fit_gains(problem, g0, free)
     # continuation: shrink the dropped gain in halves, refitting the others
     g = current.gains.copy()
     for frac in (0.5, 0.25, 0.125, 0.0625):
         trial = g.copy()
         trial[GAIN_INDEX[drop]] = frac * dropped
-        _, ok, _ = simulate(problem, trial)
-        if not ok:
+        if not method.is_stable(problem, trial):
             break
-        g = fit_gains(problem, trial, free, fixed={drop: frac * dropped}).gains
+        g = method.fit_gains(problem, trial, free, fixed={drop: frac * dropped}).gains
     g[GAIN_INDEX[drop]] = 0.0
-    _, stable, _ = simulate(problem, g)
-    if stable:
-        return fit_gains(problem, g, free)
+    if method.is_stable(problem, g):
+        return method.fit_gains(problem, g, free)
     for r in range(n_restarts):
         try:
-            g = initial_gains(problem, seed + r, free, n_evaluate=20)
+            g = method.initial_gains(problem, seed + r, free, n_evaluate=20)
         except ValueError:
             continue
-        return fit_gains(problem, g, free)
+        return method.fit_gains(problem, g, free)
     g_fail = np.where(np.isin(GAIN_NAMES, free), g0, 0.0)
-    return fit_result(problem, g_fail, free, np.zeros((problem.n_samples, len(free))))
+    return method.failed_fit(problem, g_fail, free)
 
 
 

@@ -11,7 +11,8 @@ import pandas as pd
 
 from bikeid_core.data.preprocess import preprocess
 from bikeid_core.ident import fir
-from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, best_of_seeds, synthetic_problem
+from bikeid_core.ident.chain import best_of_starts
+from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, synthetic_problem
 from bikeid_core.ident.problem import FitProblem, FitResult, problem_from_fir
 from bikeid_core.report.missing import is_missing
 from bikeid_core.report.parametric_fitting import REDUCED_FREE
@@ -138,7 +139,7 @@ def appendix_fits(run105, seeds=(0, 1, 2)) -> dict:
     if not is_missing(run105):
         pre = preprocess(run105)
         problems[RUN_105] = problem_from_fir(fir.identify_run(pre), run105.parameters, speed=pre.mean_speed)
-    fits = {name: best_of_seeds(prob, REDUCED_FREE, seeds=seeds, n_candidates=1500)[0]
+    fits = {name: best_of_starts(prob, seeds, REDUCED_FREE, n_candidates=1500)[0]
             for name, prob in problems.items()}
     table = pd.DataFrame({name: list(r.theta) + [r.vaf_fir] for name, r in fits.items()},
                          index=list(REDUCED_FREE) + ["VAF (%)"])

@@ -26,7 +26,7 @@ from bikeid_core.design.simulation import SimulationResult
 from bikeid_core.ident import fir
 from bikeid_core.ident.output_error import fit_gains
 from bikeid_core.ident.problem import problem_from_fir
-from bikeid_core.ident.reduction import identify_reduced
+from bikeid_core.ident.chain import identify_reduced
 from bikeid_core.models import symbolic
 from bikeid_core.models.rider import GAIN_NAMES
 from bikeid_core.models.whipple import WhippleModel, thesis_model
@@ -141,7 +141,7 @@ def chapter_inputs(run_id: int = 105, refit: str | None = "reduction") -> Chapte
     3.2 m/s reduced model from ``bikeid_core.ident.reduction``:
 
     * ``refit="reduction"``: the parametric-fitting chapter's identification
-      (:func:`bikeid_core.ident.reduction.identify_reduced`: seeded random starts, greedy
+      (:func:`bikeid_core.ident.chain.identify_reduced`: seeded random starts, greedy
       reduction of section 4-2-2, the chapter's selection rule);
     * ``refit="structure"``: refit only the thesis's selected four-gain structure;
     * ``refit=None``: use the published gains.

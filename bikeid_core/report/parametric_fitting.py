@@ -1,22 +1,23 @@
 """Chapter 4 (parametric identification) beside the thesis: tables, checks, the results record.
 
-Everything here exists to orchestrate the chapter or to compare it with the printed
-thesis; the science it calls is in :mod:`bikeid_core.ident` (``problem``,
-``output_error``, ``reduction``, ``uncertainty``, ``known_truth``).
+The chapter runs the identification chain of :mod:`bikeid_core.ident.chain` stage by stage
+(:data:`preprocess`, :data:`fir_estimate`, :data:`fit_problem`, :data:`fit`,
+:data:`bootstrap`: the package's functions, passing a missing run's stand-in through);
+the analyses of a fitted model are :mod:`bikeid_core.ident.analysis`. This module holds
+what compares the results with the printed thesis and records them:
 
-* :func:`fit_chapter` -- seeded full fits, the three reduction sequences (tau_d = 0, Pade,
-  exact delay), the orthogonal reduction and the bootstrap; :func:`bench_fit` times it;
-* the known-truth check (:func:`known_truth_table`), the modelling-choice variants
-  (:func:`modelling_choices`, :func:`fit_modelling_choices`, :func:`choice_table`,
-  :func:`gain_deviation`);
-* Table 4-1 (:func:`sequence_table`, :func:`same_reduction_order`,
-  :func:`thesis_row_stable`, :func:`failing_step_check`, :class:`Sequence`), Table 4-2
-  (:func:`eigenvalue_table`), the delay checks (:func:`delay_analysis`), Fig 4-15 and the
-  observations of section 4-3-2 (:func:`contribution_analysis`,
-  :func:`heading_integral_error`, :func:`observation_checks`), the reduction curves
-  (:func:`reduction_vaf_curves`, :func:`reduction_vaf_table`), the standard errors
-  (:func:`normalised_covariances`, :func:`standard_error_table`,
-  :func:`standard_error_summary`) and the results record (:func:`chapter_results`).
+* :func:`analyse_run` gathers the chapter's results in a :class:`Chapter`; :func:`bench_fit`
+  times the chain on a run;
+* the known-truth check (:func:`known_truth_check`, :func:`known_truth_table`), the
+  modelling-choice variants (:func:`choice_table`, :func:`gain_deviation`), the seeds
+  (:func:`seed_table`);
+* Table 4-1 (:func:`sequence_table`, :func:`same_reduction_order`, :func:`failing_step_check`,
+  :func:`step_with`, :func:`fit_other_runs`), Table 4-2 (:func:`eigenvalue_table`), the
+  observations of section 4-3-2 (:func:`observation_checks`), the reduction curves
+  (:func:`reduction_vaf_curves`, :func:`reduction_vaf_table`);
+* run 105 by both methods beside Table 4-1 (:func:`method_table`);
+* the prose numbers (:func:`chapter_numbers`), figures and the results record
+  (:func:`chapter_results`, :func:`results_record`).
 
 Helpers that take a run's results are decorated with
 :func:`bikeid_core.report.missing.needs_data`: handed the stand-in for a missing run,
@@ -31,161 +32,69 @@ from dataclasses import dataclass
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
-import scipy.signal
 
+from bikeid_core.data.preprocess import preprocess as _preprocess
+from bikeid_core.ident import analysis, chain, fir, pipeline
 from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, pulse_train, synthetic_problem  # noqa: F401 (examples)
-from bikeid_core.ident.output_error import (closed_loop_poles, delay_margin, fit_gains, gain_contributions,
-                                            impulse_response, initial_gains, simulate_steer)
-from bikeid_core.ident.problem import GAIN_INDEX, FitProblem, FitResult, check_gains, problem_from_run
-from bikeid_core.ident.reduction import orthogonal_reduction, reduction_sequence, seeded_full_fits, select_step
-from bikeid_core.ident.uncertainty import (block_bootstrap, covariance_jacobian, noise_variance,
-                                           normalised_covariance, standard_errors)
-from bikeid_core.models import rider, whipple
-from bikeid_core.models.rider import GAIN_NAMES
-from bikeid_core.data.preprocess import preprocess
-from bikeid_core.ident import fir
-from bikeid_core.ident.known_truth import best_of_seeds
-from bikeid_core.ident.problem import problem_from_fir
-from bikeid_core.ident.reduction import identify_reduced
+from bikeid_core.ident.output_error import closed_loop_poles, fit_gains, impulse_response, simulate_steer
+from bikeid_core.ident.problem import GAIN_INDEX, FitProblem, FitResult, check_gains, problem_from_fir, problem_from_run
+from bikeid_core.ident.uncertainty import covariance_jacobian, standard_errors
 from bikeid_core.models import external
+from bikeid_core.models.rider import GAIN_NAMES
 from bikeid_core.plotting import fit as fplot
 from bikeid_core.report.missing import Unavailable, needs_data
 from bikeid_core.thesis import printed
 
 __all__ = [
-    "REDUCED_FREE",
-    "step_with",
-    "Chapter",
-    "analyse_run",
-    "known_truth_check",
-    "seed_table",
-    "fit_other_runs",
-    "chapter_numbers",
-    "figure_steer_fit",
-    "figure_impulse",
-    "figure_covariances",
-    "figure_contributions",
-    "figure_reduction_vaf",
-    "results_record",
-    "errata_table",
-    "CHOICE_NAMES",
-    "fit_chapter",
-    "bench_fit",
-    "known_truth_table",
-    "modelling_choices",
-    "fit_modelling_choices",
-    "choice_table",
-    "gain_deviation",
-    "sequence_table",
-    "same_reduction_order",
-    "thesis_row_stable",
-    "failing_step_check",
-    "delay_analysis",
-    "eigenvalue_table",
-    "contribution_analysis",
-    "heading_integral_error",
-    "observation_checks",
-    "reduction_vaf_curves",
-    "reduction_vaf_table",
-    "normalised_covariances",
-    "standard_error_table",
-    "standard_error_summary",
-    "chapter_results",
+    "REDUCED_FREE", "preprocess", "fir_estimate", "fit_problem", "fit", "bootstrap", "identify",
+    "step_with", "Chapter", "analyse_run", "known_truth_check", "seed_table", "fit_other_runs",
+    "chapter_numbers", "figure_steer_fit", "figure_impulse", "figure_covariances", "figure_contributions",
+    "figure_reduction_vaf", "results_record", "errata_table", "bench_fit", "known_truth_table",
+    "choice_table", "gain_deviation", "sequence_table", "same_reduction_order", "failing_step_check",
+    "eigenvalue_table", "observation_checks", "reduction_vaf_curves", "reduction_vaf_table",
+    "method_table", "chapter_results",
 ]
 
 #: The four gains of the thesis's selected delay-free model (Table 4-1, run 105, step 4).
 REDUCED_FREE = tuple(n for n in GAIN_NAMES if printed.TABLE_4_1[105]["tau0"][4][0][n] is not None)
 
+#: The chapter's names of the three reduction sequences (Table 4-1) -> delay models.
+SEQUENCES = {"tau0": "none", "pade": "pade", "exact_delay": "exact"}
 
-#: Names of the modelling-choice variants of :func:`fit_modelling_choices` (the first is the
-#: choice the book uses).
-CHOICE_NAMES = ("H_fw eq 3-1, ζ = 1/√2, FOH (used)", "H_fw virtual power (eq 2-24)",
-                "ζ = √2 (printed eq 2-17)", "zero-order hold")
+# The chain's stages as the notebook calls them (the package's functions; a missing run's
+# stand-in passes through).
+#: ``data.preprocess.preprocess``: RiderID's pre-processing.
+preprocess = needs_data(_preprocess)
+#: ``ident.fir.identify_run``: the FIR estimate (the thesis's window by default).
+fir_estimate = needs_data(fir.identify_run)
+#: ``ident.problem.problem_from_fir``: the output-error criterion of eq 4-40.
+fit_problem = needs_data(problem_from_fir)
+#: ``ident.chain.fit_chain``: seeded starts, the delay cascade, the reductions.
+fit = needs_data(chain.fit_chain)
+#: ``ident.chain.bootstrap``: the remnant block bootstrap.
+bootstrap = needs_data(chain.bootstrap)
 
 
-
-def fit_chapter(problem: FitProblem, *, seeds=(0, 1, 2), n_boot: int = 20,
-                block_length: int = 400, boot_seed: int = 2011) -> dict:
-    """Everything the parametric-fitting chapter shows for one run.
-
-    1. Delay-free full fits from the seeded random starts of
-       :func:`initial_gains` (one per seed); the best starts the sequence.
-    2. Greedy reduction sequences (:func:`reduction_sequence`) for the
-       delay-free model, the Pade model (eq 4-42) and the exact delay; the
-       Pade full fit starts from the delay-free optimum, the exact-delay fits
-       from the Pade fits with the same free gains.
-    3. The orthogonalised reduction (:func:`orthogonal_reduction`) of the
-       delay-free full model.
-    4. Remnant block bootstrap (:func:`bikeid_core.ident.uncertainty.block_bootstrap`)
-       of the full and the selected delay-free models.
+@needs_data
+def identify(path, **kwargs):
+    """``ident.pipeline.identify`` (the command's chain) on a run file (stand-in passes through).
 
     Parameters
     ----------
-    problem : FitProblem
-        Delay-free criterion (``delay="none"``); the other delay models are
-        derived with ``problem.with_``.
-    seeds : sequence of int, optional
-        Seeds of the random initialisation.
-    n_boot : int, optional
-        Bootstrap replicates (0 to skip).
-    block_length : int, optional
-        Bootstrap block length (samples).
-    boot_seed : int, optional
-        Seed of the bootstrap.
+    path : str or Path
+        The run's file.
+    **kwargs
+        Passed to ``ident.pipeline.identify`` (e.g. ``method="two-stage"``).
 
     Returns
     -------
-    dict
-        ``seed_fits`` (list of FitResult), ``sequences`` (dict of lists of
-        FitResult: ``tau0``, ``pade``, ``exact_delay``), ``selected`` (dict of
-        indices), ``orthogonal`` (list of dict), ``bootstrap`` (dict or None),
-        ``timings`` (dict of seconds).
-
-    Examples
-    --------
-    >>> out = fit_chapter(problem_from_run(105))   # doctest: +SKIP
+    ident.pipeline.Identification
     """
-    if problem.delay != "none":
-        raise ValueError("fit_chapter expects the delay-free problem (delay='none')")
-    timings = {}
-    t = time.perf_counter()
-    seed_fits = seeded_full_fits(problem, seeds)
-    timings["seed_fits"] = time.perf_counter() - t
-    best = min(seed_fits, key=lambda r: r.cost)
-    seqs = {}
-    t = time.perf_counter()
-    seqs["tau0"] = reduction_sequence(problem, best)
-    timings["tau0"] = time.perf_counter() - t
-    prev, warm = best, None
-    for key, delay in (("pade", "pade"), ("exact_delay", "exact")):
-        t = time.perf_counter()
-        p_delay = problem.with_(delay=delay)
-        try:
-            full = fit_gains(p_delay, prev.gains)
-        except ValueError:
-            full = fit_gains(p_delay, initial_gains(p_delay, seeds[0]))
-        seqs[key] = reduction_sequence(p_delay, full, warm=warm)
-        prev, warm = full, seqs[key]
-        timings[key] = time.perf_counter() - t
-    selected = {k: select_step(v) for k, v in seqs.items()}
-    t = time.perf_counter()
-    ortho = orthogonal_reduction(problem, best, min_params=max(1, len(seqs["tau0"][-1].free)))
-    timings["orthogonal"] = time.perf_counter() - t
-    boot = None
-    if n_boot:
-        t = time.perf_counter()
-        v = problem.measured - problem.target
-        boot = block_bootstrap(problem, {"full": best, "selected": seqs["tau0"][selected["tau0"]]},
-                               v, n_boot=n_boot, block_length=block_length, seed=boot_seed)
-        timings["bootstrap"] = time.perf_counter() - t
-    timings["total"] = float(sum(timings.values()))
-    return {"seed_fits": seed_fits, "sequences": seqs, "selected": selected,
-            "orthogonal": ortho, "bootstrap": boot, "timings": timings}
-
+    return pipeline.identify(path, **kwargs)
 
 
 def bench_fit(run_id: int = 105, n_boot: int = 20, print_result: bool = True) -> dict:
-    """Time the whole chapter computation for a run and print the fit times.
+    """Time the chapter's chain (:func:`bikeid_core.ident.chain.fit_chain`) on a run.
 
     Parameters
     ----------
@@ -199,7 +108,7 @@ def bench_fit(run_id: int = 105, n_boot: int = 20, print_result: bool = True) ->
     Returns
     -------
     dict
-        Seconds per stage and ``total``.
+        Seconds per stage, ``total`` and ``n_fits``.
 
     Examples
     --------
@@ -208,16 +117,17 @@ def bench_fit(run_id: int = 105, n_boot: int = 20, print_result: bool = True) ->
     t = time.perf_counter()
     problem = problem_from_run(run_id)
     t_load = time.perf_counter() - t
-    out = fit_chapter(problem, n_boot=n_boot)
-    timings = dict(out["timings"], load=t_load)
-    n_fits = len(out["seed_fits"]) + sum(len(s) for s in out["sequences"].values())
+    c = chain.fit_chain(problem, method="two-stage", delay="exact", reduce="all", orthogonal=True)
+    t = time.perf_counter()
+    chain.bootstrap(problem, {"full": c.fits["none"], "selected": c.selected_fit("none")}, n_boot=n_boot)
+    timings = dict(c.timings, bootstrap=time.perf_counter() - t, load=t_load)
+    n_fits = len(c.seed_fits) + sum(len(s) for s in c.sequences.values())
     if print_result:
         for key, val in timings.items():
-            print(f"{key:>12s}: {val:6.2f} s")
-        print(f"{'fits':>12s}: {n_fits} (+ {n_boot} x 2 bootstrap refits)")
+            print(f"{key:>16s}: {val:6.2f} s")
+        print(f"{'fits':>16s}: {n_fits} (+ {n_boot} x 2 bootstrap refits)")
     timings["n_fits"] = n_fits
     return timings
-
 
 
 def known_truth_table(result: FitResult, true_gains=KNOWN_TRUTH_GAINS) -> pd.DataFrame:
@@ -255,73 +165,6 @@ def known_truth_table(result: FitResult, true_gains=KNOWN_TRUTH_GAINS) -> pd.Dat
 
 
 
-def modelling_choices(problem: FitProblem, H_fw_alternative) -> dict:
-    """The modelling-choice variants of the chapter-4 criterion, keyed by :data:`CHOICE_NAMES`.
-
-    Three choices the thesis text leaves open: ``H_fw`` (eq 3-1 or eq 2-24), ``zeta``
-    (``1/sqrt 2`` of the code or ``sqrt 2`` printed in eq 2-17) and the hold (first- or
-    zero-order). The first variant is ``problem`` itself.
-
-    Parameters
-    ----------
-    problem : FitProblem
-        The criterion as used (eq 3-1, ``rider.ZETA``, first-order hold).
-    H_fw_alternative : array_like, shape (2,)
-        The alternative force map (m), e.g. ``external.lateral_force_map(run.parameters)``.
-
-    Returns
-    -------
-    dict of str -> FitProblem
-
-    Examples
-    --------
-    >>> p = synthetic_problem(noise_level=0.0, w=pulse_train(100, starts=(10,)))
-    >>> v = modelling_choices(p, [0.9, 0.02])
-    >>> v[CHOICE_NAMES[0]] is p, v[CHOICE_NAMES[3]].hold
-    (True, 'zoh')
-    """
-    return {CHOICE_NAMES[0]: problem,
-            CHOICE_NAMES[1]: problem.with_(H_fw=np.asarray(H_fw_alternative, dtype=float)),
-            CHOICE_NAMES[2]: problem.with_(zeta=rider.ZETA_PRINTED),
-            CHOICE_NAMES[3]: problem.with_(hold="zoh")}
-
-
-
-def fit_modelling_choices(problem: FitProblem, full: FitResult, H_fw_alternative) -> dict:
-    """Full eight-gain fits of every variant of :func:`modelling_choices`.
-
-    Each variant is warm-started from ``full`` (the optimum of ``problem``, which is
-    returned unchanged for the first variant); when that start is unstable for a
-    variant, from the seed-0 random start of :func:`initial_gains`.
-
-    Parameters
-    ----------
-    problem : FitProblem
-        The criterion as used.
-    full : FitResult
-        Its full eight-gain optimum.
-    H_fw_alternative : array_like, shape (2,)
-        The alternative force map (m).
-
-    Returns
-    -------
-    dict of str -> FitResult
-        Keyed by :data:`CHOICE_NAMES`.
-
-    Examples
-    --------
-    >>> fits = fit_modelling_choices(problem, full, H_vp)   # doctest: +SKIP
-    """
-    out = {}
-    for name, pv in modelling_choices(problem, H_fw_alternative).items():
-        try:
-            out[name] = full if pv is problem else fit_gains(pv, full.gains)
-        except ValueError:
-            out[name] = fit_gains(pv, initial_gains(pv, 0))
-    return out
-
-
-
 @needs_data
 def choice_table(fits: dict, thesis=None) -> pd.DataFrame:
     """Table 4-1's full model beside the full fits of the modelling-choice variants.
@@ -329,7 +172,7 @@ def choice_table(fits: dict, thesis=None) -> pd.DataFrame:
     Parameters
     ----------
     fits : dict of str -> FitResult
-        E.g. the output of :func:`fit_modelling_choices`.
+        E.g. the output of ``analysis.fit_modelling_choices``.
     thesis : (dict, float), optional
         Reference row ``(gains, VAF %)``; default Table 4-1, run 105, tau_d = 0, full model.
 
@@ -461,33 +304,6 @@ def same_reduction_order(seq, thesis, n_steps: int) -> bool:
 
 
 
-def thesis_row_stable(problem: FitProblem, row_gains: dict, delay: str = "none") -> bool:
-    """Whether a printed gain row (``None`` = removed) gives a stable closed loop.
-
-    Parameters
-    ----------
-    problem : FitProblem
-        Model set-up (bicycle, speed, ``H_fw``, rider lag); its delay is replaced.
-    row_gains : dict of str -> float or None
-        A row of :data:`TABLE_4_1`.
-    delay : {"none", "pade", "exact"}, optional
-        Delay model to test with.
-
-    Returns
-    -------
-    bool
-
-    Examples
-    --------
-    >>> p = synthetic_problem(noise_level=0.0, w=pulse_train(100, starts=(10,)))
-    >>> thesis_row_stable(p, dict(zip(GAIN_NAMES, KNOWN_TRUTH_GAINS)))
-    True
-    """
-    g = np.array([0.0 if row_gains[n] is None else row_gains[n] for n in GAIN_NAMES])
-    return bool(closed_loop_poles(problem.with_(delay=delay), g).real.max() < 0)
-
-
-
 @needs_data
 def failing_step_check(problem: FitProblem, sequences: dict, run_id: int = 105) -> pd.DataFrame:
     """The two reduction steps Table 4-1 reports as unstable (VAF 0.00), checked.
@@ -501,7 +317,7 @@ def failing_step_check(problem: FitProblem, sequences: dict, run_id: int = 105) 
     problem : FitProblem
         Delay-free criterion of the run.
     sequences : dict
-        ``{"tau0": [...], "pade": [...]}`` reduction sequences (:func:`fit_chapter`).
+        ``{"tau0": [...], "pade": [...]}`` reduction sequences (``Chapter.fits["sequences"]``).
     run_id : int, optional
         Run of :data:`TABLE_4_1`.
 
@@ -518,67 +334,11 @@ def failing_step_check(problem: FitProblem, sequences: dict, run_id: int = 105) 
     t41 = printed.TABLE_4_1[run_id]
     ours = [step_with(sequences["tau0"], 3), step_with(sequences["pade"], 4)]
     return pd.DataFrame({
-        "Table 4-1 gains stable?": [thesis_row_stable(problem, t41["tau0"][-1][0], "none"),
-                                    thesis_row_stable(problem, t41["pade"][-1][0], "pade")],
+        "Table 4-1 gains stable?": [analysis.row_stable(problem, t41["tau0"][-1][0], "none"),
+                                    analysis.row_stable(problem, t41["pade"][-1][0], "pade")],
         "our refit, same free set: VAF (%)": [s.vaf_fir for s in ours],
         "our refit stable?": [s.stable for s in ours],
     }, index=["τ = 0, 3 gains", "Padé, 4 gains"])
-
-
-
-@needs_data
-def delay_analysis(problem: FitProblem, full: FitResult, selected: FitResult, exact_full: FitResult,
-                   tau_tiny: float = 1e-6, tau_preview: float = 0.03) -> dict:
-    """Was the time delay destabilising? The three computations of section 4-2-2, checked.
-
-    1. delay margins (:func:`delay_margin`) of the delay-free full and selected fits;
-    2. the largest real part of the closed-loop poles with the full delay-free gains and a
-       Pade delay of ``tau_tiny`` s, and of the exact-delay full fit (``fs ln z``);
-    3. the poles of the Pade approximation of the *inverse* delay ``e^{+tau s}`` (a
-       preview), i.e. the zeros of Pade(``e^{-tau s}``) (eq 4-42).
-
-    Parameters
-    ----------
-    problem : FitProblem
-        Delay-free criterion.
-    full, selected : FitResult
-        Delay-free full (eight-gain) and selected fits.
-    exact_full : FitResult
-        Full fit with the exact (sample) delay.
-    tau_tiny : float, optional
-        The "tiny" delay of section 4-2-2 (s).
-    tau_preview : float, optional
-        Delay of the preview check (s); eq 2-18's 0.03 s.
-
-    Returns
-    -------
-    dict
-        ``delay_margin_full``, ``delay_margin_selected`` (dicts of :func:`delay_margin`),
-        ``max_re_tiny``, ``max_re_exact``, ``max_re_preview`` (1/s), ``vaf_exact`` (%),
-        and ``table`` (pandas.DataFrame, one column ``value``; margins in ms).
-
-    Examples
-    --------
-    >>> d = delay_analysis(problem, full, r_sel, seqs["exact_delay"][0])   # doctest: +SKIP
-    """
-    dm_full = delay_margin(problem, full.gains)
-    dm_sel = delay_margin(problem, selected.gains)
-    pole_exact = closed_loop_poles(problem.with_(delay="exact"), exact_full.gains)
-    tiny = closed_loop_poles(problem.with_(delay="pade", tau_d=tau_tiny), full.gains)
-    preview_poles = np.roots(rider.pade_delay(tau_preview).num[0][0])   # poles of 1/Pade(e^{-tau s})
-    out = {"delay_margin_full": dm_full, "delay_margin_selected": dm_sel,
-           "max_re_tiny": float(tiny.real.max()), "max_re_exact": float(pole_exact.real.max()),
-           "vaf_exact": float(exact_full.vaf_fir), "max_re_preview": float(preview_poles.real.max())}
-    out["table"] = pd.DataFrame({
-        "value": [dm_full["delay_margin_s"] * 1e3, dm_sel["delay_margin_s"] * 1e3,
-                  tiny.real.max(), pole_exact.real.max(), exact_full.vaf_fir,
-                  preview_poles.real.max()],
-    }, index=["delay margin, 8-gain τ=0 fit (ms)", "delay margin, selected 4-gain τ=0 fit (ms)",
-              "max Re λ, 8-gain τ=0 gains with τ_d = 1e-6 s (Padé) (1/s)",
-              "max Re λ, exact 6-sample delay, its own fit (1/s, via fs ln z)",
-              "VAF of the exact-delay 8-gain fit (%)",
-              "max Re of poles of Padé(e^{+0.03 s}) (1/s)"])
-    return out
 
 
 
@@ -626,89 +386,6 @@ def eigenvalue_table(problem: FitProblem, gains, thesis=printed.TABLE_4_2[105]) 
 
 
 @needs_data
-def contribution_analysis(problem: FitProblem, gains, duration: float = 3.0, early: float = 0.1) -> dict:
-    """Impulse response and per-gain steer-torque contributions (Fig 4-15).
-
-    Parameters
-    ----------
-    problem : FitProblem
-        Model set-up (delay "none" or "pade").
-    gains : array_like, shape (8,)
-        Rider gains.
-    duration : float, optional
-        Length of the response (s).
-    early : float, optional
-        Window (s) over which the largest ``|contribution|`` of each gain is taken.
-
-    Returns
-    -------
-    dict
-        ``t`` (s, shape (n,)), ``roll``, ``steer`` (rad/(N s), shape (n,)),
-        ``contributions`` (dict of N m/(N s) arrays, :func:`gain_contributions` with a
-        zero-order hold, plus ``"total"``), ``peak_roll_t`` (s, time of the first local
-        maximum of ``|roll|``, NaN if none) and ``early_max`` (dict: largest ``|contribution|`` of
-        each gain within ``early`` s).
-
-    Examples
-    --------
-    >>> p = synthetic_problem(noise_level=0.0, w=pulse_train(100, starts=(10,)))
-    >>> c = contribution_analysis(p, KNOWN_TRUTH_GAINS, duration=1.0)
-    >>> c["roll"].shape, sorted(c["early_max"])
-    ((200,), ['k_delta_d', 'k_delta_i', 'k_phi_d', 'k_phi_p'])
-    """
-    n_c = int(duration * problem.fs)
-    w_imp = np.zeros(n_c)
-    w_imp[0] = problem.fs
-    contrib = gain_contributions(problem.with_(hold="zoh"), gains, w_imp)
-    y_imp = impulse_response(problem, gains, n_c)
-    t_c = np.arange(n_c) / problem.fs
-    peaks = scipy.signal.argrelextrema(np.abs(y_imp[:, 0]), np.greater)[0]
-    n_early = int(early * problem.fs)
-    return {"t": t_c, "roll": y_imp[:, 0], "steer": y_imp[:, 1], "contributions": contrib,
-            "peak_roll_t": t_c[peaks[0]] if peaks.size else np.nan,
-            "early_max": {k: float(np.abs(v[:n_early]).max()) for k, v in contrib.items() if k != "total"}}
-
-
-
-def heading_integral_error(problem: FitProblem, gains, par: dict, duration: float = 8.0) -> float:
-    """Relative RMS error of the heading approximation ``psi ~ (v/w) cos(lam) int delta dt``.
-
-    Eq 4-44..4-46: the steer integral acts on a quantity proportional to the heading.
-    The heading ``psi`` of eq 2-3 (``whipple.heading_and_path``) of the impulse response
-    is compared with the approximation, which neglects the ``c delta_dot`` term.
-
-    Parameters
-    ----------
-    problem : FitProblem
-        Model set-up.
-    gains : array_like, shape (8,)
-        Rider gains.
-    par : dict
-        Bicycle parameters with ``w`` (m), ``c`` (m), ``lam`` (rad).
-    duration : float, optional
-        Length of the impulse response (s).
-
-    Returns
-    -------
-    float
-        ``rms(psi - psi_approx) / rms(psi)`` (-).
-
-    Examples
-    --------
-    >>> from bikeid_core.models.whipple import benchmark_parameters
-    >>> p = synthetic_problem(noise_level=0.0, w=pulse_train(100, starts=(10,)))
-    >>> bool(heading_integral_error(p, KNOWN_TRUTH_GAINS, benchmark_parameters(), 2.0) < 0.5)
-    True
-    """
-    imp = impulse_response(problem, gains, int(duration * problem.fs))
-    t_i = np.arange(imp.shape[0]) / problem.fs
-    psi, _, _ = whipple.heading_and_path(t_i, imp[:, 1], problem.v, par["w"], par["c"], par["lam"])
-    psi_int = problem.v / par["w"] * np.cos(par["lam"]) * np.cumsum(imp[:, 1]) / problem.fs
-    return float(np.sqrt(np.mean((psi - psi_int) ** 2)) / np.sqrt(np.mean(psi ** 2)))
-
-
-
-@needs_data
 def observation_checks(problem: FitProblem, selected: FitResult, full: FitResult, sequence,
                        par: dict, contributions: dict) -> pd.DataFrame:
     """The observations of thesis section 4-3-2, each stated with our numbers.
@@ -722,9 +399,9 @@ def observation_checks(problem: FitProblem, selected: FitResult, full: FitResult
     sequence : list of FitResult
         The delay-free reduction sequence (sign conservation is checked on its stable steps).
     par : dict
-        Bicycle parameters (``w``, ``c``, ``lam``) for :func:`heading_integral_error`.
+        Bicycle parameters (``w``, ``c``, ``lam``) for ``analysis.heading_integral_error``.
     contributions : dict
-        Output of :func:`contribution_analysis` for ``selected``.
+        Output of ``analysis.contribution_analysis`` for ``selected``.
 
     Returns
     -------
@@ -735,7 +412,7 @@ def observation_checks(problem: FitProblem, selected: FitResult, full: FitResult
     --------
     >>> obs = observation_checks(problem, r_sel, full, seqs["tau0"], par, contrib)   # doctest: +SKIP
     """
-    heading_err = heading_integral_error(problem, selected.gains, par)
+    heading_err = analysis.heading_integral_error(problem, selected.gains, par)
     g = selected.gains_dict()
     first = contributions["early_max"]
     return pd.DataFrame({"check": [
@@ -807,124 +484,6 @@ def reduction_vaf_table(curves: dict) -> pd.DataFrame:
 
 
 
-@needs_data
-def normalised_covariances(sequence) -> tuple[list, list, list]:
-    """Normalised Jacobian covariances (eq 4-43, 4-24) of the stable steps of a sequence.
-
-    Parameters
-    ----------
-    sequence : list of FitResult
-        A reduction sequence.
-
-    Returns
-    -------
-    matrices : list of ndarray, shape (p_i, p_i)
-        Dimensionless normalised covariances.
-    names : list of tuple of str
-        Free gains of each step.
-    titles : list of str
-        ``"step i: p gains, VAF x %"`` (for ``plotting.fit.plot_covariances``).
-
-    Examples
-    --------
-    >>> p = synthetic_problem(w=pulse_train(600, starts=(10,)))
-    >>> r = fit_gains(p, KNOWN_TRUTH_GAINS, REDUCED_FREE)
-    >>> mats, names, titles = normalised_covariances([r])
-    >>> mats[0].shape, titles[0][:15]
-    ((4, 4), 'step 0: 4 gains')
-    """
-    mats, names, titles = [], [], []
-    for i, s in enumerate(sequence):
-        if not s.stable:
-            continue
-        P = covariance_jacobian(s.residual, s.jacobian)
-        mats.append(normalised_covariance(P, s.theta))
-        names.append(s.free)
-        titles.append(f"step {i}: {len(s.free)} gains, VAF {s.vaf_fir:.2f} %")
-    return mats, names, titles
-
-
-
-@needs_data
-def standard_error_table(problem: FitProblem, fits: dict, bootstrap: dict) -> "pd.DataFrame":
-    """Standard errors of the gains three ways: Jacobian (thesis), Jacobian with the
-    remnant's noise level, and the remnant block bootstrap.
-
-    Parameters
-    ----------
-    problem : FitProblem
-        The criterion (its ``measured`` steer angle gives the remnant noise level).
-    fits : dict of str -> FitResult
-        E.g. ``{"full": r8, "selected": r4}``.
-    bootstrap : dict
-        Output of :func:`block_bootstrap` with the same keys.
-
-    Returns
-    -------
-    pandas.DataFrame
-        Index (fit, gain); columns ``gain``, ``SE Jacobian (thesis)`` (eq 4-24 / D-20 with
-        the factor 1/N restored), ``SE Jacobian, remnant λ`` (the same, scaled to the noise
-        variance of ``measured - model``), ``SE bootstrap (std)``, ``SE bootstrap
-        (robust)`` and ``robust / thesis``; gain units.
-
-    Examples
-    --------
-    >>> se = standard_error_table(problem, {"full": full}, chapter["bootstrap"])   # doctest: +SKIP
-    """
-    rows = {}
-    for label, res in fits.items():
-        P = covariance_jacobian(res.residual, res.jacobian)
-        lam_meas = noise_variance(problem.measured - simulate_steer(problem, res.gains))
-        se_j = dict(zip(res.free, standard_errors(P)))
-        se_m = dict(zip(res.free, standard_errors(P) * np.sqrt(lam_meas / noise_variance(res.residual))))
-        b = bootstrap[label]
-        for n in res.free:
-            i = GAIN_INDEX[n]
-            rows[(label, n)] = {"gain": res.gains[i], "SE Jacobian (thesis)": se_j[n],
-                                "SE Jacobian, remnant λ": se_m[n],
-                                "SE bootstrap (std)": b["std"][i], "SE bootstrap (robust)": b["robust_std"][i]}
-    table = pd.DataFrame(rows).T
-    table["robust / thesis"] = table["SE bootstrap (robust)"] / table["SE Jacobian (thesis)"]
-    return table
-
-
-
-def standard_error_summary(fits: dict, bootstrap: dict, block_length: int = 400) -> dict:
-    """JSON-ready standard errors: Jacobian and bootstrap, per fit, for the free gains.
-
-    Parameters
-    ----------
-    fits : dict of str -> FitResult
-        E.g. ``{"full": r8, "selected": r4}``.
-    bootstrap : dict
-        Output of :func:`block_bootstrap` with the same keys.
-    block_length : int, optional
-        The bootstrap's block length (samples), recorded.
-
-    Returns
-    -------
-    dict
-        ``{name: {"free", "jacobian", "bootstrap_std", "bootstrap_robust", "n_runaway"}}``
-        plus ``n_boot`` (of the first fit) and ``block_length``.
-
-    Examples
-    --------
-    >>> std = standard_error_summary({"full": full}, chapter["bootstrap"])   # doctest: +SKIP
-    """
-    out = {}
-    for name, res in fits.items():
-        idx = [GAIN_INDEX[n] for n in res.free]
-        b = bootstrap[name]
-        out[name] = {"free": list(res.free),
-                     "jacobian": standard_errors(covariance_jacobian(res.residual, res.jacobian)),
-                     "bootstrap_std": b["std"][idx], "bootstrap_robust": b["robust_std"][idx],
-                     "n_runaway": b["n_runaway"]}
-    out["n_boot"] = bootstrap[next(iter(fits))]["n_boot"]
-    out["block_length"] = block_length
-    return out
-
-
-
 def chapter_results(problem: FitProblem, chapter: dict, *, variants: dict, H_fw_virtual_power, eigenvalues,
                     delays: dict, known_truth: dict | None = None, timings: dict | None = None) -> dict:
     """JSON-ready headline numbers of the parametric-fitting chapter for one run.
@@ -934,15 +493,15 @@ def chapter_results(problem: FitProblem, chapter: dict, *, variants: dict, H_fw_
     problem : FitProblem
         Delay-free criterion of the run.
     chapter : dict
-        Output of :func:`fit_chapter` (with its bootstrap).
+        ``Chapter.fits`` (with its bootstrap).
     variants : dict of str -> FitResult
-        Output of :func:`fit_modelling_choices`.
+        Output of ``analysis.fit_modelling_choices``.
     H_fw_virtual_power : array_like, shape (2,)
         The eq 2-24 force map of the run (m).
     eigenvalues : array_like, complex
         Closed-loop eigenvalues (1/s) of the selected model (:func:`eigenvalue_table`).
     delays : dict
-        Output of :func:`delay_analysis`.
+        Output of ``analysis.delay_analysis``.
     known_truth : dict, optional
         ``{"true": ..., "fitted": ...}`` of the known-truth check.
     timings : dict, optional
@@ -954,7 +513,7 @@ def chapter_results(problem: FitProblem, chapter: dict, *, variants: dict, H_fw_
         Keys ``sequences``, ``selected``, ``selected_pade``, ``selected_exact_delay``,
         ``eigenvalues`` ([re, im] pairs), ``seed_fits``, ``variants``, ``H_fw_used``,
         ``H_fw_virtual_power``, ``zeta``, ``hold``, ``std_errors``
-        (:func:`standard_error_summary`), ``settings`` (the fitted problem's H_fw, zeta, delay, hold...), ``delay_margin_s``,
+        (``analysis.standard_error_summary``), ``settings`` (the fitted problem's H_fw, zeta, delay, hold...), ``delay_margin_s``,
         ``orthogonal``, ``timings_s`` and ``known_truth``.
 
     Examples
@@ -974,8 +533,7 @@ def chapter_results(problem: FitProblem, chapter: dict, *, variants: dict, H_fw_
         "variants": {k: v.as_step() for k, v in variants.items()},
         "H_fw_used": [float(h) for h in problem.H_fw], "H_fw_virtual_power": H_fw_virtual_power,
         "zeta": float(problem.zeta), "hold": problem.hold, "settings": problem.settings(),
-        "std_errors": standard_error_summary({"full": full, "selected": r_sel},
-                                                         chapter["bootstrap"]),
+        "std_errors": analysis.standard_error_summary({"full": full, "selected": r_sel}, chapter["bootstrap"]),
         "delay_margin_s": {"full": delays["delay_margin_full"]["delay_margin_s"],
                            "selected": delays["delay_margin_selected"]["delay_margin_s"]},
         "orthogonal": [{"n_params": s["n_params"], "vaf_fir": s["vaf_fir"], "stable": s["stable"]}
@@ -1043,23 +601,24 @@ class Chapter:
     identified : fir.RunFIR
         The FIR identification it was built from.
     fits : dict
-        Output of :func:`fit_chapter`.
+        The chain's fits in the chapter's names: ``seed_fits``, ``sequences`` and ``selected``
+        (keys ``tau0``, ``pade``, ``exact_delay``), ``orthogonal``, ``bootstrap``, ``timings``.
     variants : dict of str -> FitResult
-        :func:`fit_modelling_choices`.
+        ``analysis.fit_modelling_choices``.
     H_fw_virtual_power : ndarray, shape (2,)
         Eq 2-24 for the run's geometry (m).
     delays : dict
-        :func:`delay_analysis`.
+        ``analysis.delay_analysis``.
     eigenvalues : ndarray, complex
         Of the selected model (1/s).
     eigenvalue_table : pandas.DataFrame
     contributions : dict
-        :func:`contribution_analysis` of the selected model.
+        ``analysis.contribution_analysis`` of the selected model.
     observations : pandas.DataFrame
     se_table : pandas.DataFrame
-        :func:`standard_error_table`.
+        ``analysis.standard_error_table``.
     fit_wall_s : float
-        Wall time of :func:`fit_chapter` (s).
+        Wall time of the chain's fits (s).
     """
 
     run_id: int
@@ -1101,40 +660,42 @@ class Chapter:
 
 
 @needs_data
-def analyse_run(run, *, seeds=(0, 1, 2), n_boot: int = 20) -> Chapter:
-    """Pre-process, FIR-identify and fit one run once, and compute every table of the chapter.
+def analyse_run(run, identified, problem, fitted, boot) -> Chapter:
+    """Every table of the chapter from the chain's stages (computed once, in the notebook's cells).
 
     Parameters
     ----------
     run : Run
-        A loaded run (``load_runs()``), or the stand-in for a missing run.
-    seeds : sequence of int, optional
-        Seeds of the random initialisation.
-    n_boot : int, optional
-        Bootstrap replicates.
+        The loaded run (its bicycle parameters), or the stand-in for a missing run.
+    identified : fir.RunFIR
+        Its FIR estimate (:data:`fir_estimate`).
+    problem : FitProblem
+        The delay-free criterion (:data:`fit_problem`).
+    fitted : ident.chain.ChainFit
+        :data:`fit` with ``delay="exact"``, ``reduce="all"``, ``orthogonal=True``.
+    boot : dict
+        :data:`bootstrap` of ``{"full": ..., "selected": ...}``.
 
     Returns
     -------
     Chapter
     """
-    pre = preprocess(run)
-    identified = fir.identify_run(pre)
-    problem = problem_from_fir(identified, run.parameters, speed=pre.mean_speed)
-    t = time.perf_counter()
-    fits = fit_chapter(problem, seeds=seeds, n_boot=n_boot)
-    wall = time.perf_counter() - t
+    fits = {"seed_fits": fitted.seed_fits,
+            "sequences": {k: fitted.sequences[d] for k, d in SEQUENCES.items()},
+            "selected": {k: fitted.selected[d] for k, d in SEQUENCES.items()},
+            "orthogonal": fitted.orthogonal, "bootstrap": boot, "timings": fitted.timings}
     seqs = fits["sequences"]
-    full, sel = seqs["tau0"][0], seqs["tau0"][fits["selected"]["tau0"]]
+    full, sel = fitted.fits["none"], fitted.selected_fit("none")
     H_vp = external.lateral_force_map(run.parameters)
-    variants = fit_modelling_choices(problem, full, H_vp)
-    delays = delay_analysis(problem, full, sel, seqs["exact_delay"][0], tau_tiny=1e-6, tau_preview=0.03)
+    variants = analysis.fit_modelling_choices(problem, full, H_vp)
+    delays = analysis.delay_analysis(problem, full, sel, seqs["exact_delay"][0], tau_tiny=1e-6, tau_preview=0.03)
     lam, eig = eigenvalue_table(problem, sel.gains, printed.TABLE_4_2[105])
-    contrib = contribution_analysis(problem, sel.gains, duration=3.0, early=0.1)
+    contrib = analysis.contribution_analysis(problem, sel.gains, duration=3.0, early=0.1)
     obs = observation_checks(problem, sel, full, seqs["tau0"], run.parameters, contrib)
-    se = standard_error_table(problem, {"full": full, "selected": sel}, fits["bootstrap"])
+    se = analysis.standard_error_table(problem, {"full": full, "selected": sel}, boot)
     return Chapter(run_id=int(run.run_id), problem=problem, identified=identified, fits=fits, variants=variants,
                    H_fw_virtual_power=H_vp, delays=delays, eigenvalues=lam, eigenvalue_table=eig,
-                   contributions=contrib, observations=obs, se_table=se, fit_wall_s=wall)
+                   contributions=contrib, observations=obs, se_table=se, fit_wall_s=fitted.timings["total"])
 
 
 def known_truth_check(seeds=(0, 1, 2)) -> dict:
@@ -1147,7 +708,7 @@ def known_truth_check(seeds=(0, 1, 2)) -> dict:
         (:func:`known_truth_table`) and ``vafs`` (str, the seeds' VAFs).
     """
     p = synthetic_problem(KNOWN_TRUTH_GAINS, noise="lowpass", noise_level=0.1, noise_seed=11)
-    best, fits = best_of_seeds(p, REDUCED_FREE, seeds=seeds, n_candidates=1000, n_evaluate=10)
+    best, fits = chain.best_of_starts(p, seeds, REDUCED_FREE, n_candidates=1000, n_evaluate=10)
     return {"problem": p, "best": best, "fits": fits, "table": known_truth_table(best, KNOWN_TRUTH_GAINS),
             "vafs": ", ".join(f"{f.vaf_fir:.2f} %" for f in fits)}
 
@@ -1184,9 +745,9 @@ def fit_other_runs(runs: dict) -> dict:
     found = [rid for rid in sorted(runs) if rid != 105 and rid in printed.TABLE_4_1]
     tables, results = {}, {}
     for rid in found:
-        pre = preprocess(runs[rid])
+        pre = _preprocess(runs[rid])
         p = problem_from_fir(fir.identify_run(pre), runs[rid].parameters, speed=pre.mean_speed)
-        seq, selected = identify_reduced(p, seeds=(0, 1, 2))
+        seq, selected = chain.identify_reduced(p, seeds=(0, 1, 2), method="two-stage")
         tables[rid] = sequence_table(seq, printed.TABLE_4_1[rid]["tau0"])
         results[str(rid)] = {"sequences": {"tau0": [s.as_step() for s in seq]}, "selected": selected}
     table = (pd.concat({rid: t.T for rid, t in tables.items()}, names=["run"]) if tables
@@ -1221,7 +782,7 @@ def chapter_numbers(ch) -> dict:
     p, full = ch.problem, ch.full
     y_full = simulate_steer(p, full.gains)
     dev = gain_deviation(ch.variants, printed.TABLE_4_1[105]["tau0"][0][0])
-    vp = ch.variants[CHOICE_NAMES[1]]
+    vp = ch.variants[analysis.CHOICE_NAMES[1]]
     seeds = seed_table(ch).loc[list(GAIN_NAMES)]
     spread = ((seeds.max(axis=1) - seeds.min(axis=1)).abs() / seeds.abs().mean(axis=1)).max()
     sel = ch.fits["selected"]
@@ -1241,9 +802,9 @@ def chapter_numbers(ch) -> dict:
         "vaf_full_vafm": f"{fir.vaf(p.target, y_full, remove_mean=True):.3f}",
         "H_fw_vp_diff_pct": f"{100 * np.max(np.abs(ch.H_fw_virtual_power / printed.H_FW_EQ_3_1 - 1)):.3f}",
         "vp_gain_dev_pct": f"{np.max(np.abs(vp.gains / full.gains - 1)) * 100:.3f}",
-        "zeta_printed_dev_pct": f"{dev[CHOICE_NAMES[2]]:.0f}",
-        "zeta_printed_vaf": f"{ch.variants[CHOICE_NAMES[2]].vaf_fir:.2f}",
-        "zoh_dev_pct": f"{dev[CHOICE_NAMES[3]]:.1f}",
+        "zeta_printed_dev_pct": f"{dev[analysis.CHOICE_NAMES[2]]:.0f}",
+        "zeta_printed_vaf": f"{ch.variants[analysis.CHOICE_NAMES[2]].vaf_fir:.2f}",
+        "zoh_dev_pct": f"{dev[analysis.CHOICE_NAMES[3]]:.1f}",
         "seed_spread_pct": f"{100 * spread:.2e}",
         "selected_tau0": str(sel["tau0"]),
         "selected_tau0_free": ", ".join(ch.selected.free),
@@ -1291,7 +852,7 @@ def figure_impulse(ch: Chapter):
 @_placeholder_figure
 def figure_covariances(ch: Chapter, name: str = "tau0"):
     """Figs 4-11, 4-12: normalised covariances along a reduction sequence (axes)."""
-    return fplot.plot_covariances(*normalised_covariances(ch.sequence(name)))
+    return fplot.plot_covariances(*analysis.normalised_covariances(ch.sequence(name)))
 
 
 @_placeholder_figure

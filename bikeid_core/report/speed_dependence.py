@@ -13,7 +13,7 @@ import pandas as pd
 
 from bikeid_core.data import published
 from bikeid_core.design import validation
-from bikeid_core.ident import output_error, reduction, trends
+from bikeid_core.ident import chain, output_error, trends
 from bikeid_core.ident.problem import FitProblem
 from bikeid_core.mechanics import literature as lit
 from bikeid_core.models import loop, optimal, whipple
@@ -96,7 +96,7 @@ def run105_gains(problem) -> dict:
     dict
         ``gains`` (the four free gains), ``free``, ``vaf`` (%), ``speed`` (m/s).
     """
-    seq, sel = reduction.identify_reduced(problem)
+    seq, sel = chain.identify_reduced(problem, method="two-stage")
     r = seq[sel]
     return {"gains": {n: float(r.gains[GAIN_NAMES.index(n)]) for n in r.free}, "free": list(r.free),
             "vaf": float(r.vaf_fir), "speed": float(problem.v)}

@@ -1,0 +1,376 @@
+"""What a fitted rider model says beyond its gains (thesis sections 4-2-2, 4-3-2).
+
+* the modelling-choice variants of the criterion (:data:`CHOICE_NAMES`,
+  :func:`modelling_choices`, :func:`fit_modelling_choices`);
+* stability of a gain row (:func:`row_stable`) and the delay checks of section 4-2-2
+  (:func:`delay_analysis`);
+* the torque contributions of Fig 4-15 (:func:`contribution_analysis`) and the heading
+  approximation of eq 4-44..4-46 (:func:`heading_integral_error`);
+* the normalised covariances of a reduction sequence (:func:`normalised_covariances`) and the
+  standard errors three ways (:func:`standard_error_table`, :func:`standard_error_summary`).
+
+References
+----------
+de Lange (2011), thesis eq 2-17, 2-24, 3-1, 4-24, 4-42..4-46, Figs 4-11, 4-12, 4-15.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import scipy.signal
+
+from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, pulse_train, synthetic_problem  # noqa: F401 (examples)
+from bikeid_core.ident.output_error import (closed_loop_poles, delay_margin, fit_gains, gain_contributions,
+                                            impulse_response, initial_gains, simulate_steer)
+from bikeid_core.ident.problem import GAIN_INDEX, FitProblem, FitResult
+from bikeid_core.ident.uncertainty import (covariance_jacobian, noise_variance, normalised_covariance,
+                                           standard_errors)
+from bikeid_core.models import rider, whipple
+from bikeid_core.models.rider import GAIN_NAMES
+
+__all__ = ["CHOICE_NAMES", "modelling_choices", "fit_modelling_choices", "row_stable", "delay_analysis",
+           "contribution_analysis", "heading_integral_error", "normalised_covariances", "standard_error_table",
+           "standard_error_summary"]
+
+#: Names of the modelling-choice variants of :func:`fit_modelling_choices` (the first is the
+#: choice the book uses).
+CHOICE_NAMES = ("H_fw eq 3-1, ζ = 1/√2, FOH (used)", "H_fw virtual power (eq 2-24)",
+                "ζ = √2 (printed eq 2-17)", "zero-order hold")
+
+
+def modelling_choices(problem: FitProblem, H_fw_alternative) -> dict:
+    """The modelling-choice variants of the chapter-4 criterion, keyed by :data:`CHOICE_NAMES`.
+
+    Three choices the thesis text leaves open: ``H_fw`` (eq 3-1 or eq 2-24), ``zeta``
+    (``1/sqrt 2`` of the code or ``sqrt 2`` printed in eq 2-17) and the hold (first- or
+    zero-order). The first variant is ``problem`` itself.
+
+    Parameters
+    ----------
+    problem : FitProblem
+        The criterion as used (eq 3-1, ``rider.ZETA``, first-order hold).
+    H_fw_alternative : array_like, shape (2,)
+        The alternative force map (m), e.g. ``external.lateral_force_map(run.parameters)``.
+
+    Returns
+    -------
+    dict of str -> FitProblem
+
+    Examples
+    --------
+    >>> p = synthetic_problem(noise_level=0.0, w=pulse_train(100, starts=(10,)))
+    >>> v = modelling_choices(p, [0.9, 0.02])
+    >>> v[CHOICE_NAMES[0]] is p, v[CHOICE_NAMES[3]].hold
+    (True, 'zoh')
+    """
+    return {CHOICE_NAMES[0]: problem,
+            CHOICE_NAMES[1]: problem.with_(H_fw=np.asarray(H_fw_alternative, dtype=float)),
+            CHOICE_NAMES[2]: problem.with_(zeta=rider.ZETA_PRINTED),
+            CHOICE_NAMES[3]: problem.with_(hold="zoh")}
+
+
+def fit_modelling_choices(problem: FitProblem, full: FitResult, H_fw_alternative) -> dict:
+    """Full eight-gain fits of every variant of :func:`modelling_choices`.
+
+    Each variant is warm-started from ``full`` (the optimum of ``problem``, which is
+    returned unchanged for the first variant); when that start is unstable for a
+    variant, from the seed-0 random start of :func:`initial_gains`.
+
+    Parameters
+    ----------
+    problem : FitProblem
+        The criterion as used.
+    full : FitResult
+        Its full eight-gain optimum.
+    H_fw_alternative : array_like, shape (2,)
+        The alternative force map (m).
+
+    Returns
+    -------
+    dict of str -> FitResult
+        Keyed by :data:`CHOICE_NAMES`.
+
+    Examples
+    --------
+    >>> fits = fit_modelling_choices(problem, full, H_vp)   # doctest: +SKIP
+    """
+    out = {}
+    for name, pv in modelling_choices(problem, H_fw_alternative).items():
+        try:
+            out[name] = full if pv is problem else fit_gains(pv, full.gains)
+        except ValueError:
+            out[name] = fit_gains(pv, initial_gains(pv, 0))
+    return out
+
+
+def row_stable(problem: FitProblem, row_gains: dict, delay: str = "none") -> bool:
+    """Whether a printed gain row (``None`` = removed) gives a stable closed loop.
+
+    Parameters
+    ----------
+    problem : FitProblem
+        Model set-up (bicycle, speed, ``H_fw``, rider lag); its delay is replaced.
+    row_gains : dict of str -> float or None
+        A row of gains, e.g. of ``thesis.printed.TABLE_4_1``.
+    delay : {"none", "pade", "exact"}, optional
+        Delay model to test with.
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> p = synthetic_problem(noise_level=0.0, w=pulse_train(100, starts=(10,)))
+    >>> row_stable(p, dict(zip(GAIN_NAMES, KNOWN_TRUTH_GAINS)))
+    True
+    """
+    g = np.array([0.0 if row_gains[n] is None else row_gains[n] for n in GAIN_NAMES])
+    return bool(closed_loop_poles(problem.with_(delay=delay), g).real.max() < 0)
+
+
+def delay_analysis(problem: FitProblem, full: FitResult, selected: FitResult, exact_full: FitResult,
+                   tau_tiny: float = 1e-6, tau_preview: float = 0.03) -> dict:
+    """Was the time delay destabilising? The three computations of section 4-2-2, checked.
+
+    1. delay margins (:func:`delay_margin`) of the delay-free full and selected fits;
+    2. the largest real part of the closed-loop poles with the full delay-free gains and a
+       Pade delay of ``tau_tiny`` s, and of the exact-delay full fit (``fs ln z``);
+    3. the poles of the Pade approximation of the *inverse* delay ``e^{+tau s}`` (a
+       preview), i.e. the zeros of Pade(``e^{-tau s}``) (eq 4-42).
+
+    Parameters
+    ----------
+    problem : FitProblem
+        Delay-free criterion.
+    full, selected : FitResult
+        Delay-free full (eight-gain) and selected fits.
+    exact_full : FitResult
+        Full fit with the exact (sample) delay.
+    tau_tiny : float, optional
+        The "tiny" delay of section 4-2-2 (s).
+    tau_preview : float, optional
+        Delay of the preview check (s); eq 2-18's 0.03 s.
+
+    Returns
+    -------
+    dict
+        ``delay_margin_full``, ``delay_margin_selected`` (dicts of :func:`delay_margin`),
+        ``max_re_tiny``, ``max_re_exact``, ``max_re_preview`` (1/s), ``vaf_exact`` (%),
+        and ``table`` (pandas.DataFrame, one column ``value``; margins in ms).
+
+    Examples
+    --------
+    >>> d = delay_analysis(problem, full, r_sel, seqs["exact_delay"][0])   # doctest: +SKIP
+    """
+    dm_full = delay_margin(problem, full.gains)
+    dm_sel = delay_margin(problem, selected.gains)
+    pole_exact = closed_loop_poles(problem.with_(delay="exact"), exact_full.gains)
+    tiny = closed_loop_poles(problem.with_(delay="pade", tau_d=tau_tiny), full.gains)
+    preview_poles = np.roots(rider.pade_delay(tau_preview).num[0][0])   # poles of 1/Pade(e^{-tau s})
+    out = {"delay_margin_full": dm_full, "delay_margin_selected": dm_sel,
+           "max_re_tiny": float(tiny.real.max()), "max_re_exact": float(pole_exact.real.max()),
+           "vaf_exact": float(exact_full.vaf_fir), "max_re_preview": float(preview_poles.real.max())}
+    out["table"] = pd.DataFrame({
+        "value": [dm_full["delay_margin_s"] * 1e3, dm_sel["delay_margin_s"] * 1e3,
+                  tiny.real.max(), pole_exact.real.max(), exact_full.vaf_fir,
+                  preview_poles.real.max()],
+    }, index=["delay margin, 8-gain τ=0 fit (ms)", "delay margin, selected 4-gain τ=0 fit (ms)",
+              "max Re λ, 8-gain τ=0 gains with τ_d = 1e-6 s (Padé) (1/s)",
+              "max Re λ, exact 6-sample delay, its own fit (1/s, via fs ln z)",
+              "VAF of the exact-delay 8-gain fit (%)",
+              "max Re of poles of Padé(e^{+0.03 s}) (1/s)"])
+    return out
+
+
+def contribution_analysis(problem: FitProblem, gains, duration: float = 3.0, early: float = 0.1) -> dict:
+    """Impulse response and per-gain steer-torque contributions (Fig 4-15).
+
+    Parameters
+    ----------
+    problem : FitProblem
+        Model set-up (delay "none" or "pade").
+    gains : array_like, shape (8,)
+        Rider gains.
+    duration : float, optional
+        Length of the response (s).
+    early : float, optional
+        Window (s) over which the largest ``|contribution|`` of each gain is taken.
+
+    Returns
+    -------
+    dict
+        ``t`` (s, shape (n,)), ``roll``, ``steer`` (rad/(N s), shape (n,)),
+        ``contributions`` (dict of N m/(N s) arrays, :func:`gain_contributions` with a
+        zero-order hold, plus ``"total"``), ``peak_roll_t`` (s, time of the first local
+        maximum of ``|roll|``, NaN if none) and ``early_max`` (dict: largest ``|contribution|`` of
+        each gain within ``early`` s).
+
+    Examples
+    --------
+    >>> p = synthetic_problem(noise_level=0.0, w=pulse_train(100, starts=(10,)))
+    >>> c = contribution_analysis(p, KNOWN_TRUTH_GAINS, duration=1.0)
+    >>> c["roll"].shape, sorted(c["early_max"])
+    ((200,), ['k_delta_d', 'k_delta_i', 'k_phi_d', 'k_phi_p'])
+    """
+    n_c = int(duration * problem.fs)
+    w_imp = np.zeros(n_c)
+    w_imp[0] = problem.fs
+    contrib = gain_contributions(problem.with_(hold="zoh"), gains, w_imp)
+    y_imp = impulse_response(problem, gains, n_c)
+    t_c = np.arange(n_c) / problem.fs
+    peaks = scipy.signal.argrelextrema(np.abs(y_imp[:, 0]), np.greater)[0]
+    n_early = int(early * problem.fs)
+    return {"t": t_c, "roll": y_imp[:, 0], "steer": y_imp[:, 1], "contributions": contrib,
+            "peak_roll_t": t_c[peaks[0]] if peaks.size else np.nan,
+            "early_max": {k: float(np.abs(v[:n_early]).max()) for k, v in contrib.items() if k != "total"}}
+
+
+def heading_integral_error(problem: FitProblem, gains, par: dict, duration: float = 8.0) -> float:
+    """Relative RMS error of the heading approximation ``psi ~ (v/w) cos(lam) int delta dt``.
+
+    Eq 4-44..4-46: the steer integral acts on a quantity proportional to the heading.
+    The heading ``psi`` of eq 2-3 (``whipple.heading_and_path``) of the impulse response
+    is compared with the approximation, which neglects the ``c delta_dot`` term.
+
+    Parameters
+    ----------
+    problem : FitProblem
+        Model set-up.
+    gains : array_like, shape (8,)
+        Rider gains.
+    par : dict
+        Bicycle parameters with ``w`` (m), ``c`` (m), ``lam`` (rad).
+    duration : float, optional
+        Length of the impulse response (s).
+
+    Returns
+    -------
+    float
+        ``rms(psi - psi_approx) / rms(psi)`` (-).
+
+    Examples
+    --------
+    >>> from bikeid_core.models.whipple import benchmark_parameters
+    >>> p = synthetic_problem(noise_level=0.0, w=pulse_train(100, starts=(10,)))
+    >>> bool(heading_integral_error(p, KNOWN_TRUTH_GAINS, benchmark_parameters(), 2.0) < 0.5)
+    True
+    """
+    imp = impulse_response(problem, gains, int(duration * problem.fs))
+    t_i = np.arange(imp.shape[0]) / problem.fs
+    psi, _, _ = whipple.heading_and_path(t_i, imp[:, 1], problem.v, par["w"], par["c"], par["lam"])
+    psi_int = problem.v / par["w"] * np.cos(par["lam"]) * np.cumsum(imp[:, 1]) / problem.fs
+    return float(np.sqrt(np.mean((psi - psi_int) ** 2)) / np.sqrt(np.mean(psi ** 2)))
+
+
+def normalised_covariances(sequence) -> tuple[list, list, list]:
+    """Normalised Jacobian covariances (eq 4-43, 4-24) of the stable steps of a sequence.
+
+    Parameters
+    ----------
+    sequence : list of FitResult
+        A reduction sequence.
+
+    Returns
+    -------
+    matrices : list of ndarray, shape (p_i, p_i)
+        Dimensionless normalised covariances.
+    names : list of tuple of str
+        Free gains of each step.
+    titles : list of str
+        ``"step i: p gains, VAF x %"`` (for ``plotting.fit.plot_covariances``).
+
+    Examples
+    --------
+    >>> p = synthetic_problem(w=pulse_train(600, starts=(10,)))
+    >>> r = fit_gains(p, KNOWN_TRUTH_GAINS, ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"))
+    >>> mats, names, titles = normalised_covariances([r])
+    >>> mats[0].shape, titles[0][:15]
+    ((4, 4), 'step 0: 4 gains')
+    """
+    mats, names, titles = [], [], []
+    for i, s in enumerate(sequence):
+        if not s.stable:
+            continue
+        P = covariance_jacobian(s.residual, s.jacobian)
+        mats.append(normalised_covariance(P, s.theta))
+        names.append(s.free)
+        titles.append(f"step {i}: {len(s.free)} gains, VAF {s.vaf_fir:.2f} %")
+    return mats, names, titles
+
+
+def standard_error_table(problem: FitProblem, fits: dict, bootstrap: dict) -> "pd.DataFrame":
+    """Standard errors of the gains three ways: Jacobian (thesis), Jacobian with the
+    remnant's noise level, and the remnant block bootstrap.
+
+    Parameters
+    ----------
+    problem : FitProblem
+        The criterion (its ``measured`` steer angle gives the remnant noise level).
+    fits : dict of str -> FitResult
+        E.g. ``{"full": r8, "selected": r4}``.
+    bootstrap : dict
+        Output of :func:`block_bootstrap` with the same keys.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index (fit, gain); columns ``gain``, ``SE Jacobian (thesis)`` (eq 4-24 / D-20 with
+        the factor 1/N restored), ``SE Jacobian, remnant λ`` (the same, scaled to the noise
+        variance of ``measured - model``), ``SE bootstrap (std)``, ``SE bootstrap
+        (robust)`` and ``robust / thesis``; gain units.
+
+    Examples
+    --------
+    >>> se = standard_error_table(problem, {"full": full}, chapter["bootstrap"])   # doctest: +SKIP
+    """
+    rows = {}
+    for label, res in fits.items():
+        P = covariance_jacobian(res.residual, res.jacobian)
+        lam_meas = noise_variance(problem.measured - simulate_steer(problem, res.gains))
+        se_j = dict(zip(res.free, standard_errors(P)))
+        se_m = dict(zip(res.free, standard_errors(P) * np.sqrt(lam_meas / noise_variance(res.residual))))
+        b = bootstrap[label]
+        for n in res.free:
+            i = GAIN_INDEX[n]
+            rows[(label, n)] = {"gain": res.gains[i], "SE Jacobian (thesis)": se_j[n],
+                                "SE Jacobian, remnant λ": se_m[n],
+                                "SE bootstrap (std)": b["std"][i], "SE bootstrap (robust)": b["robust_std"][i]}
+    table = pd.DataFrame(rows).T
+    table["robust / thesis"] = table["SE bootstrap (robust)"] / table["SE Jacobian (thesis)"]
+    return table
+
+
+def standard_error_summary(fits: dict, bootstrap: dict, block_length: int = 400) -> dict:
+    """JSON-ready standard errors: Jacobian and bootstrap, per fit, for the free gains.
+
+    Parameters
+    ----------
+    fits : dict of str -> FitResult
+        E.g. ``{"full": r8, "selected": r4}``.
+    bootstrap : dict
+        Output of :func:`block_bootstrap` with the same keys.
+    block_length : int, optional
+        The bootstrap's block length (samples), recorded.
+
+    Returns
+    -------
+    dict
+        ``{name: {"free", "jacobian", "bootstrap_std", "bootstrap_robust", "n_runaway"}}``
+        plus ``n_boot`` (of the first fit) and ``block_length``.
+
+    Examples
+    --------
+    >>> std = standard_error_summary({"full": full}, chapter["bootstrap"])   # doctest: +SKIP
+    """
+    out = {}
+    for name, res in fits.items():
+        idx = [GAIN_INDEX[n] for n in res.free]
+        b = bootstrap[name]
+        out[name] = {"free": list(res.free),
+                     "jacobian": standard_errors(covariance_jacobian(res.residual, res.jacobian)),
+                     "bootstrap_std": b["std"][idx], "bootstrap_robust": b["robust_std"][idx],
+                     "n_runaway": b["n_runaway"]}
+    out["n_boot"] = bootstrap[next(iter(fits))]["n_boot"]
+    out["block_length"] = block_length
+    return out

@@ -1,0 +1,110 @@
+"""The identification methods the chain (:mod:`bikeid_core.ident.chain`) is generic over.
+
+A method is a module exposing ``initial_gains(problem, seed, free)``, ``fit_gains(problem,
+theta0, free, *, fixed=None) -> FitResult`` and ``closed_loop_poles(problem, gains)``,
+wrapped in a :class:`Method`:
+
+* ``"two-stage"`` (:data:`TWO_STAGE`): the thesis's method -- the FIR estimate of the
+  closed loop, then the output-error fit of its steer response (``ident.output_error`` on a
+  :class:`~bikeid_core.ident.problem.FitProblem`, eq 4-40).
+
+References
+----------
+de Lange (2011), thesis sections 4-2-1, 4-2-2.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from bikeid_core import validate
+from bikeid_core.ident import output_error
+from bikeid_core.models.rider import GAIN_NAMES
+
+__all__ = ["METHODS", "Method", "TWO_STAGE", "get_method"]
+
+
+@dataclass(frozen=True)
+class Method:
+    """An identification method: the functions the chain calls on its problem.
+
+    Attributes
+    ----------
+    name : str
+        ``"two-stage"`` or ``"direct"``.
+    module : module
+        Exposes ``initial_gains(problem, seed, free, **kw)``, ``fit_gains(problem, theta0,
+        free, *, fixed=None)`` and ``closed_loop_poles(problem, gains)``.
+
+    Examples
+    --------
+    >>> TWO_STAGE.name, TWO_STAGE.module.__name__
+    ('two-stage', 'bikeid_core.ident.output_error')
+    """
+
+    name: str
+    module: object = field(repr=False)
+
+    def initial_gains(self, problem, seed: int, free=GAIN_NAMES, **kwargs) -> np.ndarray:
+        """Seeded stability-filtered random start, shape (8,) (the module's ``initial_gains``)."""
+        return self.module.initial_gains(problem, seed, free, **kwargs)
+
+    def fit_gains(self, problem, theta0, free=GAIN_NAMES, *, fixed=None):
+        """Least-squares fit from ``theta0`` (the module's ``fit_gains``)."""
+        if fixed is None:
+            return self.module.fit_gains(problem, theta0, free)
+        return self.module.fit_gains(problem, theta0, free, fixed=fixed)
+
+    def closed_loop_poles(self, problem, gains) -> np.ndarray:
+        """Closed-loop poles (1/s) by decreasing real part (the module's ``closed_loop_poles``)."""
+        return self.module.closed_loop_poles(problem, gains)
+
+    def is_stable(self, problem, gains) -> bool:
+        """Whether the closed loop with ``gains`` is asymptotically stable.
+
+        The two-stage method asks its own simulation (the discrete loop it fits); others the
+        closed-loop poles.
+        """
+        if self.module is output_error:
+            return bool(output_error.simulate(problem, gains)[1])
+        return bool(np.max(self.closed_loop_poles(problem, gains).real) < 0)
+
+    def failed_fit(self, problem, gains, free):
+        """The result reported for a reduction step with no stable model (VAF 0, unstable)."""
+        if hasattr(self.module, "fit_result"):
+            return self.module.fit_result(problem, gains, free, np.zeros((problem.n_samples, len(free))))
+        raise ValueError(f"method {self.name!r} has no fit_result for a failed reduction step")
+
+
+#: The thesis's two-stage method: FIR estimate, then the output-error fit of eq 4-40.
+TWO_STAGE = Method("two-stage", output_error)
+
+_METHODS = {"two-stage": TWO_STAGE}
+#: Names of the methods :func:`get_method` knows.
+METHODS = tuple(_METHODS)
+
+
+def get_method(method) -> Method:
+    """The :class:`Method` of a name (a :class:`Method` passes through).
+
+    Parameters
+    ----------
+    method : str or Method
+        One of :data:`METHODS`.
+
+    Returns
+    -------
+    Method
+
+    Examples
+    --------
+    >>> get_method("two-stage") is TWO_STAGE
+    True
+    """
+    if isinstance(method, Method):
+        return method
+    validate.choice("method", method, METHODS)
+    return _METHODS[method]
+
+

@@ -12,7 +12,7 @@ from bikeid_core.ident import reduction as red
 from bikeid_core.ident import threads
 from bikeid_core.models import statespace as ss
 from bikeid_core.report import covariance as rcov
-from bikeid_core.report import parametric_fitting as rpf
+from bikeid_core.report import parametric_tables as rpf
 from bikeid_core.thesis import printed
 from bikeid_core.models import loop
 from bikeid_core.models import rider

@@ -15,7 +15,7 @@ from bikeid_core.ident.chain import best_of_starts
 from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, synthetic_problem
 from bikeid_core.ident.problem import FitProblem, FitResult, problem_from_fir
 from bikeid_core.report.missing import is_missing
-from bikeid_core.report.parametric_fitting import REDUCED_FREE
+from bikeid_core.report.parametric_tables import REDUCED_FREE
 from bikeid_core.ident.uncertainty import (correlation, covariance_hessian, covariance_jacobian,
                                            covariance_printed, hessian, standard_errors)
 
@@ -53,7 +53,7 @@ def covariance_forms(problem: FitProblem, result: FitResult, rel_step: float = 1
     --------
     >>> from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, pulse_train, synthetic_problem
     >>> from bikeid_core.ident.output_error import fit_gains
-    >>> from bikeid_core.report.parametric_fitting import REDUCED_FREE
+    >>> from bikeid_core.report.parametric_tables import REDUCED_FREE
     >>> p = synthetic_problem(noise="white", noise_level=0.05, noise_seed=1,
     ...                       w=pulse_train(600, starts=(10,)))
     >>> r = fit_gains(p, KNOWN_TRUTH_GAINS, REDUCED_FREE)

@@ -766,8 +766,11 @@ def _bicycle_diagnosis(problem) -> str:
     return "; ".join(hints)
 
 
-def _steer_sensitivities(problem, gains, idx, has_int):
+def _steer_sensitivities(problem, gains, idx, has_int, outputs=None):
     """d delta / d theta_j for j in idx (N, len(idx)), exact for the discretised model.
+
+    ``outputs`` (indices into [phi, delta, T]) gives the sensitivities of those outputs
+    instead, shape (N, len(outputs), len(idx)) (the direct method uses ``(0, 1)``).
 
     The continuous matrices are affine in the gains, so dA_j, dB_j are exact
     differences; the derivative of the hold-equivalent discretisation is the
@@ -816,8 +819,9 @@ def _steer_sensitivities(problem, gains, idx, has_int):
         dg0 = np.stack([m[1][:, 0] for m in dmats])
         dg1 = np.stack([m[2][:, 0] for m in dmats])
         g0, g1 = G0[:, 0], G1[:, 0]
+    c_sens = C[1] if outputs is None else C[list(outputs)]
     out = statespace.filter_response(Phi, g0, g1, C, np.zeros((3, 1)), problem.w, problem.fs,
-                                     dPhi=dPhi, dg0=dg0, dg1=dg1, c_sens=C[1])
+                                     dPhi=dPhi, dg0=dg0, dg1=dg1, c_sens=c_sens)
     if out is None or not out[1]:
         return None
     return out[3]

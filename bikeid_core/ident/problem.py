@@ -35,6 +35,7 @@ __all__ = [
     "FitResult",
     "problem_from_fir",
     "problem_from_run",
+    "force_map",
     "check_gains",
     "check_free",
 ]
@@ -199,6 +200,15 @@ class FitResult:
     basis : ndarray or None
         For fits in a reduced linear parameterisation ``theta = theta_ref * (T @ beta)``
         (orthogonal reduction), the matrix T (8, k); None for plain gain fits.
+    vaf_roll : float
+        VAF (%) of the model's roll response against the measured roll angle (the direct
+        method; NaN for the two-stage fit, which does not model roll).
+    method : str
+        ``"two-stage"`` (FIR, then :mod:`~bikeid_core.ident.output_error`) or ``"direct"``
+        (:mod:`~bikeid_core.ident.direct`).
+    noise_std : tuple of float or None
+        The direct method's channel weights: the roll and steer residual standard
+        deviations (rad) the residual and Jacobian are divided by; None for the two-stage fit.
     """
 
     gains: np.ndarray
@@ -213,6 +223,9 @@ class FitResult:
     time_s: float
     delay: str
     basis: np.ndarray | None = field(default=None)
+    vaf_roll: float = float("nan")
+    method: str = "two-stage"
+    noise_std: tuple | None = None
 
     @property
     def theta(self) -> np.ndarray:
@@ -274,18 +287,40 @@ def problem_from_fir(identified, parameters, *, speed: float, delay: str = "none
     """
     if bike is None:
         bike = whipple.WhippleModel.from_parameters(parameters)
-    if isinstance(H_fw, str):
-        if H_fw == "thesis":
-            H = loop.H_FW_THESIS
-        elif H_fw == "virtual_power":
-            H = external.lateral_force_map(parameters)
-        else:
-            raise ValueError(f"H_fw must be 'thesis', 'virtual_power' or two numbers, got {H_fw!r}")
-    else:
-        H = H_fw
+    H = force_map(H_fw, parameters)
     return FitProblem(bike=bike, v=speed, H_fw=H, w=identified.w, target=identified.steer_fir,
                       fs=identified.fs, measured=identified.steer, delay=delay,
                       tau_d=TAU_D_PRINTED if tau_d is None else tau_d, hold=hold)
+
+
+def force_map(H_fw, parameters):
+    """The lateral-force map ``H_fw`` (m) a problem uses: by name, or two numbers as given.
+
+    Parameters
+    ----------
+    H_fw : {"thesis", "virtual_power"} or array_like
+        ``"thesis"``: eq 3-1 ``loop.H_FW_THESIS``; ``"virtual_power"``:
+        ``external.lateral_force_map(parameters)`` (eq 2-24); or two numbers (m).
+    parameters : dict
+        The run's bicycle + rider parameters (only for ``"virtual_power"``).
+
+    Returns
+    -------
+    ndarray or array_like
+        ``[T_phi / w, T_delta / w]`` (m); checked by the problem that takes it.
+
+    Examples
+    --------
+    >>> [round(float(h), 4) for h in force_map("thesis", {})]
+    [0.91, 0.0144]
+    """
+    if isinstance(H_fw, str):
+        if H_fw == "thesis":
+            return loop.H_FW_THESIS
+        if H_fw == "virtual_power":
+            return external.lateral_force_map(parameters)
+        raise ValueError(f"H_fw must be 'thesis', 'virtual_power' or two numbers, got {H_fw!r}")
+    return H_fw
 
 
 def problem_from_run(run_id: int = 105, *, delay: str = "none", H_fw="thesis", hold: str = "foh",

@@ -659,7 +659,7 @@ def filter_response(Phi, g0, g1, C, D, w, fs: float, dPhi=None, dg0=None, dg1=No
     dPhi : ndarray, shape (m, n, n), optional
         Derivatives of ``Phi`` with respect to m parameters; with ``dg0``, ``dg1``
         (m, n) and the output row ``c_sens`` (n,), the sensitivities of that output are
-        returned too.
+        returned too (``c_sens`` of shape (q, n): those of q outputs).
     dg0, dg1, c_sens : ndarray, optional
         See ``dPhi``.
 
@@ -667,7 +667,7 @@ def filter_response(Phi, g0, g1, C, D, w, fs: float, dPhi=None, dg0=None, dg1=No
     -------
     tuple or None
         ``(y (N, p), stable, sigma, S)``: ``sigma`` the growth rate (1/s), ``S`` (N, m) the
-        sensitivities (None without ``dPhi``). For an unstable system ``y`` is None (no
+        sensitivities ((N, q, m) for a 2-D ``c_sens``; None without ``dPhi``). For an unstable system ``y`` is None (no
         bounded response). None when the decay is too slow for the FFT grid (use
         :func:`filter_recursive`).
 
@@ -705,6 +705,10 @@ def filter_response(Phi, g0, g1, C, D, w, fs: float, dPhi=None, dg0=None, dg1=No
     R = (Mt @ Xs).reshape(n, m, F)                               # (n, m, F), contiguous
     R += (dg0 @ QH.T).T[:, :, None] * W[None, None, :] + (dg1 @ QH.T).T[:, :, None] * W1[None, None, :]
     Ss = _tri_solve_freq(T, R.reshape(n, m * F), np.tile(z, m))  # (n, m F)
+    if np.ndim(c_sens) == 2:                                     # several outputs: (N, q, m)
+        q = c_sens.shape[0]
+        S = scipy.fft.irfft(((c_sens @ Q) @ Ss).reshape(q, m, F), nfft, axis=-1)[:, :, :N]
+        return Y, True, float(sigma), np.ascontiguousarray(S.transpose(2, 0, 1))
     S = scipy.fft.irfft(((c_sens @ Q) @ Ss).reshape(m, F), nfft, axis=-1)[:, :N].T
     return Y, True, float(sigma), S
 

@@ -221,7 +221,7 @@ def summary(res: pipeline.Identification) -> str:
         se_b = res.stderr_bootstrap.get(n)
         lo, hi = res.ci95.get(n, (None, None))
         line = (f"  {n:<11s} {res.gains[n]:10.3f} {_fmt(lo, 10)} {_fmt(hi, 10)} {_fmt(se_b, 9)} "
-                f"{res.stderr_jacobian[n]:9.3f}  {GAIN_UNITS[GAIN_NAMES.index(n)]:<14s}")
+                f"{_fmt(res.stderr_jacobian[n], 9)}  {GAIN_UNITS[GAIN_NAMES.index(n)]:<14s}")
         if true:
             line += f"  {true.get(n, 0.0):10.3f}"
         lines.append(line)
@@ -231,7 +231,10 @@ def summary(res: pipeline.Identification) -> str:
         lines.append(f"  (bootstrap: {b['n_boot']} replicates, {b['n_unstable']} unstable, "
                      f"{b['n_runaway']} ran away)")
     vm = "n/a" if res.vaf_measured is None else f"{res.vaf_measured:.2f} %"
-    lines.append(f"VAF {res.vaf:.2f} % against the FIR response, {vm} against the measured steer angle")
+    if res.method == "two-stage":
+        lines.append(f"VAF {res.vaf:.2f} % against the FIR response, {vm} against the measured steer angle")
+    else:
+        lines.append(f"VAF {vm} against the measured steer angle")
     poles = [p for p in res.poles if p.imag >= 0]
     txt = ", ".join(f"{p.real:.2f}" if p.imag == 0 else f"{p.real:.2f} ± {p.imag:.2f}j" for p in poles)
     lines.append(f"closed-loop poles (1/s): {txt} -> {'stable' if res.stable else 'UNSTABLE'}")

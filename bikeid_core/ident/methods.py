@@ -6,7 +6,10 @@ wrapped in a :class:`Method`:
 
 * ``"two-stage"`` (:data:`TWO_STAGE`): the thesis's method -- the FIR estimate of the
   closed loop, then the output-error fit of its steer response (``ident.output_error`` on a
-  :class:`~bikeid_core.ident.problem.FitProblem`, eq 4-40).
+  :class:`~bikeid_core.ident.problem.FitProblem`, eq 4-40);
+* ``"direct"`` (:data:`DIRECT`): the same closed loop fitted directly to the measured roll and
+  steer angles with the pull force as input (``ident.direct`` on a
+  :class:`~bikeid_core.ident.direct.DirectProblem`).
 
 References
 ----------
@@ -19,10 +22,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bikeid_core import validate
-from bikeid_core.ident import output_error
+from bikeid_core.ident import direct, output_error
+from bikeid_core.ident.problem import FitResult
 from bikeid_core.models.rider import GAIN_NAMES
 
-__all__ = ["METHODS", "Method", "TWO_STAGE", "get_method"]
+__all__ = ["METHODS", "Method", "TWO_STAGE", "DIRECT", "get_method"]
 
 
 @dataclass(frozen=True)
@@ -72,15 +76,22 @@ class Method:
 
     def failed_fit(self, problem, gains, free):
         """The result reported for a reduction step with no stable model (VAF 0, unstable)."""
-        if hasattr(self.module, "fit_result"):
-            return self.module.fit_result(problem, gains, free, np.zeros((problem.n_samples, len(free))))
-        raise ValueError(f"method {self.name!r} has no fit_result for a failed reduction step")
+        if self.module is output_error:
+            return output_error.fit_result(problem, gains, free, np.zeros((problem.n_samples, len(free))))
+        e = np.asarray(self.module.residual(problem, gains), dtype=float)
+        return FitResult(gains=np.asarray(gains, dtype=float), free=tuple(free), cost=0.5 * float(e @ e),
+                         vaf_fir=0.0, vaf_measured=0.0, stable=False, residual=e,
+                         jacobian=np.zeros((e.size, len(free))), nfev=0, time_s=0.0, delay=problem.delay,
+                         method=self.name)
 
 
 #: The thesis's two-stage method: FIR estimate, then the output-error fit of eq 4-40.
 TWO_STAGE = Method("two-stage", output_error)
 
-_METHODS = {"two-stage": TWO_STAGE}
+#: The direct closed-loop method: both measured angles, the pull force as input.
+DIRECT = Method("direct", direct)
+
+_METHODS = {"direct": DIRECT, "two-stage": TWO_STAGE}
 #: Names of the methods :func:`get_method` knows.
 METHODS = tuple(_METHODS)
 

@@ -42,7 +42,7 @@ from bikeid_core import __version__, validate
 from bikeid_core.ident import synthetic
 from bikeid_core.data.loader import MIN_SPEED, SAMPLE_RATE, load_file
 from bikeid_core.data.preprocess import preprocess
-from bikeid_core.ident import chain, fir, output_error, quality, reduction, uncertainty
+from bikeid_core.ident import chain, direct, fir, output_error, quality, reduction, uncertainty
 from bikeid_core.ident.methods import METHODS
 from bikeid_core.ident.problem import DELAYS, FitProblem, problem_from_fir
 from bikeid_core.models import rider
@@ -377,8 +377,10 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
 
     free = tuple(chosen.free)
     theta = chosen.theta
-    P = uncertainty.covariance_jacobian(chosen.residual, chosen.jacobian)
-    se_j = uncertainty.standard_errors(P)
+    try:
+        se_j = uncertainty.standard_errors(uncertainty.covariance_jacobian(chosen.residual, chosen.jacobian))
+    except ValueError:   # singular J^T J: no Jacobian interval; the quality verdict says why
+        se_j = np.full(len(free), np.nan)
     t = time.perf_counter()
     boot_seed = seed + BOOT_SEED_OFFSET
     idx = [GAIN_NAMES.index(n) for n in free]
@@ -396,7 +398,7 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
         se_b = lo = hi = np.full(len(free), np.nan)
         boot_info = {"n_boot": 0, "n_unstable": 0, "n_runaway": 0, "robust_std": {}}
     timings["bootstrap"] = time.perf_counter() - t
-    ci95_jacobian = {n: (float(g - 1.96 * s), float(g + 1.96 * s)) for n, g, s in zip(free, theta, se_j)}
+    ci95_jacobian = {n: (_num(g - 1.96 * s), _num(g + 1.96 * s)) for n, g, s in zip(free, theta, se_j)}
     ci95_bootstrap = {n: (_num(a), _num(b)) for n, a, b in zip(free, lo, hi)}
     intervals = _recommended_interval(method, problem, chosen, ci95_jacobian, ci95_bootstrap, n_boot)
 
@@ -407,9 +409,9 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
         m_lags = res_fir.model.lags
         keep = (m_lags >= 0) & (m_lags < n_imp)
         traces = {"t": res_fir.t, "steer": res_fir.steer, "steer_fir": res_fir.steer_fir,
-                  "steer_model": output_error.simulate_steer(_figure_problem(problem, res_fir, run.parameters), chosen.gains),
+                  "steer_model": output_error.simulate_steer(_figure_problem(problem), chosen.gains),
                   "tau": m_lags[keep] / problem.fs, "g_fir": res_fir.model.g[keep],
-                  "g_model": output_error.impulse_response(_figure_problem(problem, res_fir, run.parameters), chosen.gains,
+                  "g_model": output_error.impulse_response(_figure_problem(problem), chosen.gains,
                                                            int(keep.sum()))[:, :2]}
     n_pulses = int(len(fir.detect_pulses(run.pull_force, run.fs)))
     metadata = {"n_samples": run.n_samples, "fs": run.fs, "duration": run.duration,
@@ -433,7 +435,7 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
         settings["fir_window_rounds"] = window_rounds
     verdict = quality.assess(
         n_pulses=n_pulses, vaf=float(chosen.vaf_fir), vaf_measured=_num(chosen.vaf_measured),
-        gains=dict(zip(free, map(float, theta))), stderr=dict(zip(free, map(float, se_j))),
+        gains=dict(zip(free, map(float, theta))), stderr=dict(zip(free, map(_num, se_j))),
         jacobian=chosen.jacobian, bootstrap=boot_info, poles=poles,
         speed=run.forward_speed[pre.i_start:pre.i_stop],
         fs=problem.fs, fir_window_s=(taper[1] / problem.fs) if method == "two-stage" else None)
@@ -442,7 +444,7 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
         name=name, source=str(source) if source is not None else None, run_id=int(run.run_id),
         rider=str(run.rider), speed=float(pre.mean_speed), method=method,
         gains={n: float(g) for n, g in zip(free, theta)}, free=free,
-        stderr_jacobian=dict(zip(free, map(float, se_j))),
+        stderr_jacobian=dict(zip(free, map(_num, se_j))),
         stderr_bootstrap=dict(zip(free, map(_num, se_b))),
         ci95=intervals["ci95"], ci95_kind=intervals["kind"],
         ci95_jacobian=ci95_jacobian, ci95_bootstrap=ci95_bootstrap,
@@ -472,15 +474,12 @@ def _problem(method, pre, res_fir, parameters, tau_d):
     """The delay-free criterion of ``method`` for a pre-processed, FIR-identified run."""
     if method == "two-stage":
         return problem_from_fir(res_fir, parameters, speed=pre.mean_speed, tau_d=tau_d)
-    raise ValueError(f"method {method!r} is not available")
+    return direct.problem_from_preprocessed(pre, parameters, speed=pre.mean_speed, tau_d=tau_d)
 
 
-def _figure_problem(problem, res_fir, parameters):
+def _figure_problem(problem):
     """A two-stage criterion with ``problem``'s model set-up (for the figure's steer response)."""
-    if isinstance(problem, FitProblem):
-        return problem
-    return problem_from_fir(res_fir, parameters, speed=problem.v, delay=problem.delay, tau_d=problem.tau_d,
-                            H_fw=problem.H_fw, hold=problem.hold)
+    return problem if isinstance(problem, FitProblem) else problem.model
 
 
 def _recommended_interval(method, problem, fit, ci95_jacobian, ci95_bootstrap, n_boot) -> dict:
@@ -488,7 +487,15 @@ def _recommended_interval(method, problem, fit, ci95_jacobian, ci95_bootstrap, n
 
     Two-stage: the bootstrap percentile interval (the Jacobian one ignores the coloured
     remnant, see the parametric-fitting chapter) when a bootstrap ran, else the Jacobian one.
+    Direct: ``direct.intervals`` of ``direct.RECOMMENDED_INTERVAL``.
     """
+    if method == "direct":
+        try:
+            ci = direct.intervals(problem, fit, direct.RECOMMENDED_INTERVAL)
+        except ValueError as exc:   # singular J^T J: the quality verdict flags the gains
+            return {"ci95": {n: (None, None) for n in fit.free}, "kind": f"none ({exc})"}
+        return {"ci95": {n: (_num(a), _num(b)) for n, (a, b) in ci["ci95"].items()},
+                "kind": f"{ci['kind']}: {ci['method']}"}
     if n_boot > 0 and all(a is not None and b is not None for a, b in ci95_bootstrap.values()):
         return {"ci95": dict(ci95_bootstrap), "kind": f"bootstrap percentile ({n_boot} remnant block replicates)"}
     return {"ci95": dict(ci95_jacobian), "kind": "jacobian (gain -/+ 1.96 Gauss-Newton standard errors)"}

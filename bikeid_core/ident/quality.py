@@ -161,14 +161,18 @@ def assess(*, n_pulses: int, vaf: float, vaf_measured, gains: dict, stderr: dict
                 r = abs(se) / abs(g) if g != 0 else math.inf
                 rel[n] = max(rel.get(n, 0.0), r)
     bad = {n: r for n, r in rel.items() if r > MAX_RELATIVE_SE}
+    missing = [n for n in gains if stderr.get(n) is None or not math.isfinite(stderr[n])]
     cond = _condition(jacobian)
-    if bad or cond > MAX_CONDITION:
-        parts = [f"{n} {100 * r:.3g} %" for n, r in bad.items()]
-        msg = "gains not determined: "
-        msg += (f"relative standard error {', '.join(parts)} (> {100 * MAX_RELATIVE_SE:g} %)" if parts else "")
+    if bad or missing or cond > MAX_CONDITION:
+        parts = []
+        if bad:
+            parts.append("relative standard error " + ", ".join(f"{n} {100 * r:.3g} %" for n, r in bad.items())
+                         + f" (> {100 * MAX_RELATIVE_SE:g} %)")
+        if missing:
+            parts.append(f"no standard error for {', '.join(missing)} (singular J^T J)")
         if cond > MAX_CONDITION:
-            msg += ("; " if parts else "") + f"near-singular Jacobian (condition number {cond:.2g})"
-        flag("gains_undetermined", msg)
+            parts.append(f"near-singular Jacobian (condition number {cond:.2g})")
+        flag("gains_undetermined", "gains not determined: " + "; ".join(parts))
     if bootstrap and bootstrap.get("n_boot"):
         n_b = int(bootstrap["n_boot"])
         n_bad = int(bootstrap.get("n_runaway", 0)) + int(bootstrap.get("n_unstable", 0))

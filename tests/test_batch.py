@@ -9,7 +9,7 @@ from bikeid_core.ident import batch
 from bikeid_core.models.rider import GAIN_NAMES
 
 TRUE = {"k_phi_p": 10.0, "k_phi_d": 25.0, "k_delta_i": 10.0, "k_delta_d": -6.0}
-FAST = {"model": tuple(TRUE), "n_boot": 0, "n_starts": 1}       # a fixed structure: one quick fit
+FAST = {"method": "two-stage", "model": tuple(TRUE), "n_boot": 0, "n_starts": 1}   # a fixed structure: one quick fit
 
 
 @pytest.fixture(scope="module")
@@ -46,6 +46,9 @@ def test_serial_batch_records_failures_and_goes_on(folder):
     assert (ok["k_phi_i"] == 0.0).all() and ok["se_jac_k_phi_i"].isna().all()
     assert "Error: " in table.loc[2, "error"] and "text.mat" in table.loc[2, "error"]   # "<type>: <message>"
     assert table["run_id"].tolist()[:2] == [0, 0] and table["run_id"].isna().tolist()[2:] == [True, True]
+    # each run's quality verdict: these 14 s runs hold a single pull-force pulse
+    assert ok["quality"].str.contains("few_pulses").all() and table["quality"].isna().tolist()[2:] == [True, True]
+    assert (table["method"] == "two-stage").all()
 
 
 def test_any_executor_gives_the_same_rows(folder):

@@ -37,7 +37,7 @@ def run105_identified(tmp_path_factory):
     d = tmp_path_factory.mktemp("run105")
     src = d / "jason treadmill.mat"
     shutil.copyfile(registry.run_path(105), src)
-    proc, seconds = _command("identify", src, "--out", d / "out", "--n-boot", 4)
+    proc, seconds = _command("identify", src, "--out", d / "out", "--n-boot", 4, "--method", "two-stage")
     return d, src, proc, seconds
 
 
@@ -54,11 +54,14 @@ def test_identify_run_105_reproduces_table_4_1(run105_identified):
     assert rec["settings"]["package_version"] == __version__ and rec["settings"]["n_boot"] == 4
     assert rec["bootstrap"]["n_boot"] == 4 and all(v is not None for v in rec["stderr_bootstrap"].values())
     assert rec["stable"] and len(rec["poles"]) == 7
+    assert rec["method"] == "two-stage" and rec["quality"] == {"ok": True, "flags": []}   # run 105 is clean
+    assert set(rec["ci95"]) == set(thesis) and rec["ci95_kind"].startswith("bootstrap percentile")
     png = (d / "out" / "jason treadmill.png").read_bytes()
     assert png[:4] == b"\x89PNG"
     # the summary names the gains, the VAF, the poles and the run
-    for text in ("k_phi_p", "k_delta_d", "VAF", "closed-loop poles", "Jason", "stable"):
+    for text in ("k_phi_p", "k_delta_d", "VAF", "closed-loop poles", "Jason", "stable", "ci95", "two-stage"):
         assert text in proc.stdout
+    assert "warning:" not in proc.stdout
     assert proc.stderr == ""
 
 
@@ -84,13 +87,27 @@ def test_simulate_then_identify_recovers_the_gains(tmp_path, capsys):
                      "--remnant", "0", "-o", str(sim)]) == 1           # exists
     assert "exists; pass --force" in capsys.readouterr().err
     assert cli.main(["identify", str(sim), "--out", str(tmp_path), "--free", ",".join(BENCH),
-                     "--n-boot", "0", "--json"]) == 0
+                     "--n-boot", "0", "--json", "--method", "two-stage"]) == 0
     rec = json.loads(capsys.readouterr().out)
     assert rec["metadata"]["true_gains"]["k_phi_d"] == 25.0
     assert rec["settings"]["model"] == list(BENCH)
     for name, value in BENCH.items():
         assert rec["gains"][name] == pytest.approx(value, rel=0.05)   # benchmark bicycle: FIR bias a few %
     assert sorted(p.name for p in tmp_path.iterdir()) == ["sim.json", "sim.mat", "sim.png"]
+
+
+def test_single_pulse_run_prints_its_warnings(tmp_path, capsys):
+    sim = tmp_path / "one_pulse.mat"
+    gains = ",".join(f"{k}={v}" for k, v in BENCH.items())
+    assert cli.main(["simulate", "--speed", "3", "--gains", gains, "--bicycle", "benchmark", "--remnant", "0",
+                     "--duration", "14", "-o", str(sim)]) == 0
+    capsys.readouterr()
+    assert cli.main(["identify", str(sim), "--out", str(tmp_path), "--free", ",".join(BENCH), "--n-boot", "0",
+                     "--method", "two-stage"]) == 0
+    out = capsys.readouterr().out
+    assert "warning: only 1 pull-force pulse(s)" in out
+    rec = json.loads((tmp_path / "one_pulse.json").read_text())
+    assert not rec["quality"]["ok"] and out.count("warning:") == len(rec["quality"]["flags"])
 
 
 @pytest.fixture(scope="module")

@@ -25,7 +25,7 @@ def recovered():
     if 105 not in registry.available_runs():
         pytest.skip("run 105 not available (set BIKEID_DATA_DIR)")
     run = synthetic.simulate_run(3.2, TRUE, remnant_scale=0.0, duration=30.0, seed=0)
-    return run, pipeline.identify(run, n_boot=2)
+    return run, pipeline.identify(run, method="two-stage", n_boot=2)
 
 
 def test_noise_free_synthetic_run_recovers_its_gains(recovered):
@@ -40,6 +40,13 @@ def test_noise_free_synthetic_run_recovers_its_gains(recovered):
 def test_record_is_json_ready_with_settings(recovered):
     _, res = recovered
     d = json.loads(json.dumps(res.to_dict()))
+    assert d["method"] == d["settings"]["method"] == "two-stage"
+    assert d["settings"]["fir_window"] == "thesis" and d["settings"]["fir_taper"] == [448, 704]
+    assert set(d["ci95"]) == set(TRUE) and d["ci95_kind"].startswith("bootstrap percentile")
+    assert d["ci95"] == d["ci95_bootstrap"]                         # the two-stage method's recommendation
+    assert d["quality"] == {"ok": True, "flags": []}
+    # one name for the speed: the model's (kept samples) and the record's mean, named apart
+    assert d["speed"] == res.speed and "record_mean_speed" in d["metadata"] and "mean_speed" not in d["metadata"]
     assert d["settings"]["package_version"] == __version__
     assert d["settings"]["seeds"] == [0, 1, 2] and d["settings"]["boot_seed"] == 2011
     assert d["settings"]["H_fw"] == list(printed.H_FW_EQ_3_1)
@@ -54,11 +61,12 @@ def test_record_is_json_ready_with_settings(recovered):
 
 def test_fixed_structure_and_delay_models():
     run = synthetic.simulate_run(3.0, BENCH, bicycle="benchmark", remnant_scale=0.0, duration=14.0)
-    res = pipeline.identify(run, model=("k_delta_d", "k_phi_p", "k_phi_d", "k_delta_i"), n_boot=0, n_starts=1,
-                            keep_traces=False)
+    res = pipeline.identify(run, method="two-stage", model=("k_delta_d", "k_phi_p", "k_phi_d", "k_delta_i"),
+                            n_boot=0, n_starts=1, keep_traces=False)
     assert res.free == tuple(BENCH)                                   # GAIN_NAMES order
     assert res.stderr_bootstrap == dict.fromkeys(BENCH) and res.traces == {}
-    pade = pipeline.identify(run, model=tuple(BENCH), delay="pade", n_boot=0, n_starts=1, keep_traces=False)
+    pade = pipeline.identify(run, method="two-stage", model=tuple(BENCH), delay="pade", n_boot=0, n_starts=1,
+                             keep_traces=False)
     assert pade.settings["delay"] == "pade" and pade.settings["tau_d"] == 0.03
     assert pade.poles.size == res.poles.size + 2                       # second-order Pade states
 
@@ -84,6 +92,8 @@ def test_runs_the_chain_cannot_use(changes, match):
     ({"model": ("k_phi_p", "k_phi_x")}, "unknown"),
     ({"delay": "long"}, "delay must be one of"),
     ({"n_boot": -1}, "n_boot"),
+    ({"method": "one-stage"}, "method must be one of"),
+    ({"fir_window": "long"}, "fir_window must be one of"),
 ])
 def test_bad_arguments(kwargs, match):
     with pytest.raises(ValueError, match=match):
@@ -93,3 +103,26 @@ def test_bad_arguments(kwargs, match):
 def test_missing_file(tmp_path):
     with pytest.raises(FileNotFoundError):
         pipeline.identify(tmp_path / "nothing.mat")
+
+
+def test_both_methods_recover_a_noise_free_run():
+    run = synthetic.simulate_run(3.0, BENCH, bicycle="benchmark", remnant_scale=0.0, duration=30.0)
+    for method in pipeline.METHODS:
+        res = pipeline.identify(run, method=method, model=tuple(BENCH), n_boot=0, n_starts=1, keep_traces=False)
+        assert res.method == method == res.to_dict()["method"]
+        assert res.stable and set(res.ci95) == set(BENCH) and res.ci95_kind
+        tol = 0.005 if method == "direct" else 0.05     # the two-stage gains carry the FIR window's bias
+        for name, value in BENCH.items():
+            assert res.gains[name] == pytest.approx(value, rel=tol), (method, name)
+
+
+def test_auto_fir_window_follows_the_loop():
+    run = synthetic.simulate_run(3.0, BENCH, bicycle="benchmark", remnant_scale=0.0, duration=30.0)
+    res = pipeline.identify(run, method="two-stage", model=tuple(BENCH), n_boot=0, n_starts=1, keep_traces=False,
+                            fir_window="auto")
+    rounds = res.settings["fir_window_rounds"]
+    assert len(rounds) == pipeline.AUTO_WINDOW_ROUNDS
+    sigma = rounds[0]["slowest_pole_real"]
+    a, b = res.settings["fir_taper"]
+    assert b / 200.0 == pytest.approx(np.log(100) / -sigma, abs=1 / 200.0)   # taper ends at 1 % decay
+    assert res.settings["fir_lags"][1] > b > a > 0

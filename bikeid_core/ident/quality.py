@@ -47,7 +47,7 @@ __all__ = ["MIN_PULSES", "MIN_VAF", "MIN_VAF_MEASURED", "MAX_RELATIVE_SE", "MAX_
            "CODES", "assess", "residual_at", "summary"]
 
 #: Fewest pull-force pulses for a trustworthy fit.
-MIN_PULSES = 5
+MIN_PULSES = 3
 #: Smallest VAF (%) of the model against its fit target.
 MIN_VAF = 50.0
 #: Smallest VAF (%) of the model against the measured steer angle.

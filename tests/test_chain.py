@@ -1,0 +1,65 @@
+"""The one identification chain: best of seeded starts, the delay cascade, the reductions, any method."""
+import numpy as np
+import pytest
+
+from bikeid_core.ident import chain, methods, reduction
+from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, pulse_train, synthetic_problem
+
+FREE4 = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
+
+
+@pytest.fixture(scope="module")
+def problem():
+    return synthetic_problem(KNOWN_TRUTH_GAINS, noise="white", noise_level=0.02, noise_seed=3,
+                             w=pulse_train(1600, starts=(10, 500, 1000)))
+
+
+def test_best_of_starts_keeps_the_best_stable_fit(problem):
+    best, fits = chain.best_of_starts(problem, (0, 1), FREE4, n_candidates=1000, n_evaluate=10)
+    assert len(fits) == 2 and best.cost == min(f.cost for f in fits if f.stable)
+    assert best.free == FREE4
+
+
+def test_delay_cascade_starts_each_model_from_the_previous(problem):
+    first = methods.TWO_STAGE.fit_gains(problem, KNOWN_TRUTH_GAINS, FREE4)
+    cascade = chain.delay_cascade(problem, first, "exact", seeds=(0,))
+    assert list(cascade) == ["none", "pade", "exact"]
+    for d, (p, fit) in cascade.items():
+        assert p.delay == d == fit.delay and fit.free == FREE4 and fit.stable
+
+
+def test_fit_chain_reduces_every_model_and_matches_its_parts(problem):
+    c = chain.fit_chain(problem, seeds=(0,), free=FREE4, delay="pade", reduce="all", orthogonal=True)
+    assert set(c.sequences) == {"none", "pade"} and c.delay == "pade" and c.problem.delay == "pade"
+    assert c.sequences["none"][0] is c.fits["none"]
+    assert c.selected["none"] == reduction.select_step(c.sequences["none"])
+    assert c.chosen is c.sequences["pade"][c.selected["pade"]]
+    assert c.orthogonal[0]["n_params"] == 4
+
+
+def test_identify_reduced_is_the_chain(problem):
+    seq, sel = chain.identify_reduced(problem, seeds=(0,))
+    c = chain.fit_chain(problem, seeds=(0,), reduce="final")
+    assert len(seq[0].free) == 8 and sel == c.selected["none"]
+    assert [s.free for s in seq] == [s.free for s in c.sequences["none"]]
+    np.testing.assert_array_equal(seq[sel].gains, c.chosen.gains)
+
+
+def test_fit_chain_refuses_a_delayed_problem_and_bad_choices(problem):
+    with pytest.raises(ValueError, match="delay-free"):
+        chain.fit_chain(problem.with_(delay="pade"))
+    with pytest.raises(ValueError, match="reduce"):
+        chain.fit_chain(problem, reduce="some")
+    with pytest.raises(ValueError, match="method"):
+        chain.fit_chain(problem, method="one-stage")
+    with pytest.raises(ValueError, match="orthogonal"):
+        chain.fit_chain(problem, seeds=(0,), free=FREE4, reduce=None, orthogonal=True)
+
+
+def test_methods_expose_the_chain_interface():
+    assert set(methods.METHODS) == {"direct", "two-stage"}
+    for name in methods.METHODS:
+        m = methods.get_method(name)
+        for attr in ("initial_gains", "fit_gains", "closed_loop_poles"):
+            assert callable(getattr(m.module, attr)), (name, attr)
+    assert methods.get_method(methods.DIRECT) is methods.DIRECT

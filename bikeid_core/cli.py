@@ -225,7 +225,7 @@ def summary(res: pipeline.Identification) -> str:
         if true:
             line += f"  {true.get(n, 0.0):10.3f}"
         lines.append(line)
-    lines.append(f"  (ci95: {res.ci95_kind})")
+    lines.append(f"  (ci95: {res.ci95_kind}, {res.settings.get('ci95_method', '')})")
     if res.bootstrap["n_boot"]:
         b = res.bootstrap
         lines.append(f"  (bootstrap: {b['n_boot']} replicates, {b['n_unstable']} unstable, "

@@ -55,7 +55,7 @@ def test_identify_run_105_reproduces_table_4_1(run105_identified):
     assert rec["bootstrap"]["n_boot"] == 4 and all(v is not None for v in rec["stderr_bootstrap"].values())
     assert rec["stable"] and len(rec["poles"]) == 7
     assert rec["method"] == "two-stage" and rec["quality"] == {"ok": True, "flags": []}   # run 105 is clean
-    assert set(rec["ci95"]) == set(thesis) and rec["ci95_kind"].startswith("bootstrap percentile")
+    assert set(rec["ci95"]) == set(thesis) and rec["ci95_kind"] == "bootstrap_percentile"
     png = (d / "out" / "jason treadmill.png").read_bytes()
     assert png[:4] == b"\x89PNG"
     # the summary names the gains, the VAF, the poles and the run

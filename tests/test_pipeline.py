@@ -42,7 +42,7 @@ def test_record_is_json_ready_with_settings(recovered):
     d = json.loads(json.dumps(res.to_dict()))
     assert d["method"] == d["settings"]["method"] == "two-stage"
     assert d["settings"]["fir_window"] == "thesis" and d["settings"]["fir_taper"] == [448, 704]
-    assert set(d["ci95"]) == set(TRUE) and d["ci95_kind"].startswith("bootstrap percentile")
+    assert set(d["ci95"]) == set(TRUE) and d["ci95_kind"] == "bootstrap_percentile"
     assert d["ci95"] == d["ci95_bootstrap"]                         # the two-stage method's recommendation
     assert d["quality"] == {"ok": True, "flags": []}
     # one name for the speed: the model's (kept samples) and the record's mean, named apart

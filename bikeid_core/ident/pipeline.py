@@ -111,8 +111,10 @@ class Identification:
         The 95 % interval the method recommends, gain -> ``(low, high)``; ``ci95_kind`` says
         how it was computed.
     ci95_kind : str
-        E.g. ``"bootstrap percentile"`` or ``"jacobian"`` (two-stage), or the direct method's
-        recommended kind.
+        How ``ci95`` was computed: ``"bootstrap_percentile"`` (two-stage with a bootstrap),
+        ``"jacobian"`` (two-stage without), or the direct method's
+        ``direct.RECOMMENDED_INTERVAL`` (e.g. ``"spectral"``); ``settings["ci95_method"]``
+        says it in a sentence.
     ci95_jacobian, ci95_bootstrap : dict
         95 % intervals per free gain: ``gain -/+ 1.96 se`` and the 2.5 / 97.5 percentiles
         of the bootstrap replicates.
@@ -430,6 +432,7 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
                 "seeds": list(seeds), "n_boot": n_boot, "block_length": block_length,
                 "boot_seed": boot_seed, "fs": problem.fs, "select_vaf_drop": reduction.SELECT_VAF_DROP,
                 "fir_window": fir_window, "fir_lags": list(lags), "fir_taper": list(taper),
+                "ci95_method": intervals["how"],
                 "package_version": __version__}
     if window_rounds:
         settings["fir_window_rounds"] = window_rounds
@@ -483,7 +486,8 @@ def _figure_problem(problem):
 
 
 def _recommended_interval(method, problem, fit, ci95_jacobian, ci95_bootstrap, n_boot) -> dict:
-    """``{"ci95", "kind"}``: the 95 % interval the method recommends.
+    """``{"ci95", "kind", "how"}``: the 95 % interval the method recommends, its short name and a
+    sentence saying how it was computed.
 
     Two-stage: the bootstrap percentile interval (the Jacobian one ignores the coloured
     remnant, see the parametric-fitting chapter) when a bootstrap ran, else the Jacobian one.
@@ -493,12 +497,14 @@ def _recommended_interval(method, problem, fit, ci95_jacobian, ci95_bootstrap, n
         try:
             ci = direct.intervals(problem, fit, direct.RECOMMENDED_INTERVAL)
         except ValueError as exc:   # singular J^T J: the quality verdict flags the gains
-            return {"ci95": {n: (None, None) for n in fit.free}, "kind": f"none ({exc})"}
+            return {"ci95": {n: (None, None) for n in fit.free}, "kind": "none", "how": str(exc)}
         return {"ci95": {n: (_num(a), _num(b)) for n, (a, b) in ci["ci95"].items()},
-                "kind": f"{ci['kind']}: {ci['method']}"}
+                "kind": ci["kind"], "how": ci["method"]}
     if n_boot > 0 and all(a is not None and b is not None for a, b in ci95_bootstrap.values()):
-        return {"ci95": dict(ci95_bootstrap), "kind": f"bootstrap percentile ({n_boot} remnant block replicates)"}
-    return {"ci95": dict(ci95_jacobian), "kind": "jacobian (gain -/+ 1.96 Gauss-Newton standard errors)"}
+        return {"ci95": dict(ci95_bootstrap), "kind": "bootstrap_percentile",
+                "how": f"2.5 / 97.5 percentiles of {n_boot} remnant block-bootstrap refits"}
+    return {"ci95": dict(ci95_jacobian), "kind": "jacobian",
+            "how": "gain -/+ 1.96 Gauss-Newton standard errors (white residuals assumed)"}
 
 
 def _fir_window_from_poles(poles, fs: float) -> tuple[tuple, tuple]:

@@ -47,7 +47,7 @@ __all__ = [
     "SEQUENCES", "preprocess", "fir_estimate", "fit_problem", "fit", "bootstrap", "identify_both",
     "Chapter", "analyse_run", "known_truth_check", "seed_table", "fit_other_runs", "chapter_numbers",
     "figure_steer_fit", "figure_impulse", "figure_covariances", "figure_contributions",
-    "figure_reduction_vaf", "results_record", "bench_fit", "chapter_results",
+    "figure_reduction_vaf", "method_numbers", "method_record", "results_record", "bench_fit", "chapter_results",
 ]
 
 #: The chapter's names of the three reduction sequences (Table 4-1) -> delay models.
@@ -477,7 +477,61 @@ def figure_reduction_vaf(ch: Chapter):
     return fplot.plot_reduction_vaf(reduction_vaf_curves(ch.sequence("tau0"), ch.fits["orthogonal"]))
 
 
-def results_record(ch, known: dict, errata: list, runs, other: dict) -> dict:
+def method_numbers(identified) -> dict:
+    """The prose numbers of the two-method comparison: largest |difference| from Table 4-1 per method,
+    the quality verdicts and the wall times, formatted (``"n/a"`` for a missing run).
+
+    Parameters
+    ----------
+    identified : dict of str -> ident.pipeline.Identification, or Unavailable
+        :func:`identify_both`.
+
+    Returns
+    -------
+    dict of str -> str
+        ``<key>_max_diff`` (%), ``<key>_inside`` (Table 4-1 values inside the method's ``ci95``),
+        ``<key>_quality``, ``<key>_time`` (s), ``<key>`` the method name with ``-`` as ``_``.
+    """
+    keys = ("max_diff", "inside", "quality", "time")
+    if isinstance(identified, Unavailable):
+        return {f"{m.replace('-', '_')}_{k}": "n/a" for m in ("two-stage", "direct") for k in keys}
+    t41 = printed.TABLE_4_1[105]
+    row, _ = t41["tau0"][t41["selected"]["tau0"]]
+    out = {}
+    for m, r in identified.items():
+        key = m.replace("-", "_")
+        diffs = [abs(r.gains[n] / row[n] - 1) * 100 for n in r.gains if row.get(n)]
+        out[f"{key}_max_diff"] = f"{max(diffs):.2f}"
+        inside = [n for n in r.gains if row.get(n) is not None and r.ci95[n][0] is not None
+                  and r.ci95[n][0] <= row[n] <= r.ci95[n][1]]
+        out[f"{key}_inside"] = f"{len(inside)} of {sum(row.get(n) is not None for n in r.gains)}"
+        out[f"{key}_quality"] = ("clean" if r.quality["ok"] else
+                                 "flagged: " + "; ".join(f["message"] for f in r.quality["flags"]))
+        out[f"{key}_time"] = f"{r.timings['total']:.0f}"
+    return out
+
+
+def method_record(identified) -> dict:
+    """JSON-ready record of :func:`identify_both`: per method the gains, intervals and verdict.
+
+    Parameters
+    ----------
+    identified : dict of str -> ident.pipeline.Identification, or Unavailable
+
+    Returns
+    -------
+    dict
+        ``{method: {"free", "gains", "ci95", "ci95_kind", "stderr_jacobian", "stderr_bootstrap",
+        "vaf", "vaf_measured", "quality", "settings"}}`` (the stand-in for a missing run).
+    """
+    if isinstance(identified, Unavailable):
+        return identified
+    keys = ("free", "gains", "ci95", "ci95_kind", "stderr_jacobian", "stderr_bootstrap", "vaf", "vaf_measured",
+            "quality", "settings")
+    return {m: {k: v for k, v in r.to_dict().items() if k in keys} for m, r in identified.items()}
+
+
+def results_record(ch, known: dict, errata: list, runs, other: dict, methods=None) -> dict:
     """``results/parametric_fitting.json``: the run's headline numbers, errata, runs found, other runs.
 
     Parameters
@@ -491,12 +545,16 @@ def results_record(ch, known: dict, errata: list, runs, other: dict) -> dict:
         Runs found.
     other : dict
         :func:`fit_other_runs`.
+    methods : dict or Unavailable, optional
+        :func:`identify_both`, recorded under ``"methods"`` (:func:`method_record`).
 
     Returns
     -------
     dict
     """
     out = {"errata": errata, "runs": sorted(runs)}
+    if methods is not None:
+        out["methods"] = method_record(methods)
     if not isinstance(ch, Unavailable):
         out["105"] = chapter_results(ch.problem, ch.fits, variants=ch.variants,
                                      H_fw_virtual_power=ch.H_fw_virtual_power, eigenvalues=ch.eigenvalues,

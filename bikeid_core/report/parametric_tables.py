@@ -451,7 +451,7 @@ def method_table(identified: dict, run_id: int = 105) -> pd.DataFrame:
         Index: the gains of Table 4-1's selected model and of any method's model; columns
         ``Table 4-1`` and, per method, ``<method>``, ``<method> ci95`` (``"[low, high]"``)
         and ``<method> difference (%)`` (NaN where a model lacks the gain); a last row
-        ``interval`` names each method's ``ci95_kind``.
+        ``interval`` names each method's ``ci95_kind``; the gains with 4 significant digits.
 
     Examples
     --------
@@ -467,10 +467,11 @@ def method_table(identified: dict, run_id: int = 105) -> pd.DataFrame:
     table["Table 4-1"] = [row[n] if row[n] is not None else np.nan for n in names]
     kinds = {"Table 4-1": "printed"}
     for method, r in identified.items():
-        table[method] = [r.gains.get(n, np.nan) for n in names]
+        table[method] = [float(f"{r.gains[n]:.4g}") if n in r.gains else np.nan for n in names]
         table[f"{method} ci95"] = [f"[{r.ci95[n][0]:.4g}, {r.ci95[n][1]:.4g}]" if n in r.ci95 else ""
                                    for n in names]
-        table[f"{method} difference (%)"] = 100 * (table[method] / table["Table 4-1"] - 1)
+        table[f"{method} difference (%)"] = (100 * (np.array([r.gains.get(n, np.nan) for n in names])
+                                                    / table["Table 4-1"] - 1)).round(2)
         kinds[f"{method} ci95"] = r.ci95_kind
     interval = pd.DataFrame([{c: kinds.get(c, "") for c in table.columns}], index=["interval"])
     return pd.concat([table.astype(object), interval])

@@ -8,22 +8,25 @@ functions and the settings of the parametric-fitting chapter:
    200 Hz (``data.loader.SAMPLE_RATE``), finite required signals, pull-force pulses, a mean
    speed of at least ``data.loader.MIN_SPEED`` (0.5 m/s);
 2. pre-processing (``data.preprocess.preprocess``, RiderID's ``prefilter.m``) and the FIR
-   estimate (``fir.identify_run``);
-3. the output-error criterion of eq 4-40 (``ident.problem.problem_from_fir``: the run's own
-   bicycle parameters, ``H_fw`` of eq 3-1, ``rider.ZETA``, first-order hold) and full
-   eight-gain fits from seeded, stability-filtered random starts
-   (``output_error.initial_gains``, ``output_error.fit_gains``);
-4. for ``delay="pade"``/``"exact"`` the delayed model started from the delay-free optimum
-   (as the chapter does);
-5. for ``model="reduced"`` the greedy reduction (``reduction.reduction_sequence``) and the
-   selected step (``reduction.select_step``); ``model="full"`` keeps the eight gains; a tuple of
-   gain names fits exactly that structure from seeded starts;
-6. standard errors from the Jacobian (``uncertainty.covariance_jacobian``) and from the remnant
-   block bootstrap (``uncertainty.block_bootstrap``), the VAF (eq 4-23) and the closed-loop
-   poles.
+   estimate (``fir.identify_run``, the thesis's window or, ``fir_window="auto"``, one that
+   follows the identified loop's decay);
+3. the criterion of the method (``method="two-stage"``: the output-error criterion of eq 4-40,
+   ``ident.problem.problem_from_fir``; ``"direct"``: both measured angles,
+   ``ident.direct.problem_from_preprocessed``; the run's own bicycle parameters, ``H_fw`` of
+   eq 3-1, ``rider.ZETA``, first-order hold);
+4. the one identification chain, :func:`bikeid_core.ident.chain.fit_chain`: the best of seeded,
+   stability-filtered random starts, the delay cascade for ``delay="pade"``/``"exact"``, and for
+   ``model="reduced"`` the greedy reduction and its selected step (``reduction.select_step``);
+   ``model="full"`` keeps the eight gains; a tuple of gain names fits exactly that structure;
+5. standard errors from the Jacobian (``uncertainty.covariance_jacobian``) and from the remnant
+   block bootstrap of the method (:func:`bikeid_core.ident.chain.bootstrap`), the 95 % interval
+   the method recommends (``ci95``, ``ci95_kind``), the VAF (eq 4-23), the closed-loop poles
+   and the quality verdict (:func:`bikeid_core.ident.quality.assess`).
 
-The result is an :class:`Identification` (frozen, picklable, ``to_dict()`` JSON-ready).
-``bikeid identify`` (:mod:`bikeid_core.cli`) prints it and writes its JSON and figure.
+The result is an :class:`Identification` (frozen, picklable, ``to_dict()`` JSON-ready). One
+name per quantity in it and in the JSON: ``speed`` is the mean forward speed over the kept
+samples (m/s, the model's speed); ``metadata["record_mean_speed"]`` the mean over the whole
+record. ``bikeid identify`` (:mod:`bikeid_core.cli`) prints it and writes its JSON and figure.
 
 References
 ----------

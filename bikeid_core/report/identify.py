@@ -137,12 +137,14 @@ def table_4_1_comparison(record: dict, run_id: int = 105) -> pd.DataFrame:
     Returns
     -------
     pandas.DataFrame
-        Index: the free gains; columns ``identified``, ``se bootstrap``, ``se Jacobian``,
-        ``Table 4-1`` and ``difference (%)``.
+        Index: the free gains; columns ``identified``, ``ci95`` (the record's recommended
+        interval, ``"[low, high]"``), ``se bootstrap``, ``se Jacobian``, ``Table 4-1`` and
+        ``difference (%)``.
     """
     t41 = printed.TABLE_4_1[run_id]
     row, _ = t41["tau0"][t41["selected"]["tau0"]]
-    rows = {n: {"identified": record["gains"][n], "se bootstrap": record["stderr_bootstrap"][n],
+    rows = {n: {"identified": record["gains"][n], "ci95": _interval(record["ci95"][n]),
+                "se bootstrap": record["stderr_bootstrap"][n],
                 "se Jacobian": record["stderr_jacobian"][n], "Table 4-1": row[n],
                 "difference (%)": 100.0 * (record["gains"][n] / row[n] - 1.0) if row[n] else float("nan")}
             for n in record["free"]}
@@ -186,15 +188,20 @@ def batch_table(output: CommandOutput) -> pd.DataFrame:
     Returns
     -------
     pandas.DataFrame
-        Rows: status, run id, speed, the nonzero gains, VAF, error; columns: file names.
+        Rows: status, quality verdict, run id, speed, the nonzero gains, VAF, error; columns: file names.
     """
     t = pd.read_csv(output.cwd / output.option("--out", ".") / "gains.csv")
     t.index = t["file"].map(lambda f: Path(f).name)
     gains = [n for n in GAIN_NAMES if (t[n].fillna(0) != 0).any()]
-    return t[["status", "run_id", "speed", *gains, "vaf", "error"]].round(3).T
+    return t[["status", "quality", "run_id", "speed", *gains, "vaf", "error"]].round(3).T
 
 
 # --------------------------------------------------------------------------- private
+
+
+def _interval(pair) -> str:
+    lo, hi = pair
+    return "n/a" if lo is None or hi is None else f"[{lo:.4g}, {hi:.4g}]"
 
 
 def _identify_output(output: CommandOutput, suffix: str) -> Path:

@@ -215,5 +215,39 @@ def bench_speed_dependence():
 SECTIONS.append(("Speed dependence (chapter 7)", bench_speed_dependence))
 
 
+def bench_direct(repeat: int = 3):
+    """The direct method's fit next to the two-stage fit on run 105 (synthetic stand-in without
+    the data): four gains (k_phi_p, k_phi_d, k_delta_i, k_delta_d) from the same seeded start."""
+    from bikeid_core.data import registry
+    from bikeid_core.data.loader import load_run
+    from bikeid_core.data.preprocess import preprocess
+    from bikeid_core.design.validation import STUDY_GAINS
+    from bikeid_core.ident import direct, fir, output_error, problem, synthetic
+
+    if 105 in registry.available_runs():
+        run, source = load_run(105), "run 105"
+    else:
+        run = synthetic.simulate_run(3.2, {"k_phi_p": 32.4, "k_phi_d": 28.3, "k_delta_i": 77.1,
+                                           "k_delta_d": -3.05}, bicycle="benchmark", remnant_scale=0.0)
+        source = "synthetic"
+    pre = preprocess(run)
+    t_fir, res_fir = _best(lambda: fir.identify_run(pre), repeat)
+    p2 = problem.problem_from_fir(res_fir, run.parameters, speed=pre.mean_speed)
+    pd = direct.problem_from_preprocessed(pre, run.parameters, speed=pre.mean_speed)
+    g0 = direct.initial_gains(pd, 0, STUDY_GAINS)
+    t_two, _ = _best(lambda: output_error.fit_gains(p2, g0, STUDY_GAINS), repeat)
+    t_dir, fit = _best(lambda: direct.fit_gains(pd, g0, STUDY_GAINS), repeat)
+    out = {f"two-stage: FIR ({source}) (s)": t_fir,
+           "two-stage: output-error fit, 4 gains (s)": t_two,
+           "direct: fit to roll and steer, 4 gains, 2 weighting passes (s)": t_dir,
+           "direct fit / (FIR + two-stage fit)": t_dir / (t_fir + t_two)}
+    for kind in direct.INTERVAL_KINDS:
+        out[f"direct: intervals, {kind} (s)"] = _best(lambda: direct.intervals(pd, fit, kind), repeat)[0]
+    return out
+
+
+SECTIONS.append(("Direct method vs two-stage (fit kernels)", bench_direct))
+
+
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -70,6 +70,7 @@ from bikeid_core.models.statespace import HOLDS, UnstableLoopError
 
 __all__ = [
     "METHOD",
+    "WEIGHTINGS",
     "INTERVAL_KINDS",
     "RECOMMENDED_INTERVAL",
     "NEWEY_WEST_LAG_S",
@@ -88,6 +89,8 @@ __all__ = [
 
 #: Name of the method in results (``FitResult.method``, the JSON's ``method``).
 METHOD = "direct"
+#: Residual weightings of :class:`DirectProblem`.
+WEIGHTINGS = ("channel", "spectral")
 #: Interval kinds of :func:`intervals`.
 INTERVAL_KINDS = ("gauss_newton", "newey_west", "spectral")
 #: The interval the method recommends (chosen by the coverage measured on synthetic runs,
@@ -140,6 +143,16 @@ class DirectProblem:
     remove_mean : bool, optional
         Remove the model angles' means over the record, as the pre-processing does for the
         measured ones (default True).
+    weighting : {"channel", "spectral"}, optional
+        ``"channel"``: each channel's residual divided by its ``noise_std`` (white-noise
+        weighting); ``"spectral"``: the two-channel residual whitened in the frequency domain
+        by the inverse Cholesky factor of ``noise_spectrum`` (the Whittle form of the
+        Gaussian likelihood of a coloured remnant).
+    noise_spectrum : ndarray, shape (N // 2 + 1, 2, 2), optional
+        Cross-spectrum of the roll and steer remnant on the ``rfft`` grid of N samples,
+        ``E[X(f) X(f)^H] / N`` (rad^2), Hermitian positive definite except at f = 0 (the
+        means are removed; that bin carries no weight). None with ``"spectral"``:
+        :func:`fit_gains` estimates it from a channel-weighted first fit.
 
     Raises
     ------
@@ -171,6 +184,8 @@ class DirectProblem:
     hold: str = "foh"
     noise_std: tuple | None = None
     remove_mean: bool = True
+    weighting: str = "channel"
+    noise_spectrum: np.ndarray | None = None
 
     def __post_init__(self):
         # the closed-loop set-up is validated (and later simulated) by the two-stage problem
@@ -193,6 +208,18 @@ class DirectProblem:
         if not isinstance(self.remove_mean, (bool, np.bool_)):
             raise TypeError(f"remove_mean must be True or False, got {validate.describe(self.remove_mean)}")
         object.__setattr__(self, "remove_mean", bool(self.remove_mean))
+        validate.choice("weighting", self.weighting, WEIGHTINGS)
+        if self.noise_spectrum is not None:
+            S = np.asarray(self.noise_spectrum)
+            F = model.n_samples // 2 + 1
+            if S.shape != (F, 2, 2) or not np.all(np.isfinite(S)):
+                raise ValueError(f"noise_spectrum must be finite with shape ({F}, 2, 2) (the rfft grid of "
+                                 f"{model.n_samples} samples), got shape {S.shape}")
+            W = _whitening(S)
+            W.setflags(write=False)
+            object.__setattr__(self, "_whiten", W)
+        elif self.weighting == "spectral":
+            object.__setattr__(self, "_whiten", None)
         object.__setattr__(self, "_model", model)
 
     @property
@@ -221,10 +248,12 @@ class DirectProblem:
 
     def settings(self) -> dict:
         """JSON-ready record of the set-up: the two-stage problem's settings plus ``method``,
-        ``noise_std`` (rad or None), ``remove_mean`` and ``initial_state``."""
+        ``noise_std`` (rad or None), ``remove_mean``, ``initial_state``, ``weighting`` and
+        ``spectrum_smoothing_hz`` (Hz, for the spectral weighting)."""
         out = self.model.settings()
         out.update({"method": METHOD, "noise_std": None if self.noise_std is None else list(self.noise_std),
-                    "remove_mean": self.remove_mean, "initial_state": "rest"})
+                    "remove_mean": self.remove_mean, "initial_state": "rest", "weighting": self.weighting,
+                    "spectrum_smoothing_hz": SPECTRAL_SMOOTHING_HZ if self.weighting == "spectral" else None})
         return out
 
 
@@ -329,7 +358,9 @@ def residual(problem: DirectProblem, gains) -> np.ndarray:
 
     ``(y_c - y_bar_c) / s_c`` with ``s_c`` the channel weight (``problem.noise_std``, or the
     measured channel's RMS when None); for an unstable loop ``PENALTY_FACTOR (1 + sigma) y_c / s_c``
-    (as the two-stage fit, :data:`bikeid_core.ident.output_error.PENALTY_FACTOR`).
+    (as the two-stage fit, :data:`bikeid_core.ident.output_error.PENALTY_FACTOR`). With
+    ``weighting="spectral"`` the error ``y - y_bar`` of both channels is whitened instead:
+    ``irfft(L(f)^{-1} E(f))`` with ``L L^H = noise_spectrum``.
 
     Parameters
     ----------
@@ -358,7 +389,7 @@ def residual(problem: DirectProblem, gains) -> np.ndarray:
     y, stable, sigma = _simulate(problem, k)
     M = problem.measured
     E = M * (PENALTY_FACTOR * (1.0 + max(sigma, 0.0))) if not stable else M - y
-    return (E / _weights(problem)[None, :]).T.reshape(-1)
+    return _weigh(problem, E[:, :, None])[:, :, 0].T.reshape(-1)
 
 
 @single_threaded
@@ -435,7 +466,9 @@ def initial_gains(problem: DirectProblem, seed: int, free=GAIN_NAMES, **kwargs) 
     """Seeded, stability-filtered random start (``output_error.initial_gains`` on the closed loop).
 
     The candidates are screened for a stable closed loop and ranked by the steer output
-    error against the measured steer angle (the direct criterion's steer channel).
+    error against the measured steer angle (the direct criterion's steer channel). When no
+    candidate stabilises the loop (the stable region is small at low speed), the search is
+    repeated once with four times as many candidates from the same seed.
 
     Parameters
     ----------
@@ -453,6 +486,11 @@ def initial_gains(problem: DirectProblem, seed: int, free=GAIN_NAMES, **kwargs) 
     -------
     ndarray, shape (8,)
 
+    Raises
+    ------
+    ValueError
+        When no candidate of either search stabilises the loop (the message diagnoses the bicycle).
+
     Examples
     --------
     >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
@@ -463,7 +501,13 @@ def initial_gains(problem: DirectProblem, seed: int, free=GAIN_NAMES, **kwargs) 
     >>> bool(closed_loop_poles(p, g).real.max() < 0)
     True
     """
-    return output_error.initial_gains(problem.model, seed, free, **kwargs)
+    try:
+        return output_error.initial_gains(problem.model, seed, free, **kwargs)
+    except ValueError:
+        # the stable region is small at low speed: one retry with 4x the candidates (same seed)
+        kw = dict(kwargs)
+        kw["n_candidates"] = 4 * int(kw.get("n_candidates", 4000))
+        return output_error.initial_gains(problem.model, seed, free, **kw)
 
 
 @single_threaded
@@ -546,20 +590,31 @@ def fit_gains(problem: DirectProblem, theta0, free=GAIN_NAMES, *, fixed=None, ma
         raise ValueError(
             f"starting gains give an unstable closed loop (growth rate {sigma0:.3g} 1/s); "
             "start from a stabilising point, e.g. bikeid_core.ident.direct.initial_gains(problem, seed)")
-    passes = [problem] if problem.noise_std is not None else [problem.with_(noise_std=tuple(_rms(M)))]
     nfev = 0
-    x = x0
-    for i in range(2):
-        p = passes[i]
+
+    def solve(p, x):
         sol = scipy.optimize.least_squares(
-            lambda x_, p=p: residual(p, to_gains(x_)), x, method="trf",
-            jac=lambda x_, p=p: _jacobian(p, to_gains, x_, L, idx, has_int), x_scale="jac",
+            lambda x_: residual(p, to_gains(x_)), x, method="trf",
+            jac=lambda x_: _jacobian(p, to_gains, x_, L, idx, has_int), x_scale="jac",
             max_nfev=max_nfev, xtol=xtol, ftol=ftol, gtol=1e-15)
-        x, nfev = sol.x, nfev + sol.nfev
-        if problem.noise_std is not None or i == 1:
-            break
-        passes.append(problem.with_(noise_std=_noise_from_fit(problem, to_gains(x))))
-    p = passes[-1]
+        return sol.x, sol.nfev
+
+    if problem.weighting == "spectral" and problem.noise_spectrum is not None:
+        p = problem
+        x, nfev = solve(p, x0)
+    else:
+        # channel weights: given, or the measured channels' RMS and then the residual RMS
+        p = problem.with_(weighting="channel", noise_spectrum=None,
+                          noise_std=problem.noise_std or tuple(_rms(M)))
+        x, nfev = solve(p, x0)
+        if problem.noise_std is None and problem.weighting == "channel":
+            p = problem.with_(noise_std=_noise_from_fit(problem, to_gains(x)))
+            x, n2 = solve(p, x)
+            nfev += n2
+        if problem.weighting == "spectral":
+            p = problem.with_(noise_std=p.noise_std, noise_spectrum=_spectrum_from_fit(p, to_gains(x)))
+            x, n2 = solve(p, x)
+            nfev += n2
     J = _jacobian(p, to_gains, x, L, idx, has_int)
     return _fit_result(p, to_gains(x), free, J, nfev, time.perf_counter() - t0)
 
@@ -633,17 +688,20 @@ def intervals(problem: DirectProblem, fit: FitResult, kind: str = RECOMMENDED_IN
         raise ValueError(f"the fit's residual has {e.size} entries; this problem's direct criterion has "
                          f"{2 * N}: the fit does not belong to this problem")
     p = J.shape[1]
+    d = np.sqrt(np.sum(J**2, axis=0))                   # column scaling: gains of different units
+    d = np.where(d > 0, d, 1.0)
+    Js = J / d[None, :]
     if kind == "gauss_newton":
-        P = covariance_jacobian(e, J)
+        P = covariance_jacobian(e, Js)
         how = "Gauss-Newton lambda (J^T J)^-1, white residuals assumed"
         settings = {}
     else:
-        A = J.T @ J
+        A = Js.T @ Js
         if np.linalg.cond(A) > 1e15:
-            raise ValueError("J^T J is singular: the gains are not identifiable from these data")
+            raise ValueError("J^T J is singular: the parameters are not identifiable from this residual")
         Ai = np.linalg.inv(A)
         E = e.reshape(2, N)
-        Jc = J.reshape(2, N, p)
+        Jc = Js.reshape(2, N, p)
         if kind == "newey_west":
             lag = validate.integer("lag", int(round(validate.positive("lag_s", lag_s, "s") * problem.fs)), 0, N - 1)
             Omega = _newey_west(np.einsum("cnp,cn->np", Jc, E), lag)
@@ -657,6 +715,7 @@ def intervals(problem: DirectProblem, fit: FitResult, kind: str = RECOMMENDED_IN
             settings = {"smoothing_hz": float(width)}
         P = Ai @ Omega @ Ai
         P = 0.5 * (P + P.T)
+    P = P / np.outer(d, d)
     se = np.sqrt(np.maximum(np.diag(P), 0.0))
     theta = fit.theta
     return {"kind": kind, "method": how,
@@ -720,7 +779,8 @@ def block_bootstrap(problem: DirectProblem, fit: FitResult, *, n_boot: int = 40,
     n_boot = validate.integer("n_boot", n_boot, 1)
     block_length = validate.integer("block_length", block_length, 1, problem.n_samples)
     seed = validate.integer("seed", seed, 0)
-    pw = problem.with_(noise_std=fit.noise_std) if fit.noise_std is not None else problem
+    pw = problem.with_(noise_std=fit.noise_std, noise_spectrum=fit.noise_spectrum,
+                       weighting="spectral" if fit.noise_spectrum is not None else "channel")
     y_fit = simulate(pw, fit.gains)
     V = problem.measured - y_fit
     vb = [circular_block_bootstrap(V[:, c], n_boot, block_length, seed) for c in range(2)]
@@ -772,6 +832,59 @@ def _rms(M):
     return np.sqrt(np.mean(np.asarray(M) ** 2, axis=0))
 
 
+def _weigh(problem, X):
+    """Weight errors or sensitivities X (N, 2, m) of both channels as the criterion does."""
+    if problem.weighting == "spectral":
+        W = problem._whiten
+        if W is None:
+            raise ValueError("weighting='spectral' needs noise_spectrum (fit_gains estimates it)")
+        Xf = np.fft.rfft(X, axis=0)
+        return np.fft.irfft(np.einsum("fcd,fdm->fcm", W, Xf), n=X.shape[0], axis=0)
+    return X / _weights(problem)[None, :, None]
+
+
+def _cross_spectrum(E, fs, width_hz):
+    """Daniell-smoothed cross-periodogram ``X(f) X(f)^H / N`` of E (2, N): shape (2, 2, N//2+1)."""
+    N = E.shape[1]
+    Ef = np.fft.rfft(E, axis=1)
+    P = Ef[:, None, :] * Ef[None, :, :].conj() / N
+    m = max(1, int(round(width_hz * N / fs)))
+    kernel = np.ones(m) / m
+    # reflect at 0 and Nyquist (P(-f) = conj P(f)) so that the smoothed spectrum stays Hermitian
+    pad = m
+    Pp = np.concatenate([P[..., 1:pad + 1][..., ::-1].conj(), P, P[..., -pad - 1:-1][..., ::-1].conj()], axis=-1)
+    Ps = np.apply_along_axis(lambda r: np.convolve(r, kernel, mode="same"), -1, Pp.reshape(4, -1))
+    return Ps.reshape(2, 2, -1)[..., pad:pad + P.shape[-1]]
+
+
+def _spectrum_from_fit(problem, gains):
+    """Remnant cross-spectrum (F, 2, 2) of the unweighted residual of a fit (rad^2)."""
+    y, stable, _ = _simulate(problem, gains)
+    E = (problem.measured - y).T
+    return np.ascontiguousarray(_cross_spectrum(E, problem.fs, SPECTRAL_SMOOTHING_HZ).transpose(2, 0, 1))
+
+
+def _whitening(S, floor=1e-10):
+    """Inverse Cholesky factors W(f) = L(f)^{-1}, L L^H = S(f), of a 2x2 spectrum (F, 2, 2).
+
+    The bin f = 0 gets W = 0 (the means are removed, it carries no information); each
+    channel's power is floored at ``floor`` times its largest value."""
+    S = np.asarray(S, dtype=complex)
+    s00 = S[:, 0, 0].real
+    s11 = S[:, 1, 1].real
+    f0 = floor * max(float(s00.max()), 1e-300)
+    f1 = floor * max(float(s11.max()), 1e-300)
+    l11 = np.sqrt(np.maximum(s00, f0))
+    l21 = S[:, 1, 0] / l11
+    l22 = np.sqrt(np.maximum(s11 - np.abs(l21) ** 2, f1))
+    W = np.zeros(S.shape, dtype=complex)
+    W[:, 0, 0] = 1.0 / l11
+    W[:, 1, 1] = 1.0 / l22
+    W[:, 1, 0] = -l21 / (l11 * l22)
+    W[0] = 0.0
+    return W
+
+
 def _weights(problem):
     if problem.noise_std is not None:
         return np.asarray(problem.noise_std, dtype=float)
@@ -796,7 +909,7 @@ def _jacobian(problem, to_gains, x, L, idx, has_int):
         return _central_differences(problem, to_gains, x)
     if problem.remove_mean:
         S = S - S.mean(axis=0)
-    S = S / _weights(problem)[None, :, None]
+    S = _weigh(problem, S)
     N = problem.n_samples
     return -(S.transpose(1, 0, 2).reshape(2 * N, -1) @ L[rows])
 
@@ -824,7 +937,8 @@ def _fit_result(problem, gains, free, J, nfev, elapsed):
     return FitResult(gains=np.asarray(gains, dtype=float), free=tuple(free), cost=0.5 * float(e @ e),
                      vaf_fir=v_steer, vaf_measured=v_steer, stable=bool(stable), residual=e, jacobian=J,
                      nfev=int(nfev), time_s=float(elapsed), delay=problem.delay, basis=None,
-                     vaf_roll=v_roll, method=METHOD, noise_std=tuple(float(s) for s in _weights(problem)))
+                     vaf_roll=v_roll, method=METHOD, noise_std=tuple(float(s) for s in _weights(problem)),
+                     noise_spectrum=problem.noise_spectrum)
 
 
 def _newey_west(g, lag):
@@ -846,17 +960,9 @@ def _spectral_middle(Jc, E, fs, width_hz):
     """(1/N) sum over the full DFT grid of Re J(f)^H S(f) J(f); Jc (2, N, p), E (2, N)."""
     _, N, p = Jc.shape
     Jf = np.fft.rfft(Jc, axis=1)                                       # (2, F, p)
-    Ef = np.fft.rfft(E, axis=1)                                        # (2, F)
-    P = Ef[:, None, :] * Ef[None, :, :].conj() / N                     # (2, 2, F) cross-periodogram
-    m = max(1, int(round(width_hz * N / fs)))                          # bins in the smoothing window
-    kernel = np.ones(m) / m
-    # Daniell smoothing; reflect at 0 and Nyquist so that the spectrum stays Hermitian-even
-    pad = m
-    Pp = np.concatenate([P[..., 1:pad + 1][..., ::-1].conj(), P, P[..., -pad - 1:-1][..., ::-1].conj()], axis=-1)
-    Ps = np.apply_along_axis(lambda r: np.convolve(r, kernel, mode="same"), -1, Pp.reshape(4, -1))
-    Ps = Ps.reshape(2, 2, -1)[..., pad:pad + P.shape[-1]]
+    Ps = _cross_spectrum(E, fs, width_hz)
     # full-grid weights of the one-sided sum: 1 at 0 (and Nyquist for even N), 2 elsewhere
-    F = Ef.shape[1]
+    F = Jf.shape[1]
     wf = np.full(F, 2.0)
     wf[0] = 1.0
     if N % 2 == 0:

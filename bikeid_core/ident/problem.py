@@ -209,6 +209,9 @@ class FitResult:
     noise_std : tuple of float or None
         The direct method's channel weights: the roll and steer residual standard
         deviations (rad) the residual and Jacobian are divided by; None for the two-stage fit.
+    noise_spectrum : ndarray or None
+        The direct method's spectral weighting: the remnant cross-spectrum (N // 2 + 1, 2, 2)
+        (rad^2) the residual was whitened with; None otherwise.
     """
 
     gains: np.ndarray
@@ -226,6 +229,7 @@ class FitResult:
     vaf_roll: float = float("nan")
     method: str = "two-stage"
     noise_std: tuple | None = None
+    noise_spectrum: np.ndarray | None = None
 
     @property
     def theta(self) -> np.ndarray:

@@ -102,6 +102,15 @@ def test_model_means_are_removed_and_the_start_is_at_rest(truth):
     assert p.settings()["initial_state"] == "rest" and p.settings()["method"] == "direct"
 
 
+def test_cost_ranks_fits_with_data_fixed_weights(noisy):
+    p, true, r = noisy
+    # the fit's own weighted residual is ~N whatever the fit; the reported cost is comparable
+    assert np.isclose(r.cost, 0.5 * p.n_samples * (2 - r.vaf_fir / 100 - r.vaf_roll / 100), rtol=1e-9)
+    worse = direct.fit_gains(p, true, ("k_phi_p", "k_phi_d"), fixed={"k_delta_i": 150.0, "k_delta_d": -3.5})
+    assert worse.cost > r.cost
+    assert 0.5 * float(worse.residual @ worse.residual) < 1.01 * p.n_samples
+
+
 def test_weights_are_the_residual_rms_per_channel(noisy):
     p, _, r = noisy
     assert r.noise_std is not None and len(r.noise_std) == 2
@@ -188,3 +197,38 @@ def test_a_record_starting_after_a_pulse_is_refused():
     assert pre.i_start > 0
     with pytest.raises(ValueError, match="quiet segment"):
         direct.problem_from_preprocessed(pre, synthetic.bicycle_parameters("benchmark"), speed=3.0)
+
+
+def test_whitening_factors_invert_the_spectrum():
+    rng = np.random.default_rng(2)
+    A = rng.standard_normal((50, 2, 2)) + 1j * rng.standard_normal((50, 2, 2))
+    S = A @ A.conj().transpose(0, 2, 1) + 0.1 * np.eye(2)
+    W = direct._whitening(S)
+    assert np.allclose(W[0], 0.0)                               # the mean bin carries no weight
+    I = W[1:] @ S[1:] @ W[1:].conj().transpose(0, 2, 1)
+    assert np.allclose(I, np.eye(2), atol=1e-10)
+
+
+def test_spectral_weighting_recovers_noise_free_gains_and_whitens_the_remnant(truth, noisy):
+    t = truth[7.4]
+    p, true = _problem(t["speed"], t["gains"], duration=30.0)
+    r = direct.fit_gains(p.with_(weighting="spectral"), true * np.where(true != 0, 0.9, 0.0), STUDY_GAINS)
+    assert np.allclose(r.gains, true, rtol=1e-5, atol=0)
+    pn, true_n, _ = noisy
+    rs = direct.fit_gains(pn.with_(weighting="spectral"), true_n, STUDY_GAINS)
+    F = pn.n_samples // 2 + 1
+    assert rs.noise_spectrum.shape == (F, 2, 2) and rs.method == "direct"
+    # whitened: a flat spectrum where the remnant has power (the raw remnant's is far from flat)
+    f = np.fft.rfftfreq(pn.n_samples, 1 / pn.fs)
+    lo, mid = (f > 0.1) & (f < 2.0), (f > 2.0) & (f < 8.0)
+    Pw = np.abs(np.fft.rfft(rs.residual.reshape(2, -1), axis=1)) ** 2
+    Pr = np.abs(np.fft.rfft((pn.measured - direct.simulate(pn, rs.gains)).T, axis=1)) ** 2
+    flat_w = Pw[:, lo].mean(axis=1) / Pw[:, mid].mean(axis=1)
+    flat_r = Pr[:, lo].mean(axis=1) / Pr[:, mid].mean(axis=1)
+    assert np.all((flat_w > 0.7) & (flat_w < 1.4)) and np.all(flat_r > 5.0), (flat_w, flat_r)
+    pw = pn.with_(weighting="spectral", noise_spectrum=rs.noise_spectrum)
+    assert pw.settings()["weighting"] == "spectral"
+    with pytest.raises(ValueError, match="noise_spectrum"):
+        pn.with_(weighting="spectral", noise_spectrum=np.ones((3, 2, 2)))
+    with pytest.raises(ValueError, match="weighting"):
+        pn.with_(weighting="whitened")

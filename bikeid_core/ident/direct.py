@@ -83,6 +83,7 @@ __all__ = [
     "closed_loop_poles",
     "initial_gains",
     "fit_gains",
+    "comparable_cost",
     "intervals",
     "block_bootstrap",
 ]
@@ -537,7 +538,8 @@ def fit_gains(problem: DirectProblem, theta0, free=GAIN_NAMES, *, fixed=None, ma
     FitResult
         ``method="direct"``; ``residual`` and ``jacobian`` are the weighted, stacked ones of
         :func:`residual` / :func:`jacobian` (2N rows, unit variance per channel at the
-        optimum); ``vaf_fir`` and ``vaf_measured`` are both the VAF (%) of the model's steer
+        optimum); ``cost`` is :func:`comparable_cost` (weights fixed by the data, so that
+        best-of-starts and structure comparisons by ``cost`` work); ``vaf_fir`` and ``vaf_measured`` are both the VAF (%) of the model's steer
         angle against the *measured* steer angle (what the reduction compares; there is no FIR
         response in this method), ``vaf_roll`` that of the roll angle; ``noise_std`` the
         weights ``(s_roll, s_steer)`` (rad).
@@ -926,6 +928,48 @@ def _central_differences(problem, to_gains, x, rel_step=1e-5):
     return J
 
 
+def comparable_cost(problem: DirectProblem, gains) -> float:
+    """The direct criterion with weights fixed by the data, comparable between fits.
+
+    ``0.5 sum_c sum_k ((y_c[k] - y_bar_c[k]) / rms(y_c))^2 = (N / 2) sum_c (1 - VAF_c / 100)``:
+    each channel weighted by the measured angle's RMS, which is the same for every start,
+    structure and delay model of one run. The fit itself weights by the *residual* RMS, so its
+    own ``0.5 e^T e`` is about N whatever the fit (the weights adapt to the residual) and cannot
+    rank starts; this is what ``FitResult.cost`` holds for the direct method. An unstable loop
+    scores ``PENALTY_FACTOR^2 (1 + sigma)^2 N``.
+
+    Parameters
+    ----------
+    problem : DirectProblem
+        Criterion set-up.
+    gains : array_like, shape (8,)
+        Rider gains.
+
+    Returns
+    -------
+    float
+        Dimensionless, >= 0.
+
+    Examples
+    --------
+    >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
+    >>> bike = WhippleModel.from_parameters(benchmark_parameters())
+    >>> w = np.zeros(400); w[10:20] = 50.0
+    >>> p0 = DirectProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(400), np.zeros(400), 200.0)
+    >>> g = np.array([1, 0, 20, 0, 0, 2, -4, 0.0])
+    >>> y = simulate(p0, g); p = p0.with_(roll=y[:, 0], steer=y[:, 1])
+    >>> comparable_cost(p, g), round(comparable_cost(p, 1.1 * g) / 400, 4) > 0
+    (0.0, True)
+    """
+    k = check_gains(gains)
+    y, stable, sigma = _simulate(problem, k)
+    M = problem.measured
+    E = M * (PENALTY_FACTOR * (1.0 + max(sigma, 0.0))) if not stable else M - y
+    s = _rms(M)
+    E = E / np.where(s > 0, s, 1.0)[None, :]
+    return 0.5 * float(np.sum(E**2))
+
+
 def _fit_result(problem, gains, free, J, nfev, elapsed):
     y, stable, _ = _simulate(problem, gains)
     e = residual(problem, gains)
@@ -934,7 +978,8 @@ def _fit_result(problem, gains, free, J, nfev, elapsed):
         v_roll = float(vaf(problem.roll, y[:, 0]))
     else:
         v_steer = v_roll = 0.0
-    return FitResult(gains=np.asarray(gains, dtype=float), free=tuple(free), cost=0.5 * float(e @ e),
+    cost = comparable_cost(problem, gains)
+    return FitResult(gains=np.asarray(gains, dtype=float), free=tuple(free), cost=cost,
                      vaf_fir=v_steer, vaf_measured=v_steer, stable=bool(stable), residual=e, jacobian=J,
                      nfev=int(nfev), time_s=float(elapsed), delay=problem.delay, basis=None,
                      vaf_roll=v_roll, method=METHOD, noise_std=tuple(float(s) for s in _weights(problem)),

@@ -94,9 +94,10 @@ def build_parser() -> argparse.ArgumentParser:
     common.add_argument("--seed", type=int, default=0, metavar="N",
                         help="seed of the random starts (N, N+1, N+2) and of the bootstrap (N+2011); "
                              "0 reproduces the book (default %(default)s)")
-    common.add_argument("--n-boot", type=int, default=20, metavar="N",
+    common.add_argument("--n-boot", type=int, default=None, metavar="N",
                         help="block-bootstrap replicates for the standard errors; 0 skips the "
-                             "bootstrap (default %(default)s)")
+                             "bootstrap (default: 20 for two-stage, whose recommended interval is the "
+                             "bootstrap's; 0 for direct, whose recommended interval needs none)")
     common.add_argument("--force", action="store_true",
                         help="replace existing output files (never done without it)")
 

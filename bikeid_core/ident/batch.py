@@ -110,7 +110,7 @@ def identify_one(item, identify_kw=None) -> dict:
     row = dict.fromkeys(COLUMNS)
     row["file"] = str(item) if isinstance(item, (str, Path)) else f"<run {getattr(item, 'run_id', '?')}>"
     row.update(method=kw.get("method", pipeline.DEFAULT_METHOD), model=_label(kw.get("model", "reduced")),
-               delay=kw.get("delay", "none"), n_boot=kw.get("n_boot", 20))
+               delay=kw.get("delay", "none"), n_boot=kw.get("n_boot"))
     t = time.perf_counter()
     try:
         res = pipeline.identify(item, **kw)
@@ -118,6 +118,7 @@ def identify_one(item, identify_kw=None) -> dict:
         row.update(status="failed", error=one_line(exc), time_s=time.perf_counter() - t)
         return row
     row.update(run_id=res.run_id, rider=res.rider, speed=res.speed, free=",".join(res.free),
+               n_boot=res.settings["n_boot"],
                vaf=res.vaf, vaf_measured=res.vaf_measured, stable=res.stable,
                max_pole_real=float(np.max(res.poles.real)), quality=quality.summary(res.quality),
                status="ok", error="",

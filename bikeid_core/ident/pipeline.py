@@ -55,6 +55,7 @@ from bikeid_core.results import to_jsonable
 __all__ = [
     "METHODS",
     "DEFAULT_METHOD",
+    "DEFAULT_N_BOOT",
     "FIR_WINDOWS",
     "MODELS",
     "N_STARTS",
@@ -67,6 +68,8 @@ __all__ = [
 
 #: The method used when none is asked for.
 DEFAULT_METHOD = "two-stage"
+#: Bootstrap replicates of each method when none are asked for.
+DEFAULT_N_BOOT = {"two-stage": 20, "direct": 0}
 #: FIR windows of the two-stage method: the thesis's, or one that follows the loop's decay.
 FIR_WINDOWS = ("thesis", "auto")
 #: Rounds of the automatic FIR window (window from the poles, FIR estimate, refit).
@@ -256,7 +259,7 @@ def check_run(run, label: str | None = None) -> None:
 
 
 def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str = "none", seed: int = 0,
-             n_boot: int = 20, block_length: int = 400, tau_d: float | None = None, n_starts: int = N_STARTS,
+             n_boot: int | None = None, block_length: int = 400, tau_d: float | None = None, n_starts: int = N_STARTS,
              fir_window: str = "thesis", keep_traces: bool = True) -> Identification:
     """Identify the rider gains of one run (the whole chain; see the module docstring).
 
@@ -279,7 +282,9 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
         Seeds of the random starts are ``seed .. seed + n_starts - 1``; the bootstrap
         seed is ``seed + 2011``. Seed 0 reproduces the chapter.
     n_boot : int, optional
-        Bootstrap replicates (0: no bootstrap).
+        Bootstrap replicates (0: no bootstrap); default :data:`DEFAULT_N_BOOT` of the method
+        (two-stage 20: its recommended interval is the bootstrap's; direct 0: its recommended
+        interval needs none).
     block_length : int, optional
         Bootstrap block length (samples).
     tau_d : float, optional
@@ -325,7 +330,7 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
     validate.choice("delay", delay, DELAYS)
     validate.choice("fir_window", fir_window, FIR_WINDOWS)
     seed = validate.integer("seed", seed, lo=0)
-    n_boot = validate.integer("n_boot", n_boot, lo=0)
+    n_boot = DEFAULT_N_BOOT[method] if n_boot is None else validate.integer("n_boot", n_boot, lo=0)
     block_length = validate.integer("block_length", block_length, lo=1)
     n_starts = validate.integer("n_starts", n_starts, lo=1)
     tau_d = rider.TAU_D_PRINTED if tau_d is None else validate.real("tau_d", tau_d, 0.0, 0.5, unit="s")
@@ -441,7 +446,7 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
         settings["fir_window_rounds"] = window_rounds
     verdict = quality.assess(
         n_pulses=n_pulses, vaf=float(chosen.vaf_fir), vaf_measured=_num(chosen.vaf_measured),
-        gains=dict(zip(free, map(float, theta))), stderr=dict(zip(free, map(_num, se_j))),
+        gains=dict(zip(free, map(float, theta))), stderr=_worst_stderr(se_j, intervals.get("stderr"), free),
         jacobian=chosen.jacobian, bootstrap=boot_info, poles=poles,
         speed=run.forward_speed[pre.i_start:pre.i_stop],
         fs=problem.fs, fir_window_s=(taper[1] / problem.fs) if method == "two-stage" else None)
@@ -489,8 +494,8 @@ def _figure_problem(problem):
 
 
 def _recommended_interval(method, problem, fit, ci95_jacobian, ci95_bootstrap, n_boot) -> dict:
-    """``{"ci95", "kind", "how"}``: the 95 % interval the method recommends, its short name and a
-    sentence saying how it was computed.
+    """``{"ci95", "kind", "how"}`` (and ``"stderr"`` for the direct method): the 95 % interval the
+    method recommends, its short name and a sentence saying how it was computed.
 
     Two-stage: the bootstrap percentile interval (the Jacobian one ignores the coloured
     remnant, see the parametric-fitting chapter) when a bootstrap ran, else the Jacobian one.
@@ -502,7 +507,7 @@ def _recommended_interval(method, problem, fit, ci95_jacobian, ci95_bootstrap, n
         except ValueError as exc:   # singular J^T J: the quality verdict flags the gains
             return {"ci95": {n: (None, None) for n in fit.free}, "kind": "none", "how": str(exc)}
         return {"ci95": {n: (_num(a), _num(b)) for n, (a, b) in ci["ci95"].items()},
-                "kind": ci["kind"], "how": ci["method"]}
+                "kind": ci["kind"], "how": ci["method"], "stderr": ci["stderr"]}
     if n_boot > 0 and all(a is not None and b is not None for a, b in ci95_bootstrap.values()):
         return {"ci95": dict(ci95_bootstrap), "kind": "bootstrap_percentile",
                 "how": f"2.5 / 97.5 percentiles of {n_boot} remnant block-bootstrap refits"}
@@ -520,6 +525,16 @@ def _fir_window_from_poles(poles, fs: float) -> tuple[tuple, tuple]:
     a = int(round(b * fir.TAPER[0] / fir.TAPER[1]))
     n = int(math.ceil(b * fir.LAGS[1] / fir.TAPER[1]))
     return (fir.LAGS[0], n), (a, b)
+
+
+def _worst_stderr(se_j, se_recommended, free) -> dict:
+    """Per gain the larger of the Jacobian and the recommended interval's standard error (None when
+    either is missing), for the quality verdict."""
+    out = {}
+    for n, s in zip(free, se_j):
+        vals = [_num(s)] + ([] if se_recommended is None else [_num(se_recommended.get(n, float("nan")))])
+        out[n] = None if any(v is None for v in vals) else max(vals)
+    return out
 
 
 def _num(x):

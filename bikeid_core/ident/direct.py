@@ -94,8 +94,8 @@ METHOD = "direct"
 WEIGHTINGS = ("channel", "spectral")
 #: Interval kinds of :func:`intervals`.
 INTERVAL_KINDS = ("gauss_newton", "newey_west", "spectral")
-#: The interval the method recommends (chosen by the coverage measured on synthetic runs,
-#: see the module docstring of :func:`intervals`).
+#: The interval the method recommends: the one whose coverage of the true gains came closest to
+#: 95 % on synthetic runs with run 105's remnant (20 runs at each of 2.2, 4.3 and 7.4 m/s).
 RECOMMENDED_INTERVAL = "spectral"
 #: Bartlett window of the Newey-West covariance (s): about the remnant's correlation time and
 #: the block length of the bootstrap (400 samples at 200 Hz).
@@ -104,6 +104,8 @@ NEWEY_WEST_LAG_S = 2.0
 SPECTRAL_SMOOTHING_HZ = 0.2
 #: Floor of a channel's weight ``s_c`` relative to the channel's RMS (noise-free data).
 _MIN_NOISE_FRACTION = 1e-6
+#: Tolerances of a first pass whose weights are re-estimated (the last pass uses the caller's).
+_LOOSE_XTOL, _LOOSE_FTOL = 1e-6, 1e-8
 #: z of a two-sided 95 % normal interval.
 _Z95 = 1.959963984540054
 
@@ -303,10 +305,10 @@ def problem_from_preprocessed(pre, parameters, *, speed: float, delay: str = "no
     """
     if int(pre.i_start) > 0:
         raise ValueError(
-            f"run {pre.run_id}: the pre-processing starts the record {pre.i_start} samples in, "
-            f"{int(pre.i_start) - 100 if pre.i_start >= 100 else 0}+ samples after a pulse (the first pulse "
-            "lies within the drift window of the start): the direct method starts the model at rest and "
-            "needs a quiet segment before the first pulse; use --method two-stage for this run")
+            f"run {pre.run_id}: the pre-processing starts the kept record at sample {pre.i_start}, just after "
+            "a pulse near the start of the file, so the bicycle is not at rest there; the direct method "
+            "starts its model at rest and needs a quiet segment before the first pulse "
+            "(use the two-stage method for this run)")
     if bike is None:
         bike = whipple.WhippleModel.from_parameters(parameters)
     validate.choice("delay", delay, DELAYS)
@@ -594,11 +596,13 @@ def fit_gains(problem: DirectProblem, theta0, free=GAIN_NAMES, *, fixed=None, ma
             "start from a stabilising point, e.g. bikeid_core.ident.direct.initial_gains(problem, seed)")
     nfev = 0
 
-    def solve(p, x):
+    def solve(p, x, loose=False):
+        # a pass whose weights are re-estimated afterwards need not converge tightly
         sol = scipy.optimize.least_squares(
             lambda x_: residual(p, to_gains(x_)), x, method="trf",
             jac=lambda x_: _jacobian(p, to_gains, x_, L, idx, has_int), x_scale="jac",
-            max_nfev=max_nfev, xtol=xtol, ftol=ftol, gtol=1e-15)
+            max_nfev=max_nfev, xtol=max(xtol, _LOOSE_XTOL) if loose else xtol,
+            ftol=max(ftol, _LOOSE_FTOL) if loose else ftol, gtol=1e-15)
         return sol.x, sol.nfev
 
     if problem.weighting == "spectral" and problem.noise_spectrum is not None:
@@ -608,7 +612,7 @@ def fit_gains(problem: DirectProblem, theta0, free=GAIN_NAMES, *, fixed=None, ma
         # channel weights: given, or the measured channels' RMS and then the residual RMS
         p = problem.with_(weighting="channel", noise_spectrum=None,
                           noise_std=problem.noise_std or tuple(_rms(M)))
-        x, nfev = solve(p, x0)
+        x, nfev = solve(p, x0, loose=problem.noise_std is None or problem.weighting == "spectral")
         if problem.noise_std is None and problem.weighting == "channel":
             p = problem.with_(noise_std=_noise_from_fit(problem, to_gains(x)))
             x, n2 = solve(p, x)

@@ -4,12 +4,25 @@ A synthetic run is what the UC Davis instrumented bicycle would have recorded if
 were exactly the book's model: the closed loop of the bicycle, the force map ``H_fw`` and the
 rider with given gains (the same discrete-time model the parametric fit uses,
 :func:`bikeid_core.ident.output_error.simulate`: neuromuscular lag, no delay, first-order hold), driven
-by a train of lateral pull-force pulses like those of run 105, with, optionally, a remnant
-added to the measured roll and steer angles (the output noise ``v`` of thesis eq 4-37).
+by a train of lateral pull-force pulses like those of run 105, with, optionally, a remnant of
+one of two kinds (``remnant_kind``):
+
+* ``"output"`` -- noise added to the measured roll and steer angles (the output noise ``v`` of
+  thesis eq 4-37), each with the power spectrum of run 105's FIR remnant, drawn independently;
+* ``"torque"`` -- the rider's remnant as torque noise *inside* the loop: a steer torque added to
+  the rider's command before the neuromuscular lag and a roll torque on the bicycle (a lean of
+  the upper body), with a 2x2 cross-spectrum fitted to run 105 (:func:`torque_remnant_model`)
+  so that run 105's loop turns it into run 105's roll and steer remnant (auto- and
+  cross-spectra). The loop feeds it back: the remnant then depends on the gains and the speed
+  and is correlated with the rider's torque, as a real rider's is.
 
 * :func:`pulse_train` -- the force: Hann-shaped pulses of run-105 size, sign and spacing;
 * :func:`remnant` -- Gaussian noise with the power spectrum of run 105's FIR remnant
   (:func:`bikeid_core.ident.fir.remnant_spectrum` of ``RunFIR.remnant_roll/steer``), scaled;
+* :func:`remnant_inputs`, :func:`remnant_response` -- where the torque remnant enters the loop
+  and the loop's frequency response from it to the angles;
+* :func:`torque_remnant_model`, :func:`correlated_noise` -- the torque spectrum fitted to run 105
+  and Gaussian noise with a given cross-spectral matrix;
 * :func:`simulate_run` -- a :class:`SyntheticRun` (a ``Run`` with ``metadata``: the true
   gains and every setting), the same signal names and units as a loaded export;
 * :func:`write_run` -- the run as a BicycleDataProcessor-style ``.mat`` file (same variable
@@ -39,9 +52,10 @@ from bikeid_core.data.loader import Run, load_run
 from bikeid_core.data.preprocess import preprocess
 from bikeid_core.files import atomic_path
 from bikeid_core.ident import fir
+from bikeid_core.ident import output_error
 from bikeid_core.ident.output_error import simulate
-from bikeid_core.ident.problem import FitProblem
-from bikeid_core.models import loop, whipple
+from bikeid_core.ident.problem import FitProblem, problem_from_fir
+from bikeid_core.models import loop, statespace, whipple
 from bikeid_core.models.rider import GAIN_NAMES
 
 __all__ = [
@@ -55,6 +69,14 @@ __all__ = [
     "pulse_train",
     "remnant_model",
     "remnant",
+    "REMNANT_KINDS",
+    "TORQUE_BAND_HZ",
+    "REFERENCE_GAINS",
+    "remnant_inputs",
+    "remnant_response",
+    "cross_spectrum",
+    "torque_remnant_model",
+    "correlated_noise",
     "bicycle_parameters",
     "simulate_run",
     "write_run",
@@ -77,6 +99,18 @@ QUIET_S = 6.0
 #: Name of the ``.mat`` variable holding the true gains and settings (a JSON string).
 METADATA_VARIABLE = "BikeidSynthetic"
 _RUN_105 = 105
+#: Remnant kinds of :func:`simulate_run`: noise on the measured angles, or torque noise in the loop.
+REMNANT_KINDS = ("output", "torque")
+#: Band (Hz) in which the torque remnant is fitted to run 105's angle remnant; outside it the torque
+#: remnant is zero. Below 0.1 Hz the loop's integral action makes the steer channel nearly
+#: unobservable from the torque (the inverse blows up) and the pre-processing removes the drift
+#: anyway; above 5 Hz the measured remnant (1.6 % of run 105's roll and 0.1 % of its steer remnant
+#: variance) is mostly sensor noise, which mapped back through the loop would ask for large
+#: high-frequency torques (RMS roll torque 150 N m with a 10 Hz band instead of 72 N m).
+TORQUE_BAND_HZ = (0.1, 5.0)
+#: Gains of the reference loop through which run 105's remnant is mapped back to torques: the
+#: paper's fixed four-gain structure, fitted to run 105 (:func:`torque_remnant_model`).
+REFERENCE_GAINS = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
 
 
 @dataclass(frozen=True)
@@ -87,7 +121,8 @@ class SyntheticRun(Run):
     ----------
     metadata : dict
         ``true_gains`` (dict, every name of ``GAIN_NAMES``), ``speed`` (m/s), ``bicycle``,
-        ``remnant_scale``, ``seed``, ``duration`` (s), ``fs`` (Hz), ``H_fw`` (m), ``zeta``,
+        ``remnant_scale``, ``remnant_kind`` (``"output"`` or ``"torque"``; with ``"torque"`` also
+        ``torque_remnant``: band, reference rider and speed, RMS torques), ``seed``, ``duration`` (s), ``fs`` (Hz), ``H_fw`` (m), ``zeta``,
         ``omega_c`` (rad/s), ``hold``, ``delay``, ``pulses`` (list of ``[start, stop)``
         sample ranges) and ``package_version``. All other attributes as for ``Run``.
     """
@@ -228,6 +263,273 @@ def remnant(f, psd, n: int, fs: float, seed: int = 0) -> np.ndarray:
     return v[:, 0] if one else v
 
 
+def remnant_inputs(problem: FitProblem, gains) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where the rider's torque remnant enters the delay-free closed loop.
+
+    The state is that of ``statespace.closed_loop_continuous`` (delay ``"none"``), the loop
+    :func:`simulate_run` simulates. Two remnant inputs (N m):
+
+    * ``n_delta`` -- a steer torque added to the rider's command ``r`` *before* the
+      neuromuscular lag ``G_nm`` (column ``OpenLoop.b_r``: ``omega_c^2`` on the ``T_dot`` row);
+    * ``n_phi`` -- a roll torque on the bicycle (column ``B_b[:, 0]``, plus its effect on the
+      rider signal through the acceleration gains), e.g. the rider leaning the upper body.
+
+    Parameters
+    ----------
+    problem : FitProblem
+        Bicycle, speed, ``H_fw``, neuromuscular lag (``delay`` must be ``"none"``).
+    gains : array_like, shape (8,)
+        Rider gains, ``GAIN_NAMES`` order (SI units).
+
+    Returns
+    -------
+    A : ndarray, shape (n, n)
+        Closed-loop state matrix (1/s).
+    E : ndarray, shape (n, 2)
+        Input columns of ``[n_delta, n_phi]``.
+    C : ndarray, shape (3, n)
+        Outputs roll angle (rad), steer angle (rad), applied steer torque (N m).
+
+    Examples
+    --------
+    >>> bike = whipple.WhippleModel.from_parameters(whipple.benchmark_parameters())
+    >>> p = FitProblem(bike, 3.0, [0.9, 0.01], np.zeros(10), np.zeros(10), 200.0)
+    >>> A, E, C = remnant_inputs(p, [10, 0, 25, 0, 0, 10, -6, 0])
+    >>> A.shape, E.shape, C.shape
+    ((7, 7), (7, 2), (3, 7))
+    """
+    if problem.delay != "none":
+        raise ValueError(f"remnant_inputs needs a delay-free problem, got delay={problem.delay!r}")
+    k = np.asarray(gains, dtype=float).reshape(-1)
+    if k.size != len(GAIN_NAMES) or not np.all(np.isfinite(k)):
+        raise ValueError(f"gains must be {len(GAIN_NAMES)} finite numbers, got {k.tolist()}")
+    A_b, B_b = problem.bike.A(problem.v), problem.bike.B()
+    ol = statespace.open_loop(A_b, B_b, problem.H_fw, k, problem.omega_c, problem.zeta)
+    A, _, C, _ = statespace.closed_loop_continuous(ol, "none")
+    e_delta = ol.b_r.copy()
+    e_phi = np.zeros(ol.n)
+    e_phi[:4] = B_b[:, 0]
+    e_phi[ol.iT + 1] += ol.b_r[ol.iT + 1] * (np.array([k[3], k[7]]) @ B_b[:2, 0])
+    return A, np.column_stack([e_delta, e_phi]), C
+
+
+def remnant_response(problem: FitProblem, gains, f) -> np.ndarray:
+    """Frequency response of the closed loop from the torque remnant to the angles.
+
+    ``H(f) = C_{1:2} (j 2 pi f I - A)^{-1} E`` with the matrices of :func:`remnant_inputs`.
+
+    Parameters
+    ----------
+    problem : FitProblem
+        As for :func:`remnant_inputs`.
+    gains : array_like, shape (8,)
+        Rider gains (SI units).
+    f : array_like, shape (n_f,)
+        Frequencies (Hz).
+
+    Returns
+    -------
+    ndarray, complex, shape (n_f, 2, 2)
+        ``H[:, i, j]``: output ``i`` (roll, steer; rad) per input ``j`` (``n_delta``,
+        ``n_phi``; N m).
+
+    Examples
+    --------
+    >>> bike = whipple.WhippleModel.from_parameters(whipple.benchmark_parameters())
+    >>> p = FitProblem(bike, 3.0, [0.9, 0.01], np.zeros(10), np.zeros(10), 200.0)
+    >>> remnant_response(p, [10, 0, 25, 0, 0, 10, -6, 0], [0.5, 1.0]).shape
+    (2, 2, 2)
+    """
+    A, E, C = remnant_inputs(problem, gains)
+    s = 2j * np.pi * validate.vector("f", f)
+    eye = np.eye(A.shape[0])
+    X = np.linalg.solve(s[:, None, None] * eye[None] - A[None], np.broadcast_to(E, (s.size,) + E.shape))
+    return C[None, :2] @ X
+
+
+def cross_spectrum(v, fs: float, nperseg: int = 2048) -> tuple[np.ndarray, np.ndarray]:
+    """Welch cross-spectral matrix of two signals (Hann window, 50 % overlap, mean removed).
+
+    The settings of :func:`bikeid_core.ident.fir.remnant_spectrum`; its diagonal is that PSD.
+
+    Parameters
+    ----------
+    v : array_like, shape (n, 2)
+        Signals (e.g. the roll and steer remnant, rad).
+    fs : float
+        Sample rate (Hz).
+    nperseg : int, optional
+        Segment length (samples); clipped to n.
+
+    Returns
+    -------
+    f : ndarray, shape (n_f,)
+        Frequencies (Hz).
+    S : ndarray, complex, shape (n_f, 2, 2)
+        One-sided ``S[:, i, j] = E[V_i V_j^*]`` (unit^2/Hz), Hermitian per frequency.
+
+    Examples
+    --------
+    >>> v = np.random.default_rng(1).standard_normal((8192, 2))
+    >>> f, S = cross_spectrum(v, 200.0, 512)
+    >>> S.shape, bool(np.allclose(S[:, 0, 1], S[:, 1, 0].conj()))
+    ((257, 2, 2), True)
+    """
+    import scipy.signal
+
+    v = validate.finite_array("v", v, ndim=2)
+    if v.shape[1] != 2:
+        raise ValueError(f"v must have two columns, got shape {v.shape}")
+    fs = validate.positive("fs", fs, unit="Hz")
+    kw = {"fs": fs, "nperseg": min(int(nperseg), v.shape[0]), "detrend": "constant"}
+    f = None
+    S = None
+    for i in range(2):
+        for j in range(2):
+            # scipy's csd(x, y) estimates E[X^* Y]: S_ij = E[V_i V_j^*] = csd(v_j, v_i)
+            f, p = scipy.signal.csd(v[:, j], v[:, i], **kw)
+            if S is None:
+                S = np.zeros((f.size, 2, 2), dtype=complex)
+            S[:, i, j] = p
+    return f, S
+
+
+def torque_remnant_model(run=None, gains=None, nperseg: int = 2048, band=TORQUE_BAND_HZ) -> dict:
+    """The rider's torque remnant fitted to a measured run's angle remnant (run 105 by default).
+
+    Run 105's FIR remnant ``v = y - G_hat w`` (eq 4-37) has the 2x2 cross-spectrum ``S_v(f)``
+    (:func:`cross_spectrum`). If it is the closed loop's response to torque noise
+    ``n = [n_delta, n_phi]`` (:func:`remnant_inputs`), ``S_v = H S_n H^H`` with ``H`` of
+    :func:`remnant_response`; so the torque noise that reproduces the run's angle remnant has
+
+    ``S_n(f) = H(f)^{-1} S_v(f) H(f)^{-H}``  inside ``band``, 0 outside,
+
+    computed through the run's own loop (its bicycle, its speed and ``gains``). A synthetic
+    run with the same gains at the same speed then has run 105's remnant; at other speeds or
+    gains the same torque noise gives the remnant that loop produces.
+
+    Parameters
+    ----------
+    run : Run, optional
+        A loaded run; default run 105 (needs the file).
+    gains : dict or array_like, optional
+        The run's rider (name -> value, or shape (8,) in ``GAIN_NAMES`` order). Default: the
+        :data:`REFERENCE_GAINS` fitted to the run by the output-error fit of the parametric
+        stage (``output_error.fit_gains`` from ``output_error.initial_gains`` with seed 0).
+    nperseg : int, optional
+        Welch segment length (samples).
+    band : (float, float), optional
+        Frequency band (Hz) of the torque remnant.
+
+    Returns
+    -------
+    dict
+        ``f`` (Hz, (n_f,)), ``S_n`` (complex (n_f, 2, 2), (N m)^2/Hz), ``S_v`` (complex
+        (n_f, 2, 2), rad^2/Hz, the run's angle remnant), ``H`` (complex (n_f, 2, 2), rad/(N m)),
+        ``gains`` (dict, the reference rider), ``speed`` (m/s), ``band`` (Hz), ``run_id``,
+        ``nperseg``, ``fraction_in_band`` (roll, steer: the fraction of the angle remnant's
+        variance inside ``band``).
+
+    Raises
+    ------
+    FileNotFoundError
+        When run 105 is needed and not available.
+
+    References
+    ----------
+    Thesis eq 4-37 (the remnant) and section 5-8 (the remnant as the noise model).
+
+    Examples
+    --------
+    >>> tm = torque_remnant_model()                # doctest: +SKIP
+    >>> tm["S_n"].shape[1:]                        # doctest: +SKIP
+    (2, 2)
+    """
+    run = load_run(_RUN_105) if run is None else run
+    band = validate.band("band", band)
+    pre = preprocess(run)
+    res = fir.identify_run(pre)
+    problem = problem_from_fir(res, run.parameters, speed=pre.mean_speed)
+    if gains is None:
+        g0 = output_error.initial_gains(problem, 0, free=REFERENCE_GAINS)
+        theta = output_error.fit_gains(problem, g0, REFERENCE_GAINS).gains
+    elif isinstance(gains, dict):
+        theta = _gain_vector(gains)
+    else:
+        theta = validate.vector("gains", gains, len(GAIN_NAMES))
+    v = np.column_stack([res.remnant_roll, res.remnant_steer])
+    f, S_v = cross_spectrum(v, res.fs, nperseg)
+    H = remnant_response(problem, theta, f)
+    inside = (f >= band[0]) & (f <= band[1])
+    Hi = np.zeros_like(H)
+    Hi[inside] = np.linalg.inv(H[inside])
+    S_n = Hi @ S_v @ np.conj(np.transpose(Hi, (0, 2, 1)))
+    S_n = 0.5 * (S_n + np.conj(np.transpose(S_n, (0, 2, 1))))       # exactly Hermitian
+    auto = np.real(np.stack([S_v[:, 0, 0], S_v[:, 1, 1]], axis=1))
+    frac = auto[inside].sum(axis=0) / auto.sum(axis=0)
+    return {"f": f, "S_n": S_n, "S_v": S_v, "H": H,
+            "gains": dict(zip(GAIN_NAMES, map(float, theta))), "speed": float(pre.mean_speed),
+            "band": band, "run_id": int(run.run_id), "nperseg": int(nperseg),
+            "fraction_in_band": [float(x) for x in frac]}
+
+
+def correlated_noise(f, S, n: int, fs: float, seed: int = 0) -> np.ndarray:
+    """Two Gaussian signals with a given one-sided cross-spectral matrix (random-phase synthesis).
+
+    Per FFT bin, white complex Gaussian pairs are multiplied by the Cholesky factor ``L`` of
+    ``S`` (linearly interpolated to the FFT grid; an interpolation of positive semi-definite
+    matrices stays one), so ``E[X X^H] = L L^H = S``; as :func:`remnant`, the variance of each
+    column is the integral of its PSD.
+
+    Parameters
+    ----------
+    f : array_like, shape (n_f,)
+        Frequencies (Hz), increasing, from 0.
+    S : array_like, complex, shape (n_f, 2, 2)
+        One-sided cross-spectral matrix, ``S[:, i, j] = E[X_i X_j^*]`` (unit^2/Hz), Hermitian
+        positive semi-definite per frequency.
+    n : int
+        Number of samples.
+    fs : float
+        Sample rate (Hz).
+    seed : int, optional
+        Seed of ``numpy.random.default_rng``.
+
+    Returns
+    -------
+    ndarray, shape (n, 2)
+
+    Examples
+    --------
+    >>> f = np.linspace(0, 100, 101); S = np.zeros((101, 2, 2), complex)
+    >>> S[:, 0, 0] = S[:, 1, 1] = 0.02; S[:, 0, 1] = S[:, 1, 0] = 0.018
+    >>> x = correlated_noise(f, S, 40000, 200.0, seed=3)
+    >>> round(float(x[:, 0].std()), 1), round(float(np.corrcoef(x.T)[0, 1]), 1)
+    (1.4, 0.9)
+    """
+    f = validate.vector("f", f)
+    S = np.asarray(S, dtype=complex)
+    if S.shape != (f.size, 2, 2) or not np.all(np.isfinite(S)):
+        raise ValueError(f"S must be finite with shape ({f.size}, 2, 2), got {S.shape}")
+    n = validate.integer("n", n, lo=2)
+    fs = validate.positive("fs", fs, unit="Hz")
+    rng = np.random.default_rng(seed)
+    fk = np.fft.rfftfreq(n, 1.0 / fs)
+
+    def interp(x):
+        return np.interp(fk, f, x.real) + 1j * np.interp(fk, f, x.imag)
+
+    s11 = np.maximum(interp(S[:, 0, 0]).real, 0.0)
+    s22 = np.maximum(interp(S[:, 1, 1]).real, 0.0)
+    s21 = interp(S[:, 1, 0])
+    l11 = np.sqrt(s11)
+    l21 = np.divide(s21, l11, out=np.zeros_like(s21), where=l11 > 0)
+    l22 = np.sqrt(np.maximum(s22 - np.abs(l21) ** 2, 0.0))
+    Z = np.fft.rfft(rng.standard_normal((n, 2)), axis=0)
+    X = np.column_stack([l11 * Z[:, 0], l21 * Z[:, 0] + l22 * Z[:, 1]])
+    return np.fft.irfft(X * np.sqrt(fs / 2.0), n=n, axis=0)
+
+
 def bicycle_parameters(bicycle: str = "run105") -> dict:
     """Benchmark (Meijaard) bicycle+rider parameters of a synthetic run.
 
@@ -259,16 +561,21 @@ def bicycle_parameters(bicycle: str = "run105") -> dict:
 
 
 def simulate_run(speed, gains, *, bicycle: str = "run105", remnant_scale: float = 1.0, seed: int = 0,
-                 duration: float = 60.0, fs: float = 200.0, run_id: int = 0) -> SyntheticRun:
+                 duration: float = 60.0, fs: float = 200.0, run_id: int = 0, remnant_kind: str = "output",
+                 torque_model: dict | None = None) -> SyntheticRun:
     """A synthetic run: the book's closed loop with known gains, driven by run-105-like pulses.
 
     The closed loop of eq 2-34 / 4-38 as the parametric fit models it (``ident.problem.FitProblem``
     with the bicycle's own Whipple matrices, ``H_fw`` of eq 3-1, ``rider.ZETA``,
     ``rider.OMEGA_C``, no delay, first-order hold; ``ident.output_error.simulate``) is driven from rest by
-    :func:`pulse_train`. The remnant of :func:`remnant` with run 105's spectra, times
-    ``remnant_scale``, is added to the roll and steer angles (0: noise-free). The forward
+    :func:`pulse_train`. With ``remnant_kind="output"`` the remnant of :func:`remnant` with run
+    105's spectra, times ``remnant_scale``, is added to the roll and steer angles; with
+    ``"torque"`` the torque noise of :func:`torque_remnant_model` (:func:`correlated_noise`),
+    times ``remnant_scale``, drives the loop at the rider's command (before the neuromuscular
+    lag) and at the roll axis (:func:`remnant_inputs`), so the angles, the rates and the applied
+    steer torque all carry its closed-loop response (0: noise-free). The forward
     speed is constant; the rates are the numerical derivatives of the angles (noise
-    included), the steer torque is the rider's applied torque (noise-free).
+    included), the steer torque is the rider's applied torque (noise-free for the output kind).
 
     Parameters
     ----------
@@ -289,6 +596,11 @@ def simulate_run(speed, gains, *, bicycle: str = "run105", remnant_scale: float 
         Sample rate (Hz); the exports (and ``bikeid identify``) use 200 Hz.
     run_id : int, optional
         ``RunID`` stored in the run (0: synthetic).
+    remnant_kind : {"output", "torque"}, optional
+        Where the remnant enters (module docstring); ``"output"`` is the historical behaviour.
+    torque_model : dict, optional
+        :func:`torque_remnant_model` output to use for ``"torque"`` (computed from run 105 when
+        None; pass it in to simulate many runs without refitting).
 
     Returns
     -------
@@ -321,6 +633,7 @@ def simulate_run(speed, gains, *, bicycle: str = "run105", remnant_scale: float 
     duration = validate.real("duration", duration, 2 * QUIET_S + 1.0, 600.0, unit="s")
     fs = validate.positive("fs", fs, unit="Hz")
     run_id = validate.integer("run_id", run_id, lo=0)
+    validate.choice("remnant_kind", remnant_kind, REMNANT_KINDS)
 
     par = bicycle_parameters(bicycle)
     bike = whipple.WhippleModel.from_parameters(par)
@@ -332,19 +645,31 @@ def simulate_run(speed, gains, *, bicycle: str = "run105", remnant_scale: float 
     if not stable:
         raise ValueError(f"gains {_nonzero(theta)} do not stabilise the closed loop at {speed} m/s "
                          f"(growth rate {sigma:.3g} 1/s): a synthetic run needs a stable rider")
+    torque_info = None
+    if remnant_kind == "torque" and remnant_scale > 0:
+        tm = torque_remnant_model() if torque_model is None else torque_model
+        nT = remnant_scale * correlated_noise(tm["f"], tm["S_n"], n, fs,
+                                              seed=np.random.default_rng(seed_remnant).integers(2**63))
+        y = y + _torque_response(problem, theta, nT)
+        torque_info = {"band_hz": list(tm["band"]), "reference_gains": tm["gains"],
+                       "reference_speed": tm["speed"], "reference_run": tm["run_id"],
+                       "rms_torque": [float(x) for x in nT.std(axis=0)]}
     roll, steer = y[:, 0].copy(), y[:, 1].copy()
-    if remnant_scale > 0:
+    if remnant_kind == "output" and remnant_scale > 0:
         f, psd = remnant_model()
         v = remnant(f, psd, n, fs, seed=np.random.default_rng(seed_remnant).integers(2**63))
         roll += remnant_scale * v[:, 0]
         steer += remnant_scale * v[:, 1]
     metadata = {
         "true_gains": dict(zip(GAIN_NAMES, map(float, theta))),
-        "speed": speed, "bicycle": bicycle, "remnant_scale": remnant_scale, "seed": seed,
+        "speed": speed, "bicycle": bicycle, "remnant_scale": remnant_scale, "remnant_kind": remnant_kind,
+        "seed": seed,
         "duration": n / fs, "fs": fs, "H_fw": [float(h) for h in problem.H_fw],
         "zeta": problem.zeta, "omega_c": problem.omega_c, "hold": problem.hold, "delay": problem.delay,
         "pulses": pulses.tolist(), "package_version": __version__,
     }
+    if torque_info is not None:
+        metadata["torque_remnant"] = torque_info
     return SyntheticRun(
         run_id=run_id, rider="synthetic", bicycle=f"{bicycle} (simulated)",
         maneuver="Synthetic: lateral pull-force pulses", environment="simulation",
@@ -458,6 +783,19 @@ def _gain_vector(gains) -> np.ndarray:
     if unknown:
         raise ValueError(f"gains has unknown name(s) {unknown}; known: {', '.join(GAIN_NAMES)}")
     return np.array([validate.real(f"gains[{n!r}]", gains.get(n, 0.0)) for n in GAIN_NAMES])
+
+
+def _torque_response(problem, theta, nT) -> np.ndarray:
+    """Closed-loop response [phi, delta, T] (N, 3) to the torque remnant ``nT`` (N, 2), from rest."""
+    A, E, C = remnant_inputs(problem, theta)
+    Phi, G0, G1 = statespace.discretise(A, E, 1.0 / problem.fs, problem.hold)
+    D = np.zeros((3, 1))
+    y = np.zeros((nT.shape[0], 3))
+    for j in range(2):
+        out = statespace.filter_response(Phi, G0[:, j], G1[:, j], C, D, nT[:, j], problem.fs)
+        y += (statespace.filter_recursive(Phi, G0[:, j], G1[:, j], C, D, nT[:, j], problem.fs)[0]
+              if out is None else out[0])
+    return y
 
 
 def _nonzero(theta) -> dict:

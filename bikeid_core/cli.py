@@ -4,7 +4,7 @@
 
     bikeid identify RUN.mat [--out DIR] [--model reduced|full] [--delay none|pade|exact] [--seed N]
     bikeid simulate --speed V --gains k_phi_p=..,k_phi_d=.. [--bicycle run105|benchmark]
-                    [--remnant SCALE] [--seed N] [--duration S] -o FILE.mat
+                    [--remnant SCALE] [--remnant-kind output|torque] [--seed N] [--duration S] -o FILE.mat
     bikeid batch FOLDER_OR_FILES... [--jobs N] [--out DIR]
 
 ``python -m bikeid_core`` is the same command. Each subcommand's ``--help`` explains its
@@ -126,6 +126,12 @@ def build_parser() -> argparse.ArgumentParser:
     p_sim.add_argument("--remnant", type=float, default=1.0, metavar="SCALE",
                        help="remnant amplitude relative to run 105's (0: noise-free; a positive value "
                             "needs run 105; default %(default)s)")
+    p_sim.add_argument("--remnant-kind", default="output", choices=synthetic.REMNANT_KINDS,
+                       help="'output': noise added to the roll and steer angles with run 105's remnant "
+                            "spectra; 'torque': the rider's remnant as steer torque (before the "
+                            "neuromuscular lag) and roll torque inside the loop, with a cross-spectrum "
+                            "fitted so that run 105's loop gives run 105's angle remnant "
+                            "(default %(default)s, the historical behaviour)")
     p_sim.add_argument("--seed", type=int, default=0, metavar="N",
                        help="seed of the pulse train and the remnant (default %(default)s)")
     p_sim.add_argument("--duration", type=float, default=60.0, metavar="S",
@@ -299,12 +305,14 @@ def _simulate(args) -> int:
     if not out.parent.is_dir():
         raise FileNotFoundError(f"folder {out.parent} does not exist")
     run = synthetic.simulate_run(args.speed, args.gains, bicycle=args.bicycle, remnant_scale=args.remnant,
-                                 seed=args.seed, duration=args.duration, run_id=args.run_id)
+                                 seed=args.seed, duration=args.duration, run_id=args.run_id,
+                                 remnant_kind=args.remnant_kind)
     synthetic.write_run(run, out, overwrite=args.force)
     md = run.metadata
     gains = ", ".join(f"{n}={v:g}" for n, v in md["true_gains"].items() if v != 0)
     print(f"wrote {out}: {run.duration:.1f} s at {run.fs:g} Hz, {len(md['pulses'])} pull-force pulses, "
-          f"{md['speed']:g} m/s, bicycle {md['bicycle']}, remnant x{md['remnant_scale']:g}, seed {md['seed']}; "
+          f"{md['speed']:g} m/s, bicycle {md['bicycle']}, {md['remnant_kind']} remnant x{md['remnant_scale']:g}, "
+          f"seed {md['seed']}; "
           f"true gains {gains}")
     return 0
 

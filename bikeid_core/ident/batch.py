@@ -18,6 +18,7 @@ Examples
 from __future__ import annotations
 
 import concurrent.futures as cf
+import functools
 import multiprocessing
 import time
 from pathlib import Path
@@ -29,7 +30,7 @@ from bikeid_core import validate
 from bikeid_core.ident import pipeline
 from bikeid_core.models.rider import GAIN_NAMES
 
-__all__ = ["COLUMNS", "expand_items", "identify_one", "identify_many", "one_line"]
+__all__ = ["COLUMNS", "expand_items", "identify_one", "identify_many", "map_tasks", "one_line"]
 
 #: Columns of the table, in order: the item, the run, the gains (``GAIN_NAMES``; 0 for a gain the
 #: selected model fixes), their bootstrap standard errors ``se_<gain>`` and Jacobian standard errors
@@ -161,39 +162,91 @@ def identify_many(items, *, executor: cf.Executor | None = None, jobs: int = 1, 
     >>> t["status"].tolist()
     ['failed', 'failed']
     """
+    items = list(items)
+
+    def failed_row(i, exc):   # the worker itself died (e.g. killed): record it
+        row = dict.fromkeys(COLUMNS)
+        row.update(file=str(items[i]), status="failed", error=one_line(exc))
+        return row
+
+    rows = map_tasks(functools.partial(identify_one, identify_kw=identify_kw), items, executor=executor,
+                     jobs=jobs, progress=progress, desc="bikeid batch", unit="run", on_error=failed_row)
+    table = pd.DataFrame(rows, columns=list(COLUMNS))
+    table["run_id"] = table["run_id"].astype("Int64")   # an integer column with gaps for failures
+    return table
+
+
+def map_tasks(fn, tasks, *, executor: cf.Executor | None = None, jobs: int = 1, progress: bool = True,
+              desc: str = "bikeid", unit: str = "task", on_error=None) -> list:
+    """``[fn(t) for t in tasks]`` on any executor, in the order given, with a progress bar.
+
+    The one parallel path of the package: :func:`identify_many` and the method study
+    (``design.validation``) both run through it.
+
+    Parameters
+    ----------
+    fn : callable
+        One argument; picklable (a module-level function or a ``functools.partial`` of one)
+        when the work leaves this process.
+    tasks : iterable
+        Arguments of ``fn``.
+    executor : concurrent.futures.Executor, optional
+        Where to run, e.g. ``dask.distributed.Client(...).get_executor()``. Default: in this
+        process when ``jobs == 1``, else a process pool of ``jobs`` workers (spawned; shut
+        down at the end).
+    jobs : int, optional
+        Number of worker processes when no executor is given.
+    progress : bool, optional
+        Show a progress bar (tqdm, on stderr).
+    desc, unit : str, optional
+        Label and unit of the progress bar.
+    on_error : callable, optional
+        ``on_error(i, exc)`` gives the result of task ``i`` when its future raised (the worker
+        died); default: re-raise.
+
+    Returns
+    -------
+    list
+        One result per task, in the order of ``tasks``.
+
+    Examples
+    --------
+    >>> from concurrent.futures import ThreadPoolExecutor
+    >>> with ThreadPoolExecutor(2) as ex:
+    ...     map_tasks(abs, [-1, 2, -3], executor=ex, progress=False)
+    [1, 2, 3]
+    """
     from tqdm import tqdm   # plain text bar (stderr), also inside a notebook
 
-    items = list(items)
+    tasks = list(tasks)
     jobs = validate.integer("jobs", jobs, lo=1)
-    bar = tqdm(total=len(items), disable=not progress, unit="run", desc="bikeid batch")
-    rows: list = [None] * len(items)
+    bar = tqdm(total=len(tasks), disable=not progress, unit=unit, desc=desc)
+    out: list = [None] * len(tasks)
     own = None
     try:
         if executor is None and jobs == 1:
-            for i, item in enumerate(items):
-                rows[i] = identify_one(item, identify_kw)
+            for i, task in enumerate(tasks):
+                out[i] = fn(task)
                 bar.update()
         else:
             if executor is None:
                 own = executor = cf.ProcessPoolExecutor(max_workers=jobs,
                                                         mp_context=multiprocessing.get_context("spawn"))
-            futures = {executor.submit(identify_one, item, identify_kw): i for i, item in enumerate(items)}
+            futures = {executor.submit(fn, task): i for i, task in enumerate(tasks)}
             for fut in cf.as_completed(futures):
                 i = futures[fut]
                 try:
-                    rows[i] = fut.result()
-                except Exception as exc:  # the worker itself died (e.g. killed): record it
-                    row = dict.fromkeys(COLUMNS)
-                    row.update(file=str(items[i]), status="failed", error=one_line(exc))
-                    rows[i] = row
+                    out[i] = fut.result()
+                except Exception as exc:
+                    if on_error is None:
+                        raise
+                    out[i] = on_error(i, exc)
                 bar.update()
     finally:
         bar.close()
         if own is not None:
             own.shutdown()
-    table = pd.DataFrame(rows, columns=list(COLUMNS))
-    table["run_id"] = table["run_id"].astype("Int64")   # an integer column with gaps for failures
-    return table
+    return out
 
 
 def one_line(exc: BaseException) -> str:

@@ -1,44 +1,70 @@
-"""Validation of the identification pipeline across speeds with synthetic runs of known gains.
+"""The method study: how well does each identification method recover known gains?
 
-For each speed group of Schwab et al. (2013) the truth is the group's mean published gains
-(:func:`truth_by_speed`). :func:`validation_study` simulates ``n_seeds`` synthetic runs per
-speed (the stand-in bicycle of run 105, run 105's pull-force protocol, a remnant scaled to
-run 105's), identifies each with the same pipeline and the fixed four-gain structure of the
-paper, and :func:`summarise` reports per speed and gain the bias and spread of the recovered
-gains (percent of the truth) and how often the pipeline's 95 % intervals (Jacobian and
-bootstrap) contain the truth, with the Clopper-Pearson interval of that coverage.
+A *study* simulates synthetic runs with known gains (:func:`bikeid_core.ident.synthetic.simulate_run`:
+the bicycle, run 105's pull-force protocol, a remnant of either kind scaled to run 105's),
+identifies each with each method (:func:`bikeid_core.ident.pipeline.identify` with the method's
+keyword arguments, :func:`method_kwargs`) and the fixed four-gain structure of the 2013 paper, and
+summarises per method, speed and gain (:func:`summarise_runs`):
 
-The simulation and identification functions are the package's one pipeline,
-``bikeid_core.ident.synthetic.simulate_run`` and ``bikeid_core.ident.pipeline.identify``; the
-study can be given other functions with the same signatures (e.g. for a test).
+* ``bias_pct`` -- ``100 (mean - truth) / |truth|``, with ``bias_se_pct`` its standard error;
+* ``spread_pct`` -- ``100 std / |truth|`` (ddof 1), ``rmse_pct`` -- ``100 RMS(est - truth) / |truth|``;
+* ``coverage`` -- the fraction of runs whose 95 % interval (the one the method recommends,
+  ``Identification.ci95`` where the pipeline has it; see :func:`interval_of`) holds the truth,
+  with ``coverage_ci95`` its Clopper-Pearson interval (:func:`coverage_interval`);
+* ``median_halfwidth_pct`` -- the median half-width of those intervals.
+
+The runs go through :func:`bikeid_core.ident.batch.map_tasks`, the executor path of
+``bikeid batch`` (in process, a process pool, or any ``concurrent.futures.Executor`` such as
+dask's), one task per (run, method); :func:`study_run` is the task and never raises (a failure
+is a row with its error). ``bikeid validate`` (:mod:`bikeid_core.cli`) is the command.
+
+The cause of the two-stage method's bias is measured by :func:`window_energy` (the fraction of
+the true closed-loop impulse response's energy the FIR window drops) and :func:`window_fit`
+(the parametric stage fitted to the true steer response and to the true impulse response cut by
+the FIR window).
 
 References
 ----------
-Schwab, de Lange, Happee & Moore (2013); thesis chapter 4-2-2 and appendix D (uncertainty).
+Schwab, de Lange, Happee & Moore (2013); thesis sections 4-2-1, 4-2-2 and appendix D.
 Clopper & Pearson (1934), Biometrika 26:404-413 (binomial interval).
 """
 from __future__ import annotations
 
+import inspect
 import time
 
 import numpy as np
 import scipy.stats
 
 from bikeid_core import validate
-from bikeid_core.ident import synthetic
-from bikeid_core.ident import pipeline
+from bikeid_core.data.preprocess import preprocess
+from bikeid_core.ident import batch, fir, known_truth, output_error, pipeline, synthetic
+from bikeid_core.ident.problem import FitProblem
+from bikeid_core.models import loop, whipple
+from bikeid_core.models.rider import GAIN_NAMES
 
 __all__ = [
     "STUDY_GAINS",
+    "METHODS",
     "truth_by_speed",
-    "pipeline_functions",
+    "available_methods",
+    "method_kwargs",
+    "interval_of",
+    "study_tasks",
+    "study_run",
     "validation_study",
+    "summarise_runs",
     "summarise",
     "coverage_interval",
+    "window_energy",
+    "window_fit",
 ]
 
 #: The fixed structure identified in the study (the paper's four gains).
 STUDY_GAINS = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
+#: Identification methods the study knows: the FIR + parametric two-stage chain of the thesis and
+#: the direct closed-loop output-error fit to the measured angles.
+METHODS = ("two-stage", "direct")
 
 
 def truth_by_speed(table, gains=STUDY_GAINS) -> dict:
@@ -70,79 +96,279 @@ def truth_by_speed(table, gains=STUDY_GAINS) -> dict:
     return out
 
 
-def pipeline_functions() -> dict:
-    """The simulate / identify pair the study uses by default.
+def _pipeline_has_methods() -> bool:
+    return "method" in inspect.signature(pipeline.identify).parameters
+
+
+def available_methods() -> tuple:
+    """The methods of :data:`METHODS` this version of the pipeline can run.
+
+    Returns
+    -------
+    tuple of str
+
+    Examples
+    --------
+    >>> "two-stage" in available_methods()
+    True
+    """
+    return METHODS if _pipeline_has_methods() else ("two-stage",)
+
+
+def method_kwargs(method: str, n_boot: int = 0) -> dict:
+    """Keyword arguments of :func:`bikeid_core.ident.pipeline.identify` for a method.
+
+    Parameters
+    ----------
+    method : {"two-stage", "direct"}
+        Identification method.
+    n_boot : int, optional
+        Remnant block-bootstrap replicates (0: the method's interval without a bootstrap).
 
     Returns
     -------
     dict
-        ``simulate`` (``ident.synthetic.simulate_run``), ``identify``
-        (``ident.pipeline.identify``) and ``source`` (``"package"``).
+
+    Raises
+    ------
+    ValueError
+        An unknown method, or one this version of the pipeline cannot run.
 
     Examples
     --------
-    >>> pipeline_functions()["source"]
-    'package'
+    >>> method_kwargs("two-stage", n_boot=10)["n_boot"]
+    10
     """
-    return {"simulate": synthetic.simulate_run, "identify": pipeline.identify, "source": "package"}
+    validate.choice("method", method, METHODS)
+    n_boot = validate.integer("n_boot", n_boot, lo=0)
+    if method not in available_methods():
+        raise ValueError(f"method {method!r} is not available in this version of the pipeline "
+                         f"(available: {', '.join(available_methods())})")
+    kw = {"n_boot": n_boot}
+    if _pipeline_has_methods():
+        kw["method"] = method
+    return kw
 
 
-def validation_study(truth: dict, *, n_seeds: int = 3, n_boot: int = 10, remnant_scale: float = 1.0,
-                     duration: float = 60.0, simulate=None, identify=None, progress=None) -> dict:
-    """Simulate and identify ``n_seeds`` synthetic runs per speed.
+def interval_of(res) -> tuple[dict, str]:
+    """The 95 % interval an identification recommends, and how it was computed.
+
+    ``res.ci95`` / ``res.ci95_kind`` when the result has them; otherwise the remnant block
+    bootstrap's percentile interval when every free gain has one, else the Jacobian interval.
+
+    Parameters
+    ----------
+    res : bikeid_core.ident.pipeline.Identification
+        An identification.
+
+    Returns
+    -------
+    ci95 : dict
+        Gain -> (low, high), in the gain's unit.
+    kind : str
+        E.g. ``"bootstrap"``, ``"jacobian"``.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> r = SimpleNamespace(ci95_jacobian={"k": (0.9, 1.1)}, ci95_bootstrap={"k": (None, None)})
+    >>> interval_of(r)
+    ({'k': (0.9, 1.1)}, 'jacobian')
+    """
+    ci = getattr(res, "ci95", None)
+    if ci:
+        return {g: (float(a), float(b)) for g, (a, b) in ci.items()}, str(getattr(res, "ci95_kind", "method"))
+    boot = getattr(res, "ci95_bootstrap", None) or {}
+    if boot and all(a is not None and b is not None for a, b in boot.values()):
+        return {g: (float(a), float(b)) for g, (a, b) in boot.items()}, "bootstrap"
+    return {g: (float(a), float(b)) for g, (a, b) in res.ci95_jacobian.items()}, "jacobian"
+
+
+def study_tasks(truth: dict, *, methods=("two-stage",), n_runs: int = 10, seed: int = 0,
+                remnant_kind: str = "torque", remnant_scale: float = 1.0, bicycle: str = "run105",
+                duration: float = 60.0, n_boot: int = 0, model=STUDY_GAINS, torque_model=None) -> list:
+    """The tasks of a study: one per speed, run and method (arguments of :func:`study_run`).
+
+    Run ``i`` at a speed has the simulation and identification seed ``seed + i``; every method
+    identifies the same simulated runs (a paired comparison).
 
     Parameters
     ----------
     truth : dict
-        :func:`truth_by_speed` output (nominal speed -> speed and gains).
-    n_seeds : int, optional
-        Synthetic runs per speed (seeds ``0 .. n_seeds - 1``); the study's size.
-    n_boot : int, optional
-        Bootstrap replicates per identification (>= 2 for bootstrap intervals).
+        Speed key -> ``{"speed": m/s, "gains": {name: value}}`` (:func:`truth_by_speed`).
+    methods : sequence of str, optional
+        Methods (:data:`METHODS`).
+    n_runs : int, optional
+        Synthetic runs per speed.
+    seed : int, optional
+        First seed.
+    remnant_kind : {"output", "torque"}, optional
+        Where the remnant enters (``ident.synthetic``).
     remnant_scale : float, optional
-        Remnant relative to run 105's.
+        Remnant relative to run 105's (0: noise-free).
+    bicycle : {"run105", "benchmark"}, optional
+        Bicycle of the synthetic runs.
     duration : float, optional
         Record length (s).
-    simulate, identify : callable, optional
-        Default :func:`pipeline_functions`.
-    progress : callable, optional
-        Called with a short string after each run.
+    n_boot : int, optional
+        Bootstrap replicates per identification.
+    model : sequence of str, optional
+        Gains identified (a fixed structure).
+    torque_model : dict, optional
+        ``synthetic.torque_remnant_model()`` (computed once here when needed and not given).
+
+    Returns
+    -------
+    list of dict
+
+    Examples
+    --------
+    >>> t = study_tasks({3.2: {"speed": 3.2, "gains": {"k_phi_p": 1.0}}}, n_runs=2, remnant_scale=0.0)
+    >>> [(x["seed"], x["method"]) for x in t]
+    [(0, 'two-stage'), (1, 'two-stage')]
+    """
+    methods = tuple(validate.nonempty("methods", methods))
+    kw = {m: method_kwargs(m, n_boot) for m in methods}
+    n_runs = validate.integer("n_runs", n_runs, lo=1)
+    seed = validate.integer("seed", seed, lo=0)
+    validate.choice("remnant_kind", remnant_kind, synthetic.REMNANT_KINDS)
+    remnant_scale = validate.real("remnant_scale", remnant_scale, 0.0, 10.0)
+    validate.choice("bicycle", bicycle, synthetic.BICYCLES)
+    duration = validate.real("duration", duration, 2 * synthetic.QUIET_S + 1.0, 600.0, unit="s")
+    model = tuple(validate.nonempty("model", model))
+    if remnant_kind == "torque" and remnant_scale > 0 and torque_model is None:
+        full = synthetic.torque_remnant_model()
+        torque_model = {k: full[k] for k in ("f", "S_n", "band", "gains", "speed", "run_id")}
+    tasks = []
+    for key, spec in truth.items():
+        for i in range(n_runs):
+            for m in methods:
+                tasks.append({"speed_group": float(key), "speed": float(spec["speed"]),
+                              "gains": dict(spec["gains"]), "seed": seed + i, "method": m,
+                              "identify_kw": dict(kw[m], model=model, seed=seed + i),
+                              "remnant_kind": remnant_kind, "remnant_scale": remnant_scale,
+                              "bicycle": bicycle, "duration": duration,
+                              "torque_model": torque_model if remnant_kind == "torque" else None})
+    return tasks
+
+
+def study_run(task: dict) -> dict:
+    """Simulate one synthetic run and identify it by one method; never raises.
+
+    Parameters
+    ----------
+    task : dict
+        One item of :func:`study_tasks`.
 
     Returns
     -------
     dict
-        ``runs``: list of dict per synthetic run (``speed_group``, ``seed``, ``status``,
-        ``gains``, ``ci95_jacobian``, ``ci95_bootstrap``, ``error``); ``settings``;
-        ``time_s``.
+        ``speed_group``, ``speed``, ``seed``, ``method``, ``true_gains``, ``status``
+        (``"ok"`` or ``"failed"``), ``gains``, ``ci95`` (gain -> [low, high]), ``ci95_kind``,
+        ``error`` (one line, or None) and ``time_s`` (identification wall time, s).
+
+    Examples
+    --------
+    >>> row = study_run({"speed_group": 3.0, "speed": 3.0, "gains": {"k_phi_p": 1e9}, "seed": 0,
+    ...                  "method": "two-stage", "identify_kw": {"n_boot": 0}, "remnant_kind": "output",
+    ...                  "remnant_scale": 0.0, "bicycle": "benchmark", "duration": 20.0})
+    >>> row["status"], row["error"].startswith("ValueError")
+    ('failed', True)
     """
-    n_seeds = validate.integer("n_seeds", n_seeds, 1)
-    n_boot = validate.integer("n_boot", n_boot, 0)
-    remnant_scale = validate.real("remnant_scale", remnant_scale, 0.0, 10.0)
-    duration = validate.positive("duration", duration, unit="s")
-    fns = pipeline_functions()
-    simulate = simulate or fns["simulate"]
-    identify = identify or fns["identify"]
-    source = fns["source"] if (simulate is fns["simulate"] and identify is fns["identify"]) else "given"
+    row = {"speed_group": task["speed_group"], "speed": task["speed"], "seed": task["seed"],
+           "method": task["method"], "true_gains": dict(task["gains"]), "status": "failed",
+           "gains": None, "ci95": None, "ci95_kind": None, "error": None, "time_s": None}
+    try:
+        run = synthetic.simulate_run(task["speed"], task["gains"], bicycle=task["bicycle"],
+                                     remnant_scale=task["remnant_scale"], seed=task["seed"],
+                                     duration=task["duration"], remnant_kind=task["remnant_kind"],
+                                     torque_model=task.get("torque_model"))
+        t = time.perf_counter()
+        res = pipeline.identify(run, keep_traces=False, **task["identify_kw"])
+        row["time_s"] = time.perf_counter() - t
+        ci, kind = interval_of(res)
+        row.update(status="ok", gains=dict(res.gains), ci95={g: list(v) for g, v in ci.items()}, ci95_kind=kind)
+    except Exception as exc:  # a study records every failure and goes on
+        row["error"] = batch.one_line(exc)
+    return row
+
+
+def validation_study(truth: dict, *, methods=("two-stage",), n_runs: int = 10, seed: int = 0,
+                     remnant_kind: str = "torque", remnant_scale: float = 1.0, bicycle: str = "run105",
+                     duration: float = 60.0, n_boot: int = 0, model=STUDY_GAINS, jobs: int = 1,
+                     executor=None, progress: bool = False, torque_model=None) -> dict:
+    """Simulate ``n_runs`` synthetic runs per speed and identify each with each method.
+
+    Parameters
+    ----------
+    truth : dict
+        Speed key -> ``{"speed": m/s, "gains": {...}}`` (:func:`truth_by_speed`).
+    methods, n_runs, seed, remnant_kind, remnant_scale, bicycle, duration, n_boot, model, torque_model
+        See :func:`study_tasks`.
+    jobs : int, optional
+        Worker processes when no executor is given (:func:`bikeid_core.ident.batch.map_tasks`).
+    executor : concurrent.futures.Executor, optional
+        Where to run the tasks.
+    progress : bool, optional
+        Show a progress bar.
+
+    Returns
+    -------
+    dict
+        ``runs`` (list of :func:`study_run` rows), ``settings`` (everything above, plus the
+        interval kinds used), ``time_s`` (wall time, s).
+
+    Examples
+    --------
+    >>> s = validation_study({3.0: {"speed": 3.0, "gains": {"k_phi_p": 1e9}}}, n_runs=1,
+    ...                      remnant_scale=0.0, bicycle="benchmark", duration=20.0)
+    >>> s["runs"][0]["status"]
+    'failed'
+    """
     t0 = time.perf_counter()
-    rows = []
-    for vg, spec in sorted(truth.items()):
-        for seed in range(n_seeds):
-            row = {"speed_group": float(vg), "speed": spec["speed"], "seed": seed, "true_gains": spec["gains"]}
-            try:
-                run = simulate(spec["speed"], spec["gains"], remnant_scale=remnant_scale, seed=seed,
-                               duration=duration)
-                res = identify(run, model=STUDY_GAINS, seed=seed, n_boot=n_boot)
-                row.update(status="ok", gains=dict(res.gains), ci95_jacobian=dict(res.ci95_jacobian),
-                           ci95_bootstrap=dict(res.ci95_bootstrap or {}), error=None)
-            except (ValueError, RuntimeError, np.linalg.LinAlgError) as exc:
-                row.update(status="failed", gains=None, ci95_jacobian=None, ci95_bootstrap=None,
-                           error=f"{type(exc).__name__}: {exc}")
-            rows.append(row)
-            if progress is not None:
-                progress(f"v = {vg} m/s, seed {seed}: {row['status']}")
-    return {"runs": rows, "time_s": time.perf_counter() - t0,
-            "settings": {"n_seeds": n_seeds, "n_boot": n_boot, "remnant_scale": remnant_scale,
-                         "duration_s": duration, "model": list(STUDY_GAINS), "functions": source}}
+    tasks = study_tasks(truth, methods=methods, n_runs=n_runs, seed=seed, remnant_kind=remnant_kind,
+                        remnant_scale=remnant_scale, bicycle=bicycle, duration=duration, n_boot=n_boot,
+                        model=model, torque_model=torque_model)
+    rows = map_rows(tasks, jobs=jobs, executor=executor, progress=progress)
+    settings = {"methods": list(dict.fromkeys(t["method"] for t in tasks)), "n_runs": n_runs, "seed": seed,
+                "remnant_kind": remnant_kind, "remnant_scale": remnant_scale, "bicycle": bicycle,
+                "duration_s": duration, "n_boot": n_boot, "model": list(model), "jobs": jobs,
+                "speeds": {str(k): v["speed"] for k, v in truth.items()},
+                "ci95_kinds": sorted({r["ci95_kind"] for r in rows if r["ci95_kind"]})}
+    return {"runs": rows, "settings": settings, "time_s": time.perf_counter() - t0}
+
+
+def map_rows(tasks, *, jobs: int = 1, executor=None, progress: bool = False) -> list:
+    """Run :func:`study_run` on each task through ``batch.map_tasks`` (a dead worker is a failed row).
+
+    Parameters
+    ----------
+    tasks : list of dict
+        :func:`study_tasks`.
+    jobs : int, optional
+        Worker processes when no executor is given.
+    executor : concurrent.futures.Executor, optional
+        Where to run.
+    progress : bool, optional
+        Show a progress bar.
+
+    Returns
+    -------
+    list of dict
+
+    Examples
+    --------
+    >>> map_rows([])
+    []
+    """
+    def dead(i, exc):
+        t = tasks[i]
+        return {"speed_group": t["speed_group"], "speed": t["speed"], "seed": t["seed"], "method": t["method"],
+                "true_gains": dict(t["gains"]), "status": "failed", "gains": None, "ci95": None,
+                "ci95_kind": None, "error": batch.one_line(exc), "time_s": None}
+
+    return batch.map_tasks(study_run, tasks, executor=executor, jobs=jobs, progress=progress,
+                           desc="bikeid validate", unit="fit", on_error=dead)
 
 
 def coverage_interval(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
@@ -177,8 +403,70 @@ def coverage_interval(k: int, n: int, level: float = 0.95) -> tuple[float, float
     return lo, hi
 
 
+def summarise_runs(rows, gains=None) -> dict:
+    """Bias, spread, RMSE and coverage per gain of a set of runs (one method, one truth).
+
+    Parameters
+    ----------
+    rows : list of dict
+        :func:`study_run` rows of one method and one speed.
+    gains : sequence of str, optional
+        Gains to summarise (default: the truth's keys of the first row).
+
+    Returns
+    -------
+    dict
+        ``gains``: gain -> ``truth``, ``mean``, ``bias_pct``, ``bias_se_pct`` (standard error of
+        the bias; None for one run), ``spread_pct`` (None for one run), ``rmse_pct``,
+        ``coverage`` (None without intervals), ``coverage_ci95`` (Clopper-Pearson),
+        ``median_halfwidth_pct``, ``n_runs`` (identified runs), ``n_intervals``; and
+        ``n_runs``, ``n_failed``, ``failures`` (seed and error of each failed run),
+        ``ci95_kinds``, ``median_time_s``.
+
+    Examples
+    --------
+    >>> rows = [{"status": "ok", "true_gains": {"k": 1.0}, "gains": {"k": g}, "ci95": {"k": [g - .2, g + .2]},
+    ...          "ci95_kind": "jacobian", "seed": i, "time_s": 1.0} for i, g in enumerate((0.9, 1.3))]
+    >>> e = summarise_runs(rows)["gains"]["k"]
+    >>> round(e["bias_pct"], 6), e["coverage"], e["n_runs"]
+    (10.0, 0.5, 2)
+    """
+    rows = list(rows)
+    if not rows:
+        raise ValueError("no runs to summarise")
+    gains = tuple(rows[0]["true_gains"]) if gains is None else tuple(gains)
+    ok = [r for r in rows if r["status"] == "ok"]
+    out = {}
+    for g in gains:
+        truth = float(rows[0]["true_gains"][g])
+        scale = abs(truth)
+        est = np.array([r["gains"][g] for r in ok], dtype=float)
+        e = {"truth": truth, "n_runs": int(est.size), "mean": None, "bias_pct": None, "bias_se_pct": None,
+             "spread_pct": None, "rmse_pct": None, "coverage": None, "coverage_ci95": None,
+             "median_halfwidth_pct": None, "n_intervals": 0}
+        if est.size:
+            sd = float(est.std(ddof=1)) if est.size > 1 else None
+            e.update(mean=float(est.mean()), bias_pct=100.0 * (float(est.mean()) - truth) / scale,
+                     spread_pct=None if sd is None else 100.0 * sd / scale,
+                     bias_se_pct=None if sd is None else 100.0 * sd / np.sqrt(est.size) / scale,
+                     rmse_pct=100.0 * float(np.sqrt(np.mean((est - truth) ** 2))) / scale)
+        iv = [r["ci95"][g] for r in ok if r.get("ci95") and g in r["ci95"]]
+        iv = [(a, b) for a, b in iv if a is not None and b is not None and np.isfinite(a) and np.isfinite(b)]
+        if iv:
+            hits = int(sum(a <= truth <= b for a, b in iv))
+            e.update(coverage=hits / len(iv), coverage_ci95=list(coverage_interval(hits, len(iv))),
+                     median_halfwidth_pct=100.0 * float(np.median([(b - a) / 2 for a, b in iv])) / scale,
+                     n_intervals=len(iv), n_covered=hits)
+        out[g] = e
+    times = [r["time_s"] for r in ok if r.get("time_s") is not None]
+    return {"gains": out, "n_runs": len(ok), "n_failed": len(rows) - len(ok),
+            "failures": [{"seed": r["seed"], "error": r["error"]} for r in rows if r["status"] != "ok"],
+            "ci95_kinds": sorted({r["ci95_kind"] for r in ok if r.get("ci95_kind")}),
+            "median_time_s": float(np.median(times)) if times else None}
+
+
 def summarise(study: dict, gains=STUDY_GAINS) -> dict:
-    """Bias, spread and coverage per speed and gain, and pooled over speeds.
+    """Per method: :func:`summarise_runs` per speed, and coverage pooled over speeds.
 
     Parameters
     ----------
@@ -190,54 +478,148 @@ def summarise(study: dict, gains=STUDY_GAINS) -> dict:
     Returns
     -------
     dict
-        ``by_speed``: nominal speed (str) -> gain -> ``truth``, ``mean``, ``bias_pct``
-        (``100 (mean - truth) / abs(truth)``), ``spread_pct`` (``100 std / abs(truth)``, ddof 1; None
-        for one run), ``bias_within_se`` (``abs(bias)`` <= 2 standard errors of the mean),
-        ``coverage_jacobian``, ``coverage_bootstrap`` (fractions; None without intervals),
-        ``n_runs``, ``n_failed``; ``pooled``: gain -> ``coverage_jacobian``,
-        ``coverage_bootstrap`` with ``n`` and Clopper-Pearson 95 % intervals;
-        ``n_runs``, ``n_failed``, ``failures`` (speed, seed, error of each failed run).
+        ``methods``: method -> ``by_speed`` (speed key ``"%.1f"`` -> :func:`summarise_runs`),
+        ``pooled`` (gain -> ``coverage``, ``coverage_ci95``, ``n``; and ``"all"``: every gain and
+        speed pooled), ``n_runs``, ``n_failed``.
 
     Examples
     --------
-    >>> s = {"runs": [{"speed_group": 3.2, "status": "ok", "true_gains": {"k": 1.0}, "gains": {"k": 1.1},
-    ...                "ci95_jacobian": {"k": (0.9, 1.3)}, "ci95_bootstrap": {}}]}
-    >>> summarise(s, gains=("k",))["by_speed"]["3.2"]["k"]["coverage_jacobian"]
+    >>> rows = [{"speed_group": 3.2, "method": "m", "status": "ok", "true_gains": {"k": 1.0},
+    ...          "gains": {"k": 1.1}, "ci95": {"k": [0.9, 1.3]}, "ci95_kind": "j", "seed": 0, "time_s": 1.0}]
+    >>> summarise({"runs": rows}, gains=("k",))["methods"]["m"]["pooled"]["all"]["coverage"]
     1.0
     """
-    by_speed, pooled_hits = {}, {g: {"jacobian": [], "bootstrap": []} for g in gains}
-    speeds = sorted({r["speed_group"] for r in study["runs"]})
-    for vg in speeds:
-        runs = [r for r in study["runs"] if r["speed_group"] == vg]
-        ok = [r for r in runs if r["status"] == "ok"]
-        out = {}
+    out = {}
+    methods = list(dict.fromkeys(r["method"] for r in study["runs"]))
+    for m in methods:
+        runs = [r for r in study["runs"] if r["method"] == m]
+        speeds = sorted({r["speed_group"] for r in runs})
+        by_speed = {f"{v:.1f}": summarise_runs([r for r in runs if r["speed_group"] == v], gains) for v in speeds}
+        pooled = {}
+        tot_k = tot_n = 0
         for g in gains:
-            truth = runs[0]["true_gains"][g]
-            est = np.array([r["gains"][g] for r in ok], dtype=float)
-            entry = {"truth": truth, "n_runs": len(ok), "n_failed": len(runs) - len(ok)}
-            if est.size:
-                mean = float(est.mean())
-                sd = float(est.std(ddof=1)) if est.size > 1 else None
-                entry.update(mean=mean, bias_pct=100.0 * (mean - truth) / abs(truth),
-                             spread_pct=None if sd is None else 100.0 * sd / abs(truth),
-                             bias_within_se=None if sd is None else bool(abs(mean - truth) <= 2.0 * sd / np.sqrt(est.size)))
-            for kind in ("jacobian", "bootstrap"):
-                intervals = [r[f"ci95_{kind}"].get(g) for r in ok if r[f"ci95_{kind}"]]
-                hits = [iv[0] <= truth <= iv[1] for iv in intervals
-                        if iv is not None and iv[0] is not None and iv[1] is not None]
-                entry[f"coverage_{kind}"] = float(np.mean(hits)) if hits else None
-                pooled_hits[g][kind] += hits
-            out[g] = entry
-        by_speed[f"{vg:.1f}"] = out
-    pooled = {}
-    for g in gains:
-        pooled[g] = {}
-        for kind, hits in pooled_hits[g].items():
-            n = len(hits)
-            pooled[g][f"coverage_{kind}"] = float(np.mean(hits)) if n else None
-            pooled[g][f"coverage_{kind}_ci95"] = coverage_interval(int(sum(hits)), n) if n else None
-            pooled[g][f"n_{kind}"] = n
-    failures = [{"speed_group": r["speed_group"], "seed": r["seed"], "error": r["error"]}
-                for r in study["runs"] if r["status"] != "ok"]
-    return {"by_speed": by_speed, "pooled": pooled, "n_runs": len(study["runs"]) - len(failures),
-            "n_failed": len(failures), "failures": failures}
+            k = sum(s["gains"][g].get("n_covered", 0) for s in by_speed.values())
+            n = sum(s["gains"][g]["n_intervals"] for s in by_speed.values())
+            tot_k, tot_n = tot_k + k, tot_n + n
+            pooled[g] = {"coverage": k / n if n else None, "coverage_ci95": list(coverage_interval(k, n)) if n else None,
+                         "n": n}
+        pooled["all"] = {"coverage": tot_k / tot_n if tot_n else None,
+                         "coverage_ci95": list(coverage_interval(tot_k, tot_n)) if tot_n else None, "n": tot_n}
+        out[m] = {"by_speed": by_speed, "pooled": pooled,
+                  "n_runs": sum(s["n_runs"] for s in by_speed.values()),
+                  "n_failed": sum(s["n_failed"] for s in by_speed.values())}
+    return {"methods": out}
+
+
+def _stand_in_problem(speed: float, gains: dict, bicycle: str, duration: float, seed: int):
+    """A noise-free synthetic run's pre-processed force and the fit problem on its bicycle."""
+    run = synthetic.simulate_run(speed, gains, bicycle=bicycle, remnant_scale=0.0, seed=seed, duration=duration)
+    pre = preprocess(run)
+    bike = whipple.WhippleModel.from_parameters(run.parameters)
+    return FitProblem(bike=bike, v=float(speed), H_fw=loop.H_FW_THESIS, w=pre.w, target=np.zeros(pre.w.size),
+                      fs=pre.fs), pre
+
+
+def window_energy(speed, gains, *, bicycle: str = "run105", seconds: float = 60.0) -> dict:
+    """How much of the true closed-loop impulse response the FIR window keeps.
+
+    The FIR stage keeps the causal lags with the half-cosine taper ``fir.TAPER``
+    (``fir.fir_window``; nothing beyond the taper's end). For the true loop's impulse response ``h`` (roll and steer,
+    ``output_error.impulse_response`` over ``seconds``), the energy outside is
+    ``1 - sum (W h)^2 / sum h^2``.
+
+    Parameters
+    ----------
+    speed : float
+        Forward speed (m/s).
+    gains : dict
+        Rider gains by name.
+    bicycle : {"run105", "benchmark"}, optional
+        Bicycle parameters.
+    seconds : float, optional
+        Length of the true impulse response (s); long enough for it to decay.
+
+    Returns
+    -------
+    dict
+        ``outside_roll``, ``outside_steer`` (fractions), ``window_s`` (last lag the FIR
+        estimates, s), ``taper_s`` (taper start, end, s), ``slowest_pole`` ([re, im], 1/s),
+        ``decay_1pct_s`` (time for the slowest mode to decay to 1 %, s).
+
+    Examples
+    --------
+    >>> g = {"k_phi_p": 10.0, "k_phi_d": 25.0, "k_delta_i": 10.0, "k_delta_d": -6.0}
+    >>> e = window_energy(3.0, g, bicycle="benchmark", seconds=20.0)
+    >>> 0.0 <= e["outside_steer"] <= 1.0
+    True
+    """
+    theta = np.array([float(gains.get(n, 0.0)) for n in GAIN_NAMES])
+    par = synthetic.bicycle_parameters(bicycle)
+    bike = whipple.WhippleModel.from_parameters(par)
+    fs = 200.0
+    n = int(round(validate.positive("seconds", seconds, unit="s") * fs))
+    problem = FitProblem(bike=bike, v=float(speed), H_fw=loop.H_FW_THESIS, w=np.zeros(n), target=np.zeros(n), fs=fs)
+    h = output_error.impulse_response(problem, theta, n)[:, :2]
+    win = fir.fir_window(np.arange(n), fir.TAPER)
+    kept = np.sum((win[:, None] * h) ** 2, axis=0) / np.sum(h ** 2, axis=0)
+    poles = output_error.closed_loop_poles(problem, theta)
+    slow = poles[np.argmax(poles.real)]
+    return {"outside_roll": float(1 - kept[0]), "outside_steer": float(1 - kept[1]),
+            "window_s": fir.LAGS[1] / fs, "taper_s": [fir.TAPER[0] / fs, fir.TAPER[1] / fs],
+            "slowest_pole": [float(slow.real), float(abs(slow.imag))],
+            "decay_1pct_s": float(np.log(100.0) / -slow.real) if slow.real < 0 else None}
+
+
+def window_fit(speed, gains, *, bicycle: str = "run105", duration: float = 60.0, seed: int = 0,
+               free=STUDY_GAINS, seeds=(0, 1, 2)) -> dict:
+    """The parametric stage fitted to the true steer response and to the window-cut one.
+
+    A noise-free synthetic run (seed ``seed``) is pre-processed as the pipeline does; the
+    parametric stage's criterion (eq 4-40) is then fitted (best of seeded starts,
+    ``known_truth.best_of_seeds``) to two targets: the steer response of the *true* closed-loop
+    impulse response to the pre-processed force (all lags) and that of the true response
+    multiplied by the FIR window (``fir.fir_window``: the taper ``fir.TAPER``, nothing beyond):
+    what a perfect, noise-free FIR estimate would hand to the parametric stage.
+
+    Parameters
+    ----------
+    speed : float
+        Forward speed (m/s).
+    gains : dict
+        True rider gains by name.
+    bicycle : {"run105", "benchmark"}, optional
+        Bicycle parameters.
+    duration : float, optional
+        Record length (s).
+    seed : int, optional
+        Seed of the synthetic run's pulses.
+    free : sequence of str, optional
+        Gains fitted.
+    seeds : sequence of int, optional
+        Seeds of the random starts.
+
+    Returns
+    -------
+    dict
+        ``true`` and ``cut``: gain -> bias (percent of the truth) of the fit to that target.
+
+    Examples
+    --------
+    >>> g = {"k_phi_p": 10.0, "k_phi_d": 25.0, "k_delta_i": 10.0, "k_delta_d": -6.0}
+    >>> r = window_fit(3.0, g, bicycle="benchmark", duration=20.0, seeds=(0,))  # doctest: +SKIP
+    >>> abs(r["true"]["k_phi_p"]) < 0.1                                          # doctest: +SKIP
+    True
+    """
+    theta = np.array([float(gains.get(n, 0.0)) for n in GAIN_NAMES])
+    problem, pre = _stand_in_problem(speed, gains, bicycle, duration, seed)
+    n = pre.w.size
+    h = output_error.impulse_response(problem, theta, n)[:, 1]
+    win = fir.fir_window(np.arange(n), fir.TAPER)
+    y_true = output_error.simulate_steer(problem.with_(target=np.zeros(n)), theta)
+    out = {}
+    # the cut target: the true response minus the part of it the window drops
+    for name, target in (("true", y_true), ("cut", y_true - np.convolve(pre.w, h * (1.0 - win))[:n] / pre.fs)):
+        best, _ = known_truth.best_of_seeds(problem.with_(target=target, measured=target), tuple(free), seeds)
+        out[name] = {f: 100.0 * (float(best.gains[GAIN_NAMES.index(f)]) - float(gains[f])) / abs(float(gains[f]))
+                     for f in free}
+    return out

@@ -6,6 +6,8 @@
     bikeid simulate --speed V --gains k_phi_p=..,k_phi_d=.. [--bicycle run105|benchmark]
                     [--remnant SCALE] [--remnant-kind output|torque] [--seed N] [--duration S] -o FILE.mat
     bikeid batch FOLDER_OR_FILES... [--jobs N] [--out DIR]
+    bikeid validate --speed V --gains k_phi_p=..,.. [--runs N] [--method direct,two-stage]
+                    [--remnant-kind torque|output] [--remnant SCALE] [--seed S] [--jobs J] --out DIR
 
 ``python -m bikeid_core`` is the same command. Each subcommand's ``--help`` explains its
 options. The computation is the package's (:func:`bikeid_core.ident.pipeline.identify`,
@@ -38,11 +40,14 @@ import numpy as np
 from bikeid_core import __version__
 from bikeid_core.ident import synthetic
 from bikeid_core.files import write_bytes, write_text
+from bikeid_core.design import validation
 from bikeid_core.ident import batch, pipeline
 from bikeid_core.models.rider import GAIN_NAMES, GAIN_UNITS
 from bikeid_core.plotting.identify import figure_png, identification_figure
+from bikeid_core.plotting.validation import estimates_figure
+from bikeid_core.results import to_jsonable
 
-__all__ = ["main", "build_parser", "parse_gains", "summary"]
+__all__ = ["main", "build_parser", "parse_gains", "summary", "validation_summary"]
 
 _EPILOG = ("Outputs are written only when the whole run succeeded, atomically, and an existing "
            "file is replaced only with --force. Errors: one line on stderr, exit status 1.")
@@ -156,7 +161,50 @@ def build_parser() -> argparse.ArgumentParser:
     p_b.add_argument("--out", default=".", metavar="DIR",
                      help="folder for gains.csv (created if missing; default: current folder)")
     p_b.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+    _add_validate(sub)
     return parser
+
+
+def _add_validate(sub) -> None:
+    """The ``validate`` subcommand (the method study of one protocol)."""
+    p_v = sub.add_parser(
+        "validate", epilog=_EPILOG,
+        help="how well do the methods recover known gains with your protocol?",
+        description="The method study: simulate N synthetic runs with the given gains at the given "
+                    "speed (run 105's pull-force protocol, a remnant scaled to run 105's), identify "
+                    "each with each method and the structure of the gains given, and write "
+                    "DIR/validation.json (per method and gain: truth, mean, bias_pct, spread_pct, "
+                    "rmse_pct, coverage of the 95 %% intervals with its Clopper-Pearson interval, "
+                    "median_halfwidth_pct, n_runs; n_failed with reasons; the settings; every run) "
+                    "and DIR/validation.png (each run's estimate and interval).")
+    p_v.add_argument("--speed", type=float, required=True, metavar="V", help="forward speed in m/s (0.5 to 12)")
+    p_v.add_argument("--gains", type=parse_gains, required=True, metavar="NAME=VALUE,...",
+                     help="the true rider, e.g. k_phi_p=36.8,k_phi_d=33,k_delta_i=89.5,k_delta_d=-3.25; "
+                          "the gains given are the ones identified")
+    p_v.add_argument("--runs", type=int, default=10, metavar="N", help="synthetic runs (default %(default)s)")
+    p_v.add_argument("--method", default=None, metavar="M[,M]",
+                     help="methods, comma-separated, of " + ", ".join(validation.METHODS)
+                          + " (default: every method this version can run)")
+    p_v.add_argument("--remnant-kind", default="torque", choices=synthetic.REMNANT_KINDS,
+                     help="'torque' (the rider's remnant inside the loop, the realistic case) or "
+                          "'output' (noise on the measured angles); default %(default)s")
+    p_v.add_argument("--remnant", type=float, default=1.0, metavar="SCALE",
+                     help="remnant amplitude relative to run 105's (0: noise-free; default %(default)s)")
+    p_v.add_argument("--bicycle", default="run105", choices=synthetic.BICYCLES,
+                     help="bicycle+rider parameters (default %(default)s)")
+    p_v.add_argument("--duration", type=float, default=60.0, metavar="S",
+                     help="record length of each run in seconds (default %(default)s)")
+    p_v.add_argument("--n-boot", type=int, default=0, metavar="N",
+                     help="bootstrap replicates per identification (default %(default)s: the "
+                          "method's interval without a bootstrap)")
+    p_v.add_argument("--seed", type=int, default=0, metavar="S",
+                     help="run i has seed S + i (default %(default)s)")
+    p_v.add_argument("--jobs", type=int, default=1, metavar="J", help="worker processes (default %(default)s)")
+    p_v.add_argument("--out", default=".", metavar="DIR",
+                     help="folder for validation.json and validation.png (default: current folder)")
+    p_v.add_argument("--force", action="store_true", help="replace existing output files")
+    p_v.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def parse_gains(text: str) -> dict:
@@ -253,7 +301,8 @@ def main(argv=None) -> int:
     if args.command is None:
         parser.print_help()
         return 2
-    command = {"identify": _identify, "simulate": _simulate, "batch": _batch}[args.command]
+    command = {"identify": _identify, "simulate": _simulate, "batch": _batch,
+               "validate": _validate}[args.command]
     try:
         return command(args)
     except (ValueError, OSError) as exc:
@@ -334,6 +383,75 @@ def _batch(args) -> int:
     return 1 if len(failed) else 0
 
 
+def _validate(args) -> int:
+    out_dir = Path(args.out)
+    targets = [out_dir / "validation.json", out_dir / "validation.png"]
+    _refuse_existing(targets, args.force)
+    if args.runs < 1:
+        raise ValueError(f"--runs must be >= 1, got {args.runs}")
+    jobs = args.jobs if args.jobs >= 1 else _bad_jobs(args.jobs)
+    methods = None
+    if args.method is not None:
+        methods = tuple(m.strip() for m in args.method.split(",") if m.strip())
+        bad = [m for m in methods if m not in validation.METHODS]
+        if bad or not methods:
+            raise ValueError(f"--method must be a comma-separated list of {', '.join(validation.METHODS)}, "
+                             f"got {args.method!r}")
+    rec = validation.protocol_study(args.speed, args.gains, methods=methods, n_runs=args.runs, seed=args.seed,
+                                    remnant_kind=args.remnant_kind, remnant_scale=args.remnant,
+                                    bicycle=args.bicycle, duration=args.duration, n_boot=args.n_boot,
+                                    jobs=jobs, progress=not args.no_progress)
+    rec["package_version"] = __version__
+    text = json.dumps(to_jsonable(rec), indent=2, sort_keys=True) + "\n"
+    gains = list(rec["true_gains"])
+    est, ivs = {}, {}
+    for m in rec["methods"]:
+        rows = [r for r in rec["runs"] if r["method"] == m]
+        est[m] = {g: np.array([r["gains"][g] if r["gains"] else np.nan for r in rows]) for g in gains}
+        ivs[m] = {g: np.array([r["ci95"][g] if r["ci95"] else [np.nan, np.nan] for r in rows]) for g in gains}
+    fig = estimates_figure(gains, rec["true_gains"], est, ivs,
+                           title=f"{args.runs} synthetic runs at {args.speed:g} m/s, {args.remnant_kind} remnant "
+                                 f"x{args.remnant:g}")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    _write_all([(targets[0], text.encode()), (targets[1], figure_png(fig))], args.force)
+    print(validation_summary(rec))
+    print(f"wrote {targets[0]} and {targets[1]}")
+    return 0
+
+
+def validation_summary(rec: dict) -> str:
+    """The printed summary of ``bikeid validate``: one table per method.
+
+    Parameters
+    ----------
+    rec : dict
+        :func:`bikeid_core.design.validation.protocol_study` output.
+
+    Returns
+    -------
+    str
+        Several lines.
+    """
+    st = rec["settings"]
+    lines = [f"{st['n_runs']} synthetic run(s) at {rec['speed']:g} m/s, {st['remnant_kind']} remnant "
+             f"x{st['remnant_scale']:g}, bicycle {st['bicycle']}, seeds {st['seed']}..{st['seed'] + st['n_runs'] - 1}, "
+             f"{rec['time_s']:.1f} s"]
+    for m, s in rec["methods"].items():
+        kinds = ", ".join(s["ci95_kinds"]) or "none"
+        lines.append(f"method {m}: {s['n_runs']} identified, {s['n_failed']} failed; intervals: {kinds}")
+        lines.append(f"  {'gain':<11s} {'truth':>9s} {'mean':>9s} {'bias %':>7s} {'spread %':>8s} "
+                     f"{'rmse %':>7s} {'coverage':>8s} {'(95 % CI)':>13s} {'half-width %':>12s}")
+        for g, e in s["gains"].items():
+            cov = "n/a" if e["coverage"] is None else f"{e['coverage']:.2f}"
+            ci = "" if e["coverage_ci95"] is None else f"({e['coverage_ci95'][0]:.2f}-{e['coverage_ci95'][1]:.2f})"
+            lines.append(f"  {g:<11s} {e['truth']:9.3f} {_fmt(e['mean'], 9)} {_fmt(e['bias_pct'], 7, '.2f')} "
+                         f"{_fmt(e['spread_pct'], 8, '.2f')} {_fmt(e['rmse_pct'], 7, '.2f')} {cov:>8s} {ci:>13s} "
+                         f"{_fmt(e['median_halfwidth_pct'], 12, '.2f')}")
+        for f in s["failures"]:
+            lines.append(f"  failed: seed {f['seed']}: {f['error']}")
+    return "\n".join(lines)
+
+
 def _bad_jobs(jobs):
     raise ValueError(f"--jobs must be >= 1, got {jobs}")
 
@@ -369,5 +487,5 @@ def _model_text(res) -> str:
     return f"{kind} ({len(res.free)} of 8 gains)"
 
 
-def _fmt(x, width: int) -> str:
-    return f"{'n/a':>{width}s}" if x is None else f"{x:{width}.3f}"
+def _fmt(x, width: int, spec: str = ".3f") -> str:
+    return f"{'n/a':>{width}s}" if x is None else f"{x:{width}{spec}}"

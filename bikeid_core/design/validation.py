@@ -53,6 +53,7 @@ __all__ = [
     "study_tasks",
     "study_run",
     "validation_study",
+    "protocol_study",
     "summarise_runs",
     "summarise",
     "coverage_interval",
@@ -336,6 +337,68 @@ def validation_study(truth: dict, *, methods=("two-stage",), n_runs: int = 10, s
                 "speeds": {str(k): v["speed"] for k, v in truth.items()},
                 "ci95_kinds": sorted({r["ci95_kind"] for r in rows if r["ci95_kind"]})}
     return {"runs": rows, "settings": settings, "time_s": time.perf_counter() - t0}
+
+
+def protocol_study(speed, gains: dict, *, methods=None, n_runs: int = 10, seed: int = 0,
+                   remnant_kind: str = "torque", remnant_scale: float = 1.0, bicycle: str = "run105",
+                   duration: float = 60.0, n_boot: int = 0, jobs: int = 1, executor=None,
+                   progress: bool = False) -> dict:
+    """The study of one protocol (one speed, one rider): what ``bikeid validate`` computes.
+
+    The gains given (non-zero) are the true rider and the structure each method identifies.
+
+    Parameters
+    ----------
+    speed : float
+        Forward speed (m/s), 0.5 to 12.
+    gains : dict
+        True gains by name (``GAIN_NAMES``); the non-zero ones are identified.
+    methods : sequence of str, optional
+        Default: every available method (:func:`available_methods`).
+    n_runs, seed, remnant_kind, remnant_scale, bicycle, duration, n_boot
+        See :func:`study_tasks`.
+    jobs, executor, progress
+        See :func:`validation_study`.
+
+    Returns
+    -------
+    dict
+        ``speed``, ``true_gains``, ``methods`` (method -> :func:`summarise_runs`: ``gains.<gain>``
+        with ``truth``, ``mean``, ``bias_pct``, ``spread_pct``, ``rmse_pct``, ``coverage``,
+        ``coverage_ci95``, ``median_halfwidth_pct``, ``n_runs``; ``n_failed``, ``failures``),
+        ``settings``, ``runs`` (one row per run and method), ``time_s``.
+
+    Raises
+    ------
+    ValueError
+        Bad arguments, or gains that do not stabilise the loop at this speed.
+
+    Examples
+    --------
+    >>> r = protocol_study(3.0, {"k_phi_p": 10.0, "k_phi_d": 25.0, "k_delta_i": 10.0, "k_delta_d": -6.0},
+    ...                    n_runs=1, remnant_scale=0.0, bicycle="benchmark", duration=20.0)  # doctest: +SKIP
+    >>> abs(r["methods"]["two-stage"]["gains"]["k_phi_d"]["bias_pct"]) < 5                     # doctest: +SKIP
+    True
+    """
+    speed = validate.real("speed", speed, 0.5, 12.0, unit="m/s")
+    if not isinstance(gains, dict) or not gains:
+        raise ValueError("gains must be a non-empty dict name -> value")
+    model = tuple(g for g in GAIN_NAMES if float(gains.get(g, 0.0)) != 0.0)
+    unknown = sorted(set(gains) - set(GAIN_NAMES))
+    if unknown or not model:
+        raise ValueError(f"gains must name non-zero gains of {', '.join(GAIN_NAMES)}; got {sorted(gains)}")
+    methods = available_methods() if methods is None else tuple(validate.nonempty("methods", methods))
+    for m in methods:
+        method_kwargs(m)
+    # a stable rider? (one clear error instead of n_runs failures)
+    synthetic.simulate_run(speed, gains, bicycle=bicycle, remnant_scale=0.0, duration=duration)
+    truth = {speed: {"speed": speed, "gains": {g: float(gains[g]) for g in model}}}
+    study = validation_study(truth, methods=methods, n_runs=n_runs, seed=seed, remnant_kind=remnant_kind,
+                             remnant_scale=remnant_scale, bicycle=bicycle, duration=duration, n_boot=n_boot,
+                             model=model, jobs=jobs, executor=executor, progress=progress)
+    out = {m: summarise_runs([r for r in study["runs"] if r["method"] == m], model) for m in methods}
+    return {"speed": speed, "true_gains": truth[speed]["gains"], "methods": out,
+            "settings": study["settings"], "runs": study["runs"], "time_s": study["time_s"]}
 
 
 def map_rows(tasks, *, jobs: int = 1, executor=None, progress: bool = False) -> list:

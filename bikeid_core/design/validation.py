@@ -32,13 +32,14 @@ from __future__ import annotations
 
 import inspect
 import time
+from types import SimpleNamespace
 
 import numpy as np
 import scipy.stats
 
 from bikeid_core import validate
 from bikeid_core.data.preprocess import preprocess
-from bikeid_core.ident import batch, fir, known_truth, output_error, pipeline, synthetic
+from bikeid_core.ident import batch, direct, fir, known_truth, output_error, pipeline, synthetic
 from bikeid_core.ident.problem import FitProblem
 from bikeid_core.models import loop, whipple
 from bikeid_core.models.rider import GAIN_NAMES
@@ -48,6 +49,7 @@ __all__ = [
     "METHODS",
     "truth_by_speed",
     "available_methods",
+    "identify_direct",
     "method_kwargs",
     "interval_of",
     "study_tasks",
@@ -102,7 +104,7 @@ def _pipeline_has_methods() -> bool:
 
 
 def available_methods() -> tuple:
-    """The methods of :data:`METHODS` this version of the pipeline can run.
+    """The methods of :data:`METHODS` this version can run.
 
     Returns
     -------
@@ -110,10 +112,69 @@ def available_methods() -> tuple:
 
     Examples
     --------
-    >>> "two-stage" in available_methods()
-    True
+    >>> available_methods()
+    ('two-stage', 'direct')
     """
-    return METHODS if _pipeline_has_methods() else ("two-stage",)
+    return METHODS
+
+
+def identify_direct(run, *, model=STUDY_GAINS, seed: int = 0, n_starts: int = 2, n_boot: int = 0,
+                    keep_traces: bool = False):
+    """The direct method on a run, for the study, while the pipeline has no ``method`` option.
+
+    A thin adapter of :mod:`bikeid_core.ident.direct`: pre-processing as the pipeline's,
+    ``direct.problem_from_preprocessed`` on the run's own bicycle at the kept samples' mean
+    speed, the best of ``n_starts`` seeded starts (``direct.initial_gains``, seeds ``seed ..``)
+    by ``direct.fit_gains``, and the method's recommended interval (``direct.intervals``).
+
+    Parameters
+    ----------
+    run : Run
+        A loaded or synthetic run.
+    model : sequence of str, optional
+        The gains fitted (a fixed structure).
+    seed : int, optional
+        First seed of the random starts.
+    n_starts : int, optional
+        Number of seeded starts.
+    n_boot : int, optional
+        Not used (the recommended interval needs no bootstrap); accepted for a common signature.
+    keep_traces : bool, optional
+        Not used; accepted for a common signature.
+
+    Returns
+    -------
+    types.SimpleNamespace
+        ``gains`` (name -> value), ``ci95`` (name -> (low, high)), ``ci95_kind``, ``stable``,
+        ``method`` (``"direct"``).
+
+    Raises
+    ------
+    ValueError
+        A run the method cannot use (e.g. no quiet segment before the first pulse).
+
+    Examples
+    --------
+    >>> from bikeid_core.ident import synthetic
+    >>> g = {"k_phi_p": 10.0, "k_phi_d": 25.0, "k_delta_i": 10.0, "k_delta_d": -6.0}
+    >>> run = synthetic.simulate_run(3.0, g, bicycle="benchmark", remnant_scale=0.0, duration=20.0)
+    >>> r = identify_direct(run, model=tuple(g), n_starts=1)                  # doctest: +SKIP
+    >>> round(r.gains["k_phi_d"], 3)                                          # doctest: +SKIP
+    25.0
+    """
+    pipeline.check_run(run)
+    pre = preprocess(run)
+    problem = direct.problem_from_preprocessed(pre, run.parameters, speed=pre.mean_speed)
+    free = tuple(n for n in GAIN_NAMES if n in tuple(model))
+    fits = [direct.fit_gains(problem, direct.initial_gains(problem, s, free), free)
+            for s in range(seed, seed + n_starts)]
+    stable = [f for f in fits if f.stable] or fits
+    best = min(stable, key=lambda f: f.cost)
+    if not best.stable:
+        raise ValueError(f"run {run.run_id}: no stable rider model found by the direct method")
+    iv = direct.intervals(problem, best)
+    return SimpleNamespace(gains={n: float(best.gains[GAIN_NAMES.index(n)]) for n in free}, ci95=iv["ci95"],
+                           ci95_kind=iv["kind"], stable=True, method="direct")
 
 
 def method_kwargs(method: str, n_boot: int = 0) -> dict:
@@ -142,13 +203,17 @@ def method_kwargs(method: str, n_boot: int = 0) -> dict:
     """
     validate.choice("method", method, METHODS)
     n_boot = validate.integer("n_boot", n_boot, lo=0)
-    if method not in available_methods():
-        raise ValueError(f"method {method!r} is not available in this version of the pipeline "
-                         f"(available: {', '.join(available_methods())})")
     kw = {"n_boot": n_boot}
     if _pipeline_has_methods():
         kw["method"] = method
     return kw
+
+
+def _identifier(method: str):
+    """The function that identifies a run by ``method``: the pipeline, or the direct adapter."""
+    if method == "direct" and not _pipeline_has_methods():
+        return identify_direct
+    return pipeline.identify
 
 
 def interval_of(res) -> tuple[dict, str]:
@@ -285,7 +350,7 @@ def study_run(task: dict) -> dict:
                                      duration=task["duration"], remnant_kind=task["remnant_kind"],
                                      torque_model=task.get("torque_model"))
         t = time.perf_counter()
-        res = pipeline.identify(run, keep_traces=False, **task["identify_kw"])
+        res = _identifier(task["method"])(run, keep_traces=False, **task["identify_kw"])
         row["time_s"] = time.perf_counter() - t
         ci, kind = interval_of(res)
         row.update(status="ok", gains=dict(res.gains), ci95={g: list(v) for g, v in ci.items()}, ci95_kind=kind)

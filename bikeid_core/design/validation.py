@@ -125,7 +125,9 @@ def identify_direct(run, *, model=STUDY_GAINS, seed: int = 0, n_starts: int = 2,
     A thin adapter of :mod:`bikeid_core.ident.direct`: pre-processing as the pipeline's,
     ``direct.problem_from_preprocessed`` on the run's own bicycle at the kept samples' mean
     speed, the best of ``n_starts`` seeded starts (``direct.initial_gains``, seeds ``seed ..``)
-    by ``direct.fit_gains``, and the method's recommended interval (``direct.intervals``).
+    by ``direct.fit_gains`` (ranked by ``sum_c log`` of each channel's mean squared residual, which
+    does not depend on the channel weights each fit estimates), and the method's recommended
+    interval (``direct.intervals``).
 
     Parameters
     ----------
@@ -166,12 +168,22 @@ def identify_direct(run, *, model=STUDY_GAINS, seed: int = 0, n_starts: int = 2,
     pre = preprocess(run)
     problem = direct.problem_from_preprocessed(pre, run.parameters, speed=pre.mean_speed)
     free = tuple(n for n in GAIN_NAMES if n in tuple(model))
+    idx = [GAIN_NAMES.index(n) for n in free]
     fits = [direct.fit_gains(problem, direct.initial_gains(problem, s, free), free)
             for s in range(seed, seed + n_starts)]
-    stable = [f for f in fits if f.stable] or fits
-    best = min(stable, key=lambda f: f.cost)
-    if not best.stable:
-        raise ValueError(f"run {run.run_id}: no stable rider model found by the direct method")
+    # each fit estimates its own channel weights, so their costs are not comparable: rank by the
+    # weight-free criterion sum_c log(mean squared residual of channel c); a free gain at exactly 0
+    # (e.g. an integral gain, whose state then vanishes) is a degenerate fit
+    ok = [f for f in fits if f.stable and np.all(f.gains[idx] != 0.0)]
+    if not ok:
+        raise ValueError(f"run {run.run_id}: no stable, non-degenerate rider model found by the direct method")
+    plain = problem.with_(noise_std=(1.0, 1.0))
+
+    def criterion(f):
+        e = direct.residual(plain, f.gains).reshape(2, -1)
+        return float(np.sum(np.log(np.mean(e ** 2, axis=1))))
+
+    best = min(ok, key=criterion)
     iv = direct.intervals(problem, best)
     return SimpleNamespace(gains={n: float(best.gains[GAIN_NAMES.index(n)]) for n in free}, ci95=iv["ci95"],
                            ci95_kind=iv["kind"], stable=True, method="direct")
@@ -252,7 +264,8 @@ def interval_of(res) -> tuple[dict, str]:
 
 def study_tasks(truth: dict, *, methods=("two-stage",), n_runs: int = 10, seed: int = 0,
                 remnant_kind: str = "torque", remnant_scale: float = 1.0, bicycle: str = "run105",
-                duration: float = 60.0, n_boot: int = 0, model=STUDY_GAINS, torque_model=None) -> list:
+                duration: float = 60.0, n_boot: int = 0, model=STUDY_GAINS, torque_model=None,
+                n_starts: int | None = None) -> list:
     """The tasks of a study: one per speed, run and method (arguments of :func:`study_run`).
 
     Run ``i`` at a speed has the simulation and identification seed ``seed + i``; every method
@@ -282,6 +295,8 @@ def study_tasks(truth: dict, *, methods=("two-stage",), n_runs: int = 10, seed: 
         Gains identified (a fixed structure).
     torque_model : dict, optional
         ``synthetic.torque_remnant_model()`` (computed once here when needed and not given).
+    n_starts : int, optional
+        Seeded starts per identification (default: each method's own default).
 
     Returns
     -------
@@ -302,6 +317,9 @@ def study_tasks(truth: dict, *, methods=("two-stage",), n_runs: int = 10, seed: 
     validate.choice("bicycle", bicycle, synthetic.BICYCLES)
     duration = validate.real("duration", duration, 2 * synthetic.QUIET_S + 1.0, 600.0, unit="s")
     model = tuple(validate.nonempty("model", model))
+    if n_starts is not None:
+        n_starts = validate.integer("n_starts", n_starts, lo=1)
+        kw = {m: dict(k, n_starts=n_starts) for m, k in kw.items()}
     if remnant_kind == "torque" and remnant_scale > 0 and torque_model is None:
         full = synthetic.torque_remnant_model()
         torque_model = {k: full[k] for k in ("f", "S_n", "band", "gains", "speed", "run_id")}
@@ -362,14 +380,14 @@ def study_run(task: dict) -> dict:
 def validation_study(truth: dict, *, methods=("two-stage",), n_runs: int = 10, seed: int = 0,
                      remnant_kind: str = "torque", remnant_scale: float = 1.0, bicycle: str = "run105",
                      duration: float = 60.0, n_boot: int = 0, model=STUDY_GAINS, jobs: int = 1,
-                     executor=None, progress: bool = False, torque_model=None) -> dict:
+                     executor=None, progress: bool = False, torque_model=None, n_starts: int | None = None) -> dict:
     """Simulate ``n_runs`` synthetic runs per speed and identify each with each method.
 
     Parameters
     ----------
     truth : dict
         Speed key -> ``{"speed": m/s, "gains": {...}}`` (:func:`truth_by_speed`).
-    methods, n_runs, seed, remnant_kind, remnant_scale, bicycle, duration, n_boot, model, torque_model
+    methods, n_runs, seed, remnant_kind, remnant_scale, bicycle, duration, n_boot, model, torque_model, n_starts
         See :func:`study_tasks`.
     jobs : int, optional
         Worker processes when no executor is given (:func:`bikeid_core.ident.batch.map_tasks`).
@@ -394,11 +412,11 @@ def validation_study(truth: dict, *, methods=("two-stage",), n_runs: int = 10, s
     t0 = time.perf_counter()
     tasks = study_tasks(truth, methods=methods, n_runs=n_runs, seed=seed, remnant_kind=remnant_kind,
                         remnant_scale=remnant_scale, bicycle=bicycle, duration=duration, n_boot=n_boot,
-                        model=model, torque_model=torque_model)
+                        model=model, torque_model=torque_model, n_starts=n_starts)
     rows = map_rows(tasks, jobs=jobs, executor=executor, progress=progress)
     settings = {"methods": list(dict.fromkeys(t["method"] for t in tasks)), "n_runs": n_runs, "seed": seed,
                 "remnant_kind": remnant_kind, "remnant_scale": remnant_scale, "bicycle": bicycle,
-                "duration_s": duration, "n_boot": n_boot, "model": list(model), "jobs": jobs,
+                "duration_s": duration, "n_boot": n_boot, "model": list(model), "jobs": jobs, "n_starts": n_starts,
                 "speeds": {str(k): v["speed"] for k, v in truth.items()},
                 "ci95_kinds": sorted({r["ci95_kind"] for r in rows if r["ci95_kind"]})}
     return {"runs": rows, "settings": settings, "time_s": time.perf_counter() - t0}

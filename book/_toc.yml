@@ -12,6 +12,7 @@ parts:
       - file: notebooks/05_experiment_design
       - file: notebooks/06_perturbators
       - file: notebooks/07_speed_dependence
+      - file: notebooks/08_which_method
   - caption: Using the method
     chapters:
       - file: notebooks/identify_your_runs

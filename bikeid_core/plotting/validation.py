@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["estimates_figure", "bias_figure", "coverage_figure", "window_figure", "METHOD_STYLE"]
+__all__ = ["remnant_figure", "estimates_figure", "bias_figure", "coverage_figure", "window_figure", "METHOD_STYLE"]
 
 #: Colour and marker per method.
 METHOD_STYLE = {"two-stage": {"color": "tab:orange", "marker": "s"},
@@ -17,6 +17,53 @@ METHOD_STYLE = {"two-stage": {"color": "tab:orange", "marker": "s"},
 
 def _style(method, i):
     return METHOD_STYLE.get(method, {"color": f"C{i + 2}", "marker": "^"})
+
+
+def remnant_figure(f, psd_a, psd_b, coh_a, coh_b, labels=("run 105", "synthetic"), f_max: float = 6.0):
+    """Roll and steer remnant spectra and their coherence, two records side by side.
+
+    Parameters
+    ----------
+    f : array_like, shape (n_f,)
+        Frequency (Hz).
+    psd_a, psd_b : array_like, shape (n_f, 2)
+        Roll and steer remnant PSDs (rad^2/Hz) of the two records.
+    coh_a, coh_b : array_like, shape (n_f,)
+        Squared roll-steer coherence of the two records.
+    labels : (str, str), optional
+        Legend labels.
+    f_max : float, optional
+        Upper frequency shown (Hz).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> f = np.linspace(0, 10, 11); p = np.ones((11, 2))
+    >>> len(remnant_figure(f, p, p, np.ones(11), np.ones(11)).axes)
+    3
+    """
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(9.0, 3.4), layout="constrained")
+    axes = fig.subplots(1, 3)
+    f = np.asarray(f, dtype=float)
+    sel = (f > 0) & (f <= f_max)
+    for j, name in enumerate(("roll", "steer")):
+        axes[j].semilogy(f[sel], np.asarray(psd_a)[sel, j], color="k", label=labels[0])
+        axes[j].semilogy(f[sel], np.asarray(psd_b)[sel, j], color="tab:blue", ls="--", label=labels[1])
+        axes[j].set_title(f"{name} remnant", fontsize=10)
+        axes[j].set_xlabel("frequency (Hz)")
+    axes[0].set_ylabel("PSD (rad$^2$/Hz)")
+    axes[0].legend(fontsize=8)
+    axes[2].plot(f[sel], np.asarray(coh_a)[sel], color="k")
+    axes[2].plot(f[sel], np.asarray(coh_b)[sel], color="tab:blue", ls="--")
+    axes[2].set_ylim(0, 1)
+    axes[2].set_title("roll-steer coherence$^2$", fontsize=10)
+    axes[2].set_xlabel("frequency (Hz)")
+    return fig
 
 
 def estimates_figure(gains, truth: dict, estimates: dict, intervals: dict, title: str = ""):

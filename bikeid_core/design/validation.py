@@ -124,8 +124,9 @@ def identify_direct(run, *, model=STUDY_GAINS, seed: int = 0, n_starts: int = 2,
 
     A thin adapter of :mod:`bikeid_core.ident.direct`: pre-processing as the pipeline's,
     ``direct.problem_from_preprocessed`` on the run's own bicycle at the kept samples' mean
-    speed, the best of ``n_starts`` seeded starts (``direct.initial_gains``, seeds ``seed ..``)
-    by ``direct.fit_gains`` (ranked by ``sum_c log`` of each channel's mean squared residual, which
+    speed, the best of ``n_starts`` starts -- the two-stage estimate
+    (``pipeline.identify`` with one start, no bootstrap), then seeded random starts
+    (``direct.initial_gains``, seeds ``seed ..``) -- by ``direct.fit_gains`` (ranked by ``sum_c log`` of each channel's mean squared residual, which
     does not depend on the channel weights each fit estimates), and the method's recommended
     interval (``direct.intervals``).
 
@@ -138,7 +139,7 @@ def identify_direct(run, *, model=STUDY_GAINS, seed: int = 0, n_starts: int = 2,
     seed : int, optional
         First seed of the random starts.
     n_starts : int, optional
-        Number of seeded starts.
+        Number of starts, the two-stage estimate included.
     n_boot : int, optional
         Not used (the recommended interval needs no bootstrap); accepted for a common signature.
     keep_traces : bool, optional
@@ -168,13 +169,18 @@ def identify_direct(run, *, model=STUDY_GAINS, seed: int = 0, n_starts: int = 2,
     pre = preprocess(run)
     problem = direct.problem_from_preprocessed(pre, run.parameters, speed=pre.mean_speed)
     free = tuple(n for n in GAIN_NAMES if n in tuple(model))
-    idx = [GAIN_NAMES.index(n) for n in free]
-    fits = [direct.fit_gains(problem, direct.initial_gains(problem, s, free), free)
-            for s in range(seed, seed + n_starts)]
+    starts = []
+    try:   # the two-stage estimate is the first start (one seeded start of its own)
+        ts = pipeline.identify(run, model=free, seed=seed, n_boot=0, n_starts=1, keep_traces=False)
+        starts.append(np.array([ts.all_gains[n] for n in GAIN_NAMES]))
+    except ValueError:
+        pass
+    starts += [direct.initial_gains(problem, s, free) for s in range(seed, seed + n_starts - len(starts))]
+    fits = [direct.fit_gains(problem, g0, free) for g0 in starts]
     # each fit estimates its own channel weights, so their costs are not comparable: rank by the
-    # weight-free criterion sum_c log(mean squared residual of channel c); a free gain at exactly 0
-    # (e.g. an integral gain, whose state then vanishes) is a degenerate fit
-    ok = [f for f in fits if f.stable and np.all(f.gains[idx] != 0.0)]
+    # weight-free criterion sum_c log(mean squared residual of channel c); a fit whose J^T J is
+    # singular (e.g. an integral gain driven to 0, whose state then vanishes) is degenerate
+    ok = [f for f in fits if f.stable and np.linalg.cond(f.jacobian.T @ f.jacobian) < 1e12]
     if not ok:
         raise ValueError(f"run {run.run_id}: no stable, non-degenerate rider model found by the direct method")
     plain = problem.with_(noise_std=(1.0, 1.0))

@@ -181,7 +181,7 @@ def test_batch_folder_without_runs(tmp_path, capsys):
 
 def test_help_explains_every_option(capsys):
     parser = cli.build_parser()
-    for command in ("identify", "simulate", "batch"):
+    for command in ("identify", "simulate", "batch", "validate"):
         with pytest.raises(SystemExit) as exc:
             cli.main([command, "--help"])
         assert exc.value.code == 0
@@ -204,3 +204,60 @@ def test_usage_errors(capsys):
     assert exc.value.code == 2 and "k_phi_q=1" in capsys.readouterr().err
     assert cli.parse_gains("k_phi_p=1.5,k_delta_d=-2") == {"k_phi_p": 1.5, "k_delta_d": -2.0}
     assert cli.main([]) == 2
+
+
+# --------------------------------------------------------------------------- bikeid validate
+
+_VALIDATE = ["validate", "--speed", "3", "--gains", ",".join(f"{k}={v}" for k, v in BENCH.items()),
+             "--bicycle", "benchmark", "--duration", "20", "--no-progress"]
+
+
+def test_validate_writes_the_study(tmp_path, capsys):
+    out = tmp_path / "study"
+    args = _VALIDATE + ["--runs", "2", "--remnant", "0", "--method", "two-stage,direct", "--out", str(out)]
+    assert cli.main(args) == 0
+    text = capsys.readouterr().out
+    assert "method direct: 2 identified, 0 failed" in text and "wrote" in text
+    rec = json.loads((out / "validation.json").read_text())
+    assert set(rec["methods"]) == {"two-stage", "direct"}
+    for m, s in rec["methods"].items():
+        assert s["n_failed"] == 0 and s["failures"] == []
+        assert set(s["gains"]) == set(BENCH)
+        for g, e in s["gains"].items():
+            assert {"truth", "mean", "bias_pct", "spread_pct", "rmse_pct", "coverage", "coverage_ci95",
+                    "median_halfwidth_pct", "n_runs"} <= set(e)
+            assert e["truth"] == BENCH[g] and e["n_runs"] == 2
+    assert max(abs(e["bias_pct"]) for e in rec["methods"]["direct"]["gains"].values()) < 1e-3
+    st = rec["settings"]
+    assert (st["remnant_kind"], st["remnant_scale"], st["n_runs"], st["bicycle"]) == ("torque", 0.0, 2, "benchmark")
+    assert rec["package_version"] == __version__ and len(rec["runs"]) == 4
+    assert (out / "validation.png").read_bytes()[:4] == b"\x89PNG"
+    # never replaced without --force, and the refusal costs nothing
+    before = (out / "validation.json").read_bytes()
+    assert cli.main(args) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--force" in err
+    assert (out / "validation.json").read_bytes() == before
+    assert cli.main(args[:-2] + ["--method", "direct", "--runs", "1", "--out", str(out), "--force"]) == 0
+    assert set(json.loads((out / "validation.json").read_text())["methods"]) == {"direct"}
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--runs", "0"], "--runs must be >= 1"),
+    (["--jobs", "0"], "--jobs must be >= 1"),
+    (["--method", "fir"], "--method must be a comma-separated list"),
+    (["--remnant", "-1"], "remnant_scale"),
+    (["--speed", "0.1"], "speed must be in"),
+])
+def test_validate_bad_arguments_one_line(tmp_path, capsys, extra, message):
+    assert cli.main(_VALIDATE + extra + ["--out", str(tmp_path / "o")]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("bikeid validate: error:") and message in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_validate_refuses_an_unstable_rider(tmp_path, capsys):
+    args = ["validate", "--speed", "3", "--gains", "k_phi_p=1", "--bicycle", "benchmark", "--out", str(tmp_path)]
+    assert cli.main(args) == 1
+    assert "do not stabilise" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []

@@ -128,3 +128,104 @@ def test_bad_arguments(kwargs, match):
     args.update(kwargs)
     with pytest.raises(ValueError, match=match):
         synthetic.simulate_run(args.pop("speed"), args.pop("gains"), **args)
+
+
+# --------------------------------------------------------------------------- remnant kinds
+
+def test_output_kind_is_the_default_and_is_noise_on_the_angles():
+    """remnant_kind="output" (the default): the clean loop plus remnant(...) drawn from the second
+    spawned seed, exactly as before the torque kind existed; the torque is noise-free."""
+    _run_105()
+    a = synthetic.simulate_run(3.2, TRUE, remnant_scale=1.0, duration=30.0, seed=2)
+    b = synthetic.simulate_run(3.2, TRUE, remnant_scale=1.0, duration=30.0, seed=2, remnant_kind="output")
+    clean = synthetic.simulate_run(3.2, TRUE, remnant_scale=0.0, duration=30.0, seed=2)
+    for name in ("roll_angle", "steer_angle", "steer_torque", "pull_force"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    f, psd = synthetic.remnant_model()
+    _, seed_remnant = np.random.SeedSequence(2).spawn(2)
+    v = synthetic.remnant(f, psd, a.n_samples, 200.0, seed=np.random.default_rng(seed_remnant).integers(2**63))
+    np.testing.assert_array_equal(a.roll_angle, clean.roll_angle + v[:, 0])
+    np.testing.assert_array_equal(a.steer_angle, clean.steer_angle + v[:, 1])
+    np.testing.assert_array_equal(a.steer_torque, clean.steer_torque)
+    assert a.metadata["remnant_kind"] == "output" and "torque_remnant" not in a.metadata
+
+
+def test_correlated_noise_has_the_requested_cross_spectrum():
+    f = np.linspace(0.0, 100.0, 201)
+    S = np.zeros((f.size, 2, 2), complex)
+    S[:, 0, 0] = np.where(f < 2.0, 1e-2, 1e-5)
+    S[:, 1, 1] = 4e-3
+    S[:, 1, 0] = np.where(f < 2.0, 0.5 * np.sqrt(4e-5) * np.exp(0.7j), 0.0)
+    S[:, 0, 1] = S[:, 1, 0].conj()
+    x = synthetic.correlated_noise(f, S, 200 * 600, 200.0, seed=4)
+    f2, S2 = synthetic.cross_spectrum(x, 200.0, 2048)
+    low = (f2 > 0.3) & (f2 < 1.5)
+    assert np.median(S2[low, 0, 0].real) == pytest.approx(1e-2, rel=0.1)
+    assert np.median(S2[low, 1, 1].real) == pytest.approx(4e-3, rel=0.1)
+    assert np.median(np.abs(S2[low, 1, 0])) == pytest.approx(0.5 * np.sqrt(4e-5), rel=0.15)
+    assert np.median(np.angle(S2[low, 1, 0])) == pytest.approx(0.7, abs=0.1)
+
+
+def test_remnant_response_is_the_loop_from_the_torques():
+    """A sinusoidal steer torque through the simulated loop has the amplitude of remnant_response."""
+    from bikeid_core.models import loop, whipple
+
+    bike = whipple.WhippleModel.from_parameters(whipple.benchmark_parameters())
+    theta = np.array([TRUE.get(n, 0.0) for n in GAIN_NAMES])
+    n, fs, f0 = 12000, 200.0, 1.0
+    p = FitProblem(bike, 3.0, loop.H_FW_THESIS, np.zeros(n), np.zeros(n), fs)
+    t = np.arange(n) / fs
+    nT = np.column_stack([np.sin(2 * np.pi * f0 * t), np.zeros(n)])
+    y = synthetic._torque_response(p, theta, nT)
+    H = synthetic.remnant_response(p, theta, [f0])[0]
+    late = t > 40.0
+    for i in range(2):
+        assert y[late, i].std() * np.sqrt(2) == pytest.approx(abs(H[i, 0]), rel=2e-3)
+
+
+@pytest.fixture(scope="module")
+def torque_model():
+    _run_105()
+    return synthetic.torque_remnant_model()
+
+
+def test_torque_remnant_gives_run_105_remnant(torque_model):
+    """Run 105's loop driven by the torque remnant: the angle remnant's auto- and cross-spectra are
+    run 105's. Tolerance: over 0.2-4 Hz, the variance ratio of each channel within 10 % and the median
+    ratio of the PSDs and of |cross-spectrum| within 20 % (one 600 s realisation, Welch estimates with
+    ~117 segments: a few percent of estimation noise)."""
+    tm = torque_model
+    gains = {g: v for g, v in tm["gains"].items() if v != 0.0}
+    kw = dict(duration=600.0, seed=8)
+    noisy = synthetic.simulate_run(tm["speed"], gains, remnant_kind="torque", torque_model=tm, **kw)
+    clean = synthetic.simulate_run(tm["speed"], gains, remnant_scale=0.0, **kw)
+    v = np.column_stack([noisy.roll_angle - clean.roll_angle, noisy.steer_angle - clean.steer_angle])
+    f, S = synthetic.cross_spectrum(v, 200.0, tm["nperseg"])
+    band = (f >= 0.2) & (f <= 4.0)
+    for i in range(2):
+        assert S[band, i, i].real.sum() / tm["S_v"][band, i, i].real.sum() == pytest.approx(1.0, abs=0.10)
+        assert np.median(S[band, i, i].real / tm["S_v"][band, i, i].real) == pytest.approx(1.0, abs=0.20)
+    assert np.median(np.abs(S[band, 0, 1]) / np.abs(tm["S_v"][band, 0, 1])) == pytest.approx(1.0, abs=0.20)
+    assert min(tm["fraction_in_band"]) > 0.95
+    # inside the loop: the applied torque carries the remnant's response too
+    assert noisy.steer_torque.std() > 1.2 * clean.steer_torque.std()
+    md = noisy.metadata
+    assert md["remnant_kind"] == "torque" and md["torque_remnant"]["band_hz"] == list(synthetic.TORQUE_BAND_HZ)
+
+
+def test_torque_remnant_seeded_and_recorded_in_the_file(torque_model, tmp_path):
+    kw = dict(remnant_kind="torque", torque_model=torque_model, duration=30.0)
+    a = synthetic.simulate_run(3.2, TRUE, seed=3, **kw)
+    b = synthetic.simulate_run(3.2, TRUE, seed=3, **kw)
+    c = synthetic.simulate_run(3.2, TRUE, seed=4, **kw)
+    np.testing.assert_array_equal(a.roll_angle, b.roll_angle)
+    np.testing.assert_array_equal(a.steer_torque, b.steer_torque)
+    assert not np.array_equal(a.roll_angle, c.roll_angle)
+    half = synthetic.simulate_run(3.2, TRUE, seed=3, remnant_scale=0.5, **kw)
+    clean = synthetic.simulate_run(3.2, TRUE, seed=3, remnant_scale=0.0, duration=30.0)
+    np.testing.assert_allclose(half.steer_angle - clean.steer_angle, 0.5 * (a.steer_angle - clean.steer_angle),
+                               rtol=0, atol=1e-12)
+    path = synthetic.write_run(a, tmp_path / "torque.mat")
+    assert synthetic.read_metadata(path)["remnant_kind"] == "torque"
+    with pytest.raises(ValueError, match="remnant_kind"):
+        synthetic.simulate_run(3.2, TRUE, remnant_kind="input", duration=30.0)

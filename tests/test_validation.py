@@ -1,0 +1,111 @@
+"""The method study (design.validation): summaries, coverage intervals, the study on the executor path,
+and the cause of the two-stage bias (the FIR window)."""
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+
+from bikeid_core.data import loader, published
+from bikeid_core.design import validation
+
+TRUE = {"k_phi_p": 10.0, "k_phi_d": 25.0, "k_delta_i": 10.0, "k_delta_d": -6.0}
+
+
+def _row(g, lo, hi, seed=0, status="ok"):
+    return {"speed_group": 3.2, "method": "m", "seed": seed, "status": status, "true_gains": {"k": 10.0},
+            "gains": {"k": g} if status == "ok" else None, "ci95": {"k": [lo, hi]} if status == "ok" else None,
+            "ci95_kind": "j", "error": None if status == "ok" else "ValueError: x", "time_s": 1.0}
+
+
+def test_summarise_runs_numbers():
+    rows = [_row(9.0, 8.5, 9.5, 0), _row(10.0, 9.0, 11.0, 1), _row(11.0, 10.5, 11.5, 2), _row(10.2, 9.0, 12.0, 3),
+            _row(0, 0, 0, 4, status="failed")]
+    s = validation.summarise_runs(rows)
+    e = s["gains"]["k"]
+    est = np.array([9.0, 10.0, 11.0, 10.2])
+    assert e["bias_pct"] == pytest.approx(100 * (est.mean() - 10) / 10)
+    assert e["spread_pct"] == pytest.approx(100 * est.std(ddof=1) / 10)
+    assert e["rmse_pct"] == pytest.approx(100 * np.sqrt(np.mean((est - 10) ** 2)) / 10)
+    assert e["bias_se_pct"] == pytest.approx(e["spread_pct"] / 2)
+    assert e["coverage"] == 0.5 and e["n_runs"] == 4 and e["n_intervals"] == 4
+    assert e["coverage_ci95"] == pytest.approx(list(validation.coverage_interval(2, 4)))
+    assert e["median_halfwidth_pct"] == pytest.approx(100 * np.median([0.5, 1.0, 0.5, 1.5]) / 10)
+    assert s["n_failed"] == 1 and s["failures"] == [{"seed": 4, "error": "ValueError: x"}]
+
+
+def test_summarise_pools_coverage_over_speeds_and_gains():
+    rows = [_row(10.0, 9.0, 11.0, i) for i in range(3)] + [dict(_row(10.0, 10.5, 11.0, i), speed_group=7.4)
+                                                          for i in range(3)]
+    s = validation.summarise({"runs": rows}, gains=("k",))["methods"]["m"]
+    assert set(s["by_speed"]) == {"3.2", "7.4"}
+    assert s["pooled"]["all"]["coverage"] == 0.5 and s["pooled"]["all"]["n"] == 6
+    lo, hi = s["pooled"]["k"]["coverage_ci95"]
+    assert lo < 0.5 < hi
+
+
+def test_coverage_interval_clopper_pearson():
+    assert validation.coverage_interval(0, 10)[0] == 0.0
+    assert validation.coverage_interval(10, 10)[1] == 1.0
+    lo, hi = validation.coverage_interval(19, 20)
+    assert lo == pytest.approx(0.7513, abs=1e-4) and hi == pytest.approx(0.9987, abs=1e-4)
+    with pytest.raises(ValueError, match="k must be <= n"):
+        validation.coverage_interval(3, 2)
+
+
+def test_methods_and_their_keywords():
+    assert validation.available_methods() == ("two-stage", "direct")
+    assert validation.method_kwargs("two-stage", 5)["n_boot"] == 5
+    with pytest.raises(ValueError, match="method"):
+        validation.method_kwargs("three-stage")
+
+
+def test_study_run_records_a_failure_instead_of_raising():
+    row = validation.study_run({"speed_group": 3.0, "speed": 3.0, "gains": {"k_phi_p": 1e9}, "seed": 0,
+                                "method": "direct", "identify_kw": {"n_boot": 0}, "remnant_kind": "output",
+                                "remnant_scale": 0.0, "bicycle": "benchmark", "duration": 20.0})
+    assert row["status"] == "failed" and "stabilise" in row["error"]
+
+
+def test_noise_free_study_direct_exact_and_same_on_any_executor():
+    """Noise-free runs on the benchmark bicycle: the direct method returns the truth; the study gives the
+    same rows in this process and on a thread pool (the batch executor path)."""
+    truth = {3.0: {"speed": 3.0, "gains": TRUE}}
+    kw = dict(methods=("two-stage", "direct"), n_runs=1, remnant_scale=0.0, bicycle="benchmark", duration=30.0,
+              n_starts=1)
+    a = validation.validation_study(truth, **kw)
+    with ThreadPoolExecutor(2) as ex:
+        b = validation.validation_study(truth, executor=ex, **kw)
+    assert [r["gains"] for r in a["runs"]] == [r["gains"] for r in b["runs"]]
+    s = validation.summarise(a)["methods"]
+    assert s["direct"]["n_failed"] == 0 and s["two-stage"]["n_failed"] == 0
+    for g, e in s["direct"]["by_speed"]["3.0"]["gains"].items():
+        assert abs(e["bias_pct"]) < 1e-3, g
+    assert a["settings"]["ci95_kinds"] == ["jacobian", "spectral"]
+
+
+def test_protocol_study_refuses_an_unstable_rider_and_bad_methods():
+    with pytest.raises(ValueError, match="do not stabilise"):
+        validation.protocol_study(3.0, {"k_phi_p": 1.0}, bicycle="benchmark", n_runs=1)
+    with pytest.raises(ValueError, match="method"):
+        validation.protocol_study(3.0, TRUE, methods=("fir",), bicycle="benchmark", n_runs=1)
+    with pytest.raises(ValueError, match="gains"):
+        validation.protocol_study(3.0, {"k_phi_q": 1.0}, bicycle="benchmark", n_runs=1)
+
+
+@pytest.fixture(scope="module")
+def truth_22():
+    try:
+        loader.load_run(105)
+    except FileNotFoundError:
+        pytest.skip("run 105 not available (set BIKEID_DATA_DIR)")
+    return validation.truth_by_speed(published.read_schwab2013())[2.2]
+
+
+def test_the_fir_window_causes_the_two_stage_bias(truth_22):
+    """At 2.2 m/s a quarter of the true impulse response lies outside the FIR window; fitted to the
+    true response the parametric stage is exact, fitted to the window-cut response it is biased."""
+    e = validation.window_energy(truth_22["speed"], truth_22["gains"])
+    assert 0.15 < e["outside_steer"] < 0.4 and e["decay_1pct_s"] > e["window_s"]
+    r = validation.window_fit(truth_22["speed"], truth_22["gains"], seeds=(0,))
+    assert max(abs(b) for b in r["true"].values()) < 1e-4
+    assert r["cut"]["k_delta_i"] > 10.0

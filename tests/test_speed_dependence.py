@@ -81,19 +81,6 @@ def test_inverse_lqr_recovers_weights_of_an_lqr_rider():
             assert out["log10_q"][s] == pytest.approx(lq, abs=1e-2)
 
 
-def test_validation_summary_bias_and_coverage():
-    truth = {"k": 10.0}
-    runs = [{"speed_group": 3.2, "seed": i, "status": "ok", "true_gains": truth, "gains": {"k": x},
-             "ci95_jacobian": {"k": (x - 0.5, x + 0.5)}, "ci95_bootstrap": {"k": (x - 2, x + 2)}, "error": None}
-            for i, x in enumerate([9.0, 10.0, 11.0, 10.2])]
-    s = validation.summarise({"runs": runs}, gains=("k",))
-    e = s["by_speed"]["3.2"]["k"]
-    assert e["bias_pct"] == pytest.approx(100 * (10.05 - 10) / 10)
-    assert e["coverage_jacobian"] == 0.5 and e["coverage_bootstrap"] == 1.0
-    lo, hi = s["pooled"]["k"]["coverage_jacobian_ci95"]
-    assert lo < 0.5 < hi
-
-
 def test_truth_by_speed_is_group_mean():
     t = validation.truth_by_speed(published.read_schwab2013())
     assert t[2.2]["gains"]["k_phi_p"] == pytest.approx((5.17 + 28.97 + 24.25) / 3)
@@ -162,19 +149,3 @@ def test_noise_free_bias_is_the_fir_stage(stand_in):
     via_fir = output_error.fit_gains(FitProblem(stand_in["bike"], pre.mean_speed, loop.H_FW_THESIS, idf.w,
                                                 idf.steer_fir, idf.fs), truth, validation.STUDY_GAINS)
     assert np.max(np.abs(via_fir.gains[idx] / truth[idx] - 1)) > 0.02
-    study = validation.validation_study({3.2: t}, n_seeds=1, n_boot=0, remnant_scale=0.0)
-    s = validation.summarise(study)
-    assert s["n_failed"] == 0
-    assert all(abs(e["bias_pct"]) < 15.0 for e in s["by_speed"]["3.2"].values())
-
-
-def test_validation_study_with_remnant_recovers_and_jacobian_is_narrower(stand_in):
-    table = published.read_schwab2013()
-    truth = {3.2: validation.truth_by_speed(table)[3.2]}
-    study = validation.validation_study(truth, n_seeds=1, n_boot=8)
-    s = validation.summarise(study)
-    assert s["n_failed"] == 0
-    run = study["runs"][0]
-    for g in validation.STUDY_GAINS:
-        (jl, jh), (bl, bh) = run["ci95_jacobian"][g], run["ci95_bootstrap"][g]
-        assert jh - jl < bh - bl          # white-noise intervals are too narrow for the coloured remnant

@@ -12,7 +12,6 @@ import numpy as np
 import pandas as pd
 
 from bikeid_core.data import published
-from bikeid_core.design import validation
 from bikeid_core.ident import output_error, reduction, trends
 from bikeid_core.ident.problem import FitProblem
 from bikeid_core.mechanics import literature as lit
@@ -36,8 +35,6 @@ __all__ = [
     "lqr_fits",
     "lqr_table",
     "appendix_a_lqr",
-    "validation_table",
-    "validation_results",
     "chapter_results",
     "thesis_points",
     "run105_point",
@@ -46,13 +43,9 @@ __all__ = [
     "closed_loop_arrays",
     "lqr_summary",
     "lqr_arrays",
-    "pooled_coverage",
     "closed_loop_figure",
     "lqr_weights_figure",
-    "validation_findings",
     "lqr_weight_trend",
-    "noise_free_bias_table",
-    "max_noise_free_bias",
 ]
 
 #: Said on every table and figure that uses a bicycle.
@@ -332,19 +325,6 @@ def appendix_a_lqr(speeds) -> pd.DataFrame:
     return pd.DataFrame(rows).T.rename_axis("v (m/s)")
 
 
-@needs_data
-def validation_table(summary: dict) -> pd.DataFrame:
-    """Bias, spread and coverage per speed and gain (:func:`bikeid_core.design.validation.summarise`)."""
-    rows = []
-    for v, gains in summary["by_speed"].items():
-        for g, e in gains.items():
-            rows.append({"v (m/s)": v, "gain": g, "truth": e["truth"], "bias (%)": e.get("bias_pct"),
-                         "spread (%)": e.get("spread_pct"), "coverage Jacobian": e["coverage_jacobian"],
-                         "coverage bootstrap": e["coverage_bootstrap"], "runs": e["n_runs"],
-                         "failed": e["n_failed"]})
-    return pd.DataFrame(rows).set_index(["v (m/s)", "gain"]).round(2)
-
-
 def chapter_results(table, tr: dict, cl, dm_check, lqr, appendix_a, summary, study_settings: dict,
                     run105, settings: dict) -> dict:
     """The record ``results/speed_dependence.json``.
@@ -364,9 +344,10 @@ def chapter_results(table, tr: dict, cl, dm_check, lqr, appendix_a, summary, stu
     appendix_a : pandas.DataFrame
         :func:`appendix_a_lqr`.
     summary : dict or Unavailable
-        Validation summary.
-    study_settings : dict or Unavailable
-        Validation study settings and time.
+        Validation summary (the method study moved to chapter 8, ``results/which_method.json``:
+        the chapter passes a pointer).
+    study_settings : dict or Unavailable or None
+        Validation study settings (None: see chapter 8).
     run105 : dict or Unavailable
         :func:`run105_gains`.
     settings : dict
@@ -402,37 +383,6 @@ def chapter_results(table, tr: dict, cl, dm_check, lqr, appendix_a, summary, stu
         "settings": settings,
         "errata": errata.for_chapter("speed_dependence"),
     }
-
-
-@needs_data
-def validation_results(run, truth: dict, *, n_seeds: int = 3, n_boot: int = 10, remnant_scale: float = 1.0) -> dict:
-    """Run the synthetic validation study (needs run 105 for the remnant and the protocol).
-
-    Parameters
-    ----------
-    run : data.Run
-        Run 105 (only its presence is needed; an ``Unavailable`` is passed through).
-    truth : dict
-        :func:`bikeid_core.design.validation.truth_by_speed`.
-    n_seeds, n_boot : int, optional
-        Synthetic runs per speed; bootstrap replicates per identification.
-    remnant_scale : float, optional
-        Remnant relative to run 105's.
-
-    Returns
-    -------
-    dict
-        ``study`` (:func:`bikeid_core.design.validation.validation_study`), ``summary``
-        (:func:`bikeid_core.design.validation.summarise`, plus ``noise_free_bias_pct``: the bias
-        of one noise-free run per speed, speed -> gain -> %) and ``settings`` (with ``time_s``).
-    """
-    study = validation.validation_study(truth, n_seeds=n_seeds, n_boot=n_boot, remnant_scale=remnant_scale)
-    clean = validation.validation_study(truth, n_seeds=1, n_boot=0, remnant_scale=0.0)
-    summary = validation.summarise(study)
-    summary["noise_free_bias_pct"] = {v: {g: e.get("bias_pct") for g, e in gains.items()}
-                                      for v, gains in validation.summarise(clean)["by_speed"].items()}
-    return {"study": study, "summary": summary,
-            "settings": dict(study["settings"], time_s=study["time_s"] + clean["time_s"])}
 
 
 def thesis_points() -> dict:
@@ -500,18 +450,6 @@ def lqr_arrays(fits: list) -> tuple:
 
 
 @needs_data
-def pooled_coverage(summary: dict) -> dict:
-    """Pooled coverage over gains and speeds as text, e.g. ``"52 of 60 (87 %)"``."""
-    out = {}
-    for kind in ("jacobian", "bootstrap"):
-        n = sum(p[f"n_{kind}"] for p in summary["pooled"].values())
-        k = sum(round(p[f"coverage_{kind}"] * p[f"n_{kind}"]) for p in summary["pooled"].values()
-                if p[f"coverage_{kind}"] is not None)
-        out[kind] = f"{k} of {n} ({100.0 * k / n:.0f} %)" if n else "no intervals"
-    return out
-
-
-@needs_data
 def closed_loop_figure(cl: list, si: dict, v_open):
     """Figure of the closed-loop real parts and delay margins against speed (open loop in grey).
 
@@ -526,44 +464,6 @@ def closed_loop_figure(cl: list, si: dict, v_open):
 def lqr_weights_figure(fits: list):
     """Figure of the fitted LQR weights against speed (open markers: not determined)."""
     return splot.plot_lqr_weights(*lqr_arrays(fits))
-
-
-@needs_data
-def noise_free_bias_table(summary: dict) -> pd.DataFrame:
-    """Bias (%) of the noise-free synthetic run at each speed (rows: speed, columns: gain)."""
-    return pd.DataFrame(summary["noise_free_bias_pct"]).T.rename_axis("v (m/s)").round(1)
-
-
-@needs_data
-def max_noise_free_bias(summary: dict, speed: str | None = None) -> float:
-    """Largest absolute bias (%) of the noise-free runs (at one speed, e.g. ``"7.4"``, or all)."""
-    items = summary["noise_free_bias_pct"]
-    if speed is not None:
-        items = {speed: items[speed]}
-    return float(max(abs(b) for gains in items.values() for b in gains.values() if b is not None))
-
-
-@needs_data
-def validation_findings(summary: dict) -> str:
-    """Where the synthetic study does not recover the truth within its own uncertainty, as text.
-
-    Lists the (speed, gain) cells whose mean is more than two standard errors from the truth,
-    the cells whose bootstrap intervals miss the truth in some run, and the failed runs.
-    """
-    biased, missed = [], []
-    for v, gains in summary["by_speed"].items():
-        for g, e in gains.items():
-            if e.get("bias_within_se") is False:
-                biased.append(f"{g} at {v} m/s ({e['bias_pct']:+.1f} %)")
-            if e.get("coverage_bootstrap") is not None and e["coverage_bootstrap"] < 1.0:
-                missed.append(f"{g} at {v} m/s")
-    parts = [("mean beyond two standard errors of the truth: " + ", ".join(biased)) if biased
-             else "no mean is beyond two standard errors of the truth",
-             ("bootstrap intervals missing the truth in some run: " + ", ".join(missed)) if missed
-             else "every bootstrap interval contains the truth"]
-    if summary["n_failed"]:
-        parts.append(f"{summary['n_failed']} run(s) failed to identify (errors in the results file)")
-    return "; ".join(parts)
 
 
 @needs_data

@@ -1,11 +1,12 @@
 """Tests of bikeid_core.ident.fir: fast vs dense least squares, smoothing, window, simulation,
-VAF, known-truth recovery through the closed loop, scaling check, bad input."""
+known-truth recovery through the closed loop, bad input."""
 
 import numpy as np
 import pytest
 from scipy import signal
 
 from bikeid_core.ident import fir
+from bikeid_core.ident import metrics
 from bikeid_core.thesis import printed
 
 # Thesis section 3-1-2 matrices (printed) and the reduced Table 4-1 gains at 3.2 m/s (run 105).
@@ -112,29 +113,6 @@ def test_simulate_uses_causal_part_only():
                                [0, 0, 1.0, 2.0, 0, 0], atol=1e-12)
 
 
-def test_vaf_and_remnant():
-    y = np.array([[1.0, 2.0], [-1.0, 0.0], [2.0, -2.0]])
-    assert fir.vaf(y, y).tolist() == [100.0, 100.0]
-    assert fir.vaf(y, np.zeros_like(y)).tolist() == [0.0, 0.0]
-    assert fir.vaf(y[:, 0], y[:, 0] + 1.0) == pytest.approx(100 * (1 - 3 / 6))
-    assert fir.vaf(y[:, 0], y[:, 0] + 1.0, remove_mean=True) == pytest.approx(100.0)
-    with pytest.raises(ValueError, match="shape"):
-        fir.vaf(y, y[:, 0])
-    with pytest.raises(ValueError, match="all-zero"):
-        fir.vaf(np.zeros(3), np.ones(3))
-    m = fir.FIRModel(lags=np.arange(0, 2), fs=1.0, g_raw=np.array([2.0, 0.0]))
-    np.testing.assert_allclose(fir.remnant(m, np.array([1.0, 1.0]), np.array([3.0, 2.0])),
-                               [1.0, 0.0])
-
-
-def test_remnant_spectrum_integrates_to_variance():
-    rng = np.random.default_rng(4)
-    v = rng.standard_normal((8192, 2)) * [1.0, 3.0]
-    f, p = fir.remnant_spectrum(v, 200.0, nperseg=1024)
-    var = np.sum(p, axis=0) * (f[1] - f[0])
-    np.testing.assert_allclose(var, [1.0, 9.0], rtol=0.1)
-
-
 @pytest.mark.parametrize("bad, match", [
     (dict(w=np.ones(100), y=np.ones(99)), "y must have shape"),
     (dict(w=np.r_[np.ones(99), np.nan], y=np.ones(100)), "w must be finite; it has 1 NaN/inf"),
@@ -183,36 +161,7 @@ def test_known_truth_closed_loop_recovery(pulses):
         for i in (0, 1):
             err = np.linalg.norm(g[sl, i] - h[sl, i]) / np.linalg.norm(h[sl, i])
             assert err < tol, (noise, i, err)
-        assert np.all(fir.vaf(y + noise * v, fir.simulate_fir(m, w)) > vaf_min)
-
-
-def test_linear_scaling_detects_offset():
-    fs = 100.0
-    rng = np.random.default_rng(5)
-    w = np.zeros(8000)
-    amps = rng.uniform(50, 200, size=7)
-    for k, amp in enumerate(amps):
-        w[500 + 1000 * k: 510 + 1000 * k] = -amp
-    h = np.sin(np.arange(150) / 15.0) * np.exp(-np.arange(150) / 60.0)
-    y = np.convolve(w, h / fs)[:8000]
-    r = fir.linear_scaling(w, y, fs)
-    assert len(r["impulse"]) == 7 and abs(r["intercept"]) < 1e-9 and r["r2"] > 0.999999
-    np.testing.assert_allclose(r["impulse"], -amps * 0.1 * (1 - 0.1 / 1.0), rtol=1e-12)
-    # a saturating output does not scale linearly: positive intercept for negative J
-    r2 = fir.linear_scaling(w, np.tanh(5 * y) / 5, fs)
-    assert r2["intercept"] < -1e-3 or r2["intercept"] > 1e-3
-    with pytest.raises(ValueError, match="at least 3 pulses"):
-        fir.linear_scaling(w[:1600], y[:1600], fs)
-
-
-def test_detect_pulses():
-    w = np.zeros(3000)
-    w[100:110] = -80.0
-    w[98:100] = -20.0
-    w[1000:1010] = 60.0
-    w[1050:1060] = 70.0  # closer than min_gap: same pulse
-    np.testing.assert_array_equal(fir.detect_pulses(w, 100.0), [[98, 110], [1000, 1060]])
-    assert fir.detect_pulses(np.zeros(10), 100.0).shape == (0, 2)
+        assert np.all(metrics.vaf(y + noise * v, fir.simulate_fir(m, w)) > vaf_min)
 
 
 def test_identify_run_entry_point(synthetic_fir_run):
@@ -223,22 +172,10 @@ def test_identify_run_entry_point(synthetic_fir_run):
     np.testing.assert_allclose(res.remnant_steer, pre.steer - res.steer_fir)
     np.testing.assert_allclose(np.column_stack([res.roll_fir, res.steer_fir]),
                                fir.simulate_fir(res.model, pre.w))
-    assert res.vaf_steer == pytest.approx(fir.vaf(pre.steer, res.steer_fir))
+    assert res.vaf_steer == pytest.approx(metrics.vaf(pre.steer, res.steer_fir))
     assert res.vaf_steer > 95.0 and res.vaf_roll > 80.0
     f, psd = res.remnant_spectrum(nperseg=1024)
     assert psd.shape == (f.size, 2) and f[-1] == pytest.approx(fs / 2)
-
-
-def test_pulse_statistics():
-    w = np.zeros(2000)
-    w[100:120] = -80.0
-    w[900:930] = -120.0
-    s = fir.pulse_statistics(w, 100.0)
-    np.testing.assert_allclose(s["width"], [0.2, 0.3])
-    np.testing.assert_allclose(s["peak"], [80.0, 120.0])
-    np.testing.assert_allclose(s["spacing"], [8.0])
-    np.testing.assert_allclose(fir.pulse_statistics(w, 100.0, t=np.arange(2000) / 100.0 + 1.0)["onset"],
-                               [2.0, 10.0])
 
 
 def test_identify_run_refuses_a_nan_force():
@@ -254,8 +191,6 @@ def test_identify_run_refuses_a_nan_force():
 
 @pytest.mark.parametrize("call", [
     lambda: fir.smooth_and_window(np.ones(11), np.arange(11), 0.0),
-    lambda: fir.remnant_spectrum(np.ones(64), -1.0),
-    lambda: fir.detect_pulses(np.ones(64), 0.0),
     lambda: fir.hf_fraction(np.ones(8), 0.0),
     lambda: fir.lobes(np.ones(8), np.arange(8), 0.0),
 ])
@@ -267,10 +202,6 @@ def test_non_positive_fs_refused(call):
 def test_nan_coefficients_and_signals_refused():
     with pytest.raises(ValueError, match="g_raw must be finite"):
         fir.smooth_and_window(np.r_[np.ones(10), np.nan], np.arange(11), 200.0)
-    with pytest.raises(ValueError, match="v must be finite"):
-        fir.remnant_spectrum(np.r_[np.ones(63), np.inf], 200.0)
-    with pytest.raises(ValueError, match="y must have shape"):
-        fir.linear_scaling(np.ones(64), np.ones(63), 200.0)
 
 
 def test_nan_force_from_preprocessing_is_refused_by_the_estimator(pulses):

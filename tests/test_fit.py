@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from bikeid_core.ident import fir
+from bikeid_core.ident import metrics
 from bikeid_core.ident import known_truth as kt
 from bikeid_core.ident import output_error as oe
 from bikeid_core.ident import problem as pr
@@ -55,7 +55,7 @@ def _coloured_noise(n, scale, seed):
 def test_poles_match_loop_module(bike):
     p = pr.FitProblem(bike, 3.0, loop.H_FW_THESIS, np.zeros(4), np.zeros(4), FS)
     gains = np.array([printed.TABLE_4_1[105]["tau0"][0][0][n] for n in rider.GAIN_NAMES])   # full model
-    ours = np.sort_complex(oe.closed_loop_poles(p, gains))
+    ours = np.sort_complex(oe.loop_poles(p, gains))
     theirs = np.sort_complex(loop.closed_loop_poles(bike, 3.0, rider.RiderModel(rider.RiderGains.from_array(gains)),
                                                     loop.H_FW_THESIS))
     assert ours.size == theirs.size == 7       # one integrator state for both integral gains
@@ -64,7 +64,7 @@ def test_poles_match_loop_module(bike):
 
 def test_zoh_simulation_matches_loop_module(base):
     p = base.with_(hold="zoh")
-    y = oe.simulate(p, TRUE)[0]
+    y = oe.loop_response(p, TRUE)[0]
     G = loop.closed_loop(p.bike, p.v, rider.RiderModel(rider.RiderGains.from_array(TRUE)), p.H_fw)
     y_loop = loop.simulate(G, p.w, FS)
     assert np.allclose(y[:, :2], y_loop[:, :2], atol=1e-10 * np.abs(y_loop[:, :2]).max())
@@ -107,7 +107,7 @@ def test_gain_contributions_add_up(base):
     parts = sum(v for k, v in c.items() if k != "total")
     assert set(c) == {"k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d", "total"}
     assert np.allclose(parts, c["total"], atol=1e-9 * np.abs(c["total"]).max())
-    T_loop = oe.simulate(base, TRUE)[0][:, 2]
+    T_loop = oe.loop_response(base, TRUE)[0][:, 2]
     assert np.allclose(c["total"], T_loop, atol=1e-9 * np.abs(T_loop).max())
 
 
@@ -116,7 +116,7 @@ def test_gain_contributions_add_up(base):
 def test_unstable_candidate_is_penalised_not_crashing(base):
     p = base.with_(target=oe.simulate_steer(base, TRUE))
     bad = np.zeros(8)          # benchmark bicycle at 3 m/s: weave unstable without rider
-    y, stable, sigma = oe.simulate(p, bad)
+    y, stable, sigma = oe.loop_response(p, bad)
     assert not stable and sigma > 0 and np.all(np.isnan(y))     # no bounded response: NaN, never zeros
     e = oe.residual(p, bad)
     assert np.all(np.isfinite(e))
@@ -133,10 +133,10 @@ def test_fit_near_stability_boundary_stays_stable(base):
     lo, hi = 0.0, 1.0                 # bisect along TRUE -> unstable for a growth rate ~ -0.05 1/s
     for _ in range(40):
         mid = 0.5 * (lo + hi)
-        sig = oe.closed_loop_poles(p, TRUE + mid * (unstable - TRUE)).real.max()
+        sig = oe.loop_poles(p, TRUE + mid * (unstable - TRUE)).real.max()
         lo, hi = (mid, hi) if sig < -0.05 else (lo, mid)
     start = TRUE + lo * (unstable - TRUE)
-    sig = oe.closed_loop_poles(p, start).real.max()
+    sig = oe.loop_poles(p, start).real.max()
     assert -0.1 < sig < 0            # stable, but only just
     r = oe.fit_gains(p, start, FREE4)
     assert r.stable and np.all(np.isfinite(r.gains))
@@ -171,7 +171,7 @@ def test_initial_gains_deterministic_and_stable(base):
     a = oe.initial_gains(base, seed=3, free=FREE4, n_candidates=1500, n_evaluate=5)
     b = oe.initial_gains(base, seed=3, free=FREE4, n_candidates=1500, n_evaluate=5)
     assert np.array_equal(a, b)
-    assert oe.closed_loop_poles(base, a).real.max() < 0
+    assert oe.loop_poles(base, a).real.max() < 0
     assert a[0] > 0 and a[2] > 0                 # steer-into-the-fall signs
     assert np.all(a[[1, 3, 4, 7]] == 0)
 
@@ -196,8 +196,8 @@ def test_delay_margin_brackets_instability(base):
     assert 0 < dm < 1
     d_ok = int(np.floor(0.8 * dm * FS))
     d_bad = int(np.ceil(1.3 * dm * FS))
-    assert oe.closed_loop_poles(base.with_(delay="exact", tau_d=d_ok / FS), TRUE).real.max() < 0
-    assert oe.closed_loop_poles(base.with_(delay="exact", tau_d=d_bad / FS), TRUE).real.max() > 0
+    assert oe.loop_poles(base.with_(delay="exact", tau_d=d_ok / FS), TRUE).real.max() < 0
+    assert oe.loop_poles(base.with_(delay="exact", tau_d=d_bad / FS), TRUE).real.max() > 0
 
 
 # --- input validation ------------------------------------------------------------
@@ -216,7 +216,7 @@ def test_bad_inputs_raise(bike, pulses):
     with pytest.raises(ValueError, match="free"):
         oe.fit_gains(p, TRUE, ("k_phi_q",))
     with pytest.raises(ValueError, match="8 numbers"):
-        oe.simulate(p, [1.0, 2.0])
+        oe.loop_response(p, [1.0, 2.0])
 
 
 # --- uncertainty -----------------------------------------------------------------
@@ -260,8 +260,8 @@ def test_normalised_covariance_rejects_zero_gain():
 
 def test_pulse_train_is_the_known_truth_force(pulses):
     # the force the chapter and the appendix use is the fixture's explicit construction
-    np.testing.assert_array_equal(kt.pulse_train(), pulses)
-    assert kt.pulse_train(600, starts=(10,)).nonzero()[0].tolist() == list(range(11, 39))
+    np.testing.assert_array_equal(kt.hann_pulses(), pulses)
+    assert kt.hann_pulses(600, starts=(10,)).nonzero()[0].tolist() == list(range(11, 39))
 
 
 def test_synthetic_problem_noise_models(base):
@@ -336,7 +336,7 @@ def test_thesis_row_stable(base):
 
 
 def test_eigenvalue_table_orders_and_checks(base):
-    lam, t = rpf.eigenvalue_table(base, TRUE, oe.closed_loop_poles(base, TRUE)[::-1])
+    lam, t = rpf.eigenvalue_table(base, TRUE, oe.loop_poles(base, TRUE)[::-1])
     assert np.all(t["|difference|"] == 0.0)
     assert np.all(np.diff(lam.real) >= 0)
     with pytest.raises(ValueError, match="eigenvalues"):
@@ -379,10 +379,9 @@ def test_reduction_vaf_curves_and_table():
     assert t["VAF greedy (%)"].iloc[0] == 97.0 and np.isnan(t["VAF greedy (%)"].iloc[1])
 
 
-def test_vaf_is_fir_vaf():
-    from bikeid_core.ident import fir
-    assert fir.vaf is fir.vaf
-    assert fir.vaf([1.0, -1.0, 2.0], [1.0, -1.0, 1.0]) == pytest.approx(100 * (1 - 1 / 6))
+def test_the_fit_uses_the_one_vaf():
+    assert oe.vaf is metrics.vaf
+    assert metrics.vaf([1.0, -1.0, 2.0], [1.0, -1.0, 1.0]) == pytest.approx(100 * (1 - 1 / 6))
 
 
 def test_covariance_forms_agree_for_correct_model():
@@ -427,7 +426,7 @@ def test_standard_error_table_and_summary():
 def test_strongly_unstable_loop_is_reported_not_zeros(base):
     """Gains that destabilise the loop: flagged with the growth rate, outputs NaN, never zeros."""
     for gains in (-50.0 * np.abs(TRUE), np.full(8, 1e9)):
-        y, stable, sigma = oe.simulate(base, gains)
+        y, stable, sigma = oe.loop_response(base, gains)
         assert not stable and sigma > 0
         assert np.all(np.isnan(y))
         with pytest.raises(oe.UnstableLoopError, match="unstable") as info:
@@ -455,7 +454,7 @@ def test_nan_force_is_an_error(base):
     w = base.w.copy()
     w[10] = np.nan
     with pytest.raises(ValueError, match="w must be finite"):
-        oe.simulate(base, TRUE, w)
+        oe.loop_response(base, TRUE, w)
 
 
 def test_all_zero_target_cannot_be_fitted(base):

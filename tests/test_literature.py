@@ -18,7 +18,7 @@ def _published(b, c):
 @pytest.mark.parametrize("rider", ["1969", "1972"])
 def test_table_a3_lunteren_stassen_to_printed_digits(rider):
     """H_phi1 column of Table A-3, all printed digits (4 decimals), with c12 = 25 v, k12 = 57.5 v^2."""
-    p = lit.closed_loop_poles(lit.lunteren_stassen_speed_coefficients(), lit.TABLE_A1[rider])
+    p = lit.roll_loop_poles(lit.lunteren_stassen_speed_coefficients(), lit.TABLE_A1[rider])
     printed = thesis.TABLE_A3[f"lunteren_stassen|{rider}"]
     assert p.shape == printed.shape
     np.testing.assert_allclose(p.real, printed.real, atol=0.6e-4, rtol=0)
@@ -29,7 +29,7 @@ def test_table_a3_lunteren_stassen_to_printed_digits(rider):
 def test_table_a3_from_printed_table_a2_within_rounding(b, c):
     """Printed Table A-2 coefficients give Table A-3 within the effect of their own rounding."""
     bike, rider = lit.TABLE_A2[b], lit.TABLE_A1[c]
-    p = lit.closed_loop_poles(bike, rider)
+    p = lit.roll_loop_poles(bike, rider)
     printed = thesis.TABLE_A3[f"{b}|{c}"]
     bound = report.pole_rounding_bound(bike, rider, report.HALF_ULP_A2[b])
     assert np.all(np.abs(p.real - printed.real) <= bound.real + 0.5e-4)
@@ -47,8 +47,8 @@ def test_stratos_table_a2_is_roll_row_of_matrices():
 
 @pytest.mark.parametrize("b,c", KEYS)
 def test_corrected_stable_published_unstable(b, c):
-    assert lit.closed_loop_poles(lit.TABLE_A2[b], lit.TABLE_A1[c]).real.max() < 0
-    assert lit.closed_loop_poles(*_published(b, c)).real.max() > 0
+    assert lit.roll_loop_poles(lit.TABLE_A2[b], lit.TABLE_A1[c]).real.max() < 0
+    assert lit.roll_loop_poles(*_published(b, c)).real.max() > 0
 
 
 @pytest.mark.parametrize("b,c", KEYS)
@@ -64,14 +64,14 @@ def test_delays_destabilise_exact_and_pade(b, c):
     roots = lit.find_rhp_roots(bike, rider, 200.0)
     assert len(roots) >= 1
     assert np.all(np.abs(lit.characteristic_function(bike, rider, roots)) < 1e-6 * (1 + np.abs(roots) ** 3))
-    assert lit.closed_loop_poles_pade(bike, rider, 2).real.max() > 0
+    assert lit.roll_loop_poles_pade(bike, rider, 2).real.max() > 0
 
 
 def test_pade_converges_to_no_delay_for_tiny_delay():
     bike, rider = lit.TABLE_A2["stratos"], lit.TABLE_A1["1972"]
     tiny = replace(rider, tau_delta=1e-7, tau_theta=0.0)
-    p = lit.closed_loop_poles_pade(bike, tiny, 2)
-    p0 = lit.closed_loop_poles(bike, rider)
+    p = lit.roll_loop_poles_pade(bike, tiny, 2)
+    p0 = lit.roll_loop_poles(bike, rider)
     for z in p0:
         assert np.min(np.abs(p - z)) < 1e-3
 
@@ -147,7 +147,7 @@ def test_bad_input():
     with pytest.raises(ValueError, match="tau_delta"):
         lit.LSController("x", 1.0, 0.0, -0.1, 1.0, 0.0, 0.0)
     with pytest.raises(ValueError, match="order"):
-        lit.closed_loop_poles_pade(lit.TABLE_A2["stratos"], lit.TABLE_A1["1972"], 0)
+        lit.roll_loop_poles_pade(lit.TABLE_A2["stratos"], lit.TABLE_A1["1972"], 0)
     with pytest.raises(ValueError, match="phi_max"):
         lit.lqr_gains(4.0, phi_max=0.0)
     with pytest.raises(ValueError, match="shape"):
@@ -157,7 +157,7 @@ def test_bad_input():
     with pytest.raises(TypeError, match="v must be a real number"):
         lit.stratos_state_space("4")
     with pytest.raises(ValueError, match="signs"):
-        lit.closed_loop_poles(lit.TABLE_A2["stratos"], lit.TABLE_A1["1972"], signs="+")
+        lit.roll_loop_poles(lit.TABLE_A2["stratos"], lit.TABLE_A1["1972"], signs="+")
     with pytest.raises(ValueError, match="gain"):
         lit.lqr_gains(4.0, gain="R B P")
 
@@ -181,7 +181,7 @@ def test_eq_a2_signs_polynomial(b, c):
     expected = (np.polyval(bike.D, s) - np.polyval(bike.N12, s) * np.polyval(rider.H_delta, s)
                 - np.polyval(bike.N13, s) * np.polyval(rider.H_theta, s))
     assert np.polyval(q, s) == pytest.approx(expected, rel=1e-12)
-    assert lit.closed_loop_poles(bike, rider, signs="eq A-2").real.max() > 0
+    assert lit.roll_loop_poles(bike, rider, signs="eq A-2").real.max() > 0
 
 
 def test_lqr_gain_printed_formula_is_16_times_smaller():

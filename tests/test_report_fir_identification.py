@@ -4,6 +4,8 @@ import numpy as np
 import pytest
 
 from bikeid_core.ident import fir
+from bikeid_core.ident import metrics
+from bikeid_core.ident.pulses import linear_scaling
 from bikeid_core.report import fir_identification as rep
 from bikeid_core.report.missing import Unavailable
 
@@ -33,7 +35,7 @@ def test_known_truth_table_on_simulated_pulse_run():
     assert (t.loc["noise-free", "rel. error raw (%)"] > 100.0).all()  # ill-conditioned deconvolution
     assert (t.loc["noise-free", "VAF (%)"] > 99.0).all()
     np.testing.assert_allclose(t.loc[("noisy", "steer"), "VAF (%)"],
-                               fir.vaf(sim.y_noisy, fir.simulate_fir(models["noisy"], sim.w))[1])
+                               metrics.vaf(sim.y_noisy, fir.simulate_fir(models["noisy"], sim.w))[1])
 
 
 def test_known_truth_table_exact_recovery_without_smoothing_error():
@@ -67,7 +69,7 @@ def test_vaf_variants_and_run_summary(synthetic_fir_run):
     assert vt.shape == (6, 2)
     assert vt.loc["as the companion code (10 Hz)", "VAF steer (%)"] == pytest.approx(res.vaf_steer)
     assert (vt["VAF steer (%)"] > 90).all()
-    sc = fir.linear_scaling(pre.w, pre.steer, pre.fs)
+    sc = linear_scaling(pre.w, pre.steer, pre.fs)
     s = rep.run_summary(res, pre, sc, vt)
     assert s["vaf_cov_steer"] == vt.loc["companion code's VAF definition (cov)", "VAF steer (%)"]
     assert s["n_samples"] == pre.n_samples and s["lags"] == [-256, 768]

@@ -6,6 +6,7 @@ from bikeid_core import config
 from bikeid_core.data.loader import load_run
 from bikeid_core.data.preprocess import preprocess
 from bikeid_core.ident import fir
+from bikeid_core.ident import metrics
 
 
 def test_known_truth_recovery(chapter_results):
@@ -66,6 +67,6 @@ def test_run105_vaf_recomputed_from_stored_coefficients(chapter_results):
     g = np.column_stack([r["g_roll"], r["g_steer"]])
     model = fir.FIRModel(lags=np.arange(0, 769), fs=200.0, g_raw=g)
     y_hat = fir.simulate_fir(model, pre.w, smoothed=False)
-    v = fir.vaf(pre.y, y_hat)
+    v = metrics.vaf(pre.y, y_hat)
     assert v[0] == pytest.approx(r["vaf_roll"], abs=1e-8)
     assert v[1] == pytest.approx(r["vaf_steer"], abs=1e-8)

@@ -9,6 +9,8 @@ from bikeid_core.data import loader
 from bikeid_core.data.preprocess import preprocess
 from bikeid_core.ident import synthetic
 from bikeid_core.ident import fir
+from bikeid_core.ident import metrics
+from bikeid_core.ident.pulses import pulse_statistics
 from bikeid_core.ident.output_error import simulate_steer
 from bikeid_core.ident.problem import FitProblem
 from bikeid_core.models.rider import GAIN_NAMES
@@ -26,7 +28,7 @@ def _run_105():
 
 def test_pulse_train_like_run_105_and_preprocessing_keeps_it_whole():
     w, pulses = synthetic.pulse_train(60.0, 200.0, seed=4)
-    stats = fir.pulse_statistics(w, 200.0)
+    stats = pulse_statistics(w, 200.0)
     assert len(pulses) == len(stats["pulses"]) >= 6
     assert np.all(w <= 0.0)
     assert np.all((stats["peak"] >= synthetic.PULSE_PEAK_N[0] * 0.95) & (stats["peak"] <= synthetic.PULSE_PEAK_N[1]))
@@ -64,8 +66,8 @@ def test_noise_free_run_is_the_fit_model():
 def test_remnant_has_the_requested_spectrum():
     f = np.linspace(0.0, 100.0, 201)
     psd = np.where(f < 2.0, 1e-3, 1e-6)
-    v = synthetic.remnant(f, psd, 200 * 600, 200.0, seed=3)
-    f2, p2 = fir.remnant_spectrum(v, 200.0, nperseg=2048)
+    v = synthetic.noise_with_psd(f, psd, 200 * 600, 200.0, seed=3)
+    f2, p2 = metrics.remnant_spectrum(v, 200.0, nperseg=2048)
     low = (f2 > 0.3) & (f2 < 1.5)
     high = (f2 > 5) & (f2 < 50)
     assert np.median(p2[low]) == pytest.approx(1e-3, rel=0.15)

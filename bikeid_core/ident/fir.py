@@ -1,4 +1,4 @@
-"""Nonparametric identification: least-squares FIR estimate, smoothing, remnant, VAF.
+"""Nonparametric identification: the least-squares FIR estimate, its smoothing and window.
 
 Thesis section 4-2-1 (eq 4-28..4-37) and what its companion code (RiderID,
 ``firestimation.m``, ``markovparm2.m``, ``nonparametricmod.m``) actually did:
@@ -12,8 +12,8 @@ Thesis section 4-2-1 (eq 4-28..4-37) and what its companion code (RiderID,
   positive lags, a half-cosine taper from lag 448 to 704 and 0 beyond
   (:func:`smooth_and_window`);
 * simulation with the causal part only, ``y_hat(t) = sum_{k>=0} g(k) w(t-k) / fs``
-  (:func:`simulate_fir`), remnant ``v = y - y_hat`` (eq 4-37, :func:`remnant`) and VAF
-  (eq 4-23, :func:`vaf`).
+  (:func:`simulate_fir`); the remnant ``v = y - y_hat`` (eq 4-37) and the VAF (eq 4-23)
+  are in :mod:`bikeid_core.ident.metrics`, the force pulses in :mod:`bikeid_core.ident.pulses`.
 
 Fast solution. The normal matrix ``F^T F`` of the regression is Toeplitz up to edge terms
 (its entries are the autocorrelation of ``w`` minus the products that fall outside the
@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from bikeid_core import validate
+from bikeid_core.ident import metrics
 
 __all__ = [
     "LAGS",
@@ -46,16 +47,16 @@ __all__ = [
     "fir_window",
     "smooth_and_window",
     "simulate_fir",
-    "vaf",
-    "remnant",
-    "remnant_spectrum",
     "identify_run",
     "noise_floor",
     "lobes",
     "hf_fraction",
-    "detect_pulses",
-    "linear_scaling",
-    "pulse_statistics",
+    "DECAY_LEVEL",
+    "FIRWindow",
+    "WindowTruncation",
+    "decay_time",
+    "window_for_poles",
+    "window_truncation",
 ]
 
 #: Lag range of the companion code, samples (first, last).
@@ -64,6 +65,8 @@ LAGS = (-256, 768)
 TAPER = (448, 704)
 #: Low-pass cutoff of the zero-phase smoothing (Hz); thesis section 4-2-1.
 CUTOFF_HZ = 10.0
+#: Amplitude, relative to its start, at which a mode counts as decayed (:func:`decay_time`).
+DECAY_LEVEL = 0.01
 
 
 @dataclass(frozen=True)
@@ -178,7 +181,7 @@ class RunFIR:
             PSD of ``[v_phi, v_delta]`` (rad^2/Hz).
         """
         v = np.column_stack([self.remnant_roll, self.remnant_steer])
-        return remnant_spectrum(v, self.fs, nperseg=nperseg)
+        return metrics.remnant_spectrum(v, self.fs, nperseg=nperseg)
 
 
 def estimate_fir(w, y, fs: float, lags=LAGS, method: str = "exact", smooth: bool = True,
@@ -460,108 +463,6 @@ def simulate_fir(model: FIRModel, w, smoothed: bool = True) -> np.ndarray:
     return y / model.fs
 
 
-def vaf(y, y_hat, remove_mean: bool = False):
-    """Variance accounted for, percent: ``100 (1 - sum|y - y_hat|^2 / sum|y|^2)``.
-
-    Parameters
-    ----------
-    y : array_like, shape (n,) or (n, n_out)
-        Measured output.
-    y_hat : array_like, same shape
-        Model output.
-    remove_mean : bool, default False
-        ``False``: eq 4-23 as printed (sums of squares). ``True``: the companion code's
-        ``vaf.m``, ``100 (1 - var(y - y_hat) / var(y))``.
-
-    Returns
-    -------
-    float or ndarray, shape (n_out,)
-
-    References
-    ----------
-    Thesis eq 4-23; RiderID ``vaf.m``.
-
-    >>> vaf(np.array([1.0, -1.0, 2.0]), np.array([1.0, -1.0, 1.0]))
-    83.33333333333334
-    """
-    y = np.asarray(y, dtype=float)
-    y_hat = np.asarray(y_hat, dtype=float)
-    if y.shape != y_hat.shape:
-        raise ValueError(f"y has shape {y.shape}, y_hat has shape {y_hat.shape}")
-    e = y - y_hat
-    if remove_mean:
-        e = e - e.mean(axis=0)
-        y = y - y.mean(axis=0)
-    den = np.sum(y * y, axis=0)
-    if np.any(den == 0):
-        raise ValueError("vaf is undefined for an all-zero output")
-    out = 100.0 * (1.0 - np.sum(e * e, axis=0) / den)
-    return float(out) if np.ndim(out) == 0 else out
-
-
-def remnant(model: FIRModel, w, y) -> np.ndarray:
-    """Remnant ``v = y - G_hat(q) w`` (eq 4-37) with the causal smoothed model.
-
-    Parameters
-    ----------
-    model : FIRModel
-        Estimated model.
-    w : array_like, shape (n,)
-        Input (N).
-    y : array_like, shape (n,) or (n, n_out)
-        Measured output.
-
-    Returns
-    -------
-    ndarray, shape like ``y``
-
-    >>> m = FIRModel(lags=np.arange(0, 2), fs=1.0, g_raw=np.array([1.0, 0.0]))
-    >>> remnant(m, np.array([1.0, 2.0]), np.array([1.5, 2.0]))
-    array([0.5, 0. ])
-    """
-    y = np.asarray(y, dtype=float)
-    y_hat = simulate_fir(model, w)
-    if y.shape != y_hat.shape:
-        raise ValueError(f"y has shape {y.shape}, the model output {y_hat.shape}")
-    return y - y_hat
-
-
-def remnant_spectrum(v, fs: float, nperseg: int = 2048):
-    """One-sided Welch PSD of remnant(s) (Hann window, 50 % overlap, mean removed).
-
-    Parameters
-    ----------
-    v : array_like, shape (n,) or (n, n_out)
-        Remnant (output unit, e.g. rad).
-    fs : float
-        Sample rate (Hz).
-    nperseg : int, default 2048
-        Segment length (samples); clipped to n.
-
-    Returns
-    -------
-    f : ndarray, shape (n_f,)
-        Frequencies (Hz).
-    psd : ndarray, shape (n_f,) or (n_f, n_out)
-        PSD (unit^2/Hz); its integral over f is the variance of v.
-
-    References
-    ----------
-    Thesis eq 4-17 and section 5-8 (remnant as the noise model).
-
-    >>> f, p = remnant_spectrum(np.random.default_rng(1).standard_normal(4096), 200.0, 512)
-    >>> f.shape, round(float(np.sum(p) * (f[1] - f[0])), 1)
-    ((257,), 1.0)
-    """
-    from scipy import signal
-
-    v = validate.finite_array("v", v)
-    fs = validate.positive("fs", fs, unit="Hz")
-    f, p = signal.welch(v, fs=fs, nperseg=min(nperseg, v.shape[0]), axis=0,
-                        detrend="constant")
-    return f, p
-
-
 def identify_run(pre, lags=LAGS, method: str = "exact", cutoff_hz: float = CUTOFF_HZ,
                  order: int = 4, taper=TAPER) -> RunFIR:
     """FIR identification of a pre-processed run, outputs roll and steer angle.
@@ -595,7 +496,7 @@ def identify_run(pre, lags=LAGS, method: str = "exact", cutoff_hz: float = CUTOF
     model = estimate_fir(pre.w, y, pre.fs, lags=lags, method=method, cutoff_hz=cutoff_hz,
                          order=order, taper=taper)
     y_hat = simulate_fir(model, pre.w)
-    v = vaf(y, y_hat)
+    v = metrics.vaf(y, y_hat)
     return RunFIR(run_id=int(pre.run_id), fs=float(pre.fs), t=np.asarray(pre.t),
                   w=np.asarray(pre.w), roll=np.asarray(pre.roll),
                   steer=np.asarray(pre.steer), model=model, roll_fir=y_hat[:, 0],
@@ -705,169 +606,229 @@ def hf_fraction(g, fs: float, f_cut: float = CUTOFF_HZ) -> np.ndarray:
     return float(out) if np.ndim(out) == 0 else out
 
 
-def detect_pulses(w, fs: float, threshold: float = 50.0, min_gap: float = 1.0,
-                  edge_threshold: float = 5.0):
-    """Find force pulses and their extent.
+@dataclass(frozen=True)
+class FIRWindow:
+    """Lag range and taper of an FIR window, as :func:`estimate_fir` takes them.
 
-    A pulse is a run of samples with ``|w| > threshold``; runs closer than ``min_gap``
-    are merged. Its extent is widened to where ``|w|`` first drops below
-    ``edge_threshold`` on either side.
-
-    Parameters
+    Attributes
     ----------
-    w : array_like, shape (n,)
-        Force (N).
+    lags : tuple of int
+        First and last lag (samples), the ``lags`` argument of :func:`estimate_fir`.
+    taper : tuple of int
+        Start and end lag of the half-cosine taper (samples), the ``taper`` argument.
     fs : float
         Sample rate (Hz).
-    threshold : float, default 50.0
-        Detection threshold (N).
-    min_gap : float, default 1.0
-        Minimum separation of distinct pulses (s).
-    edge_threshold : float, default 5.0
-        Level that delimits a pulse (N).
-
-    Returns
-    -------
-    ndarray of int, shape (n_pulses, 2)
-        ``[start, stop)`` sample indices.
-
-    >>> w = np.zeros(1000); w[100:110] = -80.0; w[600:620] = 70.0
-    >>> detect_pulses(w, fs=100.0).tolist()
-    [[100, 110], [600, 620]]
+    decay_time : float
+        Time the slowest mode of the loop needs to decay to :data:`DECAY_LEVEL` (s).
+    capped : bool
+        Whether the window was shortened to ``max_fraction`` of the record (then it ends
+        before the loop has decayed).
     """
-    w = validate.finite_array("w", w, ndim=1)
-    fs = validate.positive("fs", fs, unit="Hz")
-    above = np.flatnonzero(np.abs(w) > threshold)
-    if above.size == 0:
-        return np.zeros((0, 2), dtype=int)
-    breaks = np.flatnonzero(np.diff(above) > min_gap * fs)
-    starts = np.r_[above[0], above[breaks + 1]]
-    ends = np.r_[above[breaks], above[-1]]
-    low = np.abs(w) < edge_threshold
-    out = []
-    for s, e in zip(starts, ends):
-        left = np.flatnonzero(low[:s])
-        right = np.flatnonzero(low[e + 1:])
-        out.append([int(left[-1] + 1) if left.size else 0,
-                    int(e + 1 + right[0]) if right.size else w.size])
-    return np.asarray(out, dtype=int)
+
+    lags: tuple
+    taper: tuple
+    fs: float
+    decay_time: float
+    capped: bool
+
+    @property
+    def length(self) -> float:
+        """Last lag in seconds."""
+        return self.lags[1] / self.fs
 
 
-def linear_scaling(w, y, fs: float, window: float = 1.0, lobe_fraction: float = 0.5,
-                   **pulse_kw) -> dict:
-    """Linear-scaling check (thesis section 4-3-3, Figs 4-16 and 4-17).
+@dataclass(frozen=True)
+class WindowTruncation:
+    """How much of a loop's impulse response an FIR window cuts off (:func:`window_truncation`).
 
-    Per pulse: the net impulse ``J = integral w dt`` over the pulse (trapezoidal rule)
-    and the first peak of the output response. The response of each pulse is
-    ``y(t) - y(onset)`` over ``window`` seconds from the onset. The sign of the first
-    lobe is taken from the ensemble mean of the responses divided by their impulse (the
-    first extremum whose magnitude exceeds ``lobe_fraction`` of the mean's maximum); the
-    first peak of a pulse is then its extremum with sign ``sign(J) * lobe_sign`` in the
-    window. A straight line ``peak = a J + b`` is fitted by least squares; a linear
-    system has ``b = 0``.
+    Attributes
+    ----------
+    energy_beyond : float
+        Fraction of the energy of the slowest mode's envelope ``exp(sigma t)``, t >= 0,
+        that the window (its taper included) removes; 1 for a loop that does not decay.
+    decay_time : float
+        Time the slowest mode needs to decay to :data:`DECAY_LEVEL` (s); inf when it does
+        not decay.
+    window_end : float
+        End of the taper, where the window reaches 0 (s).
+    slower_than_window : bool
+        ``decay_time > window_end``: the loop is still ringing where the window stops.
+    """
+
+    energy_beyond: float
+    decay_time: float
+    window_end: float
+    slower_than_window: bool
+
+
+def decay_time(poles, level: float = DECAY_LEVEL) -> float:
+    """Time for the slowest mode of a loop to decay to ``level`` of its amplitude.
+
+    A mode ``exp(p t)`` has the envelope ``exp(Re(p) t)``; the slowest one (largest
+    ``Re(p)``, ``sigma``) reaches ``level`` at ``t = ln(1 / level) / (-sigma)``.
 
     Parameters
     ----------
-    w : array_like, shape (n,)
-        Force (N).
-    y : array_like, shape (n,)
-        Output, e.g. steer angle (rad).
-    fs : float
-        Sample rate (Hz).
-    window : float, default 1.0
-        Response window after the onset (s).
-    lobe_fraction : float, default 0.5
-        Threshold that defines the first lobe of the mean response.
-    **pulse_kw
-        Passed to :func:`detect_pulses`.
+    poles : array_like of complex, shape (n,)
+        Continuous-time closed-loop poles (1/s), e.g. from
+        :func:`bikeid_core.ident.output_error.loop_poles`.
+    level : float, default 0.01
+        Remaining amplitude fraction, in (0, 1).
 
     Returns
     -------
-    dict
-        ``pulses`` (n_p, 2) sample ranges, ``impulse`` (N s), ``peak`` (rad),
-        ``peak_index`` (samples), ``lobe_sign``, ``slope`` (rad/(N s)) and its
-        ``slope_se``, ``intercept`` (rad) and its ``intercept_se``, ``r2``.
+    float
+        Decay time (s); ``inf`` when a pole has a non-negative real part.
+
+    Examples
+    --------
+    >>> round(decay_time([-0.26 + 4.6j, -0.26 - 4.6j, -20.0]), 2)
+    17.71
+    >>> decay_time([0.1, -3.0])
+    inf
+    """
+    p = np.asarray(poles, dtype=complex).ravel()
+    if p.size == 0 or not np.all(np.isfinite(p)):
+        raise ValueError("poles must be a non-empty array of finite numbers (1/s)")
+    level = validate.real("level", level, 0.0, 1.0, lo_open=True, hi_open=True)
+    sigma = float(np.max(p.real))
+    return float("inf") if sigma >= 0 else float(np.log(1.0 / level) / -sigma)
+
+
+def window_for_poles(poles, fs: float, n_samples: int | None = None, level: float = DECAY_LEVEL,
+                     max_fraction: float = 0.25, first_lag: int = LAGS[0],
+                     taper_samples: int = TAPER[1] - TAPER[0],
+                     tail_samples: int = LAGS[1] - TAPER[1]) -> FIRWindow:
+    """The FIR window that follows a loop's decay: the taper ends where the slowest mode is at 1 %.
+
+    The thesis's window (:data:`LAGS`, :data:`TAPER`) keeps lags to 3.84 s whatever the loop;
+    this one ends its half-cosine taper at :func:`decay_time` of the identified loop, with the
+    thesis's taper length (256 samples) and the thesis's 64 samples of zeros after it, and the
+    same non-causal lags. The last lag is capped at ``max_fraction`` of the record (a long
+    window costs variance: each extra lag is one more coefficient from the same data) and is
+    never shorter than the taper plus one positive lag.
+
+    Parameters
+    ----------
+    poles : array_like of complex, shape (n,)
+        Continuous-time closed-loop poles (1/s), e.g. of a first two-stage fit with the
+        thesis's window.
+    fs : float
+        Sample rate (Hz).
+    n_samples : int, optional
+        Record length (samples) for the cap; no cap when omitted.
+    level : float, default 0.01
+        Decay level of :func:`decay_time`.
+    max_fraction : float, default 0.25
+        Largest last lag as a fraction of ``n_samples``, in (0, 1).
+    first_lag : int, default -256
+        First (non-causal) lag (samples), <= 0.
+    taper_samples : int, default 256
+        Length of the half-cosine taper (samples), >= 1.
+    tail_samples : int, default 64
+        Zero lags after the taper (samples), >= 0.
+
+    Returns
+    -------
+    FIRWindow
 
     Raises
     ------
     ValueError
-        If fewer than 3 pulses are found.
-
-    >>> fs = 100.0; w = np.zeros(5000)
-    >>> for k, a in enumerate([60, 90, 120, 150]): w[500 + 1000 * k:510 + 1000 * k] = a
-    >>> y = np.convolve(w, np.sin(np.arange(100) / 15.0) / fs)[:5000]
-    >>> r = linear_scaling(w, y, fs)
-    >>> abs(r["intercept"]) < 1e-9, r["lobe_sign"]
-    (True, 1.0)
-    """
-    w = validate.finite_array("w", w, ndim=1)
-    y = validate.finite_array("y", y, shape=(w.size,))
-    fs = validate.positive("fs", fs, unit="Hz")
-    pulses = detect_pulses(w, fs, **pulse_kw)
-    if len(pulses) < 3:
-        raise ValueError(f"need at least 3 pulses for the scaling check, found {len(pulses)}")
-    n_win = int(round(window * fs))
-    impulse = np.array([np.trapezoid(w[s:e], dx=1.0 / fs) for s, e in pulses])
-    segs = np.zeros((len(pulses), n_win))
-    for i, (s, _) in enumerate(pulses):
-        seg = y[s: s + n_win] - y[s]
-        segs[i, : seg.size] = seg
-        segs[i, seg.size:] = seg[-1] if seg.size else 0.0
-    mean = np.mean(segs / impulse[:, None], axis=0)
-    big = np.flatnonzero(np.abs(mean) >= lobe_fraction * np.max(np.abs(mean)))
-    lobe_sign = float(np.sign(mean[big[0]]))
-    peak, peak_index = [], []
-    for i, (s, _) in enumerate(pulses):
-        signed = segs[i] * np.sign(impulse[i]) * lobe_sign
-        k = int(np.argmax(signed))
-        peak.append(segs[i, k])
-        peak_index.append(s + k)
-    peak = np.asarray(peak)
-    X = np.column_stack([impulse, np.ones_like(impulse)])
-    coef, *_ = np.linalg.lstsq(X, peak, rcond=None)
-    resid = peak - X @ coef
-    dof = max(len(peak) - 2, 1)
-    cov = float(resid @ resid) / dof * np.linalg.inv(X.T @ X)
-    ss_tot = float(np.sum((peak - peak.mean()) ** 2))
-    return {"pulses": pulses, "impulse": impulse, "peak": peak,
-            "peak_index": np.asarray(peak_index), "lobe_sign": lobe_sign,
-            "slope": float(coef[0]), "slope_se": float(np.sqrt(cov[0, 0])),
-            "intercept": float(coef[1]), "intercept_se": float(np.sqrt(cov[1, 1])),
-            "r2": float(1.0 - float(resid @ resid) / ss_tot) if ss_tot > 0 else 1.0}
-
-
-def pulse_statistics(w, fs: float, t=None, **pulse_kw) -> dict:
-    """Number, length, size and spacing of the force pulses of a record.
-
-    Parameters
-    ----------
-    w : array_like, shape (n,)
-        Force (N).
-    fs : float
-        Sample rate (Hz).
-    t : array_like, shape (n,), optional
-        Sample times (s); default ``k / fs``.
-    **pulse_kw
-        Passed to :func:`detect_pulses`.
-
-    Returns
-    -------
-    dict
-        ``pulses`` (n_p, 2) sample ranges, ``onset`` (s), ``width`` (s), ``peak`` (largest
-        ``|w|`` per pulse, N) and ``spacing`` (onset differences, s), arrays.
+        When the loop does not decay (a pole with non-negative real part): no window
+        follows it.
 
     Examples
     --------
-    >>> w = np.zeros(1000); w[100:110] = -80.0; w[600:620] = 70.0
-    >>> s = pulse_statistics(w, 100.0)
-    >>> s["width"].tolist(), s["peak"].tolist(), s["spacing"].tolist()
-    ([0.1, 0.2], [80.0, 70.0], [5.0])
+    >>> win = window_for_poles([-0.26 + 4.6j, -0.26 - 4.6j], 200.0)
+    >>> win.taper, win.lags, round(win.decay_time, 2)
+    ((3287, 3543), (-256, 3607), 17.71)
+    >>> window_for_poles([-0.26 + 4.6j, -0.26 - 4.6j], 200.0, n_samples=12000).lags
+    (-256, 3000)
     """
-    w = validate.finite_array("w", w, ndim=1)
-    pulses = detect_pulses(w, fs, **pulse_kw)
-    onset = pulses[:, 0] / fs if t is None else np.asarray(t)[pulses[:, 0]]
-    return {"pulses": pulses, "onset": onset, "width": (pulses[:, 1] - pulses[:, 0]) / fs,
-            "peak": np.array([np.abs(w[a:b]).max() for a, b in pulses]), "spacing": np.diff(onset)}
+    fs = validate.positive("fs", fs, unit="Hz")
+    t_decay = decay_time(poles, level)
+    if not np.isfinite(t_decay):
+        raise ValueError("the loop does not decay (a pole has a non-negative real part): "
+                         "no FIR window follows it")
+    first_lag = validate.integer("first_lag", first_lag, hi=0)
+    taper_samples = validate.integer("taper_samples", taper_samples, lo=1)
+    tail_samples = validate.integer("tail_samples", tail_samples, lo=0)
+    end = max(int(np.ceil(t_decay * fs)), taper_samples + 1)
+    last = end + tail_samples
+    capped = False
+    if n_samples is not None:
+        n_samples = validate.integer("n_samples", n_samples, lo=1)
+        max_fraction = validate.real("max_fraction", max_fraction, 0.0, 1.0, lo_open=True, hi_open=True)
+        cap = int(max_fraction * n_samples)
+        if last > cap:
+            last, capped = cap, True
+            end = last - tail_samples
+            if end <= taper_samples:
+                raise ValueError(f"a record of {n_samples} samples is too short for an FIR window "
+                                 f"with a {taper_samples}-sample taper")
+    return FIRWindow(lags=(first_lag, last), taper=(end - taper_samples, end), fs=fs,
+                     decay_time=t_decay, capped=capped)
+
+
+def window_truncation(poles, lags=LAGS, fs: float = 200.0, taper=TAPER,
+                      level: float = DECAY_LEVEL) -> WindowTruncation:
+    """How much of a loop's impulse response an FIR window leaves out.
+
+    The impulse response of a stable loop decays like its slowest mode,
+    ``|h(t)| <~ exp(sigma t)`` with ``sigma = max Re(p)``. The returned fraction is the
+    share of that envelope's energy the window removes,
+    ``1 - int win(t)^2 exp(2 sigma t) dt / int exp(2 sigma t) dt`` over ``t >= 0``
+    (:func:`fir_window`, taper included). Faster modes lose less, so this bounds the
+    truncation of the whole response from above when the slowest mode dominates the tail.
+    At 2.2 m/s with the thesis's window (``sigma`` about -0.26 1/s) it is about 0.24.
+
+    Parameters
+    ----------
+    poles : array_like of complex, shape (n,)
+        Continuous-time closed-loop poles (1/s).
+    lags : tuple of int, default (-256, 768)
+        First and last lag of the FIR model (samples).
+    fs : float, default 200.0
+        Sample rate (Hz).
+    taper : tuple of int, default (448, 704)
+        Taper of the window (samples), must end within ``lags``.
+    level : float, default 0.01
+        Decay level of :func:`decay_time`.
+
+    Returns
+    -------
+    WindowTruncation
+
+    Examples
+    --------
+    >>> tr = window_truncation([-0.26 + 4.6j, -0.26 - 4.6j], fs=200.0)
+    >>> round(tr.energy_beyond, 3), tr.window_end, tr.slower_than_window
+    (0.245, 3.52, True)
+    >>> window_truncation([-3.0], fs=200.0).slower_than_window
+    False
+    """
+    fs = validate.positive("fs", fs, unit="Hz")
+    m1, m2 = int(lags[0]), int(lags[1])
+    a, b = int(taper[0]), int(taper[1])
+    if not (0 < a < b <= m2):
+        raise ValueError(f"taper {taper} must satisfy 0 < start < end <= last lag {m2}")
+    t_decay = decay_time(poles, level)
+    sigma = float(np.max(np.asarray(poles, dtype=complex).real))
+    window_end = b / fs
+    if sigma >= 0:
+        return WindowTruncation(1.0, float("inf"), window_end, True)
+    # the window is 1 on (0, a), the taper on [a, b] and 0 beyond: integrate exactly on
+    # (0, a) and numerically (trapezoidal on the lag grid) over the taper
+    rate = -2.0 * sigma
+    total = 1.0 / rate
+    kept = (1.0 - np.exp(-rate * a / fs)) / rate
+    k = np.arange(a, b + 1)
+    win = fir_window(k, (a, b))
+    kept += np.trapezoid(win ** 2 * np.exp(-rate * k / fs), dx=1.0 / fs)
+    return WindowTruncation(energy_beyond=float(max(0.0, 1.0 - kept / total)),
+                            decay_time=t_decay, window_end=window_end,
+                            slower_than_window=bool(t_decay > window_end))
 
 
 # --------------------------------------------------------------------------- private

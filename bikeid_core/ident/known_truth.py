@@ -1,7 +1,7 @@
 """Known-truth output-error problems: simulated runs whose gains are known (chapter 4, Appendix D).
 
 :func:`synthetic_problem` drives the delay-free closed loop with known gains by a
-seeded pulse train (:func:`pulse_train`) and adds seeded noise; :func:`best_of_seeds`
+seeded pulse train (:func:`hann_pulses`) and adds seeded noise; :func:`best_of_seeds`
 fits it from several seeded random starts.
 """
 from __future__ import annotations
@@ -14,7 +14,7 @@ from bikeid_core.ident.problem import FitProblem, FitResult
 from bikeid_core.models import loop, whipple
 from bikeid_core.models.rider import GAIN_NAMES
 
-__all__ = ["KNOWN_TRUTH_GAINS", "pulse_train", "synthetic_problem", "best_of_seeds"]
+__all__ = ["KNOWN_TRUTH_GAINS", "hann_pulses", "synthetic_problem", "best_of_seeds"]
 
 
 #: Gains of the known-truth problem of chapter 4 and Appendix D (a stabilising
@@ -23,7 +23,7 @@ KNOWN_TRUTH_GAINS = np.array([10.0, 0.0, 25.0, 0.0, 0.0, 10.0, -6.0, 0.0])
 
 
 
-def pulse_train(n: int = 4000, seed: int = 7, starts=range(200, 3500, 450), width: int = 30,
+def hann_pulses(n: int = 4000, seed: int = 7, starts=range(200, 3500, 450), width: int = 30,
                 amplitude: float = 250.0) -> np.ndarray:
     """Synthetic lateral-force record: Hann-shaped pulses of random height.
 
@@ -51,7 +51,7 @@ def pulse_train(n: int = 4000, seed: int = 7, starts=range(200, 3500, 450), widt
 
     Examples
     --------
-    >>> w = pulse_train()
+    >>> w = hann_pulses()
     >>> w.shape, int(np.count_nonzero(w[:200]))
     ((4000,), 0)
     """
@@ -69,7 +69,7 @@ def synthetic_problem(true_gains=KNOWN_TRUTH_GAINS, *, noise_level: float = 0.1,
     """A known-truth criterion: the steer response of known gains plus seeded noise.
 
     The delay-free closed loop (benchmark bicycle by default, ``H_fw`` of eq 3-1) with
-    ``true_gains`` is driven by ``w`` (default :func:`pulse_train`); noise is added to its
+    ``true_gains`` is driven by ``w`` (default :func:`hann_pulses`); noise is added to its
     steer response, which becomes both the target and the "measured" signal.
 
     Parameters
@@ -89,7 +89,7 @@ def synthetic_problem(true_gains=KNOWN_TRUTH_GAINS, *, noise_level: float = 0.1,
     v : float, optional
         Forward speed (m/s).
     w : array_like, shape (N,), optional
-        Force (N); default :func:`pulse_train`.
+        Force (N); default :func:`hann_pulses`.
     fs : float, optional
         Sample rate (Hz).
     H_fw : array_like, shape (2,), optional
@@ -112,7 +112,7 @@ def synthetic_problem(true_gains=KNOWN_TRUTH_GAINS, *, noise_level: float = 0.1,
         raise ValueError(f"noise must be 'lowpass' or 'white', got {noise!r}")
     if bike is None:
         bike = whipple.WhippleModel.from_parameters(whipple.benchmark_parameters())
-    w = pulse_train() if w is None else np.asarray(w, dtype=float)
+    w = hann_pulses() if w is None else np.asarray(w, dtype=float)
     p = FitProblem(bike, v, loop.H_FW_THESIS if H_fw is None else H_fw, w, np.zeros(w.size), fs)
     clean = simulate_steer(p, true_gains)
     rng = np.random.default_rng(noise_seed)
@@ -150,7 +150,7 @@ def best_of_seeds(problem: FitProblem, free=GAIN_NAMES, seeds=(0, 1, 2),
 
     Examples
     --------
-    >>> p = synthetic_problem(noise_level=0.0, w=pulse_train(600, starts=(10,)))
+    >>> p = synthetic_problem(noise_level=0.0, w=hann_pulses(600, starts=(10,)))
     >>> free = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
     >>> best, fits = best_of_seeds(p, free, seeds=(1,), n_candidates=1000, n_evaluate=3)
     >>> len(fits), bool(best.vaf_fir > 99.9)

@@ -21,7 +21,7 @@ model that gives *no* response, inflated by its growth rate:
 at least 100 times that of a zero model, so a trust-region step from any sensible
 stable point into the unstable region is rejected; the reported VAF of an unstable
 model is 0 % (no usable response), which is how Table 4-1 reports its failing
-reductions. An unstable loop has no bounded response: :func:`simulate` reports it
+reductions. An unstable loop has no bounded response: :func:`loop_response` reports it
 (``stable=False``, the growth rate, outputs NaN) and :func:`simulate_steer` /
 :func:`impulse_response` raise :class:`UnstableLoopError`.
 
@@ -38,7 +38,7 @@ import numpy as np
 import scipy.optimize
 
 from bikeid_core import validate
-from bikeid_core.ident.fir import vaf
+from bikeid_core.ident.metrics import vaf
 from bikeid_core.ident.problem import GAIN_INDEX, FitProblem, FitResult, check_free, check_gains
 from bikeid_core.ident.threads import single_threaded
 from bikeid_core.models import statespace
@@ -49,8 +49,8 @@ __all__ = [
     "PENALTY_FACTOR",
     "UnstableLoopError",
     "loop_matrices",
-    "closed_loop_poles",
-    "simulate",
+    "loop_poles",
+    "loop_response",
     "simulate_steer",
     "residual",
     "fit_gains",
@@ -112,9 +112,13 @@ def loop_matrices(problem: FitProblem, gains, *, has_int=None) -> tuple:
     return statespace.closed_loop_continuous(ol, problem.delay, problem.tau_d, problem.pade_order, PADE_FORM)
 
 
-def closed_loop_poles(problem: FitProblem, gains) -> np.ndarray:
-    """Closed-loop poles: continuous eigenvalues (1/s), or for ``"exact"`` the
-    discrete eigenvalues mapped to ``fs * log(z)`` (1/s).
+def loop_poles(problem: FitProblem, gains) -> np.ndarray:
+    """Poles of the fit problem's closed loop: continuous eigenvalues (1/s), or for ``"exact"``
+    the discrete eigenvalues mapped to ``fs * log(z)`` (1/s).
+
+    The loop is the one the fit simulates (:func:`loop_matrices`, set up by a
+    :class:`FitProblem`); :func:`bikeid_core.models.loop.closed_loop_poles` gives the poles
+    of the model layer's loop from a bicycle and a :class:`~bikeid_core.models.rider.RiderModel`.
 
     Parameters
     ----------
@@ -133,7 +137,7 @@ def closed_loop_poles(problem: FitProblem, gains) -> np.ndarray:
     >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
     >>> p = FitProblem(bike, 3.0, [0.9, 0.01], np.zeros(10), np.zeros(10), 200.0)
-    >>> bool(closed_loop_poles(p, np.zeros(8)).real.max() > 0)   # benchmark bike, 3 m/s: weave unstable
+    >>> bool(loop_poles(p, np.zeros(8)).real.max() > 0)   # benchmark bike, 3 m/s: weave unstable
     True
     """
     mats = loop_matrices(problem, gains)
@@ -143,8 +147,11 @@ def closed_loop_poles(problem: FitProblem, gains) -> np.ndarray:
     return lam[np.argsort(-lam.real, kind="stable")]
 
 
-def simulate(problem: FitProblem, gains, w=None) -> tuple[np.ndarray, bool, float]:
-    """Simulate the closed loop from rest: outputs [phi, delta, T_delta_u].
+def loop_response(problem: FitProblem, gains, w=None) -> tuple[np.ndarray, bool, float]:
+    """Response of the fit problem's closed loop from rest: outputs [phi, delta, T_delta_u].
+
+    The discrete loop of :func:`loop_matrices` (the fit's hold and delay), with a stability
+    verdict; :func:`bikeid_core.models.loop.simulate` simulates a model-layer system.
 
     Parameters
     ----------
@@ -177,10 +184,10 @@ def simulate(problem: FitProblem, gains, w=None) -> tuple[np.ndarray, bool, floa
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
     >>> w = np.zeros(400); w[10:20] = 50.0
     >>> p = FitProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(400), 200.0)
-    >>> y, stable, sigma = simulate(p, [1, 0, 20, 0, 0, 2, -4, 0])
+    >>> y, stable, sigma = loop_response(p, [1, 0, 20, 0, 0, 2, -4, 0])
     >>> y.shape, stable
     ((400, 3), True)
-    >>> bool(np.isnan(simulate(p, np.zeros(8))[0]).all())     # uncontrolled at 3 m/s: unstable
+    >>> bool(np.isnan(loop_response(p, np.zeros(8))[0]).all())     # uncontrolled at 3 m/s: unstable
     True
     """
     w = problem.w if w is None else validate.finite_array("w", w, ndim=1)
@@ -214,7 +221,7 @@ def simulate_steer(problem: FitProblem, gains) -> np.ndarray:
     >>> simulate_steer(p, [1, 0, 20, 0, 0, 2, -4, 0]).shape
     (400,)
     """
-    y, stable, sigma = simulate(problem, gains)
+    y, stable, sigma = loop_response(problem, gains)
     _raise_unstable(stable, sigma, gains)
     return y[:, 1]
 
@@ -233,7 +240,7 @@ def residual(problem: FitProblem, gains) -> np.ndarray:
     >>> bool(np.all(residual(p, np.zeros(8)) >= PENALTY_FACTOR))   # uncontrolled bike at 2 m/s: unstable
     True
     """
-    y, stable, sigma = simulate(problem, gains)
+    y, stable, sigma = loop_response(problem, gains)
     if not stable:
         return problem.target * (PENALTY_FACTOR * (1.0 + max(sigma, 0.0)))
     return problem.target - y[:, 1]
@@ -336,7 +343,7 @@ def fit_gains(problem: FitProblem, theta0, free=GAIN_NAMES, *, fixed=None, basis
             return -S @ L[rows]
         return _central_differences(problem, to_gains, x)
 
-    _, stable0, sigma0 = simulate(problem, to_gains(x0))
+    _, stable0, sigma0 = loop_response(problem, to_gains(x0))
     if not stable0:
         raise ValueError(
             f"starting gains give an unstable closed loop (growth rate {sigma0:.3g} 1/s); "
@@ -444,7 +451,7 @@ def initial_gains(problem: FitProblem, seed: int, free=GAIN_NAMES, *, n_candidat
     >>> p = FitProblem(bike, 3.0, [0.9, 0.01], w, np.ones(400), 200.0)
     >>> free = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
     >>> g = initial_gains(p, seed=1, free=free, n_candidates=1000, n_evaluate=5)
-    >>> bool(closed_loop_poles(p, g).real.max() < 0)
+    >>> bool(loop_poles(p, g).real.max() < 0)
     True
     """
     free = check_free(free)
@@ -520,7 +527,7 @@ def impulse_response(problem: FitProblem, gains, n: int) -> np.ndarray:
     """
     w = np.zeros(validate.integer("n", n, 2))
     w[0] = problem.fs
-    y, stable, sigma = simulate(problem.with_(hold="zoh"), gains, w)
+    y, stable, sigma = loop_response(problem.with_(hold="zoh"), gains, w)
     _raise_unstable(stable, sigma, gains)
     return y
 
@@ -699,7 +706,7 @@ def fit_result(problem: FitProblem, gains, free, jac, nfev: int = 0, elapsed: fl
     FitResult
         For an unstable loop: residual = target, VAFs 0 %.
     """
-    y, stable, _ = simulate(problem, gains)
+    y, stable, _ = loop_response(problem, gains)
     if stable:
         e = problem.target - y[:, 1]
         v_fir = vaf(problem.target, y[:, 1])

@@ -43,6 +43,7 @@ from bikeid_core.ident import synthetic
 from bikeid_core.data.loader import MIN_SPEED, SAMPLE_RATE, load_file
 from bikeid_core.data.preprocess import preprocess
 from bikeid_core.ident import fir, output_error, reduction, uncertainty
+from bikeid_core.ident.pulses import detect_pulses
 from bikeid_core.ident.problem import DELAYS, problem_from_fir
 from bikeid_core.models import rider
 from bikeid_core.models.rider import GAIN_NAMES
@@ -210,7 +211,7 @@ def check_run(run, label: str | None = None) -> None:
                          "are set in samples at 200 Hz): resample the run first")
     for name in ("roll_angle", "steer_angle", "pull_force", "forward_speed"):
         validate.finite_array(f"{label}: {name}", getattr(run, name), ndim=1)
-    pulses = fir.detect_pulses(run.pull_force, run.fs)
+    pulses = detect_pulses(run.pull_force, run.fs)
     if len(pulses) == 0:
         raise ValueError(f"{label}: no pull-force pulse (no sample with |PullForce| > 50 N, "
                          f"largest |PullForce| {float(np.max(np.abs(run.pull_force))):.3g} N): "
@@ -348,7 +349,7 @@ def identify(run, *, model="reduced", delay: str = "none", seed: int = 0, n_boot
         boot_info = {"n_boot": 0, "n_unstable": 0, "n_runaway": 0, "robust_std": {}}
     timings["bootstrap"] = time.perf_counter() - t
 
-    poles = output_error.closed_loop_poles(problem, chosen.gains)
+    poles = output_error.loop_poles(problem, chosen.gains)
     traces = {}
     if keep_traces:
         n_imp = int(round(IMPULSE_SECONDS * problem.fs))
@@ -364,7 +365,7 @@ def identify(run, *, model="reduced", delay: str = "none", seed: int = 0, n_boot
                 "datetime": run.datetime.isoformat(),
                 "nan_repaired": {k: int(np.size(v)) for k, v in run.repaired.items()},
                 "kept_samples": [pre.i_start, pre.i_stop],
-                "n_pulses": int(len(fir.detect_pulses(run.pull_force, run.fs)))}
+                "n_pulses": int(len(detect_pulses(run.pull_force, run.fs)))}
     if true_meta and "true_gains" in true_meta:
         metadata["true_gains"] = dict(true_meta["true_gains"])
         metadata["synthetic"] = {k: v for k, v in true_meta.items() if k not in ("true_gains", "pulses")}

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from bikeid_core import validate
-from bikeid_core.ident.output_error import fit_gains, fit_result, initial_gains, simulate, simulate_steer  # noqa: F401
+from bikeid_core.ident.output_error import fit_gains, fit_result, initial_gains, loop_response, simulate_steer  # noqa: F401
 from bikeid_core.ident.problem import GAIN_INDEX, FitProblem, FitResult
 from bikeid_core.ident.threads import single_threaded
 from bikeid_core.ident.uncertainty import covariance_jacobian, normalised_covariance
@@ -96,7 +96,7 @@ def reduction_sequence(problem: FitProblem, first: FitResult, *, vaf_floor: floa
         free = tuple(n for n in current.free if n != drop)
         nxt = None
         for cand in (warm or []):
-            if cand.free == free and cand.stable and simulate(problem, cand.gains)[1]:
+            if cand.free == free and cand.stable and loop_response(problem, cand.gains)[1]:
                 nxt = fit_gains(problem, cand.gains, free)
                 break
         if nxt is None:
@@ -294,7 +294,7 @@ def _refit_without(problem, current, drop, free, n_restarts, seed):
     g0 = current.gains.copy()
     dropped = g0[GAIN_INDEX[drop]]
     g0[GAIN_INDEX[drop]] = 0.0
-    _, stable, _ = simulate(problem, g0)
+    _, stable, _ = loop_response(problem, g0)
     if stable:
         return fit_gains(problem, g0, free)
     # continuation: shrink the dropped gain in halves, refitting the others
@@ -302,12 +302,12 @@ def _refit_without(problem, current, drop, free, n_restarts, seed):
     for frac in (0.5, 0.25, 0.125, 0.0625):
         trial = g.copy()
         trial[GAIN_INDEX[drop]] = frac * dropped
-        _, ok, _ = simulate(problem, trial)
+        _, ok, _ = loop_response(problem, trial)
         if not ok:
             break
         g = fit_gains(problem, trial, free, fixed={drop: frac * dropped}).gains
     g[GAIN_INDEX[drop]] = 0.0
-    _, stable, _ = simulate(problem, g)
+    _, stable, _ = loop_response(problem, g)
     if stable:
         return fit_gains(problem, g, free)
     for r in range(n_restarts):

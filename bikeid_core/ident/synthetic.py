@@ -3,13 +3,13 @@
 A synthetic run is what the UC Davis instrumented bicycle would have recorded if the rider
 were exactly the book's model: the closed loop of the bicycle, the force map ``H_fw`` and the
 rider with given gains (the same discrete-time model the parametric fit uses,
-:func:`bikeid_core.ident.output_error.simulate`: neuromuscular lag, no delay, first-order hold), driven
+:func:`bikeid_core.ident.output_error.loop_response`: neuromuscular lag, no delay, first-order hold), driven
 by a train of lateral pull-force pulses like those of run 105, with, optionally, a remnant
 added to the measured roll and steer angles (the output noise ``v`` of thesis eq 4-37).
 
 * :func:`pulse_train` -- the force: Hann-shaped pulses of run-105 size, sign and spacing;
-* :func:`remnant` -- Gaussian noise with the power spectrum of run 105's FIR remnant
-  (:func:`bikeid_core.ident.fir.remnant_spectrum` of ``RunFIR.remnant_roll/steer``), scaled;
+* :func:`noise_with_psd` -- Gaussian noise with the power spectrum of run 105's FIR remnant
+  (:func:`bikeid_core.ident.metrics.remnant_spectrum` of ``RunFIR.remnant_roll/steer``), scaled;
 * :func:`simulate_run` -- a :class:`SyntheticRun` (a ``Run`` with ``metadata``: the true
   gains and every setting), the same signal names and units as a loaded export;
 * :func:`write_run` -- the run as a BicycleDataProcessor-style ``.mat`` file (same variable
@@ -39,7 +39,7 @@ from bikeid_core.data.loader import Run, load_run
 from bikeid_core.data.preprocess import preprocess
 from bikeid_core.files import atomic_path
 from bikeid_core.ident import fir
-from bikeid_core.ident.output_error import simulate
+from bikeid_core.ident.output_error import loop_response
 from bikeid_core.ident.problem import FitProblem
 from bikeid_core.models import loop, whipple
 from bikeid_core.models.rider import GAIN_NAMES
@@ -54,7 +54,7 @@ __all__ = [
     "SyntheticRun",
     "pulse_train",
     "remnant_model",
-    "remnant",
+    "noise_with_psd",
     "bicycle_parameters",
     "simulate_run",
     "write_run",
@@ -64,7 +64,7 @@ __all__ = [
 #: Bicycle models a synthetic run can use: the parameters stored in run 105's export (Jason on
 #: the rigid-rider Davis bicycle; needs the file) or the Meijaard et al. (2007) benchmark.
 BICYCLES = ("run105", "benchmark")
-#: Pulse length (s); run 105's eight pulses last 0.23-0.31 s (``fir.pulse_statistics``).
+#: Pulse length (s); run 105's eight pulses last 0.23-0.31 s (``pulses.pulse_statistics``).
 PULSE_WIDTH_S = (0.23, 0.31)
 #: Pulse peak force (N, the pulses pull in the negative direction); run 105: 161-272 N.
 PULSE_PEAK_N = (160.0, 270.0)
@@ -149,7 +149,7 @@ def remnant_model(run=None, nperseg: int = 2048) -> tuple[np.ndarray, np.ndarray
 
     The remnant is the part of the measured angles the FIR model does not explain,
     ``v = y - G_hat w`` (eq 4-37, ``fir.identify_run``); its Welch PSD is
-    :func:`bikeid_core.ident.fir.remnant_spectrum`.
+    :func:`bikeid_core.ident.metrics.remnant_spectrum`.
 
     Parameters
     ----------
@@ -181,7 +181,7 @@ def remnant_model(run=None, nperseg: int = 2048) -> tuple[np.ndarray, np.ndarray
     return res.remnant_spectrum(nperseg=nperseg)
 
 
-def remnant(f, psd, n: int, fs: float, seed: int = 0) -> np.ndarray:
+def noise_with_psd(f, psd, n: int, fs: float, seed: int = 0) -> np.ndarray:
     """Gaussian noise with a given one-sided power spectrum (random-phase synthesis).
 
     White Gaussian noise is shaped in the frequency domain by ``sqrt(psd)`` interpolated
@@ -207,7 +207,7 @@ def remnant(f, psd, n: int, fs: float, seed: int = 0) -> np.ndarray:
 
     Examples
     --------
-    >>> f = np.linspace(0, 100, 101); v = remnant(f, np.full(101, 0.02), 20000, 200.0)
+    >>> f = np.linspace(0, 100, 101); v = noise_with_psd(f, np.full(101, 0.02), 20000, 200.0)
     >>> round(float(v.std()), 1)       # variance 0.02 * 100 Hz = 2
     1.4
     """
@@ -264,8 +264,8 @@ def simulate_run(speed, gains, *, bicycle: str = "run105", remnant_scale: float 
 
     The closed loop of eq 2-34 / 4-38 as the parametric fit models it (``ident.problem.FitProblem``
     with the bicycle's own Whipple matrices, ``H_fw`` of eq 3-1, ``rider.ZETA``,
-    ``rider.OMEGA_C``, no delay, first-order hold; ``ident.output_error.simulate``) is driven from rest by
-    :func:`pulse_train`. The remnant of :func:`remnant` with run 105's spectra, times
+    ``rider.OMEGA_C``, no delay, first-order hold; ``ident.output_error.loop_response``) is driven from rest by
+    :func:`pulse_train`. The remnant of :func:`noise_with_psd` with run 105's spectra, times
     ``remnant_scale``, is added to the roll and steer angles (0: noise-free). The forward
     speed is constant; the rates are the numerical derivatives of the angles (noise
     included), the steer torque is the rider's applied torque (noise-free).
@@ -328,14 +328,14 @@ def simulate_run(speed, gains, *, bicycle: str = "run105", remnant_scale: float 
     w, pulses = pulse_train(duration, fs, seed=np.random.default_rng(seed_pulses).integers(2**63))
     n = w.size
     problem = FitProblem(bike=bike, v=speed, H_fw=loop.H_FW_THESIS, w=w, target=np.zeros(n), fs=fs)
-    y, stable, sigma = simulate(problem, theta)
+    y, stable, sigma = loop_response(problem, theta)
     if not stable:
         raise ValueError(f"gains {_nonzero(theta)} do not stabilise the closed loop at {speed} m/s "
                          f"(growth rate {sigma:.3g} 1/s): a synthetic run needs a stable rider")
     roll, steer = y[:, 0].copy(), y[:, 1].copy()
     if remnant_scale > 0:
         f, psd = remnant_model()
-        v = remnant(f, psd, n, fs, seed=np.random.default_rng(seed_remnant).integers(2**63))
+        v = noise_with_psd(f, psd, n, fs, seed=np.random.default_rng(seed_remnant).integers(2**63))
         roll += remnant_scale * v[:, 0]
         steer += remnant_scale * v[:, 1]
     metadata = {

@@ -50,8 +50,8 @@ __all__ = [
     "lunteren_stassen_speed_coefficients",
     "stratos_roll_equation",
     "characteristic_polynomial",
-    "closed_loop_poles",
-    "closed_loop_poles_pade",
+    "roll_loop_poles",
+    "roll_loop_poles_pade",
     "characteristic_function",
     "count_rhp_roots",
     "find_rhp_roots",
@@ -307,7 +307,7 @@ def characteristic_polynomial(bike: RollEquation, rider: LSController, signs: st
     return np.trim_zeros(np.polyadd(p, np.polymul(bike.N13, rider.H_theta)), "f")
 
 
-def closed_loop_poles(bike: RollEquation, rider: LSController, signs: str = "eq A-1") -> np.ndarray:
+def roll_loop_poles(bike: RollEquation, rider: LSController, signs: str = "eq A-1") -> np.ndarray:
     """Closed-loop poles with the delays omitted (Table A-3).
 
     Parameters
@@ -330,13 +330,13 @@ def closed_loop_poles(bike: RollEquation, rider: LSController, signs: str = "eq 
 
     Examples
     --------
-    >>> closed_loop_poles(TABLE_A2["lunteren_stassen"], TABLE_A1["1969"]).real.round(3)
+    >>> roll_loop_poles(TABLE_A2["lunteren_stassen"], TABLE_A1["1969"]).real.round(3)
     array([-23.954,  -1.23 ,  -0.731])
     """
     return _sort_poles(np.roots(characteristic_polynomial(bike, rider, signs)))
 
 
-def closed_loop_poles_pade(bike: RollEquation, rider: LSController, order: int = 2) -> np.ndarray:
+def roll_loop_poles_pade(bike: RollEquation, rider: LSController, order: int = 2) -> np.ndarray:
     """Closed-loop poles with each delay replaced by a Padé approximant.
 
     Parameters
@@ -357,7 +357,7 @@ def closed_loop_poles_pade(bike: RollEquation, rider: LSController, order: int =
 
     Examples
     --------
-    >>> p = closed_loop_poles_pade(TABLE_A2["stratos"], TABLE_A1["1972"], 2)
+    >>> p = roll_loop_poles_pade(TABLE_A2["stratos"], TABLE_A1["1972"], 2)
     >>> bool(p.real.max() > 0)
     True
     """

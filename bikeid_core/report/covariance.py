@@ -50,11 +50,11 @@ def covariance_forms(problem: FitProblem, result: FitResult, rel_step: float = 1
 
     Examples
     --------
-    >>> from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, pulse_train, synthetic_problem
+    >>> from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem
     >>> from bikeid_core.ident.output_error import fit_gains
     >>> from bikeid_core.report.parametric_fitting import REDUCED_FREE
     >>> p = synthetic_problem(noise="white", noise_level=0.05, noise_seed=1,
-    ...                       w=pulse_train(600, starts=(10,)))
+    ...                       w=hann_pulses(600, starts=(10,)))
     >>> r = fit_gains(p, KNOWN_TRUTH_GAINS, REDUCED_FREE)
     >>> f = covariance_forms(p, r)
     >>> f["se"].shape, bool(f["summary"]["‖H − JᵀJ‖₂ / ‖JᵀJ‖₂"] < 0.1)

@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 
 from bikeid_core.data import loader, registry
-from bikeid_core.ident import fir
+from bikeid_core.ident.pulses import pulse_statistics
 from bikeid_core.models import external, whipple
 from bikeid_core.plotting.data import run_signals
 from bikeid_core.report.missing import Unavailable, is_missing
@@ -259,7 +259,7 @@ def run_prose(run) -> dict:
             "gap_min", "gap_max", "roll_max", "steer_max", "last_pulse_before_end")
     if is_missing(run):
         return dict.fromkeys(keys, "n/a")
-    ps = fir.pulse_statistics(run.pull_force, run.fs, t=run.t)
+    ps = pulse_statistics(run.pull_force, run.fs, t=run.t)
     nan_idx = run.repaired.get("SteerRate", np.array([], dtype=int))
     width, peaks, gaps = ps["width"], ps["peak"], ps["spacing"]
     return {

@@ -20,6 +20,8 @@ import numpy as np
 import pandas as pd
 
 from bikeid_core.ident import fir
+from bikeid_core.ident import metrics
+from bikeid_core.ident.pulses import linear_scaling
 from bikeid_core.report.missing import Unavailable, needs_data
 from bikeid_core.plotting.data import decomposition, impulse_responses, pulse_detail, remnant_psd, scaling
 
@@ -225,7 +227,7 @@ def known_truth_table(w, outputs: dict, h_true, fs: float, lag_slice=slice(1, 44
     rows = []
     for label, m in models.items():
         g_c, g_r = m.g_causal, m.g_raw[m.lags >= 0]
-        v = fir.vaf(outputs[label], fir.simulate_fir(m, w))
+        v = metrics.vaf(outputs[label], fir.simulate_fir(m, w))
         for i, name in enumerate(("roll", "steer")):
             norm = np.linalg.norm(h_true[lag_slice, i])
             rows.append({"data": label, "output": name,
@@ -372,7 +374,7 @@ def vaf_variants(pre, res: fir.RunFIR):
     }
     rows = []
     for name, y_hat in variants.items():
-        v = fir.vaf(y, base, remove_mean=True) if y_hat is None else fir.vaf(y, y_hat)
+        v = metrics.vaf(y, base, remove_mean=True) if y_hat is None else metrics.vaf(y, y_hat)
         rows.append({"variant": name, "VAF roll (%)": v[0], "VAF steer (%)": v[1]})
     return pd.DataFrame(rows).set_index("variant")
 
@@ -567,20 +569,20 @@ def vaf_table(pre: dict, ident: dict) -> pd.DataFrame:
 
 
 def scaling_by_run(pre: dict, **kw) -> dict:
-    """:func:`bikeid_core.ident.fir.linear_scaling` of the steer angle of every run.
+    """:func:`bikeid_core.ident.pulses.linear_scaling` of the steer angle of every run.
 
     Parameters
     ----------
     pre : dict of int to Preprocessed
         Pre-processed runs.
     **kw
-        Passed to :func:`~bikeid_core.ident.fir.linear_scaling`.
+        Passed to :func:`~bikeid_core.ident.pulses.linear_scaling`.
 
     Returns
     -------
     dict of int to dict
     """
-    return {rid: fir.linear_scaling(p.w, p.steer, p.fs, **kw) for rid, p in pre.items()}
+    return {rid: linear_scaling(p.w, p.steer, p.fs, **kw) for rid, p in pre.items()}
 
 
 def scaling_table(scal: dict) -> pd.DataFrame:
@@ -675,7 +677,7 @@ def plot_pulse_105(p105, s105, k: int = 0):
     p105 : Preprocessed or Unavailable
         Pre-processed run 105.
     s105 : dict or Unavailable
-        Its :func:`~bikeid_core.ident.fir.linear_scaling`.
+        Its :func:`~bikeid_core.ident.pulses.linear_scaling`.
     k : int, default 0
         Pulse index.
 

@@ -129,7 +129,7 @@ def pole_rounding_bound(bike: lit.RollEquation, rider: lit.LSController, half_ul
     -------
     ndarray of complex, shape (n_poles,)
         ``|Delta Re| + 1j |Delta Im|`` bounds, in the order of
-        :func:`bikeid_core.mechanics.literature.closed_loop_poles`.
+        :func:`bikeid_core.mechanics.literature.roll_loop_poles`.
 
     Examples
     --------
@@ -144,7 +144,7 @@ def pole_rounding_bound(bike: lit.RollEquation, rider: lit.LSController, half_ul
     x0 = [getattr(bike, n) for n in names]
 
     def poles(x):
-        return lit.closed_loop_poles(replace(bike, **dict(zip(names, x))), rider)
+        return lit.roll_loop_poles(replace(bike, **dict(zip(names, x))), rider)
 
     return rounding_bound(poles, x0, [half_ulp[n] for n in names])
 
@@ -238,8 +238,8 @@ def sign_comparison() -> tuple[pd.DataFrame, dict]:
     """
     rows, stable = [], {}
     for key, (b, c) in COMBINATIONS.items():
-        p_pub = lit.closed_loop_poles(*published_model(b, c))
-        p_cor = lit.closed_loop_poles(lit.TABLE_A2[b], lit.TABLE_A1[c])
+        p_pub = lit.roll_loop_poles(*published_model(b, c))
+        p_cor = lit.roll_loop_poles(lit.TABLE_A2[b], lit.TABLE_A1[c])
         stable[key] = bool(p_pub.real.max() < 0)
         rows.append({"bicycle": BIKES[b], "rider": RIDERS[c], "max Re, published signs [1/s]": p_pub.real.max(),
                      "max Re, corrected [1/s]": p_cor.real.max()})
@@ -255,7 +255,7 @@ def eq_a2_sign_table() -> pd.DataFrame:
         Columns ``bicycle, rider, max Re with eq A-2 signs [1/s]``.
     """
     return pd.DataFrame([{"bicycle": BIKES[b], "rider": RIDERS[c], "max Re with eq A-2 signs [1/s]":
-                          lit.closed_loop_poles(lit.TABLE_A2[b], lit.TABLE_A1[c], signs="eq A-2").real.max()}
+                          lit.roll_loop_poles(lit.TABLE_A2[b], lit.TABLE_A1[c], signs="eq A-2").real.max()}
                          for b, c in COMBINATIONS.values()])
 
 
@@ -279,8 +279,8 @@ def table_a3_comparison() -> tuple[pd.DataFrame, dict, dict]:
     best = {"lunteren_stassen": lit.lunteren_stassen_speed_coefficients(), "stratos": lit.TABLE_A2["stratos"]}
     poles, poles_a2, rows = {}, {}, []
     for key, (b, c) in COMBINATIONS.items():
-        poles[key] = lit.closed_loop_poles(best[b], lit.TABLE_A1[c])
-        poles_a2[key] = lit.closed_loop_poles(lit.TABLE_A2[b], lit.TABLE_A1[c])
+        poles[key] = lit.roll_loop_poles(best[b], lit.TABLE_A1[c])
+        poles_a2[key] = lit.roll_loop_poles(lit.TABLE_A2[b], lit.TABLE_A1[c])
         bound = pole_rounding_bound(lit.TABLE_A2[b], lit.TABLE_A1[c], HALF_ULP_A2[b])
         for ours, ours_a2, ref, bd in zip(poles[key], poles_a2[key], printed.TABLE_A3[key], bound):
             rows.append({"bicycle": BIKES[b], "rider": RIDERS[c],
@@ -357,7 +357,7 @@ def pade_table(order: int = 2) -> tuple[pd.DataFrame, dict]:
     """
     rows, rhp_all = [], {}
     for key, (b, c) in COMBINATIONS.items():
-        p = lit.closed_loop_poles_pade(lit.TABLE_A2[b], lit.TABLE_A1[c], order=order)
+        p = lit.roll_loop_poles_pade(lit.TABLE_A2[b], lit.TABLE_A1[c], order=order)
         rhp = p[p.real > 0]
         rhp_all[key] = rhp
         rows.append({"bicycle": BIKES[b], "rider": RIDERS[c], "# RHP poles": len(rhp),

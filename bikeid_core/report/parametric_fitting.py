@@ -33,8 +33,8 @@ import numpy as np
 import pandas as pd
 import scipy.signal
 
-from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, pulse_train, synthetic_problem  # noqa: F401 (examples)
-from bikeid_core.ident.output_error import (closed_loop_poles, delay_margin, fit_gains, gain_contributions,
+from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem  # noqa: F401 (examples)
+from bikeid_core.ident.output_error import (loop_poles, delay_margin, fit_gains, gain_contributions,
                                             impulse_response, initial_gains, simulate_steer)
 from bikeid_core.ident.problem import GAIN_INDEX, FitProblem, FitResult, check_gains, problem_from_run
 from bikeid_core.ident.reduction import orthogonal_reduction, reduction_sequence, seeded_full_fits, select_step
@@ -44,6 +44,7 @@ from bikeid_core.models import rider, whipple
 from bikeid_core.models.rider import GAIN_NAMES
 from bikeid_core.data.preprocess import preprocess
 from bikeid_core.ident import fir
+from bikeid_core.ident import metrics
 from bikeid_core.ident.known_truth import best_of_seeds
 from bikeid_core.ident.problem import problem_from_fir
 from bikeid_core.ident.reduction import identify_reduced
@@ -239,7 +240,7 @@ def known_truth_table(result: FitResult, true_gains=KNOWN_TRUTH_GAINS) -> pd.Dat
 
     Examples
     --------
-    >>> p = synthetic_problem(w=pulse_train(600, starts=(10,)))
+    >>> p = synthetic_problem(w=hann_pulses(600, starts=(10,)))
     >>> r = fit_gains(p, KNOWN_TRUTH_GAINS, REDUCED_FREE)
     >>> list(known_truth_table(r).columns)
     ['true', 'fitted', 'rel. error (%)', 'error / Jacobian SE']
@@ -275,7 +276,7 @@ def modelling_choices(problem: FitProblem, H_fw_alternative) -> dict:
 
     Examples
     --------
-    >>> p = synthetic_problem(noise_level=0.0, w=pulse_train(100, starts=(10,)))
+    >>> p = synthetic_problem(noise_level=0.0, w=hann_pulses(100, starts=(10,)))
     >>> v = modelling_choices(p, [0.9, 0.02])
     >>> v[CHOICE_NAMES[0]] is p, v[CHOICE_NAMES[3]].hold
     (True, 'zoh')
@@ -340,7 +341,7 @@ def choice_table(fits: dict, thesis=None) -> pd.DataFrame:
 
     Examples
     --------
-    >>> r = fit_gains(synthetic_problem(w=pulse_train(600, starts=(10,))), KNOWN_TRUTH_GAINS, REDUCED_FREE)
+    >>> r = fit_gains(synthetic_problem(w=hann_pulses(600, starts=(10,))), KNOWN_TRUTH_GAINS, REDUCED_FREE)
     >>> choice_table({"known truth": r}).shape
     (2, 9)
     """
@@ -479,12 +480,12 @@ def thesis_row_stable(problem: FitProblem, row_gains: dict, delay: str = "none")
 
     Examples
     --------
-    >>> p = synthetic_problem(noise_level=0.0, w=pulse_train(100, starts=(10,)))
+    >>> p = synthetic_problem(noise_level=0.0, w=hann_pulses(100, starts=(10,)))
     >>> thesis_row_stable(p, dict(zip(GAIN_NAMES, KNOWN_TRUTH_GAINS)))
     True
     """
     g = np.array([0.0 if row_gains[n] is None else row_gains[n] for n in GAIN_NAMES])
-    return bool(closed_loop_poles(problem.with_(delay=delay), g).real.max() < 0)
+    return bool(loop_poles(problem.with_(delay=delay), g).real.max() < 0)
 
 
 
@@ -563,8 +564,8 @@ def delay_analysis(problem: FitProblem, full: FitResult, selected: FitResult, ex
     """
     dm_full = delay_margin(problem, full.gains)
     dm_sel = delay_margin(problem, selected.gains)
-    pole_exact = closed_loop_poles(problem.with_(delay="exact"), exact_full.gains)
-    tiny = closed_loop_poles(problem.with_(delay="pade", tau_d=tau_tiny), full.gains)
+    pole_exact = loop_poles(problem.with_(delay="exact"), exact_full.gains)
+    tiny = loop_poles(problem.with_(delay="pade", tau_d=tau_tiny), full.gains)
     preview_poles = np.roots(rider.pade_delay(tau_preview).num[0][0])   # poles of 1/Pade(e^{-tau s})
     out = {"delay_margin_full": dm_full, "delay_margin_selected": dm_sel,
            "max_re_tiny": float(tiny.real.max()), "max_re_exact": float(pole_exact.real.max()),
@@ -607,12 +608,12 @@ def eigenvalue_table(problem: FitProblem, gains, thesis=printed.TABLE_4_2[105]) 
 
     Examples
     --------
-    >>> p = synthetic_problem(noise_level=0.0, w=pulse_train(100, starts=(10,)))
+    >>> p = synthetic_problem(noise_level=0.0, w=hann_pulses(100, starts=(10,)))
     >>> lam, t = eigenvalue_table(p, KNOWN_TRUTH_GAINS)
     >>> len(lam), list(t.columns)
     (7, ['ours', 'Table 4-2', '|difference|'])
     """
-    lam = closed_loop_poles(problem, gains)
+    lam = loop_poles(problem, gains)
     lam = lam[np.lexsort((lam.imag, lam.real))]
     ref = np.asarray(thesis, dtype=complex)
     ref = ref[np.lexsort((ref.imag, ref.real))]
@@ -651,7 +652,7 @@ def contribution_analysis(problem: FitProblem, gains, duration: float = 3.0, ear
 
     Examples
     --------
-    >>> p = synthetic_problem(noise_level=0.0, w=pulse_train(100, starts=(10,)))
+    >>> p = synthetic_problem(noise_level=0.0, w=hann_pulses(100, starts=(10,)))
     >>> c = contribution_analysis(p, KNOWN_TRUTH_GAINS, duration=1.0)
     >>> c["roll"].shape, sorted(c["early_max"])
     ((200,), ['k_delta_d', 'k_delta_i', 'k_phi_d', 'k_phi_p'])
@@ -696,7 +697,7 @@ def heading_integral_error(problem: FitProblem, gains, par: dict, duration: floa
     Examples
     --------
     >>> from bikeid_core.models.whipple import benchmark_parameters
-    >>> p = synthetic_problem(noise_level=0.0, w=pulse_train(100, starts=(10,)))
+    >>> p = synthetic_problem(noise_level=0.0, w=hann_pulses(100, starts=(10,)))
     >>> bool(heading_integral_error(p, KNOWN_TRUTH_GAINS, benchmark_parameters(), 2.0) < 0.5)
     True
     """
@@ -827,7 +828,7 @@ def normalised_covariances(sequence) -> tuple[list, list, list]:
 
     Examples
     --------
-    >>> p = synthetic_problem(w=pulse_train(600, starts=(10,)))
+    >>> p = synthetic_problem(w=hann_pulses(600, starts=(10,)))
     >>> r = fit_gains(p, KNOWN_TRUTH_GAINS, REDUCED_FREE)
     >>> mats, names, titles = normalised_covariances([r])
     >>> mats[0].shape, titles[0][:15]
@@ -1237,8 +1238,8 @@ def chapter_numbers(ch) -> dict:
     out = {
         "H_fw_eq_3_1": str([float(h) for h in printed.H_FW_EQ_3_1]),
         "H_fw_vp": str(np.round(ch.H_fw_virtual_power, 5).tolist()),
-        "vaf_full_eq_4_23": f"{fir.vaf(p.target, y_full):.3f}",
-        "vaf_full_vafm": f"{fir.vaf(p.target, y_full, remove_mean=True):.3f}",
+        "vaf_full_eq_4_23": f"{metrics.vaf(p.target, y_full):.3f}",
+        "vaf_full_vafm": f"{metrics.vaf(p.target, y_full, remove_mean=True):.3f}",
         "H_fw_vp_diff_pct": f"{100 * np.max(np.abs(ch.H_fw_virtual_power / printed.H_FW_EQ_3_1 - 1)):.3f}",
         "vp_gain_dev_pct": f"{np.max(np.abs(vp.gains / full.gains - 1)) * 100:.3f}",
         "zeta_printed_dev_pct": f"{dev[CHOICE_NAMES[2]]:.0f}",

@@ -175,7 +175,7 @@ def closed_loop(table, si: dict) -> list:
         k = np.zeros(8)
         for g in _G4:
             k[GAIN_NAMES.index(g)] = getattr(r, g)
-        poles = output_error.closed_loop_poles(p, k)
+        poles = output_error.loop_poles(p, k)
         dom = poles[0]
         stable = bool(poles.real.max() < 0)
         dm = output_error.delay_margin(p, k) if stable else {"delay_margin_s": 0.0, "phase_margin_deg": []}
@@ -236,8 +236,8 @@ def delay_margin_check(cl: list, si: dict, order: int = 6, factor: float = 0.03)
             k[GAIN_NAMES.index(g)] = val
         p = si["template"].with_(v=c["speed"], delay="pade", pade_order=order)
         tau = c["delay_margin_s"]
-        lo = output_error.closed_loop_poles(p.with_(tau_d=(1 - factor) * tau), k).real.max() < 0
-        hi = output_error.closed_loop_poles(p.with_(tau_d=(1 + factor) * tau), k).real.max() < 0
+        lo = output_error.loop_poles(p.with_(tau_d=(1 - factor) * tau), k).real.max() < 0
+        hi = output_error.loop_poles(p.with_(tau_d=(1 + factor) * tau), k).real.max() < 0
         if not (lo and not hi):
             fails.append(c["run"])
     return {"agree": not fails, "n_checked": n, "failures": fails, "pade_order": order, "bracket": factor}

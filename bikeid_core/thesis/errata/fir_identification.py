@@ -10,6 +10,7 @@ import bikeid_core.thesis.errata._inputs as _inputs
 from bikeid_core.data.preprocess import preprocess
 from bikeid_core.design.reduced import reduced_models
 from bikeid_core.ident import fir
+from bikeid_core.ident import metrics
 from bikeid_core.models import loop, whipple
 
 
@@ -64,7 +65,7 @@ def _noncausal_fir():
     res = fir.identify_run(pre)
     causal = fir.simulate_fir(fir.estimate_fir(pre.w, pre.y, pre.fs, lags=(0, 768)), pre.w)
     v_nc = np.array([res.vaf_roll, res.vaf_steer])
-    v_c = np.asarray(fir.vaf(pre.y, causal), dtype=float)
+    v_c = np.asarray(metrics.vaf(pre.y, causal), dtype=float)
     neg = res.model.lags < 0
     share = float(np.sum(res.model.g_raw[neg, 1] ** 2) / np.sum(res.model.g_raw[:, 1] ** 2))
     return Evidence(bool(v_nc[1] >= v_c[1]),

@@ -17,8 +17,8 @@ def _eq_a2():
     max_re_printed, max_re_used = {}, {}
     for b, bike in lit.TABLE_A2.items():
         for c, rider in lit.TABLE_A1.items():
-            max_re_printed[f"{b}|{c}"] = float(lit.closed_loop_poles(bike, rider, signs="eq A-2").real.max())
-            max_re_used[f"{b}|{c}"] = float(lit.closed_loop_poles(bike, rider).real.max())
+            max_re_printed[f"{b}|{c}"] = float(lit.roll_loop_poles(bike, rider, signs="eq A-2").real.max())
+            max_re_used[f"{b}|{c}"] = float(lit.roll_loop_poles(bike, rider).real.max())
     return Evidence(all(x > 0 for x in max_re_printed.values()) and all(x < 0 for x in max_re_used.values()),
                     "with the printed plus signs the four closed loops have max Re = "
                     + ", ".join(f"{x:.2f}" for x in max_re_printed.values())
@@ -33,12 +33,12 @@ def _eq_a2():
 def _table_a3():
     diff, bound, diff_ls = 0.0, 0.0, 0.0
     for c, rider in lit.TABLE_A1.items():
-        p = lit.closed_loop_poles(lit.TABLE_A2["stratos"], rider)
+        p = lit.roll_loop_poles(lit.TABLE_A2["stratos"], rider)
         ref = printed.TABLE_A3[f"stratos|{c}"]
         diff = max(diff, float(np.abs(p - ref).max()))
         bound = max(bound, float(np.abs(pole_rounding_bound(lit.TABLE_A2["stratos"], rider,
                                                                 HALF_ULP_A2["stratos"])).max()))
-        p_ls = lit.closed_loop_poles(lit.lunteren_stassen_speed_coefficients(), rider)
+        p_ls = lit.roll_loop_poles(lit.lunteren_stassen_speed_coefficients(), rider)
         diff_ls = max(diff_ls, float(np.abs(p_ls - printed.TABLE_A3[f"lunteren_stassen|{c}"]).max()))
     return Evidence(diff > 0.5e-4 and diff <= bound,
                     f"Stratos poles from the printed coefficients differ from Table A-3 by up to {diff:.4f} 1/s "

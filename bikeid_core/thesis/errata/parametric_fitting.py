@@ -8,7 +8,7 @@ import numpy as np
 import bikeid_core.thesis.errata._inputs as _inputs
 from bikeid_core.thesis.errata.registry import Evidence, erratum
 from bikeid_core.ident import uncertainty
-from bikeid_core.ident.output_error import closed_loop_poles, delay_margin, fit_gains, initial_gains
+from bikeid_core.ident.output_error import loop_poles, delay_margin, fit_gains, initial_gains
 from bikeid_core.models import rider
 from bikeid_core.models.rider import GAIN_NAMES
 from bikeid_core.thesis import printed
@@ -31,7 +31,7 @@ def _zeta_fit():
     r = fit_gains(problem, g_41)
     nz = g_41 != 0
     dev = float(np.max(np.abs(r.gains[nz] / g_41[nz] - 1)))
-    growth_printed = float(closed_loop_poles(problem.with_(zeta=rider.ZETA_PRINTED), g_41).real.max())
+    growth_printed = float(loop_poles(problem.with_(zeta=rider.ZETA_PRINTED), g_41).real.max())
     return Evidence(dev < 0.02 and growth_printed > 0,
                     f"refitting the 8 gains to run 105 from Table 4-1 with zeta = 1/sqrt2 moves them by at most "
                     f"{100 * dev:.2f} % (VAF {r.vaf_fir:.2f} %, Table 4-1: {vaf_41} %): Table 4-1 is the optimum for "
@@ -48,11 +48,11 @@ def _failing_steps():
     problem = _inputs._problem105()
     g_fail = _table_4_1_gains("tau0", -1)
     g_fail_pade = _table_4_1_gains("pade", -1)
-    growth = float(closed_loop_poles(problem, g_fail).real.max())
-    growth_pade = float(closed_loop_poles(problem.with_(delay="pade"), g_fail_pade).real.max())
+    growth = float(loop_poles(problem, g_fail).real.max())
+    growth_pade = float(loop_poles(problem.with_(delay="pade"), g_fail_pade).real.max())
     free = tuple(n for n, g in zip(GAIN_NAMES, g_fail) if g != 0)
     r = fit_gains(problem, initial_gains(problem, seed=0, free=free), free)
-    growth_refit = float(closed_loop_poles(problem, r.gains).real.max())
+    growth_refit = float(loop_poles(problem, r.gains).real.max())
     return Evidence(growth > 0 and growth_refit < 0 and r.vaf_fir > 50,
                     f"the printed gains of the failing rows are unstable (growth {growth:.3f} 1/s at tau = 0, "
                     f"{growth_pade:.3f} 1/s with Padé), but a fit of the same three free gains {list(free)} from a "
@@ -71,7 +71,7 @@ def _delay_destabilises():
     problem = _inputs._problem105()
     g = _table_4_1_gains("tau0", 0)
     dm = float(delay_margin(problem, g)["delay_margin_s"])
-    tiny = float(closed_loop_poles(problem.with_(delay="pade", tau_d=1e-6), g).real.max())
+    tiny = float(loop_poles(problem.with_(delay="pade", tau_d=1e-6), g).real.max())
     return Evidence(dm > 1e-3 and tiny < 0,
                     f"run 105 loop with the 8 Table 4-1 gains (tau_d = 0): delay margin {1e3 * dm:.1f} ms; with "
                     f"tau_d = 1e-6 s (Padé) max Re = {tiny:.3f} 1/s (stable)",

@@ -1,0 +1,130 @@
+"""Goodness of fit of a model output: the VAF, the remnant and the remnant's spectrum.
+
+Thesis eq 4-23 (variance accounted for, :func:`vaf`), eq 4-37 (remnant ``v = y - y_hat``,
+:func:`remnant`) and section 5-8 (the remnant's power spectrum as the noise model,
+:func:`remnant_spectrum`). The functions take plain arrays, so they serve the FIR estimate
+(:mod:`bikeid_core.ident.fir`) and the parametric fit (:mod:`bikeid_core.ident.output_error`)
+alike.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from bikeid_core import validate
+
+__all__ = ["vaf", "remnant", "remnant_spectrum"]
+
+
+def vaf(y, y_hat, remove_mean: bool = False):
+    """Variance accounted for, percent: ``100 (1 - sum|y - y_hat|^2 / sum|y|^2)``.
+
+    Parameters
+    ----------
+    y : array_like, shape (n,) or (n, n_out)
+        Measured output.
+    y_hat : array_like, same shape
+        Model output.
+    remove_mean : bool, default False
+        ``False``: eq 4-23 as printed (sums of squares). ``True``: the companion code's
+        ``vaf.m``, ``100 (1 - var(y - y_hat) / var(y))``.
+
+    Returns
+    -------
+    float or ndarray, shape (n_out,)
+
+    References
+    ----------
+    Thesis eq 4-23; RiderID ``vaf.m``.
+
+    >>> vaf(np.array([1.0, -1.0, 2.0]), np.array([1.0, -1.0, 1.0]))
+    83.33333333333334
+    """
+    y = np.asarray(y, dtype=float)
+    y_hat = np.asarray(y_hat, dtype=float)
+    if y.shape != y_hat.shape:
+        raise ValueError(f"y has shape {y.shape}, y_hat has shape {y_hat.shape}")
+    e = y - y_hat
+    if remove_mean:
+        e = e - e.mean(axis=0)
+        y = y - y.mean(axis=0)
+    den = np.sum(y * y, axis=0)
+    if np.any(den == 0):
+        raise ValueError("vaf is undefined for an all-zero output")
+    out = 100.0 * (1.0 - np.sum(e * e, axis=0) / den)
+    return float(out) if np.ndim(out) == 0 else out
+
+
+def remnant(y, y_hat) -> np.ndarray:
+    """Remnant ``v = y - y_hat``: the part of the measured output a model does not explain (eq 4-37).
+
+    With ``y_hat`` the FIR model response (:func:`bikeid_core.ident.fir.simulate_fir`) this
+    is the thesis's remnant; :class:`bikeid_core.ident.fir.RunFIR` carries it for a run as
+    ``remnant_roll`` / ``remnant_steer``.
+
+    Parameters
+    ----------
+    y : array_like, shape (n,) or (n, n_out)
+        Measured output (e.g. rad).
+    y_hat : array_like, same shape as ``y``
+        Model output (same unit).
+
+    Returns
+    -------
+    ndarray, shape like ``y``
+        ``y - y_hat`` (unit of ``y``).
+
+    Raises
+    ------
+    ValueError
+        When the shapes differ or an entry is not finite.
+
+    References
+    ----------
+    Thesis eq 4-37.
+
+    Examples
+    --------
+    >>> remnant(np.array([1.5, 2.0]), np.array([1.0, 2.0]))
+    array([0.5, 0. ])
+    """
+    y = validate.finite_array("y", y)
+    y_hat = validate.finite_array("y_hat", y_hat)
+    if y.shape != y_hat.shape:
+        raise ValueError(f"y has shape {y.shape}, y_hat has shape {y_hat.shape}")
+    return y - y_hat
+
+
+def remnant_spectrum(v, fs: float, nperseg: int = 2048):
+    """One-sided Welch PSD of remnant(s) (Hann window, 50 % overlap, mean removed).
+
+    Parameters
+    ----------
+    v : array_like, shape (n,) or (n, n_out)
+        Remnant (output unit, e.g. rad).
+    fs : float
+        Sample rate (Hz).
+    nperseg : int, default 2048
+        Segment length (samples); clipped to n.
+
+    Returns
+    -------
+    f : ndarray, shape (n_f,)
+        Frequencies (Hz).
+    psd : ndarray, shape (n_f,) or (n_f, n_out)
+        PSD (unit^2/Hz); its integral over f is the variance of v.
+
+    References
+    ----------
+    Thesis eq 4-17 and section 5-8 (remnant as the noise model).
+
+    >>> f, p = remnant_spectrum(np.random.default_rng(1).standard_normal(4096), 200.0, 512)
+    >>> f.shape, round(float(np.sum(p) * (f[1] - f[0])), 1)
+    ((257,), 1.0)
+    """
+    from scipy import signal
+
+    v = validate.finite_array("v", v)
+    fs = validate.positive("fs", fs, unit="Hz")
+    f, p = signal.welch(v, fs=fs, nperseg=min(nperseg, v.shape[0]), axis=0,
+                        detrend="constant")
+    return f, p

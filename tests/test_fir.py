@@ -221,3 +221,58 @@ def test_nan_force_from_preprocessing_is_refused_by_the_estimator(pulses):
     bad[100] = np.nan
     with pytest.raises(ValueError, match="w must be finite"):
         fir.estimate_fir(bad, pre.y, pre.fs)  # and a NaN force never reaches the estimate
+
+
+def test_decay_time_of_a_known_pole():
+    """exp(-0.5 t) reaches 1 % at ln(100) / 0.5 s; the slowest pole decides; unstable -> inf."""
+    assert fir.decay_time([-0.5]) == pytest.approx(np.log(100.0) / 0.5, rel=1e-12)
+    assert fir.decay_time([-0.5 + 3j, -0.5 - 3j, -40.0]) == pytest.approx(np.log(100.0) / 0.5, rel=1e-12)
+    assert fir.decay_time([-2.0], level=0.1) == pytest.approx(np.log(10.0) / 2.0, rel=1e-12)
+    assert fir.decay_time([0.0, -1.0]) == np.inf
+    with pytest.raises(ValueError, match="level"):
+        fir.decay_time([-1.0], level=1.0)
+    with pytest.raises(ValueError, match="poles"):
+        fir.decay_time([])
+
+
+def test_window_for_poles_ends_its_taper_at_the_decay_time():
+    fs = 200.0
+    win = fir.window_for_poles([-0.5], fs)
+    end = int(np.ceil(np.log(100.0) / 0.5 * fs))
+    assert win.taper == (end - 256, end) and win.lags == (-256, end + 64) and not win.capped
+    assert win.length == pytest.approx((end + 64) / fs)
+    # the thesis's window is what a loop decaying to 1 % at 3.52 s gets
+    sigma = -np.log(100.0) / (fir.TAPER[1] / fs)
+    thesis = fir.window_for_poles([sigma], fs)
+    assert thesis.lags == fir.LAGS and thesis.taper == fir.TAPER
+    # capped by the record, never shorter than the taper
+    capped = fir.window_for_poles([-0.05], fs, n_samples=12000)
+    assert capped.capped and capped.lags[1] == 3000 and capped.taper[1] == 3000 - 64
+    fast = fir.window_for_poles([-500.0], fs)
+    assert fast.taper[0] >= 1
+    with pytest.raises(ValueError, match="does not decay"):
+        fir.window_for_poles([0.2, -1.0], fs)
+    with pytest.raises(ValueError, match="too short"):
+        fir.window_for_poles([-0.05], fs, n_samples=1000)
+
+
+def test_window_truncation_equals_the_energy_the_window_removes_from_a_first_order_response():
+    """For h(t) = exp(sigma t) the envelope is the response: compare with the windowed
+    response summed on a fine lag grid."""
+    fs, sigma = 200.0, -0.8
+    tr = fir.window_truncation([sigma], fir.LAGS, fs, fir.TAPER)
+    k = np.arange(0, int(60 * fs))
+    h = np.exp(sigma * k / fs)
+    win = fir.fir_window(k, fir.TAPER)
+    win[0] = 1.0  # the FIR window drops lag 0 (smoothing edge); the envelope integral keeps it
+    exact = 1.0 - np.sum((win * h) ** 2) / np.sum(h ** 2)
+    assert tr.energy_beyond == pytest.approx(exact, rel=1e-2)  # integral vs sum on the grid: O(sigma / fs)
+    assert tr.slower_than_window == (np.log(100) / 0.8 > 3.52)
+    assert tr.window_end == pytest.approx(3.52)
+    # a window that follows the decay loses (almost) nothing; an unstable loop loses all
+    auto = fir.window_for_poles([sigma], fs)
+    assert fir.window_truncation([sigma], auto.lags, fs, auto.taper).energy_beyond < 1e-3
+    assert not fir.window_truncation([sigma], auto.lags, fs, auto.taper).slower_than_window
+    assert fir.window_truncation([0.1], fir.LAGS, fs, fir.TAPER).energy_beyond == 1.0
+    with pytest.raises(ValueError, match="taper"):
+        fir.window_truncation([sigma], (-10, 100), fs, (50, 200))

@@ -133,7 +133,7 @@ def test_exact_delay_structure_and_equivalence(davis):
     d0 = base.replace(delay="exact")
     Gd = loop.closed_loop_discrete(davis, 3.2, d0.replace(tau_d=0.03), loop.H_FW_THESIS, fs)
     assert Gd.nstates == 7 + 6
-    assert Gd.state_labels[-1] == "r_delay_6"
+    assert Gd.state_labels[-1] == "T_delta_u_delay_6"
     # d = 0: the undelayed loop
     for a, b in zip(loop.closed_loop_matrices(davis, 3.2, d0, loop.H_FW_THESIS, fs=fs),
                     loop.closed_loop_matrices(davis, 3.2, base, loop.H_FW_THESIS, fs=fs)):
@@ -157,6 +157,27 @@ def test_exact_delay_matches_continuous_delay(davis, tau_d, gains):
         errs.append(np.max(np.abs(Hd - Hc_zoh) / np.abs(Hc_zoh).max(axis=0)))
     assert errs[0] < 0.01
     assert errs[1] < errs[0] / (10 if gains.k_phi_dd == gains.k_delta_dd == 0 else 4)
+
+
+@pytest.mark.parametrize("tau_d, fs", [(0.01, 200.0), (0.03, 200.0), (0.03, 1000.0)])
+def test_one_exact_delay_construction_for_the_loop_and_the_fit(davis, tau_d, fs):
+    """The model layer's exact-delay loop and the fit's are one construction: the same
+    discrete poles (the hold on w does not move them)."""
+    from bikeid_core.ident.output_error import loop_poles
+    from bikeid_core.ident.problem import FitProblem
+
+    g = GAINS_T41[3.2]
+    A = loop.closed_loop_matrices(davis, 3.2, RiderModel(g, tau_d=tau_d, delay="exact"), loop.H_FW_THESIS,
+                                  fs=fs)[0]
+    z = np.linalg.eigvals(A)
+    lam = fs * np.log(z[np.abs(z) > 1e-12].astype(complex))
+    p = FitProblem(davis, 3.2, loop.H_FW_THESIS, np.zeros(10), np.zeros(10), fs, delay="exact", tau_d=tau_d,
+                   zeta=rider.ZETA)
+    ref = loop_poles(p, g.as_array())
+    ref = ref[np.isfinite(ref)]
+    assert lam.real.max() == pytest.approx(ref.real.max(), rel=1e-9)
+    np.testing.assert_allclose(np.sort(np.abs(z[np.abs(z) > 1e-12])),
+                               np.sort(np.abs(np.exp(ref / fs))), rtol=1e-9)
 
 
 def test_exact_and_pade_agree_on_stability(davis):

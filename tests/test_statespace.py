@@ -39,13 +39,40 @@ def test_discretisation_derivative_matches_finite_differences(ol, hold):
         np.testing.assert_allclose(exact, (plus - minus) / (2 * h), atol=1e-7)
 
 
-def test_pade_realisations_have_one_transfer_function(ol):
+@pytest.mark.parametrize("tau_d, order", [(1e-6, 2), (0.03, 2), (0.03, 6), (0.1, 4)])
+def test_the_pade_realisation_is_control_pade(tau_d, order):
+    """The one Padé state-space form has the transfer function of ``control.pade`` (the
+    realisation the fits used before, ``tf2ss`` of it, had the same one)."""
+    import control
+
+    A, B, C, D = rider.pade_matrices(tau_d, order)
+    num, den = control.pade(tau_d, order)
+    s = 1j * np.array([0.5, 3.0, 20.0, 200.0])
+    H = np.array([(C @ np.linalg.solve(x * np.eye(order) - A, B) + D)[0, 0] for x in s])
+    np.testing.assert_allclose(H, np.polyval(num, s) / np.polyval(den, s), rtol=1e-9)
+
+
+def test_pade_closed_loop_has_the_poles_of_the_transfer_function_loop(ol):
+    """Closed through the Padé form, the loop's transfer function equals the one closed
+    through ``control.pade`` as a transfer function (eq 4-42), at 1e-9."""
+    import control
+
+    A, B, C, _ = statespace.closed_loop_continuous(ol, "pade", 0.03, 2)
+    A0, B0, C0, _ = statespace.closed_loop_continuous(ol)
     om = np.array([0.5, 3.0, 20.0])
-    resp = []
-    for form in rider.PADE_FORMS:
-        A, B, C, _ = statespace.closed_loop_continuous(ol, "pade", 0.03, 2, form)
-        resp.append(np.array([C @ np.linalg.solve(1j * w * np.eye(A.shape[0]) - A, B) for w in om]))
-    np.testing.assert_allclose(resp[0], resp[1], rtol=1e-9)
+    num, den = control.pade(0.03, 2)
+    # the delay sits between T and T_a: the undelayed loop's open system S closed by hand
+    A_S, B_S = ol.S()
+    iT = ol.iT
+    for w_ in om:
+        s = 1j * w_
+        P = np.polyval(num, s) / np.polyval(den, s)
+        # x' = A_S x + B_S[:, 0] w + B_S[:, 1] T_a, T_a = P e_T^T x
+        M = s * np.eye(A_S.shape[0]) - A_S - P * np.outer(B_S[:, 1], np.eye(A_S.shape[0])[iT])
+        x = np.linalg.solve(M, B_S[:, 0])
+        H_ref = np.array([x[2], x[3]])
+        H = (C @ np.linalg.solve(s * np.eye(A.shape[0]) - A, B))[:2, 0]
+        np.testing.assert_allclose(H, H_ref, rtol=1e-9)
 
 
 def test_delay_line_structure():

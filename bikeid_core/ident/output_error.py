@@ -65,9 +65,6 @@ __all__ = [
 #: An unstable loop's residual is ``PENALTY_FACTOR (1 + sigma) target``: its cost is at
 #: least 100x that of a model with no response (VAF 0 %).
 PENALTY_FACTOR = 10.0
-#: Realisation of the Pade delay in the fits (``rider.pade_matrices``): the one the published
-#: numbers of chapter 4 were computed with.
-PADE_FORM = "controller"
 
 
 def loop_matrices(problem: FitProblem, gains, *, has_int=None) -> tuple:
@@ -109,7 +106,7 @@ def loop_matrices(problem: FitProblem, gains, *, has_int=None) -> tuple:
     ol = _open_loop(problem, check_gains(gains), has_int)
     if problem.delay == "exact":
         return statespace.exact_delay_torque(ol, problem.fs, problem.delay_samples, problem.hold)
-    return statespace.closed_loop_continuous(ol, problem.delay, problem.tau_d, problem.pade_order, PADE_FORM)
+    return statespace.closed_loop_continuous(ol, problem.delay, problem.tau_d, problem.pade_order)
 
 
 def loop_poles(problem: FitProblem, gains) -> np.ndarray:
@@ -595,7 +592,7 @@ def gain_contributions(problem: FitProblem, gains, w=None) -> dict:
     Cs[7, :n] += bu[1] * cT
     Ds[7] = bw[1]
     Al, Bl, Cl, _ = statespace.lag_matrices(problem.omega_c, problem.zeta, problem.delay, problem.tau_d,
-                                            problem.pade_order, PADE_FORM)
+                                            problem.pade_order)
     nl = Al.shape[0]
     active = [i for i in range(8) if k[i] != 0.0]
     M = m + nl * len(active)

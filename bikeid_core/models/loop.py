@@ -16,7 +16,7 @@ multiplying transfer-function polynomials), by :mod:`bikeid_core.models.statespa
                                              # integral gain is non-zero)
          T_delta_u, T_delta_u_dot,           # neuromuscular lag G_nm (eq 2-17)
          x_pade...,                          # Padé delay states (delay == "pade")
-         r[k-1], ..., r[k-d]]                # delay line (discrete, delay == "exact" only)
+         T[k-1], ..., T[k-d]]                # delay line (discrete, delay == "exact" only)
 
 The second-derivative feedback (``k_phi_dd``, ``k_delta_dd``) uses the bicycle
 state derivative ``A x + B f``; this is free of algebraic loops because G_nm is
@@ -144,7 +144,7 @@ def closed_loop_matrices(bike: WhippleModel, v: float, rider: RiderModel, H_fw, 
         None: continuous time (``rider.delay`` must be "none" or "pade").
         A sampling frequency (Hz): discrete time with zero-order hold on ``w``;
         for ``rider.delay == "exact"`` the loop gets ``round(tau_d * fs)``
-        sample delays between the rider gains and G_nm (see Notes).
+        sample delays between G_nm and the bicycle (see Notes).
 
     Returns
     -------
@@ -157,15 +157,16 @@ def closed_loop_matrices(bike: WhippleModel, v: float, rider: RiderModel, H_fw, 
 
     Notes
     -----
-    Exact delay: the undelayed rider signal ``r = K_phi phi + K_delta delta``
-    (gains only) is sampled and passed through a delay line of
-    ``d = round(tau_d fs)`` samples (``d`` extra states); the delayed samples
-    drive G_nm through a first-order (linear-interpolation) hold, so that the
-    loop delay is ``d / fs`` without the half-sample lag a zero-order hold
-    would add. The bicycle, integrators and G_nm are discretised exactly
-    for that hold, with a zero-order hold on ``w``. ``d = 0`` gives the
-    undelayed loop. The residual error against a true continuous delay is
-    O(1/fs^2) for smooth signals.
+    Exact delay (:func:`bikeid_core.models.statespace.exact_delay_torque`, the
+    construction the fit uses): the rider torque ``T_delta_u`` out of G_nm is
+    sampled and passed through a delay line of ``d = round(tau_d fs)`` samples
+    (``d`` extra states); the delayed samples drive the bicycle through a
+    first-order (linear-interpolation) hold, so that the loop delay is ``d / fs``
+    without the half-sample lag a zero-order hold would add. The bicycle,
+    integrators and G_nm are discretised exactly for that hold, with a
+    zero-order hold on ``w``. ``d = 0`` gives the undelayed loop. The residual
+    error against a true continuous delay is O(1/fs^2) for smooth signals; the
+    third output is the torque the bicycle receives (the delayed ``T_delta_u``).
 
     Examples
     --------
@@ -193,7 +194,8 @@ def closed_loop_matrices(bike: WhippleModel, v: float, rider: RiderModel, H_fw, 
                                                        rider.tau_d, rider.pade_order)
         Ad, Bd, _ = statespace.discretise(A, B, 1.0 / fs, "zoh")
         return Ad, Bd, C, D
-    return statespace.exact_delay_rider_signal(ol, fs, d)
+    A, Bw, C, D, _ = statespace.exact_delay_torque(ol, fs, d, hold="foh", hold_w="zoh")  # B1 = 0 (ZOH on w)
+    return A, Bw, C, D
 
 
 def closed_loop_state_names(rider: RiderModel, fs: float | None = None) -> list[str]:
@@ -226,7 +228,7 @@ def closed_loop_state_names(rider: RiderModel, fs: float | None = None) -> list[
     if rider.delay == "pade":
         names += [f"pade_{j}" for j in range(pade_matrices(rider.tau_d, rider.pade_order)[0].shape[0])]
     if rider.delay == "exact" and fs is not None:
-        names += [f"r_delay_{j + 1}" for j in range(int(round(rider.tau_d * _check_fs(fs))))]
+        names += [f"T_delta_u_delay_{j + 1}" for j in range(int(round(rider.tau_d * _check_fs(fs))))]
     return names
 
 

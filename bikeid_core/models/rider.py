@@ -49,7 +49,6 @@ __all__ = [
     "pade_delay",
     "neuromuscular_matrices",
     "pade_matrices",
-    "PADE_FORMS",
 ]
 
 #: The eight feedback gains of eq 2-20, in thesis order.
@@ -404,11 +403,7 @@ def neuromuscular_matrices(omega_c: float = OMEGA_C, zeta: float = ZETA):
     return A, B, C, D
 
 
-#: Realisations of :func:`pade_matrices`.
-PADE_FORMS = ("balanced", "controller")
-
-
-def pade_matrices(tau_d: float, order: int = 2, form: str = "balanced"):
+def pade_matrices(tau_d: float, order: int = 2):
     """State-space matrices of the Padé approximation of exp(-tau_d s).
 
     Parameters
@@ -417,14 +412,6 @@ def pade_matrices(tau_d: float, order: int = 2, form: str = "balanced"):
         Delay (s), >= 0.
     order : int, optional
         Order (>= 1).
-    form : {"balanced", "controller"}, optional
-        ``"balanced"``: observable canonical form, diagonally balanced (well
-        conditioned even for tau_d = 1e-6 s at order 6). ``"controller"``: the
-        controllable canonical form ``scipy.signal.tf2ss`` gives for
-        ``control.pade(tau_d, order)``, the realisation the output-error fits of
-        chapter 4 were computed with (kept so that their published numbers
-        reproduce to rounding: the fit's cost valley is flat enough that a different
-        realisation moves the Padé gains by ~1e-6 relative).
 
     Returns
     -------
@@ -435,7 +422,10 @@ def pade_matrices(tau_d: float, order: int = 2, form: str = "balanced"):
         ``n = order`` (``n = 0`` when ``tau_d == 0``, with D = 1). Observable
         canonical form of the monic-denominator Padé transfer function,
         diagonally balanced (:func:`scipy.linalg.matrix_balance`) for
-        numerical conditioning (``form="balanced"``), or see ``form``.
+        numerical conditioning (well conditioned even for tau_d = 1e-6 s at
+        order 6). The one Padé realisation of the package: the closed loops of
+        :mod:`bikeid_core.models.loop`, the fit and the rider's frequency
+        response all use it.
 
     References
     ----------
@@ -446,25 +436,13 @@ def pade_matrices(tau_d: float, order: int = 2, form: str = "balanced"):
     >>> A, B, C, D = pade_matrices(0.03, 2)
     >>> A.shape, float(D[0, 0])
     ((2, 2), 1.0)
-    >>> bool(np.allclose(np.linalg.eigvals(pade_matrices(0.03, 2, "controller")[0]), np.linalg.eigvals(A)))
-    True
     """
     tau_d = _check_tau(tau_d)
     if isinstance(order, bool) or int(order) != order or order < 1:
         raise ValueError(f"order must be an integer >= 1, got {order!r}")
-    if form not in PADE_FORMS:
-        raise ValueError(f"form must be one of {PADE_FORMS}, got {form!r}")
     order = int(order)
     if tau_d == 0.0:
         return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.ones((1, 1))
-    if form == "controller":
-        # deferred: python-control is a heavy import and only this realisation needs it
-        import control
-        import scipy.signal
-
-        num, den = control.pade(tau_d, order)
-        A, B, C, D = scipy.signal.tf2ss(num, den)
-        return A, B, C, np.asarray(D, dtype=float).reshape(1, 1)
     # Padé coefficients of exp(-x): den_k = (2n-k)! n! / ((2n)! k! (n-k)!), num_k = (-1)^k den_k
     n = order
     den = np.array([math.factorial(2 * n - k) * math.factorial(n)

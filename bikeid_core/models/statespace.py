@@ -23,12 +23,11 @@ Closing the loop:
 * ``delay="none"``: ``T_a = T``;
 * ``delay="pade"``: ``T_a`` is ``T`` through the Pade approximation of eq 4-42
   (:func:`bikeid_core.models.rider.pade_matrices`), states appended after ``T_dot``;
-* exact delay (discrete time only), two placements, each an integer ``d`` of samples:
-  :func:`exact_delay_torque` delays the applied torque ``T`` (what the fit uses; the
-  force and the torque share one hold) and :func:`exact_delay_rider_signal` delays the
-  rider signal ``r`` before ``G_nm`` (what :func:`bikeid_core.models.loop.closed_loop_matrices`
-  uses; zero-order hold on ``w``, linear interpolation of the delayed samples). Both
-  are built by :func:`close_delay_line`.
+* exact delay (discrete time only), an integer ``d`` of samples: :func:`exact_delay_torque`
+  delays the applied torque ``T`` through a line of sample delays (:func:`close_delay_line`),
+  the delayed samples driving the bicycle through a first-order (linear-interpolation) hold
+  or a zero-order hold; the force has its own hold (the fit: first-order for both;
+  :func:`bikeid_core.models.loop.closed_loop_matrices`: zero-order on ``w``).
 
 Discretisation (:func:`discretise`) is exact for a zero- or first-order hold on the input
 (one block matrix exponential); :func:`discretisation_derivative` is its exact
@@ -63,7 +62,6 @@ __all__ = [
     "discretisation_derivative",
     "close_delay_line",
     "exact_delay_torque",
-    "exact_delay_rider_signal",
     "close_torque_delay",
     "lag_matrices",
     "filter_response",
@@ -213,8 +211,7 @@ def open_loop(A_b, B_b, H_fw, gains, omega_c: float, zeta: float, has_int=None) 
     return OpenLoop(A0=A, b_w=b_w, b_u=b_u, b_r=b_r, r_x=r_x, r_u=r_u, iT=iT)
 
 
-def closed_loop_continuous(ol: OpenLoop, delay: str = "none", tau_d: float = 0.0, pade_order: int = 2,
-                           pade_form: str = "balanced"):
+def closed_loop_continuous(ol: OpenLoop, delay: str = "none", tau_d: float = 0.0, pade_order: int = 2):
     """Continuous closed loop w -> [phi, delta, T_delta_u] (eq 2-34), delay none or Pade.
 
     Parameters
@@ -227,9 +224,7 @@ def closed_loop_continuous(ol: OpenLoop, delay: str = "none", tau_d: float = 0.0
     tau_d : float
         Delay (s), for ``"pade"``.
     pade_order : int
-        Order of the Pade approximation.
-    pade_form : {"balanced", "controller"}
-        Realisation of the Pade approximation (:func:`bikeid_core.models.rider.pade_matrices`).
+        Order of the Pade approximation (:func:`bikeid_core.models.rider.pade_matrices`).
 
     Returns
     -------
@@ -261,7 +256,7 @@ def closed_loop_continuous(ol: OpenLoop, delay: str = "none", tau_d: float = 0.0
         return A, B, C, np.zeros((3, 1))
     if delay != "pade":
         raise ValueError(f"delay must be 'none' or 'pade' in continuous time, got {delay!r}")
-    Ap, Bp, Cp, Dp = pade_matrices(tau_d, pade_order, pade_form)
+    Ap, Bp, Cp, Dp = pade_matrices(tau_d, pade_order)
     Bp, Cp, Dp = Bp[:, 0], Cp[0], float(Dp[0, 0])
     m = Ap.shape[0]
     A = np.zeros((n + m, n + m))
@@ -279,7 +274,7 @@ def closed_loop_continuous(ol: OpenLoop, delay: str = "none", tau_d: float = 0.0
 
 
 def lag_matrices(omega_c: float, zeta: float, delay: str = "none", tau_d: float = 0.0,
-                 pade_order: int = 2, pade_form: str = "balanced"):
+                 pade_order: int = 2):
     """``G_nm`` (eq 2-17), followed by the Pade delay when ``delay == "pade"``, as (A, B, C, D).
 
     Parameters
@@ -293,9 +288,7 @@ def lag_matrices(omega_c: float, zeta: float, delay: str = "none", tau_d: float 
     tau_d : float
         Delay (s).
     pade_order : int
-        Order of the Pade approximation.
-    pade_form : {"balanced", "controller"}
-        Realisation of the Pade approximation.
+        Order of the Pade approximation (:func:`bikeid_core.models.rider.pade_matrices`).
 
     Returns
     -------
@@ -312,7 +305,7 @@ def lag_matrices(omega_c: float, zeta: float, delay: str = "none", tau_d: float 
     """
     A, B, C, _ = neuromuscular_matrices(omega_c, zeta)
     if delay == "pade" and tau_d > 0:
-        Ap, Bp, Cp, Dp = pade_matrices(tau_d, pade_order, pade_form)
+        Ap, Bp, Cp, Dp = pade_matrices(tau_d, pade_order)
         m = Ap.shape[0]
         A2 = np.zeros((2 + m, 2 + m))
         A2[:2, :2] = A
@@ -469,12 +462,17 @@ def close_delay_line(d: int, Phi, G0, G1, c_out, d_out: float = 0.0, constants: 
     return A, Bw, B1
 
 
-def exact_delay_torque(ol: OpenLoop, fs: float, d: int, hold: str = "foh"):
-    """Discrete closed loop with the applied torque delayed by ``d`` samples (the fit's model).
+def exact_delay_torque(ol: OpenLoop, fs: float, d: int, hold: str = "foh", hold_w: str | None = None):
+    """Discrete closed loop with the applied torque delayed by ``d`` samples: THE exact delay.
 
-    The open system S (inputs ``[w, T_a]``) is discretised with one hold for both inputs
-    and ``T_a[k] = T[k - d]``. For ``d = 0`` the loop is closed implicitly
-    (``T_a[k] = T[k]``, the first-order hold makes it an implicit equation).
+    The open system S (inputs ``[w, T_a]``) is discretised exactly for a hold on each input
+    and ``T_a[k] = T[k - d]`` (a line of ``d`` sample delays, :func:`close_delay_line`).
+    With a first-order (linear-interpolation) hold on ``T_a`` the loop delay is ``d / fs``
+    without the half-sample lag a zero-order hold would add; the error against a true
+    continuous delay is O(1/fs^2) for smooth signals. The fit uses one first-order hold for
+    both inputs; :func:`bikeid_core.models.loop.closed_loop_matrices` a zero-order hold on
+    ``w`` (``hold_w="zoh"``). For ``d = 0`` the loop is closed implicitly (``T_a[k] = T[k]``,
+    the first-order hold makes it an implicit equation).
 
     Parameters
     ----------
@@ -485,13 +483,16 @@ def exact_delay_torque(ol: OpenLoop, fs: float, d: int, hold: str = "foh"):
     d : int
         Delay (samples), >= 0.
     hold : {"foh", "zoh"}
-        Inter-sample assumption for w and T_a.
+        Inter-sample assumption for T_a (and for w unless ``hold_w`` is given).
+    hold_w : {"foh", "zoh"}, optional
+        Inter-sample assumption for w; default ``hold``.
 
     Returns
     -------
     A, Bw, C, D, B1 : ndarray
         ``x[k+1] = A x[k] + Bw w[k] + B1 w[k+1]``, ``y = C x + D w`` with outputs phi,
-        delta, applied torque; shapes (N, N), (N, 1), (3, N), (3, 1), (N, 1).
+        delta, applied torque; shapes (N, N), (N, 1), (3, N), (3, 1), (N, 1); ``B1`` is
+        zero for a zero-order hold on w.
 
     Examples
     --------
@@ -502,59 +503,14 @@ def exact_delay_torque(ol: OpenLoop, fs: float, d: int, hold: str = "foh"):
     (13, 13)
     """
     A_S, B_S = ol.S()
-    Phi, G0, G1 = discretise(A_S, B_S, 1.0 / fs, hold)
+    hold_w = hold if hold_w is None else hold_w
+    if hold_w == hold:
+        Phi, G0, G1 = discretise(A_S, B_S, 1.0 / fs, hold)
+    else:
+        Phi, Gw0, Gw1 = discretise(A_S, B_S[:, :1], 1.0 / fs, hold_w)
+        _, GT0, GT1 = discretise(A_S, B_S[:, 1:], 1.0 / fs, hold)
+        G0, G1 = np.hstack([Gw0, GT0]), np.hstack([Gw1, GT1])
     return close_torque_delay(d, Phi, G0, G1, ol.iT)
-
-
-def exact_delay_rider_signal(ol: OpenLoop, fs: float, d: int):
-    """Discrete closed loop with the rider signal delayed by ``d >= 1`` samples before ``G_nm``.
-
-    Zero-order hold on w; the delayed rider samples drive ``G_nm`` through a first-order
-    (linear-interpolation) hold, so the loop delay is ``d / fs`` without the half-sample
-    lag a zero-order hold would add. The residual error against a true continuous delay
-    is O(1/fs^2) for smooth signals.
-
-    Parameters
-    ----------
-    ol : OpenLoop
-        From :func:`open_loop`.
-    fs : float
-        Sample rate (Hz).
-    d : int
-        Delay (samples), >= 1.
-
-    Returns
-    -------
-    A : ndarray, shape (n + d, n + d)
-    B : ndarray, shape (n + d, 1)
-    C : ndarray, shape (3, n + d)
-    D : ndarray, shape (3, 1)
-        Outputs phi, delta (rad) and the rider torque ``T_delta_u`` (N m); D = 0.
-
-    Examples
-    --------
-    >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
-    >>> bike = WhippleModel.from_parameters(benchmark_parameters())
-    >>> ol = open_loop(bike.A(3.0), bike.B(), [0.9, 0.01], [1, 0, 20, 0, 0, 2, -4, 0], 13.6, 0.7)
-    >>> exact_delay_rider_signal(ol, 200.0, 6)[0].shape
-    (13, 13)
-    """
-    n, iT = ol.n, ol.iT
-    A = ol.A0.copy()
-    A[:, iT] += ol.b_u                       # the bicycle gets T directly
-    c_r = ol.r_x.copy()
-    c_r[iT] += ol.r_u[1]                     # r = c_r x + d_r w  (T_a = T)
-    d_r = float(ol.r_u[0])
-    dt = 1.0 / fs
-    Phi, Gw, _ = discretise(A, ol.b_w[:, None], dt, "zoh")
-    _, Gr0, Gr1 = discretise(A, ol.b_r[:, None], dt, "foh")
-    G0 = np.column_stack([Gw[:, 0], Gr0[:, 0]])
-    G1 = np.column_stack([np.zeros(n), Gr1[:, 0]])
-    Aa, Ba, _ = close_delay_line(d, Phi, G0, G1, c_r, d_r)
-    C = np.zeros((3, n + d))
-    C[0, 2] = C[1, 3] = 1.0
-    C[2, iT] = 1.0
-    return Aa, Ba, C, np.zeros((3, 1))
 
 
 def close_torque_delay(d: int, Phi, G0, G1, iT: int, constants: bool = True):

@@ -99,3 +99,25 @@ def test_single_thread_blas_limits_and_restores():
     with threads.single_thread_blas():
         assert all(i["num_threads"] == 1 for i in threadpool_info() if i["user_api"] == "blas")
     assert [i["num_threads"] for i in threadpool_info()] == before
+
+
+def test_the_pade_form_discretises_for_a_tiny_delay_at_high_order():
+    """Why the balanced realisation is the one kept: at tau_d = 1e-6 s the companion form
+    (``tf2ss`` of ``control.pade``, the fits' realisation before) is off by 25 % at order 4
+    and overflows at order 6 once discretised; the balanced one gives the same response at
+    every order, within 1e-4 of the undelayed loop (a 1 us delay)."""
+    def response(*mats):
+        Ad, Bd, _ = statespace.discretise(mats[0], mats[1], 0.005, "zoh")
+        return loop.simulate_matrices(Ad, Bd, mats[2], mats[3], w)
+
+    g = rider.RiderGains.from_array(rider.TABLE_4_1_TAU0["3.2"][4][0])  # a stable loop (Table 4-1, 3.2 m/s)
+    bike = whipple.thesis_model()
+    ol = statespace.open_loop(bike.A(3.2), bike.B(), loop.H_FW_THESIS, g.as_array(), rider.OMEGA_C, rider.ZETA)
+    w = np.zeros(2000)
+    w[100:160] = -200.0 * np.hanning(60)
+    y0 = response(*statespace.closed_loop_continuous(ol))
+    y2 = response(*statespace.closed_loop_continuous(ol, "pade", 1e-6, 2))
+    for order in (4, 6):
+        y = response(*statespace.closed_loop_continuous(ol, "pade", 1e-6, order))
+        np.testing.assert_allclose(y, y2, atol=1e-7 * np.abs(y0).max())
+    np.testing.assert_allclose(y2, y0, atol=1e-4 * np.abs(y0).max())

@@ -55,6 +55,7 @@ __all__ = [
     "FIRWindow",
     "WindowTruncation",
     "decay_time",
+    "window_of_length",
     "window_for_poles",
     "window_truncation",
 ]
@@ -693,6 +694,57 @@ def decay_time(poles, level: float = DECAY_LEVEL) -> float:
     level = validate.real("level", level, 0.0, 1.0, lo_open=True, hi_open=True)
     sigma = float(np.max(p.real))
     return float("inf") if sigma >= 0 else float(np.log(1.0 / level) / -sigma)
+
+
+def window_of_length(length: float, fs: float, first_lag: int = LAGS[0],
+                     taper_samples: int = TAPER[1] - TAPER[0],
+                     tail_samples: int = LAGS[1] - TAPER[1]) -> FIRWindow:
+    """An FIR window of the thesis's shape whose last lag is ``length`` seconds.
+
+    The thesis's window (:data:`LAGS`, :data:`TAPER`) is the one of length 3.84 s: a
+    256-sample half-cosine taper ending 64 samples before the last lag, lags from -256.
+
+    Parameters
+    ----------
+    length : float
+        Last lag (s), > 0.
+    fs : float
+        Sample rate (Hz).
+    first_lag : int, default -256
+        First (non-causal) lag (samples), <= 0.
+    taper_samples : int, default 256
+        Length of the half-cosine taper (samples), >= 1.
+    tail_samples : int, default 64
+        Zero lags after the taper (samples), >= 0.
+
+    Returns
+    -------
+    FIRWindow
+        With ``decay_time`` NaN (no loop behind it) and ``capped`` False.
+
+    Raises
+    ------
+    ValueError
+        When the window is too short to hold the taper and one positive lag.
+
+    Examples
+    --------
+    >>> w = window_of_length(3.84, 200.0)
+    >>> w.lags == LAGS, w.taper == TAPER
+    (True, True)
+    """
+    fs = validate.positive("fs", fs, unit="Hz")
+    length = validate.positive("length", length, unit="s")
+    first_lag = validate.integer("first_lag", first_lag, hi=0)
+    taper_samples = validate.integer("taper_samples", taper_samples, lo=1)
+    tail_samples = validate.integer("tail_samples", tail_samples, lo=0)
+    last = int(round(length * fs))
+    end = last - tail_samples
+    if end <= taper_samples:
+        raise ValueError(f"an FIR window of {length} s at {fs} Hz cannot hold a {taper_samples}-sample "
+                         f"taper and {tail_samples} zero lags after it")
+    return FIRWindow(lags=(first_lag, last), taper=(end - taper_samples, end), fs=fs,
+                     decay_time=float("nan"), capped=False)
 
 
 def window_for_poles(poles, fs: float, n_samples: int | None = None, level: float = DECAY_LEVEL,

@@ -1,0 +1,174 @@
+"""FIR identification chapter, last section: the window-length trade, as a table, prose numbers and a record.
+
+The study is :func:`bikeid_core.design.fir_window.window_trade` (synthetic runs of known
+gains); the figure is :func:`bikeid_core.plotting.fir_window.plot_window_trade`. The
+synthetic runs use run 105's bicycle and remnant, so every helper here is decorated with
+:func:`bikeid_core.report.missing.needs_data` and passes a missing run 105 through.
+"""
+from __future__ import annotations
+
+import pandas as pd
+
+from bikeid_core.data.published import read_schwab2013
+from bikeid_core.design import fir_window as study
+from bikeid_core.design.validation import STUDY_GAINS, truth_by_speed
+from bikeid_core.report.missing import is_missing, needs_data
+from bikeid_core.plotting.fir_window import plot_window_trade
+from bikeid_core.report.prose import fmt
+
+__all__ = ["window_trade", "trade_table", "trade_panels", "plot_trade", "trade_numbers", "trade_record"]
+
+
+@needs_data
+def window_trade(run105, speeds=(2.2, 7.4), seeds=(1, 2, 3, 4, 5), windows=study.WINDOWS) -> dict:
+    """Run the window-length study at the chapter's speeds (the truth: the 2013 paper's group means).
+
+    Parameters
+    ----------
+    run105 : bikeid_core.data.loader.Run or Unavailable
+        Run 105 (only checked for presence: the synthetic runs use its bicycle and remnant).
+    speeds : sequence of float, default (2.2, 7.4)
+        Speed groups (m/s) of :func:`bikeid_core.design.validation.truth_by_speed`.
+    seeds : sequence of int, default (1, 2, 3, 4, 5)
+        Seeds of the runs with remnant.
+    windows : sequence, default :data:`bikeid_core.design.fir_window.WINDOWS`
+        FIR windows.
+
+    Returns
+    -------
+    dict
+        :func:`bikeid_core.design.fir_window.window_trade`.
+    """
+    return study.window_trade(truth_by_speed(read_schwab2013()), speeds=speeds, windows=windows, seeds=seeds)
+
+
+@needs_data
+def trade_table(trade: dict) -> pd.DataFrame:
+    """Noise-free bias, bias and spread over seeds per speed, window and gain (percent of the truth).
+
+    Parameters
+    ----------
+    trade : dict
+        :func:`window_trade`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index (speed, window); columns the window length (s), the identified loop's decay time
+        (s) and, per gain, ``bias noise-free``, ``bias`` and ``spread`` (%).
+    """
+    rows = []
+    for v, row in trade["by_speed"].items():
+        for label, e in row["windows"].items():
+            r = {"v (m/s)": v, "window": label, "last lag (s)": e["length_s"],
+                 "identified decay to 1 % (s)": e["identified_decay_s"]}
+            for g in STUDY_GAINS:
+                r[(g, "bias noise-free (%)")] = e[g]["bias_noise_free_pct"]
+                r[(g, "bias (%)")] = e[g]["bias_pct"]
+                r[(g, "spread (%)")] = e[g]["spread_pct"]
+            rows.append(r)
+    t = pd.DataFrame(rows).set_index(["v (m/s)", "window"])
+    t.columns = pd.MultiIndex.from_tuples([c if isinstance(c, tuple) else (c, "") for c in t.columns])
+    return t
+
+
+@needs_data
+def trade_panels(trade: dict) -> dict:
+    """The arrays of :func:`bikeid_core.plotting.fir_window.plot_window_trade`.
+
+    Parameters
+    ----------
+    trade : dict
+        :func:`window_trade`.
+
+    Returns
+    -------
+    dict
+        Row title -> ``length``, ``bias`` (noise-free), ``spread`` and ``auto``.
+    """
+    out = {}
+    for v, row in trade["by_speed"].items():
+        fixed = {k: e for k, e in row["windows"].items() if k != "auto"}
+        order = sorted(fixed, key=lambda k: fixed[k]["length_s"])
+        auto = row["windows"].get("auto")
+        out[f"{v} m/s"] = {
+            "length": [fixed[k]["length_s"] for k in order],
+            "bias": {g: [fixed[k][g]["bias_noise_free_pct"] for k in order] for g in STUDY_GAINS},
+            "spread": {g: [fixed[k][g]["spread_pct"] for k in order] for g in STUDY_GAINS},
+            "auto": None if auto is None else {
+                "length": auto["length_s"], "bias": {g: auto[g]["bias_noise_free_pct"] for g in STUDY_GAINS},
+                "spread": {g: auto[g]["spread_pct"] for g in STUDY_GAINS}}}
+    return out
+
+
+@needs_data
+def plot_trade(trade: dict):
+    """The window-length figure (:func:`bikeid_core.plotting.fir_window.plot_window_trade`).
+
+    Parameters
+    ----------
+    trade : dict
+        :func:`window_trade`.
+
+    Returns
+    -------
+    ndarray of matplotlib Axes, shape (n_speeds, 2)
+    """
+    return plot_window_trade(trade_panels(trade))
+
+
+def trade_numbers(trade) -> dict:
+    """Numbers of the window-length section, formatted for glue (``n/a`` without run 105).
+
+    Parameters
+    ----------
+    trade : dict or Unavailable
+        :func:`window_trade`.
+
+    Returns
+    -------
+    dict of str to str
+        ``fw_<speed>_<window>_<gain>_{nf,bias,spread}`` (%, speed "22"/"74", window
+        "thesis"/"6s"/"10s"/"auto"), ``fw_<speed>_true_decay`` (s),
+        ``fw_<speed>_true_beyond`` (% of the true loop's energy beyond the thesis window),
+        ``fw_<speed>_<window>_decay`` (s, identified loop), ``fw_<speed>_<window>_beyond``
+        (% of the identified loop's energy beyond the window), ``fw_<speed>_<window>_len`` (s),
+        ``fw_n_seeds``, ``fw_time`` (s).
+    """
+    missing = is_missing(trade)
+    out = {}
+    for v in ("2.2", "7.4"):
+        s = v.replace(".", "")
+        row = trade["by_speed"][v]  # a stand-in indexes to itself
+        out[f"fw_{s}_true_decay"] = fmt(row["true_decay_s"], ".1f")
+        out[f"fw_{s}_true_beyond"] = "n/a" if missing else fmt(100.0 * row["true_energy_beyond_thesis"], ".0f")
+        for label, key in (("thesis", "thesis"), ("6 s", "6s"), ("10 s", "10s"), ("auto", "auto")):
+            e = row["windows"][label]
+            out[f"fw_{s}_{key}_decay"] = fmt(e["identified_decay_s"], ".1f")
+            out[f"fw_{s}_{key}_beyond"] = ("n/a" if missing else
+                                           fmt(100.0 * e["identified_energy_beyond"], ".1f"))
+            out[f"fw_{s}_{key}_len"] = fmt(e["length_s"], ".1f")
+            for g in STUDY_GAINS:
+                out[f"fw_{s}_{key}_{g}_nf"] = fmt(e[g]["bias_noise_free_pct"], "+.1f")
+                out[f"fw_{s}_{key}_{g}_bias"] = fmt(e[g]["bias_pct"], "+.1f")
+                out[f"fw_{s}_{key}_{g}_spread"] = fmt(e[g]["spread_pct"], ".1f")
+    out["fw_n_seeds"] = "n/a" if missing else str(len(trade["settings"]["seeds"]))
+    out["fw_time"] = fmt(trade["time_s"], ".0f")
+    return out
+
+
+@needs_data
+def trade_record(trade: dict) -> dict:
+    """The study for ``results/fir_identification.json``: the numbers and the settings used.
+
+    Parameters
+    ----------
+    trade : dict
+        :func:`window_trade`.
+
+    Returns
+    -------
+    dict
+        ``by_speed`` and ``settings`` of the study, ``time_s``.
+    """
+    return {"by_speed": trade["by_speed"], "settings": trade["settings"], "time_s": trade["time_s"]}

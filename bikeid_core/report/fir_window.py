@@ -7,11 +7,13 @@ synthetic runs use run 105's bicycle and remnant, so every helper here is decora
 """
 from __future__ import annotations
 
+import numpy as np
 import pandas as pd
 
 from bikeid_core.data.published import read_schwab2013
 from bikeid_core.design import fir_window as study
 from bikeid_core.design.validation import STUDY_GAINS, truth_by_speed
+from bikeid_core.ident import fir
 from bikeid_core.report.missing import is_missing, needs_data
 from bikeid_core.plotting.fir_window import plot_window_trade
 from bikeid_core.report.prose import fmt
@@ -133,7 +135,10 @@ def trade_numbers(trade) -> dict:
         ``fw_<speed>_true_beyond`` (% of the true loop's energy beyond the thesis window),
         ``fw_<speed>_<window>_decay`` (s, identified loop), ``fw_<speed>_<window>_beyond``
         (% of the identified loop's energy beyond the window), ``fw_<speed>_<window>_len`` (s),
-        ``fw_n_seeds``, ``fw_time`` (s).
+        ``fw_<speed>_max_nf`` (largest noise-free bias over windows and gains, %),
+        ``fw_n_seeds``, ``fw_seeds``, ``fw_duration`` (s), ``fw_sd_rel_se`` (relative
+        standard error of a spread from that many seeds, %), ``fw_thesis_end`` (end of the
+        thesis's taper at 200 Hz, s), ``fw_time`` (s).
     """
     missing = is_missing(trade)
     out = {}
@@ -152,7 +157,15 @@ def trade_numbers(trade) -> dict:
                 out[f"fw_{s}_{key}_{g}_nf"] = fmt(e[g]["bias_noise_free_pct"], "+.1f")
                 out[f"fw_{s}_{key}_{g}_bias"] = fmt(e[g]["bias_pct"], "+.1f")
                 out[f"fw_{s}_{key}_{g}_spread"] = fmt(e[g]["spread_pct"], ".1f")
+        out[f"fw_{s}_max_nf"] = ("n/a" if missing else fmt(max(
+            abs(e[g]["bias_noise_free_pct"]) for e in row["windows"].values() for g in STUDY_GAINS), ".1f"))
     out["fw_n_seeds"] = "n/a" if missing else str(len(trade["settings"]["seeds"]))
+    out["fw_seeds"] = "n/a" if missing else ", ".join(str(x) for x in trade["settings"]["seeds"])
+    out["fw_duration"] = fmt(trade["settings"]["duration_s"], ".0f")
+    # relative standard error of a standard deviation from n normal draws, 1 / sqrt(2 (n - 1))
+    out["fw_sd_rel_se"] = ("n/a" if missing else
+                           fmt(100.0 / np.sqrt(2.0 * (len(trade["settings"]["seeds"]) - 1)), ".0f"))
+    out["fw_thesis_end"] = fmt(fir.TAPER[1] / 200.0, ".2f")
     out["fw_time"] = fmt(trade["time_s"], ".0f")
     return out
 

@@ -54,7 +54,7 @@ def _fake_trade():
     row = {"speed": 2.0, "truth": TRUE_74, "true_decay_s": 17.9, "true_energy_beyond_thesis": 0.25,
            "windows": {"thesis": entry(3.84, 36.0, 27.0, 3.0), "6 s": entry(6.0, 16.0, 11.0, 3.5),
                        "10 s": entry(10.0, 5.0, 4.0, 4.0), "auto": entry(14.9, 1.6, 0.0, 4.4)}}
-    return {"by_speed": {"2.2": row, "7.4": row}, "time_s": 12.0,
+    return {"by_speed": {"2.2": row, "7.4": row}, "time_s": 12.0, "cpu_s": 10.0,
             "settings": {"seeds": [1, 2, 3], "duration_s": 60.0}}
 
 

@@ -70,3 +70,20 @@ def test_run105_vaf_recomputed_from_stored_coefficients(chapter_results):
     v = metrics.vaf(pre.y, y_hat)
     assert v[0] == pytest.approx(r["vaf_roll"], abs=1e-8)
     assert v[1] == pytest.approx(r["vaf_steer"], abs=1e-8)
+
+
+def test_window_trade(chapter_results):
+    """The FIR window study: the thesis's window biases the slow loop (2.2 m/s) without noise,
+    the window that follows the loop's decay removes most of it; the fast loop (7.4 m/s) is
+    unbiased at every window."""
+    r = chapter_results("fir_identification")
+    if "by_speed" not in r.get("window_trade", {}):
+        pytest.skip("run 105 was not available when the notebook ran")
+    slow, fast = r["window_trade"]["by_speed"]["2.2"], r["window_trade"]["by_speed"]["7.4"]
+    assert slow["true_decay_s"] > 10.0 and slow["true_energy_beyond_thesis"] > 0.1
+    nf = {w: abs(e["k_delta_i"]["bias_noise_free_pct"]) for w, e in slow["windows"].items()}
+    assert nf["thesis"] > 20.0 and nf["auto"] < 0.2 * nf["thesis"]
+    assert slow["windows"]["auto"]["length_s"] > 10.0
+    assert all(abs(e[g]["bias_noise_free_pct"]) < 1.0 for e in fast["windows"].values()
+               for g in ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"))
+    assert r["window_trade"]["settings"]["start"] == "true gains"

@@ -155,7 +155,7 @@ def window_trade(truth: dict, speeds=(2.2, 7.4), windows=WINDOWS, seeds=(1, 2, 3
         ``identified_energy_beyond`` (from the noise-free fit's poles), and per gain
         ``bias_noise_free_pct``, ``bias_pct`` (mean over seeds), ``spread_pct`` (standard
         deviation over seeds, ddof 1), all percent of ``abs(truth)``; ``settings``;
-        ``time_s``.
+        ``time_s`` (wall) and ``cpu_s`` (processor time of this process), s.
 
     Examples
     --------
@@ -171,7 +171,7 @@ def window_trade(truth: dict, speeds=(2.2, 7.4), windows=WINDOWS, seeds=(1, 2, 3
     seeds = [validate.integer("seed", s, lo=0) for s in seeds]
     if len(seeds) < 2:
         raise ValueError("window_trade needs at least 2 seeds for a spread")
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     out = {}
     for vg in speeds:
         if float(vg) not in truth:
@@ -206,7 +206,7 @@ def window_trade(truth: dict, speeds=(2.2, 7.4), windows=WINDOWS, seeds=(1, 2, 3
                             "spread_pct": float(vals.std(ddof=1)) * scale}
             row["windows"][label] = entry
         out[f"{float(vg):g}"] = row
-    return {"by_speed": out, "time_s": time.perf_counter() - t0,
+    return {"by_speed": out, "time_s": time.perf_counter() - t0, "cpu_s": time.process_time() - c0,
             "settings": {"speeds": [float(v) for v in speeds],
                          "windows": [w if isinstance(w, str) else float(w) for w in windows],
                          "seeds": seeds, "noise_free_seed": noise_free_seed, "remnant_scale": remnant_scale,

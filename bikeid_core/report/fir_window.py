@@ -138,7 +138,7 @@ def trade_numbers(trade) -> dict:
         ``fw_<speed>_max_nf`` (largest noise-free bias over windows and gains, %),
         ``fw_n_seeds``, ``fw_seeds``, ``fw_duration`` (s), ``fw_sd_rel_se`` (relative
         standard error of a spread from that many seeds, %), ``fw_thesis_end`` (end of the
-        thesis's taper at 200 Hz, s), ``fw_time`` (s).
+        thesis's taper at 200 Hz, s), ``fw_time`` (wall) and ``fw_cpu`` (processor time), s.
     """
     missing = is_missing(trade)
     out = {}
@@ -167,6 +167,7 @@ def trade_numbers(trade) -> dict:
                            fmt(100.0 / np.sqrt(2.0 * (len(trade["settings"]["seeds"]) - 1)), ".0f"))
     out["fw_thesis_end"] = fmt(fir.TAPER[1] / 200.0, ".2f")
     out["fw_time"] = fmt(trade["time_s"], ".0f")
+    out["fw_cpu"] = fmt(trade["cpu_s"], ".0f")
     return out
 
 
@@ -182,6 +183,7 @@ def trade_record(trade: dict) -> dict:
     Returns
     -------
     dict
-        ``by_speed`` and ``settings`` of the study, ``time_s``.
+        ``by_speed`` and ``settings`` of the study, ``time_s`` and ``cpu_s``.
     """
-    return {"by_speed": trade["by_speed"], "settings": trade["settings"], "time_s": trade["time_s"]}
+    return {"by_speed": trade["by_speed"], "settings": trade["settings"], "time_s": trade["time_s"],
+            "cpu_s": trade["cpu_s"]}

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from bikeid_core.ident import chain, methods, reduction
-from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, pulse_train, synthetic_problem
+from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem
 
 FREE4 = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
 
@@ -11,7 +11,7 @@ FREE4 = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
 @pytest.fixture(scope="module")
 def problem():
     return synthetic_problem(KNOWN_TRUTH_GAINS, noise="white", noise_level=0.02, noise_seed=3,
-                             w=pulse_train(1600, starts=(10, 500, 1000)))
+                             w=hann_pulses(1600, starts=(10, 500, 1000)))
 
 
 def test_best_of_starts_keeps_the_best_stable_fit(problem):

@@ -46,14 +46,14 @@ def test_noise_free_recovery_from_a_random_start(truth, group):
     assert r.method == "direct" and r.stable and r.free == STUDY_GAINS
     assert r.vaf_fir == r.vaf_measured and r.vaf_fir > 99.999 and r.vaf_roll > 99.999
     assert r.residual.shape == (2 * p.n_samples,) and r.jacobian.shape == (2 * p.n_samples, 4)
-    assert np.all(direct.closed_loop_poles(p, r.gains).real < 0)
+    assert np.all(direct.loop_poles(p, r.gains).real < 0)
 
 
 @pytest.mark.parametrize("delay", ["pade", "exact"])
 def test_noise_free_recovery_with_a_delay(truth, delay):
     t = truth[3.2]
     p0, true = _problem(t["speed"], t["gains"], duration=20.0, delay=delay, tau_d=0.03)
-    y = direct.simulate(p0, true)
+    y = direct.simulate_angles(p0, true)
     p = p0.with_(roll=y[:, 0], steer=y[:, 1])
     r = direct.fit_gains(p, true * np.where(true != 0, 1.1, 0.0), STUDY_GAINS)
     assert np.allclose(r.gains, true, rtol=1e-5, atol=0)
@@ -94,9 +94,9 @@ def test_two_output_sensitivities_agree_with_the_steer_path(truth):
 def test_model_means_are_removed_and_the_start_is_at_rest(truth):
     t = truth[2.2]
     p, true = _problem(t["speed"], t["gains"], duration=15.0)
-    y = direct.simulate(p, true)
+    y = direct.simulate_angles(p, true)
     assert np.abs(y.mean(axis=0)).max() < 1e-15
-    y_raw = direct.simulate(p.with_(remove_mean=False), true)
+    y_raw = direct.simulate_angles(p.with_(remove_mean=False), true)
     assert np.allclose(y_raw - y_raw.mean(axis=0), y, atol=1e-15)
     assert np.abs(y_raw[:100]).max() < 1e-12                 # at rest before the first pulse (6 s)
     assert p.settings()["initial_state"] == "rest" and p.settings()["method"] == "direct"
@@ -177,7 +177,7 @@ def test_bad_input(truth, noisy):
     with pytest.raises(ValueError, match="all zero"):
         direct.fit_gains(p.with_(roll=np.zeros(p.n_samples), steer=np.zeros(p.n_samples)), true, STUDY_GAINS)
     with pytest.raises(UnstableLoopError):
-        direct.simulate(p, np.zeros(8))
+        direct.simulate_angles(p, np.zeros(8))
     with pytest.raises(ValueError, match="kind"):
         direct.intervals(p, r, "jackknife")
     with pytest.raises(ValueError, match="direct fit"):
@@ -222,7 +222,7 @@ def test_spectral_weighting_recovers_noise_free_gains_and_whitens_the_remnant(tr
     f = np.fft.rfftfreq(pn.n_samples, 1 / pn.fs)
     lo, mid = (f > 0.1) & (f < 2.0), (f > 2.0) & (f < 8.0)
     Pw = np.abs(np.fft.rfft(rs.residual.reshape(2, -1), axis=1)) ** 2
-    Pr = np.abs(np.fft.rfft((pn.measured - direct.simulate(pn, rs.gains)).T, axis=1)) ** 2
+    Pr = np.abs(np.fft.rfft((pn.measured - direct.simulate_angles(pn, rs.gains)).T, axis=1)) ** 2
     flat_w = Pw[:, lo].mean(axis=1) / Pw[:, mid].mean(axis=1)
     flat_r = Pr[:, lo].mean(axis=1) / Pr[:, mid].mean(axis=1)
     assert np.all((flat_w > 0.7) & (flat_w < 1.4)) and np.all(flat_r > 5.0), (flat_w, flat_r)

@@ -714,7 +714,7 @@ def window_energy(speed, gains, *, bicycle: str = "run105", seconds: float = 60.
     h = output_error.impulse_response(problem, theta, n)[:, :2]
     win = fir.fir_window(np.arange(n), fir.TAPER)
     kept = np.sum((win[:, None] * h) ** 2, axis=0) / np.sum(h ** 2, axis=0)
-    poles = output_error.closed_loop_poles(problem, theta)
+    poles = output_error.loop_poles(problem, theta)
     slow = poles[np.argmax(poles.real)]
     return {"outside_roll": float(1 - kept[0]), "outside_steer": float(1 - kept[1]),
             "window_s": fir.LAGS[1] / fs, "taper_s": [fir.TAPER[0] / fs, fir.TAPER[1] / fs],

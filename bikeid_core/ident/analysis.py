@@ -19,8 +19,8 @@ import numpy as np
 import pandas as pd
 import scipy.signal
 
-from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, pulse_train, synthetic_problem  # noqa: F401 (examples)
-from bikeid_core.ident.output_error import (closed_loop_poles, delay_margin, fit_gains, gain_contributions,
+from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem  # noqa: F401 (examples)
+from bikeid_core.ident.output_error import (loop_poles, delay_margin, fit_gains, gain_contributions,
                                             impulse_response, initial_gains, simulate_steer)
 from bikeid_core.ident.problem import GAIN_INDEX, FitProblem, FitResult
 from bikeid_core.ident.uncertainty import (covariance_jacobian, noise_variance, normalised_covariance,
@@ -58,7 +58,7 @@ def modelling_choices(problem: FitProblem, H_fw_alternative) -> dict:
 
     Examples
     --------
-    >>> p = synthetic_problem(noise_level=0.0, w=pulse_train(100, starts=(10,)))
+    >>> p = synthetic_problem(noise_level=0.0, w=hann_pulses(100, starts=(10,)))
     >>> v = modelling_choices(p, [0.9, 0.02])
     >>> v[CHOICE_NAMES[0]] is p, v[CHOICE_NAMES[3]].hold
     (True, 'zoh')
@@ -121,12 +121,12 @@ def row_stable(problem: FitProblem, row_gains: dict, delay: str = "none") -> boo
 
     Examples
     --------
-    >>> p = synthetic_problem(noise_level=0.0, w=pulse_train(100, starts=(10,)))
+    >>> p = synthetic_problem(noise_level=0.0, w=hann_pulses(100, starts=(10,)))
     >>> row_stable(p, dict(zip(GAIN_NAMES, KNOWN_TRUTH_GAINS)))
     True
     """
     g = np.array([0.0 if row_gains[n] is None else row_gains[n] for n in GAIN_NAMES])
-    return bool(closed_loop_poles(problem.with_(delay=delay), g).real.max() < 0)
+    return bool(loop_poles(problem.with_(delay=delay), g).real.max() < 0)
 
 
 def delay_analysis(problem: FitProblem, full: FitResult, selected: FitResult, exact_full: FitResult,
@@ -165,8 +165,8 @@ def delay_analysis(problem: FitProblem, full: FitResult, selected: FitResult, ex
     """
     dm_full = delay_margin(problem, full.gains)
     dm_sel = delay_margin(problem, selected.gains)
-    pole_exact = closed_loop_poles(problem.with_(delay="exact"), exact_full.gains)
-    tiny = closed_loop_poles(problem.with_(delay="pade", tau_d=tau_tiny), full.gains)
+    pole_exact = loop_poles(problem.with_(delay="exact"), exact_full.gains)
+    tiny = loop_poles(problem.with_(delay="pade", tau_d=tau_tiny), full.gains)
     preview_poles = np.roots(rider.pade_delay(tau_preview).num[0][0])   # poles of 1/Pade(e^{-tau s})
     out = {"delay_margin_full": dm_full, "delay_margin_selected": dm_sel,
            "max_re_tiny": float(tiny.real.max()), "max_re_exact": float(pole_exact.real.max()),
@@ -208,7 +208,7 @@ def contribution_analysis(problem: FitProblem, gains, duration: float = 3.0, ear
 
     Examples
     --------
-    >>> p = synthetic_problem(noise_level=0.0, w=pulse_train(100, starts=(10,)))
+    >>> p = synthetic_problem(noise_level=0.0, w=hann_pulses(100, starts=(10,)))
     >>> c = contribution_analysis(p, KNOWN_TRUTH_GAINS, duration=1.0)
     >>> c["roll"].shape, sorted(c["early_max"])
     ((200,), ['k_delta_d', 'k_delta_i', 'k_phi_d', 'k_phi_p'])
@@ -252,7 +252,7 @@ def heading_integral_error(problem: FitProblem, gains, par: dict, duration: floa
     Examples
     --------
     >>> from bikeid_core.models.whipple import benchmark_parameters
-    >>> p = synthetic_problem(noise_level=0.0, w=pulse_train(100, starts=(10,)))
+    >>> p = synthetic_problem(noise_level=0.0, w=hann_pulses(100, starts=(10,)))
     >>> bool(heading_integral_error(p, KNOWN_TRUTH_GAINS, benchmark_parameters(), 2.0) < 0.5)
     True
     """
@@ -282,7 +282,7 @@ def normalised_covariances(sequence) -> tuple[list, list, list]:
 
     Examples
     --------
-    >>> p = synthetic_problem(w=pulse_train(600, starts=(10,)))
+    >>> p = synthetic_problem(w=hann_pulses(600, starts=(10,)))
     >>> r = fit_gains(p, KNOWN_TRUTH_GAINS, ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"))
     >>> mats, names, titles = normalised_covariances([r])
     >>> mats[0].shape, titles[0][:15]

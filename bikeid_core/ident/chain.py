@@ -17,7 +17,7 @@ Every chapter and the command fit rider gains through this module, for either me
 
 The chain is generic over a *method* (``ident.methods.Method``: a module exposing
 ``initial_gains(problem, seed, free)``, ``fit_gains(problem, theta0, free, *, fixed=None)``
-and ``closed_loop_poles(problem, gains)``); ``methods.TWO_STAGE`` is the thesis's method
+and ``loop_poles(problem, gains)``); ``methods.TWO_STAGE`` is the thesis's method
 (``ident.output_error`` on the :class:`~bikeid_core.ident.problem.FitProblem` of the FIR
 estimate), ``methods.get_method`` returns a method by name.
 
@@ -77,8 +77,8 @@ def best_of_starts(problem, seeds=(0, 1, 2), free=GAIN_NAMES, *, method=TWO_STAG
 
     Examples
     --------
-    >>> from bikeid_core.ident.known_truth import pulse_train, synthetic_problem
-    >>> p = synthetic_problem(noise_level=0.0, w=pulse_train(600, starts=(10,)))
+    >>> from bikeid_core.ident.known_truth import hann_pulses, synthetic_problem
+    >>> p = synthetic_problem(noise_level=0.0, w=hann_pulses(600, starts=(10,)))
     >>> free = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
     >>> best, fits = best_of_starts(p, (1,), free, n_candidates=1000, n_evaluate=3)
     >>> len(fits), bool(best.vaf_fir > 99.9)
@@ -124,8 +124,8 @@ def delay_cascade(problem, first, delay: str = "exact", *, seeds=(0, 1, 2), meth
 
     Examples
     --------
-    >>> from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, pulse_train, synthetic_problem
-    >>> p = synthetic_problem(noise_level=0.0, w=pulse_train(600, starts=(10,)))
+    >>> from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem
+    >>> p = synthetic_problem(noise_level=0.0, w=hann_pulses(600, starts=(10,)))
     >>> r = TWO_STAGE.fit_gains(p, KNOWN_TRUTH_GAINS, ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"))
     >>> list(delay_cascade(p, r, "pade"))
     ['none', 'pade']
@@ -245,8 +245,8 @@ def fit_chain(problem, *, method=TWO_STAGE, seeds=(0, 1, 2), free=GAIN_NAMES, de
 
     Examples
     --------
-    >>> from bikeid_core.ident.known_truth import pulse_train, synthetic_problem
-    >>> p = synthetic_problem(noise_level=0.0, w=pulse_train(600, starts=(10,)))
+    >>> from bikeid_core.ident.known_truth import hann_pulses, synthetic_problem
+    >>> p = synthetic_problem(noise_level=0.0, w=hann_pulses(600, starts=(10,)))
     >>> c = fit_chain(p, seeds=(1,), free=("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"), reduce=None)
     >>> c.chosen.free, bool(c.chosen.vaf_fir > 99.9)
     (('k_phi_p', 'k_phi_d', 'k_delta_i', 'k_delta_d'), True)

@@ -77,10 +77,10 @@ __all__ = [
     "SPECTRAL_SMOOTHING_HZ",
     "DirectProblem",
     "problem_from_preprocessed",
-    "simulate",
+    "simulate_angles",
     "residual",
     "jacobian",
-    "closed_loop_poles",
+    "loop_poles",
     "initial_gains",
     "fit_gains",
     "comparable_cost",
@@ -318,7 +318,7 @@ def problem_from_preprocessed(pre, parameters, *, speed: float, delay: str = "no
                          tau_d=TAU_D_PRINTED if tau_d is None else tau_d, hold=hold)
 
 
-def simulate(problem: DirectProblem, gains) -> np.ndarray:
+def simulate_angles(problem: DirectProblem, gains) -> np.ndarray:
     """Model roll and steer angle (rad) driven by ``problem.w`` from rest, means removed.
 
     Parameters
@@ -344,7 +344,7 @@ def simulate(problem: DirectProblem, gains) -> np.ndarray:
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
     >>> w = np.zeros(400); w[10:20] = 50.0
     >>> p = DirectProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(400), np.zeros(400), 200.0)
-    >>> y = simulate(p, [1, 0, 20, 0, 0, 2, -4, 0])
+    >>> y = simulate_angles(p, [1, 0, 20, 0, 0, 2, -4, 0])
     >>> y.shape, bool(abs(y.mean(axis=0)).max() < 1e-15)
     ((400, 2), True)
     """
@@ -384,7 +384,7 @@ def residual(problem: DirectProblem, gains) -> np.ndarray:
     >>> w = np.zeros(400); w[10:20] = 50.0
     >>> p0 = DirectProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(400), np.zeros(400), 200.0)
     >>> g = [1, 0, 20, 0, 0, 2, -4, 0]
-    >>> y = simulate(p0, g); p = p0.with_(roll=y[:, 0], steer=y[:, 1])
+    >>> y = simulate_angles(p0, g); p = p0.with_(roll=y[:, 0], steer=y[:, 1])
     >>> residual(p, g).shape, float(abs(residual(p, g)).max())
     ((800,), 0.0)
     """
@@ -440,8 +440,8 @@ def jacobian(problem: DirectProblem, gains, free=GAIN_NAMES) -> np.ndarray:
     return _jacobian(problem, to_gains, k[idx], L, idx, has_int)
 
 
-def closed_loop_poles(problem: DirectProblem, gains) -> np.ndarray:
-    """Closed-loop poles (1/s), by decreasing real part (``output_error.closed_loop_poles``).
+def loop_poles(problem: DirectProblem, gains) -> np.ndarray:
+    """Closed-loop poles (1/s), by decreasing real part (``output_error.loop_poles``).
 
     Parameters
     ----------
@@ -459,10 +459,10 @@ def closed_loop_poles(problem: DirectProblem, gains) -> np.ndarray:
     >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
     >>> p = DirectProblem(bike, 3.0, [0.9, 0.01], np.zeros(10), np.zeros(10), np.zeros(10), 200.0)
-    >>> bool(closed_loop_poles(p, [1, 0, 20, 0, 0, 2, -4, 0]).real.max() < 0)
+    >>> bool(loop_poles(p, [1, 0, 20, 0, 0, 2, -4, 0]).real.max() < 0)
     True
     """
-    return output_error.closed_loop_poles(problem.model, gains)
+    return output_error.loop_poles(problem.model, gains)
 
 
 def initial_gains(problem: DirectProblem, seed: int, free=GAIN_NAMES, **kwargs) -> np.ndarray:
@@ -501,7 +501,7 @@ def initial_gains(problem: DirectProblem, seed: int, free=GAIN_NAMES, **kwargs) 
     >>> w = np.zeros(400); w[10:20] = 50.0
     >>> p = DirectProblem(bike, 3.0, [0.9, 0.01], w, np.ones(400), np.ones(400), 200.0)
     >>> g = initial_gains(p, 1, ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"), n_candidates=500)
-    >>> bool(closed_loop_poles(p, g).real.max() < 0)
+    >>> bool(loop_poles(p, g).real.max() < 0)
     True
     """
     try:
@@ -559,7 +559,7 @@ def fit_gains(problem: DirectProblem, theta0, free=GAIN_NAMES, *, fixed=None, ma
     >>> w = np.zeros(1200); w[10:40] = 50.0
     >>> p0 = DirectProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(1200), np.zeros(1200), 200.0)
     >>> true = np.array([1, 0, 20, 0, 0, 2, -4, 0.0])
-    >>> y = simulate(p0, true); p = p0.with_(roll=y[:, 0], steer=y[:, 1])
+    >>> y = simulate_angles(p0, true); p = p0.with_(roll=y[:, 0], steer=y[:, 1])
     >>> r = fit_gains(p, true * 1.2, free=("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"))
     >>> bool(np.allclose(r.gains, true, rtol=1e-6)), round(r.vaf_fir, 3), r.method
     (True, 100.0, 'direct')
@@ -676,7 +676,7 @@ def intervals(problem: DirectProblem, fit: FitResult, kind: str = RECOMMENDED_IN
     >>> w = np.zeros(1200); w[10:40] = 50.0
     >>> p0 = DirectProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(1200), np.zeros(1200), 200.0)
     >>> true = np.array([1, 0, 20, 0, 0, 2, -4, 0.0])
-    >>> y = simulate(p0, true) + 1e-4 * np.random.default_rng(0).standard_normal((1200, 2))
+    >>> y = simulate_angles(p0, true) + 1e-4 * np.random.default_rng(0).standard_normal((1200, 2))
     >>> p = p0.with_(roll=y[:, 0], steer=y[:, 1])
     >>> r = fit_gains(p, true, free=("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"))
     >>> ci = intervals(p, r, "newey_west")
@@ -773,7 +773,7 @@ def block_bootstrap(problem: DirectProblem, fit: FitResult, *, n_boot: int = 40,
     >>> w = np.zeros(1200); w[10:40] = 50.0
     >>> p0 = DirectProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(1200), np.zeros(1200), 200.0)
     >>> true = np.array([1, 0, 20, 0, 0, 2, -4, 0.0])
-    >>> y = simulate(p0, true) + 1e-4 * np.random.default_rng(0).standard_normal((1200, 2))
+    >>> y = simulate_angles(p0, true) + 1e-4 * np.random.default_rng(0).standard_normal((1200, 2))
     >>> p = p0.with_(roll=y[:, 0], steer=y[:, 1])
     >>> r = fit_gains(p, true, free=("k_phi_p", "k_delta_d"), fixed={"k_phi_d": 20.0, "k_delta_i": 2.0})
     >>> b = block_bootstrap(p, r, n_boot=3, block_length=100, seed=1)
@@ -787,7 +787,7 @@ def block_bootstrap(problem: DirectProblem, fit: FitResult, *, n_boot: int = 40,
     seed = validate.integer("seed", seed, 0)
     pw = problem.with_(noise_std=fit.noise_std, noise_spectrum=fit.noise_spectrum,
                        weighting="spectral" if fit.noise_spectrum is not None else "channel")
-    y_fit = simulate(pw, fit.gains)
+    y_fit = simulate_angles(pw, fit.gains)
     V = problem.measured - y_fit
     vb = [circular_block_bootstrap(V[:, c], n_boot, block_length, seed) for c in range(2)]
     G = np.full((n_boot, 8), np.nan)
@@ -827,7 +827,7 @@ def block_bootstrap(problem: DirectProblem, fit: FitResult, *, n_boot: int = 40,
 # --------------------------------------------------------------------- private
 def _simulate(problem, k):
     """(y (N, 2) mean-removed, stable, sigma); y NaN when unstable."""
-    y, stable, sigma = output_error.simulate(problem.model, k)
+    y, stable, sigma = output_error.loop_response(problem.model, k)
     y = y[:, :2]
     if stable and problem.remove_mean:
         y = y - y.mean(axis=0)
@@ -961,7 +961,7 @@ def comparable_cost(problem: DirectProblem, gains) -> float:
     >>> w = np.zeros(400); w[10:20] = 50.0
     >>> p0 = DirectProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(400), np.zeros(400), 200.0)
     >>> g = np.array([1, 0, 20, 0, 0, 2, -4, 0.0])
-    >>> y = simulate(p0, g); p = p0.with_(roll=y[:, 0], steer=y[:, 1])
+    >>> y = simulate_angles(p0, g); p = p0.with_(roll=y[:, 0], steer=y[:, 1])
     >>> comparable_cost(p, g), round(comparable_cost(p, 1.1 * g) / 400, 4) > 0
     (0.0, True)
     """

@@ -1,7 +1,7 @@
 """The identification methods the chain (:mod:`bikeid_core.ident.chain`) is generic over.
 
 A method is a module exposing ``initial_gains(problem, seed, free)``, ``fit_gains(problem,
-theta0, free, *, fixed=None) -> FitResult`` and ``closed_loop_poles(problem, gains)``,
+theta0, free, *, fixed=None) -> FitResult`` and ``loop_poles(problem, gains)``,
 wrapped in a :class:`Method`:
 
 * ``"two-stage"`` (:data:`TWO_STAGE`): the thesis's method -- the FIR estimate of the
@@ -39,7 +39,7 @@ class Method:
         ``"two-stage"`` or ``"direct"``.
     module : module
         Exposes ``initial_gains(problem, seed, free, **kw)``, ``fit_gains(problem, theta0,
-        free, *, fixed=None)`` and ``closed_loop_poles(problem, gains)``.
+        free, *, fixed=None)`` and ``loop_poles(problem, gains)``.
 
     Examples
     --------
@@ -60,9 +60,9 @@ class Method:
             return self.module.fit_gains(problem, theta0, free)
         return self.module.fit_gains(problem, theta0, free, fixed=fixed)
 
-    def closed_loop_poles(self, problem, gains) -> np.ndarray:
-        """Closed-loop poles (1/s) by decreasing real part (the module's ``closed_loop_poles``)."""
-        return self.module.closed_loop_poles(problem, gains)
+    def loop_poles(self, problem, gains) -> np.ndarray:
+        """Closed-loop poles (1/s) by decreasing real part (the module's ``loop_poles``)."""
+        return self.module.loop_poles(problem, gains)
 
     def is_stable(self, problem, gains) -> bool:
         """Whether the closed loop with ``gains`` is asymptotically stable.
@@ -71,8 +71,8 @@ class Method:
         closed-loop poles.
         """
         if self.module is output_error:
-            return bool(output_error.simulate(problem, gains)[1])
-        return bool(np.max(self.closed_loop_poles(problem, gains).real) < 0)
+            return bool(output_error.loop_response(problem, gains)[1])
+        return bool(np.max(self.loop_poles(problem, gains).real) < 0)
 
     def failed_fit(self, problem, gains, free):
         """The result reported for a reduction step with no stable model (VAF 0, unstable)."""

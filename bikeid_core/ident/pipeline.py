@@ -47,6 +47,7 @@ from bikeid_core.data.loader import MIN_SPEED, SAMPLE_RATE, load_file
 from bikeid_core.data.preprocess import preprocess
 from bikeid_core.ident import chain, direct, fir, output_error, quality, reduction, uncertainty
 from bikeid_core.ident.methods import METHODS
+from bikeid_core.ident.pulses import detect_pulses
 from bikeid_core.ident.problem import DELAYS, FitProblem, problem_from_fir
 from bikeid_core.models import rider
 from bikeid_core.models.rider import GAIN_NAMES
@@ -248,7 +249,7 @@ def check_run(run, label: str | None = None) -> None:
                          "are set in samples at 200 Hz): resample the run first")
     for name in ("roll_angle", "steer_angle", "pull_force", "forward_speed"):
         validate.finite_array(f"{label}: {name}", getattr(run, name), ndim=1)
-    pulses = fir.detect_pulses(run.pull_force, run.fs)
+    pulses = detect_pulses(run.pull_force, run.fs)
     if len(pulses) == 0:
         raise ValueError(f"{label}: no pull-force pulse (no sample with |PullForce| > 50 N, "
                          f"largest |PullForce| {float(np.max(np.abs(run.pull_force))):.3g} N): "
@@ -369,7 +370,7 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
     window_rounds = []
     if fir_window == "auto" and method == "two-stage":
         for _ in range(AUTO_WINDOW_ROUNDS):
-            poles = chain.get_method(method).closed_loop_poles(fitted.problem, fitted.chosen.gains)
+            poles = chain.get_method(method).loop_poles(fitted.problem, fitted.chosen.gains)
             lags, taper = _fir_window_from_poles(poles, problem.fs)
             window_rounds.append({"slowest_pole_real": float(np.max(poles.real)), "lags": list(lags),
                                   "taper": list(taper)})
@@ -412,7 +413,7 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
     ci95_bootstrap = {n: (_num(a), _num(b)) for n, a, b in zip(free, lo, hi)}
     intervals = _recommended_interval(method, problem, chosen, ci95_jacobian, ci95_bootstrap, n_boot)
 
-    poles = chain.get_method(method).closed_loop_poles(problem, chosen.gains)
+    poles = chain.get_method(method).loop_poles(problem, chosen.gains)
     traces = {}
     if keep_traces:
         n_imp = int(round(IMPULSE_SECONDS * problem.fs))
@@ -423,7 +424,7 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
                   "tau": m_lags[keep] / problem.fs, "g_fir": res_fir.model.g[keep],
                   "g_model": output_error.impulse_response(_figure_problem(problem), chosen.gains,
                                                            int(keep.sum()))[:, :2]}
-    n_pulses = int(len(fir.detect_pulses(run.pull_force, run.fs)))
+    n_pulses = int(len(detect_pulses(run.pull_force, run.fs)))
     metadata = {"n_samples": run.n_samples, "fs": run.fs, "duration": run.duration,
                 "record_mean_speed": run.mean_speed, "rider": run.rider, "bicycle": run.bicycle,
                 "maneuver": run.maneuver, "environment": run.environment,

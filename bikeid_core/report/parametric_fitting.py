@@ -29,7 +29,7 @@ import numpy as np
 import pandas as pd
 
 from bikeid_core.data.preprocess import preprocess as _preprocess
-from bikeid_core.ident import analysis, chain, fir, pipeline
+from bikeid_core.ident import analysis, chain, fir, metrics, pipeline
 from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, synthetic_problem
 from bikeid_core.ident.output_error import impulse_response, simulate_steer
 from bikeid_core.ident.problem import FitProblem, FitResult, problem_from_fir, problem_from_run
@@ -407,8 +407,8 @@ def chapter_numbers(ch) -> dict:
     out = {
         "H_fw_eq_3_1": str([float(h) for h in printed.H_FW_EQ_3_1]),
         "H_fw_vp": str(np.round(ch.H_fw_virtual_power, 5).tolist()),
-        "vaf_full_eq_4_23": f"{fir.vaf(p.target, y_full):.3f}",
-        "vaf_full_vafm": f"{fir.vaf(p.target, y_full, remove_mean=True):.3f}",
+        "vaf_full_eq_4_23": f"{metrics.vaf(p.target, y_full):.3f}",
+        "vaf_full_vafm": f"{metrics.vaf(p.target, y_full, remove_mean=True):.3f}",
         "H_fw_vp_diff_pct": f"{100 * np.max(np.abs(ch.H_fw_virtual_power / printed.H_FW_EQ_3_1 - 1)):.3f}",
         "vp_gain_dev_pct": f"{np.max(np.abs(vp.gains / full.gains - 1)) * 100:.3f}",
         "zeta_printed_dev_pct": f"{dev[analysis.CHOICE_NAMES[2]]:.0f}",

@@ -20,8 +20,8 @@ import numpy as np
 import pandas as pd
 
 from bikeid_core.ident import analysis
-from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, pulse_train, synthetic_problem  # noqa: F401 (examples)
-from bikeid_core.ident.output_error import closed_loop_poles, fit_gains  # noqa: F401 (examples)
+from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem  # noqa: F401 (examples)
+from bikeid_core.ident.output_error import loop_poles, fit_gains  # noqa: F401 (examples)
 from bikeid_core.ident.problem import GAIN_INDEX, FitProblem, FitResult, check_gains
 from bikeid_core.ident.uncertainty import covariance_jacobian, standard_errors
 from bikeid_core.models.rider import GAIN_NAMES
@@ -55,7 +55,7 @@ def known_truth_table(result: FitResult, true_gains=KNOWN_TRUTH_GAINS) -> pd.Dat
 
     Examples
     --------
-    >>> p = synthetic_problem(w=pulse_train(600, starts=(10,)))
+    >>> p = synthetic_problem(w=hann_pulses(600, starts=(10,)))
     >>> r = fit_gains(p, KNOWN_TRUTH_GAINS, REDUCED_FREE)
     >>> list(known_truth_table(r).columns)
     ['true', 'fitted', 'rel. error (%)', 'error / Jacobian SE']
@@ -88,7 +88,7 @@ def choice_table(fits: dict, thesis=None) -> pd.DataFrame:
 
     Examples
     --------
-    >>> r = fit_gains(synthetic_problem(w=pulse_train(600, starts=(10,))), KNOWN_TRUTH_GAINS, REDUCED_FREE)
+    >>> r = fit_gains(synthetic_problem(w=hann_pulses(600, starts=(10,))), KNOWN_TRUTH_GAINS, REDUCED_FREE)
     >>> choice_table({"known truth": r}).shape
     (2, 9)
     """
@@ -267,12 +267,12 @@ def eigenvalue_table(problem: FitProblem, gains, thesis=printed.TABLE_4_2[105]) 
 
     Examples
     --------
-    >>> p = synthetic_problem(noise_level=0.0, w=pulse_train(100, starts=(10,)))
+    >>> p = synthetic_problem(noise_level=0.0, w=hann_pulses(100, starts=(10,)))
     >>> lam, t = eigenvalue_table(p, KNOWN_TRUTH_GAINS)
     >>> len(lam), list(t.columns)
     (7, ['ours', 'Table 4-2', '|difference|'])
     """
-    lam = closed_loop_poles(problem, gains)
+    lam = loop_poles(problem, gains)
     lam = lam[np.lexsort((lam.imag, lam.real))]
     ref = np.asarray(thesis, dtype=complex)
     ref = ref[np.lexsort((ref.imag, ref.real))]

@@ -58,7 +58,7 @@ import scipy.optimize
 
 from bikeid_core import validate
 from bikeid_core.ident import output_error
-from bikeid_core.ident.fir import vaf
+from bikeid_core.ident.metrics import vaf
 from bikeid_core.ident.output_error import PENALTY_FACTOR
 from bikeid_core.ident.problem import (DELAYS, GAIN_INDEX, FitProblem, FitResult, check_free,
                                        check_gains, force_map)

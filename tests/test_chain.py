@@ -60,6 +60,6 @@ def test_methods_expose_the_chain_interface():
     assert set(methods.METHODS) == {"direct", "two-stage"}
     for name in methods.METHODS:
         m = methods.get_method(name)
-        for attr in ("initial_gains", "fit_gains", "closed_loop_poles"):
+        for attr in ("initial_gains", "fit_gains", "loop_poles"):
             assert callable(getattr(m.module, attr)), (name, attr)
     assert methods.get_method(methods.DIRECT) is methods.DIRECT

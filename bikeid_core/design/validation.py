@@ -39,7 +39,7 @@ import scipy.stats
 
 from bikeid_core import validate
 from bikeid_core.data.preprocess import preprocess
-from bikeid_core.ident import batch, direct, fir, known_truth, output_error, pipeline, synthetic
+from bikeid_core.ident import batch, chain, direct, fir, known_truth, output_error, pipeline, synthetic
 from bikeid_core.ident.problem import FitProblem
 from bikeid_core.models import loop, whipple
 from bikeid_core.models.rider import GAIN_NAMES
@@ -728,7 +728,7 @@ def window_fit(speed, gains, *, bicycle: str = "run105", duration: float = 60.0,
 
     A noise-free synthetic run (seed ``seed``) is pre-processed as the pipeline does; the
     parametric stage's criterion (eq 4-40) is then fitted (best of seeded starts,
-    ``known_truth.best_of_seeds``) to two targets: the steer response of the *true* closed-loop
+    ``ident.chain.best_of_starts``) to two targets: the steer response of the *true* closed-loop
     impulse response to the pre-processed force (all lags) and that of the true response
     multiplied by the FIR window (``fir.fir_window``: the taper ``fir.TAPER``, nothing beyond):
     what a perfect, noise-free FIR estimate would hand to the parametric stage.
@@ -771,7 +771,7 @@ def window_fit(speed, gains, *, bicycle: str = "run105", duration: float = 60.0,
     out = {}
     # the cut target: the true response minus the part of it the window drops
     for name, target in (("true", y_true), ("cut", y_true - np.convolve(pre.w, h * (1.0 - win))[:n] / pre.fs)):
-        best, _ = known_truth.best_of_seeds(problem.with_(target=target, measured=target), tuple(free), seeds)
+        best, _ = chain.best_of_starts(problem.with_(target=target, measured=target), seeds, tuple(free))
         out[name] = {f: 100.0 * (float(best.gains[GAIN_NAMES.index(f)]) - float(gains[f])) / abs(float(gains[f]))
                      for f in free}
     return out

@@ -39,16 +39,15 @@ def bench_loop():
     # the gains were identified on the Davis bicycle: with them the loop on the benchmark
     # bicycle is unstable, so time the simulation on the section 3-1-2 bicycle
     bike = whipple.thesis_model()
-    table = printed.TABLE_4_1[105]  # the thesis's selected tau = 0 model of run 105
-    row, _vaf = table["tau0"][table["selected"]["tau0"]]
-    gains = rider.RiderGains(**{k: g for k, g in row.items() if g is not None})
+    row, _vaf = printed.selected_row(105)  # the thesis's selected tau = 0 model of run 105
+    gains = rider.RiderGains(**printed.free_gains(row))
     model = rider.RiderModel(gains)
     fs, n = 200.0, 11747
     w = np.zeros(n)
     w[1000:1030] = 100.0
-    t_mat, mats = _best(lambda: loop.closed_loop_matrices(bike, 3.2, model, loop.H_FW_THESIS, fs=fs))
+    t_mat, mats = _best(lambda: loop.closed_loop_matrices(bike, 3.2, model, printed.H_FW_EQ_3_1, fs=fs))
     t_sim, _ = _best(lambda: loop.simulate_matrices(*mats, w))
-    sys_c = loop.closed_loop(bike, 3.2, model, loop.H_FW_THESIS)
+    sys_c = loop.closed_loop(bike, 3.2, model, printed.H_FW_EQ_3_1)
     t_ctrl, _ = _best(lambda: __import__("control").forced_response(
         __import__("control").c2d(sys_c, 1 / fs), T=np.arange(n) / fs, U=w), repeat=2)
     return {

@@ -224,7 +224,7 @@ def _max_table_columns(text: str) -> int:
 
 
 def test_errata_page_one_readable_block_per_erratum():
-    from bikeid_core.thesis.errata import ERRATA
+    from bikeid_core.errata import ERRATA
 
     text = (HTML / "notebooks" / "errata.html").read_text(errors="replace")
     blocks = _blocks(text)
@@ -245,7 +245,7 @@ def test_errata_page_tables_fit_the_page():
 
 
 def test_perturbator_page_shows_its_errata():
-    from bikeid_core.thesis.errata import ERRATA
+    from bikeid_core.errata import ERRATA
 
     text = (HTML / "notebooks" / "06_perturbators.html").read_text(errors="replace")
     ids = sorted(e.id for e in ERRATA.values() if e.chapter == "perturbators")

@@ -45,7 +45,7 @@ def test_identify_run_105_reproduces_table_4_1(run105_identified):
     d, src, proc, seconds = run105_identified
     assert proc.returncode == 0, proc.stderr
     rec = json.loads((d / "out" / "jason treadmill.json").read_text())
-    row, _ = printed.TABLE_4_1[105]["tau0"][printed.TABLE_4_1[105]["selected"]["tau0"]]
+    row, _ = printed.selected_row(105)
     thesis = {n: g for n, g in row.items() if g is not None}
     assert rec["free"] == list(thesis)
     for name, value in thesis.items():

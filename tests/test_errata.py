@@ -1,4 +1,4 @@
-"""Tests of bikeid_core.thesis.errata: every check runs and gives its expected status."""
+"""Tests of bikeid_core.errata: every check runs and gives its expected status."""
 import json
 import re
 
@@ -6,8 +6,8 @@ import pytest
 
 from bikeid_core import config
 from bikeid_core.data.registry import available_runs
-from bikeid_core.thesis import errata
-from bikeid_core.thesis.errata import ERRATA, Evidence, check, check_all, erratum
+from bikeid_core import errata
+from bikeid_core.errata import ERRATA, Evidence, check, check_all, erratum
 
 #: Expected status of every registered check: True = confirmed erratum, False = dismissed candidate.
 EXPECTED = {
@@ -174,7 +174,7 @@ def test_chapter_errata_registered(chapter, chapter_results):
     r = chapter_results(chapter)
     ids = [e["id"] for e in r.get("errata", [])]
     missing = [i for i in ids if i not in ERRATA]
-    assert not missing, f"errata of results/{chapter}.json not in bikeid_core.thesis.errata: {missing}"
+    assert not missing, f"errata of results/{chapter}.json not in bikeid_core.errata: {missing}"
 
 
 def test_all_result_files_errata_registered():

@@ -11,7 +11,7 @@ from bikeid_core.thesis import printed
 # Thesis section 3-1-2 matrices (printed) and the reduced Table 4-1 gains at 3.2 m/s (run 105).
 MATRICES = printed.MATRICES_3_1_2
 _T41 = printed.TABLE_4_1[105]
-GAINS_32 = {k: g for k, g in _T41["tau0"][_T41["selected"]["tau0"]][0].items() if g is not None}
+GAINS_32 = printed.free_gains(printed.selected_row(105)[0])
 
 
 @pytest.mark.parametrize("lags", [(-20, 50), (0, 40), (3, 40), (-40, -5), (-10, 0)])
@@ -166,7 +166,7 @@ def test_known_truth_closed_loop_recovery(pulses):
     rider = pytest.importorskip("bikeid_core.models.rider")
     bike = whipple.WhippleModel(M=MATRICES["M"], C1=MATRICES["C1"], K0=MATRICES["K0"], K2=MATRICES["K2"])
     G = loop.closed_loop(bike, 3.2, rider.RiderModel(rider.RiderGains(**GAINS_32)),
-                         loop.H_FW_THESIS)
+                         printed.H_FW_EQ_3_1)
     fs, n = 200.0, 12000
     rng = np.random.default_rng(42)
     w = pulses(n, rng)

@@ -40,7 +40,7 @@ def pulses():
 
 @pytest.fixture(scope="module")
 def base(bike, pulses):
-    return pr.FitProblem(bike, 3.0, loop.H_FW_THESIS, pulses, np.zeros(pulses.size), FS)
+    return pr.FitProblem(bike, 3.0, printed.H_FW_EQ_3_1, pulses, np.zeros(pulses.size), FS)
 
 
 def _coloured_noise(n, scale, seed):
@@ -53,11 +53,11 @@ def _coloured_noise(n, scale, seed):
 # --- model -----------------------------------------------------------------------
 
 def test_poles_match_loop_module(bike):
-    p = pr.FitProblem(bike, 3.0, loop.H_FW_THESIS, np.zeros(4), np.zeros(4), FS)
+    p = pr.FitProblem(bike, 3.0, printed.H_FW_EQ_3_1, np.zeros(4), np.zeros(4), FS)
     gains = np.array([printed.TABLE_4_1[105]["tau0"][0][0][n] for n in rider.GAIN_NAMES])   # full model
     ours = np.sort_complex(oe.closed_loop_poles(p, gains))
     theirs = np.sort_complex(loop.closed_loop_poles(bike, 3.0, rider.RiderModel(rider.RiderGains.from_array(gains)),
-                                                    loop.H_FW_THESIS))
+                                                    printed.H_FW_EQ_3_1))
     assert ours.size == theirs.size == 7       # one integrator state for both integral gains
     assert np.allclose(ours, theirs, atol=1e-8)
 
@@ -207,12 +207,12 @@ def test_bad_inputs_raise(bike, pulses):
     with pytest.raises(ValueError, match="H_fw"):
         pr.FitProblem(bike, 3.0, [1.0, 2.0, 3.0], pulses, z, FS)
     with pytest.raises(ValueError, match="target must have shape"):
-        pr.FitProblem(bike, 3.0, loop.H_FW_THESIS, pulses, z[:-1], FS)
+        pr.FitProblem(bike, 3.0, printed.H_FW_EQ_3_1, pulses, z[:-1], FS)
     with pytest.raises(ValueError, match="delay"):
-        pr.FitProblem(bike, 3.0, loop.H_FW_THESIS, pulses, z, FS, delay="smith")
+        pr.FitProblem(bike, 3.0, printed.H_FW_EQ_3_1, pulses, z, FS, delay="smith")
     with pytest.raises(ValueError, match="finite"):
-        pr.FitProblem(bike, 3.0, loop.H_FW_THESIS, np.full(pulses.size, np.nan), z, FS)
-    p = pr.FitProblem(bike, 3.0, loop.H_FW_THESIS, pulses, z + 1e-3, FS)
+        pr.FitProblem(bike, 3.0, printed.H_FW_EQ_3_1, np.full(pulses.size, np.nan), z, FS)
+    p = pr.FitProblem(bike, 3.0, printed.H_FW_EQ_3_1, pulses, z + 1e-3, FS)
     with pytest.raises(ValueError, match="free"):
         oe.fit_gains(p, TRUE, ("k_phi_q",))
     with pytest.raises(ValueError, match="8 numbers"):
@@ -440,12 +440,12 @@ def test_strongly_unstable_loop_is_reported_not_zeros(base):
 def test_loop_simulate_overflow_raises_not_zeros(bike):
     """models.loop.simulate_matrices: an overflowing response raises; a growing one warns."""
     rm = rider.RiderModel(rider.RiderGains.from_array(-50.0 * np.abs(TRUE)))
-    mats = loop.closed_loop_matrices(bike, 3.0, rm, loop.H_FW_THESIS, fs=FS)
+    mats = loop.closed_loop_matrices(bike, 3.0, rm, printed.H_FW_EQ_3_1, fs=FS)
     w = np.zeros(20000)
     w[0] = 1.0
     with pytest.raises(loop.UnstableLoopError, match="overflow"):
         loop.simulate_matrices(*mats, w)
-    mild = loop.closed_loop_matrices(bike, 3.0, rider.RiderModel(rider.RiderGains()), loop.H_FW_THESIS, fs=FS)
+    mild = loop.closed_loop_matrices(bike, 3.0, rider.RiderModel(rider.RiderGains()), printed.H_FW_EQ_3_1, fs=FS)
     with pytest.warns(loop.UnstableSimulationWarning):
         y = loop.simulate_matrices(*mild, w[:400])
     assert np.all(np.isfinite(y)) and np.abs(y).max() > 0
@@ -466,13 +466,13 @@ def test_all_zero_target_cannot_be_fitted(base):
 def test_fit_problem_type_errors_name_the_argument(bike, pulses):
     z = np.zeros(pulses.size)
     with pytest.raises(TypeError, match="fs"):
-        pr.FitProblem(bike, 3.0, loop.H_FW_THESIS, pulses, z, "200")
+        pr.FitProblem(bike, 3.0, printed.H_FW_EQ_3_1, pulses, z, "200")
     with pytest.raises(TypeError, match="v"):
-        pr.FitProblem(bike, "3", loop.H_FW_THESIS, pulses, z, FS)
+        pr.FitProblem(bike, "3", printed.H_FW_EQ_3_1, pulses, z, FS)
     with pytest.raises(ValueError, match="v must be in"):
-        pr.FitProblem(bike, 0.0, loop.H_FW_THESIS, pulses, z, FS)     # standstill: say so
+        pr.FitProblem(bike, 0.0, printed.H_FW_EQ_3_1, pulses, z, FS)     # standstill: say so
     with pytest.raises(ValueError, match="w must be 1-D"):
-        pr.FitProblem(bike, 3.0, loop.H_FW_THESIS, pulses[:, None], z, FS)
+        pr.FitProblem(bike, 3.0, printed.H_FW_EQ_3_1, pulses[:, None], z, FS)
 
 
 def test_empty_sequences_and_seeds_are_named_errors(base):
@@ -494,6 +494,6 @@ def test_no_stabilising_gains_says_what_is_wrong(pulses):
     # built from matrices instead (no parameter check), the fit still says what is wrong
     bench = whipple.WhippleModel.from_parameters(whipple.benchmark_parameters())
     heavy = whipple.WhippleModel(bench.M * 1e6, bench.C1 * 1e6, bench.K0 * 1e6, bench.K2 * 1e6, g=bench.g)
-    p = pr.FitProblem(heavy, 3.0, loop.H_FW_THESIS, pulses, np.ones(pulses.size), FS)
+    p = pr.FitProblem(heavy, 3.0, printed.H_FW_EQ_3_1, pulses, np.ones(pulses.size), FS)
     with pytest.raises(ValueError, match="mass and inertia"):
         oe.initial_gains(p, seed=0, free=FREE4, n_candidates=200)

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from bikeid_core.mechanics import literature as lit
+from bikeid_core.mechanics import rounding
 from bikeid_core.report import lunteren_stassen as report
 from bikeid_core.thesis import printed as thesis
 
@@ -31,7 +32,7 @@ def test_table_a3_from_printed_table_a2_within_rounding(b, c):
     bike, rider = lit.TABLE_A2[b], lit.TABLE_A1[c]
     p = lit.closed_loop_poles(bike, rider)
     printed = thesis.TABLE_A3[f"{b}|{c}"]
-    bound = report.pole_rounding_bound(bike, rider, report.HALF_ULP_A2[b])
+    bound = rounding.pole_rounding_bound(bike, rider, rounding.HALF_ULP_A2[b])
     assert np.all(np.abs(p.real - printed.real) <= bound.real + 0.5e-4)
     assert np.all(np.abs(p.imag - printed.imag) <= bound.imag + 0.5e-4)
     # and to three significant digits in any case
@@ -93,7 +94,7 @@ def test_crossover_near_fig_a2():
 def test_lean_impulse_eq_a14():
     qdot = lit.lean_impulse()
     # tolerance: linearised rounding bound of the 2-decimal M0 (notebook table)
-    assert np.all(np.abs(qdot - thesis.EQ_A14_QDOT) <= report.lean_impulse_bound())
+    assert np.all(np.abs(qdot - thesis.EQ_A14_QDOT) <= rounding.lean_impulse_bound())
     assert qdot[1] < 0  # "a unit lean torque impulse results in a negative steer rate"
     # definition: M qdot = s
     np.testing.assert_allclose(lit.STRATOS_M0 @ qdot, [0, 0, 1], atol=1e-12)
@@ -103,7 +104,7 @@ def test_rider_torques_dc_gains():
     T = lit.rider_torque_response(lit.TABLE_A1["1972"], [0.0, 1.0, 10.0])
     np.testing.assert_allclose(T[0], 0.0, atol=1e-9)  # no roll torque inside the rider
     ref = [thesis.EQ_A15_DC["T_delta"], thesis.EQ_A15_DC["T_theta"]]
-    assert np.all(np.abs(T[1:, 0].real - ref) <= report.dc_gain_bound(lit.TABLE_A1["1972"]))  # rounding bounds
+    assert np.all(np.abs(T[1:, 0].real - ref) <= rounding.dc_gain_bound(lit.TABLE_A1["1972"]))  # rounding bounds
     assert T[1, 0].real < 0 < T[2, 0].real
 
 

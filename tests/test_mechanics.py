@@ -8,7 +8,7 @@ from sympy.physics import mechanics as me
 
 from bikeid_core.mechanics import tmt as mechanics
 from bikeid_core.mechanics.tmt import f, g, h, m, r
-from bikeid_core.report.perturbators import printed_matrices
+from bikeid_core.mechanics.tmt import printed_matrices
 from bikeid_core.thesis import printed
 
 S2 = sp.sqrt(2)

@@ -10,14 +10,14 @@ from bikeid_core.report import double_pendulum as report
 
 
 def test_derived_matrices_equal_printed():
-    eq, pr = pen.derive_equations(), report.printed_matrices()
+    eq, pr = pen.derive_equations(), pen.printed_matrices()
     for k in ("M", "C", "K"):
         assert sm.simplify(eq[k] - pr[k]) == sm.zeros(3, 3), k
 
 
 def test_printed_coordinates_do_not_give_printed_matrices():
     """The printed x2, y2 (l1 and theta instead of l2 and phi + theta) contradict eq C-3/C-4."""
-    eq, pr = pen.derive_equations(printed_coordinates=True), report.printed_matrices()
+    eq, pr = pen.derive_equations(printed_coordinates=True), pen.printed_matrices()
     assert sm.simplify(eq["M"] - pr["M"]) != sm.zeros(3, 3)
 
 

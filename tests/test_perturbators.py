@@ -261,8 +261,8 @@ def test_report_tables_and_results(ms):
 
     assert report.matrices_vs_printed()["derived == printed"].all()
     with pytest.raises(ValueError, match="no printed matrices"):
-        report.printed_matrices("rope")
-    coef = report.example_coefficients()
+        mechanics.printed_matrices("rope")
+    coef = pt.example_coefficients()
     assert report.passive_table(coef).loc[("slider", "m11 [kg m^2]"), "difference"] == pytest.approx(0, abs=1e-12)
     k = report.swing_k11_numbers(coef)
     assert k["k11_swing_excess_pct"] == pytest.approx(100 * (abs(k["k11_swing"]) / abs(k["k11_swing_printed"]) - 1))

@@ -14,8 +14,7 @@ from bikeid_core.models.rider import GAIN_NAMES
 from bikeid_core.thesis import printed
 
 # the thesis's selected delay-free model of run 105 (Table 4-1) as the known truth
-TRUE = {n: g for n, g in printed.TABLE_4_1[105]["tau0"][printed.TABLE_4_1[105]["selected"]["tau0"]][0].items()
-        if g is not None}
+TRUE = printed.free_gains(printed.selected_row(105)[0])
 BENCH = {"k_phi_p": 10.0, "k_phi_d": 25.0, "k_delta_i": 10.0, "k_delta_d": -6.0}
 
 

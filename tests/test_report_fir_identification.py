@@ -6,6 +6,7 @@ import pytest
 from bikeid_core.ident import fir
 from bikeid_core.report import fir_identification as rep
 from bikeid_core.report.missing import Unavailable
+from bikeid_core.thesis import printed
 
 
 def test_fast_fir_is_fast():
@@ -21,8 +22,8 @@ def test_known_truth_table_on_simulated_pulse_run():
     from bikeid_core.models import rider
     from bikeid_core.models import whipple
 
-    gains = rider.RiderGains.from_array(rider.TABLE_4_1_TAU0["3.2"][4][0])
-    G = loop.closed_loop(whipple.thesis_model(), 3.2, rider.RiderModel(gains), loop.H_FW_THESIS)
+    gains = rider.RiderGains(**printed.free_gains(printed.selected_row(105)[0]))
+    G = loop.closed_loop(whipple.thesis_model(), 3.2, rider.RiderModel(gains), printed.H_FW_EQ_3_1)
     sim = loop.simulated_pulse_run(G, seed=20110224)
     t, models = rep.known_truth_table(sim.w, {"noise-free": sim.y_true, "noisy": sim.y_noisy},
                                       sim.h_true, sim.fs)

@@ -3,20 +3,21 @@ import numpy as np
 import pytest
 
 from bikeid_core.mechanics import literature as lit
+from bikeid_core.mechanics import rounding
 from bikeid_core.report import lunteren_stassen as report
 from bikeid_core.thesis import printed
 
 
 def test_rounding_bound_linear():
-    b = report.rounding_bound(lambda x: np.array([3 * x[0] - 2j * x[1]]), [1.0, 1.0], [0.1, 0.2])
+    b = rounding.rounding_bound(lambda x: np.array([3 * x[0] - 2j * x[1]]), [1.0, 1.0], [0.1, 0.2])
     assert b[0] == pytest.approx(0.3 + 0.4j)
 
 
 def test_rounding_bound_bad_input():
     with pytest.raises(ValueError, match="unknown coefficient"):
-        report.pole_rounding_bound(lit.TABLE_A2["stratos"], lit.TABLE_A1["1972"], {"mass": 1.0})
+        rounding.pole_rounding_bound(lit.TABLE_A2["stratos"], lit.TABLE_A1["1972"], {"mass": 1.0})
     with pytest.raises(ValueError, match="same shape"):
-        report.rounding_bound(lambda x: x, [1.0, 2.0], [0.1])
+        rounding.rounding_bound(lambda x: x, [1.0, 2.0], [0.1])
 
 
 def test_published_model_and_bad_keys():
@@ -49,7 +50,7 @@ def test_lean_impulse_and_dc_tables_within_bounds():
     t, dc, bound = report.dc_gain_table("1972")
     assert np.all(np.abs(t["difference"]) <= bound)
     with pytest.raises(ValueError, match="half_ulp"):
-        report.lean_impulse_bound(0.0)
+        rounding.lean_impulse_bound(0.0)
     with pytest.raises(ValueError, match="rider_key"):
         report.dc_gain_table("1973")
 

@@ -12,13 +12,17 @@ from bikeid_core.models import whipple
 from bikeid_core.models.rider import RiderGains, RiderModel
 from bikeid_core.report import system_description as sd
 from bikeid_core.report.missing import Unavailable
+from bikeid_core.models.neuromuscular import fit_zeta
 from bikeid_core.thesis import printed
 
 
 def test_table_4_2_view_keyed_by_speed():
-    assert set(sd.TABLE_4_2) == {f"{v:.1f}" for v in printed.SPEED.values()}
+    view = sd.table_4_2_by_speed()
+    assert set(view) == {f"{v:.1f}" for v in printed.SPEED.values()}
     for run, v in printed.SPEED.items():
-        assert sd.TABLE_4_2[f"{v:.1f}"] is printed.TABLE_4_2[run]
+        assert view[f"{v:.1f}"] is printed.TABLE_4_2[run]
+    assert sd.table_4_1_by_speed()["3.2"][4][0] == [0.0 if printed.selected_row(105)[0][k] is None
+                                                    else printed.selected_row(105)[0][k] for k in printed.TABLE_4_1_COLUMNS]
 
 
 def test_meijaard_speeds_constant_matches_model():
@@ -92,10 +96,12 @@ def test_selected_rows_bad_label(selected):
 
 def test_fit_zeta_near_butterworth(selected):
     bike, _, _, gains = selected
-    z = sd.fit_zeta(bike, gains)
+    z = fit_zeta(bike, sd.table_4_2_cases(gains), printed.H_FW_EQ_3_1)
     assert abs(z - 1 / math.sqrt(2)) < 0.05  # printed sqrt(2) is far away
     with pytest.raises(ValueError, match="bounds"):
-        sd.fit_zeta(bike, gains, bounds=(1.6, 0.3))
+        fit_zeta(bike, sd.table_4_2_cases(gains), printed.H_FW_EQ_3_1, bounds=(1.6, 0.3))
+    with pytest.raises(ValueError, match="cases"):
+        fit_zeta(bike, [], printed.H_FW_EQ_3_1)
 
 
 def test_zeta_comparison_and_table_4_2(selected):

@@ -1,7 +1,8 @@
 """Checks of results/perturbators.json written by notebooks/06_perturbators.md."""
 import pytest
 
-from bikeid_core.thesis import errata, printed
+from bikeid_core import errata
+from bikeid_core.thesis import printed
 
 DESIGNS = ("swing", "slider", "lateral")
 KEYS = ("m11", "k11", "max_x", "max_xdot", "max_force", "max_power")

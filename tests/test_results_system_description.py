@@ -46,7 +46,7 @@ def test_table_4_2(res):
 
 def test_zeta_and_omega_c(res):
     assert res["zeta"] == pytest.approx(1 / math.sqrt(2), abs=1e-15)
-    assert res["omega_c"] == pytest.approx(2.17 * 2 * math.pi, rel=1e-12)
+    assert res["omega_c"] == pytest.approx(printed.NEUROMUSCULAR_EQ_2_17["f_c"] * 2 * math.pi, rel=1e-12)
     # the least-squares damping ratio is near 1/sqrt(2), far from the printed sqrt(2) and from 1
     assert abs(res["zeta_fit"] - 1 / math.sqrt(2)) < 0.05
     err = res["zeta_max_rel_error"]

@@ -9,6 +9,7 @@ from bikeid_core.design import validation
 from bikeid_core.ident import trends
 from bikeid_core.models import optimal
 from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
+from bikeid_core.thesis import printed
 
 
 def test_published_table_read_back_exactly():
@@ -100,7 +101,7 @@ def test_truth_by_speed_is_group_mean():
 
 
 def test_speed_errata_statuses():
-    from bikeid_core.thesis import errata
+    from bikeid_core import errata
 
     status = {r["id"]: r["confirmed"] for r in errata.for_chapter("speed_dependence")}
     assert status == {"table-4-1-vs-paper-7.4": True, "table-4-1-vs-paper-4.3": True,
@@ -155,11 +156,11 @@ def test_noise_free_bias_is_the_fir_stage(stand_in):
     pre = preprocess.preprocess(synthetic.simulate_run(t["speed"], t["gains"], remnant_scale=0.0, seed=0))
     truth = np.array([t["gains"].get(g, 0.0) for g in GAIN_NAMES])
     idx = [GAIN_NAMES.index(g) for g in validation.STUDY_GAINS]
-    direct = output_error.fit_gains(FitProblem(stand_in["bike"], pre.mean_speed, loop.H_FW_THESIS, pre.w,
+    direct = output_error.fit_gains(FitProblem(stand_in["bike"], pre.mean_speed, printed.H_FW_EQ_3_1, pre.w,
                                                pre.steer, pre.fs), truth, validation.STUDY_GAINS)
     assert np.allclose(direct.gains[idx], truth[idx], rtol=1e-4)
     idf = fir.identify_run(pre)
-    via_fir = output_error.fit_gains(FitProblem(stand_in["bike"], pre.mean_speed, loop.H_FW_THESIS, idf.w,
+    via_fir = output_error.fit_gains(FitProblem(stand_in["bike"], pre.mean_speed, printed.H_FW_EQ_3_1, idf.w,
                                                 idf.steer_fir, idf.fs), truth, validation.STUDY_GAINS)
     assert np.max(np.abs(via_fir.gains[idx] / truth[idx] - 1)) > 0.02
     study = validation.validation_study({3.2: t}, n_seeds=1, n_boot=0, remnant_scale=0.0)

@@ -5,6 +5,7 @@ from threadpoolctl import threadpool_info
 
 from bikeid_core.ident import threads
 from bikeid_core.models import loop, rider, statespace, whipple
+from bikeid_core.thesis import printed
 
 GAINS = np.array([12.0, -3.0, 40.0, 0.8, -5.0, 90.0, -3.0, -0.12])
 
@@ -12,14 +13,14 @@ GAINS = np.array([12.0, -3.0, 40.0, 0.8, -5.0, 90.0, -3.0, -0.12])
 @pytest.fixture(scope="module")
 def ol():
     bike = whipple.WhippleModel.from_parameters(whipple.benchmark_parameters())
-    return statespace.open_loop(bike.A(3.0), bike.B(), loop.H_FW_THESIS, GAINS, rider.OMEGA_C, rider.ZETA)
+    return statespace.open_loop(bike.A(3.0), bike.B(), printed.H_FW_EQ_3_1, GAINS, rider.OMEGA_C, rider.ZETA)
 
 
 def test_open_loop_is_affine_in_the_gains():
     bike = whipple.WhippleModel.from_parameters(whipple.benchmark_parameters())
 
     def S(g):
-        return statespace.open_loop(bike.A(3.0), bike.B(), loop.H_FW_THESIS, g, rider.OMEGA_C, rider.ZETA,
+        return statespace.open_loop(bike.A(3.0), bike.B(), printed.H_FW_EQ_3_1, g, rider.OMEGA_C, rider.ZETA,
                                     has_int=True).S()
     a, b = np.array(GAINS), np.roll(GAINS, 3)
     for M0, Ma, Mb, Mab in zip(S(np.zeros(8)), S(a), S(b), S(0.3 * a + 0.7 * b)):

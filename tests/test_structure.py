@@ -22,6 +22,28 @@ ROOT = Path(__file__).resolve().parents[1]
 PKG = ROOT / "bikeid_core"
 SCIENCE = ("models", "data", "ident", "design", "mechanics")
 
+#: The package's layers, bottom to top: a unit (a subpackage or a top-level module) may import
+#: its own layer and the layers below, never one above. The foundation is the settings, the
+#: argument checks, the atomic writes and the results record; the printed values of the thesis
+#: import nothing; the science stacks models < data (the loader builds the bicycle) < ident <
+#: design (designs are judged by identifying) < mechanics (the perturbators are driven by the
+#: designed multisine); the errata check the science; plotting takes arrays; the command runs
+#: the science and draws; the report (chapters, tables, the identify page that runs the command)
+#: is on top.
+LAYERS = (
+    ("bikeid_core", "config", "validate", "files", "results"),
+    ("thesis",),
+    ("models",),
+    ("data",),
+    ("ident",),
+    ("design",),
+    ("mechanics",),
+    ("errata",),
+    ("plotting",),
+    ("cli", "__main__"),
+    ("report",),
+)
+
 
 def _modules() -> dict[str, Path]:
     out = {}
@@ -97,10 +119,62 @@ def test_no_import_cycles():
     assert not cycles, f"import cycles: {cycles}"
 
 
+def _unit(module: str) -> str:
+    """The layer unit of a module: its subpackage, or the top-level module itself."""
+    parts = module.split(".")
+    return parts[0] if len(parts) == 1 else parts[1]
+
+
+RANK = {unit: i for i, layer in enumerate(LAYERS) for unit in layer}
+UNIT_GRAPH: dict[str, set[str]] = {}
+for _name, _deps in GRAPH.items():
+    UNIT_GRAPH.setdefault(_unit(_name), set()).update(_unit(d) for d in _deps if _unit(d) != _unit(_name))
+
+
+def test_every_unit_has_a_layer():
+    assert set(UNIT_GRAPH) <= set(RANK), f"not in LAYERS: {sorted(set(UNIT_GRAPH) - set(RANK))}"
+
+
+def test_no_upward_import_between_layers():
+    up = sorted(f"{m} -> {d}" for m, deps in GRAPH.items() for d in deps
+                if RANK.get(_unit(d), -1) > RANK.get(_unit(m), len(LAYERS)))
+    assert not up, f"imports of a higher layer: {up}"
+
+
+def test_no_cycle_among_subpackages():
+    # depth-first search on the graph of layer units (subpackages, top-level modules)
+    state, cycles = {}, []
+
+    def visit(u, path):
+        state[u] = "open"
+        for w in sorted(UNIT_GRAPH.get(u, ())):
+            if state.get(w) == "open":
+                cycles.append(path[path.index(w):] + [w])
+            elif w not in state:
+                visit(w, path + [w])
+        state[u] = "done"
+
+    for u in sorted(UNIT_GRAPH):
+        if u not in state:
+            visit(u, [u])
+    assert not cycles, f"cycles among subpackages: {cycles}"
+
+
+def test_thesis_holds_only_the_printed_values():
+    assert sorted(n for n in MODULES if _unit(n) == "thesis") == ["bikeid_core.thesis", "bikeid_core.thesis.printed"]
+    assert not GRAPH["bikeid_core.thesis"] and not GRAPH["bikeid_core.thesis.printed"]
+
+
+def test_errata_never_import_the_report():
+    bad = sorted(f"{m} -> {d}" for m, deps in GRAPH.items() if _unit(m) == "errata"
+                 for d in deps if _unit(d) in ("report", "plotting", "cli"))
+    assert not bad, f"the errata check the science, not the report: {bad}"
+
+
 @pytest.mark.parametrize("layer", SCIENCE)
 def test_science_never_imports_report_or_plotting(layer):
     bad = {n: sorted(d for d in deps if d.startswith(("bikeid_core.report", "bikeid_core.plotting",
-                                                       "bikeid_core.thesis.errata", "bikeid_core.cli")))
+                                                       "bikeid_core.errata", "bikeid_core.cli")))
            for n, deps in GRAPH.items() if n.startswith(f"bikeid_core.{layer}")}
     bad = {n: d for n, d in bad.items() if d}
     assert not bad, f"science imports the report layer: {bad}"
@@ -111,7 +185,7 @@ def test_printed_values_import_nothing_of_the_package():
 
 
 def test_plotting_computes_no_science():
-    bad = {n: sorted(d for d in deps if not d.startswith(("bikeid_core.plotting", "bikeid_core.report.missing")))
+    bad = {n: sorted(d for d in deps if not d.startswith("bikeid_core.plotting"))
            for n, deps in GRAPH.items() if n.startswith("bikeid_core.plotting")}
     bad = {n: d for n, d in bad.items() if d}
     assert not bad, f"plotting imports science: {bad}"
@@ -151,6 +225,58 @@ def test_printed_value_typed_once(value):
     files = sorted(str(p.relative_to(ROOT)) for p in _python_files()
                    if p.exists() and pattern.search(p.read_text()))
     assert files == ["bikeid_core/thesis/printed.py"], f"{value} typed in {files}"
+
+
+def _named(node) -> str:
+    return node.id if isinstance(node, ast.Name) else node.attr if isinstance(node, ast.Attribute) else ""
+
+
+def _bound_values(tree):
+    """(name, value node) of every assignment, keyword, default and comparison in a module."""
+    for n in ast.walk(tree):
+        if isinstance(n, ast.Assign):
+            yield from ((_named(t), n.value) for t in n.targets)
+        elif isinstance(n, ast.AnnAssign) and n.value is not None:
+            yield _named(n.target), n.value
+        elif isinstance(n, ast.keyword):
+            yield n.arg or "", n.value
+        elif isinstance(n, ast.Compare):
+            for c in n.comparators:
+                yield _named(n.left), c
+                yield _named(c), n.left
+        elif isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            a = n.args
+            pos = a.posonlyargs + a.args
+            yield from ((x.arg, d) for x, d in zip(pos[len(pos) - len(a.defaults):], a.defaults))
+            yield from ((x.arg, d) for x, d in zip(a.kwonlyargs, a.kw_defaults) if d is not None)
+
+
+def test_short_printed_inputs_typed_once():
+    """The printed f_c (eq 2-17), zeta (eq 2-17) and tau_d (eq 2-18) are read from thesis.printed.
+
+    Too short for the text search above: f_c is searched as text everywhere; a delay or damping
+    ratio bound to the printed value (``tau_d = <printed>``, ``ZETA = sqrt(<2>)``) in the package
+    or the scripts is a second home of it.
+    """
+    from bikeid_core.thesis import printed
+
+    f_c = re.compile(r"(?<![\d.])" + re.escape(repr(printed.NEUROMUSCULAR_EQ_2_17["f_c"])) + r"(?!\d)")
+    typed = sorted(str(p.relative_to(ROOT)) for p in _python_files() if p.exists() and f_c.search(p.read_text()))
+    assert typed == ["bikeid_core/thesis/printed.py"], f"f_c typed in {typed}"
+    zeta, tau = printed.NEUROMUSCULAR_EQ_2_17["zeta"], printed.TAU_D_EQ_2_18
+    bad = []
+    for top in ("bikeid_core", "scripts"):
+        for path in (ROOT / top).rglob("*.py"):
+            if path.name == "printed.py":
+                continue
+            for name, v in _bound_values(ast.parse(path.read_text())):
+                low = name.lower()
+                if "tau" in low and isinstance(v, ast.Constant) and v.value == tau:
+                    bad.append(f"{path.relative_to(ROOT)}:{v.lineno} {name} = {v.value}")
+                if ("zeta" in low and isinstance(v, ast.Call) and _named(v.func) == "sqrt" and len(v.args) == 1
+                        and isinstance(v.args[0], ast.Constant) and np.sqrt(v.args[0].value) == zeta):
+                    bad.append(f"{path.relative_to(ROOT)}:{v.lineno} {name} = sqrt(...)")
+    assert not bad, f"printed tau_d / zeta typed outside thesis/printed.py: {bad}"
 
 
 @pytest.mark.parametrize("nb", sorted((ROOT / "notebooks").glob("*.md")), ids=lambda p: p.stem)

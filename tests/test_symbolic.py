@@ -12,7 +12,7 @@ from bikeid_core.thesis import printed
 
 _T41 = printed.TABLE_4_1[105]
 # Table 4-1, run 105 (3.2 m/s): the selected reduced row and the full first row (tau_d = 0)
-GAINS_32 = rider.RiderGains(**{k: g for k, g in _T41["tau0"][_T41["selected"]["tau0"]][0].items() if g is not None})
+GAINS_32 = rider.RiderGains(**printed.free_gains(printed.selected_row(105)[0]))
 GAINS_FULL = rider.RiderGains(**_T41["tau0"][0][0])
 F = np.array([0.05, 0.2, 0.7, 1.3, 2.9, 4.0, 9.5])
 
@@ -86,7 +86,7 @@ def test_every_sensitivity_against_central_differences(bike, delay):
 def test_sensitivities_against_loop_closed_loop(bike):
     """Finite differences of ``loop.closed_loop``'s frequency response (the book's numeric loop)."""
     loop = pytest.importorskip("bikeid_core.models.loop")
-    H_fw = loop.H_FW_THESIS
+    H_fw = printed.H_FW_EQ_3_1
     rm = rider.RiderModel(GAINS_32)
     free = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
     G, dG, _ = symbolic.closed_loop_sensitivities(bike, 3.2, rm, F, free=free, H_fw=H_fw)

@@ -13,6 +13,7 @@ from bikeid_core.ident.output_error import simulate_steer
 from bikeid_core.ident.problem import FitProblem
 from bikeid_core.models.rider import GAIN_NAMES
 from bikeid_core.models.whipple import PARAMETER_NAMES
+from bikeid_core.thesis import printed
 
 TRUE = {"k_phi_p": 10.0, "k_phi_d": 25.0, "k_delta_i": 10.0, "k_delta_d": -6.0}
 
@@ -55,7 +56,7 @@ def test_noise_free_run_is_the_fit_model():
     assert run.metadata["true_gains"] == {n: TRUE.get(n, 0.0) for n in GAIN_NAMES}
     from bikeid_core.models import loop, whipple
 
-    p = FitProblem(whipple.WhippleModel.from_parameters(run.parameters), 3.0, loop.H_FW_THESIS,
+    p = FitProblem(whipple.WhippleModel.from_parameters(run.parameters), 3.0, printed.H_FW_EQ_3_1,
                        run.pull_force, np.zeros(run.n_samples), 200.0)
     np.testing.assert_allclose(run.steer_angle, simulate_steer(p, [TRUE.get(n, 0.0) for n in GAIN_NAMES]),
                                rtol=0, atol=1e-15)

@@ -159,7 +159,7 @@ def test_lateral_acceleration_is_v_times_heading_rate():
 # ----------------------------------------------------------------- thesis section 3-1-2 matrices
 def test_thesis_model_is_the_printed_matrices():
     for name, X in printed.MATRICES_3_1_2.items():
-        np.testing.assert_array_equal(whipple.THESIS_MATRICES[name], X)
+        np.testing.assert_array_equal(printed.MATRICES_3_1_2[name], X)
     bike = whipple.thesis_model()
     for name in ("M", "C1", "K0", "K2"):
         np.testing.assert_array_equal(getattr(bike, name), printed.MATRICES_3_1_2[name])

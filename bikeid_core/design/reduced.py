@@ -80,11 +80,7 @@ def published_gains(run_id: int) -> dict:
     >>> sorted(published_gains(105))
     ['k_delta_d', 'k_delta_i', 'k_phi_d', 'k_phi_p']
     """
-    if run_id not in printed.TABLE_4_1:
-        raise ValueError(f"run_id must be one of {sorted(printed.TABLE_4_1)}, got {run_id!r}")
-    t = printed.TABLE_4_1[run_id]
-    row = t["tau0"][t["selected"]["tau0"]][0]
-    return {k: g for k, g in row.items() if g is not None}
+    return printed.free_gains(printed.selected_row(run_id)[0])
 
 
 def reduced_models(gains_32: dict | None = None, source_32: str | None = None, v_32: float = 3.2) -> dict:

@@ -13,6 +13,7 @@ from bikeid_core.ident.output_error import fit_gains, initial_gains, simulate_st
 from bikeid_core.ident.problem import FitProblem, FitResult
 from bikeid_core.models import loop, whipple
 from bikeid_core.models.rider import GAIN_NAMES
+from bikeid_core.thesis import printed  # eq 3-1 H_fw: a printed model input
 
 __all__ = ["KNOWN_TRUTH_GAINS", "pulse_train", "synthetic_problem", "best_of_seeds"]
 
@@ -93,7 +94,7 @@ def synthetic_problem(true_gains=KNOWN_TRUTH_GAINS, *, noise_level: float = 0.1,
     fs : float, optional
         Sample rate (Hz).
     H_fw : array_like, shape (2,), optional
-        Force map (m); default ``loop.H_FW_THESIS`` (eq 3-1).
+        Force map (m); default ``printed.H_FW_EQ_3_1`` (eq 3-1).
     f_noise : float, optional
         Cut-off of the low-pass noise filter (Hz).
 
@@ -113,7 +114,7 @@ def synthetic_problem(true_gains=KNOWN_TRUTH_GAINS, *, noise_level: float = 0.1,
     if bike is None:
         bike = whipple.WhippleModel.from_parameters(whipple.benchmark_parameters())
     w = pulse_train() if w is None else np.asarray(w, dtype=float)
-    p = FitProblem(bike, v, loop.H_FW_THESIS if H_fw is None else H_fw, w, np.zeros(w.size), fs)
+    p = FitProblem(bike, v, printed.H_FW_EQ_3_1 if H_fw is None else H_fw, w, np.zeros(w.size), fs)
     clean = simulate_steer(p, true_gains)
     rng = np.random.default_rng(noise_seed)
     if noise == "white":

@@ -26,6 +26,7 @@ from bikeid_core.ident import fir
 from bikeid_core.models import external, loop, whipple
 from bikeid_core.models.rider import GAIN_NAMES, OMEGA_C, TAU_D_PRINTED, ZETA
 from bikeid_core.models.statespace import HOLDS
+from bikeid_core.thesis import printed  # eq 3-1 H_fw: a printed model input
 
 __all__ = [
     "DELAYS",
@@ -251,7 +252,7 @@ def problem_from_fir(identified, parameters, *, speed: float, delay: str = "none
     delay : {"none", "pade", "exact"}, optional
         Time-delay model.
     H_fw : {"thesis", "virtual_power"} or array_like, optional
-        ``"thesis"``: eq 3-1 ``loop.H_FW_THESIS`` (Autolev, what RiderID used);
+        ``"thesis"``: eq 3-1 ``printed.H_FW_EQ_3_1`` (Autolev, what RiderID used);
         ``"virtual_power"``: ``external.lateral_force_map(parameters)``
         (eq 2-24 at the default rope point); or two numbers (m).
     hold : {"foh", "zoh"}, optional
@@ -276,7 +277,7 @@ def problem_from_fir(identified, parameters, *, speed: float, delay: str = "none
         bike = whipple.WhippleModel.from_parameters(parameters)
     if isinstance(H_fw, str):
         if H_fw == "thesis":
-            H = loop.H_FW_THESIS
+            H = printed.H_FW_EQ_3_1
         elif H_fw == "virtual_power":
             H = external.lateral_force_map(parameters)
         else:

@@ -43,6 +43,7 @@ from bikeid_core.ident.output_error import simulate
 from bikeid_core.ident.problem import FitProblem
 from bikeid_core.models import loop, whipple
 from bikeid_core.models.rider import GAIN_NAMES
+from bikeid_core.thesis import printed  # eq 3-1 H_fw: a printed model input
 
 __all__ = [
     "BICYCLES",
@@ -327,7 +328,7 @@ def simulate_run(speed, gains, *, bicycle: str = "run105", remnant_scale: float 
     seed_pulses, seed_remnant = np.random.SeedSequence(seed).spawn(2)
     w, pulses = pulse_train(duration, fs, seed=np.random.default_rng(seed_pulses).integers(2**63))
     n = w.size
-    problem = FitProblem(bike=bike, v=speed, H_fw=loop.H_FW_THESIS, w=w, target=np.zeros(n), fs=fs)
+    problem = FitProblem(bike=bike, v=speed, H_fw=printed.H_FW_EQ_3_1, w=w, target=np.zeros(n), fs=fs)
     y, stable, sigma = simulate(problem, theta)
     if not stable:
         raise ValueError(f"gains {_nonzero(theta)} do not stabilise the closed loop at {speed} m/s "

@@ -37,6 +37,7 @@ from bikeid_core import validate
 from bikeid_core.thesis import printed
 
 __all__ = [
+    "lqr_pid_gains",
     "V_LUNTEREN_STASSEN",
     "G",
     "STRATOS_M0",
@@ -743,3 +744,33 @@ def _sort_poles(p: np.ndarray) -> np.ndarray:
     p = np.asarray(p, dtype=complex)
     p = np.where(np.abs(p.imag) < 1e-10 * (1 + np.abs(p)), p.real + 0j, p)
     return p[np.lexsort((-p.imag, np.round(p.real, 9)))]
+
+
+#: LQR state column of each PID gain of the thesis (``k = -K[T_delta, column]``).
+LQR_PID_COLUMN = {"k_phi_p": 3, "k_phi_d": 0, "k_delta_p": 4, "k_delta_d": 1}
+
+
+def lqr_pid_gains(v: float) -> dict[str, float]:
+    """The Stratos LQR steer-torque gains read as the rider model's PID gains (§A-2-1).
+
+    ``k_phi_p = -K[T_delta, phi]``, ``k_phi_d = -K[T_delta, phi_dot]``,
+    ``k_delta_p = -K[T_delta, delta]``, ``k_delta_d = -K[T_delta, delta_dot]`` with ``K`` of
+    :func:`lqr_gains` (``u = -K x``).
+
+    Parameters
+    ----------
+    v : float
+        Forward speed [m/s], finite.
+
+    Returns
+    -------
+    dict
+        Gain name (:data:`LQR_PID_COLUMN`) -> value [N m/rad or N m s/rad].
+
+    Examples
+    --------
+    >>> sorted(lqr_pid_gains(4.0))
+    ['k_delta_d', 'k_delta_p', 'k_phi_d', 'k_phi_p']
+    """
+    K, _ = lqr_gains(v)
+    return {name: float(-K[0, col]) for name, col in LQR_PID_COLUMN.items()}

@@ -23,6 +23,7 @@ import scipy.signal
 import sympy as sm
 
 from bikeid_core import validate
+from bikeid_core.thesis import printed  # only for printed_matrices: the printed eq C-3, C-4 as sympy
 
 __all__ = [
     "PendulumParameters",
@@ -33,6 +34,7 @@ __all__ = [
     "lean_lqr",
     "simulate_lean_noise",
     "coupling",
+    "printed_matrices",
 ]
 
 
@@ -378,3 +380,26 @@ def _lsim_discrete(Ad, bd, w):
     c = np.linalg.solve(V, bd.astype(complex))
     z = np.stack([scipy.signal.lfilter([0.0, ci], [1.0, -li], w.astype(complex)) for li, ci in zip(lam, c)], axis=1)
     return (z @ V.T).real
+
+
+def printed_matrices() -> dict:
+    """The mass and stiffness matrices as printed in the thesis (eq C-3, C-4).
+
+    Returns
+    -------
+    dict
+        ``"M"``, ``"C"``, ``"K"``: sympy 3x3 matrices in the symbols of
+        :func:`bikeid_core.mechanics.pendulum.derive_equations` (``C`` is zero).
+
+    Examples
+    --------
+    >>> printed_matrices()["K"][0, 0]
+    0
+    """
+    symbols = derive_equations()["symbols"]
+    names = {str(x): x for x in symbols}
+
+    def parse(rows):
+        return sm.Matrix([[sm.sympify(e, locals=names) for e in row] for row in rows])
+
+    return {"M": parse(printed.EQ_C3_C4["M"]), "C": sm.zeros(3, 3), "K": parse(printed.EQ_C3_C4["K"])}

@@ -30,8 +30,10 @@ import sympy as sp
 
 from bikeid_core.mechanics import tmt as mechanics
 from bikeid_core.design import signals
+from bikeid_core.thesis import printed  # only for example_coefficients: the thesis's example parameters
 
 __all__ = [
+    "example_coefficients",
     "omega",
     "coefficients",
     "active_roll_torque",
@@ -663,3 +665,20 @@ def _zero_gain_lambda():
     if _ZERO_GAIN_LAMBDA is None:
         _ZERO_GAIN_LAMBDA = sp.lambdify((mechanics.r, mechanics.h, mechanics.g), zero_gain_omega(), "numpy")
     return _ZERO_GAIN_LAMBDA
+
+
+def example_coefficients() -> dict[str, dict[str, float]]:
+    """Numeric ``m_ij, c_ij, k_ij`` of the thesis's three examples.
+
+    Returns
+    -------
+    dict
+        Design -> :func:`coefficients` for
+        :data:`bikeid_core.thesis.printed.PERTURBATOR_EXAMPLES`.
+
+    Examples
+    --------
+    >>> round(example_coefficients()["slider"]["m11"], 3)
+    4.9
+    """
+    return {name: coefficients(mechanics.design(name), par) for name, par in printed.PERTURBATOR_EXAMPLES.items()}

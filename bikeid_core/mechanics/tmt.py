@@ -34,6 +34,8 @@ from functools import lru_cache
 import numpy as np
 import sympy as sp
 
+from bikeid_core.thesis import printed  # only for printed_matrices: the printed eqs 6-11 -- 6-42 as sympy
+
 __all__ = [
     "m",
     "h",
@@ -51,6 +53,8 @@ __all__ = [
     "rope_perturbator",
     "DESIGNS",
     "design",
+    "printed_matrices",
+    "derived_equals_printed",
 ]
 
 #: Mass of the perturbator (kg), hinge/slider/mass-centre height (m), swing arm (m),
@@ -387,3 +391,57 @@ def _parameter_values(eom: PerturbatorEOM, values: dict) -> list[float]:
             raise ValueError(f"parameter {name!r} must be positive and finite, got {v!r}")
         out.append(v)
     return out
+
+
+def printed_matrices(name: str) -> tuple[sp.ImmutableMatrix, sp.ImmutableMatrix, sp.ImmutableMatrix]:
+    """The thesis's printed ``M, C, K`` of one design as sympy matrices.
+
+    Parameters
+    ----------
+    name : str
+        ``"swing"``, ``"slider"`` or ``"lateral"``.
+
+    Returns
+    -------
+    M, C, K : sympy.ImmutableMatrix, shape (2, 2)
+        In the symbols :data:`m`, :data:`h`, :data:`r`, :data:`g`.
+
+    References
+    ----------
+    Thesis eqs 6-11 -- 6-13, 6-27 -- 6-29, 6-40 -- 6-42 (:data:`bikeid_core.thesis.printed.MATRICES_6`).
+
+    Examples
+    --------
+    >>> printed_matrices("slider")[2]
+    Matrix([
+    [-g*h*m, -g*m],
+    [  -g*m,    0]])
+    """
+    if name not in printed.MATRICES_6:
+        raise ValueError(f"no printed matrices for design {name!r}; choose one of {sorted(printed.MATRICES_6)}")
+    names = {"m": m, "h": h, "r": r, "g": g, "sqrt": sp.sqrt}
+    return tuple(sp.ImmutableMatrix([[sp.sympify(e, locals=names) for e in row] for row in printed.MATRICES_6[name][k]])
+                 for k in "MCK")
+
+
+def derived_equals_printed(name: str) -> dict[str, bool]:
+    """Whether the TMT-derived ``M, C, K`` of one design equal the printed ones (sympy).
+
+    Parameters
+    ----------
+    name : str
+        ``"swing"``, ``"slider"`` or ``"lateral"``.
+
+    Returns
+    -------
+    dict
+        ``"M"``, ``"C"``, ``"K"`` -> True when ``simplify(derived - printed)`` is zero.
+
+    Examples
+    --------
+    >>> derived_equals_printed("slider")
+    {'M': True, 'C': True, 'K': True}
+    """
+    eom = design(name)
+    return {label: bool(sp.simplify(sp.Matrix(ours) - sp.Matrix(ref)) == sp.zeros(2, 2))
+            for label, ours, ref in zip("MCK", (eom.M, eom.C, eom.K), printed_matrices(name))}

@@ -44,13 +44,12 @@ import numpy as np
 from bikeid_core.thesis import printed
 
 from bikeid_core.models import statespace
-from bikeid_core.models.rider import TABLE_4_1_TAU0, RiderModel, pade_matrices
+from bikeid_core.models.rider import RiderModel, pade_matrices
 from bikeid_core.models.statespace import UnstableLoopError
 from bikeid_core.models.whipple import WhippleModel
 
 __all__ = [
     "H_FU",
-    "H_FW_THESIS",
     "OUTPUT_NAMES",
     "generalized_plant",
     "closed_loop",
@@ -65,7 +64,6 @@ __all__ = [
     "UnstableLoopError",
     "UnstableSimulationWarning",
     "match_poles",
-    "TABLE_4_2",
     "SimulatedPulseRun",
     "simulated_pulse_run",
 ]
@@ -81,13 +79,8 @@ class UnstableSimulationWarning(RuntimeWarning):
 #: Rider torque to generalized force map (eq 2-14): the rider only steers.
 H_FU = np.array([0.0, 1.0])
 H_FU.setflags(write=False)
-#: External (lateral pull) force map printed in thesis eq 3-1 (m): [T_phi, T_delta] per N.
-H_FW_THESIS = printed.H_FW_EQ_3_1
 #: Outputs of the closed loop: roll (rad), steer (rad), rider steer torque (N m).
 OUTPUT_NAMES = ("phi", "delta", "T_delta_u")
-
-#: Thesis Table 4-2 by speed string (view of :data:`bikeid_core.thesis.printed.TABLE_4_2`).
-TABLE_4_2 = {f"{printed.SPEED[run]:.1f}": p for run, p in printed.TABLE_4_2.items()}
 
 
 def generalized_plant(bike: WhippleModel, v: float, H_fw):
@@ -111,7 +104,7 @@ def generalized_plant(bike: WhippleModel, v: float, H_fw):
     Examples
     --------
     >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
-    >>> P = generalized_plant(WhippleModel.from_parameters(benchmark_parameters()), 5.0, H_FW_THESIS)
+    >>> P = generalized_plant(WhippleModel.from_parameters(benchmark_parameters()), 5.0, printed.H_FW_EQ_3_1)
     >>> P.ninputs, P.noutputs
     (2, 3)
     """
@@ -173,7 +166,7 @@ def closed_loop_matrices(bike: WhippleModel, v: float, rider: RiderModel, H_fw, 
     >>> from bikeid_core.models.rider import RiderGains, RiderModel
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
     >>> rider = RiderModel(RiderGains(k_phi_p=50.0, k_phi_d=40.0, k_delta_i=100.0))
-    >>> A, B, C, D = closed_loop_matrices(bike, 3.0, rider, H_FW_THESIS)
+    >>> A, B, C, D = closed_loop_matrices(bike, 3.0, rider, printed.H_FW_EQ_3_1)
     >>> A.shape, B.shape, C.shape
     ((7, 7), (7, 1), (3, 7))
     """
@@ -258,7 +251,7 @@ def closed_loop(bike: WhippleModel, v: float, rider: RiderModel, H_fw):
     >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
     >>> from bikeid_core.models.rider import RiderGains, RiderModel
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
-    >>> G = closed_loop(bike, 3.0, RiderModel(RiderGains(k_phi_p=50.0, k_phi_d=40.0)), H_FW_THESIS)
+    >>> G = closed_loop(bike, 3.0, RiderModel(RiderGains(k_phi_p=50.0, k_phi_d=40.0)), printed.H_FW_EQ_3_1)
     >>> G.output_labels
     ['phi', 'delta', 'T_delta_u']
     """
@@ -297,7 +290,7 @@ def closed_loop_discrete(bike: WhippleModel, v: float, rider: RiderModel, H_fw, 
     >>> from bikeid_core.models.rider import RiderGains, RiderModel
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
     >>> rider = RiderModel(RiderGains(k_phi_p=50.0, k_phi_d=40.0), tau_d=0.03, delay="exact")
-    >>> Gd = closed_loop_discrete(bike, 3.0, rider, H_FW_THESIS, 200.0)
+    >>> Gd = closed_loop_discrete(bike, 3.0, rider, printed.H_FW_EQ_3_1, 200.0)
     >>> Gd.nstates, Gd.dt
     (12, 0.005)
     """
@@ -332,7 +325,7 @@ def closed_loop_poles(bike: WhippleModel, v: float, rider: RiderModel, H_fw) -> 
     >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
     >>> from bikeid_core.models.rider import RiderGains, RiderModel
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
-    >>> p = closed_loop_poles(bike, 3.0, RiderModel(RiderGains(k_phi_p=50.0, k_phi_d=40.0)), H_FW_THESIS)
+    >>> p = closed_loop_poles(bike, 3.0, RiderModel(RiderGains(k_phi_p=50.0, k_phi_d=40.0)), printed.H_FW_EQ_3_1)
     >>> p.shape
     (6,)
     """
@@ -370,7 +363,7 @@ def closed_loop_frequency_response(bike: WhippleModel, v: float, rider: RiderMod
     >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
     >>> from bikeid_core.models.rider import RiderGains, RiderModel
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
-    >>> closed_loop_frequency_response(bike, 3.0, RiderModel(RiderGains(k_phi_p=50.0)), H_FW_THESIS, [1.0]).shape
+    >>> closed_loop_frequency_response(bike, 3.0, RiderModel(RiderGains(k_phi_p=50.0)), printed.H_FW_EQ_3_1, [1.0]).shape
     (1, 3)
     """
     bike, v, H_fw = _check_common(bike, v, H_fw)
@@ -410,7 +403,7 @@ def simulate(sys, w, fs: float) -> np.ndarray:
     >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
     >>> from bikeid_core.models.rider import RiderGains, RiderModel
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
-    >>> G = closed_loop(bike, 5.0, RiderModel(RiderGains()), H_FW_THESIS)   # self-stable at 5 m/s
+    >>> G = closed_loop(bike, 5.0, RiderModel(RiderGains()), printed.H_FW_EQ_3_1)   # self-stable at 5 m/s
     >>> simulate(G, np.zeros(100), 200.0).shape
     (100, 3)
     """
@@ -686,7 +679,7 @@ def simulated_pulse_run(G, fs: float = 200.0, n: int = 12000, seed: int = 201102
     >>> from bikeid_core.models.rider import RiderGains
     >>> from bikeid_core.models.whipple import thesis_model
     >>> G = closed_loop(thesis_model(), 3.2,
-    ...                 RiderModel(RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])), H_FW_THESIS)
+    ...                 RiderModel(RiderGains(**printed.free_gains(printed.selected_row(105)[0]))), printed.H_FW_EQ_3_1)
     >>> sim = simulated_pulse_run(G, n=3000)
     >>> sim.w.shape, sim.y_noisy.shape, sim.h_true.shape
     ((3000,), (3000, 2), (769, 2))

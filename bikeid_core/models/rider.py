@@ -41,8 +41,6 @@ __all__ = [
     "ZETA",
     "TAU_D_PRINTED",
     "DELAY_KINDS",
-    "TABLE_4_1",
-    "TABLE_4_1_TAU0",
     "RiderGains",
     "RiderModel",
     "neuromuscular_lag",
@@ -58,27 +56,17 @@ GAIN_NAMES = ("k_phi_p", "k_phi_i", "k_phi_d", "k_phi_dd",
 #: Units of the gains, same order as :data:`GAIN_NAMES`.
 GAIN_UNITS = ("N m/rad", "N m/(rad s)", "N m s/rad", "N m s^2/rad",
               "N m/rad", "N m/(rad s)", "N m s/rad", "N m s^2/rad")
-#: Neuromuscular cut-off frequency (rad/s), eq 2-17: 2.17 Hz.
-OMEGA_C = 2.17 * 2.0 * math.pi
-#: Neuromuscular damping ratio as printed below eq 2-17.
-ZETA_PRINTED = math.sqrt(2.0)
+#: Neuromuscular cut-off frequency (rad/s): 2 pi times the f_c printed below eq 2-17 (a model input).
+OMEGA_C = printed.NEUROMUSCULAR_EQ_2_17["f_c"] * 2.0 * math.pi
+#: Neuromuscular damping ratio as printed below eq 2-17 (compared with, not used: see :data:`ZETA`).
+ZETA_PRINTED = printed.NEUROMUSCULAR_EQ_2_17["zeta"]
 #: Damping ratio used in this book: the value that reproduces thesis Table 4-2
 #: (determined in the system-description chapter, see erratum ``zeta-table-4-2``).
 ZETA = 1.0 / math.sqrt(2.0)
-#: Transport delay printed below eq 2-18 (s).
-TAU_D_PRINTED = 0.03
+#: Transport delay printed below eq 2-18 (s); the models' default delay (a model input).
+TAU_D_PRINTED = printed.TAU_D_EQ_2_18
 #: Allowed values of :attr:`RiderModel.delay`.
 DELAY_KINDS = ("none", "pade", "exact")
-
-#: Thesis Table 4-1, keyed by run id: see :data:`bikeid_core.thesis.printed.TABLE_4_1`.
-TABLE_4_1 = printed.TABLE_4_1
-
-TABLE_4_1_TAU0 = {
-    f"{TABLE_4_1[run]['v']:.1f}": [([0.0 if row[k] is None else row[k] for k in GAIN_NAMES], vaf)
-                                  for row, vaf in TABLE_4_1[run]["tau0"]]
-    for run in (105, 282, 285)
-}
-
 
 
 @dataclass(frozen=True)

@@ -40,14 +40,9 @@ __all__ = [
     "WhippleModel",
     "heading_and_path",
     "lateral_acceleration",
-    "THESIS_MATRICES",
     "thesis_model",
 ]
 
-#: Bicycle+rider matrices of the Davis bicycle as printed in thesis section 3-1-2
-#: (M kg m^2, C1 kg m, K0 kg m, K2 kg): the printed values are the *model input* of
-#: :func:`thesis_model` (the alternative bicycle when run 105 is not available).
-THESIS_MATRICES = printed.MATRICES_3_1_2
 
 #: Meijaard et al. (2007) benchmark parameter names (SI units: m, rad, kg, kg m^2, m/s^2).
 PARAMETER_NAMES = (
@@ -662,7 +657,7 @@ def thesis_model(g: float = 9.81) -> "WhippleModel":
     Returns
     -------
     WhippleModel
-        Model with ``M, C1, K0, K2`` = :data:`THESIS_MATRICES` and ``params=None``.
+        Model with ``M, C1, K0, K2`` = :data:`bikeid_core.thesis.printed.MATRICES_3_1_2` and ``params=None``.
 
     References
     ----------
@@ -673,7 +668,7 @@ def thesis_model(g: float = 9.81) -> "WhippleModel":
     >>> bool(thesis_model().M[0, 0] == printed.MATRICES_3_1_2["M"][0, 0])
     True
     """
-    return WhippleModel(*(np.array(THESIS_MATRICES[k]) for k in ("M", "C1", "K0", "K2")), g=g)
+    return WhippleModel(*(np.array(printed.MATRICES_3_1_2[k]) for k in ("M", "C1", "K0", "K2")), g=g)
 
 
 def _check_speed(v) -> float:

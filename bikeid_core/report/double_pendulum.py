@@ -17,7 +17,7 @@ import sympy as sm
 from bikeid_core.mechanics import pendulum
 from bikeid_core.thesis import printed
 
-__all__ = ["printed_matrices", "derived_vs_printed", "printed_coordinates_difference", "parameter_table",
+__all__ = ["derived_vs_printed", "printed_coordinates_difference", "parameter_table",
            "cart_gain_table", "lean_gain_table", "coupling_table", "COUPLING_CASES", "chapter_results"]
 
 #: Parameter sets of the coupling study (this book's choice: the thesis gives none).
@@ -27,29 +27,6 @@ COUPLING_CASES = (
     pendulum.PendulumParameters(m1=90.0, l1=1.2, m2=10.0, l2=0.3),
     pendulum.PendulumParameters(m1=10.0, l1=0.5, m2=10.0, l2=1.5),
 )
-
-
-def printed_matrices() -> dict:
-    """The mass and stiffness matrices as printed in the thesis (eq C-3, C-4).
-
-    Returns
-    -------
-    dict
-        ``"M"``, ``"C"``, ``"K"``: sympy 3x3 matrices in the symbols of
-        :func:`bikeid_core.mechanics.pendulum.derive_equations` (``C`` is zero).
-
-    Examples
-    --------
-    >>> printed_matrices()["K"][0, 0]
-    0
-    """
-    symbols = pendulum.derive_equations()["symbols"]
-    names = {str(x): x for x in symbols}
-
-    def parse(rows):
-        return sm.Matrix([[sm.sympify(e, locals=names) for e in row] for row in rows])
-
-    return {"M": parse(printed.EQ_C3_C4["M"]), "C": sm.zeros(3, 3), "K": parse(printed.EQ_C3_C4["K"])}
 
 
 def derived_vs_printed(printed_coordinates: bool = False) -> pd.DataFrame:
@@ -65,7 +42,7 @@ def derived_vs_printed(printed_coordinates: bool = False) -> pd.DataFrame:
     pandas.DataFrame
         One row, columns ``M, C, K`` (``"True"``/``"False"``).
     """
-    eq, pr = pendulum.derive_equations(printed_coordinates=printed_coordinates), printed_matrices()
+    eq, pr = pendulum.derive_equations(printed_coordinates=printed_coordinates), pendulum.printed_matrices()
     return pd.DataFrame({k: [str(sm.simplify(eq[k] - pr[k]) == sm.zeros(3, 3))] for k in ("M", "C", "K")},
                         index=["derived equals printed (eq C-3, C-4)"])
 
@@ -77,7 +54,7 @@ def printed_coordinates_difference():
     -------
     sympy.Matrix
     """
-    return sm.simplify(pendulum.derive_equations(printed_coordinates=True)["M"] - printed_matrices()["M"])
+    return sm.simplify(pendulum.derive_equations(printed_coordinates=True)["M"] - pendulum.printed_matrices()["M"])
 
 
 def parameter_table(par: pendulum.PendulumParameters) -> pd.DataFrame:

@@ -1,4 +1,4 @@
-"""The errata page of the book, rendered from the registry (:mod:`bikeid_core.thesis.errata`).
+"""The errata page of the book, rendered from the registry (:mod:`bikeid_core.errata`).
 
 One block per erratum: its id and status (confirmed / dismissed / not checked) as the title,
 then short lines for where it is, what the thesis prints and what the book uses, the evidence
@@ -30,7 +30,7 @@ __all__ = ["PAGE_GROUPS", "STATUS_CLASS", "blocks", "number_rows", "overview", "
            "grouped_chapters"]
 
 #: Chapters of the errata page, one group per section of the page, in page order (results names,
-#: the ``chapter`` of each :class:`~bikeid_core.thesis.errata.Erratum`). Every chapter with a
+#: the ``chapter`` of each :class:`~bikeid_core.errata.Erratum`). Every chapter with a
 #: registered erratum must be in one group (a test checks it).
 PAGE_GROUPS = (
     ("system_description",),

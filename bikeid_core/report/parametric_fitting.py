@@ -528,7 +528,7 @@ def failing_step_check(problem: FitProblem, sequences: dict, run_id: int = 105) 
 
 @needs_data
 def delay_analysis(problem: FitProblem, full: FitResult, selected: FitResult, exact_full: FitResult,
-                   tau_tiny: float = 1e-6, tau_preview: float = 0.03) -> dict:
+                   tau_tiny: float = 1e-6, tau_preview: float = rider.TAU_D_PRINTED) -> dict:
     """Was the time delay destabilising? The three computations of section 4-2-2, checked.
 
     1. delay margins (:func:`delay_margin`) of the delay-free full and selected fits;
@@ -1127,7 +1127,7 @@ def analyse_run(run, *, seeds=(0, 1, 2), n_boot: int = 20) -> Chapter:
     full, sel = seqs["tau0"][0], seqs["tau0"][fits["selected"]["tau0"]]
     H_vp = external.lateral_force_map(run.parameters)
     variants = fit_modelling_choices(problem, full, H_vp)
-    delays = delay_analysis(problem, full, sel, seqs["exact_delay"][0], tau_tiny=1e-6, tau_preview=0.03)
+    delays = delay_analysis(problem, full, sel, seqs["exact_delay"][0], tau_tiny=1e-6, tau_preview=rider.TAU_D_PRINTED)
     lam, eig = eigenvalue_table(problem, sel.gains, printed.TABLE_4_2[105])
     contrib = contribution_analysis(problem, sel.gains, duration=3.0, early=0.1)
     obs = observation_checks(problem, sel, full, seqs["tau0"], run.parameters, contrib)

@@ -26,14 +26,12 @@ from bikeid_core.thesis import printed
 
 __all__ = [
     "DESIGNS",
-    "printed_matrices",
     "matrices_vs_printed",
     "eom_latex",
     "active_passive_latex",
     "swing_optimum_latex",
     "zero_gain_latex",
     "multisine_table",
-    "example_coefficients",
     "passive_table",
     "swing_k11_numbers",
     "zero_gain_table",
@@ -59,37 +57,6 @@ UNITS_6_1 = {"swing": ("rad", "rad/s", "N m", "W"), "slider": ("m", "m/s", "N", 
 _ACTIVE_PASSIVE_EQS = {"swing": "6-17, 6-22", "slider": "6-33, 6-35", "lateral": "6-46"}
 
 
-def printed_matrices(name: str) -> tuple[sp.ImmutableMatrix, sp.ImmutableMatrix, sp.ImmutableMatrix]:
-    """The thesis's printed ``M, C, K`` of one design as sympy matrices.
-
-    Parameters
-    ----------
-    name : str
-        ``"swing"``, ``"slider"`` or ``"lateral"``.
-
-    Returns
-    -------
-    M, C, K : sympy.ImmutableMatrix, shape (2, 2)
-        In the symbols ``m, h, r, g`` of :mod:`bikeid_core.mechanics.tmt`.
-
-    References
-    ----------
-    Thesis eqs 6-11 -- 6-13, 6-27 -- 6-29, 6-40 -- 6-42 (:data:`bikeid_core.thesis.printed.MATRICES_6`).
-
-    Examples
-    --------
-    >>> printed_matrices("slider")[2]
-    Matrix([
-    [-g*h*m, -g*m],
-    [  -g*m,    0]])
-    """
-    if name not in printed.MATRICES_6:
-        raise ValueError(f"no printed matrices for design {name!r}; choose one of {sorted(printed.MATRICES_6)}")
-    names = {"m": tmt.m, "h": tmt.h, "r": tmt.r, "g": tmt.g, "sqrt": sp.sqrt}
-    return tuple(sp.ImmutableMatrix([[sp.sympify(e, locals=names) for e in row] for row in printed.MATRICES_6[name][k]])
-                 for k in "MCK")
-
-
 def matrices_vs_printed() -> pd.DataFrame:
     """Derived against printed ``M, C, K`` of the three designs, compared symbolically.
 
@@ -100,11 +67,9 @@ def matrices_vs_printed() -> pd.DataFrame:
     """
     rows = []
     for name in DESIGNS:
-        eom = tmt.design(name)
-        for label, ours, ref, eq in zip("MCK", (eom.M, eom.C, eom.K), printed_matrices(name),
-                                        printed.MATRICES_6_EQUATIONS[name]):
-            same = sp.simplify(sp.Matrix(ours) - sp.Matrix(ref)) == sp.zeros(2, 2)
-            rows.append({"design": name, "matrix": label, "thesis eq": eq, "derived == printed": bool(same)})
+        same = tmt.derived_equals_printed(name)
+        for label, eq in zip("MCK", printed.MATRICES_6_EQUATIONS[name]):
+            rows.append({"design": name, "matrix": label, "thesis eq": eq, "derived == printed": same[label]})
     return pd.DataFrame(rows)
 
 
@@ -199,30 +164,13 @@ def multisine_table(ms: signals.Multisine) -> pd.DataFrame:
                "rms w [N m]", "crest factor"])
 
 
-def example_coefficients() -> dict[str, dict[str, float]]:
-    """Numeric ``m_ij, c_ij, k_ij`` of the thesis's three examples.
-
-    Returns
-    -------
-    dict
-        Design -> :func:`bikeid_core.mechanics.perturbators.coefficients` for
-        :data:`bikeid_core.thesis.printed.PERTURBATOR_EXAMPLES`.
-
-    Examples
-    --------
-    >>> round(example_coefficients()["slider"]["m11"], 3)
-    4.9
-    """
-    return {name: pt.coefficients(tmt.design(name), printed.PERTURBATOR_EXAMPLES[name]) for name in DESIGNS}
-
-
 def passive_table(coef: dict) -> pd.DataFrame:
     """Passive terms of the examples against sections 6-1-2 and 6-2-2.
 
     Parameters
     ----------
     coef : dict
-        Output of :func:`example_coefficients`.
+        Output of :func:`bikeid_core.mechanics.perturbators.example_coefficients`.
 
     Returns
     -------
@@ -244,7 +192,7 @@ def swing_k11_numbers(coef: dict) -> dict[str, float]:
     Parameters
     ----------
     coef : dict
-        Output of :func:`example_coefficients`.
+        Output of :func:`bikeid_core.mechanics.perturbators.example_coefficients`.
 
     Returns
     -------
@@ -472,7 +420,7 @@ def chapter_results(coef: dict, resp: dict, zm: pt.ZeroGainMap, scores: dict, cr
     Parameters
     ----------
     coef : dict
-        Output of :func:`example_coefficients`.
+        Output of :func:`bikeid_core.mechanics.perturbators.example_coefficients`.
     resp : dict
         Output of :func:`example_responses`.
     zm : ZeroGainMap
@@ -481,7 +429,7 @@ def chapter_results(coef: dict, resp: dict, zm: pt.ZeroGainMap, scores: dict, cr
     cr : CrestResult
     ms : Multisine
     errata : list of dict
-        ``bikeid_core.thesis.errata.for_chapter("perturbators")``.
+        ``bikeid_core.errata.for_chapter("perturbators")``.
 
     Returns
     -------

@@ -20,8 +20,9 @@ from bikeid_core.models import loop, optimal, whipple
 from bikeid_core.plotting import speed as splot
 from bikeid_core.models.rider import GAIN_NAMES
 from bikeid_core.report.missing import needs_data
-from bikeid_core.thesis import errata
-from bikeid_core.thesis.errata.speed_dependence import selected_rows
+from bikeid_core import errata
+from bikeid_core.errata.speed_dependence import selected_rows
+from bikeid_core.thesis import printed
 
 __all__ = [
     "STAND_IN_NOTE",
@@ -78,8 +79,8 @@ def stand_in(run) -> dict:
     """
     bike = whipple.WhippleModel.from_parameters(run.parameters)
     w = np.zeros(16)
-    template = FitProblem(bike, run.mean_speed, loop.H_FW_THESIS, w, w, run.fs)
-    return {"bike": bike, "H_fw": loop.H_FW_THESIS, "template": template}
+    template = FitProblem(bike, run.mean_speed, printed.H_FW_EQ_3_1, w, w, run.fs)
+    return {"bike": bike, "H_fw": printed.H_FW_EQ_3_1, "template": template}
 
 
 @needs_data

@@ -4,15 +4,13 @@ Everything here exists to *compare* the models of :mod:`bikeid_core.models` with
 thesis prints: the Davis bicycle matrices of §3-1-2, the rows of Table 4-1 that produced
 Table 4-2, the damping ratio of the neuromuscular lag (eq 2-17), the delay remark of
 §4-2-2. The printed values come from :mod:`bikeid_core.thesis.printed` (keyed by run id);
-the tables here are keyed by the speed as a string (``"3.2"``), derived from
-:data:`bikeid_core.thesis.printed.SPEED`, as in ``results/system_description.json``.
+the chapter shows the three runs by their speed as a string (``"3.2"``, from
+:data:`bikeid_core.thesis.printed.SPEED`), as in ``results/system_description.json``.
 
 Examples
 --------
->>> sorted(TABLE_4_2)
+>>> sorted(speed_labels().values())
 ['3.2', '4.3', '7.4']
->>> TABLE_4_2["3.2"].shape
-(7,)
 """
 from __future__ import annotations
 
@@ -22,7 +20,7 @@ import pandas as pd
 
 from bikeid_core import validate
 from bikeid_core.models import loop, rider, whipple
-from bikeid_core.models.rider import TABLE_4_1_TAU0, RiderGains, RiderModel
+from bikeid_core.models.rider import GAIN_NAMES, RiderGains, RiderModel
 from bikeid_core.models.whipple import WhippleModel
 from bikeid_core.plotting.system import eigenvalues_vs_speed
 from bikeid_core.report.missing import Unavailable, needs_data
@@ -31,8 +29,10 @@ from bikeid_core.thesis import printed
 
 __all__ = [
     "MEIJAARD_2007_SPEEDS",
-    "TABLE_4_2",
-    "H_FW",
+    "speed_labels",
+    "table_4_1_by_speed",
+    "table_4_2_by_speed",
+    "table_4_2_cases",
     "matrices_vs_reference",
     "davis_model",
     "davis_matrix_table",
@@ -44,7 +44,6 @@ __all__ = [
     "table_4_1_candidates",
     "selected_rows",
     "selected_gains",
-    "fit_zeta",
     "zeta_comparison",
     "table_4_2_comparison",
     "table_4_2_error_sources",
@@ -60,12 +59,74 @@ __all__ = [
 #: (a published reference value, not a thesis value; the thesis's Fig 2-2 is taken from that paper).
 MEIJAARD_2007_SPEEDS = {"weave speed v_w": 4.292382, "capsize speed v_c": 6.024262}
 
-#: Thesis Table 4-2 (1/s, conjugates included, shape (7,)) keyed by speed string
-#: (derived from :data:`bikeid_core.thesis.printed.TABLE_4_2` and ``SPEED``).
-TABLE_4_2 = {f"{printed.SPEED[run]:.1f}": p for run, p in printed.TABLE_4_2.items()}
+def speed_labels() -> dict:
+    """Run id -> the label the chapter shows it by: its speed (m/s) as a string, ``"3.2"``.
 
-#: The external force map the thesis used for Table 4-2: printed eq 3-1 (m); a model input.
-H_FW = printed.H_FW_EQ_3_1
+    Returns
+    -------
+    dict of int to str
+
+    Examples
+    --------
+    >>> speed_labels()[105]
+    '3.2'
+    """
+    return {run: f"{v:.1f}" for run, v in printed.SPEED.items()}
+
+
+def table_4_1_by_speed() -> dict:
+    """Thesis Table 4-1 (tau_d = 0) by speed label: ``(gains (8,) with 0 for a removed gain, VAF %)``.
+
+    Returns
+    -------
+    dict of str to list of (list of float, float)
+        Rows in printed order, gains in :data:`bikeid_core.models.rider.GAIN_NAMES` order.
+
+    Examples
+    --------
+    >>> table_4_1_by_speed()["3.2"][4][1] == printed.selected_row(105)[1]
+    True
+    """
+    return {speed_labels()[run]: [([0.0 if row[k] is None else row[k] for k in GAIN_NAMES], vaf)
+                                  for row, vaf in printed.TABLE_4_1[run]["tau0"]] for run in printed.SPEED}
+
+
+def table_4_2_by_speed() -> dict:
+    """Thesis Table 4-2 (1/s, conjugates included, shape (7,)) by speed label.
+
+    Returns
+    -------
+    dict of str to ndarray
+
+    Examples
+    --------
+    >>> table_4_2_by_speed()["3.2"].shape
+    (7,)
+    """
+    return {speed_labels()[run]: printed.TABLE_4_2[run] for run in printed.SPEED}
+
+
+def table_4_2_cases(gains: dict, reference: dict | None = None) -> list:
+    """The ``(v, gains, reference poles)`` triples of :func:`bikeid_core.models.neuromuscular.fit_zeta`.
+
+    Parameters
+    ----------
+    gains : dict of str to RiderGains
+        Selected gains by speed label (:func:`selected_gains`).
+    reference : dict, optional
+        Reference poles by speed label (1/s); default :func:`table_4_2_by_speed`.
+
+    Returns
+    -------
+    list of (float, RiderGains, ndarray)
+
+    Examples
+    --------
+    >>> table_4_2_cases({"3.2": RiderGains()})[0][0]
+    3.2
+    """
+    reference = table_4_2_by_speed() if reference is None else reference
+    return [(float(s), g, reference[s]) for s, g in gains.items()]
 
 
 def matrices_vs_reference(matrices: dict, reference: dict | None = None) -> pd.DataFrame:
@@ -255,7 +316,7 @@ def closed_loop_bicycle(davis) -> tuple[WhippleModel, str]:
 
 # ------------------------------------------------------------------ Table 4-1 / 4-2, damping ratio
 def table_4_1_candidates(bike: WhippleModel, zetas: dict, table: dict | None = None,
-                         reference: dict | None = None, H_fw=H_FW) -> pd.DataFrame:
+                         reference: dict | None = None, H_fw=printed.H_FW_EQ_3_1) -> pd.DataFrame:
     """Closed-loop poles of every Table 4-1 row, scored against Table 4-2, per damping ratio.
 
     Identifies which rows of thesis Table 4-1 (tau_d = 0) produced the eigenvalues of
@@ -269,11 +330,11 @@ def table_4_1_candidates(bike: WhippleModel, zetas: dict, table: dict | None = N
         Damping ratios to try, by label (e.g. ``{"1/sqrt(2)": 0.7071}``).
     table : dict, optional
         Gains by speed (m/s, as str): list of ``(gains (8,), VAF %)``; default
-        :data:`bikeid_core.models.rider.TABLE_4_1_TAU0`.
+        :func:`table_4_1_by_speed`.
     reference : dict, optional
-        Reference poles by speed, shape (7,) complex (1/s); default :data:`TABLE_4_2`.
+        Reference poles by speed, shape (7,) complex (1/s); default :func:`table_4_2_by_speed`.
     H_fw : array_like, shape (2,)
-        Force map (m), default :data:`H_FW` (eq 3-1).
+        Force map (m), default the printed eq 3-1.
 
     Returns
     -------
@@ -291,13 +352,13 @@ def table_4_1_candidates(bike: WhippleModel, zetas: dict, table: dict | None = N
     Examples
     --------
     >>> t = table_4_1_candidates(whipple.thesis_model(), {"1/sqrt(2)": 2 ** -0.5},
-    ...                          table={"3.2": TABLE_4_1_TAU0["3.2"][4:5]})
+    ...                          table={"3.2": table_4_1_by_speed()["3.2"][4:5]})
     >>> bool(t["max rel. error, zeta=1/sqrt(2)"].iloc[0] < 0.1)
     True
     """
     zetas = _check_zetas(zetas)
-    table = TABLE_4_1_TAU0 if table is None else table
-    reference = TABLE_4_2 if reference is None else reference
+    table = table_4_1_by_speed() if table is None else table
+    reference = table_4_2_by_speed() if reference is None else reference
     rows = []
     for speed, candidates in table.items():
         for i, (gains, vaf) in enumerate(candidates):
@@ -335,7 +396,7 @@ def selected_rows(candidates: pd.DataFrame, zeta_label: str = "1/sqrt(2)") -> di
     Examples
     --------
     >>> t = table_4_1_candidates(whipple.thesis_model(), {"a": 2 ** -0.5},
-    ...                          table={"3.2": TABLE_4_1_TAU0["3.2"][3:5]})
+    ...                          table={"3.2": table_4_1_by_speed()["3.2"][3:5]})
     >>> selected_rows(t, "a")
     {'3.2': 2}
     """
@@ -355,7 +416,7 @@ def selected_gains(rows: dict, table: dict | None = None) -> dict:
     rows : dict of str to int
         From :func:`selected_rows`.
     table : dict, optional
-        Default :data:`bikeid_core.models.rider.TABLE_4_1_TAU0`.
+        Default :func:`table_4_1_by_speed`.
 
     Returns
     -------
@@ -366,62 +427,13 @@ def selected_gains(rows: dict, table: dict | None = None) -> dict:
     >>> selected_gains({"3.2": 5})["3.2"].k_phi_p == printed.TABLE_4_1[105]["tau0"][4][0]["k_phi_p"]
     True
     """
-    table = TABLE_4_1_TAU0 if table is None else table
+    table = table_4_1_by_speed() if table is None else table
     return {s: RiderGains.from_array(table[s][validate.integer("row", r, 1, len(table[s])) - 1][0])
             for s, r in rows.items()}
 
 
-def fit_zeta(bike: WhippleModel, gains: dict, reference: dict | None = None,
-             bounds=(0.3, 1.6), H_fw=H_FW) -> float:
-    """Damping ratio of G_nm that best reproduces Table 4-2 (least squares).
-
-    Minimises the sum over the speeds of the squared relative pole errors
-    ``|p - p_ref| / |p_ref|`` (after :func:`bikeid_core.models.loop.match_poles`) with a
-    bounded scalar search.
-
-    Parameters
-    ----------
-    bike : WhippleModel
-        Bicycle.
-    gains : dict of str to RiderGains
-        The selected rider gains by speed (m/s, as str).
-    reference : dict, optional
-        Reference poles by speed (1/s); default :data:`TABLE_4_2`.
-    bounds : tuple of float, default (0.3, 1.6)
-        Search interval of zeta (dimensionless).
-    H_fw : array_like, shape (2,)
-        Force map (m).
-
-    Returns
-    -------
-    float
-        Least-squares zeta (tolerance 1e-6).
-
-    References
-    ----------
-    de Lange (2011), eq 2-17 and Table 4-2.
-
-    Examples
-    --------
-    >>> g = {"3.2": RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])}
-    >>> 0.5 < fit_zeta(whipple.thesis_model(), g, {"3.2": TABLE_4_2["3.2"]}) < 1.0
-    True
-    """
-    from scipy.optimize import minimize_scalar
-
-    lo, hi = validate.band("bounds", bounds, 0.0, None, unit="")
-    reference = TABLE_4_2 if reference is None else reference
-
-    def total_error(zeta):
-        return sum(np.sum(loop.match_poles(_poles(bike, s, g.as_array(), zeta, H_fw), reference[s])[1] ** 2)
-                   for s, g in gains.items())
-
-    return float(minimize_scalar(total_error, bounds=(lo, hi), method="bounded",
-                                 options={"xatol": 1e-6}).x)
-
-
 def zeta_comparison(bike: WhippleModel, gains: dict, zetas: dict, reference: dict | None = None,
-                    H_fw=H_FW) -> pd.DataFrame:
+                    H_fw=printed.H_FW_EQ_3_1) -> pd.DataFrame:
     """Largest relative Table 4-2 pole error per speed, for several damping ratios.
 
     Parameters
@@ -433,7 +445,7 @@ def zeta_comparison(bike: WhippleModel, gains: dict, zetas: dict, reference: dic
     zetas : dict of str to float
         Damping ratios by label.
     reference : dict, optional
-        Reference poles by speed (1/s); default :data:`TABLE_4_2`.
+        Reference poles by speed (1/s); default :func:`table_4_2_by_speed`.
     H_fw : array_like, shape (2,)
         Force map (m).
 
@@ -449,12 +461,12 @@ def zeta_comparison(bike: WhippleModel, gains: dict, zetas: dict, reference: dic
 
     Examples
     --------
-    >>> g = {"3.2": RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])}
+    >>> g = {"3.2": RiderGains.from_array(table_4_1_by_speed()["3.2"][4][0])}
     >>> zeta_comparison(whipple.thesis_model(), g, {"1": 1.0}).shape
     (1, 3)
     """
     zetas = _check_zetas(zetas)
-    reference = TABLE_4_2 if reference is None else reference
+    reference = table_4_2_by_speed() if reference is None else reference
     return pd.DataFrame({
         "zeta": list(zetas.values()),
         **{f"max rel. error at {s} m/s": [loop.match_poles(_poles(bike, s, gains[s].as_array(), z, H_fw),
@@ -466,7 +478,7 @@ def zeta_comparison(bike: WhippleModel, gains: dict, zetas: dict, reference: dic
 
 
 def table_4_2_comparison(bike: WhippleModel, gains: dict, zeta: float, reference: dict | None = None,
-                         H_fw=H_FW):
+                         H_fw=printed.H_FW_EQ_3_1):
     """Our closed-loop eigenvalues next to thesis Table 4-2.
 
     Parameters
@@ -478,7 +490,7 @@ def table_4_2_comparison(bike: WhippleModel, gains: dict, zeta: float, reference
     zeta : float
         Damping ratio of G_nm (eq 2-17), > 0.
     reference : dict, optional
-        Reference poles by speed (1/s); default :data:`TABLE_4_2`.
+        Reference poles by speed (1/s); default :func:`table_4_2_by_speed`.
     H_fw : array_like, shape (2,)
         Force map (m).
 
@@ -496,13 +508,13 @@ def table_4_2_comparison(bike: WhippleModel, gains: dict, zeta: float, reference
 
     Examples
     --------
-    >>> g = {"3.2": RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])}
+    >>> g = {"3.2": RiderGains.from_array(table_4_1_by_speed()["3.2"][4][0])}
     >>> t, p = table_4_2_comparison(whipple.thesis_model(), g, 2 ** -0.5)
     >>> len(t), p["3.2"].size
     (7, 7)
     """
     zeta = validate.positive("zeta", zeta)
-    reference = TABLE_4_2 if reference is None else reference
+    reference = table_4_2_by_speed() if reference is None else reference
     poles = {s: _poles(bike, s, g.as_array(), zeta, H_fw) for s, g in gains.items()}
     rows = []
     for s, p in poles.items():
@@ -516,7 +528,7 @@ def table_4_2_comparison(bike: WhippleModel, gains: dict, zeta: float, reference
 
 def table_4_2_error_sources(bike: WhippleModel, gains: dict, poles: dict, bike_printed: WhippleModel,
                             n_draws: int = 100, half_width: float = 0.005, seed: int = 20111,
-                            reference: dict | None = None, H_fw=H_FW) -> pd.DataFrame:
+                            reference: dict | None = None, H_fw=printed.H_FW_EQ_3_1) -> pd.DataFrame:
     """How far gain rounding and the printed matrices move the Table 4-2 poles.
 
     Every non-zero gain is perturbed uniformly by up to ``±half_width`` (the rounding of
@@ -540,7 +552,7 @@ def table_4_2_error_sources(bike: WhippleModel, gains: dict, poles: dict, bike_p
     seed : int, default 20111
         Seed of the random stream.
     reference : dict, optional
-        Reference poles by speed (1/s); default :data:`TABLE_4_2`.
+        Reference poles by speed (1/s); default :func:`table_4_2_by_speed`.
     H_fw : array_like, shape (2,)
         Force map (m).
 
@@ -552,7 +564,7 @@ def table_4_2_error_sources(bike: WhippleModel, gains: dict, poles: dict, bike_p
 
     Examples
     --------
-    >>> g = {"3.2": RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])}
+    >>> g = {"3.2": RiderGains.from_array(table_4_1_by_speed()["3.2"][4][0])}
     >>> _, p = table_4_2_comparison(whipple.thesis_model(), g, 2 ** -0.5)
     >>> t = table_4_2_error_sources(whipple.thesis_model(), g, p, whipple.thesis_model(), n_draws=3)
     >>> bool(t.iloc[0, 2] < 1e-9)  # same bicycle: no shift
@@ -563,7 +575,7 @@ def table_4_2_error_sources(bike: WhippleModel, gains: dict, poles: dict, bike_p
     except TypeError as exc:
         raise ValueError(str(exc)) from None
     half_width = validate.real("half_width", half_width, 0.0)
-    reference = TABLE_4_2 if reference is None else reference
+    reference = table_4_2_by_speed() if reference is None else reference
     rng = np.random.default_rng(seed)
     rows = []
     for s, g in gains.items():
@@ -584,7 +596,7 @@ def table_4_2_error_sources(bike: WhippleModel, gains: dict, poles: dict, bike_p
 
 
 # ------------------------------------------------------------------ delay (§4-2-2)
-def delay_stability(bike: WhippleModel, gains: dict, taus, fs_exact: float = 1000.0, H_fw=H_FW) -> pd.DataFrame:
+def delay_stability(bike: WhippleModel, gains: dict, taus, fs_exact: float = 1000.0, H_fw=printed.H_FW_EQ_3_1) -> pd.DataFrame:
     """Largest real part of the closed-loop poles for three delay models.
 
     For each speed and delay ``tau_d``: Padé order 2 and 6 (eq 4-42, continuous poles)
@@ -617,7 +629,7 @@ def delay_stability(bike: WhippleModel, gains: dict, taus, fs_exact: float = 100
 
     Examples
     --------
-    >>> g = {"3.2": RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])}
+    >>> g = {"3.2": RiderGains.from_array(table_4_1_by_speed()["3.2"][4][0])}
     >>> t = delay_stability(whipple.thesis_model(), g, [1e-6])
     >>> bool(t.iloc[0, 0] < 0)
     True
@@ -660,7 +672,7 @@ def delay_summary(table: pd.DataFrame, tiny: float = 1e-6) -> dict:
 
     Examples
     --------
-    >>> g = {"3.2": RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])}
+    >>> g = {"3.2": RiderGains.from_array(table_4_1_by_speed()["3.2"][4][0])}
     >>> delay_summary(delay_stability(whipple.thesis_model(), g, [1e-6]))
     {'tiny_stable': True, 'unstable_at': {'3.2': None}}
     """
@@ -681,7 +693,7 @@ _IMPULSE_SCALE = np.array([1e3, 1e3, 1.0])
 
 
 def impulse_responses(bike: WhippleModel, gains: dict, fs: float = 200.0, duration: float = 4.0,
-                      H_fw=H_FW) -> tuple[np.ndarray, dict]:
+                      H_fw=printed.H_FW_EQ_3_1) -> tuple[np.ndarray, dict]:
     """Closed-loop impulse responses from the lateral force for the selected models.
 
     Parameters
@@ -706,7 +718,7 @@ def impulse_responses(bike: WhippleModel, gains: dict, fs: float = 200.0, durati
 
     Examples
     --------
-    >>> g = {"3.2": RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])}
+    >>> g = {"3.2": RiderGains.from_array(table_4_1_by_speed()["3.2"][4][0])}
     >>> t, h = impulse_responses(whipple.thesis_model(), g)
     >>> t.shape, h["3.2"].shape
     ((801,), (801, 3))
@@ -753,7 +765,7 @@ def impulse_peaks(t, impulse: dict) -> pd.DataFrame:
 
 def steer_into_fall_demo(bike: WhippleModel, gains: RiderGains, v: float = 3.2, fs: float = 200.0,
                          duration: float = 4.0, pull: float = 50.0, pull_duration: float = 0.1,
-                         H_fw=H_FW) -> dict:
+                         H_fw=printed.H_FW_EQ_3_1) -> dict:
     """Response to a short lateral pull: eq 2-6 terms, heading and rear-contact path.
 
     Parameters
@@ -785,7 +797,7 @@ def steer_into_fall_demo(bike: WhippleModel, gains: RiderGains, v: float = 3.2, 
 
     Examples
     --------
-    >>> g = RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])
+    >>> g = RiderGains.from_array(table_4_1_by_speed()["3.2"][4][0])
     >>> d = steer_into_fall_demo(whipple.thesis_model(), g, duration=1.0)
     >>> d["t"].shape, d["geometry_source"]
     ((200,), 'benchmark (run 105 not available)')
@@ -838,7 +850,7 @@ def chapter_results(*, v_w, v_c, davis, davis_speeds, max_rel, bike_source, rows
     max_rel_4_2 : float
         Largest relative error against Table 4-2.
     zeta_fit : float
-        :func:`fit_zeta`.
+        :func:`bikeid_core.models.neuromuscular.fit_zeta`.
     zeta_table : pandas.DataFrame
         :func:`zeta_comparison`.
     tiny_stable : bool
@@ -862,13 +874,13 @@ def chapter_results(*, v_w, v_c, davis, davis_speeds, max_rel, bike_source, rows
         "closed_loop_bicycle": bike_source,
         "table_4_1_selected_rows": rows,
         "table_4_1_selected_gains": {s: g.as_dict() for s, g in gains.items()},
-        "table_4_2": {s: [complex(z) for z in loop.match_poles(p, TABLE_4_2[s])[0]] for s, p in poles.items()},
-        "table_4_2_thesis": {s: [complex(z) for z in p] for s, p in TABLE_4_2.items()},
+        "table_4_2": {s: [complex(z) for z in loop.match_poles(p, table_4_2_by_speed()[s])[0]] for s, p in poles.items()},
+        "table_4_2_thesis": {s: [complex(z) for z in p] for s, p in table_4_2_by_speed().items()},
         "table_4_2_max_rel_error": max_rel_4_2,
         "zeta": rider.ZETA, "zeta_printed": rider.ZETA_PRINTED, "zeta_fit": zeta_fit,
         "zeta_max_rel_error": zeta_table[max_cols].max(axis=1).to_dict(),
         "omega_c": rider.OMEGA_C,
-        "H_fw": H_FW,
+        "H_fw": printed.H_FW_EQ_3_1,
         "tiny_delay_stable": tiny_stable,
         "errata": errata,
     }

@@ -3,7 +3,7 @@
 de Lange (2011), *Rider control identification in bicycling -- a preliminary analysis*, MSc
 thesis, TU Delft. Each constant names its location in the thesis (section, equation, table or
 figure). These are **reference values**: the science computes its own numbers and the report
-layer (:mod:`bikeid_core.report`) and the errata (:mod:`bikeid_core.thesis.errata`) set them
+layer (:mod:`bikeid_core.report`) and the errata (:mod:`bikeid_core.errata`) set them
 side by side. Nothing in the package computes *from* these values except where the thesis's
 own printed input is the model input (for example the printed matrices of section 3-1-2 as an
 alternative bicycle, or the printed ``H_fw`` of eq 3-1); that use is stated where it happens.
@@ -42,6 +42,13 @@ for _m in MATRICES_3_1_2.values():
 #: Eq 3-1: lateral pull force to generalized forces, [T_phi, T_delta] per N (m).
 H_FW_EQ_3_1 = np.array([0.91, 0.014408])
 H_FW_EQ_3_1.setflags(write=False)
+
+#: Below eq 2-17: the neuromuscular cut-off frequency f_c (Hz) and damping ratio zeta as
+#: printed (omega_c = 2 pi f_c; the printed zeta is an erratum, see ``eq-2-17-zeta``).
+NEUROMUSCULAR_EQ_2_17 = {"f_c": 2.17, "zeta": float(np.sqrt(2.0))}
+
+#: Below eq 2-18: the transport delay tau_d (s) as printed.
+TAU_D_EQ_2_18 = 0.03
 
 # (section kept apart for chapter 2 additions)
 
@@ -124,6 +131,62 @@ TABLE_4_1 = {
         "selected": {"tau0": 4},
     },
 }
+
+
+
+def selected_row(run_id: int, model: str = "tau0") -> tuple[dict, float]:
+    """The row of Table 4-1 the thesis selected for one run (its reduced model).
+
+    Parameters
+    ----------
+    run_id : int
+        A run of :data:`TABLE_4_1` (105, 282, 285).
+    model : {"tau0", "pade"}
+        The delay-free block or the Padé block (printed for run 105 only).
+
+    Returns
+    -------
+    row : dict
+        Gain name -> printed value (``None``: removed gain), units of :data:`TABLE_4_1`.
+    vaf : float
+        Its printed VAF (%).
+
+    Examples
+    --------
+    >>> row, vaf = selected_row(105)
+    >>> vaf
+    94.24
+    >>> sorted(free_gains(row))
+    ['k_delta_d', 'k_delta_i', 'k_phi_d', 'k_phi_p']
+    """
+    if run_id not in TABLE_4_1:
+        raise ValueError(f"run_id must be one of {sorted(TABLE_4_1)}, got {run_id!r}")
+    table = TABLE_4_1[run_id]
+    if model not in table["selected"]:
+        raise ValueError(f"model must be one of {sorted(table['selected'])} for run {run_id}, got {model!r}")
+    return table[model][table["selected"][model]]
+
+
+def free_gains(row: dict) -> dict:
+    """The gains of a Table 4-1 row that were kept (the removed ones, ``None``, left out).
+
+    Parameters
+    ----------
+    row : dict
+        Gain name -> printed value or ``None`` (a row of :data:`TABLE_4_1`).
+
+    Returns
+    -------
+    dict
+        Gain name -> value, in the row's order.
+
+    Examples
+    --------
+    >>> list(free_gains({"k_phi_p": 1.5, "k_phi_i": None}))
+    ['k_phi_p']
+    """
+    return {k: g for k, g in row.items() if g is not None}
+
 
 #: Thesis Table 4-2: closed-loop eigenvalues (1/s) of the selected reduced rider models
 #: (tau_d = 0) by run id, as printed: the real pole, then one of each complex pair.
@@ -323,7 +386,7 @@ EQ_A19_A20 = {"phi_max": 0.1, "T_delta_max": 2.0, "T_theta_max": 2.0}
 
 # --- Appendix C: double inverted pendulum on a cart
 #: Eq C-3, C-4: the printed mass and stiffness matrices for q = [u, phi, theta], as sympy
-#: expressions in m1, l1, m2, l2, g (text, parsed by :func:`bikeid_core.report.double_pendulum.printed_matrices`).
+#: expressions in m1, l1, m2, l2, g (text, parsed by :func:`bikeid_core.mechanics.pendulum.printed_matrices`).
 EQ_C3_C4 = {
     "M": [["m1 + m2", "l1*m1/2 + l1*m2 + l2*m2/2", "l2*m2/2"],
           ["l1*m1/2 + l1*m2 + l2*m2/2", "l1**2*m1/3 + l1**2*m2 + l2**2*m2/3 + l1*l2*m2", "l2*m2*(3*l1 + 2*l2)/6"],

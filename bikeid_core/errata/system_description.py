@@ -6,17 +6,16 @@ import math
 import numpy as np
 
 from bikeid_core.thesis import printed
-from bikeid_core.thesis.errata.registry import Evidence, erratum
-import bikeid_core.thesis.errata._inputs as _inputs
+from bikeid_core.errata.registry import Evidence, erratum
+import bikeid_core.errata._inputs as _inputs
 from bikeid_core.models import loop, rider, whipple
 from bikeid_core.models.rider import RiderGains, RiderModel
-from bikeid_core.report import system_description as report
+from bikeid_core.models.neuromuscular import fit_zeta
 
 
 def _selected_gains() -> dict:
-    """Speed (m/s) -> the selected reduced Table 4-1 gains (tau_d = 0) as printed, removed gains left out."""
-    return {printed.SPEED[run]: {k: g for k, g in t["tau0"][t["selected"]["tau0"]][0].items() if g is not None}
-            for run, t in printed.TABLE_4_1.items()}
+    """Run id -> (speed in m/s, the selected reduced Table 4-1 gains (tau_d = 0) as printed, removed ones left out)."""
+    return {run: (printed.SPEED[run], printed.free_gains(printed.selected_row(run)[0])) for run in printed.TABLE_4_1}
 
 
 
@@ -46,9 +45,9 @@ def _table_4_2_errors(zeta: float, bike=None) -> dict:
 
     bike = whipple.thesis_model() if bike is None else bike
     out = {}
-    for v, row in _selected_gains().items():
-        p = loop.closed_loop_poles(bike, v, RiderModel(RiderGains(**row), zeta=zeta), report.H_FW)
-        ref = report.TABLE_4_2[f"{v:.1f}"]  # thesis Table 4-2, conjugates included
+    for run, (v, row) in _selected_gains().items():
+        p = loop.closed_loop_poles(bike, v, RiderModel(RiderGains(**row), zeta=zeta), printed.H_FW_EQ_3_1)
+        ref = printed.TABLE_4_2[run]  # thesis Table 4-2, conjugates included
         out[v] = {"max_rel_error": float(loop.match_poles(p, ref)[1].max()), "n_poles": int(p.size),
                   "max_real": float(p.real.max())}
     return out
@@ -61,8 +60,9 @@ def _eq_2_17_zeta():
            (("sqrt(2)", rider.ZETA_PRINTED), ("1/sqrt(2)", 1 / math.sqrt(2)), ("1", 1.0))}
     worst = {k: max(r["max_rel_error"] for r in v.values()) for k, v in res.items()}
     unstable_printed = [v for v, r in res["sqrt(2)"].items() if r["max_real"] >= 0]
-    zeta_fit = report.fit_zeta(whipple.thesis_model(),
-                               {f"{v:.1f}": RiderGains(**row) for v, row in _selected_gains().items()})
+    zeta_fit = fit_zeta(whipple.thesis_model(), [(v, RiderGains(**row), printed.TABLE_4_2[run])
+                                                 for run, (v, row) in _selected_gains().items()],
+                        printed.H_FW_EQ_3_1)
     return Evidence(
         worst["1/sqrt(2)"] < 0.05 and worst["sqrt(2)"] > 0.2 and abs(rider.ZETA - 1 / math.sqrt(2)) < 1e-15
         and abs(zeta_fit - 1 / math.sqrt(2)) < 0.05,
@@ -107,7 +107,7 @@ def _eq_2_12_selector():
     bike = whipple.thesis_model()
     v = printed.SPEED[105]
     shape = tuple(bike.frequency_response(v, [1.0])[0].shape)
-    P = loop.generalized_plant(bike, v, report.H_FW)
+    P = loop.generalized_plant(bike, v, printed.H_FW_EQ_3_1)
     return Evidence(shape[0] != 4,
                     f"H_yf has shape {shape} (outputs phi, delta: C = [0 I] of eq 2-9), so a 1x4 selector cannot "
                     f"multiply it; the generalized plant has outputs {list(P.output_labels)}",
@@ -143,12 +143,12 @@ def _davis_matrices_digits():
 def _tiny_delay():
     bike = whipple.thesis_model()
     max_re = {}
-    for v, row in _selected_gains().items():
+    for v, row in _selected_gains().values():
         g = RiderGains(**row)
         max_re[str(v)] = {
-            "none": float(loop.closed_loop_poles(bike, v, RiderModel(g), report.H_FW).real.max()),
+            "none": float(loop.closed_loop_poles(bike, v, RiderModel(g), printed.H_FW_EQ_3_1).real.max()),
             "pade2": float(loop.closed_loop_poles(bike, v, RiderModel(g, tau_d=1e-6, delay="pade", pade_order=2),
-                                                  report.H_FW).real.max())}
+                                                  printed.H_FW_EQ_3_1).real.max())}
     stable = all(d["pade2"] < 0 for d in max_re.values())
     return Evidence(stable, "with tau_d = 1e-6 s (Padé 2) the largest real parts of the Table 4-2 loops are "
                     + ", ".join(f"{d['pade2']:.3f} 1/s at {v} m/s" for v, d in max_re.items())
@@ -161,8 +161,8 @@ def _tiny_delay():
          used="as printed")
 def _state_count():
     bike = whipple.thesis_model()
-    n = {str(v): int(loop.closed_loop_poles(bike, v, RiderModel(RiderGains(**row)), report.H_FW).size)
-         for v, row in _selected_gains().items()}
+    n = {str(v): int(loop.closed_loop_poles(bike, v, RiderModel(RiderGains(**row)), printed.H_FW_EQ_3_1).size)
+         for v, row in _selected_gains().values()}
     return Evidence(any(k != 7 for k in n.values()),
                     f"dismissed: the closed loops of the three selected models have {sorted(set(n.values()))} "
                     "states (4 bicycle + 1 steer integrator + 2 lag), as the text says", {"n_states": n})

@@ -9,15 +9,14 @@ import numpy as np
 
 from bikeid_core.design import fisher
 from bikeid_core.thesis import printed
-from bikeid_core.thesis.errata.registry import Evidence, erratum
+from bikeid_core.errata.registry import Evidence, erratum
 
 
 def _selected_table_4_1() -> dict[str, dict[str, float]]:
     """Free gains of the selected tau_d = 0 rows of Table 4-1, keyed by speed (m/s, as str)."""
     out = {}
-    for run, table in printed.TABLE_4_1.items():
-        gains, _vaf = table["tau0"][table["selected"]["tau0"]]
-        out[str(printed.SPEED[run])] = {k: x for k, x in gains.items() if x is not None}
+    for run in printed.TABLE_4_1:
+        out[str(printed.SPEED[run])] = printed.free_gains(printed.selected_row(run)[0])
     return out
 
 

@@ -5,12 +5,13 @@ from __future__ import annotations
 import numpy as np
 
 from bikeid_core import config
-from bikeid_core.thesis.errata.registry import Evidence, erratum
-import bikeid_core.thesis.errata._inputs as _inputs
+from bikeid_core.errata.registry import Evidence, erratum
+import bikeid_core.errata._inputs as _inputs
 from bikeid_core.data.preprocess import preprocess
 from bikeid_core.design.reduced import reduced_models
 from bikeid_core.ident import fir
 from bikeid_core.models import loop, whipple
+from bikeid_core.thesis import printed
 
 
 
@@ -31,7 +32,7 @@ def _v_3_1():
          used="roll angle phi (top), steer angle delta (bottom)")
 def _roll_angle_delta():
     m = reduced_models()[3.2]
-    t, h = loop.impulse_response(loop.closed_loop(whipple.thesis_model(), m.v, m.rider, loop.H_FW_THESIS),
+    t, h = loop.impulse_response(loop.closed_loop(whipple.thesis_model(), m.v, m.rider, printed.H_FW_EQ_3_1),
                                  200.0, 4.0)
     pk = {name: float(h[np.abs(h[:, i, 0]).argmax(), i, 0]) for i, name in enumerate(("phi", "delta"))}
     nums = {"peak_model_rad_per_Ns": pk}

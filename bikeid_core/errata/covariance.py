@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from bikeid_core.thesis.errata.registry import Evidence, erratum
-from bikeid_core.thesis.errata.parametric_fitting import _least_squares_mc
+from bikeid_core.errata.registry import Evidence, erratum
+from bikeid_core.errata.parametric_fitting import _least_squares_mc
 
 
 

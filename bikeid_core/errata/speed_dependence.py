@@ -3,7 +3,7 @@ from __future__ import annotations
 
 
 from bikeid_core.thesis import printed
-from bikeid_core.thesis.errata.registry import Evidence, erratum
+from bikeid_core.errata.registry import Evidence, erratum
 from bikeid_core.data import published
 
 __all__ = ["selected_rows"]
@@ -23,9 +23,9 @@ def selected_rows() -> dict:
     4
     """
     out = {}
-    for run, entry in printed.TABLE_4_1.items():
-        row, vaf = entry["tau0"][entry["selected"]["tau0"]]
-        g = {k: v for k, v in row.items() if v is not None}
+    for run in printed.TABLE_4_1:
+        row, vaf = printed.selected_row(run)
+        g = printed.free_gains(row)
         out[run] = {"speed": printed.SPEED[run], "gains": g, "vaf": vaf, "n_gains": len(g)}
     return out
 

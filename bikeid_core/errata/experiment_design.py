@@ -6,8 +6,8 @@ import math
 import numpy as np
 
 from bikeid_core.thesis import printed
-from bikeid_core.thesis.errata.registry import Evidence, erratum
-import bikeid_core.thesis.errata._inputs as _inputs
+from bikeid_core.errata.registry import Evidence, erratum
+import bikeid_core.errata._inputs as _inputs
 from bikeid_core.design import fisher, signals, simulation
 from bikeid_core.design.fisher import design_information, sem
 from bikeid_core.design.noise import white_noise_model

@@ -3,9 +3,8 @@ from __future__ import annotations
 
 
 
-from bikeid_core.thesis.errata.registry import Evidence, erratum
+from bikeid_core.errata.registry import Evidence, erratum
 from bikeid_core.mechanics import pendulum
-from bikeid_core.report.double_pendulum import printed_matrices
 
 
 
@@ -15,7 +14,7 @@ from bikeid_core.report.double_pendulum import printed_matrices
 def _eq_c_coordinates():
     import sympy as sp
 
-    pr = printed_matrices()
+    pr = pendulum.printed_matrices()
     d_p = sp.simplify(pendulum.derive_equations(printed_coordinates=True)["M"] - pr["M"])
     d_c = sp.simplify(pendulum.derive_equations()["M"] - pr["M"])
     return Evidence(d_p != sp.zeros(3, 3) and d_c == sp.zeros(3, 3),

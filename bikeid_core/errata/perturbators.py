@@ -14,10 +14,9 @@ import sympy as sp
 
 from bikeid_core.mechanics import perturbators as pt
 from bikeid_core.mechanics import tmt
-from bikeid_core.report import perturbators as report
 from bikeid_core.thesis import printed
-from bikeid_core.thesis.errata._inputs import _multisine
-from bikeid_core.thesis.errata.registry import Evidence, erratum
+from bikeid_core.errata._inputs import _multisine
+from bikeid_core.errata.registry import Evidence, erratum
 
 _T61 = printed.TABLE_6_1
 _TEXT = printed.TEXT_6
@@ -50,8 +49,7 @@ def _eq_6_3():
          printed="T_{i,s} = dT_i/dq_s; g_j = T_{j,p} q_p qdot_q",
          used="T_{i,s} = dx_i/dq_s; g_j = d(T_{j,p} qdot_p)/dq_q qdot_q")
 def _eq_6_10():
-    table = report.matrices_vs_printed()
-    same = {name: bool(rows["derived == printed"].all()) for name, rows in table.groupby("design", sort=False)}
+    same = {name: all(tmt.derived_equals_printed(name).values()) for name in printed.PERTURBATOR_EXAMPLES}
     return Evidence(all(same.values()),
                     f"TMT with T_is = dx_i/dq_s reproduces the printed M, C, K of the three designs symbolically: "
                     f"{same}; the printed dT_i/dq_s is not defined (T_i is not a function)", {"reproduced": same})
@@ -95,7 +93,7 @@ def _inertia_missing_m():
          printed=f"k11 = {printed.PASSIVE_6['swing']['k11']} Nm/rad",
          used="k11 = -m g (h - r/sqrt2) = -2 m g h / 3 = -91.56 Nm/rad")
 def _swing_k11():
-    c = report.example_coefficients()["swing"]
+    c = pt.example_coefficients()["swing"]
     ref = printed.PASSIVE_6["swing"]
     dk = c["k11"] - ref["k11"]
     return Evidence(abs(dk) > 0.005 and abs(c["m11"] - ref["m11"]) < 0.005,

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from bikeid_core.thesis import printed
-from bikeid_core.thesis.errata.registry import Evidence, erratum
+from bikeid_core.errata.registry import Evidence, erratum
 from bikeid_core.mechanics import literature as lit
-from bikeid_core.report.lunteren_stassen import HALF_ULP_A2, dc_gain_bound, lean_impulse_bound, lqr_vs_identified, pole_rounding_bound
+from bikeid_core.mechanics.rounding import HALF_ULP_A2, dc_gain_bound, lean_impulse_bound, pole_rounding_bound
 
 
 
@@ -117,11 +117,10 @@ def _eq_a21():
          used="LQR with eq A-19, A-20 weights vs Table 4-1 identified gains")
 def _lqr_high():
     # Table 4-1, full models, tau_d = 0 (printed) against the LQR steer-torque gains u = -K x
-    t = lqr_vs_identified()
     ratios = {}
-    for r in t.to_dict(orient="records"):
-        ratios.setdefault(str(r["v [m/s]"]), {})[r["gain"]] = (abs(r["LQR (Stratos)"])
-                                                               / abs(r["identified (Table 4-1, published)"]))
+    for run in printed.SPEED:
+        v, ident = printed.TABLE_4_1[run]["v"], printed.TABLE_4_1[run]["tau0"][0][0]
+        ratios[str(v)] = {name: abs(k) / abs(ident[name]) for name, k in lit.lqr_pid_gains(v).items()}
     allr = np.array([x for d in ratios.values() for x in d.values()])
     roll = np.array([d[k] for d in ratios.values() for k in ("k_phi_p", "k_phi_d")])
     return Evidence(bool(np.median(allr) < 1 and roll.max() < 1.5),

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from bikeid_core.thesis.errata.registry import Evidence, erratum
+from bikeid_core.errata.registry import Evidence, erratum
 from bikeid_core.mechanics import sensors
 
 

@@ -5,8 +5,8 @@ import math
 
 import numpy as np
 
-import bikeid_core.thesis.errata._inputs as _inputs
-from bikeid_core.thesis.errata.registry import Evidence, erratum
+import bikeid_core.errata._inputs as _inputs
+from bikeid_core.errata.registry import Evidence, erratum
 from bikeid_core.ident import uncertainty
 from bikeid_core.ident.output_error import closed_loop_poles, delay_margin, fit_gains, initial_gains
 from bikeid_core.models import rider

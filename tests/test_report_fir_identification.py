@@ -5,6 +5,7 @@ import pytest
 
 from bikeid_core.ident import fir
 from bikeid_core.report import fir_identification as rep
+from bikeid_core.plotting import fir as fplot
 from bikeid_core.report.missing import Unavailable
 from bikeid_core.thesis import printed
 
@@ -93,7 +94,8 @@ def test_relative_difference():
 def test_missing_run_passes_through_the_helpers():
     u = rep.available({}, 105)
     assert isinstance(u, Unavailable) and u.missing == (105,)
-    assert rep.plot_impulse_105(u) is u and rep.plot_pulse_105(u, u) is u
+    assert fplot.fir_models(u.model.tau, u.model.g_raw, u.model.g) is u and fplot.pulse(u.t, u.w, u.steer, u) is u
+    assert fplot.remnant_spectra(u.remnant_spectrum()) is u
     assert rep.available({105: 1}, 105) == 1
 
 

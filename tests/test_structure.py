@@ -24,14 +24,14 @@ SCIENCE = ("models", "data", "ident", "design", "mechanics")
 
 #: The package's layers, bottom to top: a unit (a subpackage or a top-level module) may import
 #: its own layer and the layers below, never one above. The foundation is the settings, the
-#: argument checks, the atomic writes and the results record; the printed values of the thesis
+#: argument checks, the atomic writes, the results record and the stand-in of a missing run; the printed values of the thesis
 #: import nothing; the science stacks models < data (the loader builds the bicycle) < ident <
 #: design (designs are judged by identifying) < mechanics (the perturbators are driven by the
 #: designed multisine); the errata check the science; plotting takes arrays; the command runs
 #: the science and draws; the report (chapters, tables, the identify page that runs the command)
 #: is on top.
 LAYERS = (
-    ("bikeid_core", "config", "validate", "files", "results"),
+    ("bikeid_core", "config", "validate", "files", "results", "unavailable"),
     ("thesis",),
     ("models",),
     ("data",),
@@ -185,7 +185,8 @@ def test_printed_values_import_nothing_of_the_package():
 
 
 def test_plotting_computes_no_science():
-    bad = {n: sorted(d for d in deps if not d.startswith("bikeid_core.plotting"))
+    # arrays in, axes out; the stand-in of a missing run may pass through (bikeid_core.unavailable)
+    bad = {n: sorted(d for d in deps if not d.startswith(("bikeid_core.plotting", "bikeid_core.unavailable")))
            for n, deps in GRAPH.items() if n.startswith("bikeid_core.plotting")}
     bad = {n: d for n, d in bad.items() if d}
     assert not bad, f"plotting imports science: {bad}"

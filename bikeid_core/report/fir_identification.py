@@ -21,7 +21,6 @@ import pandas as pd
 
 from bikeid_core.ident import fir
 from bikeid_core.report.missing import Unavailable, needs_data
-from bikeid_core.plotting.data import decomposition, impulse_responses, pulse_detail, remnant_psd, scaling
 
 __all__ = [
     "available",
@@ -38,11 +37,6 @@ __all__ = [
     "scaling_table",
     "run_summary",
     "relative_difference",
-    "plot_impulse_105",
-    "plot_decomposition_105",
-    "plot_remnant_psd_105",
-    "plot_pulse_105",
-    "plot_scaling",
     "chapter_results",
     "known_truth_numbers",
     "solver_numbers",
@@ -608,108 +602,6 @@ def scaling_table(scal: dict) -> pd.DataFrame:
              "intercept (rad)": s["intercept"], "intercept s.e.": s["intercept_se"], "R²": s["r2"]}
             for rid, s in scal.items()]
     return pd.DataFrame(rows).set_index("run") if rows else pd.DataFrame()
-
-
-@needs_data
-def plot_impulse_105(r105, ylim_factor: float = 2.0):
-    """Raw and smoothed FIR models of run 105 (thesis Fig 4-3), y-limits at ``ylim_factor`` x peak.
-
-    Parameters
-    ----------
-    r105 : RunFIR or Unavailable
-        Identification of run 105.
-    ylim_factor : float, default 2.0
-        Axis limit as a multiple of the largest smoothed coefficient.
-
-    Returns
-    -------
-    ndarray of matplotlib Axes, shape (2,)
-    """
-
-    m = r105.model
-    axes = impulse_responses(m.tau, m.g_raw, m.g)
-    for ax, i in zip(axes, (0, 1)):
-        lim = ylim_factor * np.max(np.abs(m.g[:, i]))
-        ax.set_ylim(-lim, lim)
-    return axes
-
-
-@needs_data
-def plot_decomposition_105(r105):
-    """Measured steer angle, FIR response and remnant of run 105 (thesis Fig 4-6).
-
-    Parameters
-    ----------
-    r105 : RunFIR or Unavailable
-
-    Returns
-    -------
-    ndarray of matplotlib Axes
-    """
-
-    return decomposition(r105.t, r105.steer, r105.steer_fir, r105.w)
-
-
-@needs_data
-def plot_remnant_psd_105(r105):
-    """Welch PSD of the roll and steer remnants of run 105.
-
-    Parameters
-    ----------
-    r105 : RunFIR or Unavailable
-
-    Returns
-    -------
-    matplotlib Axes
-    """
-
-    return remnant_psd(*r105.remnant_spectrum())
-
-
-@needs_data
-def plot_pulse_105(p105, s105, k: int = 0):
-    """One pulse of run 105 with its integrated impulse and first steer peak (thesis Fig 4-16).
-
-    Parameters
-    ----------
-    p105 : Preprocessed or Unavailable
-        Pre-processed run 105.
-    s105 : dict or Unavailable
-        Its :func:`~bikeid_core.ident.fir.linear_scaling`.
-    k : int, default 0
-        Pulse index.
-
-    Returns
-    -------
-    ndarray of matplotlib Axes
-    """
-
-    return pulse_detail(p105.t, p105.w, p105.steer, s105["pulses"][k], s105["peak_index"][k],
-                        s105["impulse"][k], s105["peak"][k])
-
-
-def plot_scaling(scal: dict, ax=None):
-    """First steer peak against net impulse for every run, with the trend lines (thesis Fig 4-17).
-
-    Parameters
-    ----------
-    scal : dict of int to dict
-        :func:`scaling_by_run`.
-    ax : matplotlib Axes, optional
-
-    Returns
-    -------
-    matplotlib Axes
-    """
-    import matplotlib.pyplot as plt
-
-    if ax is None:
-        _, ax = plt.subplots(figsize=(5.5, 4.0))
-    for k, (rid, s) in enumerate(scal.items()):
-        scaling(s["impulse"], s["peak"], s["slope"], s["intercept"], ax=ax, label=f"run {rid}", color=f"C{k}")
-    if not scal:
-        ax.set_title("no run available")
-    return ax
 
 
 def chapter_results(*, ident: dict, pre: dict, missing, known_table: pd.DataFrame, sim,

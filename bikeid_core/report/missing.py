@@ -1,12 +1,19 @@
 """One way to handle a missing measured run per chapter.
 
-A chapter asks once, at its top, for the runs it needs (:func:`chapter_runs`). When they are
-all there it gets them; when one is missing it gets an :class:`Unavailable` stand-in for each,
-and one admonition (:func:`admonition`) says which runs are missing and how to get them. Every
+A chapter asks once, in its first cell, for the runs it needs, and shows one note:
+
+.. code-block:: python
+
+    run105 = run_or_missing(105)                  # a run, or its Unavailable stand-in
+    note(run105, "what the page shows without it")
+
+or, for a chapter that uses every run it finds, ``runs = run_or_missing(None)`` (a :class:`Runs`:
+the runs found by id, where a missing one reads as its stand-in) and ``note(runs, ...)``. Every
 report helper that takes a run or a result built from one is decorated with :func:`needs_data`:
-handed an :class:`Unavailable`, it returns that stand-in instead of computing, so the notebook
-needs no guard per cell. An :class:`Unavailable` shows as a short "needs run ..." note, glues
-as ``n/a`` and is stored in ``results/<chapter>.json`` as ``{"missing_runs": [...]}``.
+handed an :class:`~bikeid_core.unavailable.Unavailable`, it returns that stand-in instead of
+computing, so the notebook needs no guard per cell. The stand-in shows as a short "needs run ..."
+note, glues as ``n/a`` and is stored in ``results/<chapter>.json`` as ``{"missing_runs": [...]}``.
+``tests/test_structure.py`` checks that the notebooks use this and nothing else.
 
 Examples
 --------
@@ -18,105 +25,68 @@ Examples
 ...     return 2 * x
 >>> double(u) is u, double(2)
 (True, 4)
+>>> runs = Runs({}, [105])
+>>> runs[105]
+n/a (needs run 105)
 """
 from __future__ import annotations
 
-import functools
+import numpy as np
 
 from bikeid_core import config
 from bikeid_core.data import registry
-from bikeid_core.data.loader import load_run
+from bikeid_core.data.loader import load_run, load_runs
+from bikeid_core.unavailable import Unavailable, is_missing, needs_data
 
-__all__ = ["Unavailable", "needs_data", "is_missing", "admonition", "how_to_get_runs", "where_runs_are_looked_up",
-           "note", "run_or_missing"]
+__all__ = ["Unavailable", "needs_data", "is_missing", "Runs", "admonition", "how_to_get_runs",
+           "where_runs_are_looked_up", "note", "run_or_missing"]
 
 
-class Unavailable:
-    """Stand-in for anything computed from measured runs that are missing.
+class Runs(dict):
+    """The runs (or results computed from them) found, by run id; a missing run reads as its stand-in.
 
-    Attribute access, indexing and calls return the stand-in itself; iteration is empty;
-    it is falsy; formatting gives ``n/a``.
+    Iterating, ``len`` and ``items()`` see only what was found; ``runs[rid]`` of a missing run
+    gives its :class:`~bikeid_core.unavailable.Unavailable` (a run id that was never asked for
+    is a ``KeyError``).
 
     Parameters
     ----------
+    found : dict of int to object
+        What was found, by run id.
     missing : iterable of int
-        The run ids that were not found.
+        The run ids not found.
+
+    Examples
+    --------
+    >>> runs = Runs({280: "run 280"}, [105])
+    >>> runs[280], runs[105], runs.missing
+    ('run 280', n/a (needs run 105), [105])
+    >>> runs.map(str.upper)[280]
+    'RUN 280'
     """
 
-    __slots__ = ("missing",)
+    def __init__(self, found: dict, missing=()):
+        super().__init__(found)
+        self.missing = sorted(int(r) for r in missing)
 
-    def __init__(self, missing):
-        object.__setattr__(self, "missing", tuple(int(r) for r in missing))
+    def __missing__(self, run_id):
+        if run_id in self.missing:
+            return Unavailable([run_id])
+        raise KeyError(run_id)
 
-    def __getattr__(self, name):
-        # private and special names are not results: IPython's display hooks
-        # (_repr_mimebundle_, _ipython_display_ ...) must see that they are absent
-        if name.startswith("_"):
-            raise AttributeError(name)
-        return self
+    def map(self, func) -> "Runs":
+        """``func`` applied to each run found, the missing runs kept missing.
 
-    def __getitem__(self, key):
-        return self
+        Parameters
+        ----------
+        func : callable
+            One argument: a run (or what was computed from it).
 
-    def __call__(self, *args, **kwargs):
-        return self
-
-    def __iter__(self):
-        return iter(())
-
-    def __len__(self):
-        return 0
-
-    def __bool__(self):
-        return False
-
-    def __format__(self, spec):
-        return "n/a"
-
-    def __str__(self):
-        return "n/a"
-
-    def __repr__(self):
-        return f"n/a (needs run {', '.join(str(r) for r in self.missing)})"
-
-    def _repr_html_(self):
-        runs = ", ".join(str(r) for r in self.missing)
-        return f'<p class="bikeid-missing"><em>Not shown: needs run {runs}.</em></p>'
-
-    def __results__(self):
-        """What ``results.write_results`` stores for it."""
-        return {"missing_runs": list(self.missing)}
-
-
-def is_missing(obj) -> bool:
-    """True when ``obj`` is an :class:`Unavailable` stand-in.
-
-    >>> is_missing(Unavailable([105])), is_missing(3.0)
-    (True, False)
-    """
-    return isinstance(obj, Unavailable)
-
-
-def needs_data(func):
-    """Decorator: return the first :class:`Unavailable` argument instead of calling ``func``.
-
-    Parameters
-    ----------
-    func : callable
-        A report helper whose arguments may be computed from measured runs.
-
-    Returns
-    -------
-    callable
-    """
-    @functools.wraps(func)
-    def wrapper(*args, **kwargs):
-        for a in (*args, *kwargs.values()):
-            if isinstance(a, Unavailable):
-                return a
-        return func(*args, **kwargs)
-
-    return wrapper
+        Returns
+        -------
+        Runs
+        """
+        return Runs({rid: func(x) for rid, x in self.items()}, self.missing)
 
 
 def admonition(missing, consequence: str, data_dir=None, how_to_get: str = "") -> str:
@@ -182,9 +152,9 @@ def note(missing, consequence: str):
 
     Parameters
     ----------
-    missing : iterable of int, or Unavailable, or any other object
-        The run ids not found, or a stand-in (its ``missing`` runs); anything else (a loaded
-        run) means nothing is missing.
+    missing : iterable of int, or Unavailable, or Runs, or any other object
+        The run ids not found, or a stand-in or :class:`Runs` (their ``missing`` runs); anything
+        else (a loaded run) means nothing is missing.
     consequence : str
         One sentence: what the page shows without them.
 
@@ -200,7 +170,7 @@ def note(missing, consequence: str):
     >>> "Not found: 105." in note(Unavailable([105]), "Skipped.").data
     True
     """
-    if isinstance(missing, Unavailable):
+    if isinstance(missing, (Unavailable, Runs)):
         missing = missing.missing
     elif not isinstance(missing, (list, tuple, set, frozenset)):
         missing = ()
@@ -212,27 +182,37 @@ def note(missing, consequence: str):
     return HTML(admonition(missing, consequence, where_runs_are_looked_up(), how_to_get_runs()))
 
 
-def run_or_missing(run_id: int = 105):
-    """Load a measured run for a chapter, or return its :class:`Unavailable` stand-in.
+def run_or_missing(run_id: int | None = 105, *, required: tuple = (105,)):
+    """Load a chapter's measured run(s): what is found, and a stand-in for what is not.
 
     Parameters
     ----------
-    run_id : int
-        Registry run id.
+    run_id : int, iterable of int, or None
+        One registry run id (then the run or its stand-in is returned); several, or ``None`` for
+        every run of the registry (then a :class:`Runs`).
+    required : tuple of int, default (105,)
+        With several runs: those whose absence is an error when ``BIKEID_REQUIRE_DATA`` is set.
 
     Returns
     -------
-    bikeid_core.data.loader.Run or Unavailable
+    bikeid_core.data.loader.Run or Unavailable, or Runs
 
     Raises
     ------
     FileNotFoundError
-        The run is missing and ``BIKEID_REQUIRE_DATA`` is set (as in CI).
+        A required run is missing and ``BIKEID_REQUIRE_DATA`` is set (as in CI).
+
+    Examples
+    --------
+    >>> run_or_missing([]).missing
+    []
     """
+    if run_id is None or not isinstance(run_id, (int, np.integer)):
+        found, missing = load_runs(run_id, required=required)
+        return Runs(found, missing)
     try:
         return load_run(run_id)
     except FileNotFoundError:
         if config.require_data():
             raise
         return Unavailable([run_id])
-

@@ -58,17 +58,68 @@ def bench_loop():
     }
 
 
+def time_fir(pre=None, repeat: int = 5, dense: bool = True) -> dict:
+    """Time the FIR estimate (two outputs) by each method (:func:`bikeid_core.ident.fir.estimate_fir`).
+
+    Parameters
+    ----------
+    pre : Preprocessed, optional
+        Run to use; default a synthetic record of run 105's size (11747 samples).
+    repeat : int, default 5
+        Repetitions of the fast methods (the minimum is reported).
+    dense : bool, default True
+        Also time dense least squares once (a few seconds).
+
+    Returns
+    -------
+    dict
+        Seconds per method (``exact``, ``toeplitz``, ``dense``), ``n_samples``, and the
+        relative differences of ``exact`` and ``toeplitz`` to ``dense``.
+    """
+    from bikeid_core.ident import fir
+
+    if pre is None:
+        rng = np.random.default_rng(105)
+        n = 11747
+        w = np.zeros(n)
+        for s in range(1700, n - 1000, 1300):
+            w[s:s + 30] = -200.0 * np.hanning(30)
+        w += rng.standard_normal(n)
+        y = np.column_stack([np.convolve(w, np.exp(-np.arange(400) / 80.0))[:n],
+                             np.convolve(w, np.sin(np.arange(400) / 20.0))[:n]]) * 1e-4
+        y += 1e-3 * rng.standard_normal(y.shape)
+        fs = 200.0
+    else:
+        w, y, fs = pre.w, np.column_stack([pre.roll, pre.steer]), pre.fs
+    out = {"n_samples": int(len(w))}
+    models = {}
+    for method in ("exact", "toeplitz"):
+        times = []
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            models[method] = fir.estimate_fir(w, y, fs, method=method)
+            times.append(time.perf_counter() - t0)
+        out[method] = min(times)
+    if dense:
+        t0 = time.perf_counter()
+        models["dense"] = fir.estimate_fir(w, y, fs, method="dense")
+        out["dense"] = time.perf_counter() - t0
+        ref = models["dense"].g_raw
+        for method in ("exact", "toeplitz"):
+            out[f"reldiff_{method}"] = float(np.linalg.norm(models[method].g_raw - ref)
+                                             / np.linalg.norm(ref))
+    return out
+
+
 def bench_fir():
     """Run 105 when the data directory holds it, else a synthetic record of its size."""
     from bikeid_core.data.loader import load_run
     from bikeid_core.data.preprocess import preprocess
-    from bikeid_core.report import fir_identification
-
     try:
         pre = preprocess(load_run(105))
     except FileNotFoundError:
         pre = None
-    out = fir_identification.bench_fir(pre, repeat=7)
+    out = time_fir(pre, repeat=7)
     source = "run 105" if pre is not None else "synthetic"
     return {
         f"FIR, 2 outputs, {out['n_samples']} samples ({source}), exact (s)": out["exact"],

@@ -13,7 +13,13 @@ from bikeid_core.thesis import printed
 def test_fast_fir_is_fast():
     """Two outputs, 11747 samples, 1025 lags: well under the 20 ms target on an idle
     core; the bound here is loose for shared CI machines (the dense solve takes seconds)."""
-    out = rep.bench_fir(repeat=3, dense=False)
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location("bench", Path(__file__).resolve().parents[1] / "scripts" / "bench.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    out = bench.time_fir(repeat=3, dense=False)
     assert out["toeplitz"] < 0.1 and out["exact"] < 0.2
 
 

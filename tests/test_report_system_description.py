@@ -4,6 +4,7 @@ import math
 import numpy as np
 import pytest
 
+from bikeid_core.report import rider_loop
 from bikeid_core.report.missing import note
 
 from bikeid_core.models import loop
@@ -12,6 +13,8 @@ from bikeid_core.models import whipple
 from bikeid_core.models.rider import RiderGains, RiderModel
 from bikeid_core.report import system_description as sd
 from bikeid_core.report.missing import Unavailable
+from bikeid_core.models.heading import pull_response
+from bikeid_core.plotting.system import eigenvalues_vs_speed
 from bikeid_core.models.neuromuscular import fit_zeta
 from bikeid_core.thesis import printed
 
@@ -55,7 +58,7 @@ def test_matrices_vs_reference_bad_shape():
 def test_missing_davis_run_passes_through():
     u = Unavailable([105])
     assert sd.davis_model(u) is u and sd.davis_matrix_table(u) is u and sd.davis_speeds(u) is u
-    assert sd.davis_eigenvalue_figure(u, [0.0, 1.0], u) is u
+    assert eigenvalues_vs_speed([0.0, 1.0], u.eigenvalues([0.0, 1.0]), u) is u
     bike, source = sd.closed_loop_bicycle(u)
     np.testing.assert_array_equal(bike.M, printed.MATRICES_3_1_2["M"])
     assert "not available" in source
@@ -138,7 +141,7 @@ def test_table_4_2_error_sources_seeded(selected):
 
 def test_delay_stability_tiny_delay_is_harmless(selected):
     bike, _, _, gains = selected
-    t = sd.delay_stability(bike, {"3.2": gains["3.2"]}, [1e-6, 0.01])
+    t = rider_loop.delay_stability(bike, {"3.2": gains["3.2"]}, [1e-6, 0.01])
     p0 = loop.closed_loop_poles(bike, 3.2, RiderModel(gains["3.2"]), printed.H_FW_EQ_3_1)
     for col in ("max Re, Padé 2 (1/s)", "max Re, Padé 6 (1/s)"):
         assert t.loc[("3.2", 1e-6), col] == pytest.approx(p0.real.max(), abs=1e-4)
@@ -146,10 +149,10 @@ def test_delay_stability_tiny_delay_is_harmless(selected):
     assert t.loc[("3.2", 0.01), "delay samples at 1 kHz"] == 10
     assert t.loc[("3.2", 0.01), "max Re, exact at 1 kHz (1/s)"] == pytest.approx(
         t.loc[("3.2", 0.01), "max Re, Padé 6 (1/s)"], abs=0.05)
-    s = sd.delay_summary(t)
+    s = rider_loop.delay_summary(t)
     assert s["tiny_stable"] and set(s["unstable_at"]) == {"3.2"}
     with pytest.raises(ValueError, match="tiny"):
-        sd.delay_summary(t, tiny=0.5)
+        rider_loop.delay_summary(t, tiny=0.5)
 
 
 @pytest.mark.parametrize("kw, match", [({"taus": []}, "taus"), ({"taus": [0.0]}, "taus"),
@@ -157,21 +160,21 @@ def test_delay_stability_tiny_delay_is_harmless(selected):
 def test_delay_stability_bad_input(selected, kw, match):
     bike, _, _, gains = selected
     with pytest.raises(ValueError, match=match):
-        sd.delay_stability(bike, {"3.2": gains["3.2"]}, **kw)
+        rider_loop.delay_stability(bike, {"3.2": gains["3.2"]}, **kw)
 
 
 def test_impulse_and_steer_into_fall(selected):
     bike, _, _, gains = selected
-    t, h = sd.impulse_responses(bike, {"3.2": gains["3.2"]}, fs=100.0, duration=2.0)
+    t, h = rider_loop.impulse_responses(bike, {"3.2": gains["3.2"]}, fs=100.0, duration=2.0)
     assert t.shape == (201,) and h["3.2"].shape == (201, 3)
-    peaks = sd.impulse_peaks(t, h)
+    peaks = rider_loop.impulse_peaks(t, h)
     assert peaks.loc["3.2", "peak phi (mrad/(N s))"] > 0
-    d = sd.steer_into_fall_demo(bike, gains["3.2"], duration=2.0)
+    d = pull_response(bike, gains["3.2"], printed.H_FW_EQ_3_1, duration=2.0)
     assert d["t"].shape == d["y"].shape == (400,)
     np.testing.assert_allclose(d["a_steer"] + d["a_rate"], whipple.lateral_acceleration(
         d["delta"], np.gradient(d["delta"], d["t"]), 3.2, **d["geometry"]))
     assert 0 < d["steer_energy"] < 1.5
     with pytest.raises(ValueError, match="v"):
-        sd.steer_into_fall_demo(bike, gains["3.2"], v=0.0)
+        pull_response(bike, gains["3.2"], printed.H_FW_EQ_3_1, v=0.0)
     with pytest.raises(ValueError, match="fs"):
-        sd.impulse_responses(bike, gains, fs=-1.0)
+        rider_loop.impulse_responses(bike, gains, fs=-1.0)

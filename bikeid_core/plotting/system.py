@@ -3,11 +3,17 @@ from __future__ import annotations
 
 import numpy as np
 
+from bikeid_core.unavailable import needs_data
+
 __all__ = ["eigenvalues_vs_speed", "closed_loop_responses", "steer_into_fall"]
 
 
-def eigenvalues_vs_speed(v, ev, v_w=None, v_c=None, ax=None, title=None):
+@needs_data
+def eigenvalues_vs_speed(v, ev, v_w=None, v_c=None, ax=None, title=None, ylim=None):
     """Real and imaginary parts of the eigenvalues against speed (thesis Fig 2-2).
+
+    Handed the stand-in of a missing run (e.g. the eigenvalues of a bicycle that needs it),
+    it returns the stand-in.
 
     Parameters
     ----------
@@ -19,6 +25,8 @@ def eigenvalues_vs_speed(v, ev, v_w=None, v_c=None, ax=None, title=None):
         Weave and capsize speeds (m/s), drawn as vertical lines.
     ax : matplotlib Axes, optional
     title : str, optional
+    ylim : tuple of float, optional
+        Limits of the eigenvalue axis (1/s).
 
     Returns
     -------
@@ -28,7 +36,7 @@ def eigenvalues_vs_speed(v, ev, v_w=None, v_c=None, ax=None, title=None):
     --------
     >>> import matplotlib
     >>> matplotlib.use("Agg")
-    >>> ax = eigenvalues_vs_speed(np.arange(3.0), np.ones((3, 4)) * (1 + 1j))
+    >>> ax = eigenvalues_vs_speed(np.arange(3.0), np.ones((3, 4)) * (1 + 1j), ylim=(-2, 2))
     """
     import matplotlib.pyplot as plt
 
@@ -50,6 +58,8 @@ def eigenvalues_vs_speed(v, ev, v_w=None, v_c=None, ax=None, title=None):
     ax.set_xlim(v.min(), v.max())
     if title:
         ax.set_title(title)
+    if ylim is not None:
+        ax.set_ylim(*ylim)
     ax.legend(loc="lower left", markerscale=4)
     return ax
 

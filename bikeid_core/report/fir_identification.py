@@ -25,7 +25,6 @@ from bikeid_core.report.missing import Unavailable, needs_data
 __all__ = [
     "available",
     "settings_table",
-    "bench_fir",
     "known_truth_table",
     "benchmark_record",
     "SolverComparison",
@@ -126,57 +125,6 @@ def benchmark_record(p105, sim, seed: int = 7):
         return p105.w, p105.y, "run 105"
     w = sim.w + np.random.default_rng(seed).normal(0.0, 1.0, sim.w.size)
     return w, sim.y_noisy, "simulated run + 1 N force noise"
-
-
-def bench_fir(pre=None, repeat: int = 5, dense: bool = True) -> dict:
-    """Time the FIR estimate (two outputs) by each method.
-
-    Parameters
-    ----------
-    pre : Preprocessed, optional
-        Run to use; default a synthetic record of run 105's size (11747 samples).
-    repeat : int, default 5
-        Repetitions of the fast methods (the minimum is reported).
-    dense : bool, default True
-        Also time dense least squares once (a few seconds).
-
-    Returns
-    -------
-    dict
-        Seconds per method (``exact``, ``toeplitz``, ``dense``), ``n_samples``, and the
-        relative differences of ``exact`` and ``toeplitz`` to ``dense``.
-    """
-    if pre is None:
-        rng = np.random.default_rng(105)
-        n = 11747
-        w = np.zeros(n)
-        for s in range(1700, n - 1000, 1300):
-            w[s:s + 30] = -200.0 * np.hanning(30)
-        w += rng.standard_normal(n)
-        y = np.column_stack([np.convolve(w, np.exp(-np.arange(400) / 80.0))[:n],
-                             np.convolve(w, np.sin(np.arange(400) / 20.0))[:n]]) * 1e-4
-        y += 1e-3 * rng.standard_normal(y.shape)
-        fs = 200.0
-    else:
-        w, y, fs = pre.w, np.column_stack([pre.roll, pre.steer]), pre.fs
-    out = {"n_samples": int(len(w))}
-    models = {}
-    for method in ("exact", "toeplitz"):
-        times = []
-        for _ in range(repeat):
-            t0 = time.perf_counter()
-            models[method] = fir.estimate_fir(w, y, fs, method=method)
-            times.append(time.perf_counter() - t0)
-        out[method] = min(times)
-    if dense:
-        t0 = time.perf_counter()
-        models["dense"] = fir.estimate_fir(w, y, fs, method="dense")
-        out["dense"] = time.perf_counter() - t0
-        ref = models["dense"].g_raw
-        for method in ("exact", "toeplitz"):
-            out[f"reldiff_{method}"] = float(np.linalg.norm(models[method].g_raw - ref)
-                                             / np.linalg.norm(ref))
-    return out
 
 
 def known_truth_table(w, outputs: dict, h_true, fs: float, lag_slice=slice(1, 448)):

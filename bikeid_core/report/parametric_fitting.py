@@ -40,7 +40,7 @@ from bikeid_core.ident.problem import GAIN_INDEX, FitProblem, FitResult, check_g
 from bikeid_core.ident.reduction import orthogonal_reduction, reduction_sequence, seeded_full_fits, select_step
 from bikeid_core.ident.uncertainty import (block_bootstrap, covariance_jacobian, noise_variance,
                                            normalised_covariance, standard_errors)
-from bikeid_core.models import rider, whipple
+from bikeid_core.models import heading, rider
 from bikeid_core.models.rider import GAIN_NAMES
 from bikeid_core.data.preprocess import preprocess
 from bikeid_core.ident import fir
@@ -674,8 +674,8 @@ def heading_integral_error(problem: FitProblem, gains, par: dict, duration: floa
     """Relative RMS error of the heading approximation ``psi ~ (v/w) cos(lam) int delta dt``.
 
     Eq 4-44..4-46: the steer integral acts on a quantity proportional to the heading.
-    The heading ``psi`` of eq 2-3 (``whipple.heading_and_path``) of the impulse response
-    is compared with the approximation, which neglects the ``c delta_dot`` term.
+    The heading ``psi`` of eq 2-3 of the fitted model's steer impulse response is compared
+    with the approximation (:func:`bikeid_core.models.heading.heading_integral_error`).
 
     Parameters
     ----------
@@ -701,10 +701,7 @@ def heading_integral_error(problem: FitProblem, gains, par: dict, duration: floa
     True
     """
     imp = impulse_response(problem, gains, int(duration * problem.fs))
-    t_i = np.arange(imp.shape[0]) / problem.fs
-    psi, _, _ = whipple.heading_and_path(t_i, imp[:, 1], problem.v, par["w"], par["c"], par["lam"])
-    psi_int = problem.v / par["w"] * np.cos(par["lam"]) * np.cumsum(imp[:, 1]) / problem.fs
-    return float(np.sqrt(np.mean((psi - psi_int) ** 2)) / np.sqrt(np.mean(psi ** 2)))
+    return heading.heading_integral_error(imp[:, 1], problem.fs, problem.v, par)
 
 
 

@@ -2,9 +2,9 @@
 
 Everything here exists to *compare* the models of :mod:`bikeid_core.models` with what the
 thesis prints: the Davis bicycle matrices of §3-1-2, the rows of Table 4-1 that produced
-Table 4-2, the damping ratio of the neuromuscular lag (eq 2-17), the delay remark of
-§4-2-2. The printed values come from :mod:`bikeid_core.thesis.printed` (keyed by run id);
-the chapter shows the three runs by their speed as a string (``"3.2"``, from
+Table 4-2, the damping ratio of the neuromuscular lag (eq 2-17); the loop in time and the
+delay remark of §4-2-2 are in :mod:`bikeid_core.report.rider_loop`. The printed values come
+from :mod:`bikeid_core.thesis.printed` (keyed by run id); the chapter shows the three runs by their speed as a string (``"3.2"``, from
 :data:`bikeid_core.thesis.printed.SPEED`), as in ``results/system_description.json``.
 
 Examples
@@ -22,7 +22,6 @@ from bikeid_core import validate
 from bikeid_core.models import loop, rider, whipple
 from bikeid_core.models.rider import GAIN_NAMES, RiderGains, RiderModel
 from bikeid_core.models.whipple import WhippleModel
-from bikeid_core.plotting.system import eigenvalues_vs_speed
 from bikeid_core.report.missing import Unavailable, needs_data
 from bikeid_core.report.tables import matrix_side_by_side
 from bikeid_core.thesis import printed
@@ -39,7 +38,6 @@ __all__ = [
     "matrix_max_rel",
     "styled_matrix_table",
     "davis_speeds",
-    "davis_eigenvalue_figure",
     "closed_loop_bicycle",
     "table_4_1_candidates",
     "selected_rows",
@@ -47,11 +45,6 @@ __all__ = [
     "zeta_comparison",
     "table_4_2_comparison",
     "table_4_2_error_sources",
-    "delay_stability",
-    "delay_summary",
-    "impulse_responses",
-    "impulse_peaks",
-    "steer_into_fall_demo",
     "chapter_results",
 ]
 
@@ -267,27 +260,6 @@ def davis_speeds(davis: WhippleModel) -> tuple[float, float]:
     tuple of float (m/s), or Unavailable
     """
     return davis.weave_speed(), davis.capsize_speed(v_range=(0.0, 20.0))
-
-
-@needs_data
-def davis_eigenvalue_figure(davis: WhippleModel, speeds, v_w: float):
-    """Eigenvalues of the Davis bicycle against speed (figure), or the stand-in.
-
-    Parameters
-    ----------
-    davis : WhippleModel or Unavailable
-    speeds : array_like, shape (n,)
-        Forward speeds (m/s).
-    v_w : float
-        Weave speed (m/s), marked on the plot.
-
-    Returns
-    -------
-    matplotlib.axes.Axes or Unavailable
-    """
-    ax = eigenvalues_vs_speed(speeds, davis.eigenvalues(speeds), v_w, None, title="Davis bicycle, run 105")
-    ax.set_ylim(-15, 15)
-    return ax
 
 
 def closed_loop_bicycle(davis) -> tuple[WhippleModel, str]:
@@ -595,235 +567,6 @@ def table_4_2_error_sources(bike: WhippleModel, gains: dict, poles: dict, bike_p
     return pd.DataFrame(rows).set_index("v (m/s)")
 
 
-# ------------------------------------------------------------------ delay (§4-2-2)
-def delay_stability(bike: WhippleModel, gains: dict, taus, fs_exact: float = 1000.0, H_fw=printed.H_FW_EQ_3_1) -> pd.DataFrame:
-    """Largest real part of the closed-loop poles for three delay models.
-
-    For each speed and delay ``tau_d``: Padé order 2 and 6 (eq 4-42, continuous poles)
-    and an exact delay of ``round(tau_d * fs_exact)`` samples in the discrete loop,
-    converted to a continuous growth rate ``fs_exact * ln(max |z|)``.
-
-    Parameters
-    ----------
-    bike : WhippleModel
-        Bicycle.
-    gains : dict of str to RiderGains
-        Gains by speed (m/s, as str).
-    taus : sequence of float
-        Delays (s), > 0.
-    fs_exact : float, default 1000.0
-        Sample rate of the exact-delay loop (Hz), > 0.
-    H_fw : array_like, shape (2,)
-        Force map (m).
-
-    Returns
-    -------
-    pandas.DataFrame
-        Index ``(v (m/s), tau_d (s))``; columns ``max Re, Padé 2 (1/s)``,
-        ``max Re, Padé 6 (1/s)``, ``max Re, exact at <f> kHz (1/s)`` and ``delay samples
-        at <f> kHz`` (``<f>`` = ``fs_exact / 1000``, e.g. ``1``).
-
-    References
-    ----------
-    de Lange (2011), section 4-2-2, eq 4-42.
-
-    Examples
-    --------
-    >>> g = {"3.2": RiderGains.from_array(table_4_1_by_speed()["3.2"][4][0])}
-    >>> t = delay_stability(whipple.thesis_model(), g, [1e-6])
-    >>> bool(t.iloc[0, 0] < 0)
-    True
-    """
-    fs_exact = validate.positive("fs_exact", fs_exact, unit="Hz")
-    taus = validate.nonempty("taus", taus)
-    for i, tau in enumerate(taus):
-        validate.positive(f"taus[{i}]", tau, unit="s")
-    khz = f"{fs_exact / 1000.0:g} kHz"
-    rows = []
-    for s, g in gains.items():
-        for tau in taus:
-            p2 = loop.closed_loop_poles(bike, float(s), RiderModel(g, tau_d=tau, delay="pade", pade_order=2), H_fw)
-            p6 = loop.closed_loop_poles(bike, float(s), RiderModel(g, tau_d=tau, delay="pade", pade_order=6), H_fw)
-            Ad = loop.closed_loop_matrices(bike, float(s), RiderModel(g, tau_d=tau, delay="exact"), H_fw,
-                                           fs=fs_exact)[0]
-            rho = np.abs(np.linalg.eigvals(Ad)).max()
-            rows.append({"v (m/s)": s, "tau_d (s)": tau, "max Re, Padé 2 (1/s)": p2.real.max(),
-                         "max Re, Padé 6 (1/s)": p6.real.max(),
-                         f"max Re, exact at {khz} (1/s)": fs_exact * np.log(rho),
-                         f"delay samples at {khz}": int(round(tau * fs_exact))})
-    return pd.DataFrame(rows).set_index(["v (m/s)", "tau_d (s)"])
-
-
-def delay_summary(table: pd.DataFrame, tiny: float = 1e-6) -> dict:
-    """Whether the tiniest delay leaves every loop stable, and the first destabilising delay.
-
-    Parameters
-    ----------
-    table : pandas.DataFrame
-        Output of :func:`delay_stability`.
-    tiny : float, default 1e-6
-        The delay (s) of the thesis's remark (must be one of the table's delays).
-
-    Returns
-    -------
-    dict
-        ``tiny_stable`` (bool: both Padé models stable at ``tiny`` for every speed) and
-        ``unstable_at`` (speed -> smallest delay with an unstable Padé 6 loop, or None).
-
-    Examples
-    --------
-    >>> g = {"3.2": RiderGains.from_array(table_4_1_by_speed()["3.2"][4][0])}
-    >>> delay_summary(delay_stability(whipple.thesis_model(), g, [1e-6]))
-    {'tiny_stable': True, 'unstable_at': {'3.2': None}}
-    """
-    taus = list(dict.fromkeys(table.index.get_level_values("tau_d (s)")))
-    if tiny not in taus:
-        raise ValueError(f"tiny must be one of the table's delays {taus}, got {tiny!r}")
-    pade = ["max Re, Padé 2 (1/s)", "max Re, Padé 6 (1/s)"]
-    tiny_stable = bool((table.xs(tiny, level="tau_d (s)")[pade] < 0).all().all())
-    speeds = list(dict.fromkeys(table.index.get_level_values("v (m/s)")))
-    unstable_at = {s: min([t for t in taus if table.loc[(s, t), "max Re, Padé 6 (1/s)"] > 0], default=None)
-                   for s in speeds}
-    return {"tiny_stable": tiny_stable, "unstable_at": unstable_at}
-
-
-# ------------------------------------------------------------------ responses
-#: Scale of the impulse-response outputs for the figures: rad -> mrad, rad -> mrad, N m.
-_IMPULSE_SCALE = np.array([1e3, 1e3, 1.0])
-
-
-def impulse_responses(bike: WhippleModel, gains: dict, fs: float = 200.0, duration: float = 4.0,
-                      H_fw=printed.H_FW_EQ_3_1) -> tuple[np.ndarray, dict]:
-    """Closed-loop impulse responses from the lateral force for the selected models.
-
-    Parameters
-    ----------
-    bike : WhippleModel
-        Bicycle.
-    gains : dict of str to RiderGains
-        Gains by speed (m/s, as str), tau_d = 0, zeta of :class:`RiderModel`'s default.
-    fs : float, default 200.0
-        Sample rate (Hz).
-    duration : float, default 4.0
-        Length (s).
-    H_fw : array_like, shape (2,)
-        Force map (m).
-
-    Returns
-    -------
-    t : ndarray, shape (n,)
-        Time (s).
-    h : dict of str to ndarray, shape (n, 3)
-        Per speed: roll and steer (mrad/(N s)) and rider torque (N m/(N s)).
-
-    Examples
-    --------
-    >>> g = {"3.2": RiderGains.from_array(table_4_1_by_speed()["3.2"][4][0])}
-    >>> t, h = impulse_responses(whipple.thesis_model(), g)
-    >>> t.shape, h["3.2"].shape
-    ((801,), (801, 3))
-    """
-    fs = validate.positive("fs", fs, unit="Hz")
-    duration = validate.positive("duration", duration, unit="s")
-    out, t = {}, None
-    for s, g in gains.items():
-        G = loop.closed_loop(bike, float(s), RiderModel(g), H_fw)
-        t, h = loop.impulse_response(G, fs, duration)
-        out[s] = h[:, :, 0] * _IMPULSE_SCALE
-    return t, out
-
-
-def impulse_peaks(t, impulse: dict) -> pd.DataFrame:
-    """Peaks of the impulse responses of :func:`impulse_responses`.
-
-    Parameters
-    ----------
-    t : array_like, shape (n,)
-        Time (s).
-    impulse : dict of str to ndarray, shape (n, 3)
-        Scaled responses.
-
-    Returns
-    -------
-    pandas.DataFrame
-        Index ``v (m/s)``; peak roll (mrad/(N s)) and its time (s), largest steer (mrad/(N s))
-        and largest rider torque (N m/(N s)), signed.
-
-    Examples
-    --------
-    >>> impulse_peaks([0.0, 1.0], {"3.2": np.array([[0.0, 1, -2], [3.0, -4, 1]])}).iloc[0].tolist()
-    [3.0, 1.0, -4.0, -2.0]
-    """
-    t = np.asarray(t, dtype=float)
-    return pd.DataFrame({
-        "peak phi (mrad/(N s))": [h[:, 0].max() for h in impulse.values()],
-        "t of peak phi (s)": [t[h[:, 0].argmax()] for h in impulse.values()],
-        "peak delta (mrad/(N s))": [h[np.abs(h[:, 1]).argmax(), 1] for h in impulse.values()],
-        "peak T_delta_u (N m/(N s))": [h[np.abs(h[:, 2]).argmax(), 2] for h in impulse.values()],
-    }, index=pd.Index(list(impulse), name="v (m/s)"))
-
-
-def steer_into_fall_demo(bike: WhippleModel, gains: RiderGains, v: float = 3.2, fs: float = 200.0,
-                         duration: float = 4.0, pull: float = 50.0, pull_duration: float = 0.1,
-                         H_fw=printed.H_FW_EQ_3_1) -> dict:
-    """Response to a short lateral pull: eq 2-6 terms, heading and rear-contact path.
-
-    Parameters
-    ----------
-    bike : WhippleModel
-        Bicycle; its geometry (``w, c, lam``) is used, the benchmark's when it has no parameters.
-    gains : RiderGains
-        Rider gains at speed ``v`` (tau_d = 0).
-    v : float, default 3.2
-        Forward speed (m/s), > 0.
-    fs : float, default 200.0
-        Sample rate (Hz).
-    duration : float, default 4.0
-        Simulated time (s).
-    pull : float, default 50.0
-        Lateral force (N) during the first ``pull_duration`` seconds.
-    pull_duration : float, default 0.1
-        Length of the pull (s).
-    H_fw : array_like, shape (2,)
-        Force map (m).
-
-    Returns
-    -------
-    dict
-        ``t`` (s), ``phi``, ``delta`` (rad), ``a_steer``, ``a_rate`` (m/s^2, the two terms of
-        eq 2-6), ``psi`` (rad), ``x``, ``y`` (m, eq 2-3 to 2-5), all shape (n,); ``geometry``
-        (``w, c, lam``), ``geometry_source``, ``i_peak`` (index of the roll peak),
-        ``steer_energy`` (share of the steer-angle term in the energy of the sum).
-
-    Examples
-    --------
-    >>> g = RiderGains.from_array(table_4_1_by_speed()["3.2"][4][0])
-    >>> d = steer_into_fall_demo(whipple.thesis_model(), g, duration=1.0)
-    >>> d["t"].shape, d["geometry_source"]
-    ((200,), 'benchmark (run 105 not available)')
-    """
-    v = validate.positive("v", v, unit="m/s")
-    fs = validate.positive("fs", fs, unit="Hz")
-    duration = validate.positive("duration", duration, unit="s")
-    pull = validate.real("pull", pull, unit="N")
-    pull_duration = validate.positive("pull_duration", pull_duration, unit="s")
-    geom = bike.params if bike.params is not None else whipple.benchmark_parameters()
-    source = "run 105" if bike.params is not None else "benchmark (run 105 not available)"
-    w_base, c_trail, lam = geom["w"], geom["c"], geom["lam"]
-    t = np.arange(0.0, duration, 1 / fs)
-    w = np.where(t < pull_duration, pull, 0.0)
-    y = loop.simulate(loop.closed_loop(bike, v, RiderModel(gains), H_fw), w, fs)
-    phi, delta = y[:, 0], y[:, 1]
-    delta_dot = np.gradient(delta, t)
-    a_steer = whipple.lateral_acceleration(delta, 0.0, v, w_base, c_trail, lam)
-    a_rate = whipple.lateral_acceleration(0.0, delta_dot, v, w_base, c_trail, lam)
-    psi, x_p, y_p = whipple.heading_and_path(t, delta, v, w_base, c_trail, lam, delta_dot)
-    return {"t": t, "phi": phi, "delta": delta, "a_steer": a_steer, "a_rate": a_rate, "psi": psi,
-            "x": x_p, "y": y_p, "geometry": {"w": w_base, "c": c_trail, "lam": lam},
-            "geometry_source": source, "i_peak": int(np.argmax(phi)),
-            "steer_energy": float(np.sum(a_steer**2) / np.sum((a_steer + a_rate) ** 2))}
-
-
 # ------------------------------------------------------------------ results
 def chapter_results(*, v_w, v_c, davis, davis_speeds, max_rel, bike_source, rows, gains, poles,
                     max_rel_4_2, zeta_fit, zeta_table, tiny_stable, errata) -> dict:
@@ -854,7 +597,7 @@ def chapter_results(*, v_w, v_c, davis, davis_speeds, max_rel, bike_source, rows
     zeta_table : pandas.DataFrame
         :func:`zeta_comparison`.
     tiny_stable : bool
-        From :func:`delay_summary`.
+        From :func:`bikeid_core.report.rider_loop.delay_summary`.
     errata : list of dict
         ``errata.for_chapter("system_description")``.
 

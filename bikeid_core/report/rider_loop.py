@@ -1,0 +1,197 @@
+"""Chapter 2 (system description): the rider's closed loop in time and with a delay.
+
+The impulse responses of the three selected models of Table 4-1 from the lateral force, and the
+remark of §4-2-2 that even a tiny delay destabilised the loop, checked with Padé and exact
+delays. Gains are keyed by speed label (``"3.2"``), as in
+:mod:`bikeid_core.report.system_description`.
+
+Examples
+--------
+>>> g = {"3.2": RiderGains(**printed.free_gains(printed.selected_row(105)[0]))}
+>>> delay_summary(delay_stability(whipple.thesis_model(), g, [1e-6]))["tiny_stable"]
+True
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from bikeid_core import validate
+from bikeid_core.models import loop, whipple
+from bikeid_core.models.rider import RiderGains, RiderModel
+from bikeid_core.models.whipple import WhippleModel
+from bikeid_core.thesis import printed
+
+__all__ = ["delay_stability", "delay_summary", "impulse_responses", "impulse_peaks"]
+
+
+# ------------------------------------------------------------------ delay (§4-2-2)
+def delay_stability(bike: WhippleModel, gains: dict, taus, fs_exact: float = 1000.0, H_fw=printed.H_FW_EQ_3_1) -> pd.DataFrame:
+    """Largest real part of the closed-loop poles for three delay models.
+
+    For each speed and delay ``tau_d``: Padé order 2 and 6 (eq 4-42, continuous poles)
+    and an exact delay of ``round(tau_d * fs_exact)`` samples in the discrete loop,
+    converted to a continuous growth rate ``fs_exact * ln(max |z|)``.
+
+    Parameters
+    ----------
+    bike : WhippleModel
+        Bicycle.
+    gains : dict of str to RiderGains
+        Gains by speed (m/s, as str).
+    taus : sequence of float
+        Delays (s), > 0.
+    fs_exact : float, default 1000.0
+        Sample rate of the exact-delay loop (Hz), > 0.
+    H_fw : array_like, shape (2,)
+        Force map (m).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``(v (m/s), tau_d (s))``; columns ``max Re, Padé 2 (1/s)``,
+        ``max Re, Padé 6 (1/s)``, ``max Re, exact at <f> kHz (1/s)`` and ``delay samples
+        at <f> kHz`` (``<f>`` = ``fs_exact / 1000``, e.g. ``1``).
+
+    References
+    ----------
+    de Lange (2011), section 4-2-2, eq 4-42.
+
+    Examples
+    --------
+    >>> g = {"3.2": RiderGains(**printed.free_gains(printed.selected_row(105)[0]))}
+    >>> t = delay_stability(whipple.thesis_model(), g, [1e-6])
+    >>> bool(t.iloc[0, 0] < 0)
+    True
+    """
+    fs_exact = validate.positive("fs_exact", fs_exact, unit="Hz")
+    taus = validate.nonempty("taus", taus)
+    for i, tau in enumerate(taus):
+        validate.positive(f"taus[{i}]", tau, unit="s")
+    khz = f"{fs_exact / 1000.0:g} kHz"
+    rows = []
+    for s, g in gains.items():
+        for tau in taus:
+            p2 = loop.closed_loop_poles(bike, float(s), RiderModel(g, tau_d=tau, delay="pade", pade_order=2), H_fw)
+            p6 = loop.closed_loop_poles(bike, float(s), RiderModel(g, tau_d=tau, delay="pade", pade_order=6), H_fw)
+            Ad = loop.closed_loop_matrices(bike, float(s), RiderModel(g, tau_d=tau, delay="exact"), H_fw,
+                                           fs=fs_exact)[0]
+            rho = np.abs(np.linalg.eigvals(Ad)).max()
+            rows.append({"v (m/s)": s, "tau_d (s)": tau, "max Re, Padé 2 (1/s)": p2.real.max(),
+                         "max Re, Padé 6 (1/s)": p6.real.max(),
+                         f"max Re, exact at {khz} (1/s)": fs_exact * np.log(rho),
+                         f"delay samples at {khz}": int(round(tau * fs_exact))})
+    return pd.DataFrame(rows).set_index(["v (m/s)", "tau_d (s)"])
+
+
+
+def delay_summary(table: pd.DataFrame, tiny: float = 1e-6) -> dict:
+    """Whether the tiniest delay leaves every loop stable, and the first destabilising delay.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Output of :func:`delay_stability`.
+    tiny : float, default 1e-6
+        The delay (s) of the thesis's remark (must be one of the table's delays).
+
+    Returns
+    -------
+    dict
+        ``tiny_stable`` (bool: both Padé models stable at ``tiny`` for every speed) and
+        ``unstable_at`` (speed -> smallest delay with an unstable Padé 6 loop, or None).
+
+    Examples
+    --------
+    >>> g = {"3.2": RiderGains(**printed.free_gains(printed.selected_row(105)[0]))}
+    >>> delay_summary(delay_stability(whipple.thesis_model(), g, [1e-6]))
+    {'tiny_stable': True, 'unstable_at': {'3.2': None}}
+    """
+    taus = list(dict.fromkeys(table.index.get_level_values("tau_d (s)")))
+    if tiny not in taus:
+        raise ValueError(f"tiny must be one of the table's delays {taus}, got {tiny!r}")
+    pade = ["max Re, Padé 2 (1/s)", "max Re, Padé 6 (1/s)"]
+    tiny_stable = bool((table.xs(tiny, level="tau_d (s)")[pade] < 0).all().all())
+    speeds = list(dict.fromkeys(table.index.get_level_values("v (m/s)")))
+    unstable_at = {s: min([t for t in taus if table.loc[(s, t), "max Re, Padé 6 (1/s)"] > 0], default=None)
+                   for s in speeds}
+    return {"tiny_stable": tiny_stable, "unstable_at": unstable_at}
+
+
+
+# ------------------------------------------------------------------ responses
+#: Scale of the impulse-response outputs for the figures: rad -> mrad, rad -> mrad, N m.
+_IMPULSE_SCALE = np.array([1e3, 1e3, 1.0])
+
+
+
+def impulse_responses(bike: WhippleModel, gains: dict, fs: float = 200.0, duration: float = 4.0,
+                      H_fw=printed.H_FW_EQ_3_1) -> tuple[np.ndarray, dict]:
+    """Closed-loop impulse responses from the lateral force for the selected models.
+
+    Parameters
+    ----------
+    bike : WhippleModel
+        Bicycle.
+    gains : dict of str to RiderGains
+        Gains by speed (m/s, as str), tau_d = 0, zeta of :class:`RiderModel`'s default.
+    fs : float, default 200.0
+        Sample rate (Hz).
+    duration : float, default 4.0
+        Length (s).
+    H_fw : array_like, shape (2,)
+        Force map (m).
+
+    Returns
+    -------
+    t : ndarray, shape (n,)
+        Time (s).
+    h : dict of str to ndarray, shape (n, 3)
+        Per speed: roll and steer (mrad/(N s)) and rider torque (N m/(N s)).
+
+    Examples
+    --------
+    >>> g = {"3.2": RiderGains(**printed.free_gains(printed.selected_row(105)[0]))}
+    >>> t, h = impulse_responses(whipple.thesis_model(), g)
+    >>> t.shape, h["3.2"].shape
+    ((801,), (801, 3))
+    """
+    fs = validate.positive("fs", fs, unit="Hz")
+    duration = validate.positive("duration", duration, unit="s")
+    out, t = {}, None
+    for s, g in gains.items():
+        G = loop.closed_loop(bike, float(s), RiderModel(g), H_fw)
+        t, h = loop.impulse_response(G, fs, duration)
+        out[s] = h[:, :, 0] * _IMPULSE_SCALE
+    return t, out
+
+
+
+def impulse_peaks(t, impulse: dict) -> pd.DataFrame:
+    """Peaks of the impulse responses of :func:`impulse_responses`.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Time (s).
+    impulse : dict of str to ndarray, shape (n, 3)
+        Scaled responses.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``v (m/s)``; peak roll (mrad/(N s)) and its time (s), largest steer (mrad/(N s))
+        and largest rider torque (N m/(N s)), signed.
+
+    Examples
+    --------
+    >>> impulse_peaks([0.0, 1.0], {"3.2": np.array([[0.0, 1, -2], [3.0, -4, 1]])}).iloc[0].tolist()
+    [3.0, 1.0, -4.0, -2.0]
+    """
+    t = np.asarray(t, dtype=float)
+    return pd.DataFrame({
+        "peak phi (mrad/(N s))": [h[:, 0].max() for h in impulse.values()],
+        "t of peak phi (s)": [t[h[:, 0].argmax()] for h in impulse.values()],
+        "peak delta (mrad/(N s))": [h[np.abs(h[:, 1]).argmax(), 1] for h in impulse.values()],
+        "peak T_delta_u (N m/(N s))": [h[np.abs(h[:, 2]).argmax(), 2] for h in impulse.values()],
+    }, index=pd.Index(list(impulse), name="v (m/s)"))

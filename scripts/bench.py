@@ -144,9 +144,9 @@ def bench_fit():
 
 def bench_design():
     """sympy derivation + evaluation of the three reduced models on 2**14 lines (limit 10 s)."""
-    from bikeid_core.report import experiment_design
+    from bikeid_core.design import fisher
 
-    return {"sensitivities, 3 models, 2**14 lines, incl. derivation (s)": experiment_design.bench(print_result=False)}
+    return {"sensitivities, 3 models, 2**14 lines, incl. derivation (s)": fisher.time_sensitivities(2**14)}
 
 
 SECTIONS = [

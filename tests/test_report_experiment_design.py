@@ -5,12 +5,13 @@ import pytest
 from bikeid_core.design import fisher, simulation
 from bikeid_core.design import noise as noisemod
 from bikeid_core.report import experiment_design as rep
+from bikeid_core.report.missing import Unavailable, run_or_missing
 from bikeid_core.thesis import printed
 from bikeid_core.models import rider
 
 
 def test_bench_under_ten_seconds():
-    assert rep.bench(n_lines=2**14, print_result=False) < 10.0
+    assert fisher.time_sensitivities(n_lines=2**14) < 10.0
 
 
 def test_rider_constants_used(models):
@@ -21,14 +22,14 @@ def test_rider_constants_used(models):
 def test_chapter_inputs_without_data(tmp_path, monkeypatch):
     monkeypatch.setenv("BIKEID_DATA_DIR", str(tmp_path))
     monkeypatch.delenv("BIKEID_REQUIRE_DATA", raising=False)
-    ci = rep.chapter_inputs()
+    ci = rep.chapter_inputs(run_or_missing(105))
     assert not ci.data_available and "ILLUSTRATIVE" in ci.message
     assert ci.bike_source == "thesis section 3-1-2 matrices"
     monkeypatch.setenv("BIKEID_REQUIRE_DATA", "1")
     with pytest.raises(FileNotFoundError):
-        rep.chapter_inputs()
+        rep.chapter_inputs(run_or_missing(105))
     with pytest.raises(ValueError, match="refit"):
-        rep.chapter_inputs(refit="all")
+        rep.chapter_inputs(Unavailable([105]), refit="all")
 
 
 def test_gains_table_is_side_by_side(models):

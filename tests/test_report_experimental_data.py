@@ -36,15 +36,19 @@ def test_missing_note_names_runs_and_remedy():
 def test_chapter_runs_with_an_empty_data_folder(tmp_path, monkeypatch):
     monkeypatch.setenv("BIKEID_DATA_DIR", str(tmp_path))
     monkeypatch.delenv("BIKEID_REQUIRE_DATA", raising=False)
-    runs, missing, run105 = report.chapter_runs()
+    runs = run_or_missing(None)
+    run105, missing = runs[105], runs.missing
     assert runs == {} and missing == [105, 280, 282, 285] and isinstance(run105, Unavailable)
+    assert "Not found: 105, 280, 282, 285." in note(runs, "x").data
+    with pytest.raises(KeyError):
+        runs[999]
     assert set(report.run_prose(run105).values()) == {"n/a"}
     assert set(report.force_map_prose(run105).values()) == {"n/a"}
     assert set(report.matrix_prose(None, run105).values()) == {"n/a"}
     assert str(tmp_path) in note(missing, "x").data
     monkeypatch.setenv("BIKEID_REQUIRE_DATA", "1")
     with pytest.raises(FileNotFoundError, match="00105.mat"):
-        report.chapter_runs()
+        run_or_missing(None)
     with pytest.raises(FileNotFoundError, match="00105.mat"):
         run_or_missing(105)
     monkeypatch.delenv("BIKEID_REQUIRE_DATA")

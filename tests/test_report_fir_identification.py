@@ -6,7 +6,7 @@ import pytest
 from bikeid_core.ident import fir
 from bikeid_core.report import fir_identification as rep
 from bikeid_core.plotting import fir as fplot
-from bikeid_core.report.missing import Unavailable
+from bikeid_core.report.missing import Runs, Unavailable
 from bikeid_core.thesis import printed
 
 
@@ -98,11 +98,13 @@ def test_relative_difference():
 
 
 def test_missing_run_passes_through_the_helpers():
-    u = rep.available({}, 105)
+    pre = Runs({}, [105])
+    u = pre[105]
     assert isinstance(u, Unavailable) and u.missing == (105,)
+    assert rep.scaling_by_run(pre)[105].missing == (105,)
     assert fplot.fir_models(u.model.tau, u.model.g_raw, u.model.g) is u and fplot.pulse(u.t, u.w, u.steer, u) is u
     assert fplot.remnant_spectra(u.remnant_spectrum()) is u
-    assert rep.available({105: 1}, 105) == 1
+    assert Runs({105: 1}, [])[105] == 1
 
 
 def test_scaling_table_and_benchmark_record():

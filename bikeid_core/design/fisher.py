@@ -15,14 +15,21 @@ Pintelon & Schoukens (2012), ch. 2 and 5.
 """
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from bikeid_core.design.noise import NoiseModel
-from bikeid_core.design.reduced import H_FW_ROLL, ReducedModel
+from bikeid_core.design.reduced import H_FW_ROLL, ReducedModel, reduced_models
 from bikeid_core.design.signals import DEFAULT_SEED, Multisine, design_multisine
 from bikeid_core.models import loop, symbolic
+from bikeid_core.models.whipple import thesis_model
 
 __all__ = [
+    "time_sensitivities",
+    "sensitivity_checks",
+    "squared_sensitivities",
+    "information_by_speed",
     "line_sensitivities",
     "check_sensitivities",
     "fisher_information",
@@ -458,3 +465,87 @@ def compare_designs(bike, model: ReducedModel, ms: Multisine, noise: NoiseModel,
                      "sem_factor": float(np.exp((info["logdet"] - ref) / (2 * p_dim))),
                      "sem_normalized": info["sem_normalized"]}
     return out
+
+
+def time_sensitivities(n_lines: int = 2**14) -> float:
+    """Time the symbolic derivation plus evaluation of the three reduced models.
+
+    Clears the sympy caches, derives ``G_delta`` and ``dG_delta/dtheta`` for the
+    free gains of each reduced model and evaluates them on ``n_lines``
+    frequencies (0.01--20 Hz).
+
+    Parameters
+    ----------
+    n_lines : int
+        Frequency lines.
+
+    Returns
+    -------
+    float
+        Wall time (s).
+
+    Examples
+    --------
+    >>> time_sensitivities(n_lines=64) < 10.0
+    True
+    """
+    symbolic.derive_closed_loop.cache_clear()
+    symbolic._closed_loop_parts.cache_clear()
+    t0 = time.perf_counter()
+    bike = thesis_model()
+    f = np.linspace(0.01, 20.0, int(n_lines))
+    for m in reduced_models().values():
+        line_sensitivities(bike, m, f)
+    return time.perf_counter() - t0
+
+
+
+def sensitivity_checks(bike, models: dict, f_hz) -> dict:
+    """:func:`check_sensitivities` of every model, keyed ``"<v> m/s"``.
+
+    Parameters
+    ----------
+    bike : WhippleModel
+    models : dict of float -> ReducedModel
+    f_hz : array_like
+        Check frequencies (Hz).
+
+    Returns
+    -------
+    dict of str to dict
+    """
+    return {f"{v} m/s": check_sensitivities(bike, m, f_hz) for v, m in models.items()}
+
+
+
+def squared_sensitivities(sens: dict) -> dict:
+    """``|theta dG/dtheta|^2`` per model from :func:`sensitivity_curves`.
+
+    Parameters
+    ----------
+    sens : dict of float -> dict
+
+    Returns
+    -------
+    dict of float -> ndarray, shape (p, n)
+        rad^2/(N m)^2.
+    """
+    return {v: np.abs(s["dG"]) ** 2 for v, s in sens.items()}
+
+
+
+def information_by_speed(bike, models: dict, ms: Multisine, noise: NoiseModel) -> dict:
+    """:func:`design_information` of every model.
+
+    Parameters
+    ----------
+    bike : WhippleModel
+    models : dict of float -> ReducedModel
+    ms : Multisine
+    noise : NoiseModel
+
+    Returns
+    -------
+    dict of float -> dict
+    """
+    return {v: design_information(bike, m, ms, noise) for v, m in models.items()}

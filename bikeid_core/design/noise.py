@@ -22,6 +22,7 @@ from bikeid_core import validate
 from bikeid_core.ident import fir
 
 __all__ = [
+    "noise_curves",
     "NoiseModel",
     "noise_model_from_signals",
     "noise_model_from_spectra",
@@ -216,3 +217,32 @@ def noise_model_from_run(pre, nperseg: int = 2048, identified=None) -> NoiseMode
     res = fir.identify_run(pre) if identified is None else identified
     f, S = res.remnant_spectrum(nperseg=nperseg)
     return noise_model_from_spectra(f, S, source=f"FIR remnant of run {pre.run_id} (Welch, {nperseg} samples)")
+
+
+def noise_curves(noise: NoiseModel, pre=None, nperseg: int = 2048):
+    """The noise model's roll and steer remnant PSDs, and eq 5-2 (Welch) on the measured run.
+
+    The cross-check (eq 5-2 with Welch averaging on the measured run) is added when ``pre``
+    is given.
+
+    Parameters
+    ----------
+    noise : NoiseModel
+        The output noise model (its ``f`` in Hz).
+    pre : Preprocessed, optional
+        The measured run (``w`` N, ``y`` (n, 2) rad, ``fs`` Hz).
+    nperseg : int, default 2048
+        Welch segment length (samples).
+
+    Returns
+    -------
+    curves : list of ndarray, shape (n_f,)
+        PSDs on ``noise.f`` (rad^2/Hz).
+    labels : list of str
+    """
+    curves, labels = [noise.psd(noise.f, 0), noise.psd(noise.f, 1)], ["roll remnant", "steer remnant"]
+    if pre is not None:
+        cross = noise_model_from_signals(pre.w, pre.y, pre.fs, nperseg=nperseg)
+        curves.append(cross.psd(noise.f, 1))
+        labels.append("steer, eq 5-2 (Welch)")
+    return curves, labels

@@ -30,6 +30,7 @@ from bikeid_core.models import symbolic
 from bikeid_core.models.rider import GAIN_NAMES
 
 __all__ = [
+    "fraction_within",
     "simulate_periodic",
     "estimate_frf",
     "noise_from_nonexcited",
@@ -474,3 +475,20 @@ def monte_carlo(bike, model: ReducedModel, ms: Multisine, noise: NoiseModel, n_r
         "converged": np.array(ok),
         "elapsed": time.perf_counter() - t0,
     }
+
+
+def fraction_within(mc: dict, model: ReducedModel, tol: float = 0.03) -> float:
+    """Share of the Monte Carlo runs in which every gain is within ``tol`` (relative) of the truth.
+
+    Parameters
+    ----------
+    mc : dict
+        :func:`monte_carlo`.
+    model : ReducedModel
+    tol : float, default 0.03
+
+    Returns
+    -------
+    float
+    """
+    return float(np.mean(np.all(np.abs((mc["theta_hat"] - model.theta) / model.theta) < tol, axis=1)))

@@ -11,7 +11,7 @@ import scipy.signal
 
 from bikeid_core.ident.output_error import fit_gains, initial_gains, simulate_steer
 from bikeid_core.ident.problem import FitProblem, FitResult
-from bikeid_core.models import loop, whipple
+from bikeid_core.models import whipple
 from bikeid_core.models.rider import GAIN_NAMES
 from bikeid_core.thesis import printed  # eq 3-1 H_fw: a printed model input
 

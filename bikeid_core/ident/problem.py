@@ -23,7 +23,7 @@ from bikeid_core import validate
 from bikeid_core.data.loader import load_run
 from bikeid_core.data.preprocess import preprocess
 from bikeid_core.ident import fir
-from bikeid_core.models import external, loop, whipple
+from bikeid_core.models import external, whipple
 from bikeid_core.models.rider import GAIN_NAMES, OMEGA_C, TAU_D_PRINTED, ZETA
 from bikeid_core.models.statespace import HOLDS
 from bikeid_core.thesis import printed  # eq 3-1 H_fw: a printed model input

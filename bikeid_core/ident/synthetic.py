@@ -41,7 +41,7 @@ from bikeid_core.files import atomic_path
 from bikeid_core.ident import fir
 from bikeid_core.ident.output_error import simulate
 from bikeid_core.ident.problem import FitProblem
-from bikeid_core.models import loop, whipple
+from bikeid_core.models import whipple
 from bikeid_core.models.rider import GAIN_NAMES
 from bikeid_core.thesis import printed  # eq 3-1 H_fw: a printed model input
 

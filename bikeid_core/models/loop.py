@@ -41,7 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bikeid_core.thesis import printed
+from bikeid_core.thesis import printed  # the examples use the printed H_fw of eq 3-1
 
 from bikeid_core.models import statespace
 from bikeid_core.models.rider import RiderModel, pade_matrices

@@ -1,45 +1,30 @@
 """Experiment-design chapter: the inputs it collects and the tables that set it beside the thesis.
 
-:func:`chapter_inputs` gathers what chapter 5 takes from the earlier chapters (bicycle, reduced
-models, noise model, with where each came from); the ``*_table`` helpers put our Fisher
+:func:`chapter_inputs` gathers what chapter 5 takes from the earlier chapters
+(:mod:`bikeid_core.design.inputs`); the ``*_table`` helpers put our Fisher
 information, standard errors, simulation study and designs beside thesis Tables 4-1, 5-1, 5-2
-and eq 5-10; :func:`chapter_results` is the results JSON; :func:`bench` times the symbolic
-sensitivities. The science is in :mod:`bikeid_core.design` (``reduced``, ``noise``, ``fisher``,
+and eq 5-10; :func:`chapter_results` is the results JSON. The science is in :mod:`bikeid_core.design` (``reduced``, ``noise``, ``fisher``,
 ``simulation``, ``signals``); the printed values are in :mod:`bikeid_core.thesis.printed`.
 """
 from __future__ import annotations
 
-import time
-from dataclasses import dataclass
-
 import numpy as np
 import pandas as pd
 
-from bikeid_core import config, validate
-from bikeid_core.data.loader import load_run
-from bikeid_core.data.preprocess import preprocess
-from bikeid_core.design.fisher import check_sensitivities, design_information, line_sensitivities
-from bikeid_core.design.noise import NoiseModel, noise_model_from_run, noise_model_from_signals, white_noise_model
-from bikeid_core.design.reduced import ReducedModel, published_gains, reduced_models
+from bikeid_core.design.inputs import DesignInputs, design_inputs
+from bikeid_core.design.noise import NoiseModel
+from bikeid_core.design.reduced import ReducedModel, published_gains, reduced_models  # reduced_models: the examples
 from bikeid_core.design.signals import Multisine
 from bikeid_core.design.simulation import SimulationResult
-from bikeid_core.ident import fir
-from bikeid_core.ident.output_error import fit_gains
-from bikeid_core.ident.problem import problem_from_fir
-from bikeid_core.ident.reduction import identify_reduced
-from bikeid_core.models import symbolic
-from bikeid_core.models.rider import GAIN_NAMES
-from bikeid_core.models.whipple import WhippleModel, thesis_model
-from bikeid_core.report.missing import Unavailable, note
+from bikeid_core.models.whipple import thesis_model  # the examples
+from bikeid_core.report.missing import is_missing
 from bikeid_core.report.tables import side_by_side
 from bikeid_core.thesis import printed
 
 __all__ = [
     "thesis_table_4_1",
     "thesis_table_5_1",
-    "ChapterInputs",
     "chapter_inputs",
-    "bench",
     "by_gain",
     "gains_table",
     "band_table",
@@ -52,17 +37,11 @@ __all__ = [
     "offdiagonal_table",
     "design_table",
     "chapter_results",
-    "missing_note",
     "sources_table",
     "settings_table",
-    "sensitivity_checks",
     "check_table",
-    "squared_sensitivities",
     "band_check",
-    "noise_curves",
-    "information_by_speed",
     "simulation_summary",
-    "fraction_within",
     "best_design",
     "prose_numbers",
 ]
@@ -102,137 +81,21 @@ def thesis_table_5_1() -> dict:
     return {printed.SPEED[run]: dict(row) for run, row in printed.TABLE_5_1.items()}
 
 
-@dataclass(frozen=True)
-class ChapterInputs:
-    """Everything chapter 5 takes from earlier chapters, with where it came from.
-
-    Attributes
-    ----------
-    bike : WhippleModel
-        Bicycle + rider.
-    bike_source : str
-        ``"run 105 parameters"`` or ``"thesis section 3-1-2 matrices"``.
-    models : dict[float, ReducedModel]
-        The three reduced models (:func:`reduced_models`).
-    noise : NoiseModel
-        Output noise model.
-    data_available : bool
-        Whether run 105 was found.
-    message : str
-        What was used instead, when something was missing (empty otherwise).
-    pre : Preprocessed or Unavailable
-        The pre-processed run, or the stand-in when it is missing.
-    """
-
-    bike: WhippleModel
-    bike_source: str
-    models: dict
-    noise: NoiseModel
-    data_available: bool
-    message: str
-    pre: object = None
-
-
-def chapter_inputs(run_id: int = 105, refit: str | None = "reduction") -> ChapterInputs:
-    """Collect the bicycle, reduced models and noise model of chapter 5.
-
-    With run ``run_id`` available: the bicycle from its parameters, the noise
-    model from its FIR remnant (:func:`noise_model_from_run`) and our own
-    3.2 m/s reduced model from ``bikeid_core.ident.reduction``:
-
-    * ``refit="reduction"``: the parametric-fitting chapter's identification
-      (:func:`bikeid_core.ident.reduction.identify_reduced`: seeded random starts, greedy
-      reduction of section 4-2-2, the chapter's selection rule);
-    * ``refit="structure"``: refit only the thesis's selected four-gain structure;
-    * ``refit=None``: use the published gains.
-
-    Without the data: the thesis's section 3-1-2 matrices, the published
-    Table 4-1 gains and an illustrative white noise model, all labelled.
-    ``BIKEID_REQUIRE_DATA=1`` turns the missing run into an error.
+def chapter_inputs(run, refit: str | None = "reduction") -> DesignInputs:
+    """:func:`bikeid_core.design.inputs.design_inputs` of the chapter's run, or of none without it.
 
     Parameters
     ----------
-    run_id : int
-        Measured run (the thesis uses run 105).
+    run : Run or Unavailable
+        Run 105 (:func:`bikeid_core.report.missing.run_or_missing`), or its stand-in.
     refit : {"reduction", "structure", None}
-        How the 3.2 m/s gains are obtained (see above).
+        See :func:`~bikeid_core.design.inputs.design_inputs`.
 
     Returns
     -------
-    ChapterInputs
+    DesignInputs
     """
-    validate.choice("refit", refit, ("reduction", "structure", None))
-    if refit not in ("reduction", "structure", None):
-        raise ValueError(f"refit must be 'reduction', 'structure' or None, got {refit!r}")
-    try:
-        run = load_run(run_id)
-    except FileNotFoundError as exc:
-        if config.require_data():
-            raise
-        msg = (f"run {run_id} not found ({exc}); using the thesis section 3-1-2 matrices, the published "
-               "Table 4-1 gains and an ILLUSTRATIVE white noise model (sigma = 0.01 rad roll, 0.05 rad "
-               "steer), not a measured one")
-        return ChapterInputs(bike=thesis_model(), bike_source="thesis section 3-1-2 matrices",
-                             models=reduced_models(), noise=white_noise_model(0.01, 0.05),
-                             data_available=False, message=msg, pre=Unavailable([run_id]))
-    bike = WhippleModel.from_parameters(run.parameters)
-    pre = preprocess(run)
-    identified = fir.identify_run(pre)
-    noise = noise_model_from_run(pre, identified=identified)
-    models = reduced_models()
-    msg = ""
-    if refit is not None:
-        problem = problem_from_fir(identified, run.parameters, speed=pre.mean_speed)
-        m = models[3.2]
-        if refit == "reduction":
-            seq, selected = identify_reduced(problem)
-            res = seq[selected]
-            source = (f"our identification of run {run_id} (seeded fits, greedy reduction, selected "
-                      f"step {selected}: VAF {res.vaf_fir:.2f} %)")
-        else:
-            res = fit_gains(problem, m.theta, free=m.free)
-            source = f"our refit to run {run_id} (thesis's selected structure, VAF {res.vaf_fir:.2f} %)"
-        gains = {k: float(g) for k, g in zip(GAIN_NAMES, res.gains) if g != 0}
-        models = reduced_models(gains, source_32=source, v_32=problem.v)
-    return ChapterInputs(bike=bike, bike_source=f"run {run_id} parameters", models=models, noise=noise,
-                         data_available=True, message=msg, pre=pre)
-
-
-def bench(n_lines: int = 2**14, print_result: bool = True) -> float:
-    """Time the symbolic derivation plus evaluation of the three reduced models.
-
-    Clears the sympy caches, derives ``G_delta`` and ``dG_delta/dtheta`` for the
-    free gains of each reduced model and evaluates them on ``n_lines``
-    frequencies (0.01--20 Hz).
-
-    Parameters
-    ----------
-    n_lines : int
-        Frequency lines.
-    print_result : bool
-        Print a one-line summary.
-
-    Returns
-    -------
-    float
-        Wall time (s).
-
-    Examples
-    --------
-    >>> bench(n_lines=64, print_result=False) < 10.0
-    True
-    """
-    symbolic.derive_closed_loop.cache_clear()
-    symbolic._closed_loop_parts.cache_clear()
-    t0 = time.perf_counter()
-    bike = thesis_model()
-    f = np.linspace(0.01, 20.0, int(n_lines))
-    for m in reduced_models().values():
-        line_sensitivities(bike, m, f)
-    dt = time.perf_counter() - t0
-    if print_result:
-        print(f"bench_design: sympy derivation + evaluation of 3 models on {n_lines} lines: {dt:.3f} s")
-    return dt
+    return design_inputs(None if is_missing(run) else run, refit)
 
 
 def by_gain(names, values) -> dict:
@@ -252,7 +115,7 @@ def gains_table(models: dict, thesis: dict | None = None) -> "pd.DataFrame":
     Parameters
     ----------
     models : dict of float -> ReducedModel
-        Models by speed (m/s), e.g. :func:`reduced_models` or ``chapter_inputs().models``.
+        Models by speed (m/s), e.g. :func:`reduced_models` or ``chapter_inputs(run).models``.
     thesis : dict of float -> dict, optional
         Reference gains by speed; default :func:`thesis_table_4_1`.
 
@@ -547,7 +410,7 @@ def design_table(designs: dict, free) -> "pd.DataFrame":
 
 def chapter_results(*, ms: Multisine, tb: dict, tb20: dict, models: dict, info: dict, sim: "SimulationResult",
                     sim_seed: int, mc: dict, mc_settings: dict, checks: dict, band_check: dict, designs: dict,
-                    bench_s: float, ci: "ChapterInputs", errata: list) -> dict:
+                    bench_s: float, ci: DesignInputs, errata: list) -> dict:
     """JSON-ready headline numbers of the experiment-design chapter.
 
     Parameters
@@ -575,8 +438,8 @@ def chapter_results(*, ms: Multisine, tb: dict, tb20: dict, models: dict, info: 
     designs : dict
         :func:`compare_designs` output.
     bench_s : float
-        :func:`bench` time (s).
-    ci : ChapterInputs
+        :func:`bikeid_core.design.fisher.time_sensitivities` (s).
+    ci : DesignInputs
         Sources of the bicycle and noise model.
     errata : list of dict
         The chapter's errata.
@@ -625,29 +488,12 @@ def chapter_results(*, ms: Multisine, tb: dict, tb20: dict, models: dict, info: 
     }
 
 
-def missing_note(ci: ChapterInputs):
-    """The chapter's one missing-data note: an HTML admonition when run 105 was not found, else None.
-
-    Parameters
-    ----------
-    ci : ChapterInputs
-        :func:`chapter_inputs`.
-
-    Returns
-    -------
-    IPython.display.HTML or None
-    """
-    if ci.data_available and not ci.message:
-        return None
-    return note(getattr(ci.pre, "missing", [105]), ci.message)
-
-
-def sources_table(ci: ChapterInputs) -> pd.DataFrame:
+def sources_table(ci: DesignInputs) -> pd.DataFrame:
     """Where the bicycle, the three riders and the noise model of the chapter come from.
 
     Parameters
     ----------
-    ci : ChapterInputs
+    ci : DesignInputs
 
     Returns
     -------
@@ -687,30 +533,13 @@ def settings_table(ms: Multisine) -> pd.DataFrame:
                "f_n = f_s / 2 (Hz)"])
 
 
-def sensitivity_checks(bike, models: dict, f_hz) -> dict:
-    """:func:`bikeid_core.design.fisher.check_sensitivities` of every model, keyed ``"<v> m/s"``.
-
-    Parameters
-    ----------
-    bike : WhippleModel
-    models : dict of float -> ReducedModel
-    f_hz : array_like
-        Check frequencies (Hz).
-
-    Returns
-    -------
-    dict of str to dict
-    """
-    return {f"{v} m/s": check_sensitivities(bike, m, f_hz) for v, m in models.items()}
-
-
 def check_table(checks: dict) -> pd.DataFrame:
     """The sensitivity checks as a table of formatted relative differences.
 
     Parameters
     ----------
     checks : dict
-        :func:`sensitivity_checks`.
+        :func:`bikeid_core.design.fisher.sensitivity_checks`.
 
     Returns
     -------
@@ -720,21 +549,6 @@ def check_table(checks: dict) -> pd.DataFrame:
     t = pd.DataFrame(checks).T
     t.columns = ["G (rel.)"] + [f"dG/d{c} (rel.)" for c in t.columns[1:]]
     return t.map(lambda x: f"{x:.1e}" if np.isfinite(x) else "")
-
-
-def squared_sensitivities(sens: dict) -> dict:
-    """``|theta dG/dtheta|^2`` per model from :func:`bikeid_core.design.fisher.sensitivity_curves`.
-
-    Parameters
-    ----------
-    sens : dict of float -> dict
-
-    Returns
-    -------
-    dict of float -> ndarray, shape (p, n)
-        rad^2/(N m)^2.
-    """
-    return {v: np.abs(s["dG"]) ** 2 for v, s in sens.items()}
 
 
 def band_check(table: pd.DataFrame) -> dict:
@@ -754,50 +568,6 @@ def band_check(table: pd.DataFrame) -> dict:
     return {"all_peaks_in_band": ok, "min_share_in_band": float(table["share in 0.2-4 Hz"].min())}
 
 
-def noise_curves(ci: ChapterInputs, nperseg: int = 2048):
-    """The noise-model curves of the chapter's figure: roll and steer remnant PSD, and eq 5-2 (Welch).
-
-    The cross-check (eq 5-2 with Welch averaging on the measured run) is added when the run is
-    available.
-
-    Parameters
-    ----------
-    ci : ChapterInputs
-    nperseg : int, default 2048
-        Welch segment length (samples).
-
-    Returns
-    -------
-    curves : list of ndarray, shape (n_f,)
-        PSDs on ``ci.noise.f`` (rad^2/Hz).
-    labels : list of str
-    """
-    noise = ci.noise
-    curves, labels = [noise.psd(noise.f, 0), noise.psd(noise.f, 1)], ["roll remnant", "steer remnant"]
-    if not isinstance(ci.pre, Unavailable) and ci.pre is not None:
-        cross = noise_model_from_signals(ci.pre.w, ci.pre.y, ci.pre.fs, nperseg=nperseg)
-        curves.append(cross.psd(noise.f, 1))
-        labels.append("steer, eq 5-2 (Welch)")
-    return curves, labels
-
-
-def information_by_speed(bike, models: dict, ms: Multisine, noise: NoiseModel) -> dict:
-    """:func:`bikeid_core.design.fisher.design_information` of every model.
-
-    Parameters
-    ----------
-    bike : WhippleModel
-    models : dict of float -> ReducedModel
-    ms : Multisine
-    noise : NoiseModel
-
-    Returns
-    -------
-    dict of float -> dict
-    """
-    return {v: design_information(bike, m, ms, noise) for v, m in models.items()}
-
-
 def simulation_summary(sim: SimulationResult) -> pd.DataFrame:
     """Size of the simulated angles beside section 5-8's printed maxima.
 
@@ -815,23 +585,6 @@ def simulation_summary(sim: SimulationResult) -> pd.DataFrame:
                          "max |y| noise-free (rad)": np.abs(sim.y_det).max(axis=1),
                          "rms noise (rad)": sim.v_noise.std(axis=1),
                          "thesis (max, rad)": [th["phi"], th["delta"]]}, index=["roll phi", "steer delta"])
-
-
-def fraction_within(mc: dict, model: ReducedModel, tol: float = 0.03) -> float:
-    """Share of the Monte Carlo runs in which every gain is within ``tol`` (relative) of the truth.
-
-    Parameters
-    ----------
-    mc : dict
-        :func:`bikeid_core.design.simulation.monte_carlo`.
-    model : ReducedModel
-    tol : float, default 0.03
-
-    Returns
-    -------
-    float
-    """
-    return float(np.mean(np.all(np.abs((mc["theta_hat"] - model.theta) / model.theta) < tol, axis=1)))
 
 
 def best_design(designs: dict) -> str:
@@ -856,7 +609,7 @@ def prose_numbers(*, ms: Multisine, bench_s: float, bands: pd.DataFrame, band_ok
     ----------
     ms : Multisine
     bench_s : float
-        :func:`bench` (s).
+        :func:`bikeid_core.design.fisher.time_sensitivities` (s).
     bands : pandas.DataFrame
         :func:`band_table`.
     band_ok : dict
@@ -867,7 +620,7 @@ def prose_numbers(*, ms: Multisine, bench_s: float, bands: pd.DataFrame, band_ok
     mc : dict
         :func:`bikeid_core.design.simulation.monte_carlo`.
     within : float
-        :func:`fraction_within`.
+        :func:`bikeid_core.design.simulation.fraction_within`.
     n_mc : int
         Monte Carlo runs.
     thesis_ratio : sequence of float

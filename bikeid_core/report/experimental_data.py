@@ -5,7 +5,8 @@ Everything here exists to show the measured runs next to what the thesis prints
 loaded and checked by :mod:`bikeid_core.data`, the matrices and the force map computed by
 :mod:`bikeid_core.models`.
 
-A missing run is handled once, at the top of the chapter (:func:`chapter_runs`): the helpers
+A missing run is handled once, at the top of the chapter
+(:func:`bikeid_core.report.missing.run_or_missing` and ``note``): the helpers
 that need run 105 take the :class:`~bikeid_core.report.missing.Unavailable` stand-in and return
 ``"n/a"`` for every prose value (so every glue reference of the page resolves) or draw an empty
 figure, so the no-data book renders cleanly.
@@ -21,15 +22,14 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from bikeid_core.data import loader, registry
+from bikeid_core.data import loader, registry  # loader: the examples
 from bikeid_core.ident import fir
 from bikeid_core.models import external, whipple
 from bikeid_core.plotting.data import run_signals
-from bikeid_core.report.missing import Unavailable, is_missing
+from bikeid_core.report.missing import Unavailable, is_missing  # Unavailable: the examples
 from bikeid_core.thesis import printed
 
 __all__ = [
-    "chapter_runs",
     "runs_table",
     "run_metadata",
     "preprocessing_table",
@@ -43,35 +43,6 @@ __all__ = [
 ]
 
 _MATRIX_NAMES = ("M", "C1", "K0", "K2")
-
-
-def chapter_runs(run_ids=None, data_dir=None):
-    """Load the chapter's runs once: the runs found, the ids missing, and run 105 or a stand-in.
-
-    Parameters
-    ----------
-    run_ids : iterable of int, optional
-        Default: every registry run.
-    data_dir : str or Path, optional
-        Folder (default :func:`bikeid_core.data.registry.run_path`).
-
-    Returns
-    -------
-    runs : dict of int to Run
-    missing : list of int
-    run105 : Run or Unavailable
-
-    Raises
-    ------
-    FileNotFoundError
-        Run 105 is missing and ``BIKEID_REQUIRE_DATA=1``.
-
-    >>> runs, missing, run105 = chapter_runs([280], data_dir="/nonexistent")
-    >>> missing, bool(run105)
-    ([280], False)
-    """
-    runs, missing = loader.load_runs(run_ids, data_dir=data_dir)
-    return runs, missing, runs.get(105, Unavailable([105]))
 
 
 def runs_table(runs: dict) -> pd.DataFrame:

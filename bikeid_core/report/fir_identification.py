@@ -20,10 +20,9 @@ import numpy as np
 import pandas as pd
 
 from bikeid_core.ident import fir
-from bikeid_core.report.missing import Unavailable, needs_data
+from bikeid_core.report.missing import Runs, Unavailable
 
 __all__ = [
-    "available",
     "settings_table",
     "known_truth_table",
     "benchmark_record",
@@ -41,28 +40,6 @@ __all__ = [
     "solver_numbers",
     "run105_numbers",
 ]
-
-
-def available(found: dict, run_id: int):
-    """``found[run_id]``, or an :class:`~bikeid_core.report.missing.Unavailable` stand-in.
-
-    Parameters
-    ----------
-    found : dict
-        Anything keyed by run id (runs, pre-processed runs, FIR identifications).
-    run_id : int
-        The run wanted.
-
-    Returns
-    -------
-    object or Unavailable
-
-    Examples
-    --------
-    >>> available({105: "x"}, 105), repr(available({}, 105))
-    ('x', 'n/a (needs run 105)')
-    """
-    return found[run_id] if run_id in found else Unavailable([run_id])
 
 
 def settings_table() -> pd.DataFrame:
@@ -513,16 +490,17 @@ def scaling_by_run(pre: dict, **kw) -> dict:
 
     Parameters
     ----------
-    pre : dict of int to Preprocessed
-        Pre-processed runs.
+    pre : Runs
+        Pre-processed runs (:meth:`bikeid_core.report.missing.Runs.map`); a missing run reads
+        as its stand-in in the result too.
     **kw
         Passed to :func:`~bikeid_core.ident.fir.linear_scaling`.
 
     Returns
     -------
-    dict of int to dict
+    Runs of dict
     """
-    return {rid: fir.linear_scaling(p.w, p.steer, p.fs, **kw) for rid, p in pre.items()}
+    return Runs(pre, getattr(pre, "missing", ())).map(lambda p: fir.linear_scaling(p.w, p.steer, p.fs, **kw))
 
 
 def scaling_table(scal: dict) -> pd.DataFrame:

@@ -67,7 +67,7 @@ class Runs(dict):
 
     def __init__(self, found: dict, missing=()):
         super().__init__(found)
-        self.missing = sorted(int(r) for r in missing)
+        self.missing = [int(r) for r in missing]
 
     def __missing__(self, run_id):
         if run_id in self.missing:

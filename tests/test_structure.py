@@ -287,6 +287,36 @@ def test_notebooks_define_nothing(nb):
     assert not bad, f"{nb.name} defines {bad}: move it into the package"
 
 
+#: The missing-data idioms the notebooks used before there was one (CONTRIBUTING, "Missing data").
+_OTHER_MISSING_IDIOMS = re.compile(r"\b(load_runs?|chapter_runs|available|missing_note|is_missing|Unavailable)\("
+                                   r"|\bin runs else\b")
+
+
+def _code_cells(nb: Path) -> list[str]:
+    """The code of each code cell (its options and captions left out)."""
+    cells = re.findall(r"```\{code-cell\}[^\n]*\n(.*?)```", nb.read_text(), re.S)
+    cells = [re.sub(r"\A---\n.*?\n---\n", "", c, flags=re.S) for c in cells]
+    return ["\n".join(line for line in c.split("\n") if not line.startswith(":")) for c in cells]
+
+
+@pytest.mark.parametrize("nb", sorted((ROOT / "notebooks").glob("*.md")), ids=lambda p: p.stem)
+def test_one_missing_data_idiom(nb):
+    """A page loads its runs once, with ``report.missing.run_or_missing``, and shows one ``note``
+    in the same cell; the helpers pass the stand-in through (``needs_data``), so no cell guards."""
+    cells = _code_cells(nb)
+    code = "\n".join(cells)
+    other = sorted({m.group(0) for m in _OTHER_MISSING_IDIOMS.finditer(code)})
+    assert not other, f"{nb.name} handles missing data with {other}: use run_or_missing + note + needs_data"
+    loads = [i for i, c in enumerate(cells) if re.search(r"\brun_or_missing\(", c)]
+    notes = [i for i, c in enumerate(cells) if re.search(r"(?<![\w.])note\(", c)]
+    assert len(loads) <= 1 and len(notes) == len(loads), \
+        f"{nb.name}: run_or_missing in cells {loads}, note in cells {notes} (one of each, in one cell)"
+    assert loads == notes, f"{nb.name}: the note belongs in the cell that loads the runs"
+    if loads:
+        cell = cells[loads[0]]
+        assert len(re.findall(r"\brun_or_missing\(", cell)) == 1 and len(re.findall(r"(?<![\w.])note\(", cell)) == 1
+
+
 def test_api_page_lists_every_module():
     page = (ROOT / "book" / "api.md").read_text()
     listed = set(re.findall(r"automodule:: (bikeid_core[\w.]*)", page))

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from bikeid_core.report.missing import Unavailable
 
-__all__ = ["glue_all", "fmt"]
+__all__ = ["glue_all", "fmt", "says"]
 
 
 def glue_all(values: dict, prefix: str | None = None) -> dict:
@@ -52,3 +52,25 @@ def fmt(value, spec: str = "") -> str:
     if hasattr(value, "item"):  # numpy scalar or 0-d array
         value = value.item()
     return format(value, spec)
+
+
+def says(flag, yes: str, no: str) -> str:
+    """The word the prose uses for a check's outcome, ``n/a`` for an :class:`Unavailable` stand-in.
+
+    Parameters
+    ----------
+    flag : bool or Unavailable
+        The outcome.
+    yes, no : str
+        The words for True and False.
+
+    Returns
+    -------
+    str
+
+    >>> says(True, "agrees", "does not agree"), says(Unavailable([105])["agree"], "agrees", "does not agree")
+    ('agrees', 'n/a')
+    """
+    if isinstance(flag, Unavailable):
+        return "n/a"
+    return yes if flag else no

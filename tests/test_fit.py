@@ -312,7 +312,7 @@ def test_modelling_choices_variants(base):
     assert list(v) == list(rpf.CHOICE_NAMES)
     assert v[rpf.CHOICE_NAMES[0]] is base
     np.testing.assert_array_equal(v[rpf.CHOICE_NAMES[1]].H_fw, [0.9, 0.02])
-    assert v[rpf.CHOICE_NAMES[2]].zeta == rider.ZETA_PRINTED and v[rpf.CHOICE_NAMES[3]].hold == "zoh"
+    assert v[rpf.CHOICE_NAMES[2]].zeta == printed.NEUROMUSCULAR_EQ_2_17["zeta"] and v[rpf.CHOICE_NAMES[3]].hold == "zoh"
 
 
 def test_sequence_table_against_table_4_1():

@@ -91,7 +91,7 @@ def test_table_4_2_with_printed_matrices(davis, v):
 
 
 def test_table_4_2_not_reproduced_with_printed_zeta(davis):
-    p = loop.closed_loop_poles(davis, 3.2, RiderModel(GAINS_T41[3.2], zeta=rider.ZETA_PRINTED),
+    p = loop.closed_loop_poles(davis, 3.2, RiderModel(GAINS_T41[3.2], zeta=printed.NEUROMUSCULAR_EQ_2_17["zeta"]),
                                printed.H_FW_EQ_3_1)
     assert p.real.max() > 0  # zeta = sqrt(2) makes the 3.2 m/s loop unstable
 

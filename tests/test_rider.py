@@ -11,7 +11,7 @@ from bikeid_core.thesis import printed
 
 def test_constants():
     assert rider.OMEGA_C == pytest.approx(printed.NEUROMUSCULAR_EQ_2_17["f_c"] * 2 * math.pi)
-    assert rider.ZETA_PRINTED == printed.NEUROMUSCULAR_EQ_2_17["zeta"] and rider.ZETA_PRINTED ** 2 == pytest.approx(2)
+    assert printed.NEUROMUSCULAR_EQ_2_17["zeta"] ** 2 == pytest.approx(2)
     assert rider.TAU_D_PRINTED == printed.TAU_D_EQ_2_18
     assert rider.ZETA == pytest.approx(1 / math.sqrt(2))  # reproduces thesis Table 4-2
     assert len(rider.GAIN_NAMES) == 8 == len(rider.GAIN_UNITS)

@@ -31,7 +31,7 @@ def _zeta_fit():
     r = fit_gains(problem, g_41)
     nz = g_41 != 0
     dev = float(np.max(np.abs(r.gains[nz] / g_41[nz] - 1)))
-    growth_printed = float(closed_loop_poles(problem.with_(zeta=rider.ZETA_PRINTED), g_41).real.max())
+    growth_printed = float(closed_loop_poles(problem.with_(zeta=printed.NEUROMUSCULAR_EQ_2_17["zeta"]), g_41).real.max())
     return Evidence(dev < 0.02 and growth_printed > 0,
                     f"refitting the 8 gains to run 105 from Table 4-1 with zeta = 1/sqrt2 moves them by at most "
                     f"{100 * dev:.2f} % (VAF {r.vaf_fir:.2f} %, Table 4-1: {vaf_41} %): Table 4-1 is the optimum for "

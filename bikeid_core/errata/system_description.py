@@ -57,7 +57,7 @@ def _table_4_2_errors(zeta: float, bike=None) -> dict:
          printed="zeta = sqrt(2)", used="zeta = 1/sqrt(2) (rider.ZETA)")
 def _eq_2_17_zeta():
     res = {name: _table_4_2_errors(z) for name, z in
-           (("sqrt(2)", rider.ZETA_PRINTED), ("1/sqrt(2)", 1 / math.sqrt(2)), ("1", 1.0))}
+           (("sqrt(2)", printed.NEUROMUSCULAR_EQ_2_17["zeta"]), ("1/sqrt(2)", 1 / math.sqrt(2)), ("1", 1.0))}
     worst = {k: max(r["max_rel_error"] for r in v.values()) for k, v in res.items()}
     unstable_printed = [v for v, r in res["sqrt(2)"].items() if r["max_real"] >= 0]
     zeta_fit = fit_zeta(whipple.thesis_model(), [(v, RiderGains(**row), printed.TABLE_4_2[run])
@@ -78,7 +78,7 @@ def _eq_2_17_zeta():
          printed="a critically damped second order filter with a cutoff frequency equal to omega_0",
          used="second order filter with zeta = 1/sqrt(2) and natural frequency omega_c")
 def _eq_2_17_critically_damped():
-    p_printed = np.asarray(rider.neuromuscular_lag(rider.OMEGA_C, rider.ZETA_PRINTED).poles())
+    p_printed = np.asarray(rider.neuromuscular_lag(rider.OMEGA_C, printed.NEUROMUSCULAR_EQ_2_17["zeta"]).poles())
     p_used = np.asarray(rider.neuromuscular_lag(rider.OMEGA_C, rider.ZETA).poles())
     p_crit = np.asarray(rider.neuromuscular_lag(rider.OMEGA_C, 1.0).poles())
     overdamped = bool(np.all(p_printed.imag == 0) and abs(p_printed[0] - p_printed[1]) > 1e-6)

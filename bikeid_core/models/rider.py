@@ -37,7 +37,6 @@ __all__ = [
     "GAIN_NAMES",
     "GAIN_UNITS",
     "OMEGA_C",
-    "ZETA_PRINTED",
     "ZETA",
     "TAU_D_PRINTED",
     "DELAY_KINDS",
@@ -58,9 +57,8 @@ GAIN_UNITS = ("N m/rad", "N m/(rad s)", "N m s/rad", "N m s^2/rad",
               "N m/rad", "N m/(rad s)", "N m s/rad", "N m s^2/rad")
 #: Neuromuscular cut-off frequency (rad/s): 2 pi times the f_c printed below eq 2-17 (a model input).
 OMEGA_C = printed.NEUROMUSCULAR_EQ_2_17["f_c"] * 2.0 * math.pi
-#: Neuromuscular damping ratio as printed below eq 2-17 (compared with, not used: see :data:`ZETA`).
-ZETA_PRINTED = printed.NEUROMUSCULAR_EQ_2_17["zeta"]
-#: Damping ratio used in this book: the value that reproduces thesis Table 4-2
+#: Damping ratio used in this book (the printed one, ``printed.NEUROMUSCULAR_EQ_2_17["zeta"]``, is an
+#: erratum): the value that reproduces thesis Table 4-2
 #: (determined in the system-description chapter, see erratum ``zeta-table-4-2``).
 ZETA = 1.0 / math.sqrt(2.0)
 #: Transport delay printed below eq 2-18 (s); the models' default delay (a model input).

@@ -282,7 +282,7 @@ def modelling_choices(problem: FitProblem, H_fw_alternative) -> dict:
     """
     return {CHOICE_NAMES[0]: problem,
             CHOICE_NAMES[1]: problem.with_(H_fw=np.asarray(H_fw_alternative, dtype=float)),
-            CHOICE_NAMES[2]: problem.with_(zeta=rider.ZETA_PRINTED),
+            CHOICE_NAMES[2]: problem.with_(zeta=printed.NEUROMUSCULAR_EQ_2_17["zeta"]),
             CHOICE_NAMES[3]: problem.with_(hold="zoh")}
 
 

@@ -620,7 +620,7 @@ def chapter_results(*, v_w, v_c, davis, davis_speeds, max_rel, bike_source, rows
         "table_4_2": {s: [complex(z) for z in loop.match_poles(p, table_4_2_by_speed()[s])[0]] for s, p in poles.items()},
         "table_4_2_thesis": {s: [complex(z) for z in p] for s, p in table_4_2_by_speed().items()},
         "table_4_2_max_rel_error": max_rel_4_2,
-        "zeta": rider.ZETA, "zeta_printed": rider.ZETA_PRINTED, "zeta_fit": zeta_fit,
+        "zeta": rider.ZETA, "zeta_printed": printed.NEUROMUSCULAR_EQ_2_17["zeta"], "zeta_fit": zeta_fit,
         "zeta_max_rel_error": zeta_table[max_cols].max(axis=1).to_dict(),
         "omega_c": rider.OMEGA_C,
         "H_fw": printed.H_FW_EQ_3_1,

@@ -39,16 +39,15 @@ def bench_loop():
     # the gains were identified on the Davis bicycle: with them the loop on the benchmark
     # bicycle is unstable, so time the simulation on the section 3-1-2 bicycle
     bike = whipple.thesis_model()
-    table = printed.TABLE_4_1[105]  # the thesis's selected tau = 0 model of run 105
-    row, _vaf = table["tau0"][table["selected"]["tau0"]]
-    gains = rider.RiderGains(**{k: g for k, g in row.items() if g is not None})
+    row, _vaf = printed.selected_row(105)  # the thesis's selected tau = 0 model of run 105
+    gains = rider.RiderGains(**printed.free_gains(row))
     model = rider.RiderModel(gains)
     fs, n = 200.0, 11747
     w = np.zeros(n)
     w[1000:1030] = 100.0
-    t_mat, mats = _best(lambda: loop.closed_loop_matrices(bike, 3.2, model, loop.H_FW_THESIS, fs=fs))
+    t_mat, mats = _best(lambda: loop.closed_loop_matrices(bike, 3.2, model, printed.H_FW_EQ_3_1, fs=fs))
     t_sim, _ = _best(lambda: loop.simulate_matrices(*mats, w))
-    sys_c = loop.closed_loop(bike, 3.2, model, loop.H_FW_THESIS)
+    sys_c = loop.closed_loop(bike, 3.2, model, printed.H_FW_EQ_3_1)
     t_ctrl, _ = _best(lambda: __import__("control").forced_response(
         __import__("control").c2d(sys_c, 1 / fs), T=np.arange(n) / fs, U=w), repeat=2)
     return {
@@ -59,17 +58,68 @@ def bench_loop():
     }
 
 
+def time_fir(pre=None, repeat: int = 5, dense: bool = True) -> dict:
+    """Time the FIR estimate (two outputs) by each method (:func:`bikeid_core.ident.fir.estimate_fir`).
+
+    Parameters
+    ----------
+    pre : Preprocessed, optional
+        Run to use; default a synthetic record of run 105's size (11747 samples).
+    repeat : int, default 5
+        Repetitions of the fast methods (the minimum is reported).
+    dense : bool, default True
+        Also time dense least squares once (a few seconds).
+
+    Returns
+    -------
+    dict
+        Seconds per method (``exact``, ``toeplitz``, ``dense``), ``n_samples``, and the
+        relative differences of ``exact`` and ``toeplitz`` to ``dense``.
+    """
+    from bikeid_core.ident import fir
+
+    if pre is None:
+        rng = np.random.default_rng(105)
+        n = 11747
+        w = np.zeros(n)
+        for s in range(1700, n - 1000, 1300):
+            w[s:s + 30] = -200.0 * np.hanning(30)
+        w += rng.standard_normal(n)
+        y = np.column_stack([np.convolve(w, np.exp(-np.arange(400) / 80.0))[:n],
+                             np.convolve(w, np.sin(np.arange(400) / 20.0))[:n]]) * 1e-4
+        y += 1e-3 * rng.standard_normal(y.shape)
+        fs = 200.0
+    else:
+        w, y, fs = pre.w, np.column_stack([pre.roll, pre.steer]), pre.fs
+    out = {"n_samples": int(len(w))}
+    models = {}
+    for method in ("exact", "toeplitz"):
+        times = []
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            models[method] = fir.estimate_fir(w, y, fs, method=method)
+            times.append(time.perf_counter() - t0)
+        out[method] = min(times)
+    if dense:
+        t0 = time.perf_counter()
+        models["dense"] = fir.estimate_fir(w, y, fs, method="dense")
+        out["dense"] = time.perf_counter() - t0
+        ref = models["dense"].g_raw
+        for method in ("exact", "toeplitz"):
+            out[f"reldiff_{method}"] = float(np.linalg.norm(models[method].g_raw - ref)
+                                             / np.linalg.norm(ref))
+    return out
+
+
 def bench_fir():
     """Run 105 when the data directory holds it, else a synthetic record of its size."""
     from bikeid_core.data.loader import load_run
     from bikeid_core.data.preprocess import preprocess
-    from bikeid_core.report import fir_identification
-
     try:
         pre = preprocess(load_run(105))
     except FileNotFoundError:
         pre = None
-    out = fir_identification.bench_fir(pre, repeat=7)
+    out = time_fir(pre, repeat=7)
     source = "run 105" if pre is not None else "synthetic"
     return {
         f"FIR, 2 outputs, {out['n_samples']} samples ({source}), exact (s)": out["exact"],
@@ -94,9 +144,9 @@ def bench_fit():
 
 def bench_design():
     """sympy derivation + evaluation of the three reduced models on 2**14 lines (limit 10 s)."""
-    from bikeid_core.report import experiment_design
+    from bikeid_core.design import fisher
 
-    return {"sensitivities, 3 models, 2**14 lines, incl. derivation (s)": experiment_design.bench(print_result=False)}
+    return {"sensitivities, 3 models, 2**14 lines, incl. derivation (s)": fisher.time_sensitivities(2**14)}
 
 
 SECTIONS = [

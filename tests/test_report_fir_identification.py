@@ -7,13 +7,21 @@ from bikeid_core.ident import fir
 from bikeid_core.ident import metrics
 from bikeid_core.ident.pulses import linear_scaling
 from bikeid_core.report import fir_identification as rep
-from bikeid_core.report.missing import Unavailable
+from bikeid_core.plotting import fir as fplot
+from bikeid_core.report.missing import Runs, Unavailable
+from bikeid_core.thesis import printed
 
 
 def test_fast_fir_is_fast():
     """Two outputs, 11747 samples, 1025 lags: well under the 20 ms target on an idle
     core; the bound here is loose for shared CI machines (the dense solve takes seconds)."""
-    out = rep.bench_fir(repeat=3, dense=False)
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location("bench", Path(__file__).resolve().parents[1] / "scripts" / "bench.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    out = bench.time_fir(repeat=3, dense=False)
     assert out["toeplitz"] < 0.1 and out["exact"] < 0.2
 
 
@@ -23,8 +31,8 @@ def test_known_truth_table_on_simulated_pulse_run():
     from bikeid_core.models import rider
     from bikeid_core.models import whipple
 
-    gains = rider.RiderGains.from_array(rider.TABLE_4_1_TAU0["3.2"][4][0])
-    G = loop.closed_loop(whipple.thesis_model(), 3.2, rider.RiderModel(gains), loop.H_FW_THESIS)
+    gains = rider.RiderGains(**printed.free_gains(printed.selected_row(105)[0]))
+    G = loop.closed_loop(whipple.thesis_model(), 3.2, rider.RiderModel(gains), printed.H_FW_EQ_3_1)
     sim = loop.simulated_pulse_run(G, seed=20110224)
     t, models = rep.known_truth_table(sim.w, {"noise-free": sim.y_true, "noisy": sim.y_noisy},
                                       sim.h_true, sim.fs)
@@ -92,10 +100,13 @@ def test_relative_difference():
 
 
 def test_missing_run_passes_through_the_helpers():
-    u = rep.available({}, 105)
+    pre = Runs({}, [105])
+    u = pre[105]
     assert isinstance(u, Unavailable) and u.missing == (105,)
-    assert rep.plot_impulse_105(u) is u and rep.plot_pulse_105(u, u) is u
-    assert rep.available({105: 1}, 105) == 1
+    assert rep.scaling_by_run(pre)[105].missing == (105,)
+    assert fplot.fir_models(u.model.tau, u.model.g_raw, u.model.g) is u and fplot.pulse(u.t, u.w, u.steer, u) is u
+    assert fplot.remnant_spectra(u.remnant_spectrum()) is u
+    assert Runs({105: 1}, [])[105] == 1
 
 
 def test_scaling_table_and_benchmark_record():

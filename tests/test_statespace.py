@@ -5,6 +5,7 @@ from threadpoolctl import threadpool_info
 
 from bikeid_core.ident import threads
 from bikeid_core.models import loop, rider, statespace, whipple
+from bikeid_core.thesis import printed
 
 GAINS = np.array([12.0, -3.0, 40.0, 0.8, -5.0, 90.0, -3.0, -0.12])
 
@@ -12,14 +13,14 @@ GAINS = np.array([12.0, -3.0, 40.0, 0.8, -5.0, 90.0, -3.0, -0.12])
 @pytest.fixture(scope="module")
 def ol():
     bike = whipple.WhippleModel.from_parameters(whipple.benchmark_parameters())
-    return statespace.open_loop(bike.A(3.0), bike.B(), loop.H_FW_THESIS, GAINS, rider.OMEGA_C, rider.ZETA)
+    return statespace.open_loop(bike.A(3.0), bike.B(), printed.H_FW_EQ_3_1, GAINS, rider.OMEGA_C, rider.ZETA)
 
 
 def test_open_loop_is_affine_in_the_gains():
     bike = whipple.WhippleModel.from_parameters(whipple.benchmark_parameters())
 
     def S(g):
-        return statespace.open_loop(bike.A(3.0), bike.B(), loop.H_FW_THESIS, g, rider.OMEGA_C, rider.ZETA,
+        return statespace.open_loop(bike.A(3.0), bike.B(), printed.H_FW_EQ_3_1, g, rider.OMEGA_C, rider.ZETA,
                                     has_int=True).S()
     a, b = np.array(GAINS), np.roll(GAINS, 3)
     for M0, Ma, Mb, Mab in zip(S(np.zeros(8)), S(a), S(b), S(0.3 * a + 0.7 * b)):
@@ -112,7 +113,7 @@ def test_the_pade_form_discretises_for_a_tiny_delay_at_high_order():
 
     g = rider.RiderGains.from_array(rider.TABLE_4_1_TAU0["3.2"][4][0])  # a stable loop (Table 4-1, 3.2 m/s)
     bike = whipple.thesis_model()
-    ol = statespace.open_loop(bike.A(3.2), bike.B(), loop.H_FW_THESIS, g.as_array(), rider.OMEGA_C, rider.ZETA)
+    ol = statespace.open_loop(bike.A(3.2), bike.B(), printed.H_FW_EQ_3_1, g.as_array(), rider.OMEGA_C, rider.ZETA)
     w = np.zeros(2000)
     w[100:160] = -200.0 * np.hanning(60)
     y0 = response(*statespace.closed_loop_continuous(ol))

@@ -22,6 +22,28 @@ ROOT = Path(__file__).resolve().parents[1]
 PKG = ROOT / "bikeid_core"
 SCIENCE = ("models", "data", "ident", "design", "mechanics")
 
+#: The package's layers, bottom to top: a unit (a subpackage or a top-level module) may import
+#: its own layer and the layers below, never one above. The foundation is the settings, the
+#: argument checks, the atomic writes, the results record and the stand-in of a missing run; the printed values of the thesis
+#: import nothing; the science stacks models < data (the loader builds the bicycle) < ident <
+#: design (designs are judged by identifying) < mechanics (the perturbators are driven by the
+#: designed multisine); the errata check the science; plotting takes arrays; the command runs
+#: the science and draws; the report (chapters, tables, the identify page that runs the command)
+#: is on top.
+LAYERS = (
+    ("bikeid_core", "config", "validate", "files", "results", "unavailable"),
+    ("thesis",),
+    ("models",),
+    ("data",),
+    ("ident",),
+    ("design",),
+    ("mechanics",),
+    ("errata",),
+    ("plotting",),
+    ("cli", "__main__"),
+    ("report",),
+)
+
 
 def _modules() -> dict[str, Path]:
     out = {}
@@ -97,10 +119,62 @@ def test_no_import_cycles():
     assert not cycles, f"import cycles: {cycles}"
 
 
+def _unit(module: str) -> str:
+    """The layer unit of a module: its subpackage, or the top-level module itself."""
+    parts = module.split(".")
+    return parts[0] if len(parts) == 1 else parts[1]
+
+
+RANK = {unit: i for i, layer in enumerate(LAYERS) for unit in layer}
+UNIT_GRAPH: dict[str, set[str]] = {}
+for _name, _deps in GRAPH.items():
+    UNIT_GRAPH.setdefault(_unit(_name), set()).update(_unit(d) for d in _deps if _unit(d) != _unit(_name))
+
+
+def test_every_unit_has_a_layer():
+    assert set(UNIT_GRAPH) <= set(RANK), f"not in LAYERS: {sorted(set(UNIT_GRAPH) - set(RANK))}"
+
+
+def test_no_upward_import_between_layers():
+    up = sorted(f"{m} -> {d}" for m, deps in GRAPH.items() for d in deps
+                if RANK.get(_unit(d), -1) > RANK.get(_unit(m), len(LAYERS)))
+    assert not up, f"imports of a higher layer: {up}"
+
+
+def test_no_cycle_among_subpackages():
+    # depth-first search on the graph of layer units (subpackages, top-level modules)
+    state, cycles = {}, []
+
+    def visit(u, path):
+        state[u] = "open"
+        for w in sorted(UNIT_GRAPH.get(u, ())):
+            if state.get(w) == "open":
+                cycles.append(path[path.index(w):] + [w])
+            elif w not in state:
+                visit(w, path + [w])
+        state[u] = "done"
+
+    for u in sorted(UNIT_GRAPH):
+        if u not in state:
+            visit(u, [u])
+    assert not cycles, f"cycles among subpackages: {cycles}"
+
+
+def test_thesis_holds_only_the_printed_values():
+    assert sorted(n for n in MODULES if _unit(n) == "thesis") == ["bikeid_core.thesis", "bikeid_core.thesis.printed"]
+    assert not GRAPH["bikeid_core.thesis"] and not GRAPH["bikeid_core.thesis.printed"]
+
+
+def test_errata_never_import_the_report():
+    bad = sorted(f"{m} -> {d}" for m, deps in GRAPH.items() if _unit(m) == "errata"
+                 for d in deps if _unit(d) in ("report", "plotting", "cli"))
+    assert not bad, f"the errata check the science, not the report: {bad}"
+
+
 @pytest.mark.parametrize("layer", SCIENCE)
 def test_science_never_imports_report_or_plotting(layer):
     bad = {n: sorted(d for d in deps if d.startswith(("bikeid_core.report", "bikeid_core.plotting",
-                                                       "bikeid_core.thesis.errata", "bikeid_core.cli")))
+                                                       "bikeid_core.errata", "bikeid_core.cli")))
            for n, deps in GRAPH.items() if n.startswith(f"bikeid_core.{layer}")}
     bad = {n: d for n, d in bad.items() if d}
     assert not bad, f"science imports the report layer: {bad}"
@@ -111,7 +185,8 @@ def test_printed_values_import_nothing_of_the_package():
 
 
 def test_plotting_computes_no_science():
-    bad = {n: sorted(d for d in deps if not d.startswith(("bikeid_core.plotting", "bikeid_core.report.missing")))
+    # arrays in, axes out; the stand-in of a missing run may pass through (bikeid_core.unavailable)
+    bad = {n: sorted(d for d in deps if not d.startswith(("bikeid_core.plotting", "bikeid_core.unavailable")))
            for n, deps in GRAPH.items() if n.startswith("bikeid_core.plotting")}
     bad = {n: d for n, d in bad.items() if d}
     assert not bad, f"plotting imports science: {bad}"
@@ -153,11 +228,93 @@ def test_printed_value_typed_once(value):
     assert files == ["bikeid_core/thesis/printed.py"], f"{value} typed in {files}"
 
 
+def _named(node) -> str:
+    return node.id if isinstance(node, ast.Name) else node.attr if isinstance(node, ast.Attribute) else ""
+
+
+def _bound_values(tree):
+    """(name, value node) of every assignment, keyword, default and comparison in a module."""
+    for n in ast.walk(tree):
+        if isinstance(n, ast.Assign):
+            yield from ((_named(t), n.value) for t in n.targets)
+        elif isinstance(n, ast.AnnAssign) and n.value is not None:
+            yield _named(n.target), n.value
+        elif isinstance(n, ast.keyword):
+            yield n.arg or "", n.value
+        elif isinstance(n, ast.Compare):
+            for c in n.comparators:
+                yield _named(n.left), c
+                yield _named(c), n.left
+        elif isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            a = n.args
+            pos = a.posonlyargs + a.args
+            yield from ((x.arg, d) for x, d in zip(pos[len(pos) - len(a.defaults):], a.defaults))
+            yield from ((x.arg, d) for x, d in zip(a.kwonlyargs, a.kw_defaults) if d is not None)
+
+
+def test_short_printed_inputs_typed_once():
+    """The printed f_c (eq 2-17), zeta (eq 2-17) and tau_d (eq 2-18) are read from thesis.printed.
+
+    Too short for the text search above: f_c is searched as text everywhere; a delay or damping
+    ratio bound to the printed value (``tau_d = <printed>``, ``ZETA = sqrt(<2>)``) in the package
+    or the scripts is a second home of it.
+    """
+    from bikeid_core.thesis import printed
+
+    f_c = re.compile(r"(?<![\d.])" + re.escape(repr(printed.NEUROMUSCULAR_EQ_2_17["f_c"])) + r"(?!\d)")
+    typed = sorted(str(p.relative_to(ROOT)) for p in _python_files() if p.exists() and f_c.search(p.read_text()))
+    assert typed == ["bikeid_core/thesis/printed.py"], f"f_c typed in {typed}"
+    zeta, tau = printed.NEUROMUSCULAR_EQ_2_17["zeta"], printed.TAU_D_EQ_2_18
+    bad = []
+    for top in ("bikeid_core", "scripts"):
+        for path in (ROOT / top).rglob("*.py"):
+            if path.name == "printed.py":
+                continue
+            for name, v in _bound_values(ast.parse(path.read_text())):
+                low = name.lower()
+                if "tau" in low and isinstance(v, ast.Constant) and v.value == tau:
+                    bad.append(f"{path.relative_to(ROOT)}:{v.lineno} {name} = {v.value}")
+                if ("zeta" in low and isinstance(v, ast.Call) and _named(v.func) == "sqrt" and len(v.args) == 1
+                        and isinstance(v.args[0], ast.Constant) and np.sqrt(v.args[0].value) == zeta):
+                    bad.append(f"{path.relative_to(ROOT)}:{v.lineno} {name} = sqrt(...)")
+    assert not bad, f"printed tau_d / zeta typed outside thesis/printed.py: {bad}"
+
+
 @pytest.mark.parametrize("nb", sorted((ROOT / "notebooks").glob("*.md")), ids=lambda p: p.stem)
 def test_notebooks_define_nothing(nb):
     code = "\n".join(re.findall(r"```\{code-cell\}[^\n]*\n(.*?)```", nb.read_text(), re.S))
     bad = [line for line in code.splitlines() if re.match(r"\s*(def|class|async def) ", line)]
     assert not bad, f"{nb.name} defines {bad}: move it into the package"
+
+
+#: The missing-data idioms the notebooks used before there was one (CONTRIBUTING, "Missing data").
+_OTHER_MISSING_IDIOMS = re.compile(r"\b(load_runs?|chapter_runs|available|missing_note|is_missing|Unavailable)\("
+                                   r"|\bin runs else\b")
+
+
+def _code_cells(nb: Path) -> list[str]:
+    """The code of each code cell (its options and captions left out)."""
+    cells = re.findall(r"```\{code-cell\}[^\n]*\n(.*?)```", nb.read_text(), re.S)
+    cells = [re.sub(r"\A---\n.*?\n---\n", "", c, flags=re.S) for c in cells]
+    return ["\n".join(line for line in c.split("\n") if not line.startswith(":")) for c in cells]
+
+
+@pytest.mark.parametrize("nb", sorted((ROOT / "notebooks").glob("*.md")), ids=lambda p: p.stem)
+def test_one_missing_data_idiom(nb):
+    """A page loads its runs once, with ``report.missing.run_or_missing``, and shows one ``note``
+    in the same cell; the helpers pass the stand-in through (``needs_data``), so no cell guards."""
+    cells = _code_cells(nb)
+    code = "\n".join(cells)
+    other = sorted({m.group(0) for m in _OTHER_MISSING_IDIOMS.finditer(code)})
+    assert not other, f"{nb.name} handles missing data with {other}: use run_or_missing + note + needs_data"
+    loads = [i for i, c in enumerate(cells) if re.search(r"\brun_or_missing\(", c)]
+    notes = [i for i, c in enumerate(cells) if re.search(r"(?<![\w.])note\(", c)]
+    assert len(loads) <= 1 and len(notes) == len(loads), \
+        f"{nb.name}: run_or_missing in cells {loads}, note in cells {notes} (one of each, in one cell)"
+    assert loads == notes, f"{nb.name}: the note belongs in the cell that loads the runs"
+    if loads:
+        cell = cells[loads[0]]
+        assert len(re.findall(r"\brun_or_missing\(", cell)) == 1 and len(re.findall(r"(?<![\w.])note\(", cell)) == 1
 
 
 def test_api_page_lists_every_module():

@@ -15,6 +15,7 @@ from bikeid_core.ident.output_error import simulate_steer
 from bikeid_core.ident.problem import FitProblem
 from bikeid_core.models.rider import GAIN_NAMES
 from bikeid_core.models.whipple import PARAMETER_NAMES
+from bikeid_core.thesis import printed
 
 TRUE = {"k_phi_p": 10.0, "k_phi_d": 25.0, "k_delta_i": 10.0, "k_delta_d": -6.0}
 
@@ -57,7 +58,7 @@ def test_noise_free_run_is_the_fit_model():
     assert run.metadata["true_gains"] == {n: TRUE.get(n, 0.0) for n in GAIN_NAMES}
     from bikeid_core.models import loop, whipple
 
-    p = FitProblem(whipple.WhippleModel.from_parameters(run.parameters), 3.0, loop.H_FW_THESIS,
+    p = FitProblem(whipple.WhippleModel.from_parameters(run.parameters), 3.0, printed.H_FW_EQ_3_1,
                        run.pull_force, np.zeros(run.n_samples), 200.0)
     np.testing.assert_allclose(run.steer_angle, simulate_steer(p, [TRUE.get(n, 0.0) for n in GAIN_NAMES]),
                                rtol=0, atol=1e-15)
@@ -175,7 +176,7 @@ def test_remnant_response_is_the_loop_from_the_torques():
     bike = whipple.WhippleModel.from_parameters(whipple.benchmark_parameters())
     theta = np.array([TRUE.get(n, 0.0) for n in GAIN_NAMES])
     n, fs, f0 = 12000, 200.0, 1.0
-    p = FitProblem(bike, 3.0, loop.H_FW_THESIS, np.zeros(n), np.zeros(n), fs)
+    p = FitProblem(bike, 3.0, printed.H_FW_EQ_3_1, np.zeros(n), np.zeros(n), fs)
     t = np.arange(n) / fs
     nT = np.column_stack([np.sin(2 * np.pi * f0 * t), np.zeros(n)])
     y = synthetic._torque_response(p, theta, nT)

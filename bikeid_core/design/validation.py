@@ -38,6 +38,7 @@ import numpy as np
 import scipy.stats
 
 from bikeid_core import validate
+from bikeid_core.thesis import printed
 from bikeid_core.data.preprocess import preprocess
 from bikeid_core.ident import batch, chain, direct, fir, known_truth, output_error, pipeline, synthetic
 from bikeid_core.ident.problem import FitProblem
@@ -668,7 +669,7 @@ def _stand_in_problem(speed: float, gains: dict, bicycle: str, duration: float, 
     run = synthetic.simulate_run(speed, gains, bicycle=bicycle, remnant_scale=0.0, seed=seed, duration=duration)
     pre = preprocess(run)
     bike = whipple.WhippleModel.from_parameters(run.parameters)
-    return FitProblem(bike=bike, v=float(speed), H_fw=loop.H_FW_THESIS, w=pre.w, target=np.zeros(pre.w.size),
+    return FitProblem(bike=bike, v=float(speed), H_fw=printed.H_FW_EQ_3_1, w=pre.w, target=np.zeros(pre.w.size),
                       fs=pre.fs), pre
 
 
@@ -710,7 +711,7 @@ def window_energy(speed, gains, *, bicycle: str = "run105", seconds: float = 60.
     bike = whipple.WhippleModel.from_parameters(par)
     fs = 200.0
     n = int(round(validate.positive("seconds", seconds, unit="s") * fs))
-    problem = FitProblem(bike=bike, v=float(speed), H_fw=loop.H_FW_THESIS, w=np.zeros(n), target=np.zeros(n), fs=fs)
+    problem = FitProblem(bike=bike, v=float(speed), H_fw=printed.H_FW_EQ_3_1, w=np.zeros(n), target=np.zeros(n), fs=fs)
     h = output_error.impulse_response(problem, theta, n)[:, :2]
     win = fir.fir_window(np.arange(n), fir.TAPER)
     kept = np.sum((win[:, None] * h) ** 2, axis=0) / np.sum(h ** 2, axis=0)

@@ -20,6 +20,7 @@ import pandas as pd
 import scipy.signal
 
 from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem  # noqa: F401 (examples)
+from bikeid_core.thesis import printed
 from bikeid_core.ident.output_error import (loop_poles, delay_margin, fit_gains, gain_contributions,
                                             impulse_response, initial_gains, simulate_steer)
 from bikeid_core.ident.problem import GAIN_INDEX, FitProblem, FitResult
@@ -65,7 +66,7 @@ def modelling_choices(problem: FitProblem, H_fw_alternative) -> dict:
     """
     return {CHOICE_NAMES[0]: problem,
             CHOICE_NAMES[1]: problem.with_(H_fw=np.asarray(H_fw_alternative, dtype=float)),
-            CHOICE_NAMES[2]: problem.with_(zeta=rider.ZETA_PRINTED),
+            CHOICE_NAMES[2]: problem.with_(zeta=printed.NEUROMUSCULAR_EQ_2_17["zeta"]),
             CHOICE_NAMES[3]: problem.with_(hold="zoh")}
 
 

@@ -23,9 +23,10 @@ from bikeid_core import validate
 from bikeid_core.data.loader import load_run
 from bikeid_core.data.preprocess import preprocess
 from bikeid_core.ident import fir
-from bikeid_core.models import external, loop, whipple
+from bikeid_core.models import external, whipple
 from bikeid_core.models.rider import GAIN_NAMES, OMEGA_C, TAU_D_PRINTED, ZETA
 from bikeid_core.models.statespace import HOLDS
+from bikeid_core.thesis import printed  # eq 3-1 H_fw: a printed model input
 
 __all__ = [
     "DELAYS",
@@ -268,7 +269,7 @@ def problem_from_fir(identified, parameters, *, speed: float, delay: str = "none
     delay : {"none", "pade", "exact"}, optional
         Time-delay model.
     H_fw : {"thesis", "virtual_power"} or array_like, optional
-        ``"thesis"``: eq 3-1 ``loop.H_FW_THESIS`` (Autolev, what RiderID used);
+        ``"thesis"``: eq 3-1 ``printed.H_FW_EQ_3_1`` (Autolev, what RiderID used);
         ``"virtual_power"``: ``external.lateral_force_map(parameters)``
         (eq 2-24 at the default rope point); or two numbers (m).
     hold : {"foh", "zoh"}, optional
@@ -303,7 +304,7 @@ def force_map(H_fw, parameters):
     Parameters
     ----------
     H_fw : {"thesis", "virtual_power"} or array_like
-        ``"thesis"``: eq 3-1 ``loop.H_FW_THESIS``; ``"virtual_power"``:
+        ``"thesis"``: eq 3-1 ``printed.H_FW_EQ_3_1``; ``"virtual_power"``:
         ``external.lateral_force_map(parameters)`` (eq 2-24); or two numbers (m).
     parameters : dict
         The run's bicycle + rider parameters (only for ``"virtual_power"``).
@@ -320,7 +321,7 @@ def force_map(H_fw, parameters):
     """
     if isinstance(H_fw, str):
         if H_fw == "thesis":
-            return loop.H_FW_THESIS
+            return printed.H_FW_EQ_3_1
         if H_fw == "virtual_power":
             return external.lateral_force_map(parameters)
         raise ValueError(f"H_fw must be 'thesis', 'virtual_power' or two numbers, got {H_fw!r}")

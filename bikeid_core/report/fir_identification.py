@@ -19,16 +19,12 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from bikeid_core.ident import fir
-from bikeid_core.ident import metrics
+from bikeid_core.ident import fir, metrics
 from bikeid_core.ident.pulses import linear_scaling
-from bikeid_core.report.missing import Unavailable, needs_data
-from bikeid_core.plotting.data import decomposition, impulse_responses, pulse_detail, remnant_psd, scaling
+from bikeid_core.report.missing import Runs, Unavailable
 
 __all__ = [
-    "available",
     "settings_table",
-    "bench_fir",
     "known_truth_table",
     "benchmark_record",
     "SolverComparison",
@@ -40,38 +36,11 @@ __all__ = [
     "scaling_table",
     "run_summary",
     "relative_difference",
-    "plot_impulse_105",
-    "plot_decomposition_105",
-    "plot_remnant_psd_105",
-    "plot_pulse_105",
-    "plot_scaling",
     "chapter_results",
     "known_truth_numbers",
     "solver_numbers",
     "run105_numbers",
 ]
-
-
-def available(found: dict, run_id: int):
-    """``found[run_id]``, or an :class:`~bikeid_core.report.missing.Unavailable` stand-in.
-
-    Parameters
-    ----------
-    found : dict
-        Anything keyed by run id (runs, pre-processed runs, FIR identifications).
-    run_id : int
-        The run wanted.
-
-    Returns
-    -------
-    object or Unavailable
-
-    Examples
-    --------
-    >>> available({105: "x"}, 105), repr(available({}, 105))
-    ('x', 'n/a (needs run 105)')
-    """
-    return found[run_id] if run_id in found else Unavailable([run_id])
 
 
 def settings_table() -> pd.DataFrame:
@@ -134,57 +103,6 @@ def benchmark_record(p105, sim, seed: int = 7):
         return p105.w, p105.y, "run 105"
     w = sim.w + np.random.default_rng(seed).normal(0.0, 1.0, sim.w.size)
     return w, sim.y_noisy, "simulated run + 1 N force noise"
-
-
-def bench_fir(pre=None, repeat: int = 5, dense: bool = True) -> dict:
-    """Time the FIR estimate (two outputs) by each method.
-
-    Parameters
-    ----------
-    pre : Preprocessed, optional
-        Run to use; default a synthetic record of run 105's size (11747 samples).
-    repeat : int, default 5
-        Repetitions of the fast methods (the minimum is reported).
-    dense : bool, default True
-        Also time dense least squares once (a few seconds).
-
-    Returns
-    -------
-    dict
-        Seconds per method (``exact``, ``toeplitz``, ``dense``), ``n_samples``, and the
-        relative differences of ``exact`` and ``toeplitz`` to ``dense``.
-    """
-    if pre is None:
-        rng = np.random.default_rng(105)
-        n = 11747
-        w = np.zeros(n)
-        for s in range(1700, n - 1000, 1300):
-            w[s:s + 30] = -200.0 * np.hanning(30)
-        w += rng.standard_normal(n)
-        y = np.column_stack([np.convolve(w, np.exp(-np.arange(400) / 80.0))[:n],
-                             np.convolve(w, np.sin(np.arange(400) / 20.0))[:n]]) * 1e-4
-        y += 1e-3 * rng.standard_normal(y.shape)
-        fs = 200.0
-    else:
-        w, y, fs = pre.w, np.column_stack([pre.roll, pre.steer]), pre.fs
-    out = {"n_samples": int(len(w))}
-    models = {}
-    for method in ("exact", "toeplitz"):
-        times = []
-        for _ in range(repeat):
-            t0 = time.perf_counter()
-            models[method] = fir.estimate_fir(w, y, fs, method=method)
-            times.append(time.perf_counter() - t0)
-        out[method] = min(times)
-    if dense:
-        t0 = time.perf_counter()
-        models["dense"] = fir.estimate_fir(w, y, fs, method="dense")
-        out["dense"] = time.perf_counter() - t0
-        ref = models["dense"].g_raw
-        for method in ("exact", "toeplitz"):
-            out[f"reldiff_{method}"] = float(np.linalg.norm(models[method].g_raw - ref)
-                                             / np.linalg.norm(ref))
-    return out
 
 
 def known_truth_table(w, outputs: dict, h_true, fs: float, lag_slice=slice(1, 448)):
@@ -573,16 +491,17 @@ def scaling_by_run(pre: dict, **kw) -> dict:
 
     Parameters
     ----------
-    pre : dict of int to Preprocessed
-        Pre-processed runs.
+    pre : Runs
+        Pre-processed runs (:meth:`bikeid_core.report.missing.Runs.map`); a missing run reads
+        as its stand-in in the result too.
     **kw
         Passed to :func:`~bikeid_core.ident.pulses.linear_scaling`.
 
     Returns
     -------
-    dict of int to dict
+    Runs of dict
     """
-    return {rid: linear_scaling(p.w, p.steer, p.fs, **kw) for rid, p in pre.items()}
+    return Runs(pre, getattr(pre, "missing", ())).map(lambda p: linear_scaling(p.w, p.steer, p.fs, **kw))
 
 
 def scaling_table(scal: dict) -> pd.DataFrame:
@@ -610,108 +529,6 @@ def scaling_table(scal: dict) -> pd.DataFrame:
              "intercept (rad)": s["intercept"], "intercept s.e.": s["intercept_se"], "R²": s["r2"]}
             for rid, s in scal.items()]
     return pd.DataFrame(rows).set_index("run") if rows else pd.DataFrame()
-
-
-@needs_data
-def plot_impulse_105(r105, ylim_factor: float = 2.0):
-    """Raw and smoothed FIR models of run 105 (thesis Fig 4-3), y-limits at ``ylim_factor`` x peak.
-
-    Parameters
-    ----------
-    r105 : RunFIR or Unavailable
-        Identification of run 105.
-    ylim_factor : float, default 2.0
-        Axis limit as a multiple of the largest smoothed coefficient.
-
-    Returns
-    -------
-    ndarray of matplotlib Axes, shape (2,)
-    """
-
-    m = r105.model
-    axes = impulse_responses(m.tau, m.g_raw, m.g)
-    for ax, i in zip(axes, (0, 1)):
-        lim = ylim_factor * np.max(np.abs(m.g[:, i]))
-        ax.set_ylim(-lim, lim)
-    return axes
-
-
-@needs_data
-def plot_decomposition_105(r105):
-    """Measured steer angle, FIR response and remnant of run 105 (thesis Fig 4-6).
-
-    Parameters
-    ----------
-    r105 : RunFIR or Unavailable
-
-    Returns
-    -------
-    ndarray of matplotlib Axes
-    """
-
-    return decomposition(r105.t, r105.steer, r105.steer_fir, r105.w)
-
-
-@needs_data
-def plot_remnant_psd_105(r105):
-    """Welch PSD of the roll and steer remnants of run 105.
-
-    Parameters
-    ----------
-    r105 : RunFIR or Unavailable
-
-    Returns
-    -------
-    matplotlib Axes
-    """
-
-    return remnant_psd(*r105.remnant_spectrum())
-
-
-@needs_data
-def plot_pulse_105(p105, s105, k: int = 0):
-    """One pulse of run 105 with its integrated impulse and first steer peak (thesis Fig 4-16).
-
-    Parameters
-    ----------
-    p105 : Preprocessed or Unavailable
-        Pre-processed run 105.
-    s105 : dict or Unavailable
-        Its :func:`~bikeid_core.ident.pulses.linear_scaling`.
-    k : int, default 0
-        Pulse index.
-
-    Returns
-    -------
-    ndarray of matplotlib Axes
-    """
-
-    return pulse_detail(p105.t, p105.w, p105.steer, s105["pulses"][k], s105["peak_index"][k],
-                        s105["impulse"][k], s105["peak"][k])
-
-
-def plot_scaling(scal: dict, ax=None):
-    """First steer peak against net impulse for every run, with the trend lines (thesis Fig 4-17).
-
-    Parameters
-    ----------
-    scal : dict of int to dict
-        :func:`scaling_by_run`.
-    ax : matplotlib Axes, optional
-
-    Returns
-    -------
-    matplotlib Axes
-    """
-    import matplotlib.pyplot as plt
-
-    if ax is None:
-        _, ax = plt.subplots(figsize=(5.5, 4.0))
-    for k, (rid, s) in enumerate(scal.items()):
-        scaling(s["impulse"], s["peak"], s["slope"], s["intercept"], ax=ax, label=f"run {rid}", color=f"C{k}")
-    if not scal:
-        ax.set_title("no run available")
-    return ax
 
 
 def chapter_results(*, ident: dict, pre: dict, missing, known_table: pd.DataFrame, sim,

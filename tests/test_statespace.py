@@ -111,7 +111,7 @@ def test_the_pade_form_discretises_for_a_tiny_delay_at_high_order():
         Ad, Bd, _ = statespace.discretise(mats[0], mats[1], 0.005, "zoh")
         return loop.simulate_matrices(Ad, Bd, mats[2], mats[3], w)
 
-    g = rider.RiderGains.from_array(rider.TABLE_4_1_TAU0["3.2"][4][0])  # a stable loop (Table 4-1, 3.2 m/s)
+    g = rider.RiderGains(**printed.free_gains(printed.TABLE_4_1[105]["tau0"][4][0]))  # a stable loop (Table 4-1, run 105, 3.2 m/s)
     bike = whipple.thesis_model()
     ol = statespace.open_loop(bike.A(3.2), bike.B(), printed.H_FW_EQ_3_1, g.as_array(), rider.OMEGA_C, rider.ZETA)
     w = np.zeros(2000)

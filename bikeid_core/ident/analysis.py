@@ -131,7 +131,7 @@ def row_stable(problem: FitProblem, row_gains: dict, delay: str = "none") -> boo
 
 
 def delay_analysis(problem: FitProblem, full: FitResult, selected: FitResult, exact_full: FitResult,
-                   tau_tiny: float = 1e-6, tau_preview: float = 0.03) -> dict:
+                   tau_tiny: float = 1e-6, tau_preview: float = rider.TAU_D_PRINTED) -> dict:
     """Was the time delay destabilising? The three computations of section 4-2-2, checked.
 
     1. delay margins (:func:`delay_margin`) of the delay-free full and selected fits;

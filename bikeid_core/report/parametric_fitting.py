@@ -33,7 +33,7 @@ from bikeid_core.ident import analysis, chain, fir, metrics, pipeline
 from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, synthetic_problem
 from bikeid_core.ident.output_error import impulse_response, simulate_steer
 from bikeid_core.ident.problem import FitProblem, FitResult, problem_from_fir, problem_from_run
-from bikeid_core.models import external
+from bikeid_core.models import external, rider
 from bikeid_core.models.rider import GAIN_NAMES
 from bikeid_core.plotting import fit as fplot
 from bikeid_core.report.missing import Unavailable, needs_data
@@ -297,7 +297,7 @@ def analyse_run(run, identified, problem, fitted, boot) -> Chapter:
     full, sel = fitted.fits["none"], fitted.selected_fit("none")
     H_vp = external.lateral_force_map(run.parameters)
     variants = analysis.fit_modelling_choices(problem, full, H_vp)
-    delays = analysis.delay_analysis(problem, full, sel, seqs["exact_delay"][0], tau_tiny=1e-6, tau_preview=0.03)
+    delays = analysis.delay_analysis(problem, full, sel, seqs["exact_delay"][0], tau_tiny=1e-6, tau_preview=rider.TAU_D_PRINTED)
     lam, eig = eigenvalue_table(problem, sel.gains, printed.TABLE_4_2[105])
     contrib = analysis.contribution_analysis(problem, sel.gains, duration=3.0, early=0.1)
     obs = observation_checks(problem, sel, full, seqs["tau0"], run.parameters, contrib)

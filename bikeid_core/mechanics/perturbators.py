@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
+from bikeid_core import validate
 from bikeid_core.mechanics import tmt as mechanics
 from bikeid_core.design import signals
 
@@ -257,6 +258,12 @@ def zero_gain_frequency(r, h, g: float = 9.81) -> np.ndarray:
     ndarray
         Frequency (Hz); NaN where ``2 r <= sqrt(2) h`` (no zero gain).
 
+    Raises
+    ------
+    ValueError
+        A non-finite ``r`` or ``h`` (a NaN would otherwise come back as "no zero gain"), or a
+        non-positive ``r``, ``h`` or ``g``.
+
     References
     ----------
     Thesis eq 6-20, Fig 6-3.
@@ -265,8 +272,17 @@ def zero_gain_frequency(r, h, g: float = 9.81) -> np.ndarray:
     --------
     >>> round(float(zero_gain_frequency(2.0, 2.0)), 4)
     0.5477
+    >>> zero_gain_frequency(float("nan"), 2.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: r and h (m) must be finite, got r=nan, h=2.0
     """
     r, h = np.broadcast_arrays(np.asarray(r, dtype=float), np.asarray(h, dtype=float))
+    g = validate.real("g", g, unit="m/s**2")
+    bad = ~(np.isfinite(r) & np.isfinite(h))
+    if np.any(bad):  # NaN compares False with 0 and would come back as "no zero gain"
+        raise ValueError(f"r and h (m) must be finite, got r={float(r[bad].ravel()[0])!r}, "
+                         f"h={float(h[bad].ravel()[0])!r}")
     if np.any(r <= 0) or np.any(h <= 0) or not (g > 0):
         raise ValueError("r, h (m) and g (m/s**2) must be positive")
     fn = _zero_gain_lambda()

@@ -3,9 +3,17 @@
 Every file the package or the ``bikeid`` command writes goes through :func:`atomic_path`: the
 content is written to a temporary file in the destination folder, flushed to disk, and renamed
 into place with :func:`os.replace` (atomic on POSIX and Windows). A reader sees the old file or the
-new one, never a truncated one; a process killed mid-write leaves the old file intact (and at most a
-stray ``.<name>.*.tmp`` file, removed on the next error-free write path). An existing file is only
-replaced when ``overwrite=True``.
+new one, never a truncated one; a process killed mid-write leaves the old file intact and at most a
+stray temporary file ``.<name>.<pid>.<random><suffix>.tmp``. The next successful write of the same
+file removes such strays of writers that are no longer running (their process id, in the name, is
+not alive on this machine) and strays without a process id older than :data:`STALE_SECONDS`; the
+temporary file of a writer that is still running is never touched. An existing file is only
+replaced when ``overwrite=True`` (refused with :class:`OverwriteRefused`, a
+:class:`FileExistsError`, whose ``path`` the command line reports with its own word, ``--force``).
+
+:func:`check_targets` and :func:`check_folder` say before a long computation whether its outputs
+can be written (a dangling symbolic link, a file where a folder is expected, a read-only folder,
+an existing output): the command checks them first, so a refusal costs nothing.
 
 Examples
 --------
@@ -14,19 +22,50 @@ Examples
 >>> p = write_text(d / "a.txt", "hello")
 >>> p.read_text()
 'hello'
->>> write_text(d / "a.txt", "again")
+>>> write_text(d / "a.txt", "again")  # doctest: +ELLIPSIS
 Traceback (most recent call last):
 ...
-FileExistsError: ... exists; pass overwrite=True to replace it
+bikeid_core.files.OverwriteRefused: .../a.txt exists; pass overwrite=True to replace it
 """
 from __future__ import annotations
 
 import contextlib
 import os
 import tempfile
+import time
 from pathlib import Path
 
-__all__ = ["atomic_path", "write_text", "write_bytes"]
+__all__ = ["STALE_SECONDS", "OverwriteRefused", "atomic_path", "write_text", "write_bytes",
+           "check_folder", "check_targets", "remove_stale_temporaries"]
+
+#: Age (s) after which a stray temporary file without a process id in its name is removed.
+STALE_SECONDS = 3600.0
+
+
+class OverwriteRefused(FileExistsError):
+    """An existing file that is replaced only when asked (``overwrite=True``, ``--force``).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    detail : str, optional
+        The end of the message (default ``"exists"``).
+
+    Examples
+    --------
+    >>> e = OverwriteRefused("gains.csv")
+    >>> str(e), e.path.name
+    ('gains.csv exists; pass overwrite=True to replace it', 'gains.csv')
+    """
+
+    def __init__(self, path, detail: str = "exists"):
+        self.path = Path(path)
+        self.detail = detail
+        super().__init__(f"{path} {detail}; pass overwrite=True to replace it")
+
+    def __reduce__(self):
+        return (type(self), (self.path, self.detail))
 
 
 @contextlib.contextmanager
@@ -51,8 +90,9 @@ def atomic_path(path, overwrite: bool = False, suffix: str | None = None):
 
     Raises
     ------
-    FileExistsError
-        ``path`` exists and ``overwrite`` is False.
+    OverwriteRefused
+        ``path`` exists (or is a symbolic link) and ``overwrite`` is False (a
+        :class:`FileExistsError`).
     NotADirectoryError, FileNotFoundError
         The destination folder is not a folder or does not exist.
 
@@ -73,9 +113,11 @@ def atomic_path(path, overwrite: bool = False, suffix: str | None = None):
         raise FileNotFoundError(f"cannot write {path}: folder {folder} does not exist")
     if path.is_dir():
         raise IsADirectoryError(f"cannot write {path}: it is a folder")
-    if path.exists() and not overwrite:
-        raise FileExistsError(f"{path} exists; pass overwrite=True to replace it")
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=(path.suffix if suffix is None else suffix) + ".tmp")
+    if (path.exists() or path.is_symlink()) and not overwrite:
+        raise OverwriteRefused(path, "exists" if path.exists() else
+                               f"is a symbolic link (to {os.readlink(path)}, which does not exist)")
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.{os.getpid()}.",
+                               suffix=(path.suffix if suffix is None else suffix) + ".tmp")
     os.close(fd)
     tmp = Path(tmp)
     # mkstemp creates the file readable by its owner only; give it the permissions a plain
@@ -87,12 +129,173 @@ def atomic_path(path, overwrite: bool = False, suffix: str | None = None):
         with open(tmp, "rb") as fh:  # flush the data to disk before the rename
             os.fsync(fh.fileno())
         if path.exists() and not overwrite:  # appeared while we were writing
-            raise FileExistsError(f"{path} appeared while writing; pass overwrite=True to replace it")
+            raise OverwriteRefused(path, "appeared while writing")
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             tmp.unlink()
         raise
+    remove_stale_temporaries(path)
+
+
+def remove_stale_temporaries(path) -> list:
+    """Remove the temporary files that killed writers of ``path`` left behind.
+
+    Parameters
+    ----------
+    path : str or Path
+        A file written by :func:`atomic_path`.
+
+    Returns
+    -------
+    list of Path
+        The files removed: ``.<name>.<pid>.*.tmp`` whose process is not running, and
+        ``.<name>.*.tmp`` without a process id that are older than :data:`STALE_SECONDS`.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (d / ".r.json.999999999.ab12.json.tmp").write_text("half")   # no such process
+    >>> [p.name for p in remove_stale_temporaries(d / "r.json")]
+    ['.r.json.999999999.ab12.json.tmp']
+    """
+    path = Path(path)
+    removed = []
+    prefix = f".{path.name}."
+    try:
+        candidates = [p for p in path.parent.iterdir() if p.name.startswith(prefix) and p.name.endswith(".tmp")]
+    except OSError:
+        return removed
+    for p in candidates:
+        pid_text = p.name[len(prefix):].split(".", 1)[0]
+        try:
+            if pid_text.isdigit():
+                if _alive(int(pid_text)):
+                    continue
+            elif time.time() - p.lstat().st_mtime < STALE_SECONDS:
+                continue
+            if p.is_file() and not p.is_symlink():
+                p.unlink()
+                removed.append(p)
+        except OSError:  # vanished, or not ours to remove: leave it
+            continue
+    return removed
+
+
+def _alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError, ValueError):  # someone else's process / no such pid
+        return pid <= 2**22 and not isinstance(pid, bool)
+    return True
+
+
+def check_folder(folder, create: bool = True) -> Path:
+    """Check, before computing, that files can be written into ``folder``.
+
+    Parameters
+    ----------
+    folder : str or Path
+        The output folder (``--out``).
+    create : bool, optional
+        The folder may be missing (it is created when the outputs are written); then its nearest
+        existing parent must be a writable folder.
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    FileNotFoundError
+        ``folder`` (or a parent) is a dangling symbolic link, or is missing and ``create`` is False.
+    NotADirectoryError
+        ``folder`` or a parent is a file.
+    PermissionError
+        The folder (or the parent it would be created in) cannot be written (read-only folder or
+        file system); found by creating and removing a probe file.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib, os
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> os.symlink(d / "gone", d / "out")
+    >>> check_folder(d / "out")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    FileNotFoundError: output folder .../out is a symbolic link to .../gone, which does not exist
+    """
+    folder = Path(folder)
+    probe = folder
+    while True:
+        if probe.is_symlink() and not probe.exists():
+            raise FileNotFoundError(f"output folder {folder}"
+                                    + ("" if probe == folder else f": {probe}")
+                                    + f" is a symbolic link to {os.readlink(probe)}, which does not exist")
+        if probe.exists():
+            break
+        if not create:
+            raise FileNotFoundError(f"output folder {folder} does not exist")
+        if probe.parent == probe:
+            break
+        probe = probe.parent
+    if not probe.is_dir():
+        raise NotADirectoryError(f"output folder {folder}: {probe} is a file, not a folder")
+    try:
+        fd, name = tempfile.mkstemp(dir=probe, prefix=".bikeid-write-probe.", suffix=".tmp")
+        os.close(fd)
+        os.unlink(name)
+    except OSError as exc:
+        where = "" if probe == folder else f" (it would be created in {probe})"
+        raise PermissionError(f"output folder {folder}{where} cannot be written: "
+                              f"{exc.strerror or exc}") from None
+    return folder
+
+
+def check_targets(paths, overwrite: bool = False) -> None:
+    """Check, before computing, that every output file can be written.
+
+    Parameters
+    ----------
+    paths : iterable of str or Path
+        The files that will be written.
+    overwrite : bool, optional
+        Existing files may be replaced.
+
+    Raises
+    ------
+    OverwriteRefused
+        A file exists (or is a symbolic link) and ``overwrite`` is False.
+    IsADirectoryError
+        A target is a folder.
+    FileNotFoundError, NotADirectoryError, PermissionError
+        See :func:`check_folder` (the folder may still be missing).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> check_targets([d / "new" / "a.json"])
+    >>> _ = (d / "b.json").write_text("{}")
+    >>> check_targets([d / "b.json"])  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    bikeid_core.files.OverwriteRefused: .../b.json exists; pass overwrite=True to replace it
+    """
+    paths = [Path(p) for p in paths]
+    for folder in dict.fromkeys(p.parent for p in paths):
+        check_folder(folder)
+    for p in paths:
+        if p.is_dir():
+            raise IsADirectoryError(f"cannot write {p}: it is a folder")
+        if (p.exists() or p.is_symlink()) and not overwrite:
+            raise OverwriteRefused(p, "exists" if p.exists() else
+                                   f"is a symbolic link (to {os.readlink(p)}, which does not exist)")
 
 
 def _umask() -> int:

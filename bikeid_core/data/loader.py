@@ -8,14 +8,23 @@ Nothing that could make a result silently wrong gets through. Every problem is a
 :class:`RunFileError` (a :class:`ValueError`) whose message names the file, the variable, the
 value found and what to do, and whose :attr:`RunFileError.variable` names the culprit:
 
+* a path that is not a regular file (a folder, a FIFO, a device: refused before it is opened,
+  a FIFO would block) or a dangling symbolic link;
 * a checksum mismatch, an unreadable (truncated, corrupt) file, a file that is not a run (a
   required variable missing);
+* a MATLAB v7.3 file (HDF5), which scipy cannot read: the message says to save it as v7 or to
+  write a table with a description (:mod:`bikeid_core.data.table`);
+* a :data:`SYNTHETIC_VARIABLE` (``BikeidSynthetic``) that is not a JSON object with a
+  ``true_gains`` object of gain names and numbers (caught when the file is loaded, not after the
+  identification);
 * ``RunID`` or ``NISampleRate`` that is not a single integer / number (text, a vector,
   ``105.9``), a ``RunID`` other than the one asked for;
 * a sample rate other than :data:`SAMPLE_RATE` (200 Hz): the loader **refuses** such a file
   rather than resampling it, because the pre-processing windows and the FIR lags are counted
   in samples of the 200 Hz exports; resample the signals yourself (e.g.
-  ``scipy.signal.resample_poly``) and store ``NISampleRate = 200``;
+  ``scipy.signal.resample_poly``) and store ``NISampleRate = 200``, or export the run as a
+  table with a description, which :mod:`bikeid_core.data.table` resamples from any rate of
+  50-2000 Hz;
 * a sample rate that contradicts the file's own ``NINumSamples`` and ``Duration``, or signals
   much shorter than ``Duration`` (a truncated export);
 * a signal that is 2-D, complex, text, of another length than the others, or has a NaN/inf
@@ -48,6 +57,8 @@ bikeid_core.data.loader.RunFileError: ...00001.mat: NISampleRate must be a numbe
 from __future__ import annotations
 
 import math
+import os
+import stat
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
@@ -56,6 +67,7 @@ import numpy as np
 
 from bikeid_core import config, validate
 from bikeid_core.data import registry
+from bikeid_core.models.rider import GAIN_NAMES
 from bikeid_core.models.whipple import PARAMETER_NAMES, validate_parameters
 
 __all__ = [
@@ -64,8 +76,10 @@ __all__ = [
     "MAX_SPEED",
     "REQUIRED_SIGNALS",
     "OPTIONAL_SIGNALS",
+    "SYNTHETIC_VARIABLE",
     "RunFileError",
     "Run",
+    "check_regular_file",
     "load_file",
     "load_run",
     "load_runs",
@@ -95,6 +109,11 @@ _METADATA = ("RunID", *_TEXT_METADATA, "NISampleRate")
 _MAX_NAN_FRACTION = 0.01
 _MAX_ANGLE = math.pi / 2  # rad: beyond this a bicycle is not riding upright
 _REDO = "re-export the run with BicycleDataProcessor or correct the variable (see data/README.md)"
+_SYNTH_REDO = ("write the run again with `bikeid simulate` (ident.synthetic.write_run), or delete "
+               "the variable to treat the file as a measured run")
+#: Variable of a synthetic run's ``.mat`` file holding its true gains and settings (a JSON text;
+#: the same name as ``ident.synthetic.METADATA_VARIABLE``, checked here when a file is loaded).
+SYNTHETIC_VARIABLE = "BikeidSynthetic"
 
 
 class RunFileError(ValueError):
@@ -167,6 +186,18 @@ class Run:
         File the run was read from.
     repaired : dict[str, ndarray]
         Sample indices of non-finite values that were interpolated, per variable.
+    H_fw : ndarray, shape (2,), or None
+        Map from the pull force to the generalised forces ``[T_phi, T_delta]`` (m, eq 2-24) of
+        this bicycle, from the force point of a table's description
+        (:mod:`bikeid_core.data.table`); ``None`` for a ``.mat`` export, whose fit uses the
+        thesis's eq 3-1.
+    force_point : tuple of float or None
+        ``(x, z)`` (m, benchmark frame) where the pull force acts, when the description gives it.
+    source_fs : float or None
+        Sample rate of the file (Hz) when the signals were resampled to :data:`SAMPLE_RATE`;
+        ``None`` when the file was at 200 Hz.
+    description : pathlib.Path or None
+        The TOML description of a table run.
     """
 
     run_id: int
@@ -188,6 +219,10 @@ class Run:
     parameters: dict
     path: Path
     repaired: dict = field(default_factory=dict)
+    H_fw: np.ndarray | None = None
+    force_point: tuple | None = None
+    source_fs: float | None = None
+    description: Path | None = None
 
     @property
     def n_samples(self) -> int:
@@ -262,7 +297,7 @@ def load_file(path: str | Path, expected_sha256: str | None = None,
     Raises
     ------
     FileNotFoundError
-        If ``path`` does not exist.
+        If ``path`` does not exist (or is a dangling symbolic link).
     TypeError
         If ``path`` is not a str or Path.
     RunFileError
@@ -278,11 +313,7 @@ def load_file(path: str | Path, expected_sha256: str | None = None,
     if not isinstance(path, (str, Path)):
         raise TypeError(f"path must be a str or pathlib.Path, got {type(path).__name__} {path!r}")
     path = Path(path)
-    if path.is_dir():
-        raise RunFileError(path, None, "is a folder, not a run file (a BicycleDataProcessor "
-                                       ".mat export)")
-    if not path.is_file():
-        raise FileNotFoundError(registry.missing_message(path))
+    check_regular_file(path, "a BicycleDataProcessor .mat export")
     if expected_sha256 is not None:
         actual = registry.sha256(path)
         if actual != expected_sha256.lower():
@@ -301,6 +332,8 @@ def load_file(path: str | Path, expected_sha256: str | None = None,
             f"is not a BicycleDataProcessor export of a run: it lacks the required variable(s) "
             f"{missing} (see data/README.md for what an export holds).")
 
+    if SYNTHETIC_VARIABLE in raw:
+        _check_synthetic(raw[SYNTHETIC_VARIABLE], path)
     stored_id = _integer(raw, "RunID", path)
     if run_id is not None and stored_id != validate.integer("run_id", run_id):
         raise RunFileError(path, "RunID", f"holds RunID {stored_id}, expected {run_id}: the "
@@ -312,7 +345,9 @@ def load_file(path: str | Path, expected_sha256: str | None = None,
             f"NISampleRate is {fs:g} Hz; the analysis accepts {SAMPLE_RATE:g} Hz exports only "
             "and refuses (does not resample) others, because its pre-processing windows and "
             "FIR lags are counted in samples. Resample the signals to 200 Hz (e.g. "
-            "scipy.signal.resample_poly) and store NISampleRate = 200.")
+            "scipy.signal.resample_poly) and store NISampleRate = 200, or write the run as a "
+            "CSV/Parquet table with a TOML description (bikeid describe --template), which is "
+            "resampled from any rate of 50-2000 Hz.")
 
     signals: dict[str, np.ndarray | None] = {}
     n = None
@@ -393,6 +428,47 @@ def load_file(path: str | Path, expected_sha256: str | None = None,
         repaired=repaired,
         **signals,
     )
+
+
+def check_regular_file(path: Path, what: str = "a run file") -> None:
+    """Refuse a path that is not an existing regular file, before anything opens it.
+
+    Parameters
+    ----------
+    path : Path
+        The path given.
+    what : str, optional
+        What the file should be, for the message.
+
+    Raises
+    ------
+    FileNotFoundError
+        Nothing is there (the message says where runs are looked up and how to get them).
+    RunFileError
+        A folder, or a FIFO, socket or device (opening a FIFO would wait for a writer forever).
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> fifo = os.path.join(tempfile.mkdtemp(), "00105.mat"); os.mkfifo(fifo)
+    >>> check_regular_file(Path(fifo))  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    bikeid_core.data.loader.RunFileError: ...00105.mat: is a FIFO (named pipe), not a regular file: ...
+    """
+    if path.is_dir():
+        raise RunFileError(path, None, f"is a folder, not {what}")
+    if not path.exists():
+        if path.is_symlink():
+            raise FileNotFoundError(f"{path} is a symbolic link to {os.readlink(path)}, which does "
+                                    "not exist")
+        raise FileNotFoundError(registry.missing_message(path))
+    if not path.is_file():
+        mode = path.stat().st_mode
+        kind = ("a FIFO (named pipe)" if stat.S_ISFIFO(mode) else "a socket" if stat.S_ISSOCK(mode)
+                else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else "not a file")
+        raise RunFileError(path, None, f"is {kind}, not a regular file: give the path of {what} "
+                                       "(a file on disk), not a pipe or device")
 
 
 def load_run(run_id: int, data_dir: str | Path | None = None, verify: bool = True) -> Run:
@@ -487,6 +563,16 @@ def load_runs(run_ids=None, data_dir: str | Path | None = None,
 def _read_mat(path: Path) -> dict:
     import scipy.io  # deferred on purpose: scipy.io is only needed when a file is read
 
+    with open(path, "rb") as fh:
+        head = fh.read(520)
+    if head[:19] == b"MATLAB 7.3 MAT-file" or head[512:520] == b"\x89HDF\r\n\x1a\n":
+        raise RunFileError(
+            path, None,
+            "is a MATLAB v7.3 MAT-file (an HDF5 container), which the loader does not read. The "
+            "file is not damaged: save it again as a v7 MAT-file (in MATLAB: "
+            "s = load('RUN.mat'); save('RUN.mat', '-struct', 's', '-v7')), or write its signals "
+            "to a CSV or Parquet table with a TOML description (bikeid describe --template) "
+            "and identify that.")
     try:
         raw = scipy.io.loadmat(path, squeeze_me=True, chars_as_strings=True)
     except Exception as exc:  # scipy raises ValueError, TypeError, OSError, MatReadError...
@@ -580,3 +666,30 @@ def _interpolate_gaps(x: np.ndarray) -> np.ndarray:
     good = np.isfinite(x)
     k = np.arange(x.size)
     return np.interp(k, k[good], x[good])
+
+
+def _check_synthetic(value, path: Path) -> None:
+    """``BikeidSynthetic`` must be a JSON object whose ``true_gains`` maps gain names to numbers."""
+    import json
+
+    a = np.asarray(value)
+    if a.dtype.kind not in "US" or a.size != 1:
+        raise RunFileError(path, SYNTHETIC_VARIABLE,
+                           f"{SYNTHETIC_VARIABLE} must be one JSON text (the true gains and settings "
+                           f"of a synthetic run), got {validate.describe(value)}; {_SYNTH_REDO}")
+    try:
+        meta = json.loads(str(a.item()))
+    except ValueError as exc:
+        raise RunFileError(path, SYNTHETIC_VARIABLE, f"{SYNTHETIC_VARIABLE} is not valid JSON ({exc}); "
+                                                     f"{_SYNTH_REDO}") from None
+    gains = meta.get("true_gains") if isinstance(meta, dict) else None
+    if not isinstance(gains, dict):
+        raise RunFileError(path, SYNTHETIC_VARIABLE,
+                           f"{SYNTHETIC_VARIABLE} must be a JSON object with a 'true_gains' object "
+                           f"(gain name -> number), got {validate.describe(meta)}; {_SYNTH_REDO}")
+    for name, g in gains.items():
+        if name not in GAIN_NAMES or isinstance(g, bool) or not isinstance(g, (int, float)) \
+                or not math.isfinite(g):
+            raise RunFileError(path, SYNTHETIC_VARIABLE,
+                               f"{SYNTHETIC_VARIABLE} true_gains has {name!r}: {g!r}; expected gain "
+                               f"names of {', '.join(GAIN_NAMES)} with finite numbers; {_SYNTH_REDO}")

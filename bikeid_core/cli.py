@@ -1,4 +1,5 @@
-"""The ``bikeid`` command: identify a run, simulate a run, identify a batch.
+"""The ``bikeid`` command: identify a run, simulate a run, identify a batch, export a run as a
+table, describe a table.
 
 ::
 
@@ -6,6 +7,12 @@
     bikeid simulate --speed V --gains k_phi_p=..,k_phi_d=.. [--bicycle run105|benchmark]
                     [--remnant SCALE] [--seed N] [--duration S] -o FILE.mat
     bikeid batch FOLDER_OR_FILES... [--jobs N] [--out DIR]
+    bikeid export RUN.mat -o ride.csv [--angle-unit rad|deg] [--rate HZ]
+    bikeid describe --template | bikeid describe ride.csv [--describe FILE]
+
+A run is a BicycleDataProcessor ``.mat`` export or a ``.csv``/``.parquet`` table with a TOML
+description (``ride.toml`` beside ``ride.csv``, or ``--describe FILE``; keys in
+:mod:`bikeid_core.data.table`, a commented start from ``bikeid describe --template``).
 
 ``python -m bikeid_core`` is the same command. Each subcommand's ``--help`` explains its
 options. The computation is the package's (:func:`bikeid_core.ident.pipeline.identify`,
@@ -36,8 +43,9 @@ from pathlib import Path
 import numpy as np
 
 from bikeid_core import __version__
+from bikeid_core.data import table as run_table
 from bikeid_core.ident import synthetic
-from bikeid_core.files import write_bytes, write_text
+from bikeid_core.files import OverwriteRefused, check_targets, write_bytes, write_text
 from bikeid_core.ident import batch, pipeline
 from bikeid_core.models.rider import GAIN_NAMES, GAIN_UNITS
 from bikeid_core.plotting.identify import figure_png, identification_figure
@@ -49,7 +57,8 @@ _EPILOG = ("Outputs are written only when the whole run succeeded, atomically, a
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``bikeid`` (subcommands ``identify``, ``simulate``, ``batch``).
+    """The argument parser of ``bikeid`` (subcommands ``identify``, ``simulate``, ``batch``,
+    ``export``, ``describe``).
 
     Returns
     -------
@@ -90,6 +99,9 @@ def build_parser() -> argparse.ArgumentParser:
                              "bootstrap (default %(default)s)")
     common.add_argument("--force", action="store_true",
                         help="replace existing output files (never done without it)")
+    common.add_argument("--describe", default=None, metavar="FILE.toml",
+                        help="TOML description of a .csv/.parquet run (default: the .toml beside "
+                             "the table, same stem; `bikeid describe --template` prints one)")
 
     p_id = sub.add_parser(
         "identify", parents=[common], epilog=_EPILOG,
@@ -100,7 +112,9 @@ def build_parser() -> argparse.ArgumentParser:
                     "bootstrap). Prints a summary and writes DIR/<file stem>.json (all numbers, "
                     "the settings and the package version) and DIR/<file stem>.png (steer fit "
                     "and impulse responses).")
-    p_id.add_argument("run", metavar="RUN.mat", help="the run: a BicycleDataProcessor .mat export")
+    p_id.add_argument("run", metavar="RUN",
+                      help="the run: a BicycleDataProcessor .mat export, or a .csv/.parquet table "
+                           "with its TOML description (any sample rate of 50-2000 Hz)")
     p_id.add_argument("--out", default=".", metavar="DIR",
                       help="folder for the .json and .png (created if missing; default: current folder)")
     p_id.add_argument("--json", action="store_true", help="print the JSON record instead of the summary")
@@ -144,12 +158,47 @@ def build_parser() -> argparse.ArgumentParser:
                     "their bootstrap (se_<gain>) and Jacobian (se_jac_<gain>) standard errors, "
                     "VAF, status and error message. A failing run is recorded and the others go "
                     "on; the exit status is 1 when any run failed.")
-    p_b.add_argument("items", nargs="+", metavar="FOLDER_OR_FILE", help="runs (.mat files) or folders of runs")
+    p_b.add_argument("items", nargs="+", metavar="FOLDER_OR_FILE",
+                     help="runs (.mat files, .csv/.parquet tables) or folders of runs (their .mat "
+                          "files and the tables that have a .toml description beside them)")
     p_b.add_argument("--jobs", type=int, default=1, metavar="N",
                      help="worker processes (default %(default)s)")
     p_b.add_argument("--out", default=".", metavar="DIR",
                      help="folder for gains.csv (created if missing; default: current folder)")
     p_b.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+    p_x = sub.add_parser(
+        "export", epilog=_EPILOG,
+        help="write a run as a table with its description and bicycle file",
+        description="Write a run (a .mat export, or a table) as a .csv or .parquet table, its TOML "
+                    "description (same stem, .toml) and its bicycle parameter file "
+                    "(<stem>_bicycle.txt, BicycleParameters' benchmark format): a working example "
+                    "of the table format. Identifying the table gives the gains of the run. The "
+                    "force point written for a .mat export is the one whose force map is the "
+                    "thesis's eq 3-1 on that bicycle (the map the .mat's fit uses).")
+    p_x.add_argument("run", metavar="RUN", help="the run to export (.mat, .csv or .parquet)")
+    p_x.add_argument("-o", "--output", required=True, metavar="TABLE",
+                     help="the table to write: ride.csv or ride.parquet")
+    p_x.add_argument("--angle-unit", default="rad", choices=tuple(run_table.ANGLE_UNITS),
+                     help="unit of the angle and rate columns (default %(default)s)")
+    p_x.add_argument("--rate", type=float, default=None, metavar="HZ",
+                     help=f"sample rate of the table, {run_table.MIN_RATE:g}-{run_table.MAX_RATE:g} Hz "
+                          "(polyphase resampling; default: the run's, 200 Hz)")
+    p_x.add_argument("--describe", default=None, metavar="FILE.toml",
+                     help="description of RUN when it is a table")
+    p_x.add_argument("--force", action="store_true", help="replace existing files")
+
+    p_d = sub.add_parser(
+        "describe", epilog=_EPILOG,
+        help="print a description template, or check a table and its description",
+        description="With --template: print a commented TOML description to start from "
+                    "(bikeid describe --template > ride.toml). With a table: read it with its "
+                    "description, validate both, and print what bikeid will use (rate, columns, "
+                    "samples, speed, bicycle, force map).")
+    p_d.add_argument("table", nargs="?", metavar="TABLE", help="a .csv/.parquet run to check")
+    p_d.add_argument("--template", action="store_true", help="print the commented template")
+    p_d.add_argument("--describe", default=None, metavar="FILE.toml",
+                     help="the description (default: beside the table)")
     return parser
 
 
@@ -247,9 +296,14 @@ def main(argv=None) -> int:
     if args.command is None:
         parser.print_help()
         return 2
-    command = {"identify": _identify, "simulate": _simulate, "batch": _batch}[args.command]
+    command = {"identify": _identify, "simulate": _simulate, "batch": _batch, "export": _export,
+               "describe": _describe}[args.command]
     try:
         return command(args)
+    except OverwriteRefused as exc:  # the library says overwrite=True; the command's word is --force
+        print(f"bikeid {args.command}: error: {exc.path} {exc.detail}; pass --force to replace it",
+              file=sys.stderr)
+        return 1
     except (ValueError, OSError) as exc:
         # bad input (not a run, NaNs, no pulses...), refused overwrite, unreadable file
         print(f"bikeid {args.command}: error: {' '.join(str(exc).split())}", file=sys.stderr)
@@ -266,14 +320,14 @@ def main(argv=None) -> int:
 def _identify_kw(args) -> dict:
     model = args.model if args.free is None else tuple(p.strip() for p in args.free.split(",") if p.strip())
     return {"model": model, "delay": args.delay, "seed": args.seed, "n_boot": args.n_boot,
-            "tau_d": args.tau_d}
+            "tau_d": args.tau_d, "describe": args.describe}
 
 
 def _identify(args) -> int:
     src = Path(args.run)
     out_dir = Path(args.out)
     targets = [out_dir / f"{src.stem}.json", out_dir / f"{src.stem}.png"]
-    _refuse_existing(targets, args.force)
+    check_targets(targets, args.force)  # before computing: a dangling link, a read-only folder...
     res = pipeline.identify(src, **_identify_kw(args))
     record = json.dumps(res.to_dict(), indent=2, sort_keys=True) + "\n"
     tr = res.traces
@@ -293,11 +347,11 @@ def _identify(args) -> int:
 
 def _simulate(args) -> int:
     out = Path(args.output)
-    _refuse_existing([out], args.force)
     if out.suffix.lower() != ".mat":
         raise ValueError(f"-o must name a .mat file, got {str(out)!r}")
-    if not out.parent.is_dir():
+    if not out.parent.is_dir() and not out.parent.is_symlink():
         raise FileNotFoundError(f"folder {out.parent} does not exist")
+    check_targets([out], args.force)
     run = synthetic.simulate_run(args.speed, args.gains, bicycle=args.bicycle, remnant_scale=args.remnant,
                                  seed=args.seed, duration=args.duration, run_id=args.run_id)
     synthetic.write_run(run, out, overwrite=args.force)
@@ -312,7 +366,7 @@ def _simulate(args) -> int:
 def _batch(args) -> int:
     out_dir = Path(args.out)
     target = out_dir / "gains.csv"
-    _refuse_existing([target], args.force)
+    check_targets([target], args.force)
     items = batch.expand_items(args.items)
     kw = _identify_kw(args)
     jobs = args.jobs if args.jobs >= 1 else _bad_jobs(args.jobs)
@@ -326,17 +380,46 @@ def _batch(args) -> int:
     return 1 if len(failed) else 0
 
 
+def _export(args) -> int:
+    out = Path(args.output)
+    if out.suffix.lower() not in run_table.TABLE_SUFFIXES:
+        raise ValueError(f"-o must name a .csv or .parquet table, got {str(out)!r}")
+    if not out.parent.is_dir() and not out.parent.is_symlink():
+        raise FileNotFoundError(f"folder {out.parent} does not exist")
+    bike = out.with_name(f"{out.stem}_bicycle.txt")
+    check_targets([out, out.with_suffix(".toml"), bike], args.force)
+    run = run_table.load_any(args.run, args.describe)
+    paths = run_table.export_run(run, out, overwrite=args.force, angle_unit=args.angle_unit,
+                                 sample_rate=args.rate)
+    rate = run.fs if args.rate is None else args.rate
+    print(f"wrote {paths['table']} ({run.n_samples} samples of run {run.run_id} at {rate:g} Hz, angles "
+          f"in {args.angle_unit}), {paths['description']} and {paths['bicycle']}; identify it with "
+          f"`bikeid identify {paths['table']}`")
+    return 0
+
+
+def _describe(args) -> int:
+    if args.template:
+        if args.table is not None:
+            raise ValueError("give either --template or a table, not both")
+        print(run_table.template(), end="")
+        return 0
+    if args.table is None:
+        raise ValueError("give a table to check, or --template to print a description to start from")
+    src = Path(args.table)
+    run = run_table.load_any(src, args.describe)
+    rate = f"{run.fs:g} Hz" if run.source_fs is None else f"{run.source_fs:g} Hz, resampled to {run.fs:g} Hz"
+    H = run.H_fw
+    print(f"{src}: run {run.run_id}, rider {run.rider or '?'}, bicycle {run.bicycle}, "
+          f"{run.n_samples} samples ({run.duration:.1f} s) at {rate}, mean speed "
+          f"{run.mean_speed:.3f} m/s; force point {list(run.force_point) if run.force_point else 'n/a'} m "
+          + (f"-> H_fw = [{H[0]:.6g}, {H[1]:.6g}] m" if H is not None else "(.mat: H_fw of eq 3-1)")
+          + "; the description is valid")
+    return 0
+
+
 def _bad_jobs(jobs):
     raise ValueError(f"--jobs must be >= 1, got {jobs}")
-
-
-def _refuse_existing(paths, force: bool) -> None:
-    for folder in {p.parent for p in paths}:
-        if folder.exists() and not folder.is_dir():
-            raise NotADirectoryError(f"{folder} is not a folder")
-    for p in paths:
-        if p.exists() and not force:
-            raise FileExistsError(f"{p} exists; pass --force to replace it")
 
 
 def _write_all(items, overwrite: bool) -> None:

@@ -88,8 +88,14 @@ def shipped_data_dir() -> Path:
     return repo_root() / "data"
 
 
-def results_dir() -> Path:
-    """Return (and create) the folder for ``results/<chapter>.json``.
+def results_dir(create: bool = True) -> Path:
+    """Return (and, for writing, create) the folder for ``results/<chapter>.json``.
+
+    Parameters
+    ----------
+    create : bool, optional
+        Create the folder when it is missing (writers); readers pass False, so a mistyped
+        ``BIKEID_RESULTS_DIR`` is not created by reading.
 
     Raises
     ------
@@ -101,7 +107,8 @@ def results_dir() -> Path:
     """
     env = _folder_setting("BIKEID_RESULTS_DIR")
     path = env if env is not None else repo_root() / "results"
-    path.mkdir(parents=True, exist_ok=True)
+    if create:
+        path.mkdir(parents=True, exist_ok=True)
     return path
 
 

@@ -245,7 +245,9 @@ def check_folder(folder, create: bool = True) -> Path:
             break
         probe = probe.parent
     if not probe.is_dir():
-        raise NotADirectoryError(f"output folder {folder}: {probe} is a file, not a folder")
+        raise NotADirectoryError(f"output folder {folder}"
+                                 + ("" if probe == folder else f": {probe}")
+                                 + " is not a folder (it is a file)")
     try:
         fd, name = tempfile.mkstemp(dir=probe, prefix=".bikeid-write-probe.", suffix=".tmp")
         os.close(fd)

@@ -77,24 +77,85 @@ def write_results(chapter: str, data: dict) -> Path:
     data : dict
         Headline numbers of the chapter (see :func:`to_jsonable`).
 
+    Returns
+    -------
+    Path
+        The file written.
+
+    Raises
+    ------
+    TypeError
+        ``chapter`` is not a str or ``data`` not a dict.
+    ValueError
+        An empty chapter name or one with a path separator; a value JSON cannot hold
+        (:func:`to_jsonable`).
+
     >>> p = write_results("_doctest", {"x": 1.5})
     >>> read_results("_doctest")["x"]
     1.5
     >>> p.unlink()
+    >>> write_results(5, {"x": 1.5})
+    Traceback (most recent call last):
+    ...
+    TypeError: chapter must be the chapter's name (a str such as 'system_description'), got int 5
     """
-    if not chapter or "/" in chapter:
-        raise ValueError(f"invalid chapter name {chapter!r}")
+    _check_chapter(chapter)
+    if not isinstance(data, dict):
+        raise TypeError(f"data must be a dict of the chapter's results, got {type(data).__name__}")
     path = results_dir() / f"{chapter}.json"
     # atomic: a killed process or a racing reader never sees a truncated file
     return write_text(path, json.dumps(to_jsonable(data), indent=2, sort_keys=True) + "\n", overwrite=True)
 
 
 def read_results(chapter: str) -> dict:
-    """Read ``results/<chapter>.json``; a missing file says which notebook writes it."""
-    path = results_dir() / f"{chapter}.json"
+    """Read ``results/<chapter>.json``; a missing file says which notebook writes it.
+
+    Reading never creates the results folder (a mistyped ``BIKEID_RESULTS_DIR`` stays absent).
+
+    Parameters
+    ----------
+    chapter : str
+        File stem, e.g. ``"system_description"``.
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    TypeError
+        ``chapter`` is not a str.
+    FileNotFoundError
+        No such file (the message says which notebook writes it).
+    ValueError
+        The file is not valid JSON (e.g. half-written by a tool that does not write
+        atomically); the message names the file.
+
+    >>> read_results("_no_such_chapter")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    FileNotFoundError: .../_no_such_chapter.json does not exist: execute the '_no_such_chapter' notebook first ...
+    """
+    _check_chapter(chapter)
+    path = results_dir(create=False) / f"{chapter}.json"
     if not path.exists():
         raise FileNotFoundError(
             f"{path} does not exist: execute the '{chapter}' notebook first "
             "(make test or make book writes it)"
         )
-    return json.loads(path.read_text())
+    text = path.read_text()
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path} is not valid JSON ({exc.msg} at line {exc.lineno}, column "
+                         f"{exc.colno}; {len(text)} characters): the file is truncated or was "
+                         f"edited; execute the '{chapter}' notebook again to rewrite it") from None
+    return data
+
+
+def _check_chapter(chapter) -> None:
+    if not isinstance(chapter, str):
+        raise TypeError(f"chapter must be the chapter's name (a str such as 'system_description'), "
+                        f"got {type(chapter).__name__} {chapter!r}")
+    if not chapter or "/" in chapter or "\\" in chapter or chapter in (".", ".."):
+        raise ValueError(f"invalid chapter name {chapter!r}")

@@ -690,8 +690,9 @@ def resample(x, fs: float, fs_to: float = SAMPLE_RATE) -> np.ndarray:
     --------
     >>> t = np.arange(1000) / 1000.0
     >>> y = resample(np.sin(2 * np.pi * t), 1000.0)
-    >>> y.size, round(float(np.max(np.abs(y - np.sin(2 * np.pi * np.arange(200) / 200.0)))), 6)
-    (200, 0.0)
+    >>> err = np.abs(y - np.sin(2 * np.pi * np.arange(200) / 200.0))
+    >>> y.size, round(float(err.max()), 3), bool(err[20:-20].max() < 1e-4)   # edges, interior
+    (200, 0.003, True)
     """
     from scipy.signal import resample_poly  # deferred: only when a table is at another rate
 
@@ -994,7 +995,9 @@ def _read_frame(path: Path):
     suffix = path.suffix.lower()
     try:
         if suffix == ".csv":
-            return pd.read_csv(path, float_precision="round_trip")
+            # exact float parsing: pandas >= 3 by default, older versions when asked
+            exact = {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
+            return pd.read_csv(path, **exact)
         return pd.read_parquet(path, engine="pyarrow")
     except ImportError as exc:
         raise RunFileError(path, None, f"reading Parquet needs pyarrow ({exc}); install it or "
@@ -1033,9 +1036,9 @@ def _description_text(run, names, used, fs, unit, time_column, bike_ref, point, 
     lines += [f"angle_unit = {_toml_str(unit)}", "", "[bicycle]",
               f"parameters = {_toml_str(bike_ref)}"]
     if from_thesis:
-        H = np.asarray(loop.H_FW_THESIS, dtype=float)
-        lines.append(f"# the point whose force map (eq 2-24) on this bicycle is the thesis's eq 3-1, "
-                     f"H_fw = [{H[0]!r}, {H[1]!r}] m")
+        H = [float(h) for h in loop.H_FW_THESIS]
+        lines.append(f"# the point whose force map (eq 2-24) on this bicycle is the thesis's eq 3-1,\n"
+                     f"# H_fw = [{H[0]!r}, {H[1]!r}] m (what the fit of the .mat export uses)")
     lines += [f"force_point = [{point[0]!r}, {point[1]!r}]   # [x, z] m, benchmark frame (z down)",
               f"name = {_toml_str(run.bicycle)}", "", "[run]", f"run_id = {int(run.run_id)}",
               f"rider = {_toml_str(run.rider)}",

@@ -26,6 +26,7 @@ import numpy as np
 import pandas as pd
 
 from bikeid_core import validate
+from bikeid_core.data.table import TABLE_SUFFIXES
 from bikeid_core.ident import pipeline
 from bikeid_core.models.rider import GAIN_NAMES
 
@@ -41,7 +42,11 @@ COLUMNS = (("file", "run_id", "rider", "speed") + GAIN_NAMES
 
 
 def expand_items(items) -> list[Path]:
-    """Files to identify: each folder replaced by its ``*.mat`` files (sorted), files kept.
+    """Files to identify: each folder replaced by its runs (sorted), files kept.
+
+    A folder's runs are its ``*.mat`` files and its ``.csv``/``.parquet`` tables that have a
+    description beside them (same stem, ``.toml``; other tables, e.g. a previous
+    ``gains.csv``, are not runs).
 
     Parameters
     ----------
@@ -66,16 +71,19 @@ def expand_items(items) -> list[Path]:
     >>> expand_items([tempfile.mkdtemp()])
     Traceback (most recent call last):
     ...
-    ValueError: folder ... holds no .mat file (no runs to identify)
+    ValueError: folder ... holds no .mat file and no table with a .toml description (no runs to identify)
     """
     items = validate.nonempty("items", items)
     out = []
     for item in items:
         p = Path(item)
         if p.is_dir():
-            found = sorted(q for q in p.iterdir() if q.suffix.lower() == ".mat" and q.is_file())
+            found = sorted(q for q in p.iterdir() if q.is_file() and (
+                q.suffix.lower() == ".mat"
+                or (q.suffix.lower() in TABLE_SUFFIXES and q.with_suffix(".toml").is_file())))
             if not found:
-                raise ValueError(f"folder {p} holds no .mat file (no runs to identify)")
+                raise ValueError(f"folder {p} holds no .mat file and no table with a .toml "
+                                 "description (no runs to identify)")
             out.extend(found)
         elif p.exists():
             out.append(p)

@@ -40,7 +40,8 @@ import numpy as np
 
 from bikeid_core import __version__, validate
 from bikeid_core.ident import synthetic
-from bikeid_core.data.loader import MIN_SPEED, SAMPLE_RATE, load_file
+from bikeid_core.data.loader import MIN_SPEED, SAMPLE_RATE
+from bikeid_core.data.table import load_any, run_provenance
 from bikeid_core.data.preprocess import preprocess
 from bikeid_core.ident import fir, output_error, reduction, uncertainty
 from bikeid_core.ident.problem import DELAYS, problem_from_fir
@@ -222,13 +223,14 @@ def check_run(run, label: str | None = None) -> None:
 
 def identify(run, *, model="reduced", delay: str = "none", seed: int = 0, n_boot: int = 20,
              block_length: int = 400, tau_d: float | None = None, n_starts: int = N_STARTS,
-             keep_traces: bool = True) -> Identification:
+             keep_traces: bool = True, describe=None) -> Identification:
     """Identify the rider gains of one run (the whole chain; see the module docstring).
 
     Parameters
     ----------
     run : Run or str or Path
-        A loaded run, or a BicycleDataProcessor ``.mat`` export (any name, any run id).
+        A loaded run, or a run file: a BicycleDataProcessor ``.mat`` export (any name, any run
+        id) or a ``.csv``/``.parquet`` table with its TOML description (``data.table``).
     model : {"reduced", "full"} or sequence of str, optional
         ``"reduced"``: greedy reduction and the selected step (``reduction.select_step``: the
         smallest stable model within 5 VAF points of the full one); ``"full"``: all eight
@@ -248,6 +250,9 @@ def identify(run, *, model="reduced", delay: str = "none", seed: int = 0, n_boot
         Number of seeded starts of the full (or fixed-structure) fit.
     keep_traces : bool, optional
         Keep the arrays for the figure (``Identification.traces``).
+    describe : str or Path, optional
+        TOML description of a table run (default: the ``.toml`` beside it;
+        ``data.table.load_any``).
 
     Returns
     -------
@@ -289,8 +294,8 @@ def identify(run, *, model="reduced", delay: str = "none", seed: int = 0, n_boot
     if isinstance(run, (str, Path)):
         source = Path(run)
         name = source.stem
-        run = load_file(source)
-        true_meta = synthetic.read_metadata(source)
+        run = load_any(source, describe)
+        true_meta = synthetic.read_metadata(source) if source.suffix.lower() == ".mat" else None
     else:
         true_meta = getattr(run, "metadata", None) or None
         name = f"run{int(run.run_id):05d}"
@@ -304,7 +309,8 @@ def identify(run, *, model="reduced", delay: str = "none", seed: int = 0, n_boot
         raise ValueError(f"{label}: mean forward speed {pre.mean_speed:.3g} m/s over the kept "
                          f"samples is below {MIN_SPEED} m/s")
     res_fir = fir.identify_run(pre)
-    problem = problem_from_fir(res_fir, run.parameters, speed=pre.mean_speed, tau_d=tau_d)
+    problem = problem_from_fir(res_fir, run.parameters, speed=pre.mean_speed, tau_d=tau_d,
+                               H_fw="thesis" if getattr(run, "H_fw", None) is None else run.H_fw)
     timings["load_fir"] = time.perf_counter() - t0
 
     seeds = tuple(range(seed, seed + n_starts))
@@ -364,7 +370,8 @@ def identify(run, *, model="reduced", delay: str = "none", seed: int = 0, n_boot
                 "datetime": run.datetime.isoformat(),
                 "nan_repaired": {k: int(np.size(v)) for k, v in run.repaired.items()},
                 "kept_samples": [pre.i_start, pre.i_stop],
-                "n_pulses": int(len(fir.detect_pulses(run.pull_force, run.fs)))}
+                "n_pulses": int(len(fir.detect_pulses(run.pull_force, run.fs))),
+                **run_provenance(run)}
     if true_meta and "true_gains" in true_meta:
         metadata["true_gains"] = dict(true_meta["true_gains"])
         metadata["synthetic"] = {k: v for k, v in true_meta.items() if k not in ("true_gains", "pulses")}

@@ -52,8 +52,10 @@ them (and the FIR's number of lags, which changes its variance), a table at anot
 resampled to 200 Hz with ``scipy.signal.resample_poly`` (a polyphase FIR with a Kaiser window; an
 anti-aliasing low-pass at the lower of the two Nyquist frequencies; the bicycle-rider loop lives
 below 10 Hz, far under the 100 Hz of a 200 Hz record). The ratio ``200 / fs`` is the fraction
-``up / down`` with ``down <= 1000`` nearest to it; its relative error (< 1e-5 for every rate in
-range) is the time-scale error and is checked. The original rate is kept in ``Run.source_fs``.
+``up / down`` with ``down <= 10000`` nearest to it: exact for the usual rates (50, 100, 250, 256,
+500, 1000, 2000 Hz ...), and for any rate (e.g. one measured from a time column) off by less than
+5e-5 relative, the time-scale error, which is checked. The original rate is kept in
+``Run.source_fs``.
 
 The force point. A ``.mat`` export is fitted with the thesis's printed force map ``H_fw`` (eq 3-1,
 ``models.loop.H_FW_THESIS``). A table's bicycle is another one, so its description gives the point
@@ -156,7 +158,8 @@ _UNIT_SPELLINGS = {
 _UNIT_IN_NAME = re.compile(r"[\[(]([^\])]+)[\])]\s*$")
 _MAX_ANGLE = math.pi / 2
 _MAX_NAN_FRACTION = 0.01
-_MAX_RATIO_ERROR = 1e-5
+_MAX_RATIO_ERROR = 1e-4
+_MAX_DENOMINATOR = 10000
 # plausible force point on the rear frame (m): x from behind the rear wheel to the head tube,
 # z (down) from the ground to 2.5 m above it
 _X_RANGE = (-1.0, 2.0)
@@ -637,7 +640,7 @@ def load_any(path, describe=None) -> Run:
 
 
 def resample_ratio(fs: float, fs_to: float = SAMPLE_RATE) -> tuple[int, int]:
-    """``(up, down)``: the fraction nearest ``fs_to / fs`` with ``down <= 1000``.
+    """``(up, down)``: the fraction nearest ``fs_to / fs`` with ``down <= 10000``.
 
     Parameters
     ----------
@@ -653,17 +656,18 @@ def resample_ratio(fs: float, fs_to: float = SAMPLE_RATE) -> tuple[int, int]:
     Raises
     ------
     ValueError
-        When the fraction misses the ratio by more than 1e-5 (relative).
+        When the fraction misses the ratio by more than 1e-4 (relative; it is below 5e-5 for
+        every rate of 50-2000 Hz).
 
     Examples
     --------
     >>> resample_ratio(1000.0), resample_ratio(256.0), resample_ratio(200.0)
     ((1, 5), (25, 32), (1, 1))
     """
-    ratio = Fraction(fs_to / fs).limit_denominator(1000)
+    ratio = Fraction(fs_to / fs).limit_denominator(_MAX_DENOMINATOR)
     err = abs(float(ratio) * fs / fs_to - 1.0)
     if err > _MAX_RATIO_ERROR:
-        raise ValueError(f"sample rate {fs!r} Hz: no fraction up/down (down <= 1000) gives "
+        raise ValueError(f"sample rate {fs!r} Hz: no fraction up/down (down <= {_MAX_DENOMINATOR}) gives "
                          f"{fs_to:g} Hz within {_MAX_RATIO_ERROR:g} (best {ratio}, error {err:.2g})")
     return ratio.numerator, ratio.denominator
 

@@ -45,12 +45,13 @@ from bikeid_core.data.table import load_any, run_provenance
 from bikeid_core.data.preprocess import preprocess
 from bikeid_core.ident import fir, output_error, reduction, uncertainty
 from bikeid_core.ident.problem import DELAYS, problem_from_fir
-from bikeid_core.models import rider
+from bikeid_core.models import rider, systems
 from bikeid_core.models.rider import GAIN_NAMES
 from bikeid_core.results import to_jsonable
 
 __all__ = [
     "MODELS",
+    "SCHEMA_VERSION",
     "N_STARTS",
     "BOOT_SEED_OFFSET",
     "IMPULSE_SECONDS",
@@ -59,6 +60,8 @@ __all__ = [
     "identify",
 ]
 
+#: Version of the JSON record of :meth:`Identification.to_dict` (schema in the book's API page).
+SCHEMA_VERSION = 1
 #: Model choices: the selected reduced model, all eight gains (or a tuple of gain names).
 MODELS = ("reduced", "full")
 #: Number of seeded random starts of the full fit (seeds ``seed, seed + 1, ...``).
@@ -165,6 +168,7 @@ class Identification:
         dict
         """
         out = {
+            "schema_version": SCHEMA_VERSION,
             "name": self.name, "source": self.source, "run_id": self.run_id, "rider": self.rider,
             "speed": self.speed, "gains": self.gains, "all_gains": self.all_gains,
             "free": list(self.free),
@@ -176,6 +180,42 @@ class Identification:
             "selected": self.selected, "bootstrap": self.bootstrap, "timings": self.timings,
         }
         return to_jsonable(out)
+
+    def closed_loop(self, outputs=("phi", "delta")):
+        """The identified closed loop as a ``control.StateSpace`` (``models.systems.identified_loop``).
+
+        Parameters
+        ----------
+        outputs : sequence of str, optional
+            Among ``phi``, ``delta`` (rad) and ``T_delta_u`` (N m).
+
+        Returns
+        -------
+        control.StateSpace
+            Input ``w`` (pull force, N), named outputs and states; its poles are :attr:`poles`
+            (for ``delay="exact"`` a discrete system, ``dt = 1/fs``).
+        """
+        s, md = self.settings, self.metadata
+        if "bicycle_parameters" not in md:
+            raise ValueError(f"{self.name}: the record has no bicycle_parameters (identified by an "
+                             "older version): identify the run again")
+        return systems.identified_loop(md["bicycle_parameters"], self.speed, self.all_gains, s["H_fw"],
+                                       omega_c=s["omega_c"], zeta=s["zeta"], delay=s["delay"],
+                                       tau_d=s["tau_d"], fs=s["fs"], outputs=outputs)
+
+    def rider_controller(self):
+        """The identified rider's controller K(s) as a ``control.StateSpace`` (``models.systems.rider_system``).
+
+        (Not ``rider()``: :attr:`rider` is the rider's name.)
+
+        Returns
+        -------
+        control.StateSpace
+            Inputs ``phi``, ``delta`` (rad), output ``T_delta_u`` (N m), named states.
+        """
+        s = self.settings
+        return systems.rider_system(self.all_gains, omega_c=s["omega_c"], zeta=s["zeta"],
+                                    delay=s["delay"], tau_d=s["tau_d"])
 
 
 def check_run(run, label: str | None = None) -> None:

@@ -432,7 +432,7 @@ def test_export_refuses_existing_files_and_writes_nothing(ride, sim_run):
 
 
 def test_exported_run_105_gives_the_mat_gains(tmp_path, run105, gains105):
-    for name, kw in (("r105.csv", {}), ("r105.parquet", {})):
+    for name, kw in (("r105.csv", {}), ("p105.parquet", {"angle_unit": "deg"})):
         if name.endswith(".parquet"):
             pytest.importorskip("pyarrow")
         paths = table.export_run(run105, tmp_path / name, **kw)

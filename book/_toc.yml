@@ -15,6 +15,7 @@ parts:
   - caption: Using the method
     chapters:
       - file: notebooks/identify_your_runs
+      - file: notebooks/your_bicycle
   - caption: Appendices
     chapters:
       - file: notebooks/a_lunteren_stassen

@@ -7,6 +7,10 @@ An identification (``ident.pipeline.Identification``) is handed over as two
 * :func:`rider_system` -- the rider's controller ``K(s)`` of eq 2-19: inputs ``phi``, ``delta``
   (rad), output ``T_delta_u`` (N m); the gains of eq 2-20 through the neuromuscular lag ``G_nm``
   of eq 2-17 (and the Pade delay of eq 4-42 for ``delay="pade"``), in a minimal realisation;
+* :func:`loop_transfer` -- the loop broken at the rider's steer torque, ``L = -K P_u`` (``P_u``: the
+  bicycle from the rider torque to ``[phi, delta]``), in python-control's negative-feedback
+  convention: ``control.feedback(L, 1)`` has the closed loop's poles, and
+  ``control.stability_margins(L)`` gives the loop's gain and phase margins;
 * :func:`identified_loop` -- the closed loop ``G`` of eq 2-34 from the pull force ``w`` (N) to the
   roll and steer angles ``phi``, ``delta`` (rad) (and, if asked, the rider torque ``T_delta_u``),
   built by :func:`bikeid_core.models.loop.closed_loop` (the one state-space implementation the fit
@@ -50,7 +54,7 @@ from bikeid_core.models.rider import (GAIN_NAMES, OMEGA_C, ZETA, RiderGains, Rid
                                       pade_matrices)
 from bikeid_core.models.whipple import WhippleModel
 
-__all__ = ["rider_system", "identified_loop", "rider_gains"]
+__all__ = ["rider_system", "identified_loop", "loop_transfer", "rider_gains"]
 
 
 def rider_gains(gains) -> RiderGains:
@@ -221,3 +225,49 @@ def identified_loop(parameters, speed: float, gains, H_fw, *, omega_c: float = O
     rows = [loop.OUTPUT_NAMES.index(o) for o in outputs]
     return control.ss(G.A, G.B, G.C[rows], G.D[rows], G.dt, inputs=["w"], outputs=list(outputs),
                       states=G.state_labels, name="G")
+
+
+def loop_transfer(parameters, speed: float, gains, *, omega_c: float = OMEGA_C, zeta: float = ZETA,
+                  delay: str = "none", tau_d: float = 0.0, pade_order: int = 2):
+    """The bicycle-rider loop broken at the rider's steer torque, ``L(s) = -K(s) P_u(s)``.
+
+    Parameters
+    ----------
+    parameters : dict
+        Meijaard benchmark parameters of bicycle and rigid rider (SI units).
+    speed : float
+        Forward speed (m/s).
+    gains : dict or array_like or RiderGains
+        The rider gains (:func:`rider_gains`).
+    omega_c, zeta, delay, tau_d, pade_order
+        Rider dynamics, see :func:`rider_system` (``delay`` "none" or "pade").
+
+    Returns
+    -------
+    control.StateSpace
+        SISO, input ``u`` (N m, the rider torque where the loop is cut), output ``T_delta_u``
+        (N m). The rider closes ``u = K y`` (positive feedback); ``L`` carries the minus sign, so
+        ``control.feedback(L, 1)`` (negative feedback) is the closed loop and
+        ``control.stability_margins(L)`` its margins. The open loop has the bicycle's unstable
+        poles at low speed (weave): read the margins with the Nyquist criterion (a gain margin
+        below 1 is the factor by which the rider may *lower* the gains).
+
+    Examples
+    --------
+    >>> import control
+    >>> from bikeid_core.models.whipple import benchmark_parameters
+    >>> g = {"k_phi_p": 50.0, "k_phi_d": 40.0, "k_delta_i": 100.0}
+    >>> L = loop_transfer(benchmark_parameters(), 3.0, g)
+    >>> G = identified_loop(benchmark_parameters(), 3.0, g, [0.91, 0.014408])
+    >>> bool(np.allclose(np.sort_complex(control.feedback(L, 1).poles()), np.sort_complex(G.poles())))
+    True
+    """
+    import control  # deferred, as in models.loop
+
+    bike = WhippleModel.from_parameters(parameters)
+    P = loop.generalized_plant(bike, speed, [0.0, 0.0])  # the force map does not enter L
+    P_u = control.ss(P.A, P.B[:, 1:2], P.C[1:3], P.D[1:3, 1:2], inputs=["u"],
+                     outputs=["phi", "delta"], states=P.state_labels, name="P_u")
+    K = rider_system(gains, omega_c=omega_c, zeta=zeta, delay=delay, tau_d=tau_d, pade_order=pade_order)
+    L = -control.series(P_u, K)
+    return control.ss(L.A, L.B, L.C, L.D, inputs=["u"], outputs=["T_delta_u"], name="L")

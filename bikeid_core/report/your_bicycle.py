@@ -1,0 +1,325 @@
+"""What the page "Your bicycle, your data" shows: tables, descriptions, and the loop in python-control.
+
+The helpers that use run 105 are decorated with :func:`bikeid_core.report.missing.needs_data`,
+so without the data they pass the :class:`~bikeid_core.report.missing.Unavailable` stand-in
+through.
+
+Examples
+--------
+>>> gains_table({"a": {"gains": {"k_phi_p": 2.0}}, "b": {"gains": {"k_phi_p": 2.002}}}, "a").round(3)
+          a      b  b - a (%)
+k_phi_p  2.0  2.002        0.1
+"""
+from __future__ import annotations
+
+import html
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from bikeid_core.models import systems
+from bikeid_core.report.missing import needs_data
+
+__all__ = ["Text", "exported", "show_file", "write_text_file", "logger_table", "identify_fast",
+           "gains_table", "max_difference", "poles_table", "margins", "bode_figure", "chapter_results"]
+
+#: The fixed structure the page fits (the thesis's selected model for run 105): fast, no reduction.
+FREE = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
+
+
+class Text(str):
+    """Text shown as a preformatted block with a title (a file's content)."""
+
+    title = ""
+
+    def _repr_html_(self):
+        return f"<pre><b>{html.escape(self.title)}</b>\n{html.escape(str(self))}</pre>"
+
+
+@needs_data
+def exported(output) -> dict:
+    """The files a ``bikeid export`` command wrote: ``table``, ``description``, ``bicycle``.
+
+    Parameters
+    ----------
+    output : bikeid_core.report.identify.CommandOutput
+
+    Returns
+    -------
+    dict of Path
+    """
+    t = Path(output.cwd) / (output.option("-o") or output.option("--output"))
+    return {"table": t, "description": t.with_suffix(".toml"), "bicycle": t.with_name(f"{t.stem}_bicycle.txt")}
+
+
+@needs_data
+def logger_table(run_file, path, rate: float = 1000.0) -> Path:
+    """Run 105 as another logger would store it: ``rate`` Hz, degrees, its own column names, a
+    time column, no description (the reader writes one).
+
+    Parameters
+    ----------
+    run_file : str or Path
+        The ``.mat`` export.
+    path : str or Path
+        The ``.csv`` to write (with a bicycle file ``<stem>_bicycle.txt`` beside it).
+    rate : float, optional
+        Sample rate (Hz).
+
+    Returns
+    -------
+    Path
+        The table.
+    """
+    from bikeid_core.data import table
+
+    paths = table.export_run(run_file, path, overwrite=True, angle_unit="deg", sample_rate=rate,
+                             columns={"pull_force": "Fy (N)", "roll_angle": "Roll angle (deg)",
+                                      "steer_angle": "Steer (deg)", "forward_speed": "Belt speed (m/s)",
+                                      "steer_torque": "Steer torque (Nm)", "roll_rate": "Roll rate (deg/s)",
+                                      "steer_rate": "Steer rate (deg/s)"}, time_column="Time (s)")
+    paths["description"].unlink()  # the reader writes their own
+    return paths["table"]
+
+
+@needs_data
+def identify_fast(path, describe=None):
+    """Identify the fixed four-gain structure :data:`FREE` without bootstrap (fast).
+
+    Parameters
+    ----------
+    path : str or Path
+        A run file.
+    describe : str or Path, optional
+        Its description.
+
+    Returns
+    -------
+    bikeid_core.ident.pipeline.Identification
+    """
+    from bikeid_core.ident import pipeline
+
+    return pipeline.identify(path, model=FREE, n_boot=0, n_starts=1, describe=describe)
+
+
+@needs_data
+def show_file(path, lines: int | None = None, title: str | None = None) -> Text:
+    """The first ``lines`` lines of a text file, for display.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    lines : int, optional
+        How many lines (default all).
+    title : str, optional
+        Heading (default the file name).
+
+    Returns
+    -------
+    Text
+    """
+    path = Path(path)
+    body = path.read_text().splitlines()
+    shown = body if lines is None else body[:lines]
+    text = Text("\n".join(shown) + ("\n..." if len(shown) < len(body) else ""))
+    text.title = title or path.name
+    return text
+
+
+@needs_data
+def write_text_file(path, text: str) -> Path:
+    """Write a small text file the reader would write by hand (a description); return its path.
+
+    Parameters
+    ----------
+    path : str or Path
+    text : str
+
+    Returns
+    -------
+    Path
+    """
+    from bikeid_core.files import write_text
+
+    return write_text(path, text, overwrite=True)
+
+
+@needs_data
+def gains_table(records: dict, reference: str) -> pd.DataFrame:
+    """The free gains of several identification records side by side, with differences.
+
+    Parameters
+    ----------
+    records : dict
+        Label -> identification record (``Identification.to_dict()`` or the JSON), same free gains.
+    reference : str
+        The label the others are compared with.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per gain, one column per record, and ``<label> - <reference> (%)`` for the others.
+    """
+    ref = records[reference]["gains"]
+    out = pd.DataFrame({label: pd.Series(rec["gains"]) for label, rec in records.items()}).loc[list(ref)]
+    for label in records:
+        if label != reference:
+            out[f"{label} - {reference} (%)"] = 100.0 * (out[label] / out[reference] - 1.0)
+    return out
+
+
+@needs_data
+def max_difference(table: pd.DataFrame, column: str) -> float:
+    """Largest absolute relative difference (%) in a column of :func:`gains_table`.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+    column : str
+
+    Returns
+    -------
+    float
+    """
+    return float(table[column].abs().max())
+
+
+@needs_data
+def poles_table(identified_poles, G) -> pd.DataFrame:
+    """The identification's closed-loop poles next to those of the python-control system.
+
+    Parameters
+    ----------
+    identified_poles : array_like, complex
+        ``Identification.poles`` (1/s).
+    G : control.StateSpace
+        ``Identification.closed_loop()``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``real``, ``imag`` (1/s) of both, sorted, and the largest difference.
+    """
+    a = np.sort_complex(np.asarray(identified_poles, dtype=complex))
+    b = np.sort_complex(np.asarray(G.poles(), dtype=complex))
+    return pd.DataFrame({"identified, real": a.real, "identified, imag": a.imag,
+                         "control.StateSpace, real": b.real, "control.StateSpace, imag": b.imag,
+                         "|difference|": np.abs(a - b)})
+
+
+@needs_data
+def margins(res, factors=(0.97, 1.03)) -> dict:
+    """Gain and phase margins of the identified loop, checked against the closed-loop poles.
+
+    The loop is cut at the rider's torque (:func:`bikeid_core.models.systems.loop_transfer`); the
+    open loop is unstable at treadmill speeds (weave), so the loop is stable for a *band* of gain
+    factors, from the lower to the upper gain margin. The check scales all gains by each margin
+    times ``factors`` and reports the largest real part of the closed-loop poles: negative just
+    inside the band, positive just outside.
+
+    Parameters
+    ----------
+    res : bikeid_core.ident.pipeline.Identification
+    factors : tuple of float, optional
+        Just inside / outside a margin (multiplied with the lower margin and the upper margin).
+
+    Returns
+    -------
+    dict
+        ``gain_margins`` (-, each crossing of -180 deg), ``gain_crossing`` (rad/s),
+        ``lower_gain_margin``, ``upper_gain_margin`` (the band), ``phase_margins`` (deg, each unit-gain
+        crossing), ``phase_crossing`` (rad/s), ``phase_margin`` and ``phase_margin_frequency``
+        (python-control's ``stability_margins``: deg, rad/s), ``open_loop_unstable`` (number of
+        open-loop poles with a positive real part), ``check`` (factor -> largest real part of the
+        closed-loop poles, 1/s).
+    """
+    import control  # deferred: python-control is a heavy import
+
+    s, md = res.settings, res.metadata
+    L = systems.loop_transfer(md["bicycle_parameters"], res.speed, res.all_gains, omega_c=s["omega_c"],
+                              zeta=s["zeta"], delay=s["delay"], tau_d=s["tau_d"])
+    gm_min, pm_min, _, _, w_pm, _ = control.stability_margins(L)
+    gm, pm, _, wpc, wgc, _ = control.stability_margins(L, returnall=True)
+    keep = np.isfinite(gm) & (gm < 1e6)
+    gm, wpc = np.asarray(gm)[keep], np.asarray(wpc)[keep]
+    lo = float(np.max(gm[gm < 1.0])) if np.any(gm < 1.0) else None
+    hi = float(np.min(gm[gm > 1.0])) if np.any(gm > 1.0) else None
+    check = {}
+    for margin in (lo, hi):
+        if margin is None:
+            continue
+        for f in factors:
+            g = {k: v * margin * f for k, v in res.all_gains.items()}
+            G = systems.identified_loop(md["bicycle_parameters"], res.speed, g, s["H_fw"],
+                                        omega_c=s["omega_c"], zeta=s["zeta"])
+            check[round(margin * f, 6)] = float(np.max(np.real(G.poles())))
+    return {"gain_margins": [float(x) for x in gm], "gain_crossing": [float(x) for x in wpc],
+            "lower_gain_margin": lo, "upper_gain_margin": hi,
+            "phase_margins": [float(x) for x in pm], "phase_crossing": [float(x) for x in wgc],
+            "phase_margin": float(pm_min), "phase_margin_frequency": float(w_pm),
+            "open_loop_unstable": int(np.sum(np.real(L.poles()) > 1e-9)), "check": check}
+
+
+@needs_data
+def bode_figure(G, loop_margins):
+    """Bode plot of the roll and steer responses to the pull force (python-control's ``bode_plot``).
+
+    Parameters
+    ----------
+    G : control.StateSpace
+        ``Identification.closed_loop()`` (input ``w``, outputs ``phi``, ``delta``).
+    loop_margins : dict
+        :func:`margins` (the crossing frequencies are marked).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import control  # deferred: python-control is a heavy import
+
+    omega = np.logspace(-1, 2, 400)
+    cp = control.bode_plot(G, omega, title="identified closed loop: pull force w (N) to phi, delta (rad)")
+    fig = cp.figure
+    for ax in fig.axes:
+        for w in loop_margins["gain_crossing"] + loop_margins["phase_crossing"]:
+            ax.axvline(w, color="0.6", lw=0.8, ls=":")
+    fig.set_size_inches(8, 5)
+    return fig
+
+
+@needs_data
+def chapter_results(mat, table_200, table_1000, poles, loop_margins, timings, settings) -> dict:
+    """The page's results for ``results/your_bicycle.json``.
+
+    Parameters
+    ----------
+    mat, table_200, table_1000 : dict
+        Identification records of the ``.mat`` export, its table at 200 Hz and the logger-style
+        table at 1000 Hz.
+    poles : pandas.DataFrame
+        :func:`poles_table`.
+    loop_margins : dict
+        :func:`margins`.
+    timings : dict
+        Wall times (s).
+    settings : dict
+        The settings used.
+
+    Returns
+    -------
+    dict
+    """
+    def rel(a, b):
+        return {k: a["gains"][k] / b["gains"][k] - 1.0 for k in b["gains"]}
+
+    return {"gains": {"mat": mat["gains"], "table_200": table_200["gains"], "table_1000": table_1000["gains"]},
+            "rel_difference": {"table_200": rel(table_200, mat), "table_1000": rel(table_1000, mat)},
+            "H_fw": {"mat": mat["settings"]["H_fw"], "table_200": table_200["settings"]["H_fw"],
+                     "table_1000": table_1000["settings"]["H_fw"]},
+            "source_fs": {"table_200": table_200["metadata"]["source_fs"],
+                          "table_1000": table_1000["metadata"]["source_fs"]},
+            "poles_max_difference": float(poles["|difference|"].max()),
+            "margins": loop_margins, "schema_version": mat["schema_version"],
+            "settings": settings, "timings": timings}

@@ -6,9 +6,9 @@ through.
 
 Examples
 --------
->>> gains_table({"a": {"gains": {"k_phi_p": 2.0}}, "b": {"gains": {"k_phi_p": 2.002}}}, "a").round(3)
-          a      b  b - a (%)
-k_phi_p  2.0  2.002        0.1
+>>> t = gains_table({"a": {"gains": {"k_phi_p": 2.0}}, "b": {"gains": {"k_phi_p": 2.002}}}, "a")
+>>> list(t.columns), round(float(t.loc["k_phi_p", "b - a (%)"]), 6)
+(['a', 'b', 'b - a (%)'], 0.1)
 """
 from __future__ import annotations
 

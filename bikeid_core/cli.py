@@ -245,8 +245,10 @@ def summary(res: pipeline.Identification) -> str:
         Several lines.
     """
     md = res.metadata
+    src_fs = md.get("source_fs")
+    resampled = f" (resampled from {src_fs:g} Hz)" if src_fs and src_fs != md.get("fs") else ""
     lines = [f"run {res.run_id} ({res.name}): rider {res.rider}, {res.speed:.3f} m/s, "
-             f"{md.get('duration', float('nan')):.1f} s at {md.get('fs', float('nan')):g} Hz, "
+             f"{md.get('duration', float('nan')):.1f} s at {md.get('fs', float('nan')):g} Hz{resampled}, "
              f"{md.get('datetime', '')}, {md.get('maneuver', '')}, {md.get('environment', '')}",
              f"model: {_model_text(res)}, delay {res.settings['delay']}"
              + (f" (tau_d = {res.settings['tau_d']:g} s)" if res.settings["delay"] != "none" else "")
@@ -408,7 +410,7 @@ def _describe(args) -> int:
         raise ValueError("give a table to check, or --template to print a description to start from")
     src = Path(args.table)
     run = run_table.load_any(src, args.describe)
-    rate = f"{run.fs:g} Hz" if run.source_fs is None else f"{run.source_fs:g} Hz, resampled to {run.fs:g} Hz"
+    rate = f"{run.fs:g} Hz" if run.source_fs is None else f"{run.fs:g} Hz (resampled from {run.source_fs:g} Hz)"
     H = run.H_fw
     print(f"{src}: run {run.run_id}, rider {run.rider or '?'}, bicycle {run.bicycle}, "
           f"{run.n_samples} samples ({run.duration:.1f} s) at {rate}, mean speed "

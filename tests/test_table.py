@@ -139,6 +139,15 @@ def test_required_signal_keys(ride, key):
         table.load_any(ride["table"])
 
 
+def test_one_column_for_two_signals_is_refused(ride, sim_run):
+    _edit(ride["description"], "signals", "steer_angle", "roll angle [rad]")
+    with pytest.raises(RunFileError, match=r"\[signals\] steer_angle: column 'roll angle \[rad\]' is already roll_angle"):
+        table.load_any(ride["table"])
+    with pytest.raises(ValueError, match="column names must be distinct"):
+        table.export_run(sim_run, ride["table"].with_name("dup.csv"), columns={"roll_angle": "x", "steer_angle": "x"})
+    assert not ride["table"].with_name("dup.csv").exists()
+
+
 def test_missing_column_suggests_a_near_name(ride):
     _edit(ride["description"], "signals", "roll_angle", "Roll Angle [rad]")
     with pytest.raises(RunFileError, match=r"did you mean 'roll angle \[rad\]'"):

@@ -328,6 +328,10 @@ def read_description(path) -> Description:
             continue
         if not isinstance(sig[key], str) or not sig[key].strip():
             raise err(f"signals.{key}", f"must be a column name (text), got {sig[key]!r}")
+        twin = next((k for k, c in columns.items() if c == sig[key]), None)
+        if twin is not None:
+            raise err(f"signals.{key}", f"column {sig[key]!r} is already {twin}; each signal needs "
+                                        "its own column")
         columns[key] = sig[key]
     if "forward_speed" in columns and "speed" in sig:
         raise err("signals.speed", "give either a forward_speed column or a constant speed, not both")
@@ -837,6 +841,10 @@ def export_run(run, path, *, overwrite: bool = False, angle_unit: str = "rad",
     names.update(columns or {})
     import pandas as pd  # deferred: only when a table is written
 
+    used = [k for k in SIGNAL_KEYS if getattr(run, k) is not None]
+    chosen = [names[k] for k in used] + ([time_column] if time_column is not None else [])
+    if len(set(chosen)) != len(chosen) or not all(isinstance(c, str) and c.strip() for c in chosen):
+        raise ValueError(f"column names must be distinct, non-empty texts, got {chosen}")
     data = {}
     if time_column is not None:
         data[time_column] = None
@@ -852,15 +860,10 @@ def export_run(run, path, *, overwrite: bool = False, angle_unit: str = "rad",
     n = len(data[names["roll_angle"]])
     if time_column is not None:
         data[time_column] = np.arange(n) / fs
-    if len(set(data)) != len(data) or len(data) != len([k for k in data]):
-        raise ValueError(f"column names must be distinct, got {list(data)}")
     frame = pd.DataFrame(data)
-    if len(frame.columns) != len(set(map(str, frame.columns))):
-        raise ValueError(f"column names must be distinct, got {list(frame.columns)}")
 
     H = loop.H_FW_THESIS if run.H_fw is None else run.H_fw
     x, z = run.force_point if run.force_point is not None else force_point_for(run.parameters, H)
-    used = {k for k in SIGNAL_KEYS if getattr(run, k) is not None}
     text = _description_text(run, names, used, fs, u, time_column,
                              _relative(bike_path, desc_path.parent), (x, z),
                              from_thesis=run.H_fw is None)

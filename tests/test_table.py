@@ -603,3 +603,19 @@ def test_table_and_description_round_trip(tmp_path_factory, sim_run, names, unit
     assert abs(run.n_samples - sim_run.n_samples) <= 1
     assert run.parameters == sim_run.parameters
     np.testing.assert_allclose(run.H_fw, loop.H_FW_THESIS, rtol=1e-13)
+
+
+@pytest.mark.parametrize("delay", ["pade", "exact"])
+def test_closed_loop_of_a_delayed_identification(sim_run, delay):
+    res = pipeline.identify(sim_run, model=FREE4, n_boot=0, n_starts=1, delay=delay)
+    G = res.closed_loop()
+    if delay == "pade":
+        assert G.dt == 0 and [s for s in G.state_labels if s.startswith("pade_")]
+        np.testing.assert_allclose(np.sort_complex(G.poles()), np.sort_complex(res.poles), rtol=1e-8)
+        assert "pade_1" in res.rider_controller().state_labels
+    else:
+        assert G.dt == pytest.approx(1 / 200.0) and G.state_labels[-1].startswith("r_delay_")
+        z = np.sort_complex(np.exp(np.asarray(res.poles) / 200.0))
+        np.testing.assert_allclose(np.sort_complex(G.poles()), z, rtol=1e-8, atol=1e-12)
+        with pytest.raises(ValueError, match="exact"):
+            res.rider_controller()

@@ -115,8 +115,9 @@ class Identification:
         ``package_version``.
     metadata : dict
         The run's metadata (size, rate, speed, rider, bicycle, maneuver, environment, date,
-        repaired NaN samples per signal) plus the pre-processing extent and
-        ``true_gains`` for a synthetic run.
+        repaired NaN samples per signal) plus the pre-processing extent, where the model inputs
+        came from (``data.table.run_provenance``: ``bicycle_parameters``, ``H_fw_source``,
+        ``force_point``, ``source_fs``, ``description``) and ``true_gains`` for a synthetic run.
     sequence : list of dict
         The reduction steps (``FitResult.as_step``); one entry for a fixed model.
     selected : int

@@ -412,6 +412,13 @@ def test_describe_option_and_missing_description(ride, tmp_path):
         table.load_any(MAT105, describe=other)
 
 
+def test_missing_table_or_description_is_not_a_registry_run(tmp_path, ride):
+    with pytest.raises(FileNotFoundError, match=r"nope.csv not found$"):
+        table.load_any(tmp_path / "nope.csv")
+    with pytest.raises(FileNotFoundError, match=r"other.toml not found$"):
+        table.load_any(ride["table"], describe=tmp_path / "other.toml")
+
+
 def test_unknown_file_kind(tmp_path):
     p = tmp_path / "ride.xlsx"
     p.write_bytes(b"PK")

@@ -443,7 +443,8 @@ def check_regular_file(path: Path, what: str = "a run file") -> None:
     Raises
     ------
     FileNotFoundError
-        Nothing is there (the message says where runs are looked up and how to get them).
+        Nothing is there (for a ``.mat``, the message says where runs are looked up and how to
+        get them).
     RunFileError
         A folder, or a FIFO, socket or device (opening a FIFO would wait for a writer forever).
 
@@ -462,6 +463,8 @@ def check_regular_file(path: Path, what: str = "a run file") -> None:
         if path.is_symlink():
             raise FileNotFoundError(f"{path} is a symbolic link to {os.readlink(path)}, which does "
                                     "not exist")
+        if path.suffix.lower() != ".mat":  # a table or a description: not a registry run
+            raise FileNotFoundError(f"{path} not found")
         raise FileNotFoundError(registry.missing_message(path))
     if not path.is_file():
         mode = path.stat().st_mode

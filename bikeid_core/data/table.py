@@ -446,7 +446,7 @@ def read_table(path, description: Description) -> TableSignals:
     >>> read_table("/nonexistent/ride.csv", None)  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    FileNotFoundError: ride.csv not found: ...
+    FileNotFoundError: /nonexistent/ride.csv not found
     """
     path = Path(path)
     check_regular_file(path, "a CSV or Parquet table")
@@ -562,7 +562,7 @@ def load_table(path, describe=None) -> Run:
     >>> load_table("/nonexistent/ride.csv")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    FileNotFoundError: ride.csv not found: ...
+    FileNotFoundError: /nonexistent/ride.csv not found
     """
     path = Path(path)
     check_regular_file(path, "a CSV or Parquet table")

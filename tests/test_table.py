@@ -626,3 +626,18 @@ def test_closed_loop_of_a_delayed_identification(sim_run, delay):
         np.testing.assert_allclose(np.sort_complex(G.poles()), z, rtol=1e-8, atol=1e-12)
         with pytest.raises(ValueError, match="exact"):
             res.rider_controller()
+
+
+def test_cli_export_of_a_table_and_describe_errors(tmp_path, capsys, ride):
+    out = tmp_path / "again.parquet"
+    assert cli.main(["export", str(ride["table"]), "-o", str(out), "--rate", "500"]) == 0
+    capsys.readouterr()
+    run = table.load_any(out)
+    assert run.source_fs == 500.0 and run.fs == 200.0
+    assert cli.main(["describe"]) == 1
+    assert "give a table to check, or --template" in capsys.readouterr().err
+    assert cli.main(["export", str(ride["table"]), "-o", str(tmp_path / "x.xlsx")]) == 1
+    assert "-o must name a .csv or .parquet table" in capsys.readouterr().err
+    assert cli.main(["export", str(ride["table"]), "-o", str(tmp_path / "y.csv"), "--rate", "5000"]) == 1
+    assert "sample_rate must be in 50-2000 Hz" in capsys.readouterr().err
+    assert not (tmp_path / "y.csv").exists() and not (tmp_path / "y.toml").exists()

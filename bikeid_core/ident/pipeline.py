@@ -43,13 +43,14 @@ import numpy as np
 
 from bikeid_core import __version__, validate
 from bikeid_core.ident import synthetic
-from bikeid_core.data.loader import MIN_SPEED, SAMPLE_RATE, load_file
+from bikeid_core.data.loader import MIN_SPEED, SAMPLE_RATE
+from bikeid_core.data.table import load_any, run_provenance
 from bikeid_core.data.preprocess import preprocess
 from bikeid_core.ident import chain, direct, fir, output_error, quality, reduction, uncertainty
 from bikeid_core.ident.methods import METHODS
 from bikeid_core.ident.pulses import detect_pulses
 from bikeid_core.ident.problem import DELAYS, FitProblem, problem_from_fir
-from bikeid_core.models import rider
+from bikeid_core.models import rider, systems
 from bikeid_core.models.rider import GAIN_NAMES
 from bikeid_core.results import to_jsonable
 
@@ -59,6 +60,7 @@ __all__ = [
     "DEFAULT_N_BOOT",
     "FIR_WINDOWS",
     "MODELS",
+    "SCHEMA_VERSION",
     "N_STARTS",
     "BOOT_SEED_OFFSET",
     "IMPULSE_SECONDS",
@@ -77,6 +79,8 @@ FIR_WINDOWS = ("thesis", "auto")
 AUTO_WINDOW_ROUNDS = 1
 #: The automatic window ends where the slowest mode has decayed to this fraction (-).
 AUTO_WINDOW_DECAY = 0.01
+#: Version of the JSON record of :meth:`Identification.to_dict` (schema in the book's API page).
+SCHEMA_VERSION = 1
 #: Model choices: the selected reduced model, all eight gains (or a tuple of gain names).
 MODELS = ("reduced", "full")
 #: Number of seeded random starts of the full fit (seeds ``seed, seed + 1, ...``).
@@ -144,8 +148,9 @@ class Identification:
         ``fir_window``, ``fir_lags``, ``fir_taper`` (samples), ``package_version``.
     metadata : dict
         The run's metadata (size, rate, ``record_mean_speed`` (m/s, the whole record), rider, bicycle, maneuver, environment, date,
-        repaired NaN samples per signal) plus the pre-processing extent and
-        ``true_gains`` for a synthetic run.
+        repaired NaN samples per signal) plus the pre-processing extent, where the model inputs
+        came from (``data.table.run_provenance``: ``bicycle_parameters``, ``H_fw_source``,
+        ``force_point``, ``source_fs``, ``description``) and ``true_gains`` for a synthetic run.
     sequence : list of dict
         The reduction steps (``FitResult.as_step``); one entry for a fixed model.
     selected : int
@@ -201,6 +206,7 @@ class Identification:
         dict
         """
         out = {
+            "schema_version": SCHEMA_VERSION,
             "name": self.name, "source": self.source, "run_id": self.run_id, "rider": self.rider,
             "speed": self.speed, "method": self.method, "gains": self.gains, "all_gains": self.all_gains,
             "free": list(self.free),
@@ -214,6 +220,42 @@ class Identification:
             "selected": self.selected, "bootstrap": self.bootstrap, "timings": self.timings,
         }
         return to_jsonable(out)
+
+    def closed_loop(self, outputs=("phi", "delta")):
+        """The identified closed loop as a ``control.StateSpace`` (``models.systems.identified_loop``).
+
+        Parameters
+        ----------
+        outputs : sequence of str, optional
+            Among ``phi``, ``delta`` (rad) and ``T_delta_u`` (N m).
+
+        Returns
+        -------
+        control.StateSpace
+            Input ``w`` (pull force, N), named outputs and states; its poles are :attr:`poles`
+            (for ``delay="exact"`` a discrete system, ``dt = 1/fs``).
+        """
+        s, md = self.settings, self.metadata
+        if "bicycle_parameters" not in md:
+            raise ValueError(f"{self.name}: the record has no bicycle_parameters (identified by an "
+                             "older version): identify the run again")
+        return systems.identified_loop(md["bicycle_parameters"], self.speed, self.all_gains, s["H_fw"],
+                                       omega_c=s["omega_c"], zeta=s["zeta"], delay=s["delay"],
+                                       tau_d=s["tau_d"], fs=s["fs"], outputs=outputs)
+
+    def rider_controller(self):
+        """The identified rider's controller K(s) as a ``control.StateSpace`` (``models.systems.rider_system``).
+
+        (Not ``rider()``: :attr:`rider` is the rider's name.)
+
+        Returns
+        -------
+        control.StateSpace
+            Inputs ``phi``, ``delta`` (rad), output ``T_delta_u`` (N m), named states.
+        """
+        s = self.settings
+        return systems.rider_system(self.all_gains, omega_c=s["omega_c"], zeta=s["zeta"],
+                                    delay=s["delay"], tau_d=s["tau_d"])
 
 
 def check_run(run, label: str | None = None) -> None:
@@ -261,13 +303,14 @@ def check_run(run, label: str | None = None) -> None:
 
 def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str = "none", seed: int = 0,
              n_boot: int | None = None, block_length: int = 400, tau_d: float | None = None, n_starts: int = N_STARTS,
-             fir_window: str = "thesis", keep_traces: bool = True) -> Identification:
+             fir_window: str = "thesis", keep_traces: bool = True, describe=None) -> Identification:
     """Identify the rider gains of one run (the whole chain; see the module docstring).
 
     Parameters
     ----------
     run : Run or str or Path
-        A loaded run, or a BicycleDataProcessor ``.mat`` export (any name, any run id).
+        A loaded run, or a run file: a BicycleDataProcessor ``.mat`` export (any name, any run
+        id) or a ``.csv``/``.parquet`` table with its TOML description (``data.table``).
     method : {"direct", "two-stage"}, optional
         ``"two-stage"``: the thesis's method (FIR estimate, then the output-error fit of its
         steer response, eq 4-40); ``"direct"``: the closed loop fitted to the measured roll
@@ -299,6 +342,9 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
         ends; the FIR estimate and the fit are repeated once with it).
     keep_traces : bool, optional
         Keep the arrays for the figure (``Identification.traces``).
+    describe : str or Path, optional
+        TOML description of a table run (default: the ``.toml`` beside it;
+        ``data.table.load_any``).
 
     Returns
     -------
@@ -342,8 +388,8 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
     if isinstance(run, (str, Path)):
         source = Path(run)
         name = source.stem
-        run = load_file(source)
-        true_meta = synthetic.read_metadata(source)
+        run = load_any(source, describe)
+        true_meta = synthetic.read_metadata(source) if source.suffix.lower() == ".mat" else None
     else:
         true_meta = getattr(run, "metadata", None) or None
         name = f"run{int(run.run_id):05d}"
@@ -358,7 +404,8 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
                          f"samples is below {MIN_SPEED} m/s")
     lags, taper = fir.LAGS, fir.TAPER
     res_fir = fir.identify_run(pre)
-    problem = _problem(method, pre, res_fir, run.parameters, tau_d)
+    H_run = "thesis" if getattr(run, "H_fw", None) is None else run.H_fw   # a table's force point
+    problem = _problem(method, pre, res_fir, run.parameters, tau_d, H_fw=H_run)
     timings["load_fir"] = time.perf_counter() - t0
 
     seeds = tuple(range(seed, seed + n_starts))
@@ -375,7 +422,7 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
             window_rounds.append({"slowest_pole_real": float(np.max(poles.real)), "lags": list(lags),
                                   "taper": list(taper)})
             res_fir = fir.identify_run(pre, lags=lags, taper=taper)
-            problem = _problem(method, pre, res_fir, run.parameters, tau_d)
+            problem = _problem(method, pre, res_fir, run.parameters, tau_d, H_fw=H_run)
             fitted = chain.fit_chain(problem, method=method, seeds=seeds, free=first_free, delay=delay,
                                      reduce=reduce, reduction_seed=seed)
     timings["fit"] = time.perf_counter() - t
@@ -431,7 +478,8 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
                 "datetime": run.datetime.isoformat(),
                 "nan_repaired": {k: int(np.size(v)) for k, v in run.repaired.items()},
                 "kept_samples": [pre.i_start, pre.i_stop],
-                "n_pulses": n_pulses}
+                "n_pulses": n_pulses,
+                **run_provenance(run)}
     if true_meta and "true_gains" in true_meta:
         metadata["true_gains"] = dict(true_meta["true_gains"])
         metadata["synthetic"] = {k: v for k, v in true_meta.items() if k not in ("true_gains", "pulses")}
@@ -482,11 +530,12 @@ def _check_model(model):
     return tuple(n for n in GAIN_NAMES if n in names)
 
 
-def _problem(method, pre, res_fir, parameters, tau_d):
-    """The delay-free criterion of ``method`` for a pre-processed, FIR-identified run."""
+def _problem(method, pre, res_fir, parameters, tau_d, H_fw="thesis"):
+    """The delay-free criterion of ``method`` for a pre-processed, FIR-identified run (``H_fw``:
+    eq 3-1 for a ``.mat`` export, the described force point's map for a table)."""
     if method == "two-stage":
-        return problem_from_fir(res_fir, parameters, speed=pre.mean_speed, tau_d=tau_d)
-    return direct.problem_from_preprocessed(pre, parameters, speed=pre.mean_speed, tau_d=tau_d)
+        return problem_from_fir(res_fir, parameters, speed=pre.mean_speed, tau_d=tau_d, H_fw=H_fw)
+    return direct.problem_from_preprocessed(pre, parameters, speed=pre.mean_speed, tau_d=tau_d, H_fw=H_fw)
 
 
 def _figure_problem(problem):

@@ -13,7 +13,7 @@ KEYS = [(b, c) for b in ("lunteren_stassen", "stratos") for c in ("1969", "1972"
 
 
 def _published(b, c):
-    return report.published_model(b, c)
+    return lit.published_model(b, c)
 
 
 @pytest.mark.parametrize("rider", ["1969", "1972"])

@@ -21,13 +21,13 @@ def test_rounding_bound_bad_input():
 
 
 def test_published_model_and_bad_keys():
-    b, r = report.published_model("stratos", "1972")
+    b, r = lit.published_model("stratos", "1972")
     assert b == lit.TABLE_A2["stratos"]  # the thesis's own Stratos model: only the rider's lean sign undone
     assert r.K_theta == -lit.TABLE_A1["1972"].K_theta
     with pytest.raises(ValueError, match="bike"):
-        report.published_model("batavus", "1972")
+        lit.published_model("batavus", "1972")
     with pytest.raises(ValueError, match="rider"):
-        report.published_model("stratos", "1973")
+        lit.published_model("stratos", "1973")
 
 
 def test_table_a3_comparison_reads_the_printed_table():

@@ -37,6 +37,7 @@ from bikeid_core import validate
 from bikeid_core.thesis import printed
 
 __all__ = [
+    "published_model",
     "lqr_pid_gains",
     "V_LUNTEREN_STASSEN",
     "G",
@@ -774,3 +775,33 @@ def lqr_pid_gains(v: float) -> dict[str, float]:
     """
     K, _ = lqr_gains(v)
     return {name: float(-K[0, col]) for name, col in LQR_PID_COLUMN.items()}
+
+
+def published_model(bike: str, rider: str) -> tuple[RollEquation, LSController]:
+    """Bicycle and rider with the signs as originally published (the thesis's corrections undone).
+
+    The thesis flips ``c12, k12`` of the Lunteren–Stassen bicycle and ``K_theta`` of both
+    riders; the Stratos coefficients come from the thesis's own model, so only its rider's
+    lean sign is undone.
+
+    Parameters
+    ----------
+    bike : {"lunteren_stassen", "stratos"}
+    rider : {"1969", "1972"}
+
+    Returns
+    -------
+    tuple of RollEquation and LSController
+
+    Examples
+    --------
+    >>> b, r = published_model("lunteren_stassen", "1969")
+    >>> b.c12 == -TABLE_A2["lunteren_stassen"].c12, r.K_theta == -TABLE_A1["1969"].K_theta
+    (True, True)
+    """
+    validate.choice("bike", bike, TABLE_A2)
+    validate.choice("rider", rider, TABLE_A1)
+    b, r = TABLE_A2[bike], TABLE_A1[rider]
+    if bike == "lunteren_stassen":
+        b = b.with_steer_sign_flipped()
+    return b, r.with_lean_sign_flipped()

@@ -27,7 +27,6 @@ __all__ = [
     "BIKES",
     "RIDERS",
     "COMBINATIONS",
-    "published_model",
     "table_a1",
     "table_a2",
     "stratos_roll_row_table",
@@ -51,36 +50,6 @@ BIKES = {"lunteren_stassen": "H_phi1 (Lunteren-Stassen)", "stratos": "H_phi2 (Ba
 RIDERS = {"1969": "C1 (1969)", "1972": "C2 (1972)"}
 #: The four bicycle/rider combinations of Table A-3: key -> (bicycle, rider).
 COMBINATIONS = {f"{b}|{c}": (b, c) for b in BIKES for c in RIDERS}
-
-def published_model(bike: str, rider: str) -> tuple[lit.RollEquation, lit.LSController]:
-    """Bicycle and rider with the signs as originally published (the thesis's corrections undone).
-
-    The thesis flips ``c12, k12`` of the Lunteren–Stassen bicycle and ``K_theta`` of both
-    riders; the Stratos coefficients come from the thesis's own model, so only its rider's
-    lean sign is undone.
-
-    Parameters
-    ----------
-    bike : {"lunteren_stassen", "stratos"}
-    rider : {"1969", "1972"}
-
-    Returns
-    -------
-    tuple of RollEquation and LSController
-
-    Examples
-    --------
-    >>> b, r = published_model("lunteren_stassen", "1969")
-    >>> b.c12 == -lit.TABLE_A2["lunteren_stassen"].c12, r.K_theta == -lit.TABLE_A1["1969"].K_theta
-    (True, True)
-    """
-    validate.choice("bike", bike, BIKES)
-    validate.choice("rider", rider, RIDERS)
-    b, r = lit.TABLE_A2[bike], lit.TABLE_A1[rider]
-    if bike == "lunteren_stassen":
-        b = b.with_steer_sign_flipped()
-    return b, r.with_lean_sign_flipped()
-
 
 def table_a1() -> pd.DataFrame:
     """Table A-1 (riders) as used: one row per rider.
@@ -141,7 +110,7 @@ def sign_comparison() -> tuple[pd.DataFrame, dict]:
     """
     rows, stable = [], {}
     for key, (b, c) in COMBINATIONS.items():
-        p_pub = lit.closed_loop_poles(*published_model(b, c))
+        p_pub = lit.closed_loop_poles(*lit.published_model(b, c))
         p_cor = lit.closed_loop_poles(lit.TABLE_A2[b], lit.TABLE_A1[c])
         stable[key] = bool(p_pub.real.max() < 0)
         rows.append({"bicycle": BIKES[b], "rider": RIDERS[c], "max Re, published signs [1/s]": p_pub.real.max(),

@@ -258,7 +258,7 @@ def test_normalised_covariance_rejects_zero_gain():
 
 # --- chapter analyses ---------------------------------------------------------------
 
-def test_pulse_train_is_the_known_truth_force(pulses):
+def test_hann_pulses_are_the_known_truth_force(pulses):
     # the force the chapter and the appendix use is the fixture's explicit construction
     np.testing.assert_array_equal(kt.hann_pulses(), pulses)
     assert kt.hann_pulses(600, starts=(10,)).nonzero()[0].tolist() == list(range(11, 39))

@@ -535,7 +535,7 @@ def test_rider_system_with_pade_delay_matches_the_rider_model():
         systems.rider_system(g, delay="exact", tau_d=0.03)
     Gd = systems.identified_loop(benchmark_parameters(), 4.0, g, printed.H_FW_EQ_3_1, delay="exact",
                                  tau_d=0.03, fs=200.0)
-    assert Gd.dt == 0.005 and Gd.state_labels[-1] == "r_delay_6"
+    assert Gd.dt == 0.005 and Gd.state_labels[-1] == "T_delta_u_delay_6"
 
 
 # ----------------------------------------------------------------------------- the command
@@ -622,7 +622,7 @@ def test_closed_loop_of_a_delayed_identification(sim_run, delay):
         np.testing.assert_allclose(np.sort_complex(G.poles()), np.sort_complex(res.poles), rtol=1e-8)
         assert "pade_1" in res.rider_controller().state_labels
     else:
-        assert G.dt == pytest.approx(1 / 200.0) and G.state_labels[-1].startswith("r_delay_")
+        assert G.dt == pytest.approx(1 / 200.0) and G.state_labels[-1].startswith("T_delta_u_delay_")
         z = np.sort_complex(np.exp(np.asarray(res.poles) / 200.0))
         np.testing.assert_allclose(np.sort_complex(G.poles()), z, rtol=1e-8, atol=1e-12)
         with pytest.raises(ValueError, match="exact"):

@@ -133,3 +133,22 @@ def test_errata_recorded(chapter_results):
         assert {"delay-destabilises", "eq-4-24-missing-1-over-N", "table-4-1-failing-steps"} <= ids
     for e in r["errata"]:
         assert set(e) >= {"id", "location", "printed", "used", "evidence"}
+
+
+def test_run_105_by_both_methods(chapter_results):
+    r = chapter_results("parametric_fitting")
+    if "105" not in r:
+        pytest.skip("run 105 was not available when the notebook ran")
+    m = r["methods"]
+    assert set(m) == {"two-stage", "direct"}
+    gains_t, _ = TABLE_4_1[105]["tau0"][TABLE_4_1[105]["selected"]["tau0"]]
+    for name in SELECTED:        # the two-stage method with the thesis's settings is Table 4-1 (0.5 %)
+        assert m["two-stage"]["gains"][name] == pytest.approx(gains_t[name], rel=0.005), name
+    for method, rec in m.items():
+        assert rec["free"] == SELECTED and rec["settings"]["method"] == method
+        assert rec["quality"]["ok"], (method, rec["quality"])       # run 105 comes out clean
+        for name in SELECTED:
+            lo, hi = rec["ci95"][name]
+            assert lo < rec["gains"][name] < hi
+    assert m["two-stage"]["ci95_kind"] == "bootstrap_percentile" and m["two-stage"]["settings"]["fir_window"] == "thesis"
+    assert m["direct"]["ci95_kind"] == "spectral"

@@ -19,9 +19,10 @@ import numpy as np
 import pandas as pd
 import scipy.signal
 
+from bikeid_core.ident import chain
 from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, pulse_train, synthetic_problem  # noqa: F401 (examples)
-from bikeid_core.ident.output_error import (closed_loop_poles, delay_margin, fit_gains, gain_contributions,
-                                            impulse_response, initial_gains, simulate_steer)
+from bikeid_core.ident.output_error import (closed_loop_poles, delay_margin, fit_gains, gain_contributions,  # noqa: F401
+                                            impulse_response, simulate_steer)
 from bikeid_core.ident.problem import GAIN_INDEX, FitProblem, FitResult
 from bikeid_core.ident.uncertainty import (covariance_jacobian, noise_variance, normalised_covariance,
                                            standard_errors)
@@ -73,8 +74,8 @@ def fit_modelling_choices(problem: FitProblem, full: FitResult, H_fw_alternative
     """Full eight-gain fits of every variant of :func:`modelling_choices`.
 
     Each variant is warm-started from ``full`` (the optimum of ``problem``, which is
-    returned unchanged for the first variant); when that start is unstable for a
-    variant, from the seed-0 random start of :func:`initial_gains`.
+    returned unchanged for the first variant) by ``chain.warm_start``; when that start fails
+    or ends unstable, from the seed-0 random start.
 
     Parameters
     ----------
@@ -94,13 +95,8 @@ def fit_modelling_choices(problem: FitProblem, full: FitResult, H_fw_alternative
     --------
     >>> fits = fit_modelling_choices(problem, full, H_vp)   # doctest: +SKIP
     """
-    out = {}
-    for name, pv in modelling_choices(problem, H_fw_alternative).items():
-        try:
-            out[name] = full if pv is problem else fit_gains(pv, full.gains)
-        except ValueError:
-            out[name] = fit_gains(pv, initial_gains(pv, 0))
-    return out
+    return {name: full if pv is problem else chain.warm_start(pv, full, seeds=(0,))
+            for name, pv in modelling_choices(problem, H_fw_alternative).items()}
 
 
 def row_stable(problem: FitProblem, row_gains: dict, delay: str = "none") -> bool:

@@ -4,6 +4,8 @@ Every chapter and the command fit rider gains through this module, for either me
 
 * :func:`best_of_starts` -- fits from seeded, stability-filtered random starts; the best
   stable fit wins (the thesis's "random search" before ``lsqnonlin``);
+* :func:`warm_start` -- a fit started from another fit's optimum, with the seeded starts as
+  the fallback;
 * :func:`delay_cascade` -- the delayed models started from the delay-free optimum: Pade
   (eq 4-42) from the delay-free fit, the exact delay from the Pade fit; a warm start that
   fails or ends unstable falls back to :func:`best_of_starts`;
@@ -37,7 +39,7 @@ from bikeid_core.ident.problem import DELAYS, check_free
 from bikeid_core.ident.threads import single_threaded
 from bikeid_core.models.rider import GAIN_NAMES
 
-__all__ = ["METHODS", "REDUCE", "Method", "TWO_STAGE", "get_method", "best_of_starts", "delay_cascade",
+__all__ = ["METHODS", "REDUCE", "Method", "TWO_STAGE", "get_method", "best_of_starts", "warm_start", "delay_cascade",
            "ChainFit", "fit_chain", "identify_reduced", "bootstrap"]
 
 #: Reduction choices of :func:`fit_chain`: none, the final model of the cascade, every model.
@@ -97,12 +99,50 @@ def best_of_starts(problem, seeds=(0, 1, 2), free=GAIN_NAMES, *, method=TWO_STAG
     return min(stable, key=lambda r: r.cost), fits
 
 
+def warm_start(problem, start, *, seeds=(0, 1, 2), method=TWO_STAGE):
+    """Fit ``problem`` from another fit's optimum (same free gains); fall back to seeded starts.
+
+    The warm start is ``start.gains``; when that fit raises (e.g. an unstable start) or ends
+    unstable, :func:`best_of_starts` on ``problem`` with ``seeds`` is returned instead.
+
+    Parameters
+    ----------
+    problem : FitProblem or the method's problem
+        The criterion to fit (e.g. a delayed or otherwise modified copy of ``start``'s).
+    start : FitResult
+        The fit whose gains and free set start this one.
+    seeds : sequence of int, optional
+        Seeds of the fallback starts.
+    method : Method or str, optional
+
+    Returns
+    -------
+    FitResult
+
+    Examples
+    --------
+    >>> from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, pulse_train, synthetic_problem
+    >>> p = synthetic_problem(noise_level=0.0, w=pulse_train(600, starts=(10,)))
+    >>> r = TWO_STAGE.fit_gains(p, KNOWN_TRUTH_GAINS, ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"))
+    >>> warm_start(p.with_(delay="pade"), r).delay
+    'pade'
+    """
+    method = get_method(method)
+    try:
+        fit = method.fit_gains(problem, start.gains, start.free)
+    except ValueError:
+        fit = None
+    if fit is None or not fit.stable:
+        fit = best_of_starts(problem, seeds, start.free, method=method)[0]
+    return fit
+
+
 def delay_cascade(problem, first, delay: str = "exact", *, seeds=(0, 1, 2), method=TWO_STAGE) -> dict:
     """The delayed models, each started from the previous one's optimum.
 
     ``"pade"`` starts from the delay-free fit ``first``, ``"exact"`` from the Pade fit, with
-    the same free gains; a warm start that raises or ends unstable is replaced by
-    :func:`best_of_starts` on that delay model.
+    the same free gains (:func:`warm_start`: a warm start that raises or ends unstable is
+    replaced by :func:`best_of_starts` on that delay model).
 
     Parameters
     ----------
@@ -136,12 +176,7 @@ def delay_cascade(problem, first, delay: str = "exact", *, seeds=(0, 1, 2), meth
     prev = first
     for d in DELAYS[1:DELAYS.index(delay) + 1]:
         p_d = problem.with_(delay=d)
-        try:
-            nxt = method.fit_gains(p_d, prev.gains, prev.free)
-        except ValueError:
-            nxt = None
-        if nxt is None or not nxt.stable:
-            nxt = best_of_starts(p_d, seeds, prev.free, method=method)[0]
+        nxt = warm_start(p_d, prev, seeds=seeds, method=method)
         out[d] = (p_d, nxt)
         prev = nxt
     return out

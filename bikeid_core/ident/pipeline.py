@@ -357,7 +357,7 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
                          f"samples is below {MIN_SPEED} m/s")
     lags, taper = fir.LAGS, fir.TAPER
     res_fir = fir.identify_run(pre)
-    problem = _problem(method, pre, res_fir, run.parameters, tau_d)
+    problem = _problem(method, pre, res_fir, run.parameters, tau_d, label)
     timings["load_fir"] = time.perf_counter() - t0
 
     seeds = tuple(range(seed, seed + n_starts))
@@ -374,7 +374,7 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
             window_rounds.append({"slowest_pole_real": float(np.max(poles.real)), "lags": list(lags),
                                   "taper": list(taper)})
             res_fir = fir.identify_run(pre, lags=lags, taper=taper)
-            problem = _problem(method, pre, res_fir, run.parameters, tau_d)
+            problem = _problem(method, pre, res_fir, run.parameters, tau_d, label)
             fitted = chain.fit_chain(problem, method=method, seeds=seeds, free=first_free, delay=delay,
                                      reduce=reduce, reduction_seed=seed)
     timings["fit"] = time.perf_counter() - t
@@ -481,11 +481,14 @@ def _check_model(model):
     return tuple(n for n in GAIN_NAMES if n in names)
 
 
-def _problem(method, pre, res_fir, parameters, tau_d):
+def _problem(method, pre, res_fir, parameters, tau_d, label):
     """The delay-free criterion of ``method`` for a pre-processed, FIR-identified run."""
     if method == "two-stage":
         return problem_from_fir(res_fir, parameters, speed=pre.mean_speed, tau_d=tau_d)
-    return direct.problem_from_preprocessed(pre, parameters, speed=pre.mean_speed, tau_d=tau_d)
+    try:
+        return direct.problem_from_preprocessed(pre, parameters, speed=pre.mean_speed, tau_d=tau_d)
+    except ValueError as exc:   # e.g. a record that does not start at rest
+        raise ValueError(f"{label}: {exc}") from None
 
 
 def _figure_problem(problem):

@@ -478,7 +478,7 @@ def figure_reduction_vaf(ch: Chapter):
 
 
 def method_numbers(identified) -> dict:
-    """The prose numbers of the two-method comparison: largest |difference| from Table 4-1 per method,
+    """The prose numbers of the two-method comparison: largest absolute difference from Table 4-1 per method,
     the quality verdicts and the wall times, formatted (``"n/a"`` for a missing run).
 
     Parameters

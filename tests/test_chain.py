@@ -63,3 +63,19 @@ def test_methods_expose_the_chain_interface():
         for attr in ("initial_gains", "fit_gains", "closed_loop_poles"):
             assert callable(getattr(m.module, attr)), (name, attr)
     assert methods.get_method(methods.DIRECT) is methods.DIRECT
+
+
+def test_warm_start_falls_back_to_seeded_starts(problem):
+    good = methods.TWO_STAGE.fit_gains(problem, KNOWN_TRUTH_GAINS, FREE4)
+    # kept: a stable warm start is the fit from the other optimum
+    kept = chain.warm_start(problem.with_(hold="zoh"), good, seeds=(0,))
+    np.testing.assert_array_equal(kept.gains, methods.TWO_STAGE.fit_gains(problem.with_(hold="zoh"), good.gains,
+                                                                           FREE4).gains)
+    # fallback: these delay-free gains destabilise the loop with a 30 ms Pade delay
+    p_pade = problem.with_(delay="pade")
+    with pytest.raises(ValueError, match="unstable"):
+        methods.TWO_STAGE.fit_gains(p_pade, good.gains, FREE4)
+    fallback = chain.warm_start(p_pade, good, seeds=(0,))
+    ref, _ = chain.best_of_starts(p_pade, (0,), FREE4)
+    assert fallback.stable and fallback.free == FREE4 and fallback.delay == "pade"
+    np.testing.assert_array_equal(fallback.gains, ref.gains)

@@ -110,9 +110,9 @@ class Identification:
     free : tuple of str
         Names of the free gains (``GAIN_NAMES`` order).
     stderr_jacobian, stderr_bootstrap : dict
-        Standard error per free gain: Gauss-Newton (eq 4-24 corrected, Appendix D) and
-        remnant block bootstrap (None when ``n_boot`` is 0 or fewer than two replicates
-        were stable).
+        Standard error per free gain: Gauss-Newton (eq 4-24 corrected, Appendix D; None when
+        ``J^T J`` is singular, which the quality verdict flags) and remnant block bootstrap of
+        the method (None when ``n_boot`` is 0 or fewer than two replicates were stable).
     ci95 : dict
         The 95 % interval the method recommends, gain -> ``(low, high)``; ``ci95_kind`` says
         how it was computed.

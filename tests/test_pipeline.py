@@ -117,7 +117,7 @@ def test_both_methods_recover_a_noise_free_run():
 
 
 def test_auto_fir_window_follows_the_loop():
-    run = synthetic.simulate_run(3.0, BENCH, bicycle="benchmark", remnant_scale=0.0, duration=30.0)
+    run = synthetic.simulate_run(3.0, BENCH, bicycle="benchmark", remnant_scale=0.0, duration=60.0)
     res = pipeline.identify(run, method="two-stage", model=tuple(BENCH), n_boot=0, n_starts=1, keep_traces=False,
                             fir_window="auto")
     rounds = res.settings["fir_window_rounds"]
@@ -125,4 +125,7 @@ def test_auto_fir_window_follows_the_loop():
     sigma = rounds[0]["slowest_pole_real"]
     a, b = res.settings["fir_taper"]
     assert b / 200.0 == pytest.approx(np.log(100) / -sigma, abs=1 / 200.0)   # taper ends at 1 % decay
-    assert res.settings["fir_lags"][1] > b > a > 0
+    assert (b - a, res.settings["fir_lags"][1] - b) == (256, 64)             # the thesis's taper shape
+    # a short record caps the window at a quarter of its samples
+    lags, taper = pipeline._fir_window_from_poles([sigma + 2j, sigma - 2j], 200.0, 4000)
+    assert lags == (-256, 1000) and taper == (680, 936)

@@ -370,7 +370,7 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
     if fir_window == "auto" and method == "two-stage":
         for _ in range(AUTO_WINDOW_ROUNDS):
             poles = chain.get_method(method).closed_loop_poles(fitted.problem, fitted.chosen.gains)
-            lags, taper = _fir_window_from_poles(poles, problem.fs)
+            lags, taper = _fir_window_from_poles(poles, problem.fs, problem.n_samples)
             window_rounds.append({"slowest_pole_real": float(np.max(poles.real)), "lags": list(lags),
                                   "taper": list(taper)})
             res_fir = fir.identify_run(pre, lags=lags, taper=taper)
@@ -518,16 +518,21 @@ def _recommended_interval(method, problem, fit, ci95_jacobian, ci95_bootstrap, n
             "how": "gain -/+ 1.96 Gauss-Newton standard errors (white residuals assumed)"}
 
 
-def _fir_window_from_poles(poles, fs: float) -> tuple[tuple, tuple]:
-    """FIR ``lags`` and ``taper`` (samples) whose taper ends where the slowest closed-loop mode has
-    decayed to :data:`AUTO_WINDOW_DECAY`, in the proportions of the thesis's window
-    (taper from 448/704 of its end, lags to 768/704 of it); at least 1 s."""
+def _fir_window_from_poles(poles, fs: float, n_samples: int) -> tuple[tuple, tuple]:
+    """FIR ``lags`` and ``taper`` (samples) that follow the loop's decay: the thesis's taper shape
+    (256 samples, then 64 zero lags, lags from -256) ending where the slowest closed-loop mode has
+    decayed to :data:`AUTO_WINDOW_DECAY`; the last lag capped at a quarter of the record.
+    (The rule of the FIR helpers' ``window_for_poles``; a loop that does not decay keeps the cap.)"""
     sigma = float(np.max(np.real(poles)))
-    t_end = math.log(1.0 / AUTO_WINDOW_DECAY) / -sigma if sigma < 0 else 60.0
-    b = int(math.ceil(max(1.0, min(t_end, 60.0)) * fs))
-    a = int(round(b * fir.TAPER[0] / fir.TAPER[1]))
-    n = int(math.ceil(b * fir.LAGS[1] / fir.TAPER[1]))
-    return (fir.LAGS[0], n), (a, b)
+    taper_len, tail = fir.TAPER[1] - fir.TAPER[0], fir.LAGS[1] - fir.TAPER[1]
+    cap = int(0.25 * n_samples)
+    end = int(math.ceil(math.log(1.0 / AUTO_WINDOW_DECAY) / -sigma * fs)) if sigma < 0 else cap
+    end = max(end, taper_len + 1)
+    last = min(end + tail, cap)
+    end = last - tail
+    if end <= taper_len:
+        raise ValueError(f"a record of {n_samples} samples is too short for an FIR window that follows the loop")
+    return (fir.LAGS[0], last), (end - taper_len, end)
 
 
 def _worst_stderr(se_j, se_recommended, free) -> dict:

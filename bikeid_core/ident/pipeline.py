@@ -115,9 +115,9 @@ class Identification:
     free : tuple of str
         Names of the free gains (``GAIN_NAMES`` order).
     stderr_jacobian, stderr_bootstrap : dict
-        Standard error per free gain: Gauss-Newton (eq 4-24 corrected, Appendix D) and
-        remnant block bootstrap (None when ``n_boot`` is 0 or fewer than two replicates
-        were stable).
+        Standard error per free gain: Gauss-Newton (eq 4-24 corrected, Appendix D; None when
+        ``J^T J`` is singular, which the quality verdict flags) and remnant block bootstrap of
+        the method (None when ``n_boot`` is 0 or fewer than two replicates were stable).
     ci95 : dict
         The 95 % interval the method recommends, gain -> ``(low, high)``; ``ci95_kind`` says
         how it was computed.
@@ -405,7 +405,7 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
     lags, taper = fir.LAGS, fir.TAPER
     res_fir = fir.identify_run(pre)
     H_run = "thesis" if getattr(run, "H_fw", None) is None else run.H_fw   # a table's force point
-    problem = _problem(method, pre, res_fir, run.parameters, tau_d, H_fw=H_run)
+    problem = _problem(method, pre, res_fir, run.parameters, tau_d, label, H_fw=H_run)
     timings["load_fir"] = time.perf_counter() - t0
 
     seeds = tuple(range(seed, seed + n_starts))
@@ -418,11 +418,11 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
     if fir_window == "auto" and method == "two-stage":
         for _ in range(AUTO_WINDOW_ROUNDS):
             poles = chain.get_method(method).loop_poles(fitted.problem, fitted.chosen.gains)
-            lags, taper = _fir_window_from_poles(poles, problem.fs)
+            lags, taper = _fir_window_from_poles(poles, problem.fs, problem.n_samples)
             window_rounds.append({"slowest_pole_real": float(np.max(poles.real)), "lags": list(lags),
                                   "taper": list(taper)})
             res_fir = fir.identify_run(pre, lags=lags, taper=taper)
-            problem = _problem(method, pre, res_fir, run.parameters, tau_d, H_fw=H_run)
+            problem = _problem(method, pre, res_fir, run.parameters, tau_d, label, H_fw=H_run)
             fitted = chain.fit_chain(problem, method=method, seeds=seeds, free=first_free, delay=delay,
                                      reduce=reduce, reduction_seed=seed)
     timings["fit"] = time.perf_counter() - t
@@ -530,12 +530,15 @@ def _check_model(model):
     return tuple(n for n in GAIN_NAMES if n in names)
 
 
-def _problem(method, pre, res_fir, parameters, tau_d, H_fw="thesis"):
+def _problem(method, pre, res_fir, parameters, tau_d, label, H_fw="thesis"):
     """The delay-free criterion of ``method`` for a pre-processed, FIR-identified run (``H_fw``:
     eq 3-1 for a ``.mat`` export, the described force point's map for a table)."""
     if method == "two-stage":
         return problem_from_fir(res_fir, parameters, speed=pre.mean_speed, tau_d=tau_d, H_fw=H_fw)
-    return direct.problem_from_preprocessed(pre, parameters, speed=pre.mean_speed, tau_d=tau_d, H_fw=H_fw)
+    try:
+        return direct.problem_from_preprocessed(pre, parameters, speed=pre.mean_speed, tau_d=tau_d, H_fw=H_fw)
+    except ValueError as exc:   # e.g. a record that does not start at rest
+        raise ValueError(f"{label}: {exc}") from None
 
 
 def _figure_problem(problem):
@@ -565,16 +568,16 @@ def _recommended_interval(method, problem, fit, ci95_jacobian, ci95_bootstrap, n
             "how": "gain -/+ 1.96 Gauss-Newton standard errors (white residuals assumed)"}
 
 
-def _fir_window_from_poles(poles, fs: float) -> tuple[tuple, tuple]:
-    """FIR ``lags`` and ``taper`` (samples) whose taper ends where the slowest closed-loop mode has
-    decayed to :data:`AUTO_WINDOW_DECAY`, in the proportions of the thesis's window
-    (taper from 448/704 of its end, lags to 768/704 of it); at least 1 s."""
-    sigma = float(np.max(np.real(poles)))
-    t_end = math.log(1.0 / AUTO_WINDOW_DECAY) / -sigma if sigma < 0 else 60.0
-    b = int(math.ceil(max(1.0, min(t_end, 60.0)) * fs))
-    a = int(round(b * fir.TAPER[0] / fir.TAPER[1]))
-    n = int(math.ceil(b * fir.LAGS[1] / fir.TAPER[1]))
-    return (fir.LAGS[0], n), (a, b)
+def _fir_window_from_poles(poles, fs: float, n_samples: int) -> tuple[tuple, tuple]:
+    """FIR ``lags`` and ``taper`` (samples) that follow the loop's decay (``fir.window_for_poles``:
+    the thesis's taper shape ending where the slowest mode has decayed to
+    :data:`AUTO_WINDOW_DECAY`, the last lag capped at a quarter of the record); a loop that does
+    not decay gets the capped, longest window."""
+    try:
+        win = fir.window_for_poles(poles, fs, n_samples, level=AUTO_WINDOW_DECAY)
+    except ValueError:   # no decay to follow
+        win = fir.window_for_poles([-1e-12], fs, n_samples, level=AUTO_WINDOW_DECAY)
+    return tuple(int(x) for x in win.lags), tuple(int(x) for x in win.taper)
 
 
 def _worst_stderr(se_j, se_recommended, free) -> dict:

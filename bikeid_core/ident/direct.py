@@ -95,7 +95,9 @@ WEIGHTINGS = ("channel", "spectral")
 #: Interval kinds of :func:`intervals`.
 INTERVAL_KINDS = ("gauss_newton", "newey_west", "spectral")
 #: The interval the method recommends: the one whose coverage of the true gains came closest to
-#: 95 % on synthetic runs with run 105's remnant (20 runs at each of 2.2, 4.3 and 7.4 m/s).
+#: 95 % on synthetic runs with run 105's remnant as output noise (20 runs at each of 2.2, 4.3 and
+#: 7.4 m/s, four gains, ``scripts/direct_study.py``): spectral 221/240 = 92 %, Newey-West 87 %,
+#: Gauss-Newton 23 %.
 RECOMMENDED_INTERVAL = "spectral"
 #: Bartlett window of the Newey-West covariance (s): about the remnant's correlation time and
 #: the block length of the bootstrap (400 samples at 200 Hz).

@@ -20,6 +20,15 @@ approach with an output-error model; the noise model only affects efficiency).
   (rad): a first fit with ``s_c`` the measured channel's standard deviation, then a second
   fit from its optimum with ``s_c`` that fit's residual RMS (one iteration of the weights).
   With the weights ``s_c`` the residual of the fit has unit variance per channel.
+* **Spectral weighting** (``weighting="spectral"``, optional): the two-channel residual is
+  whitened in the frequency domain by the remnant's estimated 2 x 2 cross-spectrum (the Whittle
+  likelihood of a coloured remnant), estimated from a channel-weighted first fit. Efficient when
+  the model is right; on run 105 it moves the four gains by up to 35 % and drops the steer VAF
+  from 61 % to 28 % (it trusts the frequencies where the remnant is small, where the model's
+  mismatch with a real rider shows), so the default is ``"channel"``.
+* **Cost.** ``FitResult.cost`` is :func:`comparable_cost`, the criterion with weights fixed by
+  the data, so that best-of-starts and structure comparisons by ``cost`` rank fits correctly
+  (the fit's own weighted ``0.5 e^T e`` is about N for every fit).
 * **Output means.** The pre-processing removes the means of the measured angles over the kept
   samples (:func:`bikeid_core.data.preprocess.preprocess`); the model's angles get the same
   treatment (``y_bar = y - mean(y)``, the sensitivities likewise): it is the least-squares

@@ -25,7 +25,9 @@ approach with an output-error model; the noise model only affects efficiency).
   likelihood of a coloured remnant), estimated from a channel-weighted first fit. Efficient when
   the model is right; on run 105 it moves the four gains by up to 35 % and drops the steer VAF
   from 61 % to 28 % (it trusts the frequencies where the remnant is small, where the model's
-  mismatch with a real rider shows), so the default is ``"channel"``.
+  mismatch with a real rider shows), and on synthetic runs whose remnant is a steer-torque
+  noise inside the loop it ran away (negative VAF) in several runs; it is experimental and the
+  default is ``"channel"``.
 * **Cost.** ``FitResult.cost`` is :func:`comparable_cost`, the criterion with weights fixed by
   the data, so that best-of-starts and structure comparisons by ``cost`` rank fits correctly
   (the fit's own weighted ``0.5 e^T e`` is about N for every fit).

@@ -20,6 +20,17 @@ approach with an output-error model; the noise model only affects efficiency).
   (rad): a first fit with ``s_c`` the measured channel's standard deviation, then a second
   fit from its optimum with ``s_c`` that fit's residual RMS (one iteration of the weights).
   With the weights ``s_c`` the residual of the fit has unit variance per channel.
+* **Spectral weighting** (``weighting="spectral"``, optional): the two-channel residual is
+  whitened in the frequency domain by the remnant's estimated 2 x 2 cross-spectrum (the Whittle
+  likelihood of a coloured remnant), estimated from a channel-weighted first fit. Efficient when
+  the model is right; on run 105 it moves the four gains by up to 35 % and drops the steer VAF
+  from 61 % to 28 % (it trusts the frequencies where the remnant is small, where the model's
+  mismatch with a real rider shows), and on synthetic runs whose remnant is a steer-torque
+  noise inside the loop it ran away (negative VAF) in several runs; it is experimental and the
+  default is ``"channel"``.
+* **Cost.** ``FitResult.cost`` is :func:`comparable_cost`, the criterion with weights fixed by
+  the data, so that best-of-starts and structure comparisons by ``cost`` rank fits correctly
+  (the fit's own weighted ``0.5 e^T e`` is about N for every fit).
 * **Output means.** The pre-processing removes the means of the measured angles over the kept
   samples (:func:`bikeid_core.data.preprocess.preprocess`); the model's angles get the same
   treatment (``y_bar = y - mean(y)``, the sensitivities likewise): it is the least-squares
@@ -95,7 +106,9 @@ WEIGHTINGS = ("channel", "spectral")
 #: Interval kinds of :func:`intervals`.
 INTERVAL_KINDS = ("gauss_newton", "newey_west", "spectral")
 #: The interval the method recommends: the one whose coverage of the true gains came closest to
-#: 95 % on synthetic runs with run 105's remnant (20 runs at each of 2.2, 4.3 and 7.4 m/s).
+#: 95 % on synthetic runs with run 105's remnant as output noise (20 runs at each of 2.2, 4.3 and
+#: 7.4 m/s, four gains, ``scripts/direct_study.py``): spectral 221/240 = 92 %, Newey-West 87 %,
+#: Gauss-Newton 23 %.
 RECOMMENDED_INTERVAL = "spectral"
 #: Bartlett window of the Newey-West covariance (s): about the remnant's correlation time and
 #: the block length of the bootstrap (400 samples at 200 Hz).

@@ -191,10 +191,9 @@ SECTIONS.append(("bikeid batch (copies of run 105)", bench_batch))
 
 
 def bench_speed_dependence():
-    """Speed-dependence chapter: inverse LQR of the 15 runs and one validation run (needs run 105)."""
+    """Speed-dependence chapter: inverse LQR of the 15 runs (needs run 105)."""
     from bikeid_core.data import published
     from bikeid_core.data import loader, registry
-    from bikeid_core.design import validation
     from bikeid_core.ident import trends
     from bikeid_core.report import speed_dependence as rep
 
@@ -204,15 +203,36 @@ def bench_speed_dependence():
     si = rep.stand_in(loader.load_run(105))
     t0 = time.perf_counter()
     rep.lqr_fits(table, si, trends.within_group_scatter(table))
-    t_lqr = time.perf_counter() - t0
-    truth = {3.2: validation.truth_by_speed(table)[3.2]}
-    study = validation.validation_study(truth, n_seeds=1, n_boot=8)
-    return {"inverse LQR, 15 runs (s)": t_lqr,
-            f"validation, 1 synthetic run, 8 bootstrap ({study['settings']['functions']}) (s)": study["time_s"],
-            "chapter estimate, 5 speeds x N_SEEDS=2 (s)": 10 * study["time_s"] + t_lqr}
+    return {"inverse LQR, 15 runs (s)": time.perf_counter() - t0}
+
+
+def bench_validate(n_runs: int = 4):
+    """The method study's throughput (chapter 8, ``bikeid validate``): fits per minute by method, 1 and 2 jobs.
+
+    ``n_runs`` torque-remnant synthetic runs at 3.2 m/s (the group's mean gains), one start per fit,
+    each method alone, through the same executor path as ``bikeid batch``.
+    """
+    from bikeid_core.data import published, registry
+    from bikeid_core.design import validation
+
+    if 105 not in registry.available_runs():
+        return {"skipped: run 105 not in the data directory": float("nan")}
+    truth = {3.2: validation.truth_by_speed(published.read_schwab2013())[3.2]}
+    out, rate = {}, {}
+    for method in validation.METHODS:
+        for jobs in (1, 2):
+            study = validation.validation_study(truth, methods=(method,), n_runs=n_runs, jobs=jobs, n_starts=1)
+            if any(r["status"] != "ok" for r in study["runs"]):
+                raise RuntimeError(f"validate bench: a run failed: {[r['error'] for r in study['runs']]}")
+            rate[method, jobs] = 60.0 * n_runs / study["time_s"]
+            out[f"{method}, {n_runs} runs, {jobs} job(s): runs per minute"] = rate[method, jobs]
+    for jobs in (1, 2):
+        out[f"direct / two-stage throughput, {jobs} job(s)"] = rate["direct", jobs] / rate["two-stage", jobs]
+    return out
 
 
 SECTIONS.append(("Speed dependence (chapter 7)", bench_speed_dependence))
+SECTIONS.append(("Method study (chapter 8, bikeid validate)", bench_validate))
 
 
 if __name__ == "__main__":

@@ -355,7 +355,8 @@ def study_run(task: dict) -> dict:
     dict
         ``speed_group``, ``speed``, ``seed``, ``method``, ``true_gains``, ``status``
         (``"ok"`` or ``"failed"``), ``gains``, ``ci95`` (gain -> [low, high]), ``ci95_kind``,
-        ``error`` (one line, or None) and ``time_s`` (identification wall time, s).
+        ``error`` (one line, or None), ``time_s`` and ``cpu_s`` (identification wall and CPU
+        time of the worker, s).
 
     Examples
     --------
@@ -367,15 +368,15 @@ def study_run(task: dict) -> dict:
     """
     row = {"speed_group": task["speed_group"], "speed": task["speed"], "seed": task["seed"],
            "method": task["method"], "true_gains": dict(task["gains"]), "status": "failed",
-           "gains": None, "ci95": None, "ci95_kind": None, "error": None, "time_s": None}
+           "gains": None, "ci95": None, "ci95_kind": None, "error": None, "time_s": None, "cpu_s": None}
     try:
         run = synthetic.simulate_run(task["speed"], task["gains"], bicycle=task["bicycle"],
                                      remnant_scale=task["remnant_scale"], seed=task["seed"],
                                      duration=task["duration"], remnant_kind=task["remnant_kind"],
                                      torque_model=task.get("torque_model"))
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         res = _identifier(task["method"])(run, keep_traces=False, **task["identify_kw"])
-        row["time_s"] = time.perf_counter() - t
+        row["time_s"], row["cpu_s"] = time.perf_counter() - t, time.process_time() - c
         ci, kind = interval_of(res)
         row.update(status="ok", gains=dict(res.gains), ci95={g: list(v) for g, v in ci.items()}, ci95_kind=kind)
     except Exception as exc:  # a study records every failure and goes on

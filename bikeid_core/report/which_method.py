@@ -97,7 +97,8 @@ def run_study(run, truth: dict, *, n_runs: int = 10, jobs: int = 2, seed: int = 
     -------
     dict
         ``summary`` (kind -> :func:`bikeid_core.design.validation.summarise`), ``settings``,
-        ``time_s`` (wall), ``fit_time_s`` (method -> median identification time, s).
+        ``time_s`` (wall), ``fit_time_s`` and ``fit_cpu_s`` (method -> median wall and CPU time
+        of one identification, s), ``cpu_s`` (CPU time of all identifications, s).
     """
     t0 = time.perf_counter()
     tasks, label = [], []
@@ -111,7 +112,10 @@ def run_study(run, truth: dict, *, n_runs: int = 10, jobs: int = 2, seed: int = 
                for kind in KINDS}
     times = {m: float(np.median([r["time_s"] for r in rows if r["method"] == m and r["time_s"] is not None]))
              for m in methods}
-    return {"summary": summary, "time_s": time.perf_counter() - t0, "fit_time_s": times,
+    cpu = {m: float(np.median([r["cpu_s"] for r in rows if r["method"] == m and r.get("cpu_s") is not None]))
+           for m in methods}
+    return {"summary": summary, "time_s": time.perf_counter() - t0, "fit_time_s": times, "fit_cpu_s": cpu,
+            "cpu_s": float(sum(r["cpu_s"] for r in rows if r.get("cpu_s") is not None)),
             "settings": {"n_runs": n_runs, "n_noise_free": 1, "jobs": jobs, "seed": seed, "n_starts": n_starts,
                          "methods": list(methods), "kinds": {k: {"remnant_kind": a, "remnant_scale": b}
                                                              for k, (a, b) in KINDS.items()},
@@ -373,11 +377,13 @@ def conclusion(study: dict, c: dict) -> dict:
     targets = {"noise_free_bias": nf_d < 0.5, "coverage": 0.90 <= cov_d <= 0.98,
                "spread": worst[2] <= 1.0}
     n_failed = {kind: {m: S[kind]["methods"][m]["n_failed"] for m in S[kind]["methods"]} for kind in S}
+    kinds = {m: sorted({k for s in S["torque"]["methods"][m]["by_speed"].values() for k in s["ci95_kinds"]})
+             for m in S["torque"]["methods"]}
     numbers = {"noise_free_max_bias_pct": {"direct": nf_d, "two-stage": nf_t},
                "pooled_coverage_torque": {"direct": [cov_d, ci_d, n_d], "two-stage": [cov_t, ci_t, n_t]},
                "pooled_coverage_output_direct": [cov_do, ci_do],
                "spread_ratio_direct_over_two_stage": ratio, "worst_spread_ratio": list(worst),
-               "max_rmse_pct_torque": rmse, "targets_met": targets, "n_failed": n_failed,
+               "max_rmse_pct_torque": rmse, "targets_met": targets, "n_failed": n_failed, "ci95_kinds": kinds,
                "outside_window_2_2": [out22["outside_roll"], out22["outside_steer"]]}
     text = {"nf_direct": fmt(nf_d, ".2f"), "nf_two_stage": fmt(nf_t, ".1f"),
             "cov_direct": fmt(100 * cov_d, ".0f"), "cov_direct_lo": fmt(100 * ci_d[0], ".0f"),
@@ -394,7 +400,8 @@ def conclusion(study: dict, c: dict) -> dict:
             "target_bias": "met" if targets["noise_free_bias"] else "not met",
             "target_coverage": "met" if targets["coverage"] else "not met",
             "target_spread": "met" if targets["spread"] else "not met",
-            "n_failed": str(sum(sum(d.values()) for d in n_failed.values()))}
+            "n_failed": str(sum(sum(d.values()) for d in n_failed.values())),
+            "kinds_direct": ", ".join(kinds["direct"]), "kinds_two_stage": ", ".join(kinds["two-stage"])}
     return {"numbers": numbers, "text": text}
 
 
@@ -421,4 +428,5 @@ def chapter_results(study, c, concl, settings: dict) -> dict:
 
     return {"study": part(study, "summary"), "study_settings": part(study, "settings"),
             "study_time_s": part(study, "time_s"), "fit_time_s": part(study, "fit_time_s"),
+            "fit_cpu_s": part(study, "fit_cpu_s"), "study_cpu_s": part(study, "cpu_s"),
             "cause": c, "conclusion": part(concl, "numbers"), "settings": settings}

@@ -209,6 +209,11 @@ def _add_validate(sub) -> None:
     p_v.add_argument("--n-boot", type=int, default=0, metavar="N",
                      help="bootstrap replicates per identification (default %(default)s: the "
                           "method's interval without a bootstrap)")
+    p_v.add_argument("--direct-start", default="two-stage", choices=validation.DIRECT_STARTS,
+                     help="starts of the direct method: from the two-stage estimate, or the seeded random "
+                          "starts of 'bikeid identify --method direct' (default %(default)s)")
+    p_v.add_argument("--n-starts", type=int, default=None, metavar="N",
+                     help="starts per identification (default: each method's own)")
     p_v.add_argument("--seed", type=int, default=0, metavar="S",
                      help="run i has seed S + i (default %(default)s)")
     p_v.add_argument("--jobs", type=int, default=1, metavar="J", help="worker processes (default %(default)s)")
@@ -419,7 +424,8 @@ def _validate(args) -> int:
     rec = validation.protocol_study(args.speed, args.gains, methods=methods, n_runs=args.runs, seed=args.seed,
                                     remnant_kind=args.remnant_kind, remnant_scale=args.remnant,
                                     bicycle=args.bicycle, duration=args.duration, n_boot=args.n_boot,
-                                    jobs=jobs, progress=not args.no_progress)
+                                    jobs=jobs, progress=not args.no_progress, n_starts=args.n_starts,
+                                    direct_start=args.direct_start)
     rec["package_version"] = __version__
     text = json.dumps(to_jsonable(rec), indent=2, sort_keys=True) + "\n"
     gains = list(rec["true_gains"])

@@ -39,7 +39,7 @@ import scipy.stats
 
 from bikeid_core import validate
 from bikeid_core.data.preprocess import preprocess
-from bikeid_core.ident import batch, direct, fir, known_truth, output_error, pipeline, synthetic
+from bikeid_core.ident import batch, chain, direct, fir, output_error, pipeline, synthetic
 from bikeid_core.ident.problem import FitProblem
 from bikeid_core.models import loop, whipple
 from bikeid_core.models.rider import GAIN_NAMES
@@ -47,6 +47,7 @@ from bikeid_core.models.rider import GAIN_NAMES
 __all__ = [
     "STUDY_GAINS",
     "METHODS",
+    "DIRECT_STARTS",
     "truth_by_speed",
     "available_methods",
     "identify_direct",
@@ -118,15 +119,16 @@ def available_methods() -> tuple:
     return METHODS
 
 
-def identify_direct(run, *, model=STUDY_GAINS, seed: int = 0, n_starts: int = 2, n_boot: int = 0,
+def identify_direct(run, *, model=STUDY_GAINS, seed: int = 0, n_starts: int = 1, n_boot: int = 0,
                     keep_traces: bool = False):
-    """The direct method on a run, for the study, while the pipeline has no ``method`` option.
+    """The direct method started from the two-stage estimate (the study's ``direct_start="two-stage"``).
 
     A thin adapter of :mod:`bikeid_core.ident.direct`: pre-processing as the pipeline's,
     ``direct.problem_from_preprocessed`` on the run's own bicycle at the kept samples' mean
     speed, the best of ``n_starts`` starts -- the two-stage estimate
     (``pipeline.identify`` with one start, no bootstrap), then seeded random starts
-    (``direct.initial_gains``, seeds ``seed ..``) -- by ``direct.fit_gains`` (ranked by ``sum_c log`` of each channel's mean squared residual, which
+    (``direct.initial_gains``, seeds ``seed ..``; two more when no fit is usable) -- by
+    ``direct.fit_gains`` (ranked by ``sum_c log`` of each channel's mean squared residual, which
     does not depend on the channel weights each fit estimates), and the method's recommended
     interval (``direct.intervals``).
 
@@ -139,7 +141,7 @@ def identify_direct(run, *, model=STUDY_GAINS, seed: int = 0, n_starts: int = 2,
     seed : int, optional
         First seed of the random starts.
     n_starts : int, optional
-        Number of starts, the two-stage estimate included.
+        Number of starts, the two-stage estimate included (1: only it).
     n_boot : int, optional
         Not used (the recommended interval needs no bootstrap); accepted for a common signature.
     keep_traces : bool, optional
@@ -171,16 +173,26 @@ def identify_direct(run, *, model=STUDY_GAINS, seed: int = 0, n_starts: int = 2,
     free = tuple(n for n in GAIN_NAMES if n in tuple(model))
     starts = []
     try:   # the two-stage estimate is the first start (one seeded start of its own)
-        ts = pipeline.identify(run, model=free, seed=seed, n_boot=0, n_starts=1, keep_traces=False)
+        kw = {"method": "two-stage"} if _pipeline_has_methods() else {}
+        ts = pipeline.identify(run, model=free, seed=seed, n_boot=0, n_starts=1, keep_traces=False, **kw)
         starts.append(np.array([ts.all_gains[n] for n in GAIN_NAMES]))
     except ValueError:
         pass
     starts += [direct.initial_gains(problem, s, free) for s in range(seed, seed + n_starts - len(starts))]
+
+    def usable(f):
+        # a fit whose J^T J is singular (e.g. an integral gain driven to 0, whose state then
+        # vanishes) is degenerate
+        return f.stable and np.linalg.cond(f.jacobian.T @ f.jacobian) < 1e12
+
     fits = [direct.fit_gains(problem, g0, free) for g0 in starts]
-    # each fit estimates its own channel weights, so their costs are not comparable: rank by the
-    # weight-free criterion sum_c log(mean squared residual of channel c); a fit whose J^T J is
-    # singular (e.g. an integral gain driven to 0, whose state then vanishes) is degenerate
-    ok = [f for f in fits if f.stable and np.linalg.cond(f.jacobian.T @ f.jacobian) < 1e12]
+    k = seed + n_starts
+    while not any(usable(f) for f in fits) and k < seed + n_starts + 2:   # two seeded fall-backs
+        fits.append(direct.fit_gains(problem, direct.initial_gains(problem, k, free), free))
+        k += 1
+    # each fit estimates its own channel weights, so rank by the weight-free criterion
+    # sum_c log(mean squared residual of channel c)
+    ok = [f for f in fits if usable(f)]
     if not ok:
         raise ValueError(f"run {run.run_id}: no stable, non-degenerate rider model found by the direct method")
     plain = problem.with_(noise_std=(1.0, 1.0))
@@ -227,9 +239,15 @@ def method_kwargs(method: str, n_boot: int = 0) -> dict:
     return kw
 
 
-def _identifier(method: str):
+#: Starts of the direct method in the study: ``"two-stage"`` -- from the two-stage estimate
+#: (:func:`identify_direct`, what issue 16 asks of the method); ``"seeded"`` -- the pipeline's
+#: ``identify(method="direct")`` with its seeded random starts.
+DIRECT_STARTS = ("two-stage", "seeded")
+
+
+def _identifier(method: str, direct_start: str = "two-stage"):
     """The function that identifies a run by ``method``: the pipeline, or the direct adapter."""
-    if method == "direct" and not _pipeline_has_methods():
+    if method == "direct" and (direct_start == "two-stage" or not _pipeline_has_methods()):
         return identify_direct
     return pipeline.identify
 
@@ -271,7 +289,7 @@ def interval_of(res) -> tuple[dict, str]:
 def study_tasks(truth: dict, *, methods=("two-stage",), n_runs: int = 10, seed: int = 0,
                 remnant_kind: str = "torque", remnant_scale: float = 1.0, bicycle: str = "run105",
                 duration: float = 60.0, n_boot: int = 0, model=STUDY_GAINS, torque_model=None,
-                n_starts: int | None = None) -> list:
+                n_starts: int | None = None, direct_start: str = "two-stage") -> list:
     """The tasks of a study: one per speed, run and method (arguments of :func:`study_run`).
 
     Run ``i`` at a speed has the simulation and identification seed ``seed + i``; every method
@@ -302,7 +320,9 @@ def study_tasks(truth: dict, *, methods=("two-stage",), n_runs: int = 10, seed: 
     torque_model : dict, optional
         ``synthetic.torque_remnant_model()`` (computed once here when needed and not given).
     n_starts : int, optional
-        Seeded starts per identification (default: each method's own default).
+        Starts per identification (default: each method's own default).
+    direct_start : {"two-stage", "seeded"}, optional
+        Starts of the direct method (:data:`DIRECT_STARTS`).
 
     Returns
     -------
@@ -323,6 +343,7 @@ def study_tasks(truth: dict, *, methods=("two-stage",), n_runs: int = 10, seed: 
     validate.choice("bicycle", bicycle, synthetic.BICYCLES)
     duration = validate.real("duration", duration, 2 * synthetic.QUIET_S + 1.0, 600.0, unit="s")
     model = tuple(validate.nonempty("model", model))
+    validate.choice("direct_start", direct_start, DIRECT_STARTS)
     if n_starts is not None:
         n_starts = validate.integer("n_starts", n_starts, lo=1)
         kw = {m: dict(k, n_starts=n_starts) for m, k in kw.items()}
@@ -337,7 +358,7 @@ def study_tasks(truth: dict, *, methods=("two-stage",), n_runs: int = 10, seed: 
                               "gains": dict(spec["gains"]), "seed": seed + i, "method": m,
                               "identify_kw": dict(kw[m], model=model, seed=seed + i),
                               "remnant_kind": remnant_kind, "remnant_scale": remnant_scale,
-                              "bicycle": bicycle, "duration": duration,
+                              "bicycle": bicycle, "duration": duration, "direct_start": direct_start,
                               "torque_model": torque_model if remnant_kind == "torque" else None})
     return tasks
 
@@ -375,7 +396,12 @@ def study_run(task: dict) -> dict:
                                      duration=task["duration"], remnant_kind=task["remnant_kind"],
                                      torque_model=task.get("torque_model"))
         t, c = time.perf_counter(), time.process_time()
-        res = _identifier(task["method"])(run, keep_traces=False, **task["identify_kw"])
+        kw = dict(task["identify_kw"])
+        if _identifier(task["method"], task.get("direct_start", "two-stage")) is identify_direct:
+            kw.pop("method", None)
+            res = identify_direct(run, **kw)
+        else:
+            res = pipeline.identify(run, keep_traces=False, **kw)
         row["time_s"], row["cpu_s"] = time.perf_counter() - t, time.process_time() - c
         ci, kind = interval_of(res)
         row.update(status="ok", gains=dict(res.gains), ci95={g: list(v) for g, v in ci.items()}, ci95_kind=kind)
@@ -387,14 +413,15 @@ def study_run(task: dict) -> dict:
 def validation_study(truth: dict, *, methods=("two-stage",), n_runs: int = 10, seed: int = 0,
                      remnant_kind: str = "torque", remnant_scale: float = 1.0, bicycle: str = "run105",
                      duration: float = 60.0, n_boot: int = 0, model=STUDY_GAINS, jobs: int = 1,
-                     executor=None, progress: bool = False, torque_model=None, n_starts: int | None = None) -> dict:
+                     executor=None, progress: bool = False, torque_model=None, n_starts: int | None = None,
+                     direct_start: str = "two-stage") -> dict:
     """Simulate ``n_runs`` synthetic runs per speed and identify each with each method.
 
     Parameters
     ----------
     truth : dict
         Speed key -> ``{"speed": m/s, "gains": {...}}`` (:func:`truth_by_speed`).
-    methods, n_runs, seed, remnant_kind, remnant_scale, bicycle, duration, n_boot, model, torque_model, n_starts
+    methods, n_runs, seed, remnant_kind, remnant_scale, bicycle, duration, n_boot, model, torque_model, n_starts, direct_start
         See :func:`study_tasks`.
     jobs : int, optional
         Worker processes when no executor is given (:func:`bikeid_core.ident.batch.map_tasks`).
@@ -419,11 +446,12 @@ def validation_study(truth: dict, *, methods=("two-stage",), n_runs: int = 10, s
     t0 = time.perf_counter()
     tasks = study_tasks(truth, methods=methods, n_runs=n_runs, seed=seed, remnant_kind=remnant_kind,
                         remnant_scale=remnant_scale, bicycle=bicycle, duration=duration, n_boot=n_boot,
-                        model=model, torque_model=torque_model, n_starts=n_starts)
+                        model=model, torque_model=torque_model, n_starts=n_starts, direct_start=direct_start)
     rows = map_rows(tasks, jobs=jobs, executor=executor, progress=progress)
     settings = {"methods": list(dict.fromkeys(t["method"] for t in tasks)), "n_runs": n_runs, "seed": seed,
                 "remnant_kind": remnant_kind, "remnant_scale": remnant_scale, "bicycle": bicycle,
                 "duration_s": duration, "n_boot": n_boot, "model": list(model), "jobs": jobs, "n_starts": n_starts,
+                "direct_start": direct_start,
                 "speeds": {str(k): v["speed"] for k, v in truth.items()},
                 "ci95_kinds": sorted({r["ci95_kind"] for r in rows if r["ci95_kind"]})}
     return {"runs": rows, "settings": settings, "time_s": time.perf_counter() - t0}
@@ -432,7 +460,7 @@ def validation_study(truth: dict, *, methods=("two-stage",), n_runs: int = 10, s
 def protocol_study(speed, gains: dict, *, methods=None, n_runs: int = 10, seed: int = 0,
                    remnant_kind: str = "torque", remnant_scale: float = 1.0, bicycle: str = "run105",
                    duration: float = 60.0, n_boot: int = 0, jobs: int = 1, executor=None,
-                   progress: bool = False) -> dict:
+                   progress: bool = False, n_starts: int | None = None, direct_start: str = "two-stage") -> dict:
     """The study of one protocol (one speed, one rider): what ``bikeid validate`` computes.
 
     The gains given (non-zero) are the true rider and the structure each method identifies.
@@ -445,7 +473,7 @@ def protocol_study(speed, gains: dict, *, methods=None, n_runs: int = 10, seed: 
         True gains by name (``GAIN_NAMES``); the non-zero ones are identified.
     methods : sequence of str, optional
         Default: every available method (:func:`available_methods`).
-    n_runs, seed, remnant_kind, remnant_scale, bicycle, duration, n_boot
+    n_runs, seed, remnant_kind, remnant_scale, bicycle, duration, n_boot, n_starts, direct_start
         See :func:`study_tasks`.
     jobs, executor, progress
         See :func:`validation_study`.
@@ -485,7 +513,8 @@ def protocol_study(speed, gains: dict, *, methods=None, n_runs: int = 10, seed: 
     truth = {speed: {"speed": speed, "gains": {g: float(gains[g]) for g in model}}}
     study = validation_study(truth, methods=methods, n_runs=n_runs, seed=seed, remnant_kind=remnant_kind,
                              remnant_scale=remnant_scale, bicycle=bicycle, duration=duration, n_boot=n_boot,
-                             model=model, jobs=jobs, executor=executor, progress=progress)
+                             model=model, jobs=jobs, executor=executor, progress=progress, n_starts=n_starts,
+                             direct_start=direct_start)
     out = {m: summarise_runs([r for r in study["runs"] if r["method"] == m], model) for m in methods}
     return {"speed": speed, "true_gains": truth[speed]["gains"], "methods": out,
             "settings": study["settings"], "runs": study["runs"], "time_s": study["time_s"]}
@@ -729,7 +758,7 @@ def window_fit(speed, gains, *, bicycle: str = "run105", duration: float = 60.0,
 
     A noise-free synthetic run (seed ``seed``) is pre-processed as the pipeline does; the
     parametric stage's criterion (eq 4-40) is then fitted (best of seeded starts,
-    ``known_truth.best_of_seeds``) to two targets: the steer response of the *true* closed-loop
+    ``ident.chain.best_of_starts``) to two targets: the steer response of the *true* closed-loop
     impulse response to the pre-processed force (all lags) and that of the true response
     multiplied by the FIR window (``fir.fir_window``: the taper ``fir.TAPER``, nothing beyond):
     what a perfect, noise-free FIR estimate would hand to the parametric stage.
@@ -772,7 +801,7 @@ def window_fit(speed, gains, *, bicycle: str = "run105", duration: float = 60.0,
     out = {}
     # the cut target: the true response minus the part of it the window drops
     for name, target in (("true", y_true), ("cut", y_true - np.convolve(pre.w, h * (1.0 - win))[:n] / pre.fs)):
-        best, _ = known_truth.best_of_seeds(problem.with_(target=target, measured=target), tuple(free), seeds)
+        best, _ = chain.best_of_starts(problem.with_(target=target, measured=target), tuple(seeds), tuple(free))
         out[name] = {f: 100.0 * (float(best.gains[GAIN_NAMES.index(f)]) - float(gains[f])) / abs(float(gains[f]))
                      for f in free}
     return out

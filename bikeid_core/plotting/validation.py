@@ -128,7 +128,8 @@ def bias_figure(gains, speeds, bias: dict, bias_se: dict, axes=None, title: str 
         Speeds (m/s).
     bias, bias_se : dict
         Label (e.g. method and remnant kind) -> gain -> array, shape (n_v,) (percent; NaN
-        where none). The error bars are +/- 2 standard errors.
+        where none). The error bars are +/- 2 standard errors. A label containing "output" is
+        drawn dashed, one containing "noise-free" dotted.
     axes : sequence of matplotlib.axes.Axes, optional
         One per gain; default a new figure's.
     title : str, optional
@@ -158,7 +159,7 @@ def bias_figure(gains, speeds, bias: dict, bias_se: dict, axes=None, title: str 
         for i, lab in enumerate(labels):
             m = lab.split(" ")[0]
             st = _style(m, i)
-            ls = "--" if "output" in lab else "-"
+            ls = "--" if "output" in lab else (":" if "noise-free" in lab else "-")
             dx = (i - (len(labels) - 1) / 2) * 0.06
             ax.errorbar(v + dx, np.asarray(bias[lab][g], dtype=float),
                         yerr=2 * np.asarray(bias_se[lab][g], dtype=float), color=st["color"],

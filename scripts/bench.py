@@ -206,11 +206,12 @@ def bench_speed_dependence():
     return {"inverse LQR, 15 runs (s)": time.perf_counter() - t0}
 
 
-def bench_validate(n_runs: int = 4):
+def bench_validate(n_runs: int = 12):
     """The method study's throughput (chapter 8, ``bikeid validate``): fits per minute by method, 1 and 2 jobs.
 
     ``n_runs`` torque-remnant synthetic runs at 3.2 m/s (the group's mean gains), one start per fit,
-    each method alone, through the same executor path as ``bikeid batch``.
+    each method alone, through the same executor path as ``bikeid batch`` (the 2-job figure includes
+    starting the worker processes).
     """
     from bikeid_core.data import published, registry
     from bikeid_core.design import validation

@@ -1,4 +1,4 @@
-"""The ``bikeid`` command: identify a run, simulate a run, identify a batch.
+"""The ``bikeid`` command: identify a run, simulate a run, identify a batch, validate the methods.
 
 ::
 

@@ -234,27 +234,3 @@ def test_table_4_1_constant_selected_rows():
     """The reduced rows used elsewhere in the tests are rows of rider.TABLE_4_1_TAU0."""
     assert rider.TABLE_4_1_TAU0["3.2"][4][0] == list(GAINS_T41[3.2].as_array())
     assert all(len(g) == 8 for rows in rider.TABLE_4_1_TAU0.values() for g, _ in rows)
-
-
-# ----------------------------------------------------------------- simulated pulse run
-def test_simulated_pulse_run_known_truth_and_seed():
-    G = loop.closed_loop(whipple.thesis_model(), 3.2, RiderModel(GAINS_T41[3.2]), loop.H_FW_THESIS)
-    a = loop.simulated_pulse_run(G, n=4000, seed=5)
-    b = loop.simulated_pulse_run(G, n=4000, seed=5)
-    np.testing.assert_array_equal(a.w, b.w)
-    np.testing.assert_array_equal(a.noise, b.noise)
-    assert not np.array_equal(a.w, loop.simulated_pulse_run(G, n=4000, seed=6).w)
-    assert a.w.max() <= 0 and a.w.min() < -100  # pulls to the left
-    np.testing.assert_allclose(a.y_true.std(axis=0) / a.noise.std(axis=0), 1.5, rtol=1e-12)
-    t_h, h = loop.impulse_response(G, 200.0, 3.84)
-    np.testing.assert_array_equal(a.h_true, h[:, :2, 0])
-    np.testing.assert_allclose(a.y_noisy, a.y_true + a.noise)
-    np.testing.assert_allclose(a.y_true, loop.simulate(G, a.w, 200.0)[:, :2])
-
-
-def test_simulated_pulse_run_bad_input():
-    G = loop.closed_loop(whipple.thesis_model(), 3.2, RiderModel(GAINS_T41[3.2]), loop.H_FW_THESIS)
-    with pytest.raises(ValueError, match="snr"):
-        loop.simulated_pulse_run(G, snr=0.0)
-    with pytest.raises(ValueError, match="n must be"):
-        loop.simulated_pulse_run(G, n=1000)

@@ -17,13 +17,14 @@ def test_fast_fir_is_fast():
 
 def test_known_truth_table_on_simulated_pulse_run():
     """The study of the FIR chapter: thesis matrices, reduced Table 4-1 gains at 3.2 m/s."""
+    from bikeid_core.ident import synthetic
     from bikeid_core.models import loop
     from bikeid_core.models import rider
     from bikeid_core.models import whipple
 
     gains = rider.RiderGains.from_array(rider.TABLE_4_1_TAU0["3.2"][4][0])
     G = loop.closed_loop(whipple.thesis_model(), 3.2, rider.RiderModel(gains), loop.H_FW_THESIS)
-    sim = loop.simulated_pulse_run(G, seed=20110224)
+    sim = synthetic.simulated_pulse_run(G, seed=20110224)
     t, models = rep.known_truth_table(sim.w, {"noise-free": sim.y_true, "noisy": sim.y_noisy},
                                       sim.h_true, sim.fs)
     assert list(t.index) == [("noise-free", "roll"), ("noise-free", "steer"), ("noisy", "roll"),

@@ -11,7 +11,8 @@ from bikeid_core.ident import synthetic
 from bikeid_core.ident import fir
 from bikeid_core.ident.output_error import simulate_steer
 from bikeid_core.ident.problem import FitProblem
-from bikeid_core.models.rider import GAIN_NAMES
+from bikeid_core.models import loop, whipple
+from bikeid_core.models.rider import GAIN_NAMES, TABLE_4_1_TAU0, RiderGains, RiderModel
 from bikeid_core.models.whipple import PARAMETER_NAMES
 
 TRUE = {"k_phi_p": 10.0, "k_phi_d": 25.0, "k_delta_i": 10.0, "k_delta_d": -6.0}
@@ -229,3 +230,27 @@ def test_torque_remnant_seeded_and_recorded_in_the_file(torque_model, tmp_path):
     assert synthetic.read_metadata(path)["remnant_kind"] == "torque"
     with pytest.raises(ValueError, match="remnant_kind"):
         synthetic.simulate_run(3.2, TRUE, remnant_kind="input", duration=30.0)
+
+
+# --------------------------------------------------------------------------- the FIR chapter's known truth
+def test_simulated_pulse_run_known_truth_and_seed():
+    G = loop.closed_loop(whipple.thesis_model(), 3.2, RiderModel(RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])), loop.H_FW_THESIS)
+    a = synthetic.simulated_pulse_run(G, n=4000, seed=5)
+    b = synthetic.simulated_pulse_run(G, n=4000, seed=5)
+    np.testing.assert_array_equal(a.w, b.w)
+    np.testing.assert_array_equal(a.noise, b.noise)
+    assert not np.array_equal(a.w, synthetic.simulated_pulse_run(G, n=4000, seed=6).w)
+    assert a.w.max() <= 0 and a.w.min() < -100  # pulls to the left
+    np.testing.assert_allclose(a.y_true.std(axis=0) / a.noise.std(axis=0), 1.5, rtol=1e-12)
+    t_h, h = loop.impulse_response(G, 200.0, 3.84)
+    np.testing.assert_array_equal(a.h_true, h[:, :2, 0])
+    np.testing.assert_allclose(a.y_noisy, a.y_true + a.noise)
+    np.testing.assert_allclose(a.y_true, loop.simulate(G, a.w, 200.0)[:, :2])
+
+
+def test_simulated_pulse_run_bad_input():
+    G = loop.closed_loop(whipple.thesis_model(), 3.2, RiderModel(RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])), loop.H_FW_THESIS)
+    with pytest.raises(ValueError, match="snr"):
+        synthetic.simulated_pulse_run(G, snr=0.0)
+    with pytest.raises(ValueError, match="n must be"):
+        synthetic.simulated_pulse_run(G, n=1000)

@@ -23,6 +23,8 @@ one of two kinds (``remnant_kind``):
   and the loop's frequency response from it to the angles;
 * :func:`torque_remnant_model`, :func:`correlated_noise` -- the torque spectrum fitted to run 105
   and Gaussian noise with a given cross-spectral matrix;
+* :func:`simulated_pulse_run` -- the FIR chapter's known truth: pulses through a given closed
+  loop (a ``control.StateSpace``), low-pass output noise, the true impulse response;
 * :func:`simulate_run` -- a :class:`SyntheticRun` (a ``Run`` with ``metadata``: the true
   gains and every setting), the same signal names and units as a loaded export;
 * :func:`write_run` -- the run as a BicycleDataProcessor-style ``.mat`` file (same variable
@@ -40,12 +42,14 @@ from __future__ import annotations
 
 import io
 import json
+import math
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
 
 import numpy as np
 import scipy.io
+import scipy.signal
 
 from bikeid_core import __version__, validate
 from bikeid_core.data.loader import Run, load_run
@@ -77,6 +81,8 @@ __all__ = [
     "cross_spectrum",
     "torque_remnant_model",
     "correlated_noise",
+    "SimulatedPulseRun",
+    "simulated_pulse_run",
     "bicycle_parameters",
     "simulate_run",
     "write_run",
@@ -528,6 +534,113 @@ def correlated_noise(f, S, n: int, fs: float, seed: int = 0) -> np.ndarray:
     Z = np.fft.rfft(rng.standard_normal((n, 2)), axis=0)
     X = np.column_stack([l11 * Z[:, 0], l21 * Z[:, 0] + l22 * Z[:, 1]])
     return np.fft.irfft(X * np.sqrt(fs / 2.0), n=n, axis=0)
+
+
+@dataclass(frozen=True)
+class SimulatedPulseRun:
+    """A simulated lateral-perturbation run with known impulse response.
+
+    Attributes
+    ----------
+    fs : float
+        Sample rate (Hz).
+    w : ndarray, shape (n,)
+        Force: Hann-shaped pulls (N, negative = to the left).
+    y_true : ndarray, shape (n, 2)
+        Noise-free closed-loop roll and steer angle (rad).
+    noise : ndarray, shape (n, 2)
+        Low-pass coloured output noise (rad).
+    t_h : ndarray, shape (m,)
+        Lags of the true impulse response (s).
+    h_true : ndarray, shape (m, 2)
+        True impulse response from ``w`` to ``[phi, delta]`` (rad/(N s)).
+    seed : int
+        Seed of the random stream.
+    """
+
+    fs: float
+    w: np.ndarray
+    y_true: np.ndarray
+    noise: np.ndarray
+    t_h: np.ndarray
+    h_true: np.ndarray
+    seed: int
+
+    @property
+    def y_noisy(self) -> np.ndarray:
+        """Measured outputs ``y_true + noise``, shape (n, 2) (rad)."""
+        return self.y_true + self.noise
+
+
+def simulated_pulse_run(G, fs: float = 200.0, n: int = 12000, seed: int = 20110224,
+                        snr: float = 1.5, noise_cutoff_hz: float = 1.0,
+                        h_duration: float = 3.84) -> SimulatedPulseRun:
+    """Known-truth FIR record: rope-like pulses through a given closed loop, plus coloured output noise.
+
+    The known truth of the FIR chapter (a ``control.StateSpace`` loop, the true impulse response
+    kept); :func:`simulate_run` is the full synthetic run in the export format.
+
+    Pulses start every 1300 samples from sample 1500 (shifted by a uniform integer in
+    [-200, 200)), last 20-39 samples (Hann-shaped) and have amplitudes uniform in
+    [150, 280) N to the left. The noise is white Gaussian through a 2nd-order Butterworth
+    low-pass at ``noise_cutoff_hz``, scaled per output to ``std(y_true) / snr``. All
+    draws come from one ``numpy.random.default_rng(seed)`` in this order.
+
+    Parameters
+    ----------
+    G : control.StateSpace
+        Continuous closed loop with input ``w`` and outputs starting ``[phi, delta]``
+        (:func:`closed_loop`).
+    fs : float, default 200.0
+        Sample rate (Hz).
+    n : int, default 12000
+        Number of samples.
+    seed : int, default 20110224
+        Seed.
+    snr : float, default 1.5
+        Signal-to-noise ratio of the standard deviations.
+    noise_cutoff_hz : float, default 1.0
+        Cut-off of the noise colouring filter (Hz).
+    h_duration : float, default 3.84
+        Length of the true impulse response (s).
+
+    Returns
+    -------
+    SimulatedPulseRun
+
+    Raises
+    ------
+    ValueError
+        If ``snr`` is not positive, ``n`` < 2800 or ``fs`` is invalid.
+
+    Examples
+    --------
+    >>> from bikeid_core.models.rider import RiderGains, RiderModel, TABLE_4_1_TAU0
+    >>> from bikeid_core.models.whipple import thesis_model
+    >>> G = loop.closed_loop(thesis_model(), 3.2,
+    ...                      RiderModel(RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])), loop.H_FW_THESIS)
+    >>> sim = simulated_pulse_run(G, n=3000)
+    >>> sim.w.shape, sim.y_noisy.shape, sim.h_true.shape
+    ((3000,), (3000, 2), (769, 2))
+    """
+    if not (math.isfinite(snr) and snr > 0):
+        raise ValueError(f"snr must be finite and > 0, got {snr}")
+    if int(n) < 2800:
+        raise ValueError(f"n must be >= 2800 samples to hold at least one pulse, got {n}")
+    fs = validate.positive("fs", fs, unit="Hz")
+    rng = np.random.default_rng(seed)
+    w = np.zeros(n)
+    for start in range(1500, n - 1200, 1300):
+        start += int(rng.integers(-200, 200))
+        width = int(rng.integers(20, 40))
+        w[start:start + width] = -rng.uniform(150.0, 280.0) * np.hanning(width)
+    y_true = loop.simulate(G, w, fs)[:, :2]
+    b_noise, a_noise = scipy.signal.butter(2, noise_cutoff_hz / (fs / 2))
+    v = scipy.signal.lfilter(b_noise, a_noise, rng.standard_normal((n, 2)), axis=0)
+    v *= y_true.std(axis=0) / snr / v.std(axis=0)
+    t_h, h = loop.impulse_response(G, fs, h_duration)
+    return SimulatedPulseRun(fs=float(fs), w=w, y_true=y_true, noise=v, t_h=t_h, h_true=h[:, :2, 0],
+                             seed=int(seed))
 
 
 def bicycle_parameters(bicycle: str = "run105") -> dict:

@@ -37,7 +37,6 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -66,8 +65,6 @@ __all__ = [
     "UnstableSimulationWarning",
     "match_poles",
     "TABLE_4_2",
-    "SimulatedPulseRun",
-    "simulated_pulse_run",
 ]
 
 class UnstableSimulationWarning(RuntimeWarning):
@@ -605,112 +602,6 @@ def match_poles(computed, reference) -> tuple[np.ndarray, np.ndarray]:
     matched = np.empty(ref.size, dtype=complex)
     matched[rows] = comp[cols]
     return matched, np.abs(matched - ref) / np.abs(ref)
-
-
-@dataclass(frozen=True)
-class SimulatedPulseRun:
-    """A simulated lateral-perturbation run with known impulse response.
-
-    Attributes
-    ----------
-    fs : float
-        Sample rate (Hz).
-    w : ndarray, shape (n,)
-        Force: Hann-shaped pulls (N, negative = to the left).
-    y_true : ndarray, shape (n, 2)
-        Noise-free closed-loop roll and steer angle (rad).
-    noise : ndarray, shape (n, 2)
-        Low-pass coloured output noise (rad).
-    t_h : ndarray, shape (m,)
-        Lags of the true impulse response (s).
-    h_true : ndarray, shape (m, 2)
-        True impulse response from ``w`` to ``[phi, delta]`` (rad/(N s)).
-    seed : int
-        Seed of the random stream.
-    """
-
-    fs: float
-    w: np.ndarray
-    y_true: np.ndarray
-    noise: np.ndarray
-    t_h: np.ndarray
-    h_true: np.ndarray
-    seed: int
-
-    @property
-    def y_noisy(self) -> np.ndarray:
-        """Measured outputs ``y_true + noise``, shape (n, 2) (rad)."""
-        return self.y_true + self.noise
-
-
-def simulated_pulse_run(G, fs: float = 200.0, n: int = 12000, seed: int = 20110224,
-                        snr: float = 1.5, noise_cutoff_hz: float = 1.0,
-                        h_duration: float = 3.84) -> SimulatedPulseRun:
-    """Known-truth run: rope-like pulses through a closed loop, plus coloured noise.
-
-    Pulses start every 1300 samples from sample 1500 (shifted by a uniform integer in
-    [-200, 200)), last 20-39 samples (Hann-shaped) and have amplitudes uniform in
-    [150, 280) N to the left. The noise is white Gaussian through a 2nd-order Butterworth
-    low-pass at ``noise_cutoff_hz``, scaled per output to ``std(y_true) / snr``. All
-    draws come from one ``numpy.random.default_rng(seed)`` in this order.
-
-    Parameters
-    ----------
-    G : control.StateSpace
-        Continuous closed loop with input ``w`` and outputs starting ``[phi, delta]``
-        (:func:`closed_loop`).
-    fs : float, default 200.0
-        Sample rate (Hz).
-    n : int, default 12000
-        Number of samples.
-    seed : int, default 20110224
-        Seed.
-    snr : float, default 1.5
-        Signal-to-noise ratio of the standard deviations.
-    noise_cutoff_hz : float, default 1.0
-        Cut-off of the noise colouring filter (Hz).
-    h_duration : float, default 3.84
-        Length of the true impulse response (s).
-
-    Returns
-    -------
-    SimulatedPulseRun
-
-    Raises
-    ------
-    ValueError
-        If ``snr`` is not positive, ``n`` < 2800 or ``fs`` is invalid.
-
-    Examples
-    --------
-    >>> from bikeid_core.models.rider import RiderGains
-    >>> from bikeid_core.models.whipple import thesis_model
-    >>> G = closed_loop(thesis_model(), 3.2,
-    ...                 RiderModel(RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])), H_FW_THESIS)
-    >>> sim = simulated_pulse_run(G, n=3000)
-    >>> sim.w.shape, sim.y_noisy.shape, sim.h_true.shape
-    ((3000,), (3000, 2), (769, 2))
-    """
-    from scipy import signal
-
-    if not (math.isfinite(snr) and snr > 0):
-        raise ValueError(f"snr must be finite and > 0, got {snr}")
-    if int(n) < 2800:
-        raise ValueError(f"n must be >= 2800 samples to hold at least one pulse, got {n}")
-    fs = _check_fs(fs)
-    rng = np.random.default_rng(seed)
-    w = np.zeros(n)
-    for start in range(1500, n - 1200, 1300):
-        start += int(rng.integers(-200, 200))
-        width = int(rng.integers(20, 40))
-        w[start:start + width] = -rng.uniform(150.0, 280.0) * np.hanning(width)
-    y_true = simulate(G, w, fs)[:, :2]
-    b_noise, a_noise = signal.butter(2, noise_cutoff_hz / (fs / 2))
-    v = signal.lfilter(b_noise, a_noise, rng.standard_normal((n, 2)), axis=0)
-    v *= y_true.std(axis=0) / snr / v.std(axis=0)
-    t_h, h = impulse_response(G, fs, h_duration)
-    return SimulatedPulseRun(fs=float(fs), w=w, y_true=y_true, noise=v, t_h=t_h, h_true=h[:, :2, 0],
-                             seed=int(seed))
 
 
 # --------------------------------------------------------------------- private

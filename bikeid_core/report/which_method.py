@@ -18,12 +18,12 @@ from bikeid_core.data.preprocess import preprocess
 from bikeid_core.design import validation
 from bikeid_core.ident import fir, synthetic
 from bikeid_core.plotting import validation as vplot
-from bikeid_core.report.missing import needs_data
+from bikeid_core.report.missing import is_missing, needs_data
 from bikeid_core.report.prose import fmt
 
 __all__ = ["KINDS", "remnant_check", "run_study", "cause", "summary_table", "cause_table", "bias_arrays", "coverage_arrays",
            "window_arrays", "remnant_plot", "bias_plot", "coverage_plot", "window_plot", "conclusion",
-           "chapter_results"]
+           "prose", "chapter_results"]
 
 #: The three studies of the chapter: remnant kind and scale.
 KINDS = {"torque": ("torque", 1.0), "output": ("output", 1.0), "noise-free": ("output", 0.0)}
@@ -403,6 +403,31 @@ def conclusion(study: dict, c: dict) -> dict:
             "n_failed": str(sum(sum(d.values()) for d in n_failed.values())),
             "kinds_direct": ", ".join(kinds["direct"]), "kinds_two_stage": ", ".join(kinds["two-stage"])}
     return {"numbers": numbers, "text": text}
+
+
+def prose(concl) -> dict:
+    """The prose numbers of :func:`conclusion` for ``glue_all``: ``n/a`` for each when run 105 is missing.
+
+    Parameters
+    ----------
+    concl : dict or Unavailable
+        :func:`conclusion`.
+
+    Returns
+    -------
+    dict
+        Name -> formatted string.
+    """
+    if is_missing(concl):
+        return dict.fromkeys(_TEXT_KEYS, "n/a")
+    return dict(concl["text"])
+
+
+_TEXT_KEYS = ("nf_direct", "nf_two_stage", "cov_direct", "cov_direct_lo", "cov_direct_hi", "cov_direct_n",
+              "cov_two_stage", "cov_two_stage_lo", "cov_two_stage_hi", "cov_direct_output", "worst_ratio",
+              "worst_ratio_speed", "worst_ratio_gain", "rmse_direct", "rmse_two_stage", "out22_roll",
+              "out22_steer", "decay22", "cut22_kdi", "true22_kdi", "target_bias", "target_coverage",
+              "target_spread", "n_failed", "kinds_direct", "kinds_two_stage")
 
 
 def chapter_results(study, c, concl, settings: dict) -> dict:

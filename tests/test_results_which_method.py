@@ -1,0 +1,53 @@
+"""Checks of results/which_method.json written by notebooks/08_which_method.md (the method study).
+
+These check that the study ran as the chapter says and is internally consistent; the targets of
+the issue (bias, coverage, spread) are reported in the chapter as found, not asserted here."""
+import numpy as np
+import pytest
+
+from bikeid_core.design import validation
+
+KINDS = ("torque", "output", "noise-free")
+SPEEDS = ("2.2", "3.2", "4.3", "6.0", "7.4")
+
+
+def test_every_method_kind_speed_and_gain(chapter_results):
+    r = chapter_results("which_method")
+    if "missing_runs" in r["study"]:
+        pytest.skip("run 105 missing: the chapter is empty")
+    assert r["study_settings"]["n_runs"] >= 10
+    for kind in KINDS:
+        for m in validation.METHODS:
+            s = r["study"][kind]["methods"][m]
+            assert tuple(s["by_speed"]) == SPEEDS
+            for v in SPEEDS:
+                e = s["by_speed"][v]
+                assert set(e["gains"]) == set(validation.STUDY_GAINS)
+                assert e["n_runs"] + e["n_failed"] == (1 if kind == "noise-free" else r["study_settings"]["n_runs"])
+            lo, hi = s["pooled"]["all"]["coverage_ci95"]
+            assert lo <= s["pooled"]["all"]["coverage"] <= hi
+
+
+def test_noise_free_direct_is_exact_and_the_window_explains_the_two_stage_bias(chapter_results):
+    r = chapter_results("which_method")
+    if "missing_runs" in r["study"]:
+        pytest.skip("run 105 missing: the chapter is empty")
+    nf = r["study"]["noise-free"]["methods"]
+    assert r["conclusion"]["noise_free_max_bias_pct"]["direct"] < 1e-3      # the model of the runs: exact
+    # the fit to the true response is exact; the window-cut one is biased where the loop is slow
+    c = r["cause"]
+    for v in SPEEDS:
+        assert max(abs(b) for b in c[v]["fit"]["true"].values()) < 1e-4
+    assert c["2.2"]["energy"]["outside_steer"] > 10 * c["7.4"]["energy"]["outside_steer"]
+    kdi = nf["two-stage"]["by_speed"]["2.2"]["gains"]["k_delta_i"]["bias_pct"]
+    assert np.sign(c["2.2"]["fit"]["cut"]["k_delta_i"]) == np.sign(kdi)
+
+
+def test_conclusion_numbers_are_the_study(chapter_results):
+    r = chapter_results("which_method")
+    if "missing_runs" in r["study"]:
+        pytest.skip("run 105 missing: the chapter is empty")
+    p = r["study"]["torque"]["methods"]["direct"]["pooled"]["all"]
+    assert r["conclusion"]["pooled_coverage_torque"]["direct"][0] == p["coverage"]
+    assert r["conclusion"]["targets_met"]["coverage"] == (0.90 <= p["coverage"] <= 0.98)
+    assert r["settings"]["time_s"] > 0 and r["study_cpu_s"] > 0

@@ -27,13 +27,14 @@ def test_fast_fir_is_fast():
 
 def test_known_truth_table_on_simulated_pulse_run():
     """The study of the FIR chapter: thesis matrices, reduced Table 4-1 gains at 3.2 m/s."""
+    from bikeid_core.ident import synthetic
     from bikeid_core.models import loop
     from bikeid_core.models import rider
     from bikeid_core.models import whipple
 
     gains = rider.RiderGains(**printed.free_gains(printed.selected_row(105)[0]))
     G = loop.closed_loop(whipple.thesis_model(), 3.2, rider.RiderModel(gains), printed.H_FW_EQ_3_1)
-    sim = loop.simulated_pulse_run(G, seed=20110224)
+    sim = synthetic.simulated_pulse_run(G, seed=20110224)
     t, models = rep.known_truth_table(sim.w, {"noise-free": sim.y_true, "noisy": sim.y_noisy},
                                       sim.h_true, sim.fs)
     assert list(t.index) == [("noise-free", "roll"), ("noise-free", "steer"), ("noisy", "roll"),

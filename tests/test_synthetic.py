@@ -14,7 +14,7 @@ from bikeid_core.ident.pulses import pulse_statistics
 from bikeid_core.ident.output_error import simulate_steer
 from bikeid_core.ident.problem import FitProblem
 from bikeid_core.models import loop, whipple
-from bikeid_core.models.rider import GAIN_NAMES, TABLE_4_1_TAU0, RiderGains, RiderModel
+from bikeid_core.models.rider import GAIN_NAMES, RiderGains, RiderModel
 from bikeid_core.models.whipple import PARAMETER_NAMES
 from bikeid_core.thesis import printed
 
@@ -237,7 +237,7 @@ def test_torque_remnant_seeded_and_recorded_in_the_file(torque_model, tmp_path):
 
 # --------------------------------------------------------------------------- the FIR chapter's known truth
 def test_simulated_pulse_run_known_truth_and_seed():
-    G = loop.closed_loop(whipple.thesis_model(), 3.2, RiderModel(RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])), printed.H_FW_EQ_3_1)
+    G = loop.closed_loop(whipple.thesis_model(), 3.2, RiderModel(RiderGains(**printed.free_gains(printed.selected_row(105)[0]))), printed.H_FW_EQ_3_1)
     a = synthetic.simulated_pulse_run(G, n=4000, seed=5)
     b = synthetic.simulated_pulse_run(G, n=4000, seed=5)
     np.testing.assert_array_equal(a.w, b.w)
@@ -252,7 +252,7 @@ def test_simulated_pulse_run_known_truth_and_seed():
 
 
 def test_simulated_pulse_run_bad_input():
-    G = loop.closed_loop(whipple.thesis_model(), 3.2, RiderModel(RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])), printed.H_FW_EQ_3_1)
+    G = loop.closed_loop(whipple.thesis_model(), 3.2, RiderModel(RiderGains(**printed.free_gains(printed.selected_row(105)[0]))), printed.H_FW_EQ_3_1)
     with pytest.raises(ValueError, match="snr"):
         synthetic.simulated_pulse_run(G, snr=0.0)
     with pytest.raises(ValueError, match="n must be"):

@@ -616,10 +616,11 @@ def simulated_pulse_run(G, fs: float = 200.0, n: int = 12000, seed: int = 201102
 
     Examples
     --------
-    >>> from bikeid_core.models.rider import RiderGains, RiderModel, TABLE_4_1_TAU0
+    >>> from bikeid_core.models.rider import RiderGains, RiderModel
     >>> from bikeid_core.models.whipple import thesis_model
-    >>> G = loop.closed_loop(thesis_model(), 3.2,
-    ...                      RiderModel(RiderGains.from_array(TABLE_4_1_TAU0["3.2"][4][0])), printed.H_FW_EQ_3_1)
+    >>> row, _ = printed.selected_row(105)
+    >>> G = loop.closed_loop(thesis_model(), 3.2, RiderModel(RiderGains(**printed.free_gains(row))),
+    ...                      printed.H_FW_EQ_3_1)
     >>> sim = simulated_pulse_run(G, n=3000)
     >>> sim.w.shape, sim.y_noisy.shape, sim.h_true.shape
     ((3000,), (3000, 2), (769, 2))

@@ -120,8 +120,9 @@ def test_auto_fir_window_follows_the_loop():
     res = pipeline.identify(run, method="two-stage", model=tuple(BENCH), n_boot=0, n_starts=1, keep_traces=False,
                             fir_window="auto")
     rounds = res.settings["fir_window_rounds"]
-    assert len(rounds) == pipeline.AUTO_WINDOW_ROUNDS
-    sigma = rounds[0]["slowest_pole_real"]
+    assert 1 <= len(rounds) <= pipeline.AUTO_WINDOW_ROUNDS                  # until the window stops growing
+    assert all(b["lags"][1] > a["lags"][1] for a, b in zip(rounds, rounds[1:]))
+    sigma = rounds[-1]["slowest_pole_real"]
     a, b = res.settings["fir_taper"]
     assert b / 200.0 == pytest.approx(np.log(100) / -sigma, abs=1 / 200.0)   # taper ends at 1 % decay
     assert (b - a, res.settings["fir_lags"][1] - b) == (256, 64)             # the thesis's taper shape

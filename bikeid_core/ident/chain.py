@@ -32,6 +32,8 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
+import numpy as np
+
 from bikeid_core import validate
 from bikeid_core.ident import reduction, uncertainty
 from bikeid_core.ident.methods import METHODS, TWO_STAGE, Method, get_method  # noqa: F401 (re-exported)
@@ -47,11 +49,13 @@ REDUCE = (None, "final", "all")
 
 
 @single_threaded
-def best_of_starts(problem, seeds=(0, 1, 2), free=GAIN_NAMES, *, method=TWO_STAGE, **start_kwargs):
-    """Fit from several seeded random starts and keep the best stable fit.
+def best_of_starts(problem, seeds=(0, 1, 2), free=GAIN_NAMES, *, method=TWO_STAGE, starts=(), **start_kwargs):
+    """Fit from given starts and several seeded random starts and keep the best stable fit.
 
-    One fit per seed, each from the method's ``initial_gains(problem, seed, free)``; the
-    winner is the stable fit of lowest cost (the lowest-cost fit when none is stable).
+    One fit per given start (e.g. the direct method started from the two-stage estimate), then
+    one per seed, each from the method's ``initial_gains(problem, seed, free)``; the winner is
+    the stable, non-degenerate (``Method.is_degenerate``) fit of lowest cost (the lowest-cost
+    stable fit when all are degenerate, the lowest-cost fit when none is stable).
 
     Parameters
     ----------
@@ -63,6 +67,8 @@ def best_of_starts(problem, seeds=(0, 1, 2), free=GAIN_NAMES, *, method=TWO_STAG
         Gains to fit (the others are 0).
     method : Method or str, optional
         The method (default the two-stage one).
+    starts : sequence of array_like, shape (8,), optional
+        Starting gains fitted before the seeded random starts.
     **start_kwargs
         Passed to ``initial_gains`` (e.g. ``n_candidates``, ``n_evaluate``).
 
@@ -70,7 +76,7 @@ def best_of_starts(problem, seeds=(0, 1, 2), free=GAIN_NAMES, *, method=TWO_STAG
     -------
     best : FitResult
     fits : list of FitResult
-        One fit per seed, in the order of ``seeds``.
+        One fit per given start, then one per seed, in the order of ``seeds``.
 
     Raises
     ------
@@ -89,14 +95,16 @@ def best_of_starts(problem, seeds=(0, 1, 2), free=GAIN_NAMES, *, method=TWO_STAG
     method = get_method(method)
     seeds = validate.nonempty("seeds", seeds)
     free = check_free(free)
+    given = [np.asarray(g, dtype=float) for g in starts]
     try:
-        starts = [method.initial_gains(problem, s, free, **start_kwargs) for s in seeds]
+        starts = given + [method.initial_gains(problem, s, free, **start_kwargs) for s in seeds]
     except ValueError as exc:  # no random candidate stabilises this structure with this delay
         raise ValueError(f"no stable start found for the gains {', '.join(free)} with delay model "
                          f"'{problem.delay}' ({exc})") from None
     fits = [method.fit_gains(problem, g0, free) for g0 in starts]
-    stable = [r for r in fits if r.stable] or fits
-    return min(stable, key=lambda r: r.cost), fits
+    stable = [r for r in fits if r.stable]
+    usable = [r for r in stable if not method.is_degenerate(r)] or stable or fits
+    return min(usable, key=lambda r: r.cost), fits
 
 
 def warm_start(problem, start, *, seeds=(0, 1, 2), method=TWO_STAGE):
@@ -238,7 +246,8 @@ class ChainFit:
 
 
 def fit_chain(problem, *, method=TWO_STAGE, seeds=(0, 1, 2), free=GAIN_NAMES, delay: str = "none",
-              reduce: str | None = "final", orthogonal: bool = False, reduction_seed: int = 0) -> ChainFit:
+              reduce: str | None = "final", orthogonal: bool = False, reduction_seed: int = 0,
+              starts=()) -> ChainFit:
     """The identification chain: best of seeded starts, delay cascade, reduction.
 
     1. :func:`best_of_starts` on the delay-free criterion (gains ``free``);
@@ -268,6 +277,8 @@ def fit_chain(problem, *, method=TWO_STAGE, seeds=(0, 1, 2), free=GAIN_NAMES, de
         Also the orthogonal reduction (needs ``reduce`` to include the delay-free model).
     reduction_seed : int, optional
         Seed of the reduction's random restarts.
+    starts : sequence of array_like, shape (8,), optional
+        Starting gains of the first fit besides the seeded ones (:func:`best_of_starts`).
 
     Returns
     -------
@@ -294,7 +305,7 @@ def fit_chain(problem, *, method=TWO_STAGE, seeds=(0, 1, 2), free=GAIN_NAMES, de
         raise ValueError(f"reduce must be one of {REDUCE}, got {reduce!r}")
     timings = {}
     t = time.perf_counter()
-    best, seed_fits = best_of_starts(problem, seeds, free, method=method)
+    best, seed_fits = best_of_starts(problem, seeds, free, method=method, starts=starts)
     timings["seed_fits"] = time.perf_counter() - t
     t = time.perf_counter()
     cascade = delay_cascade(problem, best, delay, seeds=seeds, method=method)

@@ -74,6 +74,15 @@ class Method:
             return bool(output_error.loop_response(problem, gains)[1])
         return bool(np.max(self.loop_poles(problem, gains).real) < 0)
 
+    def is_degenerate(self, fit) -> bool:
+        """Whether a direct fit is degenerate: ``J^T J`` near-singular (condition number >=
+        :data:`DEGENERATE_CONDITION`, e.g. an integral gain driven to 0, whose state then
+        vanishes). The two-stage method ranks its fits by cost alone (the thesis's choice)."""
+        if self.module is output_error:
+            return False
+        J = np.asarray(fit.jacobian, dtype=float)
+        return not bool(np.linalg.cond(J.T @ J) < DEGENERATE_CONDITION)
+
     def failed_fit(self, problem, gains, free):
         """The result reported for a reduction step with no stable model (VAF 0, unstable)."""
         if self.module is output_error:
@@ -84,6 +93,9 @@ class Method:
                          jacobian=np.zeros((e.size, len(free))), nfev=0, time_s=0.0, delay=problem.delay,
                          method=self.name)
 
+
+#: Condition number of ``J^T J`` from which a direct fit counts as degenerate.
+DEGENERATE_CONDITION = 1e12
 
 #: The thesis's two-stage method: FIR estimate, then the output-error fit of eq 4-40.
 TWO_STAGE = Method("two-stage", output_error)

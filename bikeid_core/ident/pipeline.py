@@ -75,8 +75,9 @@ DEFAULT_METHOD = "two-stage"
 DEFAULT_N_BOOT = {"two-stage": 20, "direct": 0}
 #: FIR windows of the two-stage method: the thesis's, or one that follows the loop's decay.
 FIR_WINDOWS = ("thesis", "auto")
-#: Rounds of the automatic FIR window (window from the poles, FIR estimate, refit).
-AUTO_WINDOW_ROUNDS = 1
+#: Most rounds of the automatic FIR window (window from the poles, FIR estimate, refit); the
+#: rounds stop when the window stops growing (one round leaves k_phi_p 11 % low at 2.2 m/s).
+AUTO_WINDOW_ROUNDS = 4
 #: The automatic window ends where the slowest mode has decayed to this fraction (-).
 AUTO_WINDOW_DECAY = 0.01
 #: Version of the JSON record of :meth:`Identification.to_dict` (schema in the book's API page).
@@ -412,13 +413,18 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
     first_free = GAIN_NAMES if free_fixed is None else free_fixed
     reduce = "final" if model == "reduced" else None
     t = time.perf_counter()
+    starts = _direct_starts(pre, res_fir, run.parameters, tau_d, label, H_run, seed, first_free) \
+        if method == "direct" else ()
     fitted = chain.fit_chain(problem, method=method, seeds=seeds, free=first_free, delay=delay, reduce=reduce,
-                             reduction_seed=seed)
+                             reduction_seed=seed, starts=starts)
     window_rounds = []
     if fir_window == "auto" and method == "two-stage":
         for _ in range(AUTO_WINDOW_ROUNDS):
             poles = chain.get_method(method).loop_poles(fitted.problem, fitted.chosen.gains)
-            lags, taper = _fir_window_from_poles(poles, problem.fs, problem.n_samples)
+            new_lags, new_taper = _fir_window_from_poles(poles, problem.fs, problem.n_samples)
+            if new_lags[1] <= lags[1]:   # the window stopped growing
+                break
+            lags, taper = new_lags, new_taper
             window_rounds.append({"slowest_pole_real": float(np.max(poles.real)), "lags": list(lags),
                                   "taper": list(taper)})
             res_fir = fir.identify_run(pre, lags=lags, taper=taper)
@@ -486,7 +492,7 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
     settings = {"method": method, "model": model if free_fixed is None else list(free_fixed), "delay": delay,
                 "tau_d": tau_d if delay != "none" else 0.0, "H_fw": [float(h) for h in problem.H_fw],
                 "zeta": problem.zeta, "omega_c": problem.omega_c, "hold": problem.hold,
-                "seeds": list(seeds), "n_boot": n_boot, "block_length": block_length,
+                "seeds": list(seeds), "starts": (["two-stage estimate"] if starts else []) + [f"seed {s}" for s in seeds], "n_boot": n_boot, "block_length": block_length,
                 "boot_seed": boot_seed, "fs": problem.fs, "select_vaf_drop": reduction.SELECT_VAF_DROP,
                 "fir_window": fir_window, "fir_lags": list(lags), "fir_taper": list(taper),
                 "ci95_method": intervals["how"],
@@ -566,6 +572,17 @@ def _recommended_interval(method, problem, fit, ci95_jacobian, ci95_bootstrap, n
                 "how": f"2.5 / 97.5 percentiles of {n_boot} remnant block-bootstrap refits"}
     return {"ci95": dict(ci95_jacobian), "kind": "jacobian",
             "how": "gain -/+ 1.96 Gauss-Newton standard errors (white residuals assumed)"}
+
+
+def _direct_starts(pre, res_fir, parameters, tau_d, label, H_fw, seed, free) -> tuple:
+    """The direct method's given start: the two-stage estimate of the same structure (one seeded
+    start of the delay-free two-stage fit), or none when the two-stage fit finds no stable model."""
+    two_stage = _problem("two-stage", pre, res_fir, parameters, tau_d, label, H_fw=H_fw)
+    try:
+        best, _ = chain.best_of_starts(two_stage, (seed,), free, method="two-stage")
+    except ValueError:
+        return ()
+    return (best.gains,) if best.stable else ()
 
 
 def _fir_window_from_poles(poles, fs: float, n_samples: int) -> tuple[tuple, tuple]:

@@ -70,7 +70,7 @@ __all__ = [
 ]
 
 #: The method used when none is asked for.
-DEFAULT_METHOD = "two-stage"
+DEFAULT_METHOD = "direct"
 #: Bootstrap replicates of each method when none are asked for.
 DEFAULT_N_BOOT = {"two-stage": 20, "direct": 0}
 #: FIR windows of the two-stage method: the thesis's, or one that follows the loop's decay.

@@ -277,6 +277,14 @@ def parse_gains(text: str) -> dict:
     Raises :class:`argparse.ArgumentTypeError` (shown by argparse as a usage error) for an
     unknown name, a repeated name or a value that is not a finite number.
 
+    Parameters
+    ----------
+    text : str
+        Comma-separated ``NAME=VALUE`` pairs; names from ``GAIN_NAMES``, values finite numbers in
+        the gains' units (N m/rad, N m s/rad, ...).
+
+    Examples
+    --------
     >>> parse_gains("k_phi_p=36.8, k_delta_d=-3.25")
     {'k_phi_p': 36.8, 'k_delta_d': -3.25}
     """

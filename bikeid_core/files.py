@@ -320,6 +320,19 @@ def _umask() -> int:
 def write_text(path, text: str, overwrite: bool = False, encoding: str = "utf-8") -> Path:
     """Write ``text`` to ``path`` atomically (see :func:`atomic_path`); return the path.
 
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        File to write.
+    text : str
+        Content.
+    overwrite : bool, optional
+        Replace an existing file (otherwise an existing ``path`` is an error).
+    encoding : str, optional
+        Text encoding.
+
+    Examples
+    --------
     >>> import tempfile, pathlib
     >>> write_text(pathlib.Path(tempfile.mkdtemp()) / "r.json", "{}").name
     'r.json'
@@ -333,6 +346,17 @@ def write_text(path, text: str, overwrite: bool = False, encoding: str = "utf-8"
 def write_bytes(path, data: bytes, overwrite: bool = False) -> Path:
     """Write ``data`` to ``path`` atomically (see :func:`atomic_path`); return the path.
 
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        File to write.
+    data : bytes
+        Content.
+    overwrite : bool, optional
+        Replace an existing file (otherwise an existing ``path`` is an error).
+
+    Examples
+    --------
     >>> import tempfile, pathlib
     >>> write_bytes(pathlib.Path(tempfile.mkdtemp()) / "b.bin", b"x").stat().st_size
     1

@@ -27,6 +27,13 @@ def to_jsonable(obj: Any) -> Any:
     strings; two keys that become the same string (``1`` and ``"1"``) raise ``ValueError``
     instead of one silently replacing the other.
 
+    Parameters
+    ----------
+    obj : object
+        Scalar, array or nested dict/list/tuple of them (or an object with ``__results__``).
+
+    Examples
+    --------
     >>> to_jsonable({"a": np.array([1.0, 2.0]), "z": 1 + 2j})
     {'a': [1.0, 2.0], 'z': [1.0, 2.0]}
     >>> to_jsonable({1: "a", "1": "b"})

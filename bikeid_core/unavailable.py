@@ -86,6 +86,13 @@ class Unavailable:
 def is_missing(obj) -> bool:
     """True when ``obj`` is an :class:`Unavailable` stand-in.
 
+    Parameters
+    ----------
+    obj : object
+        Any value.
+
+    Examples
+    --------
     >>> is_missing(Unavailable([105])), is_missing(3.0)
     (True, False)
     """

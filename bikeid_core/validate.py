@@ -32,6 +32,13 @@ __all__ = ["real", "positive", "integer", "choice", "finite_array", "vector", "b
 def describe(value) -> str:
     """Type and (shortened) repr of ``value``, for error messages.
 
+    Parameters
+    ----------
+    value : object
+        Any value.
+
+    Examples
+    --------
     >>> describe("200")
     "str '200'"
     """
@@ -91,6 +98,17 @@ def real(name: str, value, lo: float | None = None, hi: float | None = None, *,
 def positive(name: str, value, unit: str = "") -> float:
     """Return ``value`` as a finite float > 0 (see :func:`real`).
 
+    Parameters
+    ----------
+    name : str
+        Argument name used in the message.
+    value : real number
+        Value to check (see :func:`real`).
+    unit : str, optional
+        Unit for the message (``"Hz"``).
+
+    Examples
+    --------
     >>> positive("fs", 0.0)
     Traceback (most recent call last):
     ...
@@ -102,6 +120,17 @@ def positive(name: str, value, unit: str = "") -> float:
 def integer(name: str, value, lo: int | None = None, hi: int | None = None) -> int:
     """Return ``value`` as an ``int`` in ``[lo, hi]``; a float with a fraction is refused.
 
+    Parameters
+    ----------
+    name : str
+        Argument name used in the message.
+    value : int or integral float
+        Value to check; ``bool`` is refused.
+    lo, hi : int, optional
+        Allowed range (inclusive).
+
+    Examples
+    --------
     >>> integer("seed", 3)
     3
     >>> integer("run_id", 105.9)
@@ -125,6 +154,17 @@ def integer(name: str, value, lo: int | None = None, hi: int | None = None) -> i
 def choice(name: str, value, options: Iterable):
     """Return ``value`` if it is one of ``options``.
 
+    Parameters
+    ----------
+    name : str
+        Argument name used in the message.
+    value : object
+        Value to check.
+    options : iterable
+        Allowed values.
+
+    Examples
+    --------
     >>> choice("delay", "pade", ("none", "pade", "exact"))
     'pade'
     >>> choice("delay", "foo", ("none", "pade"))
@@ -204,6 +244,17 @@ def finite_array(name: str, value, *, ndim: int | None = None, shape: Sequence[i
 def vector(name: str, value, n: int | None = None) -> np.ndarray:
     """Return a finite 1-D float array (of length ``n`` when given).
 
+    Parameters
+    ----------
+    name : str
+        Argument name used in the message.
+    value : array_like
+        Real numbers, 1-D.
+    n : int, optional
+        Required length.
+
+    Examples
+    --------
     >>> vector("gains", [1, 2, 3], n=3)
     array([1., 2., 3.])
     """
@@ -213,6 +264,19 @@ def vector(name: str, value, n: int | None = None) -> np.ndarray:
 def band(name: str, value, lo: float = 0.0, hi: float | None = None, unit: str = "Hz") -> tuple[float, float]:
     """Return a frequency band ``(f_lo, f_hi)`` with ``lo <= f_lo < f_hi <= hi``.
 
+    Parameters
+    ----------
+    name : str
+        Argument name used in the message.
+    value : (float, float)
+        Band ``(low, high)`` in ``unit``.
+    lo, hi : float, optional
+        Allowed range of both ends, in ``unit`` (``hi`` None: no upper limit).
+    unit : str, optional
+        Unit for the message.
+
+    Examples
+    --------
     >>> band("band", (0.2, 4.0))
     (0.2, 4.0)
     >>> band("band", (4.0, 0.2))
@@ -234,6 +298,15 @@ def band(name: str, value, lo: float = 0.0, hi: float | None = None, unit: str =
 def nonempty(name: str, value) -> tuple:
     """Return ``value`` as a non-empty tuple.
 
+    Parameters
+    ----------
+    name : str
+        Argument name used in the message.
+    value : iterable
+        Values; not empty.
+
+    Examples
+    --------
     >>> nonempty("seeds", [0, 1])
     (0, 1)
     >>> nonempty("seeds", ())

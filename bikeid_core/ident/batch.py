@@ -263,6 +263,13 @@ def map_tasks(fn, tasks, *, executor: cf.Executor | None = None, jobs: int = 1, 
 def one_line(exc: BaseException) -> str:
     """``"<ExceptionType>: <message>"`` on one line (whitespace runs collapsed).
 
+    Parameters
+    ----------
+    exc : BaseException
+        The exception to describe.
+
+    Examples
+    --------
     >>> one_line(ValueError("bad\\n  file"))
     'ValueError: bad file'
     """

@@ -233,7 +233,14 @@ class ChainFit:
 
     def selected_fit(self, delay: str | None = None):
         """The selected model of ``delay`` (default the final one): its selected reduction step,
-        or its first fit when it was not reduced."""
+        or its first fit when it was not reduced.
+
+        Parameters
+        ----------
+        delay : str, optional
+            Delay model (a key of ``fits``, e.g. ``"none"`` or ``"pade"``); default the chain's
+            final ``delay``.
+        """
         d = self.delay if delay is None else delay
         if d in self.sequences:
             return self.sequences[d][self.selected[d]]

@@ -259,7 +259,13 @@ class DirectProblem:
         return np.column_stack([self.roll, self.steer])
 
     def with_(self, **changes) -> "DirectProblem":
-        """Return a copy with some fields changed (e.g. ``delay="pade"``)."""
+        """Return a copy with some fields changed (e.g. ``delay="pade"``).
+
+        Parameters
+        ----------
+        **changes
+            New values of fields, by field name.
+        """
         return replace(self, **changes)
 
     def settings(self) -> dict:

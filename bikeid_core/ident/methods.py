@@ -51,17 +51,49 @@ class Method:
     module: object = field(repr=False)
 
     def initial_gains(self, problem, seed: int, free=GAIN_NAMES, **kwargs) -> np.ndarray:
-        """Seeded stability-filtered random start, shape (8,) (the module's ``initial_gains``)."""
+        """Seeded stability-filtered random start, shape (8,) (the module's ``initial_gains``).
+
+        Parameters
+        ----------
+        problem : FitProblem or DirectProblem
+            Criterion set-up of this method.
+        seed : int
+            Seed of ``numpy.random.default_rng``.
+        free : sequence of str, optional
+            Gains to draw; the others are 0.
+        **kwargs
+            Passed to the module's ``initial_gains`` (e.g. ``n_candidates``, ``n_evaluate``).
+        """
         return self.module.initial_gains(problem, seed, free, **kwargs)
 
     def fit_gains(self, problem, theta0, free=GAIN_NAMES, *, fixed=None):
-        """Least-squares fit from ``theta0`` (the module's ``fit_gains``)."""
+        """Least-squares fit from ``theta0`` (the module's ``fit_gains``).
+
+        Parameters
+        ----------
+        problem : FitProblem or DirectProblem
+            Criterion set-up of this method.
+        theta0 : array_like
+            Start: shape (8,) (the free entries are used) or (n_free,).
+        free : sequence of str, optional
+            Gains to fit; the others are fixed.
+        fixed : dict, optional
+            Values of the fixed gains (default 0).
+        """
         if fixed is None:
             return self.module.fit_gains(problem, theta0, free)
         return self.module.fit_gains(problem, theta0, free, fixed=fixed)
 
     def loop_poles(self, problem, gains) -> np.ndarray:
-        """Closed-loop poles (1/s) by decreasing real part (the module's ``loop_poles``)."""
+        """Closed-loop poles (1/s) by decreasing real part (the module's ``loop_poles``).
+
+        Parameters
+        ----------
+        problem : FitProblem or DirectProblem
+            Criterion set-up (bicycle, speed, delay model).
+        gains : array_like, shape (8,)
+            Rider gains in ``GAIN_NAMES`` order.
+        """
         return self.module.loop_poles(problem, gains)
 
     def is_stable(self, problem, gains) -> bool:
@@ -69,6 +101,13 @@ class Method:
 
         The two-stage method asks its own simulation (the discrete loop it fits); others the
         closed-loop poles.
+
+        Parameters
+        ----------
+        problem : FitProblem or DirectProblem
+            Criterion set-up (bicycle, speed, delay model).
+        gains : array_like, shape (8,)
+            Rider gains in ``GAIN_NAMES`` order.
         """
         if self.module is output_error:
             return bool(output_error.loop_response(problem, gains)[1])
@@ -77,14 +116,30 @@ class Method:
     def is_degenerate(self, fit) -> bool:
         """Whether a direct fit is degenerate: ``J^T J`` near-singular (condition number >=
         :data:`DEGENERATE_CONDITION`, e.g. an integral gain driven to 0, whose state then
-        vanishes). The two-stage method ranks its fits by cost alone (the thesis's choice)."""
+        vanishes). The two-stage method ranks its fits by cost alone (the thesis's choice).
+
+        Parameters
+        ----------
+        fit : FitResult
+            A fit of this method (its ``jacobian`` is used).
+        """
         if self.module is output_error:
             return False
         J = np.asarray(fit.jacobian, dtype=float)
         return not bool(np.linalg.cond(J.T @ J) < DEGENERATE_CONDITION)
 
     def failed_fit(self, problem, gains, free):
-        """The result reported for a reduction step with no stable model (VAF 0, unstable)."""
+        """The result reported for a reduction step with no stable model (VAF 0, unstable).
+
+        Parameters
+        ----------
+        problem : FitProblem or DirectProblem
+            Criterion set-up of this method.
+        gains : array_like, shape (8,)
+            Gains reported for the failed step, in ``GAIN_NAMES`` order.
+        free : sequence of str
+            Free gains of the step.
+        """
         if self.module is output_error:
             return output_error.fit_result(problem, gains, free, np.zeros((problem.n_samples, len(free))))
         e = np.asarray(self.module.residual(problem, gains), dtype=float)

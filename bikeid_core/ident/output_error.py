@@ -204,6 +204,13 @@ def loop_response(problem: FitProblem, gains, w=None) -> tuple[np.ndarray, bool,
 def simulate_steer(problem: FitProblem, gains) -> np.ndarray:
     """Steer-angle response (rad) of the closed loop to ``problem.w``; shape (N,).
 
+    Parameters
+    ----------
+    problem : FitProblem
+        Criterion set-up; its lateral force ``w`` (N) drives the loop.
+    gains : array_like, shape (8,)
+        Rider gains in ``GAIN_NAMES`` order.
+
     Raises
     ------
     UnstableLoopError
@@ -227,6 +234,13 @@ def residual(problem: FitProblem, gains) -> np.ndarray:
     """Output error ``e = target - delta_model`` (rad) of eq 4-40, with the
     instability penalty ``e = PENALTY_FACTOR (1 + sigma) target`` for unstable
     loops (sigma: growth rate in 1/s); shape (N,).
+
+    Parameters
+    ----------
+    problem : FitProblem
+        Criterion set-up; ``target`` is the steer angle to match (rad).
+    gains : array_like, shape (8,)
+        Rider gains in ``GAIN_NAMES`` order.
 
     Examples
     --------

@@ -158,7 +158,13 @@ class FitProblem:
         return int(round(self.tau_d * self.fs))
 
     def with_(self, **changes) -> "FitProblem":
-        """Return a copy with some fields changed (e.g. ``delay="pade"``)."""
+        """Return a copy with some fields changed (e.g. ``delay="pade"``).
+
+        Parameters
+        ----------
+        **changes
+            New values of fields, by field name.
+        """
         return replace(self, **changes)
 
     def settings(self) -> dict:
@@ -365,6 +371,15 @@ def problem_from_run(run_id: int = 105, *, delay: str = "none", H_fw="thesis", h
 def check_gains(gains, name: str = "gains") -> np.ndarray:
     """Eight finite gains in :data:`GAIN_NAMES` order as a float array, shape (8,).
 
+    Parameters
+    ----------
+    gains : array_like
+        The gains to check, expected shape (8,).
+    name : str, optional
+        Argument name used in the error message.
+
+    Examples
+    --------
     >>> check_gains([1, 0, 20, 0, 0, 2, -4, 0]).shape
     (8,)
     """
@@ -377,6 +392,13 @@ def check_gains(gains, name: str = "gains") -> np.ndarray:
 def check_free(free) -> tuple:
     """Distinct gain names, returned in :data:`GAIN_NAMES` order.
 
+    Parameters
+    ----------
+    free : str or sequence of str
+        Names from ``GAIN_NAMES`` (one name may be given as a str); not empty, no repeats.
+
+    Examples
+    --------
     >>> check_free(("k_delta_i", "k_phi_p"))
     ('k_phi_p', 'k_delta_i')
     """

@@ -37,6 +37,11 @@ def single_thread_blas():
 def single_threaded(func):
     """Decorator running ``func`` inside :func:`single_thread_blas`.
 
+    Parameters
+    ----------
+    func : callable
+        Function to wrap.
+
     Examples
     --------
     >>> @single_threaded

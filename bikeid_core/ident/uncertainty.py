@@ -54,6 +54,13 @@ __all__ = [
 def noise_variance(e) -> float:
     """``lambda_hat = (1/N) sum e^2`` (eq 4-25, D-5); e in rad gives rad^2.
 
+    Parameters
+    ----------
+    e : array_like
+        Residuals (rad), any shape (flattened).
+
+    Examples
+    --------
     >>> noise_variance([1.0, -1.0, 2.0])
     2.0
     """
@@ -101,6 +108,13 @@ def covariance_jacobian(e, J) -> np.ndarray:
 
 def covariance_printed(e, J) -> np.ndarray:
     """Eq 4-24 / D-4 exactly as printed: ``lambda_hat [(1/N) J^T J]^{-1}`` (N times too large).
+
+    Parameters
+    ----------
+    e : array_like, shape (N,)
+        Residuals (rad).
+    J : array_like, shape (N, n)
+        Jacobian of the residuals with respect to the n free gains.
 
     Examples
     --------
@@ -217,6 +231,13 @@ def normalised_covariance(P, theta) -> np.ndarray:
 def standard_errors(P) -> np.ndarray:
     """Standard errors ``sqrt(diag P)`` (the thesis's "sem").
 
+    Parameters
+    ----------
+    P : array_like, shape (n, n)
+        Covariance matrix of the gains (units of the gains squared).
+
+    Examples
+    --------
     >>> standard_errors(np.diag([4.0, 9.0]))
     array([2., 3.])
     """
@@ -226,6 +247,13 @@ def standard_errors(P) -> np.ndarray:
 def correlation(P) -> np.ndarray:
     """Correlation matrix ``P_ij / sqrt(P_ii P_jj)``.
 
+    Parameters
+    ----------
+    P : array_like, shape (n, n)
+        Covariance matrix of the gains, positive diagonal.
+
+    Examples
+    --------
     >>> correlation(np.array([[4.0, 2.0], [2.0, 4.0]]))
     array([[1. , 0.5],
            [0.5, 1. ]])

@@ -149,6 +149,11 @@ def appendix_fits(run105, seeds=(0, 1, 2)) -> dict:
 def compare_forms(fitted: dict) -> dict:
     """:func:`covariance_forms` of every fit of :func:`appendix_fits`.
 
+    Parameters
+    ----------
+    fitted : dict
+        :func:`appendix_fits`: ``problems`` and ``fits`` by fit name.
+
     Returns
     -------
     dict
@@ -162,6 +167,11 @@ def compare_forms(fitted: dict) -> dict:
 
 def appendix_numbers(compared: dict) -> dict:
     """The numbers the appendix's prose quotes, formatted (``"n/a"`` for a missing run 105).
+
+    Parameters
+    ----------
+    compared : dict
+        :func:`compare_forms` (its ``summary`` and ``se``).
 
     Returns
     -------
@@ -182,6 +192,15 @@ def appendix_numbers(compared: dict) -> dict:
 def results_record(fitted: dict, compared: dict, errata: list) -> dict:
     """``results/covariance.json``: per fit the free gains, both standard errors and the
     size of the second-order term, and the appendix's errata records.
+
+    Parameters
+    ----------
+    fitted : dict
+        :func:`appendix_fits`.
+    compared : dict
+        :func:`compare_forms` of ``fitted``.
+    errata : list
+        The appendix's errata records, stored as given.
 
     Returns
     -------

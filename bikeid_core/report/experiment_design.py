@@ -101,6 +101,13 @@ def chapter_inputs(run, refit: str | None = "reduction") -> DesignInputs:
 def by_gain(names, values) -> dict:
     """``{name: float(value)}`` for JSON results.
 
+    Parameters
+    ----------
+    names : sequence of str
+        Gain names.
+    values : array_like
+        One value per name (in the gains' units).
+
     Examples
     --------
     >>> by_gain(("k_phi_p",), np.array([1.5]))
@@ -304,6 +311,13 @@ def table_5_2(sim: "SimulationResult", thesis: dict | None = None) -> "pd.DataFr
 
 def thesis_error_ratio(free, v: float = 3.2) -> list:
     """The thesis's own ``|Table 5-2 error|`` / Table 5-1 SEM, per gain (NaN where missing).
+
+    Parameters
+    ----------
+    free : sequence of str
+        Gain names.
+    v : float, optional
+        Speed (m/s) whose Table 5-1 SEM column is used.
 
     Examples
     --------

@@ -55,7 +55,15 @@ class CommandOutput:
     cwd: Path
 
     def option(self, name: str, default: str | None = None) -> str | None:
-        """Value given to option ``name`` (e.g. ``"--out"``), or ``default``."""
+        """Value given to option ``name`` (e.g. ``"--out"``), or ``default``.
+
+        Parameters
+        ----------
+        name : str
+            Option as written on the command line, e.g. ``"--out"``.
+        default : str, optional
+            Returned when the option was not given.
+        """
         args = list(self.args)
         return args[args.index(name) + 1] if name in args else default
 
@@ -94,25 +102,51 @@ def command(*args, cwd) -> CommandOutput:
 
 @needs_data
 def copy_run(src, dest) -> Path:
-    """Copy a run file to ``dest`` (a new name; an existing file is not replaced); return ``dest``."""
+    """Copy a run file to ``dest`` (a new name; an existing file is not replaced); return ``dest``.
+
+    Parameters
+    ----------
+    src : str or pathlib.Path
+        Run file to copy.
+    dest : str or pathlib.Path
+        New file; must not exist.
+    """
     return write_bytes(dest, Path(src).read_bytes())
 
 
 @needs_data
 def output_file(output: CommandOutput) -> Path:
-    """The file a ``bikeid simulate`` wrote (its ``-o``), as a path relative to its folder."""
+    """The file a ``bikeid simulate`` wrote (its ``-o``), as a path relative to its folder.
+
+    Parameters
+    ----------
+    output : CommandOutput
+        A ``bikeid simulate`` command's output.
+    """
     return Path(output.option("-o") or output.option("--output"))
 
 
 @needs_data
 def read_record(output: CommandOutput) -> dict:
-    """The JSON record written by a ``bikeid identify`` command."""
+    """The JSON record written by a ``bikeid identify`` command.
+
+    Parameters
+    ----------
+    output : CommandOutput
+        A ``bikeid identify`` command's output (its run file and ``--out`` folder).
+    """
     return json.loads(_identify_output(output, ".json").read_text())
 
 
 @needs_data
 def figure(output: CommandOutput):
-    """The PNG written by a ``bikeid identify`` command, for display (``IPython.display.Image``)."""
+    """The PNG written by a ``bikeid identify`` command, for display (``IPython.display.Image``).
+
+    Parameters
+    ----------
+    output : CommandOutput
+        A ``bikeid identify`` command's output (its run file and ``--out`` folder).
+    """
     from IPython.display import Image
 
     return Image(filename=str(_identify_output(output, ".png")))
@@ -124,6 +158,13 @@ def gains_option(gains: dict) -> str:
 
     Values are written with six significant digits (those become the run's true gains).
 
+    Parameters
+    ----------
+    gains : dict of str -> float
+        Gains by name (``GAIN_NAMES``), in their units (N m/rad, ...).
+
+    Examples
+    --------
     >>> gains_option({"k_phi_p": 36.814750325, "k_delta_d": -3.25})
     'k_phi_p=36.8148,k_delta_d=-3.25'
     """
@@ -133,6 +174,13 @@ def gains_option(gains: dict) -> str:
 @needs_data
 def table_4_1_comparison(record: dict, run_id: int = 105) -> pd.DataFrame:
     """Identified gains of a record next to the thesis's selected model (Table 4-1, tau_d = 0).
+
+    Parameters
+    ----------
+    record : dict
+        JSON record of ``bikeid identify`` (:func:`read_record`).
+    run_id : int, optional
+        Run whose Table 4-1 selected model is compared.
 
     Returns
     -------
@@ -155,6 +203,11 @@ def table_4_1_comparison(record: dict, run_id: int = 105) -> pd.DataFrame:
 def recovery_table(record: dict) -> pd.DataFrame:
     """Identified against true gains of a synthetic run's record.
 
+    Parameters
+    ----------
+    record : dict
+        JSON record of ``bikeid identify`` of a synthetic run (its metadata holds ``true_gains``).
+
     Returns
     -------
     pandas.DataFrame
@@ -176,7 +229,19 @@ def recovery_table(record: dict) -> pd.DataFrame:
 @needs_data
 def corrupt_copy(src, dest, *, cwd, n_bytes: int = 3000) -> Path:
     """Write the first ``n_bytes`` of ``src`` to ``dest`` (both relative to ``cwd``): a truncated,
-    unreadable run; return ``dest``."""
+    unreadable run; return ``dest``.
+
+    Parameters
+    ----------
+    src : str or pathlib.Path
+        Run file, relative to ``cwd``.
+    dest : str or pathlib.Path
+        New file, relative to ``cwd``; must not exist.
+    cwd : str or pathlib.Path
+        Folder of both files.
+    n_bytes : int, optional
+        Number of leading bytes of ``src`` kept.
+    """
     write_bytes(Path(cwd) / dest, (Path(cwd) / src).read_bytes()[:n_bytes])
     return Path(dest)
 
@@ -184,6 +249,11 @@ def corrupt_copy(src, dest, *, cwd, n_bytes: int = 3000) -> Path:
 @needs_data
 def batch_table(output: CommandOutput) -> pd.DataFrame:
     """The ``gains.csv`` of a ``bikeid batch`` command: the columns a reader looks at, one column per file.
+
+    Parameters
+    ----------
+    output : CommandOutput
+        A ``bikeid batch`` command's output (its ``--out`` folder holds ``gains.csv``).
 
     Returns
     -------

@@ -245,11 +245,23 @@ class Chapter:
     fit_wall_s: float
 
     def sequence(self, name: str) -> list:
-        """Reduction sequence ``"tau0"``, ``"pade"`` or ``"exact_delay"``."""
+        """Reduction sequence ``"tau0"``, ``"pade"`` or ``"exact_delay"``.
+
+        Parameters
+        ----------
+        name : str
+            ``"tau0"``, ``"pade"`` or ``"exact_delay"``.
+        """
         return self.fits["sequences"][name]
 
     def selected_step(self, name: str = "tau0") -> FitResult:
-        """The selected model of a sequence (:func:`bikeid_core.ident.reduction.select_step`)."""
+        """The selected model of a sequence (:func:`bikeid_core.ident.reduction.select_step`).
+
+        Parameters
+        ----------
+        name : str, optional
+            Sequence: ``"tau0"``, ``"pade"`` or ``"exact_delay"``.
+        """
         return self.sequence(name)[self.fits["selected"][name]]
 
     @property
@@ -310,6 +322,11 @@ def analyse_run(run, identified, problem, fitted, boot) -> Chapter:
 def known_truth_check(seeds=(0, 1, 2)) -> dict:
     """The chapter's known-truth check: low-pass noise at 10 %, best of seeded fits.
 
+    Parameters
+    ----------
+    seeds : sequence of int, optional
+        Seeds of the random starts.
+
     Returns
     -------
     dict
@@ -325,6 +342,11 @@ def known_truth_check(seeds=(0, 1, 2)) -> dict:
 @needs_data
 def seed_table(ch: Chapter) -> pd.DataFrame:
     """The seeded full fits, one column per seed (transposed to fit the page).
+
+    Parameters
+    ----------
+    ch : Chapter
+        The chapter's fits of one run (:class:`Chapter`).
 
     Returns
     -------
@@ -441,7 +463,13 @@ def chapter_numbers(ch) -> dict:
 
 @_placeholder_figure
 def figure_steer_fit(ch: Chapter):
-    """Fig 4-9: measured, FIR and selected-model steer angle, a 20 s window (axes)."""
+    """Fig 4-9: measured, FIR and selected-model steer angle, a 20 s window (axes).
+
+    Parameters
+    ----------
+    ch : Chapter
+        The chapter's fits of one run (:class:`Chapter`).
+    """
     y_sel = simulate_steer(ch.problem, ch.selected.gains)
     return fplot.plot_steer_fit(ch.identified.t, ch.identified.steer, ch.identified.steer_fir, y_sel,
                                 window=(10, 30))
@@ -449,7 +477,13 @@ def figure_steer_fit(ch: Chapter):
 
 @_placeholder_figure
 def figure_impulse(ch: Chapter):
-    """Fig 4-10: FIR impulse response beside the full and selected models (axes)."""
+    """Fig 4-10: FIR impulse response beside the full and selected models (axes).
+
+    Parameters
+    ----------
+    ch : Chapter
+        The chapter's fits of one run (:class:`Chapter`).
+    """
     model = ch.identified.model
     causal = model.lags >= 0
     n_imp = int(causal.sum())
@@ -460,20 +494,40 @@ def figure_impulse(ch: Chapter):
 
 @_placeholder_figure
 def figure_covariances(ch: Chapter, name: str = "tau0"):
-    """Figs 4-11, 4-12: normalised covariances along a reduction sequence (axes)."""
+    """Figs 4-11, 4-12: normalised covariances along a reduction sequence (axes).
+
+    Parameters
+    ----------
+    ch : Chapter
+        The chapter's fits of one run (:class:`Chapter`).
+    name : str, optional
+        Reduction sequence: ``"tau0"``, ``"pade"`` or ``"exact_delay"``.
+    """
     return fplot.plot_covariances(*analysis.normalised_covariances(ch.sequence(name)))
 
 
 @_placeholder_figure
 def figure_contributions(ch: Chapter):
-    """Fig 4-15: impulse response and per-gain torque contributions of the selected model (axes)."""
+    """Fig 4-15: impulse response and per-gain torque contributions of the selected model (axes).
+
+    Parameters
+    ----------
+    ch : Chapter
+        The chapter's fits of one run (:class:`Chapter`).
+    """
     c = ch.contributions
     return fplot.plot_contributions(c["t"], c["roll"], c["steer"], c["contributions"])
 
 
 @_placeholder_figure
 def figure_reduction_vaf(ch: Chapter):
-    """VAF versus number of parameters, greedy and orthogonal reduction (axes)."""
+    """VAF versus number of parameters, greedy and orthogonal reduction (axes).
+
+    Parameters
+    ----------
+    ch : Chapter
+        The chapter's fits of one run (:class:`Chapter`).
+    """
     return fplot.plot_reduction_vaf(reduction_vaf_curves(ch.sequence("tau0"), ch.fits["orthogonal"]))
 
 

@@ -44,6 +44,15 @@ def fmt(value, spec: str = "") -> str:
     Glue the result (a string) and reference it without a format spec: myst-nb cannot apply a
     spec such as ``:.2f`` to a stand-in.
 
+    Parameters
+    ----------
+    value : number or Unavailable
+        Value to format (a numpy scalar is converted first).
+    spec : str, optional
+        Format specification, as for :func:`format` (e.g. ``".2f"``).
+
+    Examples
+    --------
     >>> fmt(3.14159, ".2f"), fmt(Unavailable([105]), ".2f")
     ('3.14', 'n/a')
     """

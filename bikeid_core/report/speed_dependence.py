@@ -184,7 +184,13 @@ def closed_loop(table, si: dict) -> list:
 
 @needs_data
 def closed_loop_table(cl: list) -> pd.DataFrame:
-    """Display form of :func:`closed_loop`."""
+    """Display form of :func:`closed_loop`.
+
+    Parameters
+    ----------
+    cl : list of dict
+        :func:`closed_loop`, one dict per run.
+    """
     return pd.DataFrame([{"run": c["run"], "v (m/s)": c["speed"], "stable": c["stable"],
                           "dominant pole (1/s)": f"{c['dominant'].real:.2f} {c['dominant'].imag:+.2f}j",
                           "ω_n (rad/s)": c["omega_n"], "ζ (-)": c["zeta"],
@@ -193,7 +199,15 @@ def closed_loop_table(cl: list) -> pd.DataFrame:
 
 @needs_data
 def open_loop_eigenvalues(si: dict, speeds) -> np.ndarray:
-    """Eigenvalues (1/s) of the stand-in bicycle without rider control, shape (n, 4)."""
+    """Eigenvalues (1/s) of the stand-in bicycle without rider control, shape (n, 4).
+
+    Parameters
+    ----------
+    si : dict
+        :func:`stand_in` (its ``bike`` is used).
+    speeds : array_like, shape (n,)
+        Forward speeds (m/s).
+    """
     return si["bike"].eigenvalues(np.asarray(speeds, dtype=float))
 
 
@@ -397,26 +411,50 @@ def thesis_points() -> dict:
 
 @needs_data
 def run105_point(ours: dict) -> dict:
-    """Run 105 (this book) as a plot marker."""
+    """Run 105 (this book) as a plot marker.
+
+    Parameters
+    ----------
+    ours : dict
+        :func:`run105_gains` (``speed`` in m/s and ``gains``).
+    """
     return {"v": [ours["speed"]], **{g: [ours["gains"].get(g, np.nan)] for g in _G4}}
 
 
 @needs_data
 def count_stable(cl: list) -> int:
-    """Number of runs whose closed loop is stable."""
+    """Number of runs whose closed loop is stable.
+
+    Parameters
+    ----------
+    cl : list of dict
+        :func:`closed_loop`, one dict per run.
+    """
     return int(sum(c["stable"] for c in cl))
 
 
 @needs_data
 def delay_margin_range(cl: list) -> str:
-    """Range of the delay margins of the stable runs, as text (ms)."""
+    """Range of the delay margins of the stable runs, as text (ms).
+
+    Parameters
+    ----------
+    cl : list of dict
+        :func:`closed_loop`, one dict per run.
+    """
     dm = [1e3 * c["delay_margin_s"] for c in cl if c["stable"]]
     return f"{min(dm):.0f} to {max(dm):.0f} ms" if dm else "none stable"
 
 
 @needs_data
 def closed_loop_arrays(cl: list) -> tuple:
-    """``(speeds, poles list, delay margins)`` for :func:`bikeid_core.plotting.speed.plot_closed_loop_vs_speed`."""
+    """``(speeds, poles list, delay margins)`` for :func:`bikeid_core.plotting.speed.plot_closed_loop_vs_speed`.
+
+    Parameters
+    ----------
+    cl : list of dict
+        :func:`closed_loop`, one dict per run.
+    """
     return (np.array([c["speed"] for c in cl]), [c["poles"] for c in cl],
             np.array([c["delay_margin_s"] for c in cl]))
 
@@ -424,6 +462,11 @@ def closed_loop_arrays(cl: list) -> tuple:
 @needs_data
 def lqr_summary(fits: list) -> dict:
     """Headline numbers of the inverse optimal control.
+
+    Parameters
+    ----------
+    fits : list of dict
+        :func:`lqr_fits`, one dict per run.
 
     Returns
     -------
@@ -443,7 +486,13 @@ def lqr_summary(fits: list) -> dict:
 
 @needs_data
 def lqr_arrays(fits: list) -> tuple:
-    """``(speeds, log10 q per state, determined per state)`` for the weights figure."""
+    """``(speeds, log10 q per state, determined per state)`` for the weights figure.
+
+    Parameters
+    ----------
+    fits : list of dict
+        :func:`lqr_fits`, one dict per run.
+    """
     v = np.array([f["speed"] for f in fits])
     q = {s: np.array([f["log10_q"][s] for f in fits]) for s in optimal.STATE_NAMES}
     d = {s: np.array([f["determined"][s] for f in fits]) for s in optimal.STATE_NAMES}
@@ -454,6 +503,15 @@ def lqr_arrays(fits: list) -> tuple:
 def closed_loop_figure(cl: list, si: dict, v_open):
     """Figure of the closed-loop real parts and delay margins against speed (open loop in grey).
 
+    Parameters
+    ----------
+    cl : list of dict
+        :func:`closed_loop`, one dict per run.
+    si : dict
+        :func:`stand_in` (its ``bike`` is used).
+    v_open : array_like
+        Speeds (m/s) of the open-loop curve.
+
     Returns
     -------
     tuple of matplotlib Axes (or the ``Unavailable`` stand-in without run 105)
@@ -463,13 +521,27 @@ def closed_loop_figure(cl: list, si: dict, v_open):
 
 @needs_data
 def lqr_weights_figure(fits: list):
-    """Figure of the fitted LQR weights against speed (open markers: not determined)."""
+    """Figure of the fitted LQR weights against speed (open markers: not determined).
+
+    Parameters
+    ----------
+    fits : list of dict
+        :func:`lqr_fits`, one dict per run.
+    """
     return splot.plot_lqr_weights(*lqr_arrays(fits))
 
 
 @needs_data
 def lqr_weight_trend(fits: list, state: str) -> str:
-    """Median determined ``log10 q`` of one state per speed group, as text."""
+    """Median determined ``log10 q`` of one state per speed group, as text.
+
+    Parameters
+    ----------
+    fits : list of dict
+        :func:`lqr_fits`, one dict per run.
+    state : str
+        One of ``models.optimal.STATE_NAMES``.
+    """
     if state not in optimal.STATE_NAMES:
         raise ValueError(f"state must be one of {optimal.STATE_NAMES}, got {state!r}")
     groups = {}

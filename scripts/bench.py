@@ -207,26 +207,37 @@ def bench_speed_dependence():
 
 
 def bench_validate(n_runs: int = 12):
-    """The method study's throughput (chapter 8, ``bikeid validate``): fits per minute by method, 1 and 2 jobs.
+    """The method study's throughput (chapter 8, ``bikeid validate``): runs per minute by method, 1 and 2 jobs.
 
     ``n_runs`` torque-remnant synthetic runs at 3.2 m/s (the group's mean gains), one start per fit,
-    each method alone, through the same executor path as ``bikeid batch`` (the 2-job figure includes
-    starting the worker processes).
+    each method alone, through the executor path of ``bikeid batch`` (``ident.batch.map_tasks``). The
+    torque-remnant model is fitted once beforehand and the 2-job pool is started (and its workers
+    have imported the package) before the clock starts: the steady throughput; starting a pool
+    costs a few seconds more.
     """
+    import concurrent.futures as cf
+    import multiprocessing
+
     from bikeid_core.data import published, registry
     from bikeid_core.design import validation
+    from bikeid_core.ident import synthetic
 
     if 105 not in registry.available_runs():
         return {"skipped: run 105 not in the data directory": float("nan")}
     truth = {3.2: validation.truth_by_speed(published.read_schwab2013())[3.2]}
+    full = synthetic.torque_remnant_model()
+    tm = {k: full[k] for k in ("f", "S_n", "band", "gains", "speed", "run_id")}
     out, rate = {}, {}
-    for method in validation.METHODS:
-        for jobs in (1, 2):
-            study = validation.validation_study(truth, methods=(method,), n_runs=n_runs, jobs=jobs, n_starts=1)
-            if any(r["status"] != "ok" for r in study["runs"]):
-                raise RuntimeError(f"validate bench: a run failed: {[r['error'] for r in study['runs']]}")
-            rate[method, jobs] = 60.0 * n_runs / study["time_s"]
-            out[f"{method}, {n_runs} runs, {jobs} job(s): runs per minute"] = rate[method, jobs]
+    with cf.ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
+        list(pool.map(validation.coverage_interval, [1, 1], [1, 1]))   # start both workers, import
+        for method in validation.METHODS:
+            for jobs in (1, 2):
+                study = validation.validation_study(truth, methods=(method,), n_runs=n_runs, n_starts=1,
+                                                    torque_model=tm, executor=pool if jobs == 2 else None)
+                if any(r["status"] != "ok" for r in study["runs"]):
+                    raise RuntimeError(f"validate bench: a run failed: {[r['error'] for r in study['runs']]}")
+                rate[method, jobs] = 60.0 * n_runs / study["time_s"]
+                out[f"{method}, {n_runs} runs, {jobs} job(s): runs per minute"] = rate[method, jobs]
     for jobs in (1, 2):
         out[f"direct / two-stage throughput, {jobs} job(s)"] = rate["direct", jobs] / rate["two-stage", jobs]
     return out

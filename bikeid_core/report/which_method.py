@@ -18,6 +18,7 @@ from bikeid_core.data.preprocess import preprocess
 from bikeid_core.design import validation
 from bikeid_core.ident import fir, synthetic
 from bikeid_core.plotting import validation as vplot
+from bikeid_core.plotting.identify import figure_png
 from bikeid_core.report.missing import is_missing, needs_data
 from bikeid_core.report.prose import fmt
 
@@ -306,28 +307,28 @@ def window_arrays(c: dict, study: dict, gains=("k_phi_p", "k_delta_i", "k_delta_
 @needs_data
 def remnant_plot(check: dict):
     """:func:`bikeid_core.plotting.validation.remnant_figure` of :func:`remnant_check`."""
-    return vplot.remnant_figure(check["f"], check["psd_105"], check["psd_sim"], check["coherence_105"],
-                                check["coherence_sim"], labels=("run 105", "synthetic, torque remnant"))
+    return _image(vplot.remnant_figure(check["f"], check["psd_105"], check["psd_sim"], check["coherence_105"],
+                                       check["coherence_sim"], labels=("run 105", "synthetic, torque remnant")))
 
 
 @needs_data
 def bias_plot(study: dict, kinds=("torque", "noise-free")):
     """:func:`bikeid_core.plotting.validation.bias_figure` of :func:`bias_arrays`."""
     a = bias_arrays(study, kinds)
-    return vplot.bias_figure(validation.STUDY_GAINS, a["speeds"], a["bias"], a["bias_se"])
+    return _image(vplot.bias_figure(validation.STUDY_GAINS, a["speeds"], a["bias"], a["bias_se"]))
 
 
 @needs_data
 def coverage_plot(study: dict, kinds=("torque", "output")):
     """:func:`bikeid_core.plotting.validation.coverage_figure` of :func:`coverage_arrays`."""
     a = coverage_arrays(study, kinds)
-    return vplot.coverage_figure(a["speeds"], a["coverage"], a["band"])
+    return _image(vplot.coverage_figure(a["speeds"], a["coverage"], a["band"]))
 
 
 @needs_data
 def window_plot(c: dict, study: dict):
     """:func:`bikeid_core.plotting.validation.window_figure` of :func:`window_arrays`."""
-    return vplot.window_figure(**window_arrays(c, study))
+    return _image(vplot.window_figure(**window_arrays(c, study)))
 
 
 @needs_data
@@ -403,6 +404,13 @@ def conclusion(study: dict, c: dict) -> dict:
             "n_failed": str(sum(sum(d.values()) for d in n_failed.values())),
             "kinds_direct": ", ".join(kinds["direct"]), "kinds_two_stage": ", ".join(kinds["two-stage"])}
     return {"numbers": numbers, "text": text}
+
+
+def _image(fig):
+    """A figure as a PNG image for the notebook (the plotting layer's figures are made without pyplot)."""
+    from IPython.display import Image  # deferred on purpose: only a notebook displays the figure
+
+    return Image(data=figure_png(fig))
 
 
 def prose(concl) -> dict:

@@ -30,9 +30,7 @@ Clopper & Pearson (1934), Biometrika 26:404-413 (binomial interval).
 """
 from __future__ import annotations
 
-import inspect
 import time
-from types import SimpleNamespace
 
 import numpy as np
 import scipy.stats
@@ -40,9 +38,9 @@ import scipy.stats
 from bikeid_core import validate
 from bikeid_core.thesis import printed
 from bikeid_core.data.preprocess import preprocess
-from bikeid_core.ident import batch, chain, direct, fir, output_error, pipeline, synthetic
+from bikeid_core.ident import batch, chain, fir, output_error, pipeline, synthetic
 from bikeid_core.ident.problem import FitProblem
-from bikeid_core.models import loop, whipple
+from bikeid_core.models import whipple
 from bikeid_core.models.rider import GAIN_NAMES
 
 __all__ = [
@@ -51,7 +49,6 @@ __all__ = [
     "DIRECT_STARTS",
     "truth_by_speed",
     "available_methods",
-    "identify_direct",
     "method_kwargs",
     "interval_of",
     "study_tasks",
@@ -101,10 +98,6 @@ def truth_by_speed(table, gains=STUDY_GAINS) -> dict:
     return out
 
 
-def _pipeline_has_methods() -> bool:
-    return "method" in inspect.signature(pipeline.identify).parameters
-
-
 def available_methods() -> tuple:
     """The methods of :data:`METHODS` this version can run.
 
@@ -118,94 +111,6 @@ def available_methods() -> tuple:
     ('two-stage', 'direct')
     """
     return METHODS
-
-
-def identify_direct(run, *, model=STUDY_GAINS, seed: int = 0, n_starts: int = 1, n_boot: int = 0,
-                    keep_traces: bool = False):
-    """The direct method started from the two-stage estimate (the study's ``direct_start="two-stage"``).
-
-    A thin adapter of :mod:`bikeid_core.ident.direct`: pre-processing as the pipeline's,
-    ``direct.problem_from_preprocessed`` on the run's own bicycle at the kept samples' mean
-    speed, the best of ``n_starts`` starts -- the two-stage estimate
-    (``pipeline.identify`` with one start, no bootstrap), then seeded random starts
-    (``direct.initial_gains``, seeds ``seed ..``; two more when no fit is usable) -- by
-    ``direct.fit_gains`` (ranked by ``sum_c log`` of each channel's mean squared residual, which
-    does not depend on the channel weights each fit estimates), and the method's recommended
-    interval (``direct.intervals``).
-
-    Parameters
-    ----------
-    run : Run
-        A loaded or synthetic run.
-    model : sequence of str, optional
-        The gains fitted (a fixed structure).
-    seed : int, optional
-        First seed of the random starts.
-    n_starts : int, optional
-        Number of starts, the two-stage estimate included (1: only it).
-    n_boot : int, optional
-        Not used (the recommended interval needs no bootstrap); accepted for a common signature.
-    keep_traces : bool, optional
-        Not used; accepted for a common signature.
-
-    Returns
-    -------
-    types.SimpleNamespace
-        ``gains`` (name -> value), ``ci95`` (name -> (low, high)), ``ci95_kind``, ``stable``,
-        ``method`` (``"direct"``).
-
-    Raises
-    ------
-    ValueError
-        A run the method cannot use (e.g. no quiet segment before the first pulse).
-
-    Examples
-    --------
-    >>> from bikeid_core.ident import synthetic
-    >>> g = {"k_phi_p": 10.0, "k_phi_d": 25.0, "k_delta_i": 10.0, "k_delta_d": -6.0}
-    >>> run = synthetic.simulate_run(3.0, g, bicycle="benchmark", remnant_scale=0.0, duration=20.0)
-    >>> r = identify_direct(run, model=tuple(g), n_starts=1)                  # doctest: +SKIP
-    >>> round(r.gains["k_phi_d"], 3)                                          # doctest: +SKIP
-    25.0
-    """
-    pipeline.check_run(run)
-    pre = preprocess(run)
-    problem = direct.problem_from_preprocessed(pre, run.parameters, speed=pre.mean_speed)
-    free = tuple(n for n in GAIN_NAMES if n in tuple(model))
-    starts = []
-    try:   # the two-stage estimate is the first start (one seeded start of its own)
-        kw = {"method": "two-stage"} if _pipeline_has_methods() else {}
-        ts = pipeline.identify(run, model=free, seed=seed, n_boot=0, n_starts=1, keep_traces=False, **kw)
-        starts.append(np.array([ts.all_gains[n] for n in GAIN_NAMES]))
-    except ValueError:
-        pass
-    starts += [direct.initial_gains(problem, s, free) for s in range(seed, seed + n_starts - len(starts))]
-
-    def usable(f):
-        # a fit whose J^T J is singular (e.g. an integral gain driven to 0, whose state then
-        # vanishes) is degenerate
-        return f.stable and np.linalg.cond(f.jacobian.T @ f.jacobian) < 1e12
-
-    fits = [direct.fit_gains(problem, g0, free) for g0 in starts]
-    k = seed + n_starts
-    while not any(usable(f) for f in fits) and k < seed + n_starts + 2:   # two seeded fall-backs
-        fits.append(direct.fit_gains(problem, direct.initial_gains(problem, k, free), free))
-        k += 1
-    # each fit estimates its own channel weights, so rank by the weight-free criterion
-    # sum_c log(mean squared residual of channel c)
-    ok = [f for f in fits if usable(f)]
-    if not ok:
-        raise ValueError(f"run {run.run_id}: no stable, non-degenerate rider model found by the direct method")
-    plain = problem.with_(noise_std=(1.0, 1.0))
-
-    def criterion(f):
-        e = direct.residual(plain, f.gains).reshape(2, -1)
-        return float(np.sum(np.log(np.mean(e ** 2, axis=1))))
-
-    best = min(ok, key=criterion)
-    iv = direct.intervals(problem, best)
-    return SimpleNamespace(gains={n: float(best.gains[GAIN_NAMES.index(n)]) for n in free}, ci95=iv["ci95"],
-                           ci95_kind=iv["kind"], stable=True, method="direct")
 
 
 def method_kwargs(method: str, n_boot: int = 0) -> dict:
@@ -234,23 +139,13 @@ def method_kwargs(method: str, n_boot: int = 0) -> dict:
     """
     validate.choice("method", method, METHODS)
     n_boot = validate.integer("n_boot", n_boot, lo=0)
-    kw = {"n_boot": n_boot}
-    if _pipeline_has_methods():
-        kw["method"] = method
-    return kw
+    return {"n_boot": n_boot, "method": method}
 
 
-#: Starts of the direct method in the study: ``"two-stage"`` -- from the two-stage estimate
-#: (:func:`identify_direct`, what issue 16 asks of the method); ``"seeded"`` -- the pipeline's
-#: ``identify(method="direct")`` with its seeded random starts.
-DIRECT_STARTS = ("two-stage", "seeded")
-
-
-def _identifier(method: str, direct_start: str = "two-stage"):
-    """The function that identifies a run by ``method``: the pipeline, or the direct adapter."""
-    if method == "direct" and (direct_start == "two-stage" or not _pipeline_has_methods()):
-        return identify_direct
-    return pipeline.identify
+#: Starts of the direct method in the study (``pipeline.identify``'s ``direct_start``):
+#: ``"two-stage"`` -- the two-stage estimate beside the seeded starts (what issue 16 asks of the
+#: method); ``"seeded"`` -- the seeded random starts alone.
+DIRECT_STARTS = pipeline.DIRECT_STARTS
 
 
 def interval_of(res) -> tuple[dict, str]:
@@ -273,8 +168,7 @@ def interval_of(res) -> tuple[dict, str]:
 
     Examples
     --------
-    >>> from types import SimpleNamespace
-    >>> r = SimpleNamespace(ci95_jacobian={"k": (0.9, 1.1)}, ci95_bootstrap={"k": (None, None)})
+    >>>     >>> r = SimpleNamespace(ci95_jacobian={"k": (0.9, 1.1)}, ci95_bootstrap={"k": (None, None)})
     >>> interval_of(r)
     ({'k': (0.9, 1.1)}, 'jacobian')
     """
@@ -398,11 +292,7 @@ def study_run(task: dict) -> dict:
                                      torque_model=task.get("torque_model"))
         t, c = time.perf_counter(), time.process_time()
         kw = dict(task["identify_kw"])
-        if _identifier(task["method"], task.get("direct_start", "two-stage")) is identify_direct:
-            kw.pop("method", None)
-            res = identify_direct(run, **kw)
-        else:
-            res = pipeline.identify(run, keep_traces=False, **kw)
+        res = pipeline.identify(run, keep_traces=False, direct_start=task.get("direct_start", "two-stage"), **kw)
         row["time_s"], row["cpu_s"] = time.perf_counter() - t, time.process_time() - c
         ci, kind = interval_of(res)
         row.update(status="ok", gains=dict(res.gains), ci95={g: list(v) for g, v in ci.items()}, ci95_kind=kind)

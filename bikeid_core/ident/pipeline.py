@@ -73,6 +73,8 @@ __all__ = [
 DEFAULT_METHOD = "direct"
 #: Bootstrap replicates of each method when none are asked for.
 DEFAULT_N_BOOT = {"two-stage": 20, "direct": 0}
+#: Starts of the direct method: with the two-stage estimate, or the seeded random starts alone.
+DIRECT_STARTS = ("two-stage", "seeded")
 #: FIR windows of the two-stage method: the thesis's, or one that follows the loop's decay.
 FIR_WINDOWS = ("thesis", "auto")
 #: Most rounds of the automatic FIR window (window from the poles, FIR estimate, refit); the
@@ -304,7 +306,8 @@ def check_run(run, label: str | None = None) -> None:
 
 def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str = "none", seed: int = 0,
              n_boot: int | None = None, block_length: int = 400, tau_d: float | None = None, n_starts: int = N_STARTS,
-             fir_window: str = "thesis", keep_traces: bool = True, describe=None) -> Identification:
+             fir_window: str = "thesis", keep_traces: bool = True, describe=None,
+             direct_start: str = "two-stage") -> Identification:
     """Identify the rider gains of one run (the whole chain; see the module docstring).
 
     Parameters
@@ -346,6 +349,9 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
     describe : str or Path, optional
         TOML description of a table run (default: the ``.toml`` beside it;
         ``data.table.load_any``).
+    direct_start : {"two-stage", "seeded"}, optional
+        Starts of the direct method: the two-stage estimate of the same structure beside the
+        seeded random starts (default), or the seeded random starts alone.
 
     Returns
     -------
@@ -377,6 +383,7 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
     validate.choice("method", method, METHODS)
     validate.choice("delay", delay, DELAYS)
     validate.choice("fir_window", fir_window, FIR_WINDOWS)
+    validate.choice("direct_start", direct_start, DIRECT_STARTS)
     seed = validate.integer("seed", seed, lo=0)
     n_boot = DEFAULT_N_BOOT[method] if n_boot is None else validate.integer("n_boot", n_boot, lo=0)
     block_length = validate.integer("block_length", block_length, lo=1)
@@ -414,7 +421,7 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
     reduce = "final" if model == "reduced" else None
     t = time.perf_counter()
     starts = _direct_starts(pre, res_fir, run.parameters, tau_d, label, H_run, seed, first_free) \
-        if method == "direct" else ()
+        if method == "direct" and direct_start == "two-stage" else ()
     fitted = chain.fit_chain(problem, method=method, seeds=seeds, free=first_free, delay=delay, reduce=reduce,
                              reduction_seed=seed, starts=starts)
     window_rounds = []

@@ -306,28 +306,75 @@ def window_arrays(c: dict, study: dict, gains=("k_phi_p", "k_delta_i", "k_delta_
 
 @needs_data
 def remnant_plot(check: dict):
-    """:func:`bikeid_core.plotting.validation.remnant_figure` of :func:`remnant_check`."""
+    """:func:`bikeid_core.plotting.validation.remnant_figure` of :func:`remnant_check`.
+
+    Parameters
+    ----------
+    check : dict
+        :func:`remnant_check`: frequencies (Hz), run 105's and the synthetic run's remnant
+        spectra and coherences.
+
+    Returns
+    -------
+    IPython.display.Image
+    """
     return _image(vplot.remnant_figure(check["f"], check["psd_105"], check["psd_sim"], check["coherence_105"],
                                        check["coherence_sim"], labels=("run 105", "synthetic, torque remnant")))
 
 
 @needs_data
 def bias_plot(study: dict, kinds=("torque", "noise-free")):
-    """:func:`bikeid_core.plotting.validation.bias_figure` of :func:`bias_arrays`."""
+    """:func:`bikeid_core.plotting.validation.bias_figure` of :func:`bias_arrays`.
+
+    Parameters
+    ----------
+    study : dict
+        :func:`run_study`.
+    kinds : sequence of str, optional
+        Remnant kinds shown (``"torque"``, ``"output"``, ``"noise-free"``).
+
+    Returns
+    -------
+    IPython.display.Image
+    """
     a = bias_arrays(study, kinds)
     return _image(vplot.bias_figure(validation.STUDY_GAINS, a["speeds"], a["bias"], a["bias_se"]))
 
 
 @needs_data
 def coverage_plot(study: dict, kinds=("torque", "output")):
-    """:func:`bikeid_core.plotting.validation.coverage_figure` of :func:`coverage_arrays`."""
+    """:func:`bikeid_core.plotting.validation.coverage_figure` of :func:`coverage_arrays`.
+
+    Parameters
+    ----------
+    study : dict
+        :func:`run_study`.
+    kinds : sequence of str, optional
+        Remnant kinds shown (``"torque"``, ``"output"``).
+
+    Returns
+    -------
+    IPython.display.Image
+    """
     a = coverage_arrays(study, kinds)
     return _image(vplot.coverage_figure(a["speeds"], a["coverage"], a["band"]))
 
 
 @needs_data
 def window_plot(c: dict, study: dict):
-    """:func:`bikeid_core.plotting.validation.window_figure` of :func:`window_arrays`."""
+    """:func:`bikeid_core.plotting.validation.window_figure` of :func:`window_arrays`.
+
+    Parameters
+    ----------
+    c : dict
+        :func:`cause`: the FIR window's share of the two-stage bias per speed.
+    study : dict
+        :func:`run_study`.
+
+    Returns
+    -------
+    IPython.display.Image
+    """
     return _image(vplot.window_figure(**window_arrays(c, study)))
 
 

@@ -61,7 +61,7 @@ book-nodata: $(STAMP)
 	$(PY) scripts/build_book.py nodata
 
 check-html: $(STAMP)
-	$(VENV)/bin/pytest -m book tests/test_book_html.py
+	$(VENV)/bin/pytest -m book tests/book/test_book_html.py
 
 test: export BIKEID_REQUIRE_NODATA = 1
 test: nbtest book-render book-nodata check-html

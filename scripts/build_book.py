@@ -19,7 +19,7 @@ One configuration (``book/_config.yml``) and one toc (``book/_toc.yml``) for eve
     rebuilt incrementally with the data pages swapped for their no-data executions, so
     only those pages are read and written again. HTML in ``_nb/nodata/build/html``; the
     list of pages executed without data in ``_nb/nodata/nodata_pages.json``, for
-    ``tests/test_book_html.py``.
+    ``tests/book/test_book_html.py``.
 
 ``BIKEID_TOC`` may name another toc file (e.g. to build a few chapters while writing).
 

@@ -334,3 +334,22 @@ def test_wheel_contains_every_subpackage(tmp_path):
     packages = {str(p.relative_to(ROOT)) for p in PKG.rglob("__init__.py")}
     assert packages <= names, f"wheel misses {sorted(packages - names)}"
     assert "bikeid_core/plotting/__init__.py" in names
+
+
+#: Test folders: one per layer of the package (``cli`` also holds the files and results
+#: writers its commands use), the thesis's numbers read back from ``results/``, and the
+#: rendered book; structure and docstring tests stay at the top.
+TEST_FOLDERS = ("models", "data", "ident", "design", "mechanics", "errata", "report", "cli", "results", "book")
+
+
+def test_tests_mirror_the_layers():
+    """Every test file lives in the folder of the layer it tests (issue: tests mirror the layers)."""
+    tests = ROOT / "tests"
+    top = sorted(p.name for p in tests.glob("test_*.py"))
+    assert top == ["test_docstrings.py", "test_structure.py"], f"test files outside a layer folder: {top}"
+    folders = sorted(p.name for p in tests.iterdir() if p.is_dir() and not p.name.startswith((".", "_")))
+    assert folders == sorted(TEST_FOLDERS), folders
+    layered = {name for layer in LAYERS for name in layer}
+    assert set(TEST_FOLDERS) - {"results", "book"} <= layered, "a test folder names no layer of the package"
+    for d in TEST_FOLDERS:
+        assert list((tests / d).glob("test_*.py")), f"tests/{d}/ holds no tests"

@@ -18,7 +18,7 @@ def test_fast_fir_is_fast():
     import importlib.util
     from pathlib import Path
 
-    spec = importlib.util.spec_from_file_location("bench", Path(__file__).resolve().parents[1] / "scripts" / "bench.py")
+    spec = importlib.util.spec_from_file_location("bench", Path(__file__).resolve().parents[2] / "scripts" / "bench.py")
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)
     out = bench.time_fir(repeat=3, dense=False)

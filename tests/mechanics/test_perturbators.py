@@ -237,7 +237,7 @@ def test_printed_values_only_in_printed_py():
     import re
     from pathlib import Path
 
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     files = [p for d in ("bikeid_core", "tests", "scripts") for p in (root / d).rglob("*.py")]
     files += list((root / "notebooks").glob("*.md"))
     offenders = {}

@@ -353,3 +353,10 @@ def test_tests_mirror_the_layers():
     assert set(TEST_FOLDERS) - {"results", "book"} <= layered, "a test folder names no layer of the package"
     for d in TEST_FOLDERS:
         assert list((tests / d).glob("test_*.py")), f"tests/{d}/ holds no tests"
+
+
+def test_report_draws_nothing():
+    """Figures are made in ``plotting/``: no report module imports matplotlib's pyplot."""
+    bad = [name for name, path in MODULES.items() if name.startswith("bikeid_core.report")
+           and re.search(r"^\s*(import matplotlib\.pyplot|from matplotlib import pyplot)", path.read_text(), re.M)]
+    assert not bad, bad

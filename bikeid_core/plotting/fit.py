@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["plot_steer_fit", "plot_impulse", "plot_covariances", "plot_contributions",
-           "plot_reduction_vaf"]
+           "plot_reduction_vaf", "missing_panel"]
 
 _LABELS = {
     "k_phi_p": r"$k_{\phi p}$", "k_phi_i": r"$k_{\phi i}$", "k_phi_d": r"$k_{\phi d}$",
@@ -187,4 +187,31 @@ def plot_reduction_vaf(sequences, ax=None):
     ax.set_ylabel("VAF vs FIR response (%)")
     ax.invert_xaxis()
     ax.legend()
+    return ax
+
+
+def missing_panel(missing, ax=None):
+    """An empty panel saying which measured runs a figure needs (the no-data build's figure).
+
+    Parameters
+    ----------
+    missing : sequence of int
+        Run ids that are missing.
+    ax : matplotlib Axes, optional
+        Axes to draw into (a new 6 x 1.5 in figure by default).
+
+    Returns
+    -------
+    matplotlib Axes
+
+    Examples
+    --------
+    >>> missing_panel([105]).texts[0].get_text()
+    'needs run 105'
+    """
+    import matplotlib.pyplot as plt  # deferred on purpose: the package imports without a display
+
+    ax = ax or plt.subplots(figsize=(6, 1.5))[1]
+    ax.text(0.5, 0.5, f"needs run {', '.join(str(r) for r in missing)}", ha="center", va="center")
+    ax.set_axis_off()
     return ax

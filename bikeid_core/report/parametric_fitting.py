@@ -24,7 +24,6 @@ import functools
 import time
 from dataclasses import dataclass
 
-import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
@@ -190,10 +189,7 @@ def _placeholder_figure(func):
     @functools.wraps(func)
     def wrapper(ch, *args, **kwargs):
         if isinstance(ch, Unavailable):
-            _, ax = plt.subplots(figsize=(6, 1.5))
-            ax.text(0.5, 0.5, f"needs run {', '.join(str(r) for r in ch.missing)}", ha="center", va="center")
-            ax.set_axis_off()
-            return ax
+            return fplot.missing_panel(ch.missing)
         return func(ch, *args, **kwargs)
     return wrapper
 

@@ -168,7 +168,8 @@ def interval_of(res) -> tuple[dict, str]:
 
     Examples
     --------
-    >>>     >>> r = SimpleNamespace(ci95_jacobian={"k": (0.9, 1.1)}, ci95_bootstrap={"k": (None, None)})
+    >>> from types import SimpleNamespace
+    >>> r = SimpleNamespace(ci95_jacobian={"k": (0.9, 1.1)}, ci95_bootstrap={"k": (None, None)})
     >>> interval_of(r)
     ({'k': (0.9, 1.1)}, 'jacobian')
     """

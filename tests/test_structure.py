@@ -315,6 +315,11 @@ def test_one_missing_data_idiom(nb):
     if loads:
         cell = cells[loads[0]]
         assert len(re.findall(r"\brun_or_missing\(", cell)) == 1 and len(re.findall(r"(?<![\w.])note\(", cell)) == 1
+        # the note is the cell's last statement: its value is what the notebook displays
+        lines = cell.splitlines()
+        start = next(i for i, line in enumerate(lines) if re.match(r"note\(", line))
+        after = [line for line in lines[start + 1:] if line.strip() and not line.startswith((" ", "#", ")"))]
+        assert not after, f"{nb.name}: statements after note(...) hide the admonition: {after}"
 
 
 def test_api_page_lists_every_module():

@@ -47,7 +47,6 @@ from bikeid_core.models.statespace import UnstableLoopError
 
 __all__ = [
     "PENALTY_FACTOR",
-    "UnstableLoopError",
     "loop_matrices",
     "loop_poles",
     "loop_response",

@@ -60,7 +60,6 @@ __all__ = [
     "simulate",
     "simulate_matrices",
     "impulse_response",
-    "UnstableLoopError",
     "UnstableSimulationWarning",
     "match_poles",
 ]

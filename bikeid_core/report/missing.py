@@ -36,9 +36,9 @@ import numpy as np
 from bikeid_core import config
 from bikeid_core.data import registry
 from bikeid_core.data.loader import load_run, load_runs
-from bikeid_core.unavailable import Unavailable, is_missing, needs_data
+from bikeid_core.unavailable import Unavailable, is_missing, needs_data  # noqa: F401 (re-exported for the chapters)
 
-__all__ = ["Unavailable", "needs_data", "is_missing", "Runs", "admonition", "how_to_get_runs",
+__all__ = ["Runs", "admonition", "how_to_get_runs",
            "where_runs_are_looked_up", "note", "run_or_missing"]
 
 

@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 
 from bikeid_core.models import systems
-from bikeid_core.report.missing import needs_data
+from bikeid_core.report.missing import is_missing, needs_data
 
 __all__ = ["Text", "exported", "show_file", "write_text_file", "logger_table", "identify_fast",
            "gains_table", "max_difference", "poles_table", "margins", "bode_figure", "chapter_results"]
@@ -289,7 +289,6 @@ def bode_figure(G, loop_margins):
     return fig
 
 
-@needs_data
 def chapter_results(mat, table_200, table_1000, poles, loop_margins, timings, settings) -> dict:
     """The page's results for ``results/your_bicycle.json``.
 
@@ -311,6 +310,9 @@ def chapter_results(mat, table_200, table_1000, poles, loop_margins, timings, se
     -------
     dict
     """
+    if is_missing(mat):   # the no-data build records which run it needed
+        return {"missing_runs": list(mat.missing), "settings": settings}
+
     def rel(a, b):
         return {k: a["gains"][k] / b["gains"][k] - 1.0 for k in b["gains"]}
 

@@ -170,7 +170,7 @@ def main() -> int:
 
 # ---------------------------------------------------------------- bikeid identify / batch
 def bench_identify():
-    """``bikeid identify`` on a copy of run 105 (reduced model, tau = 0, 20 bootstrap replicates;
+    """``bikeid identify`` on a copy of run 105 by each method (reduced model, tau = 0, the method's default intervals;
     limit 20 s on 2 cores): the command as a process (start-up included) and the pipeline alone.
     CPU seconds are printed too: on a shared machine the wall time also counts the others' work."""
     import os
@@ -191,21 +191,24 @@ def bench_identify():
         src = Path(d) / "copy_of_105.mat"
         shutil.copyfile(registry.run_path(105), src)
         env = dict(os.environ, PYTHONPATH=str(repo_root()))
-        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
-        t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "bikeid_core", "identify", str(src), "--out", d],
-                       check=True, capture_output=True, env=env)
-        t_cmd = time.perf_counter() - t0
-        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
-        cpu_cmd = (r1.ru_utime + r1.ru_stime) - (r0.ru_utime + r0.ru_stime)
-        c0 = time.process_time()
-        res = pipeline.identify(src)
-        cpu = time.process_time() - c0
-    out = {"bikeid identify run 105, whole command, wall (s)": t_cmd,
-           "bikeid identify run 105, whole command, CPU (s)": cpu_cmd,
-           "pipeline.identify run 105, wall (s)": res.timings["total"],
-           "pipeline.identify run 105, CPU (s)": cpu}
-    out.update({f"  of which {k} (s)": v for k, v in res.timings.items() if k != "total"})
+        out, cmd = {}, {}
+        for method in pipeline.METHODS:   # each method with its default intervals
+            r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            t0 = time.perf_counter()
+            subprocess.run([sys.executable, "-m", "bikeid_core", "identify", str(src), "--out", str(Path(d) / method),
+                            "--method", method], check=True, capture_output=True, env=env)
+            t_cmd = time.perf_counter() - t0
+            r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            cmd[method] = (r1.ru_utime + r1.ru_stime) - (r0.ru_utime + r0.ru_stime)
+            c0 = time.process_time()
+            res = pipeline.identify(src, method=method)
+            cpu = time.process_time() - c0
+            out.update({f"bikeid identify --method {method} run 105, whole command, wall (s)": t_cmd,
+                        f"bikeid identify --method {method} run 105, whole command, CPU (s)": cmd[method],
+                        f"pipeline.identify(method={method!r}) run 105, wall (s)": res.timings["total"],
+                        f"pipeline.identify(method={method!r}) run 105, CPU (s)": cpu})
+            out.update({f"  {method}: of which {k} (s)": v for k, v in res.timings.items() if k != "total"})
+        out["bikeid identify CPU, direct / two-stage"] = cmd["direct"] / cmd["two-stage"]
     return out
 
 

@@ -20,7 +20,7 @@ import pandas as pd
 import scipy.signal
 
 from bikeid_core.ident import chain
-from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem  # noqa: F401 (examples)
+from bikeid_core.ident.synthetic import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem  # noqa: F401 (examples)
 from bikeid_core.ident.output_error import (loop_poles, delay_margin, fit_gains, gain_contributions,  # noqa: F401
                                             impulse_response, simulate_steer)
 from bikeid_core.thesis import printed

@@ -85,7 +85,7 @@ def best_of_starts(problem, seeds=(0, 1, 2), free=GAIN_NAMES, *, method=TWO_STAG
 
     Examples
     --------
-    >>> from bikeid_core.ident.known_truth import hann_pulses, synthetic_problem
+    >>> from bikeid_core.ident.synthetic import hann_pulses, synthetic_problem
     >>> p = synthetic_problem(noise_level=0.0, w=hann_pulses(600, starts=(10,)))
     >>> free = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
     >>> best, fits = best_of_starts(p, (1,), free, n_candidates=1000, n_evaluate=3)
@@ -129,7 +129,7 @@ def warm_start(problem, start, *, seeds=(0, 1, 2), method=TWO_STAGE):
 
     Examples
     --------
-    >>> from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem
+    >>> from bikeid_core.ident.synthetic import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem
     >>> p = synthetic_problem(noise_level=0.0, w=hann_pulses(600, starts=(10,)))
     >>> r = TWO_STAGE.fit_gains(p, KNOWN_TRUTH_GAINS, ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"))
     >>> warm_start(p.with_(delay="pade"), r).delay
@@ -172,7 +172,7 @@ def delay_cascade(problem, first, delay: str = "exact", *, seeds=(0, 1, 2), meth
 
     Examples
     --------
-    >>> from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem
+    >>> from bikeid_core.ident.synthetic import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem
     >>> p = synthetic_problem(noise_level=0.0, w=hann_pulses(600, starts=(10,)))
     >>> r = TWO_STAGE.fit_gains(p, KNOWN_TRUTH_GAINS, ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"))
     >>> list(delay_cascade(p, r, "pade"))
@@ -298,7 +298,7 @@ def fit_chain(problem, *, method=TWO_STAGE, seeds=(0, 1, 2), free=GAIN_NAMES, de
 
     Examples
     --------
-    >>> from bikeid_core.ident.known_truth import hann_pulses, synthetic_problem
+    >>> from bikeid_core.ident.synthetic import hann_pulses, synthetic_problem
     >>> p = synthetic_problem(noise_level=0.0, w=hann_pulses(600, starts=(10,)))
     >>> c = fit_chain(p, seeds=(1,), free=("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"), reduce=None)
     >>> c.chosen.free, bool(c.chosen.vaf_fir > 99.9)

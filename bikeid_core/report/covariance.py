@@ -12,7 +12,7 @@ import pandas as pd
 from bikeid_core.data.preprocess import preprocess
 from bikeid_core.ident import fir
 from bikeid_core.ident.chain import best_of_starts
-from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, synthetic_problem
+from bikeid_core.ident.synthetic import KNOWN_TRUTH_GAINS, synthetic_problem
 from bikeid_core.ident.problem import FitProblem, FitResult, problem_from_fir
 from bikeid_core.report.missing import is_missing
 from bikeid_core.report.parametric_tables import REDUCED_FREE
@@ -51,7 +51,7 @@ def covariance_forms(problem: FitProblem, result: FitResult, rel_step: float = 1
 
     Examples
     --------
-    >>> from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem
+    >>> from bikeid_core.ident.synthetic import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem
     >>> from bikeid_core.ident.output_error import fit_gains
     >>> from bikeid_core.report.parametric_tables import REDUCED_FREE
     >>> p = synthetic_problem(noise="white", noise_level=0.05, noise_seed=1,

@@ -29,7 +29,7 @@ import pandas as pd
 
 from bikeid_core.data.preprocess import preprocess as _preprocess
 from bikeid_core.ident import analysis, chain, fir, metrics, pipeline
-from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, synthetic_problem
+from bikeid_core.ident.synthetic import KNOWN_TRUTH_GAINS, synthetic_problem
 from bikeid_core.ident.output_error import impulse_response, simulate_steer
 from bikeid_core.ident.problem import FitProblem, FitResult, problem_from_fir, problem_from_run
 from bikeid_core.models import external, rider

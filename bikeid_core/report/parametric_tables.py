@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 
 from bikeid_core.ident import analysis
-from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem  # noqa: F401 (examples)
+from bikeid_core.ident.synthetic import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem  # noqa: F401 (examples)
 from bikeid_core.ident.output_error import loop_poles, fit_gains  # noqa: F401 (examples)
 from bikeid_core.ident.problem import GAIN_INDEX, FitProblem, FitResult, check_gains
 from bikeid_core.ident.uncertainty import covariance_jacobian, standard_errors

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from bikeid_core.ident import chain, methods, reduction
-from bikeid_core.ident.known_truth import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem
+from bikeid_core.ident.synthetic import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem
 
 FREE4 = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
 

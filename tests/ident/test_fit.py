@@ -6,7 +6,7 @@ from scipy import signal
 from bikeid_core.ident import analysis as an
 from bikeid_core.ident import chain, fir
 from bikeid_core.ident import metrics
-from bikeid_core.ident import known_truth as kt
+from bikeid_core.ident import synthetic as kt
 from bikeid_core.ident import output_error as oe
 from bikeid_core.ident import problem as pr
 from bikeid_core.ident import reduction as red

@@ -534,7 +534,7 @@ def initial_gains(problem: DirectProblem, seed: int, free=GAIN_NAMES, **kwargs) 
 
 @single_threaded
 def fit_gains(problem: DirectProblem, theta0, free=GAIN_NAMES, *, fixed=None, max_nfev: int = 200,
-              xtol: float = 1e-10, ftol: float = 1e-12) -> FitResult:
+              xtol: float = 1e-8, ftol: float = 1e-10) -> FitResult:
     """Fit the rider gains to both measured angles (trust-region reflective, exact Jacobian).
 
     With ``problem.noise_std`` None the channel weights are estimated: a first fit weighted
@@ -552,7 +552,9 @@ def fit_gains(problem: DirectProblem, theta0, free=GAIN_NAMES, *, fixed=None, ma
     fixed : dict, optional
         Values of fixed gains (default 0).
     max_nfev, xtol, ftol : optional
-        Passed to :func:`scipy.optimize.least_squares` (per weighting pass).
+        Passed to :func:`scipy.optimize.least_squares` (per weighting pass). The defaults stop
+        where the gains move by about 1e-6 of themselves on run 105, far below their standard
+        errors (about 1 %); tighter tolerances cost 10-15 % more time for no visible change.
 
     Returns
     -------

@@ -121,10 +121,13 @@ def build_parser() -> argparse.ArgumentParser:
     p_id = sub.add_parser(
         "identify", parents=[common], epilog=_EPILOG,
         help="identify the rider gains of one run",
-        description="Identify the rider gains of one BicycleDataProcessor export (any file name, "
-                    "any run id): validation, pre-processing, FIR estimate, parametric fit from "
-                    "seeded starts, reduction, standard errors (Jacobian and remnant block "
-                    "bootstrap). Prints a summary and writes DIR/<file stem>.json (all numbers, "
+        description="Identify the rider gains of one run (a BicycleDataProcessor export of any file "
+                    "name and run id, or a described table): validation, pre-processing, FIR estimate, "
+                    "the fit of the chosen method (--method direct, the default: the closed loop fitted "
+                    "to the measured roll and steer angles, started from the two-stage estimate and "
+                    "seeded starts; --method two-stage: the thesis's fit of the FIR steer response), "
+                    "reduction, the method's 95 % intervals (direct: spectral sandwich; two-stage: "
+                    "remnant block bootstrap) and a quality verdict (a warning: line per flag). Prints a summary and writes DIR/<file stem>.json (all numbers, "
                     "the settings and the package version) and DIR/<file stem>.png (steer fit "
                     "and impulse responses).")
     p_id.add_argument("run", metavar="RUN",

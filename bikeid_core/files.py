@@ -283,7 +283,7 @@ def check_targets(paths, overwrite: bool = False) -> None:
     >>> import tempfile, pathlib
     >>> d = pathlib.Path(tempfile.mkdtemp())
     >>> check_targets([d / "new" / "a.json"])
-    >>> _ = (d / "b.json").write_text("{}")
+    >>> _ = write_text(d / "b.json", "{}")
     >>> check_targets([d / "b.json"])  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...

@@ -24,7 +24,8 @@ Examples
 'w = 1.02'
 >>> import tempfile, pathlib
 >>> p = pathlib.Path(tempfile.mkdtemp()) / "BenchmarkBenchmark.txt"
->>> _ = p.write_text(text)
+>>> from bikeid_core.files import write_text
+>>> _ = write_text(p, text)
 >>> par, unc = read_benchmark_file(p)
 >>> par == benchmark_parameters(), unc
 (True, {})

@@ -285,7 +285,8 @@ def read_description(path) -> Description:
     --------
     >>> import tempfile, pathlib
     >>> p = pathlib.Path(tempfile.mkdtemp()) / "ride.toml"
-    >>> _ = p.write_text('[signals]\\nsample_rate = 200.0\\nroll_angle = "phi"\\nangel_unit = "deg"\\n')
+    >>> from bikeid_core.files import write_text
+    >>> _ = write_text(p, '[signals]\\nsample_rate = 200.0\\nroll_angle = "phi"\\nangel_unit = "deg"\\n')
     >>> read_description(p)  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...

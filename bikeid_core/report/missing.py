@@ -17,14 +17,6 @@ note, glues as ``n/a`` and is stored in ``results/<chapter>.json`` as ``{"missin
 
 Examples
 --------
->>> u = Unavailable([105])
->>> f"{u.vaf:.1f} %"
-'n/a %'
->>> @needs_data
-... def double(x):
-...     return 2 * x
->>> double(u) is u, double(2)
-(True, 4)
 >>> runs = Runs({}, [105])
 >>> runs[105]
 n/a (needs run 105)

@@ -14,6 +14,8 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 NOTEBOOKS := $(wildcard notebooks/*.md)
+# pytest workers of make test (pytest-xdist): "auto" is one per core
+TEST_JOBS ?= auto
 # small matrices: BLAS threads only add jitter on 2 cores (and keep numbers bit-reproducible)
 export OPENBLAS_NUM_THREADS ?= 1
 export OMP_NUM_THREADS ?= 1
@@ -41,15 +43,17 @@ notebooks: $(STAMP)
 	rm -rf _nb/notebooks && mkdir -p _nb/notebooks
 	for f in $(NOTEBOOKS); do $(VENV)/bin/jupytext --quiet --to ipynb -o _nb/notebooks/$$(basename $${f%.md}).ipynb $$f; done
 
-# unit tests, doctests, the notebooks (executed in place by nbmake), then the results tests;
-# meanwhile, on the second core, the pages that need measured data are executed without it
+# unit tests, doctests and the notebooks (executed in place by nbmake) on TEST_JOBS pytest
+# workers (pytest-xdist; default one per core), then the tests of the results they wrote;
+# meanwhile, in the background, the pages that need measured data are executed without it
 # (_nb/nodata, for book-nodata; its log in _nb/nodata-execute.log)
 nbtest: notebooks
 	$(PY) scripts/build_book.py nodata-execute > _nb/nodata-execute.log 2>&1 & nodata=$$!; \
 	trap 'kill $$nodata 2>/dev/null || true' EXIT; \
-	BIKEID_REQUIRE_RESULTS=1 $(VENV)/bin/pytest -m "not book" \
+	$(VENV)/bin/pytest -n $(TEST_JOBS) --dist worksteal -m "not book and not results" \
 		--doctest-modules bikeid_core --nbmake --nbmake-timeout=900 --overwrite \
 		_nb/notebooks tests; \
+	BIKEID_REQUIRE_RESULTS=1 $(VENV)/bin/pytest -m results tests; \
 	wait $$nodata || { cat _nb/nodata-execute.log; exit 1; }
 
 book-render: $(STAMP)

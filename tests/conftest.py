@@ -86,3 +86,11 @@ def small_ms():
     from bikeid_core.design import signals
 
     return signals.design_multisine(fs=25.0, N=2**12, n_starts=2)
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark every test that reads a chapter's results (``chapter_results``) as ``results``:
+    ``make test`` runs them after the notebooks that write those files (``-m results``)."""
+    for item in items:
+        if "chapter_results" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.results)

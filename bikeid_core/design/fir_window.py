@@ -9,8 +9,8 @@ fitted to it, are noisier.
 
 :func:`two_stage_fit` identifies a run with a given window (a length in seconds, the
 thesis's, or ``"auto"``: the window that follows the identified loop's decay,
-:func:`bikeid_core.ident.fir.window_for_poles`, iterated from the thesis's window until it
-stops growing); :func:`window_trade` simulates synthetic runs with known gains
+:func:`bikeid_core.ident.fir.adapt_window`, the pipeline's loop, iterated from the thesis's
+window until it stops changing); :func:`window_trade` simulates synthetic runs with known gains
 (:func:`bikeid_core.ident.synthetic.simulate_run`) at a few speeds, noise-free and with
 run 105's remnant for several seeds, and reports per speed, window and gain the noise-free
 bias and the bias and spread over the seeds (percent of the truth).
@@ -49,15 +49,8 @@ def _fixed_window(window, fs):
     return fir.window_of_length(window, fs)
 
 
-def _fit(pre, parameters, win, start, free):
-    res = fir.identify_run(pre, lags=win.lags, taper=win.taper)
-    problem = problem_from_fir(res, parameters, speed=pre.mean_speed)
-    r = output_error.fit_gains(problem, start, free)
-    return r, problem
-
-
-def two_stage_fit(run, window="thesis", start=None, free=STUDY_GAINS, max_iter: int = 4,
-                  rel_change: float = 0.05) -> dict:
+def two_stage_fit(run, window="thesis", start=None, free=STUDY_GAINS, rounds: int = fir.ADAPT_ROUNDS,
+                  rel_change: float = fir.ADAPT_REL_CHANGE) -> dict:
     """Identify a run by the two-stage method with a chosen FIR window.
 
     Parameters
@@ -67,19 +60,17 @@ def two_stage_fit(run, window="thesis", start=None, free=STUDY_GAINS, max_iter: 
     window : {"thesis", "auto"} or float, default "thesis"
         ``"thesis"``: lags -256..768 with the thesis's taper; a float: a window of that
         length (s) and the thesis's shape (:func:`bikeid_core.ident.fir.window_of_length`);
-        ``"auto"``: start with the thesis's window, then refit with
-        :func:`bikeid_core.ident.fir.window_for_poles` of the fitted loop's poles (capped at
-        a quarter of the record) until the last lag changes by less than ``rel_change`` or
-        ``max_iter`` refits were made.
+        ``"auto"``: the pipeline's automatic window, :func:`bikeid_core.ident.fir.adapt_window`
+        from the thesis's window, each refit started at the gains of the fit before.
     start : array_like, shape (8,), optional
         Start of the fit (GAIN_NAMES order); default zero gains except
         ``k_phi_p = k_phi_d = 20``, ``k_delta_i = 20``, ``k_delta_d = -2``.
     free : sequence of str, default the paper's four gains
         Gains fitted; the others stay at ``start``.
-    max_iter : int, default 4
-        Largest number of refits for ``"auto"`` (>= 1).
-    rel_change : float, default 0.05
-        Convergence of ``"auto"``: relative change of the last lag.
+    rounds : int, default :data:`bikeid_core.ident.fir.ADAPT_ROUNDS`
+        Most refits for ``"auto"`` (>= 1).
+    rel_change : float, default :data:`bikeid_core.ident.fir.ADAPT_REL_CHANGE`
+        Stopping tolerance of ``"auto"`` on the relative change of the last lag.
 
     Returns
     -------
@@ -98,28 +89,25 @@ def two_stage_fit(run, window="thesis", start=None, free=STUDY_GAINS, max_iter: 
     >>> round(r["gains"]["k_delta_i"])                                              # doctest: +SKIP
     578
     """
-    max_iter = validate.integer("max_iter", max_iter, lo=1)
-    rel_change = validate.positive("rel_change", rel_change)
+    rounds = validate.integer("rounds", rounds, lo=1)
     x0 = (np.array([20.0, 0.0, 20.0, 0.0, 0.0, 20.0, -2.0, 0.0]) if start is None
           else validate.finite_array("start", start, shape=(8,)))
     pre = preprocess(run)
     fs = float(pre.fs)
-    win = _fixed_window(window, fs)
-    r, problem = _fit(pre, run.parameters, win, x0, free)
-    tried = [win.length]
-    if window == "auto":
-        for _ in range(max_iter):
-            poles = output_error.loop_poles(problem, r.gains)
-            new = fir.window_for_poles(poles, fs, n_samples=pre.n_samples)
-            if abs(new.lags[1] - win.lags[1]) <= rel_change * win.lags[1]:
-                break
-            win = new
-            r, problem = _fit(pre, run.parameters, win, r.gains, free)
-            tried.append(win.length)
-    poles = output_error.loop_poles(problem, r.gains)
-    return {"gains": dict(zip(GAIN_NAMES, map(float, r.gains))), "window": win, "windows_s": tried,
-            "poles": poles, "truncation": fir.window_truncation(poles, win.lags, fs, win.taper),
-            "vaf": float(r.vaf_fir)}
+
+    def fit(win, previous):
+        problem = problem_from_fir(fir.identify_run(pre, lags=win.lags, taper=win.taper), run.parameters,
+                                   speed=pre.mean_speed)
+        r = output_error.fit_gains(problem, x0 if previous is None else previous.gains, free)
+        return r, output_error.loop_poles(problem, r.gains)
+
+    first = _fixed_window(window, fs)
+    a = fir.adapt_window(fit, fs, pre.n_samples, first=first, rounds=rounds if window == "auto" else 0,
+                         rel_change=rel_change)
+    win, r = a.window, a.result
+    return {"gains": dict(zip(GAIN_NAMES, map(float, r.gains))), "window": win,
+            "windows_s": [w.length for w in a.windows], "poles": a.poles,
+            "truncation": fir.window_truncation(a.poles, win.lags, fs, win.taper), "vaf": float(r.vaf_fir)}
 
 
 def window_trade(truth: dict, speeds=(2.2, 7.4), windows=WINDOWS, seeds=(1, 2, 3),
@@ -212,4 +200,5 @@ def window_trade(truth: dict, speeds=(2.2, 7.4), windows=WINDOWS, seeds=(1, 2, 3
                          "seeds": seeds, "noise_free_seed": noise_free_seed, "remnant_scale": remnant_scale,
                          "duration_s": duration, "model": list(STUDY_GAINS), "start": "true gains",
                          "auto": "fir.window_for_poles of the fitted loop, iterated from the thesis window, "
-                                 "capped at a quarter of the record"}}
+                                 "capped at a quarter of the record",
+                         "auto_rounds": fir.ADAPT_ROUNDS, "auto_rel_change": fir.ADAPT_REL_CHANGE}}

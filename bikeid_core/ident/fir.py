@@ -58,6 +58,10 @@ __all__ = [
     "window_of_length",
     "window_for_poles",
     "window_truncation",
+    "ADAPT_ROUNDS",
+    "ADAPT_REL_CHANGE",
+    "AdaptedWindow",
+    "adapt_window",
 ]
 
 #: Lag range of the companion code, samples (first, last).
@@ -68,6 +72,10 @@ TAPER = (448, 704)
 CUTOFF_HZ = 10.0
 #: Amplitude, relative to its start, at which a mode counts as decayed (:func:`decay_time`).
 DECAY_LEVEL = 0.01
+#: Most refits of :func:`adapt_window` after the first fit (one round leaves k_phi_p 11 % low at 2.2 m/s).
+ADAPT_ROUNDS = 4
+#: :func:`adapt_window` stops when the proposed last lag is within this fraction of the current one.
+ADAPT_REL_CHANGE = 0.05
 
 
 @dataclass(frozen=True)
@@ -881,6 +889,106 @@ def window_truncation(poles, lags=LAGS, fs: float = 200.0, taper=TAPER,
     return WindowTruncation(energy_beyond=float(max(0.0, 1.0 - kept / total)),
                             decay_time=t_decay, window_end=window_end,
                             slower_than_window=bool(t_decay > window_end))
+
+
+@dataclass(frozen=True)
+class AdaptedWindow:
+    """The outcome of :func:`adapt_window`: the last window, its fit, and every window tried.
+
+    Attributes
+    ----------
+    window : FIRWindow
+        The window of the last fit.
+    result : object
+        What the ``fit`` callable returned with it.
+    poles : ndarray of complex
+        Poles of the loop fitted with it (1/s).
+    windows : tuple of FIRWindow
+        Every window fitted with, the first one included.
+    poles_by_window : tuple of ndarray
+        Poles of the fit with each of ``windows``; ``windows[i + 1]`` follows ``poles_by_window[i]``.
+    converged : bool
+        Whether the rounds stopped because the window stopped changing (else ``rounds`` ran out).
+    """
+
+    window: FIRWindow
+    result: object
+    poles: np.ndarray
+    windows: tuple
+    poles_by_window: tuple
+    converged: bool
+
+
+def adapt_window(fit, fs: float, n_samples: int, first=None, rounds: int = ADAPT_ROUNDS,
+                 rel_change: float = ADAPT_REL_CHANGE, level: float = DECAY_LEVEL,
+                 max_fraction: float = 0.25) -> AdaptedWindow:
+    """Fit, move the FIR window to the fitted loop's decay, refit, until the window stops changing.
+
+    The automatic window of the two-stage method: ``fit`` is called with the thesis's window
+    (or ``first``); each round then proposes :func:`window_for_poles` of the fitted loop's
+    poles (the taper ends where the slowest mode has decayed to ``level``, the last lag capped
+    at ``max_fraction`` of the record; a loop that does not decay gets that longest window) and
+    stops when the proposed last lag differs from the current one by at most ``rel_change`` of
+    it, ``|m_new - m| <= rel_change * m``; otherwise it refits with the proposal. At most
+    ``rounds`` refits are made.
+
+    Parameters
+    ----------
+    fit : callable
+        ``fit(window, previous) -> (result, poles)``: identify with the :class:`FIRWindow`
+        ``window`` (``previous`` is the result of the fit before, ``None`` for the first one,
+        e.g. to start from its gains) and return any result and the fitted loop's
+        continuous-time poles (1/s).
+    fs : float
+        Sample rate (Hz).
+    n_samples : int
+        Record length (samples), for the cap.
+    first : FIRWindow, optional
+        First window; default the thesis's (:data:`LAGS`, :data:`TAPER`).
+    rounds : int, default :data:`ADAPT_ROUNDS`
+        Most refits after the first fit (>= 0).
+    rel_change : float, default :data:`ADAPT_REL_CHANGE`
+        Stopping tolerance on the relative change of the last lag (>= 0; 0 stops only when
+        the window repeats).
+    level : float, default 0.01
+        Decay level of :func:`window_for_poles`.
+    max_fraction : float, default 0.25
+        Cap of the last lag as a fraction of ``n_samples``.
+
+    Returns
+    -------
+    AdaptedWindow
+
+    Examples
+    --------
+    >>> def fit(window, previous):   # a loop whose decay does not depend on the window
+    ...     return window.length, np.array([-1.0 + 2.0j, -1.0 - 2.0j])
+    >>> a = adapt_window(fit, 200.0, 12000)
+    >>> [w.lags[1] for w in a.windows], a.converged, a.result
+    ([768, 986], True, 4.93)
+    """
+    fs = validate.positive("fs", fs, unit="Hz")
+    n_samples = validate.integer("n_samples", n_samples, lo=1)
+    rounds = validate.integer("rounds", rounds, lo=0)
+    rel_change = validate.real("rel_change", rel_change, 0.0, 1.0)
+    window = (FIRWindow(lags=LAGS, taper=TAPER, fs=fs, decay_time=float("nan"), capped=False)
+              if first is None else first)
+    result, poles = fit(window, None)
+    windows, poles_by_window, converged = [window], [np.asarray(poles)], False
+    for _ in range(rounds):
+        try:
+            new = window_for_poles(poles, fs, n_samples, level=level, max_fraction=max_fraction)
+        except ValueError:   # no decay to follow: the longest window
+            new = window_for_poles([-1e-12], fs, n_samples, level=level, max_fraction=max_fraction)
+        if abs(new.lags[1] - window.lags[1]) <= rel_change * window.lags[1]:
+            converged = True
+            break
+        window = new
+        result, poles = fit(window, result)
+        windows.append(window)
+        poles_by_window.append(np.asarray(poles))
+    return AdaptedWindow(window=window, result=result, poles=np.asarray(poles), windows=tuple(windows),
+                         poles_by_window=tuple(poles_by_window), converged=converged)
 
 
 # --------------------------------------------------------------------------- private

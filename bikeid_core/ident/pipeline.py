@@ -77,11 +77,6 @@ DEFAULT_N_BOOT = {"two-stage": 20, "direct": 0}
 DIRECT_STARTS = ("two-stage", "seeded")
 #: FIR windows of the two-stage method: the thesis's, or one that follows the loop's decay.
 FIR_WINDOWS = ("thesis", "auto")
-#: Most rounds of the automatic FIR window (window from the poles, FIR estimate, refit); the
-#: rounds stop when the window stops growing (one round leaves k_phi_p 11 % low at 2.2 m/s).
-AUTO_WINDOW_ROUNDS = 4
-#: The automatic window ends where the slowest mode has decayed to this fraction (-).
-AUTO_WINDOW_DECAY = 0.01
 #: Version of the JSON record of :meth:`Identification.to_dict` (schema in the book's API page).
 SCHEMA_VERSION = 1
 #: Model choices: the selected reduced model, all eight gains (or a tuple of gain names).
@@ -342,8 +337,10 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
     fir_window : {"thesis", "auto"}, optional
         FIR window of the two-stage method: the thesis's lags (to 3.84 s, tapered from
         2.24 s; ``fir.LAGS``, ``fir.TAPER``) or ``"auto"``: a window that follows the
-        identified loop's decay (the slowest closed-loop pole decays to 1 % before the taper
-        ends; the FIR estimate and the fit are repeated once with it).
+        identified loop's decay (``fir.adapt_window``: the slowest closed-loop pole decays to
+        1 % where the taper ends; the FIR estimate and the whole fit are repeated with it until
+        the last lag changes by at most ``fir.ADAPT_REL_CHANGE``, at most ``fir.ADAPT_ROUNDS``
+        times; ``settings["fir_window_rounds"]`` records each window).
     keep_traces : bool, optional
         Keep the arrays for the figure (``Identification.traces``).
     describe : str or Path, optional
@@ -426,18 +423,20 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
                              reduction_seed=seed, starts=starts)
     window_rounds = []
     if fir_window == "auto" and method == "two-stage":
-        for _ in range(AUTO_WINDOW_ROUNDS):
-            poles = chain.get_method(method).loop_poles(fitted.problem, fitted.chosen.gains)
-            new_lags, new_taper = _fir_window_from_poles(poles, problem.fs, problem.n_samples)
-            if new_lags[1] <= lags[1]:   # the window stopped growing
-                break
-            lags, taper = new_lags, new_taper
-            window_rounds.append({"slowest_pole_real": float(np.max(poles.real)), "lags": list(lags),
-                                  "taper": list(taper)})
-            res_fir = fir.identify_run(pre, lags=lags, taper=taper)
-            problem = _problem(method, pre, res_fir, run.parameters, tau_d, label, H_fw=H_run)
-            fitted = chain.fit_chain(problem, method=method, seeds=seeds, free=first_free, delay=delay,
-                                     reduce=reduce, reduction_seed=seed)
+        def fit_with(win, previous):   # the thesis's window is fitted above; each other one refits the chain
+            if previous is None:
+                r, f = res_fir, fitted
+            else:
+                r = fir.identify_run(pre, lags=win.lags, taper=win.taper)
+                f = chain.fit_chain(_problem(method, pre, r, run.parameters, tau_d, label, H_fw=H_run),
+                                    method=method, seeds=seeds, free=first_free, delay=delay, reduce=reduce,
+                                    reduction_seed=seed)
+            return (r, f), chain.get_method(method).loop_poles(f.problem, f.chosen.gains)
+
+        adapted = fir.adapt_window(fit_with, problem.fs, problem.n_samples)
+        (res_fir, fitted), lags, taper = adapted.result, adapted.window.lags, adapted.window.taper
+        window_rounds = [{"slowest_pole_real": float(np.max(p.real)), "lags": list(w.lags), "taper": list(w.taper)}
+                         for p, w in zip(adapted.poles_by_window, adapted.windows[1:])]
     timings["fit"] = time.perf_counter() - t
     problem = fitted.problem
     sequence = fitted.sequences.get(delay, [fitted.fits[delay]])
@@ -590,18 +589,6 @@ def _direct_starts(pre, res_fir, parameters, tau_d, label, H_fw, seed, free) -> 
     except ValueError:
         return ()
     return (best.gains,) if best.stable else ()
-
-
-def _fir_window_from_poles(poles, fs: float, n_samples: int) -> tuple[tuple, tuple]:
-    """FIR ``lags`` and ``taper`` (samples) that follow the loop's decay (``fir.window_for_poles``:
-    the thesis's taper shape ending where the slowest mode has decayed to
-    :data:`AUTO_WINDOW_DECAY`, the last lag capped at a quarter of the record); a loop that does
-    not decay gets the capped, longest window."""
-    try:
-        win = fir.window_for_poles(poles, fs, n_samples, level=AUTO_WINDOW_DECAY)
-    except ValueError:   # no decay to follow
-        win = fir.window_for_poles([-1e-12], fs, n_samples, level=AUTO_WINDOW_DECAY)
-    return tuple(int(x) for x in win.lags), tuple(int(x) for x in win.taper)
 
 
 def _worst_stderr(se_j, se_recommended, free) -> dict:

@@ -276,3 +276,37 @@ def test_window_truncation_equals_the_energy_the_window_removes_from_a_first_ord
     assert fir.window_truncation([0.1], fir.LAGS, fs, fir.TAPER).energy_beyond == 1.0
     with pytest.raises(ValueError, match="taper"):
         fir.window_truncation([sigma], (-10, 100), fs, (50, 200))
+
+
+def test_adapt_window_refits_until_the_last_lag_stops_changing():
+    fs, calls = 200.0, []
+
+    def fit(window, previous):   # a loop that decays more slowly the longer the window it is fitted through
+        calls.append((window.lags[1], previous))
+        sigma = -np.log(100.0) / (0.6 * window.taper[1] / fs + 3.0)
+        return len(calls), np.array([sigma + 3j, sigma - 3j])
+
+    a = fir.adapt_window(fit, fs, 12000)
+    last = [w.lags[1] for w in a.windows]
+    assert last[0] == fir.LAGS[1] and a.converged and a.result == len(calls) == len(last) == 4
+    assert [p for _, p in calls] == [None] + list(range(1, len(last)))     # each refit gets the fit before
+    assert all(abs(b - x) > fir.ADAPT_REL_CHANGE * x for x, b in zip(last, last[1:]))
+    proposal = fir.window_for_poles(a.poles, fs, 12000).lags[1]
+    assert abs(proposal - last[-1]) <= fir.ADAPT_REL_CHANGE * last[-1]
+    assert np.array_equal(a.poles, a.poles_by_window[-1]) and a.window == a.windows[-1]
+    # a zero tolerance refits until the window repeats or the rounds run out; no rounds: one fit
+    strict = fir.adapt_window(fit, fs, 12000, rel_change=0.0)
+    assert len(strict.windows) == fir.ADAPT_ROUNDS + 1 and not strict.converged
+    one = fir.adapt_window(fit, fs, 12000, rounds=0, first=fir.window_of_length(6.0, fs))
+    assert [w.lags[1] for w in one.windows] == [1200] and not one.converged
+
+
+def test_adapt_window_gives_a_loop_that_does_not_decay_the_longest_window():
+    def fit(window, previous):
+        return None, np.array([0.3, -2.0])
+
+    a = fir.adapt_window(fit, 200.0, 4000)
+    assert [w.lags for w in a.windows] == [fir.LAGS, (-256, 1000)] and a.window.taper == (680, 936)
+    assert a.window.capped and a.converged
+    with pytest.raises(ValueError, match="rel_change"):
+        fir.adapt_window(fit, 200.0, 4000, rel_change=-0.1)

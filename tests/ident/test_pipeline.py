@@ -8,7 +8,7 @@ import pytest
 
 from bikeid_core import __version__
 from bikeid_core.data import registry
-from bikeid_core.ident import synthetic
+from bikeid_core.ident import fir, synthetic
 from bikeid_core.ident import pipeline
 from bikeid_core.models.rider import GAIN_NAMES
 from bikeid_core.thesis import printed
@@ -120,12 +120,14 @@ def test_auto_fir_window_follows_the_loop():
     res = pipeline.identify(run, method="two-stage", model=tuple(BENCH), n_boot=0, n_starts=1, keep_traces=False,
                             fir_window="auto")
     rounds = res.settings["fir_window_rounds"]
-    assert 1 <= len(rounds) <= pipeline.AUTO_WINDOW_ROUNDS                  # until the window stops growing
-    assert all(b["lags"][1] > a["lags"][1] for a, b in zip(rounds, rounds[1:]))
+    assert 1 <= len(rounds) <= fir.ADAPT_ROUNDS
+    last = [fir.LAGS[1]] + [r["lags"][1] for r in rounds]
+    assert all(abs(b - a) > fir.ADAPT_REL_CHANGE * a for a, b in zip(last, last[1:]))   # each refit moved it
     sigma = rounds[-1]["slowest_pole_real"]
     a, b = res.settings["fir_taper"]
     assert b / 200.0 == pytest.approx(np.log(100) / -sigma, abs=1 / 200.0)   # taper ends at 1 % decay
     assert (b - a, res.settings["fir_lags"][1] - b) == (256, 64)             # the thesis's taper shape
-    # a short record caps the window at a quarter of its samples
-    lags, taper = pipeline._fir_window_from_poles([sigma + 2j, sigma - 2j], 200.0, 4000)
-    assert lags == (-256, 1000) and taper == (680, 936)
+    # the rounds stopped because the final loop's window is within ADAPT_REL_CHANGE of the one used
+    i0, i1 = res.metadata["kept_samples"]
+    proposal = fir.window_for_poles(res.poles, 200.0, i1 - i0).lags[1]
+    assert 0 < abs(proposal - last[-1]) <= fir.ADAPT_REL_CHANGE * last[-1]

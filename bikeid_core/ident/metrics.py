@@ -12,7 +12,7 @@ import numpy as np
 
 from bikeid_core import validate
 
-__all__ = ["vaf", "remnant", "remnant_spectrum"]
+__all__ = ["vaf", "remnant", "remnant_spectrum", "relative_difference"]
 
 
 def vaf(y, y_hat, remove_mean: bool = False):
@@ -128,3 +128,23 @@ def remnant_spectrum(v, fs: float, nperseg: int = 2048):
     f, p = signal.welch(v, fs=fs, nperseg=min(nperseg, v.shape[0]), axis=0,
                         detrend="constant")
     return f, p
+
+
+def relative_difference(a, b) -> float:
+    """Relative 2-norm difference ``||a - b|| / ||b||`` of two coefficient arrays.
+
+    Parameters
+    ----------
+    a, b : array_like, same shape
+        E.g. FIR coefficients (rad/(N s)); ``b`` is the reference.
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> relative_difference(np.array([3.0, 4.0]), np.array([3.0, 0.0]))
+    1.3333333333333333
+    """
+    return float(np.linalg.norm(np.asarray(a) - np.asarray(b)) / np.linalg.norm(b))

@@ -12,7 +12,7 @@ import numpy as np
 
 from bikeid_core import validate
 
-__all__ = ["detect_pulses", "linear_scaling", "pulse_statistics"]
+__all__ = ["detect_pulses", "linear_scaling", "steer_scaling", "pulse_statistics"]
 
 
 def detect_pulses(w, fs: float, threshold: float = 50.0, min_gap: float = 1.0,
@@ -144,6 +144,32 @@ def linear_scaling(w, y, fs: float, window: float = 1.0, lobe_fraction: float = 
             "slope": float(coef[0]), "slope_se": float(np.sqrt(cov[0, 0])),
             "intercept": float(coef[1]), "intercept_se": float(np.sqrt(cov[1, 1])),
             "r2": float(1.0 - float(resid @ resid) / ss_tot) if ss_tot > 0 else 1.0}
+
+
+def steer_scaling(pre, **kw) -> dict:
+    """:func:`linear_scaling` of the steer angle of a pre-processed run.
+
+    Parameters
+    ----------
+    pre : bikeid_core.data.preprocess.Preprocessed
+        The run (``w`` N, ``steer`` rad, ``fs`` Hz).
+    **kw
+        Passed to :func:`linear_scaling`.
+
+    Returns
+    -------
+    dict
+        :func:`linear_scaling`.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> w = np.zeros(3000); w[500:540] = 100.0; w[1200:1240] = 200.0; w[2000:2040] = 150.0
+    >>> y = np.convolve(w, np.exp(-np.arange(200) / 40.0))[:3000] * 1e-4
+    >>> round(steer_scaling(SimpleNamespace(w=w, steer=y, fs=200.0))["r2"], 6)
+    1.0
+    """
+    return linear_scaling(pre.w, pre.steer, pre.fs, **kw)
 
 
 def pulse_statistics(w, fs: float, t=None, **pulse_kw) -> dict:

@@ -1,4 +1,4 @@
-"""FIR identification chapter, last section: the window-length trade, as a table, prose numbers and a record.
+"""FIR identification chapter, last section: the window-length trade, as a table, figure and prose numbers.
 
 The study is :func:`bikeid_core.design.fir_window.window_trade` (synthetic runs of known
 gains); the figure is :func:`bikeid_core.plotting.fir_window.plot_window_trade`. The
@@ -18,7 +18,7 @@ from bikeid_core.report.missing import is_missing, needs_data
 from bikeid_core.plotting.fir_window import plot_window_trade
 from bikeid_core.report.prose import fmt
 
-__all__ = ["window_trade", "trade_table", "trade_panels", "plot_trade", "trade_numbers", "trade_record"]
+__all__ = ["window_trade", "trade_table", "trade_panels", "plot_trade", "trade_numbers"]
 
 
 @needs_data
@@ -138,7 +138,9 @@ def trade_numbers(trade) -> dict:
         ``fw_<speed>_max_nf`` (largest noise-free bias over windows and gains, %),
         ``fw_n_seeds``, ``fw_seeds``, ``fw_duration`` (s), ``fw_sd_rel_se`` (relative
         standard error of a spread from that many seeds, %), ``fw_thesis_end`` (end of the
-        thesis's taper at 200 Hz, s), ``fw_time`` (wall) and ``fw_cpu`` (processor time), s.
+        thesis's taper at 200 Hz, s), ``fw_auto_tol`` (stopping tolerance of the automatic
+        window, :data:`bikeid_core.ident.fir.ADAPT_REL_CHANGE`, %), ``fw_time`` (wall) and
+        ``fw_cpu`` (processor time), s.
     """
     missing = is_missing(trade)
     out = {}
@@ -166,24 +168,7 @@ def trade_numbers(trade) -> dict:
     out["fw_sd_rel_se"] = ("n/a" if missing else
                            fmt(100.0 / np.sqrt(2.0 * (len(trade["settings"]["seeds"]) - 1)), ".0f"))
     out["fw_thesis_end"] = fmt(fir.TAPER[1] / 200.0, ".2f")
+    out["fw_auto_tol"] = fmt(100.0 * fir.ADAPT_REL_CHANGE, ".0f")
     out["fw_time"] = fmt(trade["time_s"], ".0f")
     out["fw_cpu"] = fmt(trade["cpu_s"], ".0f")
     return out
-
-
-@needs_data
-def trade_record(trade: dict) -> dict:
-    """The study for ``results/fir_identification.json``: the numbers and the settings used.
-
-    Parameters
-    ----------
-    trade : dict
-        :func:`window_trade`.
-
-    Returns
-    -------
-    dict
-        ``by_speed`` and ``settings`` of the study, ``time_s`` and ``cpu_s``.
-    """
-    return {"by_speed": trade["by_speed"], "settings": trade["settings"], "time_s": trade["time_s"],
-            "cpu_s": trade["cpu_s"]}

@@ -68,7 +68,6 @@ def test_chapter_helpers_on_a_known_record():
     assert n["fw_22_thesis_k_delta_i_nf"] == "+36.0" and n["fw_22_true_beyond"] == "25"
     assert n["fw_n_seeds"] == "3" and n["fw_sd_rel_se"] == "50" and n["fw_thesis_end"] == "3.52"
     assert n["fw_22_max_nf"] == "36.0"
-    assert fw.trade_record(t)["settings"]["seeds"] == [1, 2, 3]
     assert fw.plot_trade(t).shape == (2, 2)
 
 
@@ -76,5 +75,7 @@ def test_chapter_helpers_pass_a_missing_run_through():
     u = Unavailable([105])
     assert fw.window_trade(u) is u and fw.trade_table(u) is u and fw.plot_trade(u) is u
     n = fw.trade_numbers(u)
-    assert n.pop("fw_thesis_end") == "3.52"  # the thesis's window needs no data
-    assert set(n.values()) == {"n/a"} and n.keys() | {"fw_thesis_end"} == fw.trade_numbers(_fake_trade()).keys()
+    # the thesis's window and the automatic window's tolerance need no data
+    assert n.pop("fw_thesis_end") == "3.52" and n.pop("fw_auto_tol") == "5"
+    assert set(n.values()) == {"n/a"} and n.keys() | {"fw_thesis_end", "fw_auto_tol"} == \
+        fw.trade_numbers(_fake_trade()).keys()

@@ -49,7 +49,8 @@ def benchmark_record(p105, sim, seed: int = 7):
     Examples
     --------
     >>> from types import SimpleNamespace
-    >>> w, y, source = benchmark_record(Unavailable([105]), SimpleNamespace(w=np.zeros(9), y_noisy=np.ones((9, 2))))
+    >>> sim = SimpleNamespace(w=np.zeros(9), y_noisy=np.ones((9, 2)))
+    >>> w, y, source = benchmark_record(Unavailable([105]), sim)
     >>> source, w.shape
     ('simulated run + 1 N force noise', (9,))
     """
@@ -186,8 +187,8 @@ def compare_solvers(w, y, fs: float, n_dense: int = 2000, repeat: int = 5, lags=
         raise ValueError(f"n_dense must be in 1..{len(w)} (the record length), got {n_dense}")
     t_exact, m_exact = best_time(lambda: fir.estimate_fir(w, y, fs, lags=lags, method="exact"), repeat)
     t_toep, m_toep = best_time(lambda: fir.estimate_fir(w, y, fs, lags=lags, method="toeplitz"), repeat)
-    t_dense, m_dense = best_time(lambda: fir.estimate_fir(w[:n_dense], y[:n_dense], fs, lags=lags, method="dense",
-                                                          smooth=False), 1)
+    t_dense, m_dense = best_time(lambda: fir.estimate_fir(w[:n_dense], y[:n_dense], fs, lags=lags,
+                                                          method="dense", smooth=False), 1)
     excerpt = {m: fir.estimate_fir(w[:n_dense], y[:n_dense], fs, lags=lags, method=m, smooth=False).g_raw
                for m in ("exact", "toeplitz")}
     col = f"rel. diff to dense ({n_dense} samples)"
@@ -227,19 +228,24 @@ def vaf_variants(pre, res: fir.RunFIR):
     >>> from bikeid_core.data.preprocess import preprocess
     >>> rng = np.random.default_rng(3); w = np.zeros(3600)
     >>> for s in (1200, 2200): w[s:s + 30] = -200.0 * np.hanning(30)
-    >>> y = np.column_stack([np.convolve(w, np.exp(-np.arange(300) / 60.0))[:3600] * k for k in (1e-4, -2e-4)])
+    >>> h = np.exp(-np.arange(300) / 60.0)
+    >>> y = np.column_stack([np.convolve(w, h)[:3600] * k for k in (1e-4, -2e-4)])
     >>> pre = preprocess(Run.from_arrays(w + rng.standard_normal(3600), roll=y[:, 0], steer=y[:, 1]))
     >>> vaf_variants(pre, fir.identify_run(pre)).shape
     (6, 2)
     """
     y, w, fs = pre.y, pre.w, pre.fs
     base = np.column_stack([res.roll_fir, res.steer_fir])
+
+    def response(**kw):
+        return fir.simulate_fir(fir.estimate_fir(w, y, fs, **kw), w)
+
     variants = {
         "as the companion code (10 Hz)": base,
         "companion code's VAF definition (cov)": None,
-        "5 Hz smoothing (later RiderID commit)": fir.simulate_fir(fir.estimate_fir(w, y, fs, cutoff_hz=5.0), w),
-        "Toeplitz (output zero outside record)": fir.simulate_fir(fir.estimate_fir(w, y, fs, method="toeplitz"), w),
-        "causal estimate, lags 0..768": fir.simulate_fir(fir.estimate_fir(w, y, fs, lags=(0, 768)), w),
+        "5 Hz smoothing (later RiderID commit)": response(cutoff_hz=5.0),
+        "Toeplitz (output zero outside record)": response(method="toeplitz"),
+        "causal estimate, lags 0..768": response(lags=(0, 768)),
         "raw coefficients, no smoothing": fir.simulate_fir(res.model, w, smoothed=False),
     }
     rows = []
@@ -363,9 +369,10 @@ def observation_numbers(ident: dict, speeds: dict, noise_free: fir.FIRModel, h_t
                          "vaf_roll": r.vaf_roll, "vaf_steer": r.vaf_steer}
     by_speed = sorted((speeds[rid], rid) for rid in ident)
     out["by_speed"] = by_speed
-    out["steer_snr"] = {rid: np.max(np.abs(ident[rid].model.g_causal[:, 1])) / fir.noise_floor(ident[rid].model)[1]
-                        for rid in ident}
-    out["steer_peak"] = [np.max(np.abs(ident[rid].model.g_causal[:, 1])) for _, rid in by_speed]
-    out["settling_time"] = [settling_time(ident[rid].model.g_causal[:, 1], ident[rid].model.causal_lags,
-                                          ident[rid].model.fs) for _, rid in by_speed]
+    models = {rid: r.model for rid, r in ident.items()}
+    out["steer_snr"] = {rid: np.max(np.abs(m.g_causal[:, 1])) / fir.noise_floor(m)[1]
+                        for rid, m in models.items()}
+    out["steer_peak"] = [np.max(np.abs(models[rid].g_causal[:, 1])) for _, rid in by_speed]
+    out["settling_time"] = [settling_time(models[rid].g_causal[:, 1], models[rid].causal_lags, models[rid].fs)
+                            for _, rid in by_speed]
     return out

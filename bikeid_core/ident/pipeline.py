@@ -435,7 +435,8 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
 
         adapted = fir.adapt_window(fit_with, problem.fs, problem.n_samples)
         (res_fir, fitted), lags, taper = adapted.result, adapted.window.lags, adapted.window.taper
-        window_rounds = [{"slowest_pole_real": float(np.max(p.real)), "lags": list(w.lags), "taper": list(w.taper)}
+        window_rounds = [{"slowest_pole_real": float(np.max(p.real)), "lags": list(w.lags),
+                          "taper": list(w.taper)}
                          for p, w in zip(adapted.poles_by_window, adapted.windows[1:])]
     timings["fit"] = time.perf_counter() - t
     problem = fitted.problem

@@ -76,14 +76,16 @@ def observations_table(n: dict) -> pd.DataFrame:
     """
     obs = [("1. the high-frequency noise is an artefact of the deconvolution",
             f"energy above 10 Hz: true h {100 * n['hf_truth']:.2f} %, raw FIR of the noise-free simulation "
-            f"{100 * n['hf_noise_free_raw']:.0f} %, raw FIR of run 105 {100 * n['hf_105_raw']:.0f} %", "confirmed")]
+            f"{100 * n['hf_noise_free_raw']:.0f} %, raw FIR of run 105 {100 * n['hf_105_raw']:.0f} %",
+            "confirmed")]
     r = n["run105"]
     if r is not None:
         floor, ratio, snr = r["noise_floor"], r["lobe_ratio"], r["snr"]
         lobe_txt = ", ".join(f"{k + 1}: {t:.2f} s, {a:+.4f} ({q:.1f}×)"
                              for k, ((t, a), q) in enumerate(zip(r["lobes_steer"], ratio)))
         obs.append(("2. the 4th and 5th peaks are unlikely and may be noise",
-                    f"steer lobes of run 105 (time, amplitude rad/(N s), × noise floor {floor[1]:.4f}): {lobe_txt}",
+                    f"steer lobes of run 105 (time, amplitude rad/(N s), × noise floor {floor[1]:.4f}): "
+                    + lobe_txt,
                     ("supported: lobes 4 and 5 are within 3× the noise floor" if ratio[3] < 3 and ratio[4] < 3
                      else "not supported: lobes 4 and 5 stand above 3× the noise floor")
                     if len(ratio) >= 5 else "fewer than 5 lobes"))
@@ -94,16 +96,17 @@ def observations_table(n: dict) -> pd.DataFrame:
         big = [max(lob, key=lambda q: abs(q[1])) for lob in (r["lobes_roll"], r["lobes_steer"])]
         obs.append(("5. roll and steer responses have a similar shape but different amplitude and timing",
                     f"run 105: correlation of the normalised responses {r['correlation']:.2f}; largest lobe "
-                    f"roll {abs(big[0][1]):.4f} at {big[0][0]:.2f} s, steer {abs(big[1][1]):.4f} at {big[1][0]:.2f} s",
-                    "similar (oscillation of the same period), shifted and scaled" if abs(r["correlation"]) > 0.3
-                    else "shapes differ"))
+                    f"roll {abs(big[0][1]):.4f} at {big[0][0]:.2f} s, "
+                    f"steer {abs(big[1][1]):.4f} at {big[1][0]:.2f} s",
+                    "similar (oscillation of the same period), shifted and scaled"
+                    if abs(r["correlation"]) > 0.3 else "shapes differ"))
     by_speed, snr_steer = n["by_speed"], n["steer_snr"]
     obs.append(("3. the signal-to-noise ratio at 2.1 m/s is very low",
                 "steer peak/noise floor: " + ", ".join(f"run {rid} ({v:.1f} m/s) {snr_steer[rid]:.1f}"
                                                        for v, rid in by_speed)
                 if 280 in snr_steer else "run 280 not available",
-                (("confirmed: lowest of the runs" if snr_steer[280] == min(snr_steer.values()) else "not confirmed")
-                 if 280 in snr_steer and len(by_speed) >= 2 else "not checked")))
+                (("confirmed: lowest of the runs" if snr_steer[280] == min(snr_steer.values())
+                  else "not confirmed") if 280 in snr_steer and len(by_speed) >= 2 else "not checked")))
     if len(by_speed) >= 2:
         amp_txt = ", ".join(f"{v:.1f} m/s: {a:.4f}" for (v, _), a in zip(by_speed, n["steer_peak"]))
         damp_txt = ", ".join(f"{v:.1f} m/s: {t_s:.2f} s" for (v, _), t_s in zip(by_speed, n["settling_time"]))
@@ -112,8 +115,8 @@ def observations_table(n: dict) -> pd.DataFrame:
     else:
         amp_txt = damp_txt = "needs at least two runs; found " + ", ".join(str(rid) for _, rid in by_speed)
         amp_verdict = damp_verdict = "not checked"
-    obs.append(("6. the amplitude decreases as the speed increases", "largest steer lobe, rad/(N s): " + amp_txt,
-                amp_verdict))
+    obs.append(("6. the amplitude decreases as the speed increases",
+                "largest steer lobe, rad/(N s): " + amp_txt, amp_verdict))
     obs.append(("7. the response damps out more quickly as the speed increases",
                 "last time above 10 % of the peak: " + damp_txt, damp_verdict))
     return pd.DataFrame(obs, columns=["observation", "evidence", "verdict"]).sort_values(

@@ -3,7 +3,6 @@ missing-data stand-ins (the checks themselves: tests/ident/test_fir_checks.py)."
 import dataclasses
 
 import numpy as np
-import pytest
 
 from bikeid_core.ident import fir, fir_checks
 from bikeid_core.ident.pulses import linear_scaling, steer_scaling

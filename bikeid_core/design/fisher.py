@@ -35,6 +35,7 @@ __all__ = [
     "fisher_information",
     "sem",
     "band_fractions",
+    "band_summary",
     "sensitivity_curves",
     "d_optimal_power",
     "design_information",
@@ -253,6 +254,37 @@ def band_fractions(f_hz, dG, band=(0.2, 4.0), level: float = 0.01) -> dict:
     f_low = np.array([f[row].min() for row in above])
     f_high = np.array([f[row].max() for row in above])
     return {"fraction": part / total, "f_peak": f[np.argmax(P, axis=1)], "f_low": f_low, "f_high": f_high}
+
+
+def band_summary(sens: dict, band=(0.2, 4.0)) -> dict:
+    """Does eq 5-9 hold: are all sensitivity peaks inside ``band``, and how much lies inside it.
+
+    Parameters
+    ----------
+    sens : dict of float -> dict
+        :func:`sensitivity_curves` (its ``band`` entries, :func:`band_fractions`).
+    band : (float, float), optional
+        The band (Hz) the peak frequencies are checked against.
+
+    Returns
+    -------
+    dict
+        ``all_peaks_in_band`` (bool: every gain of every model peaks inside ``band``),
+        ``min_share_in_band`` (the smallest ``fraction`` of any gain), ``f_low`` and ``f_high``
+        (Hz: the lowest ``f_low`` and the highest ``f_high`` of all gains).
+
+    Examples
+    --------
+    >>> b = {"f_peak": np.array([1.0, 2.0]), "fraction": np.array([0.9, 0.95]),
+    ...      "f_low": np.array([0.3, 0.5]), "f_high": np.array([3.0, 5.0])}
+    >>> band_summary({3.2: {"band": b}})
+    {'all_peaks_in_band': True, 'min_share_in_band': 0.9, 'f_low': 0.3, 'f_high': 5.0}
+    """
+    b = [s["band"] for s in sens.values()]
+    peaks = np.concatenate([x["f_peak"] for x in b])
+    return {"all_peaks_in_band": bool(np.all((peaks >= band[0]) & (peaks <= band[1]))),
+            "min_share_in_band": float(min(x["fraction"].min() for x in b)),
+            "f_low": float(min(x["f_low"].min() for x in b)), "f_high": float(max(x["f_high"].max() for x in b))}
 
 
 def sensitivity_curves(bike, models: dict, f_hz, band=(0.2, 4.0)) -> dict:

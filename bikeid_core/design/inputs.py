@@ -24,6 +24,7 @@ from bikeid_core.ident.problem import problem_from_fir
 from bikeid_core.ident.chain import identify_reduced
 from bikeid_core.models.rider import GAIN_NAMES
 from bikeid_core.models.whipple import WhippleModel, thesis_model
+from bikeid_core.unavailable import is_missing
 
 __all__ = ["DesignInputs", "MISSING_RUN", "design_inputs"]
 
@@ -79,13 +80,14 @@ def design_inputs(run=None, refit: str | None = "reduction") -> DesignInputs:
     * ``refit="structure"``: refit only the thesis's selected four-gain structure;
     * ``refit=None``: use the published gains.
 
-    Without a run (``run=None``): the thesis's section 3-1-2 matrices, the published Table 4-1
+    Without a run (``run=None`` or the stand-in of a missing run): the thesis's section 3-1-2 matrices, the published Table 4-1
     gains and an illustrative white noise model, all labelled (:data:`MISSING_RUN`).
 
     Parameters
     ----------
-    run : Run, optional
-        The measured run (the thesis uses run 105).
+    run : Run or Unavailable, optional
+        The measured run (the thesis uses run 105), or the stand-in of a missing one
+        (:class:`bikeid_core.unavailable.Unavailable`, treated as ``None``).
     refit : {"reduction", "structure", None}
         How the 3.2 m/s gains are obtained (see above).
 
@@ -94,7 +96,7 @@ def design_inputs(run=None, refit: str | None = "reduction") -> DesignInputs:
     DesignInputs
     """
     validate.choice("refit", refit, ("reduction", "structure", None))
-    if run is None:
+    if run is None or is_missing(run):
         return DesignInputs(bike=thesis_model(), bike_source="thesis section 3-1-2 matrices",
                              models=reduced_models(), noise=white_noise_model(0.01, 0.05),
                              data_available=False, message=MISSING_RUN, pre=None)

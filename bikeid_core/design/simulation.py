@@ -38,6 +38,7 @@ __all__ = [
     "SimulationResult",
     "simulation_study",
     "monte_carlo",
+    "line_noise",
 ]
 
 
@@ -492,3 +493,44 @@ def fraction_within(mc: dict, model: ReducedModel, tol: float = 0.03) -> float:
     float
     """
     return float(np.mean(np.all(np.abs((mc["theta_hat"] - model.theta) / model.theta) < tol, axis=1)))
+
+
+def line_noise(sim: SimulationResult, noise: NoiseModel) -> dict:
+    """Signal-to-noise per excited line and eq 5-2 evaluated at the excited lines (steer angle).
+
+    With one period and ``G_hat = Y/W``, eq 5-2 at the excited lines,
+    ``(|Y_k|^2 - |G_hat_k|^2 |W_k|^2) / N``, is zero up to rounding; the noise must come
+    from the non-excited lines (:func:`noise_from_nonexcited`, ``sim.var_V_hat``).
+
+    Parameters
+    ----------
+    sim : SimulationResult
+        A simulated experiment (:func:`simulation_study`).
+    noise : NoiseModel
+        Its noise model.
+
+    Returns
+    -------
+    dict
+        Per excited line: ``snr`` (``|G W|^2 / E|V|^2``, dimensionless), ``var_model``
+        (``E|V_k|^2`` of the noise model, rad^2), ``eq_5_2`` (rad^2 per N); and ``eq_5_2_relative``
+        (float): the largest ``|eq 5-2|`` relative to the largest ``|Y_k|^2 / N``.
+
+    Examples
+    --------
+    >>> from bikeid_core.design.noise import white_noise_model
+    >>> from bikeid_core.design.reduced import reduced_models
+    >>> from bikeid_core.design.signals import design_multisine
+    >>> from bikeid_core.models.whipple import thesis_model
+    >>> ms, noise = design_multisine(N=2**12, fs=25.0, n_starts=1), white_noise_model(1e-4, 1e-4, 25.0)
+    >>> r = line_noise(simulation_study(thesis_model(), reduced_models()[3.2], ms, noise, seed=1), noise)
+    >>> r["snr"].shape, bool(r["eq_5_2_relative"] < 1e-8)
+    ((10,), True)
+    """
+    ms = sim.ms
+    W = np.fft.rfft(ms.w)
+    Y = np.fft.rfft(sim.y, axis=1)
+    eq52 = (np.abs(Y[1, ms.lines]) ** 2 - np.abs(sim.G_hat[1]) ** 2 * np.abs(W[ms.lines]) ** 2) / ms.N
+    var_true = noise.line_variance(ms.lines, ms.N, ms.fs)
+    return {"snr": np.abs(sim.G_true[1] * W[ms.lines]) ** 2 / var_true, "var_model": var_true, "eq_5_2": eq52,
+            "eq_5_2_relative": float(np.max(np.abs(eq52)) / np.max(np.abs(Y[1, ms.lines]) ** 2 / ms.N))}

@@ -1,30 +1,27 @@
-"""Experiment-design chapter: the inputs it collects and the tables that set it beside the thesis.
+"""Experiment-design chapter: the tables that set it beside the thesis, its prose numbers and results.
 
-:func:`chapter_inputs` gathers what chapter 5 takes from the earlier chapters
-(:mod:`bikeid_core.design.inputs`); the ``*_table`` helpers put our Fisher
-information, standard errors, simulation study and designs beside thesis Tables 4-1, 5-1, 5-2
-and eq 5-10; :func:`chapter_results` is the results JSON. The science is in :mod:`bikeid_core.design` (``reduced``, ``noise``, ``fisher``,
-``simulation``, ``signals``); the printed values are in :mod:`bikeid_core.thesis.printed`.
+The ``*_table`` helpers put our Fisher information, standard errors, simulation study and designs
+beside thesis Tables 4-1, 5-1, 5-2 and eq 5-10; :func:`chapter_results` is the results JSON and
+:func:`prose_numbers` reads the prose's numbers from it. The science, including what the chapter
+takes from the earlier ones (:func:`bikeid_core.design.inputs.design_inputs`), is in
+:mod:`bikeid_core.design`; the printed values are in :mod:`bikeid_core.thesis.printed`.
 """
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
 
-from bikeid_core.design.inputs import DesignInputs, design_inputs
+from bikeid_core.design.inputs import DesignInputs
 from bikeid_core.design.noise import NoiseModel
 from bikeid_core.design.reduced import ReducedModel, published_gains, reduced_models  # reduced_models: the examples
 from bikeid_core.design.signals import Multisine
-from bikeid_core.design.simulation import SimulationResult
+from bikeid_core.design.simulation import SimulationResult, line_noise
 from bikeid_core.models.whipple import thesis_model  # the examples
-from bikeid_core.report.missing import is_missing
 from bikeid_core.report.tables import side_by_side
 from bikeid_core.thesis import printed
 
 __all__ = [
-    "thesis_table_4_1",
     "thesis_table_5_1",
-    "chapter_inputs",
     "by_gain",
     "gains_table",
     "band_table",
@@ -34,35 +31,14 @@ __all__ = [
     "table_5_2",
     "thesis_error_ratio",
     "monte_carlo_table",
-    "offdiagonal_table",
     "design_table",
     "chapter_results",
     "sources_table",
     "settings_table",
     "check_table",
-    "band_check",
     "simulation_summary",
-    "best_design",
     "prose_numbers",
 ]
-
-
-def thesis_table_4_1() -> dict:
-    """Thesis Table 4-1's selected tau_d = 0 rows keyed by speed (m/s): the design chapter's view.
-
-    Derived from :data:`bikeid_core.thesis.printed.TABLE_4_1` (keyed by run id) and
-    :data:`~bikeid_core.thesis.printed.SPEED`; removed gains are left out.
-
-    Returns
-    -------
-    dict of float to dict of str to float
-
-    Examples
-    --------
-    >>> sorted(thesis_table_4_1())
-    [3.2, 4.3, 7.4]
-    """
-    return {printed.SPEED[run]: published_gains(run) for run in printed.SPEED}
 
 
 def thesis_table_5_1() -> dict:
@@ -79,23 +55,6 @@ def thesis_table_5_1() -> dict:
     6.64e-06
     """
     return {printed.SPEED[run]: dict(row) for run, row in printed.TABLE_5_1.items()}
-
-
-def chapter_inputs(run, refit: str | None = "reduction") -> DesignInputs:
-    """:func:`bikeid_core.design.inputs.design_inputs` of the chapter's run, or of none without it.
-
-    Parameters
-    ----------
-    run : Run or Unavailable
-        Run 105 (:func:`bikeid_core.report.missing.run_or_missing`), or its stand-in.
-    refit : {"reduction", "structure", None}
-        See :func:`~bikeid_core.design.inputs.design_inputs`.
-
-    Returns
-    -------
-    DesignInputs
-    """
-    return design_inputs(None if is_missing(run) else run, refit)
 
 
 def by_gain(names, values) -> dict:
@@ -122,9 +81,11 @@ def gains_table(models: dict, thesis: dict | None = None) -> "pd.DataFrame":
     Parameters
     ----------
     models : dict of float -> ReducedModel
-        Models by speed (m/s), e.g. :func:`reduced_models` or ``chapter_inputs(run).models``.
+        Models by speed (m/s), e.g. :func:`reduced_models` or ``design_inputs(run).models``.
     thesis : dict of float -> dict, optional
-        Reference gains by speed; default :func:`thesis_table_4_1`.
+        Reference gains by speed (m/s); default the selected Table 4-1 rows
+        (:func:`bikeid_core.design.reduced.published_gains` of the runs of
+        :data:`bikeid_core.thesis.printed.SPEED`; removed gains left out).
 
     Returns
     -------
@@ -137,7 +98,7 @@ def gains_table(models: dict, thesis: dict | None = None) -> "pd.DataFrame":
     >>> float(gains_table(reduced_models()).loc[("3.2 m/s", "k_phi_p"), "difference"])
     0.0
     """
-    thesis = thesis_table_4_1() if thesis is None else thesis
+    thesis = {printed.SPEED[run]: published_gains(run) for run in printed.SPEED} if thesis is None else thesis
     parts = {f"{v} m/s": side_by_side(dict(zip(m.free, m.theta)), thesis[v],
                                       labels=("used", "thesis Table 4-1"), relative=False)
              for v, m in models.items()}
@@ -206,7 +167,7 @@ def frequency_table(ms: Multisine, eq_5_10=None) -> "pd.DataFrame":
 
 
 def sem_table(info: dict, models: dict, thesis: dict | None = None) -> "pd.DataFrame":
-    """Normalised SEM of every gain: ours, eq 5-5 as printed, and Table 5-1.
+    """Normalised SEM of every gain: ours, eq 5-5 as printed, Table 5-1, and the off-diagonal test.
 
     Parameters
     ----------
@@ -220,64 +181,51 @@ def sem_table(info: dict, models: dict, thesis: dict | None = None) -> "pd.DataF
     Returns
     -------
     pandas.DataFrame
-        Index (``model``, ``gain``); columns ``ours``, ``eq 5-5 as printed``,
-        ``thesis Table 5-1`` (dimensionless) and ``printed formula / thesis``.
+        Index (``model``, ``gain``); columns ``ours`` (the marginal SEM, diag of F^-1),
+        ``eq 5-5 as printed``, ``thesis Table 5-1``, ``printed formula / thesis``, and for
+        section 5-7 ``1/sqrt(F_ii) (off-diagonal ignored)`` and ``largest |correlation| with
+        another gain`` (all dimensionless).
 
     Examples
     --------
-    >>> info = {3.2: {"sem_normalized": np.ones(4), "sem_normalized_thesis": np.ones(4) / 2}}
+    >>> info = {3.2: {"sem_normalized": np.ones(4), "sem_normalized_thesis": np.ones(4) / 2,
+    ...               "sem_normalized_conditional": np.ones(4) / 3, "corr": np.eye(4)}}
     >>> sem_table(info, {3.2: reduced_models()[3.2]}).shape
-    (4, 4)
+    (4, 6)
     """
     thesis = thesis_table_5_1() if thesis is None else thesis
     rows = []
     for v, m in models.items():
+        i, corr = info[v], np.abs(info[v]["corr"] - np.eye(len(m.free)))
         for j, name in enumerate(m.free):
-            rows.append({"model": f"{v} m/s", "gain": name, "ours": info[v]["sem_normalized"][j],
-                         "eq 5-5 as printed": info[v]["sem_normalized_thesis"][j],
+            rows.append({"model": f"{v} m/s", "gain": name, "ours": i["sem_normalized"][j],
+                         "eq 5-5 as printed": i["sem_normalized_thesis"][j],
                          "thesis Table 5-1": thesis[v].get(name, np.nan),
-                         "printed formula / thesis": info[v]["sem_normalized_thesis"][j] / thesis[v].get(name, np.nan)})
+                         "printed formula / thesis": i["sem_normalized_thesis"][j] / thesis[v].get(name, np.nan),
+                         "1/sqrt(F_ii) (off-diagonal ignored)": i["sem_normalized_conditional"][j],
+                         "largest |correlation| with another gain": np.max(corr[j])})
     return pd.DataFrame(rows).set_index(["model", "gain"])
 
-
-def line_noise_table(sim: "SimulationResult", noise: NoiseModel) -> tuple[float, "pd.DataFrame"]:
-    """Signal-to-noise per excited line and eq 5-2 evaluated at the excited lines.
-
-    With one period and ``G_hat = Y/W``, eq 5-2 at the excited lines,
-    ``(|Y_k|^2 - |G_hat_k|^2 |W_k|^2) / N``, is zero up to rounding; the noise must come
-    from the non-excited lines (:func:`bikeid_core.design.simulation.noise_from_nonexcited`).
+def line_noise_table(sim: "SimulationResult", noise: NoiseModel) -> "pd.DataFrame":
+    """:func:`bikeid_core.design.simulation.line_noise` per excited line, with the neighbours' estimate.
 
     Parameters
     ----------
     sim : SimulationResult
-        A simulated experiment (:func:`simulation_study`).
+        A simulated experiment (:func:`bikeid_core.design.simulation.simulation_study`).
     noise : NoiseModel
         Its noise model.
 
     Returns
     -------
-    eq52_rel : float
-        Largest ``|eq 5-2|`` at the excited lines relative to the largest ``|Y_k|^2 / N``.
-    table : pandas.DataFrame
+    pandas.DataFrame
         Per excited line: ``f (Hz)``, ``SNR |G W|^2 / E|V|^2``, ``E|V|^2 model (rad^2)``,
         ``estimate from neighbours (rad^2)``, ``eq 5-2 at the line (rad^2 per N)``.
-
-    Examples
-    --------
-    >>> rel, t = line_noise_table(sim, noise)   # doctest: +SKIP
     """
-    ms = sim.ms
-    W = np.fft.rfft(ms.w)
-    Y = np.fft.rfft(sim.y, axis=1)
-    eq52 = (np.abs(Y[1, ms.lines]) ** 2 - np.abs(sim.G_hat[1]) ** 2 * np.abs(W[ms.lines]) ** 2) / ms.N
-    eq52_rel = float(np.max(np.abs(eq52)) / np.max(np.abs(Y[1, ms.lines]) ** 2 / ms.N))
-    var_true = noise.line_variance(ms.lines, ms.N, ms.fs)
-    table = pd.DataFrame({"f (Hz)": ms.frequencies_hz,
-                          "SNR |G W|^2 / E|V|^2": np.abs(sim.G_true[1] * W[ms.lines]) ** 2 / var_true,
-                          "E|V|^2 model (rad^2)": var_true, "estimate from neighbours (rad^2)": sim.var_V_hat[1],
-                          "eq 5-2 at the line (rad^2 per N)": eq52})
-    return eq52_rel, table
-
+    r = line_noise(sim, noise)
+    return pd.DataFrame({"f (Hz)": sim.ms.frequencies_hz, "SNR |G W|^2 / E|V|^2": r["snr"],
+                         "E|V|^2 model (rad^2)": r["var_model"], "estimate from neighbours (rad^2)": sim.var_V_hat[1],
+                         "eq 5-2 at the line (rad^2 per N)": r["eq_5_2"]})
 
 def table_5_2(sim: "SimulationResult", thesis: dict | None = None) -> "pd.DataFrame":
     """Table 5-2: true and estimated gains of the simulation study, ours and the thesis's.
@@ -294,11 +242,6 @@ def table_5_2(sim: "SimulationResult", thesis: dict | None = None) -> "pd.DataFr
     pandas.DataFrame
         Index: the free gains; columns ``theta_0``, ``theta_hat``,
         ``(theta_0 - theta_hat)/theta_0`` and the thesis's three.
-
-    Examples
-    --------
-    >>> table_5_2(sim).shape   # doctest: +SKIP
-    (4, 6)
     """
     t52 = printed.TABLE_5_2[105] if thesis is None else thesis
     return pd.DataFrame({
@@ -329,7 +272,7 @@ def thesis_error_ratio(free, v: float = 3.2) -> list:
             for k in free]
 
 
-def monte_carlo_table(mc: dict, model: ReducedModel, thesis_ratio=None) -> "pd.DataFrame":
+def monte_carlo_table(mc: dict, model: ReducedModel) -> "pd.DataFrame":
     """Monte Carlo spread of the estimates beside the predicted SEMs (section 5-8).
 
     Parameters
@@ -338,8 +281,6 @@ def monte_carlo_table(mc: dict, model: ReducedModel, thesis_ratio=None) -> "pd.D
         Output of :func:`monte_carlo`.
     model : ReducedModel
         The simulated model.
-    thesis_ratio : sequence of float, optional
-        The thesis's ``|error|`` / SEM ratios; default :func:`thesis_error_ratio`.
 
     Returns
     -------
@@ -347,47 +288,13 @@ def monte_carlo_table(mc: dict, model: ReducedModel, thesis_ratio=None) -> "pd.D
         Index: the free gains; columns ``theta_0``, ``MC std``, ``predicted SEM (eq
         fisher)``, ``MC std / SEM``, ``SEM, eq 5-5 as printed``, ``MC std / printed``,
         ``thesis: |Table 5-2 error| / Table 5-1`` (gain units, ratios dimensionless).
-
-    Examples
-    --------
-    >>> monte_carlo_table(mc, m32)   # doctest: +SKIP
     """
-    thesis_ratio = thesis_error_ratio(model.free) if thesis_ratio is None else thesis_ratio
     return pd.DataFrame({
         "theta_0": model.theta, "MC std": mc["std"], "predicted SEM (eq fisher)": mc["predicted_sem"],
         "MC std / SEM": mc["std"] / mc["predicted_sem"], "SEM, eq 5-5 as printed": mc["predicted_sem_thesis"],
         "MC std / printed": mc["std"] / mc["predicted_sem_thesis"],
-        "thesis: |Table 5-2 error| / Table 5-1": thesis_ratio,
+        "thesis: |Table 5-2 error| / Table 5-1": thesis_error_ratio(model.free),
     }, index=list(model.free))
-
-
-def offdiagonal_table(info: dict, free) -> "pd.DataFrame":
-    """Marginal SEM versus the SEM with the off-diagonal information ignored (section 5-7).
-
-    Parameters
-    ----------
-    info : dict
-        :func:`bikeid_core.design.fisher.design_information` of one model.
-    free : sequence of str
-        Its free gains.
-
-    Returns
-    -------
-    pandas.DataFrame
-        Columns ``SEM (diag of F^-1)``, ``1/sqrt(F_ii) (off-diagonal ignored)``,
-        ``largest |correlation| with another gain`` (normalised SEMs, dimensionless).
-
-    Examples
-    --------
-    >>> info = {"sem_normalized": np.ones(2), "sem_normalized_conditional": np.ones(2) / 2, "corr": np.eye(2)}
-    >>> offdiagonal_table(info, ("a", "b")).shape
-    (2, 3)
-    """
-    p = len(free)
-    return pd.DataFrame({"SEM (diag of F^-1)": info["sem_normalized"],
-                         "1/sqrt(F_ii) (off-diagonal ignored)": info["sem_normalized_conditional"],
-                         "largest |correlation| with another gain": np.max(np.abs(info["corr"] - np.eye(p)), axis=1)},
-                        index=list(free))
 
 
 def design_table(designs: dict, free) -> "pd.DataFrame":
@@ -423,7 +330,7 @@ def design_table(designs: dict, free) -> "pd.DataFrame":
 
 
 def chapter_results(*, ms: Multisine, tb: dict, tb20: dict, models: dict, info: dict, sim: "SimulationResult",
-                    sim_seed: int, mc: dict, mc_settings: dict, checks: dict, band_check: dict, designs: dict,
+                    sim_seed: int, mc: dict, mc_settings: dict, checks: dict, band: dict, designs: dict,
                     bench_s: float, ci: DesignInputs, errata: list) -> dict:
     """JSON-ready headline numbers of the experiment-design chapter.
 
@@ -447,8 +354,8 @@ def chapter_results(*, ms: Multisine, tb: dict, tb20: dict, models: dict, info: 
         ``{"n_runs", "master_seed", "fraction_within_3_percent"}``.
     checks : dict
         :func:`check_sensitivities` per ``"<v> m/s"``.
-    band_check : dict
-        ``{"all_peaks_in_band", "min_share_in_band"}``.
+    band : dict
+        :func:`bikeid_core.design.fisher.band_summary`.
     designs : dict
         :func:`compare_designs` output.
     bench_s : float
@@ -461,10 +368,6 @@ def chapter_results(*, ms: Multisine, tb: dict, tb20: dict, models: dict, info: 
     Returns
     -------
     dict
-
-    Examples
-    --------
-    >>> chapter_results(ms=ms, ...)   # doctest: +SKIP
     """
     m32 = models[3.2]
     return {
@@ -488,7 +391,7 @@ def chapter_results(*, ms: Multisine, tb: dict, tb20: dict, models: dict, info: 
                         "fraction_within_3_percent": mc_settings["fraction_within_3_percent"],
                         "all_converged": bool(mc["converged"].all()), "elapsed_s": mc["elapsed"]},
         "sensitivity_check": {f"{v}": checks[f"{v} m/s"] for v in models},
-        "band_check": band_check,
+        "band_check": band,
         "optimal_design": {name: {"n_sines": d["n_sines"], "crest_factor": d["crest_factor"],
                                   "det_ratio": d["det_ratio"], "efficiency": d["efficiency"],
                                   "sem_factor": d["sem_factor"],
@@ -565,23 +468,6 @@ def check_table(checks: dict) -> pd.DataFrame:
     return t.map(lambda x: f"{x:.1e}" if np.isfinite(x) else "")
 
 
-def band_check(table: pd.DataFrame) -> dict:
-    """Are all sensitivity peaks inside 0.2--4 Hz (eq 5-9), and the smallest in-band share.
-
-    Parameters
-    ----------
-    table : pandas.DataFrame
-        :func:`band_table`.
-
-    Returns
-    -------
-    dict
-        ``all_peaks_in_band`` (bool), ``min_share_in_band`` (float).
-    """
-    ok = bool(((table["peak (Hz)"] >= 0.2) & (table["peak (Hz)"] <= 4.0)).all())
-    return {"all_peaks_in_band": ok, "min_share_in_band": float(table["share in 0.2-4 Hz"].min())}
-
-
 def simulation_summary(sim: SimulationResult) -> pd.DataFrame:
     """Size of the simulated angles beside section 5-8's printed maxima.
 
@@ -601,66 +487,37 @@ def simulation_summary(sim: SimulationResult) -> pd.DataFrame:
                          "thesis (max, rad)": [th["phi"], th["delta"]]}, index=["roll phi", "steer delta"])
 
 
-def best_design(designs: dict) -> str:
-    """Name of the design of :func:`bikeid_core.design.fisher.compare_designs` with the largest det F.
+def prose_numbers(results: dict) -> dict:
+    """Numbers the chapter's prose quotes, formatted for glue, read from :func:`chapter_results`.
 
     Parameters
     ----------
-    designs : dict
-
-    Returns
-    -------
-    str
-    """
-    return max(designs, key=lambda k: designs[k]["det_ratio"])
-
-
-def prose_numbers(*, ms: Multisine, bench_s: float, bands: pd.DataFrame, band_ok: dict, sems: pd.DataFrame,
-                  sim: SimulationResult, mc: dict, within: float, n_mc: int, thesis_ratio, designs: dict) -> dict:
-    """Numbers the chapter's prose quotes, formatted for glue.
-
-    Parameters
-    ----------
-    ms : Multisine
-    bench_s : float
-        :func:`bikeid_core.design.fisher.time_sensitivities` (s).
-    bands : pandas.DataFrame
-        :func:`band_table`.
-    band_ok : dict
-        :func:`band_check`.
-    sems : pandas.DataFrame
-        :func:`sem_table`.
-    sim : SimulationResult
-    mc : dict
-        :func:`bikeid_core.design.simulation.monte_carlo`.
-    within : float
-        :func:`bikeid_core.design.simulation.fraction_within`.
-    n_mc : int
-        Monte Carlo runs.
-    thesis_ratio : sequence of float
-        :func:`thesis_error_ratio`.
-    designs : dict
-        :func:`bikeid_core.design.fisher.compare_designs`.
+    results : dict
+        :func:`chapter_results`.
 
     Returns
     -------
     dict of str to str
     """
+    r, mc, band, designs = results, results["monte_carlo"], results["band_check"], results["optimal_design"]
     cf_thesis = printed.TABLE_B_1["crested multisine"]["crest_factor"]
-    r = sems["printed formula / thesis"]
-    best = best_design(designs)
+    ratio = [x / r["thesis_table_5_1"][v].get(k, np.nan)
+             for v, sems in r["sem_normalized_printed_eq_5_5"].items() for k, x in sems.items()]
+    err = np.abs(list(r["simulation"]["relative_error"].values()))
+    thesis_ratio = thesis_error_ratio(list(r["simulation"]["true"]))
+    best = max(designs, key=lambda k: designs[k]["det_ratio"])
     d = designs[best]
     return {
-        "bench_s": f"{bench_s:.2f}",
-        "band_ok": str(band_ok["all_peaks_in_band"]), "band_min_share": f"{band_ok['min_share_in_band']:.4f}",
-        "band_f_low": f"{bands['above 1 % of peak from (Hz)'].min():.2f}", "band_f_high": f"{bands['to (Hz)'].max():.2f}",
-        "power_gain": f"{(cf_thesis / ms.crest_factor) ** 2:.2f}", "crest_ours": f"{ms.crest_factor:.3f}",
+        "bench_s": f"{r['bench_design_s']:.2f}",
+        "band_ok": str(band["all_peaks_in_band"]), "band_min_share": f"{band['min_share_in_band']:.4f}",
+        "band_f_low": f"{band['f_low']:.2f}", "band_f_high": f"{band['f_high']:.2f}",
+        "power_gain": f"{(cf_thesis / r['crest_factor']) ** 2:.2f}", "crest_ours": f"{r['crest_factor']:.3f}",
         "crest_thesis": f"{cf_thesis:.3f}",
-        "sem_ratio_min": f"{r.min():.2f}", "sem_ratio_max": f"{r.max():.2f}", "sqrt_N": f"{np.sqrt(ms.N):.1f}",
-        "sim_ok": str(bool(np.all(np.abs(sim.relative_error) < 0.03))),
-        "sim_max_err": f"{np.abs(sim.relative_error).max():.2%}",
-        "mc_n": str(n_mc), "mc_elapsed": f"{mc['elapsed']:.2f}", "mc_converged": str(bool(mc["converged"].all())),
-        "mc_within": f"{within:.0%}",
+        "sem_ratio_min": f"{np.nanmin(ratio):.2f}", "sem_ratio_max": f"{np.nanmax(ratio):.2f}",
+        "sqrt_N": f"{np.sqrt(r['N']):.1f}",
+        "sim_ok": str(bool(np.all(err < 0.03))), "sim_max_err": f"{err.max():.2%}",
+        "mc_n": str(mc["n_runs"]), "mc_elapsed": f"{mc['elapsed_s']:.2f}", "mc_converged": str(mc["all_converged"]),
+        "mc_within": f"{mc['fraction_within_3_percent']:.0%}",
         "thesis_ratio_gm": f"{float(np.exp(np.mean(np.log(thesis_ratio)))):.0f}",
         "best_design": best, "best_n_sines": str(d["n_sines"]), "best_crest": f"{d['crest_factor']:.2f}",
         "best_det_ratio": f"{d['det_ratio']:.1f}", "best_efficiency": f"{d['efficiency']:.2f}",

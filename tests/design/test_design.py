@@ -6,7 +6,6 @@ import pytest
 from bikeid_core.design import fisher, reduced, simulation
 from bikeid_core.design import noise as noisemod
 from bikeid_core.models import whipple
-from bikeid_core.report import experiment_design as rep
 from bikeid_core.thesis import printed
 from bikeid_core.models import loop
 from bikeid_core.design import signals
@@ -14,9 +13,10 @@ from bikeid_core.design import signals
 
 def test_reduced_models_are_table_4_1_rows_matching_table_5_1(models):
     for v, m in models.items():
-        assert set(m.free) == set(rep.thesis_table_5_1()[v]), v
+        run = next(r for r, speed in printed.SPEED.items() if speed == v)
+        assert set(m.free) == set(printed.TABLE_5_1[run]), v
         assert m.rider.delay == "none" and m.rider.tau_d == 0.0
-        np.testing.assert_allclose(m.theta, [rep.thesis_table_4_1()[v][k] for k in m.free])
+        np.testing.assert_allclose(m.theta, [reduced.published_gains(run)[k] for k in m.free])
     # Table 5-2's "true" gains are the 3.2 m/s row to within the printed rounding (0.5 %)
     t52 = printed.TABLE_5_2[105]["true"]
     np.testing.assert_allclose([t52[k] for k in models[3.2].free], models[3.2].theta, rtol=5e-3)
@@ -158,6 +158,25 @@ def test_band_fractions():
     r = fisher.band_fractions(f, [np.where((f > 1) & (f < 2), 1.0, 0.0), np.ones_like(f)])
     assert r["fraction"][0] == pytest.approx(1.0)
     assert r["fraction"][1] == pytest.approx(3.8 / 19.99, rel=1e-3)
+
+
+def test_band_summary(bike, models):
+    sens = fisher.sensitivity_curves(bike, models, np.linspace(0.01, 20.0, 400))
+    b = fisher.band_summary(sens)
+    peaks = np.concatenate([s["band"]["f_peak"] for s in sens.values()])
+    assert b["all_peaks_in_band"] == bool(np.all((peaks >= 0.2) & (peaks <= 4.0)))
+    assert b["min_share_in_band"] == min(s["band"]["fraction"].min() for s in sens.values())
+    assert b["f_low"] <= peaks.min() and b["f_high"] >= peaks.max()
+    assert not fisher.band_summary(sens, band=(0.2, 0.3))["all_peaks_in_band"]
+
+
+def test_line_noise_eq_5_2_vanishes_at_excited_lines(bike, models, small_ms):
+    noise = noisemod.white_noise_model(1e-4, 1e-4, small_ms.fs)
+    sim = simulation.simulation_study(bike, models[3.2], small_ms, noise, seed=1)
+    r = simulation.line_noise(sim, noise)
+    assert r["eq_5_2_relative"] < 1e-8
+    assert r["snr"].shape == (10,) and np.all(r["snr"] > 0)
+    np.testing.assert_allclose(r["var_model"], noise.line_variance(small_ms.lines, small_ms.N, small_ms.fs))
 
 
 def test_bad_inputs(bike, models):

@@ -4,6 +4,7 @@ import pytest
 
 from bikeid_core.design import fisher, simulation
 from bikeid_core.design import noise as noisemod
+from bikeid_core.design.inputs import design_inputs
 from bikeid_core.report import experiment_design as rep
 from bikeid_core.report.missing import Unavailable, run_or_missing
 from bikeid_core.thesis import printed
@@ -19,17 +20,17 @@ def test_rider_constants_used(models):
     assert models[3.2].rider.zeta == rider.ZETA
 
 
-def test_chapter_inputs_without_data(tmp_path, monkeypatch):
+def test_design_inputs_of_a_missing_run(tmp_path, monkeypatch):
     monkeypatch.setenv("BIKEID_DATA_DIR", str(tmp_path))
     monkeypatch.delenv("BIKEID_REQUIRE_DATA", raising=False)
-    ci = rep.chapter_inputs(run_or_missing(105))
+    ci = design_inputs(run_or_missing(105))       # the stand-in: the labelled illustrative inputs
     assert not ci.data_available and "ILLUSTRATIVE" in ci.message
     assert ci.bike_source == "thesis section 3-1-2 matrices"
     monkeypatch.setenv("BIKEID_REQUIRE_DATA", "1")
     with pytest.raises(FileNotFoundError):
-        rep.chapter_inputs(run_or_missing(105))
+        run_or_missing(105)
     with pytest.raises(ValueError, match="refit"):
-        rep.chapter_inputs(Unavailable([105]), refit="all")
+        design_inputs(Unavailable([105]), refit="all")
 
 
 def test_gains_table_is_side_by_side(models):
@@ -63,9 +64,11 @@ def test_sem_and_offdiagonal_tables(bike, models, small_ms):
     t = rep.sem_table(info, models)
     # eq 5-5 as printed is the correct SEM divided by sqrt(N)
     np.testing.assert_allclose(t["eq 5-5 as printed"] * np.sqrt(small_ms.N), t["ours"], rtol=1e-9)
-    o = rep.offdiagonal_table(info[3.2], models[3.2].free)
-    assert np.all(o["1/sqrt(F_ii) (off-diagonal ignored)"] <= o["SEM (diag of F^-1)"] * (1 + 1e-12))
+    o = t.loc["3.2 m/s"]
+    assert np.all(o["1/sqrt(F_ii) (off-diagonal ignored)"] <= o["ours"] * (1 + 1e-12))
     assert np.all((o["largest |correlation| with another gain"] >= 0) & (o["largest |correlation| with another gain"] < 1))
+    corr = info[3.2]["corr"]
+    assert o["largest |correlation| with another gain"].iloc[0] == np.max(np.abs(corr[0, 1:]))
 
 
 def test_simulation_tables(bike, models, small_ms):
@@ -74,9 +77,9 @@ def test_simulation_tables(bike, models, small_ms):
     t = rep.table_5_2(sim)
     np.testing.assert_allclose(t["(theta_0 - theta_hat)/theta_0"], sim.relative_error)
     assert t.loc["k_phi_p", "thesis error"] == printed.TABLE_5_2[105]["relative_error"]["k_phi_p"]
-    rel, lines = rep.line_noise_table(sim, noise)
-    assert rel < 1e-8                                    # eq 5-2 at the excited lines vanishes
+    lines = rep.line_noise_table(sim, noise)
     assert len(lines) == 10 and np.all(lines["SNR |G W|^2 / E|V|^2"] > 0)
+    np.testing.assert_array_equal(lines["estimate from neighbours (rad^2)"], sim.var_V_hat[1])
 
 
 def test_thesis_error_ratio_and_design_tables(models):

@@ -39,6 +39,7 @@ __all__ = [
     "multisine_from_phases",
     "crest_factor",
     "schroeder_phases",
+    "phase_crest_factors",
     "minimize_crest_factor",
     "white_noise",
     "swept_sine",
@@ -345,6 +346,40 @@ def schroeder_phases(n: int) -> np.ndarray:
     """
     j = np.arange(1, int(n) + 1)
     return -np.pi * j * (j - 1) / n + 0.0  # + 0.0 turns -0.0 into 0.0
+
+
+def phase_crest_factors(ms: "Multisine", n_random: int = 200, seed: int = DEFAULT_SEED) -> dict:
+    """Crest factor of a multisine's lines and amplitudes with its own, Schroeder's and random phases.
+
+    Parameters
+    ----------
+    ms : Multisine
+        The design (its lines and amplitudes are kept, only the phases change).
+    n_random : int, optional
+        Random-phase draws (``numpy.random.default_rng(seed)``, uniform on [0, 2 pi)), >= 1.
+    seed : int, optional
+        Seed of the random phases.
+
+    Returns
+    -------
+    dict
+        ``optimised`` (``ms.crest_factor``), ``schroeder`` (:func:`schroeder_phases`) and
+        ``random_median`` (the median over the ``n_random`` draws); dimensionless.
+
+    Examples
+    --------
+    >>> c = phase_crest_factors(design_multisine(N=2**12, fs=25.0, n_starts=1), n_random=5)
+    >>> bool(c["optimised"] < c["schroeder"] < c["random_median"])
+    True
+    """
+    n_random = validate.integer("n_random", n_random, lo=1)
+    n = ms.lines.size
+    rng = np.random.default_rng(seed)
+    random = [crest_factor(multisine_from_phases(ms.lines, ms.amplitudes, rng.uniform(0, 2 * np.pi, n), ms.N))
+              for _ in range(n_random)]
+    return {"optimised": ms.crest_factor,
+            "schroeder": crest_factor(multisine_from_phases(ms.lines, ms.amplitudes, schroeder_phases(n), ms.N)),
+            "random_median": float(np.median(random))}
 
 
 def minimize_crest_factor(

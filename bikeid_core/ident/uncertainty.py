@@ -5,6 +5,7 @@
   D-20, with the factor 1/N and the transpose restored, see Notes);
 * :func:`hessian` and :func:`covariance_hessian` -- the same from the Hessian of
   ``V = 1/2 sum e^2`` (eq D-18);
+* :func:`compare_covariances` -- both forms of one fit side by side (Appendix D);
 * :func:`normalised_covariance` -- eq 4-43, ``P_ij / (theta_i theta_j)``;
 * :func:`block_bootstrap` -- a realistic uncertainty: the measured steer angle is
   rebuilt as FIR response plus a circular block bootstrap of the remnant, the
@@ -43,6 +44,7 @@ __all__ = [
     "covariance_printed",
     "hessian",
     "covariance_hessian",
+    "compare_covariances",
     "normalised_covariance",
     "standard_errors",
     "correlation",
@@ -260,6 +262,53 @@ def correlation(P) -> np.ndarray:
     """
     s = standard_errors(P)
     return np.asarray(P, dtype=float) / np.outer(s, s)
+
+
+def compare_covariances(problem: FitProblem, result: FitResult, rel_step: float = 1e-4) -> dict:
+    """Jacobian (eq D-20) and Hessian (eq D-18) covariance of one fit, and how far they differ.
+
+    The two agree when the second-order term ``sum_t e_t d^2 e_t / d theta^2`` of the Hessian
+    is small against ``J^T J``: when the residual is noise, not model error.
+
+    Parameters
+    ----------
+    problem : FitProblem
+        The criterion the fit minimised.
+    result : FitResult
+        A plain gain fit (its ``residual``, ``jacobian`` and ``free`` gains).
+    rel_step : float, optional
+        Relative step of :func:`hessian`.
+
+    Returns
+    -------
+    dict
+        ``P_J`` (:func:`covariance_jacobian`) and ``P_H`` (:func:`covariance_hessian`), shape
+        (p, p) in the gains' units squared; ``se_jacobian``, ``se_hessian`` (p,): their standard
+        errors; ``relative_residual`` ``||e|| / ||y||``; ``second_order``
+        ``||H - J^T J||_2 / ||J^T J||_2``; ``max_correlation_change``: the largest change of a
+        correlation between two gains (all three dimensionless).
+
+    References
+    ----------
+    Thesis eq D-2, D-18, D-20; Ljung (1987) eq 9.17.
+
+    Examples
+    --------
+    >>> from bikeid_core.ident.synthetic import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem
+    >>> p = synthetic_problem(noise="white", noise_level=0.05, noise_seed=1, w=hann_pulses(600, starts=(10,)))
+    >>> r = fit_gains(p, KNOWN_TRUTH_GAINS, ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"))
+    >>> c = compare_covariances(p, r)
+    >>> c["se_jacobian"].shape, bool(c["second_order"] < 0.1)
+    ((4,), True)
+    """
+    J, e = result.jacobian, result.residual
+    H = hessian(problem, result, rel_step)
+    JTJ = J.T @ J
+    P_J, P_H = covariance_jacobian(e, J), covariance_hessian(e, H)
+    return {"P_J": P_J, "P_H": P_H, "se_jacobian": standard_errors(P_J), "se_hessian": standard_errors(P_H),
+            "relative_residual": float(np.sqrt(e @ e / (problem.target @ problem.target))),
+            "second_order": float(np.linalg.norm(H - JTJ, 2) / np.linalg.norm(JTJ, 2)),
+            "max_correlation_change": float(np.abs(correlation(P_J) - correlation(P_H)).max())}
 
 
 def circular_block_bootstrap(v, n_boot: int, block_length: int, seed: int) -> np.ndarray:

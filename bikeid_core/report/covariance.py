@@ -1,8 +1,9 @@
 """Appendix D (covariance of the gain estimates) beside the thesis.
 
-:func:`covariance_forms` puts the Jacobian (eq D-20) and Hessian (eq D-18) covariances of
-one fit side by side; :func:`printed_covariance_check` computes the two printing slips of
-eq D-4 / 4-24 and eq D-20. The science is :mod:`bikeid_core.ident.uncertainty`.
+:func:`compare_forms` tabulates the Jacobian (eq D-20) and Hessian (eq D-18) covariances of
+the appendix's fits (:func:`bikeid_core.ident.uncertainty.compare_covariances`);
+:func:`printed_covariance_check` shows the two printing slips of eq D-4 / 4-24 and eq D-20.
+The science is :mod:`bikeid_core.ident.uncertainty`.
 """
 from __future__ import annotations
 
@@ -13,70 +14,17 @@ from bikeid_core.data.preprocess import preprocess
 from bikeid_core.ident import fir
 from bikeid_core.ident.chain import best_of_starts
 from bikeid_core.ident.synthetic import KNOWN_TRUTH_GAINS, synthetic_problem
-from bikeid_core.ident.problem import FitProblem, FitResult, problem_from_fir
+from bikeid_core.ident.problem import problem_from_fir
 from bikeid_core.report.missing import is_missing
 from bikeid_core.report.parametric_tables import REDUCED_FREE
-from bikeid_core.ident.uncertainty import (correlation, covariance_hessian, covariance_jacobian,
-                                           covariance_printed, hessian, standard_errors)
+from bikeid_core.ident.uncertainty import compare_covariances, covariance_jacobian, covariance_printed
 
-__all__ = ["SIMULATED", "RUN_105", "covariance_forms", "printed_covariance_check", "appendix_fits",
-           "compare_forms", "appendix_numbers", "results_record"]
+__all__ = ["SIMULATED", "RUN_105", "printed_covariance_check", "appendix_fits", "compare_forms",
+           "appendix_numbers", "results_record", "SUMMARY"]
 
-
-def covariance_forms(problem: FitProblem, result: FitResult, rel_step: float = 1e-4) -> dict:
-    """Jacobian and Hessian covariance of one fit side by side (Appendix D).
-
-    Parameters
-    ----------
-    problem : FitProblem
-        The criterion the fit minimised.
-    result : FitResult
-        A plain gain fit.
-    rel_step : float, optional
-        Relative step of :func:`hessian`.
-
-    Returns
-    -------
-    dict
-        ``P_J`` (eq D-20 corrected, :func:`covariance_jacobian`) and ``P_H`` (eq D-18,
-        :func:`covariance_hessian`), shape (p, p); ``se`` (pandas.DataFrame, index the free
-        gains, columns ``SE Jacobian, eq D-20``, ``SE Hessian, eq D-18``,
-        ``difference (%)``); ``summary`` (dict: the relative residual ``‖e‖/‖y‖``, the size
-        of the second-order term ``‖H − JᵀJ‖₂ / ‖JᵀJ‖₂`` and the largest change of a
-        correlation, ``max |Δ correlation|``).
-
-    References
-    ----------
-    Thesis eq D-2, D-18, D-20; Ljung (1987) eq 9.17.
-
-    Examples
-    --------
-    >>> from bikeid_core.ident.synthetic import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem
-    >>> from bikeid_core.ident.output_error import fit_gains
-    >>> from bikeid_core.report.parametric_tables import REDUCED_FREE
-    >>> p = synthetic_problem(noise="white", noise_level=0.05, noise_seed=1,
-    ...                       w=hann_pulses(600, starts=(10,)))
-    >>> r = fit_gains(p, KNOWN_TRUTH_GAINS, REDUCED_FREE)
-    >>> f = covariance_forms(p, r)
-    >>> f["se"].shape, bool(f["summary"]["‖H − JᵀJ‖₂ / ‖JᵀJ‖₂"] < 0.1)
-    ((4, 3), True)
-    """
-    J, e = result.jacobian, result.residual
-    H = hessian(problem, result, rel_step)
-    JTJ = J.T @ J
-    P_J = covariance_jacobian(e, J)
-    P_H = covariance_hessian(e, H)
-    rows = {}
-    for g, sj, sh in zip(result.free, standard_errors(P_J), standard_errors(P_H)):
-        rows[g] = {"SE Jacobian, eq D-20": sj, "SE Hessian, eq D-18": sh,
-                   "difference (%)": 100 * (sh / sj - 1)}
-    summary = {
-        "relative residual ‖e‖/‖y‖": float(np.sqrt(e @ e / (problem.target @ problem.target))),
-        "‖H − JᵀJ‖₂ / ‖JᵀJ‖₂": float(np.linalg.norm(H - JTJ, 2) / np.linalg.norm(JTJ, 2)),
-        "max |Δ correlation|": float(np.abs(correlation(P_J) - correlation(P_H)).max()),
-    }
-    return {"P_J": P_J, "P_H": P_H, "se": pd.DataFrame(rows).T, "summary": summary}
-
+#: Row labels of :func:`compare_forms`'s summary, keyed by the entries of ``compare_covariances``.
+SUMMARY = {"relative_residual": "relative residual ‖e‖/‖y‖", "second_order": "‖H − JᵀJ‖₂ / ‖JᵀJ‖₂",
+           "max_correlation_change": "max |Δ correlation|"}
 
 
 def printed_covariance_check(e, J) -> "pd.DataFrame":
@@ -147,7 +95,7 @@ def appendix_fits(run105, seeds=(0, 1, 2)) -> dict:
 
 
 def compare_forms(fitted: dict) -> dict:
-    """:func:`covariance_forms` of every fit of :func:`appendix_fits`.
+    """:func:`bikeid_core.ident.uncertainty.compare_covariances` of every fit of :func:`appendix_fits`.
 
     Parameters
     ----------
@@ -157,12 +105,26 @@ def compare_forms(fitted: dict) -> dict:
     Returns
     -------
     dict
-        ``forms`` (per fit), ``se`` (standard errors of all fits, stacked) and ``summary``
-        (pandas.DataFrame, one column per fit).
+        ``forms`` (per fit, ``compare_covariances``); ``se`` (pandas.DataFrame, index (fit, gain),
+        columns ``SE Jacobian, eq D-20``, ``SE Hessian, eq D-18``, ``difference (%)``) and
+        ``summary`` (pandas.DataFrame, rows :data:`SUMMARY`, one column per fit).
+
+    Examples
+    --------
+    >>> from bikeid_core.ident.synthetic import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem
+    >>> from bikeid_core.ident.output_error import fit_gains
+    >>> p = synthetic_problem(noise="white", noise_level=0.05, noise_seed=1, w=hann_pulses(600, starts=(10,)))
+    >>> c = compare_forms({"problems": {"sim": p}, "fits": {"sim": fit_gains(p, KNOWN_TRUTH_GAINS, REDUCED_FREE)}})
+    >>> c["se"].shape, c["summary"].shape
+    ((4, 3), (3, 1))
     """
-    forms = {name: covariance_forms(fitted["problems"][name], res) for name, res in fitted["fits"].items()}
-    return {"forms": forms, "se": pd.concat({name: f["se"] for name, f in forms.items()}),
-            "summary": pd.DataFrame({name: f["summary"] for name, f in forms.items()})}
+    forms = {name: compare_covariances(fitted["problems"][name], res) for name, res in fitted["fits"].items()}
+    se = {name: pd.DataFrame({"SE Jacobian, eq D-20": f["se_jacobian"], "SE Hessian, eq D-18": f["se_hessian"],
+                              "difference (%)": 100 * (f["se_hessian"] / f["se_jacobian"] - 1)},
+                             index=list(fitted["fits"][name].free)) for name, f in forms.items()}
+    return {"forms": forms, "se": pd.concat(se),
+            "summary": pd.DataFrame({name: {label: f[key] for key, label in SUMMARY.items()}
+                                     for name, f in forms.items()})}
 
 
 def appendix_numbers(compared: dict) -> dict:
@@ -208,8 +170,7 @@ def results_record(fitted: dict, compared: dict, errata: list) -> dict:
     """
     forms = compared["forms"]
     return {"fits": {name: {"free": list(r.free), "gains": r.theta,
-                            "se_jacobian": standard_errors(forms[name]["P_J"]),
-                            "se_hessian": standard_errors(forms[name]["P_H"]),
-                            "second_order_ratio": forms[name]["summary"]["‖H − JᵀJ‖₂ / ‖JᵀJ‖₂"]}
+                            "se_jacobian": forms[name]["se_jacobian"], "se_hessian": forms[name]["se_hessian"],
+                            "second_order_ratio": forms[name]["second_order"]}
                      for name, r in fitted["fits"].items()},
             "errata": errata}

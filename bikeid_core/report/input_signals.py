@@ -1,18 +1,17 @@
 """Appendix B (input signals): Table B-1 and the crest factors beside the thesis's.
 
-The signals and their properties are computed by :mod:`bikeid_core.design.signals`; the printed
-values are :data:`bikeid_core.thesis.printed.TABLE_B_1`.
+The signals, their properties and the crest factors of other phases are computed by
+:mod:`bikeid_core.design.signals`; the printed values are :data:`bikeid_core.thesis.printed.TABLE_B_1`.
 """
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
 
-from bikeid_core.design.signals import (DEFAULT_SEED, Multisine, crest_factor, multisine_from_phases,
-                                        schroeder_phases)
+from bikeid_core.design.signals import DEFAULT_SEED, Multisine, phase_crest_factors
 from bikeid_core.thesis import printed
 
-__all__ = ["table_b_1_frame", "crest_factor_comparison", "ten_sine_crest_factors", "crested_numbers"]
+__all__ = ["table_b_1_frame", "crest_factor_comparison", "crested_numbers"]
 
 
 def table_b_1_frame(tb: dict, thesis: dict | None = None) -> "pd.DataFrame":
@@ -54,15 +53,15 @@ def table_b_1_frame(tb: dict, thesis: dict | None = None) -> "pd.DataFrame":
 
 def crest_factor_comparison(ms: Multisine, n_random: int = 200, seed: int = DEFAULT_SEED,
                             thesis_crest: float | None = None, peak: float | None = None) -> "pd.DataFrame":
-    """Crest factor of the designed multisine against Schroeder and random phases.
+    """Crest factor of the designed multisine against Schroeder and random phases, and the thesis's.
 
     Parameters
     ----------
     ms : Multisine
         The design (its lines and amplitudes are kept, only the phases change).
     n_random : int, optional
-        Random-phase draws (``numpy.random.default_rng(seed)``, uniform on [0, 2 pi));
-        their median crest factor is shown.
+        Random-phase draws of :func:`bikeid_core.design.signals.phase_crest_factors`; their
+        median crest factor is shown.
     seed : int, optional
         Seed of the random phases.
     thesis_crest : float, optional
@@ -86,42 +85,12 @@ def crest_factor_comparison(ms: Multisine, n_random: int = 200, seed: int = DEFA
     """
     thesis_crest = printed.TABLE_B_1["crested multisine"]["crest_factor"] if thesis_crest is None else thesis_crest
     peak = printed.MAX_TORQUE_5_5_4 if peak is None else peak
-    n = ms.lines.size
-    x_schroeder = multisine_from_phases(ms.lines, ms.amplitudes, schroeder_phases(n), ms.N)
-    rng = np.random.default_rng(seed)
-    cf_random = np.median([crest_factor(multisine_from_phases(ms.lines, ms.amplitudes,
-                                                              rng.uniform(0, 2 * np.pi, n), ms.N))
-                           for _ in range(n_random)])
-    cf = [ms.crest_factor, crest_factor(x_schroeder), cf_random, thesis_crest]
+    c = phase_crest_factors(ms, n_random, seed)
+    cf = [c["optimised"], c["schroeder"], c["random_median"], thesis_crest]
     return pd.DataFrame(
-        {"crest factor": cf, f"rms w at max |w| = {peak:g} N m (N m)": [peak / c for c in cf]},
+        {"crest factor": cf, f"rms w at max |w| = {peak:g} N m (N m)": [peak / x for x in cf]},
         index=["ours (optimised)", "Schroeder phases", f"random phases (median of {n_random})",
                "thesis crested (Table B-1)"])
-
-
-def ten_sine_crest_factors(ms: Multisine) -> pd.DataFrame:
-    """Crest factor of the ten-sine design with its optimised phases and with Schroeder phases.
-
-    Parameters
-    ----------
-    ms : Multisine
-        The design (:func:`bikeid_core.design.signals.design_multisine`).
-
-    Returns
-    -------
-    pandas.DataFrame
-        Rows ``ten-sine design (optimised phases)``, ``ten-sine design, Schroeder phases``;
-        column ``crest factor``.
-
-    Examples
-    --------
-    >>> from bikeid_core.design.signals import design_multisine
-    >>> ten_sine_crest_factors(design_multisine(N=2**12, fs=25.0, n_starts=1)).shape
-    (2, 1)
-    """
-    x = multisine_from_phases(ms.lines, ms.amplitudes, schroeder_phases(ms.lines.size), ms.N)
-    return pd.DataFrame({"crest factor": [ms.crest_factor, crest_factor(x)]},
-                        index=["ten-sine design (optimised phases)", "ten-sine design, Schroeder phases"])
 
 
 def crested_numbers(table: pd.DataFrame) -> dict:

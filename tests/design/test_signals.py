@@ -87,6 +87,17 @@ def test_crest_factor_known_values():
         signals.crest_factor(np.zeros(4))
 
 
+def test_phase_crest_factors(ms):
+    c = signals.phase_crest_factors(ms, n_random=10, seed=3)
+    assert c["optimised"] == ms.crest_factor < c["schroeder"] < c["random_median"]
+    x = signals.multisine_from_phases(ms.lines, ms.amplitudes, signals.schroeder_phases(ms.lines.size), ms.N)
+    assert c["schroeder"] == signals.crest_factor(x)
+    assert c == signals.phase_crest_factors(ms, n_random=10, seed=3)            # seeded
+    assert c["random_median"] != signals.phase_crest_factors(ms, n_random=10, seed=4)["random_median"]
+    with pytest.raises(ValueError):
+        signals.phase_crest_factors(ms, n_random=0)
+
+
 def test_lp_gradient_matches_finite_differences():
     k, a = np.array([3, 7, 11, 20]), np.array([1.0, 0.5, 2.0, 1.0])
     phi = np.random.default_rng(0).uniform(0, 2 * np.pi, 4)

@@ -389,10 +389,15 @@ def test_the_fit_uses_the_one_vaf():
 def test_covariance_forms_agree_for_correct_model():
     p = kt.synthetic_problem(TRUE, noise="white", noise_level=0.05, noise_seed=1)
     r = oe.fit_gains(p, TRUE, FREE4)
-    f = rcov.covariance_forms(p, r)
+    f = uncertainty.compare_covariances(p, r)
     np.testing.assert_allclose(f["P_J"], uncertainty.covariance_jacobian(r.residual, r.jacobian))
-    assert f["summary"]["‖H − JᵀJ‖₂ / ‖JᵀJ‖₂"] < 0.05
-    assert np.all(np.abs(f["se"]["difference (%)"]) < 5.0)
+    np.testing.assert_allclose(f["se_hessian"], uncertainty.standard_errors(f["P_H"]))
+    assert f["second_order"] < 0.05 and f["max_correlation_change"] < 0.05
+    assert np.all(np.abs(f["se_hessian"] / f["se_jacobian"] - 1) < 0.05)
+    assert 0 < f["relative_residual"] < 0.2
+    c = rcov.compare_forms({"problems": {"sim": p}, "fits": {"sim": r}})
+    np.testing.assert_array_equal(c["se"].loc["sim"]["SE Hessian, eq D-18"], f["se_hessian"])
+    assert c["summary"].loc["‖H − JᵀJ‖₂ / ‖JᵀJ‖₂", "sim"] == f["second_order"]
     chk = rcov.printed_covariance_check(r.residual, r.jacobian)["value"].tolist()
     assert chk == pytest.approx([p.n_samples, p.n_samples, 4.0, 4.0])
 

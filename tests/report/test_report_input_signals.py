@@ -33,8 +33,5 @@ def test_crest_factor_comparison(ms):
     assert t["crest factor"].iloc[0] < t["crest factor"].iloc[1] < t["crest factor"].iloc[2]
     np.testing.assert_allclose(t.iloc[:, 1], 40.0 / t.iloc[:, 0])
     assert "random phases (median of 20)" in t.index
-
-
-def test_ten_sine_crest_factors(ms):
-    t = rep.ten_sine_crest_factors(ms)
-    assert t.iloc[0, 0] == ms.crest_factor and t.iloc[0, 0] < t.iloc[1, 0]
+    c = signals.phase_crest_factors(ms, n_random=20)
+    assert list(t["crest factor"].iloc[:3]) == [c["optimised"], c["schroeder"], c["random_median"]]

@@ -31,10 +31,11 @@ import sympy as sp
 from bikeid_core import validate
 from bikeid_core.mechanics import tmt as mechanics
 from bikeid_core.design import signals
-from bikeid_core.thesis import printed  # only for example_coefficients: the thesis's example parameters
+from bikeid_core.thesis import printed  # only for the examples: the thesis's example parameters are inputs
 
 __all__ = [
     "example_coefficients",
+    "example_responses",
     "omega",
     "coefficients",
     "active_roll_torque",
@@ -698,3 +699,30 @@ def example_coefficients() -> dict[str, dict[str, float]]:
     4.9
     """
     return {name: coefficients(mechanics.design(name), par) for name, par in printed.PERTURBATOR_EXAMPLES.items()}
+
+
+def example_responses(w, fs: float) -> dict[str, PerturbatorResponse]:
+    """Motion, force and power of the thesis's three examples for the perturbation ``w`` (eqs 6-2 -- 6-4).
+
+    Parameters
+    ----------
+    w : array_like, shape (N,)
+        One period of the desired roll perturbation (N m), e.g. the book's multisine ``ms.w``.
+    fs : float
+        Sampling rate (Hz).
+
+    Returns
+    -------
+    dict
+        Design (``swing``, ``slider``, ``lateral``) -> :func:`perturbator_response` for
+        :data:`bikeid_core.thesis.printed.PERTURBATOR_EXAMPLES`.
+
+    Examples
+    --------
+    >>> w = 40 * np.sin(2 * np.pi * np.arange(1000) / 1000)
+    >>> r = example_responses(w, 10.0)
+    >>> sorted(r), round(r["lateral"].max_force / 40, 4) == round(1 / 1.2, 4)
+    (['lateral', 'slider', 'swing'], True)
+    """
+    return {name: perturbator_response(mechanics.design(name), par, w, fs)
+            for name, par in printed.PERTURBATOR_EXAMPLES.items()}

@@ -3,7 +3,8 @@
 Everything here exists to set the book's perturbator numbers beside the thesis's: the
 printed matrices as sympy, the comparison tables (derived vs printed matrices, passive terms,
 Table 6-1, Table 6-2, the zero-gain analysis, cresting on the displacement), the numbers the
-chapter's prose quotes (glued into the text) and the chapter's results dictionary. The science
+chapter's prose quotes (:func:`prose_numbers`, glued into the text) and the chapter's results
+dictionary. The science
 is in :mod:`bikeid_core.mechanics.tmt` and :mod:`bikeid_core.mechanics.perturbators`; the
 printed values in :mod:`bikeid_core.thesis.printed`.
 
@@ -33,17 +34,12 @@ __all__ = [
     "zero_gain_latex",
     "multisine_table",
     "passive_table",
-    "swing_k11_numbers",
     "zero_gain_table",
-    "zero_gain_numbers",
-    "example_responses",
     "table_6_1",
-    "table_6_1_numbers",
     "table_6_2",
-    "table_6_2_numbers",
     "crest_table",
-    "crest_numbers",
     "chapter_results",
+    "prose_numbers",
 ]
 
 #: The designs with a perturbator coordinate, in the order of thesis chapter 6.
@@ -186,26 +182,6 @@ def passive_table(coef: dict) -> pd.DataFrame:
     return pd.DataFrame(rows).set_index(["design", "term"])
 
 
-def swing_k11_numbers(coef: dict) -> dict[str, float]:
-    """The swing's roll stiffness against the printed one, and with ``g = 9.80`` m/s**2.
-
-    Parameters
-    ----------
-    coef : dict
-        Output of :func:`bikeid_core.mechanics.perturbators.example_coefficients`.
-
-    Returns
-    -------
-    dict
-        ``k11_swing`` (N m/rad), ``k11_swing_printed``, ``k11_swing_excess_pct`` (how much larger in
-        size ours is, %), ``k11_swing_g980`` (N m/rad with g = 9.80 m/s**2).
-    """
-    k11, ref = coef["swing"]["k11"], printed.PASSIVE_6["swing"]["k11"]
-    g980 = pt.coefficients(tmt.swing_perturbator(), {**printed.PERTURBATOR_EXAMPLES["swing"], "g": 9.80})["k11"]
-    return {"k11_swing": k11, "k11_swing_printed": ref, "k11_swing_excess_pct": 100 * (abs(k11) - abs(ref)) / abs(ref),
-            "k11_swing_g980": g980}
-
-
 def zero_gain_table(zm: pt.ZeroGainMap) -> pd.DataFrame:
     """The zero-gain analysis of the swing against section 6-1-2.
 
@@ -227,45 +203,13 @@ def zero_gain_table(zm: pt.ZeroGainMap) -> pd.DataFrame:
               "feasible area with f0 in 0.2-4 Hz [%]", "feasible area with f0 > 4 Hz [%]"])
 
 
-def zero_gain_numbers(zm: pt.ZeroGainMap) -> dict[str, float]:
-    """Numbers of the zero-gain paragraph.
-
-    Parameters
-    ----------
-    zm : ZeroGainMap
-
-    Returns
-    -------
-    dict
-        ``f0_min_hz``, ``f0_min_hz_printed``, ``f0_strip_mm``, ``f0_above_band_pct``.
-    """
-    return {"f0_min_hz": zm.min_hz, "f0_min_hz_printed": printed.ZERO_GAIN_MIN_HZ,
-            "f0_strip_mm": 1000 * zm.delta_above_band, "f0_above_band_pct": 100 * zm.area_fraction_above_band}
-
-
-def example_responses(ms: signals.Multisine) -> dict[str, pt.PerturbatorResponse]:
-    """Motion, force and power of the three examples for the multisine ``ms`` (eqs 6-2 -- 6-4).
-
-    Parameters
-    ----------
-    ms : Multisine
-
-    Returns
-    -------
-    dict
-        Design -> :class:`~bikeid_core.mechanics.perturbators.PerturbatorResponse`.
-    """
-    return {name: pt.perturbator_response(tmt.design(name), printed.PERTURBATOR_EXAMPLES[name], ms.w, ms.fs)
-            for name in DESIGNS}
-
-
 def table_6_1(resp: dict) -> pd.DataFrame:
     """Table 6-1: our peaks, the thesis's, and the phase-independent bracket of our spectrum.
 
     Parameters
     ----------
     resp : dict
-        Output of :func:`example_responses`.
+        Output of :func:`bikeid_core.mechanics.perturbators.example_responses`.
 
     Returns
     -------
@@ -282,43 +226,6 @@ def table_6_1(resp: dict) -> pd.DataFrame:
             rows.append({"design": name, "quantity": f"{key} [{unit}]", "ours": val, "thesis": ref,
                          "ours / thesis": val / ref, "lower: rms": lo, "upper: sum |a_k|": hi})
     return pd.DataFrame(rows).set_index(["design", "quantity"])
-
-
-def table_6_1_numbers(table: pd.DataFrame, resp: dict, ms: signals.Multisine) -> dict[str, float]:
-    """Numbers of the Table 6-1 paragraph.
-
-    Parameters
-    ----------
-    table : pandas.DataFrame
-        Output of :func:`table_6_1`.
-    resp : dict
-        Output of :func:`example_responses`.
-    ms : Multisine
-        The multisine of ``resp``.
-
-    Returns
-    -------
-    dict
-        ``t61_inside`` / ``t61_brackets`` (thesis values inside our bracket / values with a bracket),
-        ``t61_ratio_min``, ``t61_ratio_max``, ``slider_crest_u`` (crest factor of our slider
-        displacement), ``slider_printed_over_rms`` (Table 6-1's slider peak over our rms),
-        ``lateral_a1_m`` (amplitude of the lowest line of the lateral displacement, m),
-        ``lateral_printed_max_x``, ``swing_max_x`` (rad), ``swing_max_x_deg``,
-        ``slider_max_power`` (W), ``lateral_force_phase_free`` (``max |w| / h``, N).
-    """
-    inside = (table["thesis"] >= table["lower: rms"]) & (table["thesis"] <= table["upper: sum |a_k|"])
-    rms_u = resp["slider"].bounds()["max_x"][0]
-    x_lat = resp["lateral"].x
-    a1 = 2 * np.abs(np.fft.rfft(x_lat)[ms.lines[0]]) / ms.N
-    return {"t61_inside": int(inside.sum()), "t61_brackets": int(table["lower: rms"].notna().sum()),
-            "t61_ratio_min": float(table["ours / thesis"].min()), "t61_ratio_max": float(table["ours / thesis"].max()),
-            "slider_crest_u": resp["slider"].max_x / rms_u,
-            "slider_printed_over_rms": printed.TABLE_6_1["slider"]["max_x"] / rms_u,
-            "lateral_a1_m": float(a1), "lateral_printed_max_x": printed.TABLE_6_1["lateral"]["max_x"],
-            "swing_max_x": resp["swing"].max_x, "swing_max_x_deg": float(np.degrees(resp["swing"].max_x)),
-            "swing_printed_max_x": printed.TABLE_6_1["swing"]["max_x"],
-            "slider_max_power": resp["slider"].max_power,
-            "lateral_force_phase_free": float(np.abs(ms.w).max()) / printed.PERTURBATOR_EXAMPLES["lateral"]["h"]}
 
 
 def table_6_2(scores: dict) -> pd.DataFrame:
@@ -345,24 +252,10 @@ def table_6_2(scores: dict) -> pd.DataFrame:
     return table
 
 
-def table_6_2_numbers(scores: dict, table: pd.DataFrame) -> dict:
-    """Numbers of the Table 6-2 paragraph.
-
-    Parameters
-    ----------
-    scores : dict
-        Design -> total score.
-    table : pandas.DataFrame
-        Output of :func:`table_6_2`.
-
-    Returns
-    -------
-    dict
-        ``t62_max_diff``, ``t62_best`` (design name), ``t62_best_score``, ``t62_slider_lead``.
-    """
-    best = max(scores, key=scores.get)
-    return {"t62_max_diff": float(np.abs(table.loc["difference"].iloc[1:]).max()), "t62_best": best,
-            "t62_best_score": scores[best], "t62_slider_lead": scores["slider"] - scores["swing"]}
+def _crest_printed() -> tuple[float, float]:
+    """Section 7-6's two printed peak displacements (m) in the corrected order: (w-crested, u-crested)."""
+    c = printed.CREST_7_6
+    return max(c["printed_before"], c["printed_after"]), min(c["printed_before"], c["printed_after"])
 
 
 def crest_table(cr: pt.CrestResult, ms: signals.Multisine) -> pd.DataFrame:
@@ -380,8 +273,7 @@ def crest_table(cr: pt.CrestResult, ms: signals.Multisine) -> pd.DataFrame:
         Rows: ``max |u|``, crest factor of u, ``max |w|``, rms w, reduction; columns ``crested on w``,
         ``crested on u``, ``thesis (section 7-6)``.
     """
-    c = printed.CREST_7_6
-    before, after = max(c["printed_before"], c["printed_after"]), min(c["printed_before"], c["printed_after"])
+    before, after = _crest_printed()
     table = pd.DataFrame({
         "crested on w": [cr.max_x_w_crested, cr.crest_x_before, cr.max_w_w_crested, ms.rms],
         "crested on u": [cr.max_x_x_crested, cr.crest_x_after, cr.max_w_x_crested, np.sqrt(np.mean(cr.w_x_crested**2))],
@@ -389,28 +281,6 @@ def crest_table(cr: pt.CrestResult, ms: signals.Multisine) -> pd.DataFrame:
     }, index=["max |u| [m]", "crest factor of u", "max |w| [N m]", "rms w [N m]"])
     table.loc["max |u| reduction [%]"] = [np.nan, 100 * cr.reduction, 100 * (1 - after / before)]
     return table
-
-
-def crest_numbers(cr: pt.CrestResult) -> dict[str, float]:
-    """Numbers of the section 7-6 paragraph.
-
-    Parameters
-    ----------
-    cr : CrestResult
-
-    Returns
-    -------
-    dict
-        ``crest_reduction_pct``, ``crest_max_w_before``, ``crest_max_w_after`` (N m), and the thesis's
-        ``crest_printed_pct`` ("around 15 %"), ``crest_printed_from`` / ``crest_printed_to`` (m, in the
-        corrected order) and ``crest_printed_ratio_pct``.
-    """
-    c = printed.CREST_7_6
-    before, after = max(c["printed_before"], c["printed_after"]), min(c["printed_before"], c["printed_after"])
-    return {"crest_reduction_pct": 100 * cr.reduction, "crest_max_w_before": cr.max_w_w_crested,
-            "crest_max_w_after": cr.max_w_x_crested, "crest_printed_pct": 100 * c["reduction"],
-            "crest_printed_from": before, "crest_printed_to": after,
-            "crest_printed_ratio_pct": 100 * (1 - after / before)}
 
 
 def chapter_results(coef: dict, resp: dict, zm: pt.ZeroGainMap, scores: dict, cr: pt.CrestResult,
@@ -422,7 +292,7 @@ def chapter_results(coef: dict, resp: dict, zm: pt.ZeroGainMap, scores: dict, cr
     coef : dict
         Output of :func:`bikeid_core.mechanics.perturbators.example_coefficients`.
     resp : dict
-        Output of :func:`example_responses`.
+        Output of :func:`bikeid_core.mechanics.perturbators.example_responses`.
     zm : ZeroGainMap
     scores : dict
         Table 6-2 totals (ours).
@@ -455,3 +325,67 @@ def chapter_results(coef: dict, resp: dict, zm: pt.ZeroGainMap, scores: dict, cr
     })
     return out
 
+
+def prose_numbers(coef: dict, resp: dict, zm: pt.ZeroGainMap, scores: dict, cr: pt.CrestResult,
+                  ms: signals.Multisine) -> dict:
+    """The numbers the chapter's prose quotes (glued as numbers; the prose gives their format).
+
+    Parameters
+    ----------
+    coef : dict
+        :func:`bikeid_core.mechanics.perturbators.example_coefficients`.
+    resp : dict
+        :func:`bikeid_core.mechanics.perturbators.example_responses` of ``ms``.
+    zm : ZeroGainMap
+        The swing's zero-gain map.
+    scores : dict
+        Table 6-2 totals (ours).
+    cr : CrestResult
+        Cresting on the slider displacement.
+    ms : Multisine
+        The ``w``-crested multisine of ``resp`` and ``cr``.
+
+    Returns
+    -------
+    dict
+        Passive terms: ``k11_swing`` (N m/rad), ``k11_swing_printed``, ``k11_swing_excess_pct``
+        (how much larger in size ours is, %), ``k11_swing_g980`` (N m/rad with g = 9.80 m/s**2).
+        Zero gain: ``f0_min_hz``, ``f0_min_hz_printed``, ``f0_strip_mm``, ``f0_above_band_pct``.
+        Table 6-1: ``t61_inside`` / ``t61_brackets`` (thesis values inside our bracket / values
+        with a bracket), ``t61_ratio_min``, ``t61_ratio_max``, ``slider_crest_u`` (crest factor of
+        our slider displacement), ``slider_printed_over_rms`` (Table 6-1's slider peak over our
+        rms), ``lateral_a1_m`` (amplitude of the lowest line of the lateral displacement, m),
+        ``lateral_printed_max_x``, ``swing_max_x`` (rad), ``swing_max_x_deg``,
+        ``swing_printed_max_x``, ``slider_max_power`` (W), ``lateral_force_phase_free``
+        (``max |w| / h``, N). Table 6-2: ``t62_max_diff``, ``t62_best`` (design name),
+        ``t62_best_score``, ``t62_slider_lead``. Section 7-6: ``crest_reduction_pct``,
+        ``crest_max_w_before``, ``crest_max_w_after`` (N m), and the thesis's ``crest_printed_pct``
+        ("around 15 %"), ``crest_printed_from`` / ``crest_printed_to`` (m, in the corrected
+        order) and ``crest_printed_ratio_pct``.
+    """
+    k11, ref = coef["swing"]["k11"], printed.PASSIVE_6["swing"]["k11"]
+    g980 = pt.coefficients(tmt.swing_perturbator(), {**printed.PERTURBATOR_EXAMPLES["swing"], "g": 9.80})["k11"]
+    t61, t62 = table_6_1(resp), table_6_2(scores)
+    inside = (t61["thesis"] >= t61["lower: rms"]) & (t61["thesis"] <= t61["upper: sum |a_k|"])
+    rms_u = resp["slider"].bounds()["max_x"][0]
+    a1 = 2 * np.abs(np.fft.rfft(resp["lateral"].x)[ms.lines[0]]) / ms.N
+    best = max(scores, key=scores.get)
+    before, after = _crest_printed()
+    return {"k11_swing": k11, "k11_swing_printed": ref, "k11_swing_excess_pct": 100 * (abs(k11) - abs(ref)) / abs(ref),
+            "k11_swing_g980": g980,
+            "f0_min_hz": zm.min_hz, "f0_min_hz_printed": printed.ZERO_GAIN_MIN_HZ,
+            "f0_strip_mm": 1000 * zm.delta_above_band, "f0_above_band_pct": 100 * zm.area_fraction_above_band,
+            "t61_inside": int(inside.sum()), "t61_brackets": int(t61["lower: rms"].notna().sum()),
+            "t61_ratio_min": float(t61["ours / thesis"].min()), "t61_ratio_max": float(t61["ours / thesis"].max()),
+            "slider_crest_u": resp["slider"].max_x / rms_u,
+            "slider_printed_over_rms": printed.TABLE_6_1["slider"]["max_x"] / rms_u,
+            "lateral_a1_m": float(a1), "lateral_printed_max_x": printed.TABLE_6_1["lateral"]["max_x"],
+            "swing_max_x": resp["swing"].max_x, "swing_max_x_deg": float(np.degrees(resp["swing"].max_x)),
+            "swing_printed_max_x": printed.TABLE_6_1["swing"]["max_x"],
+            "slider_max_power": resp["slider"].max_power,
+            "lateral_force_phase_free": float(np.abs(ms.w).max()) / printed.PERTURBATOR_EXAMPLES["lateral"]["h"],
+            "t62_max_diff": float(np.abs(t62.loc["difference"].iloc[1:]).max()), "t62_best": best,
+            "t62_best_score": scores[best], "t62_slider_lead": scores["slider"] - scores["swing"],
+            "crest_reduction_pct": 100 * cr.reduction, "crest_max_w_before": cr.max_w_w_crested,
+            "crest_max_w_after": cr.max_w_x_crested, "crest_printed_pct": 100 * printed.CREST_7_6["reduction"],
+            "crest_printed_from": before, "crest_printed_to": after, "crest_printed_ratio_pct": 100 * (1 - after / before)}

@@ -264,18 +264,22 @@ def test_report_tables_and_results(ms):
         mechanics.printed_matrices("rope")
     coef = pt.example_coefficients()
     assert report.passive_table(coef).loc[("slider", "m11 [kg m^2]"), "difference"] == pytest.approx(0, abs=1e-12)
-    k = report.swing_k11_numbers(coef)
-    assert k["k11_swing_excess_pct"] == pytest.approx(100 * (abs(k["k11_swing"]) / abs(k["k11_swing_printed"]) - 1))
-    resp = report.example_responses(ms)
+    resp = pt.example_responses(ms.w, ms.fs)
+    assert list(resp) == ["swing", "slider", "lateral"]
+    slider = pt.perturbator_response(mechanics.design("slider"), EX["slider"], ms.w, ms.fs)
+    np.testing.assert_array_equal(resp["slider"].f_x, slider.f_x)
     t61 = report.table_6_1(resp)
     assert t61.shape == (12, 5)  # 3 designs x 4 quantities; five columns beside the (design, quantity) index
-    nums = report.table_6_1_numbers(t61, resp, ms)
-    assert nums["t61_inside"] == nums["t61_brackets"] == 9
-    assert nums["lateral_force_phase_free"] == pytest.approx(resp["lateral"].max_force, rel=1e-9)
     scores = pt.weighted_scores(printed.TABLE_6_2_WEIGHTS, printed.TABLE_6_2_RATINGS)
-    assert report.table_6_2_numbers(scores, report.table_6_2(scores))["t62_best"] == "slider"
     zm = pt.zero_gain_map(n=51)
     cr = pt.crest_on_displacement(ms, mechanics.sliding_mass_perturbator(), EX["slider"], n_starts=1)
+    nums = report.prose_numbers(coef, resp, zm, scores, cr, ms)
+    k11, k11_printed = nums["k11_swing"], nums["k11_swing_printed"]
+    assert nums["k11_swing_excess_pct"] == pytest.approx(100 * (abs(k11) / abs(k11_printed) - 1))
+    assert nums["t61_inside"] == nums["t61_brackets"] == 9
+    assert nums["lateral_force_phase_free"] == pytest.approx(resp["lateral"].max_force, rel=1e-9)
+    assert nums["t62_best"] == "slider"
+    assert nums["f0_min_hz"] == zm.min_hz and nums["crest_reduction_pct"] == pytest.approx(100 * cr.reduction)
     out = report.chapter_results(coef, resp, zm, scores, cr, ms, [])
     assert set(out) >= {"swing", "slider", "lateral", "rope", "zero_gain_min_hz", "scores", "crest_on_u", "errata"}
     assert out["lateral"]["m11"] == 0.0 and out["thesis_scores"] == printed.TABLE_6_2_SCORES

@@ -20,9 +20,10 @@ from bikeid_core.models.whipple import thesis_model  # the examples
 from bikeid_core.report.tables import side_by_side
 from bikeid_core.thesis import printed
 
+#: Thesis Table 5-1 (normalised SEM per gain, dimensionless) keyed by speed (m/s), the design chapter's key.
+_TABLE_5_1 = {printed.SPEED[run]: dict(row) for run, row in printed.TABLE_5_1.items()}
+
 __all__ = [
-    "thesis_table_5_1",
-    "by_gain",
     "gains_table",
     "band_table",
     "frequency_table",
@@ -39,40 +40,6 @@ __all__ = [
     "simulation_summary",
     "prose_numbers",
 ]
-
-
-def thesis_table_5_1() -> dict:
-    """Thesis Table 5-1 keyed by speed (m/s), derived from :data:`bikeid_core.thesis.printed.TABLE_5_1`.
-
-    Returns
-    -------
-    dict of float to dict of str to float
-        Normalised SEM per gain (dimensionless).
-
-    Examples
-    --------
-    >>> thesis_table_5_1()[3.2]["k_phi_d"]
-    6.64e-06
-    """
-    return {printed.SPEED[run]: dict(row) for run, row in printed.TABLE_5_1.items()}
-
-
-def by_gain(names, values) -> dict:
-    """``{name: float(value)}`` for JSON results.
-
-    Parameters
-    ----------
-    names : sequence of str
-        Gain names.
-    values : array_like
-        One value per name (in the gains' units).
-
-    Examples
-    --------
-    >>> by_gain(("k_phi_p",), np.array([1.5]))
-    {'k_phi_p': 1.5}
-    """
-    return {k: float(x) for k, x in zip(names, values)}
 
 
 def gains_table(models: dict, thesis: dict | None = None) -> "pd.DataFrame":
@@ -176,7 +143,7 @@ def sem_table(info: dict, models: dict, thesis: dict | None = None) -> "pd.DataF
     models : dict of float -> ReducedModel
         The models.
     thesis : dict of float -> dict, optional
-        Default :func:`thesis_table_5_1`.
+        Default thesis Table 5-1 (:data:`bikeid_core.thesis.printed.TABLE_5_1`) keyed by speed.
 
     Returns
     -------
@@ -193,7 +160,7 @@ def sem_table(info: dict, models: dict, thesis: dict | None = None) -> "pd.DataF
     >>> sem_table(info, {3.2: reduced_models()[3.2]}).shape
     (4, 6)
     """
-    thesis = thesis_table_5_1() if thesis is None else thesis
+    thesis = _TABLE_5_1 if thesis is None else thesis
     rows = []
     for v, m in models.items():
         i, corr = info[v], np.abs(info[v]["corr"] - np.eye(len(m.free)))
@@ -267,7 +234,7 @@ def thesis_error_ratio(free, v: float = 3.2) -> list:
     >>> [round(x) for x in thesis_error_ratio(("k_phi_p", "k_delta_d"))]
     [21, 63]
     """
-    t51 = thesis_table_5_1()
+    t51 = _TABLE_5_1
     return [abs(printed.TABLE_5_2[105]["relative_error"].get(k, np.nan)) / t51[v].get(k, np.nan)
             for k in free]
 
@@ -332,7 +299,7 @@ def design_table(designs: dict, free) -> "pd.DataFrame":
 def chapter_results(*, ms: Multisine, tb: dict, tb20: dict, models: dict, info: dict, sim: "SimulationResult",
                     sim_seed: int, mc: dict, mc_settings: dict, checks: dict, band: dict, designs: dict,
                     bench_s: float, ci: DesignInputs, errata: list) -> dict:
-    """JSON-ready headline numbers of the experiment-design chapter.
+    """The headline numbers of the experiment-design chapter, for ``results/experiment_design.json``.
 
     Parameters
     ----------
@@ -368,8 +335,9 @@ def chapter_results(*, ms: Multisine, tb: dict, tb20: dict, models: dict, info: 
     Returns
     -------
     dict
+        Gains keyed by name; numpy values, made JSON by :func:`bikeid_core.results.write_results`.
     """
-    m32 = models[3.2]
+    free = models[3.2].free
     return {
         "fs": ms.fs, "N": ms.N, "T": ms.T, "frequencies_hz": ms.frequencies_hz, "lines": ms.lines,
         "max_abs_w": float(np.abs(ms.w).max()), "crest_factor": ms.crest_factor, "rms_w": ms.rms,
@@ -377,28 +345,26 @@ def chapter_results(*, ms: Multisine, tb: dict, tb20: dict, models: dict, info: 
         "table_b_1_20hz": tb20["properties"],
         "thesis_table_b_1": {k: {"spectral_density": d["spectral_density"], "crest_factor": d["crest_factor"]}
                              for k, d in printed.TABLE_B_1.items()},
-        "sem_normalized": {str(v): by_gain(m.free, info[v]["sem_normalized"]) for v, m in models.items()},
-        "sem_normalized_printed_eq_5_5": {str(v): by_gain(m.free, info[v]["sem_normalized_thesis"])
+        "sem_normalized": {str(v): dict(zip(m.free, info[v]["sem_normalized"])) for v, m in models.items()},
+        "sem_normalized_printed_eq_5_5": {str(v): dict(zip(m.free, info[v]["sem_normalized_thesis"]))
                                           for v, m in models.items()},
-        "thesis_table_5_1": {str(v): d for v, d in thesis_table_5_1().items()},
-        "simulation": {"true": by_gain(m32.free, sim.theta_true), "estimated": by_gain(m32.free, sim.theta_hat),
-                       "relative_error": by_gain(m32.free, sim.relative_error), "seed": sim_seed},
+        "thesis_table_5_1": {str(v): d for v, d in _TABLE_5_1.items()},
+        "simulation": {"true": dict(zip(free, sim.theta_true)), "estimated": dict(zip(free, sim.theta_hat)),
+                       "relative_error": dict(zip(free, sim.relative_error)), "seed": sim_seed},
         "monte_carlo": {"n_runs": mc_settings["n_runs"], "master_seed": mc_settings["master_seed"],
-                        "std": by_gain(m32.free, mc["std"]),
-                        "predicted_sem": by_gain(m32.free, mc["predicted_sem"]),
-                        "predicted_sem_printed_eq_5_5": by_gain(m32.free, mc["predicted_sem_thesis"]),
-                        "bias": by_gain(m32.free, mc["bias"]),
+                        "std": dict(zip(free, mc["std"])), "predicted_sem": dict(zip(free, mc["predicted_sem"])),
+                        "predicted_sem_printed_eq_5_5": dict(zip(free, mc["predicted_sem_thesis"])),
+                        "bias": dict(zip(free, mc["bias"])),
                         "fraction_within_3_percent": mc_settings["fraction_within_3_percent"],
                         "all_converged": bool(mc["converged"].all()), "elapsed_s": mc["elapsed"]},
         "sensitivity_check": {f"{v}": checks[f"{v} m/s"] for v in models},
         "band_check": band,
         "optimal_design": {name: {"n_sines": d["n_sines"], "crest_factor": d["crest_factor"],
                                   "det_ratio": d["det_ratio"], "efficiency": d["efficiency"],
-                                  "sem_factor": d["sem_factor"],
-                                  "sem_normalized": by_gain(m32.free, d["sem_normalized"]),
+                                  "sem_factor": d["sem_factor"], "sem_normalized": dict(zip(free, d["sem_normalized"])),
                                   "frequencies_hz": d["frequencies_hz"]} for name, d in designs.items()},
         "bench_design_s": bench_s,
-        "models": {str(v): {"v": m.v, "source": m.source, "gains": by_gain(m.free, m.theta)}
+        "models": {str(v): {"v": m.v, "source": m.source, "gains": dict(zip(m.free, m.theta))}
                    for v, m in models.items()},
         "sources": {"bicycle": ci.bike_source, "noise": ci.noise.source, "data_available": ci.data_available},
         "errata": errata,

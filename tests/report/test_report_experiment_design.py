@@ -93,4 +93,3 @@ def test_thesis_error_ratio_and_design_tables(models):
     dt = rep.design_table(d, models[3.2].free)
     assert dt.loc["3 sines", "frequencies (Hz)"] == "0.50, 1.00, 2.00"
     assert dt.loc["3 sines", "SEM k_delta_d"] == 0.4
-    assert rep.by_gain(("a",), np.array([2.0])) == {"a": 2.0}

@@ -284,7 +284,8 @@ def band_summary(sens: dict, band=(0.2, 4.0)) -> dict:
     peaks = np.concatenate([x["f_peak"] for x in b])
     return {"all_peaks_in_band": bool(np.all((peaks >= band[0]) & (peaks <= band[1]))),
             "min_share_in_band": float(min(x["fraction"].min() for x in b)),
-            "f_low": float(min(x["f_low"].min() for x in b)), "f_high": float(max(x["f_high"].max() for x in b))}
+            "f_low": float(min(x["f_low"].min() for x in b)),
+            "f_high": float(max(x["f_high"].max() for x in b))}
 
 
 def sensitivity_curves(bike, models: dict, f_hz, band=(0.2, 4.0)) -> dict:

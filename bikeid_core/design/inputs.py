@@ -80,7 +80,8 @@ def design_inputs(run=None, refit: str | None = "reduction") -> DesignInputs:
     * ``refit="structure"``: refit only the thesis's selected four-gain structure;
     * ``refit=None``: use the published gains.
 
-    Without a run (``run=None`` or the stand-in of a missing run): the thesis's section 3-1-2 matrices, the published Table 4-1
+    Without a run (``run=None`` or the stand-in of a missing run): the thesis's section 3-1-2
+    matrices, the published Table 4-1
     gains and an illustrative white noise model, all labelled (:data:`MISSING_RUN`).
 
     Parameters

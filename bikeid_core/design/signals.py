@@ -378,7 +378,8 @@ def phase_crest_factors(ms: "Multisine", n_random: int = 200, seed: int = DEFAUL
     random = [crest_factor(multisine_from_phases(ms.lines, ms.amplitudes, rng.uniform(0, 2 * np.pi, n), ms.N))
               for _ in range(n_random)]
     return {"optimised": ms.crest_factor,
-            "schroeder": crest_factor(multisine_from_phases(ms.lines, ms.amplitudes, schroeder_phases(n), ms.N)),
+            "schroeder": crest_factor(multisine_from_phases(ms.lines, ms.amplitudes, schroeder_phases(n),
+                                                            ms.N)),
             "random_median": float(np.median(random))}
 
 

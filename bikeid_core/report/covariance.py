@@ -23,7 +23,8 @@ __all__ = ["SIMULATED", "RUN_105", "printed_covariance_check", "appendix_fits", 
            "appendix_numbers", "results_record", "SUMMARY"]
 
 #: Row labels of :func:`compare_forms`'s summary, keyed by the entries of ``compare_covariances``.
-SUMMARY = {"relative_residual": "relative residual ‖e‖/‖y‖", "second_order": "‖H − JᵀJ‖₂ / ‖JᵀJ‖₂",
+SUMMARY = {"relative_residual": "relative residual ‖e‖/‖y‖",
+           "second_order": "‖H − JᵀJ‖₂ / ‖JᵀJ‖₂",
            "max_correlation_change": "max |Δ correlation|"}
 
 
@@ -114,7 +115,8 @@ def compare_forms(fitted: dict) -> dict:
     >>> from bikeid_core.ident.synthetic import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem
     >>> from bikeid_core.ident.output_error import fit_gains
     >>> p = synthetic_problem(noise="white", noise_level=0.05, noise_seed=1, w=hann_pulses(600, starts=(10,)))
-    >>> c = compare_forms({"problems": {"sim": p}, "fits": {"sim": fit_gains(p, KNOWN_TRUTH_GAINS, REDUCED_FREE)}})
+    >>> fit = fit_gains(p, KNOWN_TRUTH_GAINS, REDUCED_FREE)
+    >>> c = compare_forms({"problems": {"sim": p}, "fits": {"sim": fit}})
     >>> c["se"].shape, c["summary"].shape
     ((4, 3), (3, 1))
     """

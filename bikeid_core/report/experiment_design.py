@@ -191,7 +191,8 @@ def line_noise_table(sim: "SimulationResult", noise: NoiseModel) -> "pd.DataFram
     """
     r = line_noise(sim, noise)
     return pd.DataFrame({"f (Hz)": sim.ms.frequencies_hz, "SNR |G W|^2 / E|V|^2": r["snr"],
-                         "E|V|^2 model (rad^2)": r["var_model"], "estimate from neighbours (rad^2)": sim.var_V_hat[1],
+                         "E|V|^2 model (rad^2)": r["var_model"],
+                         "estimate from neighbours (rad^2)": sim.var_V_hat[1],
                          "eq 5-2 at the line (rad^2 per N)": r["eq_5_2"]})
 
 def table_5_2(sim: "SimulationResult", thesis: dict | None = None) -> "pd.DataFrame":
@@ -361,7 +362,8 @@ def chapter_results(*, ms: Multisine, tb: dict, tb20: dict, models: dict, info: 
         "band_check": band,
         "optimal_design": {name: {"n_sines": d["n_sines"], "crest_factor": d["crest_factor"],
                                   "det_ratio": d["det_ratio"], "efficiency": d["efficiency"],
-                                  "sem_factor": d["sem_factor"], "sem_normalized": dict(zip(free, d["sem_normalized"])),
+                                  "sem_factor": d["sem_factor"],
+                                  "sem_normalized": dict(zip(free, d["sem_normalized"])),
                                   "frequencies_hz": d["frequencies_hz"]} for name, d in designs.items()},
         "bench_design_s": bench_s,
         "models": {str(v): {"v": m.v, "source": m.source, "gains": dict(zip(m.free, m.theta))}
@@ -482,7 +484,8 @@ def prose_numbers(results: dict) -> dict:
         "sem_ratio_min": f"{np.nanmin(ratio):.2f}", "sem_ratio_max": f"{np.nanmax(ratio):.2f}",
         "sqrt_N": f"{np.sqrt(r['N']):.1f}",
         "sim_ok": str(bool(np.all(err < 0.03))), "sim_max_err": f"{err.max():.2%}",
-        "mc_n": str(mc["n_runs"]), "mc_elapsed": f"{mc['elapsed_s']:.2f}", "mc_converged": str(mc["all_converged"]),
+        "mc_n": str(mc["n_runs"]), "mc_elapsed": f"{mc['elapsed_s']:.2f}",
+        "mc_converged": str(mc["all_converged"]),
         "mc_within": f"{mc['fraction_within_3_percent']:.0%}",
         "thesis_ratio_gm": f"{float(np.exp(np.mean(np.log(thesis_ratio)))):.0f}",
         "best_design": best, "best_n_sines": str(d["n_sines"]), "best_crest": f"{d['crest_factor']:.2f}",

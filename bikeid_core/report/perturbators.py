@@ -371,12 +371,13 @@ def prose_numbers(coef: dict, resp: dict, zm: pt.ZeroGainMap, scores: dict, cr: 
     a1 = 2 * np.abs(np.fft.rfft(resp["lateral"].x)[ms.lines[0]]) / ms.N
     best = max(scores, key=scores.get)
     before, after = _crest_printed()
-    return {"k11_swing": k11, "k11_swing_printed": ref, "k11_swing_excess_pct": 100 * (abs(k11) - abs(ref)) / abs(ref),
-            "k11_swing_g980": g980,
+    return {"k11_swing": k11, "k11_swing_printed": ref,
+            "k11_swing_excess_pct": 100 * (abs(k11) - abs(ref)) / abs(ref), "k11_swing_g980": g980,
             "f0_min_hz": zm.min_hz, "f0_min_hz_printed": printed.ZERO_GAIN_MIN_HZ,
             "f0_strip_mm": 1000 * zm.delta_above_band, "f0_above_band_pct": 100 * zm.area_fraction_above_band,
             "t61_inside": int(inside.sum()), "t61_brackets": int(t61["lower: rms"].notna().sum()),
-            "t61_ratio_min": float(t61["ours / thesis"].min()), "t61_ratio_max": float(t61["ours / thesis"].max()),
+            "t61_ratio_min": float(t61["ours / thesis"].min()),
+            "t61_ratio_max": float(t61["ours / thesis"].max()),
             "slider_crest_u": resp["slider"].max_x / rms_u,
             "slider_printed_over_rms": printed.TABLE_6_1["slider"]["max_x"] / rms_u,
             "lateral_a1_m": float(a1), "lateral_printed_max_x": printed.TABLE_6_1["lateral"]["max_x"],
@@ -388,4 +389,5 @@ def prose_numbers(coef: dict, resp: dict, zm: pt.ZeroGainMap, scores: dict, cr: 
             "t62_best_score": scores[best], "t62_slider_lead": scores["slider"] - scores["swing"],
             "crest_reduction_pct": 100 * cr.reduction, "crest_max_w_before": cr.max_w_w_crested,
             "crest_max_w_after": cr.max_w_x_crested, "crest_printed_pct": 100 * printed.CREST_7_6["reduction"],
-            "crest_printed_from": before, "crest_printed_to": after, "crest_printed_ratio_pct": 100 * (1 - after / before)}
+            "crest_printed_from": before, "crest_printed_to": after,
+            "crest_printed_ratio_pct": 100 * (1 - after / before)}

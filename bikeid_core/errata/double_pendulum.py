@@ -14,9 +14,8 @@ from bikeid_core.mechanics import pendulum
 def _eq_c_coordinates():
     import sympy as sp
 
-    pr = pendulum.printed_matrices()
-    d_p = sp.simplify(pendulum.derive_equations(printed_coordinates=True)["M"] - pr["M"])
-    d_c = sp.simplify(pendulum.derive_equations()["M"] - pr["M"])
+    d_p = pendulum.printed_difference(printed_coordinates=True)["M"]
+    d_c = pendulum.printed_difference()["M"]
     return Evidence(d_p != sp.zeros(3, 3) and d_c == sp.zeros(3, 3),
                     f"sympy: the printed coordinates give M - M_printed = {sp.sstr(d_p[1, 1])} in entry (2,2); the "
                     "corrected ones reproduce eq C-3 exactly", {"dM22_printed": sp.sstr(d_p[1, 1])})

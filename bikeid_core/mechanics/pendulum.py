@@ -35,6 +35,7 @@ __all__ = [
     "simulate_lean_noise",
     "coupling",
     "printed_matrices",
+    "printed_difference",
 ]
 
 
@@ -403,3 +404,29 @@ def printed_matrices() -> dict:
         return sm.Matrix([[sm.sympify(e, locals=names) for e in row] for row in rows])
 
     return {"M": parse(printed.EQ_C3_C4["M"]), "C": sm.zeros(3, 3), "K": parse(printed.EQ_C3_C4["K"])}
+
+
+def printed_difference(printed_coordinates: bool = False) -> dict:
+    """Derived minus printed matrices of eq C-3, C-4, simplified (sympy).
+
+    Zero matrices mean the derivation reproduces the print exactly.
+
+    Parameters
+    ----------
+    printed_coordinates : bool, default False
+        Derive with the mass-centre coordinates of the upper pendulum as printed
+        (:func:`derive_equations`) instead of the consistent ones.
+
+    Returns
+    -------
+    dict
+        ``"M"``, ``"C"``, ``"K"``: sympy 3x3 matrices, derived minus printed.
+
+    Examples
+    --------
+    >>> d = printed_difference()
+    >>> all(d[k] == sm.zeros(3, 3) for k in ("M", "C", "K"))
+    True
+    """
+    derived, pr = derive_equations(printed_coordinates=printed_coordinates), printed_matrices()
+    return {k: sm.simplify(derived[k] - pr[k]) for k in ("M", "C", "K")}

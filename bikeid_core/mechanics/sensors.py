@@ -18,7 +18,7 @@ from bikeid_core import validate
 from bikeid_core.thesis import printed
 
 __all__ = ["TAU_NEURAL", "SensorModel", "SENSOR_MODELS", "activation_dynamics",
-           "frequency_response", "characteristics"]
+           "frequency_response", "characteristics", "sensor_responses", "activation_responses"]
 
 #: Total neural time delay of §E-1-1 [s] (printed; model input).
 TAU_NEURAL = printed.TAU_NEURAL_E
@@ -129,3 +129,52 @@ def characteristics(model: SensorModel) -> dict:
     return {"dc_gain": float(np.polyval(num, 0.0) / np.polyval(den, 0.0)),
             "hf_gain": float(num[0] / den[0]) if rel == 0 else float("inf") if rel > 0 else 0.0,
             "hf_slope": rel, "zeros": np.roots(num), "poles": np.roots(den)}
+
+
+def sensor_responses(omega, tau_d: float = 0.0) -> dict:
+    """Frequency responses of the §E-1-1 sensor models, optionally with a delay.
+
+    Parameters
+    ----------
+    omega : array_like, shape (n,)
+        Angular frequencies [rad/s].
+    tau_d : float, default 0.0
+        Pure time delay [s], e.g. :data:`TAU_NEURAL`.
+
+    Returns
+    -------
+    dict of str to ndarray, shape (n,), complex
+        Keyed by sensor name (:attr:`SensorModel.name`).
+
+    Examples
+    --------
+    >>> abs(sensor_responses([0.0])["otolith"][0])
+    np.float64(45.0)
+    """
+    return {m.name: frequency_response(m.tf, omega, tau_d) for m in SENSOR_MODELS.values()}
+
+
+def activation_responses(omega, taus, tau_d: float = 0.0) -> dict:
+    """Frequency responses of the activation dynamics (eq E-1) for several time constants.
+
+    Parameters
+    ----------
+    omega : array_like, shape (n,)
+        Angular frequencies [rad/s].
+    taus : sequence of float
+        Activation time constants ``tau_ac`` [s], each > 0.
+    tau_d : float, default 0.0
+        Pure time delay [s].
+
+    Returns
+    -------
+    dict of float to ndarray, shape (n,), complex
+        Keyed by ``tau_ac`` [s].
+
+    Examples
+    --------
+    >>> h = activation_responses([25.0], [0.04])
+    >>> round(float(abs(h[0.04][0])), 4)
+    0.7071
+    """
+    return {t: frequency_response(activation_dynamics(t), omega, tau_d) for t in validate.nonempty("taus", taus)}

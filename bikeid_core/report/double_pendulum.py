@@ -17,7 +17,7 @@ import sympy as sm
 from bikeid_core.mechanics import pendulum
 from bikeid_core.thesis import printed
 
-__all__ = ["derived_vs_printed", "printed_coordinates_difference", "parameter_table",
+__all__ = ["derived_vs_printed", "parameter_table",
            "cart_gain_table", "lean_gain_table", "coupling_table", "COUPLING_CASES", "chapter_results"]
 
 #: Parameter sets of the coupling study (this book's choice: the thesis gives none).
@@ -30,7 +30,7 @@ COUPLING_CASES = (
 
 
 def derived_vs_printed(printed_coordinates: bool = False) -> pd.DataFrame:
-    """Whether the derived ``M, C, K`` equal the printed ones exactly (sympy).
+    """Whether the derived ``M, C, K`` equal the printed ones exactly (:func:`~bikeid_core.mechanics.pendulum.printed_difference`).
 
     Parameters
     ----------
@@ -42,19 +42,9 @@ def derived_vs_printed(printed_coordinates: bool = False) -> pd.DataFrame:
     pandas.DataFrame
         One row, columns ``M, C, K`` (``"True"``/``"False"``).
     """
-    eq, pr = pendulum.derive_equations(printed_coordinates=printed_coordinates), pendulum.printed_matrices()
-    return pd.DataFrame({k: [str(sm.simplify(eq[k] - pr[k]) == sm.zeros(3, 3))] for k in ("M", "C", "K")},
+    diff = pendulum.printed_difference(printed_coordinates)
+    return pd.DataFrame({k: [str(d == sm.zeros(3, 3))] for k, d in diff.items()},
                         index=["derived equals printed (eq C-3, C-4)"])
-
-
-def printed_coordinates_difference():
-    """``M`` derived with the printed coordinates minus the printed ``M`` (sympy 3x3, simplified).
-
-    Returns
-    -------
-    sympy.Matrix
-    """
-    return sm.simplify(pendulum.derive_equations(printed_coordinates=True)["M"] - pendulum.printed_matrices()["M"])
 
 
 def parameter_table(par: pendulum.PendulumParameters) -> pd.DataFrame:

@@ -1,15 +1,10 @@
 """Report helpers of chapter 3 (experimental data): tables, prose values and results.
 
-Everything here exists to show the measured runs next to what the thesis prints
-(:data:`bikeid_core.thesis.printed.TABLE_3_2`, section 3-1-2, eq 3-1); the runs themselves are
-loaded and checked by :mod:`bikeid_core.data`, the matrices and the force map computed by
-:mod:`bikeid_core.models`.
-
-A missing run is handled once, at the top of the chapter
-(:func:`bikeid_core.report.missing.run_or_missing` and ``note``): the helpers
-that need run 105 take the :class:`~bikeid_core.report.missing.Unavailable` stand-in and return
-``"n/a"`` for every prose value (so every glue reference of the page resolves) or draw an empty
-figure, so the no-data book renders cleanly.
+The measured runs next to what the thesis prints (:data:`bikeid_core.thesis.printed.TABLE_3_2`,
+section 3-1-2, eq 3-1); the runs are loaded and checked by :mod:`bikeid_core.data`, the matrices
+and the force map computed by :mod:`bikeid_core.models`. The prose helpers return ``"n/a"`` for
+every value of a missing run (the :class:`~bikeid_core.report.missing.Unavailable` stand-in), so
+that every glue reference of the page resolves.
 
 Examples
 --------
@@ -24,26 +19,14 @@ import pandas as pd
 
 from bikeid_core.data import loader, registry  # loader: the examples
 from bikeid_core.ident.pulses import pulse_statistics
-from bikeid_core.ident import fir
 from bikeid_core.models import external, whipple
 from bikeid_core.plotting.data import run_signals
 from bikeid_core.report.missing import Unavailable, is_missing  # Unavailable: the examples
+from bikeid_core.report.system_description import matrix_max_rel
 from bikeid_core.thesis import printed
 
-__all__ = [
-    "runs_table",
-    "run_metadata",
-    "preprocessing_table",
-    "force_map_table",
-    "signals_figure",
-    "run_prose",
-    "own_matrices",
-    "matrix_prose",
-    "force_map_prose",
-    "chapter_results",
-]
-
-_MATRIX_NAMES = ("M", "C1", "K0", "K2")
+__all__ = ["runs_table", "run_metadata", "preprocessing_table", "force_map_table", "signals_figure", "run_prose",
+           "matrix_prose", "force_map_prose", "chapter_results"]
 
 
 def runs_table(runs: dict) -> pd.DataFrame:
@@ -249,33 +232,16 @@ def run_prose(run) -> dict:
     }
 
 
-def own_matrices(runs: dict) -> dict:
-    """The matrices ``M, C1, K0, K2`` of eq 3-2 from each run's own parameters.
-
-    Parameters
-    ----------
-    runs : dict of int to Run
-
-    Returns
-    -------
-    dict of int to dict of str to ndarray, shape (2, 2)
-
-    >>> own_matrices({})
-    {}
-    """
-    return {rid: dict(zip(_MATRIX_NAMES, whipple.canonical_matrices(run.parameters)))
-            for rid, run in runs.items()}
-
-
 def matrix_prose(matrix_table: pd.DataFrame, matrices) -> dict:
     """Prose numbers of the matrix comparison for run 105, formatted for glue.
 
     Parameters
     ----------
     matrix_table : pandas.DataFrame
-        :func:`bikeid_core.report.system_description.matrices_vs_reference` of the runs' matrices.
-    matrices : dict or Unavailable
-        ``{"M": ..., ...}`` of run 105 (:func:`own_matrices`), or the stand-in of a missing run.
+        :func:`bikeid_core.report.system_description.matrices_vs_reference` of the runs' bicycles.
+    matrices : WhippleModel or Unavailable
+        Run 105's bicycle (:func:`bikeid_core.report.system_description.davis_model`), or the
+        stand-in of a missing run.
 
     Returns
     -------
@@ -289,8 +255,7 @@ def matrix_prose(matrix_table: pd.DataFrame, matrices) -> dict:
     if is_missing(matrices):
         return dict.fromkeys(("rel_max", "rel_argmax", "M00"), "n/a")
     rel = 100 * matrix_table["rel. diff run 105"].abs()  # %
-    return {"rel_max": f"{rel.max():.4f}", "rel_argmax": str(rel.idxmax()),
-            "M00": f"{matrices['M'][0, 0]:.4f}"}
+    return {"rel_max": f"{rel.max():.4f}", "rel_argmax": str(rel.idxmax()), "M00": f"{matrices.M[0, 0]:.4f}"}
 
 
 def force_map_prose(run, x: float = external.ROPE_POINT[0], z: float = external.ROPE_POINT[1]) -> dict:
@@ -328,8 +293,8 @@ def chapter_results(runs: dict, missing, matrices: dict, matrix_table: pd.DataFr
     ----------
     runs : dict of int to Run
     missing : list of int
-    matrices : dict
-        :func:`own_matrices` of ``runs``.
+    matrices : dict of int to WhippleModel
+        The runs' bicycles (``runs.map(system_description.davis_model)``).
     matrix_table : pandas.DataFrame
         :func:`bikeid_core.report.system_description.matrices_vs_reference` of ``matrices``.
     x, z : float, optional
@@ -357,8 +322,8 @@ def chapter_results(runs: dict, missing, matrices: dict, matrix_table: pd.DataFr
     }
     for rid, run in runs.items():
         results[str(rid)] = run_metadata(run) | {
-            "matrices": matrices[rid],
-            "matrices_max_rel_diff_percent": float(100 * np.nanmax(matrix_table[f"rel. diff run {rid}"].abs())),
+            "matrices": {k: getattr(matrices[rid], k) for k in printed.MATRICES_3_1_2},
+            "matrices_max_rel_diff_percent": 100 * matrix_max_rel(matrix_table, f"run {rid}"),
             "H_fw": external.lateral_force_map(run.parameters, x, z),
             "x_for_autolev_H_delta": external.rope_x_for_steer_entry(run.parameters, printed.H_FW_EQ_3_1[1]),
         }

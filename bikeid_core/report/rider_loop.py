@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 
 from bikeid_core import validate
-from bikeid_core.models import loop, whipple
+from bikeid_core.models import loop, pole_analysis, whipple
 from bikeid_core.models.rider import RiderGains, RiderModel
 from bikeid_core.models.whipple import WhippleModel
 from bikeid_core.thesis import printed
@@ -26,12 +26,11 @@ __all__ = ["delay_stability", "delay_summary", "impulse_responses", "impulse_pea
 
 
 # ------------------------------------------------------------------ delay (§4-2-2)
-def delay_stability(bike: WhippleModel, gains: dict, taus, fs_exact: float = 1000.0, H_fw=printed.H_FW_EQ_3_1) -> pd.DataFrame:
-    """Largest real part of the closed-loop poles for three delay models.
+def delay_stability(bike: WhippleModel, gains: dict, taus, fs_exact: float = 1000.0,
+                    H_fw=printed.H_FW_EQ_3_1) -> pd.DataFrame:
+    """Largest real part of the closed-loop poles for Padé 2, Padé 6 and exact delays, per speed.
 
-    For each speed and delay ``tau_d``: Padé order 2 and 6 (eq 4-42, continuous poles)
-    and an exact delay of ``round(tau_d * fs_exact)`` samples in the discrete loop,
-    converted to a continuous growth rate ``fs_exact * ln(max |z|)``.
+    The table of :func:`bikeid_core.models.pole_analysis.delay_growth_rates`.
 
     Parameters
     ----------
@@ -53,10 +52,6 @@ def delay_stability(bike: WhippleModel, gains: dict, taus, fs_exact: float = 100
         ``max Re, Padé 6 (1/s)``, ``max Re, exact at <f> kHz (1/s)`` and ``delay samples
         at <f> kHz`` (``<f>`` = ``fs_exact / 1000``, e.g. ``1``).
 
-    References
-    ----------
-    de Lange (2011), section 4-2-2, eq 4-42.
-
     Examples
     --------
     >>> g = {"3.2": RiderGains(**printed.free_gains(printed.selected_row(105)[0]))}
@@ -64,25 +59,14 @@ def delay_stability(bike: WhippleModel, gains: dict, taus, fs_exact: float = 100
     >>> bool(t.iloc[0, 0] < 0)
     True
     """
-    fs_exact = validate.positive("fs_exact", fs_exact, unit="Hz")
-    taus = validate.nonempty("taus", taus)
-    for i, tau in enumerate(taus):
-        validate.positive(f"taus[{i}]", tau, unit="s")
-    khz = f"{fs_exact / 1000.0:g} kHz"
+    khz = f"{validate.positive('fs_exact', fs_exact, unit='Hz') / 1000.0:g} kHz"
     rows = []
     for s, g in gains.items():
-        for tau in taus:
-            p2 = loop.closed_loop_poles(bike, float(s), RiderModel(g, tau_d=tau, delay="pade", pade_order=2), H_fw)
-            p6 = loop.closed_loop_poles(bike, float(s), RiderModel(g, tau_d=tau, delay="pade", pade_order=6), H_fw)
-            Ad = loop.closed_loop_matrices(bike, float(s), RiderModel(g, tau_d=tau, delay="exact"), H_fw,
-                                           fs=fs_exact)[0]
-            rho = np.abs(np.linalg.eigvals(Ad)).max()
-            rows.append({"v (m/s)": s, "tau_d (s)": tau, "max Re, Padé 2 (1/s)": p2.real.max(),
-                         "max Re, Padé 6 (1/s)": p6.real.max(),
-                         f"max Re, exact at {khz} (1/s)": fs_exact * np.log(rho),
-                         f"delay samples at {khz}": int(round(tau * fs_exact))})
+        r = pole_analysis.delay_growth_rates(bike, float(s), g, taus, H_fw, fs_exact, pade_orders=(2, 6))
+        rows += [{"v (m/s)": s, "tau_d (s)": tau, "max Re, Padé 2 (1/s)": r["pade"][i, 0],
+                  "max Re, Padé 6 (1/s)": r["pade"][i, 1], f"max Re, exact at {khz} (1/s)": r["exact"][i],
+                  f"delay samples at {khz}": int(r["samples"][i])} for i, tau in enumerate(taus)]
     return pd.DataFrame(rows).set_index(["v (m/s)", "tau_d (s)"])
-
 
 
 def delay_summary(table: pd.DataFrame, tiny: float = 1e-6) -> dict:
@@ -118,11 +102,9 @@ def delay_summary(table: pd.DataFrame, tiny: float = 1e-6) -> dict:
     return {"tiny_stable": tiny_stable, "unstable_at": unstable_at}
 
 
-
 # ------------------------------------------------------------------ responses
 #: Scale of the impulse-response outputs for the figures: rad -> mrad, rad -> mrad, N m.
 _IMPULSE_SCALE = np.array([1e3, 1e3, 1.0])
-
 
 
 def impulse_responses(bike: WhippleModel, gains: dict, fs: float = 200.0, duration: float = 4.0,
@@ -164,7 +146,6 @@ def impulse_responses(bike: WhippleModel, gains: dict, fs: float = 200.0, durati
         t, h = loop.impulse_response(G, fs, duration)
         out[s] = h[:, :, 0] * _IMPULSE_SCALE
     return t, out
-
 
 
 def impulse_peaks(t, impulse: dict) -> pd.DataFrame:

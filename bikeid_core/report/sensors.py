@@ -1,6 +1,7 @@
 """Appendix E (human sensors and muscles): the tables of the appendix page.
 
-The models are :mod:`bikeid_core.mechanics.sensors` (printed §E-1-1 models and delay).
+The models and their frequency responses are :mod:`bikeid_core.mechanics.sensors` (printed
+§E-1-1 models and delay).
 
 Examples
 --------
@@ -15,8 +16,7 @@ import pandas as pd
 from bikeid_core import validate
 from bikeid_core.mechanics import sensors
 
-__all__ = ["ACTIVATION_TAUS", "sensor_table", "sensor_responses", "activation_responses", "delay_phase_table",
-           "activation_corner_table", "chapter_results"]
+__all__ = ["ACTIVATION_TAUS", "sensor_table", "delay_phase_table", "activation_corner_table", "chapter_results"]
 
 #: Activation time constants shown (s): this book's choice for orientation (the thesis gives none).
 ACTIVATION_TAUS = (0.02, 0.04, 0.08)
@@ -38,46 +38,6 @@ def sensor_table() -> pd.DataFrame:
                      "zeros [rad/s]": np.round(c["zeros"].real, 3).tolist(),
                      "poles [rad/s]": np.round(c["poles"].real, 3).tolist()})
     return pd.DataFrame(rows).set_index("sensor")
-
-
-def sensor_responses(omega, tau_d: float = 0.0) -> dict:
-    """Frequency responses of the sensor models, optionally with a delay.
-
-    Parameters
-    ----------
-    omega : array_like, shape (n,)
-        Angular frequencies [rad/s].
-    tau_d : float
-        Delay [s], e.g. :data:`bikeid_core.mechanics.sensors.TAU_NEURAL`.
-
-    Returns
-    -------
-    dict of str to ndarray, shape (n,), complex
-        Keyed by sensor name.
-    """
-    return {m.name: sensors.frequency_response(m.tf, omega, tau_d) for m in sensors.SENSOR_MODELS.values()}
-
-
-def activation_responses(omega, taus=ACTIVATION_TAUS, tau_d: float = 0.0) -> dict:
-    """Frequency responses of the activation dynamics (eq E-1) for several time constants.
-
-    Parameters
-    ----------
-    omega : array_like, shape (n,)
-        Angular frequencies [rad/s].
-    taus : sequence of float
-        Activation time constants [s].
-    tau_d : float
-        Delay [s].
-
-    Returns
-    -------
-    dict of str to ndarray, shape (n,), complex
-        Keyed by the LaTeX label ``$\\tau_{ac}$ = <ms> ms``.
-    """
-    taus = validate.nonempty("taus", taus)
-    return {f"$\\tau_{{ac}}$ = {t * 1000:.0f} ms":
-            sensors.frequency_response(sensors.activation_dynamics(t), omega, tau_d) for t in taus}
 
 
 def delay_phase_table(tau: float = sensors.TAU_NEURAL) -> pd.DataFrame:

@@ -1,11 +1,14 @@
 """Chapter 2 (system description) side by side with the thesis: tables, checks and results.
 
-Everything here exists to *compare* the models of :mod:`bikeid_core.models` with what the
-thesis prints: the Davis bicycle matrices of §3-1-2, the rows of Table 4-1 that produced
-Table 4-2, the damping ratio of the neuromuscular lag (eq 2-17); the loop in time and the
-delay remark of §4-2-2 are in :mod:`bikeid_core.report.rider_loop`. The printed values come
-from :mod:`bikeid_core.thesis.printed` (keyed by run id); the chapter shows the three runs by their speed as a string (``"3.2"``, from
-:data:`bikeid_core.thesis.printed.SPEED`), as in ``results/system_description.json``.
+The science is in :mod:`bikeid_core.models` (the bicycle, the rider, the closed loop and, in
+:mod:`bikeid_core.models.pole_analysis`, the agreement of closed-loop poles with reference
+poles); this module puts it next to what the thesis prints: the Davis bicycle matrices of
+§3-1-2, the rows of Table 4-1 that produced Table 4-2, the damping ratio of the neuromuscular
+lag (eq 2-17). The loop in time and the delay remark of §4-2-2 are in
+:mod:`bikeid_core.report.rider_loop`. The printed values come from
+:mod:`bikeid_core.thesis.printed` (keyed by run id); the chapter shows the three runs by their
+speed as a string (``"3.2"``, from :data:`bikeid_core.thesis.printed.SPEED`), as in
+``results/system_description.json``.
 
 Examples
 --------
@@ -19,38 +22,22 @@ import numpy as np
 import pandas as pd
 
 from bikeid_core import validate
-from bikeid_core.models import loop, rider, whipple
-from bikeid_core.models.rider import GAIN_NAMES, RiderGains, RiderModel
+from bikeid_core.models import loop, pole_analysis, rider, whipple
+from bikeid_core.models.rider import GAIN_NAMES, RiderGains
 from bikeid_core.models.whipple import WhippleModel
 from bikeid_core.report.missing import Unavailable, needs_data
 from bikeid_core.report.tables import matrix_side_by_side
 from bikeid_core.thesis import printed
 
-__all__ = [
-    "MEIJAARD_2007_SPEEDS",
-    "speed_labels",
-    "table_4_1_by_speed",
-    "table_4_2_by_speed",
-    "table_4_2_cases",
-    "matrices_vs_reference",
-    "davis_model",
-    "davis_matrix_table",
-    "matrix_max_rel",
-    "styled_matrix_table",
-    "davis_speeds",
-    "closed_loop_bicycle",
-    "table_4_1_candidates",
-    "selected_rows",
-    "selected_gains",
-    "zeta_comparison",
-    "table_4_2_comparison",
-    "table_4_2_error_sources",
-    "chapter_results",
-]
+__all__ = ["MEIJAARD_2007_SPEEDS", "speed_labels", "table_4_1_by_speed", "table_4_2_by_speed", "table_4_2_cases",
+           "matrices_vs_reference", "davis_model", "matrix_max_rel", "closed_loop_bicycle", "table_4_1_candidates",
+           "selected_rows", "selected_gains", "zeta_comparison", "table_4_2_comparison", "table_4_2_error_sources",
+           "chapter_results"]
 
 #: Weave and capsize speeds of the benchmark bicycle published by Meijaard et al. (2007), m/s
 #: (a published reference value, not a thesis value; the thesis's Fig 2-2 is taken from that paper).
 MEIJAARD_2007_SPEEDS = {"weave speed v_w": 4.292382, "capsize speed v_c": 6.024262}
+
 
 def speed_labels() -> dict:
     """Run id -> the label the chapter shows it by: its speed (m/s) as a string, ``"3.2"``.
@@ -141,7 +128,8 @@ def matrices_vs_reference(matrices: dict, reference: dict | None = None) -> pd.D
         One row per entry (index ``"M[phi,delta]"`` etc.); column ``thesis`` and, per label,
         ``<label>``, ``<label> − thesis`` and ``rel. diff <label>`` (relative difference
         ``(ours - thesis) / |thesis|``, NaN where the printed entry is 0). Built with
-        :func:`bikeid_core.report.tables.matrix_side_by_side`.
+        :func:`bikeid_core.report.tables.matrix_side_by_side`. A missing set (the
+        :class:`~bikeid_core.report.missing.Unavailable` stand-in) gives the stand-in.
 
     Raises
     ------
@@ -155,6 +143,9 @@ def matrices_vs_reference(matrices: dict, reference: dict | None = None) -> pd.D
     ((16, 4), 0.0)
     """
     reference = printed.MATRICES_3_1_2 if reference is None else reference
+    missing = [m for m in matrices.values() if isinstance(m, Unavailable)]
+    if missing:
+        return missing[0]
     out = None
     for label, mats in matrices.items():
         if isinstance(mats, WhippleModel):
@@ -189,37 +180,20 @@ def davis_model(run) -> WhippleModel:
 
 
 @needs_data
-def davis_matrix_table(davis: WhippleModel, label: str = "run 105") -> pd.DataFrame:
-    """§3-1-2 matrices: ours (from the run's parameters) next to the printed ones.
-
-    Parameters
-    ----------
-    davis : WhippleModel or Unavailable
-        From :func:`davis_model`.
-    label : str
-        Column label.
-
-    Returns
-    -------
-    pandas.DataFrame or Unavailable
-        See :func:`matrices_vs_reference`.
-    """
-    return matrices_vs_reference({label: davis})
-
-
-@needs_data
 def matrix_max_rel(table: pd.DataFrame, label: str = "run 105") -> float:
-    """Largest relative difference of the non-zero entries in a :func:`davis_matrix_table`.
+    """Largest relative difference of the non-zero entries of one set in a :func:`matrices_vs_reference`.
 
     Parameters
     ----------
     table : pandas.DataFrame or Unavailable
+        From :func:`matrices_vs_reference`.
     label : str
-        Column label used for the table.
+        The set's label in the table.
 
     Returns
     -------
     float or Unavailable
+        ``max |ours - thesis| / |thesis|`` (a fraction, not %).
 
     Examples
     --------
@@ -227,39 +201,6 @@ def matrix_max_rel(table: pd.DataFrame, label: str = "run 105") -> float:
     0.0
     """
     return float(np.nanmax(np.abs(table[f"rel. diff {label}"])))
-
-
-@needs_data
-def styled_matrix_table(table: pd.DataFrame, label: str = "run 105"):
-    """A :func:`davis_matrix_table` formatted for the page (pandas Styler), or the stand-in.
-
-    Parameters
-    ----------
-    table : pandas.DataFrame or Unavailable
-    label : str
-        Column label used for the table.
-
-    Returns
-    -------
-    pandas.io.formats.style.Styler or Unavailable
-    """
-    return table.style.format({"thesis": "{:.6g}", label: "{:.6g}", f"{label} − thesis": "{:+.2e}",
-                               f"rel. diff {label}": "{:+.1e}"}, na_rep="—")
-
-
-@needs_data
-def davis_speeds(davis: WhippleModel) -> tuple[float, float]:
-    """Weave speed (0..10 m/s) and capsize speed (searched up to 20 m/s) of the Davis bicycle.
-
-    Parameters
-    ----------
-    davis : WhippleModel or Unavailable
-
-    Returns
-    -------
-    tuple of float (m/s), or Unavailable
-    """
-    return davis.weave_speed(), davis.capsize_speed(v_range=(0.0, 20.0))
 
 
 def closed_loop_bicycle(davis) -> tuple[WhippleModel, str]:
@@ -289,10 +230,9 @@ def closed_loop_bicycle(davis) -> tuple[WhippleModel, str]:
 # ------------------------------------------------------------------ Table 4-1 / 4-2, damping ratio
 def table_4_1_candidates(bike: WhippleModel, zetas: dict, table: dict | None = None,
                          reference: dict | None = None, H_fw=printed.H_FW_EQ_3_1) -> pd.DataFrame:
-    """Closed-loop poles of every Table 4-1 row, scored against Table 4-2, per damping ratio.
+    """Which Table 4-1 rows (tau_d = 0), with which damping ratio, produced Table 4-2.
 
-    Identifies which rows of thesis Table 4-1 (tau_d = 0) produced the eigenvalues of
-    Table 4-2, and with which damping ratio of the neuromuscular lag (eq 2-17).
+    The table of :func:`bikeid_core.models.pole_analysis.scan_zeta` for every row.
 
     Parameters
     ----------
@@ -313,13 +253,7 @@ def table_4_1_candidates(bike: WhippleModel, zetas: dict, table: dict | None = N
     pandas.DataFrame
         Index ``(v (m/s), Table 4-1 row)`` (rows numbered from 1 within each speed);
         columns ``VAF (%)`` and, per zeta label, ``n, zeta=<label>`` (number of poles),
-        ``max rel. error, zeta=<label>`` (largest ``|p - p_ref| / |p_ref|`` after
-        :func:`bikeid_core.models.loop.match_poles`; NaN with fewer than 7 poles) and
-        ``stable, zeta=<label>``.
-
-    References
-    ----------
-    de Lange (2011), Tables 4-1 and 4-2, eq 2-17.
+        ``max rel. error, zeta=<label>`` (NaN with fewer than 7 poles) and ``stable, zeta=<label>``.
 
     Examples
     --------
@@ -333,14 +267,14 @@ def table_4_1_candidates(bike: WhippleModel, zetas: dict, table: dict | None = N
     reference = table_4_2_by_speed() if reference is None else reference
     rows = []
     for speed, candidates in table.items():
-        for i, (gains, vaf) in enumerate(candidates):
+        cases = [(float(speed), RiderGains.from_array(g), reference[speed]) for g, _ in candidates]
+        scan = pole_analysis.scan_zeta(bike, cases, list(zetas.values()), H_fw)
+        for i, (_, vaf) in enumerate(candidates):
             row = {"v (m/s)": speed, "Table 4-1 row": i + 1, "VAF (%)": vaf}
-            for label, zeta in zetas.items():
-                p = _poles(bike, speed, gains, zeta, H_fw)
-                row[f"n, zeta={label}"] = p.size
-                row[f"max rel. error, zeta={label}"] = (loop.match_poles(p, reference[speed])[1].max()
-                                                        if p.size >= 7 else np.nan)
-                row[f"stable, zeta={label}"] = bool(p.real.max() < 0)
+            for j, label in enumerate(zetas):
+                row |= {f"n, zeta={label}": scan["n_poles"][i, j],
+                        f"max rel. error, zeta={label}": scan["max_rel_error"][i, j],
+                        f"stable, zeta={label}": bool(scan["max_real"][i, j] < 0)}
             rows.append(row)
     return pd.DataFrame(rows).set_index(["v (m/s)", "Table 4-1 row"])
 
@@ -425,11 +359,7 @@ def zeta_comparison(bike: WhippleModel, gains: dict, zetas: dict, reference: dic
     -------
     pandas.DataFrame
         Index: the zeta labels; columns ``zeta``, ``max rel. error at <v> m/s`` per speed
-        and ``all three loops stable``.
-
-    References
-    ----------
-    de Lange (2011), eq 2-17 and Table 4-2.
+        and ``all three loops stable`` (:func:`bikeid_core.models.pole_analysis.scan_zeta`).
 
     Examples
     --------
@@ -438,15 +368,10 @@ def zeta_comparison(bike: WhippleModel, gains: dict, zetas: dict, reference: dic
     (1, 3)
     """
     zetas = _check_zetas(zetas)
-    reference = table_4_2_by_speed() if reference is None else reference
-    return pd.DataFrame({
-        "zeta": list(zetas.values()),
-        **{f"max rel. error at {s} m/s": [loop.match_poles(_poles(bike, s, gains[s].as_array(), z, H_fw),
-                                                           reference[s])[1].max()
-                                          for z in zetas.values()] for s in gains},
-        "all three loops stable": [all(_poles(bike, s, g.as_array(), z, H_fw).real.max() < 0
-                                       for s, g in gains.items()) for z in zetas.values()],
-    }, index=list(zetas))
+    scan = pole_analysis.scan_zeta(bike, table_4_2_cases(gains, reference), list(zetas.values()), H_fw)
+    return pd.DataFrame({"zeta": list(zetas.values()),
+                         **{f"max rel. error at {s} m/s": scan["max_rel_error"][i] for i, s in enumerate(gains)},
+                         "all three loops stable": (scan["max_real"] < 0).all(axis=0)}, index=list(zetas))
 
 
 def table_4_2_comparison(bike: WhippleModel, gains: dict, zeta: float, reference: dict | None = None,
@@ -474,10 +399,6 @@ def table_4_2_comparison(bike: WhippleModel, gains: dict, zeta: float, reference
     poles : dict of str to ndarray, complex
         All closed-loop poles per speed (1/s), unmatched.
 
-    References
-    ----------
-    de Lange (2011), Table 4-2.
-
     Examples
     --------
     >>> g = {"3.2": RiderGains.from_array(table_4_1_by_speed()["3.2"][4][0])}
@@ -487,34 +408,29 @@ def table_4_2_comparison(bike: WhippleModel, gains: dict, zeta: float, reference
     """
     zeta = validate.positive("zeta", zeta)
     reference = table_4_2_by_speed() if reference is None else reference
-    poles = {s: _poles(bike, s, g.as_array(), zeta, H_fw) for s, g in gains.items()}
-    rows = []
-    for s, p in poles.items():
-        matched, rel = loop.match_poles(p, reference[s])
-        for ref, ours, e in zip(reference[s], matched, rel):
-            rows.append({"v (m/s)": s, "Table 4-2": f"{ref.real:.2f} {ref.imag:+.2f}i",
-                         "ours": f"{ours.real:.2f} {ours.imag:+.2f}i", "|difference|": abs(ours - ref),
-                         "relative": e})
+    rows, poles = [], {}
+    for s, g in gains.items():
+        poles[s], matched, rel = pole_analysis.matched_poles(bike, float(s), g, reference[s], H_fw, zeta)
+        rows += [{"v (m/s)": s, "Table 4-2": f"{ref.real:.2f} {ref.imag:+.2f}i",
+                  "ours": f"{ours.real:.2f} {ours.imag:+.2f}i", "|difference|": abs(ours - ref), "relative": e}
+                 for ref, ours, e in zip(reference[s], matched, rel)]
     return pd.DataFrame(rows).set_index("v (m/s)"), poles
 
 
-def table_4_2_error_sources(bike: WhippleModel, gains: dict, poles: dict, bike_printed: WhippleModel,
-                            n_draws: int = 100, half_width: float = 0.005, seed: int = 20111,
-                            reference: dict | None = None, H_fw=printed.H_FW_EQ_3_1) -> pd.DataFrame:
+def table_4_2_error_sources(bike: WhippleModel, gains: dict, bike_printed: WhippleModel, n_draws: int = 100,
+                            half_width: float = 0.005, seed: int = 20111, reference: dict | None = None,
+                            H_fw=printed.H_FW_EQ_3_1) -> pd.DataFrame:
     """How far gain rounding and the printed matrices move the Table 4-2 poles.
 
-    Every non-zero gain is perturbed uniformly by up to ``±half_width`` (the rounding of
-    the published gains to two decimals), ``n_draws`` times per speed from one
-    ``numpy.random.default_rng(seed)`` stream (speeds in the order of ``gains``).
+    Gain rounding: :func:`bikeid_core.models.pole_analysis.rounding_shift`, speeds in the
+    order of ``gains`` from one ``numpy.random.default_rng(seed)`` stream.
 
     Parameters
     ----------
     bike : WhippleModel
-        Bicycle used for ``poles``.
+        Bicycle of our poles.
     gains : dict of str to RiderGains
         Selected gains by speed (m/s, as str).
-    poles : dict of str to ndarray
-        Our closed-loop poles per speed (as from :func:`table_4_2_comparison`).
     bike_printed : WhippleModel
         Bicycle from the printed matrices (:func:`bikeid_core.models.whipple.thesis_model`).
     n_draws : int, default 100
@@ -537,33 +453,20 @@ def table_4_2_error_sources(bike: WhippleModel, gains: dict, poles: dict, bike_p
     Examples
     --------
     >>> g = {"3.2": RiderGains.from_array(table_4_1_by_speed()["3.2"][4][0])}
-    >>> _, p = table_4_2_comparison(whipple.thesis_model(), g, 2 ** -0.5)
-    >>> t = table_4_2_error_sources(whipple.thesis_model(), g, p, whipple.thesis_model(), n_draws=3)
+    >>> t = table_4_2_error_sources(whipple.thesis_model(), g, whipple.thesis_model(), n_draws=3)
     >>> bool(t.iloc[0, 2] < 1e-9)  # same bicycle: no shift
     True
     """
-    try:
-        n_draws = validate.integer("n_draws", n_draws, 1)
-    except TypeError as exc:
-        raise ValueError(str(exc)) from None
-    half_width = validate.real("half_width", half_width, 0.0)
     reference = table_4_2_by_speed() if reference is None else reference
     rng = np.random.default_rng(seed)
     rows = []
     for s, g in gains.items():
-        ours = loop.match_poles(poles[s], reference[s])[0]
-        shifts = []
-        for _ in range(n_draws):
-            a = g.as_array()
-            a = a + np.where(a != 0, rng.uniform(-half_width, half_width, a.size), 0.0)
-            p = loop.closed_loop_poles(bike, float(s), RiderModel(RiderGains.from_array(a)), H_fw)
-            shifts.append(np.abs(loop.match_poles(p, reference[s])[0] - ours).max())
-        p_printed = loop.closed_loop_poles(bike_printed, float(s), RiderModel(g), H_fw)
-        rows.append({"v (m/s)": s,
-                     "max |ours - Table 4-2| (1/s)": np.abs(ours - reference[s]).max(),
-                     "max shift from gain rounding (1/s)": max(shifts),
-                     "max shift with printed matrices (1/s)":
-                         np.abs(loop.match_poles(p_printed, reference[s])[0] - ours).max()})
+        ours = pole_analysis.matched_poles(bike, float(s), g, reference[s], H_fw)[1]
+        shift = pole_analysis.rounding_shift(bike, float(s), g, reference[s], H_fw, rng, n_draws, half_width)
+        theirs = pole_analysis.matched_poles(bike_printed, float(s), g, reference[s], H_fw)[1]
+        rows.append({"v (m/s)": s, "max |ours - Table 4-2| (1/s)": np.abs(ours - reference[s]).max(),
+                     "max shift from gain rounding (1/s)": shift,
+                     "max shift with printed matrices (1/s)": np.abs(theirs - ours).max()})
     return pd.DataFrame(rows).set_index("v (m/s)")
 
 
@@ -634,8 +537,3 @@ def _check_zetas(zetas: dict) -> dict:
     if not isinstance(zetas, dict) or not zetas:
         raise ValueError(f"zetas must be a non-empty dict label -> damping ratio, got {zetas!r}")
     return {label: validate.positive(f"zetas[{label!r}]", z) for label, z in zetas.items()}
-
-
-def _poles(bike, speed, gains, zeta, H_fw):
-    """Closed-loop poles for gains in GAIN_NAMES order, speed as str or float."""
-    return loop.closed_loop_poles(bike, float(speed), RiderModel(RiderGains.from_array(gains), zeta=zeta), H_fw)

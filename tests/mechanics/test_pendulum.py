@@ -111,4 +111,6 @@ def test_report_tables():
     assert t["same sign"].all()
     assert (t["thesis eq C-12 (unknown m, l)"].to_numpy() == thesis.EQ_C12_K).all()
     assert report.derived_vs_printed(printed_coordinates=True).loc[:, "M"].item() == "False"
-    assert report.printed_coordinates_difference() != sm.zeros(3, 3)
+    d = pen.printed_difference(printed_coordinates=True)
+    assert d["M"] != sm.zeros(3, 3) and d["C"] == sm.zeros(3, 3)
+    assert all(x == sm.zeros(3, 3) for x in pen.printed_difference().values())

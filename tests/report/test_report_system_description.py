@@ -57,7 +57,8 @@ def test_matrices_vs_reference_bad_shape():
 
 def test_missing_davis_run_passes_through():
     u = Unavailable([105])
-    assert sd.davis_model(u) is u and sd.davis_matrix_table(u) is u and sd.davis_speeds(u) is u
+    assert sd.davis_model(u) is u and sd.matrices_vs_reference({"run 105": u}) is u
+    assert sd.matrix_max_rel(u) is u
     assert eigenvalues_vs_speed([0.0, 1.0], u.eigenvalues([0.0, 1.0]), u) is u
     bike, source = sd.closed_loop_bicycle(u)
     np.testing.assert_array_equal(bike.M, printed.MATRICES_3_1_2["M"])
@@ -127,16 +128,15 @@ def test_bad_zetas(selected, zetas):
 
 def test_table_4_2_error_sources_seeded(selected):
     bike, _, _, gains = selected
-    _, poles = sd.table_4_2_comparison(bike, gains, rider.ZETA)
-    a = sd.table_4_2_error_sources(bike, gains, poles, whipple.thesis_model(), n_draws=5, seed=1)
-    b = sd.table_4_2_error_sources(bike, gains, poles, whipple.thesis_model(), n_draws=5, seed=1)
+    a = sd.table_4_2_error_sources(bike, gains, whipple.thesis_model(), n_draws=5, seed=1)
+    b = sd.table_4_2_error_sources(bike, gains, whipple.thesis_model(), n_draws=5, seed=1)
     assert a.equals(b)
     assert (a["max shift from gain rounding (1/s)"] > 0).all()
     assert (a["max shift with printed matrices (1/s)"] < 1e-9).all()  # same bicycle
     with pytest.raises(ValueError, match="n_draws"):
-        sd.table_4_2_error_sources(bike, gains, poles, bike, n_draws=0)
+        sd.table_4_2_error_sources(bike, gains, bike, n_draws=0)
     with pytest.raises(ValueError, match="n_draws"):
-        sd.table_4_2_error_sources(bike, gains, poles, bike, n_draws=2.5)
+        sd.table_4_2_error_sources(bike, gains, bike, n_draws=2.5)
 
 
 def test_delay_stability_tiny_delay_is_harmless(selected):

@@ -2,14 +2,14 @@
 
 The impulse responses of the three selected models of Table 4-1 from the lateral force, and the
 remark of §4-2-2 that even a tiny delay destabilised the loop, checked with Padé and exact
-delays. Gains are keyed by speed label (``"3.2"``), as in
-:mod:`bikeid_core.report.system_description`.
+delays (:func:`bikeid_core.models.pole_analysis.delay_growth_rates`). Gains are keyed by speed
+label (``"3.2"``), as in :mod:`bikeid_core.report.system_description`.
 
 Examples
 --------
 >>> g = {"3.2": RiderGains(**printed.free_gains(printed.selected_row(105)[0]))}
->>> delay_summary(delay_stability(whipple.thesis_model(), g, [1e-6]))["tiny_stable"]
-True
+>>> delay_stability(whipple.thesis_model(), g, [1e-6])[1]
+{'tiny_stable': True, 'unstable_at': {'3.2': None}}
 """
 from __future__ import annotations
 
@@ -22,15 +22,15 @@ from bikeid_core.models.rider import RiderGains, RiderModel
 from bikeid_core.models.whipple import WhippleModel
 from bikeid_core.thesis import printed
 
-__all__ = ["delay_stability", "delay_summary", "impulse_responses", "impulse_peaks"]
+__all__ = ["delay_stability", "impulse_responses", "impulse_peaks"]
+
+#: Scale of the impulse-response outputs for the figures: rad -> mrad, rad -> mrad, N m.
+_IMPULSE_SCALE = np.array([1e3, 1e3, 1.0])
 
 
-# ------------------------------------------------------------------ delay (§4-2-2)
 def delay_stability(bike: WhippleModel, gains: dict, taus, fs_exact: float = 1000.0,
-                    H_fw=printed.H_FW_EQ_3_1) -> pd.DataFrame:
-    """Largest real part of the closed-loop poles for Padé 2, Padé 6 and exact delays, per speed.
-
-    The table of :func:`bikeid_core.models.pole_analysis.delay_growth_rates`.
+                    H_fw=printed.H_FW_EQ_3_1, tiny: float = 1e-6) -> tuple[pd.DataFrame, dict]:
+    """Largest real part of the closed-loop poles with Padé 2, Padé 6 and exact delays, and what it says.
 
     Parameters
     ----------
@@ -44,72 +44,39 @@ def delay_stability(bike: WhippleModel, gains: dict, taus, fs_exact: float = 100
         Sample rate of the exact-delay loop (Hz), > 0.
     H_fw : array_like, shape (2,)
         Force map (m).
+    tiny : float, default 1e-6
+        The delay (s) of the thesis's remark, one of ``taus``.
 
     Returns
     -------
-    pandas.DataFrame
+    table : pandas.DataFrame
         Index ``(v (m/s), tau_d (s))``; columns ``max Re, Padé 2 (1/s)``,
         ``max Re, Padé 6 (1/s)``, ``max Re, exact at <f> kHz (1/s)`` and ``delay samples
         at <f> kHz`` (``<f>`` = ``fs_exact / 1000``, e.g. ``1``).
-
-    Examples
-    --------
-    >>> g = {"3.2": RiderGains(**printed.free_gains(printed.selected_row(105)[0]))}
-    >>> t = delay_stability(whipple.thesis_model(), g, [1e-6])
-    >>> bool(t.iloc[0, 0] < 0)
-    True
+    summary : dict
+        ``tiny_stable`` (both Padé loops stable at ``tiny`` at every speed) and ``unstable_at``
+        (speed -> smallest delay with an unstable Padé 6 loop, or None).
     """
     khz = f"{validate.positive('fs_exact', fs_exact, unit='Hz') / 1000.0:g} kHz"
-    rows = []
-    for s, g in gains.items():
-        r = pole_analysis.delay_growth_rates(bike, float(s), g, taus, H_fw, fs_exact, pade_orders=(2, 6))
+    taus = list(taus)
+    rates = {s: pole_analysis.delay_growth_rates(bike, float(s), g, taus, H_fw, fs_exact, pade_orders=(2, 6))
+             for s, g in gains.items()}
+    if tiny not in taus:
+        raise ValueError(f"tiny must be one of the delays {taus}, got {tiny!r}")
+    rows, tiny_stable, unstable_at = [], True, {}
+    for s, r in rates.items():
         rows += [{"v (m/s)": s, "tau_d (s)": tau, "max Re, Padé 2 (1/s)": r["pade"][i, 0],
                   "max Re, Padé 6 (1/s)": r["pade"][i, 1], f"max Re, exact at {khz} (1/s)": r["exact"][i],
                   f"delay samples at {khz}": int(r["samples"][i])} for i, tau in enumerate(taus)]
-    return pd.DataFrame(rows).set_index(["v (m/s)", "tau_d (s)"])
-
-
-def delay_summary(table: pd.DataFrame, tiny: float = 1e-6) -> dict:
-    """Whether the tiniest delay leaves every loop stable, and the first destabilising delay.
-
-    Parameters
-    ----------
-    table : pandas.DataFrame
-        Output of :func:`delay_stability`.
-    tiny : float, default 1e-6
-        The delay (s) of the thesis's remark (must be one of the table's delays).
-
-    Returns
-    -------
-    dict
-        ``tiny_stable`` (bool: both Padé models stable at ``tiny`` for every speed) and
-        ``unstable_at`` (speed -> smallest delay with an unstable Padé 6 loop, or None).
-
-    Examples
-    --------
-    >>> g = {"3.2": RiderGains(**printed.free_gains(printed.selected_row(105)[0]))}
-    >>> delay_summary(delay_stability(whipple.thesis_model(), g, [1e-6]))
-    {'tiny_stable': True, 'unstable_at': {'3.2': None}}
-    """
-    taus = list(dict.fromkeys(table.index.get_level_values("tau_d (s)")))
-    if tiny not in taus:
-        raise ValueError(f"tiny must be one of the table's delays {taus}, got {tiny!r}")
-    pade = ["max Re, Padé 2 (1/s)", "max Re, Padé 6 (1/s)"]
-    tiny_stable = bool((table.xs(tiny, level="tau_d (s)")[pade] < 0).all().all())
-    speeds = list(dict.fromkeys(table.index.get_level_values("v (m/s)")))
-    unstable_at = {s: min([t for t in taus if table.loc[(s, t), "max Re, Padé 6 (1/s)"] > 0], default=None)
-                   for s in speeds}
-    return {"tiny_stable": tiny_stable, "unstable_at": unstable_at}
-
-
-# ------------------------------------------------------------------ responses
-#: Scale of the impulse-response outputs for the figures: rad -> mrad, rad -> mrad, N m.
-_IMPULSE_SCALE = np.array([1e3, 1e3, 1.0])
+        tiny_stable &= bool((r["pade"][taus.index(tiny)] < 0).all())
+        unstable_at[s] = min([t for t, p6 in zip(taus, r["pade"][:, 1]) if p6 > 0], default=None)
+    table = pd.DataFrame(rows).set_index(["v (m/s)", "tau_d (s)"])
+    return table, {"tiny_stable": tiny_stable, "unstable_at": unstable_at}
 
 
 def impulse_responses(bike: WhippleModel, gains: dict, fs: float = 200.0, duration: float = 4.0,
                       H_fw=printed.H_FW_EQ_3_1) -> tuple[np.ndarray, dict]:
-    """Closed-loop impulse responses from the lateral force for the selected models.
+    """Closed-loop impulse responses from the lateral force for the selected models, scaled for the figure.
 
     Parameters
     ----------
@@ -142,8 +109,7 @@ def impulse_responses(bike: WhippleModel, gains: dict, fs: float = 200.0, durati
     duration = validate.positive("duration", duration, unit="s")
     out, t = {}, None
     for s, g in gains.items():
-        G = loop.closed_loop(bike, float(s), RiderModel(g), H_fw)
-        t, h = loop.impulse_response(G, fs, duration)
+        t, h = loop.impulse_response(loop.closed_loop(bike, float(s), RiderModel(g), H_fw), fs, duration)
         out[s] = h[:, :, 0] * _IMPULSE_SCALE
     return t, out
 

@@ -4,15 +4,14 @@ The science is in :mod:`bikeid_core.models` (the bicycle, the rider, the closed 
 :mod:`bikeid_core.models.pole_analysis`, the agreement of closed-loop poles with reference
 poles); this module puts it next to what the thesis prints: the Davis bicycle matrices of
 §3-1-2, the rows of Table 4-1 that produced Table 4-2, the damping ratio of the neuromuscular
-lag (eq 2-17). The loop in time and the delay remark of §4-2-2 are in
+lag (eq 2-17); the loop in time and the delay remark of §4-2-2 are in
 :mod:`bikeid_core.report.rider_loop`. The printed values come from
 :mod:`bikeid_core.thesis.printed` (keyed by run id); the chapter shows the three runs by their
-speed as a string (``"3.2"``, from :data:`bikeid_core.thesis.printed.SPEED`), as in
-``results/system_description.json``.
+speed as a string (:data:`SPEED_LABELS`), as in ``results/system_description.json``.
 
 Examples
 --------
->>> sorted(speed_labels().values())
+>>> sorted(SPEED_LABELS.values())
 ['3.2', '4.3', '7.4']
 """
 from __future__ import annotations
@@ -22,36 +21,24 @@ import numpy as np
 import pandas as pd
 
 from bikeid_core import validate
-from bikeid_core.models import loop, pole_analysis, rider, whipple
+from bikeid_core.models import pole_analysis, rider, whipple
 from bikeid_core.models.rider import GAIN_NAMES, RiderGains
 from bikeid_core.models.whipple import WhippleModel
 from bikeid_core.report.missing import Unavailable, needs_data
 from bikeid_core.report.tables import matrix_side_by_side
 from bikeid_core.thesis import printed
 
-__all__ = ["MEIJAARD_2007_SPEEDS", "speed_labels", "table_4_1_by_speed", "table_4_2_by_speed", "table_4_2_cases",
+__all__ = ["MEIJAARD_2007_SPEEDS", "SPEED_LABELS", "table_4_1_by_speed", "table_4_2_by_speed", "table_4_2_cases",
            "matrices_vs_reference", "davis_model", "matrix_max_rel", "closed_loop_bicycle", "table_4_1_candidates",
-           "selected_rows", "selected_gains", "zeta_comparison", "table_4_2_comparison", "table_4_2_error_sources",
-           "chapter_results"]
+           "selected_gains", "zeta_comparison", "table_4_2_comparison", "table_4_2_error_sources", "chapter_results"]
 
 #: Weave and capsize speeds of the benchmark bicycle published by Meijaard et al. (2007), m/s
 #: (a published reference value, not a thesis value; the thesis's Fig 2-2 is taken from that paper).
 MEIJAARD_2007_SPEEDS = {"weave speed v_w": 4.292382, "capsize speed v_c": 6.024262}
 
 
-def speed_labels() -> dict:
-    """Run id -> the label the chapter shows it by: its speed (m/s) as a string, ``"3.2"``.
-
-    Returns
-    -------
-    dict of int to str
-
-    Examples
-    --------
-    >>> speed_labels()[105]
-    '3.2'
-    """
-    return {run: f"{v:.1f}" for run, v in printed.SPEED.items()}
+#: Run id -> the label the chapter shows it by: its speed (m/s) as a string, ``"3.2"``.
+SPEED_LABELS = {run: f"{v:.1f}" for run, v in printed.SPEED.items()}
 
 
 def table_4_1_by_speed() -> dict:
@@ -67,7 +54,7 @@ def table_4_1_by_speed() -> dict:
     >>> table_4_1_by_speed()["3.2"][4][1] == printed.selected_row(105)[1]
     True
     """
-    return {speed_labels()[run]: [([0.0 if row[k] is None else row[k] for k in GAIN_NAMES], vaf)
+    return {SPEED_LABELS[run]: [([0.0 if row[k] is None else row[k] for k in GAIN_NAMES], vaf)
                                   for row, vaf in printed.TABLE_4_1[run]["tau0"]] for run in printed.SPEED}
 
 
@@ -83,7 +70,7 @@ def table_4_2_by_speed() -> dict:
     >>> table_4_2_by_speed()["3.2"].shape
     (7,)
     """
-    return {speed_labels()[run]: printed.TABLE_4_2[run] for run in printed.SPEED}
+    return {SPEED_LABELS[run]: printed.TABLE_4_2[run] for run in printed.SPEED}
 
 
 def table_4_2_cases(gains: dict, reference: dict | None = None) -> list:
@@ -279,8 +266,8 @@ def table_4_1_candidates(bike: WhippleModel, zetas: dict, table: dict | None = N
     return pd.DataFrame(rows).set_index(["v (m/s)", "Table 4-1 row"])
 
 
-def selected_rows(candidates: pd.DataFrame, zeta_label: str = "1/sqrt(2)") -> dict:
-    """Row of Table 4-1 (numbered from 1 per speed) that best reproduces Table 4-2, per speed.
+def selected_gains(candidates: pd.DataFrame, zeta_label: str = "1/sqrt(2)", table: dict | None = None):
+    """The Table 4-1 row that best reproduces Table 4-2 at each speed, and its gains.
 
     Parameters
     ----------
@@ -288,11 +275,15 @@ def selected_rows(candidates: pd.DataFrame, zeta_label: str = "1/sqrt(2)") -> di
         Output of :func:`table_4_1_candidates`.
     zeta_label : str
         Which damping ratio's error column decides.
+    table : dict, optional
+        The rows the candidates were computed from; default :func:`table_4_1_by_speed`.
 
     Returns
     -------
-    dict of str to int
-        Speed (m/s, as str) -> row number.
+    rows : dict of str to int
+        Speed (m/s, as str) -> row number (from 1 within each speed).
+    gains : dict of str to RiderGains
+        The gains of those rows.
 
     Raises
     ------
@@ -301,41 +292,18 @@ def selected_rows(candidates: pd.DataFrame, zeta_label: str = "1/sqrt(2)") -> di
 
     Examples
     --------
-    >>> t = table_4_1_candidates(whipple.thesis_model(), {"a": 2 ** -0.5},
-    ...                          table={"3.2": table_4_1_by_speed()["3.2"][3:5]})
-    >>> selected_rows(t, "a")
-    {'3.2': 2}
+    >>> sub = {"3.2": table_4_1_by_speed()["3.2"][3:5]}
+    >>> rows, gains = selected_gains(table_4_1_candidates(whipple.thesis_model(), {"a": 2 ** -0.5}, sub), "a", sub)
+    >>> rows, gains["3.2"].k_phi_p == printed.TABLE_4_1[105]["tau0"][4][0]["k_phi_p"]
+    ({'3.2': 2}, True)
     """
     col = f"max rel. error, zeta={zeta_label}"
     if col not in candidates:
         labels = [c.split("zeta=", 1)[1] for c in candidates if c.startswith("max rel. error, zeta=")]
         raise ValueError(f"zeta_label must be one of {labels}, got {zeta_label!r}")
-    speeds = list(dict.fromkeys(candidates.index.get_level_values(0)))
-    return {s: int(candidates.loc[s, col].idxmin()) for s in speeds}
-
-
-def selected_gains(rows: dict, table: dict | None = None) -> dict:
-    """The gains of the selected Table 4-1 rows.
-
-    Parameters
-    ----------
-    rows : dict of str to int
-        From :func:`selected_rows`.
-    table : dict, optional
-        Default :func:`table_4_1_by_speed`.
-
-    Returns
-    -------
-    dict of str to RiderGains
-
-    Examples
-    --------
-    >>> selected_gains({"3.2": 5})["3.2"].k_phi_p == printed.TABLE_4_1[105]["tau0"][4][0]["k_phi_p"]
-    True
-    """
     table = table_4_1_by_speed() if table is None else table
-    return {s: RiderGains.from_array(table[s][validate.integer("row", r, 1, len(table[s])) - 1][0])
-            for s, r in rows.items()}
+    rows = {s: int(candidates.loc[s, col].idxmin()) for s in dict.fromkeys(candidates.index.get_level_values(0))}
+    return rows, {s: RiderGains.from_array(table[s][r - 1][0]) for s, r in rows.items()}
 
 
 def zeta_comparison(bike: WhippleModel, gains: dict, zetas: dict, reference: dict | None = None,
@@ -396,25 +364,25 @@ def table_4_2_comparison(bike: WhippleModel, gains: dict, zeta: float, reference
     table : pandas.DataFrame
         Index ``v (m/s)``; one row per reference pole: ``Table 4-2`` and ``ours`` (text,
         2 decimals), ``|difference|`` (1/s) and ``relative``.
-    poles : dict of str to ndarray, complex
-        All closed-loop poles per speed (1/s), unmatched.
+    matched : dict of str to ndarray, shape (7,), complex
+        Per speed, our poles paired with the Table 4-2 ones, in their order (1/s).
 
     Examples
     --------
     >>> g = {"3.2": RiderGains.from_array(table_4_1_by_speed()["3.2"][4][0])}
     >>> t, p = table_4_2_comparison(whipple.thesis_model(), g, 2 ** -0.5)
-    >>> len(t), p["3.2"].size
-    (7, 7)
+    >>> len(t), p["3.2"].shape
+    (7, (7,))
     """
     zeta = validate.positive("zeta", zeta)
     reference = table_4_2_by_speed() if reference is None else reference
-    rows, poles = [], {}
+    rows, matched = [], {}
     for s, g in gains.items():
-        poles[s], matched, rel = pole_analysis.matched_poles(bike, float(s), g, reference[s], H_fw, zeta)
+        _, matched[s], rel = pole_analysis.matched_poles(bike, float(s), g, reference[s], H_fw, zeta)
         rows += [{"v (m/s)": s, "Table 4-2": f"{ref.real:.2f} {ref.imag:+.2f}i",
                   "ours": f"{ours.real:.2f} {ours.imag:+.2f}i", "|difference|": abs(ours - ref), "relative": e}
-                 for ref, ours, e in zip(reference[s], matched, rel)]
-    return pd.DataFrame(rows).set_index("v (m/s)"), poles
+                 for ref, ours, e in zip(reference[s], matched[s], rel)]
+    return pd.DataFrame(rows).set_index("v (m/s)"), matched
 
 
 def table_4_2_error_sources(bike: WhippleModel, gains: dict, bike_printed: WhippleModel, n_draws: int = 100,
@@ -484,15 +452,13 @@ def chapter_results(*, v_w, v_c, davis, davis_speeds, max_rel, bike_source, rows
     davis_speeds : tuple of float or Unavailable
         Its weave and capsize speeds (m/s).
     max_rel : float or Unavailable
-        Largest relative difference of its matrices from §3-1-2.
+        :func:`matrix_max_rel` of its matrices.
     bike_source : str
         See :func:`closed_loop_bicycle`.
-    rows : dict of str to int
-        :func:`selected_rows`.
-    gains : dict of str to RiderGains
+    rows, gains : dict
         :func:`selected_gains`.
     poles : dict of str to ndarray
-        Closed-loop poles per speed (from :func:`table_4_2_comparison`).
+        Matched closed-loop poles per speed (:func:`table_4_2_comparison`).
     max_rel_4_2 : float
         Largest relative error against Table 4-2.
     zeta_fit : float
@@ -500,7 +466,7 @@ def chapter_results(*, v_w, v_c, davis, davis_speeds, max_rel, bike_source, rows
     zeta_table : pandas.DataFrame
         :func:`zeta_comparison`.
     tiny_stable : bool
-        From :func:`bikeid_core.report.rider_loop.delay_summary`.
+        From :func:`bikeid_core.report.rider_loop.delay_stability`.
     errata : list of dict
         ``errata.for_chapter("system_description")``.
 
@@ -508,27 +474,22 @@ def chapter_results(*, v_w, v_c, davis, davis_speeds, max_rel, bike_source, rows
     -------
     dict
     """
-    missing = isinstance(davis, Unavailable)
     max_cols = [c for c in zeta_table if c.startswith("max")]
     return {
         "benchmark": {"weave_speed": v_w, "capsize_speed": v_c, "meijaard2007": MEIJAARD_2007_SPEEDS},
-        "davis": None if missing else {
+        "davis": None if isinstance(davis, Unavailable) else {
             "M": davis.M, "C1": davis.C1, "K0": davis.K0, "K2": davis.K2,
-            "weave_speed": davis_speeds[0], "capsize_speed": davis_speeds[1], "max_rel_diff_thesis": max_rel,
-        },
+            "weave_speed": davis_speeds[0], "capsize_speed": davis_speeds[1], "max_rel_diff_thesis": max_rel},
         "matrices_thesis": printed.MATRICES_3_1_2,
         "closed_loop_bicycle": bike_source,
         "table_4_1_selected_rows": rows,
         "table_4_1_selected_gains": {s: g.as_dict() for s, g in gains.items()},
-        "table_4_2": {s: [complex(z) for z in loop.match_poles(p, table_4_2_by_speed()[s])[0]] for s, p in poles.items()},
+        "table_4_2": {s: [complex(z) for z in p] for s, p in poles.items()},
         "table_4_2_thesis": {s: [complex(z) for z in p] for s, p in table_4_2_by_speed().items()},
         "table_4_2_max_rel_error": max_rel_4_2,
         "zeta": rider.ZETA, "zeta_printed": printed.NEUROMUSCULAR_EQ_2_17["zeta"], "zeta_fit": zeta_fit,
         "zeta_max_rel_error": zeta_table[max_cols].max(axis=1).to_dict(),
-        "omega_c": rider.OMEGA_C,
-        "H_fw": printed.H_FW_EQ_3_1,
-        "tiny_delay_stable": tiny_stable,
-        "errata": errata,
+        "omega_c": rider.OMEGA_C, "H_fw": printed.H_FW_EQ_3_1, "tiny_delay_stable": tiny_stable, "errata": errata,
     }
 
 

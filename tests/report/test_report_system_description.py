@@ -72,8 +72,7 @@ def test_missing_davis_run_passes_through():
 def selected():
     bike = whipple.thesis_model()
     sel = sd.table_4_1_candidates(bike, {"sqrt(2)": math.sqrt(2), "1/sqrt(2)": 1 / math.sqrt(2)})
-    rows = sd.selected_rows(sel, "1/sqrt(2)")
-    gains = sd.selected_gains(rows)
+    rows, gains = sd.selected_gains(sel, "1/sqrt(2)")
     return bike, sel, rows, gains
 
 
@@ -95,7 +94,7 @@ def test_table_4_1_candidates_select_reduced_rows(selected):
 
 def test_selected_rows_bad_label(selected):
     with pytest.raises(ValueError, match="zeta_label"):
-        sd.selected_rows(selected[1], "2")
+        sd.selected_gains(selected[1], "2")
 
 
 def test_fit_zeta_near_butterworth(selected):
@@ -141,7 +140,7 @@ def test_table_4_2_error_sources_seeded(selected):
 
 def test_delay_stability_tiny_delay_is_harmless(selected):
     bike, _, _, gains = selected
-    t = rider_loop.delay_stability(bike, {"3.2": gains["3.2"]}, [1e-6, 0.01])
+    t, s = rider_loop.delay_stability(bike, {"3.2": gains["3.2"]}, [1e-6, 0.01])
     p0 = loop.closed_loop_poles(bike, 3.2, RiderModel(gains["3.2"]), printed.H_FW_EQ_3_1)
     for col in ("max Re, Padé 2 (1/s)", "max Re, Padé 6 (1/s)"):
         assert t.loc[("3.2", 1e-6), col] == pytest.approx(p0.real.max(), abs=1e-4)
@@ -149,10 +148,9 @@ def test_delay_stability_tiny_delay_is_harmless(selected):
     assert t.loc[("3.2", 0.01), "delay samples at 1 kHz"] == 10
     assert t.loc[("3.2", 0.01), "max Re, exact at 1 kHz (1/s)"] == pytest.approx(
         t.loc[("3.2", 0.01), "max Re, Padé 6 (1/s)"], abs=0.05)
-    s = rider_loop.delay_summary(t)
-    assert s["tiny_stable"] and set(s["unstable_at"]) == {"3.2"}
+    assert s["tiny_stable"] and s["unstable_at"] == {"3.2": None}
     with pytest.raises(ValueError, match="tiny"):
-        rider_loop.delay_summary(t, tiny=0.5)
+        rider_loop.delay_stability(bike, {"3.2": gains["3.2"]}, [1e-6, 0.01], tiny=0.5)
 
 
 @pytest.mark.parametrize("kw, match", [({"taus": []}, "taus"), ({"taus": [0.0]}, "taus"),

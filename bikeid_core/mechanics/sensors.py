@@ -177,4 +177,5 @@ def activation_responses(omega, taus, tau_d: float = 0.0) -> dict:
     >>> round(float(abs(h[0.04][0])), 4)
     0.7071
     """
-    return {t: frequency_response(activation_dynamics(t), omega, tau_d) for t in validate.nonempty("taus", taus)}
+    taus = validate.nonempty("taus", taus)
+    return {t: frequency_response(activation_dynamics(t), omega, tau_d) for t in taus}

@@ -17,8 +17,8 @@ import sympy as sm
 from bikeid_core.mechanics import pendulum
 from bikeid_core.thesis import printed
 
-__all__ = ["derived_vs_printed", "parameter_table",
-           "cart_gain_table", "lean_gain_table", "coupling_table", "COUPLING_CASES", "chapter_results"]
+__all__ = ["derived_vs_printed", "parameter_table", "cart_gain_table", "lean_gain_table", "coupling_table",
+           "COUPLING_CASES", "chapter_results"]
 
 #: Parameter sets of the coupling study (this book's choice: the thesis gives none).
 COUPLING_CASES = (
@@ -30,7 +30,9 @@ COUPLING_CASES = (
 
 
 def derived_vs_printed(printed_coordinates: bool = False) -> pd.DataFrame:
-    """Whether the derived ``M, C, K`` equal the printed ones exactly (:func:`~bikeid_core.mechanics.pendulum.printed_difference`).
+    """Whether the derived ``M, C, K`` equal the printed ones exactly (eq C-3, C-4).
+
+    From :func:`bikeid_core.mechanics.pendulum.printed_difference`.
 
     Parameters
     ----------

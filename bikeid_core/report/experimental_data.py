@@ -25,7 +25,7 @@ from bikeid_core.report.missing import Unavailable, is_missing  # Unavailable: t
 from bikeid_core.report.system_description import matrix_max_rel
 from bikeid_core.thesis import printed
 
-__all__ = ["runs_table", "run_metadata", "preprocessing_table", "force_map_table", "signals_figure", "run_prose",
+__all__ = ["runs_table", "preprocessing_table", "force_map_table", "signals_figure", "run_prose",
            "matrix_prose", "force_map_prose", "chapter_results"]
 
 
@@ -44,10 +44,6 @@ def runs_table(runs: dict) -> pd.DataFrame:
         Index ``run``; thesis columns (rider, task, speed m/s, duration s, date/time) and,
         from the file, mean speed (m/s, 3 decimals), duration (s, 2 decimals), date/time,
         maneuver, environment and ``found``.
-
-    References
-    ----------
-    de Lange (2011), Table 3-2.
     """
     rows = []
     for info in registry.REGISTRY:
@@ -66,31 +62,6 @@ def runs_table(runs: dict) -> pd.DataFrame:
             "found": run is not None,
         })
     return pd.DataFrame(rows).set_index("run")
-
-
-def run_metadata(run) -> dict:
-    """Size, rate, speed and metadata of a run, JSON-ready.
-
-    Parameters
-    ----------
-    run : Run
-
-    Returns
-    -------
-    dict
-        ``n_samples``, ``fs`` (Hz), ``duration`` (s), ``mean_speed`` (m/s), ``rider``,
-        ``maneuver``, ``environment``, ``datetime`` (ISO 8601) and ``nan_repaired``
-        (number of interpolated NaN samples per signal).
-
-    Examples
-    --------
-    >>> run_metadata(loader.Run.from_arrays(np.zeros(400)))["n_samples"]
-    400
-    """
-    return {"n_samples": run.n_samples, "fs": run.fs, "duration": run.duration,
-            "mean_speed": run.mean_speed, "rider": run.rider, "maneuver": run.maneuver,
-            "environment": run.environment, "datetime": run.datetime.isoformat(),
-            "nan_repaired": {k: int(v.size) for k, v in run.repaired.items()}}
 
 
 def preprocessing_table(pre: dict, runs: dict) -> pd.DataFrame:
@@ -143,11 +114,7 @@ def force_map_table(parameters: dict, x: float = external.ROPE_POINT[0],
         Index ``source``; columns ``H_phi (m)``, ``H_delta (m)``
         (:func:`~bikeid_core.models.external.lateral_force_map`) and
         ``x for printed H_delta (m)`` (:func:`~bikeid_core.models.external.rope_x_for_steer_entry`
-        of the printed steer entry; NaN for Autolev).
-
-    References
-    ----------
-    de Lange (2011), eq 2-22 to 2-24 and eq 3-1.
+        of the printed steer entry; NaN for Autolev). Thesis eq 2-22 to 2-24 and eq 3-1.
 
     Examples
     --------
@@ -304,9 +271,11 @@ def chapter_results(runs: dict, missing, matrices: dict, matrix_table: pd.DataFr
     -------
     dict
         ``runs_found``, ``runs_missing``, ``thesis_matrices``, ``H_fw_autolev``,
-        ``rope_point``, ``errata`` (none registered for this chapter) and, per run found,
-        :func:`run_metadata` with its matrices, their largest relative difference from
-        section 3-1-2 (%), ``H_fw`` and ``x_for_autolev_H_delta``.
+        ``rope_point``, ``errata`` (none registered for this chapter) and, per run found, its
+        size, rate, speed and metadata (``n_samples``, ``fs`` (Hz), ``duration`` (s),
+        ``mean_speed`` (m/s), ``rider``, ``maneuver``, ``environment``, ``datetime`` (ISO 8601),
+        ``nan_repaired``: interpolated NaN samples per signal), its matrices, their largest
+        relative difference from section 3-1-2 (%), ``H_fw`` and ``x_for_autolev_H_delta``.
 
     >>> r = chapter_results({}, [105], {}, pd.DataFrame())
     >>> r["runs_missing"], r["rope_point"]
@@ -321,7 +290,11 @@ def chapter_results(runs: dict, missing, matrices: dict, matrix_table: pd.DataFr
         "errata": [],
     }
     for rid, run in runs.items():
-        results[str(rid)] = run_metadata(run) | {
+        results[str(rid)] = {
+            "n_samples": run.n_samples, "fs": run.fs, "duration": run.duration, "mean_speed": run.mean_speed,
+            "rider": run.rider, "maneuver": run.maneuver, "environment": run.environment,
+            "datetime": run.datetime.isoformat(),
+            "nan_repaired": {k: int(v.size) for k, v in run.repaired.items()},
             "matrices": {k: getattr(matrices[rid], k) for k in printed.MATRICES_3_1_2},
             "matrices_max_rel_diff_percent": 100 * matrix_max_rel(matrix_table, f"run {rid}"),
             "H_fw": external.lateral_force_map(run.parameters, x, z),

@@ -16,7 +16,8 @@ import pandas as pd
 from bikeid_core import validate
 from bikeid_core.mechanics import sensors
 
-__all__ = ["ACTIVATION_TAUS", "sensor_table", "delay_phase_table", "activation_corner_table", "chapter_results"]
+__all__ = ["ACTIVATION_TAUS", "sensor_table", "delay_phase_table", "activation_corner_table",
+           "chapter_results"]
 
 #: Activation time constants shown (s): this book's choice for orientation (the thesis gives none).
 ACTIVATION_TAUS = (0.02, 0.04, 0.08)
@@ -33,8 +34,8 @@ def sensor_table() -> pd.DataFrame:
     rows = []
     for m in sensors.SENSOR_MODELS.values():
         c = sensors.characteristics(m)
-        rows.append({"sensor": m.name, "stimulus": m.stimulus, "numerator": list(m.num), "denominator": list(m.den),
-                     "DC gain": c["dc_gain"], "high-frequency gain": c["hf_gain"],
+        rows.append({"sensor": m.name, "stimulus": m.stimulus, "numerator": list(m.num),
+                     "denominator": list(m.den), "DC gain": c["dc_gain"], "high-frequency gain": c["hf_gain"],
                      "zeros [rad/s]": np.round(c["zeros"].real, 3).tolist(),
                      "poles [rad/s]": np.round(c["poles"].real, 3).tolist()})
     return pd.DataFrame(rows).set_index("sensor")
@@ -77,7 +78,8 @@ def activation_corner_table(taus=ACTIVATION_TAUS) -> pd.DataFrame:
     pandas.DataFrame
         Columns ``tau_ac [s]``, ``corner 1/tau_ac [rad/s]``, ``corner [Hz]``.
     """
-    taus = [validate.positive(f"taus[{i}]", t, unit="s") for i, t in enumerate(validate.nonempty("taus", taus))]
+    taus = [validate.positive(f"taus[{i}]", t, unit="s")
+            for i, t in enumerate(validate.nonempty("taus", taus))]
     return pd.DataFrame({"tau_ac [s]": taus, "corner 1/tau_ac [rad/s]": [1 / t for t in taus],
                          "corner [Hz]": [1 / t / 2 / np.pi for t in taus]})
 
@@ -96,8 +98,8 @@ def chapter_results(corners: pd.DataFrame, errata: list) -> dict:
     -------
     dict
     """
-    return {"sensors": {k: {"dc_gain": sensors.characteristics(m)["dc_gain"],
-                            "hf_gain": sensors.characteristics(m)["hf_gain"]} for k, m in sensors.SENSOR_MODELS.items()},
+    gains = {k: sensors.characteristics(m) for k, m in sensors.SENSOR_MODELS.items()}
+    return {"sensors": {k: {"dc_gain": c["dc_gain"], "hf_gain": c["hf_gain"]} for k, c in gains.items()},
             "tau_neural": sensors.TAU_NEURAL,
             "activation_corners_rad_s": corners["corner 1/tau_ac [rad/s]"].to_numpy(),
             "errata": errata}

@@ -16,7 +16,6 @@ Examples
 """
 from __future__ import annotations
 
-
 import numpy as np
 import pandas as pd
 
@@ -28,14 +27,14 @@ from bikeid_core.report.missing import Unavailable, needs_data
 from bikeid_core.report.tables import matrix_side_by_side
 from bikeid_core.thesis import printed
 
-__all__ = ["MEIJAARD_2007_SPEEDS", "SPEED_LABELS", "table_4_1_by_speed", "table_4_2_by_speed", "table_4_2_cases",
-           "matrices_vs_reference", "davis_model", "matrix_max_rel", "closed_loop_bicycle", "table_4_1_candidates",
-           "selected_gains", "zeta_comparison", "table_4_2_comparison", "table_4_2_error_sources", "chapter_results"]
+__all__ = ["MEIJAARD_2007_SPEEDS", "SPEED_LABELS", "table_4_1_by_speed", "table_4_2_by_speed",
+           "table_4_2_cases", "matrices_vs_reference", "davis_model", "matrix_max_rel", "closed_loop_bicycle",
+           "table_4_1_candidates", "selected_gains", "zeta_comparison", "table_4_2_comparison",
+           "table_4_2_error_sources", "chapter_results"]
 
 #: Weave and capsize speeds of the benchmark bicycle published by Meijaard et al. (2007), m/s
 #: (a published reference value, not a thesis value; the thesis's Fig 2-2 is taken from that paper).
 MEIJAARD_2007_SPEEDS = {"weave speed v_w": 4.292382, "capsize speed v_c": 6.024262}
-
 
 #: Run id -> the label the chapter shows it by: its speed (m/s) as a string, ``"3.2"``.
 SPEED_LABELS = {run: f"{v:.1f}" for run, v in printed.SPEED.items()}
@@ -48,11 +47,6 @@ def table_4_1_by_speed() -> dict:
     -------
     dict of str to list of (list of float, float)
         Rows in printed order, gains in :data:`bikeid_core.models.rider.GAIN_NAMES` order.
-
-    Examples
-    --------
-    >>> table_4_1_by_speed()["3.2"][4][1] == printed.selected_row(105)[1]
-    True
     """
     return {SPEED_LABELS[run]: [([0.0 if row[k] is None else row[k] for k in GAIN_NAMES], vaf)
                                   for row, vaf in printed.TABLE_4_1[run]["tau0"]] for run in printed.SPEED}
@@ -63,37 +57,25 @@ def table_4_2_by_speed() -> dict:
 
     Returns
     -------
-    dict of str to ndarray
-
-    Examples
-    --------
-    >>> table_4_2_by_speed()["3.2"].shape
-    (7,)
+    dict of str to ndarray, shape (7,), complex
     """
     return {SPEED_LABELS[run]: printed.TABLE_4_2[run] for run in printed.SPEED}
 
 
-def table_4_2_cases(gains: dict, reference: dict | None = None) -> list:
-    """The ``(v, gains, reference poles)`` triples of :func:`bikeid_core.models.neuromuscular.fit_zeta`.
+def table_4_2_cases(gains: dict) -> list:
+    """The ``(v, gains, Table 4-2 poles)`` cases of :func:`bikeid_core.models.neuromuscular.fit_zeta`.
 
     Parameters
     ----------
     gains : dict of str to RiderGains
         Selected gains by speed label (:func:`selected_gains`).
-    reference : dict, optional
-        Reference poles by speed label (1/s); default :func:`table_4_2_by_speed`.
 
     Returns
     -------
     list of (float, RiderGains, ndarray)
-
-    Examples
-    --------
-    >>> table_4_2_cases({"3.2": RiderGains()})[0][0]
-    3.2
+        Speed (m/s), gains, the seven printed poles (1/s).
     """
-    reference = table_4_2_by_speed() if reference is None else reference
-    return [(float(s), g, reference[s]) for s, g in gains.items()]
+    return [(float(s), g, table_4_2_by_speed()[s]) for s, g in gains.items()]
 
 
 def matrices_vs_reference(matrices: dict, reference: dict | None = None) -> pd.DataFrame:
@@ -181,11 +163,6 @@ def matrix_max_rel(table: pd.DataFrame, label: str = "run 105") -> float:
     -------
     float or Unavailable
         ``max |ours - thesis| / |thesis|`` (a fraction, not %).
-
-    Examples
-    --------
-    >>> matrix_max_rel(matrices_vs_reference({"p": whipple.thesis_model()}), "p")
-    0.0
     """
     return float(np.nanmax(np.abs(table[f"rel. diff {label}"])))
 
@@ -204,10 +181,6 @@ def closed_loop_bicycle(davis) -> tuple[WhippleModel, str]:
     source : str
         Where its matrices come from (stored in the results).
 
-    Examples
-    --------
-    >>> closed_loop_bicycle(Unavailable([105]))[1]
-    'matrices printed in thesis §3-1-2 (run 105 not available)'
     """
     if isinstance(davis, Unavailable):
         return whipple.thesis_model(), "matrices printed in thesis §3-1-2 (run 105 not available)"
@@ -215,8 +188,8 @@ def closed_loop_bicycle(davis) -> tuple[WhippleModel, str]:
 
 
 # ------------------------------------------------------------------ Table 4-1 / 4-2, damping ratio
-def table_4_1_candidates(bike: WhippleModel, zetas: dict, table: dict | None = None,
-                         reference: dict | None = None, H_fw=printed.H_FW_EQ_3_1) -> pd.DataFrame:
+# (against the printed Table 4-2 and H_fw of eq 3-1; pole_analysis takes any reference)
+def table_4_1_candidates(bike: WhippleModel, zetas: dict, table: dict | None = None) -> pd.DataFrame:
     """Which Table 4-1 rows (tau_d = 0), with which damping ratio, produced Table 4-2.
 
     The table of :func:`bikeid_core.models.pole_analysis.scan_zeta` for every row.
@@ -224,23 +197,20 @@ def table_4_1_candidates(bike: WhippleModel, zetas: dict, table: dict | None = N
     Parameters
     ----------
     bike : WhippleModel
-        Bicycle (e.g. from run 105's parameters, or :func:`bikeid_core.models.whipple.thesis_model`).
+        E.g. from run 105's parameters, or :func:`bikeid_core.models.whipple.thesis_model`.
     zetas : dict of str to float
         Damping ratios to try, by label (e.g. ``{"1/sqrt(2)": 0.7071}``).
     table : dict, optional
         Gains by speed (m/s, as str): list of ``(gains (8,), VAF %)``; default
         :func:`table_4_1_by_speed`.
-    reference : dict, optional
-        Reference poles by speed, shape (7,) complex (1/s); default :func:`table_4_2_by_speed`.
-    H_fw : array_like, shape (2,)
-        Force map (m), default the printed eq 3-1.
 
     Returns
     -------
     pandas.DataFrame
         Index ``(v (m/s), Table 4-1 row)`` (rows numbered from 1 within each speed);
         columns ``VAF (%)`` and, per zeta label, ``n, zeta=<label>`` (number of poles),
-        ``max rel. error, zeta=<label>`` (NaN with fewer than 7 poles) and ``stable, zeta=<label>``.
+        ``max rel. error, zeta=<label>`` (NaN with fewer than 7 poles) and
+        ``stable, zeta=<label>``.
 
     Examples
     --------
@@ -250,12 +220,10 @@ def table_4_1_candidates(bike: WhippleModel, zetas: dict, table: dict | None = N
     True
     """
     zetas = _check_zetas(zetas)
-    table = table_4_1_by_speed() if table is None else table
-    reference = table_4_2_by_speed() if reference is None else reference
     rows = []
-    for speed, candidates in table.items():
-        cases = [(float(speed), RiderGains.from_array(g), reference[speed]) for g, _ in candidates]
-        scan = pole_analysis.scan_zeta(bike, cases, list(zetas.values()), H_fw)
+    for speed, candidates in (table_4_1_by_speed() if table is None else table).items():
+        cases = [(float(speed), RiderGains.from_array(g), table_4_2_by_speed()[speed]) for g, _ in candidates]
+        scan = pole_analysis.scan_zeta(bike, cases, list(zetas.values()), printed.H_FW_EQ_3_1)
         for i, (_, vaf) in enumerate(candidates):
             row = {"v (m/s)": speed, "Table 4-1 row": i + 1, "VAF (%)": vaf}
             for j, label in enumerate(zetas):
@@ -293,7 +261,7 @@ def selected_gains(candidates: pd.DataFrame, zeta_label: str = "1/sqrt(2)", tabl
     Examples
     --------
     >>> sub = {"3.2": table_4_1_by_speed()["3.2"][3:5]}
-    >>> rows, gains = selected_gains(table_4_1_candidates(whipple.thesis_model(), {"a": 2 ** -0.5}, sub), "a", sub)
+    >>> rows, gains = selected_gains(table_4_1_candidates(whipple.thesis_model(), {"a": 0.7}, sub), "a", sub)
     >>> rows, gains["3.2"].k_phi_p == printed.TABLE_4_1[105]["tau0"][4][0]["k_phi_p"]
     ({'3.2': 2}, True)
     """
@@ -302,26 +270,22 @@ def selected_gains(candidates: pd.DataFrame, zeta_label: str = "1/sqrt(2)", tabl
         labels = [c.split("zeta=", 1)[1] for c in candidates if c.startswith("max rel. error, zeta=")]
         raise ValueError(f"zeta_label must be one of {labels}, got {zeta_label!r}")
     table = table_4_1_by_speed() if table is None else table
-    rows = {s: int(candidates.loc[s, col].idxmin()) for s in dict.fromkeys(candidates.index.get_level_values(0))}
+    speeds = dict.fromkeys(candidates.index.get_level_values(0))
+    rows = {s: int(candidates.loc[s, col].idxmin()) for s in speeds}
     return rows, {s: RiderGains.from_array(table[s][r - 1][0]) for s, r in rows.items()}
 
 
-def zeta_comparison(bike: WhippleModel, gains: dict, zetas: dict, reference: dict | None = None,
-                    H_fw=printed.H_FW_EQ_3_1) -> pd.DataFrame:
+def zeta_comparison(bike: WhippleModel, gains: dict, zetas: dict) -> pd.DataFrame:
     """Largest relative Table 4-2 pole error per speed, for several damping ratios.
 
     Parameters
     ----------
     bike : WhippleModel
-        Bicycle.
+        The bicycle of the analysis (:func:`closed_loop_bicycle`).
     gains : dict of str to RiderGains
         Selected gains by speed (m/s, as str).
     zetas : dict of str to float
         Damping ratios by label.
-    reference : dict, optional
-        Reference poles by speed (1/s); default :func:`table_4_2_by_speed`.
-    H_fw : array_like, shape (2,)
-        Force map (m).
 
     Returns
     -------
@@ -329,35 +293,25 @@ def zeta_comparison(bike: WhippleModel, gains: dict, zetas: dict, reference: dic
         Index: the zeta labels; columns ``zeta``, ``max rel. error at <v> m/s`` per speed
         and ``all three loops stable`` (:func:`bikeid_core.models.pole_analysis.scan_zeta`).
 
-    Examples
-    --------
-    >>> g = {"3.2": RiderGains.from_array(table_4_1_by_speed()["3.2"][4][0])}
-    >>> zeta_comparison(whipple.thesis_model(), g, {"1": 1.0}).shape
-    (1, 3)
     """
     zetas = _check_zetas(zetas)
-    scan = pole_analysis.scan_zeta(bike, table_4_2_cases(gains, reference), list(zetas.values()), H_fw)
-    return pd.DataFrame({"zeta": list(zetas.values()),
-                         **{f"max rel. error at {s} m/s": scan["max_rel_error"][i] for i, s in enumerate(gains)},
+    scan = pole_analysis.scan_zeta(bike, table_4_2_cases(gains), list(zetas.values()), printed.H_FW_EQ_3_1)
+    errors = {f"max rel. error at {s} m/s": e for s, e in zip(gains, scan["max_rel_error"])}
+    return pd.DataFrame({"zeta": list(zetas.values()), **errors,
                          "all three loops stable": (scan["max_real"] < 0).all(axis=0)}, index=list(zetas))
 
 
-def table_4_2_comparison(bike: WhippleModel, gains: dict, zeta: float, reference: dict | None = None,
-                         H_fw=printed.H_FW_EQ_3_1):
+def table_4_2_comparison(bike: WhippleModel, gains: dict, zeta: float):
     """Our closed-loop eigenvalues next to thesis Table 4-2.
 
     Parameters
     ----------
     bike : WhippleModel
-        Bicycle.
+        The bicycle of the analysis (:func:`closed_loop_bicycle`).
     gains : dict of str to RiderGains
         Selected gains by speed (m/s, as str), tau_d = 0.
     zeta : float
         Damping ratio of G_nm (eq 2-17), > 0.
-    reference : dict, optional
-        Reference poles by speed (1/s); default :func:`table_4_2_by_speed`.
-    H_fw : array_like, shape (2,)
-        Force map (m).
 
     Returns
     -------
@@ -366,51 +320,38 @@ def table_4_2_comparison(bike: WhippleModel, gains: dict, zeta: float, reference
         2 decimals), ``|difference|`` (1/s) and ``relative``.
     matched : dict of str to ndarray, shape (7,), complex
         Per speed, our poles paired with the Table 4-2 ones, in their order (1/s).
-
-    Examples
-    --------
-    >>> g = {"3.2": RiderGains.from_array(table_4_1_by_speed()["3.2"][4][0])}
-    >>> t, p = table_4_2_comparison(whipple.thesis_model(), g, 2 ** -0.5)
-    >>> len(t), p["3.2"].shape
-    (7, (7,))
     """
     zeta = validate.positive("zeta", zeta)
-    reference = table_4_2_by_speed() if reference is None else reference
     rows, matched = [], {}
     for s, g in gains.items():
-        _, matched[s], rel = pole_analysis.matched_poles(bike, float(s), g, reference[s], H_fw, zeta)
-        rows += [{"v (m/s)": s, "Table 4-2": f"{ref.real:.2f} {ref.imag:+.2f}i",
-                  "ours": f"{ours.real:.2f} {ours.imag:+.2f}i", "|difference|": abs(ours - ref), "relative": e}
-                 for ref, ours, e in zip(reference[s], matched[s], rel)]
+        ref = table_4_2_by_speed()[s]
+        _, matched[s], rel = pole_analysis.matched_poles(bike, float(s), g, ref, printed.H_FW_EQ_3_1, zeta)
+        rows += [{"v (m/s)": s, "Table 4-2": f"{r.real:.2f} {r.imag:+.2f}i",
+                  "ours": f"{ours.real:.2f} {ours.imag:+.2f}i", "|difference|": abs(ours - r), "relative": e}
+                 for r, ours, e in zip(ref, matched[s], rel)]
     return pd.DataFrame(rows).set_index("v (m/s)"), matched
 
 
-def table_4_2_error_sources(bike: WhippleModel, gains: dict, bike_printed: WhippleModel, n_draws: int = 100,
-                            half_width: float = 0.005, seed: int = 20111, reference: dict | None = None,
-                            H_fw=printed.H_FW_EQ_3_1) -> pd.DataFrame:
+def table_4_2_error_sources(bike: WhippleModel, gains: dict, n_draws: int = 100, half_width: float = 0.005,
+                            seed: int = 20111) -> pd.DataFrame:
     """How far gain rounding and the printed matrices move the Table 4-2 poles.
 
     Gain rounding: :func:`bikeid_core.models.pole_analysis.rounding_shift`, speeds in the
-    order of ``gains`` from one ``numpy.random.default_rng(seed)`` stream.
+    order of ``gains`` from one ``numpy.random.default_rng(seed)`` stream; the printed
+    matrices: :func:`bikeid_core.models.whipple.thesis_model`.
 
     Parameters
     ----------
     bike : WhippleModel
-        Bicycle of our poles.
+        The bicycle of our poles (:func:`closed_loop_bicycle`).
     gains : dict of str to RiderGains
         Selected gains by speed (m/s, as str).
-    bike_printed : WhippleModel
-        Bicycle from the printed matrices (:func:`bikeid_core.models.whipple.thesis_model`).
     n_draws : int, default 100
         Perturbed gain sets per speed, >= 1.
     half_width : float, default 0.005
         Largest gain perturbation (gain units), >= 0.
     seed : int, default 20111
         Seed of the random stream.
-    reference : dict, optional
-        Reference poles by speed (1/s); default :func:`table_4_2_by_speed`.
-    H_fw : array_like, shape (2,)
-        Force map (m).
 
     Returns
     -------
@@ -421,20 +362,20 @@ def table_4_2_error_sources(bike: WhippleModel, gains: dict, bike_printed: Whipp
     Examples
     --------
     >>> g = {"3.2": RiderGains.from_array(table_4_1_by_speed()["3.2"][4][0])}
-    >>> t = table_4_2_error_sources(whipple.thesis_model(), g, whipple.thesis_model(), n_draws=3)
-    >>> bool(t.iloc[0, 2] < 1e-9)  # same bicycle: no shift
+    >>> t = table_4_2_error_sources(whipple.thesis_model(), g, n_draws=3)
+    >>> bool(t.iloc[0, 2] < 1e-9)  # the printed bicycle itself: no shift
     True
     """
-    reference = table_4_2_by_speed() if reference is None else reference
-    rng = np.random.default_rng(seed)
+    rng, H, bike_printed = np.random.default_rng(seed), printed.H_FW_EQ_3_1, whipple.thesis_model()
     rows = []
     for s, g in gains.items():
-        ours = pole_analysis.matched_poles(bike, float(s), g, reference[s], H_fw)[1]
-        shift = pole_analysis.rounding_shift(bike, float(s), g, reference[s], H_fw, rng, n_draws, half_width)
-        theirs = pole_analysis.matched_poles(bike_printed, float(s), g, reference[s], H_fw)[1]
-        rows.append({"v (m/s)": s, "max |ours - Table 4-2| (1/s)": np.abs(ours - reference[s]).max(),
-                     "max shift from gain rounding (1/s)": shift,
-                     "max shift with printed matrices (1/s)": np.abs(theirs - ours).max()})
+        v, ref = float(s), table_4_2_by_speed()[s]
+        ours = pole_analysis.matched_poles(bike, v, g, ref, H)[1]
+        rows.append({"v (m/s)": s, "max |ours - Table 4-2| (1/s)": np.abs(ours - ref).max(),
+                     "max shift from gain rounding (1/s)":
+                         pole_analysis.rounding_shift(bike, v, g, ref, H, rng, n_draws, half_width),
+                     "max shift with printed matrices (1/s)":
+                         np.abs(pole_analysis.matched_poles(bike_printed, v, g, ref, H)[1] - ours).max()})
     return pd.DataFrame(rows).set_index("v (m/s)")
 
 
@@ -489,7 +430,8 @@ def chapter_results(*, v_w, v_c, davis, davis_speeds, max_rel, bike_source, rows
         "table_4_2_max_rel_error": max_rel_4_2,
         "zeta": rider.ZETA, "zeta_printed": printed.NEUROMUSCULAR_EQ_2_17["zeta"], "zeta_fit": zeta_fit,
         "zeta_max_rel_error": zeta_table[max_cols].max(axis=1).to_dict(),
-        "omega_c": rider.OMEGA_C, "H_fw": printed.H_FW_EQ_3_1, "tiny_delay_stable": tiny_stable, "errata": errata,
+        "omega_c": rider.OMEGA_C, "H_fw": printed.H_FW_EQ_3_1, "tiny_delay_stable": tiny_stable,
+        "errata": errata,
     }
 
 

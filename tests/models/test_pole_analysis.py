@@ -17,8 +17,8 @@ def bike():
 
 
 def _cases():
-    return [(printed.SPEED[run], RiderGains(**printed.free_gains(printed.selected_row(run)[0])), printed.TABLE_4_2[run])
-            for run in printed.TABLE_4_2]
+    return [(printed.SPEED[run], RiderGains(**printed.free_gains(printed.selected_row(run)[0])),
+             printed.TABLE_4_2[run]) for run in printed.TABLE_4_2]
 
 
 def test_matched_poles_pairs_every_reference_pole(bike):
@@ -60,7 +60,8 @@ def test_rounding_shift_seeded_and_zero_without_perturbation(bike):
     a = pole_analysis.rounding_shift(bike, v, g, ref, H, np.random.default_rng(1), n_draws=5)
     b = pole_analysis.rounding_shift(bike, v, g, ref, H, np.random.default_rng(1), n_draws=5)
     assert a == b and 0 < a < 0.1
-    assert pole_analysis.rounding_shift(bike, v, g, ref, H, np.random.default_rng(1), 3, half_width=0.0) == 0.0
+    rng = np.random.default_rng(1)
+    assert pole_analysis.rounding_shift(bike, v, g, ref, H, rng, 3, half_width=0.0) == 0.0
     # the zero (removed) gains stay zero: one draw of 8 numbers, applied to the non-zero gains only
     rng = np.random.default_rng(7)
     u = rng.uniform(-0.005, 0.005, 8)
@@ -85,7 +86,8 @@ def test_delay_growth_rates_tiny_delay_is_harmless(bike):
     assert r["samples"].tolist() == [0, 10]
     # an exact delay of 10 samples at 1 kHz agrees with Padé 6 on the growth rate
     assert r["exact"][1] == pytest.approx(r["pade"][1, 1], abs=0.05)
-    assert pole_analysis.delay_growth_rates(bike, v, g, [0.01], H, pade_orders=(1, 2, 3))["pade"].shape == (1, 3)
+    orders = pole_analysis.delay_growth_rates(bike, v, g, [0.01], H, pade_orders=(1, 2, 3))
+    assert orders["pade"].shape == (1, 3)
 
 
 @pytest.mark.parametrize("kw, match", [({"taus": []}, "taus"), ({"taus": [0.0]}, "taus"),

@@ -7,9 +7,10 @@ from bikeid_core.report.missing import note, run_or_missing
 from bikeid_core import config
 from bikeid_core.data import loader, preprocess, registry
 from bikeid_core.data.loader import Run
-from bikeid_core.models import external
+from bikeid_core.models import external, whipple
 from bikeid_core.report import experimental_data as report
 from bikeid_core.report.missing import Unavailable
+from bikeid_core.report.system_description import matrices_vs_reference
 from bikeid_core.thesis import printed
 
 PAR_105 = {"w": 1.07592990113, "c": 0.0717614614396, "lam": 0.350468370354}
@@ -61,8 +62,11 @@ def test_runs_table_and_metadata_synthetic():
     assert list(t.index) == [r.run_id for r in registry.REGISTRY]
     assert bool(t.loc[105, "found"]) and not bool(t.loc[280, "found"])
     assert t.loc[105, "v thesis (m/s)"] == printed.TABLE_3_2[105]["speed"]
-    md = report.run_metadata(run)
+    run = Run.from_arrays(np.zeros(400), run_id=105, parameters=whipple.benchmark_parameters())
+    md = report.chapter_results({105: run}, [], {105: whipple.thesis_model()},
+                                matrices_vs_reference({"run 105": whipple.thesis_model()}))["105"]
     assert md["n_samples"] == 400 and md["datetime"] == run.datetime.isoformat()
+    assert md["matrices_max_rel_diff_percent"] == 0.0 and md["nan_repaired"] == {}
 
 
 def test_preprocessing_table():
@@ -90,7 +94,9 @@ def test_force_map_table_rows():
 def test_run105_tables_and_prose(run105):
     t = report.runs_table({105: run105})
     assert t.loc[105, "mean v (m/s)"] == pytest.approx(printed.TABLE_3_2[105]["speed"], abs=0.05)
-    assert report.run_metadata(run105)["nan_repaired"] == {"SteerRate": 17}
+    md = report.chapter_results({105: run105}, [], {105: whipple.thesis_model()},
+                                matrices_vs_reference({"run 105": whipple.thesis_model()}))["105"]
+    assert md["nan_repaired"] == {"SteerRate": 17}
     prose = report.run_prose(run105)
     assert prose["n_samples"] == "11938" and prose["n_nan_steer_rate"] == "17"
     assert float(prose["mean_speed"]) == pytest.approx(run105.mean_speed, abs=5e-4)

@@ -127,15 +127,15 @@ def test_bad_zetas(selected, zetas):
 
 def test_table_4_2_error_sources_seeded(selected):
     bike, _, _, gains = selected
-    a = sd.table_4_2_error_sources(bike, gains, whipple.thesis_model(), n_draws=5, seed=1)
-    b = sd.table_4_2_error_sources(bike, gains, whipple.thesis_model(), n_draws=5, seed=1)
+    a = sd.table_4_2_error_sources(bike, gains, n_draws=5, seed=1)
+    b = sd.table_4_2_error_sources(bike, gains, n_draws=5, seed=1)
     assert a.equals(b)
     assert (a["max shift from gain rounding (1/s)"] > 0).all()
     assert (a["max shift with printed matrices (1/s)"] < 1e-9).all()  # same bicycle
     with pytest.raises(ValueError, match="n_draws"):
-        sd.table_4_2_error_sources(bike, gains, bike, n_draws=0)
+        sd.table_4_2_error_sources(bike, gains, n_draws=0)
     with pytest.raises(ValueError, match="n_draws"):
-        sd.table_4_2_error_sources(bike, gains, bike, n_draws=2.5)
+        sd.table_4_2_error_sources(bike, gains, n_draws=2.5)
 
 
 def test_delay_stability_tiny_delay_is_harmless(selected):

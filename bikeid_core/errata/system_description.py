@@ -8,7 +8,7 @@ import numpy as np
 from bikeid_core.thesis import printed
 from bikeid_core.errata.registry import Evidence, erratum
 import bikeid_core.errata._inputs as _inputs
-from bikeid_core.models import loop, rider, whipple
+from bikeid_core.models import loop, pole_analysis, rider, whipple
 from bikeid_core.models.rider import RiderGains, RiderModel
 from bikeid_core.models.neuromuscular import fit_zeta
 
@@ -40,17 +40,13 @@ def _eq_2_17_missing_s():
          "printed_poles": printed_poles})
 
 
-def _table_4_2_errors(zeta: float, bike=None) -> dict:
+def _table_4_2_errors(zeta: float) -> dict:
     """Max relative eigenvalue error against Table 4-2 per speed for damping ratio ``zeta``."""
-
-    bike = whipple.thesis_model() if bike is None else bike
-    out = {}
-    for run, (v, row) in _selected_gains().items():
-        p = loop.closed_loop_poles(bike, v, RiderModel(RiderGains(**row), zeta=zeta), printed.H_FW_EQ_3_1)
-        ref = printed.TABLE_4_2[run]  # thesis Table 4-2, conjugates included
-        out[v] = {"max_rel_error": float(loop.match_poles(p, ref)[1].max()), "n_poles": int(p.size),
-                  "max_real": float(p.real.max())}
-    return out
+    cases = [(v, RiderGains(**row), printed.TABLE_4_2[run])  # thesis Table 4-2, conjugates included
+             for run, (v, row) in _selected_gains().items()]
+    scan = pole_analysis.scan_zeta(whipple.thesis_model(), cases, [zeta], printed.H_FW_EQ_3_1)
+    return {v: {"max_rel_error": float(e[0]), "n_poles": int(n[0]), "max_real": float(r[0])}
+            for (v, _, _), e, n, r in zip(cases, scan["max_rel_error"], scan["n_poles"], scan["max_real"])}
 
 
 @erratum(id="eq-2-17-zeta", location="text below eq 2-17", chapter="system_description",

@@ -17,9 +17,9 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from bikeid_core.data import loader, registry  # loader: the examples
+from bikeid_core.data import registry
 from bikeid_core.ident.pulses import pulse_statistics
-from bikeid_core.models import external, whipple
+from bikeid_core.models import external, whipple  # whipple: the examples
 from bikeid_core.plotting.data import run_signals
 from bikeid_core.report.missing import Unavailable, is_missing  # Unavailable: the examples
 from bikeid_core.report.system_description import matrix_max_rel

@@ -17,8 +17,8 @@ import numpy as np
 import pandas as pd
 
 from bikeid_core import validate
-from bikeid_core.models import loop, pole_analysis, whipple
-from bikeid_core.models.rider import RiderGains, RiderModel
+from bikeid_core.models import loop, pole_analysis, whipple  # whipple: the examples
+from bikeid_core.models.rider import RiderGains, RiderModel  # RiderGains: the examples
 from bikeid_core.models.whipple import WhippleModel
 from bikeid_core.thesis import printed
 

@@ -10,7 +10,7 @@ from bikeid_core.report.missing import note
 from bikeid_core.models import loop
 from bikeid_core.models import rider
 from bikeid_core.models import whipple
-from bikeid_core.models.rider import RiderGains, RiderModel
+from bikeid_core.models.rider import RiderModel
 from bikeid_core.report import system_description as sd
 from bikeid_core.report.missing import Unavailable
 from bikeid_core.models.heading import pull_response

@@ -199,30 +199,28 @@ def run_prose(run) -> dict:
     }
 
 
-def matrix_prose(matrix_table: pd.DataFrame, matrices) -> dict:
+def matrix_prose(matrix_table: pd.DataFrame) -> dict:
     """Prose numbers of the matrix comparison for run 105, formatted for glue.
 
     Parameters
     ----------
     matrix_table : pandas.DataFrame
         :func:`bikeid_core.report.system_description.matrices_vs_reference` of the runs' bicycles.
-    matrices : WhippleModel or Unavailable
-        Run 105's bicycle (:func:`bikeid_core.report.system_description.davis_model`), or the
-        stand-in of a missing run.
 
     Returns
     -------
     dict of str to str
-        ``rel_max`` (%), ``rel_argmax`` (entry), ``M00`` (kg m^2); ``"n/a"`` for a missing run
-        (a prose helper returns every key, so the page's glue references always resolve).
+        ``rel_max`` (%), ``rel_argmax`` (entry), ``M00`` (kg m^2); ``"n/a"`` without a run 105
+        column (a prose helper returns every key, so the page's glue references always resolve).
 
-    >>> matrix_prose(pd.DataFrame(), Unavailable([105]))["M00"]
+    >>> matrix_prose(pd.DataFrame())["M00"]
     'n/a'
     """
-    if is_missing(matrices):
+    if "run 105" not in matrix_table:
         return dict.fromkeys(("rel_max", "rel_argmax", "M00"), "n/a")
     rel = 100 * matrix_table["rel. diff run 105"].abs()  # %
-    return {"rel_max": f"{rel.max():.4f}", "rel_argmax": str(rel.idxmax()), "M00": f"{matrices.M[0, 0]:.4f}"}
+    return {"rel_max": f"{rel.max():.4f}", "rel_argmax": str(rel.idxmax()),
+            "M00": f"{matrix_table.loc['M[phi,phi]', 'run 105']:.4f}"}
 
 
 def force_map_prose(run, x: float = external.ROPE_POINT[0], z: float = external.ROPE_POINT[1]) -> dict:

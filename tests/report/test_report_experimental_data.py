@@ -45,7 +45,7 @@ def test_chapter_runs_with_an_empty_data_folder(tmp_path, monkeypatch):
         runs[999]
     assert set(report.run_prose(run105).values()) == {"n/a"}
     assert set(report.force_map_prose(run105).values()) == {"n/a"}
-    assert set(report.matrix_prose(None, run105).values()) == {"n/a"}
+    assert set(report.matrix_prose(matrices_vs_reference({})).values()) == {"n/a"}
     assert str(tmp_path) in note(missing, "x").data
     monkeypatch.setenv("BIKEID_REQUIRE_DATA", "1")
     with pytest.raises(FileNotFoundError, match="00105.mat"):
@@ -67,6 +67,9 @@ def test_runs_table_and_metadata_synthetic():
                                 matrices_vs_reference({"run 105": whipple.thesis_model()}))["105"]
     assert md["n_samples"] == 400 and md["datetime"] == run.datetime.isoformat()
     assert md["matrices_max_rel_diff_percent"] == 0.0 and md["nan_repaired"] == {}
+    prose = report.matrix_prose(matrices_vs_reference({"run 105": whipple.thesis_model()}))
+    assert prose == {"rel_max": "0.0000", "rel_argmax": "M[phi,phi]",
+                     "M00": f"{printed.MATRICES_3_1_2['M'][0, 0]:.4f}"}
 
 
 def test_preprocessing_table():

@@ -1,15 +1,10 @@
 """Report helpers of chapter 3 (experimental data): tables, prose values and results.
 
-Everything here exists to show the measured runs next to what the thesis prints
-(:data:`bikeid_core.thesis.printed.TABLE_3_2`, section 3-1-2, eq 3-1); the runs themselves are
-loaded and checked by :mod:`bikeid_core.data`, the matrices and the force map computed by
-:mod:`bikeid_core.models`.
-
-A missing run is handled once, at the top of the chapter
-(:func:`bikeid_core.report.missing.run_or_missing` and ``note``): the helpers
-that need run 105 take the :class:`~bikeid_core.report.missing.Unavailable` stand-in and return
-``"n/a"`` for every prose value (so every glue reference of the page resolves) or draw an empty
-figure, so the no-data book renders cleanly.
+The measured runs next to what the thesis prints (:data:`bikeid_core.thesis.printed.TABLE_3_2`,
+section 3-1-2, eq 3-1); the runs are loaded and checked by :mod:`bikeid_core.data`, the matrices
+and the force map computed by :mod:`bikeid_core.models`. The prose helpers return ``"n/a"`` for
+every value of a missing run (the :class:`~bikeid_core.report.missing.Unavailable` stand-in), so
+that every glue reference of the page resolves.
 
 Examples
 --------
@@ -22,28 +17,16 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from bikeid_core.data import loader, registry  # loader: the examples
+from bikeid_core.data import registry
 from bikeid_core.ident.pulses import pulse_statistics
-from bikeid_core.ident import fir
-from bikeid_core.models import external, whipple
+from bikeid_core.models import external, whipple  # whipple: the examples
 from bikeid_core.plotting.data import run_signals
 from bikeid_core.report.missing import Unavailable, is_missing  # Unavailable: the examples
+from bikeid_core.report.system_description import matrix_max_rel
 from bikeid_core.thesis import printed
 
-__all__ = [
-    "runs_table",
-    "run_metadata",
-    "preprocessing_table",
-    "force_map_table",
-    "signals_figure",
-    "run_prose",
-    "own_matrices",
-    "matrix_prose",
-    "force_map_prose",
-    "chapter_results",
-]
-
-_MATRIX_NAMES = ("M", "C1", "K0", "K2")
+__all__ = ["runs_table", "preprocessing_table", "force_map_table", "signals_figure", "run_prose",
+           "matrix_prose", "force_map_prose", "chapter_results"]
 
 
 def runs_table(runs: dict) -> pd.DataFrame:
@@ -61,10 +44,6 @@ def runs_table(runs: dict) -> pd.DataFrame:
         Index ``run``; thesis columns (rider, task, speed m/s, duration s, date/time) and,
         from the file, mean speed (m/s, 3 decimals), duration (s, 2 decimals), date/time,
         maneuver, environment and ``found``.
-
-    References
-    ----------
-    de Lange (2011), Table 3-2.
     """
     rows = []
     for info in registry.REGISTRY:
@@ -83,31 +62,6 @@ def runs_table(runs: dict) -> pd.DataFrame:
             "found": run is not None,
         })
     return pd.DataFrame(rows).set_index("run")
-
-
-def run_metadata(run) -> dict:
-    """Size, rate, speed and metadata of a run, JSON-ready.
-
-    Parameters
-    ----------
-    run : Run
-
-    Returns
-    -------
-    dict
-        ``n_samples``, ``fs`` (Hz), ``duration`` (s), ``mean_speed`` (m/s), ``rider``,
-        ``maneuver``, ``environment``, ``datetime`` (ISO 8601) and ``nan_repaired``
-        (number of interpolated NaN samples per signal).
-
-    Examples
-    --------
-    >>> run_metadata(loader.Run.from_arrays(np.zeros(400)))["n_samples"]
-    400
-    """
-    return {"n_samples": run.n_samples, "fs": run.fs, "duration": run.duration,
-            "mean_speed": run.mean_speed, "rider": run.rider, "maneuver": run.maneuver,
-            "environment": run.environment, "datetime": run.datetime.isoformat(),
-            "nan_repaired": {k: int(v.size) for k, v in run.repaired.items()}}
 
 
 def preprocessing_table(pre: dict, runs: dict) -> pd.DataFrame:
@@ -160,11 +114,7 @@ def force_map_table(parameters: dict, x: float = external.ROPE_POINT[0],
         Index ``source``; columns ``H_phi (m)``, ``H_delta (m)``
         (:func:`~bikeid_core.models.external.lateral_force_map`) and
         ``x for printed H_delta (m)`` (:func:`~bikeid_core.models.external.rope_x_for_steer_entry`
-        of the printed steer entry; NaN for Autolev).
-
-    References
-    ----------
-    de Lange (2011), eq 2-22 to 2-24 and eq 3-1.
+        of the printed steer entry; NaN for Autolev). Thesis eq 2-22 to 2-24 and eq 3-1.
 
     Examples
     --------
@@ -249,48 +199,28 @@ def run_prose(run) -> dict:
     }
 
 
-def own_matrices(runs: dict) -> dict:
-    """The matrices ``M, C1, K0, K2`` of eq 3-2 from each run's own parameters.
-
-    Parameters
-    ----------
-    runs : dict of int to Run
-
-    Returns
-    -------
-    dict of int to dict of str to ndarray, shape (2, 2)
-
-    >>> own_matrices({})
-    {}
-    """
-    return {rid: dict(zip(_MATRIX_NAMES, whipple.canonical_matrices(run.parameters)))
-            for rid, run in runs.items()}
-
-
-def matrix_prose(matrix_table: pd.DataFrame, matrices) -> dict:
+def matrix_prose(matrix_table: pd.DataFrame) -> dict:
     """Prose numbers of the matrix comparison for run 105, formatted for glue.
 
     Parameters
     ----------
     matrix_table : pandas.DataFrame
-        :func:`bikeid_core.report.system_description.matrices_vs_reference` of the runs' matrices.
-    matrices : dict or Unavailable
-        ``{"M": ..., ...}`` of run 105 (:func:`own_matrices`), or the stand-in of a missing run.
+        :func:`bikeid_core.report.system_description.matrices_vs_reference` of the runs' bicycles.
 
     Returns
     -------
     dict of str to str
-        ``rel_max`` (%), ``rel_argmax`` (entry), ``M00`` (kg m^2); ``"n/a"`` for a missing run
-        (a prose helper returns every key, so the page's glue references always resolve).
+        ``rel_max`` (%), ``rel_argmax`` (entry), ``M00`` (kg m^2); ``"n/a"`` without a run 105
+        column (a prose helper returns every key, so the page's glue references always resolve).
 
-    >>> matrix_prose(pd.DataFrame(), Unavailable([105]))["M00"]
+    >>> matrix_prose(pd.DataFrame())["M00"]
     'n/a'
     """
-    if is_missing(matrices):
+    if "run 105" not in matrix_table:
         return dict.fromkeys(("rel_max", "rel_argmax", "M00"), "n/a")
     rel = 100 * matrix_table["rel. diff run 105"].abs()  # %
     return {"rel_max": f"{rel.max():.4f}", "rel_argmax": str(rel.idxmax()),
-            "M00": f"{matrices['M'][0, 0]:.4f}"}
+            "M00": f"{matrix_table.loc['M[phi,phi]', 'run 105']:.4f}"}
 
 
 def force_map_prose(run, x: float = external.ROPE_POINT[0], z: float = external.ROPE_POINT[1]) -> dict:
@@ -328,8 +258,8 @@ def chapter_results(runs: dict, missing, matrices: dict, matrix_table: pd.DataFr
     ----------
     runs : dict of int to Run
     missing : list of int
-    matrices : dict
-        :func:`own_matrices` of ``runs``.
+    matrices : dict of int to WhippleModel
+        The runs' bicycles (``runs.map(system_description.davis_model)``).
     matrix_table : pandas.DataFrame
         :func:`bikeid_core.report.system_description.matrices_vs_reference` of ``matrices``.
     x, z : float, optional
@@ -339,9 +269,11 @@ def chapter_results(runs: dict, missing, matrices: dict, matrix_table: pd.DataFr
     -------
     dict
         ``runs_found``, ``runs_missing``, ``thesis_matrices``, ``H_fw_autolev``,
-        ``rope_point``, ``errata`` (none registered for this chapter) and, per run found,
-        :func:`run_metadata` with its matrices, their largest relative difference from
-        section 3-1-2 (%), ``H_fw`` and ``x_for_autolev_H_delta``.
+        ``rope_point``, ``errata`` (none registered for this chapter) and, per run found, its
+        size, rate, speed and metadata (``n_samples``, ``fs`` (Hz), ``duration`` (s),
+        ``mean_speed`` (m/s), ``rider``, ``maneuver``, ``environment``, ``datetime`` (ISO 8601),
+        ``nan_repaired``: interpolated NaN samples per signal), its matrices, their largest
+        relative difference from section 3-1-2 (%), ``H_fw`` and ``x_for_autolev_H_delta``.
 
     >>> r = chapter_results({}, [105], {}, pd.DataFrame())
     >>> r["runs_missing"], r["rope_point"]
@@ -356,9 +288,13 @@ def chapter_results(runs: dict, missing, matrices: dict, matrix_table: pd.DataFr
         "errata": [],
     }
     for rid, run in runs.items():
-        results[str(rid)] = run_metadata(run) | {
-            "matrices": matrices[rid],
-            "matrices_max_rel_diff_percent": float(100 * np.nanmax(matrix_table[f"rel. diff run {rid}"].abs())),
+        results[str(rid)] = {
+            "n_samples": run.n_samples, "fs": run.fs, "duration": run.duration, "mean_speed": run.mean_speed,
+            "rider": run.rider, "maneuver": run.maneuver, "environment": run.environment,
+            "datetime": run.datetime.isoformat(),
+            "nan_repaired": {k: int(v.size) for k, v in run.repaired.items()},
+            "matrices": {k: getattr(matrices[rid], k) for k in printed.MATRICES_3_1_2},
+            "matrices_max_rel_diff_percent": 100 * matrix_max_rel(matrix_table, f"run {rid}"),
             "H_fw": external.lateral_force_map(run.parameters, x, z),
             "x_for_autolev_H_delta": external.rope_x_for_steer_entry(run.parameters, printed.H_FW_EQ_3_1[1]),
         }

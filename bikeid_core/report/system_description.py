@@ -1,70 +1,43 @@
 """Chapter 2 (system description) side by side with the thesis: tables, checks and results.
 
-Everything here exists to *compare* the models of :mod:`bikeid_core.models` with what the
-thesis prints: the Davis bicycle matrices of §3-1-2, the rows of Table 4-1 that produced
-Table 4-2, the damping ratio of the neuromuscular lag (eq 2-17); the loop in time and the
-delay remark of §4-2-2 are in :mod:`bikeid_core.report.rider_loop`. The printed values come
-from :mod:`bikeid_core.thesis.printed` (keyed by run id); the chapter shows the three runs by their speed as a string (``"3.2"``, from
-:data:`bikeid_core.thesis.printed.SPEED`), as in ``results/system_description.json``.
+The science is in :mod:`bikeid_core.models` (the bicycle, the rider, the closed loop and, in
+:mod:`bikeid_core.models.pole_analysis`, the agreement of closed-loop poles with reference
+poles); this module puts it next to what the thesis prints: the Davis bicycle matrices of
+§3-1-2, the rows of Table 4-1 that produced Table 4-2, the damping ratio of the neuromuscular
+lag (eq 2-17); the loop in time and the delay remark of §4-2-2 are in
+:mod:`bikeid_core.report.rider_loop`. The printed values come from
+:mod:`bikeid_core.thesis.printed` (keyed by run id); the chapter shows the three runs by their
+speed as a string (:data:`SPEED_LABELS`), as in ``results/system_description.json``.
 
 Examples
 --------
->>> sorted(speed_labels().values())
+>>> sorted(SPEED_LABELS.values())
 ['3.2', '4.3', '7.4']
 """
 from __future__ import annotations
-
 
 import numpy as np
 import pandas as pd
 
 from bikeid_core import validate
-from bikeid_core.models import loop, rider, whipple
-from bikeid_core.models.rider import GAIN_NAMES, RiderGains, RiderModel
+from bikeid_core.models import pole_analysis, rider, whipple
+from bikeid_core.models.rider import GAIN_NAMES, RiderGains
 from bikeid_core.models.whipple import WhippleModel
 from bikeid_core.report.missing import Unavailable, needs_data
 from bikeid_core.report.tables import matrix_side_by_side
 from bikeid_core.thesis import printed
 
-__all__ = [
-    "MEIJAARD_2007_SPEEDS",
-    "speed_labels",
-    "table_4_1_by_speed",
-    "table_4_2_by_speed",
-    "table_4_2_cases",
-    "matrices_vs_reference",
-    "davis_model",
-    "davis_matrix_table",
-    "matrix_max_rel",
-    "styled_matrix_table",
-    "davis_speeds",
-    "closed_loop_bicycle",
-    "table_4_1_candidates",
-    "selected_rows",
-    "selected_gains",
-    "zeta_comparison",
-    "table_4_2_comparison",
-    "table_4_2_error_sources",
-    "chapter_results",
-]
+__all__ = ["MEIJAARD_2007_SPEEDS", "SPEED_LABELS", "table_4_1_by_speed", "table_4_2_by_speed",
+           "table_4_2_cases", "matrices_vs_reference", "davis_model", "matrix_max_rel", "closed_loop_bicycle",
+           "table_4_1_candidates", "selected_gains", "zeta_comparison", "table_4_2_comparison",
+           "table_4_2_error_sources", "chapter_results"]
 
 #: Weave and capsize speeds of the benchmark bicycle published by Meijaard et al. (2007), m/s
 #: (a published reference value, not a thesis value; the thesis's Fig 2-2 is taken from that paper).
 MEIJAARD_2007_SPEEDS = {"weave speed v_w": 4.292382, "capsize speed v_c": 6.024262}
 
-def speed_labels() -> dict:
-    """Run id -> the label the chapter shows it by: its speed (m/s) as a string, ``"3.2"``.
-
-    Returns
-    -------
-    dict of int to str
-
-    Examples
-    --------
-    >>> speed_labels()[105]
-    '3.2'
-    """
-    return {run: f"{v:.1f}" for run, v in printed.SPEED.items()}
+#: Run id -> the label the chapter shows it by: its speed (m/s) as a string, ``"3.2"``.
+SPEED_LABELS = {run: f"{v:.1f}" for run, v in printed.SPEED.items()}
 
 
 def table_4_1_by_speed() -> dict:
@@ -74,13 +47,8 @@ def table_4_1_by_speed() -> dict:
     -------
     dict of str to list of (list of float, float)
         Rows in printed order, gains in :data:`bikeid_core.models.rider.GAIN_NAMES` order.
-
-    Examples
-    --------
-    >>> table_4_1_by_speed()["3.2"][4][1] == printed.selected_row(105)[1]
-    True
     """
-    return {speed_labels()[run]: [([0.0 if row[k] is None else row[k] for k in GAIN_NAMES], vaf)
+    return {SPEED_LABELS[run]: [([0.0 if row[k] is None else row[k] for k in GAIN_NAMES], vaf)
                                   for row, vaf in printed.TABLE_4_1[run]["tau0"]] for run in printed.SPEED}
 
 
@@ -89,37 +57,25 @@ def table_4_2_by_speed() -> dict:
 
     Returns
     -------
-    dict of str to ndarray
-
-    Examples
-    --------
-    >>> table_4_2_by_speed()["3.2"].shape
-    (7,)
+    dict of str to ndarray, shape (7,), complex
     """
-    return {speed_labels()[run]: printed.TABLE_4_2[run] for run in printed.SPEED}
+    return {SPEED_LABELS[run]: printed.TABLE_4_2[run] for run in printed.SPEED}
 
 
-def table_4_2_cases(gains: dict, reference: dict | None = None) -> list:
-    """The ``(v, gains, reference poles)`` triples of :func:`bikeid_core.models.neuromuscular.fit_zeta`.
+def table_4_2_cases(gains: dict) -> list:
+    """The ``(v, gains, Table 4-2 poles)`` cases of :func:`bikeid_core.models.neuromuscular.fit_zeta`.
 
     Parameters
     ----------
     gains : dict of str to RiderGains
         Selected gains by speed label (:func:`selected_gains`).
-    reference : dict, optional
-        Reference poles by speed label (1/s); default :func:`table_4_2_by_speed`.
 
     Returns
     -------
     list of (float, RiderGains, ndarray)
-
-    Examples
-    --------
-    >>> table_4_2_cases({"3.2": RiderGains()})[0][0]
-    3.2
+        Speed (m/s), gains, the seven printed poles (1/s).
     """
-    reference = table_4_2_by_speed() if reference is None else reference
-    return [(float(s), g, reference[s]) for s, g in gains.items()]
+    return [(float(s), g, table_4_2_by_speed()[s]) for s, g in gains.items()]
 
 
 def matrices_vs_reference(matrices: dict, reference: dict | None = None) -> pd.DataFrame:
@@ -141,7 +97,8 @@ def matrices_vs_reference(matrices: dict, reference: dict | None = None) -> pd.D
         One row per entry (index ``"M[phi,delta]"`` etc.); column ``thesis`` and, per label,
         ``<label>``, ``<label> − thesis`` and ``rel. diff <label>`` (relative difference
         ``(ours - thesis) / |thesis|``, NaN where the printed entry is 0). Built with
-        :func:`bikeid_core.report.tables.matrix_side_by_side`.
+        :func:`bikeid_core.report.tables.matrix_side_by_side`. A missing set (the
+        :class:`~bikeid_core.report.missing.Unavailable` stand-in) gives the stand-in.
 
     Raises
     ------
@@ -155,6 +112,9 @@ def matrices_vs_reference(matrices: dict, reference: dict | None = None) -> pd.D
     ((16, 4), 0.0)
     """
     reference = printed.MATRICES_3_1_2 if reference is None else reference
+    missing = [m for m in matrices.values() if isinstance(m, Unavailable)]
+    if missing:
+        return missing[0]
     out = None
     for label, mats in matrices.items():
         if isinstance(mats, WhippleModel):
@@ -189,77 +149,22 @@ def davis_model(run) -> WhippleModel:
 
 
 @needs_data
-def davis_matrix_table(davis: WhippleModel, label: str = "run 105") -> pd.DataFrame:
-    """§3-1-2 matrices: ours (from the run's parameters) next to the printed ones.
-
-    Parameters
-    ----------
-    davis : WhippleModel or Unavailable
-        From :func:`davis_model`.
-    label : str
-        Column label.
-
-    Returns
-    -------
-    pandas.DataFrame or Unavailable
-        See :func:`matrices_vs_reference`.
-    """
-    return matrices_vs_reference({label: davis})
-
-
-@needs_data
 def matrix_max_rel(table: pd.DataFrame, label: str = "run 105") -> float:
-    """Largest relative difference of the non-zero entries in a :func:`davis_matrix_table`.
+    """Largest relative difference of the non-zero entries of one set in a :func:`matrices_vs_reference`.
 
     Parameters
     ----------
     table : pandas.DataFrame or Unavailable
+        From :func:`matrices_vs_reference`.
     label : str
-        Column label used for the table.
+        The set's label in the table.
 
     Returns
     -------
     float or Unavailable
-
-    Examples
-    --------
-    >>> matrix_max_rel(matrices_vs_reference({"p": whipple.thesis_model()}), "p")
-    0.0
+        ``max |ours - thesis| / |thesis|`` (a fraction, not %).
     """
     return float(np.nanmax(np.abs(table[f"rel. diff {label}"])))
-
-
-@needs_data
-def styled_matrix_table(table: pd.DataFrame, label: str = "run 105"):
-    """A :func:`davis_matrix_table` formatted for the page (pandas Styler), or the stand-in.
-
-    Parameters
-    ----------
-    table : pandas.DataFrame or Unavailable
-    label : str
-        Column label used for the table.
-
-    Returns
-    -------
-    pandas.io.formats.style.Styler or Unavailable
-    """
-    return table.style.format({"thesis": "{:.6g}", label: "{:.6g}", f"{label} − thesis": "{:+.2e}",
-                               f"rel. diff {label}": "{:+.1e}"}, na_rep="—")
-
-
-@needs_data
-def davis_speeds(davis: WhippleModel) -> tuple[float, float]:
-    """Weave speed (0..10 m/s) and capsize speed (searched up to 20 m/s) of the Davis bicycle.
-
-    Parameters
-    ----------
-    davis : WhippleModel or Unavailable
-
-    Returns
-    -------
-    tuple of float (m/s), or Unavailable
-    """
-    return davis.weave_speed(), davis.capsize_speed(v_range=(0.0, 20.0))
 
 
 def closed_loop_bicycle(davis) -> tuple[WhippleModel, str]:
@@ -276,10 +181,6 @@ def closed_loop_bicycle(davis) -> tuple[WhippleModel, str]:
     source : str
         Where its matrices come from (stored in the results).
 
-    Examples
-    --------
-    >>> closed_loop_bicycle(Unavailable([105]))[1]
-    'matrices printed in thesis §3-1-2 (run 105 not available)'
     """
     if isinstance(davis, Unavailable):
         return whipple.thesis_model(), "matrices printed in thesis §3-1-2 (run 105 not available)"
@@ -287,39 +188,29 @@ def closed_loop_bicycle(davis) -> tuple[WhippleModel, str]:
 
 
 # ------------------------------------------------------------------ Table 4-1 / 4-2, damping ratio
-def table_4_1_candidates(bike: WhippleModel, zetas: dict, table: dict | None = None,
-                         reference: dict | None = None, H_fw=printed.H_FW_EQ_3_1) -> pd.DataFrame:
-    """Closed-loop poles of every Table 4-1 row, scored against Table 4-2, per damping ratio.
+# (against the printed Table 4-2 and H_fw of eq 3-1; pole_analysis takes any reference)
+def table_4_1_candidates(bike: WhippleModel, zetas: dict, table: dict | None = None) -> pd.DataFrame:
+    """Which Table 4-1 rows (tau_d = 0), with which damping ratio, produced Table 4-2.
 
-    Identifies which rows of thesis Table 4-1 (tau_d = 0) produced the eigenvalues of
-    Table 4-2, and with which damping ratio of the neuromuscular lag (eq 2-17).
+    The table of :func:`bikeid_core.models.pole_analysis.scan_zeta` for every row.
 
     Parameters
     ----------
     bike : WhippleModel
-        Bicycle (e.g. from run 105's parameters, or :func:`bikeid_core.models.whipple.thesis_model`).
+        E.g. from run 105's parameters, or :func:`bikeid_core.models.whipple.thesis_model`.
     zetas : dict of str to float
         Damping ratios to try, by label (e.g. ``{"1/sqrt(2)": 0.7071}``).
     table : dict, optional
         Gains by speed (m/s, as str): list of ``(gains (8,), VAF %)``; default
         :func:`table_4_1_by_speed`.
-    reference : dict, optional
-        Reference poles by speed, shape (7,) complex (1/s); default :func:`table_4_2_by_speed`.
-    H_fw : array_like, shape (2,)
-        Force map (m), default the printed eq 3-1.
 
     Returns
     -------
     pandas.DataFrame
         Index ``(v (m/s), Table 4-1 row)`` (rows numbered from 1 within each speed);
         columns ``VAF (%)`` and, per zeta label, ``n, zeta=<label>`` (number of poles),
-        ``max rel. error, zeta=<label>`` (largest ``|p - p_ref| / |p_ref|`` after
-        :func:`bikeid_core.models.loop.match_poles`; NaN with fewer than 7 poles) and
+        ``max rel. error, zeta=<label>`` (NaN with fewer than 7 poles) and
         ``stable, zeta=<label>``.
-
-    References
-    ----------
-    de Lange (2011), Tables 4-1 and 4-2, eq 2-17.
 
     Examples
     --------
@@ -329,24 +220,22 @@ def table_4_1_candidates(bike: WhippleModel, zetas: dict, table: dict | None = N
     True
     """
     zetas = _check_zetas(zetas)
-    table = table_4_1_by_speed() if table is None else table
-    reference = table_4_2_by_speed() if reference is None else reference
     rows = []
-    for speed, candidates in table.items():
-        for i, (gains, vaf) in enumerate(candidates):
+    for speed, candidates in (table_4_1_by_speed() if table is None else table).items():
+        cases = [(float(speed), RiderGains.from_array(g), table_4_2_by_speed()[speed]) for g, _ in candidates]
+        scan = pole_analysis.scan_zeta(bike, cases, list(zetas.values()), printed.H_FW_EQ_3_1)
+        for i, (_, vaf) in enumerate(candidates):
             row = {"v (m/s)": speed, "Table 4-1 row": i + 1, "VAF (%)": vaf}
-            for label, zeta in zetas.items():
-                p = _poles(bike, speed, gains, zeta, H_fw)
-                row[f"n, zeta={label}"] = p.size
-                row[f"max rel. error, zeta={label}"] = (loop.match_poles(p, reference[speed])[1].max()
-                                                        if p.size >= 7 else np.nan)
-                row[f"stable, zeta={label}"] = bool(p.real.max() < 0)
+            for j, label in enumerate(zetas):
+                row |= {f"n, zeta={label}": scan["n_poles"][i, j],
+                        f"max rel. error, zeta={label}": scan["max_rel_error"][i, j],
+                        f"stable, zeta={label}": bool(scan["max_real"][i, j] < 0)}
             rows.append(row)
     return pd.DataFrame(rows).set_index(["v (m/s)", "Table 4-1 row"])
 
 
-def selected_rows(candidates: pd.DataFrame, zeta_label: str = "1/sqrt(2)") -> dict:
-    """Row of Table 4-1 (numbered from 1 per speed) that best reproduces Table 4-2, per speed.
+def selected_gains(candidates: pd.DataFrame, zeta_label: str = "1/sqrt(2)", table: dict | None = None):
+    """The Table 4-1 row that best reproduces Table 4-2 at each speed, and its gains.
 
     Parameters
     ----------
@@ -354,11 +243,15 @@ def selected_rows(candidates: pd.DataFrame, zeta_label: str = "1/sqrt(2)") -> di
         Output of :func:`table_4_1_candidates`.
     zeta_label : str
         Which damping ratio's error column decides.
+    table : dict, optional
+        The rows the candidates were computed from; default :func:`table_4_1_by_speed`.
 
     Returns
     -------
-    dict of str to int
-        Speed (m/s, as str) -> row number.
+    rows : dict of str to int
+        Speed (m/s, as str) -> row number (from 1 within each speed).
+    gains : dict of str to RiderGains
+        The gains of those rows.
 
     Raises
     ------
@@ -367,166 +260,98 @@ def selected_rows(candidates: pd.DataFrame, zeta_label: str = "1/sqrt(2)") -> di
 
     Examples
     --------
-    >>> t = table_4_1_candidates(whipple.thesis_model(), {"a": 2 ** -0.5},
-    ...                          table={"3.2": table_4_1_by_speed()["3.2"][3:5]})
-    >>> selected_rows(t, "a")
-    {'3.2': 2}
+    >>> sub = {"3.2": table_4_1_by_speed()["3.2"][3:5]}
+    >>> rows, gains = selected_gains(table_4_1_candidates(whipple.thesis_model(), {"a": 0.7}, sub), "a", sub)
+    >>> rows, gains["3.2"].k_phi_p == printed.TABLE_4_1[105]["tau0"][4][0]["k_phi_p"]
+    ({'3.2': 2}, True)
     """
     col = f"max rel. error, zeta={zeta_label}"
     if col not in candidates:
         labels = [c.split("zeta=", 1)[1] for c in candidates if c.startswith("max rel. error, zeta=")]
         raise ValueError(f"zeta_label must be one of {labels}, got {zeta_label!r}")
-    speeds = list(dict.fromkeys(candidates.index.get_level_values(0)))
-    return {s: int(candidates.loc[s, col].idxmin()) for s in speeds}
-
-
-def selected_gains(rows: dict, table: dict | None = None) -> dict:
-    """The gains of the selected Table 4-1 rows.
-
-    Parameters
-    ----------
-    rows : dict of str to int
-        From :func:`selected_rows`.
-    table : dict, optional
-        Default :func:`table_4_1_by_speed`.
-
-    Returns
-    -------
-    dict of str to RiderGains
-
-    Examples
-    --------
-    >>> selected_gains({"3.2": 5})["3.2"].k_phi_p == printed.TABLE_4_1[105]["tau0"][4][0]["k_phi_p"]
-    True
-    """
     table = table_4_1_by_speed() if table is None else table
-    return {s: RiderGains.from_array(table[s][validate.integer("row", r, 1, len(table[s])) - 1][0])
-            for s, r in rows.items()}
+    speeds = dict.fromkeys(candidates.index.get_level_values(0))
+    rows = {s: int(candidates.loc[s, col].idxmin()) for s in speeds}
+    return rows, {s: RiderGains.from_array(table[s][r - 1][0]) for s, r in rows.items()}
 
 
-def zeta_comparison(bike: WhippleModel, gains: dict, zetas: dict, reference: dict | None = None,
-                    H_fw=printed.H_FW_EQ_3_1) -> pd.DataFrame:
+def zeta_comparison(bike: WhippleModel, gains: dict, zetas: dict) -> pd.DataFrame:
     """Largest relative Table 4-2 pole error per speed, for several damping ratios.
 
     Parameters
     ----------
     bike : WhippleModel
-        Bicycle.
+        The bicycle of the analysis (:func:`closed_loop_bicycle`).
     gains : dict of str to RiderGains
         Selected gains by speed (m/s, as str).
     zetas : dict of str to float
         Damping ratios by label.
-    reference : dict, optional
-        Reference poles by speed (1/s); default :func:`table_4_2_by_speed`.
-    H_fw : array_like, shape (2,)
-        Force map (m).
 
     Returns
     -------
     pandas.DataFrame
         Index: the zeta labels; columns ``zeta``, ``max rel. error at <v> m/s`` per speed
-        and ``all three loops stable``.
+        and ``all three loops stable`` (:func:`bikeid_core.models.pole_analysis.scan_zeta`).
 
-    References
-    ----------
-    de Lange (2011), eq 2-17 and Table 4-2.
-
-    Examples
-    --------
-    >>> g = {"3.2": RiderGains.from_array(table_4_1_by_speed()["3.2"][4][0])}
-    >>> zeta_comparison(whipple.thesis_model(), g, {"1": 1.0}).shape
-    (1, 3)
     """
     zetas = _check_zetas(zetas)
-    reference = table_4_2_by_speed() if reference is None else reference
-    return pd.DataFrame({
-        "zeta": list(zetas.values()),
-        **{f"max rel. error at {s} m/s": [loop.match_poles(_poles(bike, s, gains[s].as_array(), z, H_fw),
-                                                           reference[s])[1].max()
-                                          for z in zetas.values()] for s in gains},
-        "all three loops stable": [all(_poles(bike, s, g.as_array(), z, H_fw).real.max() < 0
-                                       for s, g in gains.items()) for z in zetas.values()],
-    }, index=list(zetas))
+    scan = pole_analysis.scan_zeta(bike, table_4_2_cases(gains), list(zetas.values()), printed.H_FW_EQ_3_1)
+    errors = {f"max rel. error at {s} m/s": e for s, e in zip(gains, scan["max_rel_error"])}
+    return pd.DataFrame({"zeta": list(zetas.values()), **errors,
+                         "all three loops stable": (scan["max_real"] < 0).all(axis=0)}, index=list(zetas))
 
 
-def table_4_2_comparison(bike: WhippleModel, gains: dict, zeta: float, reference: dict | None = None,
-                         H_fw=printed.H_FW_EQ_3_1):
+def table_4_2_comparison(bike: WhippleModel, gains: dict, zeta: float):
     """Our closed-loop eigenvalues next to thesis Table 4-2.
 
     Parameters
     ----------
     bike : WhippleModel
-        Bicycle.
+        The bicycle of the analysis (:func:`closed_loop_bicycle`).
     gains : dict of str to RiderGains
         Selected gains by speed (m/s, as str), tau_d = 0.
     zeta : float
         Damping ratio of G_nm (eq 2-17), > 0.
-    reference : dict, optional
-        Reference poles by speed (1/s); default :func:`table_4_2_by_speed`.
-    H_fw : array_like, shape (2,)
-        Force map (m).
 
     Returns
     -------
     table : pandas.DataFrame
         Index ``v (m/s)``; one row per reference pole: ``Table 4-2`` and ``ours`` (text,
         2 decimals), ``|difference|`` (1/s) and ``relative``.
-    poles : dict of str to ndarray, complex
-        All closed-loop poles per speed (1/s), unmatched.
-
-    References
-    ----------
-    de Lange (2011), Table 4-2.
-
-    Examples
-    --------
-    >>> g = {"3.2": RiderGains.from_array(table_4_1_by_speed()["3.2"][4][0])}
-    >>> t, p = table_4_2_comparison(whipple.thesis_model(), g, 2 ** -0.5)
-    >>> len(t), p["3.2"].size
-    (7, 7)
+    matched : dict of str to ndarray, shape (7,), complex
+        Per speed, our poles paired with the Table 4-2 ones, in their order (1/s).
     """
     zeta = validate.positive("zeta", zeta)
-    reference = table_4_2_by_speed() if reference is None else reference
-    poles = {s: _poles(bike, s, g.as_array(), zeta, H_fw) for s, g in gains.items()}
-    rows = []
-    for s, p in poles.items():
-        matched, rel = loop.match_poles(p, reference[s])
-        for ref, ours, e in zip(reference[s], matched, rel):
-            rows.append({"v (m/s)": s, "Table 4-2": f"{ref.real:.2f} {ref.imag:+.2f}i",
-                         "ours": f"{ours.real:.2f} {ours.imag:+.2f}i", "|difference|": abs(ours - ref),
-                         "relative": e})
-    return pd.DataFrame(rows).set_index("v (m/s)"), poles
+    rows, matched = [], {}
+    for s, g in gains.items():
+        ref = table_4_2_by_speed()[s]
+        _, matched[s], rel = pole_analysis.matched_poles(bike, float(s), g, ref, printed.H_FW_EQ_3_1, zeta)
+        rows += [{"v (m/s)": s, "Table 4-2": f"{r.real:.2f} {r.imag:+.2f}i",
+                  "ours": f"{ours.real:.2f} {ours.imag:+.2f}i", "|difference|": abs(ours - r), "relative": e}
+                 for r, ours, e in zip(ref, matched[s], rel)]
+    return pd.DataFrame(rows).set_index("v (m/s)"), matched
 
 
-def table_4_2_error_sources(bike: WhippleModel, gains: dict, poles: dict, bike_printed: WhippleModel,
-                            n_draws: int = 100, half_width: float = 0.005, seed: int = 20111,
-                            reference: dict | None = None, H_fw=printed.H_FW_EQ_3_1) -> pd.DataFrame:
+def table_4_2_error_sources(bike: WhippleModel, gains: dict, n_draws: int = 100, half_width: float = 0.005,
+                            seed: int = 20111) -> pd.DataFrame:
     """How far gain rounding and the printed matrices move the Table 4-2 poles.
 
-    Every non-zero gain is perturbed uniformly by up to ``±half_width`` (the rounding of
-    the published gains to two decimals), ``n_draws`` times per speed from one
-    ``numpy.random.default_rng(seed)`` stream (speeds in the order of ``gains``).
+    Gain rounding: :func:`bikeid_core.models.pole_analysis.rounding_shift`, speeds in the
+    order of ``gains`` from one ``numpy.random.default_rng(seed)`` stream; the printed
+    matrices: :func:`bikeid_core.models.whipple.thesis_model`.
 
     Parameters
     ----------
     bike : WhippleModel
-        Bicycle used for ``poles``.
+        The bicycle of our poles (:func:`closed_loop_bicycle`).
     gains : dict of str to RiderGains
         Selected gains by speed (m/s, as str).
-    poles : dict of str to ndarray
-        Our closed-loop poles per speed (as from :func:`table_4_2_comparison`).
-    bike_printed : WhippleModel
-        Bicycle from the printed matrices (:func:`bikeid_core.models.whipple.thesis_model`).
     n_draws : int, default 100
         Perturbed gain sets per speed, >= 1.
     half_width : float, default 0.005
         Largest gain perturbation (gain units), >= 0.
     seed : int, default 20111
         Seed of the random stream.
-    reference : dict, optional
-        Reference poles by speed (1/s); default :func:`table_4_2_by_speed`.
-    H_fw : array_like, shape (2,)
-        Force map (m).
 
     Returns
     -------
@@ -537,33 +362,20 @@ def table_4_2_error_sources(bike: WhippleModel, gains: dict, poles: dict, bike_p
     Examples
     --------
     >>> g = {"3.2": RiderGains.from_array(table_4_1_by_speed()["3.2"][4][0])}
-    >>> _, p = table_4_2_comparison(whipple.thesis_model(), g, 2 ** -0.5)
-    >>> t = table_4_2_error_sources(whipple.thesis_model(), g, p, whipple.thesis_model(), n_draws=3)
-    >>> bool(t.iloc[0, 2] < 1e-9)  # same bicycle: no shift
+    >>> t = table_4_2_error_sources(whipple.thesis_model(), g, n_draws=3)
+    >>> bool(t.iloc[0, 2] < 1e-9)  # the printed bicycle itself: no shift
     True
     """
-    try:
-        n_draws = validate.integer("n_draws", n_draws, 1)
-    except TypeError as exc:
-        raise ValueError(str(exc)) from None
-    half_width = validate.real("half_width", half_width, 0.0)
-    reference = table_4_2_by_speed() if reference is None else reference
-    rng = np.random.default_rng(seed)
+    rng, H, bike_printed = np.random.default_rng(seed), printed.H_FW_EQ_3_1, whipple.thesis_model()
     rows = []
     for s, g in gains.items():
-        ours = loop.match_poles(poles[s], reference[s])[0]
-        shifts = []
-        for _ in range(n_draws):
-            a = g.as_array()
-            a = a + np.where(a != 0, rng.uniform(-half_width, half_width, a.size), 0.0)
-            p = loop.closed_loop_poles(bike, float(s), RiderModel(RiderGains.from_array(a)), H_fw)
-            shifts.append(np.abs(loop.match_poles(p, reference[s])[0] - ours).max())
-        p_printed = loop.closed_loop_poles(bike_printed, float(s), RiderModel(g), H_fw)
-        rows.append({"v (m/s)": s,
-                     "max |ours - Table 4-2| (1/s)": np.abs(ours - reference[s]).max(),
-                     "max shift from gain rounding (1/s)": max(shifts),
+        v, ref = float(s), table_4_2_by_speed()[s]
+        ours = pole_analysis.matched_poles(bike, v, g, ref, H)[1]
+        rows.append({"v (m/s)": s, "max |ours - Table 4-2| (1/s)": np.abs(ours - ref).max(),
+                     "max shift from gain rounding (1/s)":
+                         pole_analysis.rounding_shift(bike, v, g, ref, H, rng, n_draws, half_width),
                      "max shift with printed matrices (1/s)":
-                         np.abs(loop.match_poles(p_printed, reference[s])[0] - ours).max()})
+                         np.abs(pole_analysis.matched_poles(bike_printed, v, g, ref, H)[1] - ours).max()})
     return pd.DataFrame(rows).set_index("v (m/s)")
 
 
@@ -581,15 +393,13 @@ def chapter_results(*, v_w, v_c, davis, davis_speeds, max_rel, bike_source, rows
     davis_speeds : tuple of float or Unavailable
         Its weave and capsize speeds (m/s).
     max_rel : float or Unavailable
-        Largest relative difference of its matrices from §3-1-2.
+        :func:`matrix_max_rel` of its matrices.
     bike_source : str
         See :func:`closed_loop_bicycle`.
-    rows : dict of str to int
-        :func:`selected_rows`.
-    gains : dict of str to RiderGains
+    rows, gains : dict
         :func:`selected_gains`.
     poles : dict of str to ndarray
-        Closed-loop poles per speed (from :func:`table_4_2_comparison`).
+        Matched closed-loop poles per speed (:func:`table_4_2_comparison`).
     max_rel_4_2 : float
         Largest relative error against Table 4-2.
     zeta_fit : float
@@ -597,7 +407,7 @@ def chapter_results(*, v_w, v_c, davis, davis_speeds, max_rel, bike_source, rows
     zeta_table : pandas.DataFrame
         :func:`zeta_comparison`.
     tiny_stable : bool
-        From :func:`bikeid_core.report.rider_loop.delay_summary`.
+        From :func:`bikeid_core.report.rider_loop.delay_stability`.
     errata : list of dict
         ``errata.for_chapter("system_description")``.
 
@@ -605,26 +415,22 @@ def chapter_results(*, v_w, v_c, davis, davis_speeds, max_rel, bike_source, rows
     -------
     dict
     """
-    missing = isinstance(davis, Unavailable)
     max_cols = [c for c in zeta_table if c.startswith("max")]
     return {
         "benchmark": {"weave_speed": v_w, "capsize_speed": v_c, "meijaard2007": MEIJAARD_2007_SPEEDS},
-        "davis": None if missing else {
+        "davis": None if isinstance(davis, Unavailable) else {
             "M": davis.M, "C1": davis.C1, "K0": davis.K0, "K2": davis.K2,
-            "weave_speed": davis_speeds[0], "capsize_speed": davis_speeds[1], "max_rel_diff_thesis": max_rel,
-        },
+            "weave_speed": davis_speeds[0], "capsize_speed": davis_speeds[1], "max_rel_diff_thesis": max_rel},
         "matrices_thesis": printed.MATRICES_3_1_2,
         "closed_loop_bicycle": bike_source,
         "table_4_1_selected_rows": rows,
         "table_4_1_selected_gains": {s: g.as_dict() for s, g in gains.items()},
-        "table_4_2": {s: [complex(z) for z in loop.match_poles(p, table_4_2_by_speed()[s])[0]] for s, p in poles.items()},
+        "table_4_2": {s: [complex(z) for z in p] for s, p in poles.items()},
         "table_4_2_thesis": {s: [complex(z) for z in p] for s, p in table_4_2_by_speed().items()},
         "table_4_2_max_rel_error": max_rel_4_2,
         "zeta": rider.ZETA, "zeta_printed": printed.NEUROMUSCULAR_EQ_2_17["zeta"], "zeta_fit": zeta_fit,
         "zeta_max_rel_error": zeta_table[max_cols].max(axis=1).to_dict(),
-        "omega_c": rider.OMEGA_C,
-        "H_fw": printed.H_FW_EQ_3_1,
-        "tiny_delay_stable": tiny_stable,
+        "omega_c": rider.OMEGA_C, "H_fw": printed.H_FW_EQ_3_1, "tiny_delay_stable": tiny_stable,
         "errata": errata,
     }
 
@@ -634,8 +440,3 @@ def _check_zetas(zetas: dict) -> dict:
     if not isinstance(zetas, dict) or not zetas:
         raise ValueError(f"zetas must be a non-empty dict label -> damping ratio, got {zetas!r}")
     return {label: validate.positive(f"zetas[{label!r}]", z) for label, z in zetas.items()}
-
-
-def _poles(bike, speed, gains, zeta, H_fw):
-    """Closed-loop poles for gains in GAIN_NAMES order, speed as str or float."""
-    return loop.closed_loop_poles(bike, float(speed), RiderModel(RiderGains.from_array(gains), zeta=zeta), H_fw)

@@ -56,7 +56,7 @@ from bikeid_core.plotting.identify import figure_png, identification_figure
 from bikeid_core.plotting.validation import estimates_figure
 from bikeid_core.results import to_jsonable
 
-__all__ = ["main", "build_parser", "parse_gains", "summary", "validation_summary"]
+__all__ = ["main", "build_parser", "parse_gains", "format_gains", "summary", "validation_summary"]
 
 _EPILOG = ("Outputs are written only when the whole run succeeded, atomically, and an existing "
            "file is replaced only with --force. Errors: one line on stderr, exit status 1.")
@@ -310,6 +310,28 @@ def parse_gains(text: str) -> dict:
     if not out:
         raise argparse.ArgumentTypeError("no gains given")
     return out
+
+
+def format_gains(gains: dict) -> str:
+    """``{"k_phi_p": 36.8, ...}`` as the ``--gains`` argument (the inverse of :func:`parse_gains`).
+
+    Values are written with six significant digits (those become a simulated run's true gains).
+
+    Parameters
+    ----------
+    gains : dict of str -> float
+        Gains by name (``GAIN_NAMES``), in their units (N m/rad, ...).
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> format_gains({"k_phi_p": 36.814750325, "k_delta_d": -3.25})
+    'k_phi_p=36.8148,k_delta_d=-3.25'
+    """
+    return ",".join(f"{n}={v:.6g}" for n, v in gains.items())
 
 
 def summary(res: pipeline.Identification) -> str:

@@ -35,7 +35,7 @@ import tempfile
 import time
 from pathlib import Path
 
-__all__ = ["STALE_SECONDS", "OverwriteRefused", "atomic_path", "write_text", "write_bytes",
+__all__ = ["STALE_SECONDS", "OverwriteRefused", "atomic_path", "write_text", "write_bytes", "copy_file",
            "check_folder", "check_targets", "remove_stale_temporaries"]
 
 #: Age (s) after which a stray temporary file without a process id in its name is removed.
@@ -365,3 +365,29 @@ def write_bytes(path, data: bytes, overwrite: bool = False) -> Path:
     with atomic_path(path, overwrite=overwrite) as tmp:
         tmp.write_bytes(data)
     return path
+
+
+def copy_file(src, dest, overwrite: bool = False, n_bytes: int | None = None) -> Path:
+    """Copy ``src`` to ``dest`` atomically (:func:`write_bytes`); return ``dest``.
+
+    Parameters
+    ----------
+    src : str or pathlib.Path
+        File to copy.
+    dest : str or pathlib.Path
+        New file.
+    overwrite : bool, optional
+        Replace an existing ``dest`` (otherwise an existing ``dest`` is an error).
+    n_bytes : int, optional
+        Copy only the first ``n_bytes`` bytes: a truncated file, e.g. a damaged run for a
+        demonstration or a test (default: the whole file).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> copy_file(write_bytes(d / "a.bin", b"abcdef"), d / "b.bin", n_bytes=2).read_bytes()
+    b'ab'
+    """
+    data = Path(src).read_bytes()
+    return write_bytes(dest, data if n_bytes is None else data[:n_bytes], overwrite=overwrite)

@@ -130,16 +130,25 @@ def bench_fir():
     }
 
 
-def bench_fit():
-    """The whole parametric-fitting chapter for run 105 (needs the data; limit 60 s)."""
+def bench_fit(run_id=105, n_boot=20):
+    """The chapter-4 chain (``ident.chain.fit_chain``, its bootstrap) on a run (needs the data; limit 60 s)."""
     from bikeid_core.data.registry import available_runs
-    from bikeid_core.report import parametric_fitting
+    from bikeid_core.ident import chain
+    from bikeid_core.ident.problem import problem_from_run
 
-    if 105 not in available_runs():
-        return {"skipped: run 105 not in the data directory": float("nan")}
-    out = parametric_fitting.bench_fit(105, print_result=False)
-    return {(f"{key} (s)" if key != "n_fits" else "fits (+ 2 x 20 bootstrap refits)"): value
-            for key, value in out.items()}
+    if run_id not in available_runs():
+        return {f"skipped: run {run_id} not in the data directory": float("nan")}
+    t = time.perf_counter()
+    problem = problem_from_run(run_id)
+    t_load = time.perf_counter() - t
+    c = chain.fit_chain(problem, method="two-stage", delay="exact", reduce="all", orthogonal=True)
+    t = time.perf_counter()
+    chain.bootstrap(problem, {"full": c.fits["none"], "selected": c.selected_fit("none")}, n_boot=n_boot)
+    out = {f"{key} (s)": value for key, value in dict(c.timings, bootstrap=time.perf_counter() - t,
+                                                       load=t_load).items()}
+    n_fits = len(c.seed_fits) + sum(len(s) for s in c.sequences.values())
+    out[f"fits (+ 2 x {n_boot} bootstrap refits)"] = n_fits
+    return out
 
 
 def bench_design():

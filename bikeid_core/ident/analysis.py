@@ -6,14 +6,19 @@
   (:func:`delay_analysis`);
 * the torque contributions of Fig 4-15 (:func:`contribution_analysis`) and the heading
   approximation of eq 4-44..4-46 (:func:`heading_integral_error`);
+* how far fits are from known or reference gains (:func:`recovery_errors`, :func:`gain_deviation`);
 * the normalised covariances of a reduction sequence (:func:`normalised_covariances`) and the
-  standard errors three ways (:func:`standard_error_table`, :func:`standard_error_summary`).
+  standard errors three ways (:func:`standard_error_table`, :func:`standard_error_summary`);
+* all of these for the delay-free fits of one chain (:func:`analyse_chain`, a
+  :class:`ChainAnalysis`): what chapter 4 of the thesis reads from run 105.
 
 References
 ----------
 de Lange (2011), thesis eq 2-17, 2-24, 3-1, 4-24, 4-42..4-46, Figs 4-11, 4-12, 4-15.
 """
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -24,15 +29,15 @@ from bikeid_core.ident.synthetic import KNOWN_TRUTH_GAINS, hann_pulses, syntheti
 from bikeid_core.ident.output_error import (loop_poles, delay_margin, fit_gains, gain_contributions,  # noqa: F401
                                             impulse_response, simulate_steer)
 from bikeid_core.thesis import printed
-from bikeid_core.ident.problem import GAIN_INDEX, FitProblem, FitResult
+from bikeid_core.ident.problem import GAIN_INDEX, FitProblem, FitResult, check_gains
 from bikeid_core.ident.uncertainty import (covariance_jacobian, noise_variance, normalised_covariance,
                                            standard_errors)
-from bikeid_core.models import rider, whipple
+from bikeid_core.models import external, rider, whipple
 from bikeid_core.models.rider import GAIN_NAMES
 
 __all__ = ["CHOICE_NAMES", "modelling_choices", "fit_modelling_choices", "row_stable", "delay_analysis",
            "contribution_analysis", "heading_integral_error", "normalised_covariances", "standard_error_table",
-           "standard_error_summary"]
+           "standard_error_summary", "recovery_errors", "gain_deviation", "ChainAnalysis", "analyse_chain"]
 
 #: Names of the modelling-choice variants of :func:`fit_modelling_choices` (the first is the
 #: choice the book uses).
@@ -371,3 +376,166 @@ def standard_error_summary(fits: dict, bootstrap: dict, block_length: int = 400)
     out["n_boot"] = bootstrap[next(iter(fits))]["n_boot"]
     out["block_length"] = block_length
     return out
+
+
+def recovery_errors(result: FitResult, true_gains) -> pd.DataFrame:
+    """Fitted versus known gains (a known-truth problem), with the errors in Jacobian standard errors.
+
+    Parameters
+    ----------
+    result : FitResult
+        The fit (its free gains are tabulated).
+    true_gains : array_like, shape (8,)
+        The known answer, ``GAIN_NAMES`` order.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index: the free gains; columns ``true``, ``fitted``, ``rel. error (%)`` and
+        ``error / Jacobian SE`` (error over the standard error of eq 4-24 / D-20,
+        :func:`bikeid_core.ident.uncertainty.covariance_jacobian`).
+
+    Examples
+    --------
+    >>> p = synthetic_problem(w=hann_pulses(600, starts=(10,)))
+    >>> r = fit_gains(p, KNOWN_TRUTH_GAINS, ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"))
+    >>> list(recovery_errors(r, KNOWN_TRUTH_GAINS).columns)
+    ['true', 'fitted', 'rel. error (%)', 'error / Jacobian SE']
+    """
+    true_gains = check_gains(true_gains)
+    idx = [GAIN_INDEX[n] for n in result.free]
+    P = covariance_jacobian(result.residual, result.jacobian)
+    return pd.DataFrame({"true": true_gains[idx], "fitted": result.gains[idx],
+                         "rel. error (%)": 100 * (result.gains[idx] / true_gains[idx] - 1),
+                         "error / Jacobian SE": (result.gains[idx] - true_gains[idx]) / standard_errors(P)},
+                        index=result.free)
+
+
+def gain_deviation(fits: dict, reference) -> pd.Series:
+    """Largest relative gain deviation (%) of each fit from a reference gain vector.
+
+    Parameters
+    ----------
+    fits : dict of str -> FitResult
+        Full eight-gain fits.
+    reference : dict or array_like, shape (8,)
+        Reference gains (no zeros), by name or in ``GAIN_NAMES`` order, e.g. Table 4-1's full model.
+
+    Returns
+    -------
+    pandas.Series
+        ``max_i |k_i / k_ref,i - 1| * 100`` per fit, named ``"max |gain deviation| (%)"``.
+
+    Examples
+    --------
+    >>> r = FitResult(np.ones(8), GAIN_NAMES, 0.0, 100.0, 100.0, True, np.zeros(1), np.zeros((1, 8)), 0, 0.0,
+    ...               "none")
+    >>> float(gain_deviation({"a": r}, np.full(8, 2.0))["a"])
+    50.0
+    """
+    if isinstance(reference, dict):
+        reference = [reference[n] for n in GAIN_NAMES]
+    ref = np.array(reference, dtype=float)
+    return pd.Series({name: float(np.max(np.abs(r.gains / ref - 1)) * 100) for name, r in fits.items()},
+                     name="max |gain deviation| (%)")
+
+
+@dataclass(frozen=True, eq=False)
+class ChainAnalysis:
+    """What the delay-free fits of one chain say (thesis sections 4-2-2, 4-3-2): :func:`analyse_chain`.
+
+    Attributes
+    ----------
+    problem : FitProblem
+        The delay-free criterion.
+    chain : ident.chain.ChainFit
+        The chain's fits (``delay="exact"``, ``reduce="all"``: the three sequences of Table 4-1).
+    bootstrap : dict
+        ``chain.bootstrap`` of ``{"full": ..., "selected": ...}``.
+    H_fw_alternative : ndarray, shape (2,)
+        The eq 2-24 force map of the run's geometry (m), the alternative of the variants.
+    variants : dict of str -> FitResult
+        :func:`fit_modelling_choices`.
+    delays : dict
+        :func:`delay_analysis`.
+    eigenvalues : ndarray, complex
+        Closed-loop eigenvalues of the selected model (1/s), sorted by real part, then
+        imaginary part (``numpy.lexsort``).
+    contributions : dict
+        :func:`contribution_analysis` of the selected model.
+    heading_error : float
+        :func:`heading_integral_error` of the selected model (-).
+    signs_conserved : bool
+        Whether every stable step of the delay-free sequence keeps the full model's gain signs.
+    se_table : pandas.DataFrame
+        :func:`standard_error_table` of the full and selected fits.
+    """
+
+    problem: FitProblem
+    chain: "chain.ChainFit"
+    bootstrap: dict
+    H_fw_alternative: np.ndarray
+    variants: dict
+    delays: dict
+    eigenvalues: np.ndarray
+    contributions: dict
+    heading_error: float
+    signs_conserved: bool
+    se_table: pd.DataFrame
+
+    @property
+    def full(self) -> FitResult:
+        """The delay-free full (all free gains) fit."""
+        return self.chain.fits["none"]
+
+    @property
+    def selected(self) -> FitResult:
+        """The selected delay-free reduced fit."""
+        return self.chain.selected_fit("none")
+
+
+def analyse_chain(problem: FitProblem, fitted, bootstrap: dict, par: dict, *, tau_tiny: float = 1e-6,
+                  tau_preview: float = rider.TAU_D_PRINTED) -> ChainAnalysis:
+    """Every analysis of this module for the delay-free full and selected fits of a chain.
+
+    Parameters
+    ----------
+    problem : FitProblem
+        The delay-free criterion the chain fitted.
+    fitted : ident.chain.ChainFit
+        ``chain.fit_chain(problem, delay="exact", reduce="all")`` (the exact-delay sequence is
+        used by :func:`delay_analysis`).
+    bootstrap : dict
+        ``chain.bootstrap(problem, {"full": ..., "selected": ...})``.
+    par : dict
+        The run's bicycle parameters (``external.lateral_force_map``; ``w``, ``c``, ``lam``).
+    tau_tiny, tau_preview : float, optional
+        Delays (s) of :func:`delay_analysis`.
+
+    Returns
+    -------
+    ChainAnalysis
+
+    Examples
+    --------
+    >>> fitted = chain.fit_chain(problem, delay="exact", reduce="all")   # doctest: +SKIP
+    >>> a = analyse_chain(problem, fitted, chain.bootstrap(problem, {"full": fitted.fits["none"],
+    ...                   "selected": fitted.selected_fit("none")}), run.parameters)   # doctest: +SKIP
+    >>> a.selected.free                                                  # doctest: +SKIP
+    ('k_phi_p', 'k_phi_d', 'k_delta_i', 'k_delta_d')
+    """
+    full, sel = fitted.fits["none"], fitted.selected_fit("none")
+    H_alt = external.lateral_force_map(par)
+    variants = fit_modelling_choices(problem, full, H_alt)
+    delays = delay_analysis(problem, full, sel, fitted.sequences["exact"][0], tau_tiny=tau_tiny,
+                            tau_preview=tau_preview)
+    lam = loop_poles(problem, sel.gains)
+    contrib = contribution_analysis(problem, sel.gains, duration=3.0, early=0.1)
+    heading = heading_integral_error(problem, sel.gains, par)
+    signs = all(np.all(np.sign(s.gains[s.gains != 0]) == np.sign(full.gains[s.gains != 0]))
+                for s in fitted.sequences["none"] if s.stable)
+    se = standard_error_table(problem, {"full": full, "selected": sel}, bootstrap)
+    return ChainAnalysis(problem=problem, chain=fitted, bootstrap=bootstrap, H_fw_alternative=H_alt,
+                         variants=variants, delays=delays, eigenvalues=lam[np.lexsort((lam.imag, lam.real))],
+                         contributions=contrib, heading_error=heading, signs_conserved=bool(signs),
+                         se_table=se)

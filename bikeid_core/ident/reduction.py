@@ -4,7 +4,10 @@
   normalised variance (eq 4-43), refit, until the VAF falls below a floor (Table 4-1);
 * :func:`select_step` -- the selection rule for the reduced model;
 * :func:`orthogonal_reduction` -- reduction in the eigenvector basis of the normalised
-  covariance (no gain set to zero; one combination of gains removed per step).
+  covariance (no gain set to zero; one combination of gains removed per step);
+* reading a sequence: the step with a given number of free gains (:func:`step_with`), whether
+  it removed the gains in a given order (:func:`follows`), the VAF of both reductions by model
+  size (:func:`vaf_by_size`).
 
 Both reductions refit with a *method* (``ident.methods``; default the two-stage one); the
 seeded starts that begin a sequence are :func:`bikeid_core.ident.chain.best_of_starts`.
@@ -16,6 +19,7 @@ de Lange (2011), thesis eq 4-24, 4-43, Table 4-1, sections 4-2-2, 4-3-2, 7-3, 8-
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 
 from bikeid_core import validate
 from bikeid_core.ident.methods import TWO_STAGE, get_method
@@ -30,6 +34,9 @@ __all__ = [
     "reduction_sequence",
     "orthogonal_reduction",
     "select_step",
+    "step_with",
+    "follows",
+    "vaf_by_size",
 ]
 
 
@@ -235,6 +242,95 @@ def select_step(sequence, max_drop: float = SELECT_VAF_DROP) -> int:
             best = i
     return best
 
+
+def step_with(sequence, n_free: int) -> FitResult:
+    """The step of a reduction sequence with ``n_free`` free gains (named access, no magic index).
+
+    Parameters
+    ----------
+    sequence : list of FitResult
+        A reduction sequence (:func:`reduction_sequence`).
+    n_free : int
+        Number of free gains.
+
+    Returns
+    -------
+    FitResult
+
+    Raises
+    ------
+    ValueError
+        When no step has that many free gains.
+
+    Examples
+    --------
+    >>> r = FitResult(np.ones(8), GAIN_NAMES, 0.0, 97.0, 90.0, True, np.zeros(1), np.zeros((1, 8)), 0, 0.0,
+    ...               "none")
+    >>> step_with([r], 8) is r
+    True
+    """
+    for s in sequence:
+        if len(s.free) == n_free:
+            return s
+    raise ValueError(f"no step with {n_free} free gains; the sequence has {[len(s.free) for s in sequence]}")
+
+
+def follows(sequence, free_sets) -> bool:
+    """Whether the leading steps of a reduction sequence keep the given free gains, step by step.
+
+    Parameters
+    ----------
+    sequence : list of FitResult
+        A reduction sequence, full model first.
+    free_sets : sequence of iterable of str
+        The free gains of each leading step (e.g. the kept gains of Table 4-1's rows,
+        ``printed.free_gains``); as many steps are compared as there are sets.
+
+    Returns
+    -------
+    bool
+        False also when the sequence is shorter than ``free_sets``.
+
+    Examples
+    --------
+    >>> r = FitResult(np.ones(8), GAIN_NAMES, 0.0, 97.0, 90.0, True, np.zeros(1), np.zeros((1, 8)), 0, 0.0,
+    ...               "none")
+    >>> follows([r], [GAIN_NAMES]), follows([r], [GAIN_NAMES, GAIN_NAMES[:7]])
+    (True, False)
+    """
+    free_sets = [set(f) for f in free_sets]
+    return len(sequence) >= len(free_sets) and all(set(s.free) == f for s, f in zip(sequence, free_sets))
+
+
+def vaf_by_size(sequence, orthogonal) -> pd.DataFrame:
+    """VAF of the orthogonal and the greedy reduction for each model size.
+
+    Parameters
+    ----------
+    sequence : list of FitResult
+        The greedy reduction sequence (:func:`reduction_sequence`).
+    orthogonal : list of dict
+        :func:`orthogonal_reduction` (its ``n_params`` and ``vaf_fir``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per step of the orthogonal reduction: columns ``n`` (free parameters),
+        ``VAF orthogonal (%)`` and ``VAF greedy (%)`` (NaN where the greedy sequence has no
+        model of that size).
+
+    Examples
+    --------
+    >>> r = FitResult(np.ones(8), GAIN_NAMES, 0.0, 97.0, 90.0, True, np.zeros(1), np.zeros((1, 8)), 0, 0.0,
+    ...               "none")
+    >>> vaf_by_size([r], [{"n_params": 8, "vaf_fir": 97.5}, {"n_params": 7, "vaf_fir": 90.0}]).shape
+    (2, 3)
+    """
+    table = pd.DataFrame({"n": [s["n_params"] for s in orthogonal],
+                          "VAF orthogonal (%)": [s["vaf_fir"] for s in orthogonal]})
+    greedy = pd.DataFrame({"n": [len(s.free) for s in sequence],
+                           "VAF greedy (%)": [s.vaf_fir for s in sequence]})
+    return table.merge(greedy, on="n", how="left")
 
 
 # --------------------------------------------------------------------- private

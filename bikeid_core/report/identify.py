@@ -24,13 +24,13 @@ from pathlib import Path
 import pandas as pd
 
 from bikeid_core import cli
-from bikeid_core.files import write_bytes
+from bikeid_core.files import copy_file
 from bikeid_core.models.rider import GAIN_NAMES
 from bikeid_core.report.missing import needs_data
 from bikeid_core.thesis import printed
 
 __all__ = ["CommandOutput", "command", "copy_run", "output_file", "read_record", "figure", "gains_option",
-           "table_4_1_comparison", "recovery_table", "corrupt_copy", "batch_table"]
+           "table_4_1_comparison", "recovery_table", "batch_table"]
 
 
 @dataclass(frozen=True)
@@ -67,6 +67,16 @@ class CommandOutput:
         args = list(self.args)
         return args[args.index(name) + 1] if name in args else default
 
+    def file(self, name) -> Path:
+        """A file in the folder the command ran in: ``cwd / name``.
+
+        Parameters
+        ----------
+        name : str or Path
+            Relative to :attr:`cwd`, e.g. the file a ``bikeid simulate`` wrote (:func:`output_file`).
+        """
+        return self.cwd / name
+
     def _repr_html_(self):
         return (f"<pre><b>$ bikeid {html.escape(' '.join(self.args))}</b>\n{html.escape(self.text)}"
                 f"<i>(exit status {self.status})</i></pre>")
@@ -100,18 +110,11 @@ def command(*args, cwd) -> CommandOutput:
     return CommandOutput(args, out.getvalue() + err.getvalue(), status, Path(cwd))
 
 
-@needs_data
-def copy_run(src, dest) -> Path:
-    """Copy a run file to ``dest`` (a new name; an existing file is not replaced); return ``dest``.
+#: ``files.copy_file``: a run file copied under a new name (``n_bytes=``: a truncated, unreadable copy).
+copy_run = needs_data(copy_file)
+#: ``cli.format_gains``: gains by name as the ``--gains`` argument of ``bikeid simulate``.
+gains_option = needs_data(cli.format_gains)
 
-    Parameters
-    ----------
-    src : str or pathlib.Path
-        Run file to copy.
-    dest : str or pathlib.Path
-        New file; must not exist.
-    """
-    return write_bytes(dest, Path(src).read_bytes())
 
 
 @needs_data
@@ -152,24 +155,6 @@ def figure(output: CommandOutput):
     return Image(filename=str(_identify_output(output, ".png")))
 
 
-@needs_data
-def gains_option(gains: dict) -> str:
-    """``{"k_phi_p": 36.8, ...}`` as the ``--gains`` argument of ``bikeid simulate``.
-
-    Values are written with six significant digits (those become the run's true gains).
-
-    Parameters
-    ----------
-    gains : dict of str -> float
-        Gains by name (``GAIN_NAMES``), in their units (N m/rad, ...).
-
-    Examples
-    --------
-    >>> gains_option({"k_phi_p": 36.814750325, "k_delta_d": -3.25})
-    'k_phi_p=36.8148,k_delta_d=-3.25'
-    """
-    return ",".join(f"{n}={v:.6g}" for n, v in gains.items())
-
 
 @needs_data
 def table_4_1_comparison(record: dict, run_id: int = 105) -> pd.DataFrame:
@@ -189,8 +174,7 @@ def table_4_1_comparison(record: dict, run_id: int = 105) -> pd.DataFrame:
         interval, ``"[low, high]"``), ``se bootstrap``, ``se Jacobian``, ``Table 4-1`` and
         ``difference (%)``.
     """
-    t41 = printed.TABLE_4_1[run_id]
-    row, _ = t41["tau0"][t41["selected"]["tau0"]]
+    row, _ = printed.selected_row(run_id)
     rows = {n: {"identified": record["gains"][n], "ci95": _interval(record["ci95"][n]),
                 "se bootstrap": record["stderr_bootstrap"][n],
                 "se Jacobian": record["stderr_jacobian"][n], "Table 4-1": row[n],
@@ -225,25 +209,6 @@ def recovery_table(record: dict) -> pd.DataFrame:
                    "se bootstrap": se, "error / se": (got - true.get(n, 0.0)) / se if se else float("nan")}
     return pd.DataFrame.from_dict(rows, orient="index")
 
-
-@needs_data
-def corrupt_copy(src, dest, *, cwd, n_bytes: int = 3000) -> Path:
-    """Write the first ``n_bytes`` of ``src`` to ``dest`` (both relative to ``cwd``): a truncated,
-    unreadable run; return ``dest``.
-
-    Parameters
-    ----------
-    src : str or pathlib.Path
-        Run file, relative to ``cwd``.
-    dest : str or pathlib.Path
-        New file, relative to ``cwd``; must not exist.
-    cwd : str or pathlib.Path
-        Folder of both files.
-    n_bytes : int, optional
-        Number of leading bytes of ``src`` kept.
-    """
-    write_bytes(Path(cwd) / dest, (Path(cwd) / src).read_bytes()[:n_bytes])
-    return Path(dest)
 
 
 @needs_data

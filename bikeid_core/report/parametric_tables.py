@@ -1,16 +1,15 @@
 """Chapter 4's comparison tables: our fits beside Table 4-1 and Table 4-2 of the thesis.
 
-* the known-truth check (:func:`known_truth_table`) and the modelling-choice variants
-  (:func:`choice_table`, :func:`gain_deviation`);
-* Table 4-1: the reduction sequences (:func:`sequence_table`, :func:`same_reduction_order`,
-  :func:`step_with`), its failing steps (:func:`failing_step_check`);
+* the modelling-choice variants beside Table 4-1 (:func:`choice_table`);
+* Table 4-1: the reduction sequences (:func:`sequence_table`), its failing steps
+  (:func:`failing_step_check`);
 * Table 4-2 (:func:`eigenvalue_table`); the observations of section 4-3-2
-  (:func:`observation_checks`); the greedy and orthogonal reductions
-  (:func:`reduction_vaf_curves`, :func:`reduction_vaf_table`);
+  (:func:`observation_checks`);
 * run 105 by both methods beside Table 4-1 (:func:`method_table`); the chapter's errata
   (:func:`errata_table`).
 
-The computations are the package's (:mod:`bikeid_core.ident`); :mod:`bikeid_core.report.parametric_fitting`
+The computations are the package's (:mod:`bikeid_core.ident`, the analysed chain
+:class:`bikeid_core.ident.analysis.ChainAnalysis`); :mod:`bikeid_core.report.parametric_fitting`
 runs the chapter. Helpers that take a run's results pass the stand-in of a missing run through
 (:func:`bikeid_core.report.missing.needs_data`).
 """
@@ -20,54 +19,20 @@ import numpy as np
 import pandas as pd
 
 from bikeid_core.ident import analysis
+from bikeid_core.ident.reduction import step_with
 from bikeid_core.ident.synthetic import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem  # noqa: F401 (examples)
-from bikeid_core.ident.output_error import loop_poles, fit_gains  # noqa: F401 (examples)
-from bikeid_core.ident.problem import GAIN_INDEX, FitProblem, FitResult, check_gains
-from bikeid_core.ident.uncertainty import covariance_jacobian, standard_errors
+from bikeid_core.ident.output_error import fit_gains  # noqa: F401 (examples)
+from bikeid_core.ident.problem import FitProblem, FitResult  # noqa: F401 (examples)
 from bikeid_core.models.rider import GAIN_NAMES
 from bikeid_core.report.missing import needs_data
 from bikeid_core.thesis import printed
 
-__all__ = ["REDUCED_FREE", "known_truth_table", "choice_table", "gain_deviation", "sequence_table",
-           "same_reduction_order", "step_with", "failing_step_check", "eigenvalue_table", "observation_checks",
-           "reduction_vaf_curves", "reduction_vaf_table", "method_table", "errata_table"]
+__all__ = ["REDUCED_FREE", "choice_table", "sequence_table", "failing_step_check", "eigenvalue_table",
+           "observation_checks", "method_table", "errata_table"]
 
 #: The four gains of the thesis's selected delay-free model (Table 4-1, run 105, step 4).
 REDUCED_FREE = tuple(n for n in GAIN_NAMES if printed.TABLE_4_1[105]["tau0"][4][0][n] is not None)
 
-
-def known_truth_table(result: FitResult, true_gains=KNOWN_TRUTH_GAINS) -> pd.DataFrame:
-    """Fitted versus true gains of a known-truth problem, with errors in Jacobian SE.
-
-    Parameters
-    ----------
-    result : FitResult
-        The fit (its free gains are tabulated).
-    true_gains : array_like, shape (8,), optional
-        The known answer.
-
-    Returns
-    -------
-    pandas.DataFrame
-        Index: the free gains; columns ``true``, ``fitted``, ``rel. error (%)`` and
-        ``error / Jacobian SE`` (error over the standard error of eq 4-24 / D-20, from
-        :func:`bikeid_core.ident.covariance_jacobian`).
-
-    Examples
-    --------
-    >>> p = synthetic_problem(w=hann_pulses(600, starts=(10,)))
-    >>> r = fit_gains(p, KNOWN_TRUTH_GAINS, REDUCED_FREE)
-    >>> list(known_truth_table(r).columns)
-    ['true', 'fitted', 'rel. error (%)', 'error / Jacobian SE']
-    """
-    true_gains = check_gains(true_gains)
-    idx = [GAIN_INDEX[n] for n in result.free]
-    P = covariance_jacobian(result.residual, result.jacobian)
-    return pd.DataFrame({"true": true_gains[idx], "fitted": result.gains[idx],
-                         "rel. error (%)": 100 * (result.gains[idx] / true_gains[idx] - 1),
-                         "error / Jacobian SE": (result.gains[idx] - true_gains[idx])
-                         / standard_errors(P)},
-                        index=result.free)
 
 
 @needs_data
@@ -98,37 +63,6 @@ def choice_table(fits: dict, thesis=None) -> pd.DataFrame:
         rows[name] = list(r.gains) + [r.vaf_fir]
     return pd.DataFrame(rows, index=list(GAIN_NAMES) + ["VAF (%)"]).T
 
-
-@needs_data
-def gain_deviation(fits: dict, reference=None) -> pd.Series:
-    """Largest relative gain deviation (%) of each fit from a reference gain vector.
-
-    Parameters
-    ----------
-    fits : dict of str -> FitResult
-        Full eight-gain fits.
-    reference : dict or array_like, shape (8,), optional
-        Reference gains (no zeros); default Table 4-1, run 105, tau_d = 0, full model.
-
-    Returns
-    -------
-    pandas.Series
-        ``max_i |k_i / k_ref,i - 1| * 100`` per fit, named
-        ``"max |gain deviation| from Table 4-1 (%)"``.
-
-    Examples
-    --------
-    >>> r = FitResult(np.ones(8), GAIN_NAMES, 0.0, 100.0, 100.0, True, np.zeros(1), np.zeros((1, 8)), 0, 0.0, "none")
-    >>> float(gain_deviation({"a": r}, np.full(8, 2.0))["a"])
-    50.0
-    """
-    if reference is None:
-        reference = printed.TABLE_4_1[105]["tau0"][0][0]
-    if isinstance(reference, dict):
-        reference = [reference[n] for n in GAIN_NAMES]
-    ref = np.array(reference, dtype=float)
-    return pd.Series({name: float(np.max(np.abs(r.gains / ref - 1)) * 100) for name, r in fits.items()},
-                     name="max |gain deviation| from Table 4-1 (%)")
 
 
 @needs_data
@@ -179,46 +113,21 @@ def sequence_table(seq, thesis=None) -> pd.DataFrame:
     return pd.DataFrame(rows).set_index(["step", "source"])
 
 
-def same_reduction_order(seq, thesis, n_steps: int) -> bool:
-    """True when the first ``n_steps`` steps of ``seq`` have the thesis's free-gain sets.
-
-    Parameters
-    ----------
-    seq : list of FitResult
-        Our reduction sequence.
-    thesis : list of (dict, float)
-        The thesis's rows (e.g. ``printed.TABLE_4_1[105]["tau0"]``).
-    n_steps : int
-        Number of leading steps compared.
-
-    Returns
-    -------
-    bool
-
-    Examples
-    --------
-    >>> r = FitResult(np.ones(8), GAIN_NAMES, 0.0, 97.0, 90.0, True, np.zeros(1), np.zeros((1, 8)), 0, 0.0, "none")
-    >>> same_reduction_order([r], printed.TABLE_4_1[105]["tau0"], 1)
-    True
-    """
-    return [s.free for s in seq[:n_steps]] == [
-        tuple(n for n in GAIN_NAMES if row[0][n] is not None) for row in thesis[:n_steps]]
-
 
 @needs_data
-def failing_step_check(problem: FitProblem, sequences: dict, run_id: int = 105) -> pd.DataFrame:
+def failing_step_check(problem: FitProblem, fitted, run_id: int = 105) -> pd.DataFrame:
     """The two reduction steps Table 4-1 reports as unstable (VAF 0.00), checked.
 
     For the last printed row of the tau_d = 0 and the Pade sequences: is the printed
-    gain vector stable, and what does our refit with the same free gains (step 5 of
-    ``tau0``, step 4 of ``pade``) reach?
+    gain vector stable, and what does our refit with the same free gains (three gains of
+    the delay-free sequence, four of the Pade one) reach?
 
     Parameters
     ----------
     problem : FitProblem
         Delay-free criterion of the run.
-    sequences : dict
-        ``{"tau0": [...], "pade": [...]}`` reduction sequences (``Chapter.fits["sequences"]``).
+    fitted : ident.chain.ChainFit
+        The chain, with its ``"none"`` and ``"pade"`` reduction sequences.
     run_id : int, optional
         Run of :data:`TABLE_4_1`.
 
@@ -230,10 +139,10 @@ def failing_step_check(problem: FitProblem, sequences: dict, run_id: int = 105) 
 
     Examples
     --------
-    >>> failing_step_check(problem, chapter["sequences"])   # doctest: +SKIP
+    >>> failing_step_check(problem, fitted)   # doctest: +SKIP
     """
     t41 = printed.TABLE_4_1[run_id]
-    ours = [step_with(sequences["tau0"], 3), step_with(sequences["pade"], 4)]
+    ours = [step_with(fitted.sequences["none"], 3), step_with(fitted.sequences["pade"], 4)]
     return pd.DataFrame({
         "Table 4-1 gains stable?": [analysis.row_stable(problem, t41["tau0"][-1][0], "none"),
                                     analysis.row_stable(problem, t41["pade"][-1][0], "pade")],
@@ -243,64 +152,44 @@ def failing_step_check(problem: FitProblem, sequences: dict, run_id: int = 105) 
 
 
 @needs_data
-def eigenvalue_table(problem: FitProblem, gains, thesis=printed.TABLE_4_2[105]) -> tuple[np.ndarray, pd.DataFrame]:
-    """Closed-loop eigenvalues beside Table 4-2.
-
-    Both sets are sorted by real part, then imaginary part (``numpy.lexsort``).
+def eigenvalue_table(eigenvalues, thesis=printed.TABLE_4_2[105]) -> pd.DataFrame:
+    """Closed-loop eigenvalues beside Table 4-2, both sorted by real, then imaginary part.
 
     Parameters
     ----------
-    problem : FitProblem
-        Model set-up.
-    gains : array_like, shape (8,)
-        Rider gains.
+    eigenvalues : array_like, complex
+        Ours (1/s), e.g. ``ChainAnalysis.eigenvalues``.
     thesis : array_like, complex, optional
-        Reference eigenvalues (1/s); default ``printed.TABLE_4_2[105]``. Same count as the model's.
+        Reference eigenvalues (1/s); default ``printed.TABLE_4_2[105]``. Same count as ours.
 
     Returns
     -------
-    lam : ndarray, complex, shape (n,)
-        Our eigenvalues (1/s), sorted.
-    table : pandas.DataFrame
+    pandas.DataFrame
         Columns ``ours`` and ``Table 4-2`` (as ``"re +imi"`` strings, 2 decimals) and
         ``|difference|`` (1/s, rounded to 3 decimals).
 
     Examples
     --------
-    >>> p = synthetic_problem(noise_level=0.0, w=hann_pulses(100, starts=(10,)))
-    >>> lam, t = eigenvalue_table(p, KNOWN_TRUTH_GAINS)
-    >>> len(lam), list(t.columns)
-    (7, ['ours', 'Table 4-2', '|difference|'])
+    >>> list(eigenvalue_table(printed.TABLE_4_2[105][::-1]).columns)
+    ['ours', 'Table 4-2', '|difference|']
     """
-    lam = loop_poles(problem, gains)
-    lam = lam[np.lexsort((lam.imag, lam.real))]
-    ref = np.asarray(thesis, dtype=complex)
-    ref = ref[np.lexsort((ref.imag, ref.real))]
+    lam, ref = (np.asarray(z, dtype=complex) for z in (eigenvalues, thesis))
     if ref.shape != lam.shape:
         raise ValueError(f"the model has {lam.size} eigenvalues, the reference {ref.size}")
-    table = pd.DataFrame({"ours": [f"{z.real:.2f} {z.imag:+.2f}i" for z in lam],
-                          "Table 4-2": [f"{z.real:.2f} {z.imag:+.2f}i" for z in ref],
-                          "|difference|": np.abs(lam - ref).round(3)})
-    return lam, table
+    lam, ref = lam[np.lexsort((lam.imag, lam.real))], ref[np.lexsort((ref.imag, ref.real))]
+    return pd.DataFrame({"ours": [f"{z.real:.2f} {z.imag:+.2f}i" for z in lam],
+                         "Table 4-2": [f"{z.real:.2f} {z.imag:+.2f}i" for z in ref],
+                         "|difference|": np.abs(lam - ref).round(3)})
 
 
 @needs_data
-def observation_checks(problem: FitProblem, selected: FitResult, full: FitResult, sequence,
-                       par: dict, contributions: dict) -> pd.DataFrame:
+def observation_checks(a) -> pd.DataFrame:
     """The observations of thesis section 4-3-2, each stated with our numbers.
 
     Parameters
     ----------
-    problem : FitProblem
-        Delay-free criterion.
-    selected, full : FitResult
-        Selected reduced and full delay-free fits.
-    sequence : list of FitResult
-        The delay-free reduction sequence (sign conservation is checked on its stable steps).
-    par : dict
-        Bicycle parameters (``w``, ``c``, ``lam``) for ``analysis.heading_integral_error``.
-    contributions : dict
-        Output of ``analysis.contribution_analysis`` for ``selected``.
+    a : ident.analysis.ChainAnalysis
+        The analysed chain (its selected model, contributions, heading error, sign check).
 
     Returns
     -------
@@ -309,106 +198,18 @@ def observation_checks(problem: FitProblem, selected: FitResult, full: FitResult
 
     Examples
     --------
-    >>> obs = observation_checks(problem, r_sel, full, seqs["tau0"], par, contrib)   # doctest: +SKIP
+    >>> obs = observation_checks(analysis.analyse_chain(problem, fitted, boot, par))   # doctest: +SKIP
     """
-    heading_err = analysis.heading_integral_error(problem, selected.gains, par)
-    g = selected.gains_dict()
-    first = contributions["early_max"]
+    g, c = a.selected.gains_dict(), a.contributions
+    first = c["early_max"]
     return pd.DataFrame({"check": [
         f"k_phi_p = {g['k_phi_p']:.2f} > 0 and k_phi_d = {g['k_phi_d']:.2f} > 0 (steer into the fall)",
         f"largest torque contribution in the first 0.1 s: {max(first, key=first.get)} (roll-rate feedback first)",
-        f"first roll-angle peak at t = {contributions['peak_roll_t']:.2f} s (thesis: 0.2 s)",
-        f"k_delta_i = {g['k_delta_i']:.2f} > 0; heading ≈ (v/w) cos λ ∫δ dt (eq 4-46) within {100*heading_err:.1f} % RMS",
-        "signs of all gains conserved along the τ = 0 sequence: "
-        + str(all(np.all(np.sign(s.gains[s.gains != 0]) == np.sign(full.gains[s.gains != 0]))
-                  for s in sequence if s.stable)),
+        f"first roll-angle peak at t = {c['peak_roll_t']:.2f} s (thesis: 0.2 s)",
+        f"k_delta_i = {g['k_delta_i']:.2f} > 0; heading ≈ (v/w) cos λ ∫δ dt (eq 4-46) within "
+        f"{100 * a.heading_error:.1f} % RMS",
+        f"signs of all gains conserved along the τ = 0 sequence: {a.signs_conserved}",
     ]})
-
-
-@needs_data
-def reduction_vaf_curves(sequence, orthogonal) -> dict:
-    """VAF versus number of free parameters for the greedy and the orthogonal reduction.
-
-    Parameters
-    ----------
-    sequence : list of FitResult
-        Greedy reduction sequence (:func:`reduction_sequence`).
-    orthogonal : list of dict
-        Output of :func:`orthogonal_reduction`.
-
-    Returns
-    -------
-    dict
-        ``{"greedy (Table 4-1)": (n, vaf), "eigenvector basis": (n, vaf)}`` with lists of
-        parameter counts and VAFs (%), the input of
-        ``plotting.fit.plot_reduction_vaf``.
-
-    Examples
-    --------
-    >>> c = reduction_vaf_curves([], [{"n_params": 8, "vaf_fir": 97.0}])
-    >>> c["eigenvector basis"]
-    ([8], [97.0])
-    """
-    return {"greedy (Table 4-1)": ([len(s.free) for s in sequence], [s.vaf_fir for s in sequence]),
-            "eigenvector basis": ([s["n_params"] for s in orthogonal], [s["vaf_fir"] for s in orthogonal])}
-
-
-@needs_data
-def reduction_vaf_table(curves: dict) -> pd.DataFrame:
-    """The two curves of :func:`reduction_vaf_curves` side by side, one row per model size.
-
-    Parameters
-    ----------
-    curves : dict
-        Output of :func:`reduction_vaf_curves`.
-
-    Returns
-    -------
-    pandas.DataFrame
-        Columns ``n``, ``VAF orthogonal (%)``, ``VAF greedy (%)`` (NaN where the greedy
-        sequence has no model of that size).
-
-    Examples
-    --------
-    >>> reduction_vaf_table({"greedy (Table 4-1)": ([8], [97.0]),
-    ...                      "eigenvector basis": ([8, 7], [97.0, 90.0])}).shape
-    (2, 3)
-    """
-    n_o, v_o = curves["eigenvector basis"]
-    n_g, v_g = curves["greedy (Table 4-1)"]
-    table = pd.DataFrame({"n": n_o, "VAF orthogonal (%)": v_o})
-    return table.merge(pd.DataFrame({"n": n_g, "VAF greedy (%)": v_g}), on="n", how="left")
-
-
-def step_with(sequence, n_free: int):
-    """The step of a reduction sequence with ``n_free`` free gains (named access, no magic index).
-
-    Parameters
-    ----------
-    sequence : list of FitResult
-        A reduction sequence.
-    n_free : int
-        Number of free gains.
-
-    Returns
-    -------
-    FitResult
-
-    Raises
-    ------
-    ValueError
-        When no step has that many free gains.
-
-    Examples
-    --------
-    >>> r = FitResult(np.ones(8), GAIN_NAMES, 0.0, 97.0, 90.0, True, np.zeros(1), np.zeros((1, 8)), 0, 0.0, "none")
-    >>> step_with([r], 8) is r
-    True
-    """
-    for s in sequence:
-        if len(s.free) == n_free:
-            return s
-    raise ValueError(f"no step with {n_free} free gains; the sequence has {[len(s.free) for s in sequence]}")
 
 
 def errata_table(records: list) -> pd.DataFrame:
@@ -460,8 +261,7 @@ def method_table(identified: dict, run_id: int = 105) -> pd.DataFrame:
     >>> method_table({"two-stage": r}).loc["k_phi_p", "two-stage ci95"]
     '[30, 40]'
     """
-    t41 = printed.TABLE_4_1[run_id]
-    row, _ = t41["tau0"][t41["selected"]["tau0"]]
+    row, _ = printed.selected_row(run_id)
     names = [n for n in GAIN_NAMES if row[n] is not None or any(n in r.gains for r in identified.values())]
     table = pd.DataFrame(index=names)
     table["Table 4-1"] = [row[n] if row[n] is not None else np.nan for n in names]

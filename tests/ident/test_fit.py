@@ -286,7 +286,7 @@ def test_known_truth_table_and_best_of_starts():
     p = kt.synthetic_problem(TRUE, noise="lowpass", noise_level=0.1, noise_seed=11)
     best, fits = chain.best_of_starts(p, (0, 1), FREE4, n_candidates=1000, n_evaluate=10)
     assert len(fits) == 2 and best.cost == min(f.cost for f in fits)
-    t = rpf.known_truth_table(best, TRUE)
+    t = an.recovery_errors(best, TRUE)
     assert list(t.index) == list(FREE4)
     np.testing.assert_allclose(t["true"], TRUE[IDX4])
     assert np.all(np.abs(t["rel. error (%)"]) < 10.0)          # gains come back within a few %
@@ -305,7 +305,7 @@ def test_choice_table_and_gain_deviation():
     t = rpf.choice_table(fits)
     assert list(t.index) == ["Table 4-1", "exact", "10 % off"]
     assert t.loc["Table 4-1", "VAF (%)"] == vaf_t
-    dev = rpf.gain_deviation(fits)
+    dev = an.gain_deviation(fits, row)
     assert dev["exact"] == 0.0 and dev["10 % off"] == pytest.approx(10.0)
 
 
@@ -328,8 +328,10 @@ def test_sequence_table_against_table_4_1():
     np.testing.assert_allclose(diff[list(free)].astype(float), 1.0, rtol=1e-9)
     assert diff[[n for n in rider.GAIN_NAMES if n not in free]].isna().all()
     assert t.loc[(4, "Table 4-1"), "n"] == 4
-    assert not rpf.same_reduction_order(seq, thesis, 5)           # step 0 of seq has only 4 gains
-    assert rpf.same_reduction_order(seq[4:], thesis[4:], 1)
+    kept = [printed.free_gains(g) for g, _ in thesis]
+    assert not red.follows(seq, kept[:5])                          # step 0 of seq has only 4 gains
+    assert red.follows(seq[4:], kept[4:5])
+    assert not red.follows(seq[:1], kept[4:6])                     # shorter than the sets compared
 
 
 def test_row_stable(base):
@@ -338,11 +340,12 @@ def test_row_stable(base):
 
 
 def test_eigenvalue_table_orders_and_checks(base):
-    lam, t = rpf.eigenvalue_table(base, TRUE, oe.loop_poles(base, TRUE)[::-1])
+    lam = oe.loop_poles(base, TRUE)
+    t = rpf.eigenvalue_table(lam, lam[::-1])
     assert np.all(t["|difference|"] == 0.0)
-    assert np.all(np.diff(lam.real) >= 0)
+    assert t["ours"].tolist() == [f"{z.real:.2f} {z.imag:+.2f}i" for z in lam[np.lexsort((lam.imag, lam.real))]]
     with pytest.raises(ValueError, match="eigenvalues"):
-        rpf.eigenvalue_table(base, TRUE, [-1.0])
+        rpf.eigenvalue_table(lam, [-1.0])
 
 
 def test_contribution_analysis_adds_up(base):
@@ -371,14 +374,33 @@ def test_delay_analysis_consistent(base):
     assert d["max_re_preview"] > 0          # the inverse of a delay (a preview) is unstable as a rational
 
 
-def test_reduction_vaf_curves_and_table():
+def test_vaf_by_size_and_step_with():
     seq = [_result(TRUE, 97.0), _result(TRUE, 96.0, FREE4)]
     ortho = [{"n_params": 8, "vaf_fir": 97.0}, {"n_params": 7, "vaf_fir": 95.0}]
-    c = rpf.reduction_vaf_curves(seq, ortho)
-    assert c["greedy (Table 4-1)"] == ([8, 4], [97.0, 96.0])
-    t = rpf.reduction_vaf_table(c)
-    assert t["n"].tolist() == [8, 7]
+    t = red.vaf_by_size(seq, ortho)
+    assert t["n"].tolist() == [8, 7] and t["VAF orthogonal (%)"].tolist() == [97.0, 95.0]
     assert t["VAF greedy (%)"].iloc[0] == 97.0 and np.isnan(t["VAF greedy (%)"].iloc[1])
+    assert red.step_with(seq, 4) is seq[1]
+    with pytest.raises(ValueError, match="no step with 3 free gains"):
+        red.step_with(seq, 3)
+
+
+def test_analyse_chain_reads_the_delay_free_fits():
+    base = kt.synthetic_problem(TRUE, noise_level=0.05, w=kt.hann_pulses(1200, starts=(10, 600)))
+    c = chain.fit_chain(base, seeds=(1,), free=FREE4, delay="exact", reduce="all")
+    fits = {"full": c.fits["none"], "selected": c.selected_fit("none")}
+    boot = {k: {"std": np.ones(8), "robust_std": np.ones(8)} for k in fits}
+    par = whipple.benchmark_parameters()
+    a = an.analyse_chain(base, c, boot, par)
+    assert a.full is c.fits["none"] and a.selected is c.selected_fit("none")
+    assert list(a.variants) == list(an.CHOICE_NAMES) and a.variants[an.CHOICE_NAMES[0]] is a.full
+    lam = oe.loop_poles(base, a.selected.gains)
+    np.testing.assert_array_equal(np.sort_complex(a.eigenvalues), np.sort_complex(lam))
+    assert np.all(np.diff(a.eigenvalues.real) >= 0)
+    assert a.heading_error == an.heading_integral_error(base, a.selected.gains, par)
+    assert a.signs_conserved                                        # one sign pattern along the sequence
+    assert a.delays["vaf_exact"] == c.sequences["exact"][0].vaf_fir
+    assert set(a.se_table.index.get_level_values(0)) == {"full", "selected"}
 
 
 def test_the_fit_uses_the_one_vaf():

@@ -220,6 +220,9 @@ def test_usage_errors(capsys):
         cli.main(["simulate", "--speed", "3", "--gains", "k_phi_q=1", "-o", "x.mat"])
     assert exc.value.code == 2 and "k_phi_q=1" in capsys.readouterr().err
     assert cli.parse_gains("k_phi_p=1.5,k_delta_d=-2") == {"k_phi_p": 1.5, "k_delta_d": -2.0}
+    gains = {"k_phi_p": 36.814750325, "k_delta_i": 89.5, "k_delta_d": -3.25}
+    assert cli.format_gains(gains) == "k_phi_p=36.8148,k_delta_i=89.5,k_delta_d=-3.25"
+    assert cli.parse_gains(cli.format_gains(gains)) == {"k_phi_p": 36.8148, "k_delta_i": 89.5, "k_delta_d": -3.25}
     assert cli.main([]) == 2
 
 

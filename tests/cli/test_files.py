@@ -115,6 +115,17 @@ def test_atomic_path_refuses_to_overwrite_and_cleans_up(tmp_path):
         files.write_text(p / "b.txt", "x")
 
 
+def test_copy_file_copies_whole_or_truncated_and_refuses_to_overwrite(tmp_path):
+    src = files.write_bytes(tmp_path / "run.mat", bytes(range(256)) * 20)
+    assert files.copy_file(src, tmp_path / "copy.mat").read_bytes() == src.read_bytes()
+    assert files.copy_file(src, tmp_path / "broken.mat", n_bytes=3000).read_bytes() == src.read_bytes()[:3000]
+    with pytest.raises(FileExistsError, match="pass overwrite=True"):
+        files.copy_file(src, tmp_path / "copy.mat", n_bytes=10)
+    assert (tmp_path / "copy.mat").stat().st_size == 5120
+    files.copy_file(src, tmp_path / "copy.mat", overwrite=True, n_bytes=10)
+    assert (tmp_path / "copy.mat").read_bytes() == src.read_bytes()[:10]
+
+
 def test_written_files_get_the_usual_permissions(tmp_path):
     """mkstemp's owner-only mode is not left on the user's outputs."""
     import os

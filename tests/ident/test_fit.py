@@ -13,7 +13,6 @@ from bikeid_core.ident import reduction as red
 from bikeid_core.ident import threads
 from bikeid_core.models import statespace as ss
 from bikeid_core.report import covariance as rcov
-from bikeid_core.report import parametric_tables as rpf
 from bikeid_core.thesis import printed
 from bikeid_core.models import loop
 from bikeid_core.models import rider
@@ -298,15 +297,19 @@ def _result(gains, vaf=97.0, free=rider.GAIN_NAMES, stable=True):
                          np.zeros(1), np.zeros((1, len(free))), 0, 0.0, "none")
 
 
-def test_choice_table_and_gain_deviation():
+
+def test_gain_deviation_and_follows():
     row, vaf_t = printed.TABLE_4_1[105]["tau0"][0]
     ref = np.array([row[n] for n in rider.GAIN_NAMES])
-    fits = {"exact": _result(ref, vaf_t), "10 % off": _result(ref * 1.1, 90.0)}
-    t = rpf.choice_table(fits)
-    assert list(t.index) == ["Table 4-1", "exact", "10 % off"]
-    assert t.loc["Table 4-1", "VAF (%)"] == vaf_t
-    dev = an.gain_deviation(fits, row)
+    dev = an.gain_deviation({"exact": _result(ref, vaf_t), "10 % off": _result(ref * 1.1, 90.0)}, row)
     assert dev["exact"] == 0.0 and dev["10 % off"] == pytest.approx(10.0)
+    assert dev.equals(an.gain_deviation({"exact": _result(ref, vaf_t), "10 % off": _result(ref * 1.1, 90.0)}, ref))
+    thesis = printed.TABLE_4_1[105]["tau0"]
+    kept = [printed.free_gains(g) for g, _ in thesis]
+    seq = [_result(TRUE, 97.0, tuple(k)) for k in kept]
+    assert red.follows(seq, kept) and red.follows(seq, kept[:5])
+    assert not red.follows(seq[1:], kept[:5])                      # step 0 has only 7 gains
+    assert not red.follows(seq[:1], kept[:2])                      # shorter than the sets compared
 
 
 def test_modelling_choices_variants(base):
@@ -317,35 +320,11 @@ def test_modelling_choices_variants(base):
     assert v[an.CHOICE_NAMES[2]].zeta == printed.NEUROMUSCULAR_EQ_2_17["zeta"] and v[an.CHOICE_NAMES[3]].hold == "zoh"
 
 
-def test_sequence_table_against_table_4_1():
-    thesis = printed.TABLE_4_1[105]["tau0"]
-    g, vaf_t = thesis[4]
-    gains = np.array([0.0 if g[n] is None else 1.01 * g[n] for n in rider.GAIN_NAMES])
-    free = tuple(n for n in rider.GAIN_NAMES if g[n] is not None)
-    seq = [_result(gains, vaf_t, free) for _ in range(5)]
-    t = rpf.sequence_table(seq, thesis)
-    diff = t.loc[(4, "difference (%)")]
-    np.testing.assert_allclose(diff[list(free)].astype(float), 1.0, rtol=1e-9)
-    assert diff[[n for n in rider.GAIN_NAMES if n not in free]].isna().all()
-    assert t.loc[(4, "Table 4-1"), "n"] == 4
-    kept = [printed.free_gains(g) for g, _ in thesis]
-    assert not red.follows(seq, kept[:5])                          # step 0 of seq has only 4 gains
-    assert red.follows(seq[4:], kept[4:5])
-    assert not red.follows(seq[:1], kept[4:6])                     # shorter than the sets compared
-
 
 def test_row_stable(base):
     assert an.row_stable(base, dict(zip(rider.GAIN_NAMES, TRUE)))
     assert not an.row_stable(base, {n: None for n in rider.GAIN_NAMES})   # uncontrolled weave at 3 m/s
 
-
-def test_eigenvalue_table_orders_and_checks(base):
-    lam = oe.loop_poles(base, TRUE)
-    t = rpf.eigenvalue_table(lam, lam[::-1])
-    assert np.all(t["|difference|"] == 0.0)
-    assert t["ours"].tolist() == [f"{z.real:.2f} {z.imag:+.2f}i" for z in lam[np.lexsort((lam.imag, lam.real))]]
-    with pytest.raises(ValueError, match="eigenvalues"):
-        rpf.eigenvalue_table(lam, [-1.0])
 
 
 def test_contribution_analysis_adds_up(base):

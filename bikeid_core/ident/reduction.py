@@ -116,7 +116,6 @@ def reduction_sequence(problem: FitProblem, first: FitResult, *, vaf_floor: floa
     return seq
 
 
-
 @single_threaded
 def orthogonal_reduction(problem: FitProblem, first: FitResult, *, vaf_floor: float = 50.0,
                          min_params: int = 1, method=TWO_STAGE) -> list[dict]:
@@ -198,11 +197,9 @@ def orthogonal_reduction(problem: FitProblem, first: FitResult, *, vaf_floor: fl
     return steps
 
 
-
 #: Selection rule for the "selected" reduced model: the smallest model whose VAF
 #: (against the FIR response) is within this many points of the full model's.
 SELECT_VAF_DROP = 5.0
-
 
 
 def select_step(sequence, max_drop: float = SELECT_VAF_DROP) -> int:
@@ -359,7 +356,6 @@ def _refit_without(method, problem, current, drop, free, n_restarts, seed):
         return method.fit_gains(problem, g, free)
     g_fail = np.where(np.isin(GAIN_NAMES, free), g0, 0.0)
     return method.failed_fit(problem, g_fail, free)
-
 
 
 def _ortho_step(res, removed, n_params):

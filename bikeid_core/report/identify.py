@@ -116,7 +116,6 @@ copy_run = needs_data(copy_file)
 gains_option = needs_data(cli.format_gains)
 
 
-
 @needs_data
 def output_file(output: CommandOutput) -> Path:
     """The file a ``bikeid simulate`` wrote (its ``-o``), as a path relative to its folder.
@@ -153,7 +152,6 @@ def figure(output: CommandOutput):
     from IPython.display import Image
 
     return Image(filename=str(_identify_output(output, ".png")))
-
 
 
 @needs_data
@@ -208,7 +206,6 @@ def recovery_table(record: dict) -> pd.DataFrame:
                    "error (%)": 100.0 * (got / true[n] - 1.0) if true.get(n) else float("nan"),
                    "se bootstrap": se, "error / se": (got - true.get(n, 0.0)) / se if se else float("nan")}
     return pd.DataFrame.from_dict(rows, orient="index")
-
 
 
 @needs_data

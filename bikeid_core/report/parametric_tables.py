@@ -34,7 +34,6 @@ __all__ = ["REDUCED_FREE", "choice_table", "sequence_table", "failing_step_check
 REDUCED_FREE = tuple(n for n in GAIN_NAMES if printed.TABLE_4_1[105]["tau0"][4][0][n] is not None)
 
 
-
 @needs_data
 def choice_table(fits: dict, thesis=None) -> pd.DataFrame:
     """Table 4-1's full model beside the full fits of the modelling-choice variants.
@@ -62,7 +61,6 @@ def choice_table(fits: dict, thesis=None) -> pd.DataFrame:
     for name, r in fits.items():
         rows[name] = list(r.gains) + [r.vaf_fir]
     return pd.DataFrame(rows, index=list(GAIN_NAMES) + ["VAF (%)"]).T
-
 
 
 @needs_data
@@ -111,7 +109,6 @@ def sequence_table(seq, thesis=None) -> pd.DataFrame:
             diff["VAF (%)"] = row["VAF (%)"] - tv
             rows += [trow, diff]
     return pd.DataFrame(rows).set_index(["step", "source"])
-
 
 
 @needs_data

@@ -297,7 +297,6 @@ def _result(gains, vaf=97.0, free=rider.GAIN_NAMES, stable=True):
                          np.zeros(1), np.zeros((1, len(free))), 0, 0.0, "none")
 
 
-
 def test_gain_deviation_and_follows():
     row, vaf_t = printed.TABLE_4_1[105]["tau0"][0]
     ref = np.array([row[n] for n in rider.GAIN_NAMES])
@@ -320,11 +319,9 @@ def test_modelling_choices_variants(base):
     assert v[an.CHOICE_NAMES[2]].zeta == printed.NEUROMUSCULAR_EQ_2_17["zeta"] and v[an.CHOICE_NAMES[3]].hold == "zoh"
 
 
-
 def test_row_stable(base):
     assert an.row_stable(base, dict(zip(rider.GAIN_NAMES, TRUE)))
     assert not an.row_stable(base, {n: None for n in rider.GAIN_NAMES})   # uncontrolled weave at 3 m/s
-
 
 
 def test_contribution_analysis_adds_up(base):

@@ -255,7 +255,7 @@ def bench_speed_dependence():
     table = published.read_schwab2013()
     si = rep.stand_in(loader.load_run(105))
     t0 = time.perf_counter()
-    rep.lqr_fits(table, si, trends.within_group_scatter(table))
+    trends.inverse_lqr(table, si["bike"], trends.within_group_scatter(table))
     return {"inverse LQR, 15 runs (s)": time.perf_counter() - t0}
 
 

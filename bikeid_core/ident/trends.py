@@ -14,6 +14,11 @@ all (one-way analysis of variance on ``ln|k|``), and :func:`gain_trends` puts th
 together and picks the model per gain: the power law when ``b = 0`` is rejected at level
 ``alpha``, else a constant (the mean with its standard error).
 
+The optimal-control view of the same runs: :func:`inverse_lqr` fits each run's diagonal LQR
+weights (:func:`bikeid_core.models.optimal.fit_weights`) and applies Kalman's optimality test to
+its gains; :func:`lqr_summary` gives the errors, the test's outcome and the determined weights per
+speed group.
+
 References
 ----------
 Schwab, de Lange, Happee & Moore (2013), the table of identified gains.
@@ -26,6 +31,8 @@ import numpy as np
 import scipy.stats
 
 from bikeid_core import validate
+from bikeid_core.data import published
+from bikeid_core.models import optimal
 
 __all__ = [
     "power_law_fit",
@@ -35,6 +42,8 @@ __all__ = [
     "power_law",
     "within_group_scatter",
     "power_law_bands",
+    "inverse_lqr",
+    "lqr_summary",
 ]
 
 
@@ -331,3 +340,86 @@ def power_law_bands(tr: dict, v) -> dict:
         lo, hi = s * np.exp(ln_k - t * se), s * np.exp(ln_k + t * se)
         out[name] = (s * np.exp(ln_k), np.minimum(lo, hi), np.maximum(lo, hi))
     return out
+
+
+def inverse_lqr(table, bike, sigma: dict, n_starts: int = 6, gains=published.SCHWAB2013_GAINS) -> list:
+    """Inverse optimal control per run: diagonal-Q LQR fit and Kalman's optimality test.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        One row per run: ``run``, ``speed_m_s`` (m/s) and the gains (:func:`read_schwab2013
+        <bikeid_core.data.published.read_schwab2013>`).
+    bike : bikeid_core.models.whipple.WhippleModel
+        The bicycle (a stand-in for the runs').
+    sigma : dict
+        Relative uncertainty per gain (-), e.g. :func:`within_group_scatter`.
+    n_starts : int, optional
+        Seeded random starts of each fit (the seed is the run id).
+    gains : sequence of str, optional
+        The gains matched.
+
+    Returns
+    -------
+    list of dict
+        Per run: ``run``, ``speed`` (m/s), the :func:`bikeid_core.models.optimal.fit_weights` keys,
+        ``kalman`` (:func:`bikeid_core.models.optimal.return_difference` of the identified
+        gains with ``k_delta_p = 0``), ``passive_steer_stiffness`` (N m/rad).
+
+    Examples
+    --------
+    >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
+    >>> t = published.read_schwab2013().iloc[-1:]
+    >>> bike = WhippleModel.from_parameters(benchmark_parameters())
+    >>> f = inverse_lqr(t, bike, within_group_scatter(published.read_schwab2013()), n_starts=1)
+    >>> sorted(f[0]["kalman"])[:2], len(f[0]["log10_q"])
+    (['min', 'omega_min'], 5)
+    """
+    out = []
+    for r in table.itertuples():
+        v = float(r.speed_m_s)
+        g = {n: float(getattr(r, n)) for n in gains}
+        fw = optimal.fit_weights(bike, v, g, sigma=sigma, seed=int(r.run), n_starts=n_starts)
+        kal = optimal.return_difference(bike, v, optimal.pid_to_state_feedback(g, v, bike))
+        kdd = float(bike.g * bike.K0[1, 1] + v**2 * bike.K2[1, 1])
+        out.append({"run": int(r.run), "speed": v, **fw, "kalman": kal, "passive_steer_stiffness": kdd})
+    return out
+
+
+def lqr_summary(fits: list) -> dict:
+    """Headline numbers of :func:`inverse_lqr`.
+
+    Parameters
+    ----------
+    fits : list of dict
+        :func:`inverse_lqr`, one dict per run.
+
+    Returns
+    -------
+    dict
+        ``median_abs_error_pct``, ``max_abs_error_pct`` (over gains and runs, %),
+        ``n_kalman_optimal``, ``kalman_speeds`` (speed groups of the optimal runs, m/s),
+        ``k_delta_p_range`` ([min, max] of the LQR's steer-angle gain, N m/rad) and
+        ``log10_q_by_speed`` (state -> speed group -> median determined ``log10 q``).
+
+    Examples
+    --------
+    >>> f = [{"speed": 3.2, "rel_error": {"k": 0.1}, "kalman": {"optimal": False},
+    ...       "lqr_gains": {"k_delta_p": 5.0}, "log10_q": {"psi": 2.0}, "determined": {"psi": True}}]
+    >>> s = lqr_summary(f)
+    >>> round(s["median_abs_error_pct"], 6), s["log10_q_by_speed"]["psi"]
+    (10.0, {3.2: 2.0})
+    """
+    err = np.array([abs(e) for f in fits for e in f["rel_error"].values()]) * 100.0
+    opt = [f for f in fits if f["kalman"]["optimal"]]
+    kdp = [f["lqr_gains"]["k_delta_p"] for f in fits]
+    weights = {}
+    for s in fits[0]["log10_q"] if fits else ():
+        groups = {}
+        for f in fits:
+            if f["determined"][s]:
+                groups.setdefault(published.speed_group(f["speed"]), []).append(f["log10_q"][s])
+        weights[s] = {v: float(np.median(q)) for v, q in sorted(groups.items())}
+    return {"median_abs_error_pct": float(np.median(err)), "max_abs_error_pct": float(err.max()),
+            "n_kalman_optimal": len(opt), "kalman_speeds": sorted({published.speed_group(f["speed"]) for f in opt}),
+            "k_delta_p_range": [min(kdp), max(kdp)], "log10_q_by_speed": weights}

@@ -3,8 +3,10 @@
 Each helper takes the published table (:func:`bikeid_core.data.published.read_schwab2013`)
 and, where a bicycle is needed, the **stand-in** of run 105 (:func:`stand_in`: run 105's
 bicycle and rider, ``H_fw`` of eq 3-1, the neuromuscular lag of ``models.rider``): the
-measured runs behind the published gains are not in this repository. Helpers that need run
-105 are decorated with :func:`bikeid_core.report.missing.needs_data`.
+measured runs behind the published gains are not in this repository. The science is
+:mod:`bikeid_core.ident.trends` (power laws, the inverse LQR per run) and
+:mod:`bikeid_core.ident.stability` (closed loops, delay margins); this module formats it.
+Helpers that need run 105 are decorated with :func:`bikeid_core.report.missing.needs_data`.
 """
 from __future__ import annotations
 
@@ -12,42 +14,20 @@ import numpy as np
 import pandas as pd
 
 from bikeid_core.data import published
-from bikeid_core.ident import chain, output_error, trends
+from bikeid_core.ident import chain
 from bikeid_core.ident.problem import FitProblem
 from bikeid_core.mechanics import literature as lit
-from bikeid_core.models import loop, optimal, whipple
+from bikeid_core.models import optimal, whipple
 from bikeid_core.plotting import speed as splot
 from bikeid_core.models.rider import GAIN_NAMES
-from bikeid_core.report.missing import needs_data
+from bikeid_core.report.missing import is_missing, needs_data
 from bikeid_core import errata
 from bikeid_core.errata.speed_dependence import selected_rows
 from bikeid_core.thesis import printed
 
-__all__ = [
-    "STAND_IN_NOTE",
-    "stand_in",
-    "run105_gains",
-    "gains_table",
-    "trend_table",
-    "closed_loop",
-    "closed_loop_table",
-    "open_loop_eigenvalues",
-    "delay_margin_check",
-    "lqr_fits",
-    "lqr_table",
-    "appendix_a_lqr",
-    "chapter_results",
-    "thesis_points",
-    "run105_point",
-    "count_stable",
-    "delay_margin_range",
-    "closed_loop_arrays",
-    "lqr_summary",
-    "lqr_arrays",
-    "closed_loop_figure",
-    "lqr_weights_figure",
-    "lqr_weight_trend",
-]
+__all__ = ["STAND_IN_NOTE", "stand_in", "run105_gains", "gains_table", "trend_table", "closed_loop_table",
+           "lqr_table", "appendix_a_lqr", "prose", "chapter_results", "thesis_points", "run105_point",
+           "closed_loop_figure", "lqr_weights_figure"]
 
 #: Said on every table and figure that uses a bicycle.
 STAND_IN_NOTE = "stand-in bicycle: run 105's bicycle and rider (the paper's runs are not here)"
@@ -146,50 +126,13 @@ def trend_table(tr: dict) -> pd.DataFrame:
 
 
 @needs_data
-def closed_loop(table, si: dict) -> list:
-    """Closed-loop poles, dominant mode and delay margin of each run on the stand-in bicycle.
-
-    Parameters
-    ----------
-    table : pandas.DataFrame
-        Published gains.
-    si : dict
-        :func:`stand_in`.
-
-    Returns
-    -------
-    list of dict
-        Per run: ``run``, ``speed``, ``poles`` (complex, 1/s), ``stable``, ``dominant``
-        (pole with the largest real part), ``omega_n`` (rad/s), ``zeta`` (-),
-        ``delay_margin_s`` (``ident.output_error.delay_margin``), ``phase_margin_deg`` (list).
-    """
-    out = []
-    for r in table.itertuples():
-        p = si["template"].with_(v=float(r.speed_m_s))
-        k = np.zeros(8)
-        for g in _G4:
-            k[GAIN_NAMES.index(g)] = getattr(r, g)
-        poles = output_error.loop_poles(p, k)
-        dom = poles[0]
-        stable = bool(poles.real.max() < 0)
-        dm = output_error.delay_margin(p, k) if stable else {"delay_margin_s": 0.0, "phase_margin_deg": []}
-        out.append({"run": int(r.run), "speed": float(r.speed_m_s), "gains": {g: float(getattr(r, g)) for g in _G4},
-                    "poles": poles, "stable": stable,
-                    "dominant": complex(dom), "omega_n": float(abs(dom)),
-                    "zeta": float(-dom.real / abs(dom)) if abs(dom) > 0 else 1.0,
-                    "delay_margin_s": float(dm["delay_margin_s"]),
-                    "phase_margin_deg": [float(x) for x in dm["phase_margin_deg"]]})
-    return out
-
-
-@needs_data
 def closed_loop_table(cl: list) -> pd.DataFrame:
-    """Display form of :func:`closed_loop`.
+    """Display form of :func:`bikeid_core.ident.stability.closed_loops`.
 
     Parameters
     ----------
     cl : list of dict
-        :func:`closed_loop`, one dict per run.
+        :func:`bikeid_core.ident.stability.closed_loops`, one dict per run.
     """
     return pd.DataFrame([{"run": c["run"], "v (m/s)": c["speed"], "stable": c["stable"],
                           "dominant pole (1/s)": f"{c['dominant'].real:.2f} {c['dominant'].imag:+.2f}j",
@@ -198,102 +141,13 @@ def closed_loop_table(cl: list) -> pd.DataFrame:
 
 
 @needs_data
-def open_loop_eigenvalues(si: dict, speeds) -> np.ndarray:
-    """Eigenvalues (1/s) of the stand-in bicycle without rider control, shape (n, 4).
-
-    Parameters
-    ----------
-    si : dict
-        :func:`stand_in` (its ``bike`` is used).
-    speeds : array_like, shape (n,)
-        Forward speeds (m/s).
-    """
-    return si["bike"].eigenvalues(np.asarray(speeds, dtype=float))
-
-
-@needs_data
-def delay_margin_check(cl: list, si: dict, order: int = 6, factor: float = 0.03) -> dict:
-    """Check ``ident.output_error.delay_margin`` against the poles of the loop with a Padé delay.
-
-    For each stable run the closed loop with a Padé delay (``order``) of ``(1 - factor)``
-    times the reported margin must be stable and with ``(1 + factor)`` times unstable.
-
-    Parameters
-    ----------
-    cl : list of dict
-        :func:`closed_loop`.
-    si : dict
-        :func:`stand_in`.
-    order : int, optional
-        Padé order.
-    factor : float, optional
-        Relative bracket.
-
-    Returns
-    -------
-    dict
-        ``agree`` (bool), ``n_checked``, ``failures`` (run ids).
-    """
-    fails, n = [], 0
-    for c in cl:
-        if not c["stable"] or not np.isfinite(c["delay_margin_s"]):
-            continue
-        n += 1
-        k = np.zeros(8)
-        for g, val in c["gains"].items():
-            k[GAIN_NAMES.index(g)] = val
-        p = si["template"].with_(v=c["speed"], delay="pade", pade_order=order)
-        tau = c["delay_margin_s"]
-        lo = output_error.loop_poles(p.with_(tau_d=(1 - factor) * tau), k).real.max() < 0
-        hi = output_error.loop_poles(p.with_(tau_d=(1 + factor) * tau), k).real.max() < 0
-        if not (lo and not hi):
-            fails.append(c["run"])
-    return {"agree": not fails, "n_checked": n, "failures": fails, "pade_order": order, "bracket": factor}
-
-
-@needs_data
-def lqr_fits(table, si: dict, sigma: dict, n_starts: int = 6) -> list:
-    """Inverse optimal control per run: diagonal-Q LQR fit and Kalman's optimality test.
-
-    Parameters
-    ----------
-    table : pandas.DataFrame
-        Published gains.
-    si : dict
-        :func:`stand_in`.
-    sigma : dict
-        Relative uncertainty per gain (:func:`bikeid_core.ident.trends.within_group_scatter`).
-    n_starts : int, optional
-        Random starts of each fit.
-
-    Returns
-    -------
-    list of dict
-        Per run: ``run``, ``speed``, the :func:`bikeid_core.models.optimal.fit_weights` keys,
-        ``kalman`` (:func:`bikeid_core.models.optimal.return_difference` of the identified
-        gains with ``k_delta_p = 0``), ``passive_steer_stiffness`` (N m/rad).
-    """
-    out = []
-    bike = si["bike"]
-    for r in table.itertuples():
-        v = float(r.speed_m_s)
-        g = {n: float(getattr(r, n)) for n in _G4}
-        fw = optimal.fit_weights(bike, v, g, sigma=sigma, seed=int(r.run), n_starts=n_starts)
-        K = optimal.pid_to_state_feedback(g, v, bike)
-        kal = optimal.return_difference(bike, v, K)
-        kdd = float(bike.g * bike.K0[1, 1] + v**2 * bike.K2[1, 1])
-        out.append({"run": int(r.run), "speed": v, **fw, "kalman": kal, "passive_steer_stiffness": kdd})
-    return out
-
-
-@needs_data
 def lqr_table(fits: list, part: str = "gains") -> pd.DataFrame:
-    """Display form of :func:`lqr_fits`, in two narrow parts.
+    """Display form of :func:`bikeid_core.ident.trends.inverse_lqr`, in two narrow parts.
 
     Parameters
     ----------
     fits : list of dict
-        :func:`lqr_fits`.
+        :func:`bikeid_core.ident.trends.inverse_lqr`.
     part : {"gains", "weights"}, optional
         ``"gains"``: relative errors (%) of the four gains, the LQR's implied ``k_delta_p``
         (N m/rad) and Kalman's minimum return difference; ``"weights"``: log10 q per state
@@ -331,17 +185,45 @@ def appendix_a_lqr(speeds) -> pd.DataFrame:
     -------
     pandas.DataFrame
         Per speed: ``k_phi_p, k_phi_d, k_delta_p, k_delta_d`` of the T_delta row in the
-        rider sign convention (``u = +K y``: minus the LQR gain), N m/rad and N m s/rad.
+        rider sign convention (:func:`bikeid_core.mechanics.literature.lqr_pid_gains`), N m/rad
+        and N m s/rad.
     """
-    rows = {}
-    for v in speeds:
-        K, _ = lit.lqr_gains(float(v))
-        rows[float(v)] = {"k_phi_p": -K[0, 3], "k_phi_d": -K[0, 0], "k_delta_p": -K[0, 4], "k_delta_d": -K[0, 1]}
-    return pd.DataFrame(rows).T.rename_axis("v (m/s)")
+    return pd.DataFrame({float(v): lit.lqr_pid_gains(float(v)) for v in speeds}).T.rename_axis("v (m/s)")
 
 
-def chapter_results(table, tr: dict, cl, dm_check, lqr, appendix_a, summary, study_settings: dict,
-                    run105, settings: dict) -> dict:
+def prose(cl_summary, lqr_sum) -> dict:
+    """The chapter's prose numbers of the closed loops and the inverse LQR, formatted for glue.
+
+    Parameters
+    ----------
+    cl_summary : dict or Unavailable
+        :func:`bikeid_core.ident.stability.stability_summary`.
+    lqr_sum : dict or Unavailable
+        :func:`bikeid_core.ident.trends.lqr_summary`.
+
+    Returns
+    -------
+    dict
+        Name -> text (``n/a`` for each without run 105).
+    """
+    keys = ("n_stable", "dm_range", "lqr_median_abs_error_pct", "lqr_max_abs_error_pct", "lqr_n_kalman_optimal",
+            "lqr_kalman_speeds", "lqr_kdp_range", "q_delta_dot", "q_psi")
+    if is_missing(cl_summary) or is_missing(lqr_sum):
+        return dict.fromkeys(keys, "n/a")
+    dm, kal, kdp = cl_summary["delay_margin_ms"], lqr_sum["kalman_speeds"], lqr_sum["k_delta_p_range"]
+
+    def weights(state):
+        w = lqr_sum["log10_q_by_speed"][state]
+        return ", ".join(f"{q:.1f} at {v:.1f} m/s" for v, q in w.items()) if w else "not determined at any speed"
+
+    return dict(zip(keys, (str(cl_summary["n_stable"]), f"{dm[0]:.0f} to {dm[1]:.0f} ms" if dm else "none stable",
+                           f"{lqr_sum['median_abs_error_pct']:.0f}", f"{lqr_sum['max_abs_error_pct']:.0f}",
+                           str(lqr_sum["n_kalman_optimal"]),
+                           (", ".join(f"{v:.1f}" for v in kal) + " m/s") if kal else "no speed",
+                           f"{kdp[0]:.0f} to {kdp[1]:.0f}", weights("delta_dot"), weights("psi"))))
+
+
+def chapter_results(table, tr: dict, cl, dm_check, lqr, appendix_a, run105, settings: dict) -> dict:
     """The record ``results/speed_dependence.json``.
 
     Parameters
@@ -349,20 +231,15 @@ def chapter_results(table, tr: dict, cl, dm_check, lqr, appendix_a, summary, stu
     table : pandas.DataFrame
         Published gains (as read).
     tr : dict
-        Trends.
+        :func:`bikeid_core.ident.trends.gain_trends`.
     cl : list or Unavailable
-        :func:`closed_loop`.
+        :func:`bikeid_core.ident.stability.closed_loops`.
     dm_check : dict or Unavailable
-        :func:`delay_margin_check`.
+        :func:`bikeid_core.ident.stability.delay_margin_check`.
     lqr : list or Unavailable
-        :func:`lqr_fits`.
+        :func:`bikeid_core.ident.trends.inverse_lqr`.
     appendix_a : pandas.DataFrame
         :func:`appendix_a_lqr`.
-    summary : dict or Unavailable
-        Validation summary (the method study moved to chapter 8, ``results/which_method.json``:
-        the chapter passes a pointer).
-    study_settings : dict or Unavailable or None
-        Validation study settings (None: see chapter 8).
     run105 : dict or Unavailable
         :func:`run105_gains`.
     settings : dict
@@ -371,6 +248,7 @@ def chapter_results(table, tr: dict, cl, dm_check, lqr, appendix_a, summary, stu
     Returns
     -------
     dict
+        The method study across speeds is chapter 8's (``validation`` points to its record).
     """
     def lqr_rec(f):
         return {"run": f["run"], "speed": f["speed"], "log10_q": f["log10_q"], "se_log10_q": f["se_log10_q"],
@@ -392,8 +270,8 @@ def chapter_results(table, tr: dict, cl, dm_check, lqr, appendix_a, summary, stu
         "delay_margin_check": dm_check,
         "lqr": lqr if not isinstance(lqr, list) else [lqr_rec(f) for f in lqr],
         "appendix_a_lqr": {str(v): row.to_dict() for v, row in appendix_a.iterrows()},
-        "validation": summary,
-        "validation_settings": study_settings,
+        "validation": {"see": "results/which_method.json"},
+        "validation_settings": None,
         "run105": run105,
         "settings": settings,
         "errata": errata.for_chapter("speed_dependence"),
@@ -422,91 +300,13 @@ def run105_point(ours: dict) -> dict:
 
 
 @needs_data
-def count_stable(cl: list) -> int:
-    """Number of runs whose closed loop is stable.
-
-    Parameters
-    ----------
-    cl : list of dict
-        :func:`closed_loop`, one dict per run.
-    """
-    return int(sum(c["stable"] for c in cl))
-
-
-@needs_data
-def delay_margin_range(cl: list) -> str:
-    """Range of the delay margins of the stable runs, as text (ms).
-
-    Parameters
-    ----------
-    cl : list of dict
-        :func:`closed_loop`, one dict per run.
-    """
-    dm = [1e3 * c["delay_margin_s"] for c in cl if c["stable"]]
-    return f"{min(dm):.0f} to {max(dm):.0f} ms" if dm else "none stable"
-
-
-@needs_data
-def closed_loop_arrays(cl: list) -> tuple:
-    """``(speeds, poles list, delay margins)`` for :func:`bikeid_core.plotting.speed.plot_closed_loop_vs_speed`.
-
-    Parameters
-    ----------
-    cl : list of dict
-        :func:`closed_loop`, one dict per run.
-    """
-    return (np.array([c["speed"] for c in cl]), [c["poles"] for c in cl],
-            np.array([c["delay_margin_s"] for c in cl]))
-
-
-@needs_data
-def lqr_summary(fits: list) -> dict:
-    """Headline numbers of the inverse optimal control.
-
-    Parameters
-    ----------
-    fits : list of dict
-        :func:`lqr_fits`, one dict per run.
-
-    Returns
-    -------
-    dict
-        ``median_abs_error_pct``, ``max_abs_error_pct`` (over gains and runs),
-        ``n_kalman_optimal``, ``kalman_speeds`` (text), ``kdp_range`` (text, N m/rad).
-    """
-    err = np.array([abs(e) for f in fits for e in f["rel_error"].values()]) * 100.0
-    opt = [f for f in fits if f["kalman"]["optimal"]]
-    kdp = [f["lqr_gains"]["k_delta_p"] for f in fits]
-    speeds = sorted({published.speed_group(f["speed"]) for f in opt})
-    return {"median_abs_error_pct": float(np.median(err)), "max_abs_error_pct": float(err.max()),
-            "n_kalman_optimal": len(opt),
-            "kalman_speeds": (", ".join(f"{v:.1f}" for v in speeds) + " m/s") if speeds else "no speed",
-            "kdp_range": f"{min(kdp):.0f} to {max(kdp):.0f}"}
-
-
-@needs_data
-def lqr_arrays(fits: list) -> tuple:
-    """``(speeds, log10 q per state, determined per state)`` for the weights figure.
-
-    Parameters
-    ----------
-    fits : list of dict
-        :func:`lqr_fits`, one dict per run.
-    """
-    v = np.array([f["speed"] for f in fits])
-    q = {s: np.array([f["log10_q"][s] for f in fits]) for s in optimal.STATE_NAMES}
-    d = {s: np.array([f["determined"][s] for f in fits]) for s in optimal.STATE_NAMES}
-    return v, q, d
-
-
-@needs_data
 def closed_loop_figure(cl: list, si: dict, v_open):
     """Figure of the closed-loop real parts and delay margins against speed (open loop in grey).
 
     Parameters
     ----------
     cl : list of dict
-        :func:`closed_loop`, one dict per run.
+        :func:`bikeid_core.ident.stability.closed_loops`, one dict per run.
     si : dict
         :func:`stand_in` (its ``bike`` is used).
     v_open : array_like
@@ -516,7 +316,10 @@ def closed_loop_figure(cl: list, si: dict, v_open):
     -------
     tuple of matplotlib Axes (or the ``Unavailable`` stand-in without run 105)
     """
-    return splot.plot_closed_loop_vs_speed(*closed_loop_arrays(cl), v_open, open_loop_eigenvalues(si, v_open))
+    v_open = np.asarray(v_open, dtype=float)
+    return splot.plot_closed_loop_vs_speed(np.array([c["speed"] for c in cl]), [c["poles"] for c in cl],
+                                           np.array([c["delay_margin_s"] for c in cl]), v_open,
+                                           si["bike"].eigenvalues(v_open))
 
 
 @needs_data
@@ -526,28 +329,8 @@ def lqr_weights_figure(fits: list):
     Parameters
     ----------
     fits : list of dict
-        :func:`lqr_fits`, one dict per run.
+        :func:`bikeid_core.ident.trends.inverse_lqr`, one dict per run.
     """
-    return splot.plot_lqr_weights(*lqr_arrays(fits))
-
-
-@needs_data
-def lqr_weight_trend(fits: list, state: str) -> str:
-    """Median determined ``log10 q`` of one state per speed group, as text.
-
-    Parameters
-    ----------
-    fits : list of dict
-        :func:`lqr_fits`, one dict per run.
-    state : str
-        One of ``models.optimal.STATE_NAMES``.
-    """
-    if state not in optimal.STATE_NAMES:
-        raise ValueError(f"state must be one of {optimal.STATE_NAMES}, got {state!r}")
-    groups = {}
-    for f in fits:
-        if f["determined"][state]:
-            groups.setdefault(published.speed_group(f["speed"]), []).append(f["log10_q"][state])
-    if not groups:
-        return "not determined at any speed"
-    return ", ".join(f"{np.median(q):.1f} at {v:.1f} m/s" for v, q in sorted(groups.items()))
+    return splot.plot_lqr_weights(np.array([f["speed"] for f in fits]),
+                                  {s: np.array([f["log10_q"][s] for f in fits]) for s in optimal.STATE_NAMES},
+                                  {s: np.array([f["determined"][s] for f in fits]) for s in optimal.STATE_NAMES})

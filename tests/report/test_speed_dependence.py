@@ -117,18 +117,6 @@ def test_kalman_optimality_only_at_highest_speed(stand_in):
     assert optimal_groups == {7.4}
 
 
-def test_closed_loop_stable_and_delay_margin_agrees_with_pade(stand_in):
-    from bikeid_core.report import speed_dependence as rep
-
-    table = published.read_schwab2013()
-    cl = rep.closed_loop(table, stand_in)
-    assert all(c["stable"] for c in cl)
-    check = rep.delay_margin_check(cl, stand_in)
-    assert check["agree"] and check["n_checked"] == 15
-    # the chapter's prose: the smallest margin is run 248, the published fit with the lowest VAF
-    assert min(cl, key=lambda c: c["delay_margin_s"])["run"] == 248 == int(table.loc[table["vaf_percent"].idxmin(), "run"])
-
-
 def test_noise_free_bias_is_the_fir_stage(stand_in):
     """A noise-free synthetic run: the fit to the steer angle is exact, the fit to the FIR
     response (what the pipeline does) is biased by several percent (the chapter says so)."""
@@ -150,3 +138,14 @@ def test_noise_free_bias_is_the_fir_stage(stand_in):
     via_fir = output_error.fit_gains(FitProblem(stand_in["bike"], pre.mean_speed, printed.H_FW_EQ_3_1, idf.w,
                                                 idf.steer_fir, idf.fs), truth, validation.STUDY_GAINS)
     assert np.max(np.abs(via_fir.gains[idx] / truth[idx] - 1)) > 0.02
+
+
+def test_lqr_summary_groups_only_determined_weights():
+    def fit(v, q, det, opt):
+        return {"speed": v, "rel_error": {"k_phi_p": 0.5}, "kalman": {"optimal": opt},
+                "lqr_gains": {"k_delta_p": 10 * v}, "log10_q": {"psi": q}, "determined": {"psi": det}}
+
+    s = trends.lqr_summary([fit(2.2, 1.0, True, False), fit(2.21, 3.0, True, False), fit(7.4, 9.0, False, True)])
+    assert s["log10_q_by_speed"]["psi"] == {2.2: 2.0}
+    assert s["kalman_speeds"] == [7.4] and s["n_kalman_optimal"] == 1
+    assert s["k_delta_p_range"] == [22.0, 74.0] and s["max_abs_error_pct"] == 50.0

@@ -1,0 +1,55 @@
+"""ident.stability: closed loops of a gain table, the delay margin against the Padé poles, margins."""
+import numpy as np
+import pandas as pd
+import pytest
+
+from bikeid_core.data import published
+from bikeid_core.ident import stability
+from bikeid_core.ident.problem import FitProblem
+from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
+
+
+@pytest.fixture(scope="module")
+def template():
+    bike = WhippleModel.from_parameters(benchmark_parameters())
+    return FitProblem(bike, 3.0, [0.9, 0.01], np.zeros(10), np.zeros(10), 200.0)
+
+
+def test_closed_loops_and_the_pade_check_on_the_benchmark_bicycle(template):
+    t = pd.DataFrame({"run": [1, 2], "speed_m_s": [3.0, 3.0], "k_phi_p": [1.0, 0.0], "k_phi_d": [20.0, 0.0],
+                      "k_delta_i": [2.0, 0.0], "k_delta_d": [-4.0, 0.0]})
+    cl = stability.closed_loops(template, t)
+    assert [c["stable"] for c in cl] == [True, False]          # no rider: the weave at 3 m/s
+    assert cl[1]["delay_margin_s"] == 0.0 and cl[0]["delay_margin_s"] > 0
+    assert cl[0]["dominant"] == cl[0]["poles"][0] and 0 < cl[0]["zeta"] <= 1
+    check = stability.delay_margin_check(template, cl)
+    assert check["agree"] and check["n_checked"] == 1
+    # a margin that is too large by 10 % fails the bracket: the check can fail
+    wrong = [dict(cl[0], delay_margin_s=1.1 * cl[0]["delay_margin_s"])]
+    assert stability.delay_margin_check(template, wrong)["failures"] == [1]
+    s = stability.stability_summary(cl)
+    assert s["n_stable"] == 1 and s["delay_margin_ms"] == [1e3 * cl[0]["delay_margin_s"]] * 2
+    assert stability.stability_summary(cl[1:])["delay_margin_ms"] is None
+    with pytest.raises(ValueError, match="factor"):
+        stability.delay_margin_check(template, cl, factor=1.5)
+
+
+@pytest.fixture(scope="module")
+def stand_in():
+    from bikeid_core.data import loader, registry
+    from bikeid_core.report import speed_dependence as rep
+
+    if 105 not in registry.available_runs():
+        pytest.skip("run 105 not in the data directory")
+    return rep.stand_in(loader.load_run(105))
+
+
+def test_published_closed_loops_stable_and_delay_margin_agrees_with_pade(stand_in):
+    table = published.read_schwab2013()
+    cl = stability.closed_loops(stand_in["template"], table)
+    assert all(c["stable"] for c in cl)
+    assert stability.stability_summary(cl)["n_stable"] == 15
+    check = stability.delay_margin_check(stand_in["template"], cl)
+    assert check["agree"] and check["n_checked"] == 15
+    # the chapter's prose: the smallest margin is run 248, the published fit with the lowest VAF
+    assert min(cl, key=lambda c: c["delay_margin_s"])["run"] == 248 == int(table.loc[table["vaf_percent"].idxmin(), "run"])

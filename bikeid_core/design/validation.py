@@ -21,7 +21,11 @@ is a row with its error). ``bikeid validate`` (:mod:`bikeid_core.cli`) is the co
 The cause of the two-stage method's bias is measured by :func:`window_energy` (the fraction of
 the true closed-loop impulse response's energy the FIR window drops) and :func:`window_fit`
 (the parametric stage fitted to the true steer response and to the true impulse response cut by
-the FIR window).
+the FIR window), per speed by :func:`window_cause`.
+
+The study of the chapter "Which method to trust": :func:`method_study` (both methods, the remnant
+kinds of :data:`STUDY_KINDS`, every speed, on one executor), :func:`remnant_check` (is the torque
+remnant run 105's?) and :func:`study_verdict` (the numbers of its conclusion and the targets).
 
 References
 ----------
@@ -60,6 +64,11 @@ __all__ = [
     "coverage_interval",
     "window_energy",
     "window_fit",
+    "STUDY_KINDS",
+    "method_study",
+    "window_cause",
+    "remnant_check",
+    "study_verdict",
 ]
 
 #: The fixed structure identified in the study (the paper's four gains).
@@ -583,6 +592,215 @@ def summarise(study: dict, gains=STUDY_GAINS) -> dict:
                   "n_runs": sum(s["n_runs"] for s in by_speed.values()),
                   "n_failed": sum(s["n_failed"] for s in by_speed.values())}
     return {"methods": out}
+
+
+#: The three studies of the chapter "Which method to trust": name -> (remnant kind, scale).
+STUDY_KINDS = {"torque": ("torque", 1.0), "output": ("output", 1.0), "noise-free": ("output", 0.0)}
+
+
+def method_study(truth: dict, *, n_runs: int = 10, jobs: int = 2, seed: int = 0, n_starts: int = 1,
+                 methods=METHODS, kinds=STUDY_KINDS) -> dict:
+    """Both methods, both remnant kinds and noise-free runs at every speed, on one executor.
+
+    Parameters
+    ----------
+    truth : dict
+        :func:`truth_by_speed`.
+    n_runs : int, optional
+        Runs per speed, method and remnant kind (one noise-free run per speed and method).
+    jobs : int, optional
+        Worker processes (``ident.batch.map_tasks``).
+    seed : int, optional
+        First seed.
+    n_starts : int, optional
+        Seeded starts per identification.
+    methods : sequence of str, optional
+        Methods.
+    kinds : dict, optional
+        Study name -> (remnant kind, remnant scale); a scale of 0 is one noise-free run.
+
+    Returns
+    -------
+    dict
+        ``summary`` (kind -> :func:`summarise`), ``settings``, ``time_s`` (wall), ``fit_time_s``
+        and ``fit_cpu_s`` (method -> median wall and CPU time of one identification, s),
+        ``cpu_s`` (CPU time of all identifications, s).
+
+    Examples
+    --------
+    >>> g = {"k_phi_p": 1e9, "k_phi_d": 1.0, "k_delta_i": 1.0, "k_delta_d": 1.0}   # no rider balances that
+    >>> s = method_study({3.0: {"speed": 3.0, "gains": g}}, jobs=1, methods=("two-stage",),
+    ...                  kinds={"noise-free": ("output", 0.0)})
+    >>> s["summary"]["noise-free"]["methods"]["two-stage"]["n_failed"], s["settings"]["n_fits"]
+    (1, 1)
+    """
+    t0 = time.perf_counter()
+    tasks, label = [], []
+    for kind, (rk, scale) in kinds.items():
+        t = study_tasks(truth, methods=methods, n_runs=1 if scale == 0 else n_runs, seed=seed,
+                        remnant_kind=rk, remnant_scale=scale, n_starts=n_starts)
+        tasks += t
+        label += [kind] * len(t)
+    rows = map_rows(tasks, jobs=jobs)
+    summary = {kind: summarise({"runs": [r for r, k in zip(rows, label) if k == kind]}) for kind in kinds}
+
+    def median(key, m):
+        x = [r[key] for r in rows if r["method"] == m and r.get(key) is not None]
+        return float(np.median(x)) if x else None
+
+    return {"summary": summary, "time_s": time.perf_counter() - t0,
+            "fit_time_s": {m: median("time_s", m) for m in methods},
+            "fit_cpu_s": {m: median("cpu_s", m) for m in methods},
+            "cpu_s": float(sum(r["cpu_s"] for r in rows if r.get("cpu_s") is not None)),
+            "settings": {"n_runs": n_runs, "n_noise_free": 1, "jobs": jobs, "seed": seed, "n_starts": n_starts,
+                         "methods": list(methods), "kinds": {k: {"remnant_kind": a, "remnant_scale": b}
+                                                             for k, (a, b) in kinds.items()},
+                         "n_fits": len(tasks), "model": list(STUDY_GAINS),
+                         "truth": {str(k): v for k, v in truth.items()}}}
+
+
+def window_cause(truth: dict, seeds=(0,)) -> dict:
+    """The FIR window's share of the true impulse response and the bias it causes, per speed.
+
+    Parameters
+    ----------
+    truth : dict
+        :func:`truth_by_speed`.
+    seeds : sequence of int, optional
+        Seeds of the random starts of :func:`window_fit`.
+
+    Returns
+    -------
+    dict
+        Speed key ``"%.1f"`` -> ``energy`` (:func:`window_energy`) and ``fit`` (:func:`window_fit`).
+
+    Examples
+    --------
+    >>> g = {"k_phi_p": 10.0, "k_phi_d": 25.0, "k_delta_i": 10.0, "k_delta_d": -6.0}
+    >>> c = window_cause({3.0: {"speed": 3.0, "gains": g}})  # doctest: +SKIP
+    >>> list(c), sorted(c["3.0"])                            # doctest: +SKIP
+    (['3.0'], ['energy', 'fit'])
+    """
+    return {f"{k:.1f}": {"energy": window_energy(v["speed"], v["gains"]),
+                         "fit": window_fit(v["speed"], v["gains"], seeds=tuple(seeds))}
+            for k, v in sorted(truth.items())}
+
+
+def remnant_check(run, seed: int = 0, duration: float = 120.0, band=(0.2, 4.0)) -> dict:
+    """A run's angle remnant beside that of a torque-remnant synthetic run of the run's loop.
+
+    The synthetic run has the reference rider of the torque model
+    (:func:`bikeid_core.ident.synthetic.torque_remnant_model`: the four gains fitted to the run) at
+    the run's speed; both remnants are the FIR remnants (eq 4-37) of the pipeline's
+    pre-processing and FIR stage.
+
+    Parameters
+    ----------
+    run : bikeid_core.data.Run
+        The measured run (run 105).
+    seed : int, optional
+        Seed of the synthetic run.
+    duration : float, optional
+        Its length (s).
+    band : (float, float), optional
+        Band (Hz) of the reported ratios.
+
+    Returns
+    -------
+    dict
+        ``f`` (Hz), ``psd_105`` and ``psd_sim`` ((n_f, 2), rad^2/Hz), ``coherence_105`` and
+        ``coherence_sim`` (squared roll-steer coherence, (n_f,)), ``ratio`` (roll, steer: ratio
+        of the remnant variances in ``band``, simulated / measured), ``band``.
+
+    Examples
+    --------
+    >>> from bikeid_core.data.loader import load_run
+    >>> c = remnant_check(load_run(105))          # doctest: +SKIP
+    >>> 0.5 < c["ratio"][1] < 2.0                  # doctest: +SKIP
+    True
+    """
+    tm = synthetic.torque_remnant_model(run)
+    gains = {g: v for g, v in tm["gains"].items() if v != 0.0}
+    sim = synthetic.simulate_run(tm["speed"], gains, remnant_kind="torque", torque_model=tm, seed=seed,
+                                 duration=duration)
+    out = {}
+    for key, r in (("105", run), ("sim", sim)):
+        res = fir.identify_run(preprocess(r))
+        f, S = synthetic.cross_spectrum(np.column_stack([res.remnant_roll, res.remnant_steer]), res.fs)
+        out[f"psd_{key}"] = np.real(np.stack([S[:, 0, 0], S[:, 1, 1]], axis=1))
+        out[f"coherence_{key}"] = np.abs(S[:, 0, 1]) ** 2 / (out[f"psd_{key}"][:, 0] * out[f"psd_{key}"][:, 1])
+    inside = (f >= band[0]) & (f <= band[1])
+    out.update(f=f, band=list(band), ratio=[float(out["psd_sim"][inside, i].sum() / out["psd_105"][inside, i].sum())
+                                            for i in range(2)])
+    return out
+
+
+def study_verdict(study: dict, cause: dict) -> dict:
+    """The numbers of the method study's conclusion and the verdict on its targets.
+
+    Targets: the direct method's noise-free bias below 0.5 % at every speed; its pooled 95 %
+    coverage between 90 and 98 % with the torque remnant; its spread no worse than the two-stage
+    method's at any speed (every gain, torque remnant).
+
+    Parameters
+    ----------
+    study : dict
+        :func:`method_study` (both methods, the kinds of :data:`STUDY_KINDS`).
+    cause : dict
+        :func:`window_cause` (its 2.2 m/s entry is reported).
+
+    Returns
+    -------
+    dict
+        ``noise_free_max_bias_pct`` (method -> %), ``pooled_coverage_torque`` (method ->
+        [coverage, Clopper-Pearson interval, n]), ``pooled_coverage_output_direct``,
+        ``spread_ratio_direct_over_two_stage`` (speed -> gain -> ratio), ``worst_spread_ratio``
+        ([speed, gain, ratio]), ``max_rmse_pct_torque``, ``targets_met``, ``n_failed``
+        (kind -> method -> count), ``ci95_kinds`` and ``outside_window_2_2`` (roll, steer).
+
+    Examples
+    --------
+    >>> def m(b):
+    ...     g = {"bias_pct": b, "spread_pct": 1.0, "rmse_pct": 1.0}
+    ...     return {"by_speed": {"2.2": {"gains": {"k": g}, "ci95_kinds": ["j"]}}, "n_failed": 0,
+    ...             "pooled": {"all": {"coverage": 0.95, "coverage_ci95": [0.9, 0.98], "n": 40}}}
+    >>> S = {k: {"methods": {"direct": m(0.1), "two-stage": m(5.0)}} for k in STUDY_KINDS}
+    >>> v = study_verdict({"summary": S}, {"2.2": {"energy": {"outside_roll": 0.2, "outside_steer": 0.1}}})
+    >>> v["targets_met"], v["noise_free_max_bias_pct"]
+    ({'noise_free_bias': True, 'coverage': True, 'spread': True}, {'direct': 0.1, 'two-stage': 5.0})
+    """
+    S = study["summary"]
+
+    def max_abs_bias(kind, m):
+        return max(abs(e["bias_pct"]) for s in S[kind]["methods"][m]["by_speed"].values()
+                   for e in s["gains"].values() if e["bias_pct"] is not None)
+
+    def pooled(kind, m):
+        p = S[kind]["methods"][m]["pooled"]["all"]
+        return [p["coverage"], p["coverage_ci95"], p["n"]]
+
+    ratio = {}
+    for v, s in S["torque"]["methods"]["direct"]["by_speed"].items():
+        t = S["torque"]["methods"]["two-stage"]["by_speed"][v]["gains"]
+        ratio[v] = {g: s["gains"][g]["spread_pct"] / t[g]["spread_pct"] for g in s["gains"]
+                    if s["gains"][g]["spread_pct"] is not None and t[g]["spread_pct"]}
+    worst = max(((v, g, r) for v, d in ratio.items() for g, r in d.items()), key=lambda x: x[2])
+    rmse = {m: max(e["rmse_pct"] for s in S["torque"]["methods"][m]["by_speed"].values()
+                   for e in s["gains"].values() if e["rmse_pct"] is not None) for m in S["torque"]["methods"]}
+    cov_d = pooled("torque", "direct")
+    nf_d = max_abs_bias("noise-free", "direct")
+    out22 = cause["2.2"]["energy"]
+    return {"noise_free_max_bias_pct": {"direct": nf_d, "two-stage": max_abs_bias("noise-free", "two-stage")},
+            "pooled_coverage_torque": {"direct": cov_d, "two-stage": pooled("torque", "two-stage")},
+            "pooled_coverage_output_direct": pooled("output", "direct")[:2],
+            "spread_ratio_direct_over_two_stage": ratio, "worst_spread_ratio": list(worst),
+            "max_rmse_pct_torque": rmse,
+            "targets_met": {"noise_free_bias": nf_d < 0.5, "coverage": 0.90 <= cov_d[0] <= 0.98,
+                            "spread": worst[2] <= 1.0},
+            "n_failed": {kind: {m: S[kind]["methods"][m]["n_failed"] for m in S[kind]["methods"]} for kind in S},
+            "ci95_kinds": {m: sorted({k for s in S["torque"]["methods"][m]["by_speed"].values()
+                                      for k in s["ci95_kinds"]}) for m in S["torque"]["methods"]},
+            "outside_window_2_2": [out22["outside_roll"], out22["outside_steer"]]}
 
 
 def _stand_in_problem(speed: float, gains: dict, bicycle: str, duration: float, seed: int):

@@ -18,11 +18,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from bikeid_core.models import systems
 from bikeid_core.report.missing import is_missing, needs_data
 
-__all__ = ["Text", "exported", "show_file", "write_text_file", "logger_table", "identify_fast",
-           "gains_table", "max_difference", "poles_table", "margins", "bode_figure", "chapter_results"]
+__all__ = ["Text", "exported", "show_file", "logger_table", "gains_table", "poles_table", "bode_figure",
+           "chapter_results"]
 
 #: The fixed structure the page fits (the thesis's selected model for run 105): fast, no reduction.
 FREE = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
@@ -84,26 +83,6 @@ def logger_table(run_file, path, rate: float = 1000.0) -> Path:
 
 
 @needs_data
-def identify_fast(path, describe=None):
-    """Identify the fixed four-gain structure :data:`FREE` without bootstrap (fast).
-
-    Parameters
-    ----------
-    path : str or Path
-        A run file.
-    describe : str or Path, optional
-        Its description.
-
-    Returns
-    -------
-    bikeid_core.ident.pipeline.Identification
-    """
-    from bikeid_core.ident import pipeline
-
-    return pipeline.identify(path, model=FREE, n_boot=0, n_starts=1, describe=describe)
-
-
-@needs_data
 def show_file(path, lines: int | None = None, title: str | None = None) -> Text:
     """The first ``lines`` lines of a text file, for display.
 
@@ -126,24 +105,6 @@ def show_file(path, lines: int | None = None, title: str | None = None) -> Text:
     text = Text("\n".join(shown) + ("\n..." if len(shown) < len(body) else ""))
     text.title = title or path.name
     return text
-
-
-@needs_data
-def write_text_file(path, text: str) -> Path:
-    """Write a small text file the reader would write by hand (a description); return its path.
-
-    Parameters
-    ----------
-    path : str or Path
-    text : str
-
-    Returns
-    -------
-    Path
-    """
-    from bikeid_core.files import write_text
-
-    return write_text(path, text, overwrite=True)
 
 
 @needs_data
@@ -171,22 +132,6 @@ def gains_table(records: dict, reference: str) -> pd.DataFrame:
 
 
 @needs_data
-def max_difference(table: pd.DataFrame, column: str) -> float:
-    """Largest absolute relative difference (%) in a column of :func:`gains_table`.
-
-    Parameters
-    ----------
-    table : pandas.DataFrame
-    column : str
-
-    Returns
-    -------
-    float
-    """
-    return float(table[column].abs().max())
-
-
-@needs_data
 def poles_table(identified_poles, G) -> pd.DataFrame:
     """The identification's closed-loop poles next to those of the python-control system.
 
@@ -210,59 +155,6 @@ def poles_table(identified_poles, G) -> pd.DataFrame:
 
 
 @needs_data
-def margins(res, factors=(0.97, 1.03)) -> dict:
-    """Gain and phase margins of the identified loop, checked against the closed-loop poles.
-
-    The loop is cut at the rider's torque (:func:`bikeid_core.models.systems.loop_transfer`); the
-    open loop is unstable at treadmill speeds (weave), so the loop is stable for a *band* of gain
-    factors, from the lower to the upper gain margin. The check scales all gains by each margin
-    times ``factors`` and reports the largest real part of the closed-loop poles: negative just
-    inside the band, positive just outside.
-
-    Parameters
-    ----------
-    res : bikeid_core.ident.pipeline.Identification
-    factors : tuple of float, optional
-        Just inside / outside a margin (multiplied with the lower margin and the upper margin).
-
-    Returns
-    -------
-    dict
-        ``gain_margins`` (-, each crossing of -180 deg), ``gain_crossing`` (rad/s),
-        ``lower_gain_margin``, ``upper_gain_margin`` (the band), ``phase_margins`` (deg, each unit-gain
-        crossing), ``phase_crossing`` (rad/s), ``phase_margin`` and ``phase_margin_frequency``
-        (python-control's ``stability_margins``: deg, rad/s), ``open_loop_unstable`` (number of
-        open-loop poles with a positive real part), ``check`` (factor -> largest real part of the
-        closed-loop poles, 1/s).
-    """
-    import control  # deferred: python-control is a heavy import
-
-    s, md = res.settings, res.metadata
-    L = systems.loop_transfer(md["bicycle_parameters"], res.speed, res.all_gains, omega_c=s["omega_c"],
-                              zeta=s["zeta"], delay=s["delay"], tau_d=s["tau_d"])
-    gm_min, pm_min, _, _, w_pm, _ = control.stability_margins(L)
-    gm, pm, _, wpc, wgc, _ = control.stability_margins(L, returnall=True)
-    keep = np.isfinite(gm) & (gm < 1e6)
-    gm, wpc = np.asarray(gm)[keep], np.asarray(wpc)[keep]
-    lo = float(np.max(gm[gm < 1.0])) if np.any(gm < 1.0) else None
-    hi = float(np.min(gm[gm > 1.0])) if np.any(gm > 1.0) else None
-    check = {}
-    for margin in (lo, hi):
-        if margin is None:
-            continue
-        for f in factors:
-            g = {k: v * margin * f for k, v in res.all_gains.items()}
-            G = systems.identified_loop(md["bicycle_parameters"], res.speed, g, s["H_fw"],
-                                        omega_c=s["omega_c"], zeta=s["zeta"])
-            check[round(margin * f, 6)] = float(np.max(np.real(G.poles())))
-    return {"gain_margins": [float(x) for x in gm], "gain_crossing": [float(x) for x in wpc],
-            "lower_gain_margin": lo, "upper_gain_margin": hi,
-            "phase_margins": [float(x) for x in pm], "phase_crossing": [float(x) for x in wgc],
-            "phase_margin": float(pm_min), "phase_margin_frequency": float(w_pm),
-            "open_loop_unstable": int(np.sum(np.real(L.poles()) > 1e-9)), "check": check}
-
-
-@needs_data
 def bode_figure(G, loop_margins):
     """Bode plot of the roll and steer responses to the pull force (python-control's ``bode_plot``).
 
@@ -271,7 +163,7 @@ def bode_figure(G, loop_margins):
     G : control.StateSpace
         ``Identification.closed_loop()`` (input ``w``, outputs ``phi``, ``delta``).
     loop_margins : dict
-        :func:`margins` (the crossing frequencies are marked).
+        :func:`bikeid_core.ident.stability.loop_margins` (the crossing frequencies are marked).
 
     Returns
     -------
@@ -300,7 +192,7 @@ def chapter_results(mat, table_200, table_1000, poles, loop_margins, timings, se
     poles : pandas.DataFrame
         :func:`poles_table`.
     loop_margins : dict
-        :func:`margins`.
+        :func:`bikeid_core.ident.stability.loop_margins`.
     timings : dict
         Wall times (s).
     settings : dict

@@ -253,8 +253,9 @@ def study_tasks(truth: dict, *, methods=("two-stage",), n_runs: int = 10, seed: 
         n_starts = validate.integer("n_starts", n_starts, lo=1)
         kw = {m: dict(k, n_starts=n_starts) for m, k in kw.items()}
     if remnant_kind == "torque" and remnant_scale > 0 and torque_model is None:
-        full = synthetic.torque_remnant_model()
-        torque_model = {k: full[k] for k in ("f", "S_n", "band", "gains", "speed", "run_id")}
+        torque_model = synthetic.torque_remnant_model()
+    if torque_model is not None:   # what the simulation needs: the tasks stay small
+        torque_model = {k: torque_model[k] for k in ("f", "S_n", "band", "gains", "speed", "run_id")}
     tasks = []
     for key, spec in truth.items():
         for i in range(n_runs):
@@ -599,7 +600,7 @@ STUDY_KINDS = {"torque": ("torque", 1.0), "output": ("output", 1.0), "noise-free
 
 
 def method_study(truth: dict, *, n_runs: int = 10, jobs: int = 2, seed: int = 0, n_starts: int = 1,
-                 methods=METHODS, kinds=STUDY_KINDS) -> dict:
+                 methods=METHODS, kinds=STUDY_KINDS, torque_model=None) -> dict:
     """Both methods, both remnant kinds and noise-free runs at every speed, on one executor.
 
     Parameters
@@ -618,6 +619,8 @@ def method_study(truth: dict, *, n_runs: int = 10, jobs: int = 2, seed: int = 0,
         Methods.
     kinds : dict, optional
         Study name -> (remnant kind, remnant scale); a scale of 0 is one noise-free run.
+    torque_model : dict, optional
+        :func:`bikeid_core.ident.synthetic.torque_remnant_model` (default: fitted to run 105).
 
     Returns
     -------
@@ -638,7 +641,7 @@ def method_study(truth: dict, *, n_runs: int = 10, jobs: int = 2, seed: int = 0,
     tasks, label = [], []
     for kind, (rk, scale) in kinds.items():
         t = study_tasks(truth, methods=methods, n_runs=1 if scale == 0 else n_runs, seed=seed,
-                        remnant_kind=rk, remnant_scale=scale, n_starts=n_starts)
+                        remnant_kind=rk, remnant_scale=scale, n_starts=n_starts, torque_model=torque_model)
         tasks += t
         label += [kind] * len(t)
     rows = map_rows(tasks, jobs=jobs)
@@ -665,7 +668,7 @@ def window_cause(truth: dict, seeds=(0,)) -> dict:
     Parameters
     ----------
     truth : dict
-        :func:`truth_by_speed`.
+        :func:`truth_by_speed` (or a study's ``settings["truth"]``, keyed by the speed as text).
     seeds : sequence of int, optional
         Seeds of the random starts of :func:`window_fit`.
 
@@ -681,12 +684,12 @@ def window_cause(truth: dict, seeds=(0,)) -> dict:
     >>> list(c), sorted(c["3.0"])                            # doctest: +SKIP
     (['3.0'], ['energy', 'fit'])
     """
-    return {f"{k:.1f}": {"energy": window_energy(v["speed"], v["gains"]),
-                         "fit": window_fit(v["speed"], v["gains"], seeds=tuple(seeds))}
-            for k, v in sorted(truth.items())}
+    return {f"{float(k):.1f}": {"energy": window_energy(v["speed"], v["gains"]),
+                                "fit": window_fit(v["speed"], v["gains"], seeds=tuple(seeds))}
+            for k, v in sorted(truth.items(), key=lambda kv: float(kv[0]))}
 
 
-def remnant_check(run, seed: int = 0, duration: float = 120.0, band=(0.2, 4.0)) -> dict:
+def remnant_check(run, torque_model=None, seed: int = 0, duration: float = 120.0, band=(0.2, 4.0)) -> dict:
     """A run's angle remnant beside that of a torque-remnant synthetic run of the run's loop.
 
     The synthetic run has the reference rider of the torque model
@@ -698,6 +701,8 @@ def remnant_check(run, seed: int = 0, duration: float = 120.0, band=(0.2, 4.0)) 
     ----------
     run : bikeid_core.data.Run
         The measured run (run 105).
+    torque_model : dict, optional
+        :func:`bikeid_core.ident.synthetic.torque_remnant_model` of ``run`` (fitted here if not given).
     seed : int, optional
         Seed of the synthetic run.
     duration : float, optional
@@ -719,7 +724,7 @@ def remnant_check(run, seed: int = 0, duration: float = 120.0, band=(0.2, 4.0)) 
     >>> 0.5 < c["ratio"][1] < 2.0                  # doctest: +SKIP
     True
     """
-    tm = synthetic.torque_remnant_model(run)
+    tm = synthetic.torque_remnant_model(run) if torque_model is None else torque_model
     gains = {g: v for g, v in tm["gains"].items() if v != 0.0}
     sim = synthetic.simulate_run(tm["speed"], gains, remnant_kind="torque", torque_model=tm, seed=seed,
                                  duration=duration)

@@ -59,6 +59,7 @@ __all__ = [
     "find_rhp_roots",
     "loop_frequency_response",
     "crossover_frequencies",
+    "loop_slope",
     "lean_impulse",
     "rider_torque_response",
     "stratos_state_space",
@@ -567,6 +568,41 @@ def crossover_frequencies(bike: RollEquation, rider: LSController,
     vals = np.log(np.abs(loop_frequency_response(bike, rider, np.exp(grid), delays)))
     idx = np.nonzero(np.sign(vals[:-1]) != np.sign(vals[1:]))[0]
     return np.array([np.exp(scipy.optimize.brentq(f, grid[i], grid[i + 1], xtol=1e-12)) for i in idx])
+
+
+def loop_slope(bike: RollEquation, rider: LSController, omega: float, delays: bool = False,
+               rel_step: float = 1e-3) -> float:
+    """Slope ``d ln|L| / d ln omega`` of the open loop's magnitude at ``omega`` (Fig A-2).
+
+    A central difference in ``ln omega`` with half-step ``rel_step``; McRuer's crossover model
+    has slope -1 at the crossover.
+
+    Parameters
+    ----------
+    bike : RollEquation
+    rider : LSController
+    omega : float
+        Frequency [rad/s], > 0.
+    delays : bool
+        Include the delays.
+    rel_step : float
+        Half-step in ``ln omega``, > 0.
+
+    Returns
+    -------
+    float
+        The slope [-] (-1 for ``omega_c / (j omega)``).
+
+    Examples
+    --------
+    >>> wc = crossover_frequencies(TABLE_A2["stratos"], TABLE_A1["1972"])[0]
+    >>> round(loop_slope(TABLE_A2["stratos"], TABLE_A1["1972"], wc), 2)
+    -1.85
+    """
+    omega = validate.positive("omega", omega, unit="rad/s")
+    rel_step = validate.positive("rel_step", rel_step)
+    mag = np.abs(loop_frequency_response(bike, rider, omega * np.exp([-rel_step, rel_step]), delays))
+    return float(np.diff(np.log(mag))[0] / (2 * rel_step))
 
 
 def lean_impulse(M: np.ndarray = STRATOS_M0) -> np.ndarray:

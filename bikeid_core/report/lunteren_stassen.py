@@ -23,26 +23,9 @@ from bikeid_core.mechanics import literature as lit
 from bikeid_core.mechanics.rounding import HALF_ULP_A2, dc_gain_bound, lean_impulse_bound, pole_rounding_bound
 from bikeid_core.thesis import printed
 
-__all__ = [
-    "BIKES",
-    "RIDERS",
-    "COMBINATIONS",
-    "table_a1",
-    "table_a2",
-    "stratos_roll_row_table",
-    "sign_comparison",
-    "eq_a2_sign_table",
-    "table_a3_comparison",
-    "stratos_summary",
-    "delay_root_table",
-    "pade_table",
-    "crossover_table",
-    "lean_impulse_table",
-    "dc_gain_table",
-    "lqr_table",
-    "lqr_vs_identified",
-    "chapter_results",
-]
+__all__ = ["BIKES", "RIDERS", "COMBINATIONS", "coefficients", "stratos_roll_row_table", "sign_comparison",
+           "eq_a2_sign_table", "table_a3_comparison", "delay_root_table", "pade_table", "crossover_table",
+           "lean_impulse_table", "dc_gain_table", "lqr_table", "lqr_vs_identified", "chapter_results"]
 
 #: Bicycles of Table A-2 with the thesis's labels.
 BIKES = {"lunteren_stassen": "H_phi1 (Lunteren-Stassen)", "stratos": "H_phi2 (Batavus Stratos)"}
@@ -51,26 +34,20 @@ RIDERS = {"1969": "C1 (1969)", "1972": "C2 (1972)"}
 #: The four bicycle/rider combinations of Table A-3: key -> (bicycle, rider).
 COMBINATIONS = {f"{b}|{c}": (b, c) for b in BIKES for c in RIDERS}
 
-def table_a1() -> pd.DataFrame:
-    """Table A-1 (riders) as used: one row per rider.
+def coefficients(records: dict) -> pd.DataFrame:
+    """Model inputs as used, one column per record (``.T`` for one row per record).
+
+    Parameters
+    ----------
+    records : dict
+        ``mechanics.literature.TABLE_A1`` (riders) or ``TABLE_A2`` (roll equations).
 
     Returns
     -------
     pandas.DataFrame
-        Columns ``K_delta, T_delta, tau_delta, K_theta, T_theta, tau_theta``.
+        Index the fields (``K_delta ... tau_theta`` or ``m11 ... k13``); columns the record keys.
     """
-    return pd.DataFrame({k: vars(v) for k, v in lit.TABLE_A1.items()}).T.drop(columns="name").rename_axis("rider")
-
-
-def table_a2() -> pd.DataFrame:
-    """Table A-2 (roll equations) as used: one column per bicycle (transposed to fit the page).
-
-    Returns
-    -------
-    pandas.DataFrame
-        Index the coefficients ``m11 ... k13``.
-    """
-    return pd.DataFrame({k: vars(v) for k, v in lit.TABLE_A2.items()}).drop(index="name").rename_axis("coefficient")
+    return pd.DataFrame({k: vars(v) for k, v in records.items()}).drop(index="name")
 
 
 def stratos_roll_row_table(v: float = lit.V_LUNTEREN_STASSEN) -> pd.DataFrame:
@@ -165,24 +142,6 @@ def table_a3_comparison() -> tuple[pd.DataFrame, dict, dict]:
     return pd.DataFrame(rows), poles, poles_a2
 
 
-def stratos_summary(table: pd.DataFrame) -> dict:
-    """Largest Stratos difference from Table A-3 and the largest rounding bound.
-
-    Parameters
-    ----------
-    table : pandas.DataFrame
-        From :func:`table_a3_comparison`.
-
-    Returns
-    -------
-    dict
-        ``max_diff``, ``max_bound`` (1/s) and ``within`` (every difference within its bound).
-    """
-    strat = table[table.bicycle.str.contains("Stratos")]
-    return {"max_diff": float(strat["|diff|, printed A-2"].max()), "max_bound": float(strat["rounding bound"].max()),
-            "within": bool((strat["|diff|, printed A-2"] <= strat["rounding bound"]).all())}
-
-
 def delay_root_table(omega_max=(50, 200, 1000)) -> tuple[pd.DataFrame, dict]:
     """Right-half-plane roots of the exact delayed characteristic function.
 
@@ -239,7 +198,7 @@ def pade_table(order: int = 2) -> tuple[pd.DataFrame, dict]:
 
 
 def crossover_table(bike: lit.RollEquation, rider: lit.LSController) -> tuple[pd.DataFrame, np.ndarray, np.ndarray]:
-    """Crossover frequencies and slope of ``|L|`` against Fig A-2.
+    """Crossover frequencies and slope of ``|L|`` (``mechanics.literature.loop_slope``) against Fig A-2.
 
     Parameters
     ----------
@@ -257,11 +216,10 @@ def crossover_table(bike: lit.RollEquation, rider: lit.LSController) -> tuple[pd
     """
     wc = lit.crossover_frequencies(bike, rider)
     wc_delay = lit.crossover_frequencies(bike, rider, delays=True)
-    mag = np.abs(lit.loop_frequency_response(bike, rider, wc[0] * np.exp([-1e-3, 1e-3]), False))
-    slope = np.diff(np.log(mag)) / 2e-3
+    slope = lit.loop_slope(bike, rider, wc[0])
     table = pd.DataFrame({"quantity": ["omega_c, delays omitted [rad/s]", "omega_c, with delays [rad/s]",
                                        "second crossing, delays omitted [rad/s]", "slope of |L| at omega_c [-]"],
-                          "ours": [wc[0], wc_delay[0], wc[1], slope[0]],
+                          "ours": [wc[0], wc_delay[0], wc[1], slope],
                           "thesis": [printed.FIG_A2_OMEGA_C, np.nan, np.nan, printed.FIG_A2_SLOPE]})
     return table, wc, wc_delay
 
@@ -279,10 +237,7 @@ def lean_impulse_table() -> tuple[pd.DataFrame, np.ndarray, np.ndarray]:
         :func:`bikeid_core.mechanics.rounding.lean_impulse_bound`.
     """
     qdot, bound = lit.lean_impulse(), lean_impulse_bound()
-    table = pd.DataFrame({"ours [rad/s]": qdot, "thesis [rad/s]": printed.EQ_A14_QDOT,
-                          "difference": qdot - printed.EQ_A14_QDOT, "rounding bound": bound},
-                         index=["phi_dot", "delta_dot", "theta_dot"])
-    return table, qdot, bound
+    return _bounded(qdot, printed.EQ_A14_QDOT, bound, ["phi_dot", "delta_dot", "theta_dot"], "rad/s"), qdot, bound
 
 
 def dc_gain_table(rider_key: str = "1972") -> tuple[pd.DataFrame, np.ndarray, np.ndarray]:
@@ -306,9 +261,13 @@ def dc_gain_table(rider_key: str = "1972") -> tuple[pd.DataFrame, np.ndarray, np
     dc = lit.rider_torque_response(rider, [0.0])[:, 0].real
     bound = dc_gain_bound(rider)
     ref = np.array([printed.EQ_A15_DC["T_delta"], printed.EQ_A15_DC["T_theta"]])
-    table = pd.DataFrame({"ours [N m/rad]": dc[1:], "thesis [N m/rad]": ref, "difference": dc[1:] - ref,
-                          "rounding bound": bound}, index=["T_delta/e at 0", "T_theta/e at 0"])
-    return table, dc, bound
+    return _bounded(dc[1:], ref, bound, ["T_delta/e at 0", "T_theta/e at 0"], "N m/rad"), dc, bound
+
+
+def _bounded(ours, thesis, bound, index, unit) -> pd.DataFrame:
+    """Ours, the printed value, the difference and the rounding bound, one row per quantity."""
+    return pd.DataFrame({f"ours [{unit}]": ours, f"thesis [{unit}]": thesis, "difference": ours - thesis,
+                         "rounding bound": bound}, index=index)
 
 
 #: State names of the Stratos LQR (eq A-16).
@@ -374,24 +333,14 @@ def chapter_results(*, poles, poles_table_a2, uncorrected_stable, delay_counts, 
     ----------
     poles, poles_table_a2 : dict
         From :func:`table_a3_comparison`.
-    uncorrected_stable : dict
-        From :func:`sign_comparison`.
-    delay_counts : dict
-        From :func:`delay_root_table`.
+    uncorrected_stable, delay_counts, pade_rhp : dict
+        From :func:`sign_comparison`, :func:`delay_root_table` and :func:`pade_table`.
     omega_max : sequence of float
-        Its heights [rad/s].
-    pade_rhp : dict
-        From :func:`pade_table`.
-    wc, wc_delay : ndarray
-        From :func:`crossover_table`.
-    qdot : ndarray
-        From :func:`lean_impulse_table`.
-    dc : ndarray
-        From :func:`dc_gain_table`.
-    lqr : dict
-        From :func:`lqr_table`.
-    lqr_identified : pandas.DataFrame
-        From :func:`lqr_vs_identified`.
+        The heights of :func:`delay_root_table` [rad/s].
+    wc, wc_delay, qdot, dc : ndarray
+        From :func:`crossover_table`, :func:`lean_impulse_table` and :func:`dc_gain_table`.
+    lqr, lqr_identified : dict, pandas.DataFrame
+        From :func:`lqr_table` and :func:`lqr_vs_identified`.
     errata : list of dict
         The registry's records of appendices A, C and E.
 

@@ -26,7 +26,7 @@ from bikeid_core.errata.speed_dependence import selected_rows
 from bikeid_core.thesis import printed
 
 __all__ = ["STAND_IN_NOTE", "stand_in", "run105_gains", "gains_table", "trend_table", "closed_loop_table",
-           "lqr_table", "appendix_a_lqr", "prose", "chapter_results", "thesis_points", "run105_point",
+           "lqr_table", "appendix_a_lqr", "prose", "chapter_results", "gain_markers",
            "closed_loop_figure", "lqr_weights_figure"]
 
 #: Said on every table and figure that uses a bicycle.
@@ -46,9 +46,8 @@ def stand_in(run) -> dict:
     Returns
     -------
     dict
-        ``bike`` (WhippleModel from the run's parameters), ``H_fw`` (eq 3-1, m),
-        ``template`` (an ``ident.problem.FitProblem`` at the run's mean speed with a dummy record; use
-        ``template.with_(v=...)``).
+        ``bike`` (WhippleModel from the run's parameters), ``H_fw`` (eq 3-1, m), ``template`` (an
+        ``ident.problem.FitProblem`` at the run's speed with a dummy record; ``template.with_(v=...)``).
     """
     bike = whipple.WhippleModel.from_parameters(run.parameters)
     w = np.zeros(16)
@@ -278,25 +277,23 @@ def chapter_results(table, tr: dict, cl, dm_check, lqr, appendix_a, run105, sett
     }
 
 
-def thesis_points() -> dict:
-    """Thesis Table 4-1 selected models as plot markers: ``{"v": [...], gain: [...]}`` (NaN if removed)."""
-    rows = selected_rows()
-    out = {"v": [r["speed"] for r in rows.values()]}
-    for g in _G4:
-        out[g] = [r["gains"].get(g, np.nan) for r in rows.values()]
-    return out
-
-
-@needs_data
-def run105_point(ours: dict) -> dict:
-    """Run 105 (this book) as a plot marker.
+def gain_markers(ours) -> dict:
+    """The thesis's Table 4-1 models and run 105 (this book) as plot markers.
 
     Parameters
     ----------
-    ours : dict
-        :func:`run105_gains` (``speed`` in m/s and ``gains``).
+    ours : dict or Unavailable
+        :func:`run105_gains` (``speed`` in m/s and ``gains``); a gain the model removed is NaN.
+
+    Returns
+    -------
+    dict
+        Label -> ``{"v": [...], gain: [...]}`` (m/s and the gains' units).
     """
-    return {"v": [ours["speed"]], **{g: [ours["gains"].get(g, np.nan)] for g in _G4}}
+    rows = list(selected_rows().values())
+    pts = {"v": [r["speed"] for r in rows], **{g: [r["gains"].get(g, np.nan) for r in rows] for g in _G4}}
+    run105 = ours if is_missing(ours) else {"v": [ours["speed"]], **{g: [ours["gains"].get(g, np.nan)] for g in _G4}}
+    return {"thesis Table 4-1": pts, "run 105 (this book)": run105}
 
 
 @needs_data

@@ -18,35 +18,8 @@ from bikeid_core.plotting.identify import figure_png
 from bikeid_core.report.missing import is_missing, needs_data
 from bikeid_core.report.prose import fmt
 
-__all__ = ["run_study", "summary_table", "cause_table", "remnant_plot", "bias_plot", "coverage_plot", "window_plot",
+__all__ = ["summary_table", "cause_table", "remnant_plot", "bias_plot", "coverage_plot", "window_plot",
            "prose", "chapter_results"]
-
-
-@needs_data
-def run_study(run, truth: dict, **kw) -> dict:
-    """The chapter's study on run 105's loop, the cause of the two-stage bias and the verdict.
-
-    Parameters
-    ----------
-    run : Run
-        Run 105 (its presence: the torque remnant is fitted to it, the bicycle is its).
-    truth : dict
-        :func:`bikeid_core.design.validation.truth_by_speed`.
-    **kw
-        Keywords of :func:`bikeid_core.design.validation.method_study` (``n_runs``, ``jobs``, ...).
-
-    Returns
-    -------
-    dict
-        ``study`` (``method_study``), ``cause`` (``window_cause``), ``verdict`` (``study_verdict``).
-    """
-    study = validation.method_study(truth, **kw)
-    cause = validation.window_cause(truth)
-    return {"study": study, "cause": cause, "verdict": validation.study_verdict(study, cause)}
-
-
-def _label(method, kind):
-    return f"{method} {kind}"
 
 
 @needs_data
@@ -153,7 +126,7 @@ def bias_plot(study: dict, kinds=("torque", "noise-free")):
         for m, sm in study["summary"][kind]["methods"].items():
             keys = list(sm["by_speed"])
             speeds = np.array([float(k) for k in keys])
-            lab = _label(m, kind)
+            lab = f"{m} {kind}"
             bias[lab] = {g: _arr([sm["by_speed"][k]["gains"][g]["bias_pct"] for k in keys]) for g in validation.STUDY_GAINS}
             se[lab] = {g: np.nan_to_num(_arr([sm["by_speed"][k]["gains"][g]["bias_se_pct"] for k in keys]))
                        for g in validation.STUDY_GAINS}
@@ -182,7 +155,7 @@ def coverage_plot(study: dict, kinds=("torque", "output")):
             speeds = np.array([float(k) for k in keys])
             k_hit = [sum(e.get("n_covered", 0) for e in sm["by_speed"][k]["gains"].values()) for k in keys]
             n = [sum(e["n_intervals"] for e in sm["by_speed"][k]["gains"].values()) for k in keys]
-            lab = _label(m, kind)
+            lab = f"{m} {kind}"
             cov[lab] = np.array([a / b if b else np.nan for a, b in zip(k_hit, n)])
             band[lab] = np.array([validation.coverage_interval(a, b) if b else (np.nan, np.nan) for a, b in zip(k_hit, n)])
     return _image(vplot.coverage_figure(speeds, cov, band))

@@ -1,8 +1,6 @@
 """What the page "Your bicycle, your data" shows: tables, descriptions, and the loop in python-control.
 
-The helpers that use run 105 are decorated with :func:`bikeid_core.report.missing.needs_data`,
-so without the data they pass the :class:`~bikeid_core.report.missing.Unavailable` stand-in
-through.
+The helpers that use run 105 pass a missing run's stand-in through (``report.missing.needs_data``).
 
 Examples
 --------
@@ -20,8 +18,7 @@ import pandas as pd
 
 from bikeid_core.report.missing import is_missing, needs_data
 
-__all__ = ["Text", "exported", "show_file", "logger_table", "gains_table", "poles_table", "bode_figure",
-           "chapter_results"]
+__all__ = ["Text", "exported", "show_file", "logger_table", "gains_table", "poles_table", "chapter_results"]
 
 #: The fixed structure the page fits (the thesis's selected model for run 105): fast, no reduction.
 FREE = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
@@ -152,33 +149,6 @@ def poles_table(identified_poles, G) -> pd.DataFrame:
     return pd.DataFrame({"identified, real": a.real, "identified, imag": a.imag,
                          "control.StateSpace, real": b.real, "control.StateSpace, imag": b.imag,
                          "|difference|": np.abs(a - b)})
-
-
-@needs_data
-def bode_figure(G, loop_margins):
-    """Bode plot of the roll and steer responses to the pull force (python-control's ``bode_plot``).
-
-    Parameters
-    ----------
-    G : control.StateSpace
-        ``Identification.closed_loop()`` (input ``w``, outputs ``phi``, ``delta``).
-    loop_margins : dict
-        :func:`bikeid_core.ident.stability.loop_margins` (the crossing frequencies are marked).
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-    """
-    import control  # deferred: python-control is a heavy import
-
-    omega = np.logspace(-1, 2, 400)
-    cp = control.bode_plot(G, omega, title="identified closed loop: pull force w (N) to phi, delta (rad)")
-    fig = cp.figure
-    for ax in fig.axes:
-        for w in loop_margins["gain_crossing"] + loop_margins["phase_crossing"]:
-            ax.axvline(w, color="0.6", lw=0.8, ls=":")
-    fig.set_size_inches(8, 5)
-    return fig
 
 
 def chapter_results(mat, table_200, table_1000, poles, loop_margins, timings, settings) -> dict:

@@ -34,8 +34,8 @@ def test_table_a3_comparison_reads_the_printed_table():
     table, poles, poles_a2 = report.table_a3_comparison()
     assert set(poles) == set(printed.TABLE_A3) == set(report.COMBINATIONS)
     assert len(table) == sum(p.size for p in printed.TABLE_A3.values())
-    s = report.stratos_summary(table)
-    assert s["within"] and 0 < s["max_diff"] <= s["max_bound"]
+    strat = table[table.bicycle == report.BIKES["stratos"]]
+    assert (strat["|diff|, printed A-2"] <= strat["rounding bound"]).all() and strat["|diff|, printed A-2"].max() > 0
 
 
 def test_sign_tables():

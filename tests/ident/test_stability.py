@@ -53,3 +53,22 @@ def test_published_closed_loops_stable_and_delay_margin_agrees_with_pade(stand_i
     assert check["agree"] and check["n_checked"] == 15
     # the chapter's prose: the smallest margin is run 248, the published fit with the lowest VAF
     assert min(cl, key=lambda c: c["delay_margin_s"])["run"] == 248 == int(table.loc[table["vaf_percent"].idxmin(), "run"])
+
+
+def test_loop_margins_bound_the_stable_band_of_gain_factors():
+    from types import SimpleNamespace
+
+    from bikeid_core.design import validation
+    from bikeid_core.models import rider
+
+    truth = validation.truth_by_speed(published.read_schwab2013())[3.2]   # the mean rider at 3.2 m/s
+    res = SimpleNamespace(speed=truth["speed"], all_gains=truth["gains"],
+                          metadata={"bicycle_parameters": benchmark_parameters()},
+                          settings={"omega_c": rider.OMEGA_C, "zeta": rider.ZETA, "delay": "none", "tau_d": 0.0,
+                                    "H_fw": [0.91, 0.014408]})
+    m = stability.loop_margins(res)
+    lo, hi = m["lower_gain_margin"], m["upper_gain_margin"]
+    assert m["open_loop_unstable"] >= 1 and 0 < lo < 1 < hi
+    assert len(m["check"]) == 4
+    for factor, max_real in m["check"].items():
+        assert (max_real < 0) == (lo < factor < hi), factor

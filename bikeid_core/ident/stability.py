@@ -19,13 +19,12 @@ from __future__ import annotations
 import numpy as np
 
 from bikeid_core import validate
+from bikeid_core.data import published
 from bikeid_core.ident import output_error
 from bikeid_core.models import systems
 from bikeid_core.models.rider import GAIN_NAMES
 
 __all__ = ["closed_loops", "delay_margin_check", "stability_summary", "loop_margins"]
-
-_G4 = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
 
 
 def _gain_vector(gains: dict) -> np.ndarray:
@@ -35,7 +34,7 @@ def _gain_vector(gains: dict) -> np.ndarray:
     return k
 
 
-def closed_loops(template, table, gains=_G4) -> list:
+def closed_loops(template, table, gains=published.SCHWAB2013_GAINS) -> list:
     """Closed-loop poles, dominant mode and delay margin of each run of a gain table.
 
     Parameters

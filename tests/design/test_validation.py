@@ -109,3 +109,27 @@ def test_the_fir_window_causes_the_two_stage_bias(truth_22):
     r = validation.window_fit(truth_22["speed"], truth_22["gains"], seeds=(0,))
     assert max(abs(b) for b in r["true"].values()) < 1e-4
     assert r["cut"]["k_delta_i"] > 10.0
+
+
+def test_study_verdict_names_the_worst_spread_and_fails_a_missed_target():
+    def method(bias, spread, coverage, worst=1.0):
+        def gain(v, g):
+            s = spread * (worst if (v, g) == ("3.2", "k_delta_i") else 1)
+            return {"bias_pct": bias, "spread_pct": s, "rmse_pct": abs(bias) + s}
+
+        by = {v: {"gains": {g: gain(v, g) for g in validation.STUDY_GAINS}, "ci95_kinds": ["sandwich"]}
+              for v in ("2.2", "3.2")}
+        pooled = {"coverage": coverage, "coverage_ci95": [coverage - 0.05, coverage + 0.03], "n": 80}
+        return {"by_speed": by, "n_failed": 1, "pooled": {"all": pooled}}
+
+    S = {k: {"methods": {"direct": method(0.1, 1.5, 0.80, worst=4.0), "two-stage": method(-8.0, 2.0, 0.5)}}
+         for k in validation.STUDY_KINDS}
+    cause = {"2.2": {"energy": {"outside_roll": 0.3, "outside_steer": 0.2}}}
+    v = validation.study_verdict({"summary": S}, cause)
+    assert v["max_rmse_pct_torque"] == {"direct": 6.1, "two-stage": 10.0}
+    assert v["worst_spread_ratio"] == ["3.2", "k_delta_i", 3.0]   # 4 * 1.5 / 2
+    assert v["targets_met"] == {"noise_free_bias": True, "coverage": False, "spread": False}
+    assert v["noise_free_max_bias_pct"] == {"direct": 0.1, "two-stage": 8.0}
+    assert v["n_failed"]["torque"] == {"direct": 1, "two-stage": 1}
+    assert v["ci95_kinds"]["direct"] == ["sandwich"]
+    assert v["outside_window_2_2"] == [0.3, 0.2]

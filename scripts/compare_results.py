@@ -4,8 +4,8 @@ Usage: python scripts/compare_results.py BEFORE_DIR AFTER_DIR [--rtol 1e-9]
 
 Every numeric leaf of every ``<chapter>.json`` in BEFORE must be in AFTER and agree to
 ``rtol`` (relative, with an absolute floor of ``rtol`` for values near zero); strings and
-booleans must be equal. Keys naming a timing (``elapsed``, ``timing``, ``bench_``, ``_wall``, ``runtime``, ``*time_s``, ``*cpu_s``) are
-skipped with everything below them. Keys only in AFTER are listed
+booleans must be equal. Keys naming a timing (``elapsed``, ``timing``, ``bench_``, ``_wall``,
+``runtime``, ``*time_s``, ``*cpu_s``) are skipped with everything below them. Keys only in AFTER are listed
 (new results), not failed. Exit status 1 on any difference.
 """
 from __future__ import annotations

@@ -315,7 +315,7 @@ def bench_direct(repeat: int = 3):
     from bikeid_core.data import registry
     from bikeid_core.data.loader import load_run
     from bikeid_core.data.preprocess import preprocess
-    from bikeid_core.design.validation import STUDY_GAINS
+    from bikeid_core.models.rider import FOUR_GAINS
     from bikeid_core.ident import direct, fir, output_error, problem, synthetic
 
     if 105 in registry.available_runs():
@@ -328,9 +328,9 @@ def bench_direct(repeat: int = 3):
     t_fir, res_fir = _best(lambda: fir.identify_run(pre), repeat)
     p2 = problem.problem_from_fir(res_fir, run.parameters, speed=pre.mean_speed)
     pd = direct.problem_from_preprocessed(pre, run.parameters, speed=pre.mean_speed)
-    g0 = direct.initial_gains(pd, 0, STUDY_GAINS)
-    t_two, _ = _best(lambda: output_error.fit_gains(p2, g0, STUDY_GAINS), repeat)
-    t_dir, fit = _best(lambda: direct.fit_gains(pd, g0, STUDY_GAINS), repeat)
+    g0 = direct.initial_gains(pd, 0, FOUR_GAINS)
+    t_two, _ = _best(lambda: output_error.fit_gains(p2, g0, FOUR_GAINS), repeat)
+    t_dir, fit = _best(lambda: direct.fit_gains(pd, g0, FOUR_GAINS), repeat)
     out = {f"two-stage: FIR ({source}) (s)": t_fir,
            "two-stage: output-error fit, 4 gains (s)": t_two,
            "direct: fit to roll and steer, 4 gains, 2 weighting passes (s)": t_dir,

@@ -4,7 +4,7 @@ Synthetic runs (``ident.synthetic.simulate_run``, run 105's bicycle and remnant,
 2013 paper's speed-group mean gains (``design.validation.truth_by_speed``) are identified by the
 direct method (four gains k_phi_p, k_phi_d, k_delta_i, k_delta_d; best of ``--starts`` seeded
 starts by ``FitResult.cost``; every interval kind) and, with ``--two-stage``, by
-``pipeline.identify(run, model=STUDY_GAINS, n_boot=0)``. One JSON line per run goes to ``--out``
+``pipeline.identify(run, model=FOUR_GAINS, n_boot=0)``. One JSON line per run goes to ``--out``
 (appended); ``--analyse FILE...`` prints bias, spread, coverage per interval kind (with a
 Clopper-Pearson band for the pooled coverage; the four gains of one run are not independent, so
 the band is optimistic) and timings.
@@ -23,7 +23,8 @@ from collections import defaultdict
 
 import numpy as np
 
-GAINS = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
+from bikeid_core.models.rider import FOUR_GAINS
+
 
 
 def run_study(speeds, seeds, starts, weightings, two_stage, n_boot, remnant, out):
@@ -33,7 +34,7 @@ def run_study(speeds, seeds, starts, weightings, two_stage, n_boot, remnant, out
     from bikeid_core.ident import direct, pipeline, synthetic
 
     truth = truth_by_speed(read_schwab2013())
-    idx = [direct.GAIN_INDEX[n] for n in GAINS]
+    idx = [direct.GAIN_INDEX[n] for n in FOUR_GAINS]
     with open(out, "a") as fh:
         for key in speeds:
             t = truth[key]
@@ -43,28 +44,28 @@ def run_study(speeds, seeds, starts, weightings, two_stage, n_boot, remnant, out
                 pre = preprocess(run)
                 p0 = direct.problem_from_preprocessed(pre, run.parameters, speed=pre.mean_speed)
                 rec = {"speed": key, "seed": seed, "truth": true[idx].tolist()}
-                g0s = [direct.initial_gains(p0, seed + 1000 * j, GAINS) for j in range(starts)]
+                g0s = [direct.initial_gains(p0, seed + 1000 * j, FOUR_GAINS) for j in range(starts)]
                 for wt in weightings:
                     p = p0.with_(weighting=wt)
                     t0 = time.perf_counter()
-                    fits = [direct.fit_gains(p, g0, GAINS) for g0 in g0s]
+                    fits = [direct.fit_gains(p, g0, FOUR_GAINS) for g0 in g0s]
                     r = min(fits, key=lambda f: f.cost)
                     d = {"gains": r.gains[idx].tolist(), "t_fit": (time.perf_counter() - t0) / starts,
                          "vaf_steer": r.vaf_fir, "vaf_roll": r.vaf_roll,
                          "n_distinct": len({round(f.cost, 3) for f in fits})}
                     pw = p.with_(noise_std=r.noise_std, noise_spectrum=r.noise_spectrum)
                     for kind in direct.INTERVAL_KINDS:
-                        d[kind] = {"se": [direct.intervals(pw, r, kind)["stderr"][n] for n in GAINS]}
+                        d[kind] = {"se": [direct.intervals(pw, r, kind)["stderr"][n] for n in FOUR_GAINS]}
                     if n_boot:
                         b = direct.block_bootstrap(pw, r, n_boot=n_boot, block_length=400, seed=seed + 2011)
-                        d["bootstrap"] = {"ci": [b["ci95"][n] for n in GAINS], "n_unstable": b["n_unstable"]}
+                        d["bootstrap"] = {"ci": [b["ci95"][n] for n in FOUR_GAINS], "n_unstable": b["n_unstable"]}
                     rec[wt] = d
                 if two_stage:
                     t1 = time.perf_counter()
                     try:
-                        res = pipeline.identify(run, model=GAINS, n_boot=0, keep_traces=False)
-                        rec["two_stage"] = {"gains": [res.gains[n] for n in GAINS],
-                                            "se": [res.stderr_jacobian[n] for n in GAINS],
+                        res = pipeline.identify(run, model=FOUR_GAINS, n_boot=0, keep_traces=False)
+                        rec["two_stage"] = {"gains": [res.gains[n] for n in FOUR_GAINS],
+                                            "se": [res.stderr_jacobian[n] for n in FOUR_GAINS],
                                             "t": time.perf_counter() - t1}
                     except ValueError as exc:
                         rec["two_stage"] = {"error": str(exc)}
@@ -83,7 +84,7 @@ def analyse(files):
     pooled = defaultdict(lambda: [0, 0])
     for v, rs in sorted(by.items()):
         truth = np.array(rs[0]["truth"])
-        print(f"\n=== speed group {v} m/s, {len(rs)} runs; truth {np.round(truth, 2).tolist()} ({', '.join(GAINS)})")
+        print(f"\n=== speed group {v} m/s, {len(rs)} runs; truth {np.round(truth, 2).tolist()} ({', '.join(FOUR_GAINS)})")
         for wt in ("channel", "spectral"):
             ok = [r[wt] for r in rs if wt in r and "gains" in r[wt]]
             if not ok:

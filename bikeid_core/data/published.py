@@ -33,11 +33,11 @@ import numpy as np
 import pandas as pd
 
 from bikeid_core import config
+from bikeid_core.models.rider import FOUR_GAINS
 
 __all__ = [
     "SCHWAB2013_FILE",
     "SCHWAB2013_COLUMNS",
-    "SCHWAB2013_GAINS",
     "SCHWAB2013_SPEEDS",
     "SCHWAB2013_SHA256",
     "GROUP_TOLERANCE",
@@ -49,9 +49,7 @@ __all__ = [
 #: File name of the published gains in the repository's ``data/`` folder.
 SCHWAB2013_FILE = "schwab2013_identified_gains.csv"
 #: Exact header of the file.
-SCHWAB2013_COLUMNS = ("run", "speed_m_s", "k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d", "vaf_percent")
-#: The four gains of the paper's reduced model (names of ``models.rider.GAIN_NAMES``).
-SCHWAB2013_GAINS = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
+SCHWAB2013_COLUMNS = ("run", "speed_m_s", *FOUR_GAINS, "vaf_percent")
 #: Nominal speeds (m/s) of the five groups of three runs.
 SCHWAB2013_SPEEDS = (2.2, 3.2, 4.3, 6.0, 7.4)
 #: A run belongs to a group when its speed is within this distance (m/s) of the nominal speed.

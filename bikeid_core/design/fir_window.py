@@ -16,7 +16,7 @@ run 105's remnant for several seeds, and reports per speed, window and gain the 
 bias and the bias and spread over the seeds (percent of the truth).
 
 Every fit starts at the true gains, so the study measures the estimator, not the search for
-a start; the fixed structure is the paper's four gains (:data:`STUDY_GAINS`), no delay.
+a start; the fixed structure is the paper's four gains (:data:`FOUR_GAINS`), no delay.
 
 References
 ----------
@@ -31,10 +31,9 @@ import numpy as np
 
 from bikeid_core import validate
 from bikeid_core.data.preprocess import preprocess
-from bikeid_core.design.validation import STUDY_GAINS
 from bikeid_core.ident import fir, output_error, synthetic
-from bikeid_core.ident.problem import problem_from_fir
-from bikeid_core.models.rider import GAIN_NAMES
+from bikeid_core.ident.problem import problem_from_fir, problem_from_run
+from bikeid_core.models.rider import FOUR_GAINS, GAIN_NAMES
 
 __all__ = ["WINDOWS", "two_stage_fit", "window_trade"]
 
@@ -49,7 +48,7 @@ def _fixed_window(window, fs):
     return fir.window_of_length(window, fs)
 
 
-def two_stage_fit(run, window="thesis", start=None, free=STUDY_GAINS, rounds: int = fir.ADAPT_ROUNDS,
+def two_stage_fit(run, window="thesis", start=None, free=FOUR_GAINS, rounds: int = fir.ADAPT_ROUNDS,
                   rel_change: float = fir.ADAPT_REL_CHANGE) -> dict:
     """Identify a run by the two-stage method with a chosen FIR window.
 
@@ -172,12 +171,11 @@ def window_trade(truth: dict, speeds=(2.2, 7.4), windows=WINDOWS, seeds=(1, 2, 3
         for s in seeds:
             runs[s] = synthetic.simulate_run(spec["speed"], g_true, remnant_scale=remnant_scale, seed=s,
                                              duration=duration)
-        pre = preprocess(runs["noise_free"])
-        problem = problem_from_fir(fir.identify_run(pre), runs["noise_free"].parameters, speed=pre.mean_speed)
+        problem = problem_from_run(runs["noise_free"])
         true_poles = output_error.loop_poles(problem, x_true)
         row = {"speed": float(spec["speed"]), "truth": dict(g_true),
                "true_decay_s": fir.decay_time(true_poles),
-               "true_energy_beyond_thesis": fir.window_truncation(true_poles, fir.LAGS, pre.fs,
+               "true_energy_beyond_thesis": fir.window_truncation(true_poles, fir.LAGS, problem.fs,
                                                                   fir.TAPER).energy_beyond,
                "windows": {}}
         for window in windows:
@@ -186,7 +184,7 @@ def window_trade(truth: dict, speeds=(2.2, 7.4), windows=WINDOWS, seeds=(1, 2, 3
             noisy = [two_stage_fit(runs[s], window, start=x_true)["gains"] for s in seeds]
             entry = {"length_s": nf["window"].length, "identified_decay_s": fir.decay_time(nf["poles"]),
                      "identified_energy_beyond": nf["truncation"].energy_beyond}
-            for g in STUDY_GAINS:
+            for g in FOUR_GAINS:
                 scale = 100.0 / abs(g_true[g])
                 vals = np.array([r[g] for r in noisy])
                 entry[g] = {"bias_noise_free_pct": (nf["gains"][g] - g_true[g]) * scale,
@@ -198,7 +196,7 @@ def window_trade(truth: dict, speeds=(2.2, 7.4), windows=WINDOWS, seeds=(1, 2, 3
             "settings": {"speeds": [float(v) for v in speeds],
                          "windows": [w if isinstance(w, str) else float(w) for w in windows],
                          "seeds": seeds, "noise_free_seed": noise_free_seed, "remnant_scale": remnant_scale,
-                         "duration_s": duration, "model": list(STUDY_GAINS), "start": "true gains",
+                         "duration_s": duration, "model": list(FOUR_GAINS), "start": "true gains",
                          "auto": "fir.window_for_poles of the fitted loop, iterated from the thesis window, "
                                  "capped at a quarter of the record",
                          "auto_rounds": fir.ADAPT_ROUNDS, "auto_rel_change": fir.ADAPT_REL_CHANGE}}

@@ -45,10 +45,9 @@ from bikeid_core.data.preprocess import preprocess
 from bikeid_core.ident import batch, chain, fir, output_error, pipeline, synthetic
 from bikeid_core.ident.problem import FitProblem
 from bikeid_core.models import whipple
-from bikeid_core.models.rider import GAIN_NAMES
+from bikeid_core.models.rider import FOUR_GAINS, GAIN_NAMES
 
 __all__ = [
-    "STUDY_GAINS",
     "METHODS",
     "DIRECT_STARTS",
     "truth_by_speed",
@@ -71,14 +70,12 @@ __all__ = [
     "study_verdict",
 ]
 
-#: The fixed structure identified in the study (the paper's four gains).
-STUDY_GAINS = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
 #: Identification methods the study knows: the FIR + parametric two-stage chain of the thesis and
 #: the direct closed-loop output-error fit to the measured angles.
 METHODS = ("two-stage", "direct")
 
 
-def truth_by_speed(table, gains=STUDY_GAINS) -> dict:
+def truth_by_speed(table, gains=FOUR_GAINS) -> dict:
     """Mean published gains per speed group: the truth of the synthetic runs.
 
     Parameters
@@ -193,7 +190,7 @@ def interval_of(res) -> tuple[dict, str]:
 
 def study_tasks(truth: dict, *, methods=("two-stage",), n_runs: int = 10, seed: int = 0,
                 remnant_kind: str = "torque", remnant_scale: float = 1.0, bicycle: str = "run105",
-                duration: float = 60.0, n_boot: int = 0, model=STUDY_GAINS, torque_model=None,
+                duration: float = 60.0, n_boot: int = 0, model=FOUR_GAINS, torque_model=None,
                 n_starts: int | None = None, direct_start: str = "two-stage") -> list:
     """The tasks of a study: one per speed, run and method (arguments of :func:`study_run`).
 
@@ -314,7 +311,7 @@ def study_run(task: dict) -> dict:
 
 def validation_study(truth: dict, *, methods=("two-stage",), n_runs: int = 10, seed: int = 0,
                      remnant_kind: str = "torque", remnant_scale: float = 1.0, bicycle: str = "run105",
-                     duration: float = 60.0, n_boot: int = 0, model=STUDY_GAINS, jobs: int = 1,
+                     duration: float = 60.0, n_boot: int = 0, model=FOUR_GAINS, jobs: int = 1,
                      executor=None, progress: bool = False, torque_model=None, n_starts: int | None = None,
                      direct_start: str = "two-stage") -> dict:
     """Simulate ``n_runs`` synthetic runs per speed and identify each with each method.
@@ -549,7 +546,7 @@ def summarise_runs(rows, gains=None) -> dict:
             "median_time_s": float(np.median(times)) if times else None}
 
 
-def summarise(study: dict, gains=STUDY_GAINS) -> dict:
+def summarise(study: dict, gains=FOUR_GAINS) -> dict:
     """Per method: :func:`summarise_runs` per speed, and coverage pooled over speeds.
 
     Parameters
@@ -658,7 +655,7 @@ def method_study(truth: dict, *, n_runs: int = 10, jobs: int = 2, seed: int = 0,
             "settings": {"n_runs": n_runs, "n_noise_free": 1, "jobs": jobs, "seed": seed, "n_starts": n_starts,
                          "methods": list(methods), "kinds": {k: {"remnant_kind": a, "remnant_scale": b}
                                                              for k, (a, b) in kinds.items()},
-                         "n_fits": len(tasks), "model": list(STUDY_GAINS),
+                         "n_fits": len(tasks), "model": list(FOUR_GAINS),
                          "truth": {str(k): v for k, v in truth.items()}}}
 
 
@@ -868,7 +865,7 @@ def window_energy(speed, gains, *, bicycle: str = "run105", seconds: float = 60.
 
 
 def window_fit(speed, gains, *, bicycle: str = "run105", duration: float = 60.0, seed: int = 0,
-               free=STUDY_GAINS, seeds=(0, 1, 2)) -> dict:
+               free=FOUR_GAINS, seeds=(0, 1, 2)) -> dict:
     """The parametric stage fitted to the true steer response and to the window-cut one.
 
     A noise-free synthetic run (seed ``seed``) is pre-processed as the pipeline does; the

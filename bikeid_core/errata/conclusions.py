@@ -10,6 +10,7 @@ import numpy as np
 from bikeid_core.design import fisher
 from bikeid_core.thesis import printed
 from bikeid_core.errata.registry import Evidence, erratum
+from bikeid_core.models.rider import FOUR_GAINS
 
 
 def _selected_table_4_1() -> dict[str, dict[str, float]]:
@@ -64,8 +65,8 @@ def _reduction_counts():
     free = {v: sorted(k for k, x in row.items() if x != 0) for v, row in _selected_table_4_1().items()}
     n = {v: len(f) for v, f in free.items()}
     counts_7_3 = {str(printed.SPEED[run]): c for run, c in printed.REDUCED_FREE_GAINS_7_3.items()}
-    ok = n == counts_7_3 and free["3.2"] == free["7.4"] == sorted(
-        ["k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"]) and {"k_phi_dd", "k_delta_p"} <= set(free["4.3"])
+    ok = n == counts_7_3 and free["3.2"] == free["7.4"] == sorted(FOUR_GAINS) and {
+        "k_phi_dd", "k_delta_p"} <= set(free["4.3"])
     return Evidence(not ok, f"dismissed: the selected rows of Table 4-1 have {n} free gains (of 8), the 4.3 m/s "
                             f"model adds {sorted(set(free['4.3']) - set(free['3.2']))}, as the text says",
                     {"n_free": n})

@@ -5,6 +5,7 @@ from __future__ import annotations
 from bikeid_core.thesis import printed
 from bikeid_core.errata.registry import Evidence, erratum
 from bikeid_core.data import published
+from bikeid_core.models.rider import FOUR_GAINS
 
 __all__ = ["selected_rows"]
 
@@ -42,7 +43,7 @@ def _group_comparison(run_id: int):
     row = selected_rows()[run_id]
     grp = table[table["speed_group"] == published.speed_group(row["speed"])]
     out = {}
-    for g in published.SCHWAB2013_GAINS:
+    for g in FOUR_GAINS:
         if g not in row["gains"]:
             continue
         x = grp[g].to_numpy(float)
@@ -73,7 +74,7 @@ def _t41_43():
     row, grp, cmp = _group_comparison(282)
     outside = [g for g, d in cmp.items() if not d["paper_min"] <= d["thesis"] <= d["paper_max"]]
     vaf = grp["vaf_percent"].to_numpy(float)
-    return Evidence(row["n_gains"] > len(published.SCHWAB2013_GAINS) and vaf.min() > 85.0,
+    return Evidence(row["n_gains"] > len(FOUR_GAINS) and vaf.min() > 85.0,
                     f"the thesis keeps {row['n_gains']} gains at 4.3 m/s and reports that the reduction failed, "
                     f"while the paper fits the four-gain model to its three runs at that speed with VAF "
                     f"{vaf.min():.1f}..{vaf.max():.1f} %; of the shared gains " +

@@ -10,7 +10,9 @@
 * the normalised covariances of a reduction sequence (:func:`normalised_covariances`) and the
   standard errors three ways (:func:`standard_error_table`, :func:`standard_error_summary`);
 * all of these for the delay-free fits of one chain (:func:`analyse_chain`, a
-  :class:`ChainAnalysis`): what chapter 4 of the thesis reads from run 105.
+  :class:`ChainAnalysis`): what chapter 4 of the thesis reads from run 105;
+* the reduction of several loaded runs (:func:`identify_runs`) and the four-gain fits whose
+  covariances appendix D compares (:func:`covariance_fits`).
 
 References
 ----------
@@ -29,15 +31,17 @@ from bikeid_core.ident.synthetic import KNOWN_TRUTH_GAINS, hann_pulses, syntheti
 from bikeid_core.ident.output_error import (loop_poles, delay_margin, fit_gains, gain_contributions,  # noqa: F401
                                             impulse_response, simulate_steer)
 from bikeid_core.thesis import printed
-from bikeid_core.ident.problem import GAIN_INDEX, FitProblem, FitResult, check_gains
+from bikeid_core.unavailable import is_missing
+from bikeid_core.ident.problem import GAIN_INDEX, FitProblem, FitResult, check_gains, problem_from_run
 from bikeid_core.ident.uncertainty import (covariance_jacobian, noise_variance, normalised_covariance,
                                            standard_errors)
 from bikeid_core.models import external, rider, whipple
-from bikeid_core.models.rider import GAIN_NAMES
+from bikeid_core.models.rider import FOUR_GAINS, GAIN_NAMES
 
 __all__ = ["CHOICE_NAMES", "modelling_choices", "fit_modelling_choices", "row_stable", "delay_analysis",
            "contribution_analysis", "heading_integral_error", "normalised_covariances", "standard_error_table",
-           "standard_error_summary", "recovery_errors", "gain_deviation", "ChainAnalysis", "analyse_chain"]
+           "standard_error_summary", "recovery_errors", "gain_deviation", "ChainAnalysis", "analyse_chain",
+           "identify_runs", "SIMULATED", "RUN_105", "covariance_fits"]
 
 #: Names of the modelling-choice variants of :func:`fit_modelling_choices` (the first is the
 #: choice the book uses).
@@ -285,7 +289,7 @@ def normalised_covariances(sequence) -> tuple[list, list, list]:
     Examples
     --------
     >>> p = synthetic_problem(w=hann_pulses(600, starts=(10,)))
-    >>> r = fit_gains(p, KNOWN_TRUTH_GAINS, ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"))
+    >>> r = fit_gains(p, KNOWN_TRUTH_GAINS, FOUR_GAINS)
     >>> mats, names, titles = normalised_covariances([r])
     >>> mats[0].shape, titles[0][:15]
     ((4, 4), 'step 0: 4 gains')
@@ -398,7 +402,7 @@ def recovery_errors(result: FitResult, true_gains) -> pd.DataFrame:
     Examples
     --------
     >>> p = synthetic_problem(w=hann_pulses(600, starts=(10,)))
-    >>> r = fit_gains(p, KNOWN_TRUTH_GAINS, ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"))
+    >>> r = fit_gains(p, KNOWN_TRUTH_GAINS, FOUR_GAINS)
     >>> list(recovery_errors(r, KNOWN_TRUTH_GAINS).columns)
     ['true', 'fitted', 'rel. error (%)', 'error / Jacobian SE']
     """
@@ -539,3 +543,74 @@ def analyse_chain(problem: FitProblem, fitted, bootstrap: dict, par: dict, *, ta
                          variants=variants, delays=delays, eigenvalues=lam[np.lexsort((lam.imag, lam.real))],
                          contributions=contrib, heading_error=heading, signs_conserved=bool(signs),
                          se_table=se)
+
+
+def identify_runs(runs: dict, seeds=(0, 1, 2), method: str = "two-stage") -> dict:
+    """Delay-free reduction (:func:`bikeid_core.ident.chain.identify_reduced`) of each loaded run.
+
+    Parameters
+    ----------
+    runs : dict of int -> Run
+        Loaded runs by run id (measured or simulated).
+    seeds : sequence of int, optional
+        Seeds of the random starts of the full fit.
+    method : str, optional
+        Identification method (``ident.methods.METHODS``).
+
+    Returns
+    -------
+    dict of int -> (list of FitResult, int)
+        Per run id, the reduction sequence and the index of the selected step.
+
+    Examples
+    --------
+    >>> from bikeid_core.ident.synthetic import simulate_run
+    >>> g = {"k_phi_p": 10.0, "k_phi_d": 25.0, "k_delta_i": 10.0, "k_delta_d": -6.0}
+    >>> seq, selected = identify_runs({0: simulate_run(3.0, g, duration=20.0)})[0]   # doctest: +SKIP
+    """
+    return {rid: chain.identify_reduced(problem_from_run(run), seeds=seeds, method=method)
+            for rid, run in runs.items()}
+
+
+#: Keys of :func:`covariance_fits`: the simulated run with the correct model structure, and run 105.
+SIMULATED = "simulated, correct model"
+RUN_105 = "run 105, selected model"
+
+
+def covariance_fits(run105=None, seeds=(0, 1, 2), free=FOUR_GAINS, n_candidates: int = 1500) -> dict:
+    """The four-gain fits whose Jacobian and Hessian covariances appendix D compares.
+
+    A simulated run (:func:`bikeid_core.ident.synthetic.synthetic_problem` with the known truth)
+    in which the model structure is correct and the noise white (5 % of the response RMS,
+    seed 1) and, when given, run 105 with the thesis's selected delay-free model; each the best
+    of seeded random starts (:func:`bikeid_core.ident.chain.best_of_starts`).
+
+    Parameters
+    ----------
+    run105 : Run, optional
+        The loaded run 105; ``None`` or a missing run's stand-in fits the simulated run only.
+    seeds : sequence of int, optional
+        Seeds of the random starts.
+    free : sequence of str, optional
+        The free gains (default the four of :data:`~bikeid_core.models.rider.FOUR_GAINS`).
+    n_candidates : int, optional
+        Random candidates per start (``output_error.initial_gains``).
+
+    Returns
+    -------
+    dict
+        ``problems`` and ``fits`` (FitProblem and FitResult), keyed :data:`SIMULATED` and
+        :data:`RUN_105`.
+
+    Examples
+    --------
+    >>> c = covariance_fits(seeds=(0,), n_candidates=200)
+    >>> list(c["fits"]), c["fits"][SIMULATED].free == FOUR_GAINS
+    (['simulated, correct model'], True)
+    """
+    problems = {SIMULATED: synthetic_problem(KNOWN_TRUTH_GAINS, noise="white", noise_level=0.05, noise_seed=1)}
+    if run105 is not None and not is_missing(run105):
+        problems[RUN_105] = problem_from_run(run105)
+    fits = {name: chain.best_of_starts(prob, seeds, free, n_candidates=n_candidates)[0]
+            for name, prob in problems.items()}
+    return {"problems": problems, "fits": fits}

@@ -39,7 +39,7 @@ from bikeid_core.ident import reduction, uncertainty
 from bikeid_core.ident.methods import METHODS, TWO_STAGE, Method, get_method  # noqa: F401 (re-exported)
 from bikeid_core.ident.problem import DELAYS, check_free
 from bikeid_core.ident.threads import single_threaded
-from bikeid_core.models.rider import GAIN_NAMES
+from bikeid_core.models.rider import FOUR_GAINS, GAIN_NAMES  # noqa: F401 (FOUR_GAINS: examples)
 
 __all__ = ["METHODS", "REDUCE", "Method", "TWO_STAGE", "get_method", "best_of_starts", "warm_start", "delay_cascade",
            "ChainFit", "fit_chain", "identify_reduced", "bootstrap"]
@@ -87,7 +87,7 @@ def best_of_starts(problem, seeds=(0, 1, 2), free=GAIN_NAMES, *, method=TWO_STAG
     --------
     >>> from bikeid_core.ident.synthetic import hann_pulses, synthetic_problem
     >>> p = synthetic_problem(noise_level=0.0, w=hann_pulses(600, starts=(10,)))
-    >>> free = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
+    >>> free = FOUR_GAINS
     >>> best, fits = best_of_starts(p, (1,), free, n_candidates=1000, n_evaluate=3)
     >>> len(fits), bool(best.vaf_fir > 99.9)
     (1, True)
@@ -131,7 +131,7 @@ def warm_start(problem, start, *, seeds=(0, 1, 2), method=TWO_STAGE):
     --------
     >>> from bikeid_core.ident.synthetic import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem
     >>> p = synthetic_problem(noise_level=0.0, w=hann_pulses(600, starts=(10,)))
-    >>> r = TWO_STAGE.fit_gains(p, KNOWN_TRUTH_GAINS, ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"))
+    >>> r = TWO_STAGE.fit_gains(p, KNOWN_TRUTH_GAINS, FOUR_GAINS)
     >>> warm_start(p.with_(delay="pade"), r).delay
     'pade'
     """
@@ -174,7 +174,7 @@ def delay_cascade(problem, first, delay: str = "exact", *, seeds=(0, 1, 2), meth
     --------
     >>> from bikeid_core.ident.synthetic import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem
     >>> p = synthetic_problem(noise_level=0.0, w=hann_pulses(600, starts=(10,)))
-    >>> r = TWO_STAGE.fit_gains(p, KNOWN_TRUTH_GAINS, ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"))
+    >>> r = TWO_STAGE.fit_gains(p, KNOWN_TRUTH_GAINS, FOUR_GAINS)
     >>> list(delay_cascade(p, r, "pade"))
     ['none', 'pade']
     """
@@ -300,7 +300,7 @@ def fit_chain(problem, *, method=TWO_STAGE, seeds=(0, 1, 2), free=GAIN_NAMES, de
     --------
     >>> from bikeid_core.ident.synthetic import hann_pulses, synthetic_problem
     >>> p = synthetic_problem(noise_level=0.0, w=hann_pulses(600, starts=(10,)))
-    >>> c = fit_chain(p, seeds=(1,), free=("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"), reduce=None)
+    >>> c = fit_chain(p, seeds=(1,), free=FOUR_GAINS, reduce=None)
     >>> c.chosen.free, bool(c.chosen.vaf_fir > 99.9)
     (('k_phi_p', 'k_phi_d', 'k_delta_i', 'k_delta_d'), True)
     """

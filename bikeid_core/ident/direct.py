@@ -76,7 +76,7 @@ from bikeid_core.ident.problem import (DELAYS, GAIN_INDEX, FitProblem, FitResult
 from bikeid_core.ident.threads import single_thread_blas, single_threaded
 from bikeid_core.ident.uncertainty import circular_block_bootstrap, covariance_jacobian
 from bikeid_core.models import whipple
-from bikeid_core.models.rider import GAIN_NAMES, OMEGA_C, TAU_D_PRINTED, ZETA
+from bikeid_core.models.rider import FOUR_GAINS, GAIN_NAMES, OMEGA_C, TAU_D_PRINTED, ZETA  # noqa: F401 (examples)
 from bikeid_core.models.statespace import HOLDS, UnstableLoopError
 
 __all__ = [
@@ -519,7 +519,7 @@ def initial_gains(problem: DirectProblem, seed: int, free=GAIN_NAMES, **kwargs) 
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
     >>> w = np.zeros(400); w[10:20] = 50.0
     >>> p = DirectProblem(bike, 3.0, [0.9, 0.01], w, np.ones(400), np.ones(400), 200.0)
-    >>> g = initial_gains(p, 1, ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"), n_candidates=500)
+    >>> g = initial_gains(p, 1, FOUR_GAINS, n_candidates=500)
     >>> bool(loop_poles(p, g).real.max() < 0)
     True
     """
@@ -581,7 +581,7 @@ def fit_gains(problem: DirectProblem, theta0, free=GAIN_NAMES, *, fixed=None, ma
     >>> p0 = DirectProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(1200), np.zeros(1200), 200.0)
     >>> true = np.array([1, 0, 20, 0, 0, 2, -4, 0.0])
     >>> y = simulate_angles(p0, true); p = p0.with_(roll=y[:, 0], steer=y[:, 1])
-    >>> r = fit_gains(p, true * 1.2, free=("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"))
+    >>> r = fit_gains(p, true * 1.2, free=FOUR_GAINS)
     >>> bool(np.allclose(r.gains, true, rtol=1e-6)), round(r.vaf_fir, 3), r.method
     (True, 100.0, 'direct')
     """
@@ -699,7 +699,7 @@ def intervals(problem: DirectProblem, fit: FitResult, kind: str = RECOMMENDED_IN
     >>> true = np.array([1, 0, 20, 0, 0, 2, -4, 0.0])
     >>> y = simulate_angles(p0, true) + 1e-4 * np.random.default_rng(0).standard_normal((1200, 2))
     >>> p = p0.with_(roll=y[:, 0], steer=y[:, 1])
-    >>> r = fit_gains(p, true, free=("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"))
+    >>> r = fit_gains(p, true, free=FOUR_GAINS)
     >>> ci = intervals(p, r, "newey_west")
     >>> ci["kind"], len(ci["ci95"]), bool(ci["ci95"]["k_phi_p"][0] < r.gains[0] < ci["ci95"]["k_phi_p"][1])
     ('newey_west', 4, True)

@@ -42,7 +42,7 @@ from bikeid_core.ident.metrics import vaf
 from bikeid_core.ident.problem import GAIN_INDEX, FitProblem, FitResult, check_free, check_gains
 from bikeid_core.ident.threads import single_threaded
 from bikeid_core.models import statespace
-from bikeid_core.models.rider import GAIN_NAMES
+from bikeid_core.models.rider import FOUR_GAINS, GAIN_NAMES  # noqa: F401 (FOUR_GAINS: examples)
 from bikeid_core.models.statespace import UnstableLoopError
 
 __all__ = [
@@ -304,7 +304,7 @@ def fit_gains(problem: FitProblem, theta0, free=GAIN_NAMES, *, fixed=None, basis
     >>> p0 = FitProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(600), 200.0)
     >>> true = np.array([1, 0, 20, 0, 0, 2, -4, 0.0])
     >>> p = p0.with_(target=simulate_steer(p0, true))
-    >>> r = fit_gains(p, true * 1.2, free=("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"))
+    >>> r = fit_gains(p, true * 1.2, free=FOUR_GAINS)
     >>> bool(np.allclose(r.gains, true, rtol=1e-4)), round(r.vaf_fir, 3)
     (True, 100.0)
     """
@@ -459,7 +459,7 @@ def initial_gains(problem: FitProblem, seed: int, free=GAIN_NAMES, *, n_candidat
     >>> bike = WhippleModel.from_parameters(benchmark_parameters())
     >>> w = np.zeros(400); w[10:20] = 50.0
     >>> p = FitProblem(bike, 3.0, [0.9, 0.01], w, np.ones(400), 200.0)
-    >>> free = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
+    >>> free = FOUR_GAINS
     >>> g = initial_gains(p, seed=1, free=free, n_candidates=1000, n_evaluate=5)
     >>> bool(loop_poles(p, g).real.max() < 0)
     True

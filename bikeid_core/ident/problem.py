@@ -7,7 +7,8 @@ outcome of one least-squares fit (:func:`bikeid_core.ident.output_error.fit_gain
 
 :func:`problem_from_fir` builds the problem from a run that has already been
 pre-processed and FIR-identified (no reloading, no second pre-processing);
-:func:`problem_from_run` loads, pre-processes and identifies a run once and calls it.
+:func:`problem_from_run` pre-processes and FIR-identifies a run (loading it first when given its
+number) and calls it.
 
 References
 ----------
@@ -334,18 +335,19 @@ def force_map(H_fw, parameters):
     return H_fw
 
 
-def problem_from_run(run_id: int = 105, *, delay: str = "none", H_fw="thesis", hold: str = "foh",
+def problem_from_run(run=105, *, delay: str = "none", H_fw="thesis", hold: str = "foh",
                      tau_d: float | None = None, data_dir=None, bike=None) -> FitProblem:
-    """Load, pre-process and FIR-identify a measured run once, and build its criterion.
+    """Pre-process and FIR-identify a measured run with the thesis settings, and build its criterion.
 
     Parameters
     ----------
-    run_id : int, optional
-        UC Davis run number (default 105).
+    run : int or bikeid_core.data.loader.Run, optional
+        A UC Davis run number (default 105), loaded from ``data_dir``, or a loaded run (measured
+        or simulated, e.g. ``ident.synthetic.simulate_run``).
     delay, H_fw, hold, tau_d, bike
         See :func:`problem_from_fir`.
     data_dir : path, optional
-        Folder of the measured runs (default ``config.data_dir()``).
+        Folder of the measured runs (default ``config.data_dir()``); only with a run number.
 
     Returns
     -------
@@ -362,7 +364,8 @@ def problem_from_run(run_id: int = 105, *, delay: str = "none", H_fw="thesis", h
     >>> p.n_samples, round(p.v, 2)                      # doctest: +SKIP
     (11747, 3.17)
     """
-    run = load_run(run_id, data_dir)
+    if isinstance(run, (int, np.integer)):
+        run = load_run(int(run), data_dir)
     pre = preprocess(run)
     return problem_from_fir(fir.identify_run(pre), run.parameters, speed=pre.mean_speed, delay=delay,
                             H_fw=H_fw, hold=hold, tau_d=tau_d, bike=bike)

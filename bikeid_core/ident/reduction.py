@@ -27,7 +27,7 @@ from bikeid_core.ident.output_error import fit_gains, simulate_steer  # noqa: F4
 from bikeid_core.ident.problem import GAIN_INDEX, FitProblem, FitResult
 from bikeid_core.ident.threads import single_threaded
 from bikeid_core.ident.uncertainty import covariance_jacobian, normalised_covariance
-from bikeid_core.models.rider import GAIN_NAMES
+from bikeid_core.models.rider import FOUR_GAINS, GAIN_NAMES  # noqa: F401 (FOUR_GAINS: examples)
 
 __all__ = [
     "SELECT_VAF_DROP",
@@ -91,7 +91,7 @@ def reduction_sequence(problem: FitProblem, first: FitResult, *, vaf_floor: floa
     >>> p0 = FitProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(600), 200.0)
     >>> true = np.array([1, 0, 20, 0, 0, 2, -4, 0.0])
     >>> p = p0.with_(target=simulate_steer(p0, true))
-    >>> r = fit_gains(p, true * 1.1, free=("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"))
+    >>> r = fit_gains(p, true * 1.1, free=FOUR_GAINS)
     >>> seq = reduction_sequence(p, r)
     >>> [len(s.free) for s in seq][0], seq[-1].vaf_fir < 50 or len(seq[-1].free) == 1
     (4, True)
@@ -157,7 +157,7 @@ def orthogonal_reduction(problem: FitProblem, first: FitResult, *, vaf_floor: fl
     >>> p0 = FitProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(600), 200.0)
     >>> true = np.array([1, 0, 20, 0, 0, 2, -4, 0.0])
     >>> p = p0.with_(target=simulate_steer(p0, true))
-    >>> r = fit_gains(p, true * 1.1, free=("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"))
+    >>> r = fit_gains(p, true * 1.1, free=FOUR_GAINS)
     >>> steps = orthogonal_reduction(p, r, min_params=3)
     >>> [s["n_params"] for s in steps]
     [4, 3]

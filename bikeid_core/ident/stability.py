@@ -19,10 +19,9 @@ from __future__ import annotations
 import numpy as np
 
 from bikeid_core import validate
-from bikeid_core.data import published
 from bikeid_core.ident import output_error
 from bikeid_core.models import systems
-from bikeid_core.models.rider import GAIN_NAMES
+from bikeid_core.models.rider import FOUR_GAINS, GAIN_NAMES
 
 __all__ = ["closed_loops", "delay_margin_check", "stability_summary", "loop_margins"]
 
@@ -34,7 +33,7 @@ def _gain_vector(gains: dict) -> np.ndarray:
     return k
 
 
-def closed_loops(template, table, gains=published.SCHWAB2013_GAINS) -> list:
+def closed_loops(template, table, gains=FOUR_GAINS) -> list:
     """Closed-loop poles, dominant mode and delay margin of each run of a gain table.
 
     Parameters

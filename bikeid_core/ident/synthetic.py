@@ -63,7 +63,7 @@ from bikeid_core.ident import output_error
 from bikeid_core.ident.output_error import loop_response, simulate_steer
 from bikeid_core.ident.problem import FitProblem, problem_from_fir
 from bikeid_core.models import loop, statespace, whipple
-from bikeid_core.models.rider import GAIN_NAMES
+from bikeid_core.models.rider import FOUR_GAINS, GAIN_NAMES
 from bikeid_core.thesis import printed  # eq 3-1 H_fw: a printed model input
 
 __all__ = [
@@ -82,7 +82,6 @@ __all__ = [
     "noise_with_psd",
     "REMNANT_KINDS",
     "TORQUE_BAND_HZ",
-    "REFERENCE_GAINS",
     "remnant_inputs",
     "remnant_response",
     "cross_spectrum",
@@ -121,9 +120,6 @@ REMNANT_KINDS = ("output", "torque")
 #: variance) is mostly sensor noise, which mapped back through the loop would ask for large
 #: high-frequency torques (RMS roll torque 150 N m with a 10 Hz band instead of 72 N m).
 TORQUE_BAND_HZ = (0.1, 5.0)
-#: Gains of the reference loop through which run 105's remnant is mapped back to torques: the
-#: paper's fixed four-gain structure, fitted to run 105 (:func:`torque_remnant_model`).
-REFERENCE_GAINS = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
 
 
 @dataclass(frozen=True)
@@ -427,8 +423,8 @@ def torque_remnant_model(run=None, gains=None, nperseg: int = 2048, band=TORQUE_
         A loaded run; default run 105 (needs the file).
     gains : dict or array_like, optional
         The run's rider (name -> value, or shape (8,) in ``GAIN_NAMES`` order). Default: the
-        :data:`REFERENCE_GAINS` fitted to the run by the output-error fit of the parametric
-        stage (``output_error.fit_gains`` from ``output_error.initial_gains`` with seed 0).
+        :data:`~bikeid_core.models.rider.FOUR_GAINS` fitted to the run by the output-error fit of
+        the parametric stage (``output_error.fit_gains`` from ``output_error.initial_gains`` with seed 0).
     nperseg : int, optional
         Welch segment length (samples).
     band : (float, float), optional
@@ -464,8 +460,8 @@ def torque_remnant_model(run=None, gains=None, nperseg: int = 2048, band=TORQUE_
     res = fir.identify_run(pre)
     problem = problem_from_fir(res, run.parameters, speed=pre.mean_speed)
     if gains is None:
-        g0 = output_error.initial_gains(problem, 0, free=REFERENCE_GAINS)
-        theta = output_error.fit_gains(problem, g0, REFERENCE_GAINS).gains
+        g0 = output_error.initial_gains(problem, 0, free=FOUR_GAINS)
+        theta = output_error.fit_gains(problem, g0, FOUR_GAINS).gains
     elif isinstance(gains, dict):
         theta = _gain_vector(gains)
     else:

@@ -33,6 +33,7 @@ import scipy.stats
 from bikeid_core import validate
 from bikeid_core.data import published
 from bikeid_core.models import optimal
+from bikeid_core.models.rider import FOUR_GAINS
 
 __all__ = [
     "power_law_fit",
@@ -206,7 +207,7 @@ def speed_anova(v, k, groups=None) -> dict:
             "group_sd": {float(g): float(np.std(k[v == g], ddof=1)) for g in labels}}
 
 
-def gain_trends(table, gains=("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"), *, speed="speed_m_s",
+def gain_trends(table, gains=FOUR_GAINS, *, speed="speed_m_s",
                 group="speed_group", alpha: float = 0.05, b_heading: float = 2.0) -> dict:
     """Speed models of each gain: power law, tests of ``b = 0`` and ``b = 2``, ANOVA, choice.
 
@@ -263,7 +264,7 @@ def gain_trends(table, gains=("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"), *
     return out
 
 
-def within_group_scatter(table, gains=("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"), *,
+def within_group_scatter(table, gains=FOUR_GAINS, *,
                          group="speed_group") -> dict:
     """Pooled within-speed-group standard deviation of ``ln|k|``: the run-to-run relative scatter.
 
@@ -342,7 +343,7 @@ def power_law_bands(tr: dict, v) -> dict:
     return out
 
 
-def inverse_lqr(table, bike, sigma: dict, n_starts: int = 6, gains=published.SCHWAB2013_GAINS) -> list:
+def inverse_lqr(table, bike, sigma: dict, n_starts: int = 6, gains=FOUR_GAINS) -> list:
     """Inverse optimal control per run: diagonal-Q LQR fit and Kalman's optimality test.
 
     Parameters

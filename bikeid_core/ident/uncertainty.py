@@ -37,6 +37,7 @@ from bikeid_core.ident import fir
 from bikeid_core.ident.output_error import fit_gains, jacobian, residual
 from bikeid_core.ident.problem import GAIN_INDEX, FitProblem, FitResult
 from bikeid_core.ident.threads import single_thread_blas
+from bikeid_core.models.rider import FOUR_GAINS  # noqa: F401 (FOUR_GAINS: examples)
 
 __all__ = [
     "noise_variance",
@@ -157,7 +158,7 @@ def hessian(problem: FitProblem, result: FitResult, rel_step: float = 1e-4) -> n
     >>> p0 = FitProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(300), 200.0)
     >>> g = np.array([1, 0, 20, 0, 0, 2, -4, 0.0])
     >>> p = p0.with_(target=simulate_steer(p0, g))
-    >>> r = fit_gains(p, g * 1.05, free=("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"))
+    >>> r = fit_gains(p, g * 1.05, free=FOUR_GAINS)
     >>> H = hessian(p, r)
     >>> bool(np.allclose(H, r.jacobian.T @ r.jacobian, rtol=1e-3))   # zero residual: H = J^T J
     True
@@ -296,7 +297,7 @@ def compare_covariances(problem: FitProblem, result: FitResult, rel_step: float 
     --------
     >>> from bikeid_core.ident.synthetic import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem
     >>> p = synthetic_problem(noise="white", noise_level=0.05, noise_seed=1, w=hann_pulses(600, starts=(10,)))
-    >>> r = fit_gains(p, KNOWN_TRUTH_GAINS, ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"))
+    >>> r = fit_gains(p, KNOWN_TRUTH_GAINS, FOUR_GAINS)
     >>> c = compare_covariances(p, r)
     >>> c["se_jacobian"].shape, bool(c["second_order"] < 0.1)
     ((4,), True)

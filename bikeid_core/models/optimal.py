@@ -52,6 +52,7 @@ import scipy.linalg
 import scipy.optimize
 
 from bikeid_core import validate
+from bikeid_core.models.rider import FOUR_GAINS
 
 __all__ = [
     "STATE_NAMES",
@@ -316,7 +317,7 @@ def return_difference(bike, v: float, K, omega=None) -> dict:
             "optimal": bool(stable and F[i] >= 1.0 - 1e-9)}
 
 
-def fit_weights(bike, v: float, gains, *, sigma=None, names=("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"),
+def fit_weights(bike, v: float, gains, *, sigma=None, names=FOUR_GAINS,
                 seed: int = 0, n_starts: int = 6, bounds=(-6.0, 8.0)) -> dict:
     """Inverse optimal control: diagonal ``Q`` (``r = 1``) whose LQR gains match ``gains``.
 

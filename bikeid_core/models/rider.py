@@ -35,6 +35,7 @@ from bikeid_core.thesis import printed
 
 __all__ = [
     "GAIN_NAMES",
+    "FOUR_GAINS",
     "GAIN_UNITS",
     "OMEGA_C",
     "ZETA",
@@ -51,6 +52,10 @@ __all__ = [
 #: The eight feedback gains of eq 2-20, in thesis order.
 GAIN_NAMES = ("k_phi_p", "k_phi_i", "k_phi_d", "k_phi_dd",
               "k_delta_p", "k_delta_i", "k_delta_d", "k_delta_dd")
+#: The reduced four-gain rider model: roll-angle proportional and derivative, steer-angle integral
+#: and derivative gains, the structure the thesis selects for run 105 (Table 4-1) and the 2013 paper
+#: identifies for every run (its Table 2); a subset of :data:`GAIN_NAMES`, in that order.
+FOUR_GAINS = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
 #: Units of the gains, same order as :data:`GAIN_NAMES`.
 GAIN_UNITS = ("N m/rad", "N m/(rad s)", "N m s/rad", "N m s^2/rad",
               "N m/rad", "N m/(rad s)", "N m s/rad", "N m s^2/rad")

@@ -1,7 +1,8 @@
 """Appendix D (covariance of the gain estimates) beside the thesis.
 
 :func:`compare_forms` tabulates the Jacobian (eq D-20) and Hessian (eq D-18) covariances of
-the appendix's fits (:func:`bikeid_core.ident.uncertainty.compare_covariances`);
+the appendix's fits (:func:`bikeid_core.ident.analysis.covariance_fits`,
+:func:`bikeid_core.ident.uncertainty.compare_covariances`);
 :func:`printed_covariance_check` shows the two printing slips of eq D-4 / 4-24 and eq D-20.
 The science is :mod:`bikeid_core.ident.uncertainty`.
 """
@@ -10,16 +11,10 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from bikeid_core.data.preprocess import preprocess
-from bikeid_core.ident import fir
-from bikeid_core.ident.chain import best_of_starts
-from bikeid_core.ident.synthetic import KNOWN_TRUTH_GAINS, synthetic_problem
-from bikeid_core.ident.problem import problem_from_fir
-from bikeid_core.report.missing import is_missing
-from bikeid_core.report.parametric_tables import REDUCED_FREE
+from bikeid_core.ident.analysis import RUN_105, SIMULATED
 from bikeid_core.ident.uncertainty import compare_covariances, covariance_jacobian, covariance_printed
 
-__all__ = ["SIMULATED", "RUN_105", "printed_covariance_check", "appendix_fits", "compare_forms",
+__all__ = ["printed_covariance_check", "fit_table", "compare_forms",
            "appendix_numbers", "results_record", "SUMMARY"]
 
 #: Row labels of :func:`compare_forms`'s summary, keyed by the entries of ``compare_covariances``.
@@ -60,48 +55,32 @@ def printed_covariance_check(e, J) -> "pd.DataFrame":
               "rank of J Jᵀ (eq D-20 as printed)", "number of parameters p"])
 
 
-SIMULATED = "simulated, correct model"
-RUN_105 = "run 105, selected model"
-
-
-def appendix_fits(run105, seeds=(0, 1, 2)) -> dict:
-    """The appendix's two four-gain fits from seeded random starts.
-
-    A simulated run in which the model structure is correct and the noise white (5 % of
-    the response RMS) and, when the run is available, the selected delay-free model of
-    run 105.
-
-    Parameters
-    ----------
-    run105 : Run or Unavailable
-        Run 105 (``load_runs()``) or the stand-in for a missing run.
-    seeds : sequence of int, optional
-        Seeds of the random starts.
-
-    Returns
-    -------
-    dict
-        ``problems`` and ``fits`` (dicts keyed :data:`SIMULATED`, :data:`RUN_105`),
-        ``table`` (pandas.DataFrame: the free gains and VAF per fit).
-    """
-    problems = {SIMULATED: synthetic_problem(KNOWN_TRUTH_GAINS, noise="white", noise_level=0.05, noise_seed=1)}
-    if not is_missing(run105):
-        pre = preprocess(run105)
-        problems[RUN_105] = problem_from_fir(fir.identify_run(pre), run105.parameters, speed=pre.mean_speed)
-    fits = {name: best_of_starts(prob, seeds, REDUCED_FREE, n_candidates=1500)[0]
-            for name, prob in problems.items()}
-    table = pd.DataFrame({name: list(r.theta) + [r.vaf_fir] for name, r in fits.items()},
-                         index=list(REDUCED_FREE) + ["VAF (%)"])
-    return {"problems": problems, "fits": fits, "table": table}
-
-
-def compare_forms(fitted: dict) -> dict:
-    """:func:`bikeid_core.ident.uncertainty.compare_covariances` of every fit of :func:`appendix_fits`.
+def fit_table(fitted: dict) -> pd.DataFrame:
+    """The free gains and VAF (%) of each fit of :func:`bikeid_core.ident.analysis.covariance_fits`.
 
     Parameters
     ----------
     fitted : dict
-        :func:`appendix_fits`: ``problems`` and ``fits`` by fit name.
+        ``covariance_fits``: its ``fits`` by fit name.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index the free gains and ``VAF (%)``, one column per fit.
+    """
+    fits = fitted["fits"]
+    free = next(iter(fits.values())).free
+    return pd.DataFrame({name: list(r.theta) + [r.vaf_fir] for name, r in fits.items()},
+                        index=list(free) + ["VAF (%)"])
+
+
+def compare_forms(fitted: dict) -> dict:
+    """:func:`bikeid_core.ident.uncertainty.compare_covariances` of every fit of ``covariance_fits``.
+
+    Parameters
+    ----------
+    fitted : dict
+        :func:`bikeid_core.ident.analysis.covariance_fits`: ``problems`` and ``fits`` by fit name.
 
     Returns
     -------
@@ -115,7 +94,8 @@ def compare_forms(fitted: dict) -> dict:
     >>> from bikeid_core.ident.synthetic import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem
     >>> from bikeid_core.ident.output_error import fit_gains
     >>> p = synthetic_problem(noise="white", noise_level=0.05, noise_seed=1, w=hann_pulses(600, starts=(10,)))
-    >>> fit = fit_gains(p, KNOWN_TRUTH_GAINS, REDUCED_FREE)
+    >>> from bikeid_core.models.rider import FOUR_GAINS
+    >>> fit = fit_gains(p, KNOWN_TRUTH_GAINS, FOUR_GAINS)
     >>> c = compare_forms({"problems": {"sim": p}, "fits": {"sim": fit}})
     >>> c["se"].shape, c["summary"].shape
     ((4, 3), (3, 1))
@@ -160,7 +140,7 @@ def results_record(fitted: dict, compared: dict, errata: list) -> dict:
     Parameters
     ----------
     fitted : dict
-        :func:`appendix_fits`.
+        :func:`bikeid_core.ident.analysis.covariance_fits`.
     compared : dict
         :func:`compare_forms` of ``fitted``.
     errata : list

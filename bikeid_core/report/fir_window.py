@@ -12,7 +12,8 @@ import pandas as pd
 
 from bikeid_core.data.published import read_schwab2013
 from bikeid_core.design import fir_window as study
-from bikeid_core.design.validation import STUDY_GAINS, truth_by_speed
+from bikeid_core.design.validation import truth_by_speed
+from bikeid_core.models.rider import FOUR_GAINS
 from bikeid_core.ident import fir
 from bikeid_core.report.missing import is_missing, needs_data
 from bikeid_core.plotting.fir_window import plot_window_trade
@@ -64,7 +65,7 @@ def trade_table(trade: dict) -> pd.DataFrame:
         for label, e in row["windows"].items():
             r = {"v (m/s)": v, "window": label, "last lag (s)": e["length_s"],
                  "identified decay to 1 % (s)": e["identified_decay_s"]}
-            for g in STUDY_GAINS:
+            for g in FOUR_GAINS:
                 r[(g, "bias noise-free (%)")] = e[g]["bias_noise_free_pct"]
                 r[(g, "bias (%)")] = e[g]["bias_pct"]
                 r[(g, "spread (%)")] = e[g]["spread_pct"]
@@ -95,11 +96,11 @@ def trade_panels(trade: dict) -> dict:
         auto = row["windows"].get("auto")
         out[f"{v} m/s"] = {
             "length": [fixed[k]["length_s"] for k in order],
-            "bias": {g: [fixed[k][g]["bias_noise_free_pct"] for k in order] for g in STUDY_GAINS},
-            "spread": {g: [fixed[k][g]["spread_pct"] for k in order] for g in STUDY_GAINS},
+            "bias": {g: [fixed[k][g]["bias_noise_free_pct"] for k in order] for g in FOUR_GAINS},
+            "spread": {g: [fixed[k][g]["spread_pct"] for k in order] for g in FOUR_GAINS},
             "auto": None if auto is None else {
-                "length": auto["length_s"], "bias": {g: auto[g]["bias_noise_free_pct"] for g in STUDY_GAINS},
-                "spread": {g: auto[g]["spread_pct"] for g in STUDY_GAINS}}}
+                "length": auto["length_s"], "bias": {g: auto[g]["bias_noise_free_pct"] for g in FOUR_GAINS},
+                "spread": {g: auto[g]["spread_pct"] for g in FOUR_GAINS}}}
     return out
 
 
@@ -155,12 +156,12 @@ def trade_numbers(trade) -> dict:
             out[f"fw_{s}_{key}_beyond"] = ("n/a" if missing else
                                            fmt(100.0 * e["identified_energy_beyond"], ".1f"))
             out[f"fw_{s}_{key}_len"] = fmt(e["length_s"], ".1f")
-            for g in STUDY_GAINS:
+            for g in FOUR_GAINS:
                 out[f"fw_{s}_{key}_{g}_nf"] = fmt(e[g]["bias_noise_free_pct"], "+.1f")
                 out[f"fw_{s}_{key}_{g}_bias"] = fmt(e[g]["bias_pct"], "+.1f")
                 out[f"fw_{s}_{key}_{g}_spread"] = fmt(e[g]["spread_pct"], ".1f")
         out[f"fw_{s}_max_nf"] = ("n/a" if missing else fmt(max(
-            abs(e[g]["bias_noise_free_pct"]) for e in row["windows"].values() for g in STUDY_GAINS), ".1f"))
+            abs(e[g]["bias_noise_free_pct"]) for e in row["windows"].values() for g in FOUR_GAINS), ".1f"))
     out["fw_n_seeds"] = "n/a" if missing else str(len(trade["settings"]["seeds"]))
     out["fw_seeds"] = "n/a" if missing else ", ".join(str(x) for x in trade["settings"]["seeds"])
     out["fw_duration"] = fmt(trade["settings"]["duration_s"], ".0f")

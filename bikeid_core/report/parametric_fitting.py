@@ -4,7 +4,7 @@ The chapter runs the chain of :mod:`bikeid_core.ident.chain` stage by stage (:da
 :data:`fir_estimate`, :data:`fit_problem`, :data:`fit`, :data:`bootstrap`) and reads its fits with
 :data:`analyse` (:func:`bikeid_core.ident.analysis.analyse_chain`): the package's functions, passing
 a missing run's stand-in through (:func:`bikeid_core.report.missing.needs_data`), as do the helpers
-here: the seeds (:func:`seed_table`), the other runs of Table 4-1 (:func:`fit_other_runs`), run 105
+here: the seeds (:func:`seed_table`), the other runs of Table 4-1 (:func:`other_runs`), run 105
 by both methods (:func:`identify_both`, :func:`method_numbers`), the prose numbers
 (:func:`chapter_numbers`), the figures and the results record (:func:`results_record`). The
 comparison tables (Table 4-1, 4-2...) are :mod:`bikeid_core.report.parametric_tables`.
@@ -28,7 +28,7 @@ from bikeid_core.report.parametric_tables import sequence_table
 from bikeid_core.thesis import printed
 
 __all__ = ["SEQUENCES", "preprocess", "fir_estimate", "fit_problem", "fit", "bootstrap", "analyse",
-           "vaf_by_size", "gain_deviation", "identify_both", "seed_table", "fit_other_runs",
+           "vaf_by_size", "gain_deviation", "identify_both", "seed_table", "other_runs",
            "chapter_numbers", "figure_steer_fit", "figure_impulse", "figure_covariances",
            "figure_contributions", "figure_reduction_vaf", "method_numbers", "results_record"]
 
@@ -93,13 +93,13 @@ def seed_table(a: analysis.ChainAnalysis) -> pd.DataFrame:
     return pd.DataFrame(rows, index=list(GAIN_NAMES) + ["VAF (%)", "cost (rad²)", "nfev", "time (s)"])
 
 
-def fit_other_runs(runs: dict) -> dict:
-    """Delay-free identification of the other Table 4-1 runs found in the data folder.
+def other_runs(identified: dict) -> dict:
+    """The other Table 4-1 runs' delay-free sequences beside the thesis rows.
 
     Parameters
     ----------
-    runs : dict of int -> Run
-        The loaded runs.
+    identified : dict of int -> (list of FitResult, int)
+        :func:`bikeid_core.ident.analysis.identify_runs` of runs of :data:`printed.TABLE_4_1`.
 
     Returns
     -------
@@ -108,17 +108,12 @@ def fit_other_runs(runs: dict) -> dict:
         them, transposed, stacked by run), ``results``
         ({str(run id): JSON-ready sequences and selected step}) and ``found`` (list of ids).
     """
-    found = [rid for rid in sorted(runs) if rid != 105 and rid in printed.TABLE_4_1]
-    tables, results = {}, {}
-    for rid in found:
-        pre = _preprocess(runs[rid])
-        p = problem_from_fir(fir.identify_run(pre), runs[rid].parameters, speed=pre.mean_speed)
-        seq, selected = chain.identify_reduced(p, seeds=(0, 1, 2), method="two-stage")
-        tables[rid] = sequence_table(seq, printed.TABLE_4_1[rid]["tau0"])
-        results[str(rid)] = {"sequences": {"tau0": [s.as_step() for s in seq]}, "selected": selected}
+    tables = {rid: sequence_table(seq, printed.TABLE_4_1[rid]["tau0"]) for rid, (seq, _) in identified.items()}
+    results = {str(rid): {"sequences": {"tau0": [s.as_step() for s in seq]}, "selected": selected}
+               for rid, (seq, selected) in identified.items()}
     table = (pd.concat({rid: t.T for rid, t in tables.items()}, names=["run"]) if tables
              else pd.DataFrame({"note": ["no other run of Table 4-1 is in the data folder"]}))
-    return {"tables": tables, "table": table, "results": results, "found": found}
+    return {"tables": tables, "table": table, "results": results, "found": list(identified)}
 
 
 _NUMBER_KEYS = ("H_fw_eq_3_1", "H_fw_vp", "vaf_full_eq_4_23", "vaf_full_vafm", "H_fw_vp_diff_pct",
@@ -334,7 +329,7 @@ def results_record(a, known: FitResult, errata: list, runs, other: dict, methods
     runs : iterable of int
         Runs found.
     other : dict
-        :func:`fit_other_runs`.
+        :func:`other_runs`.
     methods : dict or Unavailable, optional
         :func:`identify_both`, recorded under ``"methods"``: per method ``free``, ``gains``,
         ``ci95``, ``ci95_kind``, ``stderr_jacobian``, ``stderr_bootstrap``, ``vaf``,

@@ -23,15 +23,12 @@ from bikeid_core.ident.reduction import step_with
 from bikeid_core.ident.synthetic import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem  # noqa: F401 (examples)
 from bikeid_core.ident.output_error import fit_gains  # noqa: F401 (examples)
 from bikeid_core.ident.problem import FitProblem, FitResult  # noqa: F401 (examples)
-from bikeid_core.models.rider import GAIN_NAMES
+from bikeid_core.models.rider import FOUR_GAINS, GAIN_NAMES  # noqa: F401 (FOUR_GAINS: examples)
 from bikeid_core.report.missing import needs_data
 from bikeid_core.thesis import printed
 
-__all__ = ["REDUCED_FREE", "choice_table", "sequence_table", "failing_step_check", "eigenvalue_table",
+__all__ = ["choice_table", "sequence_table", "failing_step_check", "eigenvalue_table",
            "observation_checks", "method_table", "errata_table"]
-
-#: The four gains of the thesis's selected delay-free model (Table 4-1, run 105, step 4).
-REDUCED_FREE = tuple(n for n in GAIN_NAMES if printed.TABLE_4_1[105]["tau0"][4][0][n] is not None)
 
 
 @needs_data
@@ -52,7 +49,7 @@ def choice_table(fits: dict, thesis=None) -> pd.DataFrame:
 
     Examples
     --------
-    >>> r = fit_gains(synthetic_problem(w=hann_pulses(600, starts=(10,))), KNOWN_TRUTH_GAINS, REDUCED_FREE)
+    >>> r = fit_gains(synthetic_problem(w=hann_pulses(600, starts=(10,))), KNOWN_TRUTH_GAINS, FOUR_GAINS)
     >>> choice_table({"known truth": r}).shape
     (2, 9)
     """

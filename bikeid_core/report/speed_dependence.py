@@ -19,7 +19,7 @@ from bikeid_core.ident.problem import FitProblem
 from bikeid_core.mechanics import literature as lit
 from bikeid_core.models import optimal, whipple
 from bikeid_core.plotting import speed as splot
-from bikeid_core.models.rider import GAIN_NAMES
+from bikeid_core.models.rider import FOUR_GAINS, GAIN_NAMES
 from bikeid_core.report.missing import is_missing, needs_data
 from bikeid_core import errata
 from bikeid_core.errata.speed_dependence import selected_rows
@@ -31,7 +31,6 @@ __all__ = ["STAND_IN_NOTE", "stand_in", "run105_gains", "gains_table", "trend_ta
 
 #: Said on every table and figure that uses a bicycle.
 STAND_IN_NOTE = "stand-in bicycle: run 105's bicycle and rider (the paper's runs are not here)"
-_G4 = published.SCHWAB2013_GAINS
 
 
 @needs_data
@@ -90,15 +89,15 @@ def gains_table(table, run105=None) -> pd.DataFrame:
     pandas.DataFrame
         Index ``source`` / ``run``; columns speed (m/s), the four gains, VAF (%), group.
     """
-    rows = [{"source": "Schwab 2013", "run": int(r["run"]), "v (m/s)": r["speed_m_s"], **{g: r[g] for g in _G4},
+    rows = [{"source": "Schwab 2013", "run": int(r["run"]), "v (m/s)": r["speed_m_s"], **{g: r[g] for g in FOUR_GAINS},
              "VAF (%)": r["vaf_percent"], "group (m/s)": r["speed_group"]} for _, r in table.iterrows()]
     for run, t in selected_rows().items():
         rows.append({"source": f"thesis Table 4-1 ({t['n_gains']} gains)", "run": run, "v (m/s)": t["speed"],
-                     **{g: t["gains"].get(g, np.nan) for g in _G4}, "VAF (%)": t["vaf"],
+                     **{g: t["gains"].get(g, np.nan) for g in FOUR_GAINS}, "VAF (%)": t["vaf"],
                      "group (m/s)": published.speed_group(t["speed"])})
     if run105 is not None and isinstance(run105, dict):
         rows.append({"source": "run 105, this book", "run": 105, "v (m/s)": run105["speed"],
-                     **{g: run105["gains"].get(g, 0.0) for g in _G4}, "VAF (%)": run105["vaf"],
+                     **{g: run105["gains"].get(g, 0.0) for g in FOUR_GAINS}, "VAF (%)": run105["vaf"],
                      "group (m/s)": published.speed_group(run105["speed"])})
     return pd.DataFrame(rows).sort_values(["group (m/s)", "source", "run"]).set_index(["source", "run"])
 
@@ -162,7 +161,7 @@ def lqr_table(fits: list, part: str = "gains") -> pd.DataFrame:
     for f in fits:
         row = {"run": f["run"], "v (m/s)": f["speed"]}
         if part == "gains":
-            row.update({f"err {g} (%)": 100 * f["rel_error"][g] for g in _G4})
+            row.update({f"err {g} (%)": 100 * f["rel_error"][g] for g in FOUR_GAINS})
             row["LQR k_delta_p"] = f["lqr_gains"]["k_delta_p"]
             row["Kalman min|1+L|"] = f["kalman"]["min"]
         else:
@@ -291,8 +290,8 @@ def gain_markers(ours) -> dict:
         Label -> ``{"v": [...], gain: [...]}`` (m/s and the gains' units).
     """
     rows = list(selected_rows().values())
-    pts = {"v": [r["speed"] for r in rows], **{g: [r["gains"].get(g, np.nan) for r in rows] for g in _G4}}
-    run105 = ours if is_missing(ours) else {"v": [ours["speed"]], **{g: [ours["gains"].get(g, np.nan)] for g in _G4}}
+    pts = {"v": [r["speed"] for r in rows], **{g: [r["gains"].get(g, np.nan) for r in rows] for g in FOUR_GAINS}}
+    run105 = ours if is_missing(ours) else {"v": [ours["speed"]], **{g: [ours["gains"].get(g, np.nan)] for g in FOUR_GAINS}}
     return {"thesis Table 4-1": pts, "run 105 (this book)": run105}
 
 

@@ -17,6 +17,7 @@ from bikeid_core.plotting import validation as vplot
 from bikeid_core.plotting.identify import figure_png
 from bikeid_core.report.missing import is_missing, needs_data
 from bikeid_core.report.prose import fmt
+from bikeid_core.models.rider import FOUR_GAINS
 
 __all__ = ["summary_table", "cause_table", "remnant_plot", "bias_plot", "coverage_plot", "window_plot",
            "prose", "chapter_results"]
@@ -42,7 +43,7 @@ def summary_table(study: dict, kind: str) -> pd.DataFrame:
     s = study["summary"][kind]["methods"]
     rows = []
     for v in next(iter(s.values()))["by_speed"]:
-        for g in validation.STUDY_GAINS:
+        for g in FOUR_GAINS:
             row = {"v (m/s)": v, "gain": g}
             for m, sm in s.items():
                 e = sm["by_speed"][v]["gains"][g]
@@ -127,10 +128,10 @@ def bias_plot(study: dict, kinds=("torque", "noise-free")):
             keys = list(sm["by_speed"])
             speeds = np.array([float(k) for k in keys])
             lab = f"{m} {kind}"
-            bias[lab] = {g: _arr([sm["by_speed"][k]["gains"][g]["bias_pct"] for k in keys]) for g in validation.STUDY_GAINS}
+            bias[lab] = {g: _arr([sm["by_speed"][k]["gains"][g]["bias_pct"] for k in keys]) for g in FOUR_GAINS}
             se[lab] = {g: np.nan_to_num(_arr([sm["by_speed"][k]["gains"][g]["bias_se_pct"] for k in keys]))
-                       for g in validation.STUDY_GAINS}
-    return _image(vplot.bias_figure(validation.STUDY_GAINS, speeds, bias, se))
+                       for g in FOUR_GAINS}
+    return _image(vplot.bias_figure(FOUR_GAINS, speeds, bias, se))
 
 
 @needs_data

@@ -17,11 +17,9 @@ import numpy as np
 import pandas as pd
 
 from bikeid_core.report.missing import is_missing, needs_data
+from bikeid_core.models.rider import FOUR_GAINS
 
 __all__ = ["Text", "exported", "show_file", "logger_table", "gains_table", "poles_table", "chapter_results"]
-
-#: The fixed structure the page fits (the thesis's selected model for run 105): fast, no reduction.
-FREE = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
 
 
 class Text(str):

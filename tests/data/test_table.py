@@ -18,13 +18,12 @@ from bikeid_core.data import bicycle_file, loader, table
 from bikeid_core.data.loader import RunFileError
 from bikeid_core.ident import pipeline, synthetic
 from bikeid_core.models import external, loop
-from bikeid_core.models.rider import RiderGains, RiderModel
+from bikeid_core.models.rider import FOUR_GAINS, RiderGains, RiderModel
 from bikeid_core.models.whipple import PARAMETER_NAMES, benchmark_parameters
 
-FREE4 = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
 BENCH = {"k_phi_p": 10.0, "k_phi_d": 25.0, "k_delta_i": 10.0, "k_delta_d": -6.0}
 MAT105 = config.shipped_data_dir() / "00105.mat"
-FAST = dict(model=FREE4, n_boot=0, n_starts=1)
+FAST = dict(model=FOUR_GAINS, n_boot=0, n_starts=1)
 
 
 @pytest.fixture(scope="module")
@@ -454,7 +453,7 @@ def test_exported_run_105_gives_the_mat_gains(tmp_path, run105, gains105):
             pytest.importorskip("pyarrow")
         paths = table.export_run(run105, tmp_path / name, **kw)
         res = pipeline.identify(paths["table"], **FAST)
-        for k in FREE4:
+        for k in FOUR_GAINS:
             assert res.gains[k] == pytest.approx(gains105.gains[k], rel=1e-6, abs=0), (name, k)
         np.testing.assert_allclose(res.settings["H_fw"], gains105.settings["H_fw"], rtol=1e-14)
         assert res.metadata["H_fw_source"] == "force point" and gains105.metadata["H_fw_source"] == "eq 3-1"
@@ -469,7 +468,7 @@ def test_run_105_at_1000_hz_in_degrees_gives_the_same_gains(tmp_path, run105, ga
     assert run.source_fs == 1000.0 and run.n_samples == run105.n_samples
     res = pipeline.identify(paths["table"], **FAST)
     assert res.metadata["source_fs"] == 1000.0
-    for k in FREE4:
+    for k in FOUR_GAINS:
         assert res.gains[k] == pytest.approx(gains105.gains[k], rel=0.02), k
 
 
@@ -482,7 +481,7 @@ def test_synthetic_run_sampled_at_1000_hz_gives_the_gains_of_200_hz(tmp_path):
     paths = table.export_run(r1000, tmp_path / "sim1000.csv")
     g200 = pipeline.identify(r200, **FAST).gains
     g1000 = pipeline.identify(paths["table"], **FAST).gains
-    for k in FREE4:
+    for k in FOUR_GAINS:
         assert g1000[k] == pytest.approx(g200[k], rel=0.02), k
 
 
@@ -552,11 +551,11 @@ def test_cli_export_describe_identify(tmp_path, capsys, gains105):
     assert tomllib.loads(capsys.readouterr().out)["signals"]["angle_unit"] == "rad"
     assert cli.main(["describe", str(out)]) == 0
     assert "the description is valid" in capsys.readouterr().out
-    assert cli.main(["identify", str(out), "--free", ",".join(FREE4), "--n-boot", "0", "--out",
+    assert cli.main(["identify", str(out), "--free", ",".join(FOUR_GAINS), "--n-boot", "0", "--out",
                      str(tmp_path / "o"), "--json"]) == 0
     import json
     rec = json.loads(capsys.readouterr().out)
-    for k in FREE4:
+    for k in FOUR_GAINS:
         assert rec["gains"][k] == pytest.approx(gains105.gains[k], rel=1e-6)
     # --describe with a description elsewhere
     moved = tmp_path / "d" / "x.toml"
@@ -564,10 +563,10 @@ def test_cli_export_describe_identify(tmp_path, capsys, gains105):
     text = out.with_suffix(".toml").read_text().replace('"ride_bicycle.txt"', f'"{tmp_path / "ride_bicycle.txt"}"')
     moved.write_text(text)
     out.with_suffix(".toml").unlink()
-    assert cli.main(["identify", str(out), "--free", ",".join(FREE4), "--n-boot", "0", "--out",
+    assert cli.main(["identify", str(out), "--free", ",".join(FOUR_GAINS), "--n-boot", "0", "--out",
                      str(tmp_path / "o2")]) == 1
     assert "needs a description" in capsys.readouterr().err
-    assert cli.main(["identify", str(out), "--describe", str(moved), "--free", ",".join(FREE4),
+    assert cli.main(["identify", str(out), "--describe", str(moved), "--free", ",".join(FOUR_GAINS),
                      "--n-boot", "0", "--out", str(tmp_path / "o2")]) == 0
 
 
@@ -615,7 +614,7 @@ def test_table_and_description_round_trip(tmp_path_factory, sim_run, names, unit
 
 @pytest.mark.parametrize("delay", ["pade", "exact"])
 def test_closed_loop_of_a_delayed_identification(sim_run, delay):
-    res = pipeline.identify(sim_run, model=FREE4, n_boot=0, n_starts=1, delay=delay)
+    res = pipeline.identify(sim_run, model=FOUR_GAINS, n_boot=0, n_starts=1, delay=delay)
     G = res.closed_loop()
     if delay == "pade":
         assert G.dt == 0 and [s for s in G.state_labels if s.startswith("pade_")]

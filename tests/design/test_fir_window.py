@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from bikeid_core.design import fir_window as study
-from bikeid_core.design.validation import STUDY_GAINS
+from bikeid_core.models.rider import FOUR_GAINS
 from bikeid_core.ident import fir, synthetic
 from bikeid_core.models.rider import GAIN_NAMES
 from bikeid_core.report import fir_window as fw
@@ -26,7 +26,7 @@ def run_74():
 def test_two_stage_fit_recovers_a_fast_loop_with_the_thesis_window(run_74):
     r = study.two_stage_fit(run_74, "thesis", start=X_74)
     assert r["window"].lags == fir.LAGS and r["windows_s"] == [fir.LAGS[1] / 200.0]
-    for g in STUDY_GAINS:
+    for g in FOUR_GAINS:
         assert r["gains"][g] == pytest.approx(TRUE_74[g], rel=1e-2), g
     assert not r["truncation"].slower_than_window
     # a fixed length gives the thesis's shape; auto stays near the thesis window for this loop
@@ -49,7 +49,7 @@ def test_two_stage_fit_refuses_bad_arguments(run_74):
 def _fake_trade():
     def entry(length, nf, bias, spread):
         e = {"length_s": length, "identified_decay_s": 3.0, "identified_energy_beyond": 0.01}
-        e.update({g: {"bias_noise_free_pct": nf, "bias_pct": bias, "spread_pct": spread} for g in STUDY_GAINS})
+        e.update({g: {"bias_noise_free_pct": nf, "bias_pct": bias, "spread_pct": spread} for g in FOUR_GAINS})
         return e
     row = {"speed": 2.0, "truth": TRUE_74, "true_decay_s": 17.9, "true_energy_beyond_thesis": 0.25,
            "windows": {"thesis": entry(3.84, 36.0, 27.0, 3.0), "6 s": entry(6.0, 16.0, 11.0, 3.5),

@@ -7,6 +7,7 @@ import pytest
 
 from bikeid_core.data import loader, published
 from bikeid_core.design import validation
+from bikeid_core.models.rider import FOUR_GAINS
 
 TRUE = {"k_phi_p": 10.0, "k_phi_d": 25.0, "k_delta_i": 10.0, "k_delta_d": -6.0}
 
@@ -117,7 +118,7 @@ def test_study_verdict_names_the_worst_spread_and_fails_a_missed_target():
             s = spread * (worst if (v, g) == ("3.2", "k_delta_i") else 1)
             return {"bias_pct": bias, "spread_pct": s, "rmse_pct": abs(bias) + s}
 
-        by = {v: {"gains": {g: gain(v, g) for g in validation.STUDY_GAINS}, "ci95_kinds": ["sandwich"]}
+        by = {v: {"gains": {g: gain(v, g) for g in FOUR_GAINS}, "ci95_kinds": ["sandwich"]}
               for v in ("2.2", "3.2")}
         pooled = {"coverage": coverage, "coverage_ci95": [coverage - 0.05, coverage + 0.03], "n": 80}
         return {"by_speed": by, "n_failed": 1, "pooled": {"all": pooled}}

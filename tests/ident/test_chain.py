@@ -4,8 +4,8 @@ import pytest
 
 from bikeid_core.ident import chain, methods, reduction
 from bikeid_core.ident.synthetic import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem
+from bikeid_core.models.rider import FOUR_GAINS
 
-FREE4 = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
 
 
 @pytest.fixture(scope="module")
@@ -15,21 +15,21 @@ def problem():
 
 
 def test_best_of_starts_keeps_the_best_stable_fit(problem):
-    best, fits = chain.best_of_starts(problem, (0, 1), FREE4, n_candidates=1000, n_evaluate=10)
+    best, fits = chain.best_of_starts(problem, (0, 1), FOUR_GAINS, n_candidates=1000, n_evaluate=10)
     assert len(fits) == 2 and best.cost == min(f.cost for f in fits if f.stable)
-    assert best.free == FREE4
+    assert best.free == FOUR_GAINS
 
 
 def test_delay_cascade_starts_each_model_from_the_previous(problem):
-    first = methods.TWO_STAGE.fit_gains(problem, KNOWN_TRUTH_GAINS, FREE4)
+    first = methods.TWO_STAGE.fit_gains(problem, KNOWN_TRUTH_GAINS, FOUR_GAINS)
     cascade = chain.delay_cascade(problem, first, "exact", seeds=(0,))
     assert list(cascade) == ["none", "pade", "exact"]
     for d, (p, fit) in cascade.items():
-        assert p.delay == d == fit.delay and fit.free == FREE4 and fit.stable
+        assert p.delay == d == fit.delay and fit.free == FOUR_GAINS and fit.stable
 
 
 def test_fit_chain_reduces_every_model_and_matches_its_parts(problem):
-    c = chain.fit_chain(problem, seeds=(0,), free=FREE4, delay="pade", reduce="all", orthogonal=True)
+    c = chain.fit_chain(problem, seeds=(0,), free=FOUR_GAINS, delay="pade", reduce="all", orthogonal=True)
     assert set(c.sequences) == {"none", "pade"} and c.delay == "pade" and c.problem.delay == "pade"
     assert c.sequences["none"][0] is c.fits["none"]
     assert c.selected["none"] == reduction.select_step(c.sequences["none"])
@@ -53,7 +53,7 @@ def test_fit_chain_refuses_a_delayed_problem_and_bad_choices(problem):
     with pytest.raises(ValueError, match="method"):
         chain.fit_chain(problem, method="one-stage")
     with pytest.raises(ValueError, match="orthogonal"):
-        chain.fit_chain(problem, seeds=(0,), free=FREE4, reduce=None, orthogonal=True)
+        chain.fit_chain(problem, seeds=(0,), free=FOUR_GAINS, reduce=None, orthogonal=True)
 
 
 def test_methods_expose_the_chain_interface():
@@ -66,16 +66,16 @@ def test_methods_expose_the_chain_interface():
 
 
 def test_warm_start_falls_back_to_seeded_starts(problem):
-    good = methods.TWO_STAGE.fit_gains(problem, KNOWN_TRUTH_GAINS, FREE4)
+    good = methods.TWO_STAGE.fit_gains(problem, KNOWN_TRUTH_GAINS, FOUR_GAINS)
     # kept: a stable warm start is the fit from the other optimum
     kept = chain.warm_start(problem.with_(hold="zoh"), good, seeds=(0,))
     np.testing.assert_array_equal(kept.gains, methods.TWO_STAGE.fit_gains(problem.with_(hold="zoh"), good.gains,
-                                                                           FREE4).gains)
+                                                                           FOUR_GAINS).gains)
     # fallback: these delay-free gains destabilise the loop with a 30 ms Pade delay
     p_pade = problem.with_(delay="pade")
     with pytest.raises(ValueError, match="unstable"):
-        methods.TWO_STAGE.fit_gains(p_pade, good.gains, FREE4)
+        methods.TWO_STAGE.fit_gains(p_pade, good.gains, FOUR_GAINS)
     fallback = chain.warm_start(p_pade, good, seeds=(0,))
-    ref, _ = chain.best_of_starts(p_pade, (0,), FREE4)
-    assert fallback.stable and fallback.free == FREE4 and fallback.delay == "pade"
+    ref, _ = chain.best_of_starts(p_pade, (0,), FOUR_GAINS)
+    assert fallback.stable and fallback.free == FOUR_GAINS and fallback.delay == "pade"
     np.testing.assert_array_equal(fallback.gains, ref.gains)

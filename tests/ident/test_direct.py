@@ -7,12 +7,13 @@ import pytest
 from bikeid_core.data.loader import Run
 from bikeid_core.data.preprocess import preprocess
 from bikeid_core.data.published import read_schwab2013
-from bikeid_core.design.validation import STUDY_GAINS, truth_by_speed
+from bikeid_core.design.validation import truth_by_speed
+from bikeid_core.models.rider import FOUR_GAINS
 from bikeid_core.ident import direct, output_error, synthetic
 from bikeid_core.models.rider import GAIN_NAMES
 from bikeid_core.models.statespace import UnstableLoopError
 
-IDX = [GAIN_NAMES.index(n) for n in STUDY_GAINS]
+IDX = [GAIN_NAMES.index(n) for n in FOUR_GAINS]
 
 
 @pytest.fixture(scope="module")
@@ -32,18 +33,18 @@ def noisy(truth):
     """A 4.3 m/s run with run 105's remnant, fitted once."""
     t = truth[4.3]
     p, true = _problem(t["speed"], t["gains"], remnant_scale=1.0, seed=5, duration=40.0)
-    return p, true, direct.fit_gains(p, true, STUDY_GAINS)
+    return p, true, direct.fit_gains(p, true, FOUR_GAINS)
 
 
 @pytest.mark.parametrize("group", [2.2, 7.4])
 def test_noise_free_recovery_from_a_random_start(truth, group):
     t = truth[group]
     p, true = _problem(t["speed"], t["gains"])
-    g0 = direct.initial_gains(p, 0, STUDY_GAINS)
-    r = direct.fit_gains(p, g0, STUDY_GAINS)
+    g0 = direct.initial_gains(p, 0, FOUR_GAINS)
+    r = direct.fit_gains(p, g0, FOUR_GAINS)
     rel = np.abs(r.gains[IDX] - true[IDX]) / np.abs(true[IDX])
     assert rel.max() < 1e-4, rel               # target < 0.5 %; noise-free it is exact
-    assert r.method == "direct" and r.stable and r.free == STUDY_GAINS
+    assert r.method == "direct" and r.stable and r.free == FOUR_GAINS
     assert r.vaf_fir == r.vaf_measured and r.vaf_fir > 99.999 and r.vaf_roll > 99.999
     assert r.residual.shape == (2 * p.n_samples,) and r.jacobian.shape == (2 * p.n_samples, 4)
     assert np.all(direct.loop_poles(p, r.gains).real < 0)
@@ -55,11 +56,11 @@ def test_noise_free_recovery_with_a_delay(truth, delay):
     p0, true = _problem(t["speed"], t["gains"], duration=20.0, delay=delay, tau_d=0.03)
     y = direct.simulate_angles(p0, true)
     p = p0.with_(roll=y[:, 0], steer=y[:, 1])
-    r = direct.fit_gains(p, true * np.where(true != 0, 1.1, 0.0), STUDY_GAINS)
+    r = direct.fit_gains(p, true * np.where(true != 0, 1.1, 0.0), FOUR_GAINS)
     assert np.allclose(r.gains, true, rtol=1e-5, atol=0)
 
 
-@pytest.mark.parametrize("delay,free", [("none", STUDY_GAINS), ("pade", ("k_phi_p", "k_phi_dd", "k_delta_i")),
+@pytest.mark.parametrize("delay,free", [("none", FOUR_GAINS), ("pade", ("k_phi_p", "k_phi_dd", "k_delta_i")),
                                         ("exact", ("k_phi_d", "k_delta_p", "k_delta_d"))])
 def test_jacobian_matches_central_differences(truth, delay, free):
     t = truth[3.2]
@@ -125,13 +126,13 @@ def test_intervals_are_well_formed_and_coloured_noise_widens_them(noisy):
     assert direct.RECOMMENDED_INTERVAL in direct.INTERVAL_KINDS
     for kind, ci in out.items():
         assert ci["kind"] == kind and isinstance(ci["method"], str)
-        assert set(ci["stderr"]) == set(ci["ci95"]) == set(STUDY_GAINS)
+        assert set(ci["stderr"]) == set(ci["ci95"]) == set(FOUR_GAINS)
         assert ci["covariance"].shape == (4, 4)
         for n, g in zip(r.free, r.theta):
             lo, hi = ci["ci95"][n]
             assert lo < g < hi and ci["stderr"][n] > 0
             assert np.isclose(hi - lo, 2 * 1.959963984540054 * ci["stderr"][n])
-    for n in STUDY_GAINS:      # the remnant is coloured: the plain interval is several times too narrow
+    for n in FOUR_GAINS:      # the remnant is coloured: the plain interval is several times too narrow
         assert out["newey_west"]["stderr"][n] > 2 * out["gauss_newton"]["stderr"][n]
         assert out["spectral"]["stderr"][n] > 2 * out["gauss_newton"]["stderr"][n]
 
@@ -154,7 +155,7 @@ def test_block_bootstrap_is_seeded_and_well_formed(noisy):
     b2 = direct.block_bootstrap(p, r, n_boot=3, block_length=400, seed=7)
     assert b1["kind"] == "bootstrap" and b1["gains"].shape == (3, 8)
     assert np.array_equal(b1["gains"], b2["gains"], equal_nan=True)
-    assert set(b1["ci95"]) == set(b1["stderr"]) == set(STUDY_GAINS)
+    assert set(b1["ci95"]) == set(b1["stderr"]) == set(FOUR_GAINS)
     assert b1["n_unstable"] == 0 and not np.allclose(b1["gains"][0], r.gains)
 
 
@@ -169,13 +170,13 @@ def test_bad_input(truth, noisy):
     with pytest.raises(ValueError, match="delay"):
         p.with_(delay="lag")
     with pytest.raises(ValueError, match="theta0"):
-        direct.fit_gains(p, np.ones(3), STUDY_GAINS)
+        direct.fit_gains(p, np.ones(3), FOUR_GAINS)
     with pytest.raises(ValueError, match="free"):
         direct.fit_gains(p, true, ("k_phi_q",))
     with pytest.raises(ValueError, match="unstable"):
-        direct.fit_gains(p, np.zeros(8), STUDY_GAINS)
+        direct.fit_gains(p, np.zeros(8), FOUR_GAINS)
     with pytest.raises(ValueError, match="all zero"):
-        direct.fit_gains(p.with_(roll=np.zeros(p.n_samples), steer=np.zeros(p.n_samples)), true, STUDY_GAINS)
+        direct.fit_gains(p.with_(roll=np.zeros(p.n_samples), steer=np.zeros(p.n_samples)), true, FOUR_GAINS)
     with pytest.raises(UnstableLoopError):
         direct.simulate_angles(p, np.zeros(8))
     with pytest.raises(ValueError, match="kind"):
@@ -212,10 +213,10 @@ def test_whitening_factors_invert_the_spectrum():
 def test_spectral_weighting_recovers_noise_free_gains_and_whitens_the_remnant(truth, noisy):
     t = truth[7.4]
     p, true = _problem(t["speed"], t["gains"], duration=30.0)
-    r = direct.fit_gains(p.with_(weighting="spectral"), true * np.where(true != 0, 0.9, 0.0), STUDY_GAINS)
+    r = direct.fit_gains(p.with_(weighting="spectral"), true * np.where(true != 0, 0.9, 0.0), FOUR_GAINS)
     assert np.allclose(r.gains, true, rtol=1e-5, atol=0)
     pn, true_n, _ = noisy
-    rs = direct.fit_gains(pn.with_(weighting="spectral"), true_n, STUDY_GAINS)
+    rs = direct.fit_gains(pn.with_(weighting="spectral"), true_n, FOUR_GAINS)
     F = pn.n_samples // 2 + 1
     assert rs.noise_spectrum.shape == (F, 2, 2) and rs.method == "direct"
     # whitened: a flat spectrum where the remnant has power (the raw remnant's is far from flat)

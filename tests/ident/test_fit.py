@@ -18,11 +18,11 @@ from bikeid_core.models import loop
 from bikeid_core.models import rider
 from bikeid_core.ident import uncertainty
 from bikeid_core.models import whipple
+from bikeid_core.models.rider import FOUR_GAINS
 
 FS = 200.0
 TRUE = np.array([10.0, 0.0, 25.0, 0.0, 0.0, 10.0, -6.0, 0.0])
-FREE4 = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
-IDX4 = [rider.GAIN_NAMES.index(n) for n in FREE4]
+IDX4 = [rider.GAIN_NAMES.index(n) for n in FOUR_GAINS]
 
 
 @pytest.fixture(scope="module")
@@ -124,7 +124,7 @@ def test_unstable_candidate_is_penalised_not_crashing(base):
     zero_model_cost = p.target @ p.target
     assert e @ e >= oe.PENALTY_FACTOR**2 * zero_model_cost
     with pytest.raises(ValueError, match="unstable"):
-        oe.fit_gains(p, bad, FREE4)
+        oe.fit_gains(p, bad, FOUR_GAINS)
 
 
 def test_fit_near_stability_boundary_stays_stable(base):
@@ -139,7 +139,7 @@ def test_fit_near_stability_boundary_stays_stable(base):
     start = TRUE + lo * (unstable - TRUE)
     sig = oe.loop_poles(p, start).real.max()
     assert -0.1 < sig < 0            # stable, but only just
-    r = oe.fit_gains(p, start, FREE4)
+    r = oe.fit_gains(p, start, FOUR_GAINS)
     assert r.stable and np.all(np.isfinite(r.gains))
     assert np.allclose(r.gains[IDX4], TRUE[IDX4], rtol=1e-4)
 
@@ -148,8 +148,8 @@ def test_fit_near_stability_boundary_stays_stable(base):
 
 def test_known_truth_noise_free(base):
     p = base.with_(target=oe.simulate_steer(base, TRUE))
-    g0 = oe.initial_gains(p, seed=0, free=FREE4, n_candidates=1000, n_evaluate=10)
-    r = oe.fit_gains(p, g0, FREE4)
+    g0 = oe.initial_gains(p, seed=0, free=FOUR_GAINS, n_candidates=1000, n_evaluate=10)
+    r = oe.fit_gains(p, g0, FOUR_GAINS)
     assert np.allclose(r.gains, TRUE, rtol=1e-5, atol=1e-8)
     assert r.vaf_fir == pytest.approx(100.0, abs=1e-6)
 
@@ -161,16 +161,16 @@ def test_known_truth_with_remnant_noise(base):
     p = base.with_(target=y, measured=y)
     # multi-start as in the chapter: best of three seeded random starts (single starts can
     # end in a local minimum with k_delta_i -> 0)
-    fits = [oe.fit_gains(p, oe.initial_gains(p, seed=s, free=FREE4, n_candidates=1000,
-                                               n_evaluate=10), FREE4) for s in (0, 1, 2)]
+    fits = [oe.fit_gains(p, oe.initial_gains(p, seed=s, free=FOUR_GAINS, n_candidates=1000,
+                                               n_evaluate=10), FOUR_GAINS) for s in (0, 1, 2)]
     r = min(fits, key=lambda f: f.cost)
     assert np.allclose(r.gains[IDX4], TRUE[IDX4], rtol=0.10)
     assert r.vaf_fir > 95.0
 
 
 def test_initial_gains_deterministic_and_stable(base):
-    a = oe.initial_gains(base, seed=3, free=FREE4, n_candidates=1500, n_evaluate=5)
-    b = oe.initial_gains(base, seed=3, free=FREE4, n_candidates=1500, n_evaluate=5)
+    a = oe.initial_gains(base, seed=3, free=FOUR_GAINS, n_candidates=1500, n_evaluate=5)
+    b = oe.initial_gains(base, seed=3, free=FOUR_GAINS, n_candidates=1500, n_evaluate=5)
     assert np.array_equal(a, b)
     assert oe.loop_poles(base, a).real.max() < 0
     assert a[0] > 0 and a[2] > 0                 # steer-into-the-fall signs
@@ -179,14 +179,14 @@ def test_initial_gains_deterministic_and_stable(base):
 
 def test_reduction_sequence_on_known_truth(base):
     p = base.with_(target=oe.simulate_steer(base, TRUE))
-    free6 = FREE4 + ("k_phi_dd", "k_delta_p")
+    free6 = FOUR_GAINS + ("k_phi_dd", "k_delta_p")
     r = oe.fit_gains(p, TRUE + np.where(np.isin(rider.GAIN_NAMES, free6), 0.1, 0.0), free6)
     seq = red.reduction_sequence(p, r)
     sizes = [len(s.free) for s in seq]
     assert sizes == list(range(6, 6 - len(seq), -1))
     # the two spurious gains go first and the true model is recovered exactly
     four = next(s for s in seq if len(s.free) == 4)
-    assert set(four.free) == set(FREE4)
+    assert set(four.free) == set(FOUR_GAINS)
     assert np.allclose(four.gains, TRUE, rtol=1e-4, atol=1e-6)
     assert seq[-1].vaf_fir < 50 or len(seq[-1].free) == 1
     assert red.select_step(seq) >= sizes.index(4)
@@ -235,7 +235,7 @@ def test_covariance_jacobian_linear_regression():
 
 def test_hessian_equals_gauss_newton_at_zero_residual(base):
     p = base.with_(target=oe.simulate_steer(base, TRUE))
-    r = oe.fit_gains(p, TRUE * 1.02, FREE4)
+    r = oe.fit_gains(p, TRUE * 1.02, FOUR_GAINS)
     H = uncertainty.hessian(p, r)
     JTJ = r.jacobian.T @ r.jacobian
     assert np.allclose(H, JTJ, rtol=1e-3, atol=1e-6 * np.abs(JTJ).max())
@@ -283,10 +283,10 @@ def test_synthetic_problem_noise_models(base):
 
 def test_known_truth_table_and_best_of_starts():
     p = kt.synthetic_problem(TRUE, noise="lowpass", noise_level=0.1, noise_seed=11)
-    best, fits = chain.best_of_starts(p, (0, 1), FREE4, n_candidates=1000, n_evaluate=10)
+    best, fits = chain.best_of_starts(p, (0, 1), FOUR_GAINS, n_candidates=1000, n_evaluate=10)
     assert len(fits) == 2 and best.cost == min(f.cost for f in fits)
     t = an.recovery_errors(best, TRUE)
-    assert list(t.index) == list(FREE4)
+    assert list(t.index) == list(FOUR_GAINS)
     np.testing.assert_allclose(t["true"], TRUE[IDX4])
     assert np.all(np.abs(t["rel. error (%)"]) < 10.0)          # gains come back within a few %
     np.testing.assert_allclose(t["rel. error (%)"], 100 * (best.gains[IDX4] / TRUE[IDX4] - 1))
@@ -330,7 +330,7 @@ def test_contribution_analysis_adds_up(base):
     np.testing.assert_allclose(parts, c["contributions"]["total"], atol=1e-9)
     assert c["t"].shape == c["roll"].shape == (400,)
     assert 0 < c["peak_roll_t"] < 2.0
-    assert set(c["early_max"]) == set(FREE4)
+    assert set(c["early_max"]) == set(FOUR_GAINS)
 
 
 def test_heading_integral_error_small_for_steer_integral(base):
@@ -340,9 +340,9 @@ def test_heading_integral_error_small_for_steer_integral(base):
 
 
 def test_delay_analysis_consistent(base):
-    r = _result(TRUE, free=FREE4)
+    r = _result(TRUE, free=FOUR_GAINS)
     p = base.with_(tau_d=1 / FS)       # the known-truth gains tolerate one sample of delay
-    ex = oe.fit_gains(p.with_(delay="exact", target=oe.simulate_steer(base, TRUE)), TRUE, FREE4)
+    ex = oe.fit_gains(p.with_(delay="exact", target=oe.simulate_steer(base, TRUE)), TRUE, FOUR_GAINS)
     d = an.delay_analysis(p, r, r, ex)
     assert d["delay_margin_full"] == d["delay_margin_selected"]
     assert d["table"]["value"].iloc[0] == pytest.approx(d["delay_margin_full"]["delay_margin_s"] * 1e3)
@@ -351,7 +351,7 @@ def test_delay_analysis_consistent(base):
 
 
 def test_vaf_by_size_and_step_with():
-    seq = [_result(TRUE, 97.0), _result(TRUE, 96.0, FREE4)]
+    seq = [_result(TRUE, 97.0), _result(TRUE, 96.0, FOUR_GAINS)]
     ortho = [{"n_params": 8, "vaf_fir": 97.0}, {"n_params": 7, "vaf_fir": 95.0}]
     t = red.vaf_by_size(seq, ortho)
     assert t["n"].tolist() == [8, 7] and t["VAF orthogonal (%)"].tolist() == [97.0, 95.0]
@@ -363,7 +363,7 @@ def test_vaf_by_size_and_step_with():
 
 def test_analyse_chain_reads_the_delay_free_fits():
     base = kt.synthetic_problem(TRUE, noise_level=0.05, w=kt.hann_pulses(1200, starts=(10, 600)))
-    c = chain.fit_chain(base, seeds=(1,), free=FREE4, delay="exact", reduce="all")
+    c = chain.fit_chain(base, seeds=(1,), free=FOUR_GAINS, delay="exact", reduce="all")
     fits = {"full": c.fits["none"], "selected": c.selected_fit("none")}
     boot = {k: {"std": np.ones(8), "robust_std": np.ones(8)} for k in fits}
     par = whipple.benchmark_parameters()
@@ -386,7 +386,7 @@ def test_the_fit_uses_the_one_vaf():
 
 def test_covariance_forms_agree_for_correct_model():
     p = kt.synthetic_problem(TRUE, noise="white", noise_level=0.05, noise_seed=1)
-    r = oe.fit_gains(p, TRUE, FREE4)
+    r = oe.fit_gains(p, TRUE, FOUR_GAINS)
     f = uncertainty.compare_covariances(p, r)
     np.testing.assert_allclose(f["P_J"], uncertainty.covariance_jacobian(r.residual, r.jacobian))
     np.testing.assert_allclose(f["se_hessian"], uncertainty.standard_errors(f["P_H"]))
@@ -402,8 +402,8 @@ def test_covariance_forms_agree_for_correct_model():
 
 def test_normalised_covariances_skip_unstable():
     p = kt.synthetic_problem(TRUE, noise="white", noise_level=0.05, noise_seed=1)
-    r = oe.fit_gains(p, TRUE, FREE4)
-    bad = _result(TRUE, 0.0, FREE4, stable=False)
+    r = oe.fit_gains(p, TRUE, FOUR_GAINS)
+    bad = _result(TRUE, 0.0, FOUR_GAINS, stable=False)
     mats, names, titles = an.normalised_covariances([r, bad, r])
     assert len(mats) == 2 and titles[1].startswith("step 2: 4 gains")
     np.testing.assert_allclose(np.diag(mats[0]), (uncertainty.standard_errors(
@@ -412,7 +412,7 @@ def test_normalised_covariances_skip_unstable():
 
 def test_standard_error_table_and_summary():
     p = kt.synthetic_problem(TRUE, noise="white", noise_level=0.05, noise_seed=1)
-    r = oe.fit_gains(p, TRUE, FREE4)
+    r = oe.fit_gains(p, TRUE, FOUR_GAINS)
     std = np.arange(1.0, 9.0)
     boot = {"sel": {"std": std, "robust_std": 2 * std, "n_runaway": 0, "n_boot": 7}}
     t = an.standard_error_table(p, {"sel": r}, boot)
@@ -464,7 +464,7 @@ def test_nan_force_is_an_error(base):
 
 def test_all_zero_target_cannot_be_fitted(base):
     with pytest.raises(ValueError, match="all zero"):
-        oe.fit_gains(base, TRUE, FREE4)
+        oe.fit_gains(base, TRUE, FOUR_GAINS)
 
 
 def test_fit_problem_type_errors_name_the_argument(bike, pulses):
@@ -500,4 +500,4 @@ def test_no_stabilising_gains_says_what_is_wrong(pulses):
     heavy = whipple.WhippleModel(bench.M * 1e6, bench.C1 * 1e6, bench.K0 * 1e6, bench.K2 * 1e6, g=bench.g)
     p = pr.FitProblem(heavy, 3.0, printed.H_FW_EQ_3_1, pulses, np.ones(pulses.size), FS)
     with pytest.raises(ValueError, match="mass and inertia"):
-        oe.initial_gains(p, seed=0, free=FREE4, n_candidates=200)
+        oe.initial_gains(p, seed=0, free=FOUR_GAINS, n_candidates=200)

@@ -17,6 +17,12 @@ def test_constants():
     assert len(rider.GAIN_NAMES) == 8 == len(rider.GAIN_UNITS)
 
 
+def test_four_gains_are_the_selected_table_4_1_row():
+    row, _ = printed.selected_row(105)
+    assert rider.FOUR_GAINS == tuple(printed.free_gains(row))
+    assert rider.FOUR_GAINS == tuple(n for n in rider.GAIN_NAMES if n in rider.FOUR_GAINS)
+
+
 def test_gains_roundtrip_and_replace():
     a = np.arange(1.0, 9.0)
     g = RiderGains.from_array(a)

@@ -9,6 +9,7 @@ from bikeid_core.models import rider
 from bikeid_core.models import symbolic
 from bikeid_core.models import whipple
 from bikeid_core.thesis import printed
+from bikeid_core.models.rider import FOUR_GAINS
 
 _T41 = printed.TABLE_4_1[105]
 # Table 4-1, run 105 (3.2 m/s): the selected reduced row and the full first row (tau_d = 0)
@@ -88,7 +89,7 @@ def test_sensitivities_against_loop_closed_loop(bike):
     loop = pytest.importorskip("bikeid_core.models.loop")
     H_fw = printed.H_FW_EQ_3_1
     rm = rider.RiderModel(GAINS_32)
-    free = ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
+    free = FOUR_GAINS
     G, dG, _ = symbolic.closed_loop_sensitivities(bike, 3.2, rm, F, free=free, H_fw=H_fw)
 
     def G_loop(gains):
@@ -108,7 +109,7 @@ def test_normalized_is_gain_times_derivative(bike):
     _, dGn, _ = symbolic.closed_loop_sensitivities(bike, 3.2, GAINS_32, F, normalized=True)
     k = np.array([getattr(GAINS_32, n) for n in free])
     np.testing.assert_allclose(dGn, dG * k[:, None])
-    assert free == ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d")
+    assert free == FOUR_GAINS
 
 
 def test_derivation_and_evaluation_fast(bike):

@@ -12,6 +12,7 @@ from bikeid_core.report import parametric_fitting as rep
 from bikeid_core.report import parametric_tables as rpf
 from bikeid_core.thesis import printed
 from bikeid_core.unavailable import Unavailable
+from bikeid_core.models.rider import FOUR_GAINS
 
 TRUE = kt.KNOWN_TRUTH_GAINS
 
@@ -55,7 +56,7 @@ def test_eigenvalue_table_orders_and_checks():
 
 
 def test_observation_checks_state_the_analysis():
-    sel = _result(TRUE, 95.0, ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"))
+    sel = _result(TRUE, 95.0, FOUR_GAINS)
     a = SimpleNamespace(selected=sel, heading_error=0.0123, signs_conserved=False,
                         contributions={"early_max": {"k_phi_p": 1.0, "k_phi_d": 3.0}, "peak_roll_t": 0.215})
     checks = rpf.observation_checks(a)["check"].tolist()
@@ -68,7 +69,7 @@ def test_observation_checks_state_the_analysis():
 def test_failing_step_check_reads_the_steps_by_size():
     p = kt.synthetic_problem(noise_level=0.0, w=kt.hann_pulses(100, starts=(10,)))
     three = _result(TRUE, 61.0, ("k_phi_d", "k_delta_i", "k_delta_d"))
-    four = _result(TRUE, 0.0, ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"), stable=False)
+    four = _result(TRUE, 0.0, FOUR_GAINS, stable=False)
     fitted = SimpleNamespace(sequences={"none": [_result(TRUE), three], "pade": [_result(TRUE), four]})
     t = rpf.failing_step_check(p, fitted)
     assert t["our refit, same free set: VAF (%)"].tolist() == [61.0, 0.0]

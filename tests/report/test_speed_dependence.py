@@ -110,7 +110,7 @@ def test_kalman_optimality_only_at_highest_speed(stand_in):
     bike = stand_in["bike"]
     optimal_groups = set()
     for _, r in table.iterrows():
-        g = {n: r[n] for n in published.SCHWAB2013_GAINS}
+        g = {n: r[n] for n in FOUR_GAINS}
         K = optimal.pid_to_state_feedback(g, r["speed_m_s"], bike)
         if optimal.return_difference(bike, r["speed_m_s"], K)["optimal"]:
             optimal_groups.add(r["speed_group"])
@@ -125,17 +125,17 @@ def test_noise_free_bias_is_the_fir_stage(stand_in):
     from bikeid_core.ident import fir, output_error
     from bikeid_core.ident.problem import FitProblem
     from bikeid_core.models import loop
-    from bikeid_core.models.rider import GAIN_NAMES
+    from bikeid_core.models.rider import FOUR_GAINS, GAIN_NAMES
 
     t = validation.truth_by_speed(published.read_schwab2013())[3.2]
     pre = preprocess.preprocess(synthetic.simulate_run(t["speed"], t["gains"], remnant_scale=0.0, seed=0))
     truth = np.array([t["gains"].get(g, 0.0) for g in GAIN_NAMES])
-    idx = [GAIN_NAMES.index(g) for g in validation.STUDY_GAINS]
+    idx = [GAIN_NAMES.index(g) for g in FOUR_GAINS]
     direct = output_error.fit_gains(FitProblem(stand_in["bike"], pre.mean_speed, printed.H_FW_EQ_3_1, pre.w,
-                                               pre.steer, pre.fs), truth, validation.STUDY_GAINS)
+                                               pre.steer, pre.fs), truth, FOUR_GAINS)
     assert np.allclose(direct.gains[idx], truth[idx], rtol=1e-4)
     idf = fir.identify_run(pre)
     via_fir = output_error.fit_gains(FitProblem(stand_in["bike"], pre.mean_speed, printed.H_FW_EQ_3_1, idf.w,
-                                                idf.steer_fir, idf.fs), truth, validation.STUDY_GAINS)
+                                                idf.steer_fir, idf.fs), truth, FOUR_GAINS)
     assert np.max(np.abs(via_fir.gains[idx] / truth[idx] - 1)) > 0.02
 

@@ -7,6 +7,7 @@ from bikeid_core.data.loader import load_run
 from bikeid_core.data.preprocess import preprocess
 from bikeid_core.ident import fir
 from bikeid_core.ident import metrics
+from bikeid_core.models.rider import FOUR_GAINS
 
 
 def test_known_truth_recovery(chapter_results):
@@ -85,5 +86,5 @@ def test_window_trade(chapter_results):
     assert nf["thesis"] > 20.0 and nf["auto"] < 0.2 * nf["thesis"]
     assert slow["windows"]["auto"]["length_s"] > 10.0
     assert all(abs(e[g]["bias_noise_free_pct"]) < 1.0 for e in fast["windows"].values()
-               for g in ("k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"))
+               for g in FOUR_GAINS)
     assert r["window_trade"]["settings"]["start"] == "true gains"

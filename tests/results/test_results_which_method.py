@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from bikeid_core.design import validation
+from bikeid_core.models.rider import FOUR_GAINS
 
 KINDS = ("torque", "output", "noise-free")
 SPEEDS = ("2.2", "3.2", "4.3", "6.0", "7.4")
@@ -22,7 +23,7 @@ def test_every_method_kind_speed_and_gain(chapter_results):
             assert tuple(s["by_speed"]) == SPEEDS
             for v in SPEEDS:
                 e = s["by_speed"][v]
-                assert set(e["gains"]) == set(validation.STUDY_GAINS)
+                assert set(e["gains"]) == set(FOUR_GAINS)
                 assert e["n_runs"] + e["n_failed"] == (1 if kind == "noise-free" else r["study_settings"]["n_runs"])
             lo, hi = s["pooled"]["all"]["coverage_ci95"]
             assert lo <= s["pooled"]["all"]["coverage"] <= hi

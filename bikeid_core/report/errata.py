@@ -27,7 +27,7 @@ from bikeid_core.data.registry import available_runs
 from bikeid_core.report import missing
 
 __all__ = ["PAGE_GROUPS", "STATUS_CLASS", "blocks", "number_rows", "overview", "missing_data_note",
-           "grouped_chapters"]
+           "grouped_chapters", "records_table"]
 
 #: Chapters of the errata page, one group per section of the page, in page order (results names,
 #: the ``chapter`` of each :class:`~bikeid_core.errata.Erratum`). Every chapter with a
@@ -174,6 +174,29 @@ def missing_data_note(table: pd.DataFrame) -> str:
 
 
 # --------------------------------------------------------------------------- private
+
+
+def records_table(records: list) -> pd.DataFrame:
+    """The chapter's errata records (``bikeid_core.errata.for_chapter``) as a table.
+
+    Parameters
+    ----------
+    records : list of dict
+        Records with ``id, location, printed, used, status, evidence``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``id``; columns ``location``, ``printed``, ``used``, ``status``, ``evidence``.
+
+    Examples
+    --------
+    >>> records_table([{"id": "x", "location": "eq 1", "printed": "a", "used": "b", "status": "confirmed",
+    ...                "evidence": "e"}]).shape
+    (1, 5)
+    """
+    cols = ["location", "printed", "used", "status", "evidence"]
+    return pd.DataFrame([{k: r.get(k) for k in ["id"] + cols} for r in records]).set_index("id")
 
 
 def _fmt(v) -> str:

@@ -25,7 +25,7 @@ from bikeid_core.report.missing import Unavailable, is_missing  # Unavailable: t
 from bikeid_core.report.system_description import matrix_max_rel
 from bikeid_core.thesis import printed
 
-__all__ = ["runs_table", "preprocessing_table", "force_map_table", "signals_figure", "run_prose",
+__all__ = ["runs_table", "force_map_table", "signals_figure", "run_prose",
            "matrix_prose", "force_map_prose", "chapter_results"]
 
 
@@ -62,35 +62,6 @@ def runs_table(runs: dict) -> pd.DataFrame:
             "found": run is not None,
         })
     return pd.DataFrame(rows).set_index("run")
-
-
-def preprocessing_table(pre: dict, runs: dict) -> pd.DataFrame:
-    """What the pre-processing kept and removed, per run.
-
-    Parameters
-    ----------
-    pre : dict of int to Preprocessed
-        Pre-processed runs (:func:`bikeid_core.data.preprocess.preprocess`).
-    runs : dict of int to Run
-        The raw runs (for the raw length).
-
-    Returns
-    -------
-    pandas.DataFrame
-        Index ``run``; columns ``v (m/s)``, ``raw samples``, ``kept from``, ``kept to``,
-        ``n after pre-processing``, removed means (rad) and force drift line ends (N);
-        an empty frame if ``pre`` is empty.
-
-    Examples
-    --------
-    >>> preprocessing_table({}, {}).empty
-    True
-    """
-    rows = [{"run": rid, "v (m/s)": p.mean_speed, "raw samples": runs[rid].n_samples,
-             "kept from": p.i_start, "kept to": p.i_stop, "n after pre-processing": p.n_samples,
-             "roll mean (rad)": p.roll_mean, "steer mean (rad)": p.steer_mean,
-             "w drift start (N)": p.drift[0], "w drift end (N)": p.drift[1]} for rid, p in pre.items()]
-    return pd.DataFrame(rows).set_index("run") if rows else pd.DataFrame()
 
 
 def force_map_table(parameters: dict, x: float = external.ROPE_POINT[0],

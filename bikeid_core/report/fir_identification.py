@@ -15,7 +15,8 @@ from bikeid_core.ident import fir
 from bikeid_core.ident.fir_checks import SolverComparison
 from bikeid_core.ident.metrics import relative_difference
 
-__all__ = ["settings_table", "observations_table", "scaling_table", "run_summary", "chapter_results",
+__all__ = ["settings_table", "preprocessing_table", "observations_table", "scaling_table", "run_summary",
+           "chapter_results",
            "known_truth_numbers", "solver_numbers", "run105_numbers"]
 
 
@@ -49,6 +50,35 @@ def settings_table() -> pd.DataFrame:
         ("simulation", "Ĝ(q)w", "causal part, conv(..., 'same')/Fs", "causal part"),
         ("VAF", "eq 4-23 (sums of squares)", "100(1 − cov(y−ŷ)/cov(y))", "eq 4-23; the code's variant shown too"),
     ], columns=["item", "thesis text (section 4-2-1)", "companion code (RiderID)", "this book"]).set_index("item")
+
+
+def preprocessing_table(pre: dict, runs: dict) -> pd.DataFrame:
+    """What the pre-processing kept and removed, per run.
+
+    Parameters
+    ----------
+    pre : dict of int to Preprocessed
+        Pre-processed runs (:func:`bikeid_core.data.preprocess.preprocess`).
+    runs : dict of int to Run
+        The raw runs (for the raw length).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``run``; columns ``v (m/s)``, ``raw samples``, ``kept from``, ``kept to``,
+        ``n after pre-processing``, removed means (rad) and force drift line ends (N);
+        an empty frame if ``pre`` is empty.
+
+    Examples
+    --------
+    >>> preprocessing_table({}, {}).empty
+    True
+    """
+    rows = [{"run": rid, "v (m/s)": p.mean_speed, "raw samples": runs[rid].n_samples,
+             "kept from": p.i_start, "kept to": p.i_stop, "n after pre-processing": p.n_samples,
+             "roll mean (rad)": p.roll_mean, "steer mean (rad)": p.steer_mean,
+             "w drift start (N)": p.drift[0], "w drift end (N)": p.drift[1]} for rid, p in pre.items()]
+    return pd.DataFrame(rows).set_index("run") if rows else pd.DataFrame()
 
 
 def observations_table(n: dict) -> pd.DataFrame:

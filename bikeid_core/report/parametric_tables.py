@@ -5,8 +5,7 @@
   (:func:`failing_step_check`);
 * Table 4-2 (:func:`eigenvalue_table`); the observations of section 4-3-2
   (:func:`observation_checks`);
-* run 105 by both methods beside Table 4-1 (:func:`method_table`); the chapter's errata
-  (:func:`errata_table`).
+* run 105 by both methods beside Table 4-1 (:func:`method_table`).
 
 The computations are the package's (:mod:`bikeid_core.ident`, the analysed chain
 :class:`bikeid_core.ident.analysis.ChainAnalysis`); :mod:`bikeid_core.report.parametric_fitting`
@@ -28,7 +27,7 @@ from bikeid_core.report.missing import needs_data
 from bikeid_core.thesis import printed
 
 __all__ = ["choice_table", "sequence_table", "failing_step_check", "eigenvalue_table",
-           "observation_checks", "method_table", "errata_table"]
+           "observation_checks", "method_table"]
 
 
 @needs_data
@@ -204,29 +203,6 @@ def observation_checks(a) -> pd.DataFrame:
         f"{100 * a.heading_error:.1f} % RMS",
         f"signs of all gains conserved along the τ = 0 sequence: {a.signs_conserved}",
     ]})
-
-
-def errata_table(records: list) -> pd.DataFrame:
-    """The chapter's errata records (``errata.for_chapter``) as a table.
-
-    Parameters
-    ----------
-    records : list of dict
-        Records with ``id, location, printed, used, status, evidence``.
-
-    Returns
-    -------
-    pandas.DataFrame
-        Index ``id``; columns ``location``, ``printed``, ``used``, ``status``, ``evidence``.
-
-    Examples
-    --------
-    >>> errata_table([{"id": "x", "location": "eq 1", "printed": "a", "used": "b", "status": "confirmed",
-    ...                "evidence": "e"}]).shape
-    (1, 5)
-    """
-    cols = ["location", "printed", "used", "status", "evidence"]
-    return pd.DataFrame([{k: r.get(k) for k in ["id"] + cols} for r in records]).set_index("id")
 
 
 @needs_data

@@ -134,3 +134,8 @@ def test_study_verdict_names_the_worst_spread_and_fails_a_missed_target():
     assert v["n_failed"]["torque"] == {"direct": 1, "two-stage": 1}
     assert v["ci95_kinds"]["direct"] == ["sandwich"]
     assert v["outside_window_2_2"] == [0.3, 0.2]
+
+
+def test_truth_by_speed_is_group_mean():
+    t = validation.truth_by_speed(published.read_schwab2013())
+    assert t[2.2]["gains"]["k_phi_p"] == pytest.approx((5.17 + 28.97 + 24.25) / 3)

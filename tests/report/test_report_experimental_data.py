@@ -5,7 +5,7 @@ import pytest
 from bikeid_core.report.missing import note, run_or_missing
 
 from bikeid_core import config
-from bikeid_core.data import loader, preprocess, registry
+from bikeid_core.data import loader, registry
 from bikeid_core.data.loader import Run
 from bikeid_core.models import external, whipple
 from bikeid_core.report import experimental_data as report
@@ -70,16 +70,6 @@ def test_runs_table_and_metadata_synthetic():
     prose = report.matrix_prose(matrices_vs_reference({"run 105": whipple.thesis_model()}))
     assert prose == {"rel_max": "0.0000", "rel_argmax": "M[phi,phi]",
                      "M00": f"{printed.MATRICES_3_1_2['M'][0, 0]:.4f}"}
-
-
-def test_preprocessing_table():
-    w = np.zeros(5000)
-    w[2000:2030] = -150.0
-    run = Run.from_arrays(w)
-    pre = preprocess.preprocess(run)
-    t = report.preprocessing_table({0: pre}, {0: run})
-    assert t.loc[0, "raw samples"] == 5000 and t.loc[0, "n after pre-processing"] == pre.n_samples
-    assert report.preprocessing_table({}, {}).empty
 
 
 def test_force_map_table_rows():

@@ -4,6 +4,8 @@ import dataclasses
 
 import numpy as np
 
+from bikeid_core.data import preprocess
+from bikeid_core.data.loader import Run
 from bikeid_core.ident import fir, fir_checks
 from bikeid_core.ident.pulses import linear_scaling, steer_scaling
 from bikeid_core.report import fir_identification as rep
@@ -71,3 +73,13 @@ def test_missing_run_passes_through_the_helpers():
 
 def test_scaling_table():
     assert rep.scaling_table({}).empty
+
+
+def test_preprocessing_table():
+    w = np.zeros(5000)
+    w[2000:2030] = -150.0
+    run = Run.from_arrays(w)
+    pre = preprocess.preprocess(run)
+    t = rep.preprocessing_table({0: pre}, {0: run})
+    assert t.loc[0, "raw samples"] == 5000 and t.loc[0, "n after pre-processing"] == pre.n_samples
+    assert rep.preprocessing_table({}, {}).empty

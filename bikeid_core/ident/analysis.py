@@ -11,7 +11,8 @@
   standard errors three ways (:func:`standard_error_table`, :func:`standard_error_summary`);
 * all of these for the delay-free fits of one chain (:func:`analyse_chain`, a
   :class:`ChainAnalysis`): what chapter 4 of the thesis reads from run 105;
-* the reduction of several loaded runs (:func:`identify_runs`) and the four-gain fits whose
+* the selected reduced model of a criterion in short (:func:`identify_selected`), the reduction of
+  several loaded runs (:func:`identify_runs`) and the four-gain fits whose
   covariances appendix D compares (:func:`covariance_fits`).
 
 References
@@ -41,7 +42,7 @@ from bikeid_core.models.rider import FOUR_GAINS, GAIN_NAMES
 __all__ = ["CHOICE_NAMES", "modelling_choices", "fit_modelling_choices", "row_stable", "delay_analysis",
            "contribution_analysis", "heading_integral_error", "normalised_covariances", "standard_error_table",
            "standard_error_summary", "recovery_errors", "gain_deviation", "ChainAnalysis", "analyse_chain",
-           "identify_runs", "SIMULATED", "RUN_105", "covariance_fits"]
+           "identify_selected", "identify_runs", "SIMULATED", "RUN_105", "covariance_fits"]
 
 #: Names of the modelling-choice variants of :func:`fit_modelling_choices` (the first is the
 #: choice the book uses).
@@ -543,6 +544,34 @@ def analyse_chain(problem: FitProblem, fitted, bootstrap: dict, par: dict, *, ta
                          variants=variants, delays=delays, eigenvalues=lam[np.lexsort((lam.imag, lam.real))],
                          contributions=contrib, heading_error=heading, signs_conserved=bool(signs),
                          se_table=se)
+
+
+def identify_selected(problem: FitProblem, method: str = "two-stage") -> dict:
+    """The selected reduced model of :func:`bikeid_core.ident.chain.identify_reduced`, in short.
+
+    Parameters
+    ----------
+    problem : FitProblem
+        The delay-free criterion, e.g. ``ident.problem.problem_from_run(105)``.
+    method : str, optional
+        Identification method (``ident.methods.METHODS``).
+
+    Returns
+    -------
+    dict
+        ``gains`` (free gain name -> value, gain units), ``free`` (list of names), ``vaf``
+        (%, against the FIR response) and ``speed`` (the problem's speed, m/s).
+
+    Examples
+    --------
+    >>> s = identify_selected(problem_from_run(105))     # doctest: +SKIP
+    >>> s["free"]                                         # doctest: +SKIP
+    ['k_phi_p', 'k_phi_d', 'k_delta_i', 'k_delta_d']
+    """
+    seq, sel = chain.identify_reduced(problem, method=method)
+    r = seq[sel]
+    return {"gains": {n: float(r.gains[GAIN_NAMES.index(n)]) for n in r.free}, "free": list(r.free),
+            "vaf": float(r.vaf_fir), "speed": float(problem.v)}
 
 
 def identify_runs(runs: dict, seeds=(0, 1, 2), method: str = "two-stage") -> dict:

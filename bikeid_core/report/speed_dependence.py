@@ -14,18 +14,17 @@ import numpy as np
 import pandas as pd
 
 from bikeid_core.data import published
-from bikeid_core.ident import chain
 from bikeid_core.ident.problem import FitProblem
 from bikeid_core.mechanics import literature as lit
 from bikeid_core.models import optimal, whipple
 from bikeid_core.plotting import speed as splot
-from bikeid_core.models.rider import FOUR_GAINS, GAIN_NAMES
+from bikeid_core.models.rider import FOUR_GAINS
 from bikeid_core.report.missing import is_missing, needs_data
 from bikeid_core import errata
 from bikeid_core.errata.speed_dependence import selected_rows
 from bikeid_core.thesis import printed
 
-__all__ = ["STAND_IN_NOTE", "stand_in", "run105_gains", "gains_table", "trend_table", "closed_loop_table",
+__all__ = ["STAND_IN_NOTE", "stand_in", "gains_table", "trend_table", "closed_loop_table",
            "lqr_table", "appendix_a_lqr", "prose", "chapter_results", "gain_markers",
            "closed_loop_figure", "lqr_weights_figure"]
 
@@ -55,25 +54,6 @@ def stand_in(run) -> dict:
 
 
 @needs_data
-def run105_gains(problem) -> dict:
-    """Run 105's selected reduced model, identified by the fit chapter's method.
-
-    Parameters
-    ----------
-    problem : ident.problem.FitProblem
-        ``ident.problem.problem_from_run(105)``.
-
-    Returns
-    -------
-    dict
-        ``gains`` (the four free gains), ``free``, ``vaf`` (%), ``speed`` (m/s).
-    """
-    seq, sel = chain.identify_reduced(problem, method="two-stage")
-    r = seq[sel]
-    return {"gains": {n: float(r.gains[GAIN_NAMES.index(n)]) for n in r.free}, "free": list(r.free),
-            "vaf": float(r.vaf_fir), "speed": float(problem.v)}
-
-
 def gains_table(table, run105=None) -> pd.DataFrame:
     """The fifteen published runs, with run 105 (ours) and the thesis rows at their speed.
 
@@ -82,7 +62,7 @@ def gains_table(table, run105=None) -> pd.DataFrame:
     table : pandas.DataFrame
         Published gains.
     run105 : dict, optional
-        :func:`run105_gains` (omitted when None or unavailable).
+        :func:`bikeid_core.ident.analysis.identify_selected` (omitted when None or unavailable).
 
     Returns
     -------
@@ -239,7 +219,7 @@ def chapter_results(table, tr: dict, cl, dm_check, lqr, appendix_a, run105, sett
     appendix_a : pandas.DataFrame
         :func:`appendix_a_lqr`.
     run105 : dict or Unavailable
-        :func:`run105_gains`.
+        :func:`bikeid_core.ident.analysis.identify_selected`.
     settings : dict
         Chapter settings.
 
@@ -282,7 +262,7 @@ def gain_markers(ours) -> dict:
     Parameters
     ----------
     ours : dict or Unavailable
-        :func:`run105_gains` (``speed`` in m/s and ``gains``); a gain the model removed is NaN.
+        :func:`bikeid_core.ident.analysis.identify_selected` (``speed`` in m/s and ``gains``); a gain the model removed is NaN.
 
     Returns
     -------

@@ -4,7 +4,8 @@ import numpy as np
 from bikeid_core.data.preprocess import preprocess
 from bikeid_core.ident import analysis, chain, fir, synthetic
 from bikeid_core.ident.problem import problem_from_fir, problem_from_run
-from bikeid_core.models.rider import FOUR_GAINS
+from bikeid_core.ident.synthetic import KNOWN_TRUTH_GAINS, hann_pulses, synthetic_problem
+from bikeid_core.models.rider import FOUR_GAINS, GAIN_NAMES
 from bikeid_core.unavailable import Unavailable
 
 TRUE = {"k_phi_p": 10.0, "k_phi_d": 25.0, "k_delta_i": 10.0, "k_delta_d": -6.0}   # stable at 3 m/s
@@ -37,3 +38,11 @@ def test_covariance_fits_skips_a_missing_run_105():
     assert list(c["fits"]) == list(c["problems"]) == [analysis.SIMULATED]
     fit = c["fits"][analysis.SIMULATED]
     assert fit.free == FOUR_GAINS and fit.stable and fit.vaf_fir > 90.0
+
+
+def test_identify_selected_is_the_selected_step_of_the_reduction():
+    p = synthetic_problem(KNOWN_TRUTH_GAINS, w=hann_pulses(600, starts=(10,)))
+    s = analysis.identify_selected(p)
+    seq, sel = chain.identify_reduced(p, method="two-stage")
+    assert s["free"] == list(seq[sel].free) and s["speed"] == p.v and s["vaf"] == seq[sel].vaf_fir
+    assert s["gains"] == {n: seq[sel].gains[GAIN_NAMES.index(n)] for n in seq[sel].free}

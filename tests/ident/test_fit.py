@@ -106,7 +106,7 @@ def test_analytic_jacobian_matches_finite_differences(base):
 def test_gain_contributions_add_up(base):
     c = oe.gain_contributions(base, TRUE)
     parts = sum(v for k, v in c.items() if k != "total")
-    assert set(c) == {"k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d", "total"}
+    assert set(c) == {*FOUR_GAINS, "total"}
     assert np.allclose(parts, c["total"], atol=1e-9 * np.abs(c["total"]).max())
     T_loop = oe.loop_response(base, TRUE)[0][:, 2]
     assert np.allclose(c["total"], T_loop, atol=1e-9 * np.abs(T_loop).max())

@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 
 from bikeid_core.thesis import printed
+from bikeid_core.models.rider import FOUR_GAINS
 
 CHAPTER = "experiment_design"
 
@@ -54,7 +55,7 @@ def test_sem_per_model(r):
 
 def test_simulation_within_3_percent(r):
     sim = r["simulation"]
-    assert set(sim["true"]) == {"k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"}
+    assert set(sim["true"]) == set(FOUR_GAINS)
     for k, e in sim["relative_error"].items():
         assert abs(e) < 0.03, k
         assert e == pytest.approx((sim["true"][k] - sim["estimated"][k]) / sim["true"][k])

@@ -20,9 +20,9 @@ import numpy as np
 import pytest
 
 from bikeid_core.thesis.printed import TABLE_4_1
-from bikeid_core.models.rider import GAIN_NAMES
+from bikeid_core.models.rider import FOUR_GAINS, GAIN_NAMES
 
-SELECTED = ["k_phi_p", "k_phi_d", "k_delta_i", "k_delta_d"]
+SELECTED = list(FOUR_GAINS)
 
 
 def _run(chapter_results):

@@ -65,8 +65,8 @@ def _reduction_counts():
     free = {v: sorted(k for k, x in row.items() if x != 0) for v, row in _selected_table_4_1().items()}
     n = {v: len(f) for v, f in free.items()}
     counts_7_3 = {str(printed.SPEED[run]): c for run, c in printed.REDUCED_FREE_GAINS_7_3.items()}
-    ok = n == counts_7_3 and free["3.2"] == free["7.4"] == sorted(FOUR_GAINS) and {
-        "k_phi_dd", "k_delta_p"} <= set(free["4.3"])
+    ok = (n == counts_7_3 and free["3.2"] == free["7.4"] == sorted(FOUR_GAINS)
+          and {"k_phi_dd", "k_delta_p"} <= set(free["4.3"]))
     return Evidence(not ok, f"dismissed: the selected rows of Table 4-1 have {n} free gains (of 8), the 4.3 m/s "
                             f"model adds {sorted(set(free['4.3']) - set(free['3.2']))}, as the text says",
                     {"n_free": n})

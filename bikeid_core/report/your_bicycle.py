@@ -17,7 +17,6 @@ import numpy as np
 import pandas as pd
 
 from bikeid_core.report.missing import is_missing, needs_data
-from bikeid_core.models.rider import FOUR_GAINS
 
 __all__ = ["Text", "exported", "show_file", "logger_table", "gains_table", "poles_table", "chapter_results"]
 

@@ -14,24 +14,22 @@ import numpy as np
 import pandas as pd
 
 from bikeid_core.data import published
-from bikeid_core.ident import chain
 from bikeid_core.ident.problem import FitProblem
 from bikeid_core.mechanics import literature as lit
 from bikeid_core.models import optimal, whipple
 from bikeid_core.plotting import speed as splot
-from bikeid_core.models.rider import GAIN_NAMES
+from bikeid_core.models.rider import FOUR_GAINS
 from bikeid_core.report.missing import is_missing, needs_data
 from bikeid_core import errata
 from bikeid_core.errata.speed_dependence import selected_rows
 from bikeid_core.thesis import printed
 
-__all__ = ["STAND_IN_NOTE", "stand_in", "run105_gains", "gains_table", "trend_table", "closed_loop_table",
+__all__ = ["STAND_IN_NOTE", "stand_in", "gains_table", "trend_table", "closed_loop_table",
            "lqr_table", "appendix_a_lqr", "prose", "chapter_results", "gain_markers",
            "closed_loop_figure", "lqr_weights_figure"]
 
 #: Said on every table and figure that uses a bicycle.
 STAND_IN_NOTE = "stand-in bicycle: run 105's bicycle and rider (the paper's runs are not here)"
-_G4 = published.SCHWAB2013_GAINS
 
 
 @needs_data
@@ -56,25 +54,6 @@ def stand_in(run) -> dict:
 
 
 @needs_data
-def run105_gains(problem) -> dict:
-    """Run 105's selected reduced model, identified by the fit chapter's method.
-
-    Parameters
-    ----------
-    problem : ident.problem.FitProblem
-        ``ident.problem.problem_from_run(105)``.
-
-    Returns
-    -------
-    dict
-        ``gains`` (the four free gains), ``free``, ``vaf`` (%), ``speed`` (m/s).
-    """
-    seq, sel = chain.identify_reduced(problem, method="two-stage")
-    r = seq[sel]
-    return {"gains": {n: float(r.gains[GAIN_NAMES.index(n)]) for n in r.free}, "free": list(r.free),
-            "vaf": float(r.vaf_fir), "speed": float(problem.v)}
-
-
 def gains_table(table, run105=None) -> pd.DataFrame:
     """The fifteen published runs, with run 105 (ours) and the thesis rows at their speed.
 
@@ -83,22 +62,22 @@ def gains_table(table, run105=None) -> pd.DataFrame:
     table : pandas.DataFrame
         Published gains.
     run105 : dict, optional
-        :func:`run105_gains` (omitted when None or unavailable).
+        :func:`bikeid_core.ident.analysis.identify_selected` (omitted when None or unavailable).
 
     Returns
     -------
     pandas.DataFrame
         Index ``source`` / ``run``; columns speed (m/s), the four gains, VAF (%), group.
     """
-    rows = [{"source": "Schwab 2013", "run": int(r["run"]), "v (m/s)": r["speed_m_s"], **{g: r[g] for g in _G4},
+    rows = [{"source": "Schwab 2013", "run": int(r["run"]), "v (m/s)": r["speed_m_s"], **{g: r[g] for g in FOUR_GAINS},
              "VAF (%)": r["vaf_percent"], "group (m/s)": r["speed_group"]} for _, r in table.iterrows()]
     for run, t in selected_rows().items():
         rows.append({"source": f"thesis Table 4-1 ({t['n_gains']} gains)", "run": run, "v (m/s)": t["speed"],
-                     **{g: t["gains"].get(g, np.nan) for g in _G4}, "VAF (%)": t["vaf"],
+                     **{g: t["gains"].get(g, np.nan) for g in FOUR_GAINS}, "VAF (%)": t["vaf"],
                      "group (m/s)": published.speed_group(t["speed"])})
     if run105 is not None and isinstance(run105, dict):
         rows.append({"source": "run 105, this book", "run": 105, "v (m/s)": run105["speed"],
-                     **{g: run105["gains"].get(g, 0.0) for g in _G4}, "VAF (%)": run105["vaf"],
+                     **{g: run105["gains"].get(g, 0.0) for g in FOUR_GAINS}, "VAF (%)": run105["vaf"],
                      "group (m/s)": published.speed_group(run105["speed"])})
     return pd.DataFrame(rows).sort_values(["group (m/s)", "source", "run"]).set_index(["source", "run"])
 
@@ -162,7 +141,7 @@ def lqr_table(fits: list, part: str = "gains") -> pd.DataFrame:
     for f in fits:
         row = {"run": f["run"], "v (m/s)": f["speed"]}
         if part == "gains":
-            row.update({f"err {g} (%)": 100 * f["rel_error"][g] for g in _G4})
+            row.update({f"err {g} (%)": 100 * f["rel_error"][g] for g in FOUR_GAINS})
             row["LQR k_delta_p"] = f["lqr_gains"]["k_delta_p"]
             row["Kalman min|1+L|"] = f["kalman"]["min"]
         else:
@@ -240,7 +219,7 @@ def chapter_results(table, tr: dict, cl, dm_check, lqr, appendix_a, run105, sett
     appendix_a : pandas.DataFrame
         :func:`appendix_a_lqr`.
     run105 : dict or Unavailable
-        :func:`run105_gains`.
+        :func:`bikeid_core.ident.analysis.identify_selected`.
     settings : dict
         Chapter settings.
 
@@ -283,7 +262,7 @@ def gain_markers(ours) -> dict:
     Parameters
     ----------
     ours : dict or Unavailable
-        :func:`run105_gains` (``speed`` in m/s and ``gains``); a gain the model removed is NaN.
+        :func:`bikeid_core.ident.analysis.identify_selected` (``speed`` in m/s and ``gains``); a gain the model removed is NaN.
 
     Returns
     -------
@@ -291,8 +270,8 @@ def gain_markers(ours) -> dict:
         Label -> ``{"v": [...], gain: [...]}`` (m/s and the gains' units).
     """
     rows = list(selected_rows().values())
-    pts = {"v": [r["speed"] for r in rows], **{g: [r["gains"].get(g, np.nan) for r in rows] for g in _G4}}
-    run105 = ours if is_missing(ours) else {"v": [ours["speed"]], **{g: [ours["gains"].get(g, np.nan)] for g in _G4}}
+    pts = {"v": [r["speed"] for r in rows], **{g: [r["gains"].get(g, np.nan) for r in rows] for g in FOUR_GAINS}}
+    run105 = ours if is_missing(ours) else {"v": [ours["speed"]], **{g: [ours["gains"].get(g, np.nan)] for g in FOUR_GAINS}}
     return {"thesis Table 4-1": pts, "run 105 (this book)": run105}
 
 

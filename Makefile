@@ -13,7 +13,6 @@ PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
-NOTEBOOKS := $(wildcard notebooks/*.md)
 # pytest workers of make test (pytest-xdist): "auto" is one per core
 TEST_JOBS ?= auto
 # small matrices: BLAS threads only add jitter on 2 cores (and keep numbers bit-reproducible)
@@ -40,8 +39,8 @@ lock:
 
 # jupytext copies of the MyST notebooks, for nbmake (gitignored folder _nb/)
 notebooks: $(STAMP)
-	rm -rf _nb/notebooks && mkdir -p _nb/notebooks
-	for f in $(NOTEBOOKS); do $(VENV)/bin/jupytext --quiet --to ipynb -o _nb/notebooks/$$(basename $${f%.md}).ipynb $$f; done
+	rm -rf _nb/notebooks
+	$(PY) scripts/build_book.py ipynb
 
 # unit tests, doctests and the notebooks (executed in place by nbmake) on TEST_JOBS pytest
 # workers (pytest-xdist; default one per core), then the tests of the results they wrote;

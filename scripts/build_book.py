@@ -21,6 +21,11 @@ One configuration (``book/_config.yml``) and one toc (``book/_toc.yml``) for eve
     list of pages executed without data in ``_nb/nodata/nodata_pages.json``, for
     ``tests/book/test_book_html.py``.
 
+``ipynb`` (``make notebooks``)
+    The jupytext copies ``_nb/notebooks/<name>.ipynb`` of the MyST notebooks, which nbmake
+    executes, all in one process (the command line tool started once per notebook costs
+    about 2 s each).
+
 ``BIKEID_TOC`` may name another toc file (e.g. to build a few chapters while writing).
 
 Any Sphinx warning (broken reference, missing figure, unknown citation) fails the build.
@@ -53,11 +58,13 @@ def data_pages(notebooks: Path = ROOT / "notebooks") -> list[str]:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("mode", choices=["execute", "render", "nodata-execute", "nodata"])
+    parser.add_argument("mode", choices=["ipynb", "execute", "render", "nodata-execute", "nodata"])
     parser.add_argument("--output", default=None,
                         help="output folder (default book/_build; _nb/nodata/build for nodata)")
     args = parser.parse_args(argv)
     start = time.perf_counter()
+    if args.mode == "ipynb":
+        return _ipynb_copies(ROOT / "notebooks", ROOT / "_nb" / "notebooks")
     if args.mode == "nodata-execute":
         status = _nodata_execute()
         print(f"no-data execution {'OK' if status == 0 else 'FAILED'} in {time.perf_counter() - start:.1f} s "
@@ -112,6 +119,18 @@ def main(argv=None) -> int:
     status = "OK" if result == 0 else "FAILED"
     print(f"book build ({args.mode}) {status} in {elapsed:.1f} s -> {out / 'html'}")
     return 0 if result == 0 else 1
+
+
+def _ipynb_copies(notebooks: Path, out: Path) -> int:
+    """Write the ``.ipynb`` copy of every MyST notebook in ``notebooks`` into ``out``."""
+    import jupytext
+
+    from bikeid_core.files import write_text
+
+    out.mkdir(parents=True, exist_ok=True)
+    for md in sorted(notebooks.glob("*.md")):
+        write_text(out / f"{md.stem}.ipynb", jupytext.writes(jupytext.read(md), fmt="ipynb"), overwrite=True)
+    return 0
 
 
 # --------------------------------------------------------------------------- no-data build

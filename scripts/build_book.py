@@ -47,7 +47,7 @@ NODATA = ROOT / "_nb" / "nodata"
 
 #: A notebook needs measured data when its source matches this: it loads runs, runs the
 #: errata checks (some refit run 105) or uses the missing-data mechanism.
-NEEDS_DATA = re.compile(r"\b(load_runs?|chapter_runs|chapter_inputs|available_runs|check_all)\s*\("
+NEEDS_DATA = re.compile(r"\b(load_runs?|available_runs|check_all)\s*\("
                         r"|report\.missing|report import missing|needs_data")
 
 

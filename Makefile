@@ -3,8 +3,7 @@
 #   make test   create .venv if missing, unit tests + doctests + every notebook via nbmake,
 #               then render the executed notebooks into the book, build the book again without
 #               measured data (only the pages that need data are executed), and check the HTML
-#   make env    install the pinned environment (environment.lock, hash-checked) into .venv;
-#               --no-compile: Python byte-compiles only the modules imported, on first import
+#   make env    install the pinned environment (environment.lock, hash-checked) into .venv
 #   make lock   regenerate environment.lock from pyproject.toml
 #   make data   download the measured runs other than 105 (needs internet; never run in CI)
 #   make bench  print timings of the numerical kernels
@@ -27,7 +26,7 @@ all: test
 
 $(STAMP): environment.lock pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --no-compile --require-hashes -r environment.lock
+	$(PY) -m pip install --quiet --require-hashes -r environment.lock
 	$(PY) -m pip install --quiet --no-deps --no-build-isolation -e .
 	touch $(STAMP)
 

@@ -340,7 +340,8 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
         identified loop's decay (``fir.adapt_window``: the slowest closed-loop pole decays to
         1 % where the taper ends; the FIR estimate and the whole fit are repeated with it until
         the last lag changes by at most ``fir.ADAPT_REL_CHANGE``, at most ``fir.ADAPT_ROUNDS``
-        times; ``settings["fir_window_rounds"]`` records each window).
+        times; ``settings["fir_window_rounds"]`` records each window, ``settings["fir_window_rule"]``
+        the stopping rule and whether it was met).
     keep_traces : bool, optional
         Keep the arrays for the figure (``Identification.traces``).
     describe : str or Path, optional
@@ -421,7 +422,7 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
         if method == "direct" and direct_start == "two-stage" else ()
     fitted = chain.fit_chain(problem, method=method, seeds=seeds, free=first_free, delay=delay, reduce=reduce,
                              reduction_seed=seed, starts=starts)
-    window_rounds = []
+    window_rounds, window_rule = [], {}
     if fir_window == "auto" and method == "two-stage":
         def fit_with(win, previous):   # the thesis's window is fitted above; each other one refits the chain
             if previous is None:
@@ -438,6 +439,8 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
         window_rounds = [{"slowest_pole_real": float(np.max(p.real)), "lags": list(w.lags),
                           "taper": list(w.taper)}
                          for p, w in zip(adapted.poles_by_window, adapted.windows[1:])]
+        window_rule = {"rel_change": fir.ADAPT_REL_CHANGE, "max_rounds": fir.ADAPT_ROUNDS,
+                       "converged": bool(adapted.converged)}
     timings["fit"] = time.perf_counter() - t
     problem = fitted.problem
     sequence = fitted.sequences.get(delay, [fitted.fits[delay]])
@@ -506,6 +509,8 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
                 "package_version": __version__}
     if window_rounds:
         settings["fir_window_rounds"] = window_rounds
+    if window_rule:
+        settings["fir_window_rule"] = window_rule
     verdict = quality.assess(
         n_pulses=n_pulses, vaf=float(chosen.vaf_fir), vaf_measured=_num(chosen.vaf_measured),
         gains=dict(zip(free, map(float, theta))), stderr=_worst_stderr(se_j, intervals.get("stderr"), free),

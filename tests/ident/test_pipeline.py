@@ -131,3 +131,5 @@ def test_auto_fir_window_follows_the_loop():
     i0, i1 = res.metadata["kept_samples"]
     proposal = fir.window_for_poles(res.poles, 200.0, i1 - i0).lags[1]
     assert 0 < abs(proposal - last[-1]) <= fir.ADAPT_REL_CHANGE * last[-1]
+    assert res.settings["fir_window_rule"] == {"rel_change": fir.ADAPT_REL_CHANGE, "max_rounds": fir.ADAPT_ROUNDS,
+                                               "converged": True}

@@ -256,13 +256,12 @@ def bench_speed_dependence():
     """Speed-dependence chapter: inverse LQR of the 15 runs (needs run 105)."""
     from bikeid_core.data import published
     from bikeid_core.data import loader, registry
-    from bikeid_core.ident import trends
-    from bikeid_core.report import speed_dependence as rep
+    from bikeid_core.ident import stability, trends
 
     if 105 not in registry.available_runs():
         return {"skipped: run 105 not in the data directory": float("nan")}
     table = published.read_schwab2013()
-    si = rep.stand_in(loader.load_run(105))
+    si = stability.stand_in(loader.load_run(105))
     t0 = time.perf_counter()
     trends.inverse_lqr(table, si["bike"], trends.within_group_scatter(table))
     return {"inverse LQR, 15 runs (s)": time.perf_counter() - t0}

@@ -64,6 +64,17 @@ def synthetic_fir_run():
     return pre, fir.identify_run(pre)
 
 
+@pytest.fixture(scope="session")
+def stand_in_105():
+    """Chapter 7's stand-in (``ident.stability.stand_in``) of run 105; skipped without the run."""
+    from bikeid_core.data import loader, registry
+    from bikeid_core.ident import stability
+
+    if 105 not in registry.available_runs():
+        pytest.skip("run 105 not in the data directory")
+    return stability.stand_in(loader.load_run(105))
+
+
 @pytest.fixture(scope="module")
 def bike():
     """The section 3-1-2 bicycle (printed matrices)."""

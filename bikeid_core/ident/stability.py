@@ -1,5 +1,7 @@
 """Stability of rider-bicycle loops: closed-loop modes, delay margins and gain margins.
 
+* :func:`stand_in` -- run 105's bicycle and a criterion template at any speed: the bicycle the
+  published runs are analysed on (their own measurements are not in this repository);
 * :func:`closed_loops` -- the closed loop of each run of a gain table (e.g. the fifteen runs of
   Schwab et al. 2013) on one bicycle at the run's speed: poles, dominant mode and the delay
   margin ``tau_max = min_i PM_i / omega_gc,i`` (:func:`bikeid_core.ident.output_error.delay_margin`);
@@ -20,10 +22,42 @@ import numpy as np
 
 from bikeid_core import validate
 from bikeid_core.ident import output_error
-from bikeid_core.models import systems
+from bikeid_core.ident.problem import FitProblem
+from bikeid_core.models import systems, whipple
 from bikeid_core.models.rider import FOUR_GAINS, GAIN_NAMES
+from bikeid_core.thesis import printed
+from bikeid_core.unavailable import needs_data
 
-__all__ = ["closed_loops", "delay_margin_check", "stability_summary", "loop_margins"]
+__all__ = ["stand_in", "closed_loops", "delay_margin_check", "stability_summary", "loop_margins"]
+
+
+@needs_data
+def stand_in(run) -> dict:
+    """Run 105's bicycle and a criterion template at any speed (the stand-in of chapter 7).
+
+    Parameters
+    ----------
+    run : bikeid_core.data.loader.Run or Unavailable
+        Run 105 (a missing run's stand-in is passed through).
+
+    Returns
+    -------
+    dict
+        ``bike`` (:class:`~bikeid_core.models.whipple.WhippleModel` of the run's parameters),
+        ``H_fw`` (eq 3-1, m) and ``template``: a :class:`~bikeid_core.ident.problem.FitProblem`
+        at the run's mean speed (m/s) with a 16-sample zero record, for the loops of
+        :func:`closed_loops` (``template.with_(v=...)``).
+
+    Examples
+    --------
+    >>> from bikeid_core.unavailable import Unavailable
+    >>> stand_in(Unavailable([105]))
+    n/a (needs run 105)
+    """
+    bike = whipple.WhippleModel.from_parameters(run.parameters)
+    w = np.zeros(16)
+    template = FitProblem(bike, run.mean_speed, printed.H_FW_EQ_3_1, w, w, run.fs)
+    return {"bike": bike, "H_fw": printed.H_FW_EQ_3_1, "template": template}
 
 
 def _gain_vector(gains: dict) -> np.ndarray:

@@ -1,7 +1,7 @@
 """What the speed-dependence chapter shows: the 2013 paper's fifteen runs beside the thesis.
 
 Each helper takes the published table (:func:`bikeid_core.data.published.read_schwab2013`)
-and, where a bicycle is needed, the **stand-in** of run 105 (:func:`stand_in`: run 105's
+and, where a bicycle is needed, the **stand-in** of run 105 (:func:`bikeid_core.ident.stability.stand_in`: run 105's
 bicycle and rider, ``H_fw`` of eq 3-1, the neuromuscular lag of ``models.rider``): the
 measured runs behind the published gains are not in this repository. The science is
 :mod:`bikeid_core.ident.trends` (power laws, the inverse LQR per run) and
@@ -14,43 +14,20 @@ import numpy as np
 import pandas as pd
 
 from bikeid_core.data import published
-from bikeid_core.ident.problem import FitProblem
 from bikeid_core.mechanics import literature as lit
-from bikeid_core.models import optimal, whipple
+from bikeid_core.models import optimal
 from bikeid_core.plotting import speed as splot
 from bikeid_core.models.rider import FOUR_GAINS
 from bikeid_core.report.missing import is_missing, needs_data
 from bikeid_core import errata
 from bikeid_core.errata.speed_dependence import selected_rows
-from bikeid_core.thesis import printed
 
-__all__ = ["STAND_IN_NOTE", "stand_in", "gains_table", "trend_table", "closed_loop_table",
+__all__ = ["STAND_IN_NOTE", "gains_table", "trend_table", "closed_loop_table",
            "lqr_table", "appendix_a_lqr", "prose", "chapter_results", "gain_markers",
            "closed_loop_figure", "lqr_weights_figure"]
 
 #: Said on every table and figure that uses a bicycle.
 STAND_IN_NOTE = "stand-in bicycle: run 105's bicycle and rider (the paper's runs are not here)"
-
-
-@needs_data
-def stand_in(run) -> dict:
-    """The stand-in bicycle of run 105 and a criterion template at any speed.
-
-    Parameters
-    ----------
-    run : data.Run
-        Run 105 (or an ``Unavailable`` stand-in, passed through).
-
-    Returns
-    -------
-    dict
-        ``bike`` (WhippleModel from the run's parameters), ``H_fw`` (eq 3-1, m), ``template`` (an
-        ``ident.problem.FitProblem`` at the run's speed with a dummy record; ``template.with_(v=...)``).
-    """
-    bike = whipple.WhippleModel.from_parameters(run.parameters)
-    w = np.zeros(16)
-    template = FitProblem(bike, run.mean_speed, printed.H_FW_EQ_3_1, w, w, run.fs)
-    return {"bike": bike, "H_fw": printed.H_FW_EQ_3_1, "template": template}
 
 
 @needs_data

@@ -139,3 +139,26 @@ def test_study_verdict_names_the_worst_spread_and_fails_a_missed_target():
 def test_truth_by_speed_is_group_mean():
     t = validation.truth_by_speed(published.read_schwab2013())
     assert t[2.2]["gains"]["k_phi_p"] == pytest.approx((5.17 + 28.97 + 24.25) / 3)
+
+
+def test_noise_free_bias_is_the_fir_stage(stand_in_105):
+    """A noise-free synthetic run: the fit to the steer angle is exact, the fit to the FIR
+    response (what the pipeline does) is biased by several percent (the chapter says so)."""
+    from bikeid_core.data import preprocess
+    from bikeid_core.ident import synthetic
+    from bikeid_core.ident import fir, output_error
+    from bikeid_core.ident.problem import FitProblem
+    from bikeid_core.models.rider import GAIN_NAMES
+    from bikeid_core.thesis import printed
+
+    t = validation.truth_by_speed(published.read_schwab2013())[3.2]
+    pre = preprocess.preprocess(synthetic.simulate_run(t["speed"], t["gains"], remnant_scale=0.0, seed=0))
+    truth = np.array([t["gains"].get(g, 0.0) for g in GAIN_NAMES])
+    idx = [GAIN_NAMES.index(g) for g in FOUR_GAINS]
+    direct = output_error.fit_gains(FitProblem(stand_in_105["bike"], pre.mean_speed, printed.H_FW_EQ_3_1, pre.w,
+                                               pre.steer, pre.fs), truth, FOUR_GAINS)
+    assert np.allclose(direct.gains[idx], truth[idx], rtol=1e-4)
+    idf = fir.identify_run(pre)
+    via_fir = output_error.fit_gains(FitProblem(stand_in_105["bike"], pre.mean_speed, printed.H_FW_EQ_3_1, idf.w,
+                                                idf.steer_fir, idf.fs), truth, FOUR_GAINS)
+    assert np.max(np.abs(via_fir.gains[idx] / truth[idx] - 1)) > 0.02

@@ -34,22 +34,12 @@ def test_closed_loops_and_the_pade_check_on_the_benchmark_bicycle(template):
         stability.delay_margin_check(template, cl, factor=1.5)
 
 
-@pytest.fixture(scope="module")
-def stand_in():
-    from bikeid_core.data import loader, registry
-    from bikeid_core.report import speed_dependence as rep
-
-    if 105 not in registry.available_runs():
-        pytest.skip("run 105 not in the data directory")
-    return rep.stand_in(loader.load_run(105))
-
-
-def test_published_closed_loops_stable_and_delay_margin_agrees_with_pade(stand_in):
+def test_published_closed_loops_stable_and_delay_margin_agrees_with_pade(stand_in_105):
     table = published.read_schwab2013()
-    cl = stability.closed_loops(stand_in["template"], table)
+    cl = stability.closed_loops(stand_in_105["template"], table)
     assert all(c["stable"] for c in cl)
     assert stability.stability_summary(cl)["n_stable"] == 15
-    check = stability.delay_margin_check(stand_in["template"], cl)
+    check = stability.delay_margin_check(stand_in_105["template"], cl)
     assert check["agree"] and check["n_checked"] == 15
     # the chapter's prose: the smallest margin is run 248, the published fit with the lowest VAF
     assert min(cl, key=lambda c: c["delay_margin_s"])["run"] == 248 == int(table.loc[table["vaf_percent"].idxmin(), "run"])

@@ -2,7 +2,9 @@
 import numpy as np
 import pytest
 
+from bikeid_core.data import published
 from bikeid_core.models import optimal
+from bikeid_core.models.rider import FOUR_GAINS
 from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
 
 
@@ -25,3 +27,16 @@ def test_inverse_lqr_recovers_weights_of_an_lqr_rider():
     for s, lq in zip(optimal.STATE_NAMES, np.log10(q)):
         if out["determined"][s]:
             assert out["log10_q"][s] == pytest.approx(lq, abs=1e-2)
+
+
+def test_kalman_optimality_only_at_highest_speed(stand_in_105):
+    """Of the 2013 paper's runs, on run 105's stand-in bicycle, only the 7.4 m/s group is Kalman-optimal."""
+    table = published.read_schwab2013()
+    bike = stand_in_105["bike"]
+    optimal_groups = set()
+    for _, r in table.iterrows():
+        g = {n: r[n] for n in FOUR_GAINS}
+        K = optimal.pid_to_state_feedback(g, r["speed_m_s"], bike)
+        if optimal.return_difference(bike, r["speed_m_s"], K)["optimal"]:
+            optimal_groups.add(r["speed_group"])
+    assert optimal_groups == {7.4}

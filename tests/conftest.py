@@ -3,11 +3,13 @@
 ``pulses`` draws a seeded lateral pull-force pulse train; ``synthetic_fir_run`` is a known
 linear run (pulses through one impulse response per output) pre-processed and identified by
 the FIR estimator; ``bike``/``models``/``small_ms`` are the experiment-design inputs shared by
-the design science and report tests (a test module may define its own ``bike``).
+the design science and report tests (a test module may define its own ``bike``);
+``stand_in_105`` is chapter 7's stand-in bicycle of run 105.
 
 ``chapter_results(name)`` loads ``results/<name>.json``. When the file is missing the
 test is skipped, unless ``BIKEID_REQUIRE_RESULTS=1`` (set by ``make test``, which
-executes the notebooks first), in which case it fails.
+executes the notebooks first), in which case it fails. Every test that uses it is marked
+``results`` (``make test`` runs those after the notebooks).
 """
 import json
 import os

@@ -40,21 +40,34 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import math
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from bikeid_core import __version__
-from bikeid_core.data import table as run_table
-from bikeid_core.ident import synthetic
 from bikeid_core.files import OverwriteRefused, check_targets, write_bytes, write_text
-from bikeid_core.design import validation
-from bikeid_core.ident import batch, pipeline
 from bikeid_core.models.rider import GAIN_NAMES, GAIN_UNITS
-from bikeid_core.plotting.identify import figure_png, identification_figure
-from bikeid_core.plotting.validation import estimates_figure
-from bikeid_core.results import to_jsonable
+
+# Parsing (``--help``, a refused argument) imports no science: the choices of the options are typed
+# here, and tests/cli/test_fast.py ties each to the constant of the module that implements it; a
+# command imports its science inside its function (``bikeid --help``: 0.3 s instead of 4 s).
+#: :data:`bikeid_core.ident.pipeline.DEFAULT_METHOD`, :data:`~bikeid_core.ident.pipeline.METHODS`,
+#: ``FIR_WINDOWS``, ``MODELS``, ``DELAYS``.
+DEFAULT_METHOD = "direct"
+METHODS = ("direct", "two-stage")
+FIR_WINDOWS = ("thesis", "auto")
+MODELS = ("reduced", "full")
+DELAYS = ("none", "pade", "exact")
+#: :data:`bikeid_core.ident.synthetic.BICYCLES` and ``REMNANT_KINDS``.
+BICYCLES = ("run105", "benchmark")
+REMNANT_KINDS = ("output", "torque")
+#: :data:`bikeid_core.design.validation.METHODS` and ``DIRECT_STARTS``.
+VALIDATION_METHODS = ("two-stage", "direct")
+DIRECT_STARTS = ("two-stage", "seeded")
+#: :data:`bikeid_core.data.table.ANGLE_UNITS`, ``MIN_RATE``, ``MAX_RATE`` (Hz), ``TABLE_SUFFIXES``.
+ANGLE_UNITS = ("rad", "deg")
+MIN_RATE, MAX_RATE = 50.0, 2000.0
+TABLE_SUFFIXES = (".csv", ".parquet", ".pq")
 
 __all__ = ["main", "build_parser", "parse_gains", "format_gains", "summary", "validation_summary"]
 
@@ -85,22 +98,22 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
     common = argparse.ArgumentParser(add_help=False)
-    common.add_argument("--method", default=pipeline.DEFAULT_METHOD, choices=pipeline.METHODS,
+    common.add_argument("--method", default=DEFAULT_METHOD, choices=METHODS,
                         help="'two-stage': the thesis's method (FIR estimate of the closed loop, then the "
                              "parametric fit of its steer response); 'direct': the closed loop fitted "
                              "directly to the measured roll and steer angles (default: %(default)s)")
-    common.add_argument("--fir-window", default="thesis", choices=pipeline.FIR_WINDOWS,
+    common.add_argument("--fir-window", default="thesis", choices=FIR_WINDOWS,
                         help="FIR window of the two-stage method: the thesis's (lags to 3.84 s, tapered "
                              "from 2.24 s) or 'auto', a window that follows the identified loop's decay "
                              "(default %(default)s)")
-    common.add_argument("--model", default="reduced", choices=pipeline.MODELS,
+    common.add_argument("--model", default="reduced", choices=MODELS,
                         help="'reduced': greedy reduction of the eight-gain fit and the selected "
                              "model (the smallest stable model within 5 VAF points of the full one, "
                              "as in the book); 'full': all eight gains (default: %(default)s)")
     common.add_argument("--free", default=None, metavar="GAINS",
                         help="fit exactly these gains instead (comma-separated names of "
                              f"{', '.join(GAIN_NAMES)}); overrides --model")
-    common.add_argument("--delay", default="none", choices=pipeline.DELAYS,
+    common.add_argument("--delay", default="none", choices=DELAYS,
                         help="rider time delay: none, Pade approximation (eq 4-42) or exact "
                              "(whole samples); default %(default)s")
     common.add_argument("--tau-d", type=float, default=None, metavar="S",
@@ -152,13 +165,13 @@ def build_parser() -> argparse.ArgumentParser:
                        help="rider gains, e.g. k_phi_p=36.8,k_phi_d=33,k_delta_i=89.5,k_delta_d=-3.25 "
                             "(names: " + ", ".join(f"{n} [{u}]" for n, u in zip(GAIN_NAMES, GAIN_UNITS))
                             + "; missing gains are 0)")
-    p_sim.add_argument("--bicycle", default="run105", choices=synthetic.BICYCLES,
+    p_sim.add_argument("--bicycle", default="run105", choices=BICYCLES,
                        help="bicycle+rider parameters: those of run 105's file (needs it) or the "
                             "Meijaard (2007) benchmark (default %(default)s)")
     p_sim.add_argument("--remnant", type=float, default=1.0, metavar="SCALE",
                        help="remnant amplitude relative to run 105's (0: noise-free; a positive value "
                             "needs run 105; default %(default)s)")
-    p_sim.add_argument("--remnant-kind", default="output", choices=synthetic.REMNANT_KINDS,
+    p_sim.add_argument("--remnant-kind", default="output", choices=REMNANT_KINDS,
                        help="'output': noise added to the roll and steer angles with run 105's remnant "
                             "spectra; 'torque': the rider's remnant as steer torque (before the "
                             "neuromuscular lag) and roll torque inside the loop, with a cross-spectrum "
@@ -205,10 +218,10 @@ def build_parser() -> argparse.ArgumentParser:
     p_x.add_argument("run", metavar="RUN", help="the run to export (.mat, .csv or .parquet)")
     p_x.add_argument("-o", "--output", required=True, metavar="TABLE",
                      help="the table to write: ride.csv or ride.parquet")
-    p_x.add_argument("--angle-unit", default="rad", choices=tuple(run_table.ANGLE_UNITS),
+    p_x.add_argument("--angle-unit", default="rad", choices=ANGLE_UNITS,
                      help="unit of the angle and rate columns (default %(default)s)")
     p_x.add_argument("--rate", type=float, default=None, metavar="HZ",
-                     help=f"sample rate of the table, {run_table.MIN_RATE:g}-{run_table.MAX_RATE:g} Hz "
+                     help=f"sample rate of the table, {MIN_RATE:g}-{MAX_RATE:g} Hz "
                           "(polyphase resampling; default: the run's, 200 Hz)")
     p_x.add_argument("--describe", default=None, metavar="FILE.toml",
                      help="description of RUN when it is a table")
@@ -237,7 +250,7 @@ def _add_validate(sub) -> None:
                     "speed (run 105's pull-force protocol, a remnant scaled to run 105's), identify "
                     "each with each method and the structure of the gains given, and write "
                     "DIR/validation.json (per method and gain: truth, mean, bias_pct, spread_pct, "
-                    "rmse_pct, coverage of the 95 %% intervals with its Clopper-Pearson interval, "
+                    "rmse_pct, coverage of the 95 % intervals with its Clopper-Pearson interval, "
                     "median_halfwidth_pct, n_runs; n_failed with reasons; the settings; every run) "
                     "and DIR/validation.png (each run's estimate and interval).")
     p_v.add_argument("--speed", type=float, required=True, metavar="V", help="forward speed in m/s (0.5 to 12)")
@@ -246,21 +259,21 @@ def _add_validate(sub) -> None:
                           "the gains given are the ones identified")
     p_v.add_argument("--runs", type=int, default=10, metavar="N", help="synthetic runs (default %(default)s)")
     p_v.add_argument("--method", default=None, metavar="M[,M]",
-                     help="methods, comma-separated, of " + ", ".join(validation.METHODS)
+                     help="methods, comma-separated, of " + ", ".join(VALIDATION_METHODS)
                           + " (default: every method this version can run)")
-    p_v.add_argument("--remnant-kind", default="torque", choices=synthetic.REMNANT_KINDS,
+    p_v.add_argument("--remnant-kind", default="torque", choices=REMNANT_KINDS,
                      help="'torque' (the rider's remnant inside the loop, the realistic case) or "
                           "'output' (noise on the measured angles); default %(default)s")
     p_v.add_argument("--remnant", type=float, default=1.0, metavar="SCALE",
                      help="remnant amplitude relative to run 105's (0: noise-free; default %(default)s)")
-    p_v.add_argument("--bicycle", default="run105", choices=synthetic.BICYCLES,
+    p_v.add_argument("--bicycle", default="run105", choices=BICYCLES,
                      help="bicycle+rider parameters (default %(default)s)")
     p_v.add_argument("--duration", type=float, default=60.0, metavar="S",
                      help="record length of each run in seconds (default %(default)s)")
     p_v.add_argument("--n-boot", type=int, default=0, metavar="N",
                      help="bootstrap replicates per identification (default %(default)s: the "
                           "method's interval without a bootstrap)")
-    p_v.add_argument("--direct-start", default="two-stage", choices=validation.DIRECT_STARTS,
+    p_v.add_argument("--direct-start", default="two-stage", choices=DIRECT_STARTS,
                      help="starts of the direct method: from the two-stage estimate, or the seeded random "
                           "starts of 'bikeid identify --method direct' (default %(default)s)")
     p_v.add_argument("--n-starts", type=int, default=None, metavar="N",
@@ -304,7 +317,7 @@ def parse_gains(text: str) -> dict:
             x = float(value)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{name}: {value.strip()!r} is not a number") from None
-        if not np.isfinite(x):
+        if not math.isfinite(x):
             raise argparse.ArgumentTypeError(f"{name}: {x} is not finite")
         out[name] = x
     if not out:
@@ -334,7 +347,7 @@ def format_gains(gains: dict) -> str:
     return ",".join(f"{n}={v:.6g}" for n, v in gains.items())
 
 
-def summary(res: pipeline.Identification) -> str:
+def summary(res) -> str:
     """The printed summary of an identification: run, gains with standard errors, VAF, poles.
 
     Parameters
@@ -421,7 +434,9 @@ def main(argv=None) -> int:
         print(f"bikeid {args.command}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 1
     except Exception as exc:  # anything else is a bug: still one line, with its type
-        print(f"bikeid {args.command}: error: unexpected {batch.one_line(exc)} (please report)",
+        from bikeid_core.ident.batch import one_line
+
+        print(f"bikeid {args.command}: error: unexpected {one_line(exc)} (please report)",
               file=sys.stderr)
         return 1
 
@@ -441,6 +456,9 @@ def _identify(args) -> int:
     out_dir = Path(args.out)
     targets = [out_dir / f"{src.stem}.json", out_dir / f"{src.stem}.png"]
     check_targets(targets, args.force)  # before computing: a dangling link, a read-only folder...
+    from bikeid_core.ident import pipeline
+    from bikeid_core.plotting.identify import figure_png, identification_figure
+
     res = pipeline.identify(src, **_identify_kw(args))
     record = json.dumps(res.to_dict(), indent=2, sort_keys=True) + "\n"
     tr = res.traces
@@ -465,6 +483,8 @@ def _simulate(args) -> int:
     if not out.parent.is_dir() and not out.parent.is_symlink():
         raise FileNotFoundError(f"folder {out.parent} does not exist")
     check_targets([out], args.force)
+    from bikeid_core.ident import synthetic
+
     run = synthetic.simulate_run(args.speed, args.gains, bicycle=args.bicycle, remnant_scale=args.remnant,
                                  seed=args.seed, duration=args.duration, run_id=args.run_id,
                                  remnant_kind=args.remnant_kind)
@@ -482,9 +502,11 @@ def _batch(args) -> int:
     out_dir = Path(args.out)
     target = out_dir / "gains.csv"
     check_targets([target], args.force)
+    jobs = args.jobs if args.jobs >= 1 else _bad_jobs(args.jobs)
+    from bikeid_core.ident import batch
+
     items = batch.expand_items(args.items)
     kw = _identify_kw(args)
-    jobs = args.jobs if args.jobs >= 1 else _bad_jobs(args.jobs)
     table = batch.identify_many(items, jobs=jobs, progress=not args.no_progress, **kw)
     out_dir.mkdir(parents=True, exist_ok=True)
     write_text(target, table.to_csv(index=False), overwrite=args.force)
@@ -505,10 +527,17 @@ def _validate(args) -> int:
     methods = None
     if args.method is not None:
         methods = tuple(m.strip() for m in args.method.split(",") if m.strip())
-        bad = [m for m in methods if m not in validation.METHODS]
+        bad = [m for m in methods if m not in VALIDATION_METHODS]
         if bad or not methods:
-            raise ValueError(f"--method must be a comma-separated list of {', '.join(validation.METHODS)}, "
+            raise ValueError(f"--method must be a comma-separated list of {', '.join(VALIDATION_METHODS)}, "
                              f"got {args.method!r}")
+    import numpy as np
+
+    from bikeid_core.design import validation
+    from bikeid_core.plotting.identify import figure_png
+    from bikeid_core.plotting.validation import estimates_figure
+    from bikeid_core.results import to_jsonable
+
     rec = validation.protocol_study(args.speed, args.gains, methods=methods, n_runs=args.runs, seed=args.seed,
                                     remnant_kind=args.remnant_kind, remnant_scale=args.remnant,
                                     bicycle=args.bicycle, duration=args.duration, n_boot=args.n_boot,
@@ -567,12 +596,14 @@ def validation_summary(rec: dict) -> str:
 
 def _export(args) -> int:
     out = Path(args.output)
-    if out.suffix.lower() not in run_table.TABLE_SUFFIXES:
+    if out.suffix.lower() not in TABLE_SUFFIXES:
         raise ValueError(f"-o must name a .csv or .parquet table, got {str(out)!r}")
     if not out.parent.is_dir() and not out.parent.is_symlink():
         raise FileNotFoundError(f"folder {out.parent} does not exist")
     bike = out.with_name(f"{out.stem}_bicycle.txt")
     check_targets([out, out.with_suffix(".toml"), bike], args.force)
+    from bikeid_core.data import table as run_table
+
     run = run_table.load_any(args.run, args.describe)
     paths = run_table.export_run(run, out, overwrite=args.force, angle_unit=args.angle_unit,
                                  sample_rate=args.rate)
@@ -584,6 +615,8 @@ def _export(args) -> int:
 
 
 def _describe(args) -> int:
+    from bikeid_core.data import table as run_table
+
     if args.template:
         if args.table is not None:
             raise ValueError("give either --template or a table, not both")

@@ -342,5 +342,36 @@ def bench_direct(repeat: int = 3):
 SECTIONS.append(("Direct method vs two-stage (fit kernels)", bench_direct))
 
 
+# ---------------------------------------------------------------- the command's start-up
+def bench_cli_startup(repeat: int = 5):
+    """``bikeid --help`` and a refused argument against the bare ``python -c "import argparse, numpy"``
+    (issue 25: parsing imports no science, at most 2x the bare import), each the best of ``repeat``
+    processes started in the same run."""
+    import os
+    import subprocess
+    import sys
+
+    from bikeid_core.config import repo_root
+
+    env = dict(os.environ, PYTHONPATH=str(repo_root()))
+
+    def run(args):
+        return _best(lambda: subprocess.run([sys.executable, *args], capture_output=True, env=env),
+                     repeat=repeat)[0]
+
+    bare = run(["-c", "import argparse, numpy"])
+    helps = run(["-m", "bikeid_core", "--help"])
+    sub = run(["-m", "bikeid_core", "validate", "--help"])
+    refused = run(["-m", "bikeid_core", "simulate", "--speed", "fast", "--gains", "k_phi_p=1", "-o", "x.mat"])
+    return {"python -c 'import argparse, numpy' (s)": bare,
+            "bikeid --help (s)": helps,
+            "bikeid validate --help (s)": sub,
+            "bikeid simulate --speed fast (refused) (s)": refused,
+            "bikeid --help / bare import (at most 2)": helps / bare}
+
+
+SECTIONS.insert(0, ("The command's start-up", bench_cli_startup))
+
+
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -7,6 +7,7 @@
 #   make lock   regenerate environment.lock from pyproject.toml
 #   make data   download the measured runs other than 105 (needs internet; never run in CI)
 #   make bench  print timings of the numerical kernels
+#   make wheel  build dist/bikeid-<version>-py3-none-any.whl (the package with run 105 as package data)
 SHELL := /bin/bash
 .SHELLFLAGS := -eo pipefail -c
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
@@ -20,13 +21,15 @@ export OPENBLAS_NUM_THREADS ?= 1
 export OMP_NUM_THREADS ?= 1
 export MKL_NUM_THREADS ?= 1
 
-.PHONY: all env lock notebooks test unit nbtest book book-render book-nodata check-html data bench clean
+.PHONY: all env lock notebooks test unit nbtest book book-render book-nodata check-html data bench wheel clean
 
 all: test
 
 $(STAMP): environment.lock pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --require-hashes -r environment.lock
+	# the distribution was named bikeid_core before it became bikeid: drop the old editable install
+	$(PY) -m pip uninstall --quiet --yes bikeid_core 2>/dev/null || true
 	$(PY) -m pip install --quiet --no-deps --no-build-isolation -e .
 	touch $(STAMP)
 
@@ -78,5 +81,12 @@ data: $(STAMP)
 bench: $(STAMP)
 	$(PY) scripts/bench.py
 
+# the wheel, built offline from the checkout (a fresh build/ folder: setuptools would otherwise
+# reuse files of build/lib that are no longer in the source)
+wheel: $(STAMP)
+	rm -rf build
+	$(PY) -m pip wheel --quiet --no-deps --no-build-isolation -w dist .
+	@ls dist/bikeid-*.whl
+
 clean:
-	rm -rf _nb book/_build results .pytest_cache
+	rm -rf _nb book/_build results .pytest_cache build dist

@@ -4,11 +4,14 @@ One setting each, never paths relative to a notebook:
 
 * measured runs: when the environment variable ``BIKEID_DATA_DIR`` is set, it is *the* folder
   in which every run is looked up (and where ``make data`` puts downloads); when it is not set,
-  run 105, which ships with the repository, is read from ``<repo>/data``
-  (:func:`shipped_data_dir`) and every other run from the gitignored ``<repo>/data/cache``
-  (:func:`data_dir`);
+  run 105, which ships with the package (``bikeid_core/data/shipped/``, package data of the
+  wheel; ``data/00105.mat`` in the repository is a link to it), is read from
+  :func:`shipped_data_dir` and every other run from :func:`data_dir`: the gitignored
+  ``<repo>/data/cache`` in a repository checkout, the user's cache folder
+  (``$XDG_CACHE_HOME/bikeid``, default ``~/.cache/bikeid``) for an installed package;
 * each chapter writes its headline numbers to :func:`results_dir`, which is
-  ``BIKEID_RESULTS_DIR`` when set and ``<repo>/results`` otherwise;
+  ``BIKEID_RESULTS_DIR`` when set, ``<repo>/results`` in a repository checkout and
+  ``./results`` (the current folder) for an installed package;
 * ``BIKEID_REQUIRE_DATA=1`` turns a missing measured run into an error
   (:func:`require_data`).
 
@@ -19,20 +22,41 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-__all__ = ["repo_root", "data_dir", "data_dir_setting", "shipped_data_dir", "results_dir",
-           "require_data"]
+__all__ = ["repo_root", "in_repository", "data_dir", "data_dir_setting", "shipped_data_dir",
+           "results_dir", "require_data"]
+
+_PACKAGE = Path(__file__).resolve().parent
+
+
+def in_repository() -> bool:
+    """True when this package is the ``bikeid_core`` folder of a repository checkout (an
+    editable install, or the checkout on the path), False for an installed wheel.
+
+    The test: the package's parent folder holds the repository's ``pyproject.toml``.
+
+    >>> isinstance(in_repository(), bool)
+    True
+    """
+    return (_PACKAGE.parent / "pyproject.toml").is_file()
 
 
 def repo_root() -> Path:
     """Return the repository root (the folder holding ``pyproject.toml``).
 
-    The package is installed in editable mode, so the root is the parent of
-    the package folder.
+    Raises
+    ------
+    RuntimeError
+        When the package is installed from a wheel (its parent is ``site-packages``, not a
+        repository): the repository's folders (``results/``, ``data/cache``, ``notebooks/``)
+        do not exist there.
 
-    >>> (repo_root() / "bikeid_core").is_dir()
+    >>> in_repository() is False or (repo_root() / "bikeid_core").is_dir()
     True
     """
-    return Path(__file__).resolve().parents[1]
+    if not in_repository():
+        raise RuntimeError(f"bikeid_core is installed ({_PACKAGE}), not in a repository checkout: "
+                           "there is no repository root")
+    return _PACKAGE.parent
 
 
 def _folder_setting(var: str) -> Path | None:
@@ -68,24 +92,35 @@ def data_dir_setting() -> Path | None:
 def data_dir() -> Path:
     """Return the folder for downloaded runs (and every run, when ``BIKEID_DATA_DIR`` is set).
 
-    ``BIKEID_DATA_DIR`` if set, else ``<repo>/data/cache`` (gitignored). Run 105 ships in
-    :func:`shipped_data_dir`; :func:`bikeid_core.data.registry.run_path` says where one run is
-    looked up.
+    ``BIKEID_DATA_DIR`` if set, else ``<repo>/data/cache`` (gitignored) in a repository
+    checkout and ``$XDG_CACHE_HOME/bikeid`` (default ``~/.cache/bikeid``) for an installed
+    package. Run 105 ships in :func:`shipped_data_dir`;
+    :func:`bikeid_core.data.registry.run_path` says where one run is looked up.
 
     >>> isinstance(data_dir(), Path)
     True
     """
     env = data_dir_setting()
-    return env if env is not None else repo_root() / "data" / "cache"
+    if env is not None:
+        return env
+    if in_repository():
+        return repo_root() / "data" / "cache"
+    cache = os.environ.get("XDG_CACHE_HOME", "").strip()
+    return (Path(cache).expanduser() if cache else Path.home() / ".cache") / "bikeid"
 
 
 def shipped_data_dir() -> Path:
-    """Return ``<repo>/data``, the folder of the run that ships with the repository (105).
+    """Return the folder of the files that ship with the package: run 105 (``00105.mat``,
+    CC-BY 3.0, its attribution in the folder's ``README.md``) and the published gains of
+    Schwab et al. (2013).
 
-    >>> shipped_data_dir().name
-    'data'
+    It is ``bikeid_core/data/shipped`` (package data of the wheel); in the repository,
+    ``data/00105.mat`` is a link to the file in it.
+
+    >>> shipped_data_dir().name, (shipped_data_dir() / "00105.mat").is_file()
+    ('shipped', True)
     """
-    return repo_root() / "data"
+    return _PACKAGE / "data" / "shipped"
 
 
 def results_dir(create: bool = True) -> Path:
@@ -106,7 +141,7 @@ def results_dir(create: bool = True) -> Path:
     True
     """
     env = _folder_setting("BIKEID_RESULTS_DIR")
-    path = env if env is not None else repo_root() / "results"
+    path = env if env is not None else repo_root() / "results" if in_repository() else Path.cwd() / "results"
     if create:
         path.mkdir(parents=True, exist_ok=True)
     return path

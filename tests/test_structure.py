@@ -3,16 +3,13 @@
 These are the promises of CONTRIBUTING.md made executable: the science never imports the
 report layer or plotting; no import cycle (function-level imports included); every distinctive
 value printed in the thesis is typed in exactly one Python file (``bikeid_core/thesis/printed.py``);
-notebooks define no functions; the API page lists every module; a built wheel holds every
-subpackage.
+notebooks define no functions; the API page lists every module. (That a built wheel holds every
+subpackage and works outside the repository is tests/cli/test_wheel.py.)
 """
 from __future__ import annotations
 
 import ast
 import re
-import subprocess
-import sys
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -328,17 +325,6 @@ def test_api_page_lists_every_module():
     public = {n for n in MODULES if not any(part.startswith("_") for part in n.split(".")[1:])}
     missing = sorted(public - listed - {"bikeid_core"})
     assert not missing, f"book/api.md misses {missing}"
-
-
-@pytest.mark.slow
-def test_wheel_contains_every_subpackage(tmp_path):
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "--no-build-isolation",
-                    "-w", str(tmp_path), str(ROOT)], check=True, capture_output=True)
-    wheel, = tmp_path.glob("bikeid_core-*.whl")
-    names = set(zipfile.ZipFile(wheel).namelist())
-    packages = {str(p.relative_to(ROOT)) for p in PKG.rglob("__init__.py")}
-    assert packages <= names, f"wheel misses {sorted(packages - names)}"
-    assert "bikeid_core/plotting/__init__.py" in names
 
 
 #: Test folders: one per layer of the package (``cli`` also holds the files and results

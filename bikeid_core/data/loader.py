@@ -321,7 +321,7 @@ def load_file(path: str | Path, expected_sha256: str | None = None,
                 path, None,
                 f"checksum mismatch: sha256 is {actual}, the registry expects {expected_sha256}. "
                 "The file is corrupt, truncated, edited or a different version: restore it "
-                "(git checkout -- data/00105.mat for run 105) or download it again with "
+                f"(run 105: {registry.RESTORE_SHIPPED}) or download it again with "
                 "`python -m bikeid_core.data.fetch --force` (make data), or load it with "
                 "verify=False if you trust it.")
     raw = _read_mat(path)
@@ -583,7 +583,7 @@ def _read_mat(path: Path) -> dict:
             path, None,
             f"is not a readable MATLAB file (truncated, corrupt or not a run export): "
             f"{type(exc).__name__}: {exc}. Download it again (python -m bikeid_core.data.fetch) "
-            "or restore it (git checkout -- data/00105.mat for run 105).") from exc
+            f"or restore it (run 105: {registry.RESTORE_SHIPPED}).") from exc
     return {k: v for k, v in raw.items() if not k.startswith("__")}
 
 

@@ -1,13 +1,14 @@
-"""Published identification results read strictly from the repository's ``data/`` folder.
+"""Published identification results, read strictly from the package's data.
 
-:func:`read_schwab2013` reads ``data/schwab2013_identified_gains.csv``: the final identified
+:func:`read_schwab2013` reads ``schwab2013_identified_gains.csv`` (in
+:func:`bikeid_core.config.shipped_data_dir`, package data of the wheel): the final identified
 rider gains of Schwab et al. (2013) for fifteen treadmill runs at five speeds, the reduced
 four-gain model {k_phi_p, k_phi_d, k_delta_i, k_delta_d} of thesis Table 4-1 (sign convention
 ``u = +K y``, SI units) and the VAF of each fit. The reader is strict: the header must be
 exactly :data:`SCHWAB2013_COLUMNS`, there must be 15 rows with distinct run ids and finite
 values, each speed must lie within :data:`GROUP_TOLERANCE` of one of
 :data:`SCHWAB2013_SPEEDS` with three runs per speed, and by default the file's sha256 must be
-:data:`SCHWAB2013_SHA256` (the transcription documented in ``data/README.md``).
+:data:`SCHWAB2013_SHA256` (the transcription documented in the folder's ``README.md``).
 
 References
 ----------
@@ -46,7 +47,7 @@ __all__ = [
     "speed_group",
 ]
 
-#: File name of the published gains in the repository's ``data/`` folder.
+#: File name of the published gains in :func:`bikeid_core.config.shipped_data_dir`.
 SCHWAB2013_FILE = "schwab2013_identified_gains.csv"
 #: Exact header of the file.
 SCHWAB2013_COLUMNS = ("run", "speed_m_s", *FOUR_GAINS, "vaf_percent")
@@ -54,12 +55,12 @@ SCHWAB2013_COLUMNS = ("run", "speed_m_s", *FOUR_GAINS, "vaf_percent")
 SCHWAB2013_SPEEDS = (2.2, 3.2, 4.3, 6.0, 7.4)
 #: A run belongs to a group when its speed is within this distance (m/s) of the nominal speed.
 GROUP_TOLERANCE = 0.15
-#: sha256 of the transcription documented in ``data/README.md``.
+#: sha256 of the transcription documented in the shipped folder's ``README.md``.
 SCHWAB2013_SHA256 = "4147f7849d3344331b165a45ff2137666da77e2ac25352193e4f9008108d5a77"
 
 
 def schwab2013_path() -> Path:
-    """Path of ``data/schwab2013_identified_gains.csv`` in the repository.
+    """Path of ``schwab2013_identified_gains.csv`` (package data, :func:`bikeid_core.config.shipped_data_dir`).
 
     Returns
     -------
@@ -70,7 +71,7 @@ def schwab2013_path() -> Path:
     >>> schwab2013_path().name
     'schwab2013_identified_gains.csv'
     """
-    return config.repo_root() / "data" / SCHWAB2013_FILE
+    return config.shipped_data_dir() / SCHWAB2013_FILE
 
 
 def speed_group(speed: float) -> float:

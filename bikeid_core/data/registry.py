@@ -30,6 +30,7 @@ from bikeid_core import config, validate
 __all__ = [
     "RunInfo",
     "REGISTRY",
+    "RESTORE_SHIPPED",
     "FIGSHARE_DOI",
     "FIGSHARE_LANDING",
     "registry_entry",
@@ -56,7 +57,7 @@ class RunInfo:
     sha256 : str or None
         SHA-256 of the file, where known.
     shipped : bool
-        The file ships with the repository (in ``data/``).
+        The file ships with the package (:func:`bikeid_core.config.shipped_data_dir`).
     """
 
     run_id: int
@@ -66,7 +67,11 @@ class RunInfo:
 
 
 #: The four runs of thesis Table 3-2. Only the checksum of 00105.mat is known (the copy that
-#: ships with the repository); the others are verified once someone records them.
+#: ships with the package); the others are verified once someone records them.
+#: How to restore a damaged or missing run that ships with the package (105).
+RESTORE_SHIPPED = ("in a repository checkout: git checkout -- bikeid_core/data/shipped/00105.mat "
+                   "(data/00105.mat links to it); an installed package: pip install --force-reinstall bikeid")
+
 REGISTRY: tuple[RunInfo, ...] = (
     RunInfo(105, "00105.mat", "5c8ec39659e72fe96297a16a00289db08b40d2fe4be3f1a45c759764815c205f",
             shipped=True),
@@ -121,7 +126,8 @@ def run_path(run_id: int, data_dir: str | Path | None = None) -> Path:
         UC Davis run number.
     data_dir : str or Path, optional
         Folder. Default: ``BIKEID_DATA_DIR`` when set; otherwise ``<repo>/data`` for a run that
-        ships with the repository (105) and ``<repo>/data/cache`` for the others.
+        ships with the package (105, :func:`bikeid_core.config.shipped_data_dir`) and
+        :func:`bikeid_core.config.data_dir` for the others.
 
     Returns
     -------
@@ -208,8 +214,7 @@ def missing_message(path: Path, info: RunInfo | None = None) -> str:
     True
     """
     what = f"run {info.run_id} ({info.filename})" if info else str(Path(path).name)
-    hint = (" Run 105 ships with the repository as data/00105.mat: restore it with "
-            "`git checkout -- data/00105.mat`, or unset BIKEID_DATA_DIR."
+    hint = (f" Run 105 ships with the package: restore it ({RESTORE_SHIPPED}), or unset BIKEID_DATA_DIR."
             if info is not None and info.shipped else "")
     return (f"{what} not found: looked for {path}. Set BIKEID_DATA_DIR to the folder "
             f"that holds the BicycleDataProcessor .mat exports, or run `make data` "

@@ -1,1 +1,3 @@
-"""models"""
+"""Models: the linearised Whipple bicycle, the rider (gains, neuromuscular lag, delay), the closed
+loop, the pull-force map and the symbolic loop.
+"""

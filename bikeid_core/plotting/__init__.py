@@ -1,4 +1,4 @@
-"""Figure helpers for the book (no computation here: they take arrays, return axes).
+"""Figures: helpers for the book and the command (no computation here: they take arrays, return axes).
 
 :func:`set_style` is called once at the top of each notebook.
 """

@@ -119,8 +119,10 @@ def how_to_get_runs() -> str:
     >>> "make data" in how_to_get_runs()
     True
     """
-    return ("Run 105 ships with the repository (<code>data/00105.mat</code>; restore it with "
-            "<code>git checkout -- data/00105.mat</code> or unset <code>BIKEID_DATA_DIR</code>). "
+    return ("Run 105 ships with the package (<code>bikeid_core/data/shipped/00105.mat</code>, linked from "
+            "<code>data/00105.mat</code>; restore it with "
+            "<code>git checkout -- bikeid_core/data/shipped/00105.mat</code> or unset "
+            "<code>BIKEID_DATA_DIR</code>). "
             "To add the other runs, run <code>make data</code> "
             "(<code>python -m bikeid_core.data.fetch</code>) or download them from "
             f"<a href='{registry.FIGSHARE_LANDING}'>figshare</a> and point "

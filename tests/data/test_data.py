@@ -3,6 +3,7 @@ import csv
 import hashlib
 import shutil
 import tarfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -56,20 +57,24 @@ def test_registry_csv_matches_registry_and_table_3_2():
     assert registry.registry_entry(105).sha256 == SHA_105
 
 
-def test_run_105_ships_with_the_repository():
-    path = config.repo_root() / "data" / "00105.mat"
-    assert path.is_file() and registry.sha256(path) == SHA_105
+def test_run_105_ships_with_the_package():
+    path = config.shipped_data_dir() / "00105.mat"
+    assert path.is_file() and not path.is_symlink() and registry.sha256(path) == SHA_105
+    assert path.parent == Path(config.__file__).resolve().parent / "data" / "shipped"
     assert registry.registry_entry(105).shipped
+    # one copy in git: data/00105.mat in the repository is a link to it
+    link = config.repo_root() / "data" / "00105.mat"
+    assert link.is_symlink() and link.resolve() == path.resolve()
 
 
 def test_default_locations_without_setting(monkeypatch):
-    """BIKEID_DATA_DIR unset: run 105 from data/, the others from data/cache/."""
+    """BIKEID_DATA_DIR unset: run 105 from the package's data, the others from data/cache/."""
     monkeypatch.delenv("BIKEID_DATA_DIR", raising=False)
     root = config.repo_root()
-    assert registry.run_path(105) == root / "data" / "00105.mat"
+    assert registry.run_path(105) == config.shipped_data_dir() / "00105.mat"
     assert registry.run_path(280) == root / "data" / "cache" / "00280.mat"
     assert 105 in registry.available_runs()
-    assert loader.load_run(105).path == root / "data" / "00105.mat"
+    assert loader.load_run(105).path == config.shipped_data_dir() / "00105.mat"
 
 
 def test_setting_is_the_only_folder_searched(tmp_path, monkeypatch):

@@ -43,7 +43,7 @@ def _raw105():
 
 def _snapshot():
     """Names, sizes and mtimes of what the package could touch outside the output folder."""
-    folders = [config.repo_root() / "data", config.results_dir()]
+    folders = [config.repo_root() / "data", config.shipped_data_dir(), config.results_dir()]
     return {p: (p.stat().st_size, p.stat().st_mtime_ns)
             for f in folders for p in sorted(f.rglob("*")) if p.is_file()}
 

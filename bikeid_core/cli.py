@@ -41,7 +41,9 @@ import argparse
 import contextlib
 import json
 import math
+import signal
 import sys
+import threading
 from pathlib import Path
 
 from bikeid_core import __version__
@@ -423,8 +425,14 @@ def main(argv=None) -> int:
         return 2
     command = {"identify": _identify, "simulate": _simulate, "batch": _batch, "validate": _validate,
                "export": _export, "describe": _describe}[args.command]
+    previous = _on_sigterm_raise()
     try:
         return command(args)
+    except KeyboardInterrupt as exc:   # Ctrl-C, or SIGTERM (_Terminated): one line, no traceback
+        how = "SIGTERM" if isinstance(exc, _Terminated) else "Ctrl-C"
+        print(f"bikeid {args.command}: stopped by {how}; outputs are written only when a command finishes",
+              file=sys.stderr)
+        return 143 if isinstance(exc, _Terminated) else 130
     except OverwriteRefused as exc:  # the library says overwrite=True; the command's word is --force
         print(f"bikeid {args.command}: error: {exc.path} {exc.detail}; pass --force to replace it",
               file=sys.stderr)
@@ -439,6 +447,26 @@ def main(argv=None) -> int:
         print(f"bikeid {args.command}: error: unexpected {one_line(exc)} (please report)",
               file=sys.stderr)
         return 1
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread so that the command stops as on Ctrl-C (its workers
+    are stopped by ``ident.batch.map_tasks``, nothing half-written is left)."""
+
+
+def _raise_terminated(signum, frame):
+    raise _Terminated()
+
+
+def _on_sigterm_raise():
+    """Make SIGTERM raise :class:`_Terminated` while a command runs; return the previous handler
+    (None when not in the main thread, where handlers cannot be set)."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    return signal.signal(signal.SIGTERM, _raise_terminated)
 
 
 # --------------------------------------------------------------------------- private
@@ -598,15 +626,23 @@ def _export(args) -> int:
     out = Path(args.output)
     if out.suffix.lower() not in TABLE_SUFFIXES:
         raise ValueError(f"-o must name a .csv or .parquet table, got {str(out)!r}")
-    if not out.parent.is_dir() and not out.parent.is_symlink():
-        raise FileNotFoundError(f"folder {out.parent} does not exist")
     bike = out.with_name(f"{out.stem}_bicycle.txt")
-    check_targets([out, out.with_suffix(".toml"), bike], args.force)
+    targets = {"table": out, "description": out.with_suffix(".toml"), "bicycle file": bike}
+    check_targets(targets.values(), args.force)   # the folder may be missing: it is created below
     from bikeid_core.data import table as run_table
 
+    _refuse_own_inputs(run_table, Path(args.run), args.describe, targets)
     run = run_table.load_any(args.run, args.describe)
-    paths = run_table.export_run(run, out, overwrite=args.force, angle_unit=args.angle_unit,
-                                 sample_rate=args.rate)
+    new = [d for d in (out.parent, *out.parent.parents) if not d.exists()]   # created here, removed on failure
+    out.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        paths = run_table.export_run(run, out, overwrite=args.force, angle_unit=args.angle_unit,
+                                     sample_rate=args.rate)
+    except BaseException:
+        for d in new:
+            with contextlib.suppress(OSError):
+                d.rmdir()
+        raise
     rate = run.fs if args.rate is None else args.rate
     print(f"wrote {paths['table']} ({run.n_samples} samples of run {run.run_id} at {rate:g} Hz, angles "
           f"in {args.angle_unit}), {paths['description']} and {paths['bicycle']}; identify it with "
@@ -634,6 +670,25 @@ def _describe(args) -> int:
           + (f"-> H_fw = [{H[0]:.6g}, {H[1]:.6g}] m" if H is not None else "(.mat: H_fw of eq 3-1)")
           + "; the description is valid")
     return 0
+
+
+def _refuse_own_inputs(run_table, src: Path, describe, targets: dict) -> None:
+    """Refuse an export onto its own input (the run, its description, its bicycle file): --force
+    replaces earlier outputs, never the files being read (a user's .toml with its comments)."""
+    inputs = {"run": src}
+    if src.suffix.lower() in TABLE_SUFFIXES:
+        desc = run_table.description_path(src, describe)
+        inputs["description"] = desc
+        with contextlib.suppress(ValueError, OSError):   # an unreadable one is load_any's error
+            source = run_table.read_description(desc).parameters_source
+            if source != "inline":
+                inputs["bicycle file"] = Path(source)
+    for kind, target in targets.items():
+        for what, path in inputs.items():
+            if target.resolve() == path.resolve():
+                read = "the run being exported" if what == "run" else f"the {what} of the run being exported"
+                raise ValueError(f"{target} (the export's {kind}) is {read}: write the export under another "
+                                 "name (-o); --force never replaces an input")
 
 
 def _bad_jobs(jobs):

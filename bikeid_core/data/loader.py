@@ -13,7 +13,8 @@ value found and what to do, and whose :attr:`RunFileError.variable` names the cu
 * a checksum mismatch, an unreadable (truncated, corrupt) file, a file that is not a run (a
   required variable missing);
 * a MATLAB v7.3 file (HDF5), which scipy cannot read: the message says to save it as v7 or to
-  write a table with a description (:mod:`bikeid_core.data.table`);
+  write a table with a description (:mod:`bikeid_core.data.table`), and that the file is truncated
+  when it is shorter than its HDF5 superblock declares;
 * a :data:`SYNTHETIC_VARIABLE` (``BikeidSynthetic``) that is not a JSON object with a
   ``true_gains`` object of gain names and numbers (caught when the file is loaded, not after the
   identification);
@@ -567,12 +568,15 @@ def _read_mat(path: Path) -> dict:
     import scipy.io  # deferred on purpose: scipy.io is only needed when a file is read
 
     with open(path, "rb") as fh:
-        head = fh.read(520)
+        head = fh.read(512 + 64)
     if head[:19] == b"MATLAB 7.3 MAT-file" or head[512:520] == b"\x89HDF\r\n\x1a\n":
+        size, expected = path.stat().st_size, _hdf5_size(head)
+        state = (f"It is also truncated: its HDF5 header says {expected} bytes, the file has {size}; "
+                 "copy or download it again, then s" if expected is not None and size < expected else "S")
         raise RunFileError(
             path, None,
-            "is a MATLAB v7.3 MAT-file (an HDF5 container), which the loader does not read. The "
-            "file is not damaged: save it again as a v7 MAT-file (in MATLAB: "
+            "is a MATLAB v7.3 MAT-file (an HDF5 container), which the loader does not read. "
+            f"{state}ave it as a v7 MAT-file (in MATLAB: "
             "s = load('RUN.mat'); save('RUN.mat', '-struct', 's', '-v7')), or write its signals "
             "to a CSV or Parquet table with a TOML description (bikeid describe --template) "
             "and identify that.")
@@ -585,6 +589,26 @@ def _read_mat(path: Path) -> dict:
             f"{type(exc).__name__}: {exc}. Download it again (python -m bikeid_core.data.fetch) "
             f"or restore it (run 105: {registry.RESTORE_SHIPPED}).") from exc
     return {k: v for k, v in raw.items() if not k.startswith("__")}
+
+
+def _hdf5_size(head: bytes) -> int | None:
+    """The file size (bytes) the HDF5 superblock of a v7.3 MAT-file declares, or None when the
+    superblock (at byte 512, after MATLAB's header) cannot be read. Versions 0-3 of the HDF5
+    file format: the end-of-file address, relative to the base address (the superblock)."""
+    sb = head[512:]
+    if sb[:8] != b"\x89HDF\r\n\x1a\n" or len(sb) < 12:
+        return None
+    version = sb[8]
+    if version in (0, 1):
+        n_off, at = sb[13], 24 if version == 0 else 28
+    elif version in (2, 3):
+        n_off, at = sb[9], 12
+    else:
+        return None
+    if n_off not in (2, 4, 8) or len(sb) < at + 3 * n_off:
+        return None
+    base, _, eof = (int.from_bytes(sb[at + k * n_off: at + (k + 1) * n_off], "little") for k in range(3))
+    return max(base, 512) + eof
 
 
 def _scalar(raw: dict, var: str, path: Path):

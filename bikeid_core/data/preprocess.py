@@ -21,7 +21,74 @@ import numpy as np
 from bikeid_core import validate
 from bikeid_core.data.loader import Run, RunFileError
 
-__all__ = ["Preprocessed", "preprocess"]
+__all__ = ["MAX_PULL_FORCE", "MAX_PULSE_FRACTION", "Preprocessed", "check_pull_force", "preprocess"]
+
+#: Largest credible lateral pull force (N): a person pulling a rope by hand stays well below it;
+#: a force beyond it is a wrong unit (mN written as N is 1000 times too large) or a corrupt sample.
+MAX_PULL_FORCE = 5000.0
+#: Largest fraction of the samples above the pulse threshold in a run of short pulses (the
+#: protocol's pulses last a fraction of a second, seconds apart).
+MAX_PULSE_FRACTION = 0.5
+
+
+def check_pull_force(run: Run, w: np.ndarray, threshold: float) -> None:
+    """Refuse a pull force of implausible magnitude, saying what is wrong with it.
+
+    Two checks, before the pulses are used: no sample beyond :data:`MAX_PULL_FORCE` (a wrong
+    unit, told apart from a few absurd samples), and at most :data:`MAX_PULSE_FRACTION` of the
+    samples above the pulse threshold (a force that is not a train of short pulses: an offset,
+    a wrong unit or another signal).
+
+    Parameters
+    ----------
+    run : Run
+        The run (for its path and id in the message).
+    w : ndarray, shape (n,)
+        Its pull force (N), finite.
+    threshold : float
+        The pulse threshold on ``|w|`` (N).
+
+    Raises
+    ------
+    RunFileError
+        Naming ``PullForce``, the largest value, where it is and how many samples are affected.
+
+    Examples
+    --------
+    >>> w = np.zeros(6000); w[3000:3030] = -200.0
+    >>> check_pull_force(Run.from_arrays(w), w, 50.0)
+    >>> try:                                    # the force in mN, written as N
+    ...     check_pull_force(Run.from_arrays(1000 * w), 1000 * w, 50.0)
+    ... except RunFileError as exc:
+    ...     print(exc.variable, "reaches 2e+05 N" in str(exc), "in mN" in str(exc))
+    PullForce True True
+    """
+    a = np.abs(w)
+    n = a.size
+    if not n:
+        return
+    i = int(np.argmax(a))
+    over = int(np.count_nonzero(a > MAX_PULL_FORCE))
+    where = f"at sample {i} (t = {i / run.fs:.2f} s)"
+    if over and over <= max(3, n // 1000):
+        raise RunFileError(
+            run.path, "PullForce",
+            f"run {run.run_id}: PullForce reaches {a[i]:.4g} N {where}, and {over} sample(s) exceed "
+            f"{MAX_PULL_FORCE:g} N while the median |force| is {np.median(a):.3g} N: a corrupt sample, not a "
+            "pull by hand; repair or remove it")
+    if over:
+        raise RunFileError(
+            run.path, "PullForce",
+            f"run {run.run_id}: PullForce reaches {a[i]:.4g} N {where}; {100 * over / n:.1f} % of the samples "
+            f"exceed {MAX_PULL_FORCE:g} N (median |force| {np.median(a):.3g} N): not a pull by hand in newtons "
+            "-- is the force in another unit (in mN it would be 1000 times too large)?")
+    frac = float(np.count_nonzero(a > threshold)) / n
+    if frac > MAX_PULSE_FRACTION:
+        raise RunFileError(
+            run.path, "PullForce",
+            f"run {run.run_id}: {100 * frac:.1f} % of the PullForce samples exceed the pulse threshold "
+            f"{threshold:g} N (median |force| {np.median(a):.3g} N): the force is not a train of short pulses "
+            "-- an offset, a wrong unit or another signal in its place?")
 
 
 @dataclass(frozen=True)
@@ -115,8 +182,9 @@ def preprocess(run: Run, threshold: float = 50.0, margin: int = 100,
     ValueError
         If a signal is not finite or of another length than the force.
     RunFileError
-        If no sample exceeds the threshold (a run without pull-force pulses), or fewer
-        than ``2 * n_drift + 2`` samples remain.
+        If no sample exceeds the threshold (a run without pull-force pulses), the force's
+        magnitude is implausible (:func:`check_pull_force`), or fewer than ``2 * n_drift + 2``
+        samples remain.
 
     References
     ----------
@@ -144,6 +212,7 @@ def preprocess(run: Run, threshold: float = 50.0, margin: int = 100,
     roll_all = validate.finite_array("run.roll_angle", run.roll_angle, shape=(n,))
     steer_all = validate.finite_array("run.steer_angle", run.steer_angle, shape=(n,))
     speed_all = validate.finite_array("run.forward_speed", run.forward_speed, shape=(n,))
+    check_pull_force(run, w, threshold)
     pulses = np.flatnonzero(np.abs(w) > threshold)
     if pulses.size == 0:
         peak = float(np.max(np.abs(w))) if n else 0.0

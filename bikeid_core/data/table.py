@@ -481,7 +481,7 @@ def read_table(path, description: Description) -> TableSignals:
         if not np.all(dt > 0):
             i = int(np.flatnonzero(dt <= 0)[0])
             raise RunFileError(path, "signals.time", f"time column {d.time!r} is not increasing "
-                                                     f"(row {i + 1}: {t[i]!r} -> {t[i + 1]!r})")
+                                                     f"(row {i + 1}: {float(t[i]):.9g} s -> {float(t[i + 1]):.9g} s)")
         fs = (n - 1) / (t[-1] - t[0])
         jitter = float(np.max(np.abs(dt * fs - 1.0)))
         if jitter > 0.01:

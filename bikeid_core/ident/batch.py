@@ -18,8 +18,13 @@ Examples
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import functools
 import multiprocessing
+import os
+import signal
+import sys
+import threading
 import time
 from pathlib import Path
 
@@ -204,7 +209,8 @@ def map_tasks(fn, tasks, *, executor: cf.Executor | None = None, jobs: int = 1, 
     executor : concurrent.futures.Executor, optional
         Where to run, e.g. ``dask.distributed.Client(...).get_executor()``. Default: in this
         process when ``jobs == 1``, else a process pool of ``jobs`` workers (spawned; shut
-        down at the end).
+        down at the end; they end with this process even when it is killed, and leave Ctrl-C
+        to it: :func:`_worker_start`; an exception here, Ctrl-C included, stops them at once).
     jobs : int, optional
         Number of worker processes when no executor is given.
     progress : bool, optional
@@ -242,8 +248,10 @@ def map_tasks(fn, tasks, *, executor: cf.Executor | None = None, jobs: int = 1, 
         else:
             if executor is None:
                 own = executor = cf.ProcessPoolExecutor(max_workers=jobs,
-                                                        mp_context=multiprocessing.get_context("spawn"))
-            futures = {executor.submit(fn, task): i for i, task in enumerate(tasks)}
+                                                        mp_context=multiprocessing.get_context("spawn"),
+                                                        initializer=_worker_start, initargs=(os.getpid(),))
+            with _sigint_ignored(own is not None):   # the workers start while it is ignored
+                futures = {executor.submit(fn, task): i for i, task in enumerate(tasks)}
             for fut in cf.as_completed(futures):
                 i = futures[fut]
                 try:
@@ -253,11 +261,79 @@ def map_tasks(fn, tasks, *, executor: cf.Executor | None = None, jobs: int = 1, 
                         raise
                     out[i] = on_error(i, exc)
                 bar.update()
+    except BaseException:   # a failed task, Ctrl-C, SIGTERM: stop the workers now, not after their tasks
+        if own is not None:
+            _stop_workers(own)
+            own = None
+        raise
     finally:
         bar.close()
         if own is not None:
             own.shutdown()
     return out
+
+
+#: ``prctl`` option (linux/prctl.h): the signal a process gets when its parent dies.
+_PR_SET_PDEATHSIG = 1
+
+
+def _worker_start(parent_pid: int) -> None:
+    """Initializer of :func:`map_tasks`' worker processes: end with the parent, leave Ctrl-C to it.
+
+    Ctrl-C in a terminal reaches every process of the group: the workers ignore it and the parent
+    stops them (no traceback from each worker). A parent killed outright (SIGKILL, an
+    out-of-memory kill) cannot stop them: on Linux the kernel kills each worker when its parent
+    dies (``prctl(PR_SET_PDEATHSIG)``); elsewhere, and as a second guard, a thread of the worker
+    ends it within half a second of the parent's death (its parent process id changes).
+
+    Parameters
+    ----------
+    parent_pid : int
+        Process id of the process that started the pool.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        except (OSError, AttributeError):   # no libc prctl: the watching thread remains
+            pass
+    if os.getppid() != parent_pid:   # the parent died before this worker started
+        os._exit(1)
+
+    def watch():
+        while os.getppid() == parent_pid:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="bikeid-parent-watch", daemon=True).start()
+
+
+@contextlib.contextmanager
+def _sigint_ignored(active: bool = True):
+    """Ignore SIGINT while worker processes are started: a process inherits the ignored signal
+    (and Python then installs no KeyboardInterrupt handler), so a Ctrl-C that comes while a worker
+    is still importing prints no traceback from it; the parent handles Ctrl-C."""
+    if not active or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _stop_workers(pool: cf.ProcessPoolExecutor) -> None:
+    """Terminate a process pool's workers and cancel what is queued, without waiting."""
+    terminate = getattr(pool, "terminate_workers", None)   # Python >= 3.14
+    if terminate is not None:
+        terminate()
+        return
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        proc.terminate()
+    pool.shutdown(wait=False, cancel_futures=True)
 
 
 def one_line(exc: BaseException) -> str:

@@ -143,7 +143,8 @@ class Identification:
     settings : dict
         ``method``, ``model``, ``delay``, ``tau_d`` (s), ``H_fw`` (m), ``zeta``, ``omega_c`` (rad/s),
         ``hold``, ``seeds``, ``n_boot``, ``block_length``, ``boot_seed``, ``fs`` (Hz),
-        ``fir_window``, ``fir_lags``, ``fir_taper`` (samples), ``package_version``.
+        ``fir_window`` (two-stage only: the direct method has no FIR window), ``fir_lags``,
+        ``fir_taper`` (samples), ``package_version``.
     metadata : dict
         The run's metadata (size, rate, ``record_mean_speed`` (m/s, the whole record), rider, bicycle, maneuver, environment, date,
         repaired NaN samples per signal) plus the pre-processing extent, where the model inputs
@@ -224,8 +225,8 @@ class Identification:
 
         Parameters
         ----------
-        outputs : sequence of str, optional
-            Among ``phi``, ``delta`` (rad) and ``T_delta_u`` (N m).
+        outputs : str or sequence of str, optional
+            Among ``phi``, ``delta`` (rad) and ``T_delta_u`` (N m); one name is one output.
 
         Returns
         -------
@@ -403,8 +404,9 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
     check_run(run, label)
     try:
         pre = preprocess(run)
-    except ValueError as exc:
-        raise ValueError(f"{label}: {exc}") from None
+    except ValueError as exc:   # a RunFileError names the file already
+        text = str(exc)
+        raise ValueError(text if text.startswith(f"{label}: ") else f"{label}: {text}") from None
     if not pre.mean_speed >= MIN_SPEED:
         raise ValueError(f"{label}: mean forward speed {pre.mean_speed:.3g} m/s over the kept "
                          f"samples is below {MIN_SPEED} m/s")
@@ -504,7 +506,9 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
                 "zeta": problem.zeta, "omega_c": problem.omega_c, "hold": problem.hold,
                 "seeds": list(seeds), "starts": (["two-stage estimate"] if starts else []) + [f"seed {s}" for s in seeds], "n_boot": n_boot, "block_length": block_length,
                 "boot_seed": boot_seed, "fs": problem.fs, "select_vaf_drop": reduction.SELECT_VAF_DROP,
-                "fir_window": fir_window, "fir_lags": list(lags), "fir_taper": list(taper),
+                # the FIR window is the two-stage method's (the direct method's FIR only starts it)
+                **({"fir_window": fir_window} if method == "two-stage" else {}),
+                "fir_lags": list(lags), "fir_taper": list(taper),
                 "ci95_method": intervals["how"],
                 "package_version": __version__}
     if window_rounds:
@@ -545,6 +549,10 @@ def _check_model(model):
     if unknown:
         raise ValueError(f"model must be 'reduced', 'full' or gain names from {', '.join(GAIN_NAMES)}; "
                          f"unknown: {unknown}")
+    repeated = sorted({n for n in names if list(names).count(n) > 1}, key=GAIN_NAMES.index)
+    if repeated:
+        raise ValueError("the free gains (model=, bikeid --free) name each gain once; repeated: "
+                         f"{', '.join(repeated)}")
     return tuple(n for n in GAIN_NAMES if n in names)
 
 

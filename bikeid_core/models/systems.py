@@ -189,8 +189,8 @@ def identified_loop(parameters, speed: float, gains, H_fw, *, omega_c: float = O
         Order of the Pade approximation.
     fs : float, optional
         Sample rate (Hz) of the exact-delay discrete loop.
-    outputs : sequence of str, optional
-        Outputs among ``phi``, ``delta`` (rad) and ``T_delta_u`` (N m).
+    outputs : str or sequence of str, optional
+        Outputs among ``phi``, ``delta`` (rad) and ``T_delta_u`` (N m); one name is one output.
 
     Returns
     -------
@@ -209,10 +209,11 @@ def identified_loop(parameters, speed: float, gains, H_fw, *, omega_c: float = O
     """
     import control  # deferred, as in models.loop
 
-    outputs = tuple(outputs)
+    outputs = (outputs,) if isinstance(outputs, str) else tuple(outputs)   # "phi": one output
     bad = [o for o in outputs if o not in loop.OUTPUT_NAMES]
     if bad or not outputs:
-        raise ValueError(f"outputs must be names from {loop.OUTPUT_NAMES}, got {outputs}")
+        raise ValueError(f"outputs must be one or more of {', '.join(loop.OUTPUT_NAMES)}, got "
+                         f"{', '.join(map(repr, outputs)) if outputs else 'none'}")
     bike = WhippleModel.from_parameters(parameters)
     rider = RiderModel(rider_gains(gains), omega_c=omega_c, zeta=zeta,
                        tau_d=0.0 if delay == "none" else tau_d, delay=delay, pade_order=pade_order)

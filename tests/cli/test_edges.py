@@ -151,6 +151,28 @@ def test_matlab_v73_file_says_what_it_is(tmp_path, capsys):
     err = capsys.readouterr().err
     assert status == 1 and "MATLAB v7.3 MAT-file (an HDF5 container)" in err and "-v7" in err
     assert "download" not in err.lower()
+    assert "not damaged" not in err and "truncated" not in err   # its superblock cannot be read: no claim
+
+
+def _v73(declared_eof: int, n_bytes: int) -> bytes:
+    """A MATLAB v7.3 header and an HDF5 version-0 superblock (8-byte addresses) declaring
+    ``declared_eof`` bytes after the superblock, padded or cut to ``n_bytes``."""
+    header = b"MATLAB 7.3 MAT-file, Platform: GLNXA64, Created on: Thu Feb 24 18:28:23 2011 HDF5 schema 1.00 ."
+    sb = b"\x89HDF\r\n\x1a\n" + bytes([0, 0, 0, 0, 0, 8, 8, 0]) + (4).to_bytes(2, "little") \
+        + (16).to_bytes(2, "little") + bytes(4)
+    sb += (0).to_bytes(8, "little") + (2 ** 64 - 1).to_bytes(8, "little") + declared_eof.to_bytes(8, "little")
+    return (header.ljust(512, b" ") + sb).ljust(n_bytes, b"\0")[:n_bytes]
+
+
+@pytest.mark.parametrize("n_bytes, truncated", [(512 + 4000, False), (512 + 1500, True)])
+def test_matlab_v73_truncated_file_is_not_called_intact(tmp_path, capsys, n_bytes, truncated):
+    p = tmp_path / "run.mat"
+    p.write_bytes(_v73(4000, n_bytes))
+    status, _ = _identify(p, "--out", tmp_path / "out")
+    err = capsys.readouterr().err
+    assert status == 1 and err.count("\n") == 1 and "MATLAB v7.3 MAT-file" in err and "not damaged" not in err
+    assert ("truncated: its HDF5 header says 4512 bytes, the file has 2012" in err) is truncated
+    assert ("-v7" in err)
 
 
 # ----------------------------------------------------------------------------- results

@@ -23,6 +23,8 @@ n/a (needs run 105)
 """
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from bikeid_core import config
@@ -130,15 +132,24 @@ def how_to_get_runs() -> str:
 
 
 def where_runs_are_looked_up() -> str:
-    """The folder(s) searched for runs, as the settings make them (for messages).
+    """The folder(s) searched for runs, as the settings make them (for the book's notes).
 
-    >>> isinstance(where_runs_are_looked_up(), str)
+    Named by the setting or relative to the repository (or the home folder), never by the
+    absolute folder of the machine that built the page.
+
+    >>> "BIKEID_DATA_DIR" in where_runs_are_looked_up() or "(run 105)" in where_runs_are_looked_up()
     True
     """
-    setting = config.data_dir_setting()
-    if setting is not None:
-        return str(setting)
-    return f"{config.shipped_data_dir()} (run 105) and {config.data_dir()}"
+    if config.data_dir_setting() is not None:
+        return "the folder named by BIKEID_DATA_DIR"
+    if config.in_repository():
+        root = config.repo_root()
+        return (f"{config.shipped_data_dir().relative_to(root).as_posix()} (run 105) and "
+                f"{config.data_dir().relative_to(root).as_posix()}")
+    cache = config.data_dir()
+    home = Path.home()
+    shown = f"~/{cache.relative_to(home).as_posix()}" if cache.is_relative_to(home) else str(cache)
+    return f"the package's data (run 105) and {shown}"
 
 
 def note(missing, consequence: str):

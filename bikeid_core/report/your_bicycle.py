@@ -18,7 +18,8 @@ import pandas as pd
 
 from bikeid_core.report.missing import is_missing, needs_data
 
-__all__ = ["Text", "exported", "show_file", "logger_table", "gains_table", "poles_table", "chapter_results"]
+__all__ = ["Text", "exported", "show_file", "logger_table", "gains_table", "poles_table", "margins_table",
+           "chapter_results"]
 
 
 class Text(str):
@@ -146,6 +147,49 @@ def poles_table(identified_poles, G) -> pd.DataFrame:
     return pd.DataFrame({"identified, real": a.real, "identified, imag": a.imag,
                          "control.StateSpace, real": b.real, "control.StateSpace, imag": b.imag,
                          "|difference|": np.abs(a - b)})
+
+
+@needs_data
+def margins_table(loop_margins: dict) -> pd.DataFrame:
+    """The loop's stability margins as a table (:func:`bikeid_core.ident.stability.loop_margins`).
+
+    Parameters
+    ----------
+    loop_margins : dict
+        :func:`bikeid_core.ident.stability.loop_margins` of an identification.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per quantity (``value`` as text: a number, or the list of crossings), with its unit;
+        the check rows give the largest real part of the closed-loop poles with every gain scaled.
+
+    Examples
+    --------
+    >>> m = {"gain_margins": [0.4, 2.5], "gain_crossing": [1.0, 9.0], "lower_gain_margin": 0.4,
+    ...      "upper_gain_margin": 2.5, "phase_margins": [40.0], "phase_crossing": [3.0], "phase_margin": 40.0,
+    ...      "phase_margin_frequency": 3.0, "open_loop_unstable": 1, "check": {0.388: -0.1, 0.412: 0.2}}
+    >>> margins_table(m).loc["lower gain margin", "value"], len(margins_table(m))
+    ('0.4', 10)
+    """
+    def many(xs, spec):
+        return ", ".join(f"{x:{spec}}" for x in xs) or "none"
+
+    def one(x, spec):
+        return "none" if x is None else f"{x:{spec}}"
+
+    m = loop_margins
+    rows = [("lower gain margin", one(m["lower_gain_margin"], ".3g"), "-"),
+            ("upper gain margin", one(m["upper_gain_margin"], ".3g"), "-"),
+            ("gain margins, each -180 deg crossing", many(m["gain_margins"], ".3g"), "-"),
+            ("-180 deg crossings", many(m["gain_crossing"], ".3g"), "rad/s"),
+            ("phase margin (python-control)", one(m["phase_margin"], ".1f"), "deg"),
+            ("at", one(m["phase_margin_frequency"], ".3g"), "rad/s"),
+            ("phase margins, each unit-gain crossing", many(m["phase_margins"], ".1f"), "deg"),
+            ("open-loop poles in the right half-plane", f"{m['open_loop_unstable']:d}", "-")]
+    rows += [(f"largest real part of the closed-loop poles, gains x {f:g}", f"{v:+.3g}", "1/s")
+             for f, v in m["check"].items()]
+    return pd.DataFrame(rows, columns=["quantity", "value", "unit"]).set_index("quantity")
 
 
 def chapter_results(mat, table_200, table_1000, poles, loop_margins, timings, settings) -> dict:

@@ -6,6 +6,9 @@
 * Every entry of the table of contents produced a page, and the pages that show math
   load the offline MathJax.
 * No page shows MyST markup as text (a directive or role left unrendered).
+* No output is a cell's value shown as a raw Python repr (a dict, a list, a ``PosixPath``) or
+  names a folder of the machine that built the book (the checkout, the temporary or home
+  folder); :func:`unclean_outputs` is tested on fixtures too.
 * The errata page has one readable block per registered erratum, and no table wider than the page.
 * The no-data build (``scripts/build_book.py nodata``, ``_nb/nodata/build/html``) renders cleanly and each
   page that needs measured data shows one real admonition saying so.
@@ -15,6 +18,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import tempfile
 from html.parser import HTMLParser
 from pathlib import Path
 from urllib.parse import unquote, urlsplit
@@ -318,3 +322,131 @@ def test_nodata_data_pages_show_one_admonition(doc):
     if problems and not _uses_missing_mechanism(doc):
         pytest.xfail(f"{doc} does not use bikeid_core.report.missing yet: {problems}")
     assert not problems, f"{doc}: {problems}"
+
+
+# ---------------------------------------------------------------- a clean page: no raw reprs, no build folders
+
+#: HTML elements without an end tag (the parser must not wait for one).
+_VOID = {"area", "base", "br", "col", "embed", "hr", "img", "input", "link", "meta", "source", "track", "wbr"}
+#: A value shown as its Python repr: a dict, a list, a tuple, a path object.
+_RAW_REPR = re.compile(r"\A\s*(?:\{|\[|\(|(?:Posix|Windows|Pure)?Path\(|array\()|(?:Posix|Windows)Path\(")
+
+
+class _Outputs(HTMLParser):
+    """The outputs myst-nb rendered: ``(kind, text)`` for each ``output`` element (block or inline;
+    ``kind`` is its class after ``output``: ``text_plain``, ``text_html``, ``stream``...), and
+    whether it is a cell's displayed value (``text_plain`` inside a ``cell_output``)."""
+
+    def __init__(self):
+        super().__init__(convert_charrefs=True)
+        self.stack: list[tuple[str, list[str]]] = []
+        self.found: list[dict] = []
+        self._open: list[dict] = []
+
+    def handle_starttag(self, tag, attrs):
+        if tag in _VOID:
+            return
+        classes = (dict(attrs).get("class") or "").split()
+        self.stack.append((tag, classes))
+        if "output" in classes and not self._open:
+            in_cell = any("cell_output" in c for _, c in self.stack[:-1])
+            kind = next((c for c in classes if c not in ("output", "notranslate") and not c.startswith("highlight")), "")
+            self._open.append({"kind": kind, "cell_value": in_cell and kind == "text_plain" and tag == "div",
+                               "depth": len(self.stack), "text": []})
+
+    def handle_endtag(self, tag):
+        if tag in _VOID or not self.stack:
+            return
+        # close up to the matching tag (tolerates an unclosed <p> or <li> inside an output)
+        while self.stack:
+            t, _ = self.stack.pop()
+            if self._open and len(self.stack) < self._open[-1]["depth"]:
+                out = self._open.pop()
+                self.found.append({**out, "text": "".join(out["text"])})
+            if t == tag:
+                break
+
+    def handle_data(self, data):
+        if self._open:
+            self._open[-1]["text"].append(data)
+
+
+def page_outputs(html_text: str) -> list[dict]:
+    """The rendered outputs of a page (see :class:`_Outputs`)."""
+    parser = _Outputs()
+    parser.feed(html_text)
+    return parser.found
+
+
+def machine_folders() -> list[str]:
+    """Folders of the machine that builds the book, which no output may name: the checkout, the
+    temporary folder, the home folder."""
+    folders = {str(ROOT), str(ROOT.resolve()), tempfile.gettempdir(), str(Path.home())}
+    return sorted(f.rstrip("/") + "/" for f in folders if f.strip("/"))
+
+
+def unclean_outputs(html_text: str, folders=None) -> list[str]:
+    """What a reader should not see in a page's outputs: a cell's value shown as a raw Python repr
+    (a dict, a list, a tuple, a ``PosixPath``) and any output naming one of ``folders``
+    (default :func:`machine_folders`)."""
+    folders = machine_folders() if folders is None else folders
+    bad = []
+    for out in page_outputs(html_text):
+        text = out["text"]
+        if out["cell_value"] and _RAW_REPR.search(text):
+            bad.append(f"raw repr: {' '.join(text.split())[:80]}")
+        for f in folders:
+            if f in text:
+                i = text.index(f)
+                bad.append(f"names {f}: {' '.join(text[max(0, i - 30): i + 50].split())}")
+    return bad
+
+
+_CELL = ('<div class="cell docutils container"><div class="cell_input docutils container">'
+         '<div class="highlight-ipython3 notranslate"><div class="highlight"><pre><span></span>{code}</pre></div></div>'
+         '</div><div class="cell_output docutils container">{output}</div></div>')
+_PLAIN = '<div class="output text_plain highlight-myst-ansi notranslate"><div class="highlight"><pre><span></span>{}</pre></div></div>'
+
+
+def test_unclean_outputs_on_fixtures():
+    """The check itself, on outputs rendered as myst-nb renders them (so that it runs, and can
+    fail, whether or not the book was built)."""
+    def page(code, output):
+        return f"<html><body><section>{_CELL.format(code=code, output=output)}</section></body></html>"
+
+    folders = ["/build/here/", "/tmp/"]
+    dirty = {
+        "dict": page("glue_all(x)", _PLAIN.format("{&#39;nf_direct&#39;: &#39;0.00&#39;, &#39;a&#39;: 1}")),
+        "list": page("xs", _PLAIN.format("[1, 2, 3]")),
+        "path": page("write_results(x)", _PLAIN.format("PosixPath(&#39;/elsewhere/results/x.json&#39;)")),
+        "folder in html": page("out", '<div class="output text_html"><pre><b>$ bikeid export '
+                                      '/build/here/data/00105.mat -o ride.csv</b></pre></div>'),
+        "folder in a stream": page("print(p)", '<div class="output stream highlight-myst-ansi notranslate">'
+                                                '<div class="highlight"><pre><span></span>wrote /tmp/bikeid-x1/a.csv</pre></div></div>'),
+        "folder in prose glue": '<p>The file <span class="output text_plain">/build/here/results/x.json</span>.</p>',
+    }
+    for name, html_text in dirty.items():
+        assert unclean_outputs(html_text, folders), name
+    clean = {
+        "table": page("t", '<div class="output text_html"><table class="dataframe"><tr><td>[1]</td></tr></table></div>'),
+        "printed list": page("print(xs)", '<div class="output stream highlight-myst-ansi notranslate"><div class="highlight">'
+                                          '<pre><span></span>[1, 2]</pre></div></div>'),
+        "number": page("x", _PLAIN.format("3.14")),
+        "folder in the code": page("WORK = Path(&#39;/tmp/x&#39;)", _PLAIN.format("&lt;a text&gt;")),
+        "relative path": page("out", '<div class="output text_html"><pre>wrote results/00105.json</pre></div>'),
+    }
+    for name, html_text in clean.items():
+        assert not unclean_outputs(html_text, folders), name
+    assert str(ROOT) + "/" in machine_folders()
+
+
+def test_pages_show_no_raw_repr_and_no_build_folder():
+    bad = {str(p.relative_to(HTML)): hits[:4] for p in _pages() if (hits := unclean_outputs(p.read_text(errors="replace")))}
+    assert not bad, f"outputs a reader should not see: {bad}"
+
+
+def test_nodata_pages_show_no_raw_repr_and_no_build_folder():
+    _nodata_manifest()
+    bad = {str(p.relative_to(NODATA_HTML)): hits[:4] for p in _nodata_pages()
+           if (hits := unclean_outputs(p.read_text(errors="replace")))}
+    assert not bad, f"outputs a reader should not see (no-data build): {bad}"

@@ -27,7 +27,9 @@ computation succeeded; an existing file is never replaced unless ``--force`` is 
 command checks before it starts, so a refusal costs nothing). On an error the command prints one
 line ``bikeid <command>: error: <message>`` on stderr and exits with status 1 (2 for a usage
 error), leaving no output behind. ``bikeid batch`` records a failing run in its table and goes
-on; its exit status is 1 when any run failed.
+on; its exit status is 1 when any run failed. Ctrl-C or SIGTERM stops a command with one line
+(status 130 or 143) and no output; the worker processes of ``--jobs`` end with the command,
+even when it is killed.
 
 Examples
 --------
@@ -413,7 +415,8 @@ def main(argv=None) -> int:
     Returns
     -------
     int
-        Exit status: 0 success, 1 error (or a failed run in a batch), 2 usage error.
+        Exit status: 0 success, 1 error (or a failed run in a batch), 2 usage error, 130 stopped by
+        Ctrl-C, 143 stopped by SIGTERM (one line on stderr; the workers of --jobs end with it).
     """
     parser = build_parser()
     args = parser.parse_args(argv)

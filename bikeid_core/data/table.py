@@ -198,6 +198,9 @@ class Description:
         Name of the bicycle.
     run : dict
         ``run_id`` (int), ``rider``, ``maneuver``, ``environment`` (str), ``date`` (datetime).
+    bicycle_summary : str
+        Which bicycle the parameters describe and how the file's extra keys were used
+        (``data.bicycle_file.BicycleFile.summary``).
     """
 
     path: Path
@@ -212,6 +215,7 @@ class Description:
     force_point: tuple
     bicycle: str
     run: dict
+    bicycle_summary: str = ""
 
     @property
     def H_fw(self) -> np.ndarray:
@@ -371,7 +375,8 @@ def read_description(path) -> Description:
     if isinstance(src, str):
         bpath = Path(src) if Path(src).is_absolute() else path.parent / src
         try:
-            par, uncertainties = bicycle_file.read_benchmark_file(bpath)
+            bf = bicycle_file.read_bicycle_file(bpath)
+            par, uncertainties, summary = bf.parameters, bf.uncertainties, bf.summary()
         except FileNotFoundError:
             raise FileNotFoundError(f"{path}: [bicycle] parameters: bicycle file {bpath} not found") from None
         except bicycle_file.BicycleFileError as exc:
@@ -387,7 +392,7 @@ def read_description(path) -> Description:
             par = validate_parameters({k: v for k, v in src.items()})
         except (TypeError, ValueError) as exc:
             raise err("bicycle.parameters", f"implausible bicycle: {exc}") from None
-        source, default_name = "inline", "bicycle"
+        source, default_name, summary = "inline", "bicycle", "inline: the 26 Meijaard benchmark parameters"
     else:
         raise err("bicycle.parameters", f"must be a file name or an inline table, got {src!r}")
     if "force_point" not in bic:
@@ -419,7 +424,8 @@ def read_description(path) -> Description:
         meta["date"] = _date_value(run["date"], err)
     return Description(path=path, columns=columns, sample_rate=rate, time=time_col, speed=speed,
                        angle_unit=unit, parameters=par, parameters_source=source,
-                       uncertainties=uncertainties, force_point=(x, z), bicycle=name, run=meta)
+                       uncertainties=uncertainties, force_point=(x, z), bicycle=name, run=meta,
+                       bicycle_summary=summary)
 
 
 def read_table(path, description: Description) -> TableSignals:

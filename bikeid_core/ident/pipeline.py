@@ -44,9 +44,10 @@ import numpy as np
 from bikeid_core import __version__, validate
 from bikeid_core.ident import synthetic
 from bikeid_core.data.loader import MIN_SPEED, SAMPLE_RATE
-from bikeid_core.data.table import load_any, run_provenance
+from bikeid_core.data.table import load_any, read_description, run_provenance
 from bikeid_core.data.preprocess import preprocess
 from bikeid_core.ident import chain, direct, fir, output_error, quality, reduction, uncertainty
+from bikeid_core.ident import bicycle_uncertainty as bicycle_unc
 from bikeid_core.ident.methods import METHODS
 from bikeid_core.ident.pulses import detect_pulses
 from bikeid_core.ident.problem import DELAYS, FitProblem, problem_from_fir
@@ -161,6 +162,20 @@ class Identification:
         Arrays for the figure (not in ``to_dict``): ``t`` (s), ``steer`` measured,
         ``steer_fir``, ``steer_model`` (rad), ``tau`` (s), ``g_fir`` and ``g_model``
         (impulse responses of roll and steer, shape (m, 2), rad/(N s)).
+    ci95_total : dict
+        With the bicycle's uncertainty (``identify(bicycle_uncertainty=...)``): gain -> ``(low,
+        high)``, the recommended interval widened by the gains' spread from the bicycle
+        parameters' standard uncertainties (``ident.bicycle_uncertainty.total_interval``); empty
+        without (and then not in ``to_dict``).
+    ci95_total_kind : str
+        How ``ci95_total`` was computed (``bicycle_uncertainty.TOTAL_KIND``), or ``"none"``.
+    bicycle_uncertainty : dict
+        What ``ci95_total`` used: ``source`` of the uncertainties, ``sigma`` (parameter -> SI
+        units), ``stderr_bicycle`` (gain -> gain units), ``stderr_sampling`` (gain -> half the
+        width of ``ci95`` / 1.96) and ``time_s``; empty without.
+    fit_state : dict
+        With ``keep_traces``: ``problem`` and ``fit`` (the selected fit's criterion and
+        ``FitResult``) and ``parameters``, for ``ident.bicycle_uncertainty`` (not in ``to_dict``).
     """
 
     name: str
@@ -190,6 +205,10 @@ class Identification:
     bootstrap: dict
     timings: dict
     traces: dict = field(default_factory=dict, repr=False)
+    ci95_total: dict = field(default_factory=dict)
+    ci95_total_kind: str = "none"
+    bicycle_uncertainty: dict = field(default_factory=dict)
+    fit_state: dict = field(default_factory=dict, repr=False)
 
     @property
     def all_gains(self) -> dict:
@@ -217,6 +236,9 @@ class Identification:
             "settings": self.settings, "metadata": self.metadata, "sequence": self.sequence,
             "selected": self.selected, "bootstrap": self.bootstrap, "timings": self.timings,
         }
+        if self.ci95_total:   # the bicycle's share (identify(bicycle_uncertainty=...)); absent when off
+            out.update({"ci95_total": self.ci95_total, "ci95_total_kind": self.ci95_total_kind,
+                        "bicycle_uncertainty": self.bicycle_uncertainty})
         return to_jsonable(out)
 
     def closed_loop(self, outputs=("phi", "delta")):
@@ -302,7 +324,7 @@ def check_run(run, label: str | None = None) -> None:
 def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str = "none", seed: int = 0,
              n_boot: int | None = None, block_length: int = 400, tau_d: float | None = None, n_starts: int = N_STARTS,
              fir_window: str = "thesis", keep_traces: bool = True, describe=None,
-             direct_start: str = "two-stage") -> Identification:
+             direct_start: str = "two-stage", bicycle_uncertainty="auto") -> Identification:
     """Identify the rider gains of one run (the whole chain; see the module docstring).
 
     Parameters
@@ -350,6 +372,11 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
     direct_start : {"two-stage", "seeded"}, optional
         Starts of the direct method: the two-stage estimate of the same structure beside the
         seeded random starts (default), or the seeded random starts alone.
+    bicycle_uncertainty : {"auto", "off"} or dict, optional
+        The bicycle parameters' standard uncertainties (parameter -> SI units) carried into
+        ``ci95_total``: a dict, ``"auto"`` (those the run's description's bicycle file states;
+        none for a ``.mat`` export) or ``"off"`` (none: the record of an identification without
+        them). Without uncertainties there is no ``ci95_total``.
 
     Returns
     -------
@@ -517,6 +544,18 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
         jacobian=chosen.jacobian, bootstrap=boot_info, poles=poles,
         speed=run.forward_speed[pre.i_start:pre.i_stop],
         fs=problem.fs, fir_window_s=(taper[1] / problem.fs) if method == "two-stage" else None)
+    sigma, sigma_source = _bicycle_sigma(bicycle_uncertainty, run)
+    ci95_total, bicycle_info = {}, {}
+    if sigma and all(a is not None and b is not None for a, b in intervals["ci95"].values()):
+        t = time.perf_counter()
+        sens = bicycle_unc.sensitivities(problem, chosen, run.parameters, method=method)
+        se_bike = dict(zip(free, map(float, sens.stderr(sigma))))
+        ci95_total = bicycle_unc.total_interval(intervals["ci95"], dict(zip(free, theta)), se_bike)
+        bicycle_info = {"source": sigma_source, "sigma": dict(sigma), "sensitivity_kind": sens.kind,
+                        "stderr_bicycle": se_bike,
+                        "stderr_sampling": {n: (b - a) / (2 * bicycle_unc.Z95) for n, (a, b) in intervals["ci95"].items()},
+                        "time_s": time.perf_counter() - t}
+        timings["bicycle_uncertainty"] = bicycle_info["time_s"]
     timings["total"] = time.perf_counter() - t0
     return Identification(
         name=name, source=str(source) if source is not None else None, run_id=int(run.run_id),
@@ -530,7 +569,10 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
         vaf_fir={"roll": float(res_fir.vaf_roll), "steer": float(res_fir.vaf_steer)},
         poles=np.asarray(poles), stable=bool(chosen.stable), quality=verdict, settings=settings,
         metadata=metadata, sequence=[s.as_step() for s in sequence], selected=int(selected),
-        bootstrap=boot_info, timings=timings, traces=traces)
+        bootstrap=boot_info, timings=timings, traces=traces,
+        ci95_total=ci95_total, ci95_total_kind=bicycle_unc.TOTAL_KIND if ci95_total else "none",
+        bicycle_uncertainty=bicycle_info,
+        fit_state={"problem": problem, "fit": chosen, "parameters": dict(run.parameters)} if keep_traces else {})
 
 
 # --------------------------------------------------------------------------- private
@@ -605,6 +647,22 @@ def _worst_stderr(se_j, se_recommended, free) -> dict:
         vals = [_num(s)] + ([] if se_recommended is None else [_num(se_recommended.get(n, float("nan")))])
         out[n] = None if any(v is None for v in vals) else max(vals)
     return out
+
+
+def _bicycle_sigma(bicycle_uncertainty, run) -> tuple:
+    """``(sigma, source)``: the standard uncertainties ``identify`` carries into ``ci95_total``
+    (positive ones only) and where they came from."""
+    if isinstance(bicycle_uncertainty, dict):
+        sigma, source = dict(bicycle_uncertainty), "given"
+    else:
+        validate.choice("bicycle_uncertainty", bicycle_uncertainty, ("auto", "off"))
+        sigma, source = {}, None
+        desc = getattr(run, "description", None)
+        if bicycle_uncertainty == "auto" and desc is not None:
+            d = read_description(desc)
+            sigma, source = dict(d.uncertainties), d.parameters_source
+    sigma = {k: validate.real(f"bicycle_uncertainty[{k!r}]", v, 0.0) for k, v in sigma.items()}
+    return {k: v for k, v in sigma.items() if v > 0}, source
 
 
 def _num(x):

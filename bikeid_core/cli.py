@@ -130,6 +130,11 @@ def build_parser() -> argparse.ArgumentParser:
     common.add_argument("--describe", default=None, metavar="FILE.toml",
                         help="TOML description of a .csv/.parquet run (default: the .toml beside "
                              "the table, same stem; `bikeid describe --template` prints one)")
+    common.add_argument("--bicycle-uncertainty", default="auto", metavar="auto|off|NAME|FILE",
+                        help="carry the bicycle parameters' standard uncertainties into ci95_total: "
+                             "auto (those a table's bicycle file states; none for a .mat), off (none: "
+                             "today's record), a BicycleParameters bicycle (e.g. Rigid: its shipped "
+                             "<Name>Benchmark.txt's +/-) or a <Name>Benchmark.txt file")
 
     p_id = sub.add_parser(
         "identify", parents=[common], epilog=_EPILOG,
@@ -382,6 +387,13 @@ def summary(res) -> str:
             line += f"  {true.get(n, 0.0):10.3f}"
         lines.append(line)
     lines.append(f"  (ci95: {res.ci95_kind}, {res.settings.get('ci95_method', '')})")
+    if res.ci95_total:   # the bicycle's share (--bicycle-uncertainty)
+        lines.append(f"  with the bicycle's uncertainty ({res.ci95_total_kind}; "
+                     f"{res.bicycle_uncertainty['source']}):")
+        for n in res.free:
+            lo, hi = res.ci95_total[n]
+            lines.append(f"  {n:<11s} ci95_total [{_fmt(lo, 0)}, {_fmt(hi, 0)}], se bicycle "
+                         f"{_fmt(res.bicycle_uncertainty['stderr_bicycle'][n], 0, '.4f')}")
     if res.bootstrap["n_boot"]:
         b = res.bootstrap
         lines.append(f"  (bootstrap: {b['n_boot']} replicates, {b['n_unstable']} unstable, "
@@ -448,7 +460,23 @@ def _identify_kw(args) -> dict:
     model = args.model if args.free is None else tuple(p.strip() for p in args.free.split(",") if p.strip())
     return {"method": args.method, "model": model, "delay": args.delay, "seed": args.seed,
             "n_boot": args.n_boot, "tau_d": args.tau_d, "fir_window": args.fir_window,
-            "describe": args.describe}
+            "describe": args.describe, "bicycle_uncertainty": _bicycle_uncertainty(args.bicycle_uncertainty)}
+
+
+def _bicycle_uncertainty(value):
+    """``--bicycle-uncertainty``: "auto"/"off" as given, else the +/- of a shipped bicycle or a file."""
+    if value in ("auto", "off"):
+        return value
+    from bikeid_core.data import bicycle_file
+
+    path = bicycle_file.shipped_benchmark_files().get(value, Path(value))
+    if not path.exists():
+        raise FileNotFoundError(f"--bicycle-uncertainty {value}: neither auto, off, a bicycle BicycleParameters "
+                                f"ships ({', '.join(bicycle_file.shipped_benchmark_files())}) nor a file")
+    unc = bicycle_file.read_bicycle_file(path).uncertainties
+    if not any(v > 0 for v in unc.values()):
+        raise ValueError(f"--bicycle-uncertainty {value}: {path} states no uncertainty above 0")
+    return unc
 
 
 def _identify(args) -> int:
@@ -633,6 +661,9 @@ def _describe(args) -> int:
           f"{run.mean_speed:.3f} m/s; force point {list(run.force_point) if run.force_point else 'n/a'} m "
           + (f"-> H_fw = [{H[0]:.6g}, {H[1]:.6g}] m" if H is not None else "(.mat: H_fw of eq 3-1)")
           + "; the description is valid")
+    if run.description is not None:   # which bicycle the [bicycle] parameters describe
+        d = run_table.read_description(run.description)
+        print(f"bicycle parameters ({d.parameters_source}): {d.bicycle_summary}")
     return 0
 
 

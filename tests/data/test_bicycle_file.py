@@ -156,3 +156,35 @@ def test_benchmark_round_trip_keeps_working():
     assert par == benchmark_parameters() and unc == {"w": 0.002}
     with pytest.raises(BicycleFileError, match="unknown parameter 'IDxx'"):
         bicycle_file.parse_benchmark_text(text + "IDxx = 0.1\n")
+
+
+def test_describe_names_the_bicycle_or_the_refusal(tmp_path, capsys):
+    """``bikeid describe TABLE`` with ``[bicycle] parameters`` any shipped <Name>Benchmark.txt: which
+    bicycle it read and how; a two-mass skate: refused, with the reason, exit 1."""
+    import shutil
+
+    from bikeid_core import cli
+    from bikeid_core.data import table
+    from bikeid_core.ident import synthetic
+
+    run = synthetic.simulate_run(3.0, {"k_phi_p": 10.0, "k_phi_d": 25.0, "k_delta_i": 10.0, "k_delta_d": -6.0},
+                                 bicycle="benchmark", remnant_scale=0.0, duration=20.0)
+    table.export_run(run, tmp_path / "ride.csv")
+    toml = tmp_path / "ride.toml"
+    for name in ("Rigid", "Silver", "Browser"):
+        shutil.copyfile(FILES[name], tmp_path / f"{name}Benchmark.txt")
+        toml.write_text(toml.read_text().replace("ride_bicycle.txt", f"{name}Benchmark.txt")
+                        .replace("RigidBenchmark.txt", f"{name}Benchmark.txt")
+                        .replace("SilverBenchmark.txt", f"{name}Benchmark.txt"))
+        assert cli.main(["describe", str(tmp_path / "ride.csv")]) == 0
+        out = capsys.readouterr().out
+        assert "the description is valid" in out and f"{name}Benchmark.txt): {name}: the 26 Meijaard" in out
+    assert "IRzz = IRxx" not in out and "(26 with a stated uncertainty above 0)" in out
+    (tmp_path / "TmsBenchmark.txt").write_text(TMS)
+    toml.write_text(toml.read_text().replace("BrowserBenchmark.txt", "TmsBenchmark.txt"))
+    assert cli.main(["describe", str(tmp_path / "ride.csv")]) == 1
+    err = capsys.readouterr().err
+    assert "[bicycle] parameters" in err and "two-mass skate" in err and len(err.strip().splitlines()) == 1
+    assert cli.main(["identify", str(tmp_path / "ride.csv"), "--bicycle-uncertainty", "Nobike",
+                     "--out", str(tmp_path / "o")]) == 1
+    assert "neither auto, off, a bicycle BicycleParameters ships" in capsys.readouterr().err

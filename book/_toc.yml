@@ -17,6 +17,7 @@ parts:
     chapters:
       - file: notebooks/identify_your_runs
       - file: notebooks/your_bicycle
+      - file: notebooks/bicycle_uncertainty
   - caption: Appendices
     chapters:
       - file: notebooks/a_lunteren_stassen

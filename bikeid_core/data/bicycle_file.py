@@ -58,7 +58,7 @@ from bikeid_core.models.whipple import PARAMETER_NAMES, validate_parameters
 
 __all__ = ["BicycleFileError", "BicycleFile", "EXTRA_BODY_NAMES", "SYMMETRY_NAMES", "read_benchmark_file",
            "read_bicycle_file", "parse_bicycle_text", "parse_benchmark_text", "format_benchmark_file",
-           "shipped_benchmark_files"]
+           "shipped_benchmark_files", "read_shipped"]
 
 #: The extra bodies of a split front assembly (BicycleParameters: handlebar G, fork S), per body.
 EXTRA_BODY_NAMES = {b: (f"m{b}", f"x{b}", f"z{b}", f"I{b}xx", f"I{b}xz", f"I{b}yy", f"I{b}zz") for b in "GS"}
@@ -439,6 +439,34 @@ def format_benchmark_file(parameters: dict, uncertainties: dict | None = None,
             s += f"+/-{float(unc[n])!r}"
         lines.append(s)
     return "\n".join(lines) + "\n"
+
+
+def read_shipped(name: str) -> BicycleFile:
+    """One of the bicycles the installed BicycleParameters ships, read (:func:`read_bicycle_file`).
+
+    Parameters
+    ----------
+    name : str
+        The bicycle (``Rigid``, ``Browser``, ...; :func:`shipped_benchmark_files`).
+
+    Returns
+    -------
+    BicycleFile
+
+    Raises
+    ------
+    ValueError
+        A name the package does not ship.
+
+    Examples
+    --------
+    >>> read_shipped("Benchmark").parameters["w"] if shipped_benchmark_files() else 1.02
+    1.02
+    """
+    files = shipped_benchmark_files()
+    if name not in files:
+        raise ValueError(f"BicycleParameters ships no bicycle {name!r}; it ships {', '.join(files) or 'none'}")
+    return read_bicycle_file(files[name])
 
 
 def _combine_front_assembly(par: dict, unc: dict) -> tuple[dict, dict]:

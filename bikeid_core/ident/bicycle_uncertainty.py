@@ -48,6 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from bikeid_core import validate
+from bikeid_core.ident import chain
 from bikeid_core.ident.methods import get_method
 from bikeid_core.models.rider import GAIN_NAMES
 from bikeid_core.models.whipple import PARAMETER_NAMES, WhippleModel, validate_parameters
@@ -64,7 +65,14 @@ __all__ = [
     "refit_gains",
     "monte_carlo_gains",
     "draw_parameters",
+    "RESTART_SEEDS",
+    "REAR_FRAME_NAMES",
+    "with_rear_frame",
+    "difference_as_sigma",
 ]
+
+#: The rear frame's parameters (with the rigid rider on it: mass, centre of mass, inertia).
+REAR_FRAME_NAMES = ("mB", "xB", "zB", "IBxx", "IBxz", "IByy", "IBzz")
 
 #: Name of the total interval's construction (``ci95_total_kind``).
 TOTAL_KIND = "first_order_sensitivities"
@@ -73,6 +81,8 @@ Z95 = 1.959963984540054
 #: Relative step of the differences in the parameters (central for ``dr/dp``, forward for the
 #: gradient of ``"newton"``).
 REL_STEP = 1e-6
+#: Seeds of the starts of a refit whose bicycle the fitted gains do not stabilise.
+RESTART_SEEDS = (0, 1, 2)
 #: Kinds of :func:`sensitivities`.
 SENSITIVITY_KINDS = ("gauss_newton", "newton")
 
@@ -407,7 +417,9 @@ def refit_gains(problem, fit, parameters: dict, *, method="direct") -> dict:
     Returns
     -------
     dict
-        ``gains`` (gain -> value), ``stable`` (bool), ``time_s`` (s).
+        ``gains`` (gain -> value), ``stable`` (bool), ``restarted`` (bool: the fitted gains gave an
+        unstable loop with this bicycle, so the fit started from the seeded starts
+        :data:`RESTART_SEEDS` instead, ``chain.best_of_starts``), ``time_s`` (s).
 
     Examples
     --------
@@ -429,10 +441,15 @@ def refit_gains(problem, fit, parameters: dict, *, method="direct") -> dict:
     m = get_method(method)
     p = problem_with_parameters(weighted_problem(problem, fit), parameters)
     fixed = {n: float(g) for n, g in zip(GAIN_NAMES, fit.gains) if n not in fit.free and g != 0.0}
-    r = m.fit_gains(p, fit.gains, fit.free, fixed=fixed or None)
+    restarted = False
+    try:
+        r = m.fit_gains(p, fit.gains, fit.free, fixed=fixed or None)
+    except ValueError:   # the fitted gains do not stabilise the other bicycle: the seeded starts
+        r = chain.best_of_starts(p, RESTART_SEEDS, fit.free, method=m)[0]
+        restarted = True
     idx = [GAIN_NAMES.index(g) for g in fit.free]
     return {"gains": {n: float(v) for n, v in zip(fit.free, np.asarray(r.gains)[idx])},
-            "stable": bool(r.stable), "time_s": time.perf_counter() - t0}
+            "stable": bool(r.stable), "restarted": restarted, "time_s": time.perf_counter() - t0}
 
 
 def draw_parameters(parameters: dict, sigma: dict, n: int, seed: int) -> list:
@@ -508,7 +525,8 @@ def monte_carlo_gains(problem, fit, parameters: dict, sigma: dict, *, n_draws: i
     -------
     dict
         ``gains`` (ndarray (n_draws, n_free)), ``free``, ``std`` (gain -> sample standard
-        deviation), ``n_unstable``, ``time_s`` (s, all draws), ``seed``.
+        deviation), ``n_unstable``, ``n_restarted`` (:func:`refit_gains`), ``time_s`` (s, all
+        draws), ``seed``.
 
     Examples
     --------
@@ -529,15 +547,17 @@ def monte_carlo_gains(problem, fit, parameters: dict, sigma: dict, *, n_draws: i
     """
     t0 = time.perf_counter()
     draws = draw_parameters(parameters, sigma, n_draws, seed)
-    rows, n_unstable = [], 0
+    rows, n_unstable, n_restarted = [], 0, 0
     for d in draws:
         r = refit_gains(problem, fit, d, method=method)
         n_unstable += not r["stable"]
+        n_restarted += r["restarted"]
         rows.append([r["gains"][g] for g in fit.free])
     G = np.array(rows)
     std = G.std(axis=0, ddof=1) if len(rows) > 1 else np.full(G.shape[1], np.nan)
     return {"gains": G, "free": tuple(fit.free), "std": dict(zip(fit.free, map(float, std))),
-            "n_unstable": int(n_unstable), "time_s": time.perf_counter() - t0, "seed": int(seed)}
+            "n_unstable": int(n_unstable), "n_restarted": int(n_restarted), "time_s": time.perf_counter() - t0,
+            "seed": int(seed)}
 
 
 def _newton_sensitivities(m, base, fit, par, names, rel_step):
@@ -568,3 +588,56 @@ def _newton_sensitivities(m, base, fit, par, names, rel_step):
     if not np.linalg.cond(Hs) < 1e15:
         raise ValueError("the Hessian of the criterion is singular: the gains are not identifiable")
     return -np.linalg.solve(Hs, dg / d[:, None]) / d[:, None]
+
+
+def with_rear_frame(bicycle: dict, rear_frame: dict) -> dict:
+    """A bicycle's parameters with another set's rear frame (and the rider on it).
+
+    For a bicycle file without its rider (BicycleParameters' ``RigidBenchmark.txt``) and a run's
+    parameters with the rider (run 105's stored set): geometry, wheels and front assembly from the
+    file, ``B`` (rear frame + rider, :data:`REAR_FRAME_NAMES`) from the run.
+
+    Parameters
+    ----------
+    bicycle : dict
+        Meijaard parameters of the bicycle (SI units).
+    rear_frame : dict
+        Meijaard parameters whose ``B`` is used.
+
+    Returns
+    -------
+    dict
+        Validated Meijaard parameters.
+
+    Examples
+    --------
+    >>> from bikeid_core.models.whipple import benchmark_parameters
+    >>> p = with_rear_frame(benchmark_parameters(), dict(benchmark_parameters(), mB=90.0))
+    >>> p["mB"], p["w"]
+    (90.0, 1.02)
+    """
+    return validate_parameters(dict(bicycle, **{k: rear_frame[k] for k in REAR_FRAME_NAMES}))
+
+
+def difference_as_sigma(a: dict, b: dict) -> dict:
+    """``|a_j - b_j|`` per parameter, for the parameters that differ: two sets of one bicycle read
+    as one standard uncertainty (an assumption, a Type B evaluation of the spread between them).
+
+    Parameters
+    ----------
+    a, b : dict
+        Meijaard parameters (SI units).
+
+    Returns
+    -------
+    dict
+        Parameter -> ``|a - b|`` (SI units), only where it is above 0.
+
+    Examples
+    --------
+    >>> from bikeid_core.models.whipple import benchmark_parameters
+    >>> difference_as_sigma(benchmark_parameters(), dict(benchmark_parameters(), c=0.09))
+    {'c': 0.009999999999999995}
+    """
+    pa, pb = validate_parameters(a), validate_parameters(b)
+    return {k: abs(pa[k] - pb[k]) for k in PARAMETER_NAMES if pa[k] != pb[k]}

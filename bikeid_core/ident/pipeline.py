@@ -171,8 +171,9 @@ class Identification:
         How ``ci95_total`` was computed (``bicycle_uncertainty.TOTAL_KIND``), or ``"none"``.
     bicycle_uncertainty : dict
         What ``ci95_total`` used: ``source`` of the uncertainties, ``sigma`` (parameter -> SI
-        units), ``stderr_bicycle`` (gain -> gain units), ``stderr_sampling`` (gain -> half the
-        width of ``ci95`` / 1.96) and ``time_s``; empty without.
+        units), ``sensitivity_kind``, ``stderr_bicycle`` (gain -> gain units), ``dtheta_dp`` (gain
+        -> parameter -> d gain / d parameter, gain per SI unit), ``stderr_sampling`` (gain -> half
+        the width of ``ci95`` / 1.96) and ``time_s``; empty without.
     fit_state : dict
         With ``keep_traces``: ``problem`` and ``fit`` (the selected fit's criterion and
         ``FitResult``) and ``parameters``, for ``ident.bicycle_uncertainty`` (not in ``to_dict``).
@@ -553,6 +554,7 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
         ci95_total = bicycle_unc.total_interval(intervals["ci95"], dict(zip(free, theta)), se_bike)
         bicycle_info = {"source": sigma_source, "sigma": dict(sigma), "sensitivity_kind": sens.kind,
                         "stderr_bicycle": se_bike,
+                        "dtheta_dp": {g: dict(zip(sens.names, map(float, row))) for g, row in zip(free, sens.dtheta_dp)},
                         "stderr_sampling": {n: (b - a) / (2 * bicycle_unc.Z95) for n, (a, b) in intervals["ci95"].items()},
                         "time_s": time.perf_counter() - t}
         timings["bicycle_uncertainty"] = bicycle_info["time_s"]

@@ -290,6 +290,11 @@ def _add_validate(sub) -> None:
                      help="folder for validation.json and validation.png (default: current folder)")
     p_v.add_argument("--force", action="store_true", help="replace existing output files")
     p_v.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p_v.add_argument("--bicycle-uncertainty", default=None, metavar="NAME|FILE",
+                     help="draw each run's bicycle from these standard uncertainties (a BicycleParameters "
+                          "bicycle, e.g. Rigid, or a <Name>Benchmark.txt with +/-) and identify it with the "
+                          "nominal bicycle and ci95_total (direct method): writes DIR/bicycle_study.json "
+                          "(bias, coverage of ci95 and of ci95_total per gain) instead of the method study")
 
 
 def parse_gains(text: str) -> dict:
@@ -547,6 +552,8 @@ def _batch(args) -> int:
 
 def _validate(args) -> int:
     out_dir = Path(args.out)
+    if args.bicycle_uncertainty is not None:   # the bicycle's uncertainty drawn into each run
+        return _bicycle_study(args, out_dir)
     targets = [out_dir / "validation.json", out_dir / "validation.png"]
     check_targets(targets, args.force)  # before computing
     if args.runs < 1:
@@ -664,6 +671,35 @@ def _describe(args) -> int:
     if run.description is not None:   # which bicycle the [bicycle] parameters describe
         d = run_table.read_description(run.description)
         print(f"bicycle parameters ({d.parameters_source}): {d.bicycle_summary}")
+    return 0
+
+
+def _bicycle_study(args, out_dir) -> int:
+    target = out_dir / "bicycle_study.json"
+    check_targets([target], args.force)
+    if args.runs < 1:
+        raise ValueError(f"--runs must be >= 1, got {args.runs}")
+    sigma = _bicycle_uncertainty(args.bicycle_uncertainty)
+    from bikeid_core.design import bicycle_study
+    from bikeid_core.results import to_jsonable
+
+    kw = {"n_starts": args.n_starts or 1, "direct_start": "seeded", "n_boot": args.n_boot}
+    rec = bicycle_study.bicycle_study(
+        args.speed, args.gains, sigma, n_runs=args.runs, seed=args.seed, bicycle=args.bicycle,
+        duration=args.duration, remnant_scale=args.remnant, remnant_kind=args.remnant_kind, identify_kw=kw,
+        progress=None if args.no_progress else (lambda i, n: print(f"bikeid validate: run {i}/{n}", file=sys.stderr)))
+    rec["package_version"] = __version__
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_text(target, json.dumps(to_jsonable(rec), indent=2, sort_keys=True) + "\n", overwrite=args.force)
+    for g, e in rec["summary"].items():
+        if not e["n_runs"]:
+            print(f"  {g:<11s} no run identified ({e['n_failed']} failed)")
+            continue
+        c, ct = e["coverage_ci95"], e["coverage_total_ci95"]
+        print(f"  {g:<11s} bias {e['bias_pct']:+7.2f} %  coverage ci95 {e['coverage']:.2f} [{c[0]:.2f}, {c[1]:.2f}]"
+              f"  ci95_total {e['coverage_total']:.2f} [{ct[0]:.2f}, {ct[1]:.2f}]  ({e['n_runs']} runs, "
+              f"{e['n_failed']} failed)")
+    print(f"wrote {target}")
     return 0
 
 

@@ -679,7 +679,7 @@ def bicycle_parameters(bicycle: str = "run105") -> dict:
 
 def simulate_run(speed, gains, *, bicycle: str = "run105", remnant_scale: float = 1.0, seed: int = 0,
                  duration: float = 60.0, fs: float = 200.0, run_id: int = 0, remnant_kind: str = "output",
-                 torque_model: dict | None = None) -> SyntheticRun:
+                 torque_model: dict | None = None, parameters: dict | None = None) -> SyntheticRun:
     """A synthetic run: the book's closed loop with known gains, driven by run-105-like pulses.
 
     The closed loop of eq 2-34 / 4-38 as the parametric fit models it (``ident.problem.FitProblem``
@@ -718,6 +718,10 @@ def simulate_run(speed, gains, *, bicycle: str = "run105", remnant_scale: float 
     torque_model : dict, optional
         :func:`torque_remnant_model` output to use for ``"torque"`` (computed from run 105 when
         None; pass it in to simulate many runs without refitting).
+    parameters : dict, optional
+        Meijaard parameters (SI units) to simulate with instead of ``bicycle``'s (e.g. a bicycle
+        drawn from its parameters' uncertainty, ``ident.bicycle_uncertainty.draw_parameters``);
+        the run's ``parameters`` are these.
 
     Returns
     -------
@@ -752,7 +756,7 @@ def simulate_run(speed, gains, *, bicycle: str = "run105", remnant_scale: float 
     run_id = validate.integer("run_id", run_id, lo=0)
     validate.choice("remnant_kind", remnant_kind, REMNANT_KINDS)
 
-    par = bicycle_parameters(bicycle)
+    par = bicycle_parameters(bicycle) if parameters is None else whipple.validate_parameters(parameters)
     bike = whipple.WhippleModel.from_parameters(par)
     seed_pulses, seed_remnant = np.random.SeedSequence(seed).spawn(2)
     w, pulses = pulse_train(duration, fs, seed=np.random.default_rng(seed_pulses).integers(2**63))

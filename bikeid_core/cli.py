@@ -392,6 +392,8 @@ def summary(res) -> str:
             line += f"  {true.get(n, 0.0):10.3f}"
         lines.append(line)
     lines.append(f"  (ci95: {res.ci95_kind}, {res.settings.get('ci95_method', '')})")
+    if res.bicycle_uncertainty.get("error"):
+        lines.append(f"  (no ci95_total: {res.bicycle_uncertainty['error']})")
     if res.ci95_total:   # the bicycle's share (--bicycle-uncertainty)
         lines.append(f"  with the bicycle's uncertainty ({res.ci95_total_kind}; "
                      f"{res.bicycle_uncertainty['source']}):")

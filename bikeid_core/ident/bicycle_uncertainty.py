@@ -332,6 +332,9 @@ def sensitivities(problem, fit, parameters: dict, *, method="direct", names=PARA
     """
     t0 = time.perf_counter()
     m = get_method(method)
+    if not (hasattr(m.module, "residual") and hasattr(m.module, "jacobian")):
+        raise ValueError(f"the bicycle's sensitivities need the method's residual and Jacobian; method "
+                         f"{m.name!r} ({m.module.__name__}) has no residual() and jacobian()")
     par = validate_parameters(parameters)
     names = tuple(names)
     unknown = [n for n in names if n not in PARAMETER_NAMES]

@@ -237,7 +237,7 @@ class Identification:
             "settings": self.settings, "metadata": self.metadata, "sequence": self.sequence,
             "selected": self.selected, "bootstrap": self.bootstrap, "timings": self.timings,
         }
-        if self.ci95_total:   # the bicycle's share (identify(bicycle_uncertainty=...)); absent when off
+        if self.bicycle_uncertainty:   # the bicycle's share (identify(bicycle_uncertainty=...)); absent when off
             out.update({"ci95_total": self.ci95_total, "ci95_total_kind": self.ci95_total_kind,
                         "bicycle_uncertainty": self.bicycle_uncertainty})
         return to_jsonable(out)
@@ -546,10 +546,14 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
         speed=run.forward_speed[pre.i_start:pre.i_stop],
         fs=problem.fs, fir_window_s=(taper[1] / problem.fs) if method == "two-stage" else None)
     sigma, sigma_source = _bicycle_sigma(bicycle_uncertainty, run)
-    ci95_total, bicycle_info = {}, {}
+    ci95_total, bicycle_info, sens = {}, {}, None
     if sigma and all(a is not None and b is not None for a, b in intervals["ci95"].values()):
         t = time.perf_counter()
-        sens = bicycle_unc.sensitivities(problem, chosen, run.parameters, method=method)
+        try:
+            sens = bicycle_unc.sensitivities(problem, chosen, run.parameters, method=method)
+        except ValueError as exc:   # a method without residual/Jacobian, a singular fit: said, not hidden
+            sens, bicycle_info = None, {"source": sigma_source, "sigma": dict(sigma), "error": str(exc)}
+    if sens is not None:
         se_bike = dict(zip(free, map(float, sens.stderr(sigma))))
         ci95_total = bicycle_unc.total_interval(intervals["ci95"], dict(zip(free, theta)), se_bike)
         bicycle_info = {"source": sigma_source, "sigma": dict(sigma), "sensitivity_kind": sens.kind,

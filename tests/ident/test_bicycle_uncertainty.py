@@ -125,3 +125,16 @@ def test_table_with_stated_uncertainties(run, tmp_path):
     off = pipeline.identify(tmp_path / "ride.csv", bicycle_uncertainty="off", **FAST)
     assert off.ci95_total == {} and off.gains == res.gains
     assert paths  # the export wrote its files
+
+
+def test_two_stage_method_and_a_method_without_residual(run):
+    res = pipeline.identify(run, method="two-stage", n_boot=0, bicycle_uncertainty=SIGMA, **FAST)
+    assert res.ci95_total_kind == "first_order_sensitivities" and res.ci95_kind == "jacobian"
+    assert res.bicycle_uncertainty["sensitivity_kind"] == "newton"
+    import types
+
+    from bikeid_core.ident.methods import Method
+    fake = Method("fake", types.SimpleNamespace(__name__="fake"))
+    fs = res.fit_state
+    with pytest.raises(ValueError, match="method 'fake' .* has no residual"):
+        bu.sensitivities(fs["problem"], fs["fit"], fs["parameters"], method=fake)

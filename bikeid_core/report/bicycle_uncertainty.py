@@ -422,7 +422,6 @@ def prose_values(params, gains, shares, mc, cost, check) -> dict:
             "sens_s": fmt(c["of which the sensitivities"], ".1f")}
 
 
-@needs_data
 def chapter_results(stored: dict, other: dict, params: pd.DataFrame, gains: pd.DataFrame,
                     elasticity: pd.DataFrame, per_sigma: pd.DataFrame, shares: pd.DataFrame, mc: dict,
                     check: pd.DataFrame, timings: dict) -> dict:
@@ -446,6 +445,8 @@ def chapter_results(stored: dict, other: dict, params: pd.DataFrame, gains: pd.D
     -------
     dict
     """
+    if is_missing(stored):   # the no-data build records which run it needed
+        return {"missing_runs": list(stored.missing), "settings": dict(SETTINGS)}
     on, off = stored["on"], stored["off"]
     sens = stored["sensitivities"]
     return {"gains_stored": on.gains, "gains_bicycleparameters": other["identified"].gains,

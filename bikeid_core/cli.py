@@ -134,6 +134,11 @@ def build_parser() -> argparse.ArgumentParser:
     common.add_argument("--describe", default=None, metavar="FILE.toml",
                         help="TOML description of a .csv/.parquet run (default: the .toml beside "
                              "the table, same stem; `bikeid describe --template` prints one)")
+    common.add_argument("--bicycle-uncertainty", default="auto", metavar="auto|off|NAME|FILE",
+                        help="carry the bicycle parameters' standard uncertainties into ci95_total: "
+                             "auto (those a table's bicycle file states; none for a .mat), off (none: "
+                             "today's record), a BicycleParameters bicycle (e.g. Rigid: its shipped "
+                             "<Name>Benchmark.txt's +/-) or a <Name>Benchmark.txt file")
 
     p_id = sub.add_parser(
         "identify", parents=[common], epilog=_EPILOG,
@@ -289,6 +294,11 @@ def _add_validate(sub) -> None:
                      help="folder for validation.json and validation.png (default: current folder)")
     p_v.add_argument("--force", action="store_true", help="replace existing output files")
     p_v.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p_v.add_argument("--bicycle-uncertainty", default=None, metavar="NAME|FILE",
+                     help="draw each run's bicycle from these standard uncertainties (a BicycleParameters "
+                          "bicycle, e.g. Rigid, or a <Name>Benchmark.txt with +/-) and identify it with the "
+                          "nominal bicycle and ci95_total (direct method): writes DIR/bicycle_study.json "
+                          "(bias, coverage of ci95 and of ci95_total per gain) instead of the method study")
 
 
 def parse_gains(text: str) -> dict:
@@ -386,6 +396,15 @@ def summary(res) -> str:
             line += f"  {true.get(n, 0.0):10.3f}"
         lines.append(line)
     lines.append(f"  (ci95: {res.ci95_kind}, {res.settings.get('ci95_method', '')})")
+    if res.bicycle_uncertainty.get("error"):
+        lines.append(f"  (no ci95_total: {res.bicycle_uncertainty['error']})")
+    if res.ci95_total:   # the bicycle's share (--bicycle-uncertainty)
+        lines.append(f"  with the bicycle's uncertainty ({res.ci95_total_kind}; "
+                     f"{res.bicycle_uncertainty['source']}):")
+        for n in res.free:
+            lo, hi = res.ci95_total[n]
+            lines.append(f"  {n:<11s} ci95_total [{_fmt(lo, 0)}, {_fmt(hi, 0)}], se bicycle "
+                         f"{_fmt(res.bicycle_uncertainty['stderr_bicycle'][n], 0, '.4f')}")
     if res.bootstrap["n_boot"]:
         b = res.bootstrap
         lines.append(f"  (bootstrap: {b['n_boot']} replicates, {b['n_unstable']} unstable, "
@@ -479,7 +498,23 @@ def _identify_kw(args) -> dict:
     model = args.model if args.free is None else tuple(p.strip() for p in args.free.split(",") if p.strip())
     return {"method": args.method, "model": model, "delay": args.delay, "seed": args.seed,
             "n_boot": args.n_boot, "tau_d": args.tau_d, "fir_window": args.fir_window,
-            "describe": args.describe}
+            "describe": args.describe, "bicycle_uncertainty": _bicycle_uncertainty(args.bicycle_uncertainty)}
+
+
+def _bicycle_uncertainty(value):
+    """``--bicycle-uncertainty``: "auto"/"off" as given, else the +/- of a shipped bicycle or a file."""
+    if value in ("auto", "off"):
+        return value
+    from bikeid_core.data import bicycle_file
+
+    path = bicycle_file.shipped_benchmark_files().get(value, Path(value))
+    if not path.exists():
+        raise FileNotFoundError(f"--bicycle-uncertainty {value}: neither auto, off, a bicycle BicycleParameters "
+                                f"ships ({', '.join(bicycle_file.shipped_benchmark_files())}) nor a file")
+    unc = bicycle_file.read_bicycle_file(path).uncertainties
+    if not any(v > 0 for v in unc.values()):
+        raise ValueError(f"--bicycle-uncertainty {value}: {path} states no uncertainty above 0")
+    return unc
 
 
 def _identify(args) -> int:
@@ -550,6 +585,8 @@ def _batch(args) -> int:
 
 def _validate(args) -> int:
     out_dir = Path(args.out)
+    if args.bicycle_uncertainty is not None:   # the bicycle's uncertainty drawn into each run
+        return _bicycle_study(args, out_dir)
     targets = [out_dir / "validation.json", out_dir / "validation.png"]
     check_targets(targets, args.force)  # before computing
     if args.runs < 1:
@@ -672,6 +709,38 @@ def _describe(args) -> int:
           f"{run.mean_speed:.3f} m/s; force point {list(run.force_point) if run.force_point else 'n/a'} m "
           + (f"-> H_fw = [{H[0]:.6g}, {H[1]:.6g}] m" if H is not None else "(.mat: H_fw of eq 3-1)")
           + "; the description is valid")
+    if run.description is not None:   # which bicycle the [bicycle] parameters describe
+        d = run_table.read_description(run.description)
+        print(f"bicycle parameters ({d.parameters_source}): {d.bicycle_summary}")
+    return 0
+
+
+def _bicycle_study(args, out_dir) -> int:
+    target = out_dir / "bicycle_study.json"
+    check_targets([target], args.force)
+    if args.runs < 1:
+        raise ValueError(f"--runs must be >= 1, got {args.runs}")
+    sigma = _bicycle_uncertainty(args.bicycle_uncertainty)
+    from bikeid_core.design import bicycle_study
+    from bikeid_core.results import to_jsonable
+
+    kw = {"n_starts": args.n_starts or 1, "direct_start": "seeded", "n_boot": args.n_boot}
+    rec = bicycle_study.bicycle_study(
+        args.speed, args.gains, sigma, n_runs=args.runs, seed=args.seed, bicycle=args.bicycle,
+        duration=args.duration, remnant_scale=args.remnant, remnant_kind=args.remnant_kind, identify_kw=kw,
+        progress=None if args.no_progress else (lambda i, n: print(f"bikeid validate: run {i}/{n}", file=sys.stderr)))
+    rec["package_version"] = __version__
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_text(target, json.dumps(to_jsonable(rec), indent=2, sort_keys=True) + "\n", overwrite=args.force)
+    for g, e in rec["summary"].items():
+        if not e["n_runs"]:
+            print(f"  {g:<11s} no run identified ({e['n_failed']} failed)")
+            continue
+        c, ct = e["coverage_ci95"], e["coverage_total_ci95"]
+        print(f"  {g:<11s} bias {e['bias_pct']:+7.2f} %  coverage ci95 {e['coverage']:.2f} [{c[0]:.2f}, {c[1]:.2f}]"
+              f"  ci95_total {e['coverage_total']:.2f} [{ct[0]:.2f}, {ct[1]:.2f}]  ({e['n_runs']} runs, "
+              f"{e['n_failed']} failed)")
+    print(f"wrote {target}")
     return 0
 
 

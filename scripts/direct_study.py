@@ -46,14 +46,14 @@ def run_study(speeds, seeds, starts, weightings, two_stage, n_boot, remnant, out
                 rec = {"speed": key, "seed": seed, "truth": true[idx].tolist()}
                 g0s = [direct.initial_gains(p0, seed + 1000 * j, FOUR_GAINS) for j in range(starts)]
                 for wt in weightings:
-                    p = p0.with_(weighting=wt)
+                    p = p0   # one weighting: channel (the spectral one is the Whittle method)
                     t0 = time.perf_counter()
                     fits = [direct.fit_gains(p, g0, FOUR_GAINS) for g0 in g0s]
                     r = min(fits, key=lambda f: f.cost)
                     d = {"gains": r.gains[idx].tolist(), "t_fit": (time.perf_counter() - t0) / starts,
                          "vaf_steer": r.vaf_fir, "vaf_roll": r.vaf_roll,
                          "n_distinct": len({round(f.cost, 3) for f in fits})}
-                    pw = p.with_(noise_std=r.noise_std, noise_spectrum=r.noise_spectrum)
+                    pw = p.with_(noise_std=r.noise_std)
                     for kind in direct.INTERVAL_KINDS:
                         d[kind] = {"se": [direct.intervals(pw, r, kind)["stderr"][n] for n in FOUR_GAINS]}
                     if n_boot:
@@ -85,7 +85,7 @@ def analyse(files):
     for v, rs in sorted(by.items()):
         truth = np.array(rs[0]["truth"])
         print(f"\n=== speed group {v} m/s, {len(rs)} runs; truth {np.round(truth, 2).tolist()} ({', '.join(FOUR_GAINS)})")
-        for wt in ("channel", "spectral"):
+        for wt in ("channel",):
             ok = [r[wt] for r in rs if wt in r and "gains" in r[wt]]
             if not ok:
                 continue
@@ -130,7 +130,8 @@ def main(argv=None) -> int:
     ap.add_argument("--speeds", default="2.2,4.3,7.4", help="speed groups (m/s), comma-separated")
     ap.add_argument("--seeds", default="0:20", help="seed range a:b")
     ap.add_argument("--starts", type=int, default=2, help="seeded starts per fit")
-    ap.add_argument("--weightings", default="channel", help="channel and/or spectral")
+    ap.add_argument("--weightings", default="channel", choices=["channel"],
+                    help="channel (the spectral weighting is the Whittle method, ident.whittle)")
     ap.add_argument("--two-stage", action="store_true", help="also identify by the two-stage pipeline")
     ap.add_argument("--n-boot", type=int, default=0, help="bootstrap replicates per run (0: none)")
     ap.add_argument("--remnant", type=float, default=1.0, help="remnant scale")

@@ -55,7 +55,9 @@ def best_of_starts(problem, seeds=(0, 1, 2), free=GAIN_NAMES, *, method=TWO_STAG
     One fit per given start (e.g. the direct method started from the two-stage estimate), then
     one per seed, each from the method's ``initial_gains(problem, seed, free)``; the winner is
     the stable, non-degenerate (``Method.is_degenerate``) fit of lowest cost (the lowest-cost
-    stable fit when all are degenerate, the lowest-cost fit when none is stable).
+    stable fit when all are degenerate, the lowest-cost fit when none is stable). A method with
+    a prefit (``Method.prefit``, e.g. the Whittle method) fits the starts with the prefit's
+    method and its own fit from that best one; ``fits`` are then the prefit's.
 
     Parameters
     ----------
@@ -95,6 +97,12 @@ def best_of_starts(problem, seeds=(0, 1, 2), free=GAIN_NAMES, *, method=TWO_STAG
     method = get_method(method)
     seeds = validate.nonempty("seeds", seeds)
     free = check_free(free)
+    pre = method.prefit(problem)
+    if pre is not None:     # e.g. the Whittle method: the direct method's best start, then its own fit
+        pre_method, pre_problem = pre
+        pre_best, pre_fits = best_of_starts(pre_problem, seeds, free, method=pre_method, starts=starts,
+                                            **start_kwargs)
+        return method.fit_from_prefit(problem, pre_best), pre_fits
     given = [np.asarray(g, dtype=float) for g in starts]
     try:
         starts = given + [method.initial_gains(problem, s, free, **start_kwargs) for s in seeds]
@@ -258,7 +266,9 @@ def fit_chain(problem, *, method=TWO_STAGE, seeds=(0, 1, 2), free=GAIN_NAMES, de
     """The identification chain: best of seeded starts, delay cascade, reduction.
 
     1. :func:`best_of_starts` on the delay-free criterion (gains ``free``);
-    2. :func:`delay_cascade` up to ``delay``;
+    2. :func:`delay_cascade` up to ``delay``, on the criterion ``Method.refine`` makes of the
+       best fit (the same criterion for the two-stage and direct methods; the Whittle method's
+       with its weighting fixed at that fit's spectrum);
     3. ``reduce="final"``: the greedy reduction (``reduction.reduction_sequence``) of the last
        model and its selected step; ``"all"``: of every model of the cascade, the exact-delay
        sequence warm-started from the Pade one (Table 4-1's three sequences); ``None``: the
@@ -315,6 +325,7 @@ def fit_chain(problem, *, method=TWO_STAGE, seeds=(0, 1, 2), free=GAIN_NAMES, de
     best, seed_fits = best_of_starts(problem, seeds, free, method=method, starts=starts)
     timings["seed_fits"] = time.perf_counter() - t
     t = time.perf_counter()
+    problem = method.refine(problem, best)      # e.g. the Whittle weighting fixed at the best fit's
     cascade = delay_cascade(problem, best, delay, seeds=seeds, method=method)
     timings["delay_cascade"] = time.perf_counter() - t
     problems = {d: p for d, (p, _) in cascade.items()}

@@ -20,14 +20,9 @@ approach with an output-error model; the noise model only affects efficiency).
   (rad): a first fit with ``s_c`` the measured channel's standard deviation, then a second
   fit from its optimum with ``s_c`` that fit's residual RMS (one iteration of the weights).
   With the weights ``s_c`` the residual of the fit has unit variance per channel.
-* **Spectral weighting** (``weighting="spectral"``, optional): the two-channel residual is
-  whitened in the frequency domain by the remnant's estimated 2 x 2 cross-spectrum (the Whittle
-  likelihood of a coloured remnant), estimated from a channel-weighted first fit. Efficient when
-  the model is right; on run 105 it moves the four gains by up to 35 % and drops the steer VAF
-  from 61 % to 28 % (it trusts the frequencies where the remnant is small, where the model's
-  mismatch with a real rider shows), and on synthetic runs whose remnant is a steer-torque
-  noise inside the loop it ran away (negative VAF) in several runs; it is experimental and the
-  default is ``"channel"``.
+* **Spectral weighting** is not this method's: the frequency-domain fit weighted by the
+  remnant's 2 x 2 cross-spectrum, on the tapered record, is the Whittle method
+  (:mod:`bikeid_core.ident.whittle`).
 * **Cost.** ``FitResult.cost`` is :func:`comparable_cost`, the criterion with weights fixed by
   the data, so that best-of-starts and structure comparisons by ``cost`` rank fits correctly
   (the fit's own weighted ``0.5 e^T e`` is about N for every fit).
@@ -69,7 +64,7 @@ import scipy.optimize
 
 from bikeid_core import validate
 from bikeid_core.ident import output_error
-from bikeid_core.ident.metrics import vaf
+from bikeid_core.ident.metrics import daniell_cross_spectrum, vaf
 from bikeid_core.ident.output_error import PENALTY_FACTOR
 from bikeid_core.ident.problem import (DELAYS, GAIN_INDEX, FitProblem, FitResult, check_free,
                                        check_gains, force_map)
@@ -81,7 +76,6 @@ from bikeid_core.models.statespace import HOLDS, UnstableLoopError
 
 __all__ = [
     "METHOD",
-    "WEIGHTINGS",
     "INTERVAL_KINDS",
     "RECOMMENDED_INTERVAL",
     "NEWEY_WEST_LAG_S",
@@ -101,8 +95,6 @@ __all__ = [
 
 #: Name of the method in results (``FitResult.method``, the JSON's ``method``).
 METHOD = "direct"
-#: Residual weightings of :class:`DirectProblem`.
-WEIGHTINGS = ("channel", "spectral")
 #: Interval kinds of :func:`intervals`.
 INTERVAL_KINDS = ("gauss_newton", "newey_west", "spectral")
 #: The interval the method recommends: the one whose coverage of the true gains came closest to
@@ -159,16 +151,6 @@ class DirectProblem:
     remove_mean : bool, optional
         Remove the model angles' means over the record, as the pre-processing does for the
         measured ones (default True).
-    weighting : {"channel", "spectral"}, optional
-        ``"channel"``: each channel's residual divided by its ``noise_std`` (white-noise
-        weighting); ``"spectral"``: the two-channel residual whitened in the frequency domain
-        by the inverse Cholesky factor of ``noise_spectrum`` (the Whittle form of the
-        Gaussian likelihood of a coloured remnant).
-    noise_spectrum : ndarray, shape (N // 2 + 1, 2, 2), optional
-        Cross-spectrum of the roll and steer remnant on the ``rfft`` grid of N samples,
-        ``E[X(f) X(f)^H] / N`` (rad^2), Hermitian positive definite except at f = 0 (the
-        means are removed; that bin carries no weight). None with ``"spectral"``:
-        :func:`fit_gains` estimates it from a channel-weighted first fit.
 
     Raises
     ------
@@ -200,8 +182,6 @@ class DirectProblem:
     hold: str = "foh"
     noise_std: tuple | None = None
     remove_mean: bool = True
-    weighting: str = "channel"
-    noise_spectrum: np.ndarray | None = None
 
     def __post_init__(self):
         # the closed-loop set-up is validated (and later simulated) by the two-stage problem
@@ -224,18 +204,6 @@ class DirectProblem:
         if not isinstance(self.remove_mean, (bool, np.bool_)):
             raise TypeError(f"remove_mean must be True or False, got {validate.describe(self.remove_mean)}")
         object.__setattr__(self, "remove_mean", bool(self.remove_mean))
-        validate.choice("weighting", self.weighting, WEIGHTINGS)
-        if self.noise_spectrum is not None:
-            S = np.asarray(self.noise_spectrum)
-            F = model.n_samples // 2 + 1
-            if S.shape != (F, 2, 2) or not np.all(np.isfinite(S)):
-                raise ValueError(f"noise_spectrum must be finite with shape ({F}, 2, 2) (the rfft grid of "
-                                 f"{model.n_samples} samples), got shape {S.shape}")
-            W = _whitening(S)
-            W.setflags(write=False)
-            object.__setattr__(self, "_whiten", W)
-        elif self.weighting == "spectral":
-            object.__setattr__(self, "_whiten", None)
         object.__setattr__(self, "_model", model)
 
     @property
@@ -270,12 +238,11 @@ class DirectProblem:
 
     def settings(self) -> dict:
         """JSON-ready record of the set-up: the two-stage problem's settings plus ``method``,
-        ``noise_std`` (rad or None), ``remove_mean``, ``initial_state``, ``weighting`` and
-        ``spectrum_smoothing_hz`` (Hz, for the spectral weighting)."""
+        ``noise_std`` (rad or None), ``remove_mean``, ``initial_state`` and ``weighting``
+        (``"channel"``: each channel divided by its ``noise_std``)."""
         out = self.model.settings()
         out.update({"method": METHOD, "noise_std": None if self.noise_std is None else list(self.noise_std),
-                    "remove_mean": self.remove_mean, "initial_state": "rest", "weighting": self.weighting,
-                    "spectrum_smoothing_hz": SPECTRAL_SMOOTHING_HZ if self.weighting == "spectral" else None})
+                    "remove_mean": self.remove_mean, "initial_state": "rest", "weighting": "channel"})
         return out
 
 
@@ -380,9 +347,7 @@ def residual(problem: DirectProblem, gains) -> np.ndarray:
 
     ``(y_c - y_bar_c) / s_c`` with ``s_c`` the channel weight (``problem.noise_std``, or the
     measured channel's RMS when None); for an unstable loop ``PENALTY_FACTOR (1 + sigma) y_c / s_c``
-    (as the two-stage fit, :data:`bikeid_core.ident.output_error.PENALTY_FACTOR`). With
-    ``weighting="spectral"`` the error ``y - y_bar`` of both channels is whitened instead:
-    ``irfft(L(f)^{-1} E(f))`` with ``L L^H = noise_spectrum``.
+    (as the two-stage fit, :data:`bikeid_core.ident.output_error.PENALTY_FACTOR`).
 
     Parameters
     ----------
@@ -626,22 +591,13 @@ def fit_gains(problem: DirectProblem, theta0, free=GAIN_NAMES, *, fixed=None, ma
             ftol=max(ftol, _LOOSE_FTOL) if loose else ftol, gtol=1e-15)
         return sol.x, sol.nfev
 
-    if problem.weighting == "spectral" and problem.noise_spectrum is not None:
-        p = problem
-        x, nfev = solve(p, x0)
-    else:
-        # channel weights: given, or the measured channels' RMS and then the residual RMS
-        p = problem.with_(weighting="channel", noise_spectrum=None,
-                          noise_std=problem.noise_std or tuple(_rms(M)))
-        x, nfev = solve(p, x0, loose=problem.noise_std is None or problem.weighting == "spectral")
-        if problem.noise_std is None and problem.weighting == "channel":
-            p = problem.with_(noise_std=_noise_from_fit(problem, to_gains(x)))
-            x, n2 = solve(p, x)
-            nfev += n2
-        if problem.weighting == "spectral":
-            p = problem.with_(noise_std=p.noise_std, noise_spectrum=_spectrum_from_fit(p, to_gains(x)))
-            x, n2 = solve(p, x)
-            nfev += n2
+    # channel weights: given, or the measured channels' RMS and then the residual RMS
+    p = problem.with_(noise_std=problem.noise_std or tuple(_rms(M)))
+    x, nfev = solve(p, x0, loose=problem.noise_std is None)
+    if problem.noise_std is None:
+        p = problem.with_(noise_std=_noise_from_fit(problem, to_gains(x)))
+        x, n2 = solve(p, x)
+        nfev += n2
     J = _jacobian(p, to_gains, x, L, idx, has_int)
     return _fit_result(p, to_gains(x), free, J, nfev, time.perf_counter() - t0)
 
@@ -806,8 +762,7 @@ def block_bootstrap(problem: DirectProblem, fit: FitResult, *, n_boot: int = 40,
     n_boot = validate.integer("n_boot", n_boot, 1)
     block_length = validate.integer("block_length", block_length, 1, problem.n_samples)
     seed = validate.integer("seed", seed, 0)
-    pw = problem.with_(noise_std=fit.noise_std, noise_spectrum=fit.noise_spectrum,
-                       weighting="spectral" if fit.noise_spectrum is not None else "channel")
+    pw = problem.with_(noise_std=fit.noise_std)
     y_fit = simulate_angles(pw, fit.gains)
     V = problem.measured - y_fit
     vb = [circular_block_bootstrap(V[:, c], n_boot, block_length, seed) for c in range(2)]
@@ -861,55 +816,7 @@ def _rms(M):
 
 def _weigh(problem, X):
     """Weight errors or sensitivities X (N, 2, m) of both channels as the criterion does."""
-    if problem.weighting == "spectral":
-        W = problem._whiten
-        if W is None:
-            raise ValueError("weighting='spectral' needs noise_spectrum (fit_gains estimates it)")
-        Xf = np.fft.rfft(X, axis=0)
-        return np.fft.irfft(np.einsum("fcd,fdm->fcm", W, Xf), n=X.shape[0], axis=0)
     return X / _weights(problem)[None, :, None]
-
-
-def _cross_spectrum(E, fs, width_hz):
-    """Daniell-smoothed cross-periodogram ``X(f) X(f)^H / N`` of E (2, N): shape (2, 2, N//2+1)."""
-    N = E.shape[1]
-    Ef = np.fft.rfft(E, axis=1)
-    P = Ef[:, None, :] * Ef[None, :, :].conj() / N
-    m = max(1, int(round(width_hz * N / fs)))
-    kernel = np.ones(m) / m
-    # reflect at 0 and Nyquist (P(-f) = conj P(f)) so that the smoothed spectrum stays Hermitian
-    pad = m
-    Pp = np.concatenate([P[..., 1:pad + 1][..., ::-1].conj(), P, P[..., -pad - 1:-1][..., ::-1].conj()], axis=-1)
-    Ps = np.apply_along_axis(lambda r: np.convolve(r, kernel, mode="same"), -1, Pp.reshape(4, -1))
-    return Ps.reshape(2, 2, -1)[..., pad:pad + P.shape[-1]]
-
-
-def _spectrum_from_fit(problem, gains):
-    """Remnant cross-spectrum (F, 2, 2) of the unweighted residual of a fit (rad^2)."""
-    y, stable, _ = _simulate(problem, gains)
-    E = (problem.measured - y).T
-    return np.ascontiguousarray(_cross_spectrum(E, problem.fs, SPECTRAL_SMOOTHING_HZ).transpose(2, 0, 1))
-
-
-def _whitening(S, floor=1e-10):
-    """Inverse Cholesky factors W(f) = L(f)^{-1}, L L^H = S(f), of a 2x2 spectrum (F, 2, 2).
-
-    The bin f = 0 gets W = 0 (the means are removed, it carries no information); each
-    channel's power is floored at ``floor`` times its largest value."""
-    S = np.asarray(S, dtype=complex)
-    s00 = S[:, 0, 0].real
-    s11 = S[:, 1, 1].real
-    f0 = floor * max(float(s00.max()), 1e-300)
-    f1 = floor * max(float(s11.max()), 1e-300)
-    l11 = np.sqrt(np.maximum(s00, f0))
-    l21 = S[:, 1, 0] / l11
-    l22 = np.sqrt(np.maximum(s11 - np.abs(l21) ** 2, f1))
-    W = np.zeros(S.shape, dtype=complex)
-    W[:, 0, 0] = 1.0 / l11
-    W[:, 1, 1] = 1.0 / l22
-    W[:, 1, 0] = -l21 / (l11 * l22)
-    W[0] = 0.0
-    return W
 
 
 def _weights(problem):
@@ -1007,8 +914,7 @@ def _fit_result(problem, gains, free, J, nfev, elapsed):
     return FitResult(gains=np.asarray(gains, dtype=float), free=tuple(free), cost=cost,
                      vaf_fir=v_steer, vaf_measured=v_steer, stable=bool(stable), residual=e, jacobian=J,
                      nfev=int(nfev), time_s=float(elapsed), delay=problem.delay, basis=None,
-                     vaf_roll=v_roll, method=METHOD, noise_std=tuple(float(s) for s in _weights(problem)),
-                     noise_spectrum=problem.noise_spectrum)
+                     vaf_roll=v_roll, method=METHOD, noise_std=tuple(float(s) for s in _weights(problem)))
 
 
 def _newey_west(g, lag):
@@ -1030,7 +936,7 @@ def _spectral_middle(Jc, E, fs, width_hz):
     """(1/N) sum over the full DFT grid of Re J(f)^H S(f) J(f); Jc (2, N, p), E (2, N)."""
     _, N, p = Jc.shape
     Jf = np.fft.rfft(Jc, axis=1)                                       # (2, F, p)
-    Ps = _cross_spectrum(E, fs, width_hz)
+    Ps = daniell_cross_spectrum(E.T, fs, width_hz).transpose(1, 2, 0)
     # full-grid weights of the one-sided sum: 1 at 0 (and Nyquist for even N), 2 elsewhere
     F = Jf.shape[1]
     wf = np.full(F, 2.0)

@@ -9,7 +9,16 @@ wrapped in a :class:`Method`:
   :class:`~bikeid_core.ident.problem.FitProblem`, eq 4-40);
 * ``"direct"`` (:data:`DIRECT`): the same closed loop fitted directly to the measured roll and
   steer angles with the pull force as input (``ident.direct`` on a
-  :class:`~bikeid_core.ident.direct.DirectProblem`).
+  :class:`~bikeid_core.ident.direct.DirectProblem`);
+* ``"whittle"`` (:data:`WHITTLE`): the same closed loop fitted in the frequency domain to the
+  tapered record, weighted by the inverse 2 x 2 residual cross-spectrum (``ident.whittle`` on a
+  :class:`~bikeid_core.ident.whittle.WhittleProblem`).
+
+A module may also expose ``refine_problem(problem, fit)``: the criterion the chain uses after
+the best of the seeded starts (the Whittle method fixes its weighting there); and
+``PREFIT_METHOD`` with ``prefit_problem(problem)`` and ``fit_from_prefit(problem, fit)``: the
+method whose best of the seeded starts begins this one's (the Whittle method is started from the direct method's best fit, its
+output-error estimate: consistent, and the first estimate of the remnant's spectrum).
 
 References
 ----------
@@ -22,11 +31,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bikeid_core import validate
-from bikeid_core.ident import direct, output_error
+from bikeid_core.ident import direct, output_error, whittle
 from bikeid_core.ident.problem import FitResult
 from bikeid_core.models.rider import GAIN_NAMES
 
-__all__ = ["METHODS", "Method", "TWO_STAGE", "DIRECT", "get_method"]
+__all__ = ["METHODS", "Method", "TWO_STAGE", "DIRECT", "WHITTLE", "get_method"]
 
 
 @dataclass(frozen=True)
@@ -36,7 +45,7 @@ class Method:
     Attributes
     ----------
     name : str
-        ``"two-stage"`` or ``"direct"``.
+        ``"two-stage"``, ``"direct"`` or ``"whittle"``.
     module : module
         Exposes ``initial_gains(problem, seed, free, **kw)``, ``fit_gains(problem, theta0,
         free, *, fixed=None)`` and ``loop_poles(problem, gains)``.
@@ -95,6 +104,45 @@ class Method:
             Rider gains in ``GAIN_NAMES`` order.
         """
         return self.module.loop_poles(problem, gains)
+
+    def refine(self, problem, fit):
+        """The criterion the chain continues with after its first fit (the module's
+        ``refine_problem``; the problem itself for a module without one).
+
+        Parameters
+        ----------
+        problem : FitProblem, DirectProblem or WhittleProblem
+            The criterion of ``fit``.
+        fit : FitResult
+            The best of the seeded starts.
+        """
+        refine = getattr(self.module, "refine_problem", None)
+        return problem if refine is None else refine(problem, fit)
+
+    def prefit(self, problem):
+        """``(method, problem)`` whose best of the seeded starts begins this method's fit, or None.
+
+        Parameters
+        ----------
+        problem : FitProblem, DirectProblem or WhittleProblem
+            The criterion of this method.
+        """
+        name = getattr(self.module, "PREFIT_METHOD", None)
+        if name is None:
+            return None
+        return get_method(name), self.module.prefit_problem(problem)
+
+    def fit_from_prefit(self, problem, fit):
+        """This method's fit begun at the prefit method's best fit (the module's ``fit_from_prefit``).
+
+        Parameters
+        ----------
+        problem : WhittleProblem
+            The criterion of this method.
+        fit : FitResult
+            The prefit method's best fit (its gains and free set).
+        """
+        return self.module.fit_from_prefit(problem, fit)
 
     def is_stable(self, problem, gains) -> bool:
         """Whether the closed loop with ``gains`` is asymptotically stable.
@@ -158,7 +206,10 @@ TWO_STAGE = Method("two-stage", output_error)
 #: The direct closed-loop method: both measured angles, the pull force as input.
 DIRECT = Method("direct", direct)
 
-_METHODS = {"direct": DIRECT, "two-stage": TWO_STAGE}
+#: The Whittle method: the closed loop in the frequency domain, weighted by the remnant's spectrum.
+WHITTLE = Method("whittle", whittle)
+
+_METHODS = {"direct": DIRECT, "two-stage": TWO_STAGE, "whittle": WHITTLE}
 #: Names of the methods :func:`get_method` knows.
 METHODS = tuple(_METHODS)
 

@@ -12,7 +12,8 @@ import numpy as np
 
 from bikeid_core import validate
 
-__all__ = ["vaf", "remnant", "remnant_spectrum", "relative_difference"]
+__all__ = ["vaf", "remnant", "remnant_spectrum", "daniell_cross_spectrum", "daniell_smooth",
+           "relative_difference"]
 
 
 def vaf(y, y_hat, remove_mean: bool = False):
@@ -128,6 +129,85 @@ def remnant_spectrum(v, fs: float, nperseg: int = 2048):
     f, p = signal.welch(v, fs=fs, nperseg=min(nperseg, v.shape[0]), axis=0,
                         detrend="constant")
     return f, p
+
+
+def daniell_cross_spectrum(e, fs: float, width_hz: float, norm: float | None = None) -> np.ndarray:
+    """Daniell-smoothed cross-periodogram of two signals on their DFT grid, ``(F, 2, 2)``.
+
+    ``P(f_k) = X(f_k) X(f_k)^H / norm`` with ``X = rfft(e)`` (``norm`` = N by default, or the
+    taper's ``sum h^2`` for a tapered record), averaged over ``max(1, round(width_hz N / fs))``
+    neighbouring bins (a moving average, reflected at 0 and Nyquist as ``P(-f) = conj P(f)``,
+    so the result stays Hermitian). The per-bin convention ``E[X X^H] / N`` (rad^2 for angles):
+    ``(fs / 2)`` times the one-sided density. The one estimator of the residual cross-spectrum
+    the direct method's spectral sandwich (:func:`bikeid_core.ident.direct.intervals`) and the
+    Whittle method (:mod:`bikeid_core.ident.whittle`) use.
+
+    Parameters
+    ----------
+    e : array_like, shape (N, 2)
+        The two signals (e.g. roll and steer residual, rad), already tapered if wanted.
+    fs : float
+        Sample rate (Hz).
+    width_hz : float
+        Width of the smoothing window (Hz), > 0.
+    norm : float, optional
+        Normalisation of the periodogram (default N).
+
+    Returns
+    -------
+    ndarray, complex, shape (N // 2 + 1, 2, 2)
+        ``P[k, i, j]`` estimates ``E[X_i X_j^*] / N`` at ``f_k = k fs / N``.
+
+    Examples
+    --------
+    >>> e = np.random.default_rng(0).standard_normal((20000, 2))
+    >>> P = daniell_cross_spectrum(e, 200.0, 2.0)
+    >>> P.shape, round(float(P[1000, 0, 0].real), 1), bool(abs(P[1000, 0, 1]) < 0.2)
+    ((10001, 2, 2), 1.0, True)
+    """
+    e = validate.finite_array("e", e, ndim=2)
+    if e.shape[1] != 2:
+        raise ValueError(f"e must have two columns, got shape {e.shape}")
+    fs = validate.positive("fs", fs, unit="Hz")
+    width_hz = validate.positive("width_hz", width_hz, unit="Hz")
+    N = e.shape[0]
+    norm = float(N) if norm is None else validate.positive("norm", norm)
+    Ef = np.fft.rfft(e, axis=0)                                          # (F, 2)
+    P = Ef[:, :, None] * Ef[:, None, :].conj() / norm
+    return daniell_smooth(P, max(1, int(round(width_hz * N / fs))))
+
+
+def daniell_smooth(P, m: int) -> np.ndarray:
+    """Moving average of a per-bin 2 x 2 spectrum over ``m`` neighbouring DFT bins (Daniell).
+
+    The one-sided grid is reflected at 0 and at its last bin as ``P(-f) = conj P(f)``, so the
+    smoothed spectrum stays Hermitian (the smoothing of :func:`daniell_cross_spectrum`).
+
+    Parameters
+    ----------
+    P : array_like, complex, shape (F, 2, 2)
+        Per-bin (cross-)periodogram on the ``rfft`` grid.
+    m : int
+        Window length (bins), >= 1.
+
+    Returns
+    -------
+    ndarray, complex, shape (F, 2, 2)
+
+    Examples
+    --------
+    >>> P = np.zeros((9, 2, 2), complex); P[4] = np.eye(2) * 3
+    >>> daniell_smooth(P, 3)[3:6, 0, 0].real.tolist()
+    [1.0, 1.0, 1.0]
+    """
+    P = np.asarray(P, dtype=complex)
+    m = validate.integer("m", m, lo=1)
+    T = P.transpose(1, 2, 0)                                             # (2, 2, F)
+    kernel = np.ones(m) / m
+    pad = m
+    Pp = np.concatenate([T[..., 1:pad + 1][..., ::-1].conj(), T, T[..., -pad - 1:-1][..., ::-1].conj()], axis=-1)
+    Ps = np.apply_along_axis(lambda r: np.convolve(r, kernel, mode="same"), -1, Pp.reshape(4, -1))
+    return np.ascontiguousarray(Ps.reshape(2, 2, -1)[..., pad:pad + T.shape[-1]].transpose(2, 0, 1))
 
 
 def relative_difference(a, b) -> float:

@@ -12,7 +12,8 @@ functions and the settings of the parametric-fitting chapter:
    follows the identified loop's decay);
 3. the criterion of the method (``method="two-stage"``: the output-error criterion of eq 4-40,
    ``ident.problem.problem_from_fir``; ``"direct"``: both measured angles,
-   ``ident.direct.problem_from_preprocessed``; the run's own bicycle parameters, ``H_fw`` of
+   ``ident.direct.problem_from_preprocessed``; ``"whittle"``: the same in the frequency domain on
+   the tapered record, ``ident.whittle.problem_from_preprocessed``; the run's own bicycle parameters, ``H_fw`` of
    eq 3-1, ``rider.ZETA``, first-order hold);
 4. the one identification chain, :func:`bikeid_core.ident.chain.fit_chain`: the best of seeded,
    stability-filtered random starts, the delay cascade for ``delay="pade"``/``"exact"``, and for
@@ -46,7 +47,7 @@ from bikeid_core.ident import synthetic
 from bikeid_core.data.loader import MIN_SPEED, SAMPLE_RATE
 from bikeid_core.data.table import load_any, run_provenance
 from bikeid_core.data.preprocess import preprocess
-from bikeid_core.ident import chain, direct, fir, output_error, quality, reduction, uncertainty
+from bikeid_core.ident import chain, direct, fir, output_error, quality, reduction, uncertainty, whittle
 from bikeid_core.ident.methods import METHODS
 from bikeid_core.ident.pulses import detect_pulses
 from bikeid_core.ident.problem import DELAYS, FitProblem, problem_from_fir
@@ -72,8 +73,8 @@ __all__ = [
 #: The method used when none is asked for.
 DEFAULT_METHOD = "direct"
 #: Bootstrap replicates of each method when none are asked for.
-DEFAULT_N_BOOT = {"two-stage": 20, "direct": 0}
-#: Starts of the direct method: with the two-stage estimate, or the seeded random starts alone.
+DEFAULT_N_BOOT = {"two-stage": 20, "direct": 0, "whittle": 0}
+#: Starts of the direct and Whittle methods: with the two-stage estimate, or the seeded random starts alone.
 DIRECT_STARTS = ("two-stage", "seeded")
 #: FIR windows of the two-stage method: the thesis's, or one that follows the loop's decay.
 FIR_WINDOWS = ("thesis", "auto")
@@ -107,7 +108,7 @@ class Identification:
         Mean forward speed over the kept samples (m/s): the speed of the model. The mean over
         the whole record is ``metadata["record_mean_speed"]``.
     method : str
-        ``"two-stage"`` or ``"direct"`` (:data:`METHODS`).
+        ``"two-stage"``, ``"direct"`` or ``"whittle"`` (:data:`METHODS`).
     gains : dict
         The selected model's free gains, name -> value (units of ``rider.RiderGains``).
     free : tuple of str
@@ -122,7 +123,8 @@ class Identification:
     ci95_kind : str
         How ``ci95`` was computed: ``"bootstrap_percentile"`` (two-stage with a bootstrap),
         ``"jacobian"`` (two-stage without), or the direct method's
-        ``direct.RECOMMENDED_INTERVAL`` (e.g. ``"spectral"``); ``settings["ci95_method"]``
+        ``direct.RECOMMENDED_INTERVAL`` (e.g. ``"spectral"``), or the Whittle method's
+        ``whittle.RECOMMENDED_INTERVAL`` (e.g. ``"fisher"``); ``settings["ci95_method"]``
         says it in a sentence.
     ci95_jacobian, ci95_bootstrap : dict
         95 % intervals per free gain: ``gain -/+ 1.96 se`` and the 2.5 / 97.5 percentiles
@@ -310,11 +312,12 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
     run : Run or str or Path
         A loaded run, or a run file: a BicycleDataProcessor ``.mat`` export (any name, any run
         id) or a ``.csv``/``.parquet`` table with its TOML description (``data.table``).
-    method : {"direct", "two-stage"}, optional
+    method : {"direct", "two-stage", "whittle"}, optional
         ``"two-stage"``: the thesis's method (FIR estimate, then the output-error fit of its
         steer response, eq 4-40); ``"direct"``: the closed loop fitted to the measured roll
-        and steer angles with the pull force as input (``ident.direct``), when available
-        (:data:`METHODS`).
+        and steer angles with the pull force as input (``ident.direct``); ``"whittle"``: the
+        same closed loop in the frequency domain on the tapered record, weighted by the inverse
+        2 x 2 residual cross-spectrum (``ident.whittle``) (:data:`METHODS`).
     model : {"reduced", "full"} or sequence of str, optional
         ``"reduced"``: greedy reduction and the selected step (``reduction.select_step``: the
         smallest stable model within 5 VAF points of the full one); ``"full"``: all eight
@@ -326,8 +329,8 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
         seed is ``seed + 2011``. Seed 0 reproduces the chapter.
     n_boot : int, optional
         Bootstrap replicates (0: no bootstrap); default :data:`DEFAULT_N_BOOT` of the method
-        (two-stage 20: its recommended interval is the bootstrap's; direct 0: its recommended
-        interval needs none).
+        (two-stage 20: its recommended interval is the bootstrap's; direct and whittle 0: their
+        recommended intervals need none).
     block_length : int, optional
         Bootstrap block length (samples).
     tau_d : float, optional
@@ -348,7 +351,7 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
         TOML description of a table run (default: the ``.toml`` beside it;
         ``data.table.load_any``).
     direct_start : {"two-stage", "seeded"}, optional
-        Starts of the direct method: the two-stage estimate of the same structure beside the
+        Starts of the direct and Whittle methods: the two-stage estimate of the same structure beside the
         seeded random starts (default), or the seeded random starts alone.
 
     Returns
@@ -419,7 +422,7 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
     reduce = "final" if model == "reduced" else None
     t = time.perf_counter()
     starts = _direct_starts(pre, res_fir, run.parameters, tau_d, label, H_run, seed, first_free) \
-        if method == "direct" and direct_start == "two-stage" else ()
+        if method in ("direct", "whittle") and direct_start == "two-stage" else ()
     fitted = chain.fit_chain(problem, method=method, seeds=seeds, free=first_free, delay=delay, reduce=reduce,
                              reduction_seed=seed, starts=starts)
     window_rounds, window_rule = [], {}
@@ -507,6 +510,10 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
                 "fir_window": fir_window, "fir_lags": list(lags), "fir_taper": list(taper),
                 "ci95_method": intervals["how"],
                 "package_version": __version__}
+    if method == "whittle":
+        ws = problem.settings()
+        settings["whittle"] = {k: ws[k] for k in ("weighting", "taper", "taper_s", "taper_used_s", "quiet_s",
+                                                  "spectrum_smoothing_hz", "spectrum_passes", "power_floor")}
     if window_rounds:
         settings["fir_window_rounds"] = window_rounds
     if window_rule:
@@ -553,8 +560,9 @@ def _problem(method, pre, res_fir, parameters, tau_d, label, H_fw="thesis"):
     eq 3-1 for a ``.mat`` export, the described force point's map for a table)."""
     if method == "two-stage":
         return problem_from_fir(res_fir, parameters, speed=pre.mean_speed, tau_d=tau_d, H_fw=H_fw)
+    build = whittle.problem_from_preprocessed if method == "whittle" else direct.problem_from_preprocessed
     try:
-        return direct.problem_from_preprocessed(pre, parameters, speed=pre.mean_speed, tau_d=tau_d, H_fw=H_fw)
+        return build(pre, parameters, speed=pre.mean_speed, tau_d=tau_d, H_fw=H_fw)
     except ValueError as exc:   # e.g. a record that does not start at rest
         raise ValueError(f"{label}: {exc}") from None
 
@@ -570,11 +578,13 @@ def _recommended_interval(method, problem, fit, ci95_jacobian, ci95_bootstrap, n
 
     Two-stage: the bootstrap percentile interval (the Jacobian one ignores the coloured
     remnant, see the parametric-fitting chapter) when a bootstrap ran, else the Jacobian one.
-    Direct: ``direct.intervals`` of ``direct.RECOMMENDED_INTERVAL``.
+    Direct: ``direct.intervals`` of ``direct.RECOMMENDED_INTERVAL``; Whittle: ``whittle.intervals``
+    of ``whittle.RECOMMENDED_INTERVAL``.
     """
-    if method == "direct":
+    if method in ("direct", "whittle"):
+        module = direct if method == "direct" else whittle
         try:
-            ci = direct.intervals(problem, fit, direct.RECOMMENDED_INTERVAL)
+            ci = module.intervals(problem, fit, module.RECOMMENDED_INTERVAL)
         except ValueError as exc:   # singular J^T J: the quality verdict flags the gains
             return {"ci95": {n: (None, None) for n in fit.free}, "kind": "none", "how": str(exc)}
         return {"ci95": {n: (_num(a), _num(b)) for n, (a, b) in ci["ci95"].items()},

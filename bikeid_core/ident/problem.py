@@ -218,8 +218,9 @@ class FitResult:
         The direct method's channel weights: the roll and steer residual standard
         deviations (rad) the residual and Jacobian are divided by; None for the two-stage fit.
     noise_spectrum : ndarray or None
-        The direct method's spectral weighting: the remnant cross-spectrum (N // 2 + 1, 2, 2)
-        (rad^2) the residual was whitened with; None otherwise.
+        The Whittle method's weighting (:mod:`~bikeid_core.ident.whittle`): the per-bin
+        cross-spectrum (N // 2 + 1, 2, 2) (rad^2) of the tapered remnant the residual was
+        whitened with; None otherwise.
     """
 
     gains: np.ndarray

@@ -57,12 +57,15 @@ def test_fit_chain_refuses_a_delayed_problem_and_bad_choices(problem):
 
 
 def test_methods_expose_the_chain_interface():
-    assert set(methods.METHODS) == {"direct", "two-stage"}
+    assert set(methods.METHODS) == {"direct", "two-stage", "whittle"}
     for name in methods.METHODS:
         m = methods.get_method(name)
         for attr in ("initial_gains", "fit_gains", "loop_poles"):
             assert callable(getattr(m.module, attr)), (name, attr)
     assert methods.get_method(methods.DIRECT) is methods.DIRECT
+    # only the Whittle method has a prefit (the direct method's starts) and refines its criterion
+    assert methods.WHITTLE.module.PREFIT_METHOD == "direct"
+    assert methods.DIRECT.refine("p", None) == "p" and methods.TWO_STAGE.prefit("p") is None
 
 
 def test_warm_start_falls_back_to_seeded_starts(problem):

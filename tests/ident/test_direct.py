@@ -200,36 +200,7 @@ def test_a_record_starting_after_a_pulse_is_refused():
         direct.problem_from_preprocessed(pre, synthetic.bicycle_parameters("benchmark"), speed=3.0)
 
 
-def test_whitening_factors_invert_the_spectrum():
-    rng = np.random.default_rng(2)
-    A = rng.standard_normal((50, 2, 2)) + 1j * rng.standard_normal((50, 2, 2))
-    S = A @ A.conj().transpose(0, 2, 1) + 0.1 * np.eye(2)
-    W = direct._whitening(S)
-    assert np.allclose(W[0], 0.0)                               # the mean bin carries no weight
-    I = W[1:] @ S[1:] @ W[1:].conj().transpose(0, 2, 1)
-    assert np.allclose(I, np.eye(2), atol=1e-10)
-
-
-def test_spectral_weighting_recovers_noise_free_gains_and_whitens_the_remnant(truth, noisy):
-    t = truth[7.4]
-    p, true = _problem(t["speed"], t["gains"], duration=30.0)
-    r = direct.fit_gains(p.with_(weighting="spectral"), true * np.where(true != 0, 0.9, 0.0), FOUR_GAINS)
-    assert np.allclose(r.gains, true, rtol=1e-5, atol=0)
-    pn, true_n, _ = noisy
-    rs = direct.fit_gains(pn.with_(weighting="spectral"), true_n, FOUR_GAINS)
-    F = pn.n_samples // 2 + 1
-    assert rs.noise_spectrum.shape == (F, 2, 2) and rs.method == "direct"
-    # whitened: a flat spectrum where the remnant has power (the raw remnant's is far from flat)
-    f = np.fft.rfftfreq(pn.n_samples, 1 / pn.fs)
-    lo, mid = (f > 0.1) & (f < 2.0), (f > 2.0) & (f < 8.0)
-    Pw = np.abs(np.fft.rfft(rs.residual.reshape(2, -1), axis=1)) ** 2
-    Pr = np.abs(np.fft.rfft((pn.measured - direct.simulate_angles(pn, rs.gains)).T, axis=1)) ** 2
-    flat_w = Pw[:, lo].mean(axis=1) / Pw[:, mid].mean(axis=1)
-    flat_r = Pr[:, lo].mean(axis=1) / Pr[:, mid].mean(axis=1)
-    assert np.all((flat_w > 0.7) & (flat_w < 1.4)) and np.all(flat_r > 5.0), (flat_w, flat_r)
-    pw = pn.with_(weighting="spectral", noise_spectrum=rs.noise_spectrum)
-    assert pw.settings()["weighting"] == "spectral"
-    with pytest.raises(ValueError, match="noise_spectrum"):
-        pn.with_(weighting="spectral", noise_spectrum=np.ones((3, 2, 2)))
-    with pytest.raises(ValueError, match="weighting"):
-        pn.with_(weighting="whitened")
+def test_the_direct_method_has_one_weighting():
+    """The spectral weighting lives in ident.whittle (one spectral weighting, not two)."""
+    assert "weighting" not in {f.name for f in dataclasses.fields(direct.DirectProblem)}
+    assert not hasattr(direct, "WEIGHTINGS")

@@ -110,7 +110,7 @@ def test_both_methods_recover_a_noise_free_run():
         res = pipeline.identify(run, method=method, model=tuple(BENCH), n_boot=0, n_starts=1, keep_traces=False)
         assert res.method == method == res.to_dict()["method"]
         assert res.stable and set(res.ci95) == set(BENCH) and res.ci95_kind
-        tol = 0.005 if method == "direct" else 0.05     # the two-stage gains carry the FIR window's bias
+        tol = 0.05 if method == "two-stage" else 0.005   # the two-stage gains carry the FIR window's bias
         for name, value in BENCH.items():
             assert res.gains[name] == pytest.approx(value, rel=tol), (method, name)
 

@@ -218,6 +218,8 @@ def bench_identify():
                         f"pipeline.identify(method={method!r}) run 105, CPU (s)": cpu})
             out.update({f"  {method}: of which {k} (s)": v for k, v in res.timings.items() if k != "total"})
         out["bikeid identify CPU, direct / two-stage"] = cmd["direct"] / cmd["two-stage"]
+        if "whittle" in cmd:
+            out["bikeid identify CPU, whittle / direct"] = cmd["whittle"] / cmd["direct"]
     return out
 
 
@@ -340,6 +342,52 @@ def bench_direct(repeat: int = 3):
 
 
 SECTIONS.append(("Direct method vs two-stage (fit kernels)", bench_direct))
+
+
+def bench_whittle(repeat: int = 3):
+    """The Whittle method next to the direct method on run 105 (synthetic stand-in without the
+    data): one four-gain fit from the same seeded start, the four-gain pipeline fit (its seeded
+    starts, n_boot 0), and the Cramer-Rao bound (exact and Whittle) with the fit's residual spectrum."""
+    from bikeid_core.data import registry
+    from bikeid_core.data.loader import load_run
+    from bikeid_core.data.preprocess import preprocess
+    from bikeid_core.models.rider import FOUR_GAINS
+    from bikeid_core.ident import crb, direct, pipeline, synthetic, whittle
+
+    if 105 in registry.available_runs():
+        run, source = load_run(105), "run 105"
+    else:
+        run = synthetic.simulate_run(3.2, {"k_phi_p": 32.4, "k_phi_d": 28.3, "k_delta_i": 77.1,
+                                           "k_delta_d": -3.05}, bicycle="benchmark", remnant_scale=0.0)
+        source = "synthetic"
+    pre = preprocess(run)
+    pw = whittle.problem_from_preprocessed(pre, run.parameters, speed=pre.mean_speed)
+    pd = pw.as_direct()
+    g0 = direct.initial_gains(pd, 0, FOUR_GAINS)
+    t_dir, fd = _best(lambda: direct.fit_gains(pd, g0, FOUR_GAINS), repeat)
+    t_wh, fw = _best(lambda: whittle.fit_gains(pw, g0, FOUR_GAINS), repeat)
+    t_pre, _ = _best(lambda: whittle.fit_from_prefit(pw, fd), repeat)
+    t_pd, rd = _best(lambda: pipeline.identify(run, method="direct", model=FOUR_GAINS, n_boot=0, keep_traces=False), 1)
+    t_pw, rw = _best(lambda: pipeline.identify(run, method="whittle", model=FOUR_GAINS, n_boot=0, keep_traces=False), 1)
+    f = np.fft.rfftfreq(pw.n_samples, 1 / pw.fs)
+    S = fw.noise_spectrum * 2.0 / pw.fs
+    S[0] = S[1]
+    t_cw, _ = _best(lambda: crb.bound(pd, fw.gains, (f, S), FOUR_GAINS, kind="whittle"), repeat)
+    t_ce, be = _best(lambda: crb.bound(pd, fw.gains, (f, S), FOUR_GAINS, kind="exact"), 1)
+    return {f"direct: one fit, 4 gains ({source}) (s)": t_dir,
+            "whittle: one fit, 4 gains, with its first (direct) fit (s)": t_wh,
+            "whittle: one fit begun at the direct optimum (s)": t_pre,
+            "whittle one fit / direct one fit": t_wh / t_dir,
+            "pipeline 4-gain fit, direct (timings fit, s)": rd.timings["fit"],
+            "pipeline 4-gain fit, whittle (timings fit, s)": rw.timings["fit"],
+            "pipeline 4-gain fit, whittle / direct (target <= 1.5)": rw.timings["fit"] / rd.timings["fit"],
+            "whittle: intervals, fisher (s)": _best(lambda: whittle.intervals(pw.with_(noise_spectrum=fw.noise_spectrum), fw, "fisher"), repeat)[0],
+            "Cramer-Rao bound, Whittle form (s)": t_cw,
+            "Cramer-Rao bound, exact (PCG) (s)": t_ce,
+            "Cramer-Rao bound, exact: CG iterations": be["cg_iterations"]}
+
+
+SECTIONS.append(("Whittle method vs direct (fit kernels, Cramer-Rao bound)", bench_whittle))
 
 
 if __name__ == "__main__":

@@ -121,7 +121,12 @@ SPECTRUM_PASSES = 2
 POWER_FLOOR = 1e-10
 #: Interval kinds of :func:`intervals`.
 INTERVAL_KINDS = ("fisher", "sandwich")
-#: The interval the method recommends (see :func:`intervals`).
+#: The interval the method recommends: the one whose coverage held at each speed. Measured on 24
+#: synthetic runs per speed group with run 105's torque remnant (four gains, the 2013 table's
+#: rows, ``scripts/whittle_study.py --speeds 3.2,7.4 --seeds 100:124``): Fisher 93/96 = 96.9 %
+#: (Clopper-Pearson 91.1-99.4 %) at 3.2 m/s and 93/96 = 96.9 % at 7.4 m/s, no gain below 92 %;
+#: sandwich 92.7 % and 93.8 % (one gain at 79 %). Both bands contain 95 %; the Fisher interval
+#: has the better worst gain.
 RECOMMENDED_INTERVAL = "fisher"
 #: Floor of the profiled log-determinant cost, relative to the measured angles' power per bin.
 _COST_FLOOR = 1e-10

@@ -627,7 +627,7 @@ def fit_gains(problem: WhittleProblem, theta0, free=GAIN_NAMES, *, fixed=None, m
     >>> true = np.array([1, 0, 20, 0, 0, 2, -4, 0.0])
     >>> y = simulate_angles(p0, true) + 1e-5 * np.random.default_rng(0).standard_normal((2400, 2))
     >>> p = p0.with_(roll=y[:, 0], steer=y[:, 1])
-    >>> r = fit_gains(p, true * 1.1, free=("k_phi_p", "k_phi_d", "k_delta_d"))
+    >>> r = fit_gains(p, true * 1.1, free=FOUR_GAINS)
     >>> bool(np.allclose(r.gains, true, rtol=1e-3)), r.method
     (True, 'whittle')
     """

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["plot_steer_fit", "plot_impulse", "plot_covariances", "plot_contributions",
-           "plot_reduction_vaf", "missing_panel"]
+           "plot_reduction_vaf", "plot_method_fits", "missing_panel"]
 
 _LABELS = {
     "k_phi_p": r"$k_{\phi p}$", "k_phi_i": r"$k_{\phi i}$", "k_phi_d": r"$k_{\phi d}$",
@@ -188,6 +188,70 @@ def plot_reduction_vaf(sequences, ax=None):
     ax.invert_xaxis()
     ax.legend()
     return ax
+
+
+def plot_method_fits(t, steer, models, f, psd, coherence, axes=None, window=(10.0, 30.0), f_max=20.0):
+    """Each method's steer fit beside its residual spectra and the residuals' coherence.
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        Time (s).
+    steer : array_like, shape (N,)
+        Measured steer angle (rad).
+    models : dict of str -> array_like, shape (N,)
+        Model steer angle (rad) per method.
+    f : array_like, shape (n_f,)
+        Frequencies (Hz).
+    psd : dict of str -> array_like, shape (n_f, 2)
+        One-sided PSD of each method's roll and steer residual (rad^2/Hz).
+    coherence : dict of str -> array_like, shape (n_f,)
+        Squared coherence of each method's roll and steer residual (-).
+    axes : sequence of 3 matplotlib Axes, optional
+    window : (float, float), optional
+        Time window of the fit panel (s).
+    f_max : float, optional
+        Upper frequency shown (Hz).
+
+    Returns
+    -------
+    ndarray of matplotlib Axes, shape (3,)
+
+    Examples
+    --------
+    >>> t = np.arange(100) / 10; f = np.linspace(0.1, 5, 50)
+    >>> ax = plot_method_fits(t, np.zeros(100), {"a": np.zeros(100)}, f, {"a": np.ones((50, 2))},
+    ...                       {"a": np.zeros(50)})
+    >>> len(ax)
+    3
+    """
+    import matplotlib.pyplot as plt  # deferred on purpose: the package imports without a display
+
+    if axes is None:
+        fig, axes = plt.subplots(1, 3, figsize=(12, 3.4), gridspec_kw={"width_ratios": [1.6, 1, 1]})
+    axes = np.asarray(axes)
+    t = np.asarray(t)
+    sel = (t >= window[0]) & (t <= window[1])
+    axes[0].plot(t[sel], np.degrees(np.asarray(steer)[sel]), color="0.7", lw=0.8, label="measured")
+    f = np.asarray(f)
+    fs = (f > 0) & (f <= f_max)
+    for i, (name, y) in enumerate(models.items()):
+        axes[0].plot(t[sel], np.degrees(np.asarray(y)[sel]), f"C{i}", lw=1.1, label=name)
+        P = np.asarray(psd[name])
+        axes[1].semilogy(f[fs], P[fs, 0], f"C{i}-", lw=1.0, label=f"{name}: roll")
+        axes[1].semilogy(f[fs], P[fs, 1], f"C{i}--", lw=1.0, label=f"{name}: steer")
+        axes[2].plot(f[fs], np.asarray(coherence[name])[fs], f"C{i}", lw=1.0, label=name)
+    axes[0].set_xlabel("time (s)")
+    axes[0].set_ylabel(r"steer angle $\delta$ (deg)")
+    axes[0].legend(loc="upper right", fontsize="small")
+    axes[1].set_xlabel("frequency (Hz)")
+    axes[1].set_ylabel(r"residual PSD (rad$^2$/Hz)")
+    axes[1].legend(fontsize="x-small")
+    axes[2].set_xlabel("frequency (Hz)")
+    axes[2].set_ylabel("squared coherence roll-steer")
+    axes[2].set_ylim(0, 1)
+    axes[2].legend(fontsize="small")
+    return axes
 
 
 def missing_panel(missing, ax=None):

@@ -12,12 +12,14 @@ comparison tables (Table 4-1, 4-2...) are :mod:`bikeid_core.report.parametric_ta
 from __future__ import annotations
 
 import functools
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from bikeid_core.data.preprocess import preprocess as _preprocess
-from bikeid_core.ident import analysis, chain, fir, metrics, pipeline, reduction
+from bikeid_core.data.table import load_any
+from bikeid_core.ident import analysis, chain, fir, metrics, pipeline, reduction, whittle
 from bikeid_core.ident.output_error import impulse_response, simulate_steer
 from bikeid_core.ident.problem import FitResult, problem_from_fir
 from bikeid_core.ident.synthetic import KNOWN_TRUTH_GAINS
@@ -30,7 +32,8 @@ from bikeid_core.thesis import printed
 __all__ = ["SEQUENCES", "preprocess", "fir_estimate", "fit_problem", "fit", "bootstrap", "analyse",
            "vaf_by_size", "gain_deviation", "identify_both", "seed_table", "other_runs",
            "chapter_numbers", "figure_steer_fit", "figure_impulse", "figure_covariances",
-           "figure_contributions", "figure_reduction_vaf", "method_numbers", "results_record"]
+           "figure_contributions", "figure_reduction_vaf", "method_numbers", "method_residuals",
+           "figure_method_fits", "results_record"]
 
 #: The chapter's names of the three reduction sequences (Table 4-1) -> delay models.
 SEQUENCES = {"tau0": "none", "pade": "pade", "exact_delay": "exact"}
@@ -277,10 +280,24 @@ def figure_reduction_vaf(fitted):
         "eigenvector basis": ([s["n_params"] for s in ortho], [s["vaf_fir"] for s in ortho])})
 
 
+@_placeholder_figure
+def figure_method_fits(res):
+    """Each method's steer fit, residual spectra and the residuals' coherence (axes).
+
+    Parameters
+    ----------
+    res : dict
+        :func:`method_residuals`.
+    """
+    return fplot.plot_method_fits(res["t"], res["steer"], res["models"], res["f"], res["psd"], res["coherence"])
+
+
 # ---------------------------------------------------------------------------- two methods, record
 def method_numbers(identified) -> dict:
-    """The prose numbers of the two-method comparison: largest absolute difference from Table 4-1 per method,
-    the quality verdicts and the wall times, formatted (``"n/a"`` for a missing run).
+    """The prose numbers of the methods' comparison: largest absolute difference from Table 4-1 per method,
+    the quality verdicts, the wall times and the VAF, formatted (``"n/a"`` for a missing run); with the
+    direct and Whittle methods, the largest difference of their gains (%) and the range of the ratio
+    of their 95 % interval widths (direct / Whittle).
 
     Parameters
     ----------
@@ -291,11 +308,15 @@ def method_numbers(identified) -> dict:
     -------
     dict of str -> str
         ``<key>_max_diff`` (%), ``<key>_inside`` (Table 4-1 values inside the method's ``ci95``),
-        ``<key>_quality``, ``<key>_time`` (s), ``<key>`` the method name with ``-`` as ``_``.
+        ``<key>_quality``, ``<key>_time`` (s), ``<key>_vaf`` (%, steer, against the measurement),
+        ``<key>`` the method name with ``-`` as ``_``; ``whittle_vs_direct_max_pct``,
+        ``width_ratio_min``, ``width_ratio_max``.
     """
-    keys = ("max_diff", "inside", "quality", "time")
+    keys = ("max_diff", "inside", "quality", "time", "vaf")
     if isinstance(identified, Unavailable):
-        return {f"{m.replace('-', '_')}_{k}": "n/a" for m in ("two-stage", "direct") for k in keys}
+        out = {f"{m.replace('-', '_')}_{k}": "n/a" for m in ("two-stage", "direct", "whittle") for k in keys}
+        out.update({"whittle_vs_direct_max_pct": "n/a", "width_ratio_min": "n/a", "width_ratio_max": "n/a"})
+        return out
     row, _ = printed.selected_row(105)
     out = {}
     for m, r in identified.items():
@@ -308,6 +329,57 @@ def method_numbers(identified) -> dict:
         out[f"{key}_quality"] = ("clean" if r.quality["ok"] else
                                  "flagged: " + "; ".join(f["message"] for f in r.quality["flags"]))
         out[f"{key}_time"] = f"{r.timings['total']:.0f}"
+        out[f"{key}_vaf"] = f"{r.vaf_measured:.1f}"
+    if "whittle" in identified and "direct" in identified:
+        w, d = identified["whittle"], identified["direct"]
+        common = [n for n in w.gains if n in d.gains]
+        out["whittle_vs_direct_max_pct"] = f"{max(abs(w.gains[n] / d.gains[n] - 1) * 100 for n in common):.0f}"
+        ratio = [(d.ci95[n][1] - d.ci95[n][0]) / (w.ci95[n][1] - w.ci95[n][0]) for n in common]
+        out["width_ratio_min"], out["width_ratio_max"] = f"{min(ratio):.1f}", f"{max(ratio):.1f}"
+    return out
+
+
+@needs_data
+def method_residuals(path, identified: dict, methods=("direct", "whittle")) -> dict:
+    """Each method's steer fit and residual spectra on run ``path``, for :func:`figure_method_fits`.
+
+    The residual ``y - y_bar(theta)`` of each method's gains on the direct criterion's data (the
+    pre-processed roll and steer), its Tukey-tapered, Daniell-smoothed cross-spectrum
+    (``ident.whittle.residual_spectrum``: the Whittle method's weighting, the same taper and
+    smoothing for both methods), as one-sided PSDs and the squared coherence of roll and steer.
+
+    Parameters
+    ----------
+    path : str, Path or Run
+        The run or its file (a missing run's stand-in passes through).
+    identified : dict of str -> ident.pipeline.Identification
+        :func:`identify_both` (with the methods named in ``methods``).
+    methods : sequence of str, optional
+        Methods whose residuals are shown (they model both angles).
+
+    Returns
+    -------
+    dict
+        ``t`` (s), ``steer`` (rad), ``models`` (method -> model steer, rad), ``f`` (Hz),
+        ``psd`` (method -> (n_f, 2) rad^2/Hz, roll and steer), ``coherence`` (method -> (n_f,)),
+        ``coherence_max`` (method -> (largest squared coherence, its frequency in Hz) below 5 Hz).
+    """
+    run = load_any(path) if isinstance(path, (str, Path)) else path
+    pre = _preprocess(run)
+    p = whittle.problem_from_preprocessed(pre, run.parameters, speed=pre.mean_speed)
+    f = np.fft.rfftfreq(p.n_samples, 1.0 / p.fs)
+    out = {"t": np.arange(p.n_samples) / p.fs, "steer": p.steer, "f": f, "models": {}, "psd": {},
+           "coherence": {}, "coherence_max": {}}
+    for m in methods:
+        g = np.array([identified[m].all_gains[n] for n in GAIN_NAMES])
+        out["models"][m] = whittle.simulate_angles(p, g)[:, 1]
+        S = whittle.residual_spectrum(p, g)
+        out["psd"][m] = np.column_stack([S[:, 0, 0].real, S[:, 1, 1].real]) * 2.0 / p.fs
+        coh = np.abs(S[:, 0, 1]) ** 2 / np.maximum(S[:, 0, 0].real * S[:, 1, 1].real, 1e-300)
+        out["coherence"][m] = coh
+        band = (f > 0.1) & (f < 5.0)
+        k = int(np.argmax(np.where(band, coh, -1.0)))
+        out["coherence_max"][m] = (float(coh[k]), float(f[k]))
     return out
 
 

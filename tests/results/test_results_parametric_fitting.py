@@ -140,7 +140,7 @@ def test_run_105_by_both_methods(chapter_results):
     if "105" not in r:
         pytest.skip("run 105 was not available when the notebook ran")
     m = r["methods"]
-    assert set(m) == {"two-stage", "direct"}
+    assert set(m) == {"two-stage", "direct", "whittle"}
     gains_t, _ = TABLE_4_1[105]["tau0"][TABLE_4_1[105]["selected"]["tau0"]]
     for name in SELECTED:        # the two-stage method with the thesis's settings is Table 4-1 (0.5 %)
         assert m["two-stage"]["gains"][name] == pytest.approx(gains_t[name], rel=0.005), name
@@ -152,3 +152,12 @@ def test_run_105_by_both_methods(chapter_results):
             assert lo < rec["gains"][name] < hi
     assert m["two-stage"]["ci95_kind"] == "bootstrap_percentile" and m["two-stage"]["settings"]["fir_window"] == "thesis"
     assert m["direct"]["ci95_kind"] == "spectral"
+    assert m["whittle"]["ci95_kind"] == "fisher"
+    ws = m["whittle"]["settings"]["whittle"]          # the taper and the smoothing are recorded
+    assert ws["taper"] == "tukey" and ws["taper_used_s"] == 3.0 and ws["spectrum_smoothing_hz"] == 0.2
+    assert min(ws["quiet_s"]) >= 2 * ws["taper_used_s"]
+    # the Whittle intervals are narrower than the direct ones (the weighting's efficiency)
+    for name in SELECTED:
+        w_d = m["direct"]["ci95"][name][1] - m["direct"]["ci95"][name][0]
+        w_w = m["whittle"]["ci95"][name][1] - m["whittle"]["ci95"][name][0]
+        assert w_w < w_d, name

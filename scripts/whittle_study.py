@@ -22,14 +22,18 @@ import scipy.stats
 from bikeid_core.models.rider import FOUR_GAINS
 
 
-def run_study(speeds, seeds, remnant, out):
+def run_study(speeds, seeds, remnant, out, kind="torque", bound=False):
     from bikeid_core.data.preprocess import preprocess
     from bikeid_core.data.published import read_schwab2013
     from bikeid_core.design.validation import truth_by_speed
-    from bikeid_core.ident import direct, synthetic, whittle
+    from bikeid_core.ident import crb, direct, synthetic, whittle
 
     truth = truth_by_speed(read_schwab2013())
-    tm = synthetic.torque_remnant_model()
+    tm = synthetic.torque_remnant_model() if kind == "torque" else None
+    if kind == "output":      # independent roll and steer noise with run 105's remnant PSDs: a known spectrum
+        f_o, psd_o = synthetic.remnant_model()
+        S_o = np.zeros((f_o.size, 2, 2), complex)
+        S_o[:, 0, 0], S_o[:, 1, 1] = remnant**2 * psd_o[:, 0], remnant**2 * psd_o[:, 1]
     idx = [direct.GAIN_INDEX[n] for n in FOUR_GAINS]
     with open(out, "a") as fh:
         for key in speeds:
@@ -37,7 +41,7 @@ def run_study(speeds, seeds, remnant, out):
             true = np.array([t["gains"].get(n, 0.0) for n in direct.GAIN_NAMES])
             for seed in seeds:
                 run = synthetic.simulate_run(t["speed"], t["gains"], remnant_scale=remnant, seed=seed,
-                                             remnant_kind="torque", torque_model=tm)
+                                             remnant_kind=kind, torque_model=tm)
                 pre = preprocess(run)
                 p = whittle.problem_from_preprocessed(pre, run.parameters, speed=pre.mean_speed)
                 rec = {"speed": key, "seed": seed, "truth": true[idx].tolist()}
@@ -51,8 +55,12 @@ def run_study(speeds, seeds, remnant, out):
                                  "spectral": [direct.intervals(pd, rd, "spectral")["stderr"][n] for n in FOUR_GAINS]}
                 pw = p.with_(noise_spectrum=rw.noise_spectrum)
                 rec["whittle"] = {"gains": rw.gains[idx].tolist(), "t": t2 - t1, "vaf": rw.vaf_fir}
-                for kind in whittle.INTERVAL_KINDS:
-                    rec["whittle"][kind] = [whittle.intervals(pw, rw, kind)["stderr"][n] for n in FOUR_GAINS]
+                for ik in whittle.INTERVAL_KINDS:
+                    rec["whittle"][ik] = [whittle.intervals(pw, rw, ik)["stderr"][n] for n in FOUR_GAINS]
+                if bound and kind == "output":
+                    for bk in ("whittle", "exact"):
+                        b = crb.bound(p.as_direct(), true, (f_o, S_o), FOUR_GAINS, kind=bk)
+                        rec[f"crb_{bk}"] = [b["sd"][n] for n in FOUR_GAINS]
                 fh.write(json.dumps(rec) + "\n")
                 fh.flush()
                 print(key, seed, round(t1 - t0, 2), round(t2 - t1, 2), flush=True)
@@ -80,6 +88,12 @@ def analyse(paths):
             print("    bias %  ", np.round(rel.mean(0), 2))
             print("    sd %    ", np.round(rel.std(0, ddof=1), 2))
             print("    rmse %  ", np.round(np.sqrt(np.mean(rel**2, axis=0)), 2))
+            for bk in ("crb_exact", "crb_whittle"):
+                if bk in rs[0]:
+                    sd_b = np.sqrt(np.mean(np.array([r[bk] for r in rs]) ** 2, axis=0))
+                    mse = np.mean((g - truth) ** 2, axis=0)
+                    print(f"    {bk} sd % {np.round(100 * sd_b / np.abs(truth), 2).tolist()}  efficiency "
+                          f"(bound var / MSE) {np.round(sd_b**2 / mse, 2).tolist()}")
             for kind in kinds:
                 se = np.array([r[m][kind] for r in rs])
                 hit = np.abs(g - truth) <= 1.959964 * se
@@ -94,6 +108,8 @@ def main(argv=None) -> int:
     ap.add_argument("--speeds", default="3.2,7.4", help="speed groups (m/s), comma-separated")
     ap.add_argument("--seeds", default="0:24", help="seed range a:b")
     ap.add_argument("--remnant", type=float, default=1.0, help="remnant scale (run 105's level: 1)")
+    ap.add_argument("--kind", default="torque", choices=["torque", "output"], help="remnant kind")
+    ap.add_argument("--bound", action="store_true", help="also the Cramer-Rao bound (output kind: known spectrum)")
     ap.add_argument("--out", default="whittle_study.jsonl", help="JSON lines file (appended)")
     ap.add_argument("--analyse", nargs="+", metavar="FILE", help="analyse JSON lines files instead")
     a = ap.parse_args(argv)
@@ -101,7 +117,7 @@ def main(argv=None) -> int:
         analyse(a.analyse)
         return 0
     lo, hi = map(int, a.seeds.split(":"))
-    run_study([float(s) for s in a.speeds.split(",")], range(lo, hi), a.remnant, a.out)
+    run_study([float(s) for s in a.speeds.split(",")], range(lo, hi), a.remnant, a.out, a.kind, a.bound)
     return 0
 
 

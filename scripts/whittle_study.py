@@ -22,7 +22,7 @@ import scipy.stats
 from bikeid_core.models.rider import FOUR_GAINS
 
 
-def run_study(speeds, seeds, remnant, out, kind="torque", bound=False):
+def run_study(speeds, seeds, remnant, out, kind="torque", bound=False, smoothing_hz=None):
     from bikeid_core.data.preprocess import preprocess
     from bikeid_core.data.published import read_schwab2013
     from bikeid_core.design.validation import truth_by_speed
@@ -43,7 +43,8 @@ def run_study(speeds, seeds, remnant, out, kind="torque", bound=False):
                 run = synthetic.simulate_run(t["speed"], t["gains"], remnant_scale=remnant, seed=seed,
                                              remnant_kind=kind, torque_model=tm)
                 pre = preprocess(run)
-                p = whittle.problem_from_preprocessed(pre, run.parameters, speed=pre.mean_speed)
+                p = whittle.problem_from_preprocessed(pre, run.parameters, speed=pre.mean_speed,
+                                                      smoothing_hz=smoothing_hz or whittle.SMOOTHING_HZ)
                 rec = {"speed": key, "seed": seed, "truth": true[idx].tolist()}
                 t0 = time.perf_counter()
                 rd = direct.fit_gains(p.as_direct(), true, FOUR_GAINS)
@@ -109,6 +110,7 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", default="0:24", help="seed range a:b")
     ap.add_argument("--remnant", type=float, default=1.0, help="remnant scale (run 105's level: 1)")
     ap.add_argument("--kind", default="torque", choices=["torque", "output"], help="remnant kind")
+    ap.add_argument("--smoothing", type=float, default=None, help="Daniell smoothing of the weighting (Hz)")
     ap.add_argument("--bound", action="store_true", help="also the Cramer-Rao bound (output kind: known spectrum)")
     ap.add_argument("--out", default="whittle_study.jsonl", help="JSON lines file (appended)")
     ap.add_argument("--analyse", nargs="+", metavar="FILE", help="analyse JSON lines files instead")
@@ -117,7 +119,7 @@ def main(argv=None) -> int:
         analyse(a.analyse)
         return 0
     lo, hi = map(int, a.seeds.split(":"))
-    run_study([float(s) for s in a.speeds.split(",")], range(lo, hi), a.remnant, a.out, a.kind, a.bound)
+    run_study([float(s) for s in a.speeds.split(",")], range(lo, hi), a.remnant, a.out, a.kind, a.bound, a.smoothing)
     return 0
 
 

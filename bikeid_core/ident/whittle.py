@@ -113,20 +113,24 @@ PREFIT_METHOD = "direct"
 TAPER_S = 3.0
 #: Shortest ramp accepted (s): a record with less than twice this of quiet at an end is refused.
 MIN_TAPER_S = 1.0
-#: Width of the Daniell smoothing of the residual cross-periodogram (Hz).
-SMOOTHING_HZ = 0.2
+#: Width of the Daniell smoothing of the residual cross-periodogram (Hz). Measured
+#: (``scripts/whittle_study.py``, 20-24 runs per case, four gains): with 0.2 Hz the weights are
+#: noisy (about 12 bins of a 60 s record) and the Fisher interval covered 85 % (Clopper-Pearson
+#: 75-92 %) at 3.2 m/s with an output remnant of run 105's spectrum, with 0.5 Hz 92.5 %
+#: (84-97 %), and the error fell to the direct method's or below there.
+SMOOTHING_HZ = 0.5
 #: Estimates of the weighting: from the first (direct) fit, then once from the Whittle fit.
 SPECTRUM_PASSES = 2
 #: Floor of each channel's power in the weighting, relative to its largest value.
 POWER_FLOOR = 1e-10
 #: Interval kinds of :func:`intervals`.
 INTERVAL_KINDS = ("fisher", "sandwich")
-#: The interval the method recommends: the one whose coverage held at each speed. Measured on 24
-#: synthetic runs per speed group with run 105's torque remnant (four gains, the 2013 table's
-#: rows, ``scripts/whittle_study.py --speeds 3.2,7.4 --seeds 100:124``): Fisher 93/96 = 96.9 %
-#: (Clopper-Pearson 91.1-99.4 %) at 3.2 m/s and 93/96 = 96.9 % at 7.4 m/s, no gain below 92 %;
-#: sandwich 92.7 % and 93.8 % (one gain at 79 %). Both bands contain 95 %; the Fisher interval
-#: has the better worst gain.
+#: The interval the method recommends. Measured with :data:`SMOOTHING_HZ` (four gains, the 2013
+#: table's rows, ``scripts/whittle_study.py``; coverage and its Clopper-Pearson 95 % band):
+#: torque remnant at run 105's level, 24 runs per speed: Fisher 93.8 % (86.9-97.7 %) at 3.2 m/s,
+#: 100 % (96.2-100 %, too wide: standard error / spread 1.4) at 7.4 m/s; sandwich 91.7 % and
+#: 99.0 %; output remnant with run 105's spectrum, 20 runs: Fisher 92.5 % at both speeds
+#: (84.4-97.2 %), sandwich 91.2 %. The Fisher interval is never the narrower one.
 RECOMMENDED_INTERVAL = "fisher"
 #: Floor of the profiled log-determinant cost, relative to the measured angles' power per bin.
 _COST_FLOOR = 1e-10

@@ -182,7 +182,9 @@ def test_the_fisher_interval_is_near_the_bound_of_the_estimated_spectrum(noisy_o
     b = crb.bound(p.as_direct(), r.gains, psd, FOUR_GAINS, kind="whittle")
     ci = whittle.intervals(p, r, "fisher")
     ratio = np.array([ci["stderr"][n] / b["sd"][n] for n in FOUR_GAINS])
-    assert np.all(np.abs(ratio - 1) < 0.15), ratio      # the taper costs a little information
+    # the same units and scaling (a lost factor 2 of the one-sided density would show as 0.71 or
+    # 1.41); not equal: the Fisher form is of the tapered, floored criterion, the bound untapered
+    assert np.all((ratio > 0.85) & (ratio < 1.25)), ratio
 
 
 def test_block_bootstrap_and_the_chain_with_reduction_and_delays(noisy):

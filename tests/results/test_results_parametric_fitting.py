@@ -154,7 +154,7 @@ def test_run_105_by_both_methods(chapter_results):
     assert m["direct"]["ci95_kind"] == "spectral"
     assert m["whittle"]["ci95_kind"] == "fisher"
     ws = m["whittle"]["settings"]["whittle"]          # the taper and the smoothing are recorded
-    assert ws["taper"] == "tukey" and ws["taper_used_s"] == 3.0 and ws["spectrum_smoothing_hz"] == 0.2
+    assert ws["taper"] == "tukey" and ws["taper_used_s"] == 3.0 and ws["spectrum_smoothing_hz"] == 0.5
     assert min(ws["quiet_s"]) >= 2 * ws["taper_used_s"]
     # the Whittle intervals are narrower than the direct ones (the weighting's efficiency)
     for name in SELECTED:

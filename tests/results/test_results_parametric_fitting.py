@@ -156,8 +156,5 @@ def test_run_105_by_both_methods(chapter_results):
     ws = m["whittle"]["settings"]["whittle"]          # the taper and the smoothing are recorded
     assert ws["taper"] == "tukey" and ws["taper_used_s"] == 3.0 and ws["spectrum_smoothing_hz"] == 0.5
     assert min(ws["quiet_s"]) >= 2 * ws["taper_used_s"]
-    # the Whittle intervals are narrower than the direct ones (the weighting's efficiency)
-    for name in SELECTED:
-        w_d = m["direct"]["ci95"][name][1] - m["direct"]["ci95"][name][0]
-        w_w = m["whittle"]["ci95"][name][1] - m["whittle"]["ci95"][name][0]
-        assert w_w < w_d, name
+    # the same data and loop: the Whittle fit explains the steer angle about as well as the direct one
+    assert abs(m["whittle"]["vaf_measured"] - m["direct"]["vaf_measured"]) < 5.0

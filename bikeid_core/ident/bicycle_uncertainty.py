@@ -228,8 +228,9 @@ class Sensitivities:
 
 
 def weighted_problem(problem, fit):
-    """The problem with the weights the fit ended with (the direct method's ``noise_std`` and
-    ``noise_spectrum``), so the residual of :func:`sensitivities` is the one the fit minimised.
+    """The problem with the weights the fit ended with (the direct method's ``noise_std``; the
+    Whittle method's ``noise_std`` and ``noise_spectrum``), so the residual of
+    :func:`sensitivities` is the one the fit minimised.
 
     Parameters
     ----------
@@ -249,9 +250,12 @@ def weighted_problem(problem, fit):
     >>> weighted_problem(p, None) is p
     True
     """
-    if getattr(fit, "method", None) != "direct":
-        return problem
-    return problem.with_(noise_std=fit.noise_std, noise_spectrum=fit.noise_spectrum)
+    kind = getattr(fit, "method", None)
+    if kind == "direct":
+        return problem.with_(noise_std=fit.noise_std)
+    if kind == "whittle":
+        return problem.with_(noise_std=fit.noise_std, noise_spectrum=fit.noise_spectrum)
+    return problem
 
 
 def problem_with_parameters(problem, parameters: dict):
@@ -293,7 +297,7 @@ def sensitivities(problem, fit, parameters: dict, *, method="direct", names=PARA
     parameters : dict
         The nominal Meijaard parameters the fit used (SI units).
     method : str or Method, optional
-        The fit's method (``"direct"`` or ``"two-stage"``).
+        The fit's method (``"direct"``, ``"whittle"`` or ``"two-stage"``).
     names : sequence of str, optional
         Parameters to differentiate with respect to.
     rel_step : float, optional

@@ -138,3 +138,13 @@ def test_two_stage_method_and_a_method_without_residual(run):
     fs = res.fit_state
     with pytest.raises(ValueError, match="method 'fake' .* has no residual"):
         bu.sensitivities(fs["problem"], fs["fit"], fs["parameters"], method=fake)
+
+
+def test_total_interval_of_the_whittle_method(run):
+    """The Whittle fit's weights (its spectrum) are carried into the sensitivities: ci95_total
+    exists and holds the sampling interval of every gain."""
+    r = pipeline.identify(run, method="whittle", bicycle_uncertainty=SIGMA, **FAST)
+    assert r.ci95_total_kind == "first_order_sensitivities"
+    for n, (lo, hi) in r.ci95.items():
+        lo_t, hi_t = r.ci95_total[n]
+        assert lo_t <= lo < hi <= hi_t, n

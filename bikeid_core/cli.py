@@ -128,7 +128,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "seeded starts; --method two-stage: the thesis's fit of the FIR steer response), "
                     "reduction, the method's 95 % intervals (direct: spectral sandwich; two-stage: "
                     "remnant block bootstrap) and a quality verdict (a warning: line per flag). Prints a summary and writes DIR/<file stem>.json (all numbers, "
-                    "the settings and the package version) and DIR/<file stem>.png (steer fit "
+                    "the settings and the package version) and DIR/<file stem>.png (roll and steer fit "
                     "and impulse responses).")
     p_id.add_argument("run", metavar="RUN",
                       help="the run: a BicycleDataProcessor .mat export, or a .csv/.parquet table "
@@ -448,7 +448,8 @@ def _identify(args) -> int:
                                 tr["g_fir"], tr["g_model"],
                                 title=f"{res.name}: run {res.run_id}, {res.rider}, {res.speed:.2f} m/s, "
                                       f"{_model_text(res)}, VAF {res.vaf:.1f} %",
-                                model_label=f"{len(res.free)}-gain model")
+                                model_label=f"{len(res.free)}-gain model", roll=tr.get("roll"),
+                                roll_fir=tr.get("roll_fir"), roll_model=tr.get("roll_model"))
     png = figure_png(fig)
     out_dir.mkdir(parents=True, exist_ok=True)
     _write_all([(targets[0], record.encode()), (targets[1], png)], args.force)

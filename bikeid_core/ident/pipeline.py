@@ -20,8 +20,11 @@ functions and the settings of the parametric-fitting chapter:
    ``model="full"`` keeps the eight gains; a tuple of gain names fits exactly that structure;
 5. standard errors from the Jacobian (``uncertainty.covariance_jacobian``) and from the remnant
    block bootstrap of the method (:func:`bikeid_core.ident.chain.bootstrap`), the 95 % interval
-   the method recommends (``ci95``, ``ci95_kind``), the VAF (eq 4-23), the closed-loop poles
-   and the quality verdict (:func:`bikeid_core.ident.quality.assess`).
+   the method recommends (``ci95``, ``ci95_kind``), the VAF (eq 4-23), the closed-loop poles,
+   the adequacy checks (:func:`bikeid_core.ident.adequacy.run_checks`: the gains of the run's
+   two parts, the input-residual cross-correlations; the direct method, and the
+   cross-correlations at the two-stage gains) and the quality verdict
+   (:func:`bikeid_core.ident.quality.assess`).
 
 The result is an :class:`Identification` (frozen, picklable, ``to_dict()`` JSON-ready). One
 name per quantity in it and in the JSON: ``speed`` is the mean forward speed over the kept
@@ -46,7 +49,8 @@ from bikeid_core.ident import synthetic
 from bikeid_core.data.loader import MIN_SPEED, SAMPLE_RATE
 from bikeid_core.data.table import load_any, run_provenance
 from bikeid_core.data.preprocess import preprocess
-from bikeid_core.ident import chain, direct, fir, output_error, quality, reduction, uncertainty
+from bikeid_core.ident import (adequacy, chain, direct, fir, output_error, quality, reduction, rider_parameters,
+                               uncertainty)
 from bikeid_core.ident.methods import METHODS
 from bikeid_core.ident.pulses import detect_pulses
 from bikeid_core.ident.problem import DELAYS, FitProblem, problem_from_fir
@@ -139,7 +143,7 @@ class Identification:
         Whether the closed loop is asymptotically stable.
     quality : dict
         The verdict of :func:`bikeid_core.ident.quality.assess`: ``{"ok": bool, "flags":
-        [{"code", "message"}, ...]}``.
+        [{"code", "message"}, ...], "checks": {name: {"statistic", "threshold", "passed", ...}}}``.
     settings : dict
         ``method``, ``model``, ``delay``, ``tau_d`` (s), ``H_fw`` (m), ``zeta``, ``omega_c`` (rad/s),
         ``hold``, ``seeds``, ``n_boot``, ``block_length``, ``boot_seed``, ``fs`` (Hz),
@@ -159,7 +163,8 @@ class Identification:
         Wall time per stage (s).
     traces : dict
         Arrays for the figure (not in ``to_dict``): ``t`` (s), ``steer`` measured,
-        ``steer_fir``, ``steer_model`` (rad), ``tau`` (s), ``g_fir`` and ``g_model``
+        ``steer_fir``, ``steer_model``, ``roll``, ``roll_fir``, ``roll_model`` (rad), ``tau`` (s),
+        ``g_fir`` and ``g_model``
         (impulse responses of roll and steer, shape (m, 2), rad/(N s)).
     """
 
@@ -302,7 +307,7 @@ def check_run(run, label: str | None = None) -> None:
 def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str = "none", seed: int = 0,
              n_boot: int | None = None, block_length: int = 400, tau_d: float | None = None, n_starts: int = N_STARTS,
              fir_window: str = "thesis", keep_traces: bool = True, describe=None,
-             direct_start: str = "two-stage") -> Identification:
+             direct_start: str = "two-stage", adequacy_checks: bool = True) -> Identification:
     """Identify the rider gains of one run (the whole chain; see the module docstring).
 
     Parameters
@@ -318,7 +323,10 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
     model : {"reduced", "full"} or sequence of str, optional
         ``"reduced"``: greedy reduction and the selected step (``reduction.select_step``: the
         smallest stable model within 5 VAF points of the full one); ``"full"``: all eight
-        gains; a sequence of gain names: that structure.
+        gains; a sequence of gain names: that structure, optionally with the rider parameters
+        ``"f_c"`` (Hz) and/or ``"tau_d"`` (s) free beside the gains (direct method;
+        :mod:`bikeid_core.ident.rider_parameters`: fitted from the chain's optimum, ``tau_d``
+        with a Pade delay; ``gains``, ``stderr_jacobian`` and ``ci95`` then carry them).
     delay : {"none", "pade", "exact"}, optional
         Rider time-delay model (``tau_d`` seconds; eq 2-18, 4-42).
     seed : int, optional
@@ -350,6 +358,9 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
     direct_start : {"two-stage", "seeded"}, optional
         Starts of the direct method: the two-stage estimate of the same structure beside the
         seeded random starts (default), or the seeded random starts alone.
+    adequacy_checks : bool, optional
+        Compute the adequacy checks (:mod:`bikeid_core.ident.adequacy`, ``quality["checks"]``;
+        two more direct fits of half the run each); False: none.
 
     Returns
     -------
@@ -377,7 +388,7 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
     >>> {k: round(v, 1) for k, v in res.gains.items()}        # doctest: +SKIP
     {'k_phi_p': 10.0, 'k_phi_d': 25.0, 'k_delta_i': 10.0, 'k_delta_d': -6.0}
     """
-    free_fixed = _check_model(model)
+    free_fixed, extras = _check_model(model)
     validate.choice("method", method, METHODS)
     validate.choice("delay", delay, DELAYS)
     validate.choice("fir_window", fir_window, FIR_WINDOWS)
@@ -387,6 +398,11 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
     block_length = validate.integer("block_length", block_length, lo=1)
     n_starts = validate.integer("n_starts", n_starts, lo=1)
     tau_d = rider.TAU_D_PRINTED if tau_d is None else validate.real("tau_d", tau_d, 0.0, 0.5, unit="s")
+    if extras and method != "direct":
+        raise ValueError(f"free rider parameters ({', '.join(extras)}) need method 'direct', got {method!r}")
+    if extras and n_boot > 0:
+        raise ValueError(f"the bootstrap does not refit the rider parameters ({', '.join(extras)}): use n_boot 0 "
+                         "(the intervals are the direct method's sandwich on the joint Jacobian)")
 
     timings = {}
     t0 = time.perf_counter()
@@ -449,15 +465,24 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
     if not chosen.stable:
         raise ValueError(f"{label}: no stable rider model found (seeds {seeds})")
 
-    free = tuple(chosen.free)
-    theta = chosen.theta
+    ext = None
+    if extras:   # f_c and/or tau_d join the gains, from the chain's optimum (ident.rider_parameters)
+        t = time.perf_counter()
+        ext = rider_parameters.fit(problem, chosen.gains, chosen.free, extras)
+        timings["rider_parameters"] = time.perf_counter() - t
+        if not ext.fit.stable:
+            raise ValueError(f"{label}: no stable rider model found with {', '.join(extras)} free")
+        problem, chosen = ext.problem, ext.fit
+    free = tuple(chosen.free) if ext is None else ext.names
+    theta = chosen.theta if ext is None else ext.theta
+    e_opt, J_opt = (chosen.residual, chosen.jacobian) if ext is None else (ext.residual, ext.jacobian)
     try:
-        se_j = uncertainty.standard_errors(uncertainty.covariance_jacobian(chosen.residual, chosen.jacobian))
+        se_j = uncertainty.standard_errors(uncertainty.covariance_jacobian(e_opt, J_opt))
     except ValueError:   # singular J^T J: no Jacobian interval; the quality verdict says why
         se_j = np.full(len(free), np.nan)
     t = time.perf_counter()
     boot_seed = seed + BOOT_SEED_OFFSET
-    idx = [GAIN_NAMES.index(n) for n in free]
+    idx = [GAIN_NAMES.index(n) for n in free if n in GAIN_NAMES]
     if n_boot > 0:
         boot = chain.bootstrap(problem, {"selected": chosen}, method=method, n_boot=n_boot,
                                block_length=block_length, seed=boot_seed)["selected"]
@@ -474,7 +499,8 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
     timings["bootstrap"] = time.perf_counter() - t
     ci95_jacobian = {n: (_num(g - 1.96 * s), _num(g + 1.96 * s)) for n, g, s in zip(free, theta, se_j)}
     ci95_bootstrap = {n: (_num(a), _num(b)) for n, a, b in zip(free, lo, hi)}
-    intervals = _recommended_interval(method, problem, chosen, ci95_jacobian, ci95_bootstrap, n_boot)
+    intervals = (_recommended_interval(method, problem, chosen, ci95_jacobian, ci95_bootstrap, n_boot)
+                 if ext is None else _extended_interval(ext))
 
     poles = chain.get_method(method).loop_poles(problem, chosen.gains)
     traces = {}
@@ -482,8 +508,10 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
         n_imp = int(round(IMPULSE_SECONDS * problem.fs))
         m_lags = res_fir.model.lags
         keep = (m_lags >= 0) & (m_lags < n_imp)
+        y_model = output_error.loop_response(_figure_problem(problem), chosen.gains)[0]
         traces = {"t": res_fir.t, "steer": res_fir.steer, "steer_fir": res_fir.steer_fir,
-                  "steer_model": output_error.simulate_steer(_figure_problem(problem), chosen.gains),
+                  "steer_model": y_model[:, 1], "roll": res_fir.roll, "roll_fir": res_fir.roll_fir,
+                  "roll_model": y_model[:, 0],
                   "tau": m_lags[keep] / problem.fs, "g_fir": res_fir.model.g[keep],
                   "g_model": output_error.impulse_response(_figure_problem(problem), chosen.gains,
                                                            int(keep.sum()))[:, :2]}
@@ -499,7 +527,10 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
     if true_meta and "true_gains" in true_meta:
         metadata["true_gains"] = dict(true_meta["true_gains"])
         metadata["synthetic"] = {k: v for k, v in true_meta.items() if k not in ("true_gains", "pulses")}
-    settings = {"method": method, "model": model if free_fixed is None else list(free_fixed), "delay": delay,
+    if ext is not None:   # the fitted rider's delay model (Pade for a free tau_d) and values
+        delay, tau_d = problem.delay, problem.tau_d
+    settings = {"method": method, "model": model if free_fixed is None else list(free_fixed) + list(extras),
+                "delay": delay,
                 "tau_d": tau_d if delay != "none" else 0.0, "H_fw": [float(h) for h in problem.H_fw],
                 "zeta": problem.zeta, "omega_c": problem.omega_c, "hold": problem.hold,
                 "seeds": list(seeds), "starts": (["two-stage estimate"] if starts else []) + [f"seed {s}" for s in seeds], "n_boot": n_boot, "block_length": block_length,
@@ -507,16 +538,24 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
                 "fir_window": fir_window, "fir_lags": list(lags), "fir_taper": list(taper),
                 "ci95_method": intervals["how"],
                 "package_version": __version__}
+    if ext is not None:
+        settings.update(free_rider_parameters=list(extras), pade_order=int(problem.pade_order),
+                        f_c=problem.omega_c / (2.0 * math.pi),
+                        rider_parameter_bounds={n: list(rider_parameters.BOUNDS[n]) for n in extras})
     if window_rounds:
         settings["fir_window_rounds"] = window_rounds
     if window_rule:
         settings["fir_window_rule"] = window_rule
+    t = time.perf_counter()
+    checks = _checks(method, problem, chosen, pre, run.parameters, tau_d, delay, H_run) if adequacy_checks else {}
+    timings["checks"] = time.perf_counter() - t
     verdict = quality.assess(
         n_pulses=n_pulses, vaf=float(chosen.vaf_fir), vaf_measured=_num(chosen.vaf_measured),
         gains=dict(zip(free, map(float, theta))), stderr=_worst_stderr(se_j, intervals.get("stderr"), free),
-        jacobian=chosen.jacobian, bootstrap=boot_info, poles=poles,
+        jacobian=J_opt, bootstrap=boot_info, poles=poles,
         speed=run.forward_speed[pre.i_start:pre.i_stop],
-        fs=problem.fs, fir_window_s=(taper[1] / problem.fs) if method == "two-stage" else None)
+        fs=problem.fs, fir_window_s=(taper[1] / problem.fs) if method == "two-stage" else None,
+        checks=checks)
     timings["total"] = time.perf_counter() - t0
     return Identification(
         name=name, source=str(source) if source is not None else None, run_id=int(run.run_id),
@@ -537,15 +576,31 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
 
 
 def _check_model(model):
+    """(free gains or None, free rider parameters) of a model choice."""
     if isinstance(model, str):
         validate.choice("model", model, MODELS)
-        return None
+        return None, ()
     names = validate.nonempty("model", model)
-    unknown = [n for n in names if n not in GAIN_NAMES]
+    unknown = [n for n in names if n not in GAIN_NAMES and n not in rider_parameters.RIDER_PARAMETERS]
     if unknown:
-        raise ValueError(f"model must be 'reduced', 'full' or gain names from {', '.join(GAIN_NAMES)}; "
+        raise ValueError(f"model must be 'reduced', 'full' or gain names from {', '.join(GAIN_NAMES)} "
+                         f"(and the rider parameters {', '.join(rider_parameters.RIDER_PARAMETERS)}); "
                          f"unknown: {unknown}")
-    return tuple(n for n in GAIN_NAMES if n in names)
+    gains, extras = rider_parameters.split(names)
+    if not gains:
+        raise ValueError("model must name at least one gain beside the rider parameters")
+    return gains, extras
+
+
+def _extended_interval(ext) -> dict:
+    """The recommended interval of a fit with free rider parameters (joint sandwich)."""
+    try:
+        ci = rider_parameters.intervals(ext)
+    except ValueError as exc:
+        return {"ci95": {n: (None, None) for n in ext.names}, "kind": "none", "how": str(exc)}
+    return {"ci95": {n: (_num(a), _num(b)) for n, (a, b) in ci["ci95"].items()},
+            "kind": ci["kind"], "how": ci["method"] + " (gains and rider parameters jointly)",
+            "stderr": ci["stderr"]}
 
 
 def _problem(method, pre, res_fir, parameters, tau_d, label, H_fw="thesis"):
@@ -557,6 +612,20 @@ def _problem(method, pre, res_fir, parameters, tau_d, label, H_fw="thesis"):
         return direct.problem_from_preprocessed(pre, parameters, speed=pre.mean_speed, tau_d=tau_d, H_fw=H_fw)
     except ValueError as exc:   # e.g. a record that does not start at rest
         raise ValueError(f"{label}: {exc}") from None
+
+
+def _checks(method, problem, fit, pre, parameters, tau_d, delay, H_fw) -> dict:
+    """The adequacy checks: all of them for a direct fit; for a two-stage fit the input-residual
+    cross-correlations of both angles at its gains (the direct criterion's residual), when the run
+    allows the direct criterion."""
+    if method == "direct":
+        return adequacy.run_checks(problem, fit)
+    try:
+        p = direct.problem_from_preprocessed(pre, parameters, speed=pre.mean_speed, tau_d=tau_d, H_fw=H_fw,
+                                             delay=delay)
+    except ValueError:
+        return {}
+    return adequacy.run_checks(p, fit, halves=False)
 
 
 def _figure_problem(problem):

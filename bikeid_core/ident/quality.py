@@ -26,7 +26,12 @@ no flag is raised. The checks (thresholds are module constants):
 ``loop_slower_than_window``
     (two-stage method) the slowest closed-loop mode still holds more than
     :data:`MAX_RESIDUAL_AT_WINDOW_END` of its amplitude at the end of the FIR window, so the
-    FIR estimate cuts off part of the impulse response and biases the gains.
+    FIR estimate cuts off part of the impulse response and biases the gains;
+``not_stationary``, ``input_residual_correlation``, ``model_inadequate``
+    a failed adequacy check (:mod:`bikeid_core.ident.adequacy`, ``checks``): the gains of the
+    two parts of the run disagree, the residual is correlated with the pull force, or two
+    consistent estimators disagree beyond their sampling error. The checks themselves are in
+    the verdict's ``checks`` (name -> ``statistic``, ``threshold``, ``passed``).
 
 Examples
 --------
@@ -44,7 +49,7 @@ import numpy as np
 
 __all__ = ["MIN_PULSES", "MIN_VAF", "MIN_VAF_MEASURED", "MAX_RELATIVE_SE", "MAX_CONDITION",
            "MAX_RUNAWAY_FRACTION", "SPEED_SEGMENTS", "MAX_SPEED_SPREAD", "MAX_RESIDUAL_AT_WINDOW_END",
-           "CODES", "assess", "residual_at", "summary"]
+           "CODES", "CHECK_FLAGS", "assess", "residual_at", "summary"]
 
 #: Fewest pull-force pulses for a trustworthy fit.
 MIN_PULSES = 3
@@ -67,7 +72,11 @@ MAX_SPEED_SPREAD = 0.2
 MAX_RESIDUAL_AT_WINDOW_END = 0.05
 #: The flag codes, in the order they are checked.
 CODES = ("few_pulses", "low_vaf", "gains_undetermined", "bootstrap_runaway", "speed_not_steady",
-         "unstable_loop", "loop_slower_than_window")
+         "unstable_loop", "loop_slower_than_window", "not_stationary", "input_residual_correlation",
+         "model_inadequate")
+#: The flag of each failed adequacy check (:data:`bikeid_core.ident.adequacy.CHECK_FLAGS`).
+CHECK_FLAGS = {"halves": "not_stationary", "input_residual_roll": "input_residual_correlation",
+               "input_residual_steer": "input_residual_correlation", "estimator_contrast": "model_inadequate"}
 
 
 def residual_at(poles, t: float) -> float:
@@ -95,7 +104,7 @@ def residual_at(poles, t: float) -> float:
 
 
 def assess(*, n_pulses: int, vaf: float, vaf_measured, gains: dict, stderr: dict, jacobian, bootstrap,
-           poles, speed, fs: float, fir_window_s: float | None = None) -> dict:
+           poles, speed, fs: float, fir_window_s: float | None = None, checks: dict | None = None) -> dict:
     """The quality verdict of one identification (see the module docstring for the checks).
 
     Parameters
@@ -123,11 +132,16 @@ def assess(*, n_pulses: int, vaf: float, vaf_measured, gains: dict, stderr: dict
         Sample rate (Hz), for the speed segments' minimal length.
     fir_window_s : float, optional
         End of the FIR window (s) for the two-stage method (None: not checked).
+    checks : dict, optional
+        Adequacy checks, name -> ``{"statistic", "threshold", "passed", ...}``
+        (:func:`bikeid_core.ident.adequacy.run_checks`); a check with ``passed`` False raises
+        its flag (:data:`CHECK_FLAGS`), ``passed`` None (not computed) none.
 
     Returns
     -------
     dict
-        ``{"ok": bool, "flags": [{"code": str, "message": str}, ...]}``.
+        ``{"ok": bool, "flags": [{"code": str, "message": str}, ...], "checks": {...}}``
+        (``checks`` as given, ``{}`` when none).
 
     Examples
     --------
@@ -194,7 +208,15 @@ def assess(*, n_pulses: int, vaf: float, vaf_measured, gains: dict, stderr: dict
                  f"the slowest closed-loop mode ({sigma:.2f} 1/s) keeps {100 * left:.0f} % of its amplitude at "
                  f"the end of the FIR window ({fir_window_s:.2f} s): the two-stage gains are biased "
                  "(try --fir-window auto or --method direct)")
-    return {"ok": not flags, "flags": flags}
+    checks = dict(checks or {})
+    failed = {}
+    for name, c in checks.items():
+        if c.get("passed") is False:
+            failed.setdefault(CHECK_FLAGS.get(name, "model_inadequate"), []).append((name, c))
+    for code in CODES:
+        if code in failed:
+            flag(code, _check_message(code, failed[code]))
+    return {"ok": not flags, "flags": flags, "checks": checks}
 
 
 def summary(verdict: dict) -> str:
@@ -218,6 +240,29 @@ def summary(verdict: dict) -> str:
 
 
 # --------------------------------------------------------------------------- private
+
+_CHECK_TEXT = {
+    "not_stationary": "the gains fitted to the two parts of the run disagree",
+    "input_residual_correlation": "the residual is correlated with the pull force",
+    "model_inadequate": "the model does not fit the rider",
+}
+_CHECK_ADVICE = {
+    "not_stationary": "the rider changes during the run, or the model's structure is wrong",
+    "input_residual_correlation": "part of the response to the force is not modelled (wrong structure, "
+                                  "swapped channels or a wrong sign of the force?)",
+    "model_inadequate": "two consistent estimators disagree beyond their sampling error: the structure "
+                        "is wrong",
+}
+
+
+def _check_message(code, items) -> str:
+    parts = []
+    for name, c in items:
+        stat = c.get("statistic")
+        txt = "not computed" if stat is None else f"{stat:.3g}"
+        parts.append(f"{name} {txt} > {c.get('threshold', float('nan')):.3g}")
+    return f"{_CHECK_TEXT[code]} ({'; '.join(parts)}): {_CHECK_ADVICE[code]}"
+
 
 
 def _condition(J) -> float:

@@ -61,9 +61,9 @@ from bikeid_core.files import atomic_path
 from bikeid_core.ident import fir
 from bikeid_core.ident import output_error
 from bikeid_core.ident.output_error import loop_response, simulate_steer
-from bikeid_core.ident.problem import FitProblem, problem_from_fir
+from bikeid_core.ident.problem import DELAYS, FitProblem, problem_from_fir
 from bikeid_core.models import loop, statespace, whipple
-from bikeid_core.models.rider import FOUR_GAINS, GAIN_NAMES
+from bikeid_core.models.rider import FOUR_GAINS, GAIN_NAMES, OMEGA_C, TAU_D_PRINTED
 from bikeid_core.thesis import printed  # eq 3-1 H_fw: a printed model input
 
 __all__ = [
@@ -286,7 +286,8 @@ def remnant_inputs(problem: FitProblem, gains) -> tuple[np.ndarray, np.ndarray, 
     Parameters
     ----------
     problem : FitProblem
-        Bicycle, speed, ``H_fw``, neuromuscular lag (``delay`` must be ``"none"``).
+        Bicycle, speed, ``H_fw``, neuromuscular lag, delay ``"none"`` or ``"pade"`` (the Pade
+        states after the lag, before the bicycle: the steer remnant passes the delay too).
     gains : array_like, shape (8,)
         Rider gains, ``GAIN_NAMES`` order (SI units).
 
@@ -307,16 +308,18 @@ def remnant_inputs(problem: FitProblem, gains) -> tuple[np.ndarray, np.ndarray, 
     >>> A.shape, E.shape, C.shape
     ((7, 7), (7, 2), (3, 7))
     """
-    if problem.delay != "none":
-        raise ValueError(f"remnant_inputs needs a delay-free problem, got delay={problem.delay!r}")
+    if problem.delay not in ("none", "pade"):
+        raise ValueError(f"remnant_inputs needs a delay-free or Pade-delay problem, got delay={problem.delay!r} "
+                         "(the torque remnant of an exact delay is not modelled: use delay='pade')")
     k = np.asarray(gains, dtype=float).reshape(-1)
     if k.size != len(GAIN_NAMES) or not np.all(np.isfinite(k)):
         raise ValueError(f"gains must be {len(GAIN_NAMES)} finite numbers, got {k.tolist()}")
     A_b, B_b = problem.bike.A(problem.v), problem.bike.B()
     ol = statespace.open_loop(A_b, B_b, problem.H_fw, k, problem.omega_c, problem.zeta)
-    A, _, C, _ = statespace.closed_loop_continuous(ol, "none")
-    e_delta = ol.b_r.copy()
-    e_phi = np.zeros(ol.n)
+    A, _, C, _ = statespace.closed_loop_continuous(ol, problem.delay, problem.tau_d, problem.pade_order)
+    e_delta = np.zeros(A.shape[0])       # the Pade states (after the open loop's) get no remnant
+    e_delta[:ol.n] = ol.b_r
+    e_phi = np.zeros(A.shape[0])
     e_phi[:4] = B_b[:, 0]
     e_phi[ol.iT + 1] += ol.b_r[ol.iT + 1] * (np.array([k[3], k[7]]) @ B_b[:2, 0])
     return A, np.column_stack([e_delta, e_phi]), C
@@ -679,7 +682,8 @@ def bicycle_parameters(bicycle: str = "run105") -> dict:
 
 def simulate_run(speed, gains, *, bicycle: str = "run105", remnant_scale: float = 1.0, seed: int = 0,
                  duration: float = 60.0, fs: float = 200.0, run_id: int = 0, remnant_kind: str = "output",
-                 torque_model: dict | None = None) -> SyntheticRun:
+                 torque_model: dict | None = None, f_c: float | None = None, delay: str = "none",
+                 tau_d: float | None = None, pade_order: int = 2) -> SyntheticRun:
     """A synthetic run: the book's closed loop with known gains, driven by run-105-like pulses.
 
     The closed loop of eq 2-34 / 4-38 as the parametric fit models it (``ident.problem.FitProblem``
@@ -718,6 +722,16 @@ def simulate_run(speed, gains, *, bicycle: str = "run105", remnant_scale: float 
     torque_model : dict, optional
         :func:`torque_remnant_model` output to use for ``"torque"`` (computed from run 105 when
         None; pass it in to simulate many runs without refitting).
+    f_c : float, optional
+        The rider's neuromuscular cut-off frequency (Hz, 0.3 to 15); default that of eq 2-17
+        (``rider.OMEGA_C / 2 pi``).
+    delay : {"none", "pade", "exact"}, optional
+        The rider's time delay model (as ``ident.problem.FitProblem``); the torque remnant needs
+        ``"none"`` or ``"pade"``.
+    tau_d : float, optional
+        The delay (s, 0 to 0.5) for ``"pade"`` / ``"exact"``; default eq 2-18's 0.03 s.
+    pade_order : int, optional
+        Order of the Pade delay.
 
     Returns
     -------
@@ -751,13 +765,20 @@ def simulate_run(speed, gains, *, bicycle: str = "run105", remnant_scale: float 
     fs = validate.positive("fs", fs, unit="Hz")
     run_id = validate.integer("run_id", run_id, lo=0)
     validate.choice("remnant_kind", remnant_kind, REMNANT_KINDS)
+    omega_c = OMEGA_C if f_c is None else 2.0 * math.pi * validate.real("f_c", f_c, 0.3, 15.0, unit="Hz")
+    validate.choice("delay", delay, DELAYS)
+    tau_d = TAU_D_PRINTED if tau_d is None else validate.real("tau_d", tau_d, 0.0, 0.5, unit="s")
+    if delay == "exact" and remnant_kind == "torque" and remnant_scale > 0:
+        raise ValueError("a torque remnant needs delay 'none' or 'pade' (its response through an exact delay "
+                         "is not modelled); use delay='pade' or remnant_kind='output'")
 
     par = bicycle_parameters(bicycle)
     bike = whipple.WhippleModel.from_parameters(par)
     seed_pulses, seed_remnant = np.random.SeedSequence(seed).spawn(2)
     w, pulses = pulse_train(duration, fs, seed=np.random.default_rng(seed_pulses).integers(2**63))
     n = w.size
-    problem = FitProblem(bike=bike, v=speed, H_fw=printed.H_FW_EQ_3_1, w=w, target=np.zeros(n), fs=fs)
+    problem = FitProblem(bike=bike, v=speed, H_fw=printed.H_FW_EQ_3_1, w=w, target=np.zeros(n), fs=fs,
+                         omega_c=omega_c, delay=delay, tau_d=tau_d, pade_order=pade_order)
     y, stable, sigma = loop_response(problem, theta)
     if not stable:
         raise ValueError(f"gains {_nonzero(theta)} do not stabilise the closed loop at {speed} m/s "
@@ -782,7 +803,9 @@ def simulate_run(speed, gains, *, bicycle: str = "run105", remnant_scale: float 
         "speed": speed, "bicycle": bicycle, "remnant_scale": remnant_scale, "remnant_kind": remnant_kind,
         "seed": seed,
         "duration": n / fs, "fs": fs, "H_fw": [float(h) for h in problem.H_fw],
-        "zeta": problem.zeta, "omega_c": problem.omega_c, "hold": problem.hold, "delay": problem.delay,
+        "zeta": problem.zeta, "omega_c": problem.omega_c, "f_c": problem.omega_c / (2.0 * math.pi),
+        "hold": problem.hold, "delay": problem.delay,
+        "tau_d": problem.tau_d if problem.delay != "none" else 0.0, "pade_order": problem.pade_order,
         "pulses": pulses.tolist(), "package_version": __version__,
     }
     if torque_info is not None:

@@ -1,0 +1,159 @@
+"""How often the adequacy checks cry wolf, and how often they catch a wrong model.
+
+The thresholds of :mod:`bikeid_core.ident.adequacy` are calibrated on *matched* synthetic runs:
+the direct four-gain model identified on run 105 (its gains, its mean speed, its length)
+simulated with run 105's torque remnant (``ident.synthetic.simulate_run(...,
+remnant_kind="torque")``, remnant scale 1) and identified by the chain
+(``ident.pipeline.identify``, direct method, four gains). Under that truth every failed check
+is a false alarm; :func:`check_study` counts them. With a *mismatched* truth -- a rider whose
+neuromuscular frequency (``truth_f_c``, Hz) or delay (``truth_tau_d``, s, Pade order 4) is not
+the fitted model's -- a failed check is a detection: the study's power.
+
+:func:`check_study` returns, per check, the statistics of every run, the fraction that failed
+(``rate``), and the fraction of runs with at least one adequacy flag (``verdict_rate``).
+
+References
+----------
+Ljung (1999), System Identification, section 16.6 (model validation).
+
+Examples
+--------
+>>> s = check_study(0, seed=0)             # doctest: +SKIP
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from bikeid_core import validate
+from bikeid_core.data.loader import load_run
+from bikeid_core.data.preprocess import preprocess
+from bikeid_core.ident import adequacy, direct, pipeline, rider_parameters, synthetic
+from bikeid_core.models.rider import FOUR_GAINS, GAIN_NAMES
+
+__all__ = ["ADEQUACY_FLAGS", "TRUTH_PADE_ORDER", "CONTINUATION_STEPS", "matched_truth", "check_study"]
+
+#: The quality flags the adequacy checks raise (``ident.quality.CHECK_FLAGS``' values).
+ADEQUACY_FLAGS = ("not_stationary", "input_residual_correlation", "model_inadequate")
+#: Pade order of a delayed synthetic truth (close to the exact delay at the loop's bandwidth).
+TRUTH_PADE_ORDER = 4
+#: Steps of the continuation from eq 2-17's rider to a mismatched truth's (:func:`matched_truth`).
+CONTINUATION_STEPS = 8
+
+
+def matched_truth(run=105, *, f_c: float | None = None, tau_d: float | None = None) -> dict:
+    """A truth like run 105: its direct four-gain fit, mean speed and length.
+
+    With ``f_c`` and/or ``tau_d`` given, the gains are those that fit the run with that rider
+    (neuromuscular frequency ``f_c`` Hz, Pade delay ``tau_d`` s of order
+    :data:`TRUTH_PADE_ORDER`, held fixed), found by continuation from the four-gain fit (the
+    rider parameters moved in :data:`CONTINUATION_STEPS` steps, each fit started from the
+    previous one): a mismatched truth as close to run 105 as its structure allows (run 105's own
+    gains do not stabilise a rider with f_c = 1.7 Hz or a delay of 30 ms).
+
+    Parameters
+    ----------
+    run : int or Run or path, optional
+        The measured run (default run 105; needs the file).
+    f_c : float, optional
+        Neuromuscular frequency (Hz) of the truth; None: eq 2-17's.
+    tau_d : float, optional
+        Delay (s) of the truth; None: none.
+
+    Returns
+    -------
+    dict
+        ``gains`` (name -> value), ``speed`` (m/s), ``duration`` (s, the kept record), ``f_c``,
+        ``tau_d``.
+    """
+    if isinstance(run, int):
+        run = load_run(run)
+    res = pipeline.identify(run, model=FOUR_GAINS, n_boot=0, keep_traces=False, adequacy_checks=False)
+    i0, i1 = res.metadata["kept_samples"]
+    gains = dict(res.gains)
+    if f_c is not None or tau_d is not None:
+        pre = preprocess(run)
+        p = direct.problem_from_preprocessed(pre, run.parameters, speed=pre.mean_speed)
+        g = np.array([gains.get(n, 0.0) for n in GAIN_NAMES])
+        f0 = p.omega_c / (2.0 * np.pi)
+        # continuation from eq 2-17's rider: the rider parameters move in CONTINUATION_STEPS steps,
+        # each refit from the previous optimum, so the truth stays on the branch of run 105's rider
+        for a in np.linspace(0.0, 1.0, CONTINUATION_STEPS + 1)[1:]:
+            values = {}
+            if f_c is not None:
+                values["f_c"] = f0 + a * (f_c - f0)
+            if tau_d is not None:
+                values["tau_d"] = a * tau_d
+            pa = rider_parameters.problem_with(p, values)
+            if tau_d is not None:
+                pa = pa.with_(pade_order=TRUTH_PADE_ORDER)
+            fit = direct.fit_gains(pa, g, FOUR_GAINS)
+            if not fit.stable:
+                raise ValueError(f"no stable four-gain rider fits the run with f_c={f_c}, tau_d={tau_d}")
+            g = fit.gains
+        gains = {n: float(g[GAIN_NAMES.index(n)]) for n in FOUR_GAINS}
+    return {"gains": gains, "speed": float(res.speed), "duration": float((i1 - i0) / res.metadata["fs"]),
+            "f_c": f_c, "tau_d": tau_d}
+
+
+def check_study(n_runs: int, *, seed: int = 0, truth: dict | None = None, truth_f_c: float | None = None,
+                truth_tau_d: float | None = None, torque_model: dict | None = None, n_starts: int = 1) -> dict:
+    """The adequacy checks on ``n_runs`` synthetic runs of one truth (seeds ``seed, seed + 1, ...``).
+
+    Parameters
+    ----------
+    n_runs : int
+        Number of runs (0: nothing simulated).
+    seed : int, optional
+        First seed.
+    truth : dict, optional
+        :func:`matched_truth` (computed when None, with ``truth_f_c`` and ``truth_tau_d``).
+    truth_f_c : float, optional
+        The synthetic rider's neuromuscular frequency (Hz); None: eq 2-17's (matched).
+    truth_tau_d : float, optional
+        The synthetic rider's delay (s, Pade); None: no delay (matched).
+    torque_model : dict, optional
+        ``synthetic.torque_remnant_model()`` (computed when None).
+    n_starts : int, optional
+        Seeded starts of each identification (beside the two-stage start).
+
+    Returns
+    -------
+    dict
+        ``n_runs``, ``seeds``, ``truth`` (gains, speed, duration, f_c, tau_d), ``checks`` (name ->
+        ``{"threshold", "statistics", "n_failed", "rate"}``), ``n_flagged`` and ``verdict_rate``
+        (runs with at least one adequacy flag), ``gains`` (list per run), ``time_s``.
+    """
+    n_runs = validate.integer("n_runs", n_runs, lo=0)
+    seed = validate.integer("seed", seed, lo=0)
+    t0 = time.perf_counter()
+    truth = matched_truth(f_c=truth_f_c, tau_d=truth_tau_d) if truth is None else truth
+    if n_runs and torque_model is None:
+        torque_model = synthetic.torque_remnant_model()
+    delay = "none" if truth_tau_d is None else "pade"
+    stats = {n: [] for n in adequacy.CHECKS}
+    thresholds = {}
+    flagged, gains = 0, []
+    for i in range(n_runs):
+        run = synthetic.simulate_run(truth["speed"], truth["gains"], remnant_scale=1.0, seed=seed + i,
+                                     duration=truth["duration"], remnant_kind="torque", torque_model=torque_model,
+                                     f_c=truth_f_c, delay=delay, tau_d=truth_tau_d, pade_order=TRUTH_PADE_ORDER)
+        res = pipeline.identify(run, model=FOUR_GAINS, n_boot=0, keep_traces=False, n_starts=n_starts,
+                                seed=seed + i)
+        for n, c in res.quality["checks"].items():
+            stats.setdefault(n, []).append(c["statistic"])
+            thresholds[n] = c["threshold"]
+        flagged += any(f["code"] in ADEQUACY_FLAGS for f in res.quality["flags"])
+        gains.append(dict(res.gains))
+    checks = {}
+    for n, v in stats.items():
+        x = np.array([np.inf if s is None else s for s in v], dtype=float)
+        failed = int(np.sum(x > thresholds.get(n, np.inf)))
+        checks[n] = {"threshold": thresholds.get(n), "statistics": [float(s) for s in x], "n_failed": failed,
+                     "rate": failed / n_runs if n_runs else None,
+                     "quantile95": float(np.quantile(x, 0.95)) if n_runs else None}
+    return {"n_runs": n_runs, "seeds": [seed, seed + n_runs - 1] if n_runs else [],
+            "truth": {**truth, "f_c": truth_f_c, "tau_d": truth_tau_d},
+            "checks": checks, "n_flagged": int(flagged), "verdict_rate": flagged / n_runs if n_runs else None,
+            "gains": gains, "time_s": time.perf_counter() - t0}

@@ -1,0 +1,342 @@
+"""Does the model fit the rider? Adequacy checks of one direct identification.
+
+A fit can explain much of the measured variance (a high VAF) and still be the wrong model:
+a wrong neuromuscular frequency, an unmodelled delay, swapped channels or a rider who changes
+during the run. The checks below test what a correct model implies, each with a statistic, a
+threshold calibrated on matched synthetic runs (the identified model with run 105's torque
+remnant, :mod:`bikeid_core.design.adequacy`), and a verdict ``passed``:
+
+``halves`` (flag ``not_stationary``)
+    The run is cut at the quiet moment before the pulse closest to its middle
+    (:func:`split_point`) and the gains are fitted to each part separately
+    (``direct.fit_gains``, from the whole run's optimum). Under a correct, stationary model the
+    two estimates differ by sampling error only: ``z_i = (g_i^(1) - g_i^(2)) / sqrt(s_i^(1)^2 +
+    s_i^(2)^2)`` with the direct method's recommended (spectral sandwich) standard errors of each
+    part. Statistic: ``max_i |z_i|``; threshold :data:`HALVES_MAX_Z`.
+``input_residual_roll``, ``input_residual_steer`` (flag ``input_residual_correlation``)
+    The residual of a correct output-error model is independent of the external input (the
+    experimenter's pull force). The sample cross-correlation ``r_k`` of the pull force and
+    each channel's residual at lags ``k = 0, 0.05, ..., 2.5 s`` (input leading) is compared
+    with its standard deviation under independence, which for two autocorrelated series is
+    Bartlett's formula ``var(r_k) = (1/N) sum_j rho_uu(j) rho_ee(j)`` (Bartlett 1946; Ljung
+    1999, section 16.6, eq 16.66; Box, Jenkins & Reinsel, section 11.1.3) -- the residual is
+    strongly coloured, so the white-noise band ``1.96 / sqrt(N)`` would be far too narrow.
+    Statistic: ``max_k |r_k| / sd(r_k)``; threshold :data:`CROSS_MAX_Z`.
+
+:func:`run_checks` computes them all for a direct fit and returns
+``{name: {"statistic", "threshold", "passed", ...}}``, the entries of ``quality.checks``;
+:func:`bikeid_core.ident.quality.assess` turns a failed check into a flag
+(``quality.CHECK_FLAGS``).
+
+References
+----------
+Bartlett (1946), On the theoretical specification and sampling properties of autocorrelated
+time-series, JRSS Suppl. 8, 27-41. Ljung (1999), System Identification: Theory for the User,
+2nd ed., section 16.6 (model validation: residual analysis). Box, Jenkins, Reinsel & Ljung
+(2015), Time Series Analysis, section 11.1.3 (cross-correlation of two series).
+
+Examples
+--------
+>>> rng = np.random.default_rng(0)
+>>> u = np.zeros(4000); u[500:560] = -200.0; u[2500:2560] = -180.0
+>>> e = np.convolve(rng.standard_normal(4000), np.ones(40) / 40, mode="same")
+>>> c = cross_correlation_check(u, e, 200.0)
+>>> c["passed"], len(c["lags_s"])
+(True, 51)
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from bikeid_core import validate
+from bikeid_core.ident import direct
+from bikeid_core.ident.pulses import detect_pulses
+from bikeid_core.models.rider import GAIN_NAMES
+
+__all__ = ["CHECKS", "HALVES_MAX_Z", "CROSS_MAX_Z", "CROSS_LAG_S", "CROSS_STEP_S",
+           "BARTLETT_MAX_LAG_S", "QUIET_BEFORE_PULSE_S", "MIN_PULSES_PER_PART", "cross_correlation",
+           "bartlett_sd", "cross_correlation_check", "split_point", "halves_check", "model_residual",
+           "run_checks"]
+
+#: The checks of :func:`run_checks`, in order.
+CHECKS = ("halves", "input_residual_roll", "input_residual_steer")
+#: Threshold of the halves check, ``max |z|`` over the gains: the 97.5 % quantile (2.31) of 60
+#: matched synthetic runs (``design.adequacy.check_study(60, seed=0)``, direct method, four
+#: gains, one seeded start; median 1.24, 95 % quantile 2.21, largest 2.92), rounded up to 0.1.
+HALVES_MAX_Z = 2.4
+#: Threshold of the input-residual check, ``max |r_k| / sd(r_k)`` over the 51 lags: the 97.5 %
+#: quantile of the same 60 runs (roll 3.05, steer 3.34; 95 % quantiles 2.68 and 2.90), rounded up
+#: to 0.1. The largest values (8.5, 9.5) came from one run whose fit ended in a degenerate local
+#: optimum (k_delta_i = 0): a wrong model the check rightly rejects.
+CROSS_MAX_Z = 3.4
+#: Largest lag (s) of the input-residual cross-correlation (about the loop's settling time).
+CROSS_LAG_S = 2.5
+#: Spacing (s) of the lags tested.
+CROSS_STEP_S = 0.05
+#: Lags (s) of the autocorrelations summed in Bartlett's formula.
+BARTLETT_MAX_LAG_S = 10.0
+#: The run is cut this long (s) before the pulse that starts its second part.
+QUIET_BEFORE_PULSE_S = 0.5
+#: Fewest pull-force pulses in each part of the halves check.
+MIN_PULSES_PER_PART = 2
+
+
+def cross_correlation(u, e, lags) -> np.ndarray:
+    """Sample cross-correlation coefficient ``r_k = sum_t u_t e_{t+k} / (N s_u s_e)`` (means removed).
+
+    Parameters
+    ----------
+    u, e : array_like, shape (N,)
+        Input and residual.
+    lags : array_like of int
+        Lags ``k`` (samples), ``0 <= k < N``; positive: the input leads.
+
+    Returns
+    -------
+    ndarray, shape (len(lags),)
+
+    Examples
+    --------
+    >>> u = np.sin(np.arange(100) / 5.0)
+    >>> round(float(cross_correlation(u, u, [0])[0]), 6)
+    1.0
+    """
+    u, e = _centred(u), _centred(e)
+    N = u.size
+    if e.size != N:
+        raise ValueError(f"u and e must have the same length, got {u.size} and {e.size}")
+    lags = np.asarray(lags, dtype=int)
+    if np.any(lags < 0) or np.any(lags >= N):
+        raise ValueError(f"lags must lie in [0, {N}), got {lags.min()}..{lags.max()}")
+    su, se = math.sqrt(float(u @ u) / N), math.sqrt(float(e @ e) / N)
+    if su == 0 or se == 0:
+        return np.zeros(lags.size) if su == se == 0 else np.full(lags.size, np.nan)
+    return np.array([float(u[:N - k] @ e[k:]) for k in lags]) / (N * su * se)
+
+
+def bartlett_sd(u, e, max_lag: int) -> float:
+    """Standard deviation of a sample cross-correlation of two independent autocorrelated series.
+
+    Bartlett's formula: ``var(r_k) = (1/N) sum_{|j| <= max_lag} rho_uu(j) rho_ee(j)`` with the
+    sample autocorrelations of both series (exact for a fixed input ``u`` and a stationary
+    residual ``e``, up to edge effects and the truncation at ``max_lag``).
+
+    Parameters
+    ----------
+    u, e : array_like, shape (N,)
+        The two series.
+    max_lag : int
+        Largest lag (samples) of the sum.
+
+    Returns
+    -------
+    float
+        ``sd(r_k)`` (-); ``1 / sqrt(N)`` when either series is white.
+
+    References
+    ----------
+    Bartlett (1946); Ljung (1999), section 16.6.
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(1)
+    >>> u, e = rng.standard_normal(10000), rng.standard_normal(10000)
+    >>> round(bartlett_sd(u, e, 0) * 100, 3)
+    1.0
+    """
+    u, e = _centred(u), _centred(e)
+    N = u.size
+    max_lag = validate.integer("max_lag", max_lag, 0, N - 1)
+    ru, re = _autocorrelation(u, max_lag), _autocorrelation(e, max_lag)
+    s = ru[0] * re[0] + 2.0 * float(ru[1:] @ re[1:])
+    return math.sqrt(max(s, 0.0) / N)
+
+
+def cross_correlation_check(u, e, fs: float, *, lag_s: float = CROSS_LAG_S, step_s: float = CROSS_STEP_S,
+                            threshold: float = CROSS_MAX_Z) -> dict:
+    """Input-residual cross-correlation of one channel against its Bartlett band.
+
+    Parameters
+    ----------
+    u : array_like, shape (N,)
+        Input: the pre-processed pull force (N).
+    e : array_like, shape (N,)
+        Residual of one channel (rad).
+    fs : float
+        Sample rate (Hz).
+    lag_s, step_s : float, optional
+        Largest lag and lag spacing (s).
+    threshold : float, optional
+        Largest allowed ``max_k |r_k| / sd``.
+
+    Returns
+    -------
+    dict
+        ``statistic`` (``max |r_k| / sd``), ``threshold``, ``passed``, ``lags_s`` (s), ``r``
+        (the correlations), ``sd`` (Bartlett's standard deviation), ``band95`` (``1.96 sd``),
+        ``n_outside95`` (lags outside the 95 % band).
+    """
+    fs = validate.positive("fs", fs, unit="Hz")
+    step = max(1, int(round(validate.positive("step_s", step_s, "s") * fs)))
+    last = int(round(validate.positive("lag_s", lag_s, "s") * fs))
+    lags = np.arange(0, last + 1, step)
+    r = cross_correlation(u, e, lags)
+    sd = bartlett_sd(u, e, min(int(round(BARTLETT_MAX_LAG_S * fs)), np.size(u) - 1))
+    z = np.abs(r) / sd if sd > 0 else np.full(r.size, np.inf)
+    stat = float(np.max(z)) if np.all(np.isfinite(z)) else math.inf
+    return {"statistic": stat, "threshold": float(threshold), "passed": bool(stat <= threshold),
+            "lags_s": (lags / fs).tolist(), "r": r.tolist(), "sd": float(sd), "band95": float(1.96 * sd),
+            "n_outside95": int(np.sum(z > 1.96))}
+
+
+def split_point(w, fs: float, *, quiet_s: float = QUIET_BEFORE_PULSE_S,
+                min_pulses: int = MIN_PULSES_PER_PART) -> int | None:
+    """Where to cut a run in two parts: ``quiet_s`` before the pulse whose onset is closest to the middle.
+
+    Parameters
+    ----------
+    w : array_like, shape (N,)
+        Pull force (N).
+    fs : float
+        Sample rate (Hz).
+    quiet_s : float, optional
+        Time before the pulse (s).
+    min_pulses : int, optional
+        Fewest pulses in each part.
+
+    Returns
+    -------
+    int or None
+        The first sample of the second part; None when the run has fewer than
+        ``2 min_pulses`` pulses.
+
+    Examples
+    --------
+    >>> w = np.zeros(4000); w[[500, 1500, 2500, 3500]] = -100.0
+    >>> split_point(w, 100.0)
+    2450
+    """
+    pulses = detect_pulses(w, fs)
+    if len(pulses) < 2 * min_pulses:
+        return None
+    starts = pulses[min_pulses:len(pulses) - min_pulses + 1, 0]
+    best = int(starts[np.argmin(np.abs(starts - np.size(w) / 2))])
+    return max(1, best - int(round(quiet_s * fs)))
+
+
+def model_residual(problem, gains) -> np.ndarray:
+    """Unweighted two-channel residual ``measured - model`` (rad) of a direct problem, shape (N, 2).
+
+    Parameters
+    ----------
+    problem : bikeid_core.ident.direct.DirectProblem
+        The criterion (measured angles, pull force, model set-up).
+    gains : array_like, shape (8,)
+        Rider gains.
+
+    Returns
+    -------
+    ndarray, shape (N, 2)
+        Roll and steer residual; NaN when the loop is unstable.
+    """
+    try:
+        return problem.measured - direct.simulate_angles(problem, gains)
+    except ValueError:
+        return np.full((problem.n_samples, 2), np.nan)
+
+
+def halves_check(problem, fit, *, threshold: float = HALVES_MAX_Z) -> dict:
+    """Consistency of the gains fitted to the two parts of the run (see the module docstring).
+
+    Parameters
+    ----------
+    problem : bikeid_core.ident.direct.DirectProblem
+        The whole run's criterion.
+    fit : FitResult
+        The direct fit of the whole run.
+    threshold : float, optional
+        Largest allowed ``max |z|``.
+
+    Returns
+    -------
+    dict
+        ``statistic``, ``threshold``, ``passed`` (None when the run has too few pulses to cut),
+        ``split_s`` (s), ``gains`` (per part: gain -> value), ``stderr`` (per part), ``z``
+        (gain -> z).
+    """
+    cut = split_point(problem.w, problem.fs)
+    out = {"statistic": None, "threshold": float(threshold), "passed": None}
+    if cut is None:
+        out["note"] = f"fewer than {2 * MIN_PULSES_PER_PART} pulses: not computed"
+        return out
+    fixed = {n: g for n, g in zip(GAIN_NAMES, fit.gains) if n not in fit.free and g != 0.0}
+    parts = []
+    for seg in (slice(0, cut), slice(cut, problem.n_samples)):
+        roll, steer = problem.roll[seg], problem.steer[seg]
+        p = problem.with_(w=problem.w[seg], roll=roll - roll.mean(), steer=steer - steer.mean(),
+                          noise_std=None, noise_spectrum=None, weighting="channel")
+        try:
+            f = direct.fit_gains(p, fit.gains, fit.free, fixed=fixed)
+            se = direct.intervals(p, f, direct.RECOMMENDED_INTERVAL)["stderr"] if f.stable else None
+        except ValueError:
+            f, se = None, None
+        if f is None or not f.stable or se is None:
+            out.update(statistic=math.inf, passed=False, split_s=cut / problem.fs,
+                       note="a part found no stable model")
+            return out
+        parts.append((dict(zip(f.free, map(float, f.theta))), se))
+    z = {n: (parts[0][0][n] - parts[1][0][n]) / math.hypot(parts[0][1][n], parts[1][1][n])
+         for n in fit.free}
+    stat = float(max(abs(v) for v in z.values()))
+    out.update(statistic=stat, passed=bool(stat <= threshold), split_s=cut / problem.fs,
+               gains=[p[0] for p in parts], stderr=[dict(p[1]) for p in parts], z=z)
+    return out
+
+
+def run_checks(problem, fit, *, halves: bool = True) -> dict:
+    """All adequacy checks of a direct fit: ``{name: {"statistic", "threshold", "passed", ...}}``.
+
+    Parameters
+    ----------
+    problem : bikeid_core.ident.direct.DirectProblem
+        The criterion of the fit.
+    fit : FitResult
+        The direct fit (stable).
+    halves : bool, optional
+        Include the halves check (two more fits; False: the cross-correlations alone).
+
+    Returns
+    -------
+    dict
+        Keyed by :data:`CHECKS`.
+    """
+    E = model_residual(problem, fit.gains)
+    out = {}
+    if halves:
+        out["halves"] = halves_check(problem, fit)
+    for c, name in enumerate(("input_residual_roll", "input_residual_steer")):
+        if np.all(np.isfinite(E[:, c])):
+            out[name] = cross_correlation_check(problem.w, E[:, c], problem.fs)
+        else:
+            out[name] = {"statistic": math.inf, "threshold": CROSS_MAX_Z, "passed": False,
+                         "note": "unstable model"}
+    return out
+
+
+# --------------------------------------------------------------------------- private
+
+
+def _centred(x) -> np.ndarray:
+    x = validate.finite_array("series", x, ndim=1)
+    return np.asarray(x, dtype=float) - float(np.mean(x))
+
+
+def _autocorrelation(x, max_lag) -> np.ndarray:
+    """Biased sample autocorrelation rho(0..max_lag) of a centred series (FFT)."""
+    N = x.size
+    nfft = 1 << int(np.ceil(np.log2(2 * N)))
+    X = np.fft.rfft(x, nfft)
+    c = np.fft.irfft(X * X.conj(), nfft)[:max_lag + 1]
+    return c / c[0] if c[0] > 0 else np.zeros(max_lag + 1)

@@ -112,7 +112,9 @@ def build_parser() -> argparse.ArgumentParser:
                              "as in the book); 'full': all eight gains (default: %(default)s)")
     common.add_argument("--free", default=None, metavar="GAINS",
                         help="fit exactly these gains instead (comma-separated names of "
-                             f"{', '.join(GAIN_NAMES)}); overrides --model")
+                             f"{', '.join(GAIN_NAMES)}), and optionally the rider's neuromuscular "
+                             "frequency f_c (Hz) and delay tau_d (s, Pade) beside them (direct method); "
+                             "overrides --model")
     common.add_argument("--delay", default="none", choices=DELAYS,
                         help="rider time delay: none, Pade approximation (eq 4-42) or exact "
                              "(whole samples); default %(default)s")
@@ -177,6 +179,13 @@ def build_parser() -> argparse.ArgumentParser:
                             "neuromuscular lag) and roll torque inside the loop, with a cross-spectrum "
                             "fitted so that run 105's loop gives run 105's angle remnant "
                             "(default %(default)s, the historical behaviour)")
+    p_sim.add_argument("--f-c", type=float, default=None, metavar="HZ",
+                       help="the rider's neuromuscular cut-off frequency in Hz (default: eq 2-17's)")
+    p_sim.add_argument("--delay", default="none", choices=DELAYS,
+                       help="the rider's time delay: none, Pade (eq 4-42) or exact (whole samples; "
+                            "not with --remnant-kind torque); default %(default)s")
+    p_sim.add_argument("--tau-d", type=float, default=None, metavar="S",
+                       help="time delay in seconds for --delay pade/exact (default 0.03, eq 2-18)")
     p_sim.add_argument("--seed", type=int, default=0, metavar="N",
                        help="seed of the pulse train and the remnant (default %(default)s)")
     p_sim.add_argument("--duration", type=float, default=60.0, metavar="S",
@@ -377,9 +386,10 @@ def summary(res) -> str:
         se_b = res.stderr_bootstrap.get(n)
         lo, hi = res.ci95.get(n, (None, None))
         line = (f"  {n:<11s} {res.gains[n]:10.3f} {_fmt(lo, 10)} {_fmt(hi, 10)} {_fmt(se_b, 9)} "
-                f"{_fmt(res.stderr_jacobian[n], 9)}  {GAIN_UNITS[GAIN_NAMES.index(n)]:<14s}")
+                f"{_fmt(res.stderr_jacobian[n], 9)}  {_unit(n):<14s}")
         if true:
-            line += f"  {true.get(n, 0.0):10.3f}"
+            tv = true.get(n, 0.0) if n in GAIN_NAMES else md.get("synthetic", {}).get(n)
+            line += f"  {_fmt(tv, 10)}"
         lines.append(line)
     lines.append(f"  (ci95: {res.ci95_kind}, {res.settings.get('ci95_method', '')})")
     if res.bootstrap["n_boot"]:
@@ -394,6 +404,12 @@ def summary(res) -> str:
     poles = [p for p in res.poles if p.imag >= 0]
     txt = ", ".join(f"{p.real:.2f}" if p.imag == 0 else f"{p.real:.2f} ± {p.imag:.2f}j" for p in poles)
     lines.append(f"closed-loop poles (1/s): {txt} -> {'stable' if res.stable else 'UNSTABLE'}")
+    checks = res.quality.get("checks") or {}
+    if checks:
+        lines.append("adequacy checks: " + ", ".join(
+            f"{n} {'n/a' if c['statistic'] is None else format(c['statistic'], '.2f')}"
+            f" ({'passed' if c['passed'] else 'not computed' if c['passed'] is None else 'FAILED'}, "
+            f"threshold {c['threshold']:g})" for n, c in checks.items()))
     for f in res.quality["flags"]:
         lines.append(f"warning: {f['message']}")
     lines.append(f"time {res.timings['total']:.1f} s")
@@ -466,7 +482,8 @@ def _identify(args) -> int:
                                 tr["g_fir"], tr["g_model"],
                                 title=f"{res.name}: run {res.run_id}, {res.rider}, {res.speed:.2f} m/s, "
                                       f"{_model_text(res)}, VAF {res.vaf:.1f} %",
-                                model_label=f"{len(res.free)}-gain model", roll=tr.get("roll"),
+                                model_label=f"{sum(n in GAIN_NAMES for n in res.free)}-gain model",
+                                roll=tr.get("roll"),
                                 roll_fir=tr.get("roll_fir"), roll_model=tr.get("roll_model"))
     png = figure_png(fig)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -488,13 +505,15 @@ def _simulate(args) -> int:
 
     run = synthetic.simulate_run(args.speed, args.gains, bicycle=args.bicycle, remnant_scale=args.remnant,
                                  seed=args.seed, duration=args.duration, run_id=args.run_id,
-                                 remnant_kind=args.remnant_kind)
+                                 remnant_kind=args.remnant_kind, f_c=args.f_c, delay=args.delay,
+                                 tau_d=args.tau_d)
     synthetic.write_run(run, out, overwrite=args.force)
     md = run.metadata
     gains = ", ".join(f"{n}={v:g}" for n, v in md["true_gains"].items() if v != 0)
     print(f"wrote {out}: {run.duration:.1f} s at {run.fs:g} Hz, {len(md['pulses'])} pull-force pulses, "
           f"{md['speed']:g} m/s, bicycle {md['bicycle']}, {md['remnant_kind']} remnant x{md['remnant_scale']:g}, "
-          f"seed {md['seed']}; "
+          f"seed {md['seed']}, f_c {md['f_c']:.3g} Hz, delay {md['delay']}"
+          + (f" ({md['tau_d']:g} s)" if md["delay"] != "none" else "") + "; "
           f"true gains {gains}")
     return 0
 
@@ -660,7 +679,14 @@ def _write_all(items, overwrite: bool) -> None:
 def _model_text(res) -> str:
     kind = res.settings["model"]
     kind = kind if isinstance(kind, str) else "fixed structure"
-    return f"{kind} ({len(res.free)} of 8 gains)"
+    n_gains = sum(n in GAIN_NAMES for n in res.free)
+    extra = [n for n in res.free if n not in GAIN_NAMES]
+    return f"{kind} ({n_gains} of 8 gains" + (f", {', '.join(extra)} free)" if extra else ")")
+
+
+def _unit(name: str) -> str:
+    """Unit of a gain or of a rider parameter (f_c in Hz, tau_d in s)."""
+    return GAIN_UNITS[GAIN_NAMES.index(name)] if name in GAIN_NAMES else {"f_c": "Hz", "tau_d": "s"}.get(name, "")
 
 
 def _fmt(x, width: int, spec: str = ".3f") -> str:

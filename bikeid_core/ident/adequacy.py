@@ -13,6 +13,13 @@ remnant, :mod:`bikeid_core.design.adequacy`), and a verdict ``passed``:
     two estimates differ by sampling error only: ``z_i = (g_i^(1) - g_i^(2)) / sqrt(s_i^(1)^2 +
     s_i^(2)^2)`` with the direct method's recommended (spectral sandwich) standard errors of each
     part. Statistic: ``max_i |z_i|``; threshold :data:`HALVES_MAX_Z`.
+``rider_parameters`` (flag ``model_inadequate``)
+    A specification test of the rider's fixed parameters (eq 2-17's neuromuscular frequency,
+    no delay): one Gauss-Newton step from the fit towards freeing ``f_c`` and ``tau_d``
+    (``ident.rider_parameters.one_step``, the score direction) compared with its sandwich
+    covariance. Statistic: the Wald form ``d^T P^{-1} d`` of the step (chi-square with 2 degrees
+    of freedom under a correct model with white residuals; the threshold is calibrated);
+    threshold :data:`RIDER_MAX_WALD`. Only for a fit whose rider parameters are fixed.
 ``input_residual_roll``, ``input_residual_steer`` (flag ``input_residual_correlation``)
     The residual of a correct output-error model is independent of the external input (the
     experimenter's pull force). The sample cross-correlation ``r_k`` of the pull force and
@@ -51,17 +58,17 @@ import math
 import numpy as np
 
 from bikeid_core import validate
-from bikeid_core.ident import direct
+from bikeid_core.ident import direct, rider_parameters
 from bikeid_core.ident.pulses import detect_pulses
 from bikeid_core.models.rider import GAIN_NAMES
 
 __all__ = ["CHECKS", "HALVES_MAX_Z", "CROSS_MAX_Z", "CROSS_LAG_S", "CROSS_STEP_S",
-           "BARTLETT_MAX_LAG_S", "QUIET_BEFORE_PULSE_S", "MIN_PULSES_PER_PART", "cross_correlation",
-           "bartlett_sd", "cross_correlation_check", "split_point", "halves_check", "model_residual",
+           "BARTLETT_MAX_LAG_S", "QUIET_BEFORE_PULSE_S", "MIN_PULSES_PER_PART", "NEGLIGIBLE_RESIDUAL", "RIDER_MAX_WALD", "cross_correlation",
+           "bartlett_sd", "cross_correlation_check", "split_point", "halves_check", "rider_check", "model_residual",
            "run_checks"]
 
 #: The checks of :func:`run_checks`, in order.
-CHECKS = ("halves", "input_residual_roll", "input_residual_steer")
+CHECKS = ("halves", "rider_parameters", "input_residual_roll", "input_residual_steer")
 #: Threshold of the halves check, ``max |z|`` over the gains: the 97.5 % quantile (2.31) of 60
 #: matched synthetic runs (``design.adequacy.check_study(60, seed=0)``, direct method, four
 #: gains, one seeded start; median 1.24, 95 % quantile 2.21, largest 2.92), rounded up to 0.1.
@@ -71,6 +78,8 @@ HALVES_MAX_Z = 2.4
 #: to 0.1. The largest values (8.5, 9.5) came from one run whose fit ended in a degenerate local
 #: optimum (k_delta_i = 0): a wrong model the check rightly rejects.
 CROSS_MAX_Z = 3.4
+#: Threshold of the rider-parameter score test, its Wald statistic (2 degrees of freedom).
+RIDER_MAX_WALD = 9.2
 #: Largest lag (s) of the input-residual cross-correlation (about the loop's settling time).
 CROSS_LAG_S = 2.5
 #: Spacing (s) of the lags tested.
@@ -81,6 +90,9 @@ BARTLETT_MAX_LAG_S = 10.0
 QUIET_BEFORE_PULSE_S = 0.5
 #: Fewest pull-force pulses in each part of the halves check.
 MIN_PULSES_PER_PART = 2
+#: A residual whose RMS is below this fraction of the measured angle's is rounding noise (a
+#: noise-free run fitted exactly): the checks then pass without testing it.
+NEGLIGIBLE_RESIDUAL = 1e-6
 
 
 def cross_correlation(u, e, lags) -> np.ndarray:
@@ -295,7 +307,33 @@ def halves_check(problem, fit, *, threshold: float = HALVES_MAX_Z) -> dict:
     return out
 
 
-def run_checks(problem, fit, *, halves: bool = True) -> dict:
+def rider_check(problem, fit, *, threshold: float = RIDER_MAX_WALD) -> dict:
+    """The score test of the rider's fixed neuromuscular frequency and delay (module docstring).
+
+    Parameters
+    ----------
+    problem : DirectProblem
+        The criterion of the fit.
+    fit : FitResult
+        The direct fit, rider parameters fixed.
+    threshold : float, optional
+        Largest allowed Wald statistic.
+
+    Returns
+    -------
+    dict
+        ``statistic`` (Wald), ``threshold``, ``passed``, ``step`` (Hz, s), ``stderr``, ``z``.
+    """
+    try:
+        s = rider_parameters.one_step(problem, fit)
+    except (ValueError, np.linalg.LinAlgError) as exc:
+        return {"statistic": None, "threshold": float(threshold), "passed": None, "note": f"not computed: {exc}"}
+    stat = s["wald"]
+    return {"statistic": stat, "threshold": float(threshold), "passed": bool(stat <= threshold),
+            "step": s["step"], "stderr": s["stderr"], "z": s["z"]}
+
+
+def run_checks(problem, fit, *, halves: bool = True, rider: bool = True) -> dict:
     """All adequacy checks of a direct fit: ``{name: {"statistic", "threshold", "passed", ...}}``.
 
     Parameters
@@ -305,17 +343,30 @@ def run_checks(problem, fit, *, halves: bool = True) -> dict:
     fit : FitResult
         The direct fit (stable).
     halves : bool, optional
-        Include the halves check (two more fits; False: the cross-correlations alone).
+        Include the halves check (two more fits).
+    rider : bool, optional
+        Include the rider-parameter score test (False for a fit whose f_c or tau_d is free).
 
     Returns
     -------
     dict
-        Keyed by :data:`CHECKS`.
+        Keyed by :data:`CHECKS`. When the residual of both channels is below
+        :data:`NEGLIGIBLE_RESIDUAL` of the measured angles (an exact fit of a noise-free run),
+        every check passes with statistic 0 and a ``note``.
     """
     E = model_residual(problem, fit.gains)
+    rms = np.sqrt(np.mean(E**2, axis=0))
+    if np.all(rms <= NEGLIGIBLE_RESIDUAL * np.sqrt(np.mean(problem.measured**2, axis=0))):
+        note = "residual negligible (a noise-free run fitted exactly): nothing to test"
+        thresholds = {"halves": HALVES_MAX_Z, "rider_parameters": RIDER_MAX_WALD}
+        return {n: {"statistic": 0.0, "threshold": thresholds.get(n, CROSS_MAX_Z),
+                    "passed": True, "note": note}
+                for n in CHECKS if (halves or n != "halves") and (rider or n != "rider_parameters")}
     out = {}
     if halves:
         out["halves"] = halves_check(problem, fit)
+    if rider:
+        out["rider_parameters"] = rider_check(problem, fit)
     for c, name in enumerate(("input_residual_roll", "input_residual_steer")):
         if np.all(np.isfinite(E[:, c])):
             out[name] = cross_correlation_check(problem.w, E[:, c], problem.fs)

@@ -509,6 +509,8 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
         m_lags = res_fir.model.lags
         keep = (m_lags >= 0) & (m_lags < n_imp)
         y_model = output_error.loop_response(_figure_problem(problem), chosen.gains)[0]
+        if method == "direct":   # the direct criterion compares the mean-removed angles
+            y_model = y_model - y_model.mean(axis=0)
         traces = {"t": res_fir.t, "steer": res_fir.steer, "steer_fir": res_fir.steer_fir,
                   "steer_model": y_model[:, 1], "roll": res_fir.roll, "roll_fir": res_fir.roll_fir,
                   "roll_model": y_model[:, 0],
@@ -547,7 +549,8 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
     if window_rule:
         settings["fir_window_rule"] = window_rule
     t = time.perf_counter()
-    checks = _checks(method, problem, chosen, pre, run.parameters, tau_d, delay, H_run) if adequacy_checks else {}
+    checks = (_checks(method, problem, chosen, pre, run.parameters, tau_d, delay, H_run, rider_fixed=ext is None)
+              if adequacy_checks else {})
     timings["checks"] = time.perf_counter() - t
     verdict = quality.assess(
         n_pulses=n_pulses, vaf=float(chosen.vaf_fir), vaf_measured=_num(chosen.vaf_measured),
@@ -614,18 +617,18 @@ def _problem(method, pre, res_fir, parameters, tau_d, label, H_fw="thesis"):
         raise ValueError(f"{label}: {exc}") from None
 
 
-def _checks(method, problem, fit, pre, parameters, tau_d, delay, H_fw) -> dict:
+def _checks(method, problem, fit, pre, parameters, tau_d, delay, H_fw, rider_fixed=True) -> dict:
     """The adequacy checks: all of them for a direct fit; for a two-stage fit the input-residual
     cross-correlations of both angles at its gains (the direct criterion's residual), when the run
     allows the direct criterion."""
     if method == "direct":
-        return adequacy.run_checks(problem, fit)
+        return adequacy.run_checks(problem, fit, rider=bool(problem.delay == "none" and rider_fixed))
     try:
         p = direct.problem_from_preprocessed(pre, parameters, speed=pre.mean_speed, tau_d=tau_d, H_fw=H_fw,
                                              delay=delay)
     except ValueError:
         return {}
-    return adequacy.run_checks(p, fit, halves=False)
+    return adequacy.run_checks(p, fit, halves=False, rider=False)
 
 
 def _figure_problem(problem):

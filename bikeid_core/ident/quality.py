@@ -75,7 +75,8 @@ CODES = ("few_pulses", "low_vaf", "gains_undetermined", "bootstrap_runaway", "sp
          "unstable_loop", "loop_slower_than_window", "not_stationary", "input_residual_correlation",
          "model_inadequate")
 #: The flag of each failed adequacy check (:data:`bikeid_core.ident.adequacy.CHECK_FLAGS`).
-CHECK_FLAGS = {"halves": "not_stationary", "input_residual_roll": "input_residual_correlation",
+CHECK_FLAGS = {"halves": "not_stationary", "rider_parameters": "model_inadequate",
+               "input_residual_roll": "input_residual_correlation",
                "input_residual_steer": "input_residual_correlation", "estimator_contrast": "model_inadequate"}
 
 

@@ -10,9 +10,8 @@ the neuromuscular frequency of each run with the gains; here either or both of `
 * **A smooth delay.** The exact delay of the discrete loop is a whole number of samples
   (5 ms at 200 Hz): the criterion is a staircase in ``tau_d`` and has no derivative. A free
   ``tau_d`` therefore uses the Pade approximation of eq 4-42 (``delay="pade"``) of order
-  :data:`PADE_ORDER`, a rational function smooth in ``tau_d``; at the bandwidth of the loop
-  (below 3 Hz, ``2 pi f tau_d < 0.85``) its phase error is below 1e-4 rad for
-  delays up to 45 ms, so a truth simulated with the exact delay is recovered with it.
+  :data:`PADE_ORDER`, a rational function smooth in ``tau_d``: for 45 ms its phase error is
+  9e-9 rad at 3 Hz (order 2: 6e-4 rad), far below what the data resolve.
 * **The Jacobian**: the gains' columns exact (``direct.jacobian``), the ``f_c`` and ``tau_d``
   columns by central differences (relative step :data:`FD_REL_STEP`): two more simulations
   per parameter, cheaper than differentiating the matrix exponential in them.
@@ -48,8 +47,8 @@ from bikeid_core.ident.problem import GAIN_INDEX, FitResult, check_free
 from bikeid_core.ident.threads import single_threaded
 from bikeid_core.models.rider import GAIN_NAMES
 
-__all__ = ["RIDER_PARAMETERS", "UNITS", "BOUNDS", "PADE_ORDER", "FD_REL_STEP", "ExtendedFit", "split",
-           "problem_with", "fit", "intervals"]
+__all__ = ["RIDER_PARAMETERS", "UNITS", "BOUNDS", "PADE_ORDER", "FD_REL_STEP", "SCORE_TAU_STEP", "ExtendedFit",
+           "split", "problem_with", "fit", "intervals", "one_step"]
 
 #: The rider parameters that can be fitted with the gains.
 RIDER_PARAMETERS = ("f_c", "tau_d")
@@ -61,6 +60,8 @@ BOUNDS = {"f_c": (0.3, 15.0), "tau_d": (1e-4, 0.3)}
 PADE_ORDER = 4
 #: Relative step of the central differences in f_c and tau_d.
 FD_REL_STEP = 1e-4
+#: Step (s) of the one-sided difference in tau_d at a delay-free model (:func:`one_step`).
+SCORE_TAU_STEP = 1e-3
 
 
 @dataclass(frozen=True, eq=False)
@@ -300,3 +301,72 @@ def _fit_result(problem, gains, free, e, J, nfev, elapsed):
                      stable=stable, residual=e, jacobian=J, nfev=int(nfev), time_s=float(elapsed),
                      delay=problem.delay, vaf_roll=v_roll, method=direct.METHOD,
                      noise_std=problem.noise_std)
+
+
+def one_step(problem, fit, extras=RIDER_PARAMETERS) -> dict:
+    """One Gauss-Newton step from a fit with fixed rider parameters towards freeing them.
+
+    At the optimum of the gains (``J_g^T e = 0``) the step ``d = -(J^T J)^{-1} J^T e`` in all of
+    ``[gains, f_c, tau_d]`` is the score (Lagrange-multiplier) direction: under a correct model its
+    rider-parameter part is sampling noise with the sandwich covariance of ``direct.intervals``
+    (coloured residual); a wrong ``f_c`` or an unmodelled delay makes it large. The ``f_c`` column is
+    a central difference; the ``tau_d`` column a one-sided difference of :data:`SCORE_TAU_STEP`
+    (Pade order :data:`PADE_ORDER`) when the fit has no delay, else a central one.
+
+    Parameters
+    ----------
+    problem : DirectProblem
+        The criterion of the fit (its weights are taken from ``fit.noise_std``).
+    fit : FitResult
+        A direct fit with ``f_c`` and ``tau_d`` fixed.
+    extras : sequence of str, optional
+        The rider parameters to test.
+
+    Returns
+    -------
+    dict
+        ``names`` (the tested parameters), ``step`` (name -> step, Hz or s), ``stderr`` (name ->
+        its sandwich standard error), ``z`` (name -> step / stderr), ``wald`` (the quadratic form
+        of the step in its covariance, chi-square with ``len(names)`` degrees of freedom under the
+        null), ``covariance``.
+
+    References
+    ----------
+    Engle (1984), Wald, likelihood ratio and Lagrange multiplier tests in econometrics, Handbook
+    of Econometrics II, ch. 13; Ljung (1999), section 16.3 (model structure tests).
+    """
+    _, extras = split(tuple(fit.free) + tuple(extras))
+    pw = problem.with_(noise_std=fit.noise_std, noise_spectrum=None, weighting="channel")
+    g = np.asarray(fit.gains, dtype=float)
+    e = direct.residual(pw, g)
+    cols = [direct.jacobian(pw, g, fit.free)]
+    for n in extras:
+        if n == "f_c":
+            f0 = pw.omega_c / (2.0 * math.pi)
+            h = FD_REL_STEP * f0
+            rp = direct.residual(problem_with(pw, {"f_c": f0 + h}), g)
+            rm = direct.residual(problem_with(pw, {"f_c": f0 - h}), g)
+            cols.append(((rp - rm) / (2 * h))[:, None])
+        elif pw.delay == "none":
+            h = SCORE_TAU_STEP
+            cols.append(((direct.residual(problem_with(pw, {"tau_d": h}), g) - e) / h)[:, None])
+        else:
+            h = FD_REL_STEP * pw.tau_d
+            rp = direct.residual(problem_with(pw, {"tau_d": pw.tau_d + h}), g)
+            rm = direct.residual(problem_with(pw, {"tau_d": pw.tau_d - h}), g)
+            cols.append(((rp - rm) / (2 * h))[:, None])
+    J = np.hstack(cols)
+    d = np.sqrt(np.sum(J**2, axis=0))
+    d = np.where(d > 0, d, 1.0)
+    step = -np.linalg.lstsq(J / d, e, rcond=None)[0] / d
+    names = tuple(fit.free) + extras
+    joint = SimpleNamespace(method=direct.METHOD, residual=e, jacobian=J, free=names,
+                            theta=np.r_[fit.theta, np.zeros(len(extras))])
+    P = direct.intervals(pw, joint, direct.RECOMMENDED_INTERVAL)["covariance"]
+    k = len(fit.free)
+    Pe, de = P[k:, k:], step[k:]
+    se = np.sqrt(np.maximum(np.diag(Pe), 0.0))
+    wald = float(de @ np.linalg.solve(Pe, de))
+    return {"names": list(extras), "step": dict(zip(extras, map(float, de))),
+            "stderr": dict(zip(extras, map(float, se))), "z": dict(zip(extras, map(float, de / se))),
+            "wald": wald, "covariance": Pe}

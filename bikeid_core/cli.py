@@ -289,6 +289,16 @@ def _add_validate(sub) -> None:
                      help="starts per identification (default: each method's own)")
     p_v.add_argument("--seed", type=int, default=0, metavar="S",
                      help="run i has seed S + i (default %(default)s)")
+    p_v.add_argument("--adequacy-runs", type=int, default=0, metavar="N",
+                     help="also measure the adequacy checks' false-alarm rates on N runs of the given truth "
+                          "(and their power with --truth-f-c/--truth-delay); recorded as 'adequacy' "
+                          "(default %(default)s: not measured)")
+    p_v.add_argument("--truth-f-c", type=float, default=None, metavar="HZ",
+                     help="a mismatched truth for the adequacy power: the rider with this neuromuscular "
+                          "frequency closest to the given one")
+    p_v.add_argument("--truth-delay", type=float, default=None, metavar="S",
+                     help="a mismatched truth for the adequacy power: the rider with this delay (s, Pade) "
+                          "closest to the given one")
     p_v.add_argument("--jobs", type=int, default=1, metavar="J", help="worker processes (default %(default)s)")
     p_v.add_argument("--out", default=".", metavar="DIR",
                      help="folder for validation.json and validation.png (default: current folder)")
@@ -563,6 +573,8 @@ def _validate(args) -> int:
                                     bicycle=args.bicycle, duration=args.duration, n_boot=args.n_boot,
                                     jobs=jobs, progress=not args.no_progress, n_starts=args.n_starts,
                                     direct_start=args.direct_start)
+    if args.adequacy_runs > 0 or args.truth_f_c is not None or args.truth_delay is not None:
+        rec["adequacy"] = _adequacy_record(args)
     rec["package_version"] = __version__
     text = json.dumps(to_jsonable(rec), indent=2, sort_keys=True) + "\n"
     gains = list(rec["true_gains"])
@@ -579,6 +591,17 @@ def _validate(args) -> int:
     print(validation_summary(rec))
     print(f"wrote {targets[0]} and {targets[1]}")
     return 0
+
+
+def _adequacy_record(args) -> dict:
+    """The adequacy checks' false alarms (and power) of ``bikeid validate`` (design.adequacy)."""
+    if args.adequacy_runs < 1:
+        raise ValueError(f"--truth-f-c/--truth-delay need --adequacy-runs N >= 1, got {args.adequacy_runs}")
+    from bikeid_core.design import adequacy
+
+    return adequacy.validation_record(args.speed, args.gains, n_runs=args.adequacy_runs, seed=args.seed,
+                                      duration=args.duration, truth_f_c=args.truth_f_c,
+                                      truth_tau_d=args.truth_delay)
 
 
 def validation_summary(rec: dict) -> str:
@@ -611,6 +634,11 @@ def validation_summary(rec: dict) -> str:
                          f"{_fmt(e['median_halfwidth_pct'], 12, '.2f')}")
         for f in s["failures"]:
             lines.append(f"  failed: seed {f['seed']}: {f['error']}")
+    for kind, a in (rec.get("adequacy") or {}).items():
+        if kind == "target":
+            continue
+        rates = ", ".join(f"{n} {c['n_failed']}/{a['n_runs']}" for n, c in a["checks"].items())
+        lines.append(f"adequacy {kind.replace('_', ' ')}: {rates}; verdict flagged {a['n_flagged']}/{a['n_runs']}")
     return "\n".join(lines)
 
 

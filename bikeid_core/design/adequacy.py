@@ -32,7 +32,8 @@ from bikeid_core.data.preprocess import preprocess
 from bikeid_core.ident import adequacy, direct, pipeline, rider_parameters, synthetic
 from bikeid_core.models.rider import FOUR_GAINS, GAIN_NAMES
 
-__all__ = ["ADEQUACY_FLAGS", "TRUTH_PADE_ORDER", "CONTINUATION_STEPS", "matched_truth", "check_study"]
+__all__ = ["ADEQUACY_FLAGS", "TRUTH_PADE_ORDER", "CONTINUATION_STEPS", "matched_truth", "check_study",
+           "validation_record"]
 
 #: The quality flags the adequacy checks raise (``ident.quality.CHECK_FLAGS``' values).
 ADEQUACY_FLAGS = ("not_stationary", "input_residual_correlation", "model_inadequate")
@@ -42,7 +43,7 @@ TRUTH_PADE_ORDER = 4
 CONTINUATION_STEPS = 8
 
 
-def matched_truth(run=105, *, f_c: float | None = None, tau_d: float | None = None) -> dict:
+def matched_truth(run=105, *, f_c: float | None = None, tau_d: float | None = None, free=FOUR_GAINS) -> dict:
     """A truth like run 105: its direct four-gain fit, mean speed and length.
 
     With ``f_c`` and/or ``tau_d`` given, the gains are those that fit the run with that rider
@@ -60,6 +61,8 @@ def matched_truth(run=105, *, f_c: float | None = None, tau_d: float | None = No
         Neuromuscular frequency (Hz) of the truth; None: eq 2-17's.
     tau_d : float, optional
         Delay (s) of the truth; None: none.
+    free : sequence of str, optional
+        The gains of the structure (default the four gains).
 
     Returns
     -------
@@ -69,7 +72,8 @@ def matched_truth(run=105, *, f_c: float | None = None, tau_d: float | None = No
     """
     if isinstance(run, int):
         run = load_run(run)
-    res = pipeline.identify(run, model=FOUR_GAINS, n_boot=0, keep_traces=False, adequacy_checks=False)
+    free = tuple(free)
+    res = pipeline.identify(run, model=free, n_boot=0, keep_traces=False, adequacy_checks=False)
     i0, i1 = res.metadata["kept_samples"]
     gains = dict(res.gains)
     if f_c is not None or tau_d is not None:
@@ -88,11 +92,11 @@ def matched_truth(run=105, *, f_c: float | None = None, tau_d: float | None = No
             pa = rider_parameters.problem_with(p, values)
             if tau_d is not None:
                 pa = pa.with_(pade_order=TRUTH_PADE_ORDER)
-            fit = direct.fit_gains(pa, g, FOUR_GAINS)
+            fit = direct.fit_gains(pa, g, free)
             if not fit.stable:
                 raise ValueError(f"no stable four-gain rider fits the run with f_c={f_c}, tau_d={tau_d}")
             g = fit.gains
-        gains = {n: float(g[GAIN_NAMES.index(n)]) for n in FOUR_GAINS}
+        gains = {n: float(g[GAIN_NAMES.index(n)]) for n in free}
     return {"gains": gains, "speed": float(res.speed), "duration": float((i1 - i0) / res.metadata["fs"]),
             "f_c": f_c, "tau_d": tau_d}
 
@@ -139,7 +143,7 @@ def check_study(n_runs: int, *, seed: int = 0, truth: dict | None = None, truth_
         run = synthetic.simulate_run(truth["speed"], truth["gains"], remnant_scale=1.0, seed=seed + i,
                                      duration=truth["duration"], remnant_kind="torque", torque_model=torque_model,
                                      f_c=truth_f_c, delay=delay, tau_d=truth_tau_d, pade_order=TRUTH_PADE_ORDER)
-        res = pipeline.identify(run, model=FOUR_GAINS, n_boot=0, keep_traces=False, n_starts=n_starts,
+        res = pipeline.identify(run, model=tuple(truth["gains"]), n_boot=0, keep_traces=False, n_starts=n_starts,
                                 seed=seed + i)
         for n, c in res.quality["checks"].items():
             stats.setdefault(n, []).append(c["statistic"])
@@ -157,3 +161,55 @@ def check_study(n_runs: int, *, seed: int = 0, truth: dict | None = None, truth_
             "truth": {**truth, "f_c": truth_f_c, "tau_d": truth_tau_d},
             "checks": checks, "n_flagged": int(flagged), "verdict_rate": flagged / n_runs if n_runs else None,
             "gains": gains, "time_s": time.perf_counter() - t0}
+
+
+def validation_record(speed: float, gains: dict, *, n_runs: int, seed: int = 0, duration: float = 60.0,
+                      truth_f_c: float | None = None, truth_tau_d: float | None = None) -> dict:
+    """What ``bikeid validate`` records of the adequacy checks: false alarms and power.
+
+    The false-alarm rates are measured on ``n_runs`` runs of the given truth (torque remnant at
+    run 105's level, run 105's bicycle); with ``truth_f_c`` and/or ``truth_tau_d`` the power on
+    ``n_runs`` runs of a mismatched truth: the rider of that structure closest to the given one
+    (:func:`matched_truth` on a noise-free synthetic run of the given truth, same seeds).
+
+    Parameters
+    ----------
+    speed : float
+        Forward speed (m/s).
+    gains : dict
+        The true gains (their names are the identified structure).
+    n_runs : int
+        Runs per truth (>= 1).
+    seed : int, optional
+        Run i has seed ``seed + i``.
+    duration : float, optional
+        Record length (s).
+    truth_f_c, truth_tau_d : float, optional
+        The mismatched truth's neuromuscular frequency (Hz) and delay (s, Pade).
+
+    Returns
+    -------
+    dict
+        ``false_alarm`` (:func:`check_study` of the given truth) and, with a mismatched truth,
+        ``power``; each with per check ``threshold``, ``rate``, ``n_failed``, ``statistics``,
+        and the ``verdict_rate``; ``target`` (0.05 false alarms per check, 0.8 of the mismatched
+        runs flagged).
+    """
+    n_runs = validate.integer("n_runs", n_runs, lo=1)
+    gains = {n: float(v) for n, v in gains.items() if v != 0.0}
+    truth = {"gains": gains, "speed": float(speed), "duration": float(duration)}
+    tm = synthetic.torque_remnant_model()
+    out = {"target": {"false_alarm_per_check": 0.05, "power_verdict": 0.8},
+           "false_alarm": _summary(check_study(n_runs, seed=seed, truth=truth, torque_model=tm))}
+    if truth_f_c is not None or truth_tau_d is not None:
+        base = synthetic.simulate_run(speed, gains, remnant_scale=0.0, seed=seed, duration=duration)
+        wrong = matched_truth(base, f_c=truth_f_c, tau_d=truth_tau_d, free=tuple(gains))
+        wrong["duration"] = float(duration)
+        out["power"] = _summary(check_study(n_runs, seed=seed, truth=wrong, torque_model=tm, truth_f_c=truth_f_c,
+                                            truth_tau_d=truth_tau_d))
+    return out
+
+
+def _summary(study: dict) -> dict:
+    keep = ("n_runs", "seeds", "truth", "checks", "n_flagged", "verdict_rate", "time_s")
+    return {k: study[k] for k in keep}

@@ -59,12 +59,13 @@ import numpy as np
 
 from bikeid_core import validate
 from bikeid_core.ident import direct, rider_parameters
+from bikeid_core.ident.metrics import vaf
 from bikeid_core.ident.pulses import detect_pulses
 from bikeid_core.models.rider import GAIN_NAMES
 
 __all__ = ["CHECKS", "HALVES_MAX_Z", "CROSS_MAX_Z", "CROSS_LAG_S", "CROSS_STEP_S",
            "BARTLETT_MAX_LAG_S", "QUIET_BEFORE_PULSE_S", "MIN_PULSES_PER_PART", "NEGLIGIBLE_RESIDUAL", "RIDER_MAX_WALD", "cross_correlation",
-           "bartlett_sd", "cross_correlation_check", "split_point", "halves_check", "rider_check", "model_residual",
+           "bartlett_sd", "cross_correlation_check", "split_point", "halves_check", "rider_check", "CANDIDATES", "structure_table", "model_residual",
            "run_checks"]
 
 #: The checks of :func:`run_checks`, in order.
@@ -78,8 +79,10 @@ HALVES_MAX_Z = 2.4
 #: to 0.1. The largest values (8.5, 9.5) came from one run whose fit ended in a degenerate local
 #: optimum (k_delta_i = 0): a wrong model the check rightly rejects.
 CROSS_MAX_Z = 3.4
-#: Threshold of the rider-parameter score test, its Wald statistic (2 degrees of freedom).
-RIDER_MAX_WALD = 9.2
+#: Threshold of the rider-parameter score test, its Wald statistic: the 97.5 % quantile of chi-square
+#: with 2 degrees of freedom (7.38); on 40 matched runs (seeds 0-39) the 95 % and 97.5 % quantiles
+#: were 6.05 and 6.66 (chi-square: 5.99, 7.38).
+RIDER_MAX_WALD = 7.4
 #: Largest lag (s) of the input-residual cross-correlation (about the loop's settling time).
 CROSS_LAG_S = 2.5
 #: Spacing (s) of the lags tested.
@@ -391,3 +394,109 @@ def _autocorrelation(x, max_lag) -> np.ndarray:
     X = np.fft.rfft(x, nfft)
     c = np.fft.irfft(X * X.conj(), nfft)[:max_lag + 1]
     return c / c[0] if c[0] > 0 else np.zeros(max_lag + 1)
+
+
+# ------------------------------------------------------------------ competing rider structures
+
+#: The candidate structures of :func:`structure_table`: name -> free rider parameters.
+CANDIDATES = {"fixed rider (eq 2-17, no delay)": (), "f_c free": ("f_c",), "tau_d free": ("tau_d",),
+              "f_c and tau_d free": ("f_c", "tau_d")}
+
+
+def structure_table(problem, fit, candidates=None) -> dict:
+    """Candidate rider structures fitted to one run: parameters, AIC, BIC, cross-validated VAF.
+
+    Each candidate frees some rider parameters beside the fit's gains
+    (:func:`bikeid_core.ident.rider_parameters.fit`, from ``fit``'s optimum). With the residual
+    covariance ``Sigma = E^T E / N`` of the two channels (rad^2) and ``k`` free parameters:
+    ``AIC = N ln det Sigma + 2 k``, ``BIC = N ln det Sigma + k ln N`` (Gaussian white residuals;
+    the residual of a real run is coloured, so N overstates the information and both criteria
+    favour extra parameters too readily -- the cross-validation is the stricter judge). The
+    cross-validated VAF: the run is cut at :func:`split_point`; each part's fit predicts the
+    other part (from rest, its means removed), and the VAF (%) of both channels of both
+    predictions are averaged.
+
+    Parameters
+    ----------
+    problem : DirectProblem
+        The run's criterion (rider parameters fixed).
+    fit : FitResult
+        The direct fit with fixed rider parameters.
+    candidates : dict, optional
+        Name -> free rider parameters (default :data:`CANDIDATES`).
+
+    Returns
+    -------
+    dict
+        Per candidate: ``k``, ``free`` (names), ``values`` (name -> value), ``ci95``,
+        ``vaf_roll``, ``vaf_steer`` (%), ``aic``, ``bic``, ``cv_vaf`` (%, None when the run cannot
+        be cut); and ``selected_aic``, ``selected_bic``, ``selected_cv`` (the candidate with the
+        lowest AIC / BIC, the highest cross-validated VAF).
+    """
+    candidates = CANDIDATES if candidates is None else dict(candidates)
+    N = problem.n_samples
+    cut = split_point(problem.w, problem.fs)
+    parts = None if cut is None else [slice(0, cut), slice(cut, N)]
+    out = {}
+    for name, extras in candidates.items():
+        p, f, ext = _fit_candidate(problem, fit, extras)
+        E = model_residual(p, f.gains)
+        S = E.T @ E / N
+        k = len(fit.free) + len(extras)
+        logdet = float(np.log(np.linalg.det(S)))
+        values = dict(zip(fit.free, map(float, fit.theta))) if ext is None else ext.values
+        ci = (direct.intervals(p, f, direct.RECOMMENDED_INTERVAL) if ext is None
+              else rider_parameters.intervals(ext))["ci95"]
+        row = {"k": k, "free": list(values), "values": values, "ci95": {n: list(v) for n, v in ci.items()},
+               "vaf_roll": float(f.vaf_roll), "vaf_steer": float(f.vaf_measured),
+               "aic": N * logdet + 2 * k, "bic": N * logdet + k * math.log(N), "cv_vaf": None}
+        if parts is not None:
+            row["cv_vaf"] = _cross_validated_vaf(problem, f.gains, p, fit.free, extras, parts)
+        out[name] = row
+    names = list(candidates)
+    cv = [out[n]["cv_vaf"] for n in names]
+    return {"candidates": out, "selected_aic": min(names, key=lambda n: out[n]["aic"]),
+            "selected_bic": min(names, key=lambda n: out[n]["bic"]),
+            "selected_cv": None if any(c is None for c in cv) else names[int(np.argmax(cv))],
+            "split_s": None if cut is None else cut / problem.fs}
+
+
+def _fit_candidate(problem, fit, extras):
+    if not extras:
+        return problem, fit, None
+    ext = rider_parameters.fit(problem, fit.gains, fit.free, extras)
+    return ext.problem, ext.fit, ext
+
+
+def _part(problem, seg):
+    roll, steer = problem.roll[seg], problem.steer[seg]
+    return problem.with_(w=problem.w[seg], roll=roll - roll.mean(), steer=steer - steer.mean(),
+                         noise_std=None, noise_spectrum=None, weighting="channel")
+
+
+def _cross_validated_vaf(problem, gains, p_fit, free, extras, parts) -> float | None:
+    """Mean VAF (%) of each part's fit predicting the other part, both channels."""
+    fits = []
+    for seg in parts:
+        pp = _part(problem, seg)
+        try:
+            if extras:
+                values = {n: (p_fit.omega_c / (2 * math.pi) if n == "f_c" else p_fit.tau_d) for n in extras}
+                e = rider_parameters.fit(pp, gains, free, extras, start=values)
+                fits.append((e.values, e.fit.gains))
+            else:
+                f = direct.fit_gains(pp, gains, free)
+                fits.append(({}, f.gains))
+        except ValueError:
+            return None
+    scores = []
+    for (values, g), seg in zip(fits[::-1], parts):
+        target = _part(problem, seg)
+        pt = rider_parameters.problem_with(target, values) if values else target
+        if values and "tau_d" not in values and p_fit.delay != "none":
+            pt = pt.with_(delay=p_fit.delay, tau_d=p_fit.tau_d, pade_order=p_fit.pade_order)
+        E = model_residual(pt, g)
+        if not np.all(np.isfinite(E)):
+            return None
+        scores += [float(vaf(target.roll, target.roll - E[:, 0])), float(vaf(target.steer, target.steer - E[:, 1]))]
+    return float(np.mean(scores))

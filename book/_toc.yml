@@ -13,6 +13,7 @@ parts:
       - file: notebooks/06_perturbators
       - file: notebooks/07_speed_dependence
       - file: notebooks/08_which_method
+      - file: notebooks/09_model_adequacy
   - caption: Using the method
     chapters:
       - file: notebooks/identify_your_runs

@@ -21,9 +21,9 @@ functions and the settings of the parametric-fitting chapter:
 5. standard errors from the Jacobian (``uncertainty.covariance_jacobian``) and from the remnant
    block bootstrap of the method (:func:`bikeid_core.ident.chain.bootstrap`), the 95 % interval
    the method recommends (``ci95``, ``ci95_kind``), the VAF (eq 4-23), the closed-loop poles,
-   the adequacy checks (:func:`bikeid_core.ident.adequacy.run_checks`: the gains of the run's
-   two parts, the input-residual cross-correlations; the direct method, and the
-   cross-correlations at the two-stage gains) and the quality verdict
+   the adequacy checks of the direct method (:func:`bikeid_core.ident.adequacy.run_checks`: the
+   gains of the run's two parts, the rider-parameter score test, the input-residual
+   cross-correlations) and the quality verdict
    (:func:`bikeid_core.ident.quality.assess`).
 
 The result is an :class:`Identification` (frozen, picklable, ``to_dict()`` JSON-ready). One
@@ -359,8 +359,9 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
         Starts of the direct method: the two-stage estimate of the same structure beside the
         seeded random starts (default), or the seeded random starts alone.
     adequacy_checks : bool, optional
-        Compute the adequacy checks (:mod:`bikeid_core.ident.adequacy`, ``quality["checks"]``;
-        two more direct fits of half the run each); False: none.
+        Compute the adequacy checks of the direct method (:mod:`bikeid_core.ident.adequacy`,
+        ``quality["checks"]``; two more direct fits of half the run each, about 1-2 s on run
+        105); False: none.
 
     Returns
     -------
@@ -549,8 +550,7 @@ def identify(run, *, method: str = DEFAULT_METHOD, model="reduced", delay: str =
     if window_rule:
         settings["fir_window_rule"] = window_rule
     t = time.perf_counter()
-    checks = (_checks(method, problem, chosen, pre, run.parameters, tau_d, delay, H_run, rider_fixed=ext is None)
-              if adequacy_checks else {})
+    checks = _checks(method, problem, chosen, rider_fixed=ext is None) if adequacy_checks else {}
     timings["checks"] = time.perf_counter() - t
     verdict = quality.assess(
         n_pulses=n_pulses, vaf=float(chosen.vaf_fir), vaf_measured=_num(chosen.vaf_measured),
@@ -617,18 +617,13 @@ def _problem(method, pre, res_fir, parameters, tau_d, label, H_fw="thesis"):
         raise ValueError(f"{label}: {exc}") from None
 
 
-def _checks(method, problem, fit, pre, parameters, tau_d, delay, H_fw, rider_fixed=True) -> dict:
-    """The adequacy checks: all of them for a direct fit; for a two-stage fit the input-residual
-    cross-correlations of both angles at its gains (the direct criterion's residual), when the run
-    allows the direct criterion."""
-    if method == "direct":
-        return adequacy.run_checks(problem, fit, rider=bool(problem.delay == "none" and rider_fixed))
-    try:
-        p = direct.problem_from_preprocessed(pre, parameters, speed=pre.mean_speed, tau_d=tau_d, H_fw=H_fw,
-                                             delay=delay)
-    except ValueError:
+def _checks(method, problem, fit, rider_fixed=True) -> dict:
+    """The adequacy checks of a direct fit (none for the two-stage method: its criterion is the FIR
+    model's steer response, and its residual against the measured angles holds the FIR window's
+    bias, which the input-residual check would flag even on a noise-free run)."""
+    if method != "direct":
         return {}
-    return adequacy.run_checks(p, fit, halves=False, rider=False)
+    return adequacy.run_checks(problem, fit, rider=bool(problem.delay == "none" and rider_fixed))
 
 
 def _figure_problem(problem):

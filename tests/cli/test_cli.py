@@ -54,7 +54,8 @@ def test_identify_run_105_reproduces_table_4_1(run105_identified):
     assert rec["settings"]["package_version"] == __version__ and rec["settings"]["n_boot"] == 4
     assert rec["bootstrap"]["n_boot"] == 4 and all(v is not None for v in rec["stderr_bootstrap"].values())
     assert rec["stable"] and len(rec["poles"]) == 7
-    assert rec["method"] == "two-stage" and rec["quality"] == {"ok": True, "flags": []}   # run 105 is clean
+    assert rec["method"] == "two-stage" and rec["quality"]["ok"] and rec["quality"]["flags"] == []   # run 105 is clean
+    assert rec["quality"]["checks"] == {}        # the adequacy checks are the direct method's
     assert set(rec["ci95"]) == set(thesis) and rec["ci95_kind"] == "bootstrap_percentile"
     png = (d / "out" / "jason treadmill.png").read_bytes()
     assert png[:4] == b"\x89PNG"

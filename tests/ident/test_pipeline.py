@@ -43,7 +43,7 @@ def test_record_is_json_ready_with_settings(recovered):
     assert d["settings"]["fir_window"] == "thesis" and d["settings"]["fir_taper"] == [448, 704]
     assert set(d["ci95"]) == set(TRUE) and d["ci95_kind"] == "bootstrap_percentile"
     assert d["ci95"] == d["ci95_bootstrap"]                         # the two-stage method's recommendation
-    assert d["quality"] == {"ok": True, "flags": []}
+    assert d["quality"]["ok"] and d["quality"]["flags"] == []
     # one name for the speed: the model's (kept samples) and the record's mean, named apart
     assert d["speed"] == res.speed and "record_mean_speed" in d["metadata"] and "mean_speed" not in d["metadata"]
     assert d["settings"]["package_version"] == __version__

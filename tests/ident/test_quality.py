@@ -20,7 +20,7 @@ def _codes(**changes):
 
 
 def test_each_check_can_fire_and_a_clean_fit_passes():
-    assert quality.assess(**CLEAN) == {"ok": True, "flags": []}
+    assert quality.assess(**CLEAN) == {"ok": True, "flags": [], "checks": {}}
     assert _codes(n_pulses=1) == ["few_pulses"]
     assert _codes(vaf=30.0) == ["low_vaf"] and _codes(vaf_measured=5.0) == ["low_vaf"]
     assert _codes(stderr={"k_phi_p": 40.0}) == ["gains_undetermined"]

@@ -20,6 +20,13 @@ remnant, :mod:`bikeid_core.design.adequacy`), and a verdict ``passed``:
     covariance. Statistic: the Wald form ``d^T P^{-1} d`` of the step (chi-square with 2 degrees
     of freedom under a correct model with white residuals; the threshold is calibrated);
     threshold :data:`RIDER_MAX_WALD`. Only for a fit whose rider parameters are fixed.
+``estimator_contrast`` (flag ``model_inadequate``)
+    Under a correct model the direct (output-error) fit and the efficient Whittle fit
+    (:mod:`bikeid_core.ident.whittle`, begun at the direct optimum) are both consistent and
+    differ by sampling error only; the efficient one's covariance is the smaller, so the
+    difference has covariance ``P_direct - P_whittle`` (Hausman 1978). Statistic: the largest
+    ``|z_i| = |g_i^d - g_i^w| / sqrt(|P_d,ii - P_w,ii|)`` over the gains (the absolute value
+    guards against a non-positive estimated difference); threshold :data:`CONTRAST_MAX_Z`.
 ``input_residual_roll``, ``input_residual_steer`` (flag ``input_residual_correlation``)
     The residual of a correct output-error model is independent of the external input (the
     experimenter's pull force). The sample cross-correlation ``r_k`` of the pull force and
@@ -53,23 +60,24 @@ Examples
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 
 from bikeid_core import validate
-from bikeid_core.ident import direct, rider_parameters
+from bikeid_core.ident import direct, rider_parameters, whittle
 from bikeid_core.ident.metrics import vaf
 from bikeid_core.ident.pulses import detect_pulses
 from bikeid_core.models.rider import GAIN_NAMES
 
 __all__ = ["CHECKS", "HALVES_MAX_Z", "CROSS_MAX_Z", "CROSS_LAG_S", "CROSS_STEP_S",
-           "BARTLETT_MAX_LAG_S", "QUIET_BEFORE_PULSE_S", "MIN_PULSES_PER_PART", "NEGLIGIBLE_RESIDUAL", "RIDER_MAX_WALD", "cross_correlation",
+           "BARTLETT_MAX_LAG_S", "QUIET_BEFORE_PULSE_S", "MIN_PULSES_PER_PART", "NEGLIGIBLE_RESIDUAL", "RIDER_MAX_WALD", "CONTRAST_MAX_Z", "contrast_check", "cross_correlation",
            "bartlett_sd", "cross_correlation_check", "split_point", "halves_check", "rider_check", "CANDIDATES", "structure_table", "model_residual",
            "run_checks"]
 
 #: The checks of :func:`run_checks`, in order.
-CHECKS = ("halves", "rider_parameters", "input_residual_roll", "input_residual_steer")
+CHECKS = ("halves", "rider_parameters", "estimator_contrast", "input_residual_roll", "input_residual_steer")
 #: Threshold of the halves check, ``max |z|`` over the gains: the 97.5 % quantile (2.31) of 60
 #: matched synthetic runs (``design.adequacy.check_study(60, seed=0)``, direct method, four
 #: gains, one seeded start; median 1.24, 95 % quantile 2.21, largest 2.92), rounded up to 0.1.
@@ -83,6 +91,8 @@ CROSS_MAX_Z = 3.4
 #: with 2 degrees of freedom (7.38); on 40 matched runs (seeds 0-39) the 95 % and 97.5 % quantiles
 #: were 6.05 and 6.66 (chi-square: 5.99, 7.38).
 RIDER_MAX_WALD = 7.4
+#: Threshold of the estimator contrast, ``max |z|`` over the gains.
+CONTRAST_MAX_Z = 4.0
 #: Largest lag (s) of the input-residual cross-correlation (about the loop's settling time).
 CROSS_LAG_S = 2.5
 #: Spacing (s) of the lags tested.
@@ -291,7 +301,7 @@ def halves_check(problem, fit, *, threshold: float = HALVES_MAX_Z) -> dict:
     for seg in (slice(0, cut), slice(cut, problem.n_samples)):
         roll, steer = problem.roll[seg], problem.steer[seg]
         p = problem.with_(w=problem.w[seg], roll=roll - roll.mean(), steer=steer - steer.mean(),
-                          noise_std=None, noise_spectrum=None, weighting="channel")
+                          noise_std=None)
         try:
             f = direct.fit_gains(p, fit.gains, fit.free, fixed=fixed)
             se = direct.intervals(p, f, direct.RECOMMENDED_INTERVAL)["stderr"] if f.stable else None
@@ -336,7 +346,51 @@ def rider_check(problem, fit, *, threshold: float = RIDER_MAX_WALD) -> dict:
             "step": s["step"], "stderr": s["stderr"], "z": s["z"]}
 
 
-def run_checks(problem, fit, *, halves: bool = True, rider: bool = True) -> dict:
+def contrast_check(problem, fit, *, threshold: float = CONTRAST_MAX_Z) -> dict:
+    """The Hausman-type contrast of the direct and the Whittle fit (module docstring).
+
+    Parameters
+    ----------
+    problem : DirectProblem
+        The criterion of the direct fit.
+    fit : FitResult
+        The direct fit.
+    threshold : float, optional
+        Largest allowed ``max |z|``.
+
+    Returns
+    -------
+    dict
+        ``statistic``, ``threshold``, ``passed`` (None when the Whittle fit is not possible,
+        e.g. too little quiet time for its taper), ``whittle`` (gain -> value), ``z``.
+
+    References
+    ----------
+    Hausman (1978), Specification tests in econometrics, Econometrica 46, 1251-1271.
+    """
+    out = {"statistic": None, "threshold": float(threshold), "passed": None}
+    fields = {f.name: getattr(problem, f.name) for f in dataclasses.fields(direct.DirectProblem)}
+    try:
+        wp = whittle.WhittleProblem(**fields)
+        fw = whittle.fit_from_prefit(wp, fit)
+        Pw = whittle.intervals(wp.with_(noise_spectrum=fw.noise_spectrum), fw)["covariance"]
+        Pd = direct.intervals(problem, fit, direct.RECOMMENDED_INTERVAL)["covariance"]
+    except (ValueError, np.linalg.LinAlgError) as exc:
+        out["note"] = f"not computed: {exc}"
+        return out
+    if not fw.stable:
+        out["note"] = "not computed: the Whittle fit is unstable"
+        return out
+    d = fit.theta - fw.theta
+    v = np.abs(np.diag(Pd) - np.diag(Pw))
+    z = d / np.sqrt(np.where(v > 0, v, np.inf))
+    stat = float(np.max(np.abs(z)))
+    out.update(statistic=stat, passed=bool(stat <= threshold), whittle=dict(zip(fw.free, map(float, fw.theta))),
+               z=dict(zip(fit.free, map(float, z))))
+    return out
+
+
+def run_checks(problem, fit, *, halves: bool = True, rider: bool = True, contrast: bool = True) -> dict:
     """All adequacy checks of a direct fit: ``{name: {"statistic", "threshold", "passed", ...}}``.
 
     Parameters
@@ -349,6 +403,8 @@ def run_checks(problem, fit, *, halves: bool = True, rider: bool = True) -> dict
         Include the halves check (two more fits).
     rider : bool, optional
         Include the rider-parameter score test (False for a fit whose f_c or tau_d is free).
+    contrast : bool, optional
+        Include the estimator contrast (one Whittle fit from the optimum).
 
     Returns
     -------
@@ -361,15 +417,19 @@ def run_checks(problem, fit, *, halves: bool = True, rider: bool = True) -> dict
     rms = np.sqrt(np.mean(E**2, axis=0))
     if np.all(rms <= NEGLIGIBLE_RESIDUAL * np.sqrt(np.mean(problem.measured**2, axis=0))):
         note = "residual negligible (a noise-free run fitted exactly): nothing to test"
-        thresholds = {"halves": HALVES_MAX_Z, "rider_parameters": RIDER_MAX_WALD}
+        thresholds = {"halves": HALVES_MAX_Z, "rider_parameters": RIDER_MAX_WALD,
+                      "estimator_contrast": CONTRAST_MAX_Z}
         return {n: {"statistic": 0.0, "threshold": thresholds.get(n, CROSS_MAX_Z),
                     "passed": True, "note": note}
-                for n in CHECKS if (halves or n != "halves") and (rider or n != "rider_parameters")}
+                for n in CHECKS if (halves or n != "halves") and (rider or n != "rider_parameters")
+                and (contrast or n != "estimator_contrast")}
     out = {}
     if halves:
         out["halves"] = halves_check(problem, fit)
     if rider:
         out["rider_parameters"] = rider_check(problem, fit)
+    if contrast:
+        out["estimator_contrast"] = contrast_check(problem, fit)
     for c, name in enumerate(("input_residual_roll", "input_residual_steer")):
         if np.all(np.isfinite(E[:, c])):
             out[name] = cross_correlation_check(problem.w, E[:, c], problem.fs)
@@ -471,7 +531,7 @@ def _fit_candidate(problem, fit, extras):
 def _part(problem, seg):
     roll, steer = problem.roll[seg], problem.steer[seg]
     return problem.with_(w=problem.w[seg], roll=roll - roll.mean(), steer=steer - steer.mean(),
-                         noise_std=None, noise_spectrum=None, weighting="channel")
+                         noise_std=None)
 
 
 def _cross_validated_vaf(problem, gains, p_fit, free, extras, parts) -> float | None:

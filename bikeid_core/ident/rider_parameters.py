@@ -214,8 +214,7 @@ def fit(problem, gains0, free, extras, *, start: dict | None = None, fixed: dict
     def unpack(x, weights):
         g = g0.copy()
         g[idx] = x[:ng]
-        p = problem_with(problem, dict(zip(extras, x[ng:]))).with_(noise_std=weights, noise_spectrum=None,
-                                                                    weighting="channel")
+        p = problem_with(problem, dict(zip(extras, x[ng:]))).with_(noise_std=weights)
         return p, g
 
     nfev = 0
@@ -336,7 +335,7 @@ def one_step(problem, fit, extras=RIDER_PARAMETERS) -> dict:
     of Econometrics II, ch. 13; Ljung (1999), section 16.3 (model structure tests).
     """
     _, extras = split(tuple(fit.free) + tuple(extras))
-    pw = problem.with_(noise_std=fit.noise_std, noise_spectrum=None, weighting="channel")
+    pw = problem.with_(noise_std=fit.noise_std)
     g = np.asarray(fit.gains, dtype=float)
     e = direct.residual(pw, g)
     cols = [direct.jacobian(pw, g, fit.free)]

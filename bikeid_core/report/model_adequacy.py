@@ -207,6 +207,9 @@ def prose(a: dict) -> dict:
            "rider_stat": fmt(rp["statistic"], ".2f"), "rider_thr": fmt(rp["threshold"], ".1f"),
            "rider_verdict": "passes" if rp["passed"] else "fails",
            "halves_verdict": "passes" if h["passed"] else "fails",
+           "contrast_verdict": {True: "passes", False: "fails", None: "was not computed"}[ch["estimator_contrast"]["passed"]],
+           "contrast_stat": fmt(ch["estimator_contrast"]["statistic"], ".2f"),
+           "contrast_thr": fmt(ch["estimator_contrast"]["threshold"], ".1f"),
            "roll_verdict": "passes" if ch["input_residual_roll"]["passed"] else "fails",
            "steer_verdict": "passes" if ch["input_residual_steer"]["passed"] else "fails",
            "fc_z": fmt(rp["z"]["f_c"], ".2f"), "tau_z": fmt(rp["z"]["tau_d"], ".2f"),
@@ -253,6 +256,7 @@ def chapter_results(a: dict) -> dict:
                        "gains": res.quality["checks"]["halves"]["gains"]},
             "settings": {"method": res.method, "model": list(FOUR_GAINS), "thresholds": {
                 "halves": adequacy.HALVES_MAX_Z, "rider_parameters": adequacy.RIDER_MAX_WALD,
+                "estimator_contrast": adequacy.CONTRAST_MAX_Z,
                 "input_residual": adequacy.CROSS_MAX_Z}, "cross_lags_s": [0.0, adequacy.CROSS_LAG_S],
                 "cross_step_s": adequacy.CROSS_STEP_S},
             "time_s": a["time_s"]}

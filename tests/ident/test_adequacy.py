@@ -81,6 +81,9 @@ def test_run105_checks_in_the_verdict(identified105):
     # the finding of the adequacy chapter: the two parts of run 105 disagree
     assert checks["halves"]["passed"] is False
     assert "not_stationary" in [f["code"] for f in identified105.quality["flags"]]
+    # ... and the direct and the efficient (Whittle) gains disagree beyond their sampling error
+    assert checks["estimator_contrast"]["passed"] is False
+    assert "model_inadequate" in [f["code"] for f in identified105.quality["flags"]]
     assert len(checks["input_residual_roll"]["lags_s"]) == 51
 
 

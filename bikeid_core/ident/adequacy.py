@@ -91,8 +91,10 @@ CROSS_MAX_Z = 3.4
 #: with 2 degrees of freedom (7.38); on 40 matched runs (seeds 0-39) the 95 % and 97.5 % quantiles
 #: were 6.05 and 6.66 (chi-square: 5.99, 7.38).
 RIDER_MAX_WALD = 7.4
-#: Threshold of the estimator contrast, ``max |z|`` over the gains.
-CONTRAST_MAX_Z = 4.0
+#: Threshold of the estimator contrast, ``max |z|`` over the gains: the 97.5 % quantile (2.26) of
+#: 40 matched synthetic runs (seeds 0-39; median 0.87, 95 % quantile 2.14, largest 2.31), rounded
+#: up to 0.1.
+CONTRAST_MAX_Z = 2.3
 #: Largest lag (s) of the input-residual cross-correlation (about the loop's settling time).
 CROSS_LAG_S = 2.5
 #: Spacing (s) of the lags tested.

@@ -251,8 +251,9 @@ _CHECK_ADVICE = {
     "not_stationary": "the rider changes during the run, or the model's structure is wrong",
     "input_residual_correlation": "part of the response to the force is not modelled (wrong structure, "
                                   "swapped channels or a wrong sign of the force?)",
-    "model_inadequate": "two consistent estimators disagree beyond their sampling error: the structure "
-                        "is wrong",
+    "model_inadequate": "the rider's structure is wrong (two consistent estimators disagree, or freeing the "
+                        "neuromuscular frequency or a delay would move the fit beyond its noise: try "
+                        "--free ...,f_c,tau_d)",
 }
 
 

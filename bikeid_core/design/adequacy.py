@@ -12,6 +12,22 @@ the fitted model's -- a failed check is a detection: the study's power.
 :func:`check_study` returns, per check, the statistics of every run, the fraction that failed
 (``rate``), and the fraction of runs with at least one adequacy flag (``verdict_rate``).
 
+Measured (``scripts/adequacy_study.py --matched 40 --mismatched 20 --seed 1000``, seeds other than
+the calibration's, direct method, four gains, one seeded start beside the two-stage one):
+
+=====================  ======  ========  ========  ========  ==========  ==========  =======
+truth                  runs    halves    rider     contrast  roll resid  steer res.  verdict
+=====================  ======  ========  ========  ========  ==========  ==========  =======
+matched (false alarm)  40      1         1         0         0           0           2 (5 %)
+f_c 1.7 Hz             20      0         17        20        5           9           20
+f_c 2.8 Hz             20      2         18        20        1           6           20
+delay 30 ms            20      0         17        6         5           10          17
+delay 45 ms            20      2         14        5         7           8           17
+=====================  ======  ========  ========  ========  ==========  ==========  =======
+
+(runs flagged by each check; every check's false-alarm rate is at most 2.5 %, the verdict flags
+85-100 % of the mismatched runs.)
+
 References
 ----------
 Ljung (1999), System Identification, section 16.6 (model validation).

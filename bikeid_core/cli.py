@@ -553,6 +553,10 @@ def _validate(args) -> int:
     check_targets(targets, args.force)  # before computing
     if args.runs < 1:
         raise ValueError(f"--runs must be >= 1, got {args.runs}")
+    if args.adequacy_runs < 0 or ((args.truth_f_c is not None or args.truth_delay is not None)
+                                  and args.adequacy_runs < 1):
+        raise ValueError(f"--adequacy-runs must be >= 1 with --truth-f-c/--truth-delay (and >= 0), "
+                         f"got {args.adequacy_runs}")
     jobs = args.jobs if args.jobs >= 1 else _bad_jobs(args.jobs)
     methods = None
     if args.method is not None:
@@ -595,8 +599,6 @@ def _validate(args) -> int:
 
 def _adequacy_record(args) -> dict:
     """The adequacy checks' false alarms (and power) of ``bikeid validate`` (design.adequacy)."""
-    if args.adequacy_runs < 1:
-        raise ValueError(f"--truth-f-c/--truth-delay need --adequacy-runs N >= 1, got {args.adequacy_runs}")
     from bikeid_core.design import adequacy
 
     return adequacy.validation_record(args.speed, args.gains, n_runs=args.adequacy_runs, seed=args.seed,

@@ -239,3 +239,10 @@ def test_zero_gain_frequency_refuses_non_finite_input(r, h):
     with pytest.raises(ValueError, match="must be finite"):
         zero_gain_frequency(r, h)
     assert np.isnan(zero_gain_frequency(1.0, 2.0))   # a real "no zero gain" is still NaN
+
+
+def test_validate_truth_needs_adequacy_runs(tmp_path, capsys):
+    from bikeid_core.cli import main
+    rc = main(["validate", "--speed", "3.2", "--gains", "k_phi_p=34", "--truth-f-c", "1.7", "--out", str(tmp_path)])
+    assert rc == 1 and not (tmp_path / "validation.json").exists()
+    assert "--adequacy-runs must be >= 1 with --truth-f-c" in capsys.readouterr().err

@@ -74,7 +74,7 @@ def test_identify_with_f_c_and_tau_d_free_records_them():
     d = res.to_dict()
     assert d["settings"]["delay"] == "pade" and d["settings"]["free_rider_parameters"] == ["f_c", "tau_d"]
     assert d["settings"]["tau_d"] == pytest.approx(res.gains["tau_d"])
-    assert t6 < 2.5 * t4 + 5.0    # the budget is 2x (measured 1.3-1.5x); slack for a loaded machine
+    assert t6 < 2.5 * t4 + 5.0    # the budget is 2x (measured 1.5x: 27.1 s against 18.1 s); slack for a loaded machine
     with pytest.raises(ValueError, match="need method 'direct'"):
         pipeline.identify(run, method="two-stage", model=FOUR_GAINS + ("f_c",), n_boot=0)
     assert four.free == FOUR_GAINS

@@ -116,7 +116,9 @@ def build_parser() -> argparse.ArgumentParser:
                              "as in the book); 'full': all eight gains (default: %(default)s)")
     common.add_argument("--free", default=None, metavar="GAINS",
                         help="fit exactly these gains instead (comma-separated names of "
-                             f"{', '.join(GAIN_NAMES)}); overrides --model")
+                             f"{', '.join(GAIN_NAMES)}), and optionally the rider's neuromuscular "
+                             "frequency f_c (Hz) and delay tau_d (s, Pade) beside them (direct method); "
+                             "overrides --model")
     common.add_argument("--delay", default="none", choices=DELAYS,
                         help="rider time delay: none, Pade approximation (eq 4-42) or exact "
                              "(whole samples); default %(default)s")
@@ -150,7 +152,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "seeded starts; --method two-stage: the thesis's fit of the FIR steer response), "
                     "reduction, the method's 95 % intervals (direct: spectral sandwich; two-stage: "
                     "remnant block bootstrap) and a quality verdict (a warning: line per flag). Prints a summary and writes DIR/<file stem>.json (all numbers, "
-                    "the settings and the package version) and DIR/<file stem>.png (steer fit "
+                    "the settings and the package version) and DIR/<file stem>.png (roll and steer fit "
                     "and impulse responses).")
     p_id.add_argument("run", metavar="RUN",
                       help="the run: a BicycleDataProcessor .mat export, or a .csv/.parquet table "
@@ -186,6 +188,13 @@ def build_parser() -> argparse.ArgumentParser:
                             "neuromuscular lag) and roll torque inside the loop, with a cross-spectrum "
                             "fitted so that run 105's loop gives run 105's angle remnant "
                             "(default %(default)s, the historical behaviour)")
+    p_sim.add_argument("--f-c", type=float, default=None, metavar="HZ",
+                       help="the rider's neuromuscular cut-off frequency in Hz (default: eq 2-17's)")
+    p_sim.add_argument("--delay", default="none", choices=DELAYS,
+                       help="the rider's time delay: none, Pade (eq 4-42) or exact (whole samples; "
+                            "not with --remnant-kind torque); default %(default)s")
+    p_sim.add_argument("--tau-d", type=float, default=None, metavar="S",
+                       help="time delay in seconds for --delay pade/exact (default 0.03, eq 2-18)")
     p_sim.add_argument("--seed", type=int, default=0, metavar="N",
                        help="seed of the pulse train and the remnant (default %(default)s)")
     p_sim.add_argument("--duration", type=float, default=60.0, metavar="S",
@@ -289,6 +298,16 @@ def _add_validate(sub) -> None:
                      help="starts per identification (default: each method's own)")
     p_v.add_argument("--seed", type=int, default=0, metavar="S",
                      help="run i has seed S + i (default %(default)s)")
+    p_v.add_argument("--adequacy-runs", type=int, default=0, metavar="N",
+                     help="also measure the adequacy checks' false-alarm rates on N runs of the given truth "
+                          "(and their power with --truth-f-c/--truth-delay); recorded as 'adequacy' "
+                          "(default %(default)s: not measured)")
+    p_v.add_argument("--truth-f-c", type=float, default=None, metavar="HZ",
+                     help="a mismatched truth for the adequacy power: the rider with this neuromuscular "
+                          "frequency closest to the given one")
+    p_v.add_argument("--truth-delay", type=float, default=None, metavar="S",
+                     help="a mismatched truth for the adequacy power: the rider with this delay (s, Pade) "
+                          "closest to the given one")
     p_v.add_argument("--jobs", type=int, default=1, metavar="J", help="worker processes (default %(default)s)")
     p_v.add_argument("--out", default=".", metavar="DIR",
                      help="folder for validation.json and validation.png (default: current folder)")
@@ -391,9 +410,10 @@ def summary(res) -> str:
         se_b = res.stderr_bootstrap.get(n)
         lo, hi = res.ci95.get(n, (None, None))
         line = (f"  {n:<11s} {res.gains[n]:10.3f} {_fmt(lo, 10)} {_fmt(hi, 10)} {_fmt(se_b, 9)} "
-                f"{_fmt(res.stderr_jacobian[n], 9)}  {GAIN_UNITS[GAIN_NAMES.index(n)]:<14s}")
+                f"{_fmt(res.stderr_jacobian[n], 9)}  {_unit(n):<14s}")
         if true:
-            line += f"  {true.get(n, 0.0):10.3f}"
+            tv = true.get(n, 0.0) if n in GAIN_NAMES else md.get("synthetic", {}).get(n)
+            line += f"  {_fmt(tv, 10)}"
         lines.append(line)
     lines.append(f"  (ci95: {res.ci95_kind}, {res.settings.get('ci95_method', '')})")
     if res.bicycle_uncertainty.get("error"):
@@ -417,6 +437,12 @@ def summary(res) -> str:
     poles = [p for p in res.poles if p.imag >= 0]
     txt = ", ".join(f"{p.real:.2f}" if p.imag == 0 else f"{p.real:.2f} ± {p.imag:.2f}j" for p in poles)
     lines.append(f"closed-loop poles (1/s): {txt} -> {'stable' if res.stable else 'UNSTABLE'}")
+    checks = res.quality.get("checks") or {}
+    if checks:
+        lines.append("adequacy checks: " + ", ".join(
+            f"{n} {'n/a' if c['statistic'] is None else format(c['statistic'], '.2f')}"
+            f" ({'passed' if c['passed'] else 'not computed' if c['passed'] is None else 'FAILED'}, "
+            f"threshold {c['threshold']:g})" for n, c in checks.items()))
     for f in res.quality["flags"]:
         lines.append(f"warning: {f['message']}")
     lines.append(f"time {res.timings['total']:.1f} s")
@@ -532,7 +558,9 @@ def _identify(args) -> int:
                                 tr["g_fir"], tr["g_model"],
                                 title=f"{res.name}: run {res.run_id}, {res.rider}, {res.speed:.2f} m/s, "
                                       f"{_model_text(res)}, VAF {res.vaf:.1f} %",
-                                model_label=f"{len(res.free)}-gain model")
+                                model_label=f"{sum(n in GAIN_NAMES for n in res.free)}-gain model",
+                                roll=tr.get("roll"),
+                                roll_fir=tr.get("roll_fir"), roll_model=tr.get("roll_model"))
     png = figure_png(fig)
     out_dir.mkdir(parents=True, exist_ok=True)
     _write_all([(targets[0], record.encode()), (targets[1], png)], args.force)
@@ -553,13 +581,15 @@ def _simulate(args) -> int:
 
     run = synthetic.simulate_run(args.speed, args.gains, bicycle=args.bicycle, remnant_scale=args.remnant,
                                  seed=args.seed, duration=args.duration, run_id=args.run_id,
-                                 remnant_kind=args.remnant_kind)
+                                 remnant_kind=args.remnant_kind, f_c=args.f_c, delay=args.delay,
+                                 tau_d=args.tau_d)
     synthetic.write_run(run, out, overwrite=args.force)
     md = run.metadata
     gains = ", ".join(f"{n}={v:g}" for n, v in md["true_gains"].items() if v != 0)
     print(f"wrote {out}: {run.duration:.1f} s at {run.fs:g} Hz, {len(md['pulses'])} pull-force pulses, "
           f"{md['speed']:g} m/s, bicycle {md['bicycle']}, {md['remnant_kind']} remnant x{md['remnant_scale']:g}, "
-          f"seed {md['seed']}; "
+          f"seed {md['seed']}, f_c {md['f_c']:.3g} Hz, delay {md['delay']}"
+          + (f" ({md['tau_d']:g} s)" if md["delay"] != "none" else "") + "; "
           f"true gains {gains}")
     return 0
 
@@ -591,6 +621,10 @@ def _validate(args) -> int:
     check_targets(targets, args.force)  # before computing
     if args.runs < 1:
         raise ValueError(f"--runs must be >= 1, got {args.runs}")
+    if args.adequacy_runs < 0 or ((args.truth_f_c is not None or args.truth_delay is not None)
+                                  and args.adequacy_runs < 1):
+        raise ValueError(f"--adequacy-runs must be >= 1 with --truth-f-c/--truth-delay (and >= 0), "
+                         f"got {args.adequacy_runs}")
     jobs = args.jobs if args.jobs >= 1 else _bad_jobs(args.jobs)
     methods = None
     if args.method is not None:
@@ -611,6 +645,8 @@ def _validate(args) -> int:
                                     bicycle=args.bicycle, duration=args.duration, n_boot=args.n_boot,
                                     jobs=jobs, progress=not args.no_progress, n_starts=args.n_starts,
                                     direct_start=args.direct_start)
+    if args.adequacy_runs > 0 or args.truth_f_c is not None or args.truth_delay is not None:
+        rec["adequacy"] = _adequacy_record(args)
     rec["package_version"] = __version__
     text = json.dumps(to_jsonable(rec), indent=2, sort_keys=True) + "\n"
     gains = list(rec["true_gains"])
@@ -627,6 +663,15 @@ def _validate(args) -> int:
     print(validation_summary(rec))
     print(f"wrote {targets[0]} and {targets[1]}")
     return 0
+
+
+def _adequacy_record(args) -> dict:
+    """The adequacy checks' false alarms (and power) of ``bikeid validate`` (design.adequacy)."""
+    from bikeid_core.design import adequacy
+
+    return adequacy.validation_record(args.speed, args.gains, n_runs=args.adequacy_runs, seed=args.seed,
+                                      duration=args.duration, truth_f_c=args.truth_f_c,
+                                      truth_tau_d=args.truth_delay)
 
 
 def validation_summary(rec: dict) -> str:
@@ -659,6 +704,11 @@ def validation_summary(rec: dict) -> str:
                          f"{_fmt(e['median_halfwidth_pct'], 12, '.2f')}")
         for f in s["failures"]:
             lines.append(f"  failed: seed {f['seed']}: {f['error']}")
+    for kind, a in (rec.get("adequacy") or {}).items():
+        if kind == "target":
+            continue
+        rates = ", ".join(f"{n} {c['n_failed']}/{a['n_runs']}" for n, c in a["checks"].items())
+        lines.append(f"adequacy {kind.replace('_', ' ')}: {rates}; verdict flagged {a['n_flagged']}/{a['n_runs']}")
     return "\n".join(lines)
 
 
@@ -786,7 +836,14 @@ def _write_all(items, overwrite: bool) -> None:
 def _model_text(res) -> str:
     kind = res.settings["model"]
     kind = kind if isinstance(kind, str) else "fixed structure"
-    return f"{kind} ({len(res.free)} of 8 gains)"
+    n_gains = sum(n in GAIN_NAMES for n in res.free)
+    extra = [n for n in res.free if n not in GAIN_NAMES]
+    return f"{kind} ({n_gains} of 8 gains" + (f", {', '.join(extra)} free)" if extra else ")")
+
+
+def _unit(name: str) -> str:
+    """Unit of a gain or of a rider parameter (f_c in Hz, tau_d in s)."""
+    return GAIN_UNITS[GAIN_NAMES.index(name)] if name in GAIN_NAMES else {"f_c": "Hz", "tau_d": "s"}.get(name, "")
 
 
 def _fmt(x, width: int, spec: str = ".3f") -> str:

@@ -375,6 +375,7 @@ def bench_cli_startup(repeat: int = 5):
 SECTIONS.insert(0, ("The command's start-up", bench_cli_startup))
 
 
+# ---------------------------------------------------------------- the Whittle method
 def bench_whittle(repeat: int = 3):
     """The Whittle method next to the direct method on run 105 (synthetic stand-in without the
     data): one four-gain fit from the same seeded start, the four-gain pipeline fit (its seeded

@@ -252,7 +252,7 @@ def study_tasks(truth: dict, *, methods=("two-stage",), n_runs: int = 10, seed: 
     if remnant_kind == "torque" and remnant_scale > 0 and torque_model is None:
         torque_model = synthetic.torque_remnant_model()
     if torque_model is not None:   # what the simulation needs: the tasks stay small
-        torque_model = {k: torque_model[k] for k in ("f", "S_n", "band", "gains", "speed", "run_id")}
+        torque_model = {k: torque_model[k] for k in ("f", "S_n", "S_out", "band", "gains", "speed", "run_id")}
     tasks = []
     for key, spec in truth.items():
         for i in range(n_runs):

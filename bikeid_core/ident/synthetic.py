@@ -13,8 +13,11 @@ one of two kinds (``remnant_kind``):
   the rider's command before the neuromuscular lag and a roll torque on the bicycle (a lean of
   the upper body), with a 2x2 cross-spectrum fitted to run 105 (:func:`torque_remnant_model`)
   so that run 105's loop turns it into run 105's roll and steer remnant (auto- and
-  cross-spectra). The loop feeds it back: the remnant then depends on the gains and the speed
-  and is correlated with the rider's torque, as a real rider's is.
+  cross-spectra) inside :data:`TORQUE_BAND_HZ`. The loop feeds it back: the remnant then depends
+  on the gains and the speed and is correlated with the rider's torque, as a real rider's is.
+  Outside that band run 105's measured angle remnant (its 2x2 cross-spectrum) is added to the
+  angles as sensor noise, so the remnant is run 105's at every frequency: no band of the record
+  is noise-free (:func:`simulated_remnant_spectrum` is the resulting cross-spectrum).
 
 * :func:`pulse_train` -- the force: Hann-shaped pulses of run-105 size, sign and spacing;
 * :func:`noise_with_psd` -- Gaussian noise with the power spectrum of run 105's FIR remnant
@@ -22,7 +25,9 @@ one of two kinds (``remnant_kind``):
 * :func:`remnant_inputs`, :func:`remnant_response` -- where the torque remnant enters the loop
   and the loop's frequency response from it to the angles;
 * :func:`torque_remnant_model`, :func:`correlated_noise` -- the torque spectrum fitted to run 105
-  and Gaussian noise with a given cross-spectral matrix;
+  (and the measured remnant outside its band) and Gaussian noise with a given cross-spectral matrix;
+* :func:`simulated_remnant_spectrum` -- the angle remnant's cross-spectrum of a torque-remnant
+  synthetic run at any speed and gains (what a bound on the gains needs);
 * :data:`KNOWN_TRUTH_GAINS`, :func:`hann_pulses`, :func:`synthetic_problem` -- the known-truth
   output-error problems of chapter 4 and Appendix D (the delay-free loop of the benchmark
   bicycle with known gains, driven by seeded pulses, seeded noise added);
@@ -86,6 +91,7 @@ __all__ = [
     "remnant_response",
     "cross_spectrum",
     "torque_remnant_model",
+    "simulated_remnant_spectrum",
     "correlated_noise",
     "SimulatedPulseRun",
     "simulated_pulse_run",
@@ -113,12 +119,14 @@ METADATA_VARIABLE = "BikeidSynthetic"
 _RUN_105 = 105
 #: Remnant kinds of :func:`simulate_run`: noise on the measured angles, or torque noise in the loop.
 REMNANT_KINDS = ("output", "torque")
-#: Band (Hz) in which the torque remnant is fitted to run 105's angle remnant; outside it the torque
-#: remnant is zero. Below 0.1 Hz the loop's integral action makes the steer channel nearly
-#: unobservable from the torque (the inverse blows up) and the pre-processing removes the drift
-#: anyway; above 5 Hz the measured remnant (1.6 % of run 105's roll and 0.1 % of its steer remnant
-#: variance) is mostly sensor noise, which mapped back through the loop would ask for large
-#: high-frequency torques (RMS roll torque 150 N m with a 10 Hz band instead of 72 N m).
+#: Band (Hz) in which the remnant is the rider's torque, fitted to run 105's angle remnant; outside
+#: it run 105's measured angle remnant is added at the sensors instead (``S_out`` of
+#: :func:`torque_remnant_model`), so a synthetic run has run 105's remnant at every frequency.
+#: Below 0.1 Hz the loop's integral action makes the steer channel nearly unobservable from the
+#: torque (the inverse blows up: no torque the rider could apply makes that slow wander); above
+#: 5 Hz the measured remnant (1.6 % of run 105's roll and 0.1 % of its steer remnant variance) is
+#: mostly sensor noise, which mapped back through the loop would ask for large high-frequency
+#: torques (RMS roll torque 150 N m with a 10 Hz band instead of 72 N m).
 TORQUE_BAND_HZ = (0.1, 5.0)
 
 
@@ -131,7 +139,8 @@ class SyntheticRun(Run):
     metadata : dict
         ``true_gains`` (dict, every name of ``GAIN_NAMES``), ``speed`` (m/s), ``bicycle``,
         ``remnant_scale``, ``remnant_kind`` (``"output"`` or ``"torque"``; with ``"torque"`` also
-        ``torque_remnant``: band, reference rider and speed, RMS torques), ``seed``, ``duration`` (s), ``fs`` (Hz), ``H_fw`` (m), ``zeta``,
+        ``torque_remnant``: band, reference rider and speed, RMS torques (N m), RMS of the sensor
+        noise outside the band (rad)), ``seed``, ``duration`` (s), ``fs`` (Hz), ``H_fw`` (m), ``zeta``,
         ``omega_c`` (rad/s), ``hold``, ``delay``, ``pulses`` (list of ``[start, stop)``
         sample ranges) and ``package_version``. All other attributes as for ``Run``.
     """
@@ -413,9 +422,11 @@ def torque_remnant_model(run=None, gains=None, nperseg: int = 2048, band=TORQUE_
 
     ``S_n(f) = H(f)^{-1} S_v(f) H(f)^{-H}``  inside ``band``, 0 outside,
 
-    computed through the run's own loop (its bicycle, its speed and ``gains``). A synthetic
-    run with the same gains at the same speed then has run 105's remnant; at other speeds or
-    gains the same torque noise gives the remnant that loop produces.
+    computed through the run's own loop (its bicycle, its speed and ``gains``). Outside ``band``
+    the run's angle remnant itself, ``S_out(f) = S_v(f)`` (0 inside), is kept as sensor noise:
+    :func:`simulate_run` adds it to the angles, so a synthetic run with the same gains at the same
+    speed has run 105's remnant at every frequency; at other speeds or gains the same torque noise
+    gives the remnant that loop produces inside ``band``, and the sensors the same noise outside.
 
     Parameters
     ----------
@@ -434,7 +445,8 @@ def torque_remnant_model(run=None, gains=None, nperseg: int = 2048, band=TORQUE_
     -------
     dict
         ``f`` (Hz, (n_f,)), ``S_n`` (complex (n_f, 2, 2), (N m)^2/Hz), ``S_v`` (complex
-        (n_f, 2, 2), rad^2/Hz, the run's angle remnant), ``H`` (complex (n_f, 2, 2), rad/(N m)),
+        (n_f, 2, 2), rad^2/Hz, the run's angle remnant), ``S_out`` (complex (n_f, 2, 2),
+        rad^2/Hz: ``S_v`` outside ``band``, 0 inside), ``H`` (complex (n_f, 2, 2), rad/(N m)),
         ``gains`` (dict, the reference rider), ``speed`` (m/s), ``band`` (Hz), ``run_id``,
         ``nperseg``, ``fraction_in_band`` (roll, steer: the fraction of the angle remnant's
         variance inside ``band``).
@@ -474,12 +486,84 @@ def torque_remnant_model(run=None, gains=None, nperseg: int = 2048, band=TORQUE_
     Hi[inside] = np.linalg.inv(H[inside])
     S_n = Hi @ S_v @ np.conj(np.transpose(Hi, (0, 2, 1)))
     S_n = 0.5 * (S_n + np.conj(np.transpose(S_n, (0, 2, 1))))       # exactly Hermitian
+    S_out = np.where(inside[:, None, None], 0.0, S_v)                 # the sensors' share
     auto = np.real(np.stack([S_v[:, 0, 0], S_v[:, 1, 1]], axis=1))
     frac = auto[inside].sum(axis=0) / auto.sum(axis=0)
-    return {"f": f, "S_n": S_n, "S_v": S_v, "H": H,
+    return {"f": f, "S_n": S_n, "S_v": S_v, "S_out": S_out, "H": H,
             "gains": dict(zip(GAIN_NAMES, map(float, theta))), "speed": float(pre.mean_speed),
             "band": band, "run_id": int(run.run_id), "nperseg": int(nperseg),
             "fraction_in_band": [float(x) for x in frac]}
+
+
+def simulated_remnant_spectrum(speed, gains, torque_model: dict, f=None, *, bicycle: str = "run105",
+                               remnant_scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """The roll and steer remnant's cross-spectrum of a torque-remnant synthetic run.
+
+    What :func:`simulate_run` with ``remnant_kind="torque"`` adds to the angles has the one-sided
+    cross-spectral matrix
+
+    ``S_y(f) = s^2 [H(f) S_n(f) H(f)^H + S_out(f)]``
+
+    with ``H`` the loop's response from the torque remnant (:func:`remnant_response`, at this speed
+    and these gains), ``S_n`` and ``S_out`` of ``torque_model`` interpolated linearly to ``f`` as
+    :func:`correlated_noise` does, and ``s = remnant_scale``: the true remnant of the simulation
+    (continuous-time loop; the simulation's first-order hold differs by < 1 % below 20 Hz at 200 Hz).
+
+    Parameters
+    ----------
+    speed : float
+        Forward speed v (m/s).
+    gains : dict
+        True rider gains by name (missing gains are 0).
+    torque_model : dict
+        :func:`torque_remnant_model` output (``f``, ``S_n``, ``S_out``).
+    f : array_like, shape (n_f,), optional
+        Frequencies (Hz); default the model's own grid.
+    bicycle : {"run105", "benchmark"}, optional
+        Bicycle parameters (:func:`bicycle_parameters`).
+    remnant_scale : float, optional
+        Remnant amplitude relative to run 105's.
+
+    Returns
+    -------
+    f : ndarray, shape (n_f,)
+        Frequencies (Hz).
+    S_y : ndarray, complex, shape (n_f, 2, 2)
+        ``S_y[:, i, j] = E[V_i V_j^*]`` of the roll (i = 0) and steer (1) remnant (rad^2/Hz).
+
+    Examples
+    --------
+    >>> f0 = np.linspace(0, 100, 101); S = np.zeros((101, 2, 2), complex)
+    >>> S[:, 0, 0] = S[:, 1, 1] = 1e-6
+    >>> tm = {"f": f0, "S_n": S, "S_out": 0.5 * S}
+    >>> g = {"k_phi_p": 10.0, "k_phi_d": 25.0, "k_delta_i": 10.0, "k_delta_d": -6.0}
+    >>> f, S_y = simulated_remnant_spectrum(3.0, g, tm, [1.0, 10.0], bicycle="benchmark")
+    >>> S_y.shape, bool(np.all(S_y[:, 0, 0].real >= 0.5e-6))
+    ((2, 2, 2), True)
+    """
+    theta = _gain_vector(gains)
+    speed = validate.real("speed", speed, 0.5, 12.0, unit="m/s")
+    remnant_scale = validate.real("remnant_scale", remnant_scale, 0.0, 10.0)
+    missing = [k for k in ("f", "S_n", "S_out") if k not in torque_model]
+    if missing:
+        raise ValueError(f"torque_model lacks {missing}: recompute it with synthetic.torque_remnant_model()")
+    f0 = validate.vector("torque_model['f']", torque_model["f"])
+    f = f0 if f is None else validate.vector("f", f)
+    bike = whipple.WhippleModel.from_parameters(bicycle_parameters(bicycle))
+    problem = FitProblem(bike=bike, v=speed, H_fw=printed.H_FW_EQ_3_1, w=np.zeros(10), target=np.zeros(10), fs=200.0)
+
+    def interp(S):
+        S = np.asarray(S, dtype=complex)
+        out = np.empty((f.size, 2, 2), dtype=complex)
+        for i in range(2):
+            for j in range(2):
+                out[:, i, j] = np.interp(f, f0, S[:, i, j].real) + 1j * np.interp(f, f0, S[:, i, j].imag)
+        return out
+
+    H = remnant_response(problem, theta, f)
+    S_y = H @ interp(torque_model["S_n"]) @ np.conj(np.transpose(H, (0, 2, 1))) + interp(torque_model["S_out"])
+    S_y = 0.5 * (S_y + np.conj(np.transpose(S_y, (0, 2, 1))))
+    return f, remnant_scale ** 2 * S_y
 
 
 def correlated_noise(f, S, n: int, fs: float, seed: int = 0) -> np.ndarray:
@@ -690,7 +774,9 @@ def simulate_run(speed, gains, *, bicycle: str = "run105", remnant_scale: float 
     ``"torque"`` the torque noise of :func:`torque_remnant_model` (:func:`correlated_noise`),
     times ``remnant_scale``, drives the loop at the rider's command (before the neuromuscular
     lag) and at the roll axis (:func:`remnant_inputs`), so the angles, the rates and the applied
-    steer torque all carry its closed-loop response (0: noise-free). The forward
+    steer torque all carry its closed-loop response inside ``TORQUE_BAND_HZ``, and outside that
+    band the model's ``S_out`` (run 105's measured angle remnant) is added to the angles as sensor
+    noise, from a third independent stream (0: noise-free). The forward
     speed is constant; the rates are the numerical derivatives of the angles (noise
     included), the steer torque is the rider's applied torque (noise-free for the output kind).
 
@@ -754,7 +840,8 @@ def simulate_run(speed, gains, *, bicycle: str = "run105", remnant_scale: float 
 
     par = bicycle_parameters(bicycle)
     bike = whipple.WhippleModel.from_parameters(par)
-    seed_pulses, seed_remnant = np.random.SeedSequence(seed).spawn(2)
+    # the third stream (the sensors' share of the torque kind) leaves the first two as they were
+    seed_pulses, seed_remnant, seed_sensor = np.random.SeedSequence(seed).spawn(3)
     w, pulses = pulse_train(duration, fs, seed=np.random.default_rng(seed_pulses).integers(2**63))
     n = w.size
     problem = FitProblem(bike=bike, v=speed, H_fw=printed.H_FW_EQ_3_1, w=w, target=np.zeros(n), fs=fs)
@@ -765,12 +852,19 @@ def simulate_run(speed, gains, *, bicycle: str = "run105", remnant_scale: float 
     torque_info = None
     if remnant_kind == "torque" and remnant_scale > 0:
         tm = torque_remnant_model() if torque_model is None else torque_model
+        if "S_out" not in tm:
+            raise ValueError("torque_model has no 'S_out' (the remnant outside its band): "
+                             "recompute it with synthetic.torque_remnant_model()")
         nT = remnant_scale * correlated_noise(tm["f"], tm["S_n"], n, fs,
                                               seed=np.random.default_rng(seed_remnant).integers(2**63))
+        v_out = remnant_scale * correlated_noise(tm["f"], tm["S_out"], n, fs,
+                                                 seed=np.random.default_rng(seed_sensor).integers(2**63))
         y = y + _torque_response(problem, theta, nT)
+        y[:, :2] += v_out
         torque_info = {"band_hz": list(tm["band"]), "reference_gains": tm["gains"],
                        "reference_speed": tm["speed"], "reference_run": tm["run_id"],
-                       "rms_torque": [float(x) for x in nT.std(axis=0)]}
+                       "rms_torque": [float(x) for x in nT.std(axis=0)],
+                       "rms_sensor_outside_band": [float(x) for x in v_out.std(axis=0)]}
     roll, steer = y[:, 0].copy(), y[:, 1].copy()
     if remnant_kind == "output" and remnant_scale > 0:
         f, psd = remnant_model()

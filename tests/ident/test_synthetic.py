@@ -211,10 +211,65 @@ def test_torque_remnant_gives_run_105_remnant(torque_model):
         assert np.median(S[band, i, i].real / tm["S_v"][band, i, i].real) == pytest.approx(1.0, abs=0.20)
     assert np.median(np.abs(S[band, 0, 1]) / np.abs(tm["S_v"][band, 0, 1])) == pytest.approx(1.0, abs=0.20)
     assert min(tm["fraction_in_band"]) > 0.95
+    # outside the torque band the remnant is run 105's too (the sensors' share, S_out), not zero
+    for lo, hi in ((5.5, 20.0), (20.0, 60.0)):
+        out = (f >= lo) & (f <= hi)
+        for i in range(2):
+            assert S[out, i, i].real.sum() / tm["S_v"][out, i, i].real.sum() == pytest.approx(1.0, abs=0.10)
     # inside the loop: the applied torque carries the remnant's response too
     assert noisy.steer_torque.std() > 1.2 * clean.steer_torque.std()
     md = noisy.metadata
     assert md["remnant_kind"] == "torque" and md["torque_remnant"]["band_hz"] == list(synthetic.TORQUE_BAND_HZ)
+
+
+def test_outside_the_band_the_remnant_is_sensor_noise_and_leaves_the_torque_draw_alone(torque_model):
+    """The floor is S_v outside TORQUE_BAND_HZ (zero inside), added to the angles only, from its own
+    seed stream: the rider's torque remnant (and so the applied steer torque) is the draw it was
+    without the floor, and the angles differ by noise with no power inside the band."""
+    tm = torque_model
+    f = tm["f"]
+    inside = (f >= synthetic.TORQUE_BAND_HZ[0]) & (f <= synthetic.TORQUE_BAND_HZ[1])
+    assert np.all(tm["S_out"][inside] == 0) and np.array_equal(tm["S_out"][~inside], tm["S_v"][~inside])
+    no_floor = dict(tm, S_out=np.zeros_like(tm["S_out"]))
+    kw = dict(remnant_kind="torque", duration=120.0, seed=5)
+    a = synthetic.simulate_run(3.2, TRUE, torque_model=tm, **kw)
+    b = synthetic.simulate_run(3.2, TRUE, torque_model=no_floor, **kw)
+    np.testing.assert_array_equal(a.steer_torque, b.steer_torque)
+    d = np.column_stack([a.roll_angle - b.roll_angle, a.steer_angle - b.steer_angle])
+    fd, Sd = synthetic.cross_spectrum(d, 200.0, tm["nperseg"])
+    mid = (fd >= 0.5) & (fd <= 4.5)
+    hi = (fd >= 6.0) & (fd <= 60.0)
+    for i in range(2):      # inside: Hann-window leakage only; outside: S_out's level
+        assert Sd[mid, i, i].real.sum() < 1e-3 * tm["S_v"][mid, i, i].real.sum()
+        assert Sd[hi, i, i].real.sum() / tm["S_v"][hi, i, i].real.sum() == pytest.approx(1.0, abs=0.15)
+    md = a.metadata["torque_remnant"]
+    assert md["rms_torque"] == b.metadata["torque_remnant"]["rms_torque"]
+    assert md["rms_sensor_outside_band"][0] > 0 and b.metadata["torque_remnant"]["rms_sensor_outside_band"] == [0.0, 0.0]
+    with pytest.raises(ValueError, match="S_out"):
+        synthetic.simulate_run(3.2, TRUE, torque_model={k: v for k, v in tm.items() if k != "S_out"}, **kw)
+
+
+def test_simulated_remnant_spectrum_is_the_simulated_remnant(torque_model):
+    """At a speed and rider other than the reference, the predicted cross-spectrum of the remnant
+    (torque through that loop plus the sensors' share) is what the simulation produces: over
+    0.2-4 Hz and 6-40 Hz each channel's variance within 10 % and |cross-spectrum| median within
+    15 % (one 600 s realisation, ~117 Welch segments)."""
+    tm = torque_model
+    gains = {"k_phi_p": 30.7, "k_phi_d": 22.2, "k_delta_i": 317.0, "k_delta_d": -3.55}   # ~ the 6 m/s riders
+    kw = dict(duration=600.0, seed=11)
+    noisy = synthetic.simulate_run(6.0, gains, remnant_kind="torque", torque_model=tm, remnant_scale=0.5, **kw)
+    clean = synthetic.simulate_run(6.0, gains, remnant_scale=0.0, **kw)
+    v = np.column_stack([noisy.roll_angle - clean.roll_angle, noisy.steer_angle - clean.steer_angle])
+    f, S = synthetic.cross_spectrum(v, 200.0, tm["nperseg"])
+    _, S_y = synthetic.simulated_remnant_spectrum(6.0, gains, tm, f, remnant_scale=0.5)
+    assert S_y.shape == (f.size, 2, 2) and np.allclose(S_y, np.conj(np.transpose(S_y, (0, 2, 1))))
+    for lo, hi in ((0.2, 4.0), (6.0, 40.0)):
+        b = (f >= lo) & (f <= hi)
+        for i in range(2):
+            assert S[b, i, i].real.sum() / S_y[b, i, i].real.sum() == pytest.approx(1.0, abs=0.10)
+        assert np.median(np.abs(S[b, 0, 1]) / np.abs(S_y[b, 0, 1])) == pytest.approx(1.0, abs=0.15)
+    with pytest.raises(ValueError, match="S_out"):
+        synthetic.simulated_remnant_spectrum(6.0, gains, {"f": tm["f"], "S_n": tm["S_n"]})
 
 
 def test_torque_remnant_seeded_and_recorded_in_the_file(torque_model, tmp_path):

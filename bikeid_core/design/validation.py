@@ -11,7 +11,15 @@ summarises per method, speed and gain (:func:`summarise_runs`):
 * ``coverage`` -- the fraction of runs whose 95 % interval (the one the method recommends,
   ``Identification.ci95`` where the pipeline has it; see :func:`interval_of`) holds the truth,
   with ``coverage_ci95`` its Clopper-Pearson interval (:func:`coverage_interval`);
-* ``median_halfwidth_pct`` -- the median half-width of those intervals.
+* ``median_halfwidth_pct`` -- the median half-width of those intervals;
+* ``crb_sd_pct`` -- the Cramér–Rao bound's standard deviation in % of the truth
+  (:func:`run_bound`: :func:`bikeid_core.ident.crb.bound` of each run's own pre-processed
+  pull-force record, the true gains and the simulation's true remnant cross-spectrum,
+  :func:`bound_spectrum`; the bound variance is the mean over the runs), and ``efficiency`` --
+  that bound variance over the mean squared error (1: the method uses all the information the
+  record holds);
+* ``coverage_all_gains`` (per speed group: every gain's intervals pooled, with its
+  Clopper-Pearson band) beside the pooled-over-speeds coverage of :func:`summarise`.
 
 The runs go through :func:`bikeid_core.ident.batch.map_tasks`, the executor path of
 ``bikeid batch`` (in process, a process pool, or any ``concurrent.futures.Executor`` such as
@@ -42,7 +50,7 @@ import scipy.stats
 from bikeid_core import validate
 from bikeid_core.thesis import printed
 from bikeid_core.data.preprocess import preprocess
-from bikeid_core.ident import batch, chain, fir, output_error, pipeline, synthetic
+from bikeid_core.ident import batch, chain, crb, direct, fir, output_error, pipeline, synthetic
 from bikeid_core.ident.problem import FitProblem
 from bikeid_core.models import whipple
 from bikeid_core.models.rider import FOUR_GAINS, GAIN_NAMES
@@ -54,6 +62,11 @@ __all__ = [
     "available_methods",
     "method_kwargs",
     "interval_of",
+    "BOUND_KINDS",
+    "bound_spectrum",
+    "run_bound",
+    "share_bounds",
+    "efficiency_verdict",
     "study_tasks",
     "study_run",
     "validation_study",
@@ -70,9 +83,13 @@ __all__ = [
     "study_verdict",
 ]
 
-#: Identification methods the study knows: the FIR + parametric two-stage chain of the thesis and
-#: the direct closed-loop output-error fit to the measured angles.
-METHODS = ("two-stage", "direct")
+#: Identification methods the study knows: the FIR + parametric two-stage chain of the thesis, the
+#: direct closed-loop output-error fit to the measured angles and the frequency-domain
+#: prediction-error (Whittle) fit of the same loop weighted by the residual cross-spectrum.
+METHODS = ("two-stage", "direct", "whittle")
+#: Bounds a study can compute per run (``ident.crb.KINDS``: the exact finite-record bound, its
+#: Whittle approximation), or ``None`` for none.
+BOUND_KINDS = ("exact", "whittle")
 
 
 def truth_by_speed(table, gains=FOUR_GAINS) -> dict:
@@ -105,7 +122,7 @@ def truth_by_speed(table, gains=FOUR_GAINS) -> dict:
 
 
 def available_methods() -> tuple:
-    """The methods of :data:`METHODS` this version can run.
+    """The methods of :data:`METHODS` this version of the pipeline can run (``pipeline.METHODS``).
 
     Returns
     -------
@@ -113,10 +130,10 @@ def available_methods() -> tuple:
 
     Examples
     --------
-    >>> available_methods()
+    >>> available_methods()[:2]
     ('two-stage', 'direct')
     """
-    return METHODS
+    return tuple(m for m in METHODS if m in pipeline.METHODS)
 
 
 def method_kwargs(method: str, n_boot: int = 0) -> dict:
@@ -124,8 +141,8 @@ def method_kwargs(method: str, n_boot: int = 0) -> dict:
 
     Parameters
     ----------
-    method : {"two-stage", "direct"}
-        Identification method.
+    method : {"two-stage", "direct", "whittle"}
+        Identification method (one of :func:`available_methods`).
     n_boot : int, optional
         Remnant block-bootstrap replicates (0: the method's interval without a bootstrap).
 
@@ -144,6 +161,9 @@ def method_kwargs(method: str, n_boot: int = 0) -> dict:
     10
     """
     validate.choice("method", method, METHODS)
+    if method not in pipeline.METHODS:
+        raise ValueError(f"method {method!r} is not in this version of the pipeline "
+                         f"(it has {', '.join(pipeline.METHODS)})")
     n_boot = validate.integer("n_boot", n_boot, lo=0)
     return {"n_boot": n_boot, "method": method}
 
@@ -188,14 +208,237 @@ def interval_of(res) -> tuple[dict, str]:
     return {g: (float(a), float(b)) for g, (a, b) in res.ci95_jacobian.items()}, "jacobian"
 
 
+# --------------------------------------------------------------------------------------------
+# The Cramér–Rao bound of the study's own runs, and what it says of each method (issue 22)
+
+def bound_spectrum(speed, gains: dict, *, remnant_kind: str = "torque", remnant_scale: float = 1.0,
+                   bicycle: str = "run105", torque_model=None) -> tuple[np.ndarray, np.ndarray]:
+    """The true remnant cross-spectrum of the study's synthetic runs at one speed (the bound's input).
+
+    ``"torque"``: :func:`bikeid_core.ident.synthetic.simulated_remnant_spectrum` (the torque
+    remnant through this speed's loop with these gains, plus the sensors' share outside
+    ``synthetic.TORQUE_BAND_HZ``); ``"output"``: run 105's roll and steer remnant PSDs
+    (``synthetic.remnant_model``), independent channels; both times ``remnant_scale**2``.
+
+    Parameters
+    ----------
+    speed : float
+        Forward speed (m/s).
+    gains : dict
+        True gains by name.
+    remnant_kind : {"torque", "output"}, optional
+        Where the remnant enters (``ident.synthetic``).
+    remnant_scale : float, optional
+        Remnant relative to run 105's (> 0).
+    bicycle : {"run105", "benchmark"}, optional
+        Bicycle of the runs.
+    torque_model : dict, optional
+        ``synthetic.torque_remnant_model()`` (computed when needed and not given).
+
+    Returns
+    -------
+    f : ndarray, shape (n_f,)
+        Frequencies (Hz), 0 to 100.
+    S : ndarray, complex, shape (n_f, 2, 2)
+        One-sided cross-spectral density of the roll and steer remnant (rad^2/Hz).
+
+    Examples
+    --------
+    >>> g = {"k_phi_p": 32.4, "k_phi_d": 28.3, "k_delta_i": 77.1, "k_delta_d": -3.05}
+    >>> f, S = bound_spectrum(3.2, g)          # doctest: +SKIP
+    >>> S.shape[1:]                            # doctest: +SKIP
+    (2, 2)
+    """
+    validate.choice("remnant_kind", remnant_kind, synthetic.REMNANT_KINDS)
+    remnant_scale = validate.real("remnant_scale", remnant_scale, 0.0, 10.0, lo_open=True)
+    if remnant_kind == "torque":
+        tm = synthetic.torque_remnant_model() if torque_model is None else torque_model
+        return synthetic.simulated_remnant_spectrum(speed, gains, tm, bicycle=bicycle, remnant_scale=remnant_scale)
+    f, psd = synthetic.remnant_model()
+    S = np.zeros((f.size, 2, 2), dtype=complex)
+    S[:, 0, 0], S[:, 1, 1] = psd[:, 0], psd[:, 1]
+    return f, remnant_scale ** 2 * S
+
+
+def run_bound(run, gains: dict, psd, free=FOUR_GAINS, *, kind: str = "whittle", speed=None) -> dict:
+    """The Cramér–Rao bound of one run's free gains: its own pre-processed force record, the true gains.
+
+    The record is the one every method fits (``data.preprocess.preprocess`` of the run), the
+    model the direct criterion's (``ident.direct.problem_from_preprocessed``: the run's bicycle,
+    ``H_fw``, the neuromuscular lag, no delay), the bound :func:`bikeid_core.ident.crb.bound`
+    (Gaussian remnant with the known spectrum ``psd``, matched model; its assumptions there).
+
+    Parameters
+    ----------
+    run : bikeid_core.data.loader.Run
+        A synthetic run (``ident.synthetic.simulate_run``).
+    gains : dict
+        True gains by name (missing ones are 0).
+    psd : (ndarray, ndarray)
+        ``(f, S)`` of :func:`bound_spectrum` (Hz; rad^2/Hz).
+    free : sequence of str, optional
+        Gains the methods identify.
+    kind : {"exact", "whittle"}, optional
+        Exact finite-record bound or its Whittle approximation.
+    speed : float, optional
+        Forward speed (m/s); default the run's mean speed.
+
+    Returns
+    -------
+    dict
+        ``sd`` (gain -> standard deviation, gain units), ``sd_pct`` (gain -> % of the gain),
+        ``kind``, ``time_s`` (s).
+
+    Examples
+    --------
+    >>> from bikeid_core.ident import synthetic
+    >>> g = {"k_phi_p": 32.4, "k_phi_d": 28.3, "k_delta_i": 77.1, "k_delta_d": -3.05}
+    >>> run = synthetic.simulate_run(3.2, g, remnant_kind="torque", duration=30.0)   # doctest: +SKIP
+    >>> b = run_bound(run, g, bound_spectrum(3.2, g))                                 # doctest: +SKIP
+    >>> sorted(b["sd"]) == sorted(g)                                                  # doctest: +SKIP
+    True
+    """
+    validate.choice("kind", kind, BOUND_KINDS)
+    t = time.perf_counter()
+    pre = preprocess(run)
+    problem = direct.problem_from_preprocessed(pre, run.parameters,
+                                               speed=pre.mean_speed if speed is None else float(speed))
+    theta = np.array([float(gains.get(g, 0.0)) for g in GAIN_NAMES])
+    b = crb.bound(problem, theta, psd, tuple(free), kind=kind)
+    return {"sd": {g: float(v) for g, v in b["sd"].items()}, "sd_pct": {g: float(v) for g, v in b["sd_pct"].items()},
+            "kind": kind, "time_s": time.perf_counter() - t}
+
+
+def share_bounds(rows) -> list:
+    """Hand each run's bound (computed once, by its first method's task) to every method's row of it.
+
+    Rows are matched by ``(speed_group, seed)``; pass the rows of one study (one remnant kind).
+
+    Parameters
+    ----------
+    rows : list of dict
+        :func:`study_run` rows.
+
+    Returns
+    -------
+    list of dict
+        The same rows (updated in place), each with ``crb_sd`` and ``crb_kind`` when its run has a bound.
+
+    Examples
+    --------
+    >>> r = share_bounds([{"speed_group": 3.2, "seed": 0, "crb_sd": {"k": 0.1}, "crb_kind": "whittle"},
+    ...                   {"speed_group": 3.2, "seed": 0}])
+    >>> r[1]["crb_sd"], r[1]["crb_kind"]
+    ({'k': 0.1}, 'whittle')
+    """
+    found = {(r["speed_group"], r["seed"]): r for r in rows if r.get("crb_sd")}
+    for r in rows:
+        b = found.get((r["speed_group"], r["seed"]))
+        if b is not None and r is not b:
+            r.update(crb_sd=dict(b["crb_sd"]), crb_kind=b["crb_kind"])
+    return rows
+
+
+def _bound_row(run, task: dict) -> dict:
+    """The bound columns of a study row (never raises: a failure is ``crb_error``)."""
+    try:
+        b = run_bound(run, task["gains"], task["bound_psd"], task.get("model", FOUR_GAINS), kind=task["bound"],
+                      speed=task["speed"])
+        return {"crb_sd": b["sd"], "crb_kind": b["kind"], "crb_time_s": b["time_s"], "crb_error": None}
+    except Exception as exc:   # the row keeps its fit; the bound's failure is recorded
+        return {"crb_sd": None, "crb_kind": task["bound"], "crb_time_s": None, "crb_error": batch.one_line(exc)}
+
+
+def _efficiency(rows, g: str, truth: float, est) -> dict:
+    """``crb_sd_pct`` and ``efficiency`` of one gain over the identified rows that carry a bound."""
+    ok = [r for r in rows if r["status"] == "ok" and r.get("crb_sd") and r["crb_sd"].get(g) is not None]
+    if not ok:
+        return {"crb_sd_pct": None, "efficiency": None, "n_bound": 0}
+    var = float(np.mean([r["crb_sd"][g] ** 2 for r in ok]))
+    err = np.array([r["gains"][g] - truth for r in ok], dtype=float)
+    mse = float(np.mean(err ** 2))
+    return {"crb_sd_pct": 100.0 * np.sqrt(var) / abs(truth), "efficiency": var / mse if mse > 0 else None,
+            "n_bound": len(ok)}
+
+
+def efficiency_verdict(summary: dict, reference: str = "direct", efficiency_target: float = 0.7) -> dict:
+    """Per method and speed: the lowest efficiency, the MSE against a reference method, the coverage band.
+
+    The measures of issue 22: efficiency >= ``efficiency_target`` for every gain at every speed,
+    a mean squared error no larger than the reference method's, and a per-speed coverage whose
+    Clopper-Pearson band contains 95 %.
+
+    Parameters
+    ----------
+    summary : dict
+        :func:`summarise` of one study (one remnant kind) with bounds.
+    reference : str, optional
+        Method the mean squared errors are compared with.
+    efficiency_target : float, optional
+        The efficiency asked for.
+
+    Returns
+    -------
+    dict
+        ``methods``: method -> ``by_speed`` (speed -> ``min_efficiency``, ``mse_ratio`` (gain ->
+        MSE / the reference's MSE), ``max_mse_ratio``, ``coverage``, ``coverage_ci95``,
+        ``coverage_holds_95``), ``min_efficiency``, ``max_mse_ratio``, ``coverage_holds_95_everywhere``,
+        ``targets_met``; and ``reference``, ``efficiency_target``.
+
+    Examples
+    --------
+    >>> def m(eff, rmse, k):
+    ...     g = {"efficiency": eff, "rmse_pct": rmse}
+    ...     return {"by_speed": {"3.2": {"gains": {"k": g}, "coverage_all_gains":
+    ...             {"coverage": k / 40, "coverage_ci95": list(coverage_interval(k, 40)), "n": 40}}}}
+    >>> v = efficiency_verdict({"methods": {"direct": m(0.2, 4.0, 30), "whittle": m(0.9, 2.0, 38)}})
+    >>> v["methods"]["whittle"]["targets_met"]
+    {'efficiency': True, 'mse': True, 'coverage': True}
+    >>> v["methods"]["direct"]["coverage_holds_95_everywhere"], v["methods"]["direct"]["max_mse_ratio"]
+    (False, 1.0)
+    """
+    M = summary["methods"]
+    ref = M.get(reference)
+    out = {}
+    for m, sm in M.items():
+        by = {}
+        for v, s in sm["by_speed"].items():
+            eff = [e["efficiency"] for e in s["gains"].values() if e.get("efficiency") is not None]
+            ratio = {}
+            if ref is not None and v in ref["by_speed"]:
+                for g, e in s["gains"].items():
+                    r0 = ref["by_speed"][v]["gains"][g].get("rmse_pct")
+                    if e.get("rmse_pct") is not None and r0:
+                        ratio[g] = (e["rmse_pct"] / r0) ** 2
+            c = s.get("coverage_all_gains") or {}
+            band = c.get("coverage_ci95")
+            by[v] = {"min_efficiency": min(eff) if eff else None, "mse_ratio": ratio,
+                     "max_mse_ratio": max(ratio.values()) if ratio else None,
+                     "coverage": c.get("coverage"), "coverage_ci95": band,
+                     "coverage_holds_95": None if band is None else bool(band[0] <= 0.95 <= band[1])}
+        effs = [b["min_efficiency"] for b in by.values() if b["min_efficiency"] is not None]
+        ratios = [b["max_mse_ratio"] for b in by.values() if b["max_mse_ratio"] is not None]
+        holds = [b["coverage_holds_95"] for b in by.values() if b["coverage_holds_95"] is not None]
+        e_min = min(effs) if effs else None
+        r_max = max(ratios) if ratios else None
+        out[m] = {"by_speed": by, "min_efficiency": e_min, "max_mse_ratio": r_max,
+                  "coverage_holds_95_everywhere": bool(holds) and all(holds),
+                  "targets_met": {"efficiency": e_min is not None and e_min >= efficiency_target,
+                                  "mse": r_max is not None and r_max <= 1.0,
+                                  "coverage": bool(holds) and all(holds)}}
+    return {"methods": out, "reference": reference, "efficiency_target": efficiency_target}
+
+
 def study_tasks(truth: dict, *, methods=("two-stage",), n_runs: int = 10, seed: int = 0,
                 remnant_kind: str = "torque", remnant_scale: float = 1.0, bicycle: str = "run105",
                 duration: float = 60.0, n_boot: int = 0, model=FOUR_GAINS, torque_model=None,
-                n_starts: int | None = None, direct_start: str = "two-stage") -> list:
+                n_starts: int | None = None, direct_start: str = "two-stage", bound: str | None = None) -> list:
     """The tasks of a study: one per speed, run and method (arguments of :func:`study_run`).
 
     Run ``i`` at a speed has the simulation and identification seed ``seed + i``; every method
-    identifies the same simulated runs (a paired comparison).
+    identifies the same simulated runs (a paired comparison). With ``bound`` the first method's
+    task of each run also computes the run's Cramér–Rao bound (:func:`run_bound`; the bound
+    belongs to the run, not the method: :func:`share_bounds` hands it to the other methods' rows).
 
     Parameters
     ----------
@@ -225,6 +468,8 @@ def study_tasks(truth: dict, *, methods=("two-stage",), n_runs: int = 10, seed: 
         Starts per identification (default: each method's own default).
     direct_start : {"two-stage", "seeded"}, optional
         Starts of the direct method (:data:`DIRECT_STARTS`).
+    bound : {"exact", "whittle"}, optional
+        Kind of bound per run (:data:`BOUND_KINDS`); None (default) or a noise-free study: none.
 
     Returns
     -------
@@ -249,20 +494,28 @@ def study_tasks(truth: dict, *, methods=("two-stage",), n_runs: int = 10, seed: 
     if n_starts is not None:
         n_starts = validate.integer("n_starts", n_starts, lo=1)
         kw = {m: dict(k, n_starts=n_starts) for m, k in kw.items()}
+    if bound is not None:
+        validate.choice("bound", bound, BOUND_KINDS)
     if remnant_kind == "torque" and remnant_scale > 0 and torque_model is None:
         torque_model = synthetic.torque_remnant_model()
+    psd = {}
+    if bound is not None and remnant_scale > 0:
+        psd = {key: bound_spectrum(spec["speed"], spec["gains"], remnant_kind=remnant_kind, remnant_scale=remnant_scale,
+                                   bicycle=bicycle, torque_model=torque_model) for key, spec in truth.items()}
     if torque_model is not None:   # what the simulation needs: the tasks stay small
         torque_model = {k: torque_model[k] for k in ("f", "S_n", "S_out", "band", "gains", "speed", "run_id")}
     tasks = []
     for key, spec in truth.items():
         for i in range(n_runs):
-            for m in methods:
+            for j, m in enumerate(methods):
                 tasks.append({"speed_group": float(key), "speed": float(spec["speed"]),
                               "gains": dict(spec["gains"]), "seed": seed + i, "method": m,
                               "identify_kw": dict(kw[m], model=model, seed=seed + i),
                               "remnant_kind": remnant_kind, "remnant_scale": remnant_scale,
                               "bicycle": bicycle, "duration": duration, "direct_start": direct_start,
-                              "torque_model": torque_model if remnant_kind == "torque" else None})
+                              "torque_model": torque_model if remnant_kind == "torque" else None,
+                              "bound": bound if (j == 0 and key in psd) else None,
+                              "bound_psd": psd.get(key) if j == 0 else None, "model": model})
     return tasks
 
 
@@ -280,7 +533,8 @@ def study_run(task: dict) -> dict:
         ``speed_group``, ``speed``, ``seed``, ``method``, ``true_gains``, ``status``
         (``"ok"`` or ``"failed"``), ``gains``, ``ci95`` (gain -> [low, high]), ``ci95_kind``,
         ``error`` (one line, or None), ``time_s`` and ``cpu_s`` (identification wall and CPU
-        time of the worker, s).
+        time of the worker, s); with a ``bound`` task also ``crb_sd`` (gain -> the bound's
+        standard deviation, gain units), ``crb_kind``, ``crb_time_s`` and ``crb_error``.
 
     Examples
     --------
@@ -293,6 +547,7 @@ def study_run(task: dict) -> dict:
     row = {"speed_group": task["speed_group"], "speed": task["speed"], "seed": task["seed"],
            "method": task["method"], "true_gains": dict(task["gains"]), "status": "failed",
            "gains": None, "ci95": None, "ci95_kind": None, "error": None, "time_s": None, "cpu_s": None}
+    run = None
     try:
         run = synthetic.simulate_run(task["speed"], task["gains"], bicycle=task["bicycle"],
                                      remnant_scale=task["remnant_scale"], seed=task["seed"],
@@ -306,6 +561,8 @@ def study_run(task: dict) -> dict:
         row.update(status="ok", gains=dict(res.gains), ci95={g: list(v) for g, v in ci.items()}, ci95_kind=kind)
     except Exception as exc:  # a study records every failure and goes on
         row["error"] = batch.one_line(exc)
+    if task.get("bound") and run is not None:      # the run's bound, whatever its fit did
+        row.update(_bound_row(run, task))
     return row
 
 
@@ -313,14 +570,14 @@ def validation_study(truth: dict, *, methods=("two-stage",), n_runs: int = 10, s
                      remnant_kind: str = "torque", remnant_scale: float = 1.0, bicycle: str = "run105",
                      duration: float = 60.0, n_boot: int = 0, model=FOUR_GAINS, jobs: int = 1,
                      executor=None, progress: bool = False, torque_model=None, n_starts: int | None = None,
-                     direct_start: str = "two-stage") -> dict:
+                     direct_start: str = "two-stage", bound: str | None = None) -> dict:
     """Simulate ``n_runs`` synthetic runs per speed and identify each with each method.
 
     Parameters
     ----------
     truth : dict
         Speed key -> ``{"speed": m/s, "gains": {...}}`` (:func:`truth_by_speed`).
-    methods, n_runs, seed, remnant_kind, remnant_scale, bicycle, duration, n_boot, model, torque_model, n_starts, direct_start
+    methods, n_runs, seed, remnant_kind, remnant_scale, bicycle, duration, n_boot, model, torque_model, n_starts, direct_start, bound
         See :func:`study_tasks`.
     jobs : int, optional
         Worker processes when no executor is given (:func:`bikeid_core.ident.batch.map_tasks`).
@@ -345,9 +602,10 @@ def validation_study(truth: dict, *, methods=("two-stage",), n_runs: int = 10, s
     t0 = time.perf_counter()
     tasks = study_tasks(truth, methods=methods, n_runs=n_runs, seed=seed, remnant_kind=remnant_kind,
                         remnant_scale=remnant_scale, bicycle=bicycle, duration=duration, n_boot=n_boot,
-                        model=model, torque_model=torque_model, n_starts=n_starts, direct_start=direct_start)
-    rows = map_rows(tasks, jobs=jobs, executor=executor, progress=progress)
-    settings = {"methods": list(dict.fromkeys(t["method"] for t in tasks)), "n_runs": n_runs, "seed": seed,
+                        model=model, torque_model=torque_model, n_starts=n_starts, direct_start=direct_start,
+                        bound=bound)
+    rows = share_bounds(map_rows(tasks, jobs=jobs, executor=executor, progress=progress))
+    settings = {"bound": bound if remnant_scale > 0 else None, "methods": list(dict.fromkeys(t["method"] for t in tasks)), "n_runs": n_runs, "seed": seed,
                 "remnant_kind": remnant_kind, "remnant_scale": remnant_scale, "bicycle": bicycle,
                 "duration_s": duration, "n_boot": n_boot, "model": list(model), "jobs": jobs, "n_starts": n_starts,
                 "direct_start": direct_start,
@@ -359,7 +617,8 @@ def validation_study(truth: dict, *, methods=("two-stage",), n_runs: int = 10, s
 def protocol_study(speed, gains: dict, *, methods=None, n_runs: int = 10, seed: int = 0,
                    remnant_kind: str = "torque", remnant_scale: float = 1.0, bicycle: str = "run105",
                    duration: float = 60.0, n_boot: int = 0, jobs: int = 1, executor=None,
-                   progress: bool = False, n_starts: int | None = None, direct_start: str = "two-stage") -> dict:
+                   progress: bool = False, n_starts: int | None = None, direct_start: str = "two-stage",
+                   bound: str | None = "exact") -> dict:
     """The study of one protocol (one speed, one rider): what ``bikeid validate`` computes.
 
     The gains given (non-zero) are the true rider and the structure each method identifies.
@@ -374,6 +633,9 @@ def protocol_study(speed, gains: dict, *, methods=None, n_runs: int = 10, seed: 
         Default: every available method (:func:`available_methods`).
     n_runs, seed, remnant_kind, remnant_scale, bicycle, duration, n_boot, n_starts, direct_start
         See :func:`study_tasks`.
+    bound : {"exact", "whittle"} or None, optional
+        The Cramér–Rao bound of each run (:func:`run_bound`; default the exact finite-record
+        bound, a few CPU seconds per run); None: no bound, no efficiency.
     jobs, executor, progress
         See :func:`validation_study`.
 
@@ -382,7 +644,8 @@ def protocol_study(speed, gains: dict, *, methods=None, n_runs: int = 10, seed: 
     dict
         ``speed``, ``true_gains``, ``methods`` (method -> :func:`summarise_runs`: ``gains.<gain>``
         with ``truth``, ``mean``, ``bias_pct``, ``spread_pct``, ``rmse_pct``, ``coverage``,
-        ``coverage_ci95``, ``median_halfwidth_pct``, ``n_runs``; ``n_failed``, ``failures``),
+        ``coverage_ci95``, ``median_halfwidth_pct``, ``crb_sd_pct``, ``efficiency``, ``n_runs``;
+        ``coverage_all_gains``, ``n_failed``, ``failures``),
         ``settings``, ``runs`` (one row per run and method), ``time_s``.
 
     Raises
@@ -413,7 +676,7 @@ def protocol_study(speed, gains: dict, *, methods=None, n_runs: int = 10, seed: 
     study = validation_study(truth, methods=methods, n_runs=n_runs, seed=seed, remnant_kind=remnant_kind,
                              remnant_scale=remnant_scale, bicycle=bicycle, duration=duration, n_boot=n_boot,
                              model=model, jobs=jobs, executor=executor, progress=progress, n_starts=n_starts,
-                             direct_start=direct_start)
+                             direct_start=direct_start, bound=bound)
     out = {m: summarise_runs([r for r in study["runs"] if r["method"] == m], model) for m in methods}
     return {"speed": speed, "true_gains": truth[speed]["gains"], "methods": out,
             "settings": study["settings"], "runs": study["runs"], "time_s": study["time_s"]}
@@ -500,9 +763,13 @@ def summarise_runs(rows, gains=None) -> dict:
         ``gains``: gain -> ``truth``, ``mean``, ``bias_pct``, ``bias_se_pct`` (standard error of
         the bias; None for one run), ``spread_pct`` (None for one run), ``rmse_pct``,
         ``coverage`` (None without intervals), ``coverage_ci95`` (Clopper-Pearson),
-        ``median_halfwidth_pct``, ``n_runs`` (identified runs), ``n_intervals``; and
-        ``n_runs``, ``n_failed``, ``failures`` (seed and error of each failed run),
-        ``ci95_kinds``, ``median_time_s``.
+        ``median_halfwidth_pct``, ``n_runs`` (identified runs), ``n_intervals``, ``crb_sd_pct``
+        (the bound's standard deviation, % of the truth, from the mean bound variance of the
+        identified runs; None without bounds), ``efficiency`` (that variance over the mean squared
+        error), ``n_bound``; and ``n_runs``, ``n_failed``, ``failures`` (seed and error of each
+        failed run), ``coverage_all_gains`` (every gain's intervals pooled: ``coverage``,
+        ``coverage_ci95``, ``n``; the gains of one run are not independent, so the band is
+        somewhat narrower than it should be), ``crb_kinds``, ``ci95_kinds``, ``median_time_s``.
 
     Examples
     --------
@@ -538,9 +805,16 @@ def summarise_runs(rows, gains=None) -> dict:
             e.update(coverage=hits / len(iv), coverage_ci95=list(coverage_interval(hits, len(iv))),
                      median_halfwidth_pct=100.0 * float(np.median([(b - a) / 2 for a, b in iv])) / scale,
                      n_intervals=len(iv), n_covered=hits)
+        e.update(_efficiency(ok, g, truth, est))
         out[g] = e
+    k_all = sum(e.get("n_covered", 0) for e in out.values())
+    n_all = sum(e["n_intervals"] for e in out.values())
     times = [r["time_s"] for r in ok if r.get("time_s") is not None]
     return {"gains": out, "n_runs": len(ok), "n_failed": len(rows) - len(ok),
+            "coverage_all_gains": {"coverage": k_all / n_all if n_all else None,
+                                   "coverage_ci95": list(coverage_interval(k_all, n_all)) if n_all else None,
+                                   "n": n_all},
+            "crb_kinds": sorted({r["crb_kind"] for r in ok if r.get("crb_sd") and r.get("crb_kind")}),
             "failures": [{"seed": r["seed"], "error": r["error"]} for r in rows if r["status"] != "ok"],
             "ci95_kinds": sorted({r["ci95_kind"] for r in ok if r.get("ci95_kind")}),
             "median_time_s": float(np.median(times)) if times else None}
@@ -597,8 +871,8 @@ STUDY_KINDS = {"torque": ("torque", 1.0), "output": ("output", 1.0), "noise-free
 
 
 def method_study(truth: dict, *, n_runs: int = 10, jobs: int = 2, seed: int = 0, n_starts: int = 1,
-                 methods=METHODS, kinds=STUDY_KINDS, torque_model=None) -> dict:
-    """Both methods, both remnant kinds and noise-free runs at every speed, on one executor.
+                 methods=None, kinds=STUDY_KINDS, torque_model=None, bound: str | None = "whittle") -> dict:
+    """Every method, both remnant kinds and noise-free runs at every speed, on one executor.
 
     Parameters
     ----------
@@ -613,18 +887,21 @@ def method_study(truth: dict, *, n_runs: int = 10, jobs: int = 2, seed: int = 0,
     n_starts : int, optional
         Seeded starts per identification.
     methods : sequence of str, optional
-        Methods.
+        Methods (default :func:`available_methods`).
     kinds : dict, optional
         Study name -> (remnant kind, remnant scale); a scale of 0 is one noise-free run.
     torque_model : dict, optional
         :func:`bikeid_core.ident.synthetic.torque_remnant_model` (default: fitted to run 105).
+    bound : {"exact", "whittle"} or None, optional
+        The Cramér–Rao bound of each noisy run (:func:`run_bound`); default the Whittle
+        approximation (milliseconds per run; the exact bound costs seconds).
 
     Returns
     -------
     dict
         ``summary`` (kind -> :func:`summarise`), ``settings``, ``time_s`` (wall), ``fit_time_s``
         and ``fit_cpu_s`` (method -> median wall and CPU time of one identification, s),
-        ``cpu_s`` (CPU time of all identifications, s).
+        ``cpu_s`` (CPU time of all identifications, s), ``bound_time_s`` (wall time of all bounds, s).
 
     Examples
     --------
@@ -635,14 +912,17 @@ def method_study(truth: dict, *, n_runs: int = 10, jobs: int = 2, seed: int = 0,
     (1, 1)
     """
     t0 = time.perf_counter()
+    methods = available_methods() if methods is None else tuple(validate.nonempty("methods", methods))
     tasks, label = [], []
     for kind, (rk, scale) in kinds.items():
         t = study_tasks(truth, methods=methods, n_runs=1 if scale == 0 else n_runs, seed=seed,
-                        remnant_kind=rk, remnant_scale=scale, n_starts=n_starts, torque_model=torque_model)
+                        remnant_kind=rk, remnant_scale=scale, n_starts=n_starts, torque_model=torque_model,
+                        bound=bound)
         tasks += t
         label += [kind] * len(t)
     rows = map_rows(tasks, jobs=jobs)
-    summary = {kind: summarise({"runs": [r for r, k in zip(rows, label) if k == kind]}) for kind in kinds}
+    summary = {kind: summarise({"runs": share_bounds([r for r, k in zip(rows, label) if k == kind])})
+               for kind in kinds}
 
     def median(key, m):
         x = [r[key] for r in rows if r["method"] == m and r.get(key) is not None]
@@ -652,7 +932,8 @@ def method_study(truth: dict, *, n_runs: int = 10, jobs: int = 2, seed: int = 0,
             "fit_time_s": {m: median("time_s", m) for m in methods},
             "fit_cpu_s": {m: median("cpu_s", m) for m in methods},
             "cpu_s": float(sum(r["cpu_s"] for r in rows if r.get("cpu_s") is not None)),
-            "settings": {"n_runs": n_runs, "n_noise_free": 1, "jobs": jobs, "seed": seed, "n_starts": n_starts,
+            "bound_time_s": float(sum(r["crb_time_s"] for r in rows if r.get("crb_time_s") is not None)),
+            "settings": {"bound": bound, "n_runs": n_runs, "n_noise_free": 1, "jobs": jobs, "seed": seed, "n_starts": n_starts,
                          "methods": list(methods), "kinds": {k: {"remnant_kind": a, "remnant_scale": b}
                                                              for k, (a, b) in kinds.items()},
                          "n_fits": len(tasks), "model": list(FOUR_GAINS),

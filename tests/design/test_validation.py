@@ -53,8 +53,75 @@ def test_coverage_interval_clopper_pearson():
         validation.coverage_interval(3, 2)
 
 
+def test_per_speed_coverage_and_efficiency_against_the_bound():
+    """Efficiency = mean bound variance / MSE over the identified runs that carry a bound; the
+    per-speed coverage pools every gain's intervals with its Clopper-Pearson band."""
+    rows = [_row(9.0, 8.5, 9.5, 0), _row(10.0, 9.0, 11.0, 1), _row(11.0, 10.5, 11.5, 2), _row(10.2, 9.0, 12.0, 3),
+            _row(0, 0, 0, 4, status="failed")]
+    for r, sd in zip(rows, (0.5, 0.7, 0.6, 0.8, 0.9)):
+        r.update(crb_sd={"k": sd}, crb_kind="exact")
+    s = validation.summarise_runs(rows)
+    e = s["gains"]["k"]
+    var = np.mean(np.array([0.5, 0.7, 0.6, 0.8]) ** 2)          # the failed run's bound is not counted
+    mse = np.mean((np.array([9.0, 10.0, 11.0, 10.2]) - 10.0) ** 2)
+    assert e["crb_sd_pct"] == pytest.approx(100 * np.sqrt(var) / 10) and e["n_bound"] == 4
+    assert e["efficiency"] == pytest.approx(var / mse)
+    assert s["coverage_all_gains"]["coverage"] == 0.5 and s["coverage_all_gains"]["n"] == 4
+    assert s["coverage_all_gains"]["coverage_ci95"] == pytest.approx(list(validation.coverage_interval(2, 4)))
+    assert s["crb_kinds"] == ["exact"]
+    plain = validation.summarise_runs([_row(9.0, 8.5, 9.5, 0), _row(11.0, 10.5, 11.5, 1)])["gains"]["k"]
+    assert plain["crb_sd_pct"] is None and plain["efficiency"] is None
+    # the bound of a run is handed to every method's row of it, and only of it
+    a = dict(_row(9.0, 8.5, 9.5, 0), crb_sd={"k": 0.5}, crb_kind="whittle")
+    b, c = dict(_row(9.5, 8.5, 9.5, 0), method="n"), dict(_row(9.5, 8.5, 9.5, 1), method="n")
+    validation.share_bounds([a, b, c])
+    assert b["crb_sd"] == {"k": 0.5} and "crb_sd" not in c
+
+
+def test_efficiency_verdict_per_speed():
+    def by(eff, rmse, k, n=40):
+        return {"gains": {"k": {"efficiency": eff, "rmse_pct": rmse}},
+                "coverage_all_gains": {"coverage": k / n, "coverage_ci95": list(validation.coverage_interval(k, n)), "n": n}}
+    S = {"methods": {"direct": {"by_speed": {"3.2": by(0.12, 4.0, 33), "7.4": by(0.5, 2.0, 40)}},
+                     "whittle": {"by_speed": {"3.2": by(0.9, 1.5, 38), "7.4": by(0.65, 2.2, 38)}}}}
+    v = validation.efficiency_verdict(S)
+    w = v["methods"]["whittle"]
+    assert w["min_efficiency"] == 0.65 and w["max_mse_ratio"] == pytest.approx((2.2 / 2.0) ** 2)
+    assert w["targets_met"] == {"efficiency": False, "mse": False, "coverage": True}
+    d = v["methods"]["direct"]
+    assert d["by_speed"]["3.2"]["coverage_holds_95"] is False       # 33/40: the band excludes 95 %
+    assert d["coverage_holds_95_everywhere"] is False and d["max_mse_ratio"] == 1.0
+
+
+def test_the_study_bounds_each_run_once_on_its_own_record():
+    """A one-run torque study with the Whittle bound: the bound is computed by the first method's
+    task, from the run's own pre-processed record and the true remnant spectrum, and handed to the
+    other method's row; it equals run_bound of the same simulated run."""
+    from bikeid_core.ident import synthetic
+
+    truth = validation.truth_by_speed(published.read_schwab2013())
+    t = {3.2: truth[3.2]}
+    s = validation.validation_study(t, methods=("direct", "two-stage"), n_runs=1, duration=30.0, bound="whittle",
+                                    n_starts=1)
+    a, b = s["runs"]
+    assert a["status"] == "ok" and a["crb_kind"] == "whittle" and a["crb_error"] is None
+    assert "crb_time_s" not in b and b["crb_sd"] == a["crb_sd"] and set(a["crb_sd"]) == set(FOUR_GAINS)
+    run = synthetic.simulate_run(t[3.2]["speed"], t[3.2]["gains"], remnant_kind="torque", duration=30.0, seed=0)
+    psd = validation.bound_spectrum(t[3.2]["speed"], t[3.2]["gains"])
+    direct = validation.run_bound(run, t[3.2]["gains"], psd, kind="whittle", speed=t[3.2]["speed"])
+    assert direct["sd"] == pytest.approx(a["crb_sd"], rel=1e-12)
+    summ = validation.summarise_runs([a], FOUR_GAINS)["gains"]
+    assert all(summ[g]["crb_sd_pct"] == pytest.approx(direct["sd_pct"][g]) for g in FOUR_GAINS)
+    assert s["settings"]["bound"] == "whittle"
+    noise_free = validation.study_tasks(t, n_runs=1, remnant_scale=0.0, bound="exact")
+    assert noise_free[0]["bound"] is None            # no remnant: no bound
+    with pytest.raises(ValueError, match="bound"):
+        validation.study_tasks(t, n_runs=1, bound="asymptotic")
+
+
 def test_methods_and_their_keywords():
-    assert validation.available_methods() == ("two-stage", "direct")
+    assert validation.available_methods()[:2] == ("two-stage", "direct")
+    assert set(validation.available_methods()) <= set(validation.METHODS)
     assert validation.method_kwargs("two-stage", 5)["n_boot"] == 5
     with pytest.raises(ValueError, match="method"):
         validation.method_kwargs("three-stage")

@@ -380,7 +380,7 @@ def efficiency_verdict(summary: dict, reference: str = "direct", efficiency_targ
     Returns
     -------
     dict
-        ``methods``: method -> ``by_speed`` (speed -> ``min_efficiency``, ``mse_ratio`` (gain ->
+        ``methods``: method -> ``by_speed`` (speed -> ``min_efficiency``, ``max_efficiency``, ``mse_ratio`` (gain ->
         MSE / the reference's MSE), ``max_mse_ratio``, ``coverage``, ``coverage_ci95``,
         ``coverage_holds_95``), ``min_efficiency``, ``max_mse_ratio``, ``coverage_holds_95_everywhere``,
         ``targets_met``; and ``reference``, ``efficiency_target``.
@@ -412,7 +412,8 @@ def efficiency_verdict(summary: dict, reference: str = "direct", efficiency_targ
                         ratio[g] = (e["rmse_pct"] / r0) ** 2
             c = s.get("coverage_all_gains") or {}
             band = c.get("coverage_ci95")
-            by[v] = {"min_efficiency": min(eff) if eff else None, "mse_ratio": ratio,
+            by[v] = {"min_efficiency": min(eff) if eff else None, "max_efficiency": max(eff) if eff else None,
+                     "mse_ratio": ratio,
                      "max_mse_ratio": max(ratio.values()) if ratio else None,
                      "coverage": c.get("coverage"), "coverage_ci95": band,
                      "coverage_holds_95": None if band is None else bool(band[0] <= 0.95 <= band[1])}

@@ -8,11 +8,13 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["remnant_figure", "estimates_figure", "bias_figure", "coverage_figure", "window_figure", "METHOD_STYLE"]
+__all__ = ["remnant_figure", "estimates_figure", "bias_figure", "coverage_figure", "window_figure", "bound_figure",
+           "METHOD_STYLE"]
 
 #: Colour and marker per method.
 METHOD_STYLE = {"two-stage": {"color": "tab:orange", "marker": "s"},
-                "direct": {"color": "tab:blue", "marker": "o"}}
+                "direct": {"color": "tab:blue", "marker": "o"},
+                "whittle": {"color": "tab:green", "marker": "D"}}
 
 
 def _style(method, i):
@@ -272,4 +274,54 @@ def window_figure(speeds, outside: dict, bias_true: dict, bias_cut: dict, bias_p
     b.set_xlabel("speed (m/s)")
     b.set_ylabel("noise-free bias (%)")
     b.legend(fontsize=7, ncol=2)
+    return fig
+
+
+def bound_figure(gains, speeds, sd: dict, bound: dict, title: str = ""):
+    """Each method's standard deviation against the Cramér–Rao bound per speed, one panel per gain.
+
+    Parameters
+    ----------
+    gains : sequence of str
+        Gain names (one panel each).
+    speeds : array_like, shape (n_v,)
+        Speeds (m/s).
+    sd : dict
+        Method -> gain -> array, shape (n_v,): the estimates' standard deviation (percent of the
+        truth; NaN where none).
+    bound : dict
+        Gain -> array, shape (n_v,): the bound's standard deviation (percent of the truth), drawn
+        as a black line.
+    title : str, optional
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> fig = bound_figure(["k"], [2.2, 3.2], {"direct": {"k": [3.0, 2.0]}}, {"k": [1.0, 1.0]})
+    >>> len(fig.axes)
+    1
+    """
+    from matplotlib.figure import Figure
+
+    gains = list(gains)
+    fig = Figure(figsize=(8.0, 5.5), layout="constrained")
+    axes = fig.subplots(2, (len(gains) + 1) // 2, sharex=True).ravel() if len(gains) > 1 else [fig.subplots()]
+    v = np.asarray(speeds, dtype=float)
+    for ax, g in zip(axes, gains):
+        ax.semilogy(v, np.asarray(bound[g], dtype=float), color="k", lw=2, label="Cramér–Rao bound")
+        for i, m in enumerate(sd):
+            st = _style(m, i)
+            ax.semilogy(v, np.asarray(sd[m][g], dtype=float), color=st["color"], marker=st["marker"], ms=4, lw=1,
+                        label=m)
+        ax.set_title(g, fontsize=10)
+        ax.set_ylabel("standard deviation (% of truth)")
+    for ax in list(axes)[-2:]:
+        ax.set_xlabel("speed (m/s)")
+    axes[0].legend(fontsize=7)
+    if title:
+        fig.suptitle(title)
     return fig

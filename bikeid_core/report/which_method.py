@@ -3,7 +3,10 @@
 The science is :mod:`bikeid_core.design.validation`: the study (``method_study``), the FIR
 window's share of the true impulse response (``window_cause``), the remnant check
 (``remnant_check``) and the conclusion's numbers (``study_verdict``). This module turns them into
-tables (:func:`summary_table`, :func:`cause_table`), figures and the prose numbers (:func:`prose`),
+tables (:func:`summary_table`, :func:`cause_table`, the bound and efficiency per speed
+:func:`efficiency_table`, the per-speed coverage :func:`coverage_table`), figures (the standard
+deviations against the bound: :func:`bound_plot`) and the prose numbers (:func:`prose`,
+:func:`efficiency_prose`),
 and builds ``results/which_method.json`` (:func:`chapter_results`). Every helper that needs run 105
 passes a missing run's stand-in through.
 """
@@ -20,7 +23,8 @@ from bikeid_core.report.prose import fmt
 from bikeid_core.models.rider import FOUR_GAINS
 
 __all__ = ["summary_table", "cause_table", "remnant_plot", "bias_plot", "coverage_plot", "window_plot",
-           "prose", "chapter_results"]
+           "efficiency_table", "coverage_table", "bound_plot", "efficiency_prose", "study_prose", "prose",
+           "chapter_results"]
 
 
 @needs_data
@@ -189,6 +193,168 @@ def window_plot(c: dict, study: dict, gains=("k_phi_p", "k_delta_i", "k_delta_d"
         bias_pipeline={g: _arr([nf[k]["gains"][g]["bias_pct"] for k in keys]) for g in gains}, gains=list(gains)))
 
 
+@needs_data
+def efficiency_table(study: dict, kind: str = "torque") -> pd.DataFrame:
+    """The bound's standard deviation and each method's standard deviation and efficiency per speed and gain.
+
+    Parameters
+    ----------
+    study : dict
+        :func:`bikeid_core.design.validation.method_study` (with bounds).
+    kind : str, optional
+        Which study (``"torque"`` or ``"output"``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index (speed, gain); columns ``bound sd (%)`` (the first method's runs) and per method
+        ``sd (%)`` and ``efficiency`` (bound variance / mean squared error).
+    """
+    s = study["summary"][kind]["methods"]
+    first = next(iter(s.values()))
+    rows = []
+    for v in first["by_speed"]:
+        for g in FOUR_GAINS:
+            row = {"v (m/s)": v, "gain": g, "bound sd (%)": first["by_speed"][v]["gains"][g]["crb_sd_pct"]}
+            for m, sm in s.items():
+                e = sm["by_speed"][v]["gains"][g]
+                row[f"{m}: sd (%)"] = e["spread_pct"]
+                row[f"{m}: efficiency"] = e["efficiency"]
+            rows.append(row)
+    return pd.DataFrame(rows).set_index(["v (m/s)", "gain"]).astype(float).round(2)
+
+
+@needs_data
+def coverage_table(study: dict, kind: str = "torque") -> pd.DataFrame:
+    """Coverage per speed group (every gain pooled) with its Clopper-Pearson 95 % band, per method.
+
+    Parameters
+    ----------
+    study : dict
+        :func:`bikeid_core.design.validation.method_study`.
+    kind : str, optional
+        Which study (``"torque"`` or ``"output"``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index speed (m/s); per method ``coverage (%)`` and ``band (%)`` (``low-high``); a last
+        row ``pooled`` over the speeds.
+    """
+    s = study["summary"][kind]["methods"]
+    rows = {}
+    for m, sm in s.items():
+        cells = [(v, b["coverage_all_gains"]) for v, b in sm["by_speed"].items()] + [("pooled", sm["pooled"]["all"])]
+        for v, c in cells:
+            row = rows.setdefault(v, {})
+            row[f"{m}: coverage (%)"] = None if c["coverage"] is None else round(100 * c["coverage"], 1)
+            row[f"{m}: band (%)"] = (None if c["coverage_ci95"] is None else
+                                     f"{100 * c['coverage_ci95'][0]:.0f}–{100 * c['coverage_ci95'][1]:.0f}")
+            row[f"{m}: n"] = c["n"]
+    out = pd.DataFrame.from_dict(rows, orient="index")
+    out.index.name = "v (m/s)"
+    return out
+
+
+@needs_data
+def bound_plot(study: dict, kind: str = "torque"):
+    """:func:`bikeid_core.plotting.validation.bound_figure`: each method's standard deviation and the bound.
+
+    Parameters
+    ----------
+    study : dict
+        :func:`bikeid_core.design.validation.method_study` (with bounds).
+    kind : str, optional
+        Which study.
+
+    Returns
+    -------
+    IPython.display.Image
+    """
+    s = study["summary"][kind]["methods"]
+    keys = list(next(iter(s.values()))["by_speed"])
+    first = next(iter(s.values()))
+    sd = {m: {g: _arr([sm["by_speed"][k]["gains"][g]["spread_pct"] for k in keys]) for g in FOUR_GAINS}
+          for m, sm in s.items()}
+    bound = {g: _arr([first["by_speed"][k]["gains"][g]["crb_sd_pct"] for k in keys]) for g in FOUR_GAINS}
+    return _image(vplot.bound_figure(FOUR_GAINS, np.array([float(k) for k in keys]), sd, bound))
+
+
+_EFF_METHODS = validation.METHODS
+
+
+def study_prose(study, n_runs: int, jobs: int) -> dict:
+    """The study's size and cost for ``glue_all`` (``n/a`` for what the study lacks or run 105 is missing).
+
+    Parameters
+    ----------
+    study : dict or Unavailable
+        :func:`bikeid_core.design.validation.method_study`.
+    n_runs : int
+        Runs per speed, method and remnant kind.
+    jobs : int
+        Worker processes.
+
+    Returns
+    -------
+    dict
+        ``n_fits``, ``study_time``, ``study_cpu``, ``n_runs``, ``jobs``, ``fit_<m>`` (median CPU s of
+        one fit per method of ``validation.METHODS``, ``-`` as ``_``), ``eff_rel_error`` (the relative
+        sampling error of an efficiency from ``n_runs`` runs, ``100 sqrt(2 / (n_runs - 1))`` %).
+    """
+    out = {"n_runs": fmt(n_runs), "jobs": fmt(jobs),
+           "eff_rel_error": fmt(100 * np.sqrt(2.0 / (n_runs - 1)), ".0f") if n_runs > 1 else "n/a"}
+    if is_missing(study):
+        out.update({"n_fits": "n/a", "study_time": "n/a", "study_cpu": "n/a"})
+        out.update({f"fit_{m.replace('-', '_')}": "n/a" for m in _EFF_METHODS})
+        return out
+    out.update({"n_fits": fmt(study["settings"]["n_fits"]), "study_time": fmt(study["time_s"], ".0f"),
+                "study_cpu": fmt(study["cpu_s"], ".0f")})
+    for m in _EFF_METHODS:
+        t = study["fit_cpu_s"].get(m)
+        out[f"fit_{m.replace('-', '_')}"] = "n/a" if t is None else fmt(t, ".2f")
+    return out
+
+
+def efficiency_prose(ev) -> dict:
+    """Per method (every name of ``validation.METHODS``; ``n/a`` for one not in the study) the
+    efficiency range, the speeds whose coverage band holds 95 %, and the largest MSE ratio to direct.
+
+    Parameters
+    ----------
+    ev : dict or Unavailable
+        :func:`bikeid_core.design.validation.efficiency_verdict`.
+
+    Returns
+    -------
+    dict
+        ``eff_min_<m>``, ``eff_max_<m>``, ``eff_worst_speed_<m>``, ``cov_holds_<m>`` ("k of n"),
+        ``mse_ratio_max_<m>``, ``mse_ratio_speed_<m>`` with ``<m>`` the method's name, ``-`` as ``_``.
+    """
+    keys = ("eff_min", "eff_max", "eff_worst_speed", "cov_holds", "mse_ratio_max", "mse_ratio_speed")
+    out = {}
+    for m in _EFF_METHODS:
+        tag = m.replace("-", "_")
+        e = None if is_missing(ev) else ev["methods"].get(m)
+        if e is None:
+            out.update({f"{k}_{tag}": "n/a" for k in keys})
+            continue
+        by = e["by_speed"]
+        effs = {v: b["min_efficiency"] for v, b in by.items() if b["min_efficiency"] is not None}
+        maxe = [b["max_efficiency"] for b in by.values() if b.get("max_efficiency") is not None]
+        holds = [b["coverage_holds_95"] for b in by.values() if b["coverage_holds_95"] is not None]
+        ratios = {v: b["max_mse_ratio"] for v, b in by.items() if b["max_mse_ratio"] is not None}
+        worst = min(effs, key=effs.get) if effs else None
+        rv = max(ratios, key=ratios.get) if ratios else None
+        out.update({f"eff_min_{tag}": fmt(effs[worst], ".2f") if worst else "n/a",
+                    f"eff_max_{tag}": fmt(max(maxe), ".2f") if maxe else "n/a",
+                    f"eff_worst_speed_{tag}": worst or "n/a",
+                    f"cov_holds_{tag}": f"{sum(holds)} of {len(holds)}",
+                    f"mse_ratio_max_{tag}": fmt(ratios[rv], ".2f") if rv else "n/a",
+                    f"mse_ratio_speed_{tag}": rv or "n/a"})
+    return out
+
+
 def _image(fig):
     """A figure as a PNG image for the notebook (the plotting layer's figures are made without pyplot)."""
     from IPython.display import Image  # deferred on purpose: only a notebook displays the figure
@@ -236,7 +402,7 @@ _TEXT_KEYS = ("nf_direct", "nf_two_stage", "cov_direct", "cov_direct_lo", "cov_d
               "target_spread", "n_failed", "kinds_direct", "kinds_two_stage")
 
 
-def chapter_results(study, c, concl, settings: dict) -> dict:
+def chapter_results(study, c, concl, settings: dict, efficiency=None) -> dict:
     """The record ``results/which_method.json``.
 
     Parameters
@@ -249,6 +415,8 @@ def chapter_results(study, c, concl, settings: dict) -> dict:
         :func:`bikeid_core.design.validation.study_verdict`.
     settings : dict
         Chapter settings (and its execution time).
+    efficiency : dict or Unavailable, optional
+        :func:`bikeid_core.design.validation.efficiency_verdict` of the torque study.
 
     Returns
     -------
@@ -260,4 +428,5 @@ def chapter_results(study, c, concl, settings: dict) -> dict:
     return {"study": part(study, "summary"), "study_settings": part(study, "settings"),
             "study_time_s": part(study, "time_s"), "fit_time_s": part(study, "fit_time_s"),
             "fit_cpu_s": part(study, "fit_cpu_s"), "study_cpu_s": part(study, "cpu_s"),
-            "cause": c, "conclusion": concl, "settings": settings}
+            "bound_time_s": part(study, "bound_time_s"),
+            "cause": c, "conclusion": concl, "efficiency": efficiency, "settings": settings}

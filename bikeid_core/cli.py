@@ -8,8 +8,9 @@ export a run as a table, describe a table.
     bikeid simulate --speed V --gains k_phi_p=..,k_phi_d=.. [--bicycle run105|benchmark]
                     [--remnant SCALE] [--remnant-kind output|torque] [--seed N] [--duration S] -o FILE.mat
     bikeid batch FOLDER_OR_FILES... [--jobs N] [--out DIR]
-    bikeid validate --speed V --gains k_phi_p=..,.. [--runs N] [--method direct,two-stage]
-                    [--remnant-kind torque|output] [--remnant SCALE] [--seed S] [--jobs J] --out DIR
+    bikeid validate --speed V --gains k_phi_p=..,.. [--runs N] [--method direct,whittle]
+                    [--remnant-kind torque|output] [--remnant SCALE] [--seed S]
+                    [--bound exact|whittle|none] [--jobs J] --out DIR
     bikeid export RUN.mat -o ride.csv [--angle-unit rad|deg] [--rate HZ]
     bikeid describe --template | bikeid describe ride.csv [--describe FILE]
 
@@ -61,9 +62,10 @@ DELAYS = ("none", "pade", "exact")
 #: :data:`bikeid_core.ident.synthetic.BICYCLES` and ``REMNANT_KINDS``.
 BICYCLES = ("run105", "benchmark")
 REMNANT_KINDS = ("output", "torque")
-#: :data:`bikeid_core.design.validation.METHODS` and ``DIRECT_STARTS``.
-VALIDATION_METHODS = ("two-stage", "direct")
+#: :data:`bikeid_core.design.validation.METHODS`, ``DIRECT_STARTS`` and ``BOUND_KINDS``.
+VALIDATION_METHODS = ("two-stage", "direct", "whittle")
 DIRECT_STARTS = ("two-stage", "seeded")
+BOUND_KINDS = ("exact", "whittle")
 #: :data:`bikeid_core.data.table.ANGLE_UNITS`, ``MIN_RATE``, ``MAX_RATE`` (Hz), ``TABLE_SUFFIXES``.
 ANGLE_UNITS = ("rad", "deg")
 MIN_RATE, MAX_RATE = 50.0, 2000.0
@@ -251,7 +253,9 @@ def _add_validate(sub) -> None:
                     "each with each method and the structure of the gains given, and write "
                     "DIR/validation.json (per method and gain: truth, mean, bias_pct, spread_pct, "
                     "rmse_pct, coverage of the 95 % intervals with its Clopper-Pearson interval, "
-                    "median_halfwidth_pct, n_runs; n_failed with reasons; the settings; every run) "
+                    "median_halfwidth_pct, crb_sd_pct (the Cramér–Rao bound of the runs), efficiency "
+                    "(bound variance / mean squared error), n_runs; coverage_all_gains; n_failed with "
+                    "reasons; the settings; every run) "
                     "and DIR/validation.png (each run's estimate and interval).")
     p_v.add_argument("--speed", type=float, required=True, metavar="V", help="forward speed in m/s (0.5 to 12)")
     p_v.add_argument("--gains", type=parse_gains, required=True, metavar="NAME=VALUE,...",
@@ -280,6 +284,9 @@ def _add_validate(sub) -> None:
                      help="starts per identification (default: each method's own)")
     p_v.add_argument("--seed", type=int, default=0, metavar="S",
                      help="run i has seed S + i (default %(default)s)")
+    p_v.add_argument("--bound", default="exact", choices=BOUND_KINDS + ("none",),
+                     help="Cramér–Rao bound of each run: the exact finite-record bound (a few CPU seconds "
+                          "per run), its Whittle approximation, or none (default %(default)s)")
     p_v.add_argument("--jobs", type=int, default=1, metavar="J", help="worker processes (default %(default)s)")
     p_v.add_argument("--out", default=".", metavar="DIR",
                      help="folder for validation.json and validation.png (default: current folder)")
@@ -542,7 +549,7 @@ def _validate(args) -> int:
                                     remnant_kind=args.remnant_kind, remnant_scale=args.remnant,
                                     bicycle=args.bicycle, duration=args.duration, n_boot=args.n_boot,
                                     jobs=jobs, progress=not args.no_progress, n_starts=args.n_starts,
-                                    direct_start=args.direct_start)
+                                    direct_start=args.direct_start, bound=None if args.bound == "none" else args.bound)
     rec["package_version"] = __version__
     text = json.dumps(to_jsonable(rec), indent=2, sort_keys=True) + "\n"
     gains = list(rec["true_gains"])
@@ -581,14 +588,21 @@ def validation_summary(rec: dict) -> str:
     for m, s in rec["methods"].items():
         kinds = ", ".join(s["ci95_kinds"]) or "none"
         lines.append(f"method {m}: {s['n_runs']} identified, {s['n_failed']} failed; intervals: {kinds}")
+        c = s.get("coverage_all_gains") or {}
+        if c.get("coverage") is not None:
+            lo, hi = c["coverage_ci95"]
+            lines.append(f"  coverage at {rec['speed']:g} m/s, every gain: {c['coverage']:.3f} "
+                         f"(Clopper-Pearson {lo:.3f}-{hi:.3f}, {c['n']} intervals)")
         lines.append(f"  {'gain':<11s} {'truth':>9s} {'mean':>9s} {'bias %':>7s} {'spread %':>8s} "
-                     f"{'rmse %':>7s} {'coverage':>8s} {'(95 % CI)':>13s} {'half-width %':>12s}")
+                     f"{'rmse %':>7s} {'coverage':>8s} {'(95 % CI)':>13s} {'half-width %':>12s} "
+                     f"{'bound sd %':>10s} {'efficiency':>10s}")
         for g, e in s["gains"].items():
             cov = "n/a" if e["coverage"] is None else f"{e['coverage']:.2f}"
             ci = "" if e["coverage_ci95"] is None else f"({e['coverage_ci95'][0]:.2f}-{e['coverage_ci95'][1]:.2f})"
             lines.append(f"  {g:<11s} {e['truth']:9.3f} {_fmt(e['mean'], 9)} {_fmt(e['bias_pct'], 7, '.2f')} "
                          f"{_fmt(e['spread_pct'], 8, '.2f')} {_fmt(e['rmse_pct'], 7, '.2f')} {cov:>8s} {ci:>13s} "
-                         f"{_fmt(e['median_halfwidth_pct'], 12, '.2f')}")
+                         f"{_fmt(e['median_halfwidth_pct'], 12, '.2f')} {_fmt(e.get('crb_sd_pct'), 10, '.2f')} "
+                         f"{_fmt(e.get('efficiency'), 10, '.2f')}")
         for f in s["failures"]:
             lines.append(f"  failed: seed {f['seed']}: {f['error']}")
     return "\n".join(lines)

@@ -262,6 +262,23 @@ def test_validate_writes_the_study(tmp_path, capsys):
     assert set(json.loads((out / "validation.json").read_text())["methods"]) == {"direct"}
 
 
+def test_validate_reports_the_bound_efficiency_and_the_coverage_at_the_speed(tmp_path, capsys):
+    """With a torque remnant each run's Cramér–Rao bound (here its Whittle form) gives crb_sd_pct and
+    the efficiency per gain; the summary prints them and the coverage of every gain's intervals."""
+    out = tmp_path / "study"
+    args = _VALIDATE + ["--runs", "2", "--method", "direct", "--bound", "whittle", "--duration", "30",
+                        "--out", str(out)]
+    assert cli.main(args) == 0
+    text = capsys.readouterr().out
+    assert "bound sd %" in text and "efficiency" in text and "coverage at" in text
+    rec = json.loads((out / "validation.json").read_text())
+    s = rec["methods"]["direct"]
+    assert rec["settings"]["bound"] == "whittle" and s["coverage_all_gains"]["n"] == 2 * len(BENCH)
+    for e in s["gains"].values():
+        assert e["crb_sd_pct"] > 0 and e["efficiency"] == pytest.approx((e["crb_sd_pct"] / e["rmse_pct"]) ** 2)
+    assert all(r["crb_kind"] == "whittle" for r in rec["runs"])
+
+
 @pytest.mark.parametrize("extra, message", [
     (["--runs", "0"], "--runs must be >= 1"),
     (["--jobs", "0"], "--jobs must be >= 1"),

@@ -32,6 +32,7 @@ def test_typed_choices_are_the_implementations():
     assert cli.REMNANT_KINDS == tuple(synthetic.REMNANT_KINDS)
     assert cli.VALIDATION_METHODS == tuple(validation.METHODS)
     assert cli.DIRECT_STARTS == tuple(validation.DIRECT_STARTS)
+    assert cli.BOUND_KINDS == tuple(validation.BOUND_KINDS)
     assert cli.ANGLE_UNITS == tuple(table.ANGLE_UNITS)
     assert (cli.MIN_RATE, cli.MAX_RATE) == (table.MIN_RATE, table.MAX_RATE)
     assert cli.TABLE_SUFFIXES == tuple(table.TABLE_SUFFIXES)

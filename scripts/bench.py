@@ -287,11 +287,11 @@ def bench_validate(n_runs: int = 12):
         return {"skipped: run 105 not in the data directory": float("nan")}
     truth = {3.2: validation.truth_by_speed(published.read_schwab2013())[3.2]}
     full = synthetic.torque_remnant_model()
-    tm = {k: full[k] for k in ("f", "S_n", "band", "gains", "speed", "run_id")}
+    tm = {k: full[k] for k in ("f", "S_n", "S_out", "band", "gains", "speed", "run_id")}
     out, rate = {}, {}
     with cf.ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
         list(pool.map(validation.coverage_interval, [1, 1], [1, 1]))   # start both workers, import
-        for method in validation.METHODS:
+        for method in validation.available_methods():
             for jobs in (1, 2):
                 study = validation.validation_study(truth, methods=(method,), n_runs=n_runs, n_starts=1,
                                                     torque_model=tm, executor=pool if jobs == 2 else None)

@@ -31,9 +31,11 @@ the true closed-loop impulse response's energy the FIR window drops) and :func:`
 (the parametric stage fitted to the true steer response and to the true impulse response cut by
 the FIR window), per speed by :func:`window_cause`.
 
-The study of the chapter "Which method to trust": :func:`method_study` (both methods, the remnant
+The study of the chapter "Which method to trust": :func:`method_study` (every method, the remnant
 kinds of :data:`STUDY_KINDS`, every speed, on one executor), :func:`remnant_check` (is the torque
-remnant run 105's?) and :func:`study_verdict` (the numbers of its conclusion and the targets).
+remnant run 105's?), :func:`study_verdict` (the numbers of its conclusion and the targets) and
+:func:`efficiency_verdict` (per method and speed: efficiency, mean squared error against the
+direct method, whether the coverage band holds 95 %).
 
 References
 ----------
@@ -1029,7 +1031,7 @@ def study_verdict(study: dict, cause: dict) -> dict:
     Parameters
     ----------
     study : dict
-        :func:`method_study` (both methods, the kinds of :data:`STUDY_KINDS`).
+        :func:`method_study` (the direct and two-stage methods at least, the kinds of :data:`STUDY_KINDS`).
     cause : dict
         :func:`window_cause` (its 2.2 m/s entry is reported).
 

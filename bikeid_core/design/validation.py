@@ -873,7 +873,7 @@ def summarise(study: dict, gains=FOUR_GAINS) -> dict:
 STUDY_KINDS = {"torque": ("torque", 1.0), "output": ("output", 1.0), "noise-free": ("output", 0.0)}
 
 
-def method_study(truth: dict, *, n_runs: int = 10, jobs: int = 2, seed: int = 0, n_starts: int = 1,
+def method_study(truth: dict, *, n_runs: int | dict = 10, jobs: int = 2, seed: int = 0, n_starts: int = 1,
                  methods=None, kinds=STUDY_KINDS, torque_model=None, bound: str | None = "whittle") -> dict:
     """Every method, both remnant kinds and noise-free runs at every speed, on one executor.
 
@@ -881,8 +881,9 @@ def method_study(truth: dict, *, n_runs: int = 10, jobs: int = 2, seed: int = 0,
     ----------
     truth : dict
         :func:`truth_by_speed`.
-    n_runs : int, optional
-        Runs per speed, method and remnant kind (one noise-free run per speed and method).
+    n_runs : int or dict, optional
+        Runs per speed, method and remnant kind, or kind name -> runs (a kind not named gets
+        10); one noise-free run per speed and method.
     jobs : int, optional
         Worker processes (``ident.batch.map_tasks``).
     seed : int, optional
@@ -916,9 +917,11 @@ def method_study(truth: dict, *, n_runs: int = 10, jobs: int = 2, seed: int = 0,
     """
     t0 = time.perf_counter()
     methods = available_methods() if methods is None else tuple(validate.nonempty("methods", methods))
+    per_kind = {k: 1 if scale == 0 else (n_runs.get(k, 10) if isinstance(n_runs, dict) else n_runs)
+                for k, (_, scale) in kinds.items()}
     tasks, label = [], []
     for kind, (rk, scale) in kinds.items():
-        t = study_tasks(truth, methods=methods, n_runs=1 if scale == 0 else n_runs, seed=seed,
+        t = study_tasks(truth, methods=methods, n_runs=per_kind[kind], seed=seed,
                         remnant_kind=rk, remnant_scale=scale, n_starts=n_starts, torque_model=torque_model,
                         bound=bound)
         tasks += t
@@ -936,7 +939,7 @@ def method_study(truth: dict, *, n_runs: int = 10, jobs: int = 2, seed: int = 0,
             "fit_cpu_s": {m: median("cpu_s", m) for m in methods},
             "cpu_s": float(sum(r["cpu_s"] for r in rows if r.get("cpu_s") is not None)),
             "bound_time_s": float(sum(r["crb_time_s"] for r in rows if r.get("crb_time_s") is not None)),
-            "settings": {"bound": bound, "n_runs": n_runs, "n_noise_free": 1, "jobs": jobs, "seed": seed, "n_starts": n_starts,
+            "settings": {"bound": bound, "n_runs": n_runs, "n_runs_by_kind": per_kind, "n_noise_free": 1, "jobs": jobs, "seed": seed, "n_starts": n_starts,
                          "methods": list(methods), "kinds": {k: {"remnant_kind": a, "remnant_scale": b}
                                                              for k, (a, b) in kinds.items()},
                          "n_fits": len(tasks), "model": list(FOUR_GAINS),

@@ -16,7 +16,8 @@ def test_every_method_kind_speed_and_gain(chapter_results):
     r = chapter_results("which_method")
     if "missing_runs" in r["study"]:
         pytest.skip("run 105 missing: the chapter is empty")
-    assert r["study_settings"]["n_runs"] >= 10
+    n_runs = r["study_settings"]["n_runs_by_kind"]
+    assert n_runs["torque"] >= 10 and n_runs["noise-free"] == 1     # the output kind may run fewer (its cost)
     assert set(r["study"]["torque"]["methods"]) == set(validation.available_methods())
     for kind in KINDS:
         for m in validation.available_methods():
@@ -25,7 +26,7 @@ def test_every_method_kind_speed_and_gain(chapter_results):
             for v in SPEEDS:
                 e = s["by_speed"][v]
                 assert set(e["gains"]) == set(FOUR_GAINS)
-                assert e["n_runs"] + e["n_failed"] == (1 if kind == "noise-free" else r["study_settings"]["n_runs"])
+                assert e["n_runs"] + e["n_failed"] == n_runs[kind]
             lo, hi = s["pooled"]["all"]["coverage_ci95"]
             assert lo <= s["pooled"]["all"]["coverage"] <= hi
 
@@ -64,7 +65,7 @@ def test_bound_efficiency_and_per_speed_coverage_are_the_study(chapter_results):
     if "missing_runs" in r["study"]:
         pytest.skip("run 105 missing: the chapter is empty")
     assert r["settings"]["bound"] == r["study_settings"]["bound"] in validation.BOUND_KINDS
-    n_runs = r["study_settings"]["n_runs"]
+    n_runs = r["study_settings"]["n_runs_by_kind"]
     for kind in ("torque", "output"):
         M = r["study"][kind]["methods"]
         for v in SPEEDS:
@@ -79,7 +80,7 @@ def test_bound_efficiency_and_per_speed_coverage_are_the_study(chapter_results):
             for m in M:
                 c = M[m]["by_speed"][v]["coverage_all_gains"]
                 lo, hi = c["coverage_ci95"]
-                assert lo <= c["coverage"] <= hi and c["n"] == 4 * M[m]["by_speed"][v]["n_runs"] <= 4 * n_runs
+                assert lo <= c["coverage"] <= hi and c["n"] == 4 * M[m]["by_speed"][v]["n_runs"] <= 4 * n_runs[kind]
     for kind in ("noise-free",):
         for m, s in r["study"][kind]["methods"].items():
             assert all(e["crb_sd_pct"] is None for b in s["by_speed"].values() for e in b["gains"].values())

@@ -87,6 +87,7 @@ __all__ = [
     "noise_with_psd",
     "REMNANT_KINDS",
     "TORQUE_BAND_HZ",
+    "SENSOR_WHITE_HZ",
     "remnant_inputs",
     "remnant_response",
     "cross_spectrum",
@@ -128,6 +129,12 @@ REMNANT_KINDS = ("output", "torque")
 #: mostly sensor noise, which mapped back through the loop would ask for large high-frequency
 #: torques (RMS roll torque 150 N m with a 10 Hz band instead of 72 N m).
 TORQUE_BAND_HZ = (0.1, 5.0)
+#: Above this frequency (Hz) the sensors' share of the torque kind is held white at its value here:
+#: the measured remnant falls off beyond it (run 105's roll remnant 1e-8 rad^2/Hz at 10 Hz, 1e-13 at
+#: 90 Hz) because the export's angles are low-pass filtered, and the synthetic angles are not, so a
+#: floor that followed the filter would leave the unfiltered response nearly noise-free there (the
+#: Cramér–Rao bound of some runs was then numerically singular, condition number > 1e14).
+SENSOR_WHITE_HZ = 30.0
 
 
 @dataclass(frozen=True)
@@ -423,7 +430,8 @@ def torque_remnant_model(run=None, gains=None, nperseg: int = 2048, band=TORQUE_
     ``S_n(f) = H(f)^{-1} S_v(f) H(f)^{-H}``  inside ``band``, 0 outside,
 
     computed through the run's own loop (its bicycle, its speed and ``gains``). Outside ``band``
-    the run's angle remnant itself, ``S_out(f) = S_v(f)`` (0 inside), is kept as sensor noise:
+    the run's angle remnant itself, ``S_out(f) = S_v(f)`` (0 inside; held white above
+    :data:`SENSOR_WHITE_HZ`, where the export's low-pass filter shapes it), is kept as sensor noise:
     :func:`simulate_run` adds it to the angles, so a synthetic run with the same gains at the same
     speed has run 105's remnant at every frequency; at other speeds or gains the same torque noise
     gives the remnant that loop produces inside ``band``, and the sensors the same noise outside.
@@ -446,7 +454,8 @@ def torque_remnant_model(run=None, gains=None, nperseg: int = 2048, band=TORQUE_
     dict
         ``f`` (Hz, (n_f,)), ``S_n`` (complex (n_f, 2, 2), (N m)^2/Hz), ``S_v`` (complex
         (n_f, 2, 2), rad^2/Hz, the run's angle remnant), ``S_out`` (complex (n_f, 2, 2),
-        rad^2/Hz: ``S_v`` outside ``band``, 0 inside), ``H`` (complex (n_f, 2, 2), rad/(N m)),
+        rad^2/Hz: ``S_v`` outside ``band``, 0 inside, ``S_v(SENSOR_WHITE_HZ)`` above that
+        frequency), ``H`` (complex (n_f, 2, 2), rad/(N m)),
         ``gains`` (dict, the reference rider), ``speed`` (m/s), ``band`` (Hz), ``run_id``,
         ``nperseg``, ``fraction_in_band`` (roll, steer: the fraction of the angle remnant's
         variance inside ``band``).
@@ -487,6 +496,8 @@ def torque_remnant_model(run=None, gains=None, nperseg: int = 2048, band=TORQUE_
     S_n = Hi @ S_v @ np.conj(np.transpose(Hi, (0, 2, 1)))
     S_n = 0.5 * (S_n + np.conj(np.transpose(S_n, (0, 2, 1))))       # exactly Hermitian
     S_out = np.where(inside[:, None, None], 0.0, S_v)                 # the sensors' share
+    i_white = int(np.searchsorted(f, SENSOR_WHITE_HZ))
+    S_out[i_white:] = S_out[i_white]                                  # unfiltered: white above
     auto = np.real(np.stack([S_v[:, 0, 0], S_v[:, 1, 1]], axis=1))
     frac = auto[inside].sum(axis=0) / auto.sum(axis=0)
     return {"f": f, "S_n": S_n, "S_v": S_v, "S_out": S_out, "H": H,

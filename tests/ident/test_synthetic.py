@@ -212,10 +212,13 @@ def test_torque_remnant_gives_run_105_remnant(torque_model):
     assert np.median(np.abs(S[band, 0, 1]) / np.abs(tm["S_v"][band, 0, 1])) == pytest.approx(1.0, abs=0.20)
     assert min(tm["fraction_in_band"]) > 0.95
     # outside the torque band the remnant is run 105's too (the sensors' share, S_out), not zero
-    for lo, hi in ((5.5, 20.0), (20.0, 60.0)):
+    for lo, hi in ((5.5, 20.0),):
         out = (f >= lo) & (f <= hi)
         for i in range(2):
             assert S[out, i, i].real.sum() / tm["S_v"][out, i, i].real.sum() == pytest.approx(1.0, abs=0.10)
+    white = f >= synthetic.SENSOR_WHITE_HZ + 5.0      # held white at the level of SENSOR_WHITE_HZ
+    for i in range(2):
+        assert np.median(S[white, i, i].real) / tm["S_out"][-1, i, i].real == pytest.approx(1.0, abs=0.10)
     # inside the loop: the applied torque carries the remnant's response too
     assert noisy.steer_torque.std() > 1.2 * clean.steer_torque.std()
     md = noisy.metadata
@@ -229,7 +232,10 @@ def test_outside_the_band_the_remnant_is_sensor_noise_and_leaves_the_torque_draw
     tm = torque_model
     f = tm["f"]
     inside = (f >= synthetic.TORQUE_BAND_HZ[0]) & (f <= synthetic.TORQUE_BAND_HZ[1])
-    assert np.all(tm["S_out"][inside] == 0) and np.array_equal(tm["S_out"][~inside], tm["S_v"][~inside])
+    below = ~inside & (f < synthetic.SENSOR_WHITE_HZ)
+    above = f >= synthetic.SENSOR_WHITE_HZ
+    assert np.all(tm["S_out"][inside] == 0) and np.array_equal(tm["S_out"][below], tm["S_v"][below])
+    assert np.all(tm["S_out"][above] == tm["S_v"][np.argmax(above)])
     no_floor = dict(tm, S_out=np.zeros_like(tm["S_out"]))
     kw = dict(remnant_kind="torque", duration=120.0, seed=5)
     a = synthetic.simulate_run(3.2, TRUE, torque_model=tm, **kw)
@@ -241,7 +247,7 @@ def test_outside_the_band_the_remnant_is_sensor_noise_and_leaves_the_torque_draw
     hi = (fd >= 6.0) & (fd <= 60.0)
     for i in range(2):      # inside: Hann-window leakage only; outside: S_out's level
         assert Sd[mid, i, i].real.sum() < 1e-3 * tm["S_v"][mid, i, i].real.sum()
-        assert Sd[hi, i, i].real.sum() / tm["S_v"][hi, i, i].real.sum() == pytest.approx(1.0, abs=0.15)
+        assert Sd[hi, i, i].real.sum() / tm["S_out"][hi, i, i].real.sum() == pytest.approx(1.0, abs=0.15)
     md = a.metadata["torque_remnant"]
     assert md["rms_torque"] == b.metadata["torque_remnant"]["rms_torque"]
     assert md["rms_sensor_outside_band"][0] > 0 and b.metadata["torque_remnant"]["rms_sensor_outside_band"] == [0.0, 0.0]

@@ -59,7 +59,7 @@ from bikeid_core.models.rider import GAIN_NAMES, GAIN_UNITS
 #: :data:`bikeid_core.ident.pipeline.DEFAULT_METHOD`, :data:`~bikeid_core.ident.pipeline.METHODS`,
 #: ``FIR_WINDOWS``, ``MODELS``, ``DELAYS``.
 DEFAULT_METHOD = "direct"
-METHODS = ("direct", "two-stage")
+METHODS = ("direct", "two-stage", "whittle")
 FIR_WINDOWS = ("thesis", "auto")
 MODELS = ("reduced", "full")
 DELAYS = ("none", "pade", "exact")

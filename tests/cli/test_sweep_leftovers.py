@@ -1,5 +1,5 @@
 """What the bad-input sweep of issue 25 found, each refused or handled (the orphaned workers are
-tests/cli/test_signals.py, the v7.3 messages tests/cli/test_edges.py).
+tests/cli/test_stopping.py, the v7.3 messages tests/cli/test_edges.py).
 
 * a pull force in the wrong unit (1000 times too large) or with one absurd sample: refused with
   its magnitude, before any identification;

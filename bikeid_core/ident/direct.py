@@ -91,6 +91,7 @@ __all__ = [
     "comparable_cost",
     "intervals",
     "block_bootstrap",
+    "refit_bootstrap",
 ]
 
 #: Name of the method in results (``FitResult.method``, the JSON's ``method``).
@@ -763,19 +764,62 @@ def block_bootstrap(problem: DirectProblem, fit: FitResult, *, n_boot: int = 40,
     block_length = validate.integer("block_length", block_length, 1, problem.n_samples)
     seed = validate.integer("seed", seed, 0)
     pw = problem.with_(noise_std=fit.noise_std)
-    y_fit = simulate_angles(pw, fit.gains)
+    return refit_bootstrap(pw, fit, fit_gains, n_boot=n_boot, block_length=block_length, seed=seed)
+
+
+def refit_bootstrap(problem, fit: FitResult, refit, *, n_boot: int, block_length: int, seed: int) -> dict:
+    """The resample-and-refit loop of the direct and Whittle bootstraps, and its summary.
+
+    The two-channel remnant ``v = y - y_bar(theta_hat)`` (rad) is resampled with one circular
+    block bootstrap (``uncertainty.circular_block_bootstrap``, the same blocks for roll and
+    steer); each replicate (the fitted response plus the resample, means removed) is refitted
+    from the optimum by ``refit`` with the fit's weighting (30 evaluations at most, ``xtol``
+    1e-7, ``ftol`` 1e-9).
+
+    Parameters
+    ----------
+    problem : DirectProblem
+        The criterion with the fit's weights (a :class:`DirectProblem` or a subclass, e.g. the
+        Whittle problem with its spectrum).
+    fit : FitResult
+        The stable fit.
+    refit : callable
+        ``refit(problem, theta0, free, *, fixed, max_nfev, xtol, ftol) -> FitResult`` (the
+        method's ``fit_gains``).
+    n_boot, block_length, seed : int
+        Replicates, block length (samples) and seed of the block draws (already validated).
+
+    Returns
+    -------
+    dict
+        As :func:`block_bootstrap`.
+
+    Examples
+    --------
+    >>> from bikeid_core.models.whipple import WhippleModel, benchmark_parameters
+    >>> bike = WhippleModel.from_parameters(benchmark_parameters())
+    >>> w = np.zeros(1200); w[10:40] = 50.0
+    >>> p0 = DirectProblem(bike, 3.0, [0.9, 0.01], w, np.zeros(1200), np.zeros(1200), 200.0)
+    >>> true = np.array([1, 0, 20, 0, 0, 2, -4, 0.0])
+    >>> y = simulate_angles(p0, true) + 1e-4 * np.random.default_rng(0).standard_normal((1200, 2))
+    >>> r = fit_gains(p0.with_(roll=y[:, 0], steer=y[:, 1]), true, free=FOUR_GAINS)
+    >>> p = p0.with_(roll=y[:, 0], steer=y[:, 1], noise_std=r.noise_std)
+    >>> refit_bootstrap(p, r, fit_gains, n_boot=2, block_length=100, seed=0)["gains"].shape
+    (2, 8)
+    """
+    y_fit = simulate_angles(problem, fit.gains)
     V = problem.measured - y_fit
     vb = [circular_block_bootstrap(V[:, c], n_boot, block_length, seed) for c in range(2)]
     G = np.full((n_boot, 8), np.nan)
     n_bad = 0
-    fixed = {n: g for n, g in zip(GAIN_NAMES, fit.gains) if n not in fit.free and g != 0.0}
+    fixed = {n: float(g) for n, g in zip(GAIN_NAMES, fit.gains) if n not in fit.free and g != 0.0}
     with single_thread_blas():
         for b in range(n_boot):
             Yb = y_fit + np.column_stack([vb[0][:, b], vb[1][:, b]])
             Yb -= Yb.mean(axis=0)
-            pb = pw.with_(roll=Yb[:, 0], steer=Yb[:, 1])
+            pb = problem.with_(roll=Yb[:, 0], steer=Yb[:, 1])
             try:
-                rb = fit_gains(pb, fit.gains, fit.free, fixed=fixed, max_nfev=30, xtol=1e-7, ftol=1e-9)
+                rb = refit(pb, fit.gains, fit.free, fixed=fixed, max_nfev=30, xtol=1e-7, ftol=1e-9)
             except ValueError:
                 rb = None
             if rb is None or not rb.stable:

@@ -73,8 +73,7 @@ from bikeid_core.ident.metrics import daniell_cross_spectrum, daniell_smooth, va
 from bikeid_core.ident.output_error import PENALTY_FACTOR
 from bikeid_core.ident.problem import GAIN_INDEX, FitResult, check_free, check_gains
 from bikeid_core.ident.pulses import detect_pulses
-from bikeid_core.ident.threads import single_thread_blas, single_threaded
-from bikeid_core.ident.uncertainty import circular_block_bootstrap
+from bikeid_core.ident.threads import single_threaded
 from bikeid_core.models.rider import FOUR_GAINS, GAIN_NAMES  # noqa: F401 (examples)
 
 __all__ = [
@@ -875,41 +874,7 @@ def block_bootstrap(problem: WhittleProblem, fit: FitResult, *, n_boot: int = 40
     block_length = validate.integer("block_length", block_length, 1, problem.n_samples)
     seed = validate.integer("seed", seed, 0)
     pw = problem.with_(noise_spectrum=fit.noise_spectrum)
-    y_fit = simulate_angles(pw, fit.gains)
-    V = problem.measured - y_fit
-    vb = [circular_block_bootstrap(V[:, c], n_boot, block_length, seed) for c in range(2)]
-    G = np.full((n_boot, 8), np.nan)
-    n_bad = 0
-    fixed = _fixed_of(fit.gains, fit.free)
-    with single_thread_blas():
-        for b in range(n_boot):
-            Yb = y_fit + np.column_stack([vb[0][:, b], vb[1][:, b]])
-            Yb -= Yb.mean(axis=0)
-            try:
-                rb = fit_gains(pw.with_(roll=Yb[:, 0], steer=Yb[:, 1]), fit.gains, fit.free, fixed=fixed,
-                               max_nfev=30, xtol=1e-7, ftol=1e-9)
-            except ValueError:
-                rb = None
-            if rb is None or not rb.stable:
-                n_bad += 1
-                continue
-            G[b] = rb.gains
-    ok = np.all(np.isfinite(G), axis=1)
-    idx = [GAIN_INDEX[n] for n in fit.free]
-    if ok.sum() > 1:
-        std = np.std(G[ok], axis=0, ddof=1)
-        q = np.percentile(G[ok], [2.5, 15.87, 84.13, 97.5], axis=0)
-        robust = 0.5 * (q[2] - q[1])
-        runaway = int(np.any(np.abs(G[ok]) > 10.0 * np.abs(fit.gains)[None, :] + 1e-12, axis=1).sum())
-        ci = {n: (float(q[0, i]), float(q[3, i])) for n, i in zip(fit.free, idx)}
-    else:
-        std = robust = np.full(8, np.nan)
-        runaway = 0
-        ci = {n: (float("nan"), float("nan")) for n in fit.free}
-    return {"kind": "bootstrap", "gains": G, "std": std, "robust_std": robust,
-            "stderr": {n: float(robust[i]) for n, i in zip(fit.free, idx)}, "ci95": ci,
-            "n_unstable": int(n_bad), "n_runaway": runaway, "n_boot": int(n_boot),
-            "block_length": int(block_length), "seed": int(seed)}
+    return direct.refit_bootstrap(pw, fit, fit_gains, n_boot=n_boot, block_length=block_length, seed=seed)
 
 
 # --------------------------------------------------------------------- private

@@ -46,7 +46,10 @@ def test_chapter_runs_with_an_empty_data_folder(tmp_path, monkeypatch):
     assert set(report.run_prose(run105).values()) == {"n/a"}
     assert set(report.force_map_prose(run105).values()) == {"n/a"}
     assert set(report.matrix_prose(matrices_vs_reference({})).values()) == {"n/a"}
-    assert str(tmp_path) in note(missing, "x").data
+    # where it looked, named by the setting: the page never shows the building machine's folders
+    text = note(missing, "x").data
+    assert "Looked in <code>the folder named by BIKEID_DATA_DIR</code>" in text
+    assert str(tmp_path) not in text
     monkeypatch.setenv("BIKEID_REQUIRE_DATA", "1")
     with pytest.raises(FileNotFoundError, match="00105.mat"):
         run_or_missing(None)

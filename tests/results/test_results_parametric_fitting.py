@@ -19,6 +19,7 @@ Tolerances, stated once:
 import numpy as np
 import pytest
 
+from bikeid_core.ident.quality import CHECK_FLAGS
 from bikeid_core.thesis.printed import TABLE_4_1
 from bikeid_core.models.rider import FOUR_GAINS, GAIN_NAMES
 
@@ -146,7 +147,14 @@ def test_run_105_by_both_methods(chapter_results):
         assert m["two-stage"]["gains"][name] == pytest.approx(gains_t[name], rel=0.005), name
     for method, rec in m.items():
         assert rec["free"] == SELECTED and rec["settings"]["method"] == method
-        assert rec["quality"]["ok"], (method, rec["quality"])       # run 105 comes out clean
+        if method == "direct":
+            # the direct method's verdict carries the adequacy checks (chapter "Does the model fit
+            # the rider?"): run 105's flags are those of its failed checks and nothing else
+            checks = rec["quality"]["checks"]
+            expected = {CHECK_FLAGS[n] for n, c in checks.items() if not c["passed"]}
+            assert expected and {f["code"] for f in rec["quality"]["flags"]} == expected, rec["quality"]
+        else:
+            assert rec["quality"]["ok"], (method, rec["quality"])   # run 105 comes out clean
         for name in SELECTED:
             lo, hi = rec["ci95"][name]
             assert lo < rec["gains"][name] < hi

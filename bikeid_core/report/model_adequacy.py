@@ -17,7 +17,7 @@ from bikeid_core.data.preprocess import preprocess
 from bikeid_core.ident import adequacy, direct, pipeline, synthetic
 from bikeid_core.models.rider import FOUR_GAINS, GAIN_NAMES
 from bikeid_core.plotting import adequacy as aplot
-from bikeid_core.report.missing import needs_data
+from bikeid_core.report.missing import is_missing, needs_data
 from bikeid_core.report.prose import fmt
 from bikeid_core.thesis import printed
 
@@ -228,7 +228,6 @@ def prose(a: dict) -> dict:
     return out
 
 
-@needs_data
 def chapter_results(a: dict) -> dict:
     """The record of ``results/model_adequacy.json``: the checks and the candidate structures.
 
@@ -242,8 +241,11 @@ def chapter_results(a: dict) -> dict:
     dict
         ``checks`` (name -> statistic, threshold, passed), ``flags``, ``gains`` (four-gain fit),
         ``structures`` (name -> k, aic, bic, cv_vaf, vaf_roll, vaf_steer, values, ci95),
-        ``selected`` (by aic, bic, cross-validation), ``settings``, ``time_s``.
+        ``selected`` (by aic, bic, cross-validation), ``settings``, ``time_s``; without run 105
+        (the no-data build) ``missing_runs`` only.
     """
+    if is_missing(a):   # the no-data build records which run it needed
+        return {"missing_runs": list(a.missing)}
     res = a["res"]
     checks = {n: {k: c.get(k) for k in ("statistic", "threshold", "passed")} | {"z": c.get("z")}
               for n, c in res.quality["checks"].items()}

@@ -27,6 +27,7 @@ True
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Callable
 
 import numpy as np
@@ -195,7 +196,10 @@ def check(id: str, include_data: bool = True) -> Evidence:
     except FileNotFoundError as exc:
         if not e.needs_data or config.require_data():
             raise
-        return Evidence(None, f"not checked: run 105 missing ({exc})".split("\n")[0], {})
+        # the file's name, not the folder of the machine that built the page (the book shows it)
+        name = Path(exc.filename).name if getattr(exc, "filename", None) else "00105.mat"
+        return Evidence(None, f"not checked: run 105 missing ({name} not found where runs are looked up; "
+                              "set BIKEID_DATA_DIR to its folder)", {})
     if not isinstance(ev, Evidence):
         raise TypeError(f"check of {id!r} returned {type(ev).__name__}, expected Evidence")
     if ev.confirmed is not None:

@@ -296,7 +296,7 @@ def sensitivities(problem, fit, parameters: dict, *, method="direct", names=PARA
         method also its weights).
     parameters : dict
         The nominal Meijaard parameters the fit used (SI units).
-    method : str or Method, optional
+    method : ident.methods.Method or str, optional
         The fit's method (``"direct"``, ``"whittle"`` or ``"two-stage"``).
     names : sequence of str, optional
         Parameters to differentiate with respect to.
@@ -418,7 +418,7 @@ def refit_gains(problem, fit, parameters: dict, *, method="direct") -> dict:
         The fit at the nominal parameters.
     parameters : dict
         The other Meijaard parameters (SI units).
-    method : str or Method, optional
+    method : ident.methods.Method or str, optional
         The fit's method.
 
     Returns
@@ -525,7 +525,7 @@ def monte_carlo_gains(problem, fit, parameters: dict, sigma: dict, *, n_draws: i
         Number of draws.
     seed : int
         Seed of the draws (:func:`draw_parameters`).
-    method : str or Method, optional
+    method : ident.methods.Method or str, optional
         The fit's method.
 
     Returns

@@ -22,7 +22,6 @@ import html as _html
 import numpy as np
 import pandas as pd
 
-from bikeid_core import config
 from bikeid_core.data.registry import available_runs
 from bikeid_core.report import missing
 
@@ -168,7 +167,7 @@ def missing_data_note(table: pd.DataFrame) -> str:
     runs = [r for r in _RUNS_NEEDED if r not in found] or list(_RUNS_NEEDED)
     return missing.admonition(
         runs, f"{len(skipped)} checks that refit the measured run are shown as not checked: "
-              f"{', '.join(skipped)}.", config.data_dir(),
+              f"{', '.join(skipped)}.", missing.where_runs_are_looked_up(),
         "Run <code>make data</code>, or set <code>BIKEID_DATA_DIR</code> to the folder holding "
         "<code>00105.mat</code>.")
 

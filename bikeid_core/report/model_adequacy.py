@@ -22,7 +22,7 @@ from bikeid_core.report.prose import fmt
 from bikeid_core.thesis import printed
 
 __all__ = ["analyse", "checks_table", "structure_frame", "gains_table", "compare_fig", "correlation_fig",
-           "spectrum_fig", "prose", "chapter_results"]
+           "spectrum_fig", "PROSE_KEYS", "prose", "chapter_results"]
 
 
 @needs_data
@@ -182,7 +182,15 @@ def spectrum_fig(a: dict):
     return aplot.spectrum_plot(f, {"roll residual": s_roll, "steer residual": s_steer})
 
 
-@needs_data
+#: The keys of :func:`prose` (the chapter's glued numbers).
+PROSE_KEYS = ("halves_stat", "halves_thr", "split_s", "halves_worst", "kpp_1", "kpp_2", "kdi_1",
+              "kdi_2", "rider_stat", "rider_thr", "rider_verdict", "halves_verdict",
+              "contrast_verdict", "contrast_stat", "contrast_thr", "roll_verdict", "steer_verdict",
+              "fc_z", "tau_z", "fc_tau", "tau_fc", "roll_stat", "steer_stat", "cross_thr",
+              "roll_out", "steer_out", "n_lags", "fc_free", "fc_lo", "fc_hi", "sel_aic", "sel_bic",
+              "sel_cv", "time_s")
+
+
 def prose(a: dict) -> dict:
     """The numbers of the prose, formatted.
 
@@ -194,7 +202,10 @@ def prose(a: dict) -> dict:
     Returns
     -------
     dict of str -> str
+        One entry per key of :data:`PROSE_KEYS`; ``"n/a"`` each without run 105.
     """
+    if is_missing(a):
+        return dict.fromkeys(PROSE_KEYS, "n/a")
     ch = a["res"].quality["checks"]
     h, rp = ch["halves"], ch["rider_parameters"]
     st = a["structures"]

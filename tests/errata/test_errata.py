@@ -149,7 +149,7 @@ def test_missing_data_is_not_checked(monkeypatch):
     monkeypatch.setattr(errata._inputs, "_run", _missing)
     ev = check("sec-4-2-speed-3-1")
     assert ev.confirmed is None and ev.status == "not checked"
-    assert "run 105 missing" in ev.summary
+    assert "run 105 missing" in ev.summary and "/nowhere" not in ev.summary   # no machine folder on the page
     # a textual check that uses data only optionally still runs
     assert check("figs-4-2-to-4-5-roll-symbol").confirmed is True
     monkeypatch.setenv("BIKEID_REQUIRE_DATA", "1")

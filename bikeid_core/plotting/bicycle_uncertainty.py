@@ -2,7 +2,8 @@
 
 Arrays in, figure out, no computation: the numbers come from
 :mod:`bikeid_core.ident.bicycle_uncertainty` (through ``report.bicycle_uncertainty``). The
-figures are :class:`matplotlib.figure.Figure` objects made without pyplot.
+figures are :class:`matplotlib.figure.Figure` objects made with pyplot, so that a notebook shows
+them as the chapters' other figures (the inline backend).
 """
 from __future__ import annotations
 
@@ -35,11 +36,11 @@ def elasticity_figure(parameters, gains, elasticity, title: str = ""):
     >>> len(fig.axes)
     1
     """
-    from matplotlib.figure import Figure
+    import matplotlib.pyplot as plt   # deferred: pyplot is a heavy import
 
     E = np.asarray(elasticity, dtype=float)
     n_par, n_gain = E.shape
-    fig = Figure(figsize=(6.4, 0.42 * n_par + 1.2), layout="constrained")
+    fig = plt.figure(figsize=(6.4, 0.42 * n_par + 1.2), layout="constrained")
     ax = fig.subplots()
     h = 0.8 / n_gain
     y = np.arange(n_par)
@@ -79,11 +80,11 @@ def intervals_figure(gains, estimates, intervals: dict, points: dict | None = No
     >>> len(fig.axes)
     1
     """
-    from matplotlib.figure import Figure
+    import matplotlib.pyplot as plt   # deferred: pyplot is a heavy import
 
     est = np.asarray(estimates, dtype=float)
     n = est.size
-    fig = Figure(figsize=(6.4, 0.6 * n * max(1, len(intervals)) * 0.5 + 1.4), layout="constrained")
+    fig = plt.figure(figsize=(6.4, 0.6 * n * max(1, len(intervals)) * 0.5 + 1.4), layout="constrained")
     ax = fig.subplots()
     k = len(intervals)
     y = np.arange(n)

@@ -85,6 +85,7 @@ bench: $(STAMP)
 # reuse files of build/lib that are no longer in the source)
 wheel: $(STAMP)
 	rm -rf build
+	cp data/00105.mat bikeid_core/data/shipped/00105.mat   # package data of the wheel (gitignored copy)
 	$(PY) -m pip wheel --quiet --no-deps --no-build-isolation -w dist .
 	@ls dist/bikeid-*.whl
 

@@ -5,7 +5,7 @@ One setting each, never paths relative to a notebook:
 * measured runs: when the environment variable ``BIKEID_DATA_DIR`` is set, it is *the* folder
   in which every run is looked up (and where ``make data`` puts downloads); when it is not set,
   run 105, which ships with the package (``bikeid_core/data/shipped/``, package data of the
-  wheel; ``data/00105.mat`` in the repository is a link to it), is read from
+  wheel; ``data/00105.mat`` in the repository, :func:`run105_dir`), is read from
   :func:`shipped_data_dir` and every other run from :func:`data_dir`: the gitignored
   ``<repo>/data/cache`` in a repository checkout, the user's cache folder
   (``$XDG_CACHE_HOME/bikeid``, default ``~/.cache/bikeid``) for an installed package;
@@ -22,7 +22,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-__all__ = ["repo_root", "in_repository", "data_dir", "data_dir_setting", "shipped_data_dir",
+__all__ = ["repo_root", "in_repository", "data_dir", "data_dir_setting", "shipped_data_dir", "run105_dir",
            "results_dir", "require_data"]
 
 _PACKAGE = Path(__file__).resolve().parent
@@ -114,13 +114,24 @@ def shipped_data_dir() -> Path:
     CC-BY 3.0, its attribution in the folder's ``README.md``) and the published gains of
     Schwab et al. (2013).
 
-    It is ``bikeid_core/data/shipped`` (package data of the wheel); in the repository,
-    ``data/00105.mat`` is a link to the file in it.
+    It is ``bikeid_core/data/shipped`` (package data of the wheel). Run 105 itself is in git
+    once, as ``data/00105.mat``; ``make wheel`` copies it into this folder of the wheel, so
+    :func:`run105_dir` says where it is.
 
-    >>> shipped_data_dir().name, (shipped_data_dir() / "00105.mat").is_file()
-    ('shipped', True)
+    >>> shipped_data_dir().name
+    'shipped'
     """
     return _PACKAGE / "data" / "shipped"
+
+
+def run105_dir() -> Path:
+    """Return the folder of run 105 (``00105.mat``): ``data/`` of the repository in a checkout,
+    :func:`shipped_data_dir` in an installed wheel.
+
+    >>> (run105_dir() / "00105.mat").is_file()
+    True
+    """
+    return repo_root() / "data" if in_repository() else shipped_data_dir()
 
 
 def results_dir(create: bool = True) -> Path:

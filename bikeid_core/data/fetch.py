@@ -151,7 +151,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     if args.status:
         found = set(registry.available_runs(args.dest))
-        folder = args.dest or (config.data_dir_setting() or f"{config.shipped_data_dir()} (run 105), "
+        folder = args.dest or (config.data_dir_setting() or f"{config.run105_dir()} (run 105), "
                                                              f"{config.data_dir()} (others)")
         print(f"data folder: {folder}")
         for info in registry.REGISTRY:

@@ -505,7 +505,7 @@ def load_run(run_id: int, data_dir: str | Path | None = None, verify: bool = Tru
 
     Examples
     --------
-    >>> run = load_run(105, data_dir=config.shipped_data_dir())  # the copy in data/
+    >>> run = load_run(105, data_dir=config.run105_dir())  # data/ of the repository
     >>> run.rider, run.fs, round(run.mean_speed, 2)
     ('Jason', 200.0, 3.17)
     """

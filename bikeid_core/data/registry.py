@@ -69,7 +69,7 @@ class RunInfo:
 #: The four runs of thesis Table 3-2. Only the checksum of 00105.mat is known (the copy that
 #: ships with the package); the others are verified once someone records them.
 #: How to restore a damaged or missing run that ships with the package (105).
-RESTORE_SHIPPED = ("in a repository checkout: git checkout -- bikeid_core/data/shipped/00105.mat "
+RESTORE_SHIPPED = ("in a repository checkout: git checkout -- data/00105.mat "
                    "(data/00105.mat links to it); an installed package: pip install --force-reinstall bikeid")
 
 REGISTRY: tuple[RunInfo, ...] = (
@@ -142,7 +142,7 @@ def run_path(run_id: int, data_dir: str | Path | None = None) -> Path:
     elif config.data_dir_setting() is not None:
         folder = config.data_dir_setting()
     elif info.shipped:
-        folder = config.shipped_data_dir()
+        folder = config.run105_dir()
     else:
         folder = config.data_dir()
     return folder / info.filename

@@ -627,7 +627,7 @@ def load_any(path, describe=None) -> Run:
     Examples
     --------
     >>> from bikeid_core import config
-    >>> load_any(config.shipped_data_dir() / "00105.mat").fs
+    >>> load_any(config.run105_dir() / "00105.mat").fs
     200.0
     >>> load_any(config.shipped_data_dir() / "README.md")  # doctest: +ELLIPSIS
     Traceback (most recent call last):

@@ -121,9 +121,8 @@ def how_to_get_runs() -> str:
     >>> "make data" in how_to_get_runs()
     True
     """
-    return ("Run 105 ships with the package (<code>bikeid_core/data/shipped/00105.mat</code>, linked from "
-            "<code>data/00105.mat</code>; restore it with "
-            "<code>git checkout -- bikeid_core/data/shipped/00105.mat</code> or unset "
+    return ("Run 105 ships with the repository (<code>data/00105.mat</code>) and the wheel; restore it with "
+            "<code>git checkout -- data/00105.mat</code> or unset "
             "<code>BIKEID_DATA_DIR</code>). "
             "To add the other runs, run <code>make data</code> "
             "(<code>python -m bikeid_core.data.fetch</code>) or download them from "
@@ -144,7 +143,7 @@ def where_runs_are_looked_up() -> str:
         return "the folder named by BIKEID_DATA_DIR"
     if config.in_repository():
         root = config.repo_root()
-        return (f"{config.shipped_data_dir().relative_to(root).as_posix()} (run 105) and "
+        return (f"{config.run105_dir().relative_to(root).as_posix()} (run 105) and "
                 f"{config.data_dir().relative_to(root).as_posix()}")
     cache = config.data_dir()
     home = Path.home()

@@ -18,7 +18,7 @@ from bikeid_core.ident import synthetic
 from bikeid_core.mechanics.perturbators import zero_gain_frequency
 from bikeid_core.results import read_results, write_results
 
-MAT105 = config.shipped_data_dir() / "00105.mat"
+MAT105 = config.run105_dir() / "00105.mat"
 BENCH = {"k_phi_p": 10.0, "k_phi_d": 25.0, "k_delta_i": 10.0, "k_delta_d": -6.0}
 
 

@@ -24,7 +24,7 @@ from bikeid_core.data.loader import Run, RunFileError
 from bikeid_core.data.preprocess import MAX_PULL_FORCE, check_pull_force, preprocess
 from bikeid_core.ident import pipeline, synthetic
 
-MAT105 = config.shipped_data_dir() / "00105.mat"
+MAT105 = config.run105_dir() / "00105.mat"
 BENCH = {"k_phi_p": 10.0, "k_phi_d": 25.0, "k_delta_i": 10.0, "k_delta_d": -6.0}
 
 

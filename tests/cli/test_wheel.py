@@ -37,6 +37,7 @@ def _build_wheel(tmp: Path) -> Path:
     for name in ("pyproject.toml", "README.md", "LICENSE"):
         shutil.copy2(ROOT / name, src / name)
     shutil.copytree(PKG, src / "bikeid_core", ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+    shutil.copy2(ROOT / "data" / "00105.mat", src / "bikeid_core" / "data" / "shipped" / "00105.mat")  # as make wheel
     subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "--no-build-isolation",
                     "--no-index", "-w", str(tmp / "dist"), str(src)], check=True, capture_output=True)
     wheel, = (tmp / "dist").glob("bikeid-*-py3-none-any.whl")
@@ -103,7 +104,7 @@ def test_wheel_installs_and_works_outside_the_repository(tmp_path):
     record = json.loads(run("bikeid", "identify", str(mat), "--free", FOUR, "--n-boot", "0", "--out", "out", "--json"))
     from bikeid_core.ident import pipeline
 
-    here = pipeline.identify(config.shipped_data_dir() / "00105.mat", model=tuple(FOUR.split(",")), n_boot=0)
+    here = pipeline.identify(config.run105_dir() / "00105.mat", model=tuple(FOUR.split(",")), n_boot=0)
     assert record["gains"].keys() == here.gains.keys()
     for g, v in here.gains.items():
         assert record["gains"][g] == pytest.approx(v, rel=1e-9, abs=1e-12), g

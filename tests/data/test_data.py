@@ -58,23 +58,21 @@ def test_registry_csv_matches_registry_and_table_3_2():
 
 
 def test_run_105_ships_with_the_package():
-    path = config.shipped_data_dir() / "00105.mat"
+    # one copy in git, data/00105.mat; the wheel carries it in the package's shipped/ folder
+    path = config.run105_dir() / "00105.mat"
+    assert path == config.repo_root() / "data" / "00105.mat"
     assert path.is_file() and not path.is_symlink() and registry.sha256(path) == SHA_105
-    assert path.parent == Path(config.__file__).resolve().parent / "data" / "shipped"
-    assert registry.registry_entry(105).shipped
-    # one copy in git: data/00105.mat in the repository is a link to it
-    link = config.repo_root() / "data" / "00105.mat"
-    assert link.is_symlink() and link.resolve() == path.resolve()
+    assert registry.registry_entry(105).shipped and registry.run_path(105) == path
 
 
 def test_default_locations_without_setting(monkeypatch):
     """BIKEID_DATA_DIR unset: run 105 from the package's data, the others from data/cache/."""
     monkeypatch.delenv("BIKEID_DATA_DIR", raising=False)
     root = config.repo_root()
-    assert registry.run_path(105) == config.shipped_data_dir() / "00105.mat"
+    assert registry.run_path(105) == config.run105_dir() / "00105.mat"
     assert registry.run_path(280) == root / "data" / "cache" / "00280.mat"
     assert 105 in registry.available_runs()
-    assert loader.load_run(105).path == config.shipped_data_dir() / "00105.mat"
+    assert loader.load_run(105).path == config.run105_dir() / "00105.mat"
 
 
 def test_setting_is_the_only_folder_searched(tmp_path, monkeypatch):

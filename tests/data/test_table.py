@@ -22,7 +22,7 @@ from bikeid_core.models.rider import FOUR_GAINS, RiderGains, RiderModel
 from bikeid_core.models.whipple import PARAMETER_NAMES, benchmark_parameters
 
 BENCH = {"k_phi_p": 10.0, "k_phi_d": 25.0, "k_delta_i": 10.0, "k_delta_d": -6.0}
-MAT105 = config.shipped_data_dir() / "00105.mat"
+MAT105 = config.run105_dir() / "00105.mat"
 FAST = dict(model=FOUR_GAINS, n_boot=0, n_starts=1)
 
 
